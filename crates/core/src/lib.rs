@@ -17,3 +17,10 @@ pub mod linalg;
 pub mod model;
 
 pub use model::{Parameters, Robot, Variant};
+pub mod inversion;
+pub mod system;
+pub mod systems;
+pub mod trajectory;
+
+pub use inversion::{invert, InversionOptions, Method, StableInverse};
+pub use trajectory::Trajectory;

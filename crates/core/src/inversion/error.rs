@@ -1,0 +1,81 @@
+//! Errors of the inversion layer.
+
+use crate::integrate::IntegrateError;
+use crate::linalg::SplitError;
+use crate::system::SystemError;
+use crate::trajectory::TrajectoryError;
+
+/// Errors of stable inversion.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum InversionError {
+    /// The trajectory is invalid.
+    #[error(transparent)]
+    Trajectory(#[from] TrajectoryError),
+    /// The system could not be evaluated.
+    #[error(transparent)]
+    System(#[from] SystemError),
+    /// The zero dynamics could not be split (e.g. not hyperbolic).
+    #[error("zero dynamics at y = {at}: {source}")]
+    Split {
+        /// The constant output whose linearisation failed.
+        at: f64,
+        /// The cause.
+        source: SplitError,
+    },
+    /// The solution window does not contain the transition `[t0, tf]`.
+    #[error("window [{t_start}, {t_end}] must contain the transition [{t0}, {tf}]")]
+    InvalidWindow {
+        /// Window start.
+        t_start: f64,
+        /// Window end.
+        t_end: f64,
+        /// Transition start.
+        t0: f64,
+        /// Transition end.
+        tf: f64,
+    },
+    /// A solver option is out of range.
+    #[error("invalid solver option {name} = {value}: {reason}")]
+    InvalidOption {
+        /// Option name.
+        name: &'static str,
+        /// Value.
+        value: f64,
+        /// Constraint.
+        reason: &'static str,
+    },
+    /// The iteration diverged (the change grew past the bound, became non-finite, or a sweep
+    /// failed): the trajectory is too aggressive for the iteration.
+    #[error("iteration diverged at iteration {iteration} (last change {change:e}): {reason}")]
+    Diverged {
+        /// The iteration at which it was detected.
+        iteration: usize,
+        /// The last change `||z1 - z1^0||_inf` (may be infinite).
+        change: f64,
+        /// What was seen.
+        reason: String,
+    },
+    /// The iteration cap was reached before the change fell below the threshold.
+    #[error("no convergence in {iterations} iterations: last change {change:e} > threshold {tol:e}")]
+    IterationCap {
+        /// Iterations done.
+        iterations: usize,
+        /// The last change.
+        change: f64,
+        /// The threshold.
+        tol: f64,
+    },
+    /// The replay integration of the plant failed.
+    #[error("replay of the inverse failed: {0}")]
+    Replay(IntegrateError),
+    /// A time outside the solution window.
+    #[error("t = {t} is outside the solution window [{t_start}, {t_end}]")]
+    OutOfWindow {
+        /// Requested time.
+        t: f64,
+        /// Window start.
+        t_start: f64,
+        /// Window end.
+        t_end: f64,
+    },
+}

@@ -1,0 +1,35 @@
+//! Stable inversion, paper sections 3 and 4: the bounded solution of the two-point boundary
+//! value problem (19)-(20) and the stable inverse pair `(psi_d, psi_d')`, `u_d` of (21)-(22).
+//!
+//! Both methods work in the split coordinates `(eta, eta') = w* + T (z1, z2)` of (24), with `T`
+//! from the linearisation at the starting output (for the paper's case, the origin), and solve
+//! the coupled problem by Picard iteration: the unstable part `z2` is integrated backward in
+//! time with the previous stable part fixed, then the stable part `z1` forward in time with the
+//! new `z2` fixed, until `||z1 - z1^0||_inf` on a check grid falls below a threshold. Each sweep
+//! is a Dormand-Prince 5(4) integration of the full reference dynamics (16) whose other half is
+//! read from the previous sweep's dense output; sweeps stop at the trajectory's breakpoints.
+//!
+//! * [`Method::Paper`]: steps 1-6 exactly as printed: `z2(tf) = 0`, `z2` backward from `tf` to
+//!   the window start, `z1(t0) = 0`, `z1 = 0` before `t0`, `z1` forward from `t0` to the window
+//!   end, `z2 = 0` after `tf`. The result is an approximation: before `t0` and after `tf` the
+//!   halves are not solutions of the coupled equations, and the end condition belongs to the
+//!   linearisation at the origin while the output ends at `y_d(tf)`.
+//! * [`Method::Exact`]: both sweeps over the whole padded window `[t0 - pad, tf + pad]`; the
+//!   boundary conditions are those of (20) linearised at the right equilibria: stable part of
+//!   `w - w*(y_d(t0))` zero at the window start (`z1 = 0`), unstable part of `w - w*(y_d(tf))`
+//!   with respect to the linearisation at the *final* output zero at the window end. The
+//!   converged pair satisfies the reference dynamics on the whole window to integration accuracy,
+//!   so the plant replays `y_d` open loop; the replay error is reported.
+
+mod error;
+mod observer;
+mod options;
+mod solution;
+mod solver;
+
+pub use error::InversionError;
+pub use observer::{IterationInfo, NoObserver, Observer};
+pub use options::{InversionOptions, Method};
+pub use solution::{uniform_grid, DesiredPoint, EvalHint, Samples, StableInverse, Termination};
+pub use solver::replay;
+pub use solver::invert;

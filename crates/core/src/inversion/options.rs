@@ -1,0 +1,188 @@
+//! Options of the inversion.
+
+use serde::{Deserialize, Serialize};
+
+use super::InversionError;
+use crate::trajectory::Trajectory;
+
+/// Which solution of the boundary value problem.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    /// The exact stable inverse (see the module docs).
+    #[default]
+    Exact,
+    /// The paper's steps 1-6 as printed.
+    Paper,
+}
+
+impl Method {
+    /// The lower-case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Exact => "exact",
+            Method::Paper => "paper",
+        }
+    }
+}
+
+impl std::str::FromStr for Method {
+    type Err = InversionError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "exact" => Ok(Method::Exact),
+            "paper" => Ok(Method::Paper),
+            _ => Err(InversionError::InvalidOption {
+                name: "method",
+                value: f64::NAN,
+                reason: "expected 'exact' or 'paper'",
+            }),
+        }
+    }
+}
+
+impl std::fmt::Display for Method {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Options of [`crate::inversion::invert`].
+///
+/// Defaults: method `exact`; window `[t0 - padding, tf + padding]` with `padding = 1` s
+/// (`[0, 3]` for the paper's trajectory, the paper's own window); `rtol = 1e-10`,
+/// `atol = 1e-12` for the sweeps; iteration threshold `tol = 1e-10` on `||z1 - z1^0||_inf`;
+/// at most `max_iterations = 60`; `check_dt = 1e-3` s for the change norm; the iteration counts
+/// as diverged when the change exceeds `divergence_bound = 1e3`; hyperbolicity tolerance
+/// `1e-8`; the replay runs at `replay_rtol = 1e-12`, `replay_atol = 1e-14`; `max_steps = 200000`
+/// per sweep; an unconverged result is an error unless `accept_unconverged`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct InversionOptions {
+    /// Which method.
+    pub method: Method,
+    /// Explicit window `[t_start, t_end]`; `None` pads the transition by `padding`.
+    pub window: Option<[f64; 2]>,
+    /// Padding of the transition on both sides when `window` is `None` (s).
+    pub padding: f64,
+    /// Relative tolerance of the sweeps.
+    pub rtol: f64,
+    /// Absolute tolerance of the sweeps.
+    pub atol: f64,
+    /// Iteration threshold on `||z1 - z1^0||_inf`.
+    pub tol: f64,
+    /// Iteration cap.
+    pub max_iterations: usize,
+    /// Grid spacing for the change norm (s).
+    pub check_dt: f64,
+    /// A change above this counts as divergence; also the bound on `|z|_inf` during sweeps.
+    pub divergence_bound: f64,
+    /// Relative hyperbolicity tolerance of the split.
+    pub hyperbolicity_tol: f64,
+    /// Run the replay check.
+    pub replay: bool,
+    /// Relative tolerance of the replay.
+    pub replay_rtol: f64,
+    /// Absolute tolerance of the replay.
+    pub replay_atol: f64,
+    /// Step limit of one sweep.
+    pub max_steps: usize,
+    /// Return a result (with its termination reason) instead of an error when the cap is hit.
+    pub accept_unconverged: bool,
+}
+
+impl Default for InversionOptions {
+    fn default() -> Self {
+        Self {
+            method: Method::Exact,
+            window: None,
+            padding: 1.0,
+            rtol: 1e-10,
+            atol: 1e-12,
+            tol: 1e-10,
+            max_iterations: 60,
+            check_dt: 1e-3,
+            divergence_bound: 1e3,
+            hyperbolicity_tol: crate::linalg::split::DEFAULT_HYPERBOLICITY_TOL,
+            replay: true,
+            replay_rtol: 1e-12,
+            replay_atol: 1e-14,
+            max_steps: 200_000,
+            accept_unconverged: false,
+        }
+    }
+}
+
+impl InversionOptions {
+    /// The defaults with another method.
+    pub fn with_method(method: Method) -> Self {
+        Self {
+            method,
+            ..Self::default()
+        }
+    }
+
+    /// The window for a trajectory.
+    pub fn window_for(&self, traj: &Trajectory) -> [f64; 2] {
+        self.window
+            .unwrap_or([traj.t0 - self.padding, traj.tf + self.padding])
+    }
+
+    /// Check every option.
+    ///
+    /// # Errors
+    /// [`InversionError::InvalidOption`] naming the option and its value.
+    pub fn validate(&self) -> Result<(), InversionError> {
+        let positive = [
+            ("rtol", self.rtol),
+            ("atol", self.atol),
+            ("tol", self.tol),
+            ("check_dt", self.check_dt),
+            ("divergence_bound", self.divergence_bound),
+            ("replay_rtol", self.replay_rtol),
+            ("replay_atol", self.replay_atol),
+        ];
+        for (name, value) in positive {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(InversionError::InvalidOption {
+                    name,
+                    value,
+                    reason: "must be finite and > 0",
+                });
+            }
+        }
+        if !(self.padding.is_finite() && self.padding >= 0.0) {
+            return Err(InversionError::InvalidOption {
+                name: "padding",
+                value: self.padding,
+                reason: "must be finite and >= 0",
+            });
+        }
+        if self.max_iterations == 0 {
+            return Err(InversionError::InvalidOption {
+                name: "max_iterations",
+                value: 0.0,
+                reason: "must be >= 1",
+            });
+        }
+        if self.max_steps == 0 {
+            return Err(InversionError::InvalidOption {
+                name: "max_steps",
+                value: 0.0,
+                reason: "must be >= 1",
+            });
+        }
+        if let Some([a, b]) = self.window {
+            for (name, value) in [("window start", a), ("window end", b)] {
+                if !value.is_finite() {
+                    return Err(InversionError::InvalidOption {
+                        name: if name == "window start" { "window[0]" } else { "window[1]" },
+                        value,
+                        reason: "must be finite",
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+}

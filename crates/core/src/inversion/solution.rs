@@ -1,0 +1,257 @@
+//! The stable inverse: dense desired state, nominal input and diagnostics.
+
+use nalgebra::{SMatrix, SVector};
+use serde::{Deserialize, Serialize};
+
+use super::{InversionError, Method};
+use crate::integrate::DenseSolution;
+use crate::model::OutputDerivatives;
+use crate::system::NormalForm;
+use crate::trajectory::Trajectory;
+
+/// Why the iteration ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Termination {
+    /// The change fell below the threshold.
+    Converged,
+    /// The iteration cap was reached (only returned with `accept_unconverged`).
+    IterationCap,
+}
+
+impl Termination {
+    /// The snake-case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Termination::Converged => "converged",
+            Termination::IterationCap => "iteration_cap",
+        }
+    }
+}
+
+/// One half of the split solution: the dense output of a sweep, zero outside its span.
+#[derive(Debug, Clone)]
+pub(crate) struct Half<const NW: usize> {
+    pub(crate) dense: Option<DenseSolution<NW>>,
+}
+
+impl<const NW: usize> Half<NW> {
+    pub(crate) fn zero() -> Self {
+        Self { dense: None }
+    }
+
+    /// The sweep's state at `t` (all components), or zero outside its span.
+    #[inline]
+    pub(crate) fn at(&self, t: f64, hint: &mut usize) -> SVector<f64, NW> {
+        match &self.dense {
+            Some(d) if d.contains(t) => d.eval_hint(t, hint),
+            _ => SVector::<f64, NW>::zeros(),
+        }
+    }
+}
+
+/// Cursors for fast, nearly monotone evaluation of a [`StableInverse`].
+#[derive(Debug, Clone, Copy, Default)]
+pub struct EvalHint {
+    stable: usize,
+    unstable: usize,
+}
+
+/// The desired state and nominal input at one time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DesiredPoint<const NW: usize, const NX: usize> {
+    /// Time.
+    pub t: f64,
+    /// `(y_d, y_d', y_d'')`.
+    pub yd: OutputDerivatives,
+    /// Internal state `w_d = (eta_d, eta_d')`.
+    pub w: SVector<f64, NW>,
+    /// Full desired state `(psi_d, psi_d')`, equation (21).
+    pub x: SVector<f64, NX>,
+    /// Nominal input `u_d`, equation (22).
+    pub u: f64,
+}
+
+/// Samples of a stable inverse on a uniform grid.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Samples<const NW: usize, const NX: usize> {
+    /// Times.
+    pub t: Vec<f64>,
+    /// Desired output.
+    pub yd: Vec<f64>,
+    /// Internal states.
+    pub w: Vec<SVector<f64, NW>>,
+    /// Full desired states.
+    pub x: Vec<SVector<f64, NX>>,
+    /// Nominal inputs.
+    pub u: Vec<f64>,
+}
+
+
+/// The result of [`crate::inversion::invert`]: a dense stable inverse over its window, with
+/// diagnostics.
+#[derive(Debug, Clone)]
+pub struct StableInverse<S, const NW: usize, const NX: usize> {
+    /// The method used.
+    pub method: Method,
+    /// The desired output.
+    pub trajectory: Trajectory,
+    /// Window start.
+    pub t_start: f64,
+    /// Window end.
+    pub t_end: f64,
+    /// Picard iterations done.
+    pub iterations: usize,
+    /// Why the iteration ended.
+    pub termination: Termination,
+    /// `||z1 - z1^0||_inf` after each iteration.
+    pub changes: Vec<f64>,
+    /// Right-hand-side evaluations of all sweeps (not the replay).
+    pub rhs_evals: usize,
+    /// Accepted steps of all sweeps.
+    pub steps: usize,
+    /// Maximum `|y - y_d|` of the open-loop replay over the window (`None` if not run).
+    pub replay_max_error: Option<f64>,
+    /// Right-hand-side evaluations of the replay.
+    pub replay_rhs_evals: usize,
+    /// Maximum `|u_d|` on the check grid.
+    pub u_max: f64,
+    /// The split's `T` (columns: stable basis, then unstable basis).
+    pub t_matrix: SMatrix<f64, NW, NW>,
+    /// Number of stable coordinates.
+    pub n_stable: usize,
+    pub(crate) system: S,
+    pub(crate) w0: SVector<f64, NW>,
+    pub(crate) stable: Half<NW>,
+    pub(crate) unstable: Half<NW>,
+}
+
+impl<S: NormalForm<NW, NX>, const NW: usize, const NX: usize> StableInverse<S, NW, NX> {
+    /// Whether the iteration converged.
+    pub fn converged(&self) -> bool {
+        self.termination == Termination::Converged
+    }
+
+    /// The system the inverse was computed for.
+    pub fn system(&self) -> &S {
+        &self.system
+    }
+
+    /// The split coordinates `z = (z1, z2)` at `t` (no range check).
+    #[inline]
+    pub fn z_hint(&self, t: f64, hint: &mut EvalHint) -> SVector<f64, NW> {
+        let a = self.stable.at(t, &mut hint.stable);
+        let b = self.unstable.at(t, &mut hint.unstable);
+        let mut z = b;
+        for i in 0..self.n_stable {
+            z[i] = a[i];
+        }
+        z
+    }
+
+    /// Desired internal state at `t` without a range check (clamped to the sweeps), for hot
+    /// loops whose caller has checked the window.
+    #[inline]
+    pub fn w_hint(&self, t: f64, hint: &mut EvalHint) -> SVector<f64, NW> {
+        self.w0 + self.t_matrix * self.z_hint(t, hint)
+    }
+
+    /// Desired state and nominal input at `t`, using cursors (no range check).
+    ///
+    /// # Errors
+    /// [`InversionError::System`] if the system cannot be evaluated.
+    #[inline]
+    pub fn eval_hint(&self, t: f64, hint: &mut EvalHint) -> Result<DesiredPoint<NW, NX>, InversionError> {
+        let yd = self.trajectory.eval(t);
+        let w = self.w_hint(t, hint);
+        let (_, u) = self.system.internal(&w, &yd)?;
+        Ok(DesiredPoint {
+            t,
+            yd,
+            w,
+            x: self.system.full_state(&w, &yd),
+            u,
+        })
+    }
+
+    /// Desired state and nominal input at any `t` in the window.
+    ///
+    /// # Errors
+    /// [`InversionError::OutOfWindow`] outside `[t_start, t_end]`.
+    pub fn eval(&self, t: f64) -> Result<DesiredPoint<NW, NX>, InversionError> {
+        self.check_window(t)?;
+        self.eval_hint(t, &mut EvalHint::default())
+    }
+
+    /// Error unless `t` is in the window.
+    ///
+    /// # Errors
+    /// [`InversionError::OutOfWindow`].
+    pub fn check_window(&self, t: f64) -> Result<(), InversionError> {
+        let slack = 1e-12 * (self.t_end - self.t_start).abs().max(1.0);
+        if !(t >= self.t_start - slack && t <= self.t_end + slack) {
+            return Err(InversionError::OutOfWindow {
+                t,
+                t_start: self.t_start,
+                t_end: self.t_end,
+            });
+        }
+        Ok(())
+    }
+
+    /// Sample on the uniform grid `t_start, t_start + dt, ..` up to and including `t_end`.
+    ///
+    /// # Errors
+    /// [`InversionError::InvalidOption`] for a non-positive or non-finite `dt`, or one giving
+    /// more than 10^8 points.
+    pub fn sample(&self, dt: f64) -> Result<Samples<NW, NX>, InversionError> {
+        let grid = uniform_grid(self.t_start, self.t_end, dt)?;
+        let mut out = Samples {
+            t: Vec::with_capacity(grid.len()),
+            yd: Vec::with_capacity(grid.len()),
+            w: Vec::with_capacity(grid.len()),
+            x: Vec::with_capacity(grid.len()),
+            u: Vec::with_capacity(grid.len()),
+        };
+        let mut hint = EvalHint::default();
+        for t in grid {
+            let p = self.eval_hint(t, &mut hint)?;
+            out.t.push(t);
+            out.yd.push(p.yd.y);
+            out.w.push(p.w);
+            out.x.push(p.x);
+            out.u.push(p.u);
+        }
+        Ok(out)
+    }
+}
+
+/// `a, a + dt, ..., b` (the last point is `b` exactly; a last gap below `dt/1000` is merged).
+///
+/// # Errors
+/// [`InversionError::InvalidOption`] for a bad `dt`.
+pub fn uniform_grid(a: f64, b: f64, dt: f64) -> Result<Vec<f64>, InversionError> {
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(InversionError::InvalidOption {
+            name: "dt",
+            value: dt,
+            reason: "must be finite and > 0",
+        });
+    }
+    let n = ((b - a) / dt).floor();
+    if !(n.is_finite() && n < 1e8) {
+        return Err(InversionError::InvalidOption {
+            name: "dt",
+            value: dt,
+            reason: "gives too many grid points (more than 1e8)",
+        });
+    }
+    let n = n as usize;
+    let mut v: Vec<f64> = (0..=n).map(|i| a + i as f64 * dt).collect();
+    if b - v[n] > 1e-3 * dt {
+        v.push(b);
+    } else {
+        v[n] = b;
+    }
+    Ok(v)
+}

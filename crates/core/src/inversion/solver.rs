@@ -1,0 +1,433 @@
+//! The Picard iteration of both methods and the replay check.
+
+use nalgebra::{DMatrix, DVector, SMatrix, SVector};
+
+use super::solution::{uniform_grid, Half};
+use super::{
+    EvalHint, InversionError, InversionOptions, IterationInfo, Method, Observer, StableInverse,
+    Termination,
+};
+use crate::integrate::{dopri5_until, Control, DenseSolution, IntegrateError, Options, Stats};
+use crate::linalg::Split;
+use crate::system::NormalForm;
+use crate::trajectory::Trajectory;
+
+/// Why a sweep ended early.
+enum SweepFailure {
+    Integrate(IntegrateError),
+    Blowup { t: f64 },
+}
+
+/// Integrate `f` from `from` to `to`, stopping at the breakpoints strictly inside, and return the
+/// concatenated dense output. `|y|_inf > bound` ends the sweep as a blow-up.
+fn sweep<const N: usize, F>(
+    mut f: F,
+    from: f64,
+    y0: SVector<f64, N>,
+    to: f64,
+    breaks: &[f64],
+    opts: &Options,
+    bound: f64,
+) -> Result<(DenseSolution<N>, SVector<f64, N>, Stats), SweepFailure>
+where
+    F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
+{
+    let dir = if to >= from { 1.0 } else { -1.0 };
+    let mut stops: Vec<f64> = breaks
+        .iter()
+        .copied()
+        .filter(|b| (b - from) * dir > 0.0 && (to - b) * dir > 0.0)
+        .collect();
+    stops.sort_by(|a, b| (a * dir).total_cmp(&(b * dir)));
+    stops.push(to);
+    let mut t = from;
+    let mut y = y0;
+    let mut stats = Stats::default();
+    let mut dense: Option<DenseSolution<N>> = None;
+    for stop in stops {
+        let sol = dopri5_until(&mut f, t, y, stop, opts, |_, y: &SVector<f64, N>| {
+            if y.amax() > bound {
+                Control::Stop
+            } else {
+                Control::Continue
+            }
+        })
+        .map_err(SweepFailure::Integrate)?;
+        stats += sol.stats;
+        if sol.stopped {
+            return Err(SweepFailure::Blowup { t: sol.t_end });
+        }
+        y = sol.y_end;
+        t = stop;
+        if let Some(d) = sol.dense {
+            match dense.as_mut() {
+                None => dense = Some(d),
+                Some(acc) => acc.extend(d).map_err(SweepFailure::Integrate)?,
+            }
+        }
+    }
+    match dense {
+        Some(d) => Ok((d, y, stats)),
+        None => Err(SweepFailure::Integrate(IntegrateError::InvalidSpan { t0: from, t1: to })),
+    }
+}
+
+/// The right-hand side of one half in split coordinates: `z' = T^{-1} p(w* + T z, y_d(t))`,
+/// with the other half read from `source` and its derivative masked to zero.
+struct HalfRhs<'a, S, const NW: usize> {
+    system: &'a S,
+    traj: &'a Trajectory,
+    w0: SVector<f64, NW>,
+    t: SMatrix<f64, NW, NW>,
+    t_inv: SMatrix<f64, NW, NW>,
+    n_stable: usize,
+    evolve_stable: bool,
+    source: &'a Half<NW>,
+    hint: usize,
+}
+
+impl<S, const NW: usize> HalfRhs<'_, S, NW> {
+    #[inline]
+    fn eval<const NX: usize>(&mut self, time: f64, z: &SVector<f64, NW>) -> SVector<f64, NW>
+    where
+        S: NormalForm<NW, NX>,
+    {
+        let src = self.source.at(time, &mut self.hint);
+        let mut zf = *z;
+        let range = if self.evolve_stable {
+            self.n_stable..NW
+        } else {
+            0..self.n_stable
+        };
+        for i in range.clone() {
+            zf[i] = src[i];
+        }
+        let w = self.w0 + self.t * zf;
+        match self.system.internal(&w, &self.traj.eval(time)) {
+            Ok((dw, _)) => {
+                let mut dz = self.t_inv * dw;
+                for i in range {
+                    dz[i] = 0.0;
+                }
+                dz
+            }
+            Err(_) => SVector::<f64, NW>::from_element(f64::NAN),
+        }
+    }
+}
+
+fn diverged(iteration: usize, change: f64, what: &str, failure: SweepFailure) -> InversionError {
+    let reason = match failure {
+        SweepFailure::Integrate(e) => format!("{what} sweep failed: {e}"),
+        SweepFailure::Blowup { t } => {
+            format!("{what} sweep left the divergence bound at t = {t}")
+        }
+    };
+    InversionError::Diverged {
+        iteration,
+        change,
+        reason,
+    }
+}
+
+/// Solve the stable inversion problem for `system` and the desired output `traj`.
+///
+/// See the [module documentation](super) for the two methods. Progress is reported to
+/// `observer` after each iteration.
+///
+/// # Errors
+/// [`InversionError`]: invalid options, window or trajectory; non-hyperbolic zero dynamics
+/// ([`InversionError::Split`]); divergence ([`InversionError::Diverged`], with the iteration and
+/// the last change); the iteration cap ([`InversionError::IterationCap`]) unless
+/// `accept_unconverged`; a failed replay.
+pub fn invert<S, const NW: usize, const NX: usize>(
+    system: &S,
+    traj: &Trajectory,
+    opts: &InversionOptions,
+    observer: &mut dyn Observer,
+) -> Result<StableInverse<S, NW, NX>, InversionError>
+where
+    S: NormalForm<NW, NX> + Clone,
+{
+    opts.validate()?;
+    traj.validate()?;
+    let [ta, tb] = opts.window_for(traj);
+    if !(ta <= traj.t0 && tb >= traj.tf && ta < tb) {
+        return Err(InversionError::InvalidWindow {
+            t_start: ta,
+            t_end: tb,
+            t0: traj.t0,
+            tf: traj.tf,
+        });
+    }
+    let c0 = traj.y_start();
+    let c1 = traj.y_end();
+    let split = |c: f64| -> Result<Split<NW>, InversionError> {
+        let a = system.linearisation(c)?;
+        Split::new(&a, opts.hyperbolicity_tol).map_err(|source| InversionError::Split { at: c, source })
+    };
+    let split0 = split(c0)?;
+    let ns = split0.n_stable;
+    let w0 = system.equilibrium(c0);
+
+    // End condition of the exact method: L_u(c1) (w(tb) - w*(c1)) = 0 with
+    // w = w0 + T1 z1 + T2 z2  =>  z2(tb) = K z1(tb) + k0.
+    let end_map: Option<(DMatrix<f64>, DVector<f64>)> = match opts.method {
+        Method::Paper => None,
+        Method::Exact => {
+            let split1 = split(c1)?;
+            if split1.n_stable != ns {
+                return Err(InversionError::Split {
+                    at: c1,
+                    source: crate::linalg::SplitError::Defective {
+                        condition: f64::INFINITY,
+                    },
+                });
+            }
+            let lu = split1.unstable_rows();
+            let t1 = DMatrix::from_fn(NW, ns, |i, j| split0.t[(i, j)]);
+            let t2 = DMatrix::from_fn(NW, NW - ns, |i, j| split0.t[(i, ns + j)]);
+            let dw = DVector::from_fn(NW, |i, _| w0[i] - system.equilibrium(c1)[i]);
+            let m = &lu * &t2;
+            let Some(m_inv) = m.try_inverse() else {
+                return Err(InversionError::Split {
+                    at: c1,
+                    source: crate::linalg::SplitError::Defective {
+                        condition: f64::INFINITY,
+                    },
+                });
+            };
+            Some((-&m_inv * (&lu * &t1), -&m_inv * (&lu * dw)))
+        }
+    };
+
+    let int_opts = Options {
+        rtol: opts.rtol,
+        atol: opts.atol,
+        max_steps: opts.max_steps,
+        dense: true,
+        ..Options::default()
+    };
+    let breaks = traj.breakpoints();
+    let (bwd_from, bwd_to, fwd_from, fwd_to) = match opts.method {
+        Method::Paper => (traj.tf, ta, traj.t0, tb),
+        Method::Exact => (tb, ta, ta, tb),
+    };
+    let grid = uniform_grid(fwd_from, fwd_to, opts.check_dt)?;
+    let mut old = vec![SVector::<f64, NW>::zeros(); grid.len()];
+    let mut stable = Half::<NW>::zero();
+    let mut unstable = Half::<NW>::zero();
+    let mut changes = Vec::new();
+    let mut total = Stats::default();
+    let mut termination = Termination::IterationCap;
+    let mut last_change = f64::INFINITY;
+
+    for iteration in 1..=opts.max_iterations {
+        // Step 2: the unstable part, backward in time.
+        let mut z_init = SVector::<f64, NW>::zeros();
+        if let Some((k, k0)) = &end_map {
+            let z1 = stable.at(bwd_from, &mut 0);
+            let z1d = DVector::from_fn(ns, |i, _| z1[i]);
+            let z2 = k * z1d + k0;
+            for i in 0..NW - ns {
+                z_init[ns + i] = z2[i];
+            }
+        }
+        let mut rhs = HalfRhs {
+            system,
+            traj,
+            w0,
+            t: split0.t,
+            t_inv: split0.t_inv,
+            n_stable: ns,
+            evolve_stable: false,
+            source: &stable,
+            hint: 0,
+        };
+        let (dense_b, _, stats_b) = sweep(
+            |t, z| rhs.eval::<NX>(t, z),
+            bwd_from,
+            z_init,
+            bwd_to,
+            &breaks,
+            &int_opts,
+            opts.divergence_bound,
+        )
+        .map_err(|f| diverged(iteration, last_change, "backward", f))?;
+        total += stats_b;
+        unstable = Half {
+            dense: Some(dense_b),
+        };
+
+        // Step 3: the stable part, forward in time, from z1 = 0.
+        let mut rhs = HalfRhs {
+            system,
+            traj,
+            w0,
+            t: split0.t,
+            t_inv: split0.t_inv,
+            n_stable: ns,
+            evolve_stable: true,
+            source: &unstable,
+            hint: 0,
+        };
+        let (dense_f, _, stats_f) = sweep(
+            |t, z| rhs.eval::<NX>(t, z),
+            fwd_from,
+            SVector::<f64, NW>::zeros(),
+            fwd_to,
+            &breaks,
+            &int_opts,
+            opts.divergence_bound,
+        )
+        .map_err(|f| diverged(iteration, last_change, "forward", f))?;
+        total += stats_f;
+        let new_stable = Half {
+            dense: Some(dense_f),
+        };
+
+        // Step 4: the change of z1.
+        let mut change = 0.0f64;
+        let mut hint = 0;
+        for (k, &t) in grid.iter().enumerate() {
+            let z = new_stable.at(t, &mut hint);
+            for i in 0..ns {
+                change = change.max((z[i] - old[k][i]).abs());
+            }
+            old[k] = z;
+        }
+        if change.is_nan() {
+            change = f64::INFINITY;
+        }
+        stable = new_stable;
+        changes.push(change);
+        last_change = change;
+        observer.observe(&IterationInfo {
+            iteration,
+            change,
+            rhs_evals: total.rhs_evals,
+        });
+        if !change.is_finite() || change > opts.divergence_bound {
+            return Err(InversionError::Diverged {
+                iteration,
+                change,
+                reason: format!(
+                    "change {change:e} exceeds the divergence bound {:e}",
+                    opts.divergence_bound
+                ),
+            });
+        }
+        if change <= opts.tol {
+            termination = Termination::Converged;
+            break;
+        }
+    }
+    if termination == Termination::IterationCap && !opts.accept_unconverged {
+        return Err(InversionError::IterationCap {
+            iterations: changes.len(),
+            change: last_change,
+            tol: opts.tol,
+        });
+    }
+
+    let mut inv = StableInverse {
+        method: opts.method,
+        trajectory: *traj,
+        t_start: ta,
+        t_end: tb,
+        iterations: changes.len(),
+        termination,
+        changes,
+        rhs_evals: total.rhs_evals,
+        steps: total.accepted,
+        replay_max_error: None,
+        replay_rhs_evals: 0,
+        u_max: 0.0,
+        t_matrix: split0.t,
+        n_stable: ns,
+        system: system.clone(),
+        w0,
+        stable,
+        unstable,
+    };
+    let mut hint = EvalHint::default();
+    let mut u_max = 0.0f64;
+    for t in uniform_grid(ta, tb, opts.check_dt)? {
+        u_max = u_max.max(inv.eval_hint(t, &mut hint)?.u.abs());
+    }
+    inv.u_max = u_max;
+    if opts.replay {
+        let (err, evals) = replay(&inv, opts.replay_rtol, opts.replay_atol, opts.check_dt)?;
+        inv.replay_max_error = Some(err);
+        inv.replay_rhs_evals = evals;
+    }
+    Ok(inv)
+}
+
+/// Integrate the plant open loop from the desired state at the window start with `u_d(t)`, and
+/// return the maximum `|y - y_d|` (at every accepted step and on a grid of spacing `check_dt`)
+/// and the number of right-hand-side evaluations.
+///
+/// # Errors
+/// [`InversionError::Replay`] if the integration fails.
+pub fn replay<S, const NW: usize, const NX: usize>(
+    inv: &StableInverse<S, NW, NX>,
+    rtol: f64,
+    atol: f64,
+    check_dt: f64,
+) -> Result<(f64, usize), InversionError>
+where
+    S: NormalForm<NW, NX>,
+{
+    let x0 = inv.eval(inv.t_start)?.x;
+    let system = inv.system();
+    let traj = inv.trajectory;
+    let opts = Options {
+        rtol,
+        atol,
+        max_steps: 1_000_000,
+        dense: true,
+        ..Options::default()
+    };
+    let mut hint = EvalHint::default();
+    let f = |t: f64, x: &SVector<f64, NX>| -> SVector<f64, NX> {
+        let w = inv.w_hint(t, &mut hint);
+        let yd = traj.eval(t);
+        match system
+            .internal(&w, &yd)
+            .and_then(|(_, u)| system.plant_rhs(x, u))
+        {
+            Ok(dx) => dx,
+            Err(_) => SVector::<f64, NX>::from_element(f64::NAN),
+        }
+    };
+    let (dense, _, stats) = sweep(
+        f,
+        inv.t_start,
+        x0,
+        inv.t_end,
+        &traj.breakpoints(),
+        &opts,
+        f64::INFINITY,
+    )
+    .map_err(|e| match e {
+        SweepFailure::Integrate(e) => InversionError::Replay(e),
+        SweepFailure::Blowup { t } => InversionError::Replay(IntegrateError::NonFinite {
+            t,
+            index: 0,
+            value: f64::INFINITY,
+        }),
+    })?;
+    let mut err = 0.0f64;
+    for step in dense.steps() {
+        let t = step.t_old + step.h;
+        let x = dense.eval(t).map_err(InversionError::Replay)?;
+        err = err.max((system.output(&x) - traj.eval(t).y).abs());
+    }
+    let mut h = 0;
+    for t in uniform_grid(inv.t_start, inv.t_end, check_dt)? {
+        let x = dense.eval_hint(t, &mut h);
+        err = err.max((system.output(&x) - traj.eval(t).y).abs());
+    }
+    Ok((err, stats.rhs_evals))
+}
