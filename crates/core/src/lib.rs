@@ -24,3 +24,8 @@ pub mod trajectory;
 
 pub use inversion::{invert, InversionOptions, Method, StableInverse};
 pub use trajectory::Trajectory;
+pub mod config;
+pub mod zero_dynamics;
+
+pub use config::Config;
+pub mod simulate;

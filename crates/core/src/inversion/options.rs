@@ -55,7 +55,8 @@ impl std::fmt::Display for Method {
 /// at most `max_iterations = 60`; `check_dt = 1e-3` s for the change norm; the iteration counts
 /// as diverged when the change exceeds `divergence_bound = 1e3`; hyperbolicity tolerance
 /// `1e-8`; the replay runs at `replay_rtol = 1e-12`, `replay_atol = 1e-14`; `max_steps = 200000`
-/// per sweep; an unconverged result is an error unless `accept_unconverged`.
+/// per sweep; an unconverged result is an error unless `accept_unconverged`; tolerance
+/// continuation on.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct InversionOptions {
@@ -89,6 +90,9 @@ pub struct InversionOptions {
     pub max_steps: usize,
     /// Return a result (with its termination reason) instead of an error when the cap is hit.
     pub accept_unconverged: bool,
+    /// Tolerance continuation: run early iterations at `rtol_k = clamp(1e-3 change / |z1|,
+    /// rtol, 1e-6)` and only the final ones at `rtol`.
+    pub continuation: bool,
 }
 
 impl Default for InversionOptions {
@@ -109,6 +113,7 @@ impl Default for InversionOptions {
             replay_atol: 1e-14,
             max_steps: 200_000,
             accept_unconverged: false,
+            continuation: true,
         }
     }
 }

@@ -15,6 +15,9 @@ use crate::trajectory::Trajectory;
 pub enum Termination {
     /// The change fell below the threshold.
     Converged,
+    /// The change stopped contracting within `1e3 x tol` of the threshold, at the sweeps' own
+    /// integration error (the noise floor): converged as far as the tolerances allow.
+    NoiseFloor,
     /// The iteration cap was reached (only returned with `accept_unconverged`).
     IterationCap,
 }
@@ -24,6 +27,7 @@ impl Termination {
     pub fn name(self) -> &'static str {
         match self {
             Termination::Converged => "converged",
+            Termination::NoiseFloor => "noise_floor",
             Termination::IterationCap => "iteration_cap",
         }
     }
@@ -129,7 +133,7 @@ pub struct StableInverse<S, const NW: usize, const NX: usize> {
 impl<S: NormalForm<NW, NX>, const NW: usize, const NX: usize> StableInverse<S, NW, NX> {
     /// Whether the iteration converged.
     pub fn converged(&self) -> bool {
-        self.termination == Termination::Converged
+        matches!(self.termination, Termination::Converged | Termination::NoiseFloor)
     }
 
     /// The system the inverse was computed for.

@@ -222,7 +222,22 @@ where
     let mut termination = Termination::IterationCap;
     let mut last_change = f64::INFINITY;
 
+    let mut z_scale = 1.0f64;
+    let mut stagnant = 0usize;
     for iteration in 1..=opts.max_iterations {
+        // Tolerance continuation: early iterations, whose change is large, need no more accuracy
+        // than a thousandth of that change; the last ones run at the requested tolerance.
+        let rtol_k = if opts.continuation {
+            (1e-3 * last_change / z_scale).clamp(opts.rtol, opts.rtol.max(1e-6))
+        } else {
+            opts.rtol
+        };
+        let int_opts = Options {
+            rtol: rtol_k,
+            atol: opts.atol * rtol_k / opts.rtol,
+            ..int_opts
+        };
+        let full_accuracy = rtol_k <= opts.rtol;
         // Step 2: the unstable part, backward in time.
         let mut z_init = SVector::<f64, NW>::zeros();
         if let Some((k, k0)) = &end_map {
@@ -288,20 +303,30 @@ where
 
         // Step 4: the change of z1.
         let mut change = 0.0f64;
+        let mut scale = 0.0f64;
         let mut hint = 0;
         for (k, &t) in grid.iter().enumerate() {
             let z = new_stable.at(t, &mut hint);
             for i in 0..ns {
                 change = change.max((z[i] - old[k][i]).abs());
+                scale = scale.max(z[i].abs());
             }
             old[k] = z;
         }
+        z_scale = scale.max(1e-300);
         if change.is_nan() {
             change = f64::INFINITY;
         }
         stable = new_stable;
+        // Stagnation: at full accuracy the change stops contracting near the sweeps' own error.
+        let previous = last_change;
         changes.push(change);
         last_change = change;
+        if full_accuracy && change > opts.tol && change >= 0.5 * previous && change <= 1e3 * opts.tol {
+            stagnant += 1;
+        } else {
+            stagnant = 0;
+        }
         observer.observe(&IterationInfo {
             iteration,
             change,
@@ -317,8 +342,12 @@ where
                 ),
             });
         }
-        if change <= opts.tol {
+        if full_accuracy && change <= opts.tol {
             termination = Termination::Converged;
+            break;
+        }
+        if stagnant >= 2 {
+            termination = Termination::NoiseFloor;
             break;
         }
     }

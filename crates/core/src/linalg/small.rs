@@ -66,7 +66,7 @@ mod tests {
     fn solves_a_permuted_system_exactly() {
         // Needs pivoting: a[0][0] = 0.
         let a = [[0.0, 2.0, 1.0], [1.0, 1.0, 0.0], [3.0, 0.0, 1.0]];
-        let x_true = [1.0, -2.0, 3.0];
+        let x_true: [f64; 3] = [1.0, -2.0, 3.0];
         let mut b = [0.0; 3];
         for i in 0..3 {
             for j in 0..3 {

@@ -87,9 +87,14 @@ impl Robot {
     /// Inertia matrix `M1(psi)` of (5); depends on `theta_l` only.
     #[inline]
     pub fn mass_matrix<T: Scalar>(&self, theta_l: T) -> [[T; NQ]; NQ] {
+        self.mass_matrix_sc(theta_l.sin_cos())
+    }
+
+    /// [`Robot::mass_matrix`] from `(sin theta_l, cos theta_l)`.
+    #[inline]
+    fn mass_matrix_sc<T: Scalar>(&self, (s, co): (T, T)) -> [[T; NQ]; NQ] {
         let p = &self.params;
         let mr = p.mass_link * p.r;
-        let (s, co) = theta_l.sin_cos();
         let z = c::<T>(0.0);
         let mm = c::<T>(p.mass_total);
         [
@@ -104,11 +109,17 @@ impl Robot {
     /// Everything in (5) but the inertia term: `H(psi, psi') + M2 psi' + M3 psi`.
     #[inline]
     pub fn bias<T: Scalar>(&self, psi: &[T; NQ], dpsi: &[T; NQ]) -> [T; NQ] {
+        self.bias_sc(psi, dpsi, psi[2].sin_cos())
+    }
+
+    /// [`Robot::bias`] from `(sin theta_l, cos theta_l)`.
+    #[inline]
+    fn bias_sc<T: Scalar>(&self, psi: &[T; NQ], dpsi: &[T; NQ], (s, co): (T, T)) -> [T; NQ] {
         let p = &self.params;
         let mr = p.mass_link * p.r;
-        let [xp, yp, tl, tr, tp] = *psi;
+        let [xp, yp, _, tr, tp] = *psi;
+        let tl = psi[2];
         let [dxp, dyp, dtl, dtr, dtp] = *dpsi;
-        let (s, co) = tl.sin_cos();
         let dtl2 = dtl * dtl;
         let link_rel = (dtl - dtr) * p.b3 + (tl - tr) * p.k3;
         let rotor_plat = (dtr - dtp) * p.b4;
@@ -135,6 +146,32 @@ impl Robot {
     /// parameters).
     #[inline]
     pub fn accelerations<T: Scalar>(
+        &self,
+        psi: &[T; NQ],
+        dpsi: &[T; NQ],
+        u: T,
+    ) -> Result<[T; NQ], ModelError> {
+        let sc = psi[2].sin_cos();
+        let b = self.bias_sc(psi, dpsi, sc);
+        let m1 = self.mass_matrix_sc(sc);
+        let mut rhs = [c::<T>(0.0); NQ];
+        for i in 0..NQ {
+            rhs[i] = u * Self::D[i] - b[i];
+        }
+        // M1 = blockdiag(B, I_r, I_p): a 3x3 solve and two divisions.
+        let q = solve_spd3(&m1, [rhs[0], rhs[1], rhs[2]]).ok_or(ModelError::Singular {
+            what: "inertia",
+            theta_l: psi[2].re(),
+        })?;
+        Ok([q[0], q[1], q[2], rhs[3] / m1[3][3], rhs[4] / m1[4][4]])
+    }
+
+    /// [`Robot::accelerations`] by the general 5x5 elimination (no structure used): the
+    /// reference the structured solve is tested against.
+    ///
+    /// # Errors
+    /// As [`Robot::accelerations`].
+    pub fn accelerations_dense<T: Scalar>(
         &self,
         psi: &[T; NQ],
         dpsi: &[T; NQ],
@@ -206,6 +243,39 @@ impl Robot {
     /// parameters: its determinant is `det(M1) / I_p` times a nonzero constant).
     #[inline]
     pub fn inverse<T: Scalar>(
+        &self,
+        w: &[T; NW],
+        yd: &OutputDerivatives,
+    ) -> Result<([T; 4], T), ModelError> {
+        let y = c::<T>(yd.y);
+        let dy = c::<T>(yd.dy);
+        let [xp, yp, tlr, tp, dxp, dyp, dtlr, dtp] = *w;
+        let tl = tp + y;
+        let dtl = dtp + dy;
+        let psi = [xp, yp, tl, tl - tlr, tp];
+        let dpsi = [dxp, dyp, dtl, dtl - dtlr, dtp];
+        let sc = tl.sin_cos();
+        let m1 = self.mass_matrix_sc(sc);
+        let b = self.bias_sc(&psi, &dpsi, sc);
+        // M1 = blockdiag(B, I_r, I_p) and D = (0, 0, 0, D3, D4): the first three rows of (5)
+        // give (x_p'', y_p'', theta_l'') with theta_l'' = eta4'' + y_d'' (eta4 = theta_p);
+        // the platform row then gives u, the rotor row theta_r'' = theta_l'' - eta3''.
+        let q = solve_spd3(&m1, [-b[0], -b[1], -b[2]]).ok_or(ModelError::Singular {
+            what: "inverse",
+            theta_l: tl.re(),
+        })?;
+        let tp_dd = q[2] - yd.ddy;
+        let u = (m1[4][4] * tp_dd + b[4]) / Self::D[4];
+        let tr_dd = (u * Self::D[3] - b[3]) / m1[3][3];
+        Ok(([q[0], q[1], q[2] - tr_dd, tp_dd], u))
+    }
+
+    /// [`Robot::inverse`] by the general 5x5 elimination of `[M1 E, -D] (eta'', u) = ..`: the
+    /// reference the structured solve is tested against.
+    ///
+    /// # Errors
+    /// As [`Robot::inverse`].
+    pub fn inverse_dense<T: Scalar>(
         &self,
         w: &[T; NW],
         yd: &OutputDerivatives,
@@ -332,4 +402,36 @@ impl Robot {
             spread,
         })
     }
+}
+
+/// Solve `B q = r` for the symmetric positive definite upper-left 3x3 block `B` of `m`, by
+/// Gaussian elimination without pivoting (stable for SPD matrices). `None` if a pivot is not
+/// positive.
+#[inline]
+fn solve_spd3<T: Scalar>(m: &[[T; NQ]; NQ], r: [T; 3]) -> Option<[T; 3]> {
+    let (a00, a01, a02) = (m[0][0], m[0][1], m[0][2]);
+    let (a11, a12, a22) = (m[1][1], m[1][2], m[2][2]);
+    if !(a00.re() > 0.0) {
+        return None;
+    }
+    let l10 = m[1][0] / a00;
+    let l20 = m[2][0] / a00;
+    let b11 = a11 - l10 * a01;
+    let b12 = a12 - l10 * a02;
+    let b21 = m[2][1] - l20 * a01;
+    let b22 = a22 - l20 * a02;
+    if !(b11.re() > 0.0) {
+        return None;
+    }
+    let l21 = b21 / b11;
+    let c22 = b22 - l21 * b12;
+    if !(c22.re() > 0.0) {
+        return None;
+    }
+    let r1 = r[1] - l10 * r[0];
+    let r2 = r[2] - l20 * r[0] - l21 * r1;
+    let q2 = r2 / c22;
+    let q1 = (r1 - b12 * q2) / b11;
+    let q0 = (r[0] - a01 * q1 - a02 * q2) / a00;
+    Some([q0, q1, q2])
 }

@@ -1,0 +1,152 @@
+//! `stinv invert`: the stable inverse of the configured trajectory.
+
+use std::io::Write;
+use std::path::PathBuf;
+
+use anyhow::Context;
+use clap::Args;
+use serde::Serialize;
+use stinv::inversion::{invert, IterationInfo};
+use stinv::model::{NW, NX};
+use stinv::StableInverse;
+use stinv::Robot;
+
+use crate::common::{print_json, MethodArg, ModelArgs};
+
+/// Arguments of `stinv invert`.
+#[derive(Debug, Args)]
+pub struct InvertArgs {
+    #[command(flatten)]
+    model: ModelArgs,
+    /// Solution method; overrides `[solver] method`.
+    #[arg(long, value_enum)]
+    method: Option<MethodArg>,
+    /// Grid spacing of the CSV output (s).
+    #[arg(long, default_value_t = 1e-3)]
+    dt: f64,
+    /// Write t, y_d, the ten desired states and u_d as CSV to this file.
+    #[arg(long, value_name = "FILE.csv")]
+    out: Option<PathBuf>,
+    /// Print one JSON object with the summary instead of text.
+    #[arg(long)]
+    json: bool,
+    /// No progress line on stderr.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+/// The JSON summary of an inversion.
+#[derive(Debug, Serialize)]
+pub struct InvertSummary {
+    method: String,
+    variant: String,
+    iterations: usize,
+    converged: bool,
+    termination: String,
+    changes: Vec<f64>,
+    replay_max_error: Option<f64>,
+    u_max: f64,
+    t_start: f64,
+    t_end: f64,
+    rhs_evals: usize,
+    steps: usize,
+    seconds: f64,
+}
+
+impl InvertSummary {
+    /// Summarise an inverse.
+    pub fn new(inv: &StableInverse<Robot, NW, NX>, seconds: f64) -> Self {
+        Self {
+            method: inv.method.name().to_string(),
+            variant: inv.system().variant().name().to_string(),
+            iterations: inv.iterations,
+            converged: inv.converged(),
+            termination: inv.termination.name().to_string(),
+            changes: inv.changes.clone(),
+            replay_max_error: inv.replay_max_error,
+            u_max: inv.u_max,
+            t_start: inv.t_start,
+            t_end: inv.t_end,
+            rhs_evals: inv.rhs_evals,
+            steps: inv.steps,
+            seconds,
+        }
+    }
+}
+
+/// CSV header of `--out`.
+pub const CSV_HEADER: &str =
+    "t,y_d,x_p,y_p,theta_l,theta_r,theta_p,dx_p,dy_p,dtheta_l,dtheta_r,dtheta_p,u_d";
+
+/// Write an inverse sampled every `dt` as CSV.
+pub fn write_csv(inv: &StableInverse<Robot, NW, NX>, dt: f64, path: &PathBuf) -> anyhow::Result<()> {
+    let s = inv.sample(dt)?;
+    let file = std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
+    let mut f = std::io::BufWriter::new(file);
+    writeln!(f, "{CSV_HEADER}")?;
+    for k in 0..s.t.len() {
+        write!(f, "{:.6},{:.17e}", s.t[k], s.yd[k])?;
+        for v in s.x[k].iter() {
+            write!(f, ",{v:.17e}")?;
+        }
+        writeln!(f, ",{:.17e}", s.u[k])?;
+    }
+    f.flush()?;
+    Ok(())
+}
+
+/// Run `stinv invert`.
+pub fn run(args: &InvertArgs) -> anyhow::Result<()> {
+    let mut cfg = args.model.load()?;
+    if let Some(m) = args.method {
+        cfg.solver.method = m.into();
+    }
+    if !(args.dt.is_finite() && args.dt > 0.0) {
+        anyhow::bail!("--dt must be finite and > 0, got {}", args.dt);
+    }
+    let robot = cfg.robot()?;
+    let quiet = args.quiet;
+    let mut progress = |i: &IterationInfo| {
+        if !quiet {
+            eprint!(
+                "\r{} iteration {:>3}: change {:.3e}  ({} rhs evaluations)   ",
+                cfg.solver.method, i.iteration, i.change, i.rhs_evals
+            );
+        }
+    };
+    let start = std::time::Instant::now();
+    let result = invert(&robot, &cfg.trajectory, &cfg.solver, &mut progress);
+    if !quiet {
+        eprintln!();
+    }
+    let inv = result.context("stable inversion failed")?;
+    let summary = InvertSummary::new(&inv, start.elapsed().as_secs_f64());
+    if let Some(path) = &args.out {
+        write_csv(&inv, args.dt, path)?;
+    }
+    if args.json {
+        return print_json(&summary);
+    }
+    println!("method            {}", summary.method);
+    println!("variant           {}", summary.variant);
+    println!("window            [{}, {}] s", summary.t_start, summary.t_end);
+    println!(
+        "iterations        {} ({})",
+        summary.iterations, summary.termination
+    );
+    match summary.replay_max_error {
+        Some(e) => println!("replay max error  {e:.3e} rad"),
+        None => println!("replay max error  (not run)"),
+    }
+    println!("u_max             {:.4} N m", summary.u_max);
+    println!(
+        "work              {} rhs evaluations, {} steps, {:.1} ms",
+        summary.rhs_evals,
+        summary.steps,
+        summary.seconds * 1e3
+    );
+    if let Some(path) = &args.out {
+        println!("wrote             {}", path.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,4 @@
+//! One module per subcommand.
+
+pub mod eig;
+pub mod invert;

@@ -1,0 +1,264 @@
+//! Dense output: Hairer's DOPRI5 continuous extension, stored step by step.
+
+use nalgebra::SVector;
+
+use super::IntegrateError;
+
+/// Relative slack (of the span length) accepted at the ends of a dense solution.
+const SLACK_REL: f64 = 1e-12;
+
+/// One accepted step's dense-output record: Hairer's DOPRI5 continuous extension
+/// (`CONTD5`), 4th order:
+///
+/// `y(t_old + theta*h) = r1 + theta*(r2 + (1-theta)*(r3 + theta*(r4 + (1-theta)*r5)))`
+///
+/// with `theta in [0, 1]`, `r = [r1, .., r5]`. `h` is signed (negative backward).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DenseStep<const N: usize> {
+    /// Time at the start of the step.
+    pub t_old: f64,
+    /// Signed step size (`t_new - t_old` up to rounding).
+    pub h: f64,
+    /// Coefficients `r1..r5` of the continuous extension: `r1 = y_old`,
+    /// `r2 = y_new - y_old`, `r3 = h k1 - r2`, `r4 = r2 - h k7 - r3`,
+    /// `r5 = h (d1 k1 + d3 k3 + d4 k4 + d5 k5 + d6 k6 + d7 k7)`.
+    pub r: [SVector<f64, N>; 5],
+}
+
+impl<const N: usize> DenseStep<N> {
+    /// Evaluate the continuous extension at `t` (not range checked; meaningful for
+    /// `t` between `t_old` and `t_old + h`).
+    #[inline(always)]
+    pub fn eval(&self, t: f64) -> SVector<f64, N> {
+        let theta = (t - self.t_old) / self.h;
+        let th1 = 1.0 - theta;
+        let [r1, r2, r3, r4, r5] = &self.r;
+        let mut out = SVector::<f64, N>::zeros();
+        for i in 0..N {
+            out[i] = r1[i] + theta * (r2[i] + th1 * (r3[i] + theta * (r4[i] + th1 * r5[i])));
+        }
+        out
+    }
+}
+
+/// Dense solution over a span, steps stored in integration order (forward or backward).
+///
+/// Built by [`dopri5`](super::dopri5) / [`dopri5_until`](super::dopri5_until) when
+/// [`Options::dense`](super::Options::dense) is set; it always holds at least one step.
+/// Step start times are also kept in a contiguous array so that the binary search
+/// touches little memory.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DenseSolution<const N: usize> {
+    steps: Vec<DenseStep<N>>,
+    /// `steps[i].t_old`, contiguous for the search.
+    t_olds: Vec<f64>,
+    t_start: f64,
+    t_end: f64,
+    dir: f64,
+}
+
+impl<const N: usize> DenseSolution<N> {
+    /// Empty solution starting at `t_start`, running in direction `dir` (+1/-1).
+    pub(crate) fn with_capacity(t_start: f64, dir: f64, capacity: usize) -> Self {
+        Self {
+            steps: Vec::with_capacity(capacity),
+            t_olds: Vec::with_capacity(capacity),
+            t_start,
+            t_end: t_start,
+            dir,
+        }
+    }
+
+    /// Append one accepted step ending at `t_new`.
+    #[inline]
+    pub(crate) fn push(&mut self, step: DenseStep<N>, t_new: f64) {
+        self.t_olds.push(step.t_old);
+        self.steps.push(step);
+        self.t_end = t_new;
+    }
+
+    /// Time where the integration started.
+    #[inline]
+    pub fn t_start(&self) -> f64 {
+        self.t_start
+    }
+
+    /// Time where the integration ended (`t1`, or where it was stopped).
+    #[inline]
+    pub fn t_end(&self) -> f64 {
+        self.t_end
+    }
+
+    /// Number of stored steps.
+    #[inline]
+    pub fn len(&self) -> usize {
+        self.steps.len()
+    }
+
+    /// `true` if no step is stored (never the case for a solution returned by the
+    /// integrators).
+    #[inline]
+    pub fn is_empty(&self) -> bool {
+        self.steps.is_empty()
+    }
+
+    /// The stored steps, in integration order.
+    #[inline]
+    pub fn steps(&self) -> &[DenseStep<N>] {
+        &self.steps
+    }
+
+    /// `+1.0` for a forward solution (`t_end > t_start`), `-1.0` for a backward one.
+    #[inline]
+    pub fn direction(&self) -> f64 {
+        self.dir
+    }
+
+    /// Slack accepted beyond the ends: `1e-12` of the span plus a few ulps of the end
+    /// times.
+    #[inline]
+    fn slack(&self) -> f64 {
+        SLACK_REL * (self.t_end - self.t_start).abs()
+            + 4.0 * f64::EPSILON * self.t_start.abs().max(self.t_end.abs())
+    }
+
+    /// `(min, max)` of the span.
+    #[inline(always)]
+    fn bounds(&self) -> (f64, f64) {
+        if self.dir > 0.0 {
+            (self.t_start, self.t_end)
+        } else {
+            (self.t_end, self.t_start)
+        }
+    }
+
+    /// `true` iff `t` lies in the closed span (either direction), widened by a slack of
+    /// `1e-12` of the span length (plus a few ulps of the end times); exactly the times
+    /// at which [`eval`](Self::eval) succeeds. `false` for NaN.
+    #[inline]
+    pub fn contains(&self, t: f64) -> bool {
+        let (lo, hi) = self.bounds();
+        let s = self.slack();
+        t >= lo - s && t <= hi + s
+    }
+
+    /// Clamp `t` to the span; NaN stays NaN.
+    #[inline(always)]
+    fn clamp(&self, t: f64) -> f64 {
+        let (lo, hi) = self.bounds();
+        if t < lo {
+            lo
+        } else if t > hi {
+            hi
+        } else {
+            t
+        }
+    }
+
+    /// Index of the step containing `t` (last step whose start is not after `t` in the
+    /// integration direction), by binary search.
+    #[inline]
+    fn locate(&self, t: f64) -> usize {
+        let dir = self.dir;
+        self.t_olds
+            .partition_point(|&x| dir * (t - x) >= 0.0)
+            .saturating_sub(1)
+    }
+
+    /// `true` if step `i` (which must exist) contains `t`, consistently with `locate`.
+    #[inline(always)]
+    fn in_step(&self, i: usize, t: f64) -> bool {
+        let dir = self.dir;
+        dir * (t - self.t_olds[i]) >= 0.0
+            && self
+                .t_olds
+                .get(i + 1)
+                .is_none_or(|&next| dir * (t - next) < 0.0)
+    }
+
+    /// Evaluate at `t` (binary search over the steps).
+    ///
+    /// Errors with [`IntegrateError::OutOfRange`] unless [`contains`](Self::contains)`(t)`;
+    /// a `t` within the end slack is clamped to the span.
+    pub fn eval(&self, t: f64) -> Result<SVector<f64, N>, IntegrateError> {
+        if self.steps.is_empty() || !self.contains(t) {
+            return Err(IntegrateError::OutOfRange {
+                t,
+                t_start: self.t_start,
+                t_end: self.t_end,
+            });
+        }
+        let t = self.clamp(t);
+        let i = self.locate(t);
+        Ok(self.steps[i].eval(t))
+    }
+
+    /// Evaluate at `t` with a cursor: `hint` is the index of the step used last time
+    /// and is updated. The hinted step and its two neighbours are tried first, so
+    /// monotone or nearly monotone queries (in either time direction) cost O(1); other
+    /// queries fall back to a binary search. Any `hint` value is accepted.
+    ///
+    /// `t` is clamped to the span (no error) — for hot loops whose caller already
+    /// guaranteed the range. A NaN `t` gives a NaN vector.
+    #[inline]
+    pub fn eval_hint(&self, t: f64, hint: &mut usize) -> SVector<f64, N> {
+        let n = self.steps.len();
+        if n == 0 {
+            return SVector::from_element(f64::NAN);
+        }
+        let t = self.clamp(t);
+        let mut i = (*hint).min(n - 1);
+        if !self.in_step(i, t) {
+            if i + 1 < n && self.in_step(i + 1, t) {
+                i += 1;
+            } else if i > 0 && self.in_step(i - 1, t) {
+                i -= 1;
+            } else {
+                i = self.locate(t);
+            }
+        }
+        *hint = i;
+        self.steps[i].eval(t)
+    }
+
+    /// Append a contiguous continuation integrated in the same direction: `other` must
+    /// start where `self` ends (up to the end slack). Otherwise
+    /// [`IntegrateError::InvalidSpan`] with `t0 = self.t_end()` and
+    /// `t1 = other.t_start()`, and `self` is unchanged.
+    pub fn extend(&mut self, other: DenseSolution<N>) -> Result<(), IntegrateError> {
+        let gap = (other.t_start - self.t_end).abs();
+        let tol = self.slack().max(other.slack());
+        let contiguous = gap <= tol; // false for NaN
+        if other.dir != self.dir || !contiguous {
+            return Err(IntegrateError::InvalidSpan {
+                t0: self.t_end,
+                t1: other.t_start,
+            });
+        }
+        self.steps.extend_from_slice(&other.steps);
+        self.t_olds.extend_from_slice(&other.t_olds);
+        if !other.steps.is_empty() {
+            self.t_end = other.t_end;
+        }
+        Ok(())
+    }
+
+    /// Values at the requested times (any order; each must satisfy
+    /// [`contains`](Self::contains), else [`IntegrateError::OutOfRange`]). Uses a cursor,
+    /// so sorted `ts` (either direction) cost O(1) per value.
+    pub fn sample(&self, ts: &[f64]) -> Result<Vec<SVector<f64, N>>, IntegrateError> {
+        let mut out = Vec::with_capacity(ts.len());
+        let mut hint = 0;
+        for &t in ts {
+            if self.steps.is_empty() || !self.contains(t) {
+                return Err(IntegrateError::OutOfRange {
+                    t,
+                    t_start: self.t_start,
+                    t_end: self.t_end,
+                });
+            }
+            out.push(self.eval_hint(t, &mut hint));
+        }
+        Ok(out)
+    }
+}

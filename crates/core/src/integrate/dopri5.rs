@@ -1,0 +1,744 @@
+//! Dormand-Prince 5(4) stepper, Hairer's step-size control and the integration drivers.
+
+use std::convert::Infallible;
+
+use nalgebra::SVector;
+
+use super::error::first_non_finite;
+use super::{Control, DenseSolution, DenseStep, IntegrateError, Options, RawStep, Solution, Stats};
+
+// ---------------------------------------------------------------------------------------
+// Butcher tableau (Dormand & Prince 1980; coefficients as in Hairer's dopri5.f).
+// ---------------------------------------------------------------------------------------
+
+pub(crate) const C2: f64 = 1.0 / 5.0;
+pub(crate) const C3: f64 = 3.0 / 10.0;
+pub(crate) const C4: f64 = 4.0 / 5.0;
+pub(crate) const C5: f64 = 8.0 / 9.0;
+
+pub(crate) const A21: f64 = 1.0 / 5.0;
+pub(crate) const A31: f64 = 3.0 / 40.0;
+pub(crate) const A32: f64 = 9.0 / 40.0;
+pub(crate) const A41: f64 = 44.0 / 45.0;
+pub(crate) const A42: f64 = -56.0 / 15.0;
+pub(crate) const A43: f64 = 32.0 / 9.0;
+pub(crate) const A51: f64 = 19372.0 / 6561.0;
+pub(crate) const A52: f64 = -25360.0 / 2187.0;
+pub(crate) const A53: f64 = 64448.0 / 6561.0;
+pub(crate) const A54: f64 = -212.0 / 729.0;
+pub(crate) const A61: f64 = 9017.0 / 3168.0;
+pub(crate) const A62: f64 = -355.0 / 33.0;
+pub(crate) const A63: f64 = 46732.0 / 5247.0;
+pub(crate) const A64: f64 = 49.0 / 176.0;
+pub(crate) const A65: f64 = -5103.0 / 18656.0;
+/// Row 7 = the 5th-order weights `b` (FSAL; `b2 = b7 = 0`).
+pub(crate) const A71: f64 = 35.0 / 384.0;
+pub(crate) const A73: f64 = 500.0 / 1113.0;
+pub(crate) const A74: f64 = 125.0 / 192.0;
+pub(crate) const A75: f64 = -2187.0 / 6784.0;
+pub(crate) const A76: f64 = 11.0 / 84.0;
+
+/// Error weights `e = b - b_hat` (5th minus 4th order; `e2 = 0`).
+pub(crate) const E1: f64 = 71.0 / 57600.0;
+pub(crate) const E3: f64 = -71.0 / 16695.0;
+pub(crate) const E4: f64 = 71.0 / 1920.0;
+pub(crate) const E5: f64 = -17253.0 / 339200.0;
+pub(crate) const E6: f64 = 22.0 / 525.0;
+pub(crate) const E7: f64 = -1.0 / 40.0;
+
+/// Dense-output coefficients of Hairer's DOPRI5 (`d2 = 0`).
+pub(crate) const D1: f64 = -12715105075.0 / 11282082432.0;
+pub(crate) const D3: f64 = 87487479700.0 / 32700410799.0;
+pub(crate) const D4: f64 = -10690763975.0 / 1880347072.0;
+pub(crate) const D5: f64 = 701980252875.0 / 199316789632.0;
+pub(crate) const D6: f64 = -1453857185.0 / 822651844.0;
+pub(crate) const D7: f64 = 69997945.0 / 29380423.0;
+
+// Step-size controller (Hairer's defaults).
+const SAFE: f64 = 0.9;
+/// `1 / fac1` with `fac1 = 0.2`: the step shrinks at most by 5.
+const FACC1: f64 = 1.0 / 0.2;
+/// `1 / fac2` with `fac2 = 10`: the step grows at most by 10.
+const FACC2: f64 = 1.0 / 10.0;
+const BETA: f64 = 0.04;
+const EXPO1: f64 = 0.2 - BETA * 0.75;
+/// `ln(1e-4)`: lower bound (and initial value) of `ln(facold)`.
+const LN_FACOLD_MIN: f64 = -9.210340371976182;
+
+/// Bounds of the initial dense-output reservation of an adaptive run.
+const DENSE_RESERVE_MIN: usize = 16;
+const DENSE_RESERVE_MAX: usize = 512;
+
+// ---------------------------------------------------------------------------------------
+// One step
+// ---------------------------------------------------------------------------------------
+
+/// Stages of one step needed after it (error estimate, dense output, FSAL).
+struct Stages<const N: usize> {
+    y_new: SVector<f64, N>,
+    k3: SVector<f64, N>,
+    k4: SVector<f64, N>,
+    k5: SVector<f64, N>,
+    k6: SVector<f64, N>,
+    k7: SVector<f64, N>,
+}
+
+/// `base + h * sum_j c[j] * k[j]`, component-wise in Hairer's evaluation order.
+#[inline(always)]
+fn comb<const N: usize, const M: usize>(
+    base: &SVector<f64, N>,
+    h: f64,
+    c: [f64; M],
+    k: [&SVector<f64, N>; M],
+) -> SVector<f64, N> {
+    let mut out = *base;
+    for i in 0..N {
+        let mut s = c[0] * k[0][i];
+        for j in 1..M {
+            s += c[j] * k[j][i];
+        }
+        out[i] += h * s;
+    }
+    out
+}
+
+/// `h * sum_j c[j] * k[j]`.
+#[inline(always)]
+fn scaled<const N: usize, const M: usize>(
+    h: f64,
+    c: [f64; M],
+    k: [&SVector<f64, N>; M],
+) -> SVector<f64, N> {
+    let mut out = SVector::<f64, N>::zeros();
+    for i in 0..N {
+        let mut s = c[0] * k[0][i];
+        for j in 1..M {
+            s += c[j] * k[j][i];
+        }
+        out[i] = h * s;
+    }
+    out
+}
+
+/// The six new stages of a step from `(t, y)` with `k1 = f(t, y)` and signed step `h`;
+/// `t_new` is the time used for the `c = 1` stages (`t + h`, or exactly `t1` on the
+/// last step). `check` sees every rhs value and the new state.
+#[inline(always)]
+fn stages<const N: usize, F, E, C>(
+    f: &mut F,
+    t: f64,
+    y: &SVector<f64, N>,
+    k1: &SVector<f64, N>,
+    h: f64,
+    t_new: f64,
+    check: &mut C,
+) -> Result<Stages<N>, E>
+where
+    F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
+    C: FnMut(f64, &SVector<f64, N>) -> Result<(), E>,
+{
+    let t2 = t + C2 * h;
+    let k2 = f(t2, &comb(y, h, [A21], [k1]));
+    check(t2, &k2)?;
+    let t3 = t + C3 * h;
+    let k3 = f(t3, &comb(y, h, [A31, A32], [k1, &k2]));
+    check(t3, &k3)?;
+    let t4 = t + C4 * h;
+    let k4 = f(t4, &comb(y, h, [A41, A42, A43], [k1, &k2, &k3]));
+    check(t4, &k4)?;
+    let t5 = t + C5 * h;
+    let k5 = f(t5, &comb(y, h, [A51, A52, A53, A54], [k1, &k2, &k3, &k4]));
+    check(t5, &k5)?;
+    let k6 = f(
+        t_new,
+        &comb(y, h, [A61, A62, A63, A64, A65], [k1, &k2, &k3, &k4, &k5]),
+    );
+    check(t_new, &k6)?;
+    let y_new = comb(y, h, [A71, A73, A74, A75, A76], [k1, &k3, &k4, &k5, &k6]);
+    check(t_new, &y_new)?;
+    let k7 = f(t_new, &y_new);
+    check(t_new, &k7)?;
+    Ok(Stages {
+        y_new,
+        k3,
+        k4,
+        k5,
+        k6,
+        k7,
+    })
+}
+
+/// One raw Dormand-Prince 5(4) step (for benchmarks and fixed-step studies).
+///
+/// Given `y` at `t`, `k1 = f(t, y)` and a signed step `h` (may be negative), returns the
+/// 5th-order `y_new` at `t + h`, `k_new = f(t + h, y_new)` (the next step's `k1`, FSAL)
+/// and the embedded error estimate `err = y5 - y4`. Six evaluations of `f`; no
+/// finiteness checks and no allocation.
+#[inline]
+pub fn dopri5_step<const N: usize, F>(
+    f: &mut F,
+    t: f64,
+    y: &SVector<f64, N>,
+    k1: &SVector<f64, N>,
+    h: f64,
+) -> RawStep<N>
+where
+    F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
+{
+    let mut no_check = |_: f64, _: &SVector<f64, N>| -> Result<(), Infallible> { Ok(()) };
+    let Ok(s) = stages(f, t, y, k1, h, t + h, &mut no_check);
+    let err = scaled(
+        h,
+        [E1, E3, E4, E5, E6, E7],
+        [k1, &s.k3, &s.k4, &s.k5, &s.k6, &s.k7],
+    );
+    RawStep {
+        y_new: s.y_new,
+        k_new: s.k7,
+        err,
+    }
+}
+
+/// Mean square over components of `err_i / (atol + rtol * max(|y_i|, |y_new_i|))`,
+/// i.e. the square of the RMS error norm (the square root is folded into the logarithm
+/// of the controller, keeping it off the step's critical path).
+///
+/// The squares are summed in four interleaved partial sums so that the loop vectorises
+/// (a single running sum would serialise on the FP-add latency).
+#[inline(always)]
+fn error_norm_sq<const N: usize>(
+    h: f64,
+    y: &SVector<f64, N>,
+    k1: &SVector<f64, N>,
+    s: &Stages<N>,
+    atol: f64,
+    rtol: f64,
+) -> f64 {
+    if N == 0 {
+        return 0.0;
+    }
+    let e = scaled(
+        h,
+        [E1, E3, E4, E5, E6, E7],
+        [k1, &s.k3, &s.k4, &s.k5, &s.k6, &s.k7],
+    );
+    let mut acc = [0.0f64; 4];
+    for i in 0..N {
+        let sk = atol + rtol * y[i].abs().max(s.y_new[i].abs());
+        let q = e[i] / sk;
+        acc[i % 4] += q * q;
+    }
+    ((acc[0] + acc[1]) + (acc[2] + acc[3])) / N as f64
+}
+
+/// Dense-output record of an accepted step (Hairer's `CONT` array).
+#[inline(always)]
+fn dense_step<const N: usize>(
+    t: f64,
+    h: f64,
+    y: &SVector<f64, N>,
+    k1: &SVector<f64, N>,
+    s: &Stages<N>,
+) -> DenseStep<N> {
+    let mut r2 = SVector::<f64, N>::zeros();
+    let mut r3 = SVector::<f64, N>::zeros();
+    let mut r4 = SVector::<f64, N>::zeros();
+    for i in 0..N {
+        let ydiff = s.y_new[i] - y[i];
+        let bspl = h * k1[i] - ydiff;
+        r2[i] = ydiff;
+        r3[i] = bspl;
+        r4[i] = ydiff - h * s.k7[i] - bspl;
+    }
+    let r5 = scaled(
+        h,
+        [D1, D3, D4, D5, D6, D7],
+        [k1, &s.k3, &s.k4, &s.k5, &s.k6, &s.k7],
+    );
+    DenseStep {
+        t_old: t,
+        h,
+        r: [*y, r2, r3, r4, r5],
+    }
+}
+
+/// `Err(NonFinite)` for the first non-finite component of `v`.
+#[inline(always)]
+fn check_finite<const N: usize>(t: f64, v: &SVector<f64, N>) -> Result<(), IntegrateError> {
+    match first_non_finite(v.as_slice()) {
+        None => Ok(()),
+        Some((index, value)) => Err(IntegrateError::NonFinite { t, index, value }),
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Drivers
+// ---------------------------------------------------------------------------------------
+
+/// Integrate `y' = f(t, y)` from `(t0, y0)` to `t1`.
+///
+/// The direction follows the sign of `t1 - t0` (backward when `t1 < t0`; step options are
+/// magnitudes). The run ends exactly on `t1`. See the [module docs](super) for the method
+/// and [`Options`] for the settings.
+///
+/// # Errors
+/// [`IntegrateError::InvalidTolerance`] (bad options), [`IntegrateError::InvalidSpan`],
+/// [`IntegrateError::InvalidInitialState`], [`IntegrateError::NonFinite`] (the rhs
+/// returned NaN/inf or the state became non-finite), [`IntegrateError::TooManySteps`],
+/// [`IntegrateError::StepSizeTooSmall`].
+pub fn dopri5<const N: usize, F>(
+    f: F,
+    t0: f64,
+    y0: SVector<f64, N>,
+    t1: f64,
+    opts: &Options,
+) -> Result<Solution<N>, IntegrateError>
+where
+    F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
+{
+    dopri5_until(f, t0, y0, t1, opts, |_, _| Control::Continue)
+}
+
+/// Same as [`dopri5`], calling `stop(t, &y)` after every accepted step; on
+/// [`Control::Stop`] the integration ends there with [`Solution::stopped`] set (the end
+/// is the step's end time, not an interpolated event time: refine with the dense output
+/// if needed).
+///
+/// # Errors
+/// As [`dopri5`].
+pub fn dopri5_until<const N: usize, F, S>(
+    mut f: F,
+    t0: f64,
+    y0: SVector<f64, N>,
+    t1: f64,
+    opts: &Options,
+    mut stop: S,
+) -> Result<Solution<N>, IntegrateError>
+where
+    F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
+    S: FnMut(f64, &SVector<f64, N>) -> Control,
+{
+    opts.validate()?;
+    let span = (t1 - t0).abs();
+    if !(t0.is_finite() && t1.is_finite() && span.is_finite()) || t0 == t1 {
+        return Err(IntegrateError::InvalidSpan { t0, t1 });
+    }
+    if let Some((index, value)) = first_non_finite(y0.as_slice()) {
+        return Err(IntegrateError::InvalidInitialState { index, value });
+    }
+    let dir = if t1 > t0 { 1.0 } else { -1.0 };
+    let k1 = f(t0, &y0);
+    check_finite(t0, &k1)?;
+    let run = Run {
+        t: t0,
+        y: y0,
+        k1,
+        t1,
+        dir,
+        stats: Stats {
+            rhs_evals: 1,
+            ..Stats::default()
+        },
+        dense: None,
+    };
+    match opts.fixed_step {
+        Some(h) => run.fixed(&mut f, &mut stop, h, span, opts),
+        None => run.adaptive(&mut f, &mut stop, span, opts),
+    }
+}
+
+/// State of a run in progress.
+struct Run<const N: usize> {
+    t: f64,
+    y: SVector<f64, N>,
+    k1: SVector<f64, N>,
+    t1: f64,
+    dir: f64,
+    stats: Stats,
+    dense: Option<DenseSolution<N>>,
+}
+
+impl<const N: usize> Run<N> {
+    fn finish(self, stopped: bool) -> Solution<N> {
+        Solution {
+            t_end: self.t,
+            y_end: self.y,
+            stats: self.stats,
+            dense: self.dense,
+            stopped,
+        }
+    }
+
+    /// Record an accepted step of signed size `h` ending at `t_new`, advance, and ask
+    /// the stop predicate.
+    #[inline(always)]
+    fn accept<S>(&mut self, h: f64, t_new: f64, s: Stages<N>, stop: &mut S) -> Control
+    where
+        S: FnMut(f64, &SVector<f64, N>) -> Control,
+    {
+        self.stats.accepted += 1;
+        if let Some(d) = self.dense.as_mut() {
+            d.push(dense_step(self.t, h, &self.y, &self.k1, &s), t_new);
+        }
+        self.t = t_new;
+        self.y = s.y_new;
+        self.k1 = s.k7;
+        stop(self.t, &self.y)
+    }
+
+    fn adaptive<F, S>(
+        mut self,
+        f: &mut F,
+        stop: &mut S,
+        span: f64,
+        opts: &Options,
+    ) -> Result<Solution<N>, IntegrateError>
+    where
+        F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
+        S: FnMut(f64, &SVector<f64, N>) -> Control,
+    {
+        let (rtol, atol, h_min) = (opts.rtol, opts.atol, opts.h_min);
+        let h_max = opts.h_max.unwrap_or(span).min(span);
+        // `h` is a magnitude throughout; `dir * h` is the signed step.
+        let mut h = match opts.h_init {
+            Some(h) => h,
+            None => {
+                self.stats.rhs_evals += 1;
+                hinit(
+                    f, self.t, &self.y, &self.k1, self.t1, self.dir, h_max, atol, rtol,
+                )?
+            }
+        };
+        h = h.max(h_min).min(h_max);
+        if opts.dense {
+            let est = if h > 0.0 {
+                (span / h).ceil() as usize
+            } else {
+                0
+            };
+            let cap = est
+                .clamp(DENSE_RESERVE_MIN, DENSE_RESERVE_MAX)
+                .min(opts.max_steps);
+            self.dense = Some(DenseSolution::with_capacity(self.t, self.dir, cap));
+        }
+        // ln(facold), facold = max(err_prev, 1e-4), initially 1e-4.
+        let mut ln_facold = LN_FACOLD_MIN;
+        let mut reject = false;
+        let mut check = check_finite::<N>;
+        loop {
+            if self.stats.accepted + self.stats.rejected >= opts.max_steps {
+                return Err(IntegrateError::TooManySteps {
+                    t: self.t,
+                    max_steps: opts.max_steps,
+                });
+            }
+            let advances = 0.1 * h > self.t.abs() * f64::EPSILON; // false for NaN
+            if !advances {
+                return Err(IntegrateError::StepSizeTooSmall {
+                    t: self.t,
+                    h: self.dir * h,
+                });
+            }
+            // Land exactly on t1; stretch a step by up to 1 % rather than leave a sliver.
+            let remaining = (self.t1 - self.t) * self.dir;
+            let last = 1.01 * h >= remaining;
+            let t_new = if last {
+                h = remaining;
+                self.t1
+            } else {
+                self.t + self.dir * h
+            };
+            let hs = self.dir * h;
+            let s = stages(f, self.t, &self.y, &self.k1, hs, t_new, &mut check)?;
+            self.stats.rhs_evals += 6;
+            // err = sqrt(err_sq) is the RMS norm; fac11 = err^expo1 and facold^beta
+            // come from one ln and one exp instead of two powf (ln(0) = -inf gives
+            // fac11 = 0; a NaN/inf norm is rejected below).
+            let err_sq = error_norm_sq(hs, &self.y, &self.k1, &s, atol, rtol);
+            let ln_err = 0.5 * err_sq.ln();
+            if err_sq <= 1.0 {
+                // Accepted: PI controller (Lund stabilisation).
+                let fac = ((EXPO1 * ln_err - BETA * ln_facold).exp() / SAFE).clamp(FACC2, FACC1);
+                let mut h_new = h / fac;
+                ln_facold = ln_err.max(LN_FACOLD_MIN);
+                if reject {
+                    h_new = h_new.min(h);
+                }
+                h_new = h_new.min(h_max);
+                reject = false;
+                if self.accept(hs, t_new, s, stop) == Control::Stop {
+                    return Ok(self.finish(true));
+                }
+                if last {
+                    return Ok(self.finish(false));
+                }
+                if h_new < h_min {
+                    return Err(IntegrateError::StepSizeTooSmall {
+                        t: self.t,
+                        h: self.dir * h_new,
+                    });
+                }
+                h = h_new;
+            } else {
+                // Rejected: shrink (by at most 5), never grow. NaN/inf err -> factor 5.
+                let fac11 = (EXPO1 * ln_err).exp();
+                let h_new = h / FACC1.min(fac11 / SAFE);
+                reject = true;
+                self.stats.rejected += 1;
+                let large_enough = h_new >= h_min; // false for NaN
+                if !large_enough {
+                    return Err(IntegrateError::StepSizeTooSmall {
+                        t: self.t,
+                        h: self.dir * h_new,
+                    });
+                }
+                h = h_new;
+            }
+        }
+    }
+
+    fn fixed<F, S>(
+        mut self,
+        f: &mut F,
+        stop: &mut S,
+        h: f64,
+        span: f64,
+        opts: &Options,
+    ) -> Result<Solution<N>, IntegrateError>
+    where
+        F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
+        S: FnMut(f64, &SVector<f64, N>) -> Control,
+    {
+        let n = fixed_step_count(span, h);
+        let t0 = self.t;
+        if opts.dense {
+            let cap = n.min(opts.max_steps);
+            self.dense = Some(DenseSolution::with_capacity(t0, self.dir, cap));
+        }
+        let mut check = check_finite::<N>;
+        for i in 1..=n {
+            if self.stats.accepted >= opts.max_steps {
+                return Err(IntegrateError::TooManySteps {
+                    t: self.t,
+                    max_steps: opts.max_steps,
+                });
+            }
+            // Grid times from t0 (no accumulated drift); the last one is exactly t1.
+            let t_new = if i == n {
+                self.t1
+            } else {
+                t0 + self.dir * (i as f64 * h)
+            };
+            let hs = t_new - self.t;
+            let advances = 0.1 * hs.abs() > self.t.abs() * f64::EPSILON;
+            if !advances {
+                return Err(IntegrateError::StepSizeTooSmall { t: self.t, h: hs });
+            }
+            let s = stages(f, self.t, &self.y, &self.k1, hs, t_new, &mut check)?;
+            self.stats.rhs_evals += 6;
+            if self.accept(hs, t_new, s, stop) == Control::Stop {
+                return Ok(self.finish(true));
+            }
+        }
+        Ok(self.finish(false))
+    }
+}
+
+/// Number of fixed steps of magnitude `h` covering `span`: `span / h` rounded up, except
+/// that a ratio within `1e-9` (relative) of an integer counts as that integer (no
+/// sliver step from rounding). At least 1.
+fn fixed_step_count(span: f64, h: f64) -> usize {
+    let ratio = span / h;
+    if ratio <= 1.0 {
+        return 1;
+    }
+    let r = ratio.round();
+    let n = if (ratio - r).abs() <= 1e-9 * r {
+        r
+    } else {
+        ratio.ceil()
+    };
+    // Saturating float -> int conversion; max_steps bounds the loop anyway.
+    n as usize
+}
+
+/// Hairer's HINIT: initial step magnitude from `f0 = f(t0, y0)` and one explicit Euler
+/// trial evaluation, such that `h^5 * max(||f0||, ||f'||) = 0.01`.
+#[allow(clippy::too_many_arguments)]
+fn hinit<const N: usize, F>(
+    f: &mut F,
+    t0: f64,
+    y0: &SVector<f64, N>,
+    f0: &SVector<f64, N>,
+    t1: f64,
+    dir: f64,
+    h_max: f64,
+    atol: f64,
+    rtol: f64,
+) -> Result<f64, IntegrateError>
+where
+    F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
+{
+    let mut dnf = 0.0;
+    let mut dny = 0.0;
+    for i in 0..N {
+        let sk = atol + rtol * y0[i].abs();
+        dnf += (f0[i] / sk).powi(2);
+        dny += (y0[i] / sk).powi(2);
+    }
+    let mut h: f64 = if dnf <= 1e-10 || dny <= 1e-10 {
+        1e-6
+    } else {
+        (dny / dnf).sqrt() * 0.01
+    };
+    h = h.min(h_max);
+    let t = if h >= (t1 - t0).abs() {
+        t1
+    } else {
+        t0 + dir * h
+    };
+    let y1 = comb(y0, dir * h, [1.0], [f0]);
+    let f1 = f(t, &y1);
+    check_finite(t, &f1)?;
+    let mut der2 = 0.0;
+    for i in 0..N {
+        let sk = atol + rtol * y0[i].abs();
+        der2 += ((f1[i] - f0[i]) / sk).powi(2);
+    }
+    let der2 = der2.sqrt() / h;
+    let der12 = der2.max(dnf.sqrt());
+    let h1 = if der12 <= 1e-15 {
+        (h * 1e-3).max(1e-6)
+    } else {
+        (0.01 / der12).powf(0.2)
+    };
+    Ok((100.0 * h).min(h1).min(h_max))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const B: [f64; 7] = [A71, 0.0, A73, A74, A75, A76, 0.0];
+    const C: [f64; 7] = [0.0, C2, C3, C4, C5, 1.0, 1.0];
+
+    fn a() -> [[f64; 7]; 7] {
+        let mut a = [[0.0; 7]; 7];
+        a[1][0] = A21;
+        a[2][..2].copy_from_slice(&[A31, A32]);
+        a[3][..3].copy_from_slice(&[A41, A42, A43]);
+        a[4][..4].copy_from_slice(&[A51, A52, A53, A54]);
+        a[5][..5].copy_from_slice(&[A61, A62, A63, A64, A65]);
+        a[6][..6].copy_from_slice(&[A71, 0.0, A73, A74, A75, A76]);
+        a
+    }
+
+    #[test]
+    fn tableau_row_sums_equal_nodes() {
+        let a = a();
+        for i in 0..7 {
+            let s: f64 = a[i].iter().sum();
+            assert!((s - C[i]).abs() < 1e-14, "row {i}: {s} vs {}", C[i]);
+        }
+    }
+
+    #[test]
+    fn fifth_order_conditions() {
+        let a = a();
+        // Quadrature conditions sum b c^(q-1) = 1/q, q = 1..5.
+        for q in 1..=5 {
+            let s: f64 = (0..7).map(|i| B[i] * C[i].powi(q - 1)).sum();
+            assert!((s - 1.0 / q as f64).abs() < 1e-14, "q = {q}: {s}");
+        }
+        // A few non-quadrature conditions: b A c = 1/6, b A c^2 = 1/12, b c A c = 1/8,
+        // b A A c = 1/24, b A c^3 = 1/20.
+        let ac = |p: i32| -> Vec<f64> {
+            (0..7)
+                .map(|i| (0..7).map(|j| a[i][j] * C[j].powi(p)).sum())
+                .collect()
+        };
+        let dot = |u: &[f64], v: &[f64]| -> f64 { u.iter().zip(v).map(|(x, y)| x * y).sum() };
+        let ac1 = ac(1);
+        assert!((dot(&B, &ac1) - 1.0 / 6.0).abs() < 1e-14);
+        assert!((dot(&B, &ac(2)) - 1.0 / 12.0).abs() < 1e-14);
+        let bc: Vec<f64> = (0..7).map(|i| B[i] * C[i]).collect();
+        assert!((dot(&bc, &ac1) - 1.0 / 8.0).abs() < 1e-14);
+        let aac: Vec<f64> = (0..7)
+            .map(|i| (0..7).map(|j| a[i][j] * ac1[j]).sum())
+            .collect();
+        assert!((dot(&B, &aac) - 1.0 / 24.0).abs() < 1e-14);
+        assert!((dot(&B, &ac(3)) - 1.0 / 20.0).abs() < 1e-14);
+    }
+
+    #[test]
+    fn embedded_fourth_order_weights() {
+        // b_hat = b - e must satisfy the order-4 quadrature conditions but not order 5.
+        let e = [E1, 0.0, E3, E4, E5, E6, E7];
+        let bh: Vec<f64> = (0..7).map(|i| B[i] - e[i]).collect();
+        for q in 1..=4 {
+            let s: f64 = (0..7).map(|i| bh[i] * C[i].powi(q - 1)).sum();
+            assert!((s - 1.0 / q as f64).abs() < 1e-14, "q = {q}: {s}");
+        }
+        let s5: f64 = (0..7).map(|i| bh[i] * C[i].powi(4)).sum();
+        assert!((s5 - 0.2).abs() > 1e-6);
+    }
+
+    /// The continuous extension integrates polynomials of degree <= 3 exactly at any
+    /// theta (quadrature conditions of order 4 for the dense weights b_i(theta)).
+    #[test]
+    fn dense_output_exact_for_cubic_quadrature() {
+        let g = |t: f64| 1.0 - 2.0 * t + 3.0 * t * t - 4.0 * t * t * t;
+        let gi = |t: f64| t - t * t + t * t * t - t.powi(4);
+        let mut f = |t: f64, _: &SVector<f64, 1>| SVector::<f64, 1>::new(g(t));
+        for &(t, h) in &[(0.3, 0.7), (1.0, -0.4)] {
+            let y = SVector::<f64, 1>::new(gi(t));
+            let k1 = f(t, &y);
+            let mut check = check_finite::<1>;
+            let Ok(s) = stages(&mut f, t, &y, &k1, h, t + h, &mut check) else {
+                panic!("finite")
+            };
+            let d = dense_step(t, h, &y, &k1, &s);
+            for j in 0..=10 {
+                let theta = j as f64 / 10.0;
+                let tt = t + theta * h;
+                let v = d.eval(tt)[0];
+                assert!(
+                    (v - gi(tt)).abs() < 1e-13,
+                    "theta {theta}: {v} vs {}",
+                    gi(tt)
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn raw_step_error_estimate_is_y5_minus_y4() {
+        // For y' = t^4 the 5th-order solution is exact, so err = exact - y4 and
+        // y4 = y_new - err must miss the quadrature of t^4 by a multiple of h^5.
+        let mut f = |t: f64, _: &SVector<f64, 1>| SVector::<f64, 1>::new(t.powi(4));
+        let y = SVector::<f64, 1>::new(0.0);
+        let k1 = f(0.0, &y);
+        let h = 0.5;
+        let s = dopri5_step(&mut f, 0.0, &y, &k1, h);
+        let exact = h.powi(5) / 5.0;
+        assert!((s.y_new[0] - exact).abs() < 1e-15);
+        let y4 = s.y_new[0] - s.err[0];
+        assert!((y4 - exact).abs() > 1e-6);
+        assert_eq!(s.k_new[0], h.powi(4));
+    }
+
+    #[test]
+    fn controller_constants() {
+        assert_eq!(LN_FACOLD_MIN, 1e-4f64.ln());
+        assert!((EXPO1 - 0.17).abs() < 1e-15);
+        assert_eq!((FACC1, FACC2), (5.0, 0.1));
+    }
+
+    #[test]
+    fn fixed_step_count_rounding() {
+        assert_eq!(fixed_step_count(1.0, 0.1), 10);
+        assert_eq!(fixed_step_count(1.0, 0.3), 4);
+        assert_eq!(fixed_step_count(1.0, 2.0), 1);
+        assert_eq!(fixed_step_count(2.5, 0.5), 5);
+    }
+}

@@ -1,0 +1,68 @@
+//! Results of an integration.
+
+use nalgebra::SVector;
+
+use super::DenseSolution;
+
+/// Work counters of one integration.
+///
+/// For an adaptive run with automatic initial step,
+/// `rhs_evals == 2 + 6 * (accepted + rejected)` (one evaluation of `f(t0, y0)`, one in
+/// the initial-step heuristic, six per step attempt thanks to FSAL); with `h_init` given
+/// or with fixed steps it is `1 + 6 * (accepted + rejected)`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Stats {
+    /// Number of evaluations of the right-hand side.
+    pub rhs_evals: usize,
+    /// Number of accepted steps.
+    pub accepted: usize,
+    /// Number of rejected step attempts.
+    pub rejected: usize,
+}
+
+impl std::ops::AddAssign for Stats {
+    /// Field-wise sum (to total the work of several integrations).
+    fn add_assign(&mut self, rhs: Self) {
+        self.rhs_evals += rhs.rhs_evals;
+        self.accepted += rhs.accepted;
+        self.rejected += rhs.rejected;
+    }
+}
+
+/// Result of [`dopri5`](super::dopri5) / [`dopri5_until`](super::dopri5_until).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Solution<const N: usize> {
+    /// Where the integration ended: exactly `t1`, or the time of the step after which the
+    /// stop predicate said [`Control::Stop`].
+    pub t_end: f64,
+    /// State at `t_end`.
+    pub y_end: SVector<f64, N>,
+    /// Work counters.
+    pub stats: Stats,
+    /// Dense output over `[t0, t_end]`; `Some` iff [`Options::dense`](super::Options::dense).
+    pub dense: Option<DenseSolution<N>>,
+    /// `true` iff the stop predicate returned [`Control::Stop`] (this ends the run at
+    /// that step, even if it is the final one landing on `t1`).
+    pub stopped: bool,
+}
+
+/// What the stop predicate of [`dopri5_until`](super::dopri5_until) says after each
+/// accepted step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Control {
+    /// Go on integrating.
+    Continue,
+    /// End the integration at the current (accepted) step.
+    Stop,
+}
+
+/// Result of one raw Dormand-Prince step ([`dopri5_step`](super::dopri5_step)).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RawStep<const N: usize> {
+    /// 5th-order solution at `t + h`.
+    pub y_new: SVector<f64, N>,
+    /// `f(t + h, y_new)`: the next step's `k1` (FSAL).
+    pub k_new: SVector<f64, N>,
+    /// Embedded error estimate `y5 - y4` (unscaled).
+    pub err: SVector<f64, N>,
+}

@@ -1,0 +1,232 @@
+//! Stable inversion against independent truths: the replay through the plant, and for the
+//! linear system the convolution with the dichotomy kernel.
+
+use nalgebra::{SMatrix, SVector};
+use stinv::inversion::{invert, InversionError, InversionOptions, IterationInfo, Method, NoObserver};
+use stinv::linalg::SplitError;
+use stinv::model::{NW, NX};
+use stinv::systems::LinearNmp;
+use stinv::{Robot, Trajectory};
+
+fn robot_inverse(method: Method) -> stinv::StableInverse<Robot, NW, NX> {
+    let opts = InversionOptions::with_method(method);
+    invert::<_, NW, NX>(&Robot::default(), &Trajectory::default(), &opts, &mut NoObserver).unwrap()
+}
+
+#[test]
+fn exact_inverse_of_the_paper_case_replays_to_1e9() {
+    let mut changes = Vec::new();
+    let mut obs = |i: &IterationInfo| changes.push(i.change);
+    let opts = InversionOptions::default();
+    let inv = invert::<_, NW, NX>(&Robot::default(), &Trajectory::default(), &opts, &mut obs).unwrap();
+    assert!(inv.converged());
+    assert_eq!(changes.len(), inv.iterations);
+    assert_eq!((inv.t_start, inv.t_end), (0.0, 3.0));
+    let replay = inv.replay_max_error.unwrap();
+    assert!(replay <= 1e-9, "replay error {replay:e}");
+    // The Picard iteration contracts: each change well below the previous.
+    for w in changes.windows(2) {
+        assert!(w[1] < 0.5 * w[0], "{changes:?}");
+    }
+    // Bounded and at rest at both ends of the window (stable inverse).
+    let a = inv.eval(0.0).unwrap();
+    let mid = inv.eval(1.5).unwrap();
+    let b = inv.eval(3.0).unwrap();
+    assert!(a.w.amax() < 1e-2 * mid.w.amax());
+    assert!(b.w.amax() < 0.5 * mid.w.amax());
+    assert!(a.u.abs() < 1e-2 * inv.u_max);
+    // The desired output is y_d: theta_l - theta_p of the desired state.
+    for t in [0.3, 1.2, 1.7, 2.5] {
+        let p = inv.eval(t).unwrap();
+        assert!((p.x[2] - p.x[4] - p.yd.y).abs() < 1e-14);
+    }
+    assert!(matches!(inv.eval(3.5), Err(InversionError::OutOfWindow { .. })));
+}
+
+#[test]
+fn paper_method_converges_and_is_an_approximation() {
+    let paper = robot_inverse(Method::Paper);
+    let exact = robot_inverse(Method::Exact);
+    assert!(paper.converged());
+    let e = paper.replay_max_error.unwrap();
+    // An approximation: far from exact, but it tracks to a few milliradians.
+    assert!(e > 1e-6 && e < 5e-2, "paper replay error {e:e}");
+    // Both agree during the transition to the size of that error.
+    let dp = paper.eval(1.5).unwrap();
+    let de = exact.eval(1.5).unwrap();
+    assert!((dp.u - de.u).abs() < 0.05 * exact.u_max);
+}
+
+#[test]
+fn septic_trajectory_inverts_exactly_too() {
+    let traj = Trajectory::septic(1.0, 1.8, 0.3, 1.2).unwrap();
+    let inv = invert::<_, NW, NX>(&Robot::default(), &traj, &InversionOptions::default(), &mut NoObserver).unwrap();
+    assert!(inv.replay_max_error.unwrap() <= 1e-9);
+}
+
+#[test]
+fn too_aggressive_trajectory_is_a_prompt_error() {
+    let traj = Trajectory::paper(1.0, 1.05, 200.0).unwrap();
+    for method in [Method::Exact, Method::Paper] {
+        let err = invert::<_, NW, NX>(&Robot::default(), &traj, &InversionOptions::with_method(method), &mut NoObserver)
+            .unwrap_err();
+        match err {
+            InversionError::Diverged { iteration, .. } => assert!(iteration >= 1),
+            InversionError::IterationCap { .. } => {}
+            other => panic!("expected divergence, got {other}"),
+        }
+    }
+}
+
+#[test]
+fn iteration_cap_is_reported_or_accepted() {
+    let opts = InversionOptions {
+        max_iterations: 2,
+        ..InversionOptions::default()
+    };
+    let err = invert::<_, NW, NX>(&Robot::default(), &Trajectory::default(), &opts, &mut NoObserver).unwrap_err();
+    match err {
+        InversionError::IterationCap { iterations, change, .. } => {
+            assert_eq!(iterations, 2);
+            assert!(change > 1e-10);
+        }
+        other => panic!("{other}"),
+    }
+    let opts = InversionOptions {
+        accept_unconverged: true,
+        replay: false,
+        ..opts
+    };
+    let inv = invert::<_, NW, NX>(&Robot::default(), &Trajectory::default(), &opts, &mut NoObserver).unwrap();
+    assert_eq!(inv.termination, stinv::inversion::Termination::IterationCap);
+    assert!(inv.replay_max_error.is_none());
+}
+
+#[test]
+fn bad_window_and_options_are_named() {
+    let traj = Trajectory::default();
+    let opts = InversionOptions {
+        window: Some([1.2, 3.0]),
+        ..InversionOptions::default()
+    };
+    assert!(matches!(
+        invert::<_, NW, NX>(&Robot::default(), &traj, &opts, &mut NoObserver),
+        Err(InversionError::InvalidWindow { t_start, .. }) if t_start == 1.2
+    ));
+    for (name, opts) in [
+        ("rtol", InversionOptions { rtol: 0.0, ..InversionOptions::default() }),
+        ("tol", InversionOptions { tol: f64::NAN, ..InversionOptions::default() }),
+        ("padding", InversionOptions { padding: -1.0, ..InversionOptions::default() }),
+        ("max_iterations", InversionOptions { max_iterations: 0, ..InversionOptions::default() }),
+    ] {
+        match invert::<_, NW, NX>(&Robot::default(), &traj, &opts, &mut NoObserver) {
+            Err(InversionError::InvalidOption { name: n, .. }) => assert_eq!(n, name),
+            other => panic!("{name}: {other:?}"),
+        }
+    }
+    assert!("newton".parse::<Method>().is_err());
+}
+
+#[test]
+fn non_hyperbolic_zero_dynamics_are_refused() {
+    let sys = LinearNmp {
+        q: SMatrix::<f64, 2, 2>::new(0.0, 1.0, 0.0, -1.0), // eigenvalues 0 and -1
+        ..LinearNmp::default()
+    };
+    let err = invert::<_, 2, 4>(&sys, &Trajectory::default(), &InversionOptions::default(), &mut NoObserver)
+        .unwrap_err();
+    match err {
+        InversionError::Split {
+            source: SplitError::NotHyperbolic { re, .. },
+            ..
+        } => assert!(re.abs() < 1e-12),
+        other => panic!("{other}"),
+    }
+}
+
+/// The bounded solution of `eta' = Q eta + p y_d` by convolution with the dichotomy kernel, for
+/// the default `Q = [[0, 1], [6, -1]]` (eigenvalues 2 with eigenvector (1, 2), -3 with (1, -3))
+/// and `p = (0, 1)`: `P_s p = (-0.2, 0.6)`, `P_u p = (0.2, 0.4)`, so
+/// `eta(t) = int_{-inf}^t e^{-3(t-s)} (-0.2, 0.6) y_d(s) ds - int_t^inf e^{2(t-s)} (0.2, 0.4) y_d(s) ds`.
+fn convolution_truth(traj: &Trajectory, t: f64) -> SVector<f64, 2> {
+    let (t0, tf) = (traj.t0, traj.tf);
+    let (y0, y1) = (traj.y_start(), traj.y_end());
+    // Tails where y_d is constant, analytically.
+    let b = t.min(t0);
+    let mut stable = y0 * (-3.0 * (t - b)).exp() / 3.0; // int_{-inf}^{b}
+    let a = t.max(tf);
+    let mut unstable = y1 * (2.0 * (t - a)).exp() / 2.0; // int_{a}^{inf}
+    // Middle parts by composite Gauss-Legendre (5 points, 400 panels).
+    let gl = |f: &dyn Fn(f64) -> f64, lo: f64, hi: f64| -> f64 {
+        if hi <= lo {
+            return 0.0;
+        }
+        let x = [0.0, 0.538_469_310_105_683, -0.538_469_310_105_683, 0.906_179_845_938_664, -0.906_179_845_938_664];
+        let w = [0.568_888_888_888_889, 0.478_628_670_499_366, 0.478_628_670_499_366, 0.236_926_885_056_189, 0.236_926_885_056_189];
+        let n = 400;
+        let h = (hi - lo) / n as f64;
+        let mut s = 0.0;
+        for k in 0..n {
+            let c = lo + (k as f64 + 0.5) * h;
+            for j in 0..5 {
+                s += w[j] * f(c + 0.5 * h * x[j]) * 0.5 * h;
+            }
+        }
+        s
+    };
+    stable += gl(&|s| (-3.0 * (t - s)).exp() * traj.eval(s).y, b, t.min(tf));
+    // For t > tf the stable integral also covers [tf, t] with y_d = y1.
+    if t > tf {
+        stable += y1 * (1.0 - (-3.0 * (t - tf)).exp()) / 3.0;
+    }
+    unstable += gl(&|s| (2.0 * (t - s)).exp() * traj.eval(s).y, t.max(t0), a);
+    if t < t0 {
+        unstable += y0 * (1.0 - (2.0 * (t - t0)).exp()) / 2.0;
+    }
+    SVector::<f64, 2>::new(-0.2 * stable - 0.2 * unstable, 0.6 * stable - 0.4 * unstable)
+}
+
+#[test]
+fn linear_system_matches_its_convolution_solution() {
+    let sys = LinearNmp::default();
+    for traj in [
+        Trajectory::septic(1.0, 2.0, 0.0, 1.0).unwrap(),
+        Trajectory::septic(0.5, 1.5, 0.4, -1.3).unwrap(),
+        Trajectory::paper(1.0, 2.0, 2.0).unwrap(),
+    ] {
+        // Without tolerance continuation every sweep is at full accuracy, so the iteration count
+        // shows the coupling alone: a linear system decouples exactly in the split coordinates.
+        let opts = InversionOptions {
+            padding: 6.0,
+            continuation: false,
+            ..InversionOptions::default()
+        };
+        let inv = invert::<_, 2, 4>(&sys, &traj, &opts, &mut NoObserver).unwrap();
+        assert!(inv.converged());
+        // Two iterations, plus at most two more for the noise-floor test where the change of the
+        // second is already at the sweeps' integration error.
+        assert!(inv.iterations <= 4, "a linear system needs no real iteration: {}", inv.iterations);
+        assert!(inv.replay_max_error.unwrap() <= 1e-9, "{:?}", inv.replay_max_error);
+        let mut worst = 0.0f64;
+        for k in 0..=100 {
+            let t = inv.t_start + (inv.t_end - inv.t_start) * k as f64 / 100.0;
+            let got = inv.eval(t).unwrap().w;
+            let want = convolution_truth(&traj, t);
+            worst = worst.max((got - want).amax());
+        }
+        assert!(worst < 1e-8, "{traj:?}: max |w - convolution| = {worst:e}");
+    }
+}
+
+#[test]
+fn convolution_truth_solves_the_ode() {
+    // Check the test's own truth: finite-difference derivative equals Q eta + p y_d.
+    let traj = Trajectory::septic(1.0, 2.0, 0.2, 1.0).unwrap();
+    let sys = LinearNmp::default();
+    for t in [0.2, 1.3, 1.77, 2.6] {
+        let h = 1e-5;
+        let d = (convolution_truth(&traj, t + h) - convolution_truth(&traj, t - h)) / (2.0 * h);
+        let want = sys.q * convolution_truth(&traj, t) + sys.p * traj.eval(t).y;
+        assert!((d - want).amax() < 1e-6, "t = {t}: {d} vs {want}");
+    }
+}

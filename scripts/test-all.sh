@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# Run every test of stinv: the Rust workspace (unit, integration and doc tests) and the Python
+# package (built into its own virtual environment with maturin, tested with pytest, doctests
+# included). Needs only Rust and Python >= 3.10; everything else is installed into .venv.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+PYTHON="${PYTHON:-python3}"
+VENV="${STINV_VENV:-.venv}"
+
+echo "== cargo fmt --check"
+cargo fmt --all -- --check
+
+echo "== cargo test (release: the numerical tests integrate stiff-ish systems)"
+cargo test --workspace --release
+
+echo "== cargo clippy"
+cargo clippy --workspace --all-targets --release -- -D warnings
+
+echo "== Python: virtual environment $VENV"
+if [ ! -x "$VENV/bin/python" ]; then
+    "$PYTHON" -m venv "$VENV"
+fi
+"$VENV/bin/python" -m pip install --quiet --upgrade pip
+"$VENV/bin/python" -m pip install --quiet "maturin>=1.9,<2" numpy scipy pytest matplotlib
+
+echo "== Python: build and install the wheel"
+rm -rf target/wheels
+"$VENV/bin/maturin" build --release --quiet -o target/wheels
+"$VENV/bin/python" -m pip install --quiet --force-reinstall --no-deps target/wheels/stinv-*.whl
+
+echo "== pytest"
+"$VENV/bin/python" -m pytest -q python/tests --doctest-modules "$("$VENV/bin/python" -c 'import stinv, os; print(os.path.dirname(stinv.__file__))')"
