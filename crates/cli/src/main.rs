@@ -2,6 +2,18 @@
 //!
 //! The command line parses, calls the `stinv` library and prints; it holds no numerics.
 
+/// `println!` that ends the process quietly when stdout is closed (e.g. piped into `head`).
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        if let Err(e) = writeln!(std::io::stdout(), $($arg)*) {
+            if e.kind() == std::io::ErrorKind::BrokenPipe {
+                std::process::exit(0);
+            }
+        }
+    }};
+}
+
 mod commands;
 mod common;
 
@@ -24,6 +36,10 @@ enum Command {
     Eig(commands::eig::EigArgs),
     /// Compute the stable inverse (u_d and the desired state) of a desired output.
     Invert(commands::invert::InvertArgs),
+    /// Simulate the closed loop (25) or a comparison controller on the plant.
+    Simulate(commands::simulate::SimulateArgs),
+    /// Reproduce the paper: Table 2, both inversions, the four controllers, Figures 2 and 3.
+    Reproduce(commands::reproduce::ReproduceArgs),
 }
 
 fn main() {
@@ -31,6 +47,8 @@ fn main() {
     let result = match cli.command {
         Command::Eig(args) => commands::eig::run(&args),
         Command::Invert(args) => commands::invert::run(&args),
+        Command::Simulate(args) => commands::simulate::run(&args),
+        Command::Reproduce(args) => commands::reproduce::run(&args),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

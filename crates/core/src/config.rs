@@ -16,6 +16,18 @@
 //! method = "exact"
 //! padding = 1.0
 //! rtol = 1e-10
+//!
+//! [controller]                 # closed loop (see ControllerConfig)
+//! kind = "stable-inversion"    # pd, io-linearization, causal-inversion
+//! ap = 30300.0
+//! ad = 1616.0
+//!
+//! [plant]                      # model mismatch: the simulated plant
+//! parameters = { k3 = 8.4 }
+//!
+//! [simulation]                 # the run (see SimOptions)
+//! t_start = 0.5
+//! t_end = 3.0
 //! ```
 //!
 //! Unknown keys anywhere are errors.
@@ -26,6 +38,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::inversion::InversionOptions;
 use crate::model::{ModelError, Parameters, Robot, Variant};
+use crate::simulate::{ControllerConfig, PlantConfig, Scenario, SimOptions};
 use crate::trajectory::{Trajectory, TrajectoryError};
 
 /// Errors of reading a configuration.
@@ -59,7 +72,7 @@ pub enum ConfigError {
 }
 
 /// A whole configuration: every section optional, defaults are the paper's case.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Config {
     /// The model variant of the inverse (and of the plant unless `[plant]` says otherwise).
@@ -70,6 +83,12 @@ pub struct Config {
     pub trajectory: Trajectory,
     /// Inversion options.
     pub solver: InversionOptions,
+    /// The closed-loop controller.
+    pub controller: ControllerConfig,
+    /// How the simulated plant differs from the model.
+    pub plant: PlantConfig,
+    /// The closed-loop run.
+    pub simulation: SimOptions,
 }
 
 impl Config {
@@ -116,7 +135,30 @@ impl Config {
         self.solver
             .validate()
             .map_err(|e| ConfigError::Solver(e.to_string()))?;
+        self.controller
+            .validate()
+            .map_err(|e| ConfigError::Solver(e.to_string()))?;
+        self.simulation
+            .validate()
+            .map_err(|e| ConfigError::Solver(e.to_string()))?;
+        self.plant.plant(&self.robot()?)?;
         Ok(())
+    }
+
+    /// The closed-loop scenario of this configuration.
+    ///
+    /// # Errors
+    /// [`ConfigError::Model`] for invalid model or plant parameters.
+    pub fn scenario(&self) -> Result<Scenario, ConfigError> {
+        let model = self.robot()?;
+        Ok(Scenario {
+            model,
+            plant: self.plant.plant(&model)?,
+            trajectory: self.trajectory,
+            solver: self.solver,
+            controller: self.controller.clone(),
+            simulation: self.simulation,
+        })
     }
 
     /// The robot of this configuration.
@@ -161,6 +203,21 @@ mod tests {
         assert!(e.to_string().contains("t0 = 3"), "{e}");
         let e = Config::from_toml_str("[solver]\nrtol = -1.0\n").unwrap_err();
         assert!(e.to_string().contains("rtol"), "{e}");
+    }
+
+    #[test]
+    fn plant_and_controller_sections() {
+        let c = Config::from_toml_str("[controller]\nkind = \"pd\"\nap = 100.0\n[plant]\nvariant = \"lagrangian\"\nparameters = { k3 = 8.4 }\n[simulation]\nt_start = 0.0\n").unwrap();
+        let s = c.scenario().unwrap();
+        assert_eq!(s.plant.params().k3, 8.4);
+        assert_eq!(s.model.params().k3, 8.0);
+        assert_eq!(s.plant.variant(), Variant::Lagrangian);
+        assert_eq!(s.controller.ap, 100.0);
+        assert_eq!(s.simulation.t_start, 0.0);
+        let e = Config::from_toml_str("[plant]\nparameters = { k7 = 1.0 }\n").unwrap_err();
+        assert!(e.to_string().contains("k7"), "{e}");
+        let e = Config::from_toml_str("[controller]\nkind = \"lqr\"\n").unwrap_err();
+        assert!(e.to_string().contains("lqr"), "{e}");
     }
 
     #[test]

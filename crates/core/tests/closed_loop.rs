@@ -63,7 +63,7 @@ fn controllers_rank_as_in_the_paper() {
     let si = run_si(&robot, &robot, Method::Exact, &opts).metrics;
     let mut pd = PdFeedback::new(traj, PdGains::default());
     let pd = simulate(&robot, &mut pd, &traj.breakpoints(), &opts).unwrap().metrics;
-    let mut io = IoLinearization::new(robot, traj, &[-20.0, -20.0, -20.0]).unwrap();
+    let mut io = IoLinearization::new(robot, traj, &[-5.0, -5.0, -5.0]).unwrap();
     let io = simulate(&robot, &mut io, &traj.breakpoints(), &opts).unwrap().metrics;
     let mut ci = CausalInversion::new(robot, traj, PdGains::default());
     let ci = simulate(&robot, &mut ci, &traj.breakpoints(), &opts).unwrap().metrics;
@@ -134,4 +134,19 @@ fn bad_simulation_options_are_named() {
         let e = simulate(&robot, &mut pd, &traj.breakpoints(), &o).unwrap_err();
         assert!(e.to_string().contains(name), "{e}");
     }
+}
+
+#[test]
+fn io_linearization_with_slow_poles_stays_bounded_and_fast_poles_destabilise() {
+    // The design neglects the platform rotation; on the full plant slow error poles keep the
+    // loop stable over a long run, fast ones excite the neglected dynamics until divergence.
+    let robot = Robot::default();
+    let traj = Trajectory::default();
+    let long = SimOptions { t_end: 10.0, ..SimOptions::default() };
+    let mut slow = IoLinearization::new(robot, traj, &[-5.0; 3]).unwrap();
+    let m = simulate(&robot, &mut slow, &traj.breakpoints(), &long).unwrap().metrics;
+    assert!(!m.diverged && m.final_abs_error < 1e-6 && m.max_abs_error < 1e-2, "{m:?}");
+    let mut fast = IoLinearization::new(robot, traj, &[-40.0; 3]).unwrap();
+    let m = simulate(&robot, &mut fast, &traj.breakpoints(), &long).unwrap().metrics;
+    assert!(m.diverged, "{m:?}");
 }

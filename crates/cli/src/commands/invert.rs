@@ -22,7 +22,7 @@ pub struct InvertArgs {
     #[arg(long, value_enum)]
     method: Option<MethodArg>,
     /// Grid spacing of the CSV output (s).
-    #[arg(long, default_value_t = 1e-3)]
+    #[arg(long, default_value_t = 1e-3, allow_negative_numbers = true)]
     dt: f64,
     /// Write t, y_d, the ten desired states and u_d as CSV to this file.
     #[arg(long, value_name = "FILE.csv")]
@@ -127,26 +127,26 @@ pub fn run(args: &InvertArgs) -> anyhow::Result<()> {
     if args.json {
         return print_json(&summary);
     }
-    println!("method            {}", summary.method);
-    println!("variant           {}", summary.variant);
-    println!("window            [{}, {}] s", summary.t_start, summary.t_end);
-    println!(
+    outln!("method            {}", summary.method);
+    outln!("variant           {}", summary.variant);
+    outln!("window            [{}, {}] s", summary.t_start, summary.t_end);
+    outln!(
         "iterations        {} ({})",
         summary.iterations, summary.termination
     );
     match summary.replay_max_error {
-        Some(e) => println!("replay max error  {e:.3e} rad"),
-        None => println!("replay max error  (not run)"),
+        Some(e) => outln!("replay max error  {e:.3e} rad"),
+        None => outln!("replay max error  (not run)"),
     }
-    println!("u_max             {:.4} N m", summary.u_max);
-    println!(
+    outln!("u_max             {:.4} N m", summary.u_max);
+    outln!(
         "work              {} rhs evaluations, {} steps, {:.1} ms",
         summary.rhs_evals,
         summary.steps,
         summary.seconds * 1e3
     );
     if let Some(path) = &args.out {
-        println!("wrote             {}", path.display());
+        outln!("wrote             {}", path.display());
     }
     Ok(())
 }

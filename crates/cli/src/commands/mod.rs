@@ -2,3 +2,5 @@
 
 pub mod eig;
 pub mod invert;
+pub mod reproduce;
+pub mod simulate;

@@ -46,7 +46,7 @@ pub enum InversionError {
     },
     /// The iteration diverged (the change grew past the bound, became non-finite, or a sweep
     /// failed): the trajectory is too aggressive for the iteration.
-    #[error("iteration diverged at iteration {iteration} (last change {change:e}): {reason}")]
+    #[error("iteration diverged at iteration {iteration} ({}): {reason}", describe_change(*change))]
     Diverged {
         /// The iteration at which it was detected.
         iteration: usize,
@@ -78,4 +78,12 @@ pub enum InversionError {
         /// Window end.
         t_end: f64,
     },
+}
+
+fn describe_change(change: f64) -> String {
+    if change.is_finite() {
+        format!("last change {change:e}")
+    } else {
+        "before any change was measured".to_string()
+    }
 }

@@ -132,10 +132,10 @@ pub struct IoOptions {
 }
 
 impl Default for IoOptions {
-    /// Three poles at -20 rad/s.
+    /// Three poles at -5 rad/s (somewhere between -10 and -20 the full plant is destabilised).
     fn default() -> Self {
         Self {
-            poles: vec![-20.0; 3],
+            poles: vec![-5.0; 3],
         }
     }
 }

@@ -10,12 +10,14 @@
 mod controllers;
 mod io_linearization;
 mod run;
+mod scenario;
 
 pub use controllers::{
     closed_loop_matrix, CausalInversion, Controller, PdFeedback, PdGains, StableInversionControl,
 };
 pub use io_linearization::{IoLinearization, IoOptions, LieData, ReducedModel};
 pub use run::{simulate, Metrics, SimOptions, SimResult};
+pub use scenario::{ControllerConfig, ControllerKind, PlantConfig, Scenario, ScenarioResult};
 
 use crate::integrate::IntegrateError;
 use crate::inversion::InversionError;
