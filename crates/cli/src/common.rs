@@ -57,8 +57,9 @@ impl ModelArgs {
     /// Load the configuration and apply the overrides.
     pub fn load(&self) -> anyhow::Result<Config> {
         let mut cfg = match &self.config {
-            Some(path) => Config::from_file(path)
-                .with_context(|| format!("loading {}", path.display()))?,
+            Some(path) => {
+                Config::from_file(path).with_context(|| format!("loading {}", path.display()))?
+            }
             None => Config::default(),
         };
         if let Some(v) = self.variant {

@@ -178,7 +178,9 @@ mod tests {
     fn defaults_and_overrides() {
         let c = Config::from_toml_str("").unwrap();
         assert_eq!(c, Config::default());
-        let c = Config::from_toml_str("variant = \"lagrangian\"\n[parameters]\nk3 = 9.5\nI_l = 0.7\n").unwrap();
+        let c =
+            Config::from_toml_str("variant = \"lagrangian\"\n[parameters]\nk3 = 9.5\nI_l = 0.7\n")
+                .unwrap();
         assert_eq!(c.variant, Variant::Lagrangian);
         assert_eq!(c.parameters.k3, 9.5);
         assert_eq!(c.parameters.i_l, 0.7);
@@ -196,7 +198,13 @@ mod tests {
     #[test]
     fn bad_values_are_named() {
         let e = Config::from_toml_str("[parameters]\nM = -1.0\n").unwrap_err();
-        assert!(matches!(e, ConfigError::Model(ModelError::InvalidParameter { name: "M", .. })), "{e}");
+        assert!(
+            matches!(
+                e,
+                ConfigError::Model(ModelError::InvalidParameter { name: "M", .. })
+            ),
+            "{e}"
+        );
         let e = Config::from_toml_str("[parameters]\nm = \"x\"\n").unwrap_err();
         assert!(matches!(e, ConfigError::Parse { .. }), "{e}");
         let e = Config::from_toml_str("[trajectory]\nt0 = 3.0\n").unwrap_err();

@@ -95,12 +95,20 @@ impl NormalForm<ROBOT_NW, ROBOT_NX> for Robot {
     }
 
     #[inline]
-    fn full_state(&self, w: &SVector<f64, ROBOT_NW>, yd: &OutputDerivatives) -> SVector<f64, ROBOT_NX> {
+    fn full_state(
+        &self,
+        w: &SVector<f64, ROBOT_NW>,
+        yd: &OutputDerivatives,
+    ) -> SVector<f64, ROBOT_NX> {
         crate::model::from_normal(yd.y, yd.dy, w)
     }
 
     #[inline]
-    fn plant_rhs(&self, x: &SVector<f64, ROBOT_NX>, u: f64) -> Result<SVector<f64, ROBOT_NX>, SystemError> {
+    fn plant_rhs(
+        &self,
+        x: &SVector<f64, ROBOT_NX>,
+        u: f64,
+    ) -> Result<SVector<f64, ROBOT_NX>, SystemError> {
         Ok(self.rhs(x, u)?)
     }
 

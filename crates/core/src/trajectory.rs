@@ -261,7 +261,10 @@ mod tests {
                 let j = tr.jet(t);
                 for d in 0..3 {
                     let fd = (jp[d] - jm[d]) / (2.0 * h);
-                    assert!((fd - j[d + 1]).abs() < 1e-5 * (1.0 + j[d + 1].abs()), "{kind:?} d{d} at {t}");
+                    assert!(
+                        (fd - j[d + 1]).abs() < 1e-5 * (1.0 + j[d + 1].abs()),
+                        "{kind:?} d{d} at {t}"
+                    );
                 }
             }
         }

@@ -2,7 +2,9 @@
 //! linear system the convolution with the dichotomy kernel.
 
 use nalgebra::{SMatrix, SVector};
-use stinv::inversion::{invert, InversionError, InversionOptions, IterationInfo, Method, NoObserver};
+use stinv::inversion::{
+    invert, InversionError, InversionOptions, IterationInfo, Method, NoObserver,
+};
 use stinv::linalg::SplitError;
 use stinv::model::{NW, NX};
 use stinv::systems::LinearNmp;
@@ -10,7 +12,13 @@ use stinv::{Robot, Trajectory};
 
 fn robot_inverse(method: Method) -> stinv::StableInverse<Robot, NW, NX> {
     let opts = InversionOptions::with_method(method);
-    invert::<_, NW, NX>(&Robot::default(), &Trajectory::default(), &opts, &mut NoObserver).unwrap()
+    invert::<_, NW, NX>(
+        &Robot::default(),
+        &Trajectory::default(),
+        &opts,
+        &mut NoObserver,
+    )
+    .unwrap()
 }
 
 #[test]
@@ -18,7 +26,8 @@ fn exact_inverse_of_the_paper_case_replays_to_1e9() {
     let mut changes = Vec::new();
     let mut obs = |i: &IterationInfo| changes.push(i.change);
     let opts = InversionOptions::default();
-    let inv = invert::<_, NW, NX>(&Robot::default(), &Trajectory::default(), &opts, &mut obs).unwrap();
+    let inv =
+        invert::<_, NW, NX>(&Robot::default(), &Trajectory::default(), &opts, &mut obs).unwrap();
     assert!(inv.converged());
     assert_eq!(changes.len(), inv.iterations);
     assert_eq!((inv.t_start, inv.t_end), (0.0, 3.0));
@@ -40,7 +49,10 @@ fn exact_inverse_of_the_paper_case_replays_to_1e9() {
         let p = inv.eval(t).unwrap();
         assert!((p.x[2] - p.x[4] - p.yd.y).abs() < 1e-14);
     }
-    assert!(matches!(inv.eval(3.5), Err(InversionError::OutOfWindow { .. })));
+    assert!(matches!(
+        inv.eval(3.5),
+        Err(InversionError::OutOfWindow { .. })
+    ));
 }
 
 #[test]
@@ -60,7 +72,13 @@ fn paper_method_converges_and_is_an_approximation() {
 #[test]
 fn septic_trajectory_inverts_exactly_too() {
     let traj = Trajectory::septic(1.0, 1.8, 0.3, 1.2).unwrap();
-    let inv = invert::<_, NW, NX>(&Robot::default(), &traj, &InversionOptions::default(), &mut NoObserver).unwrap();
+    let inv = invert::<_, NW, NX>(
+        &Robot::default(),
+        &traj,
+        &InversionOptions::default(),
+        &mut NoObserver,
+    )
+    .unwrap();
     assert!(inv.replay_max_error.unwrap() <= 1e-9);
 }
 
@@ -68,8 +86,13 @@ fn septic_trajectory_inverts_exactly_too() {
 fn too_aggressive_trajectory_is_a_prompt_error() {
     let traj = Trajectory::paper(1.0, 1.05, 200.0).unwrap();
     for method in [Method::Exact, Method::Paper] {
-        let err = invert::<_, NW, NX>(&Robot::default(), &traj, &InversionOptions::with_method(method), &mut NoObserver)
-            .unwrap_err();
+        let err = invert::<_, NW, NX>(
+            &Robot::default(),
+            &traj,
+            &InversionOptions::with_method(method),
+            &mut NoObserver,
+        )
+        .unwrap_err();
         match err {
             InversionError::Diverged { iteration, .. } => assert!(iteration >= 1),
             InversionError::IterationCap { .. } => {}
@@ -84,9 +107,17 @@ fn iteration_cap_is_reported_or_accepted() {
         max_iterations: 2,
         ..InversionOptions::default()
     };
-    let err = invert::<_, NW, NX>(&Robot::default(), &Trajectory::default(), &opts, &mut NoObserver).unwrap_err();
+    let err = invert::<_, NW, NX>(
+        &Robot::default(),
+        &Trajectory::default(),
+        &opts,
+        &mut NoObserver,
+    )
+    .unwrap_err();
     match err {
-        InversionError::IterationCap { iterations, change, .. } => {
+        InversionError::IterationCap {
+            iterations, change, ..
+        } => {
             assert_eq!(iterations, 2);
             assert!(change > 1e-10);
         }
@@ -97,7 +128,13 @@ fn iteration_cap_is_reported_or_accepted() {
         replay: false,
         ..opts
     };
-    let inv = invert::<_, NW, NX>(&Robot::default(), &Trajectory::default(), &opts, &mut NoObserver).unwrap();
+    let inv = invert::<_, NW, NX>(
+        &Robot::default(),
+        &Trajectory::default(),
+        &opts,
+        &mut NoObserver,
+    )
+    .unwrap();
     assert_eq!(inv.termination, stinv::inversion::Termination::IterationCap);
     assert!(inv.replay_max_error.is_none());
 }
@@ -114,10 +151,34 @@ fn bad_window_and_options_are_named() {
         Err(InversionError::InvalidWindow { t_start, .. }) if t_start == 1.2
     ));
     for (name, opts) in [
-        ("rtol", InversionOptions { rtol: 0.0, ..InversionOptions::default() }),
-        ("tol", InversionOptions { tol: f64::NAN, ..InversionOptions::default() }),
-        ("padding", InversionOptions { padding: -1.0, ..InversionOptions::default() }),
-        ("max_iterations", InversionOptions { max_iterations: 0, ..InversionOptions::default() }),
+        (
+            "rtol",
+            InversionOptions {
+                rtol: 0.0,
+                ..InversionOptions::default()
+            },
+        ),
+        (
+            "tol",
+            InversionOptions {
+                tol: f64::NAN,
+                ..InversionOptions::default()
+            },
+        ),
+        (
+            "padding",
+            InversionOptions {
+                padding: -1.0,
+                ..InversionOptions::default()
+            },
+        ),
+        (
+            "max_iterations",
+            InversionOptions {
+                max_iterations: 0,
+                ..InversionOptions::default()
+            },
+        ),
     ] {
         match invert::<_, NW, NX>(&Robot::default(), &traj, &opts, &mut NoObserver) {
             Err(InversionError::InvalidOption { name: n, .. }) => assert_eq!(n, name),
@@ -133,8 +194,13 @@ fn non_hyperbolic_zero_dynamics_are_refused() {
         q: SMatrix::<f64, 2, 2>::new(0.0, 1.0, 0.0, -1.0), // eigenvalues 0 and -1
         ..LinearNmp::default()
     };
-    let err = invert::<_, 2, 4>(&sys, &Trajectory::default(), &InversionOptions::default(), &mut NoObserver)
-        .unwrap_err();
+    let err = invert::<_, 2, 4>(
+        &sys,
+        &Trajectory::default(),
+        &InversionOptions::default(),
+        &mut NoObserver,
+    )
+    .unwrap_err();
     match err {
         InversionError::Split {
             source: SplitError::NotHyperbolic { re, .. },
@@ -156,13 +222,25 @@ fn convolution_truth(traj: &Trajectory, t: f64) -> SVector<f64, 2> {
     let mut stable = y0 * (-3.0 * (t - b)).exp() / 3.0; // int_{-inf}^{b}
     let a = t.max(tf);
     let mut unstable = y1 * (2.0 * (t - a)).exp() / 2.0; // int_{a}^{inf}
-    // Middle parts by composite Gauss-Legendre (5 points, 400 panels).
+                                                         // Middle parts by composite Gauss-Legendre (5 points, 400 panels).
     let gl = |f: &dyn Fn(f64) -> f64, lo: f64, hi: f64| -> f64 {
         if hi <= lo {
             return 0.0;
         }
-        let x = [0.0, 0.538_469_310_105_683, -0.538_469_310_105_683, 0.906_179_845_938_664, -0.906_179_845_938_664];
-        let w = [0.568_888_888_888_889, 0.478_628_670_499_366, 0.478_628_670_499_366, 0.236_926_885_056_189, 0.236_926_885_056_189];
+        let x = [
+            0.0,
+            0.538_469_310_105_683,
+            -0.538_469_310_105_683,
+            0.906_179_845_938_664,
+            -0.906_179_845_938_664,
+        ];
+        let w = [
+            0.568_888_888_888_889,
+            0.478_628_670_499_366,
+            0.478_628_670_499_366,
+            0.236_926_885_056_189,
+            0.236_926_885_056_189,
+        ];
         let n = 400;
         let h = (hi - lo) / n as f64;
         let mut s = 0.0;
@@ -183,7 +261,10 @@ fn convolution_truth(traj: &Trajectory, t: f64) -> SVector<f64, 2> {
     if t < t0 {
         unstable += y0 * (1.0 - (2.0 * (t - t0)).exp()) / 2.0;
     }
-    SVector::<f64, 2>::new(-0.2 * stable - 0.2 * unstable, 0.6 * stable - 0.4 * unstable)
+    SVector::<f64, 2>::new(
+        -0.2 * stable - 0.2 * unstable,
+        0.6 * stable - 0.4 * unstable,
+    )
 }
 
 #[test]
@@ -205,8 +286,16 @@ fn linear_system_matches_its_convolution_solution() {
         assert!(inv.converged());
         // Two iterations, plus at most two more for the noise-floor test where the change of the
         // second is already at the sweeps' integration error.
-        assert!(inv.iterations <= 4, "a linear system needs no real iteration: {}", inv.iterations);
-        assert!(inv.replay_max_error.unwrap() <= 1e-9, "{:?}", inv.replay_max_error);
+        assert!(
+            inv.iterations <= 4,
+            "a linear system needs no real iteration: {}",
+            inv.iterations
+        );
+        assert!(
+            inv.replay_max_error.unwrap() <= 1e-9,
+            "{:?}",
+            inv.replay_max_error
+        );
         let mut worst = 0.0f64;
         for k in 0..=100 {
             let t = inv.t_start + (inv.t_end - inv.t_start) * k as f64 / 100.0;

@@ -29,10 +29,16 @@ fn inverse_map_fed_back_into_forward_dynamics_tracks_the_output() {
             // psi'' from the forward model with the inverse input:
             let acc = [dx[5], dx[6], dx[7], dx[8], dx[9]];
             let scale = 1.0 + acc.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            assert!((acc[2] - acc[4] - yd.ddy).abs() < 1e-12 * scale, "theta_l'' - theta_p'' != y_d''");
+            assert!(
+                (acc[2] - acc[4] - yd.ddy).abs() < 1e-12 * scale,
+                "theta_l'' - theta_p'' != y_d''"
+            );
             let eta_dd = [acc[0], acc[1], acc[2] - acc[3], acc[4]];
             for i in 0..4 {
-                assert!((eta_dd[i] - dw[4 + i]).abs() < 1e-12 * scale, "eta''[{i}] differs");
+                assert!(
+                    (eta_dd[i] - dw[4 + i]).abs() < 1e-12 * scale,
+                    "eta''[{i}] differs"
+                );
             }
             // eta' part of the reference dynamics is the velocity part of w.
             for i in 0..4 {
@@ -48,7 +54,10 @@ fn relative_degree_is_two_with_one_over_ip() {
         i_p: 3.7,
         ..Parameters::default()
     };
-    let rd = Robot::new(p, Variant::Printed).unwrap().relative_degree().unwrap();
+    let rd = Robot::new(p, Variant::Printed)
+        .unwrap()
+        .relative_degree()
+        .unwrap();
     assert_eq!(rd.order, 2);
     assert!((rd.decoupling - 1.0 / 3.7).abs() < 1e-14);
     assert!(rd.spread < 1e-12);
@@ -61,7 +70,14 @@ fn energy_drift(robot: &Robot, t_end: f64) -> (f64, f64, Vec<f64>) {
         atol: 1e-14,
         ..Options::default()
     };
-    let sol = dopri5(|_, x: &SVector<f64, 10>| robot.rhs(x, 0.0).unwrap(), 0.0, x0, t_end, &opts).unwrap();
+    let sol = dopri5(
+        |_, x: &SVector<f64, 10>| robot.rhs(x, 0.0).unwrap(),
+        0.0,
+        x0,
+        t_end,
+        &opts,
+    )
+    .unwrap();
     let dense = sol.dense.unwrap();
     let e0 = robot.energy(&x0);
     let samples: Vec<f64> = (0..=100)
@@ -88,7 +104,10 @@ fn lagrangian_model_conserves_energy_without_friction() {
     let printed = Robot::new(p, Variant::Printed).unwrap();
     let (e0p, _, samples_p) = energy_drift(&printed, 5.0);
     let worst = samples_p.iter().fold(0.0f64, |m, e| m.max((e - e0p).abs()));
-    assert!(worst > 1e-6 * e0p, "printed model unexpectedly conservative: {worst}");
+    assert!(
+        worst > 1e-6 * e0p,
+        "printed model unexpectedly conservative: {worst}"
+    );
 }
 
 #[test]
@@ -97,7 +116,12 @@ fn friction_dissipates_energy_monotonically() {
     let (e0, e_end, samples) = energy_drift(&robot, 3.0);
     assert!(e_end < 0.9 * e0);
     for pair in samples.windows(2) {
-        assert!(pair[1] <= pair[0] * (1.0 + 1e-10), "energy rose: {} -> {}", pair[0], pair[1]);
+        assert!(
+            pair[1] <= pair[0] * (1.0 + 1e-10),
+            "energy rose: {} -> {}",
+            pair[0],
+            pair[1]
+        );
     }
 }
 
@@ -117,7 +141,10 @@ fn every_validation_error_names_the_parameter() {
         let mut p = Parameters::default();
         p.set(name, -1.0).unwrap();
         let e = p.validate().unwrap_err();
-        assert!(e.to_string().contains(name) && e.to_string().contains("-1"), "{e}");
+        assert!(
+            e.to_string().contains(name) && e.to_string().contains("-1"),
+            "{e}"
+        );
         if i < 6 {
             let mut p = Parameters::default();
             p.set(name, 0.0).unwrap();
@@ -132,20 +159,33 @@ fn every_validation_error_names_the_parameter() {
         mass_link: 6.0,
         ..Parameters::default()
     };
-    assert!(matches!(p.validate(), Err(ModelError::InvalidParameter { name: "M", .. })));
+    assert!(matches!(
+        p.validate(),
+        Err(ModelError::InvalidParameter { name: "M", .. })
+    ));
     // M I_l = 5 * 0.01 < (m r)^2 = 0.0225 * ... choose r large: (0.5 * 1.0)^2 = 0.25 > 5 * 0.04.
     let p = Parameters {
         r: 1.0,
         i_l: 0.04,
         ..Parameters::default()
     };
-    assert!(matches!(p.validate(), Err(ModelError::NotPositiveDefinite { .. })));
+    assert!(matches!(
+        p.validate(),
+        Err(ModelError::NotPositiveDefinite { .. })
+    ));
     assert!(matches!(
         Parameters::default().set("k9", 1.0),
         Err(ModelError::UnknownParameter { .. })
     ));
     assert!("exotic".parse::<Variant>().is_err());
-    assert!(Robot::new(Parameters { k1: -3.0, ..Parameters::default() }, Variant::Printed).is_err());
+    assert!(Robot::new(
+        Parameters {
+            k1: -3.0,
+            ..Parameters::default()
+        },
+        Variant::Printed
+    )
+    .is_err());
 }
 
 #[test]
@@ -184,7 +224,9 @@ fn structured_solves_equal_the_general_5x5_elimination() {
             let psi: [f64; 5] = std::array::from_fn(|i| r[i]);
             let dpsi: [f64; 5] = std::array::from_fn(|i| r[5 + i]);
             let acc = robot.accelerations(&psi, &dpsi, r[11] * 10.0).unwrap();
-            let accd = robot.accelerations_dense(&psi, &dpsi, r[11] * 10.0).unwrap();
+            let accd = robot
+                .accelerations_dense(&psi, &dpsi, r[11] * 10.0)
+                .unwrap();
             for i in 0..5 {
                 assert!((acc[i] - accd[i]).abs() < 1e-12 * (1.0 + acc[i].abs()));
             }

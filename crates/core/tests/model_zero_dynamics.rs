@@ -4,7 +4,12 @@ use stinv::linalg::split::{Split, DEFAULT_HYPERBOLICITY_TOL};
 use stinv::model::{OutputDerivatives, Parameters, Robot, Variant};
 
 /// Table 2 of the paper, `(re, |im|)`.
-const TABLE2: [(f64, f64); 4] = [(-1.40, 22.76), (-1.41, 22.82), (6.12, 29.84), (-9.91, 27.47)];
+const TABLE2: [(f64, f64); 4] = [
+    (-1.40, 22.76),
+    (-1.41, 22.82),
+    (6.12, 29.84),
+    (-9.91, 27.47),
+];
 
 fn robot(variant: Variant) -> Robot {
     Robot::new(Parameters::default(), variant).expect("Table 1 is valid")
@@ -21,7 +26,12 @@ fn assert_table2(split: &Split<8>) {
         .filter(|e| e.im > 0.0)
         .map(|e| (round2(e.re), round2(e.im)))
         .collect();
-    assert_eq!(pairs.len(), 4, "four complex pairs: {:?}", split.eigenvalues);
+    assert_eq!(
+        pairs.len(),
+        4,
+        "four complex pairs: {:?}",
+        split.eigenvalues
+    );
     pairs.sort_by(|a, b| a.1.total_cmp(&b.1));
     let mut expected = TABLE2.to_vec();
     expected.sort_by(|a, b| a.1.total_cmp(&b.1));

@@ -7,4 +7,6 @@ pub mod figures;
 mod reproduce;
 pub mod tables;
 
-pub use reproduce::{reproduce, ControllerRow, InversionRow, ReproduceError, ReproduceOptions, ReproduceSummary};
+pub use reproduce::{
+    reproduce, ControllerRow, InversionRow, ReproduceError, ReproduceOptions, ReproduceSummary,
+};

@@ -104,7 +104,11 @@ fn write(path: PathBuf, text: &str, files: &mut Vec<PathBuf>) -> Result<(), Repr
     Ok(())
 }
 
-fn inversion_row(robot: &Robot, cfg: &Config, method: Method) -> Result<InversionRow, ReproduceError> {
+fn inversion_row(
+    robot: &Robot,
+    cfg: &Config,
+    method: Method,
+) -> Result<InversionRow, ReproduceError> {
     let opts = InversionOptions {
         method,
         ..cfg.solver
@@ -130,7 +134,10 @@ fn inversion_row(robot: &Robot, cfg: &Config, method: Method) -> Result<Inversio
 ///
 /// # Errors
 /// [`ReproduceError`].
-pub fn reproduce(out_dir: &Path, opts: &ReproduceOptions) -> Result<ReproduceSummary, ReproduceError> {
+pub fn reproduce(
+    out_dir: &Path,
+    opts: &ReproduceOptions,
+) -> Result<ReproduceSummary, ReproduceError> {
     std::fs::create_dir_all(out_dir).map_err(|e| ReproduceError::Io {
         path: out_dir.display().to_string(),
         message: e.to_string(),
@@ -139,14 +146,19 @@ pub fn reproduce(out_dir: &Path, opts: &ReproduceOptions) -> Result<ReproduceSum
     let robot = cfg.robot()?;
     let mut files = Vec::new();
 
-    let zd = ZeroDynamics::new(&robot, cfg.trajectory.y_start(), DEFAULT_HYPERBOLICITY_TOL)?.summary();
+    let zd =
+        ZeroDynamics::new(&robot, cfg.trajectory.y_start(), DEFAULT_HYPERBOLICITY_TOL)?.summary();
     write(out_dir.join("table2.md"), &tables::table2(&zd), &mut files)?;
 
     let inversions = vec![
         inversion_row(&robot, cfg, Method::Exact)?,
         inversion_row(&robot, cfg, Method::Paper)?,
     ];
-    write(out_dir.join("inversion.md"), &tables::inversions(&inversions), &mut files)?;
+    write(
+        out_dir.join("inversion.md"),
+        &tables::inversions(&inversions),
+        &mut files,
+    )?;
 
     let base: Scenario = cfg.scenario()?;
     let mut controllers = Vec::new();
@@ -175,17 +187,23 @@ pub fn reproduce(out_dir: &Path, opts: &ReproduceOptions) -> Result<ReproduceSum
     });
     let mut early = base.clone();
     early.solver.method = Method::Exact;
-    early.simulation.t_start = early.simulation.t_start.min(cfg.solver.window_for(&cfg.trajectory)[0]);
-    let from_t0 = early.run_with(ControllerKind::StableInversion, &mut NoObserver)?.sim.metrics;
-    write(out_dir.join("comparison.md"), &tables::comparison(&controllers), &mut files)?;
+    early.simulation.t_start = early
+        .simulation
+        .t_start
+        .min(cfg.solver.window_for(&cfg.trajectory)[0]);
+    let from_t0 = early
+        .run_with(ControllerKind::StableInversion, &mut NoObserver)?
+        .sim
+        .metrics;
+    write(
+        out_dir.join("comparison.md"),
+        &tables::comparison(&controllers),
+        &mut files,
+    )?;
 
     if !opts.no_figures {
         if let Some(r) = &figure2 {
-            let ud = r
-                .inverse
-                .as_ref()
-                .map(|inv| inv.sample(1e-3))
-                .transpose()?;
+            let ud = r.inverse.as_ref().map(|inv| inv.sample(1e-3)).transpose()?;
             let fig = TrackingFigure {
                 title: "Figure 2: tracking by stable inversion, law (25)",
                 t: &r.sim.t,

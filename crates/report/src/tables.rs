@@ -7,7 +7,12 @@ use crate::reproduce::{ControllerRow, InversionRow};
 /// Table 2: the eigenvalues of the linearised zero dynamics, one pair per row, with the
 /// paper's printed values beside them.
 pub fn table2(zd: &ZeroDynamicsSummary) -> String {
-    let paper = [(-9.91, 27.47), (-1.41, 22.82), (-1.40, 22.76), (6.12, 29.84)];
+    let paper = [
+        (-9.91, 27.47),
+        (-1.41, 22.82),
+        (-1.40, 22.76),
+        (6.12, 29.84),
+    ];
     let mut s = String::new();
     s.push_str(&format!(
         "Eigenvalues of the zero dynamics at y = {} ({} model), relative degree {}\n\n",
@@ -21,7 +26,13 @@ pub fn table2(zd: &ZeroDynamicsSummary) -> String {
             .find(|p| (p.0 - e.re).abs() < 0.006 && (p.1 - e.im.abs()).abs() < 0.006)
             .map(|p| format!("{:.2} ± j{:.2}", p.0, p.1))
             .unwrap_or_else(|| "—".to_string());
-        s.push_str(&format!("| {:.2} ± j{:.2} | {} | {} |\n", e.re, e.im.abs(), part, printed));
+        s.push_str(&format!(
+            "| {:.2} ± j{:.2} | {} | {} |\n",
+            e.re,
+            e.im.abs(),
+            part,
+            printed
+        ));
     }
     s.push_str(&format!(
         "\n{} stable, {} unstable; cond(T) = {:.3e}\n",
@@ -38,7 +49,13 @@ pub fn inversions(rows: &[InversionRow]) -> String {
     for r in rows {
         s.push_str(&format!(
             "| {} | {} | {} | {:.3e} | {:.4} | {} | {:.1} |\n",
-            r.method, r.iterations, r.termination, r.replay_max_error, r.u_max, r.rhs_evals, r.milliseconds
+            r.method,
+            r.iterations,
+            r.termination,
+            r.replay_max_error,
+            r.u_max,
+            r.rhs_evals,
+            r.milliseconds
         ));
     }
     s
@@ -57,7 +74,13 @@ pub fn comparison(rows: &[ControllerRow]) -> String {
         };
         s.push_str(&format!(
             "| {} | {:.3e} | {:.3e} | {:.3e} | {:.3} | {:.3e} | {} |\n",
-            r.controller, m.max_abs_error, m.rms_error, m.final_abs_error, m.u_max, m.max_internal, div
+            r.controller,
+            m.max_abs_error,
+            m.rms_error,
+            m.final_abs_error,
+            m.u_max,
+            m.max_internal,
+            div
         ));
     }
     s

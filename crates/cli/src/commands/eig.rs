@@ -30,18 +30,30 @@ pub fn run(args: &EigArgs) -> anyhow::Result<()> {
     }
     outln!(
         "Zero dynamics at y = {} ({} model)\nrelative degree {}  (d y''/du = {:.6} = 1/I_p)",
-        s.at, s.variant, s.relative_degree, s.decoupling
+        s.at,
+        s.variant,
+        s.relative_degree,
+        s.decoupling
     );
     outln!();
     outln!("  {:>3}  {:>10}  {:>10}  {:<8}", "#", "Re", "Im", "part");
     for (i, e) in s.eigenvalues.iter().enumerate() {
         let part = if e.re < 0.0 { "stable" } else { "unstable" };
-        outln!("  {:>3}  {:>10.2}  {:>10.2}  {:<8}", i + 1, e.re, e.im, part);
+        outln!(
+            "  {:>3}  {:>10.2}  {:>10.2}  {:<8}",
+            i + 1,
+            e.re,
+            e.im,
+            part
+        );
     }
     outln!();
     outln!(
         "{} stable, {} unstable; cond(T) = {:.3e}, block residual = {:.1e}",
-        s.stable, s.unstable, s.condition_number, s.block_residual
+        s.stable,
+        s.unstable,
+        s.condition_number,
+        s.block_residual
     );
     Ok(())
 }

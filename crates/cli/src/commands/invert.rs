@@ -8,8 +8,8 @@ use clap::Args;
 use serde::Serialize;
 use stinv::inversion::{invert, IterationInfo};
 use stinv::model::{NW, NX};
-use stinv::StableInverse;
 use stinv::Robot;
+use stinv::StableInverse;
 
 use crate::common::{print_json, MethodArg, ModelArgs};
 
@@ -79,9 +79,14 @@ pub const CSV_HEADER: &str =
     "t,y_d,x_p,y_p,theta_l,theta_r,theta_p,dx_p,dy_p,dtheta_l,dtheta_r,dtheta_p,u_d";
 
 /// Write an inverse sampled every `dt` as CSV.
-pub fn write_csv(inv: &StableInverse<Robot, NW, NX>, dt: f64, path: &PathBuf) -> anyhow::Result<()> {
+pub fn write_csv(
+    inv: &StableInverse<Robot, NW, NX>,
+    dt: f64,
+    path: &PathBuf,
+) -> anyhow::Result<()> {
     let s = inv.sample(dt)?;
-    let file = std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
+    let file =
+        std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
     let mut f = std::io::BufWriter::new(file);
     writeln!(f, "{CSV_HEADER}")?;
     for k in 0..s.t.len() {
@@ -129,10 +134,15 @@ pub fn run(args: &InvertArgs) -> anyhow::Result<()> {
     }
     outln!("method            {}", summary.method);
     outln!("variant           {}", summary.variant);
-    outln!("window            [{}, {}] s", summary.t_start, summary.t_end);
+    outln!(
+        "window            [{}, {}] s",
+        summary.t_start,
+        summary.t_end
+    );
     outln!(
         "iterations        {} ({})",
-        summary.iterations, summary.termination
+        summary.iterations,
+        summary.termination
     );
     match summary.replay_max_error {
         Some(e) => outln!("replay max error  {e:.3e} rad"),

@@ -31,8 +31,14 @@ pub fn run(args: &ReproduceArgs) -> anyhow::Result<()> {
         },
     )?;
     outln!("# Table 2\n\n{}", tables::table2(&summary.zero_dynamics));
-    outln!("# Stable inversion\n\n{}", tables::inversions(&summary.inversions));
-    outln!("# Closed loop from t = 0.5 s (Figures 2 and 3)\n\n{}", tables::comparison(&summary.controllers));
+    outln!(
+        "# Stable inversion\n\n{}",
+        tables::inversions(&summary.inversions)
+    );
+    outln!(
+        "# Closed loop from t = 0.5 s (Figures 2 and 3)\n\n{}",
+        tables::comparison(&summary.controllers)
+    );
     outln!(
         "Stable inversion started at the window start instead: max |y - y_d| = {:.3e} rad\n",
         summary.stable_inversion_from_t0.max_abs_error

@@ -73,11 +73,16 @@ pub const CSV_HEADER: &str =
     "t,y,y_d,u,x_p,y_p,theta_l,theta_r,theta_p,dx_p,dy_p,dtheta_l,dtheta_r,dtheta_p";
 
 fn write_csv(sim: &SimResult, path: &PathBuf) -> anyhow::Result<()> {
-    let file = std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
+    let file =
+        std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
     let mut f = std::io::BufWriter::new(file);
     writeln!(f, "{CSV_HEADER}")?;
     for k in 0..sim.t.len() {
-        write!(f, "{:.6},{:.17e},{:.17e},{:.17e}", sim.t[k], sim.y[k], sim.yd[k], sim.u[k])?;
+        write!(
+            f,
+            "{:.6},{:.17e},{:.17e},{:.17e}",
+            sim.t[k], sim.y[k], sim.yd[k], sim.u[k]
+        )?;
         for v in sim.x[k].iter() {
             write!(f, ",{v:.17e}")?;
         }
@@ -125,7 +130,11 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     if let Some(method) = summary.method {
         outln!("inverse           {method}");
     }
-    outln!("span              [{}, {}] s", summary.t_start, summary.t_end);
+    outln!(
+        "span              [{}, {}] s",
+        summary.t_start,
+        summary.t_end
+    );
     outln!("max |y - y_d|     {:.3e} rad", m.max_abs_error);
     outln!("rms error         {:.3e} rad", m.rms_error);
     outln!("final |y - y_d|   {:.3e} rad", m.final_abs_error);

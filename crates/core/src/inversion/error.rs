@@ -56,7 +56,9 @@ pub enum InversionError {
         reason: String,
     },
     /// The iteration cap was reached before the change fell below the threshold.
-    #[error("no convergence in {iterations} iterations: last change {change:e} > threshold {tol:e}")]
+    #[error(
+        "no convergence in {iterations} iterations: last change {change:e} > threshold {tol:e}"
+    )]
     IterationCap {
         /// Iterations done.
         iterations: usize,

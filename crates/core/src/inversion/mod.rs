@@ -30,6 +30,8 @@ mod solver;
 pub use error::InversionError;
 pub use observer::{IterationInfo, NoObserver, Observer};
 pub use options::{InversionOptions, Method};
-pub use solution::{uniform_grid, DesiredPoint, EvalHint, Samples, StableInverse, Termination};
+pub use solution::{
+    uniform_grid, DesiredPoint, EvalHint, Half, Samples, StableInverse, Termination,
+};
 pub use solver::replay;
-pub use solver::invert;
+pub use solver::{invert, PicardProblem};

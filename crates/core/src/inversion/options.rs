@@ -181,7 +181,11 @@ impl InversionOptions {
             for (name, value) in [("window start", a), ("window end", b)] {
                 if !value.is_finite() {
                     return Err(InversionError::InvalidOption {
-                        name: if name == "window start" { "window[0]" } else { "window[1]" },
+                        name: if name == "window start" {
+                            "window[0]"
+                        } else {
+                            "window[1]"
+                        },
                         value,
                         reason: "must be finite",
                     });

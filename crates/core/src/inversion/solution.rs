@@ -33,20 +33,27 @@ impl Termination {
     }
 }
 
-/// One half of the split solution: the dense output of a sweep, zero outside its span.
-#[derive(Debug, Clone)]
-pub(crate) struct Half<const NW: usize> {
+/// One half of the split solution (`z1` or `z2`): the dense output of a sweep, zero outside its
+/// span (step 1 of the paper: `z1^0 = 0`).
+#[derive(Debug, Clone, Default)]
+pub struct Half<const NW: usize> {
     pub(crate) dense: Option<DenseSolution<NW>>,
 }
 
 impl<const NW: usize> Half<NW> {
-    pub(crate) fn zero() -> Self {
+    /// Zero everywhere.
+    pub fn zero() -> Self {
         Self { dense: None }
+    }
+
+    /// The sweep's dense output, if any.
+    pub fn dense(&self) -> Option<&DenseSolution<NW>> {
+        self.dense.as_ref()
     }
 
     /// The sweep's state at `t` (all components), or zero outside its span.
     #[inline]
-    pub(crate) fn at(&self, t: f64, hint: &mut usize) -> SVector<f64, NW> {
+    pub fn at(&self, t: f64, hint: &mut usize) -> SVector<f64, NW> {
         match &self.dense {
             Some(d) if d.contains(t) => d.eval_hint(t, hint),
             _ => SVector::<f64, NW>::zeros(),
@@ -91,7 +98,6 @@ pub struct Samples<const NW: usize, const NX: usize> {
     pub u: Vec<f64>,
 }
 
-
 /// The result of [`crate::inversion::invert`]: a dense stable inverse over its window, with
 /// diagnostics.
 #[derive(Debug, Clone)]
@@ -133,7 +139,10 @@ pub struct StableInverse<S, const NW: usize, const NX: usize> {
 impl<S: NormalForm<NW, NX>, const NW: usize, const NX: usize> StableInverse<S, NW, NX> {
     /// Whether the iteration converged.
     pub fn converged(&self) -> bool {
-        matches!(self.termination, Termination::Converged | Termination::NoiseFloor)
+        matches!(
+            self.termination,
+            Termination::Converged | Termination::NoiseFloor
+        )
     }
 
     /// The system the inverse was computed for.
@@ -165,7 +174,11 @@ impl<S: NormalForm<NW, NX>, const NW: usize, const NX: usize> StableInverse<S, N
     /// # Errors
     /// [`InversionError::System`] if the system cannot be evaluated.
     #[inline]
-    pub fn eval_hint(&self, t: f64, hint: &mut EvalHint) -> Result<DesiredPoint<NW, NX>, InversionError> {
+    pub fn eval_hint(
+        &self,
+        t: f64,
+        hint: &mut EvalHint,
+    ) -> Result<DesiredPoint<NW, NX>, InversionError> {
         let yd = self.trajectory.eval(t);
         let w = self.w_hint(t, hint);
         let (_, u) = self.system.internal(&w, &yd)?;

@@ -68,7 +68,10 @@ where
     }
     match dense {
         Some(d) => Ok((d, y, stats)),
-        None => Err(SweepFailure::Integrate(IntegrateError::InvalidSpan { t0: from, t1: to })),
+        None => Err(SweepFailure::Integrate(IntegrateError::InvalidSpan {
+            t0: from,
+            t1: to,
+        })),
     }
 }
 
@@ -76,7 +79,7 @@ where
 /// with the other half read from `source` and its derivative masked to zero.
 struct HalfRhs<'a, S, const NW: usize> {
     system: &'a S,
-    traj: &'a Trajectory,
+    traj: Trajectory,
     w0: SVector<f64, NW>,
     t: SMatrix<f64, NW, NW>,
     t_inv: SMatrix<f64, NW, NW>,
@@ -130,6 +133,229 @@ fn diverged(iteration: usize, change: f64, what: &str, failure: SweepFailure) ->
     }
 }
 
+/// The boundary value problem (19)-(20) in split coordinates, ready for sweeps: the paper's
+/// steps 2 and 3 as methods, so that they can be run (and benchmarked) one at a time.
+pub struct PicardProblem<'a, S, const NW: usize> {
+    system: &'a S,
+    traj: Trajectory,
+    method: Method,
+    split0: Split<NW>,
+    w0: SVector<f64, NW>,
+    end_map: Option<(DMatrix<f64>, DVector<f64>)>,
+    breaks: [f64; 2],
+    window: [f64; 2],
+    bound: f64,
+    base: Options,
+}
+
+impl<'a, S, const NW: usize> PicardProblem<'a, S, NW> {
+    /// Validate the inputs and split the zero dynamics at the start output (and, for the exact
+    /// method, at the final output).
+    ///
+    /// # Errors
+    /// As [`invert`], before any sweep.
+    pub fn new<const NX: usize>(
+        system: &'a S,
+        traj: &Trajectory,
+        opts: &InversionOptions,
+    ) -> Result<Self, InversionError>
+    where
+        S: NormalForm<NW, NX>,
+    {
+        opts.validate()?;
+        traj.validate()?;
+        let [ta, tb] = opts.window_for(traj);
+        if !(ta <= traj.t0 && tb >= traj.tf && ta < tb) {
+            return Err(InversionError::InvalidWindow {
+                t_start: ta,
+                t_end: tb,
+                t0: traj.t0,
+                tf: traj.tf,
+            });
+        }
+        let c0 = traj.y_start();
+        let c1 = traj.y_end();
+        let split = |c: f64| -> Result<Split<NW>, InversionError> {
+            let a = system.linearisation(c)?;
+            Split::new(&a, opts.hyperbolicity_tol)
+                .map_err(|source| InversionError::Split { at: c, source })
+        };
+        let split0 = split(c0)?;
+        let ns = split0.n_stable;
+        let w0 = system.equilibrium(c0);
+        let defective = |at: f64| InversionError::Split {
+            at,
+            source: crate::linalg::SplitError::Defective {
+                condition: f64::INFINITY,
+            },
+        };
+        // End condition of the exact method: L_u(c1) (w(tb) - w*(c1)) = 0 with
+        // w = w0 + T1 z1 + T2 z2  =>  z2(tb) = K z1(tb) + k0.
+        let end_map = match opts.method {
+            Method::Paper => None,
+            Method::Exact => {
+                let split1 = split(c1)?;
+                if split1.n_stable != ns {
+                    return Err(defective(c1));
+                }
+                let lu = split1.unstable_rows();
+                let t1 = DMatrix::from_fn(NW, ns, |i, j| split0.t[(i, j)]);
+                let t2 = DMatrix::from_fn(NW, NW - ns, |i, j| split0.t[(i, ns + j)]);
+                let w1 = system.equilibrium(c1);
+                let dw = DVector::from_fn(NW, |i, _| w0[i] - w1[i]);
+                let m_inv = (&lu * &t2).try_inverse().ok_or_else(|| defective(c1))?;
+                Some((-&m_inv * (&lu * &t1), -&m_inv * (&lu * dw)))
+            }
+        };
+        Ok(Self {
+            system,
+            traj: *traj,
+            method: opts.method,
+            split0,
+            w0,
+            end_map,
+            breaks: traj.breakpoints(),
+            window: [ta, tb],
+            bound: opts.divergence_bound,
+            base: Options {
+                rtol: opts.rtol,
+                atol: opts.atol,
+                max_steps: opts.max_steps,
+                dense: true,
+                ..Options::default()
+            },
+        })
+    }
+
+    /// Number of stable coordinates `z1`.
+    pub fn n_stable(&self) -> usize {
+        self.split0.n_stable
+    }
+
+    /// The integrator options at relative tolerance `rtol` (absolute scaled alike).
+    pub fn options_at(&self, rtol: f64) -> Options {
+        Options {
+            rtol,
+            atol: self.base.atol * rtol / self.base.rtol,
+            ..self.base
+        }
+    }
+
+    /// `(backward from, backward to, forward from, forward to)`.
+    fn spans(&self) -> (f64, f64, f64, f64) {
+        let [ta, tb] = self.window;
+        match self.method {
+            Method::Paper => (self.traj.tf, ta, self.traj.t0, tb),
+            Method::Exact => (tb, ta, ta, tb),
+        }
+    }
+
+    /// Step 2: the unstable part `z2` backward in time, with `stable` (the previous `z1`) fixed.
+    ///
+    /// # Errors
+    /// [`InversionError::Diverged`] (iteration 0) if the sweep fails or leaves the bound.
+    pub fn backward_sweep<const NX: usize>(
+        &self,
+        stable: &Half<NW>,
+        opts: &Options,
+    ) -> Result<(Half<NW>, Stats), InversionError>
+    where
+        S: NormalForm<NW, NX>,
+    {
+        self.backward::<NX>(stable, opts)
+            .map_err(|f| diverged(0, f64::INFINITY, "backward", f))
+    }
+
+    /// Step 3: the stable part `z1` forward in time from `z1 = 0`, with `unstable` fixed.
+    ///
+    /// # Errors
+    /// As [`PicardProblem::backward_sweep`].
+    pub fn forward_sweep<const NX: usize>(
+        &self,
+        unstable: &Half<NW>,
+        opts: &Options,
+    ) -> Result<(Half<NW>, Stats), InversionError>
+    where
+        S: NormalForm<NW, NX>,
+    {
+        self.forward::<NX>(unstable, opts)
+            .map_err(|f| diverged(0, f64::INFINITY, "forward", f))
+    }
+
+    fn backward<const NX: usize>(
+        &self,
+        stable: &Half<NW>,
+        opts: &Options,
+    ) -> Result<(Half<NW>, Stats), SweepFailure>
+    where
+        S: NormalForm<NW, NX>,
+    {
+        let ns = self.split0.n_stable;
+        let (from, to, _, _) = self.spans();
+        let mut z_init = SVector::<f64, NW>::zeros();
+        if let Some((k, k0)) = &self.end_map {
+            let z1 = stable.at(from, &mut 0);
+            let z2 = k * DVector::from_fn(ns, |i, _| z1[i]) + k0;
+            for i in 0..NW - ns {
+                z_init[ns + i] = z2[i];
+            }
+        }
+        let mut rhs = HalfRhs {
+            system: self.system,
+            traj: self.traj,
+            w0: self.w0,
+            t: self.split0.t,
+            t_inv: self.split0.t_inv,
+            n_stable: ns,
+            evolve_stable: false,
+            source: stable,
+            hint: 0,
+        };
+        let (dense, _, stats) = sweep(
+            |t, z| rhs.eval::<NX>(t, z),
+            from,
+            z_init,
+            to,
+            &self.breaks,
+            opts,
+            self.bound,
+        )?;
+        Ok((Half { dense: Some(dense) }, stats))
+    }
+
+    fn forward<const NX: usize>(
+        &self,
+        unstable: &Half<NW>,
+        opts: &Options,
+    ) -> Result<(Half<NW>, Stats), SweepFailure>
+    where
+        S: NormalForm<NW, NX>,
+    {
+        let (_, _, from, to) = self.spans();
+        let mut rhs = HalfRhs {
+            system: self.system,
+            traj: self.traj,
+            w0: self.w0,
+            t: self.split0.t,
+            t_inv: self.split0.t_inv,
+            n_stable: self.split0.n_stable,
+            evolve_stable: true,
+            source: unstable,
+            hint: 0,
+        };
+        let (dense, _, stats) = sweep(
+            |t, z| rhs.eval::<NX>(t, z),
+            from,
+            SVector::<f64, NW>::zeros(),
+            to,
+            &self.breaks,
+            opts,
+            self.bound,
+        )?;
+        Ok((Half { dense: Some(dense) }, stats))
+    }
+}
+
 /// Solve the stable inversion problem for `system` and the desired output `traj`.
 ///
 /// See the [module documentation](super) for the two methods. Progress is reported to
@@ -149,81 +375,20 @@ pub fn invert<S, const NW: usize, const NX: usize>(
 where
     S: NormalForm<NW, NX> + Clone,
 {
-    opts.validate()?;
-    traj.validate()?;
-    let [ta, tb] = opts.window_for(traj);
-    if !(ta <= traj.t0 && tb >= traj.tf && ta < tb) {
-        return Err(InversionError::InvalidWindow {
-            t_start: ta,
-            t_end: tb,
-            t0: traj.t0,
-            tf: traj.tf,
-        });
-    }
-    let c0 = traj.y_start();
-    let c1 = traj.y_end();
-    let split = |c: f64| -> Result<Split<NW>, InversionError> {
-        let a = system.linearisation(c)?;
-        Split::new(&a, opts.hyperbolicity_tol).map_err(|source| InversionError::Split { at: c, source })
-    };
-    let split0 = split(c0)?;
-    let ns = split0.n_stable;
-    let w0 = system.equilibrium(c0);
-
-    // End condition of the exact method: L_u(c1) (w(tb) - w*(c1)) = 0 with
-    // w = w0 + T1 z1 + T2 z2  =>  z2(tb) = K z1(tb) + k0.
-    let end_map: Option<(DMatrix<f64>, DVector<f64>)> = match opts.method {
-        Method::Paper => None,
-        Method::Exact => {
-            let split1 = split(c1)?;
-            if split1.n_stable != ns {
-                return Err(InversionError::Split {
-                    at: c1,
-                    source: crate::linalg::SplitError::Defective {
-                        condition: f64::INFINITY,
-                    },
-                });
-            }
-            let lu = split1.unstable_rows();
-            let t1 = DMatrix::from_fn(NW, ns, |i, j| split0.t[(i, j)]);
-            let t2 = DMatrix::from_fn(NW, NW - ns, |i, j| split0.t[(i, ns + j)]);
-            let dw = DVector::from_fn(NW, |i, _| w0[i] - system.equilibrium(c1)[i]);
-            let m = &lu * &t2;
-            let Some(m_inv) = m.try_inverse() else {
-                return Err(InversionError::Split {
-                    at: c1,
-                    source: crate::linalg::SplitError::Defective {
-                        condition: f64::INFINITY,
-                    },
-                });
-            };
-            Some((-&m_inv * (&lu * &t1), -&m_inv * (&lu * dw)))
-        }
-    };
-
-    let int_opts = Options {
-        rtol: opts.rtol,
-        atol: opts.atol,
-        max_steps: opts.max_steps,
-        dense: true,
-        ..Options::default()
-    };
-    let breaks = traj.breakpoints();
-    let (bwd_from, bwd_to, fwd_from, fwd_to) = match opts.method {
-        Method::Paper => (traj.tf, ta, traj.t0, tb),
-        Method::Exact => (tb, ta, ta, tb),
-    };
+    let problem = PicardProblem::new::<NX>(system, traj, opts)?;
+    let ns = problem.n_stable();
+    let [ta, tb] = problem.window;
+    let (_, _, fwd_from, fwd_to) = problem.spans();
     let grid = uniform_grid(fwd_from, fwd_to, opts.check_dt)?;
     let mut old = vec![SVector::<f64, NW>::zeros(); grid.len()];
     let mut stable = Half::<NW>::zero();
-    let mut unstable = Half::<NW>::zero();
     let mut changes = Vec::new();
     let mut total = Stats::default();
     let mut termination = Termination::IterationCap;
     let mut last_change = f64::INFINITY;
-
     let mut z_scale = 1.0f64;
     let mut stagnant = 0usize;
+    let mut unstable = Half::<NW>::zero();
     for iteration in 1..=opts.max_iterations {
         // Tolerance continuation: early iterations, whose change is large, need no more accuracy
         // than a thousandth of that change; the last ones run at the requested tolerance.
@@ -232,74 +397,19 @@ where
         } else {
             opts.rtol
         };
-        let int_opts = Options {
-            rtol: rtol_k,
-            atol: opts.atol * rtol_k / opts.rtol,
-            ..int_opts
-        };
+        let int_opts = problem.options_at(rtol_k);
         let full_accuracy = rtol_k <= opts.rtol;
         // Step 2: the unstable part, backward in time.
-        let mut z_init = SVector::<f64, NW>::zeros();
-        if let Some((k, k0)) = &end_map {
-            let z1 = stable.at(bwd_from, &mut 0);
-            let z1d = DVector::from_fn(ns, |i, _| z1[i]);
-            let z2 = k * z1d + k0;
-            for i in 0..NW - ns {
-                z_init[ns + i] = z2[i];
-            }
-        }
-        let mut rhs = HalfRhs {
-            system,
-            traj,
-            w0,
-            t: split0.t,
-            t_inv: split0.t_inv,
-            n_stable: ns,
-            evolve_stable: false,
-            source: &stable,
-            hint: 0,
-        };
-        let (dense_b, _, stats_b) = sweep(
-            |t, z| rhs.eval::<NX>(t, z),
-            bwd_from,
-            z_init,
-            bwd_to,
-            &breaks,
-            &int_opts,
-            opts.divergence_bound,
-        )
-        .map_err(|f| diverged(iteration, last_change, "backward", f))?;
+        let (u, stats_b) = problem
+            .backward::<NX>(&stable, &int_opts)
+            .map_err(|f| diverged(iteration, last_change, "backward", f))?;
         total += stats_b;
-        unstable = Half {
-            dense: Some(dense_b),
-        };
-
+        unstable = u;
         // Step 3: the stable part, forward in time, from z1 = 0.
-        let mut rhs = HalfRhs {
-            system,
-            traj,
-            w0,
-            t: split0.t,
-            t_inv: split0.t_inv,
-            n_stable: ns,
-            evolve_stable: true,
-            source: &unstable,
-            hint: 0,
-        };
-        let (dense_f, _, stats_f) = sweep(
-            |t, z| rhs.eval::<NX>(t, z),
-            fwd_from,
-            SVector::<f64, NW>::zeros(),
-            fwd_to,
-            &breaks,
-            &int_opts,
-            opts.divergence_bound,
-        )
-        .map_err(|f| diverged(iteration, last_change, "forward", f))?;
+        let (new_stable, stats_f) = problem
+            .forward::<NX>(&unstable, &int_opts)
+            .map_err(|f| diverged(iteration, last_change, "forward", f))?;
         total += stats_f;
-        let new_stable = Half {
-            dense: Some(dense_f),
-        };
 
         // Step 4: the change of z1.
         let mut change = 0.0f64;
@@ -322,7 +432,11 @@ where
         let previous = last_change;
         changes.push(change);
         last_change = change;
-        if full_accuracy && change > opts.tol && change >= 0.5 * previous && change <= 1e3 * opts.tol {
+        if full_accuracy
+            && change > opts.tol
+            && change >= 0.5 * previous
+            && change <= 1e3 * opts.tol
+        {
             stagnant += 1;
         } else {
             stagnant = 0;
@@ -372,10 +486,10 @@ where
         replay_max_error: None,
         replay_rhs_evals: 0,
         u_max: 0.0,
-        t_matrix: split0.t,
+        t_matrix: problem.split0.t,
         n_stable: ns,
         system: system.clone(),
-        w0,
+        w0: problem.w0,
         stable,
         unstable,
     };

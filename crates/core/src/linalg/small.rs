@@ -38,9 +38,9 @@ pub fn solve_dense<T: Scalar, const N: usize>(mut a: [[T; N]; N], mut b: [T; N])
             if factor.re() == 0.0 && factor == T::from(0.0) {
                 continue;
             }
-            for k in col..N {
-                let t = a[col][k];
-                a[row][k] -= factor * t;
+            let pivot_row = a[col];
+            for (dst, &src) in a[row][col..].iter_mut().zip(&pivot_row[col..]) {
+                *dst -= factor * src;
             }
             let t = b[col];
             b[row] -= factor * t;

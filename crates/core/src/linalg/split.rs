@@ -7,9 +7,9 @@
 //! two-dimensional invariant subspace. Stacking the stable bases, then the unstable ones, gives
 //! `T`; its inverse's rows are the left projections `z1 = L_s w`, `z2 = L_u w`.
 
+use faer::diag::Diag;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::evd::{self, ComputeEigenvectors};
-use faer::diag::Diag;
 use faer::{Mat, Par};
 use nalgebra::{DMatrix, SMatrix};
 use serde::{Deserialize, Serialize};
@@ -138,7 +138,14 @@ impl<const N: usize> Split<N> {
                 im: s_im.column_vector()[j],
             };
             if ev.im != 0.0 && j + 1 < N {
-                blocks.push((j, 2, Eigenvalue { re: ev.re, im: ev.im.abs() }));
+                blocks.push((
+                    j,
+                    2,
+                    Eigenvalue {
+                        re: ev.re,
+                        im: ev.im.abs(),
+                    },
+                ));
                 j += 2;
             } else {
                 blocks.push((j, 1, ev));
@@ -182,7 +189,10 @@ impl<const N: usize> Split<N> {
             }
             if *size == 2 {
                 eigenvalues.push(*ev);
-                eigenvalues.push(Eigenvalue { re: ev.re, im: -ev.im });
+                eigenvalues.push(Eigenvalue {
+                    re: ev.re,
+                    im: -ev.im,
+                });
             } else {
                 eigenvalues.push(*ev);
             }
@@ -232,7 +242,9 @@ impl<const N: usize> Split<N> {
 
     /// Rows of `T^{-1}` that give the unstable coordinates `z2 = L_u w` (a `n_u x N` matrix).
     pub fn unstable_rows(&self) -> DMatrix<f64> {
-        DMatrix::from_fn(self.n_unstable(), N, |i, j| self.t_inv[(self.n_stable + i, j)])
+        DMatrix::from_fn(self.n_unstable(), N, |i, j| {
+            self.t_inv[(self.n_stable + i, j)]
+        })
     }
 
     /// Rows of `T^{-1}` that give the stable coordinates `z1 = L_s w` (a `n_s x N` matrix).

@@ -411,7 +411,7 @@ impl Robot {
 fn solve_spd3<T: Scalar>(m: &[[T; NQ]; NQ], r: [T; 3]) -> Option<[T; 3]> {
     let (a00, a01, a02) = (m[0][0], m[0][1], m[0][2]);
     let (a11, a12, a22) = (m[1][1], m[1][2], m[2][2]);
-    if !(a00.re() > 0.0) {
+    if a00.re().is_nan() || a00.re() <= 0.0 {
         return None;
     }
     let l10 = m[1][0] / a00;
@@ -420,12 +420,12 @@ fn solve_spd3<T: Scalar>(m: &[[T; NQ]; NQ], r: [T; 3]) -> Option<[T; 3]> {
     let b12 = a12 - l10 * a02;
     let b21 = m[2][1] - l20 * a01;
     let b22 = a22 - l20 * a02;
-    if !(b11.re() > 0.0) {
+    if b11.re().is_nan() || b11.re() <= 0.0 {
         return None;
     }
     let l21 = b21 / b11;
     let c22 = b22 - l21 * b12;
-    if !(c22.re() > 0.0) {
+    if c22.re().is_nan() || c22.re() <= 0.0 {
         return None;
     }
     let r1 = r[1] - l10 * r[0];

@@ -17,7 +17,12 @@ pub trait Controller {
 
     /// The input `u` and the derivative of the controller state at `(t, x, c)`.
     /// A non-finite `u` ends the simulation with an error.
-    fn evaluate(&mut self, t: f64, x: &SVector<f64, NX>, c: &SVector<f64, NC>) -> (f64, SVector<f64, NC>);
+    fn evaluate(
+        &mut self,
+        t: f64,
+        x: &SVector<f64, NX>,
+        c: &SVector<f64, NC>,
+    ) -> (f64, SVector<f64, NC>);
 
     /// The controller state at the start time.
     fn initial_state(&self, _t0: f64) -> SVector<f64, NC> {
@@ -95,7 +100,12 @@ impl Controller for StableInversionControl {
     }
 
     #[inline]
-    fn evaluate(&mut self, t: f64, x: &SVector<f64, NX>, _c: &SVector<f64, NC>) -> (f64, SVector<f64, NC>) {
+    fn evaluate(
+        &mut self,
+        t: f64,
+        x: &SVector<f64, NX>,
+        _c: &SVector<f64, NC>,
+    ) -> (f64, SVector<f64, NC>) {
         let zero = SVector::<f64, NC>::zeros();
         match self.inverse.eval_hint(t, &mut self.hint) {
             Ok(p) => {
@@ -133,9 +143,17 @@ impl Controller for PdFeedback {
     }
 
     #[inline]
-    fn evaluate(&mut self, t: f64, x: &SVector<f64, NX>, _c: &SVector<f64, NC>) -> (f64, SVector<f64, NC>) {
+    fn evaluate(
+        &mut self,
+        t: f64,
+        x: &SVector<f64, NX>,
+        _c: &SVector<f64, NC>,
+    ) -> (f64, SVector<f64, NC>) {
         let yd = self.trajectory.eval(t);
-        (self.gains.feedback((yd.y, yd.dy), x), SVector::<f64, NC>::zeros())
+        (
+            self.gains.feedback((yd.y, yd.dy), x),
+            SVector::<f64, NC>::zeros(),
+        )
     }
 
     fn reference(&self, t: f64) -> f64 {
@@ -171,7 +189,12 @@ impl Controller for CausalInversion {
     }
 
     #[inline]
-    fn evaluate(&mut self, t: f64, x: &SVector<f64, NX>, c: &SVector<f64, NC>) -> (f64, SVector<f64, NC>) {
+    fn evaluate(
+        &mut self,
+        t: f64,
+        x: &SVector<f64, NX>,
+        c: &SVector<f64, NC>,
+    ) -> (f64, SVector<f64, NC>) {
         let yd = self.trajectory.eval(t);
         match self.model.internal(c, &yd) {
             Ok((dw, u)) => {
@@ -207,7 +230,8 @@ pub fn closed_loop_matrix(
     let mut a = SMatrix::<f64, NX, NX>::zeros();
     let x0 = crate::model::from_normal(c, 0.0, &plant.equilibrium(c));
     for j in 0..NX {
-        let xd: [Dual64; NX] = std::array::from_fn(|i| Dual64::new(x0[i], if i == j { 1.0 } else { 0.0 }));
+        let xd: [Dual64; NX] =
+            std::array::from_fn(|i| Dual64::new(x0[i], if i == j { 1.0 } else { 0.0 }));
         let psi = [xd[0], xd[1], xd[2], xd[3], xd[4]];
         let dpsi = [xd[5], xd[6], xd[7], xd[8], xd[9]];
         let u = -((xd[3] - xd[4]) * gains.ap) - (xd[8] - xd[9]) * gains.ad;

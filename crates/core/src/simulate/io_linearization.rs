@@ -157,7 +157,11 @@ impl IoLinearization {
     /// [`SimulationError::UnsupportedRelativeDegree`], or
     /// [`SimulationError::InvalidOption`] if the number of poles differs from the relative
     /// degree or a pole is not finite and negative.
-    pub fn new(robot: Robot, trajectory: Trajectory, poles: &[f64]) -> Result<Self, SimulationError> {
+    pub fn new(
+        robot: Robot,
+        trajectory: Trajectory,
+        poles: &[f64],
+    ) -> Result<Self, SimulationError> {
         let model = ReducedModel::new(robot);
         let order = model.relative_degree();
         if order > 3 {
@@ -219,13 +223,18 @@ impl Controller for IoLinearization {
     }
 
     #[inline]
-    fn evaluate(&mut self, t: f64, x: &SVector<f64, NX>, _c: &SVector<f64, NC>) -> (f64, SVector<f64, NC>) {
+    fn evaluate(
+        &mut self,
+        t: f64,
+        x: &SVector<f64, NX>,
+        _c: &SVector<f64, NC>,
+    ) -> (f64, SVector<f64, NC>) {
         let xr = ReducedModel::reduce(x);
         let lie = self.model.lie(&xr, self.order);
         let jet = self.trajectory.jet(t);
         let mut v = jet[self.order];
-        for k in 0..self.order {
-            v += self.coeffs[k] * (jet[k] - lie.y[k]);
+        for ((c, j), y) in self.coeffs.iter().zip(&jet).zip(&lie.y).take(self.order) {
+            v += c * (j - y);
         }
         ((v - lie.alpha) / lie.beta, SVector::<f64, NC>::zeros())
     }

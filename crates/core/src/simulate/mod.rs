@@ -49,7 +49,9 @@ pub enum SimulationError {
         reason: &'static str,
     },
     /// The simulation span is not inside the window of the stable inverse.
-    #[error("simulation span [{t_start}, {t_end}] is outside the inverse's window [{w_start}, {w_end}]")]
+    #[error(
+        "simulation span [{t_start}, {t_end}] is outside the inverse's window [{w_start}, {w_end}]"
+    )]
     OutsideInverseWindow {
         /// Simulation start.
         t_start: f64,

@@ -96,7 +96,11 @@ impl SimOptions {
                     return Err(SimulationError::InvalidOption {
                         name: "x0",
                         value: *v,
-                        reason: if i < 5 { "position must be finite" } else { "velocity must be finite" },
+                        reason: if i < 5 {
+                            "position must be finite"
+                        } else {
+                            "velocity must be finite"
+                        },
                     });
                 }
             }
@@ -242,10 +246,12 @@ pub fn simulate(
         });
     };
     let t_last = dense.t_end();
-    let grid = uniform_grid(opts.t_start, t_last, opts.dt).map_err(|_| SimulationError::InvalidOption {
-        name: "dt",
-        value: opts.dt,
-        reason: "gives an invalid output grid",
+    let grid = uniform_grid(opts.t_start, t_last, opts.dt).map_err(|_| {
+        SimulationError::InvalidOption {
+            name: "dt",
+            value: opts.dt,
+            reason: "gives an invalid output grid",
+        }
     })?;
     let n = grid.len();
     let mut out = SimResult {

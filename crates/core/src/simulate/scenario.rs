@@ -6,8 +6,8 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use super::{
-    simulate, CausalInversion, Controller, IoLinearization, PdFeedback, PdGains, SimOptions, SimResult,
-    SimulationError, StableInversionControl,
+    simulate, CausalInversion, Controller, IoLinearization, PdFeedback, PdGains, SimOptions,
+    SimResult, SimulationError, StableInversionControl,
 };
 use crate::inversion::{invert, InversionOptions, NoObserver, Observer, StableInverse};
 use crate::model::{ModelError, Parameters, Robot, Variant, NW, NX};
@@ -55,7 +55,9 @@ impl std::str::FromStr for ControllerKind {
             .iter()
             .copied()
             .find(|k| k.name() == s)
-            .ok_or_else(|| SimulationError::UnknownController { name: s.to_string() })
+            .ok_or_else(|| SimulationError::UnknownController {
+                name: s.to_string(),
+            })
     }
 }
 
@@ -179,7 +181,11 @@ impl Scenario {
     ///
     /// # Errors
     /// As [`Scenario::run`].
-    pub fn run_with(&self, kind: ControllerKind, observer: &mut dyn Observer) -> Result<ScenarioResult, SimulationError> {
+    pub fn run_with(
+        &self,
+        kind: ControllerKind,
+        observer: &mut dyn Observer,
+    ) -> Result<ScenarioResult, SimulationError> {
         self.controller.validate()?;
         self.simulation.validate()?;
         let breaks = self.trajectory.breakpoints();
@@ -187,7 +193,8 @@ impl Scenario {
         let mut inverse = None;
         let mut ctrl: Box<dyn Controller> = match kind {
             ControllerKind::StableInversion => {
-                let inv = invert::<_, NW, NX>(&self.model, &self.trajectory, &self.solver, observer)?;
+                let inv =
+                    invert::<_, NW, NX>(&self.model, &self.trajectory, &self.solver, observer)?;
                 let (a, b) = (self.simulation.t_start, self.simulation.t_end);
                 if a < inv.t_start - 1e-12 || b > inv.t_end + 1e-12 {
                     return Err(SimulationError::OutsideInverseWindow {
@@ -201,10 +208,14 @@ impl Scenario {
                 Box::new(StableInversionControl::new(inv, gains))
             }
             ControllerKind::Pd => Box::new(PdFeedback::new(self.trajectory, gains)),
-            ControllerKind::IoLinearization => {
-                Box::new(IoLinearization::new(self.model, self.trajectory, &self.controller.poles)?)
+            ControllerKind::IoLinearization => Box::new(IoLinearization::new(
+                self.model,
+                self.trajectory,
+                &self.controller.poles,
+            )?),
+            ControllerKind::CausalInversion => {
+                Box::new(CausalInversion::new(self.model, self.trajectory, gains))
             }
-            ControllerKind::CausalInversion => Box::new(CausalInversion::new(self.model, self.trajectory, gains)),
         };
         let sim = simulate(&self.plant, ctrl.as_mut(), &breaks, &self.simulation)?;
         Ok(ScenarioResult { sim, inverse })

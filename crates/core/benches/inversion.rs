@@ -1,0 +1,101 @@
+//! Criterion benches of the inversion loop and its parts, on the paper's case.
+//!
+//! `cargo bench -p stinv --bench inversion`
+
+use std::hint::black_box;
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use nalgebra::SVector;
+use stinv::integrate::{dopri5_step, Options};
+use stinv::inversion::{invert, Half, InversionOptions, Method, NoObserver, PicardProblem};
+use stinv::linalg::split::{Split, DEFAULT_HYPERBOLICITY_TOL};
+use stinv::model::{OutputDerivatives, NW, NX};
+use stinv::simulate::{simulate, PdGains, SimOptions, StableInversionControl};
+use stinv::{Robot, Trajectory};
+
+fn benches(c: &mut Criterion) {
+    let robot = Robot::default();
+    let traj = Trajectory::default();
+
+    // One evaluation of the reference dynamics (16): the inner linear solve.
+    let w = SVector::<f64, NW>::from_fn(|i, _| 0.05 * (i as f64 + 1.0).sin());
+    let yd = OutputDerivatives {
+        y: 1.0,
+        dy: 2.0,
+        ddy: 5.0,
+    };
+    c.bench_function("reference_rhs", |b| {
+        b.iter(|| robot.reference_rhs(black_box(&w), black_box(&yd)))
+    });
+
+    // One DOPRI5 step of the 10-state plant.
+    let x = SVector::<f64, NX>::from_fn(|i, _| 0.1 * (i as f64).cos());
+    let mut f =
+        |_t: f64, x: &SVector<f64, NX>| robot.rhs(x, 1.0).unwrap_or_else(|_| SVector::zeros());
+    let k1 = f(0.0, &x);
+    c.bench_function("dopri5_step_plant10", |b| {
+        b.iter(|| dopri5_step(&mut f, 0.0, black_box(&x), &k1, 1e-3))
+    });
+
+    // One backward and one forward sweep of the exact method at its full tolerance.
+    let opts = InversionOptions::default();
+    let problem = PicardProblem::new::<NX>(&robot, &traj, &opts).expect("paper case");
+    let sweep_opts: Options = problem.options_at(opts.rtol);
+    let zero = Half::<NW>::zero();
+    let (unstable, _) = problem
+        .backward_sweep::<NX>(&zero, &sweep_opts)
+        .expect("sweep");
+    c.bench_function("sweep_backward_exact", |b| {
+        b.iter(|| problem.backward_sweep::<NX>(black_box(&zero), &sweep_opts))
+    });
+    c.bench_function("sweep_forward_exact", |b| {
+        b.iter(|| problem.forward_sweep::<NX>(black_box(&unstable), &sweep_opts))
+    });
+
+    // The whole methods, without and with the replay check.
+    let mut group = c.benchmark_group("invert");
+    group.sample_size(20);
+    for method in [Method::Paper, Method::Exact] {
+        for replay in [false, true] {
+            let o = InversionOptions {
+                method,
+                replay,
+                ..InversionOptions::default()
+            };
+            let name = format!("{}{}", method.name(), if replay { "+replay" } else { "" });
+            group.bench_function(name, |b| {
+                b.iter(|| invert::<_, NW, NX>(&robot, &traj, black_box(&o), &mut NoObserver))
+            });
+        }
+    }
+    group.finish();
+
+    // A closed-loop simulation over [0.5, 3] s with law (25) (inverse computed once, outside).
+    let inv = invert::<_, NW, NX>(&robot, &traj, &InversionOptions::default(), &mut NoObserver)
+        .expect("paper case");
+    let mut group = c.benchmark_group("closed_loop");
+    group.sample_size(10);
+    group.bench_function("stable_inversion_0.5_to_3", |b| {
+        b.iter(|| {
+            let mut ctrl = StableInversionControl::new(inv.clone(), PdGains::default());
+            simulate(
+                &robot,
+                &mut ctrl,
+                &traj.breakpoints(),
+                &SimOptions::default(),
+            )
+        })
+    });
+    group.finish();
+
+    // `stinv eig`: linearisation by AD plus the eigendecomposition.
+    c.bench_function("eig_linearisation_and_split", |b| {
+        b.iter(|| {
+            let a = robot.linearisation(black_box(0.0)).expect("linearisation");
+            Split::new(&a, DEFAULT_HYPERBOLICITY_TOL)
+        })
+    });
+}
+
+criterion_group!(inversion, benches);
+criterion_main!(inversion);

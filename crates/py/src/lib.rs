@@ -1,0 +1,370 @@
+//! `stinv._core`: the Python extension module of stinv.
+//!
+//! Conversions and delegation only: every function parses its arguments into the core's types,
+//! calls the `stinv` library and converts the result (numpy arrays for vectors and matrices).
+//! The user-facing API is the `stinv` Python package (`python/stinv`), which wraps this module;
+//! `python/stinv/_core.pyi` documents every name defined here.
+//!
+//! Every core error becomes one of the exception classes of [`error`]; nothing here panics on
+//! user input. Long computations release the GIL.
+
+mod convert;
+mod error;
+
+use numpy::ndarray::Array2;
+use numpy::IntoPyArray;
+use numpy::{Complex64, PyArray1, PyArray2, PyReadonlyArray1};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+
+use stinv::inversion::{self, EvalHint, InversionOptions, IterationInfo};
+use stinv::model::{Robot, NW, NX, PARAMETER_NAMES};
+use stinv::zero_dynamics::ZeroDynamics;
+use stinv::Config;
+
+use crate::error::{Error, Result};
+
+/// The Table 1 values as a dict `{paper name: value}`.
+#[pyfunction]
+fn default_parameters(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    convert::parameters_dict(py, &stinv::Parameters::default())
+}
+
+/// Table 1 with the overrides, validated (and the variant name checked); returns all thirteen.
+#[pyfunction]
+#[pyo3(signature = (overrides=None, variant="printed"))]
+fn check_parameters<'py>(
+    py: Python<'py>,
+    overrides: Option<&Bound<'py, PyDict>>,
+    variant: &str,
+) -> Result<Bound<'py, PyDict>> {
+    let robot = convert::robot(overrides, variant)?;
+    Ok(convert::parameters_dict(py, robot.params())?)
+}
+
+/// Validate a trajectory's fields.
+#[pyfunction]
+fn check_trajectory(kind: &str, t0: f64, tf: f64, start: f64, height: f64) -> Result<()> {
+    convert::trajectory(kind, t0, tf, start, height)?;
+    Ok(())
+}
+
+/// `[y, y', y'', y''']` of a trajectory at each time (an `n x 4` array).
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+fn trajectory_jet<'py>(
+    py: Python<'py>,
+    kind: &str,
+    t0: f64,
+    tf: f64,
+    start: f64,
+    height: f64,
+    t: PyReadonlyArray1<'py, f64>,
+) -> Result<Bound<'py, PyArray2<f64>>> {
+    let traj = convert::trajectory(kind, t0, tf, start, height)?;
+    let t = t.as_array();
+    if let Some(bad) = t.iter().find(|x| x.is_nan()) {
+        return Err(Error::new(
+            error::Kind::Trajectory,
+            format!("time t = {bad} is not a number"),
+        )
+        .with("name", error::Attr::Str("t".to_string()))
+        .with("value", error::Attr::Float(*bad)));
+    }
+    let jets: Vec<[f64; 4]> = t.iter().map(|&x| traj.jet(x)).collect();
+    Ok(Array2::from_shape_fn((jets.len(), 4), |(i, j)| jets[i][j]).into_pyarray(py))
+}
+
+/// The linearised zero dynamics at the constant output `at`, as a dict of arrays and numbers.
+#[pyfunction]
+#[pyo3(signature = (parameters=None, variant="printed", at=0.0, tol=stinv::linalg::split::DEFAULT_HYPERBOLICITY_TOL))]
+fn zero_dynamics<'py>(
+    py: Python<'py>,
+    parameters: Option<&Bound<'py, PyDict>>,
+    variant: &str,
+    at: f64,
+    tol: f64,
+) -> Result<Bound<'py, PyDict>> {
+    let robot = convert::robot(parameters, variant)?;
+    let zd = ZeroDynamics::new(&robot, at, tol)?;
+    let d = PyDict::new(py);
+    let eig: Vec<Complex64> = zd
+        .split
+        .eigenvalues
+        .iter()
+        .map(|e| Complex64::new(e.re, e.im))
+        .collect();
+    d.set_item("at", zd.at)?;
+    d.set_item("variant", zd.variant.name())?;
+    d.set_item("relative_degree", zd.relative_degree.order)?;
+    d.set_item("decoupling", zd.relative_degree.decoupling)?;
+    d.set_item("decoupling_spread", zd.relative_degree.spread)?;
+    d.set_item("eigenvalues", PyArray1::from_vec(py, eig))?;
+    d.set_item("n_stable", zd.split.n_stable)?;
+    d.set_item("A", convert::matrix(py, &zd.a))?;
+    d.set_item("T", convert::matrix(py, &zd.split.t))?;
+    d.set_item("T_inv", convert::matrix(py, &zd.split.t_inv))?;
+    d.set_item("condition_number", zd.split.condition)?;
+    d.set_item("block_residual", zd.block_residual)?;
+    Ok(d)
+}
+
+/// The default inversion options with `method` and the overrides, validated, as a dict.
+#[pyfunction]
+#[pyo3(signature = (method="exact", options=None))]
+fn inversion_options<'py>(
+    py: Python<'py>,
+    method: &str,
+    options: Option<&Bound<'py, PyDict>>,
+) -> Result<Bound<'py, PyAny>> {
+    let opts = convert::inversion_options(method, options)?;
+    convert::to_py(py, &opts)
+}
+
+/// A TOML configuration (text) as a dict with `variant`, `parameters`, `trajectory`, `solver`.
+#[pyfunction]
+fn config_from_toml<'py>(py: Python<'py>, text: &str) -> Result<Bound<'py, PyAny>> {
+    let cfg = Config::from_toml_str(text)?;
+    convert::to_py(py, &cfg)
+}
+
+/// A TOML configuration file as a dict (see [`config_from_toml`]).
+#[pyfunction]
+fn config_from_file<'py>(py: Python<'py>, path: std::path::PathBuf) -> Result<Bound<'py, PyAny>> {
+    let cfg = Config::from_file(&path)?;
+    convert::to_py(py, &cfg)
+}
+
+/// The stable inverse computed by [`invert`]: a handle on the core's dense solution.
+#[pyclass(module = "stinv._core", name = "StableInverse", frozen)]
+struct PyStableInverse {
+    inner: inversion::StableInverse<Robot, NW, NX>,
+    options: InversionOptions,
+}
+
+/// Samples of the desired state at the given times, as a dict of arrays.
+fn points_dict<'py>(
+    py: Python<'py>,
+    points: Vec<inversion::DesiredPoint<NW, NX>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let col = |f: &dyn Fn(&inversion::DesiredPoint<NW, NX>) -> f64| -> Vec<f64> {
+        points.iter().map(f).collect()
+    };
+    d.set_item("t", convert::vector(py, col(&|p| p.t)))?;
+    d.set_item("y_d", convert::vector(py, col(&|p| p.yd.y)))?;
+    d.set_item("dy_d", convert::vector(py, col(&|p| p.yd.dy)))?;
+    d.set_item("ddy_d", convert::vector(py, col(&|p| p.yd.ddy)))?;
+    d.set_item("u_d", convert::vector(py, col(&|p| p.u)))?;
+    let x: Vec<_> = points.iter().map(|p| p.x).collect();
+    let w: Vec<_> = points.iter().map(|p| p.w).collect();
+    d.set_item("x", convert::rows(py, &x))?;
+    d.set_item("w", convert::rows(py, &w))?;
+    Ok(d)
+}
+
+#[pymethods]
+impl PyStableInverse {
+    /// `"exact"` or `"paper"`.
+    #[getter]
+    fn method(&self) -> &'static str {
+        self.inner.method.name()
+    }
+    /// Window start.
+    #[getter]
+    fn t_start(&self) -> f64 {
+        self.inner.t_start
+    }
+    /// Window end.
+    #[getter]
+    fn t_end(&self) -> f64 {
+        self.inner.t_end
+    }
+    /// Picard iterations done.
+    #[getter]
+    fn iterations(&self) -> usize {
+        self.inner.iterations
+    }
+    /// `"converged"` or `"iteration_cap"`.
+    #[getter]
+    fn termination(&self) -> &'static str {
+        self.inner.termination.name()
+    }
+    /// Whether the iteration converged.
+    #[getter]
+    fn converged(&self) -> bool {
+        self.inner.converged()
+    }
+    /// The change of the stable part after each iteration.
+    #[getter]
+    fn changes<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        convert::vector(py, self.inner.changes.clone())
+    }
+    /// Right-hand-side evaluations of the sweeps.
+    #[getter]
+    fn rhs_evals(&self) -> usize {
+        self.inner.rhs_evals
+    }
+    /// Accepted steps of the sweeps.
+    #[getter]
+    fn steps(&self) -> usize {
+        self.inner.steps
+    }
+    /// Maximum `|y - y_d|` of the open-loop replay (None if not run).
+    #[getter]
+    fn replay_max_error(&self) -> Option<f64> {
+        self.inner.replay_max_error
+    }
+    /// Right-hand-side evaluations of the replay.
+    #[getter]
+    fn replay_rhs_evals(&self) -> usize {
+        self.inner.replay_rhs_evals
+    }
+    /// Maximum `|u_d|` on the check grid.
+    #[getter]
+    fn u_max(&self) -> f64 {
+        self.inner.u_max
+    }
+    /// The split's `T` (8 x 8).
+    #[getter]
+    #[pyo3(name = "T")]
+    fn t_matrix<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        convert::matrix(py, &self.inner.t_matrix)
+    }
+    /// Number of stable coordinates.
+    #[getter]
+    fn n_stable(&self) -> usize {
+        self.inner.n_stable
+    }
+    /// The effective options (every field), as a dict.
+    #[getter]
+    fn options<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyAny>> {
+        convert::to_py(py, &self.options)
+    }
+
+    /// Sample on the uniform grid `t_start, t_start + dt, ..., t_end`.
+    fn sample<'py>(&self, py: Python<'py>, dt: f64) -> Result<Bound<'py, PyDict>> {
+        let points = py.detach(|| -> std::result::Result<_, inversion::InversionError> {
+            let grid = inversion::uniform_grid(self.inner.t_start, self.inner.t_end, dt)?;
+            let mut hint = EvalHint::default();
+            grid.into_iter()
+                .map(|t| self.inner.eval_hint(t, &mut hint))
+                .collect()
+        })?;
+        Ok(points_dict(py, points)?)
+    }
+
+    /// The desired state at each time (inside the window).
+    fn evaluate<'py>(
+        &self,
+        py: Python<'py>,
+        t: PyReadonlyArray1<'py, f64>,
+    ) -> Result<Bound<'py, PyDict>> {
+        let times: Vec<f64> = t.as_array().to_vec();
+        let points = py.detach(
+            || -> std::result::Result<Vec<_>, inversion::InversionError> {
+                let mut hint = EvalHint::default();
+                times
+                    .iter()
+                    .map(|&t| {
+                        self.inner.check_window(t)?;
+                        self.inner.eval_hint(t, &mut hint)
+                    })
+                    .collect()
+            },
+        )?;
+        Ok(points_dict(py, points)?)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "<stinv._core.StableInverse method={} window=[{}, {}] iterations={} termination={}>",
+            self.inner.method.name(),
+            self.inner.t_start,
+            self.inner.t_end,
+            self.inner.iterations,
+            self.inner.termination.name()
+        )
+    }
+}
+
+/// Compute the stable inverse. `trajectory` is `(kind, t0, tf, start, height)`; `options` the
+/// solver options by name; `progress(iteration, change, rhs_evals)` is called after each
+/// iteration with the GIL held. The computation itself runs with the GIL released.
+#[pyfunction]
+#[pyo3(signature = (parameters, variant, trajectory, method="exact", options=None, progress=None))]
+fn invert(
+    py: Python<'_>,
+    parameters: Option<&Bound<'_, PyDict>>,
+    variant: &str,
+    trajectory: (String, f64, f64, f64, f64),
+    method: &str,
+    options: Option<&Bound<'_, PyDict>>,
+    progress: Option<Py<PyAny>>,
+) -> Result<PyStableInverse> {
+    let robot = convert::robot(parameters, variant)?;
+    let (kind, t0, tf, start, height) = trajectory;
+    let traj = convert::trajectory(&kind, t0, tf, start, height)?;
+    let opts = convert::inversion_options(method, options)?;
+    if let Some(cb) = &progress {
+        if !cb.bind(py).is_callable() {
+            return Err(Error::type_error("progress must be callable or None"));
+        }
+    }
+    // The observer runs on this thread inside `detach`; it re-attaches to call back. The first
+    // exception (from the callback, or a pending signal such as Ctrl-C) is kept, the callback
+    // is not called again, and the exception is raised once the core returns.
+    let mut pending: Option<PyErr> = None;
+    let result = py.detach(|| {
+        let mut observer = |info: &IterationInfo| {
+            if pending.is_some() {
+                return;
+            }
+            Python::attach(|py| {
+                if let Some(cb) = &progress {
+                    if let Err(e) = cb.call1(py, (info.iteration, info.change, info.rhs_evals)) {
+                        pending = Some(e);
+                        return;
+                    }
+                }
+                if let Err(e) = py.check_signals() {
+                    pending = Some(e);
+                }
+            });
+        };
+        inversion::invert::<Robot, NW, NX>(&robot, &traj, &opts, &mut observer)
+    });
+    if let Some(e) = pending {
+        return Err(e.into());
+    }
+    Ok(PyStableInverse {
+        inner: result?,
+        options: opts,
+    })
+}
+
+/// The extension module.
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    error::register(m)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("PARAMETER_NAMES", PyTuple::new(py, PARAMETER_NAMES)?)?;
+    m.add(
+        "DEFAULT_HYPERBOLICITY_TOL",
+        stinv::linalg::split::DEFAULT_HYPERBOLICITY_TOL,
+    )?;
+    m.add_class::<PyStableInverse>()?;
+    m.add_function(wrap_pyfunction!(default_parameters, m)?)?;
+    m.add_function(wrap_pyfunction!(check_parameters, m)?)?;
+    m.add_function(wrap_pyfunction!(check_trajectory, m)?)?;
+    m.add_function(wrap_pyfunction!(trajectory_jet, m)?)?;
+    m.add_function(wrap_pyfunction!(zero_dynamics, m)?)?;
+    m.add_function(wrap_pyfunction!(inversion_options, m)?)?;
+    m.add_function(wrap_pyfunction!(config_from_toml, m)?)?;
+    m.add_function(wrap_pyfunction!(config_from_file, m)?)?;
+    m.add_function(wrap_pyfunction!(invert, m)?)?;
+    // Closed-loop simulation (stinv::simulate, paper (25)): bound here by the lead once the
+    // core module lands; see `python/stinv/simulate.py` and the marked section of `_core.pyi`.
+    Ok(())
+}

@@ -1,0 +1,101 @@
+"""stinv: stable inversion for output tracking of a flexible-joint robot on a wobbly platform.
+
+The Python face of the Rust library (H. Zhao and D. Chen, *Tip trajectory tracking of a
+flexible-joint robot using stable inversion*): the five-degree-of-freedom model (4) with the
+parameters of Table 1, its zero dynamics (Table 2) and the stable inverse ``(psi_d, u_d)`` of a
+desired output.
+
+Examples
+--------
+>>> import stinv
+>>> zd = stinv.zero_dynamics()                 # Table 2
+>>> zd.n_stable, zd.n_unstable
+(6, 2)
+>>> r = stinv.stable_inverse(dt=0.01)          # the paper's case, exact stable inverse
+>>> r.converged, r.psi.shape
+(True, (301, 5))
+
+Main names
+----------
+:class:`Parameters`, :class:`PaperTrajectory`, :class:`SepticTrajectory`,
+:func:`zero_dynamics`, :func:`stable_inverse` (-> :class:`StableInverse`),
+:func:`load_config` / :func:`parse_config`, the exceptions of :mod:`stinv.errors`, and the
+figures of :mod:`stinv.plot` (needs ``pip install stinv[plot]``).
+"""
+
+from __future__ import annotations
+
+from . import _core, errors, plot  # plot imports matplotlib only when one of its functions is called
+from .config import Config, load_config, parse_config
+from .errors import (
+    ConfigError,
+    ConvergenceError,
+    DivergenceError,
+    HyperbolicityError,
+    IntegrationError,
+    IterationCapError,
+    OptionError,
+    ParameterError,
+    StinvError,
+    TrajectoryError,
+)
+from .inversion import (
+    INTERNAL_NAMES,
+    METHODS,
+    STATE_NAMES,
+    DesiredState,
+    StableInverse,
+    default_options,
+    stable_inverse,
+)
+from .parameters import PARAMETER_NAMES, VARIANTS, Parameters
+from .trajectory import KINDS, OutputJet, PaperTrajectory, SepticTrajectory, Trajectory
+from .zero_dynamics import DEFAULT_HYPERBOLICITY_TOL, ZeroDynamics, zero_dynamics
+
+# Closed-loop simulation (paper (25)) goes here once bound: see stinv/simulate.py.
+
+__version__: str = _core.__version__
+
+__all__ = [
+    "__version__",
+    # submodules
+    "errors",
+    "plot",
+    # model
+    "Parameters",
+    "PARAMETER_NAMES",
+    "VARIANTS",
+    # trajectories
+    "Trajectory",
+    "PaperTrajectory",
+    "SepticTrajectory",
+    "OutputJet",
+    "KINDS",
+    # zero dynamics
+    "zero_dynamics",
+    "ZeroDynamics",
+    "DEFAULT_HYPERBOLICITY_TOL",
+    # stable inversion
+    "stable_inverse",
+    "StableInverse",
+    "DesiredState",
+    "default_options",
+    "METHODS",
+    "STATE_NAMES",
+    "INTERNAL_NAMES",
+    # configuration
+    "Config",
+    "load_config",
+    "parse_config",
+    # errors
+    "StinvError",
+    "ParameterError",
+    "TrajectoryError",
+    "OptionError",
+    "ConfigError",
+    "HyperbolicityError",
+    "ConvergenceError",
+    "DivergenceError",
+    "IterationCapError",
+    "IntegrationError",
+]

@@ -1,0 +1,136 @@
+"""Type stubs of the extension module ``stinv._core`` (crates/py): conversions and delegation
+to the Rust library. Use the ``stinv`` package, which wraps these."""
+
+from collections.abc import Callable, Mapping
+from os import PathLike
+from typing import Any, Final, Literal
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: Final[str]
+PARAMETER_NAMES: Final[tuple[str, ...]]
+DEFAULT_HYPERBOLICITY_TOL: Final[float]
+
+# -- exceptions (created in Rust with `type(name, bases, ns)`; __module__ is "stinv") ---------
+
+class StinvError(Exception): ...
+
+class ParameterError(StinvError, ValueError):
+    name: str | None
+    value: float | None
+
+class TrajectoryError(StinvError, ValueError):
+    name: str | None
+    value: float | str | None
+
+class OptionError(StinvError, ValueError):
+    name: str | None
+    value: Any
+
+class ConfigError(StinvError, ValueError):
+    path: str | None
+
+class HyperbolicityError(StinvError):
+    eigenvalue: complex | None
+    at: float | None
+
+class ConvergenceError(StinvError, RuntimeError):
+    iteration: int | None
+    change: float | None
+
+class DivergenceError(ConvergenceError):
+    reason: str | None
+
+class IterationCapError(ConvergenceError):
+    iterations: int | None
+    tol: float | None
+
+class IntegrationError(StinvError, RuntimeError): ...
+
+# -- model --------------------------------------------------------------------------------
+
+Variant = Literal["printed", "lagrangian"]
+Kind = Literal["paper", "septic"]
+Method = Literal["exact", "paper"]
+FloatArray = npt.NDArray[np.float64]
+
+def default_parameters() -> dict[str, float]: ...
+def check_parameters(overrides: Mapping[str, float] | None = None, variant: str = "printed") -> dict[str, float]: ...
+
+# -- trajectories -------------------------------------------------------------------------
+
+def check_trajectory(kind: str, t0: float, tf: float, start: float, height: float) -> None: ...
+def trajectory_jet(kind: str, t0: float, tf: float, start: float, height: float, t: FloatArray) -> FloatArray:
+    """``[y, y', y'', y''']`` at each time: an ``(n, 4)`` array."""
+
+# -- zero dynamics ------------------------------------------------------------------------
+
+def zero_dynamics(
+    parameters: Mapping[str, float] | None = None,
+    variant: str = "printed",
+    at: float = 0.0,
+    tol: float = ...,
+) -> dict[str, Any]:
+    """Keys: at, variant, relative_degree, decoupling, decoupling_spread, eigenvalues (complex
+    array), n_stable, A, T, T_inv (8 x 8), condition_number, block_residual."""
+
+# -- stable inversion ---------------------------------------------------------------------
+
+def inversion_options(method: str = "exact", options: Mapping[str, Any] | None = None) -> dict[str, Any]: ...
+
+class StableInverse:
+    """Handle on the Rust stable inverse (not picklable; the facade's result is)."""
+
+    @property
+    def method(self) -> Method: ...
+    @property
+    def t_start(self) -> float: ...
+    @property
+    def t_end(self) -> float: ...
+    @property
+    def iterations(self) -> int: ...
+    @property
+    def termination(self) -> Literal["converged", "iteration_cap"]: ...
+    @property
+    def converged(self) -> bool: ...
+    @property
+    def changes(self) -> FloatArray: ...
+    @property
+    def rhs_evals(self) -> int: ...
+    @property
+    def steps(self) -> int: ...
+    @property
+    def replay_max_error(self) -> float | None: ...
+    @property
+    def replay_rhs_evals(self) -> int: ...
+    @property
+    def u_max(self) -> float: ...
+    @property
+    def T(self) -> FloatArray: ...
+    @property
+    def n_stable(self) -> int: ...
+    @property
+    def options(self) -> dict[str, Any]: ...
+    def sample(self, dt: float) -> dict[str, FloatArray]:
+        """Keys t, y_d, dy_d, ddy_d, u_d (n,), x (n, 10), w (n, 8)."""
+    def evaluate(self, t: FloatArray) -> dict[str, FloatArray]:
+        """As :meth:`sample`, at the given times (OptionError outside the window)."""
+
+def invert(
+    parameters: Mapping[str, float] | None,
+    variant: str,
+    trajectory: tuple[str, float, float, float, float],
+    method: str = "exact",
+    options: Mapping[str, Any] | None = None,
+    progress: Callable[[int, float, int], Any] | None = None,
+) -> StableInverse:
+    """Runs with the GIL released; ``progress(iteration, change, rhs_evals)`` re-acquires it."""
+
+# -- configuration ------------------------------------------------------------------------
+
+def config_from_toml(text: str) -> dict[str, Any]: ...
+def config_from_file(path: str | PathLike[str]) -> dict[str, Any]: ...
+
+# -- closed-loop simulation (stinv::simulate, paper (25)) ----------------------------------
+# Reserved: the lead adds the binding here (and the facade in stinv/simulate.py).

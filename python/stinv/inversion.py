@@ -1,0 +1,409 @@
+"""Stable inversion (paper, sections 3-4): the desired state ``(psi_d, psi_d')`` and the nominal
+input ``u_d`` that make the plant follow a desired output ``y_d`` exactly, with bounded states.
+
+Two methods solve the two-point boundary value problem (19)-(20) by Picard iteration in the
+split coordinates ``(eta, eta') = w* + T (z1, z2)`` of (24):
+
+* ``"exact"`` (default): both sweeps over the whole padded window, boundary conditions of (20)
+  linearised at the right equilibria. Fed open loop from its own initial state, the plant
+  replays ``y_d`` to integration accuracy (``replay_max_error``).
+* ``"paper"``: steps 1-6 of the paper exactly as printed (an approximation).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from typing import Any, NamedTuple, Union
+
+import numpy as np
+
+from . import _core
+from .errors import _option_error
+from .parameters import Parameters
+from .parameters import _resolve as _resolve_parameters
+from .trajectory import Trajectory
+from .trajectory import _resolve as _resolve_trajectory
+
+__all__ = ["StableInverse", "DesiredState", "stable_inverse", "METHODS", "STATE_NAMES", "default_options"]
+
+#: The inversion methods.
+METHODS: tuple[str, ...] = ("exact", "paper")
+
+#: Names of the ten plant states ``x = (psi, psi')``, ``psi = (x_p, y_p, theta_l, theta_r, theta_p)``.
+STATE_NAMES: tuple[str, ...] = (
+    "x_p",
+    "y_p",
+    "theta_l",
+    "theta_r",
+    "theta_p",
+    "dx_p",
+    "dy_p",
+    "dtheta_l",
+    "dtheta_r",
+    "dtheta_p",
+)
+
+#: Names of the eight internal states ``w = (eta, eta')``, ``eta = (x_p, y_p, theta_l - theta_r, theta_p)``.
+INTERNAL_NAMES: tuple[str, ...] = (
+    "x_p",
+    "y_p",
+    "theta_lr",
+    "theta_p",
+    "dx_p",
+    "dy_p",
+    "dtheta_lr",
+    "dtheta_p",
+)
+
+ArrayOrFloat = Union[float, np.ndarray]
+Progress = Callable[[int, float, int], Any]
+
+
+class DesiredState(NamedTuple):
+    """The stable inverse at some time(s): scalars / 1-D arrays for a scalar time, else with a
+    leading axis of the times' shape."""
+
+    t: ArrayOrFloat
+    """Time (s)."""
+    y_d: ArrayOrFloat
+    """Desired output (rad)."""
+    x: np.ndarray
+    """Full desired state ``(psi_d, psi_d')`` (10 components), equation (21)."""
+    psi: np.ndarray
+    """Desired coordinates ``psi_d = (x_p, y_p, theta_l, theta_r, theta_p)`` (m, m, rad, rad, rad)."""
+    dpsi: np.ndarray
+    """Their rates ``psi_d'``."""
+    w: np.ndarray
+    """Internal state ``w_d = (eta_d, eta_d')`` (8 components)."""
+    u_d: ArrayOrFloat
+    """Nominal input (N m), equation (22)."""
+
+
+def default_options(method: str = "exact") -> dict[str, Any]:
+    """Every solver option with its default value (for ``**solver_options``).
+
+    Examples
+    --------
+    >>> import stinv
+    >>> opts = stinv.default_options()
+    >>> opts["method"], opts["rtol"], opts["tol"], opts["max_iterations"], opts["padding"]
+    ('exact', 1e-10, 1e-10, 60, 1.0)
+    """
+    return dict(_core.inversion_options(method))
+
+
+class StableInverse:
+    """The result of :func:`stable_inverse`: the desired state and nominal input on a uniform
+    grid, diagnostics, and :meth:`evaluate` at any time in the window.
+
+    Attributes
+    ----------
+    t : numpy.ndarray
+        Sample times ``t_start, t_start + dt, ..., t_end`` (s), shape ``(n,)``.
+    y_d : numpy.ndarray
+        Desired output (rad), ``(n,)``.
+    psi, dpsi : numpy.ndarray
+        Desired coordinates ``psi_d = (x_p, y_p, theta_l, theta_r, theta_p)`` and their rates,
+        ``(n, 5)`` each (m, rad; m/s, rad/s).
+    x : numpy.ndarray
+        ``(psi_d, psi_d')``, ``(n, 10)``.
+    w : numpy.ndarray
+        Internal states ``w_d = (eta_d, eta_d')``, ``(n, 8)``.
+    u_d : numpy.ndarray
+        Nominal input (N m), ``(n,)``.
+    parameters : Parameters
+        The robot.
+    trajectory : Trajectory
+        The desired output.
+    method : str
+        ``"exact"`` or ``"paper"``.
+    options : dict
+        Every solver option used (see :func:`default_options`).
+    dt : float
+        The sampling interval of the arrays (s).
+    iterations : int
+        Picard iterations done.
+    converged : bool
+        Whether the iteration converged.
+    termination : str
+        ``"converged"`` or ``"iteration_cap"`` (the latter only with
+        ``accept_unconverged=True``).
+    changes : numpy.ndarray
+        ``||z1 - z1_previous||_inf`` after each iteration.
+    rhs_evals, steps : int
+        Right-hand-side evaluations and accepted steps of all sweeps.
+    replay_max_error : float or None
+        Maximum ``|y - y_d|`` when the plant is integrated open loop with ``u_d`` from the
+        desired state at ``t_start`` (``None`` with ``replay=False``).
+    replay_rhs_evals : int
+        Right-hand-side evaluations of that replay.
+    u_max : float
+        Maximum ``|u_d|`` (N m).
+    t_start, t_end : float
+        The solution window (s).
+    n_stable : int
+        Number of stable coordinates of the split.
+    T : numpy.ndarray
+        The split's 8 x 8 matrix.
+
+    Notes
+    -----
+    A result pickles with its arrays and inputs, without the Rust solution it samples; after
+    unpickling, the first :meth:`evaluate` recomputes that solution from the same inputs
+    (deterministically, so the values agree with the arrays).
+    """
+
+    _SCALARS = (
+        "iterations",
+        "converged",
+        "termination",
+        "rhs_evals",
+        "steps",
+        "replay_max_error",
+        "replay_rhs_evals",
+        "u_max",
+        "t_start",
+        "t_end",
+        "n_stable",
+    )
+
+    t: np.ndarray
+    y_d: np.ndarray
+    dy_d: np.ndarray
+    ddy_d: np.ndarray
+    x: np.ndarray
+    w: np.ndarray
+    u_d: np.ndarray
+    changes: np.ndarray
+    T: np.ndarray
+    iterations: int
+    converged: bool
+    termination: str
+    rhs_evals: int
+    steps: int
+    replay_max_error: float | None
+    replay_rhs_evals: int
+    u_max: float
+    t_start: float
+    t_end: float
+    n_stable: int
+
+    def __init__(
+        self,
+        handle: Any,
+        parameters: Parameters,
+        trajectory: Trajectory,
+        dt: float,
+    ) -> None:
+        self._handle = handle
+        self.parameters = parameters
+        self.trajectory = trajectory
+        self.method: str = handle.method
+        self.options: dict[str, Any] = dict(handle.options)
+        self.dt = dt
+        for name in self._SCALARS:
+            setattr(self, name, getattr(handle, name))
+        self.changes = np.asarray(handle.changes)
+        self.T = np.asarray(handle.T)
+        samples = handle.sample(dt)
+        for name in ("t", "y_d", "dy_d", "ddy_d", "x", "w", "u_d"):
+            setattr(self, name, samples[name])
+
+    @property
+    def psi(self) -> np.ndarray:
+        """Desired coordinates ``psi_d``, ``(n, 5)``."""
+        return self.x[:, :5]
+
+    @property
+    def dpsi(self) -> np.ndarray:
+        """Desired rates ``psi_d'``, ``(n, 5)``."""
+        return self.x[:, 5:]
+
+    def state(self, name: str) -> np.ndarray:
+        """One sampled state by name: a plant state (:data:`STATE_NAMES`), ``theta_lr`` /
+        ``theta_rp`` (``theta_l - theta_r``, ``theta_r - theta_p``) or their rates
+        ``dtheta_lr`` / ``dtheta_rp``.
+
+        Examples
+        --------
+        >>> import stinv
+        >>> r = stinv.stable_inverse(dt=0.01)
+        >>> r.state("theta_p").shape == r.t.shape
+        True
+        """
+        return _state(self.x, name)
+
+    def _ensure_handle(self) -> Any:
+        if self._handle is None:
+            opts = dict(self.options)
+            method = opts.pop("method", self.method)
+            self._handle = _core.invert(
+                self.parameters.to_dict(),
+                self.parameters.variant,
+                self.trajectory._fields(),
+                method,
+                opts,
+                None,
+            )
+        return self._handle
+
+    def evaluate(self, t: ArrayOrFloat) -> DesiredState:
+        """The desired state and nominal input at any time(s) in ``[t_start, t_end]``.
+
+        Evaluates the dense solution, not an interpolation of the samples.
+
+        Parameters
+        ----------
+        t : float or array_like
+            Time(s) (s), any shape.
+
+        Returns
+        -------
+        DesiredState
+            For a scalar ``t``: floats, and arrays of 10 / 5 / 5 / 8 components; for an array
+            of shape ``s``: arrays of shape ``s``, ``s + (10,)``, ....
+
+        Raises
+        ------
+        OptionError
+            For a time outside the window (or NaN).
+
+        Examples
+        --------
+        >>> import stinv
+        >>> r = stinv.stable_inverse(dt=0.01)
+        >>> s = r.evaluate(1.5)
+        >>> round(s.y_d, 12), s.psi.shape, s.w.shape
+        (1.0, (5,), (8,))
+        >>> r.evaluate([0.5, 1.0, 2.5]).u_d.shape
+        (3,)
+        """
+        handle = self._ensure_handle()
+        arr = np.asarray(t, dtype=float)
+        flat = np.ascontiguousarray(arr.reshape(-1))
+        d = handle.evaluate(flat)
+        shape = arr.shape
+        if arr.ndim == 0:
+            x = d["x"][0]
+            return DesiredState(float(d["t"][0]), float(d["y_d"][0]), x, x[:5], x[5:], d["w"][0], float(d["u_d"][0]))
+        x = d["x"].reshape(shape + (10,))
+        return DesiredState(
+            d["t"].reshape(shape),
+            d["y_d"].reshape(shape),
+            x,
+            x[..., :5],
+            x[..., 5:],
+            d["w"].reshape(shape + (8,)),
+            d["u_d"].reshape(shape),
+        )
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = dict(self.__dict__)
+        state["_handle"] = None
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+
+    def __repr__(self) -> str:
+        replay = "n/a" if self.replay_max_error is None else f"{self.replay_max_error:.1e}"
+        return (
+            f"<StableInverse method={self.method!r} {self.trajectory!r} window=[{self.t_start:g}, {self.t_end:g}] "
+            f"iterations={self.iterations} termination={self.termination!r} u_max={self.u_max:.4g} "
+            f"replay_max_error={replay} samples={len(self.t)}>"
+        )
+
+
+_DERIVED = {
+    "theta_lr": (2, 3),
+    "theta_rp": (3, 4),
+    "dtheta_lr": (7, 8),
+    "dtheta_rp": (8, 9),
+}
+
+
+def _state(x: np.ndarray, name: str) -> np.ndarray:
+    if name in STATE_NAMES:
+        return x[..., STATE_NAMES.index(name)]
+    if name in _DERIVED:
+        i, j = _DERIVED[name]
+        return x[..., i] - x[..., j]
+    raise KeyError(f"unknown state {name!r} (expected one of {', '.join(STATE_NAMES + tuple(_DERIVED))})")
+
+
+def stable_inverse(
+    params: Parameters | Mapping[str, Any] | None = None,
+    trajectory: Trajectory | None = None,
+    method: str = "exact",
+    dt: float = 1e-3,
+    progress: Progress | None = None,
+    **solver_options: Any,
+) -> StableInverse:
+    """Compute the stable inverse of a desired output.
+
+    The computation runs in Rust with the GIL released (other Python threads keep running).
+
+    Parameters
+    ----------
+    params : Parameters or mapping, optional
+        The robot; Table 1 with the printed model by default.
+    trajectory : Trajectory, optional
+        The desired output; :class:`PaperTrajectory` ``()`` (the paper's) by default.
+    method : {"exact", "paper"}, optional
+        The exact stable inverse (default) or the paper's steps 1-6 as printed.
+    dt : float, optional
+        Sampling interval of the result's arrays (s); :meth:`StableInverse.evaluate` gives any
+        other time.
+    progress : callable, optional
+        Called after each iteration as ``progress(iteration, change, rhs_evals)`` (with the GIL
+        held). An exception it raises stops further calls and is raised by this function once
+        the core returns.
+    **solver_options
+        Any option of :func:`default_options`: ``window`` ``[t_start, t_end]`` or ``padding``
+        (default: the transition padded by 1 s), ``rtol``, ``atol``, ``tol`` (iteration
+        threshold), ``max_iterations``, ``check_dt``, ``divergence_bound``,
+        ``hyperbolicity_tol``, ``replay``, ``replay_rtol``, ``replay_atol``, ``max_steps``,
+        ``accept_unconverged``.
+
+    Returns
+    -------
+    StableInverse
+
+    Raises
+    ------
+    DivergenceError, IterationCapError
+        (both :class:`ConvergenceError`) when the iteration diverges (the trajectory is too
+        aggressive) or does not converge within ``max_iterations``.
+    HyperbolicityError
+        If the zero dynamics are not hyperbolic.
+    ParameterError, TrajectoryError, OptionError
+        For invalid inputs (an unknown option or method, a bad value, a window that does not
+        contain the transition).
+    IntegrationError
+        If an integration fails.
+
+    Examples
+    --------
+    >>> import stinv
+    >>> r = stinv.stable_inverse()
+    >>> r.converged, r.termination, (r.t_start, r.t_end)
+    (True, 'converged', (0.0, 3.0))
+    >>> r.t.shape, r.psi.shape, r.w.shape, r.u_d.shape
+    ((3001,), (3001, 5), (3001, 8), (3001,))
+    >>> bool(r.replay_max_error < 1e-6)
+    True
+    """
+    p = _resolve_parameters(params)
+    traj = _resolve_trajectory(trajectory)
+    if not isinstance(method, str):
+        raise TypeError(f"method must be a str, got {method!r}")
+    if isinstance(dt, (str, bytes, bool)):
+        raise TypeError(f"dt must be a real number, got {dt!r}")
+    dt = float(dt)
+    if not (math.isfinite(dt) and dt > 0.0):
+        raise _option_error("dt", dt, f"invalid dt = {dt}: must be finite and > 0")
+    if progress is not None and not callable(progress):
+        raise TypeError("progress must be callable or None")
+    handle = _core.invert(p.to_dict(), p.variant, traj._fields(), method, solver_options, progress)
+    return StableInverse(handle, p, traj, dt)

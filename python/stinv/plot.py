@@ -1,0 +1,161 @@
+"""Figures of stinv results (matplotlib, an optional dependency: ``pip install stinv[plot]``).
+
+The functions build a :class:`matplotlib.figure.Figure` without touching pyplot's global state
+(pass ``fig=plt.figure()`` to draw into a pyplot figure); save with ``fig.savefig(path)``.
+matplotlib is imported only when a function is called.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .inversion import StableInverse, _state
+from .zero_dynamics import ZeroDynamics
+
+if TYPE_CHECKING:  # pragma: no cover
+    from matplotlib.figure import Figure
+
+__all__ = ["stable_inverse", "zero_dynamics", "STATE_LABELS"]
+
+#: Label and unit of every state name accepted by :func:`stable_inverse`.
+STATE_LABELS: dict[str, tuple[str, str]] = {
+    "x_p": (r"$x_p$", "m"),
+    "y_p": (r"$y_p$", "m"),
+    "theta_l": (r"$\theta_l$", "rad"),
+    "theta_r": (r"$\theta_r$", "rad"),
+    "theta_p": (r"$\theta_p$", "rad"),
+    "theta_lr": (r"$\theta_l - \theta_r$", "rad"),
+    "theta_rp": (r"$\theta_r - \theta_p$", "rad"),
+    "dx_p": (r"$\dot x_p$", "m/s"),
+    "dy_p": (r"$\dot y_p$", "m/s"),
+    "dtheta_l": (r"$\dot\theta_l$", "rad/s"),
+    "dtheta_r": (r"$\dot\theta_r$", "rad/s"),
+    "dtheta_p": (r"$\dot\theta_p$", "rad/s"),
+    "dtheta_lr": (r"$\dot\theta_l - \dot\theta_r$", "rad/s"),
+    "dtheta_rp": (r"$\dot\theta_r - \dot\theta_p$", "rad/s"),
+}
+
+
+def _figure_class() -> Any:
+    try:
+        from matplotlib.figure import Figure
+    except ImportError as e:  # pragma: no cover - exercised with matplotlib hidden
+        raise ImportError(
+            "stinv.plot needs matplotlib, which is not installed: pip install stinv[plot] (or pip install matplotlib)"
+        ) from e
+    return Figure
+
+
+def _new_figure(fig: Figure | None, figsize: tuple[float, float]) -> Figure:
+    Figure = _figure_class()
+    if fig is None:
+        fig = Figure(figsize=figsize, layout="constrained")
+    return fig
+
+
+def stable_inverse(
+    result: StableInverse,
+    states: Sequence[str] = ("x_p", "y_p", "theta_p", "theta_lr"),
+    *,
+    fig: Figure | None = None,
+    title: str | None = None,
+) -> Figure:
+    """Plot a stable inverse like the paper's Figure 2: ``y_d``, ``u_d`` and selected desired
+    states against time, one panel per unit.
+
+    Parameters
+    ----------
+    result : StableInverse
+        From :func:`stinv.stable_inverse`.
+    states : sequence of str, optional
+        State names (keys of :data:`STATE_LABELS`); states with the same unit share a panel.
+        Default: the platform's ``x_p``, ``y_p`` (m) and ``theta_p``, ``theta_l - theta_r``
+        (rad).
+    fig : matplotlib.figure.Figure, optional
+        Figure to draw into (cleared first); a new one by default.
+    title : str, optional
+        Figure title; by default names the method and the trajectory.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Raises
+    ------
+    ImportError
+        Without matplotlib (``pip install stinv[plot]``).
+    KeyError
+        For an unknown state name.
+
+    Examples
+    --------
+    >>> import stinv, stinv.plot
+    >>> r = stinv.stable_inverse(dt=0.01)
+    >>> fig = stinv.plot.stable_inverse(r)
+    >>> [ax.get_ylabel() for ax in fig.axes]
+    ['output [rad]', 'input [N m]', 'displacement [m]', 'angle [rad]']
+    """
+    for name in states:
+        if name not in STATE_LABELS:
+            raise KeyError(f"unknown state {name!r} (expected one of {', '.join(STATE_LABELS)})")
+    groups: dict[str, list[str]] = {}
+    for name in states:
+        groups.setdefault(STATE_LABELS[name][1], []).append(name)
+    fig = _new_figure(fig, (8.0, 2.0 * (2 + len(groups))))
+    fig.clear()
+    axes = fig.subplots(2 + len(groups), 1, sharex=True, squeeze=False)[:, 0]
+    t = result.t
+    tr = result.trajectory
+
+    ax = axes[0]
+    ax.plot(t, result.y_d, label=r"$y_d = \theta_l - \theta_p$")
+    ax.set_ylabel("output [rad]")
+    ax = axes[1]
+    ax.plot(t, result.u_d, color="C1", label=r"$u_d$")
+    ax.set_ylabel("input [N m]")
+
+    unit_names = {"m": "displacement", "rad": "angle", "m/s": "velocity", "rad/s": "angular velocity"}
+    for ax, (unit, names) in zip(axes[2:], groups.items()):
+        for name in names:
+            ax.plot(t, _state(result.x, name), label=STATE_LABELS[name][0])
+        ax.set_ylabel(f"{unit_names.get(unit, 'value')} [{unit}]")
+
+    for ax in axes:
+        for edge in (tr.t0, tr.tf):
+            ax.axvline(edge, color="0.6", linestyle=":", linewidth=1.0)
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="best", fontsize="small")
+    axes[-1].set_xlabel("time [s]")
+    if title is None:
+        title = f"Stable inversion ({result.method}): {tr!r}"
+    fig.suptitle(title)
+    return fig
+
+
+def zero_dynamics(zd: ZeroDynamics, *, fig: Figure | None = None) -> Figure:
+    """Plot the eigenvalues of the linearised zero dynamics in the complex plane (Table 2).
+
+    Examples
+    --------
+    >>> import stinv, stinv.plot
+    >>> fig = stinv.plot.zero_dynamics(stinv.zero_dynamics())
+    >>> fig.axes[0].get_xlabel(), fig.axes[0].get_ylabel()
+    ('Re [1/s]', 'Im [rad/s]')
+    """
+    fig = _new_figure(fig, (5.0, 4.0))
+    fig.clear()
+    ax = fig.subplots()
+    s, u = np.asarray(zd.stable), np.asarray(zd.unstable)
+    ax.scatter(s.real, s.imag, marker="x", color="C0", label=f"stable ({len(s)})")
+    ax.scatter(u.real, u.imag, marker="x", color="C3", label=f"unstable ({len(u)})")
+    ax.axvline(0.0, color="0.4", linewidth=0.8)
+    ax.axhline(0.0, color="0.4", linewidth=0.8)
+    ax.set_xlabel("Re [1/s]")
+    ax.set_ylabel("Im [rad/s]")
+    ax.set_title(f"zero dynamics at y = {zd.at:g} ({zd.variant})")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize="small")
+    return fig

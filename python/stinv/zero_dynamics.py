@@ -1,0 +1,160 @@
+"""The zero dynamics (18): relative degree, linearisation, eigenvalues (Table 2), split (23)-(24)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from . import _core
+from .parameters import Parameters, _resolve
+
+__all__ = ["ZeroDynamics", "zero_dynamics", "DEFAULT_HYPERBOLICITY_TOL"]
+
+#: Default relative hyperbolicity tolerance: an eigenvalue counts as on the imaginary axis when
+#: ``|Re| < tol x spectral radius``.
+DEFAULT_HYPERBOLICITY_TOL: float = float(_core.DEFAULT_HYPERBOLICITY_TOL)
+
+
+@dataclass(frozen=True, eq=False, repr=False)
+class ZeroDynamics:
+    """The zero dynamics of the robot linearised at the equilibrium of a constant output.
+
+    Built by :func:`zero_dynamics`. Internal coordinates ``w = (eta, eta')`` with
+    ``eta = (x_p, y_p, theta_l - theta_r, theta_p)``.
+
+    Attributes
+    ----------
+    parameters : Parameters
+        The robot's parameters (and model variant).
+    at : float
+        The constant output ``y = at`` of the equilibrium (rad).
+    eigenvalues : numpy.ndarray
+        The eight eigenvalues of :attr:`A` (complex), stable first, each group sorted by real
+        then imaginary part, a conjugate pair ``+im`` first: the order of :attr:`T`'s columns.
+    n_stable : int
+        Number of stable eigenvalues (dimension of ``z1``).
+    relative_degree : int
+        Relative degree of the output (2, equations (9)-(10)).
+    decoupling : float
+        ``d(y'')/du`` (``1 / I_p``, equation (10)).
+    A : numpy.ndarray
+        The 8 x 8 linearisation ``A_eta`` of (23).
+    T, T_inv : numpy.ndarray
+        The split ``w = T (z1, z2)`` of (24) and its inverse: ``T``'s columns are a real basis
+        of the stable subspace, then of the unstable one.
+    condition_number : float
+        2-norm condition number of ``T``.
+    block_residual : float
+        ``max |off-diagonal block of T^-1 A T| / max |A|`` (a check of the split).
+    """
+
+    parameters: Parameters
+    at: float
+    eigenvalues: np.ndarray
+    n_stable: int
+    relative_degree: int
+    decoupling: float
+    A: np.ndarray
+    T: np.ndarray
+    T_inv: np.ndarray
+    condition_number: float
+    block_residual: float
+
+    @property
+    def variant(self) -> str:
+        """The model variant."""
+        return self.parameters.variant
+
+    @property
+    def stable(self) -> np.ndarray:
+        """The stable eigenvalues (``Re < 0``)."""
+        return self.eigenvalues[: self.n_stable]
+
+    @property
+    def unstable(self) -> np.ndarray:
+        """The unstable eigenvalues (``Re > 0``): non-minimum phase when not empty."""
+        return self.eigenvalues[self.n_stable :]
+
+    @property
+    def n_unstable(self) -> int:
+        """Number of unstable eigenvalues (dimension of ``z2``)."""
+        return len(self.eigenvalues) - self.n_stable
+
+    @property
+    def minimum_phase(self) -> bool:
+        """Whether every eigenvalue is stable."""
+        return self.n_unstable == 0
+
+    def __repr__(self) -> str:
+        eig = ", ".join(f"{z.real:.2f}{z.imag:+.2f}j" for z in self.eigenvalues)
+        return (
+            f"ZeroDynamics(at={self.at!r}, variant={self.variant!r}, relative_degree={self.relative_degree}, "
+            f"n_stable={self.n_stable}, n_unstable={self.n_unstable}, eigenvalues=[{eig}])"
+        )
+
+
+def zero_dynamics(
+    params: Parameters | Mapping[str, Any] | None = None,
+    at: float = 0.0,
+    *,
+    tol: float = DEFAULT_HYPERBOLICITY_TOL,
+) -> ZeroDynamics:
+    """Linearise the zero dynamics at the equilibrium of the constant output ``y = at``.
+
+    Parameters
+    ----------
+    params : Parameters or mapping, optional
+        The robot (Table 1 with the printed model by default). A mapping is passed to
+        :meth:`Parameters.from_dict`.
+    at : float, optional
+        The constant output (rad). The eigenvalues do not depend on it; the eigenvectors rotate
+        in the ``(x_p, y_p)`` plane.
+    tol : float, optional
+        Relative hyperbolicity tolerance.
+
+    Returns
+    -------
+    ZeroDynamics
+
+    Raises
+    ------
+    HyperbolicityError
+        If an eigenvalue lies on (or within ``tol`` of) the imaginary axis; ``e.eigenvalue``
+        is that eigenvalue.
+    ParameterError, OptionError
+        For invalid parameters, a non-finite ``at`` or an invalid ``tol``.
+
+    Examples
+    --------
+    Table 2 of the paper:
+
+    >>> import stinv
+    >>> zd = stinv.zero_dynamics()
+    >>> [f"{z:.2f}" for z in zd.eigenvalues]  # doctest: +NORMALIZE_WHITESPACE
+    ['-9.91+27.47j', '-9.91-27.47j', '-1.41+22.82j', '-1.41-22.82j',
+     '-1.40+22.76j', '-1.40-22.76j', '6.12+29.84j', '6.12-29.84j']
+    >>> zd.relative_degree, zd.n_stable, zd.n_unstable, zd.A.shape
+    (2, 6, 2, (8, 8))
+    >>> round(zd.decoupling, 12)  # 1 / I_p
+    0.2
+    """
+    p = _resolve(params)
+    if isinstance(at, (str, bytes, bool)):
+        raise TypeError(f"at must be a real number, got {at!r}")
+    d = _core.zero_dynamics(p.to_dict(), p.variant, float(at), float(tol))
+    return ZeroDynamics(
+        parameters=p,
+        at=float(d["at"]),
+        eigenvalues=np.asarray(d["eigenvalues"], dtype=complex),
+        n_stable=int(d["n_stable"]),
+        relative_degree=int(d["relative_degree"]),
+        decoupling=float(d["decoupling"]),
+        A=d["A"],
+        T=d["T"],
+        T_inv=d["T_inv"],
+        condition_number=float(d["condition_number"]),
+        block_residual=float(d["block_residual"]),
+    )
