@@ -14,6 +14,9 @@ cargo fmt --all -- --check
 echo "== cargo test (release: the numerical tests integrate stiff-ish systems)"
 cargo test --workspace --release
 
+echo "== the CLI binary (the Python tests compare with it)"
+cargo build --workspace --release --bins
+
 echo "== cargo clippy"
 cargo clippy --workspace --all-targets --release -- -D warnings
 

@@ -19,6 +19,7 @@ Main names
 ----------
 :class:`Parameters`, :class:`PaperTrajectory`, :class:`SepticTrajectory`,
 :func:`zero_dynamics`, :func:`stable_inverse` (-> :class:`StableInverse`),
+:func:`simulate` (-> :class:`Simulation`), :func:`reproduce`,
 :func:`load_config` / :func:`parse_config`, the exceptions of :mod:`stinv.errors`, and the
 figures of :mod:`stinv.plot` (needs ``pip install stinv[plot]``).
 """
@@ -52,7 +53,7 @@ from .parameters import PARAMETER_NAMES, VARIANTS, Parameters
 from .trajectory import KINDS, OutputJet, PaperTrajectory, SepticTrajectory, Trajectory
 from .zero_dynamics import DEFAULT_HYPERBOLICITY_TOL, ZeroDynamics, zero_dynamics
 
-# Closed-loop simulation (paper (25)) goes here once bound: see stinv/simulate.py.
+from .simulate import CONTROLLERS, Simulation, reproduce, simulate
 
 __version__: str = _core.__version__
 
@@ -83,6 +84,11 @@ __all__ = [
     "METHODS",
     "STATE_NAMES",
     "INTERNAL_NAMES",
+    # closed loop and reproduction
+    "simulate",
+    "Simulation",
+    "CONTROLLERS",
+    "reproduce",
     # configuration
     "Config",
     "load_config",

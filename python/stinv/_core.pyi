@@ -132,5 +132,10 @@ def invert(
 def config_from_toml(text: str) -> dict[str, Any]: ...
 def config_from_file(path: str | PathLike[str]) -> dict[str, Any]: ...
 
-# -- closed-loop simulation (stinv::simulate, paper (25)) ----------------------------------
-# Reserved: the lead adds the binding here (and the facade in stinv/simulate.py).
+# -- closed-loop simulation (stinv::simulate, paper (25)) and reproduction ------------------
+def simulate(config: dict[str, Any] | None = None, controller: str = "stable-inversion") -> dict[str, Any]:
+    """Closed loop of a configuration dict shaped like the TOML file; arrays ``t, y, y_d, u, x``
+    and ``metrics``."""
+
+def reproduce(out_dir: str, config: dict[str, Any] | None = None, no_figures: bool = False) -> dict[str, Any]:
+    """The paper's reproduction into ``out_dir``; the summary."""

@@ -13,12 +13,13 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .inversion import StableInverse, _state
+from .simulate import Simulation
 from .zero_dynamics import ZeroDynamics
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
-__all__ = ["stable_inverse", "zero_dynamics", "STATE_LABELS"]
+__all__ = ["stable_inverse", "tracking", "zero_dynamics", "STATE_LABELS"]
 
 #: Label and unit of every state name accepted by :func:`stable_inverse`.
 STATE_LABELS: dict[str, tuple[str, str]] = {
@@ -158,4 +159,48 @@ def zero_dynamics(zd: ZeroDynamics, *, fig: Figure | None = None) -> Figure:
     ax.set_title(f"zero dynamics at y = {zd.at:g} ({zd.variant})")
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best", fontsize="small")
+    return fig
+
+
+def tracking(
+    sim: Simulation,
+    inverse: StableInverse | None = None,
+    *,
+    fig: Figure | None = None,
+    title: str | None = None,
+) -> Figure:
+    """Plot a closed-loop run like the paper's Figures 2 and 3: output and desired output,
+    tracking error, and input (with the nominal input ``u_d`` of ``inverse``) against time.
+
+    Examples
+    --------
+    >>> import stinv, stinv.plot
+    >>> sim = stinv.simulate(controller="io-linearization", dt=0.01)
+    >>> fig = stinv.plot.tracking(sim)
+    >>> [ax.get_ylabel() for ax in fig.axes]
+    ['output [rad]', 'error [rad]', 'input [N m]']
+    """
+    fig = _new_figure(fig, (8.0, 7.0))
+    fig.clear()
+    axes = fig.subplots(3, 1, sharex=True)
+    ax = axes[0]
+    ax.plot(sim.t, sim.y, label=r"$y = \theta_l - \theta_p$")
+    ax.plot(sim.t, sim.y_d, "--", label=r"$y_d$")
+    ax.set_ylabel("output [rad]")
+    ax = axes[1]
+    ax.plot(sim.t, sim.error, color="C3", label=f"$y - y_d$ (max {sim.max_abs_error:.2e} rad)")
+    ax.axhline(0.0, color="0.5", linewidth=0.8)
+    ax.ticklabel_format(axis="y", style="sci", scilimits=(-2, 2))
+    ax.set_ylabel("error [rad]")
+    ax = axes[2]
+    ax.plot(sim.t, sim.u, label="$u$ (applied)")
+    if inverse is not None:
+        mask = (inverse.t >= sim.t[0]) & (inverse.t <= sim.t[-1])
+        ax.plot(inverse.t[mask], inverse.u_d[mask], "--", label="$u_d$ (nominal)")
+    ax.set_ylabel("input [N m]")
+    axes[-1].set_xlabel("time [s]")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="best", fontsize="small")
+    fig.suptitle(title if title is not None else f"Closed loop: {sim.controller}")
     return fig

@@ -1,13 +1,224 @@
-"""Closed-loop simulation with the tracking controller (25) of the paper.
+"""Closed-loop simulation (paper, section 4): the plant (4) under the control law (25) with the
+stable inverse, or under one of the paper's comparison controllers.
 
-.. note::
+Controllers (``controller=``):
 
-   **Reserved.** The Rust core's ``stinv::simulate`` module is being written; its Python
-   binding (``_core`` functions, see the marked section of ``_core.pyi``) and the facade
-   (``stinv.simulate(...)`` with a result object like :class:`stinv.StableInverse`) go here,
-   and are re-exported from ``stinv/__init__.py`` at the marked place.
+* ``"stable-inversion"``: law (25), ``u = u_d + a_p [(theta_r - theta_p)_d - (theta_r - theta_p)]
+  + a_d [..]'`` with ``u_d`` and the desired state of the stable inverse (Figure 2);
+* ``"pd"``: the same PD feedback with the output reference as set point, no feed-forward;
+* ``"io-linearization"``: input/output linearisation of the reduced model that neglects the
+  platform rotation (relative degree 3), with full-state feedback (Figure 3);
+* ``"causal-inversion"``: classical inversion, the reference dynamics integrated forward in
+  time (its internal states grow without bound; the run stops and reports divergence).
 """
 
 from __future__ import annotations
 
-__all__: list[str] = []
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from . import _core
+from .parameters import Parameters
+from .parameters import _resolve as _resolve_parameters
+from .trajectory import Trajectory
+from .trajectory import _resolve as _resolve_trajectory
+
+__all__ = ["CONTROLLERS", "Simulation", "simulate"]
+
+#: The controller names.
+CONTROLLERS: tuple[str, ...] = ("stable-inversion", "pd", "io-linearization", "causal-inversion")
+
+
+class Simulation:
+    """The result of :func:`simulate`: time series as numpy arrays and the tracking metrics.
+
+    Attributes
+    ----------
+    controller : str
+        The controller's name.
+    t, y, y_d, u : numpy.ndarray
+        Times (s), output ``theta_l - theta_p`` and desired output (rad), input (N m), ``(n,)``.
+    x : numpy.ndarray
+        Plant states ``(psi, psi')``, ``(n, 10)``; ``psi`` and ``dpsi`` are its halves.
+    error : numpy.ndarray
+        ``y - y_d``.
+    max_abs_error, rms_error, final_abs_error : float
+        Of ``y - y_d`` over the run (rad).
+    u_max : float
+        ``max |u|`` (N m).
+    max_internal : float
+        ``max |eta|_inf`` with ``eta = (x_p, y_p, theta_l - theta_r, theta_p)``.
+    max_link_deflection : float
+        ``max |theta_l - theta_r|`` (rad).
+    diverged : bool
+        Whether a state passed the divergence bound (the run stops there).
+    diverged_at : float or None
+        When.
+    rhs_evals, steps : int
+        Integrator work.
+    """
+
+    def __init__(self, raw: Mapping[str, Any]) -> None:
+        self.controller: str = raw["controller"]
+        self.t: np.ndarray = np.asarray(raw["t"])
+        self.y: np.ndarray = np.asarray(raw["y"])
+        self.y_d: np.ndarray = np.asarray(raw["y_d"])
+        self.u: np.ndarray = np.asarray(raw["u"])
+        self.x: np.ndarray = np.asarray(raw["x"])
+        m = raw["metrics"]
+        self.metrics: dict[str, Any] = dict(m)
+        self.max_abs_error: float = m["max_abs_error"]
+        self.rms_error: float = m["rms_error"]
+        self.final_abs_error: float = m["final_abs_error"]
+        self.u_max: float = m["u_max"]
+        self.max_internal: float = m["max_internal"]
+        self.max_link_deflection: float = m["max_link_deflection"]
+        self.diverged: bool = m["diverged"]
+        self.diverged_at: float | None = m["diverged_at"]
+        self.rhs_evals: int = raw["rhs_evals"]
+        self.steps: int = raw["steps"]
+
+    @property
+    def psi(self) -> np.ndarray:
+        """``psi = (x_p, y_p, theta_l, theta_r, theta_p)``, ``(n, 5)``."""
+        return self.x[:, :5]
+
+    @property
+    def dpsi(self) -> np.ndarray:
+        """``psi'``, ``(n, 5)``."""
+        return self.x[:, 5:]
+
+    @property
+    def error(self) -> np.ndarray:
+        """The tracking error ``y - y_d`` (rad)."""
+        return self.y - self.y_d
+
+    def __repr__(self) -> str:
+        div = f" diverged_at={self.diverged_at:.4g}" if self.diverged else ""
+        return (
+            f"<Simulation controller={self.controller!r} t=[{self.t[0]:g}, {self.t[-1]:g}] "
+            f"max_abs_error={self.max_abs_error:.3e} u_max={self.u_max:.4g}{div}>"
+        )
+
+
+def _config(
+    params: Parameters,
+    trajectory: Trajectory,
+    method: str,
+    solver_options: Mapping[str, Any] | None,
+    ap: float,
+    ad: float,
+    poles: Sequence[float],
+    plant: Parameters | Mapping[str, Any] | None,
+    simulation: Mapping[str, Any],
+) -> dict[str, Any]:
+    kind, t0, tf, start, height = trajectory._fields()
+    cfg: dict[str, Any] = {
+        "variant": params.variant,
+        "parameters": params.to_dict(),
+        "trajectory": {"kind": kind, "t0": t0, "tf": tf, "start": start, "height": height},
+        "solver": {"method": method, **dict(solver_options or {})},
+        "controller": {"ap": ap, "ad": ad, "poles": [float(p) for p in poles]},
+        "simulation": dict(simulation),
+    }
+    if plant is not None:
+        pl = _resolve_parameters(plant)
+        cfg["plant"] = {"variant": pl.variant, "parameters": pl.to_dict()}
+    return cfg
+
+
+def simulate(
+    params: Parameters | Mapping[str, Any] | None = None,
+    controller: str = "stable-inversion",
+    trajectory: Trajectory | None = None,
+    method: str = "exact",
+    *,
+    ap: float = 30300.0,
+    ad: float = 1616.0,
+    poles: Sequence[float] = (-5.0, -5.0, -5.0),
+    plant: Parameters | Mapping[str, Any] | None = None,
+    t_start: float = 0.5,
+    t_end: float = 3.0,
+    x0: Sequence[float] | None = None,
+    rtol: float = 1e-9,
+    atol: float = 1e-11,
+    dt: float = 1e-3,
+    solver_options: Mapping[str, Any] | None = None,
+) -> Simulation:
+    """Simulate the closed loop from ``t_start`` (at rest unless ``x0``) to ``t_end``.
+
+    Runs in Rust with the GIL released.
+
+    Parameters
+    ----------
+    params : Parameters or mapping, optional
+        The model the controller is designed on (Table 1, printed model, by default).
+    controller : str, optional
+        One of :data:`CONTROLLERS`.
+    trajectory : Trajectory, optional
+        The desired output (the paper's by default).
+    method : {"exact", "paper"}, optional
+        The stable inverse used by ``"stable-inversion"``.
+    ap, ad : float, optional
+        The PD gains of (25) (the paper's 30300 and 1616).
+    poles : sequence of float, optional
+        Error poles of ``"io-linearization"`` (as many as its relative degree, 3).
+    plant : Parameters or mapping, optional
+        The simulated plant when it differs from ``params`` (model mismatch).
+    t_start, t_end : float, optional
+        The run (the paper: 0.5 to 3 s).
+    x0 : sequence of 10 floats, optional
+        Initial plant state ``(psi, psi')``; rest at ``y_d(t_start)`` by default.
+    rtol, atol : float, optional
+        Integrator tolerances.
+    dt : float, optional
+        Output spacing (s).
+    solver_options : mapping, optional
+        Options of the stable inverse (see :func:`stinv.default_options`).
+
+    Returns
+    -------
+    Simulation
+
+    Raises
+    ------
+    OptionError
+        For an unknown controller or a bad option (named in the message).
+    ParameterError, TrajectoryError, ConvergenceError, IntegrationError
+        As :func:`stinv.stable_inverse`.
+
+    Examples
+    --------
+    >>> import stinv
+    >>> si = stinv.simulate(controller="stable-inversion")
+    >>> pd = stinv.simulate(controller="pd")
+    >>> bool(si.max_abs_error < 1e-2 < pd.max_abs_error)
+    True
+    >>> stinv.simulate(controller="causal-inversion").diverged
+    True
+    """
+    p = _resolve_parameters(params)
+    traj = _resolve_trajectory(trajectory)
+    if not isinstance(controller, str):
+        raise TypeError(f"controller must be a str, got {controller!r}")
+    sim: dict[str, Any] = {"t_start": t_start, "t_end": t_end, "rtol": rtol, "atol": atol, "dt": dt}
+    if x0 is not None:
+        sim["x0"] = [float(v) for v in x0]
+    cfg = _config(p, traj, method, solver_options, ap, ad, poles, plant, sim)
+    return Simulation(_core.simulate(cfg, controller))
+
+
+def reproduce(out_dir: str = "stinv-out", *, no_figures: bool = False) -> dict[str, Any]:
+    """Reproduce the paper as ``stinv reproduce`` does: Table 2, both inversions, the four
+    controllers, Figures 2 and 3, written into ``out_dir``; returns the summary.
+
+    Examples
+    --------
+    >>> import stinv, tempfile
+    >>> s = stinv.reproduce(tempfile.mkdtemp(), no_figures=True)
+    >>> [row["method"] for row in s["inversions"]]
+    ['exact', 'paper']
+    """
+    return dict(_core.reproduce(str(out_dir), None, no_figures))

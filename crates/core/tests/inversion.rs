@@ -95,6 +95,7 @@ fn too_aggressive_trajectory_is_a_prompt_error() {
         .unwrap_err();
         match err {
             InversionError::Diverged { iteration, .. } => assert!(iteration >= 1),
+            InversionError::Sweep { iteration, .. } => assert!(iteration >= 1),
             InversionError::IterationCap { .. } => {}
             other => panic!("expected divergence, got {other}"),
         }
@@ -137,6 +138,59 @@ fn iteration_cap_is_reported_or_accepted() {
     .unwrap();
     assert_eq!(inv.termination, stinv::inversion::Termination::IterationCap);
     assert!(inv.replay_max_error.is_none());
+}
+
+#[test]
+fn an_observer_can_cancel_and_integration_failures_are_not_divergence() {
+    use std::ops::ControlFlow;
+    use stinv::inversion::Cancellable;
+    let mut obs = Cancellable(|i: &IterationInfo| {
+        if i.iteration >= 2 {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
+    });
+    let err = invert::<_, NW, NX>(
+        &Robot::default(),
+        &Trajectory::default(),
+        &InversionOptions::default(),
+        &mut obs,
+    )
+    .unwrap_err();
+    assert_eq!(err, InversionError::Cancelled { iteration: 2 });
+    let opts = InversionOptions {
+        max_steps: 3,
+        ..InversionOptions::default()
+    };
+    match invert::<_, NW, NX>(
+        &Robot::default(),
+        &Trajectory::default(),
+        &opts,
+        &mut NoObserver,
+    ) {
+        Err(InversionError::Sweep {
+            iteration: 1,
+            sweep: "backward",
+            source: stinv::integrate::IntegrateError::TooManySteps { .. },
+        }) => {}
+        other => panic!("{other:?}"),
+    }
+    let opts = InversionOptions {
+        padding: 1e9,
+        ..InversionOptions::default()
+    };
+    match invert::<_, NW, NX>(
+        &Robot::default(),
+        &Trajectory::default(),
+        &opts,
+        &mut NoObserver,
+    ) {
+        Err(InversionError::InvalidOption {
+            name: "check_dt", ..
+        }) => {}
+        other => panic!("{other:?}"),
+    }
 }
 
 #[test]
@@ -185,7 +239,8 @@ fn bad_window_and_options_are_named() {
             other => panic!("{name}: {other:?}"),
         }
     }
-    assert!("newton".parse::<Method>().is_err());
+    let e = "newton".parse::<Method>().unwrap_err();
+    assert!(e.to_string().contains("'newton'"), "{e}");
 }
 
 #[test]

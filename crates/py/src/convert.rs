@@ -107,6 +107,17 @@ pub fn to_json(name: &str, v: &Bound<'_, PyAny>) -> Result<Value> {
     if v.is_instance_of::<PyString>() {
         return Ok(Value::String(v.extract::<String>()?));
     }
+    if let Ok(d) = v.cast::<PyDict>() {
+        let mut map = Map::new();
+        for (key, item) in d.iter() {
+            let k: String = key
+                .extract()
+                .map_err(|_| Error::type_error(format!("{name}: keys must be str, got {key}")))?;
+            let value = to_json(&k, &item)?;
+            map.insert(k, value);
+        }
+        return Ok(Value::Object(map));
+    }
     if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
         let mut out = Vec::new();
         for item in v.try_iter()? {

@@ -31,6 +31,7 @@ use stinv::config::ConfigError;
 use stinv::inversion::InversionError;
 use stinv::linalg::SplitError;
 use stinv::model::ModelError;
+use stinv::simulate::SimulationError;
 use stinv::system::SystemError;
 use stinv::trajectory::TrajectoryError;
 use stinv::zero_dynamics::ZeroDynamicsError;
@@ -454,6 +455,10 @@ impl From<InversionError> for Error {
                 .with("change", Attr::Float(change))
                 .with("tol", Attr::Float(tol)),
             InversionError::OutOfWindow { t, .. } => Error::option("t", Attr::Float(t), message),
+            InversionError::UnknownMethod { name } => {
+                Error::option("method", Attr::Str(name), message)
+            }
+            InversionError::SplitMismatch { .. } => Error::new(Kind::Hyperbolicity, message),
             // Replay (and anything added later): a numerical failure.
             _ => Error::new(Kind::Integration, message),
         }
@@ -488,5 +493,46 @@ impl From<ConfigError> for Error {
             *c = cause;
         }
         err
+    }
+}
+
+impl From<SimulationError> for Error {
+    fn from(e: SimulationError) -> Self {
+        let message = e.to_string();
+        match e {
+            SimulationError::Model(m) => m.into(),
+            SimulationError::Inversion(i) => i.into(),
+            SimulationError::InvalidOption { name, value, .. } => {
+                Error::option(name, Attr::Float(value), message)
+            }
+            SimulationError::UnknownController { name } => {
+                Error::option("controller", Attr::Str(name), message)
+            }
+            SimulationError::OutsideInverseWindow { t_start, t_end, .. } => {
+                Error::new(Kind::Option, message)
+                    .with("name", Attr::Str("simulation span".to_string()))
+                    .with("value", Attr::Str(format!("[{t_start}, {t_end}]")))
+            }
+            SimulationError::UnsupportedRelativeDegree { order } => {
+                Error::new(Kind::Option, message)
+                    .with("name", Attr::Str("controller".to_string()))
+                    .with("value", Attr::Int(order))
+            }
+            // Integration failures (and anything added later): numerical.
+            _ => Error::new(Kind::Integration, message),
+        }
+    }
+}
+
+impl From<stinv_report::ReproduceError> for Error {
+    fn from(e: stinv_report::ReproduceError) -> Self {
+        use stinv_report::ReproduceError as R;
+        match e {
+            R::ZeroDynamics(z) => z.into(),
+            R::Inversion(i) => i.into(),
+            R::Simulation(s) => s.into(),
+            R::Config(c) => c.into(),
+            other => Error::Python(pyo3::exceptions::PyOSError::new_err(other.to_string())),
+        }
     }
 }

@@ -17,8 +17,11 @@ use numpy::{Complex64, PyArray1, PyArray2, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
-use stinv::inversion::{self, EvalHint, InversionOptions, IterationInfo};
+use std::ops::ControlFlow;
+
+use stinv::inversion::{self, Cancellable, EvalHint, InversionOptions, IterationInfo};
 use stinv::model::{Robot, NW, NX, PARAMETER_NAMES};
+use stinv::simulate::ControllerKind;
 use stinv::zero_dynamics::ZeroDynamics;
 use stinv::Config;
 
@@ -312,14 +315,11 @@ fn invert(
         }
     }
     // The observer runs on this thread inside `detach`; it re-attaches to call back. The first
-    // exception (from the callback, or a pending signal such as Ctrl-C) is kept, the callback
-    // is not called again, and the exception is raised once the core returns.
+    // exception (from the callback, or a pending signal such as Ctrl-C) stops the iteration
+    // and is raised.
     let mut pending: Option<PyErr> = None;
     let result = py.detach(|| {
-        let mut observer = |info: &IterationInfo| {
-            if pending.is_some() {
-                return;
-            }
+        let mut observer = Cancellable(|info: &IterationInfo| {
             Python::attach(|py| {
                 if let Some(cb) = &progress {
                     if let Err(e) = cb.call1(py, (info.iteration, info.change, info.rhs_evals)) {
@@ -331,7 +331,12 @@ fn invert(
                     pending = Some(e);
                 }
             });
-        };
+            if pending.is_some() {
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
+            }
+        });
         inversion::invert::<Robot, NW, NX>(&robot, &traj, &opts, &mut observer)
     });
     if let Some(e) = pending {
@@ -341,6 +346,73 @@ fn invert(
         inner: result?,
         options: opts,
     })
+}
+
+/// A configuration from a dict shaped like the TOML file (`variant`, `parameters`,
+/// `trajectory`, `solver`, `controller`, `plant`, `simulation`), validated.
+fn config_from_dict(config: Option<&Bound<'_, PyDict>>) -> Result<Config> {
+    let Some(config) = config else {
+        return Ok(Config::default());
+    };
+    let value = convert::to_json("config", config.as_any())?;
+    let cfg: Config =
+        serde_json::from_value(value).map_err(|e| stinv::config::ConfigError::Parse {
+            path: None,
+            message: e.to_string(),
+        })?;
+    cfg.validate()?;
+    Ok(cfg)
+}
+
+/// Simulate the closed loop of the configuration (a dict shaped like the TOML file) with
+/// `controller` (`stable-inversion`, `pd`, `io-linearization`, `causal-inversion`); returns a
+/// dict of arrays (`t, y, y_d, u, x`) and metrics. Runs with the GIL released.
+#[pyfunction]
+#[pyo3(signature = (config=None, controller="stable-inversion"))]
+fn simulate<'py>(
+    py: Python<'py>,
+    config: Option<&Bound<'py, PyDict>>,
+    controller: &str,
+) -> Result<Bound<'py, PyDict>> {
+    let cfg = config_from_dict(config)?;
+    let kind: ControllerKind = controller.parse()?;
+    let scenario = cfg.scenario()?;
+    let result = py.detach(|| scenario.run_with(kind, &mut inversion::NoObserver))?;
+    let sim = result.sim;
+    let d = PyDict::new(py);
+    d.set_item("controller", kind.name())?;
+    d.set_item("t", convert::vector(py, sim.t))?;
+    d.set_item("y", convert::vector(py, sim.y))?;
+    d.set_item("y_d", convert::vector(py, sim.yd))?;
+    d.set_item("u", convert::vector(py, sim.u))?;
+    d.set_item("x", convert::rows(py, &sim.x))?;
+    d.set_item("metrics", convert::to_py(py, &sim.metrics)?)?;
+    d.set_item("rhs_evals", sim.stats.rhs_evals)?;
+    d.set_item("steps", sim.stats.accepted)?;
+    if let Some(inv) = result.inverse {
+        d.set_item("replay_max_error", inv.replay_max_error)?;
+        d.set_item("iterations", inv.iterations)?;
+    }
+    Ok(d)
+}
+
+/// Reproduce the paper into `out_dir` (as `stinv reproduce`); returns the summary dict.
+#[pyfunction]
+#[pyo3(signature = (out_dir, config=None, no_figures=false))]
+fn reproduce<'py>(
+    py: Python<'py>,
+    out_dir: std::path::PathBuf,
+    config: Option<&Bound<'py, PyDict>>,
+    no_figures: bool,
+) -> Result<Bound<'py, PyAny>> {
+    let config = config_from_dict(config)?;
+    let summary = py.detach(|| {
+        stinv_report::reproduce(
+            &out_dir,
+            &stinv_report::ReproduceOptions { config, no_figures },
+        )
+    })?;
+    convert::to_py(py, &summary)
 }
 
 /// The extension module.
@@ -364,7 +436,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(config_from_toml, m)?)?;
     m.add_function(wrap_pyfunction!(config_from_file, m)?)?;
     m.add_function(wrap_pyfunction!(invert, m)?)?;
-    // Closed-loop simulation (stinv::simulate, paper (25)): bound here by the lead once the
-    // core module lands; see `python/stinv/simulate.py` and the marked section of `_core.pyi`.
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(reproduce, m)?)?;
     Ok(())
 }

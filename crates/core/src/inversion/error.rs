@@ -67,6 +67,38 @@ pub enum InversionError {
         /// The threshold.
         tol: f64,
     },
+    /// A sweep's integration failed (step size underflow, step limit, a non-finite value)
+    /// without leaving the divergence bound.
+    #[error("{sweep} sweep of iteration {iteration} failed: {source}")]
+    Sweep {
+        /// The iteration (0 for a single sweep run by itself).
+        iteration: usize,
+        /// `"backward"` or `"forward"`.
+        sweep: &'static str,
+        /// The integrator's error.
+        source: IntegrateError,
+    },
+    /// The observer asked to stop.
+    #[error("cancelled by the observer after iteration {iteration}")]
+    Cancelled {
+        /// The last iteration done.
+        iteration: usize,
+    },
+    /// A method name that is neither `exact` nor `paper`.
+    #[error("unknown inversion method '{name}' (expected 'exact' or 'paper')")]
+    UnknownMethod {
+        /// The name given.
+        name: String,
+    },
+    /// The zero dynamics at the start and the end output have different numbers of stable
+    /// eigenvalues, so no single split serves both boundary conditions.
+    #[error("the zero dynamics have {start} stable eigenvalues at the start output but {end} at the end output")]
+    SplitMismatch {
+        /// Stable dimension at the start output.
+        start: usize,
+        /// Stable dimension at the end output.
+        end: usize,
+    },
     /// The replay integration of the plant failed.
     #[error("replay of the inverse failed: {0}")]
     Replay(IntegrateError),

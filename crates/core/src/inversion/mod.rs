@@ -28,7 +28,7 @@ mod solution;
 mod solver;
 
 pub use error::InversionError;
-pub use observer::{IterationInfo, NoObserver, Observer};
+pub use observer::{Cancellable, IterationInfo, NoObserver, Observer};
 pub use options::{InversionOptions, Method};
 pub use solution::{
     uniform_grid, DesiredPoint, EvalHint, Half, Samples, StableInverse, Termination,

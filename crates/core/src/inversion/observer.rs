@@ -12,15 +12,30 @@ pub struct IterationInfo {
     pub rhs_evals: usize,
 }
 
-/// Receives progress of the iteration.
+use std::ops::ControlFlow;
+
+/// Receives progress of the iteration and may stop it.
 pub trait Observer {
-    /// Called after every iteration.
-    fn observe(&mut self, info: &IterationInfo);
+    /// Called after every iteration; `ControlFlow::Break(())` ends the iteration with
+    /// [`crate::inversion::InversionError::Cancelled`].
+    fn observe(&mut self, info: &IterationInfo) -> ControlFlow<()>;
 }
 
+/// Any closure `FnMut(&IterationInfo)` observes and never stops the iteration.
 impl<F: FnMut(&IterationInfo)> Observer for F {
-    fn observe(&mut self, info: &IterationInfo) {
-        self(info)
+    fn observe(&mut self, info: &IterationInfo) -> ControlFlow<()> {
+        self(info);
+        ControlFlow::Continue(())
+    }
+}
+
+/// An observer closure that may stop the iteration: `Cancellable(|info| ControlFlow::Break(()))`.
+#[derive(Debug, Clone, Copy)]
+pub struct Cancellable<F>(pub F);
+
+impl<F: FnMut(&IterationInfo) -> ControlFlow<()>> Observer for Cancellable<F> {
+    fn observe(&mut self, info: &IterationInfo) -> ControlFlow<()> {
+        (self.0)(info)
     }
 }
 
@@ -29,5 +44,7 @@ impl<F: FnMut(&IterationInfo)> Observer for F {
 pub struct NoObserver;
 
 impl Observer for NoObserver {
-    fn observe(&mut self, _info: &IterationInfo) {}
+    fn observe(&mut self, _info: &IterationInfo) -> ControlFlow<()> {
+        ControlFlow::Continue(())
+    }
 }

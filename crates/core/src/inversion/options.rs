@@ -32,10 +32,8 @@ impl std::str::FromStr for Method {
         match s {
             "exact" => Ok(Method::Exact),
             "paper" => Ok(Method::Paper),
-            _ => Err(InversionError::InvalidOption {
-                name: "method",
-                value: f64::NAN,
-                reason: "expected 'exact' or 'paper'",
+            other => Err(InversionError::UnknownMethod {
+                name: other.to_string(),
             }),
         }
     }

@@ -248,9 +248,19 @@ impl<S: NormalForm<NW, NX>, const NW: usize, const NX: usize> StableInverse<S, N
 /// # Errors
 /// [`InversionError::InvalidOption`] for a bad `dt`.
 pub fn uniform_grid(a: f64, b: f64, dt: f64) -> Result<Vec<f64>, InversionError> {
+    named_grid(a, b, dt, "dt")
+}
+
+/// [`uniform_grid`] whose errors name the option `name` that set `dt`.
+pub(crate) fn named_grid(
+    a: f64,
+    b: f64,
+    dt: f64,
+    name: &'static str,
+) -> Result<Vec<f64>, InversionError> {
     if !(dt.is_finite() && dt > 0.0) {
         return Err(InversionError::InvalidOption {
-            name: "dt",
+            name,
             value: dt,
             reason: "must be finite and > 0",
         });
@@ -258,9 +268,9 @@ pub fn uniform_grid(a: f64, b: f64, dt: f64) -> Result<Vec<f64>, InversionError>
     let n = ((b - a) / dt).floor();
     if !(n.is_finite() && n < 1e8) {
         return Err(InversionError::InvalidOption {
-            name: "dt",
+            name,
             value: dt,
-            reason: "gives too many grid points (more than 1e8)",
+            reason: "gives too many grid points (more than 1e8) over the window",
         });
     }
     let n = n as usize;

@@ -2,7 +2,7 @@
 
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 
-use super::solution::{uniform_grid, Half};
+use super::solution::{named_grid, Half};
 use super::{
     EvalHint, InversionError, InversionOptions, IterationInfo, Method, Observer, StableInverse,
     Termination,
@@ -119,17 +119,23 @@ impl<S, const NW: usize> HalfRhs<'_, S, NW> {
     }
 }
 
-fn diverged(iteration: usize, change: f64, what: &str, failure: SweepFailure) -> InversionError {
-    let reason = match failure {
-        SweepFailure::Integrate(e) => format!("{what} sweep failed: {e}"),
-        SweepFailure::Blowup { t } => {
-            format!("{what} sweep left the divergence bound at t = {t}")
-        }
-    };
-    InversionError::Diverged {
-        iteration,
-        change,
-        reason,
+fn diverged(
+    iteration: usize,
+    change: f64,
+    what: &'static str,
+    failure: SweepFailure,
+) -> InversionError {
+    match failure {
+        SweepFailure::Integrate(source) => InversionError::Sweep {
+            iteration,
+            sweep: what,
+            source,
+        },
+        SweepFailure::Blowup { t } => InversionError::Diverged {
+            iteration,
+            change,
+            reason: format!("{what} sweep left the divergence bound at t = {t}"),
+        },
     }
 }
 
@@ -196,7 +202,10 @@ impl<'a, S, const NW: usize> PicardProblem<'a, S, NW> {
             Method::Exact => {
                 let split1 = split(c1)?;
                 if split1.n_stable != ns {
-                    return Err(defective(c1));
+                    return Err(InversionError::SplitMismatch {
+                        start: ns,
+                        end: split1.n_stable,
+                    });
                 }
                 let lu = split1.unstable_rows();
                 let t1 = DMatrix::from_fn(NW, ns, |i, j| split0.t[(i, j)]);
@@ -379,7 +388,7 @@ where
     let ns = problem.n_stable();
     let [ta, tb] = problem.window;
     let (_, _, fwd_from, fwd_to) = problem.spans();
-    let grid = uniform_grid(fwd_from, fwd_to, opts.check_dt)?;
+    let grid = named_grid(fwd_from, fwd_to, opts.check_dt, "check_dt")?;
     let mut old = vec![SVector::<f64, NW>::zeros(); grid.len()];
     let mut stable = Half::<NW>::zero();
     let mut changes = Vec::new();
@@ -441,11 +450,16 @@ where
         } else {
             stagnant = 0;
         }
-        observer.observe(&IterationInfo {
-            iteration,
-            change,
-            rhs_evals: total.rhs_evals,
-        });
+        if observer
+            .observe(&IterationInfo {
+                iteration,
+                change,
+                rhs_evals: total.rhs_evals,
+            })
+            .is_break()
+        {
+            return Err(InversionError::Cancelled { iteration });
+        }
         if !change.is_finite() || change > opts.divergence_bound {
             return Err(InversionError::Diverged {
                 iteration,
@@ -495,7 +509,7 @@ where
     };
     let mut hint = EvalHint::default();
     let mut u_max = 0.0f64;
-    for t in uniform_grid(ta, tb, opts.check_dt)? {
+    for t in named_grid(ta, tb, opts.check_dt, "check_dt")? {
         u_max = u_max.max(inv.eval_hint(t, &mut hint)?.u.abs());
     }
     inv.u_max = u_max;
@@ -568,7 +582,7 @@ where
         err = err.max((system.output(&x) - traj.eval(t).y).abs());
     }
     let mut h = 0;
-    for t in uniform_grid(inv.t_start, inv.t_end, check_dt)? {
+    for t in named_grid(inv.t_start, inv.t_end, check_dt, "check_dt")? {
         let x = dense.eval_hint(t, &mut h);
         err = err.max((system.output(&x) - traj.eval(t).y).abs());
     }
