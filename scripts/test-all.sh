@@ -17,6 +17,9 @@ cargo test --workspace --release
 echo "== the CLI binary (the Python tests compare with it)"
 cargo build --workspace --release --bins
 
+echo "== cargo doc (warnings are errors)"
+RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --release
+
 echo "== cargo clippy"
 cargo clippy --workspace --all-targets --release -- -D warnings
 

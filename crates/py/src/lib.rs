@@ -5,7 +5,7 @@
 //! The user-facing API is the `stinv` Python package (`python/stinv`), which wraps this module;
 //! `python/stinv/_core.pyi` documents every name defined here.
 //!
-//! Every core error becomes one of the exception classes of [`error`]; nothing here panics on
+//! Every core error becomes one of the exception classes of the `error` module; nothing here panics on
 //! user input. Long computations release the GIL.
 
 mod convert;

@@ -291,6 +291,21 @@ impl<'a, S, const NW: usize> PicardProblem<'a, S, NW> {
             .map_err(|f| diverged(0, f64::INFINITY, "forward", f))
     }
 
+    /// The right-hand side of one half, reading the other from `source`.
+    fn half_rhs<'s>(&'s self, evolve_stable: bool, source: &'s Half<NW>) -> HalfRhs<'s, S, NW> {
+        HalfRhs {
+            system: self.system,
+            traj: self.traj,
+            w0: self.w0,
+            t: self.split0.t,
+            t_inv: self.split0.t_inv,
+            n_stable: self.split0.n_stable,
+            evolve_stable,
+            source,
+            hint: 0,
+        }
+    }
+
     fn backward<const NX: usize>(
         &self,
         stable: &Half<NW>,
@@ -309,17 +324,7 @@ impl<'a, S, const NW: usize> PicardProblem<'a, S, NW> {
                 z_init[ns + i] = z2[i];
             }
         }
-        let mut rhs = HalfRhs {
-            system: self.system,
-            traj: self.traj,
-            w0: self.w0,
-            t: self.split0.t,
-            t_inv: self.split0.t_inv,
-            n_stable: ns,
-            evolve_stable: false,
-            source: stable,
-            hint: 0,
-        };
+        let mut rhs = self.half_rhs(false, stable);
         let (dense, _, stats) = sweep(
             |t, z| rhs.eval::<NX>(t, z),
             from,
@@ -341,17 +346,7 @@ impl<'a, S, const NW: usize> PicardProblem<'a, S, NW> {
         S: NormalForm<NW, NX>,
     {
         let (_, _, from, to) = self.spans();
-        let mut rhs = HalfRhs {
-            system: self.system,
-            traj: self.traj,
-            w0: self.w0,
-            t: self.split0.t,
-            t_inv: self.split0.t_inv,
-            n_stable: self.split0.n_stable,
-            evolve_stable: true,
-            source: unstable,
-            hint: 0,
-        };
+        let mut rhs = self.half_rhs(true, unstable);
         let (dense, _, stats) = sweep(
             |t, z| rhs.eval::<NX>(t, z),
             from,

@@ -247,13 +247,8 @@ impl Robot {
         w: &[T; NW],
         yd: &OutputDerivatives,
     ) -> Result<([T; 4], T), ModelError> {
-        let y = c::<T>(yd.y);
-        let dy = c::<T>(yd.dy);
-        let [xp, yp, tlr, tp, dxp, dyp, dtlr, dtp] = *w;
-        let tl = tp + y;
-        let dtl = dtp + dy;
-        let psi = [xp, yp, tl, tl - tlr, tp];
-        let dpsi = [dxp, dyp, dtl, dtl - dtlr, dtp];
+        let (psi, dpsi) = psi_of_normal(w, yd);
+        let tl = psi[2];
         let sc = tl.sin_cos();
         let m1 = self.mass_matrix_sc(sc);
         let b = self.bias_sc(&psi, &dpsi, sc);
@@ -280,13 +275,8 @@ impl Robot {
         w: &[T; NW],
         yd: &OutputDerivatives,
     ) -> Result<([T; 4], T), ModelError> {
-        let y = c::<T>(yd.y);
-        let dy = c::<T>(yd.dy);
-        let [xp, yp, tlr, tp, dxp, dyp, dtlr, dtp] = *w;
-        let tl = tp + y;
-        let dtl = dtp + dy;
-        let psi = [xp, yp, tl, tl - tlr, tp];
-        let dpsi = [dxp, dyp, dtl, dtl - dtlr, dtp];
+        let (psi, dpsi) = psi_of_normal(w, yd);
+        let tl = psi[2];
         let m1 = self.mass_matrix(tl);
         let b = self.bias(&psi, &dpsi);
         let z = c::<T>(0.0);
@@ -434,4 +424,13 @@ fn solve_spd3<T: Scalar>(m: &[[T; NQ]; NQ], r: [T; 3]) -> Option<[T; 3]> {
     let q1 = (r1 - b12 * q2) / b11;
     let q0 = (r[0] - a01 * q1 - a02 * q2) / a00;
     Some([q0, q1, q2])
+}
+
+/// `(psi, psi')` of `w = (eta, eta')` and the output derivatives, equation (21), generic.
+#[inline]
+fn psi_of_normal<T: Scalar>(w: &[T; NW], yd: &OutputDerivatives) -> ([T; NQ], [T; NQ]) {
+    let [xp, yp, tlr, tp, dxp, dyp, dtlr, dtp] = *w;
+    let tl = tp + yd.y;
+    let dtl = dtp + yd.dy;
+    ([xp, yp, tl, tl - tlr, tp], [dxp, dyp, dtl, dtl - dtlr, dtp])
 }
