@@ -44,7 +44,9 @@ interpolants of ``w`` through (22)), restarted at ``t0`` and ``tf``, and ``max |
 Right-hand-side evaluations: calls of the numpy right-hand side (for ``solve_bvp`` the number of
 points evaluated, those of its finite-difference Jacobian included); for stinv its ``rhs_evals``
 (the sweeps). Wall times (``time.perf_counter``) are medians over ``--repeats`` runs, the four
-solvers taken round-robin so that load changes on a shared machine hit all of them alike.
+solvers taken round-robin so that load changes on a shared machine hit all of them alike, with
+one BLAS thread (``OPENBLAS_NUM_THREADS=1`` unless set in the environment; see the comment at
+the imports).
 ``--quick`` is a smoke test: 1 repeat, ``rtol = 1e-8``, ``atol = 1e-10``, ``tol = 1e-8`` on
 both sides, ``solve_bvp`` at ``tol = 1e-6``.
 
@@ -55,24 +57,32 @@ Run from the repository root::
 
 from __future__ import annotations
 
-import argparse
-import itertools
-import json
-import math
 import os
-import platform
-import statistics
-import sys
-import time
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
-from typing import Any
 
-import numpy as np
-import scipy
-from scipy.integrate import solve_bvp, solve_ivp
+# One BLAS thread, set before numpy loads OpenBLAS: every solver here is single-threaded, SciPy
+# gains nothing from a second BLAS thread on this problem, and OpenBLAS workers that keep
+# spinning after solve_bvp's large array operations take the second core from the next solver
+# (measured: stinv ran 2x slower right after solve_bvp). An explicit setting in the environment wins.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
-import stinv
+import argparse  # noqa: E402
+import itertools  # noqa: E402
+import json  # noqa: E402
+import math  # noqa: E402
+import platform  # noqa: E402
+import statistics  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from collections.abc import Callable, Sequence  # noqa: E402
+from dataclasses import dataclass, field  # noqa: E402
+from typing import Any  # noqa: E402
+
+import numpy as np  # noqa: E402
+import scipy  # noqa: E402
+from scipy.integrate import solve_bvp, solve_ivp  # noqa: E402
+
+import stinv  # noqa: E402
 
 # -- the paper's case -------------------------------------------------------------------------
 
@@ -527,6 +537,7 @@ def machine() -> dict[str, Any]:
         "numpy": np.__version__,
         "scipy": scipy.__version__,
         "stinv": stinv.__version__,
+        "blas_threads": os.environ["OPENBLAS_NUM_THREADS"],
     }
 
 

@@ -88,7 +88,7 @@ def default_options(method: str = "exact") -> dict[str, Any]:
     >>> import stinv
     >>> opts = stinv.default_options()
     >>> opts["method"], opts["rtol"], opts["tol"], opts["max_iterations"], opts["padding"]
-    ('exact', 1e-10, 1e-10, 60, 1.0)
+    ('exact', 1e-10, 1e-08, 60, 1.0)
     """
     return dict(_core.inversion_options(method))
 

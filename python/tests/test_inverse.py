@@ -317,7 +317,7 @@ def test_iteration_cap():
         stinv.stable_inverse(max_iterations=2, dt=0.1)
     e = info.value
     assert isinstance(e, stinv.ConvergenceError)
-    assert e.iteration == e.iterations == 2 and e.change > e.tol == 1e-10
+    assert e.iteration == e.iterations == 2 and e.change > e.tol == 1e-8
     r = stinv.stable_inverse(max_iterations=2, accept_unconverged=True, dt=0.1)
     assert r.termination == "iteration_cap" and not r.converged
 

@@ -49,7 +49,9 @@ impl std::fmt::Display for Method {
 ///
 /// Defaults: method `exact`; window `[t0 - padding, tf + padding]` with `padding = 1` s
 /// (`[0, 3]` for the paper's trajectory, the paper's own window); `rtol = 1e-10`,
-/// `atol = 1e-12` for the sweeps; iteration threshold `tol = 1e-10` on `||z1 - z1^0||_inf`;
+/// `atol = 1e-12` for the sweeps; iteration threshold `tol = 1e-8` on `||z1 - z1^0||_inf` (absolute; the
+/// replay error of the paper case is the same 8e-11 at 1e-8 as at 1e-10: it is set by the sweeps'
+/// tolerances, not by the last iterations);
 /// at most `max_iterations = 60`; `check_dt = 1e-3` s for the change norm; the iteration counts
 /// as diverged when the change exceeds `divergence_bound = 1e3`; hyperbolicity tolerance
 /// `1e-8`; the replay runs at `replay_rtol = 1e-12`, `replay_atol = 1e-14`; `max_steps = 200000`
@@ -101,7 +103,7 @@ impl Default for InversionOptions {
             padding: 1.0,
             rtol: 1e-10,
             atol: 1e-12,
-            tol: 1e-10,
+            tol: 1e-8,
             max_iterations: 60,
             check_dt: 1e-3,
             divergence_bound: 1e3,

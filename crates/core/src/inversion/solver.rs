@@ -75,6 +75,20 @@ where
     }
 }
 
+/// `m v` for a small fixed-size matrix, column by column (vectorises; nalgebra's generic
+/// product is not inlined here).
+#[inline(always)]
+fn mat_vec<const N: usize>(m: &SMatrix<f64, N, N>, v: &SVector<f64, N>) -> SVector<f64, N> {
+    let mut out = SVector::<f64, N>::zeros();
+    for j in 0..N {
+        let vj = v[j];
+        for i in 0..N {
+            out[i] += m[(i, j)] * vj;
+        }
+    }
+    out
+}
+
 /// The right-hand side of one half in split coordinates: `z' = T^{-1} p(w* + T z, y_d(t))`,
 /// with the other half read from `source` and its derivative masked to zero.
 struct HalfRhs<'a, S, const NW: usize> {
@@ -102,15 +116,25 @@ impl<S, const NW: usize> HalfRhs<'_, S, NW> {
         } else {
             0..self.n_stable
         };
-        for i in range.clone() {
+        for i in range {
             zf[i] = src[i];
         }
-        let w = self.w0 + self.t * zf;
+        let w = self.w0 + mat_vec(&self.t, &zf);
         match self.system.internal(&w, &self.traj.eval(time)) {
             Ok((dw, _)) => {
-                let mut dz = self.t_inv * dw;
-                for i in range {
-                    dz[i] = 0.0;
+                // Only the evolving half's rows of T^{-1}: the other half's derivative is zero.
+                let rows = if self.evolve_stable {
+                    0..self.n_stable
+                } else {
+                    self.n_stable..NW
+                };
+                let mut dz = SVector::<f64, NW>::zeros();
+                for i in rows {
+                    let mut acc = 0.0;
+                    for j in 0..NW {
+                        acc += self.t_inv[(i, j)] * dw[j];
+                    }
+                    dz[i] = acc;
                 }
                 dz
             }
