@@ -7,10 +7,10 @@ theta_p`` moving from 0 to 2 rad by ``y_d = 2 (t - t0) - sin(2 pi (t - t0)) / pi
 
 ``stinv paper`` / ``stinv exact``
     ``stinv.stable_inverse(method=...)`` (Rust core, Dormand-Prince 5(4) sweeps) at its default
-    tolerances ``rtol = 1e-10``, ``atol = 1e-12``, ``tol = 1e-10`` with its tolerance
-    continuation. Timed with ``replay=False`` (the SciPy solvers do no replay of their own) but
-    with the default sampling of the result (3001 points); the untimed check run has the replay,
-    which gives stinv's internal ``replay_max_error``.
+    tolerances ``rtol``, ``atol``, ``tol`` (read from ``stinv.default_options``, printed with the
+    results) with its tolerance continuation. Timed with ``replay=False`` (the SciPy solvers do
+    no replay of their own) but with the default sampling of the result (3001 points); the
+    untimed check run has the replay, which gives stinv's internal ``replay_max_error``.
 ``SciPy RK45 paper iteration`` (pairs with ``stinv paper``)
     Steps 1-6 of section 4 as stinv's ``method="paper"`` does them, written here from the paper:
     the reference dynamics (16) are (4) plus ``theta_l'' - theta_p'' = y_d''`` solved for
@@ -20,10 +20,11 @@ theta_p`` moving from 0 to 2 rad by ``y_d = 2 (t - t0) - sin(2 pi (t - t0)) / pi
     from ``tf`` to 0 with ``z2(tf) = 0`` (previous ``z1``, zero before ``t0``), then ``z1``
     forward from ``t0`` to 3 with ``z1(t0) = 0`` (this ``z2``, zero after ``tf``), each with
     ``solve_ivp(method="RK45", dense_output=True)`` restarted at the breakpoints ``t0``, ``tf``,
-    until ``max |z1 - z1_old|`` on a 1 ms grid is below ``tol``. The tolerances are stinv's, and
-    so is the tolerance continuation, implemented the same way: iteration ``k`` runs at
-    ``rtol_k = clip(1e-3 change_{k-1} / max|z1|, rtol, 1e-6)`` (``atol`` scaled alike) and only a
-    change measured at ``rtol`` ends the iteration. Both sides run one algorithm at one accuracy.
+    until ``max |z1 - z1_old|`` on a 1 ms grid is below ``tol``. The tolerances are stinv's
+    paper defaults, and so is the tolerance continuation, implemented the same way: iteration
+    ``k`` runs at ``rtol_k = clip(1e-3 change_{k-1} / max|z1|, rtol, 1e-6)`` (``atol`` scaled
+    alike) and only a change measured at ``rtol`` ends the iteration. Both sides run one
+    algorithm at one accuracy.
 ``SciPy solve_bvp exact`` (pairs with ``stinv exact``)
     The exact problem by collocation: the same reference dynamics on ``[0, 3]`` (8 states) with
     the boundary conditions of stinv's exact method: the stable part of ``w`` (6 rows of
@@ -296,8 +297,11 @@ class ScipyInverse:
         return full_state(self.w(WINDOW[0]), y, dy)
 
 
-def paper_iteration(rtol: float, atol: float, tol: float, max_iterations: int = 60) -> ScipyInverse:
-    """Steps 1-6 of section 4 with ``solve_ivp(RK45)`` sweeps and stinv's tolerance continuation."""
+def paper_iteration(
+    rtol: float, atol: float, tol: float, continuation: bool = True, max_iterations: int = 60
+) -> ScipyInverse:
+    """Steps 1-6 of section 4 with ``solve_ivp(RK45)`` sweeps and (optionally) stinv's tolerance
+    continuation."""
     sp = split(linearisation(0.0))
     ns = sp.n_stable
     t1, t2 = sp.t[:, :ns], sp.t[:, ns:]
@@ -323,7 +327,7 @@ def paper_iteration(rtol: float, atol: float, tol: float, max_iterations: int = 
     z1 = Piecewise(ns)  # step 1
     change, scale, changes = math.inf, 1.0, []
     for iteration in range(1, max_iterations + 1):
-        rtol_k = min(max(1e-3 * change / scale, rtol), max(rtol, 1e-6))
+        rtol_k = min(max(1e-3 * change / scale, rtol), max(rtol, 1e-6)) if continuation else rtol
         atol_k = atol * rtol_k / rtol
         z2 = sweep(backward_rhs(z1), TF, np.zeros(8 - ns), WINDOW[0], rtol_k, atol_k)  # step 2
         z1 = sweep(forward_rhs(z2), T0, np.zeros(ns), WINDOW[1], rtol_k, atol_k)  # step 3
@@ -450,27 +454,36 @@ PAIRS = (
 
 
 def solvers(quick: bool, bvp_tol: float) -> list[Solver]:
-    """The four solvers with their settings (``quick``: looser, the same on both sides)."""
-    rtol, atol, tol = (1e-8, 1e-10, 1e-8) if quick else (1e-10, 1e-12, 1e-10)
-    opts = {"rtol": rtol, "atol": atol, "tol": tol}
-    tols = f"rtol={rtol:g}, atol={atol:g}, tol={tol:g}"
+    """The four solvers with their settings: stinv's default tolerances (``quick``: looser ones),
+    the same on both sides of the paper pair."""
     max_nodes = 1_000_000
 
+    def options(method: str) -> tuple[dict[str, float], bool, str]:
+        defaults = stinv.default_options(method)
+        tols = (
+            {"rtol": 1e-8, "atol": 1e-10, "tol": 1e-8} if quick else {k: defaults[k] for k in ("rtol", "atol", "tol")}
+        )
+        cont = bool(defaults["continuation"])
+        text = ", ".join(f"{k}={v:g}" for k, v in tols.items()) + f", tolerance continuation {'on' if cont else 'off'}"
+        return tols, cont, text
+
     def stinv_solver(method: str) -> Solver:
+        tols, _, text = options(method)
         return Solver(
             f"stinv {method}",
-            f"stable_inverse(method={method!r}, {tols}), tolerance continuation on (its default)",
-            lambda: StinvInverse(stinv.stable_inverse(method=method, **opts)),
-            lambda: stinv.stable_inverse(method=method, replay=False, **opts),
+            f"stable_inverse(method={method!r}), {text}",
+            lambda: StinvInverse(stinv.stable_inverse(method=method, **tols)),
+            lambda: stinv.stable_inverse(method=method, replay=False, **tols),
         )
 
+    paper, cont, text = options("paper")
     return [
         stinv_solver("paper"),
         Solver(
             "SciPy RK45 paper iteration",
-            f"solve_ivp RK45, {tols}, tolerance continuation as stinv's",
-            lambda: paper_iteration(rtol, atol, tol),
-            lambda: paper_iteration(rtol, atol, tol),
+            f"solve_ivp RK45, {text} (as stinv's)",
+            lambda: paper_iteration(**paper, continuation=cont),
+            lambda: paper_iteration(**paper, continuation=cont),
         ),
         stinv_solver("exact"),
         Solver(
@@ -536,7 +549,7 @@ def machine() -> dict[str, Any]:
         "python": platform.python_version(),
         "numpy": np.__version__,
         "scipy": scipy.__version__,
-        "stinv": stinv.__version__,
+        "stinv": f"{stinv.__version__} ({os.path.dirname(stinv.__file__)})",
         "blas_threads": os.environ["OPENBLAS_NUM_THREADS"],
     }
 

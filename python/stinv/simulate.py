@@ -142,8 +142,8 @@ def simulate(
     t_start: float = 0.5,
     t_end: float = 3.0,
     x0: Sequence[float] | None = None,
-    rtol: float = 1e-9,
-    atol: float = 1e-11,
+    rtol: float = 1e-8,
+    atol: float = 1e-10,
     dt: float = 1e-3,
     solver_options: Mapping[str, Any] | None = None,
 ) -> Simulation:

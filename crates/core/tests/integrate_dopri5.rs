@@ -927,3 +927,45 @@ fn raw_step_forward_and_backward() {
         assert!(s.err[0].abs() > local && s.err[0].abs() < 1e-2 * h.powi(5).abs());
     }
 }
+
+#[test]
+fn step_callback_sees_every_accepted_step_and_matches_the_dense_output() {
+    use stinv::integrate::{dopri5_steps, DenseStep};
+    let f = |_t: f64, y: &SVector<f64, 2>| SVector::<f64, 2>::new(y[1], -y[0]);
+    let y0 = SVector::<f64, 2>::new(1.0, 0.0);
+    let opts = Options::with_tolerances(1e-10, 1e-12);
+    let full = dopri5(f, 0.0, y0, 7.0, &opts).unwrap();
+    let dense = full.dense.unwrap();
+    let mut records: Vec<DenseStep<2>> = Vec::new();
+    let lean = Options {
+        dense: false,
+        ..opts
+    };
+    let sol = dopri5_steps(f, 0.0, y0, 7.0, &lean, |s: &DenseStep<2>| {
+        records.push(*s);
+        Control::Continue
+    })
+    .unwrap();
+    assert!(sol.dense.is_none());
+    assert_eq!(records.len(), sol.stats.accepted);
+    assert_eq!(records.len(), dense.len());
+    for (r, d) in records.iter().zip(dense.steps()) {
+        assert_eq!(r.t_old, d.t_old);
+        assert_eq!(r.h, d.h);
+        let tm = r.t_old + 0.37 * r.h;
+        assert_eq!(r.eval(tm), d.eval(tm));
+        assert!((r.eval(tm)[0] - tm.cos()).abs() < 1e-8);
+    }
+    // Stopping from the callback.
+    let mut n = 0;
+    let sol = dopri5_steps(f, 0.0, y0, 7.0, &lean, |_s: &DenseStep<2>| {
+        n += 1;
+        if n == 5 {
+            Control::Stop
+        } else {
+            Control::Continue
+        }
+    })
+    .unwrap();
+    assert!(sol.stopped && sol.stats.accepted == 5);
+}

@@ -307,7 +307,7 @@ where
 /// # Errors
 /// As [`dopri5`].
 pub fn dopri5_until<const N: usize, F, S>(
-    mut f: F,
+    f: F,
     t0: f64,
     y0: SVector<f64, N>,
     t1: f64,
@@ -317,6 +317,64 @@ pub fn dopri5_until<const N: usize, F, S>(
 where
     F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
     S: FnMut(f64, &SVector<f64, N>) -> Control,
+{
+    run(
+        f,
+        t0,
+        y0,
+        t1,
+        opts,
+        false,
+        |_: Option<&DenseStep<N>>, t, y: &SVector<f64, N>| stop(t, y),
+    )
+}
+
+/// Same as [`dopri5_until`], but the callback receives every accepted step's dense-output
+/// record (built whether or not [`Options::dense`] keeps them): evaluate output times inside
+/// the step with [`DenseStep::eval`] without storing the whole solution.
+///
+/// # Errors
+/// As [`dopri5`].
+pub fn dopri5_steps<const N: usize, F, S>(
+    f: F,
+    t0: f64,
+    y0: SVector<f64, N>,
+    t1: f64,
+    opts: &Options,
+    mut on_step: S,
+) -> Result<Solution<N>, IntegrateError>
+where
+    F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
+    S: FnMut(&DenseStep<N>) -> Control,
+{
+    run(
+        f,
+        t0,
+        y0,
+        t1,
+        opts,
+        true,
+        |step: Option<&DenseStep<N>>, _, _: &SVector<f64, N>| match step {
+            Some(step) => on_step(step),
+            None => Control::Continue,
+        },
+    )
+}
+
+/// The shared driver: `stop` gets the step's dense record when `want_steps` (or dense output
+/// is kept).
+fn run<const N: usize, F, S>(
+    mut f: F,
+    t0: f64,
+    y0: SVector<f64, N>,
+    t1: f64,
+    opts: &Options,
+    want_steps: bool,
+    mut stop: S,
+) -> Result<Solution<N>, IntegrateError>
+where
+    F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
+    S: FnMut(Option<&DenseStep<N>>, f64, &SVector<f64, N>) -> Control,
 {
     opts.validate()?;
     let span = (t1 - t0).abs();
@@ -340,6 +398,7 @@ where
             ..Stats::default()
         },
         dense: None,
+        want_steps,
     };
     match opts.fixed_step {
         Some(h) => run.fixed(&mut f, &mut stop, h, span, opts),
@@ -356,6 +415,7 @@ struct Run<const N: usize> {
     dir: f64,
     stats: Stats,
     dense: Option<DenseSolution<N>>,
+    want_steps: bool,
 }
 
 impl<const N: usize> Run<N> {
@@ -374,16 +434,19 @@ impl<const N: usize> Run<N> {
     #[inline(always)]
     fn accept<S>(&mut self, h: f64, t_new: f64, s: Stages<N>, stop: &mut S) -> Control
     where
-        S: FnMut(f64, &SVector<f64, N>) -> Control,
+        S: FnMut(Option<&DenseStep<N>>, f64, &SVector<f64, N>) -> Control,
     {
         self.stats.accepted += 1;
-        if let Some(d) = self.dense.as_mut() {
-            d.push(dense_step(self.t, h, &self.y, &self.k1, &s), t_new);
-        }
+        let record = (self.want_steps || self.dense.is_some())
+            .then(|| dense_step(self.t, h, &self.y, &self.k1, &s));
         self.t = t_new;
         self.y = s.y_new;
         self.k1 = s.k7;
-        stop(self.t, &self.y)
+        let control = stop(record.as_ref(), self.t, &self.y);
+        if let (Some(d), Some(r)) = (self.dense.as_mut(), record) {
+            d.push(r, t_new);
+        }
+        control
     }
 
     fn adaptive<F, S>(
@@ -395,7 +458,7 @@ impl<const N: usize> Run<N> {
     ) -> Result<Solution<N>, IntegrateError>
     where
         F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
-        S: FnMut(f64, &SVector<f64, N>) -> Control,
+        S: FnMut(Option<&DenseStep<N>>, f64, &SVector<f64, N>) -> Control,
     {
         let (rtol, atol, h_min) = (opts.rtol, opts.atol, opts.h_min);
         let h_max = opts.h_max.unwrap_or(span).min(span);
@@ -507,7 +570,7 @@ impl<const N: usize> Run<N> {
     ) -> Result<Solution<N>, IntegrateError>
     where
         F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
-        S: FnMut(f64, &SVector<f64, N>) -> Control,
+        S: FnMut(Option<&DenseStep<N>>, f64, &SVector<f64, N>) -> Control,
     {
         let n = fixed_step_count(span, h);
         let t0 = self.t;

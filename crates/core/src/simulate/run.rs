@@ -4,7 +4,7 @@ use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
 
 use super::{Controller, SimulationError, NC};
-use crate::integrate::{dopri5_until, Control, DenseSolution, Options, Stats};
+use crate::integrate::{dopri5_steps, Control, DenseStep, Options, Stats};
 use crate::inversion::uniform_grid;
 use crate::model::{from_normal, Robot, NX};
 use crate::system::NormalForm;
@@ -15,7 +15,9 @@ const NS: usize = NX + NC;
 /// Options of [`simulate`].
 ///
 /// Defaults: the paper's `t_start = 0.5` s to `t_end = 3` s, starting at rest at the desired
-/// output of `t_start` (`x0 = None`); `rtol = 1e-9`, `atol = 1e-11`; output every `dt = 1e-3` s;
+/// output of `t_start` (`x0 = None`); `rtol = 1e-8`, `atol = 1e-10` (the paper's gains make the loop
+/// stiff, a pole near `-32600 1/s`: tighter tolerances only add steps, the metrics agree to seven
+/// digits with `1e-11`); output every `dt = 1e-3` s;
 /// the run counts as diverged (and stops) when a plant or controller state exceeds
 /// `divergence_bound = 1e3` in magnitude; at most `max_steps = 2_000_000` steps.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -45,8 +47,8 @@ impl Default for SimOptions {
             t_start: 0.5,
             t_end: 3.0,
             x0: None,
-            rtol: 1e-9,
-            atol: 1e-11,
+            rtol: 1e-8,
+            atol: 1e-10,
             dt: 1e-3,
             divergence_bound: 1e3,
             max_steps: 2_000_000,
@@ -187,7 +189,7 @@ pub fn simulate(
         rtol: opts.rtol,
         atol: opts.atol,
         max_steps: opts.max_steps,
-        dense: true,
+        dense: false,
         ..Options::default()
     };
     let bound = opts.divergence_bound;
@@ -199,8 +201,21 @@ pub fn simulate(
     stops.sort_by(f64::total_cmp);
     stops.push(opts.t_end);
 
+    // The output grid is sampled inside each accepted step from its dense record, so the
+    // (long, stiff) run keeps no dense output.
+    let full_grid = uniform_grid(opts.t_start, opts.t_end, opts.dt).map_err(|_| {
+        SimulationError::InvalidOption {
+            name: "dt",
+            value: opts.dt,
+            reason: "gives an invalid output grid",
+        }
+    })?;
+    let mut grid: Vec<f64> = Vec::with_capacity(full_grid.len());
+    let mut states: Vec<SVector<f64, NS>> = Vec::with_capacity(full_grid.len());
+    grid.push(opts.t_start);
+    states.push(s0);
+    let mut next = 1;
     let mut stats = Stats::default();
-    let mut dense: Option<DenseSolution<NS>> = None;
     let mut t = opts.t_start;
     let mut s = s0;
     let mut diverged_at = None;
@@ -217,42 +232,32 @@ pub fn simulate(
             out.fixed_rows_mut::<NC>(NX).copy_from(&dc);
             out
         };
-        let sol = dopri5_until(&mut f, t, s, stop, &int_opts, |_, st: &SVector<f64, NS>| {
-            if st.amax() > bound {
+        let sol = dopri5_steps(&mut f, t, s, stop, &int_opts, |step: &DenseStep<NS>| {
+            let t_new = step.t_old + step.h;
+            while next < full_grid.len() && full_grid[next] <= t_new {
+                grid.push(full_grid[next]);
+                states.push(step.eval(full_grid[next]));
+                next += 1;
+            }
+            if step.eval(t_new).amax() > bound {
                 Control::Stop
             } else {
                 Control::Continue
             }
         })?;
         stats += sol.stats;
-        if let Some(d) = sol.dense {
-            match dense.as_mut() {
-                None => dense = Some(d),
-                Some(acc) => acc.extend(d)?,
-            }
-        }
         if sol.stopped {
             diverged_at = Some(sol.t_end);
+            // Close the record at the divergence time.
+            if grid.last().is_some_and(|&g| g < sol.t_end) {
+                grid.push(sol.t_end);
+                states.push(sol.y_end);
+            }
             break;
         }
         t = stop;
         s = sol.y_end;
     }
-    let Some(dense) = dense else {
-        return Err(SimulationError::InvalidOption {
-            name: "t_end",
-            value: opts.t_end,
-            reason: "empty simulation span",
-        });
-    };
-    let t_last = dense.t_end();
-    let grid = uniform_grid(opts.t_start, t_last, opts.dt).map_err(|_| {
-        SimulationError::InvalidOption {
-            name: "dt",
-            value: opts.dt,
-            reason: "gives an invalid output grid",
-        }
-    })?;
     let n = grid.len();
     let mut out = SimResult {
         controller: controller.name().to_string(),
@@ -273,11 +278,9 @@ pub fn simulate(
         },
         stats,
     };
-    let mut hint = 0;
     let mut sq = 0.0;
-    for &tt in &grid {
-        let st = dense.eval_hint(tt, &mut hint);
-        let (x, c) = split_state(&st);
+    for (&tt, st) in grid.iter().zip(&states) {
+        let (x, c) = split_state(st);
         let (u, _) = controller.evaluate(tt, &x, &c);
         let y = Robot::output(&x);
         let yd = controller.reference(tt);
