@@ -48,6 +48,7 @@ points evaluated, those of its finite-difference Jacobian included); for stinv i
 solvers taken round-robin so that load changes on a shared machine hit all of them alike, with
 one BLAS thread (``OPENBLAS_NUM_THREADS=1`` unless set in the environment; see the comment at
 the imports).
+
 ``--quick`` is a smoke test: 1 repeat, ``rtol = 1e-8``, ``atol = 1e-10``, ``tol = 1e-8`` on
 both sides, ``solve_bvp`` at ``tol = 1e-6``.
 

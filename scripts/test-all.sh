@@ -35,5 +35,8 @@ rm -rf target/wheels
 "$VENV/bin/maturin" build --release --quiet -o target/wheels
 "$VENV/bin/python" -m pip install --quiet --force-reinstall --no-deps target/wheels/stinv-*.whl
 
+echo "== benchmark script smoke test (no timing asserted)"
+"$VENV/bin/python" benches/compare_scipy.py --quick > /dev/null
+
 echo "== pytest"
 "$VENV/bin/python" -m pytest -q python/tests --doctest-modules "$("$VENV/bin/python" -c 'import stinv, os; print(os.path.dirname(stinv.__file__))')"
