@@ -28,7 +28,7 @@ if [ ! -x "$VENV/bin/python" ]; then
     "$PYTHON" -m venv "$VENV"
 fi
 "$VENV/bin/python" -m pip install --quiet --upgrade pip
-"$VENV/bin/python" -m pip install --quiet "maturin>=1.9,<2" numpy scipy pytest matplotlib
+"$VENV/bin/python" -m pip install --quiet "maturin>=1.9,<2" numpy scipy pytest pytest-timeout matplotlib
 
 echo "== Python: build and install the wheel"
 rm -rf target/wheels
@@ -39,4 +39,4 @@ echo "== benchmark script smoke test (no timing asserted)"
 "$VENV/bin/python" benches/compare_scipy.py --quick > /dev/null
 
 echo "== pytest"
-"$VENV/bin/python" -m pytest -q python/tests --doctest-modules "$("$VENV/bin/python" -c 'import stinv, os; print(os.path.dirname(stinv.__file__))')"
+"$VENV/bin/python" -m pytest -q --timeout 600 python/tests --doctest-modules "$("$VENV/bin/python" -c 'import stinv, os; print(os.path.dirname(stinv.__file__))')"

@@ -127,7 +127,7 @@ class StableInverse:
     converged : bool
         Whether the iteration converged.
     termination : str
-        ``"converged"`` or ``"iteration_cap"`` (the latter only with
+        ``"converged"``, ``"noise_floor"`` (converged to the sweeps' own error) or ``"iteration_cap"`` (the latter only with
         ``accept_unconverged=True``).
     changes : numpy.ndarray
         ``||z1 - z1_previous||_inf`` after each iteration.

@@ -108,9 +108,9 @@ def _config(
     trajectory: Trajectory,
     method: str,
     solver_options: Mapping[str, Any] | None,
-    ap: float,
-    ad: float,
-    poles: Sequence[float],
+    ap: float | None,
+    ad: float | None,
+    poles: Sequence[float] | None,
     plant: Parameters | Mapping[str, Any] | None,
     simulation: Mapping[str, Any],
 ) -> dict[str, Any]:
@@ -120,11 +120,16 @@ def _config(
         "parameters": params.to_dict(),
         "trajectory": {"kind": kind, "t0": t0, "tf": tf, "start": start, "height": height},
         "solver": {"method": method, **dict(solver_options or {})},
-        "controller": {"ap": ap, "ad": ad, "poles": [float(p) for p in poles]},
+        "controller": {
+            k: v
+            for k, v in (("ap", ap), ("ad", ad), ("poles", None if poles is None else [float(p) for p in poles]))
+            if v is not None
+        },
         "simulation": dict(simulation),
     }
     if plant is not None:
-        pl = _resolve_parameters(plant)
+        # A mapping overrides the model's own parameters (as the CLI's [plant] table does).
+        pl = plant if isinstance(plant, Parameters) else params.replace(**dict(plant))
         cfg["plant"] = {"variant": pl.variant, "parameters": pl.to_dict()}
     return cfg
 
@@ -135,16 +140,16 @@ def simulate(
     trajectory: Trajectory | None = None,
     method: str = "exact",
     *,
-    ap: float = 30300.0,
-    ad: float = 1616.0,
-    poles: Sequence[float] = (-5.0, -5.0, -5.0),
+    ap: float | None = None,
+    ad: float | None = None,
+    poles: Sequence[float] | None = None,
     plant: Parameters | Mapping[str, Any] | None = None,
-    t_start: float = 0.5,
-    t_end: float = 3.0,
+    t_start: float | None = None,
+    t_end: float | None = None,
     x0: Sequence[float] | None = None,
-    rtol: float = 1e-8,
-    atol: float = 1e-10,
-    dt: float = 1e-3,
+    rtol: float | None = None,
+    atol: float | None = None,
+    dt: float | None = None,
     solver_options: Mapping[str, Any] | None = None,
 ) -> Simulation:
     """Simulate the closed loop from ``t_start`` (at rest unless ``x0``) to ``t_end``.
@@ -162,19 +167,23 @@ def simulate(
     method : {"exact", "paper"}, optional
         The stable inverse used by ``"stable-inversion"``.
     ap, ad : float, optional
-        The PD gains of (25) (the paper's 30300 and 1616).
+        The PD gains of (25) (default: the paper's 30300 and 1616).
     poles : sequence of float, optional
-        Error poles of ``"io-linearization"`` (as many as its relative degree, 3).
+        Error poles of ``"io-linearization"`` (as many as its relative degree, 3; default
+        ``(-5, -5, -5)``).
     plant : Parameters or mapping, optional
-        The simulated plant when it differs from ``params`` (model mismatch).
+        The simulated plant when it differs from ``params`` (model mismatch): a
+        :class:`Parameters` as it is, or a mapping of overrides of ``params``.
     t_start, t_end : float, optional
-        The run (the paper: 0.5 to 3 s).
+        The run (default: the paper's 0.5 to 3 s).
     x0 : sequence of 10 floats, optional
         Initial plant state ``(psi, psi')``; rest at ``y_d(t_start)`` by default.
     rtol, atol : float, optional
-        Integrator tolerances.
+        Integrator tolerances (default 1e-8, 1e-10).
     dt : float, optional
-        Output spacing (s).
+        Output spacing (default 1e-3 s).
+
+    Every default left as ``None`` is the Rust core's own (``stinv simulate`` uses the same).
     solver_options : mapping, optional
         Options of the stable inverse (see :func:`stinv.default_options`).
 
@@ -203,7 +212,9 @@ def simulate(
     traj = _resolve_trajectory(trajectory)
     if not isinstance(controller, str):
         raise TypeError(f"controller must be a str, got {controller!r}")
-    sim: dict[str, Any] = {"t_start": t_start, "t_end": t_end, "rtol": rtol, "atol": atol, "dt": dt}
+    _core.inversion_options(method)  # an unknown method is an OptionError naming it
+    given = {"t_start": t_start, "t_end": t_end, "rtol": rtol, "atol": atol, "dt": dt}
+    sim: dict[str, Any] = {k: v for k, v in given.items() if v is not None}
     if x0 is not None:
         sim["x0"] = [float(v) for v in x0]
     cfg = _config(p, traj, method, solver_options, ap, ad, poles, plant, sim)

@@ -248,7 +248,7 @@ def test_progress_sees_decreasing_changes():
     changes = [s[1] for s in seen]
     np.testing.assert_array_equal(changes, r.changes)
     assert all(b < a for a, b in zip(changes[1:-1], changes[2:]))  # decreasing after the first
-    assert changes[-1] <= 1e-10 < changes[0]
+    assert changes[-1] <= r.options["tol"] < changes[0]
     evals = [s[2] for s in seen]
     assert evals == sorted(evals) and evals[-1] == r.rhs_evals
 
@@ -280,9 +280,12 @@ def test_gil_is_released_during_the_inversion():
 
     def work():
         t0 = time.perf_counter()
-        box["result"] = stinv.stable_inverse(
-            dt=0.05, rtol=1e-12, atol=1e-14, padding=3.0, tol=1e-300, max_iterations=25, accept_unconverged=True
-        )
+        try:
+            box["result"] = stinv.stable_inverse(
+                dt=0.05, rtol=1e-12, atol=1e-14, padding=3.0, tol=1e-300, max_iterations=25, accept_unconverged=True
+            )
+        except BaseException as e:  # reported below; never leave the waiting loop hanging
+            box["error"] = e
         box["seconds"] = time.perf_counter() - t0
         done.set()
 
@@ -293,6 +296,7 @@ def test_gil_is_released_during_the_inversion():
         time.sleep(0.001)
         wakeups += 1
     worker.join()
+    assert "error" not in box, box.get("error")
     assert box["result"].iterations == 25
     if box["seconds"] < 0.05:
         pytest.skip(f"inversion too fast ({box['seconds']:.3f} s) to observe the GIL")

@@ -98,3 +98,12 @@ def test_reproduce_and_module_main(tmp_path):
 
     assert main(["--out-dir", str(tmp_path / "b"), "--no-figures"]) == 0
     assert json.loads((tmp_path / "b" / "summary.json").read_text())["inversions"][0]["method"] == "exact"
+
+
+def test_plant_mapping_overrides_the_model_and_bad_method_is_an_option_error():
+    base = stinv.Parameters(k1=3000.0, variant="lagrangian")
+    via_mapping = stinv.simulate(base, "pd", plant={"k3": 8.4}, dt=0.01)
+    explicit = stinv.simulate(base, "pd", plant=stinv.Parameters(k1=3000.0, k3=8.4, variant="lagrangian"), dt=0.01)
+    assert via_mapping.max_abs_error == explicit.max_abs_error
+    with pytest.raises(stinv.OptionError, match="foo"):
+        stinv.simulate(method="foo")

@@ -24,7 +24,7 @@ use clap::{Parser, Subcommand};
 /// file with `[parameters]` (Table 1 overrides by the paper's names), `[trajectory]`,
 /// `[solver]`, `[controller]` and `[plant]` tables.
 #[derive(Debug, Parser)]
-#[command(name = "stinv", version, about, long_about = None, propagate_version = true)]
+#[command(name = "stinv", version, propagate_version = true)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -51,7 +51,24 @@ fn main() {
         Command::Reproduce(args) => commands::reproduce::run(&args),
     };
     if let Err(e) = result {
-        eprintln!("error: {e:#}");
+        eprintln!("error: {}", describe(&e));
         std::process::exit(2);
     }
+}
+
+/// The error and its causes, each cause only if the message before does not already say it
+/// (the library's messages embed their causes).
+fn describe(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if out.contains(&text) {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&text);
+    }
+    out
 }

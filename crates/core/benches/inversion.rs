@@ -7,7 +7,7 @@ use std::hint::black_box;
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::SVector;
 use stinv::integrate::{dopri5_step, Options};
-use stinv::inversion::{invert, Half, InversionOptions, Method, NoObserver, PicardProblem};
+use stinv::inversion::{invert, Half, InversionOptions, Method, NoObserver, Part, PicardProblem};
 use stinv::linalg::split::{Split, DEFAULT_HYPERBOLICITY_TOL};
 use stinv::model::{OutputDerivatives, NW, NX};
 use stinv::simulate::{simulate, PdGains, SimOptions, StableInversionControl};
@@ -43,13 +43,13 @@ fn benches(c: &mut Criterion) {
     let sweep_opts: Options = problem.options_at(opts.rtol);
     let zero = Half::<NW>::zero();
     let (unstable, _) = problem
-        .backward_sweep::<NX>(&zero, &sweep_opts)
+        .sweep::<NX>(Part::Unstable, &zero, &sweep_opts)
         .expect("sweep");
     c.bench_function("sweep_backward_exact", |b| {
-        b.iter(|| problem.backward_sweep::<NX>(black_box(&zero), &sweep_opts))
+        b.iter(|| problem.sweep::<NX>(Part::Unstable, black_box(&zero), &sweep_opts))
     });
     c.bench_function("sweep_forward_exact", |b| {
-        b.iter(|| problem.forward_sweep::<NX>(black_box(&unstable), &sweep_opts))
+        b.iter(|| problem.sweep::<NX>(Part::Stable, black_box(&unstable), &sweep_opts))
     });
 
     // The whole methods, without and with the replay check.

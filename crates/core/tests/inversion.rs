@@ -172,7 +172,7 @@ fn an_observer_can_cancel_and_integration_failures_are_not_divergence() {
         Err(InversionError::Sweep {
             iteration: 1,
             sweep: "backward",
-            source: stinv::integrate::IntegrateError::TooManySteps { .. },
+            error: stinv::integrate::IntegrateError::TooManySteps { .. },
         }) => {}
         other => panic!("{other:?}"),
     }
@@ -258,7 +258,7 @@ fn non_hyperbolic_zero_dynamics_are_refused() {
     .unwrap_err();
     match err {
         InversionError::Split {
-            source: SplitError::NotHyperbolic { re, .. },
+            error: SplitError::NotHyperbolic { re, .. },
             ..
         } => assert!(re.abs() < 1e-12),
         other => panic!("{other}"),
@@ -373,4 +373,94 @@ fn convolution_truth_solves_the_ode() {
         let want = sys.q * convolution_truth(&traj, t) + sys.p * traj.eval(t).y;
         assert!((d - want).amax() < 1e-6, "t = {t}: {d} vs {want}");
     }
+}
+
+#[test]
+fn tiny_and_fast_moves_converge_and_small_ones_scale_linearly() {
+    let robot = Robot::default();
+    let reference = robot_inverse(Method::Exact);
+    for h in [1e-6, 1e-10] {
+        let traj = Trajectory::paper(1.0, 2.0, h).unwrap();
+        let inv = invert::<_, NW, NX>(&robot, &traj, &InversionOptions::default(), &mut NoObserver)
+            .unwrap();
+        assert!(inv.converged());
+        // For a tiny move the dynamics are linear: u_d / h is the same for every small h, and
+        // the paper's move (h = 2) differs from 2x that only through the nonlinearity.
+        let per_rad = inv.eval(1.5).unwrap().u / h;
+        let paper_per_rad = reference.eval(1.5).unwrap().u / 2.0;
+        assert!(
+            (per_rad - paper_per_rad).abs() < 0.2 * paper_per_rad.abs(),
+            "{per_rad} vs {paper_per_rad}"
+        );
+        assert!(inv.replay_max_error.unwrap() <= 1e-9 * h);
+        if h == 1e-6 {
+            let other = invert::<_, NW, NX>(
+                &robot,
+                &Trajectory::paper(1.0, 2.0, 1e-10).unwrap(),
+                &InversionOptions::default(),
+                &mut NoObserver,
+            )
+            .unwrap();
+            let a = inv.eval(1.3).unwrap().u / 1e-6;
+            let b = other.eval(1.3).unwrap().u / 1e-10;
+            assert!((a - b).abs() < 1e-5 * a.abs(), "linear scaling: {a} vs {b}");
+        }
+    }
+    // A feasible but fast move (2 rad in 0.2 s, u up to 1.3 kN m) is not "divergence".
+    let fast = Trajectory::paper(1.0, 1.2, 2.0).unwrap();
+    let inv =
+        invert::<_, NW, NX>(&robot, &fast, &InversionOptions::default(), &mut NoObserver).unwrap();
+    assert!(inv.converged() && inv.replay_max_error.unwrap() < 1e-8 && inv.u_max > 1e3);
+}
+
+#[test]
+fn padding_converges_the_truncated_boundary_conditions() {
+    // The replay checks the ODE, not the boundary conditions: compare windows instead. The exact
+    // inverse on [t0 - p, tf + p] must settle as p grows (the linearised manifolds become exact).
+    let robot = Robot::default();
+    let traj = Trajectory::default();
+    let run = |padding: f64| {
+        let opts = InversionOptions {
+            padding,
+            replay: false,
+            ..InversionOptions::default()
+        };
+        invert::<_, NW, NX>(&robot, &traj, &opts, &mut NoObserver).unwrap()
+    };
+    let (p05, p1, p2) = (run(0.5), run(1.0), run(2.0));
+    let mut d05: f64 = 0.0;
+    let mut d1: f64 = 0.0;
+    for k in 0..=100 {
+        let t = 1.0 + k as f64 / 100.0;
+        let u2 = p2.eval(t).unwrap().u;
+        d05 = d05.max((p05.eval(t).unwrap().u - u2).abs());
+        d1 = d1.max((p1.eval(t).unwrap().u - u2).abs());
+    }
+    eprintln!("u_d on [t0, tf]: padding 0.5 vs 2: {d05:e}, padding 1 vs 2: {d1:e}");
+    assert!(d1 < 5e-9, "padding 1 vs 2: {d1:e}");
+    assert!(
+        d05 > 2.0 * d1,
+        "padding 0.5 must be visibly worse: {d05:e} vs {d1:e}"
+    );
+}
+
+#[test]
+fn an_unreachable_threshold_is_a_cap_not_a_divergence() {
+    // At the sweeps' noise floor the change wobbles up and down; that is not divergence.
+    let opts = InversionOptions {
+        tol: 1e-300,
+        max_iterations: 25,
+        accept_unconverged: true,
+        replay: false,
+        ..InversionOptions::default()
+    };
+    let inv = invert::<_, NW, NX>(
+        &Robot::default(),
+        &Trajectory::default(),
+        &opts,
+        &mut NoObserver,
+    )
+    .unwrap();
+    assert_eq!(inv.termination, stinv::inversion::Termination::IterationCap);
+    assert_eq!(inv.iterations, 25);
 }

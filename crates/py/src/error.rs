@@ -428,7 +428,7 @@ impl From<InversionError> for Error {
         match e {
             InversionError::Trajectory(t) => t.into(),
             InversionError::System(s) => s.into(),
-            InversionError::Split { at, source } => split_error(&source, Some(at), message),
+            InversionError::Split { at, error } => split_error(&error, Some(at), message),
             InversionError::InvalidWindow { t_start, t_end, .. } => {
                 Error::new(Kind::Option, message)
                     .with("name", Attr::Str("window".to_string()))

@@ -188,7 +188,7 @@ impl PyStableInverse {
     fn iterations(&self) -> usize {
         self.inner.iterations
     }
-    /// `"converged"` or `"iteration_cap"`.
+    /// `"converged"`, `"noise_floor"` or `"iteration_cap"`.
     #[getter]
     fn termination(&self) -> &'static str {
         self.inner.termination.name()

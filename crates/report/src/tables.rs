@@ -69,7 +69,7 @@ pub fn comparison(rows: &[ControllerRow]) -> String {
     for r in rows {
         let m = &r.metrics;
         let div = match m.diverged_at {
-            Some(t) => format!("yes, at t = {t:.3} s"),
+            Some(t) => format!("yes, at t = {t:.3} s (errors up to then)"),
             None => "no".to_string(),
         };
         s.push_str(&format!(

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use anyhow::Context;
 use clap::Args;
 use serde::Serialize;
-use stinv::inversion::{invert, IterationInfo};
+use stinv::inversion::{invert, uniform_grid, EvalHint, IterationInfo};
 use stinv::model::{NW, NX};
 use stinv::Robot;
 use stinv::StableInverse;
@@ -78,23 +78,25 @@ impl InvertSummary {
 pub const CSV_HEADER: &str =
     "t,y_d,x_p,y_p,theta_l,theta_r,theta_p,dx_p,dy_p,dtheta_l,dtheta_r,dtheta_p,u_d";
 
-/// Write an inverse sampled every `dt` as CSV.
+/// Write an inverse sampled every `dt` as CSV, row by row.
 pub fn write_csv(
     inv: &StableInverse<Robot, NW, NX>,
     dt: f64,
     path: &PathBuf,
 ) -> anyhow::Result<()> {
-    let s = inv.sample(dt)?;
+    let grid = uniform_grid(inv.t_start, inv.t_end, dt)?;
     let file =
         std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
     let mut f = std::io::BufWriter::new(file);
     writeln!(f, "{CSV_HEADER}")?;
-    for k in 0..s.t.len() {
-        write!(f, "{:.6},{:.17e}", s.t[k], s.yd[k])?;
-        for v in s.x[k].iter() {
+    let mut hint = EvalHint::default();
+    for t in grid {
+        let p = inv.eval_hint(t, &mut hint)?;
+        write!(f, "{t},{:.17e}", p.yd.y)?;
+        for v in p.x.iter() {
             write!(f, ",{v:.17e}")?;
         }
-        writeln!(f, ",{:.17e}", s.u[k])?;
+        writeln!(f, ",{:.17e}", p.u)?;
     }
     f.flush()?;
     Ok(())

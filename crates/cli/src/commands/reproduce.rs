@@ -36,7 +36,8 @@ pub fn run(args: &ReproduceArgs) -> anyhow::Result<()> {
         tables::inversions(&summary.inversions)
     );
     outln!(
-        "# Closed loop from t = 0.5 s (Figures 2 and 3)\n\n{}",
+        "# Closed loop from t = {} s (Figures 2 and 3)\n\n{}",
+        args.model.load()?.simulation.t_start,
         tables::comparison(&summary.controllers)
     );
     outln!(

@@ -15,12 +15,12 @@ pub enum InversionError {
     #[error(transparent)]
     System(#[from] SystemError),
     /// The zero dynamics could not be split (e.g. not hyperbolic).
-    #[error("zero dynamics at y = {at}: {source}")]
+    #[error("zero dynamics at y = {at}: {error}")]
     Split {
         /// The constant output whose linearisation failed.
         at: f64,
-        /// The cause.
-        source: SplitError,
+        /// The cause (in the message; not an error `source`, so chains do not repeat it).
+        error: SplitError,
     },
     /// The solution window does not contain the transition `[t0, tf]`.
     #[error("window [{t_start}, {t_end}] must contain the transition [{t0}, {tf}]")]
@@ -69,14 +69,14 @@ pub enum InversionError {
     },
     /// A sweep's integration failed (step size underflow, step limit, a non-finite value)
     /// without leaving the divergence bound.
-    #[error("{sweep} sweep of iteration {iteration} failed: {source}")]
+    #[error("{sweep} sweep of iteration {iteration} failed: {error}")]
     Sweep {
         /// The iteration (0 for a single sweep run by itself).
         iteration: usize,
         /// `"backward"` or `"forward"`.
         sweep: &'static str,
-        /// The integrator's error.
-        source: IntegrateError,
+        /// The integrator's error (in the message; not an error `source`).
+        error: IntegrateError,
     },
     /// The observer asked to stop.
     #[error("cancelled by the observer after iteration {iteration}")]

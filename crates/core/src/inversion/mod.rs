@@ -30,8 +30,9 @@ mod solver;
 pub use error::InversionError;
 pub use observer::{Cancellable, IterationInfo, NoObserver, Observer};
 pub use options::{InversionOptions, Method};
+pub use solution::MAX_GRID_POINTS;
 pub use solution::{
     uniform_grid, DesiredPoint, EvalHint, Half, Samples, StableInverse, Termination,
 };
 pub use solver::replay;
-pub use solver::{invert, PicardProblem};
+pub use solver::{invert, Part, PicardProblem};

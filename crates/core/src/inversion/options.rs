@@ -49,11 +49,14 @@ impl std::fmt::Display for Method {
 ///
 /// Defaults: method `exact`; window `[t0 - padding, tf + padding]` with `padding = 1` s
 /// (`[0, 3]` for the paper's trajectory, the paper's own window); `rtol = 1e-10`,
-/// `atol = 1e-12` for the sweeps; iteration threshold `tol = 1e-8` on `||z1 - z1^0||_inf` (absolute; the
+/// `atol = 1e-12` for the sweeps; iteration threshold `tol = 1e-8` on `||z1 - z1^0||_inf` (`atol` and
+/// `tol` are absolute for moves of 1 rad or more and scale down with `|height|` below that; the
 /// replay error of the paper case is the same 8e-11 at 1e-8 as at 1e-10: it is set by the sweeps'
 /// tolerances, not by the last iterations);
 /// at most `max_iterations = 60`; `check_dt = 1e-3` s for the change norm; the iteration counts
-/// as diverged when the change exceeds `divergence_bound = 1e3`; hyperbolicity tolerance
+/// as diverged when the change grows twice in a row, or when the change or a sweep's `|z|` exceeds
+/// `divergence_bound = 1e4` (times `max(1, |height|)`; the paper's move reaches `|z| = 18`, the same
+/// move in 20 ms `8.7e3`); hyperbolicity tolerance
 /// `1e-8`; the replay runs at `replay_rtol = 1e-12`, `replay_atol = 1e-14`; `max_steps = 200000`
 /// per sweep; an unconverged result is an error unless `accept_unconverged`; tolerance
 /// continuation on.
@@ -76,7 +79,8 @@ pub struct InversionOptions {
     pub max_iterations: usize,
     /// Grid spacing for the change norm (s).
     pub check_dt: f64,
-    /// A change above this counts as divergence; also the bound on `|z|_inf` during sweeps.
+    /// A change above this (times `max(1, |height|)`) counts as divergence; also the bound on
+    /// `|z|_inf` during sweeps.
     pub divergence_bound: f64,
     /// Relative hyperbolicity tolerance of the split.
     pub hyperbolicity_tol: f64,
@@ -106,7 +110,7 @@ impl Default for InversionOptions {
             tol: 1e-8,
             max_iterations: 60,
             check_dt: 1e-3,
-            divergence_bound: 1e3,
+            divergence_bound: 1e4,
             hyperbolicity_tol: crate::linalg::split::DEFAULT_HYPERBOLICITY_TOL,
             replay: true,
             replay_rtol: 1e-12,

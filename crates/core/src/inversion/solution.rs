@@ -220,7 +220,7 @@ impl<S: NormalForm<NW, NX>, const NW: usize, const NX: usize> StableInverse<S, N
     ///
     /// # Errors
     /// [`InversionError::InvalidOption`] for a non-positive or non-finite `dt`, or one giving
-    /// more than 10^8 points.
+    /// more than [`MAX_GRID_POINTS`](crate::inversion::MAX_GRID_POINTS) points.
     pub fn sample(&self, dt: f64) -> Result<Samples<NW, NX>, InversionError> {
         let grid = uniform_grid(self.t_start, self.t_end, dt)?;
         let mut out = Samples {
@@ -242,6 +242,9 @@ impl<S: NormalForm<NW, NX>, const NW: usize, const NX: usize> StableInverse<S, N
         Ok(out)
     }
 }
+
+/// The most points a uniform grid may have (10^7: about 1 GB of desired states).
+pub const MAX_GRID_POINTS: usize = 10_000_000;
 
 /// `a, a + dt, ..., b` (the last point is `b` exactly; a last gap below `dt/1000` is merged).
 ///
@@ -266,11 +269,11 @@ pub(crate) fn named_grid(
         });
     }
     let n = ((b - a) / dt).floor();
-    if !(n.is_finite() && n < 1e8) {
+    if !(n.is_finite() && n < MAX_GRID_POINTS as f64) {
         return Err(InversionError::InvalidOption {
             name,
             value: dt,
-            reason: "gives too many grid points (more than 1e8) over the window",
+            reason: "gives too many grid points (more than 1e7) over the window",
         });
     }
     let n = n as usize;

@@ -150,16 +150,36 @@ fn diverged(
     failure: SweepFailure,
 ) -> InversionError {
     match failure {
-        SweepFailure::Integrate(source) => InversionError::Sweep {
+        SweepFailure::Integrate(error) => InversionError::Sweep {
             iteration,
             sweep: what,
-            source,
+            error,
         },
         SweepFailure::Blowup { t } => InversionError::Diverged {
             iteration,
             change,
-            reason: format!("{what} sweep left the divergence bound at t = {t}"),
+            reason: format!(
+                "{what} sweep left the divergence bound (|z| > divergence_bound x max(1, |height|)) at t = {t}"
+            ),
         },
+    }
+}
+
+/// Which half of the split coordinates a sweep integrates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Part {
+    /// `z1`, forward in time.
+    Stable,
+    /// `z2`, backward in time.
+    Unstable,
+}
+
+impl Part {
+    fn sweep_name(self) -> &'static str {
+        match self {
+            Part::Stable => "forward",
+            Part::Unstable => "backward",
+        }
     }
 }
 
@@ -175,6 +195,8 @@ pub struct PicardProblem<'a, S, const NW: usize> {
     breaks: [f64; 2],
     window: [f64; 2],
     bound: f64,
+    tol: f64,
+    small: f64,
     base: Options,
 }
 
@@ -205,17 +227,21 @@ impl<'a, S, const NW: usize> PicardProblem<'a, S, NW> {
         }
         let c0 = traj.y_start();
         let c1 = traj.y_end();
+        // Absolute tolerances hold for moves of 1 rad or more and shrink with smaller moves,
+        // whose solutions are proportionally smaller; the divergence bound grows with larger ones.
+        let move_size = (c1 - c0).abs();
+        let small = move_size.clamp(1e-200, 1.0);
         let split = |c: f64| -> Result<Split<NW>, InversionError> {
             let a = system.linearisation(c)?;
             Split::new(&a, opts.hyperbolicity_tol)
-                .map_err(|source| InversionError::Split { at: c, source })
+                .map_err(|error| InversionError::Split { at: c, error })
         };
         let split0 = split(c0)?;
         let ns = split0.n_stable;
         let w0 = system.equilibrium(c0);
         let defective = |at: f64| InversionError::Split {
             at,
-            source: crate::linalg::SplitError::Defective {
+            error: crate::linalg::SplitError::Defective {
                 condition: f64::INFINITY,
             },
         };
@@ -249,10 +275,12 @@ impl<'a, S, const NW: usize> PicardProblem<'a, S, NW> {
             end_map,
             breaks: traj.breakpoints(),
             window: [ta, tb],
-            bound: opts.divergence_bound,
+            bound: opts.divergence_bound * move_size.max(1.0),
+            tol: opts.tol * small,
+            small,
             base: Options {
                 rtol: opts.rtol,
-                atol: opts.atol,
+                atol: opts.atol * small,
                 max_steps: opts.max_steps,
                 dense: true,
                 ..Options::default()
@@ -283,36 +311,24 @@ impl<'a, S, const NW: usize> PicardProblem<'a, S, NW> {
         }
     }
 
-    /// Step 2: the unstable part `z2` backward in time, with `stable` (the previous `z1`) fixed.
+    /// One sweep: [`Part::Unstable`] is step 2 (the unstable part `z2` backward in time, with
+    /// `source`, the previous `z1`, fixed), [`Part::Stable`] step 3 (the stable part `z1`
+    /// forward in time from `z1 = 0`, with `source`, the new `z2`, fixed).
     ///
     /// # Errors
-    /// [`InversionError::Diverged`] (iteration 0) if the sweep fails or leaves the bound.
-    pub fn backward_sweep<const NX: usize>(
+    /// [`InversionError::Sweep`] or [`InversionError::Diverged`] (iteration 0) if the sweep
+    /// fails or leaves the divergence bound.
+    pub fn sweep<const NX: usize>(
         &self,
-        stable: &Half<NW>,
+        part: Part,
+        source: &Half<NW>,
         opts: &Options,
     ) -> Result<(Half<NW>, Stats), InversionError>
     where
         S: NormalForm<NW, NX>,
     {
-        self.backward::<NX>(stable, opts)
-            .map_err(|f| diverged(0, f64::INFINITY, "backward", f))
-    }
-
-    /// Step 3: the stable part `z1` forward in time from `z1 = 0`, with `unstable` fixed.
-    ///
-    /// # Errors
-    /// As [`PicardProblem::backward_sweep`].
-    pub fn forward_sweep<const NX: usize>(
-        &self,
-        unstable: &Half<NW>,
-        opts: &Options,
-    ) -> Result<(Half<NW>, Stats), InversionError>
-    where
-        S: NormalForm<NW, NX>,
-    {
-        self.forward::<NX>(unstable, opts)
-            .map_err(|f| diverged(0, f64::INFINITY, "forward", f))
+        self.half_sweep::<NX>(part, source, opts)
+            .map_err(|f| diverged(0, f64::INFINITY, part.sweep_name(), f))
     }
 
     /// The right-hand side of one half, reading the other from `source`.
@@ -330,51 +346,36 @@ impl<'a, S, const NW: usize> PicardProblem<'a, S, NW> {
         }
     }
 
-    fn backward<const NX: usize>(
+    fn half_sweep<const NX: usize>(
         &self,
-        stable: &Half<NW>,
+        part: Part,
+        source: &Half<NW>,
         opts: &Options,
     ) -> Result<(Half<NW>, Stats), SweepFailure>
     where
         S: NormalForm<NW, NX>,
     {
         let ns = self.split0.n_stable;
-        let (from, to, _, _) = self.spans();
+        let (bwd_from, bwd_to, fwd_from, fwd_to) = self.spans();
         let mut z_init = SVector::<f64, NW>::zeros();
-        if let Some((k, k0)) = &self.end_map {
-            let z1 = stable.at(from, &mut 0);
-            let z2 = k * DVector::from_fn(ns, |i, _| z1[i]) + k0;
-            for i in 0..NW - ns {
-                z_init[ns + i] = z2[i];
+        let (from, to) = match part {
+            Part::Stable => (fwd_from, fwd_to),
+            Part::Unstable => {
+                if let Some((k, k0)) = &self.end_map {
+                    let z1 = source.at(bwd_from, &mut 0);
+                    let z2 = k * DVector::from_fn(ns, |i, _| z1[i]) + k0;
+                    for i in 0..NW - ns {
+                        z_init[ns + i] = z2[i];
+                    }
+                }
+                (bwd_from, bwd_to)
             }
-        }
-        let mut rhs = self.half_rhs(false, stable);
+        };
+        let mut rhs = self.half_rhs(part == Part::Stable, source);
         let (dense, _, stats) = sweep(
             |t, z| rhs.eval::<NX>(t, z),
             from,
             z_init,
-            to,
-            &self.breaks,
-            opts,
-            self.bound,
-        )?;
-        Ok((Half { dense: Some(dense) }, stats))
-    }
-
-    fn forward<const NX: usize>(
-        &self,
-        unstable: &Half<NW>,
-        opts: &Options,
-    ) -> Result<(Half<NW>, Stats), SweepFailure>
-    where
-        S: NormalForm<NW, NX>,
-    {
-        let (_, _, from, to) = self.spans();
-        let mut rhs = self.half_rhs(true, unstable);
-        let (dense, _, stats) = sweep(
-            |t, z| rhs.eval::<NX>(t, z),
-            from,
-            SVector::<f64, NW>::zeros(),
             to,
             &self.breaks,
             opts,
@@ -416,6 +417,9 @@ where
     let mut last_change = f64::INFINITY;
     let mut z_scale = 1.0f64;
     let mut stagnant = 0usize;
+    let mut growing = 0usize;
+    let tol = problem.tol;
+    let bound = problem.bound;
     let mut unstable = Half::<NW>::zero();
     for iteration in 1..=opts.max_iterations {
         // Tolerance continuation: early iterations, whose change is large, need no more accuracy
@@ -429,13 +433,13 @@ where
         let full_accuracy = rtol_k <= opts.rtol;
         // Step 2: the unstable part, backward in time.
         let (u, stats_b) = problem
-            .backward::<NX>(&stable, &int_opts)
+            .half_sweep::<NX>(Part::Unstable, &stable, &int_opts)
             .map_err(|f| diverged(iteration, last_change, "backward", f))?;
         total += stats_b;
         unstable = u;
         // Step 3: the stable part, forward in time, from z1 = 0.
         let (new_stable, stats_f) = problem
-            .forward::<NX>(&unstable, &int_opts)
+            .half_sweep::<NX>(Part::Stable, &unstable, &int_opts)
             .map_err(|f| diverged(iteration, last_change, "forward", f))?;
         total += stats_f;
 
@@ -460,14 +464,17 @@ where
         let previous = last_change;
         changes.push(change);
         last_change = change;
-        if full_accuracy
-            && change > opts.tol
-            && change >= 0.5 * previous
-            && change <= 1e3 * opts.tol
-        {
+        if full_accuracy && change > tol && change >= 0.5 * previous && change <= 1e3 * tol {
             stagnant += 1;
         } else {
             stagnant = 0;
+        }
+        // Divergence: the change grows from one iteration to the next, twice in a row, while
+        // far above the sweeps' integration error (at most 1e-6 of |z1| even with continuation).
+        if iteration > 1 && change > previous && change > tol && change > 1e-4 * z_scale {
+            growing += 1;
+        } else {
+            growing = 0;
         }
         if observer
             .observe(&IterationInfo {
@@ -479,17 +486,27 @@ where
         {
             return Err(InversionError::Cancelled { iteration });
         }
-        if !change.is_finite() || change > opts.divergence_bound {
+        if !change.is_finite() || change > bound {
             return Err(InversionError::Diverged {
                 iteration,
                 change,
                 reason: format!(
-                    "change {change:e} exceeds the divergence bound {:e}",
-                    opts.divergence_bound
+                    "change {change:e} exceeds the divergence bound {bound:e} (divergence_bound x max(1, |height|))"
                 ),
             });
         }
-        if full_accuracy && change <= opts.tol {
+        if growing >= 2 {
+            return Err(InversionError::Diverged {
+                iteration,
+                change,
+                reason: format!(
+                    "the change grew for two iterations in a row ({:e} -> {:e} -> {change:e}): the Picard iteration does not contract",
+                    changes[changes.len() - 3],
+                    previous
+                ),
+            });
+        }
+        if full_accuracy && change <= tol {
             termination = Termination::Converged;
             break;
         }
@@ -502,7 +519,7 @@ where
         return Err(InversionError::IterationCap {
             iterations: changes.len(),
             change: last_change,
-            tol: opts.tol,
+            tol,
         });
     }
 
@@ -533,7 +550,12 @@ where
     }
     inv.u_max = u_max;
     if opts.replay {
-        let (err, evals) = replay(&inv, opts.replay_rtol, opts.replay_atol, opts.check_dt)?;
+        let (err, evals) = replay(
+            &inv,
+            opts.replay_rtol,
+            opts.replay_atol * problem.small,
+            opts.check_dt,
+        )?;
         inv.replay_max_error = Some(err);
         inv.replay_rhs_evals = evals;
     }

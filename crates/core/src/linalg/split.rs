@@ -28,7 +28,9 @@ pub struct Eigenvalue {
 pub enum SplitError {
     /// An eigenvalue on (or too near) the imaginary axis: the equilibrium is not hyperbolic and
     /// the stable inverse does not exist.
-    #[error("not hyperbolic: eigenvalue {re} + {im}j has |Re| below {tol} x spectral radius")]
+    #[error(
+        "not hyperbolic: eigenvalue {re:.6e} + {im:.6e}j has |Re| below {tol:e} x spectral radius"
+    )]
     NotHyperbolic {
         /// Real part of the offending eigenvalue.
         re: f64,

@@ -357,40 +357,60 @@ impl Robot {
         self.reference_jacobian(&self.equilibrium(c), &OutputDerivatives::constant(c))
     }
 
-    /// The relative degree (9)-(10), computed from the model: the output's first derivative
-    /// `y' = M_phi1 psi'` is a function of the state alone; the second is
-    /// `y'' = M_phi1 psi''(x, u)`, whose dependence on `u` is measured at a set of sample states.
+    /// The relative degree (9)-(10), computed from the model: the order `r` of the first output
+    /// derivative that depends on `u`, with `d(y^(r))/du`.
+    ///
+    /// The output `y = h . psi` is linear in the coordinates (`h = M_phi1` of (13)), so
+    /// `y' = L_f h = h . psi'` and `y'' = h . psi''(x, u)`; along `x' = f(x, u)` the input enters
+    /// `y^(k)` through `d(L_f^(k-1) h)/dx . df/du`. Both are evaluated at a set of sample states
+    /// with `df/du` from a dual-number pass through the forward dynamics (7): order 1 if
+    /// `(h, 0) . df/du != 0`, else order 2 if `(0, h) . df/du != 0`.
     ///
     /// # Errors
-    /// [`ModelError::NoRelativeDegree`] if `d(y'')/du` vanishes.
+    /// [`ModelError::NoRelativeDegree`] if neither depends on `u`.
     pub fn relative_degree(&self) -> Result<RelativeDegree, ModelError> {
         let h = [0.0, 0.0, 1.0, 0.0, -1.0];
-        let mut values = Vec::new();
-        for k in 0..7 {
-            let s = k as f64;
-            let psi: [f64; NQ] = std::array::from_fn(|i| 0.3 * (1.3 * s + i as f64).sin());
-            let dpsi: [f64; NQ] = std::array::from_fn(|i| 0.7 * (0.9 * s - 2.0 * i as f64).cos());
-            // y^(1) = h . psi' does not contain u: it is a function of the state only.
-            // y^(2) = h . psi''(u); affine in u, so d/du by a dual number.
-            let pd = psi.map(Dual64::from);
-            let dpd = dpsi.map(Dual64::from);
-            let a = self.accelerations(&pd, &dpd, Dual64::new(0.0, 1.0))?;
-            let d: f64 = (0..NQ).map(|i| h[i] * a[i].eps).sum();
-            values.push(d);
+        // Gradients of L_f^0 h = h . psi and L_f^1 h = h . psi' with respect to x = (psi, psi').
+        let gradients: [[f64; NX]; 2] = [
+            std::array::from_fn(|i| if i < NQ { h[i] } else { 0.0 }),
+            std::array::from_fn(|i| if i >= NQ { h[i - NQ] } else { 0.0 }),
+        ];
+        for (k, grad) in gradients.iter().enumerate() {
+            let mut values = Vec::new();
+            for sample in 0..7 {
+                let s = sample as f64;
+                let psi: [f64; NQ] = std::array::from_fn(|i| 0.3 * (1.3 * s + i as f64).sin());
+                let dpsi: [f64; NQ] =
+                    std::array::from_fn(|i| 0.7 * (0.9 * s - 2.0 * i as f64).cos());
+                // df/du: the velocity rows do not depend on u; the acceleration rows by AD.
+                let pd = psi.map(Dual64::from);
+                let dpd = dpsi.map(Dual64::from);
+                let a = self.accelerations(&pd, &dpd, Dual64::new(0.0, 1.0))?;
+                let df_du: [f64; NX] =
+                    std::array::from_fn(|i| if i < NQ { 0.0 } else { a[i - NQ].eps });
+                values.push((0..NX).map(|i| grad[i] * df_du[i]).sum::<f64>());
+            }
+            let scale = values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            if !scale.is_finite() {
+                return Err(ModelError::NonFinite {
+                    what: "d(y^(k))/du",
+                    index: k + 1,
+                    value: scale,
+                });
+            }
+            if scale > 0.0 {
+                let first = values[0];
+                let spread = values
+                    .iter()
+                    .fold(0.0f64, |m, v| m.max((v - first).abs() / scale));
+                return Ok(RelativeDegree {
+                    order: k + 1,
+                    decoupling: first,
+                    spread,
+                });
+            }
         }
-        let first = values[0];
-        let scale = values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        if scale == 0.0 || !scale.is_finite() {
-            return Err(ModelError::NoRelativeDegree { checked: 2 });
-        }
-        let spread = values
-            .iter()
-            .fold(0.0f64, |m, v| m.max((v - first).abs() / scale));
-        Ok(RelativeDegree {
-            order: 2,
-            decoupling: first,
-            spread,
-        })
+        Err(ModelError::NoRelativeDegree { checked: 2 })
     }
 }
 

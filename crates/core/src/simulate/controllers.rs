@@ -215,8 +215,8 @@ impl Controller for CausalInversion {
     }
 }
 
-/// The linearisation at rest (`y = c`) of the plant under the PD part of (25) (feed-forward
-/// zero): `A_cl = d/dx f(x, -a_p (theta_r - theta_p) - a_d (theta_r' - theta_p'))`, by automatic
+/// The linearisation at rest (`y = c`) of the plant under the PD part of (25) (the set point
+/// and the feed-forward only shift the equilibrium; the Jacobian does not depend on them): `A_cl = d/dx f(x, -a_p (theta_r - theta_p) - a_d (theta_r' - theta_p'))`, by automatic
 /// differentiation. Its eigenvalues decide local stability of the closed loop.
 ///
 /// # Errors
