@@ -464,3 +464,45 @@ fn an_unreachable_threshold_is_a_cap_not_a_divergence() {
     assert_eq!(inv.termination, stinv::inversion::Termination::IterationCap);
     assert_eq!(inv.iterations, 25);
 }
+
+#[test]
+fn anderson_mixing_reaches_the_same_inverse_with_less_work() {
+    let robot = Robot::default();
+    let run = |traj: &Trajectory, anderson: usize| {
+        let opts = InversionOptions {
+            anderson,
+            ..InversionOptions::default()
+        };
+        invert::<_, NW, NX>(&robot, traj, &opts, &mut NoObserver).unwrap()
+    };
+    for traj in [
+        Trajectory::default(),
+        Trajectory::septic(1.0, 1.5, 0.0, 3.0).unwrap(),
+    ] {
+        let plain = run(&traj, 0);
+        let mixed = run(&traj, 2);
+        assert!(
+            mixed.rhs_evals < plain.rhs_evals,
+            "{} vs {}",
+            mixed.rhs_evals,
+            plain.rhs_evals
+        );
+        assert!(mixed.replay_max_error.unwrap() <= 1e-9);
+        for k in 0..=30 {
+            let t = plain.t_start + (plain.t_end - plain.t_start) * k as f64 / 30.0;
+            let (a, b) = (plain.eval(t).unwrap().u, mixed.eval(t).unwrap().u);
+            assert!((a - b).abs() < 1e-7 * plain.u_max, "t = {t}: {a} vs {b}");
+        }
+    }
+    // The paper's method is never mixed: it runs as printed.
+    let paper = |anderson| {
+        let opts = InversionOptions {
+            anderson,
+            ..InversionOptions::with_method(Method::Paper)
+        };
+        invert::<_, NW, NX>(&robot, &Trajectory::default(), &opts, &mut NoObserver)
+            .unwrap()
+            .changes
+    };
+    assert_eq!(paper(0), paper(3));
+}

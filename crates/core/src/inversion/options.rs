@@ -59,7 +59,7 @@ impl std::fmt::Display for Method {
 /// move in 20 ms `8.7e3`); hyperbolicity tolerance
 /// `1e-8`; the replay runs at `replay_rtol = 1e-12`, `replay_atol = 1e-14`; `max_steps = 200000`
 /// per sweep; an unconverged result is an error unless `accept_unconverged`; tolerance
-/// continuation on.
+/// continuation on; Anderson mixing of depth `anderson = 2` for the exact method.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct InversionOptions {
@@ -97,6 +97,9 @@ pub struct InversionOptions {
     /// Tolerance continuation: run early iterations at `rtol_k = clamp(1e-3 change / |z1|,
     /// rtol, 1e-6)` and only the final ones at `rtol`.
     pub continuation: bool,
+    /// Depth of Anderson mixing of the exact method's Picard iteration (0: plain Picard). The
+    /// paper's method always runs as printed, unmixed.
+    pub anderson: usize,
 }
 
 impl Default for InversionOptions {
@@ -118,6 +121,7 @@ impl Default for InversionOptions {
             max_steps: 200_000,
             accept_unconverged: false,
             continuation: true,
+            anderson: 2,
         }
     }
 }

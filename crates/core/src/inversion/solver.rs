@@ -89,6 +89,29 @@ fn mat_vec<const N: usize>(m: &SMatrix<f64, N, N>, v: &SVector<f64, N>) -> SVect
     out
 }
 
+/// A linear combination of sweep results, read like one half: the source of a sweep (one term
+/// for plain Picard, several for Anderson mixing).
+pub(crate) struct Mixture<'a, const NW: usize> {
+    terms: Vec<(f64, &'a Half<NW>, usize)>,
+}
+
+impl<'a, const NW: usize> Mixture<'a, NW> {
+    fn single(half: &'a Half<NW>) -> Self {
+        Self {
+            terms: vec![(1.0, half, 0)],
+        }
+    }
+
+    #[inline]
+    fn at(&mut self, t: f64) -> SVector<f64, NW> {
+        let mut acc = SVector::<f64, NW>::zeros();
+        for (c, half, hint) in self.terms.iter_mut() {
+            acc += half.at(t, hint) * *c;
+        }
+        acc
+    }
+}
+
 /// The right-hand side of one half in split coordinates: `z' = T^{-1} p(w* + T z, y_d(t))`,
 /// with the other half read from `source` and its derivative masked to zero.
 struct HalfRhs<'a, S, const NW: usize> {
@@ -99,8 +122,7 @@ struct HalfRhs<'a, S, const NW: usize> {
     t_inv: SMatrix<f64, NW, NW>,
     n_stable: usize,
     evolve_stable: bool,
-    source: &'a Half<NW>,
-    hint: usize,
+    source: Mixture<'a, NW>,
 }
 
 impl<S, const NW: usize> HalfRhs<'_, S, NW> {
@@ -109,7 +131,7 @@ impl<S, const NW: usize> HalfRhs<'_, S, NW> {
     where
         S: NormalForm<NW, NX>,
     {
-        let src = self.source.at(time, &mut self.hint);
+        let src = self.source.at(time);
         let mut zf = *z;
         let range = if self.evolve_stable {
             self.n_stable..NW
@@ -327,12 +349,12 @@ impl<'a, S, const NW: usize> PicardProblem<'a, S, NW> {
     where
         S: NormalForm<NW, NX>,
     {
-        self.half_sweep::<NX>(part, source, opts)
+        self.half_sweep::<NX>(part, Mixture::single(source), opts)
             .map_err(|f| diverged(0, f64::INFINITY, part.sweep_name(), f))
     }
 
     /// The right-hand side of one half, reading the other from `source`.
-    fn half_rhs<'s>(&'s self, evolve_stable: bool, source: &'s Half<NW>) -> HalfRhs<'s, S, NW> {
+    fn half_rhs<'s>(&'s self, evolve_stable: bool, source: Mixture<'s, NW>) -> HalfRhs<'s, S, NW> {
         HalfRhs {
             system: self.system,
             traj: self.traj,
@@ -342,14 +364,13 @@ impl<'a, S, const NW: usize> PicardProblem<'a, S, NW> {
             n_stable: self.split0.n_stable,
             evolve_stable,
             source,
-            hint: 0,
         }
     }
 
-    fn half_sweep<const NX: usize>(
-        &self,
+    fn half_sweep<'s, const NX: usize>(
+        &'s self,
         part: Part,
-        source: &Half<NW>,
+        mut source: Mixture<'s, NW>,
         opts: &Options,
     ) -> Result<(Half<NW>, Stats), SweepFailure>
     where
@@ -362,7 +383,7 @@ impl<'a, S, const NW: usize> PicardProblem<'a, S, NW> {
             Part::Stable => (fwd_from, fwd_to),
             Part::Unstable => {
                 if let Some((k, k0)) = &self.end_map {
-                    let z1 = source.at(bwd_from, &mut 0);
+                    let z1 = source.at(bwd_from);
                     let z2 = k * DVector::from_fn(ns, |i, _| z1[i]) + k0;
                     for i in 0..NW - ns {
                         z_init[ns + i] = z2[i];
@@ -409,8 +430,18 @@ where
     let [ta, tb] = problem.window;
     let (_, _, fwd_from, fwd_to) = problem.spans();
     let grid = named_grid(fwd_from, fwd_to, opts.check_dt, "check_dt")?;
-    let mut old = vec![SVector::<f64, NW>::zeros(); grid.len()];
-    let mut stable = Half::<NW>::zero();
+    // Anderson mixing (depth `opts.anderson`) of the stable part on the check grid: the next
+    // input is a combination of the last outputs `g_j = G(x_j)` that minimises the linearised
+    // residual; depth 0 is the paper's plain Picard iteration `x_{k+1} = g_k`.
+    let depth = match opts.method {
+        Method::Paper => 0,
+        Method::Exact => opts.anderson,
+    };
+    let mut outputs: Vec<Half<NW>> = Vec::new(); // g_j, newest last
+    let mut out_samples: Vec<Vec<f64>> = Vec::new(); // g_j on the grid (stable components)
+    let mut residuals: Vec<Vec<f64>> = Vec::new(); // f_j = g_j - x_j
+    let mut coeffs: Vec<f64> = Vec::new(); // x_k = sum_j coeffs[j] g_j (empty: x_k = 0)
+    let mut x_samples = vec![0.0; grid.len() * ns];
     let mut changes = Vec::new();
     let mut total = Stats::default();
     let mut termination = Termination::IterationCap;
@@ -431,35 +462,64 @@ where
         };
         let int_opts = problem.options_at(rtol_k);
         let full_accuracy = rtol_k <= opts.rtol;
-        // Step 2: the unstable part, backward in time.
+        // Step 2: the unstable part, backward in time, from the (mixed) stable part.
+        let source = Mixture {
+            terms: coeffs
+                .iter()
+                .zip(outputs.iter())
+                .map(|(&c, h)| (c, h, 0))
+                .collect(),
+        };
         let (u, stats_b) = problem
-            .half_sweep::<NX>(Part::Unstable, &stable, &int_opts)
+            .half_sweep::<NX>(Part::Unstable, source, &int_opts)
             .map_err(|f| diverged(iteration, last_change, "backward", f))?;
         total += stats_b;
         unstable = u;
         // Step 3: the stable part, forward in time, from z1 = 0.
         let (new_stable, stats_f) = problem
-            .half_sweep::<NX>(Part::Stable, &unstable, &int_opts)
+            .half_sweep::<NX>(Part::Stable, Mixture::single(&unstable), &int_opts)
             .map_err(|f| diverged(iteration, last_change, "forward", f))?;
         total += stats_f;
 
-        // Step 4: the change of z1.
+        // Step 4: the change ||g_k - x_k||_inf of z1 on the grid.
         let mut change = 0.0f64;
         let mut scale = 0.0f64;
         let mut hint = 0;
+        let mut g = vec![0.0; grid.len() * ns];
         for (k, &t) in grid.iter().enumerate() {
             let z = new_stable.at(t, &mut hint);
             for i in 0..ns {
-                change = change.max((z[i] - old[k][i]).abs());
+                g[k * ns + i] = z[i];
+                change = change.max((z[i] - x_samples[k * ns + i]).abs());
                 scale = scale.max(z[i].abs());
             }
-            old[k] = z;
+        }
+        let f: Vec<f64> = g.iter().zip(&x_samples).map(|(a, b)| a - b).collect();
+        // Restart the mixing when the residual grew (the linear model failed).
+        if change > last_change {
+            outputs.clear();
+            out_samples.clear();
+            residuals.clear();
+        }
+        outputs.push(new_stable);
+        out_samples.push(g);
+        residuals.push(f);
+        while outputs.len() > depth + 1 {
+            outputs.remove(0);
+            out_samples.remove(0);
+            residuals.remove(0);
+        }
+        coeffs = anderson_coefficients(&residuals);
+        x_samples.iter_mut().for_each(|v| *v = 0.0);
+        for (c, gs) in coeffs.iter().zip(&out_samples) {
+            for (x, gv) in x_samples.iter_mut().zip(gs) {
+                *x += c * gv;
+            }
         }
         z_scale = scale.max(1e-300);
         if change.is_nan() {
             change = f64::INFINITY;
         }
-        stable = new_stable;
         // Stagnation: at full accuracy the change stops contracting near the sweeps' own error.
         let previous = last_change;
         changes.push(change);
@@ -523,6 +583,7 @@ where
         });
     }
 
+    let stable = outputs.pop().unwrap_or_default();
     let mut inv = StableInverse {
         method: opts.method,
         trajectory: *traj,
@@ -628,4 +689,55 @@ where
         err = err.max((system.output(&x) - traj.eval(t).y).abs());
     }
     Ok((err, stats.rhs_evals))
+}
+
+/// Anderson coefficients `alpha` (summing to one) over the stored outputs, from their residuals
+/// `f_j` (oldest first): `x_{k+1} = sum_j alpha_j g_j` with `alpha` minimising
+/// `|| sum_j alpha_j f_j ||_2`. One residual gives plain Picard (`alpha = [1]`).
+fn anderson_coefficients(residuals: &[Vec<f64>]) -> Vec<f64> {
+    let m = residuals.len();
+    if m <= 1 {
+        return vec![1.0; m];
+    }
+    let last = &residuals[m - 1];
+    // Differences d_i = f_{i+1} - f_i; minimise ||f_k - D gamma||.
+    let n = m - 1;
+    let d: Vec<Vec<f64>> = (0..n)
+        .map(|i| {
+            residuals[i + 1]
+                .iter()
+                .zip(&residuals[i])
+                .map(|(a, b)| a - b)
+                .collect()
+        })
+        .collect();
+    let mut a = DMatrix::<f64>::zeros(n, n);
+    let mut b = DVector::<f64>::zeros(n);
+    for i in 0..n {
+        for j in 0..n {
+            a[(i, j)] = d[i].iter().zip(&d[j]).map(|(x, y)| x * y).sum();
+        }
+        b[i] = d[i].iter().zip(last).map(|(x, y)| x * y).sum();
+    }
+    let reg = 1e-12
+        * (0..n)
+            .map(|i| a[(i, i)])
+            .sum::<f64>()
+            .max(f64::MIN_POSITIVE);
+    for i in 0..n {
+        a[(i, i)] += reg;
+    }
+    let Some(gamma) = a.lu().solve(&b) else {
+        let mut alpha = vec![0.0; m];
+        alpha[m - 1] = 1.0;
+        return alpha;
+    };
+    // x = g_k - sum_i gamma_i (g_{i+1} - g_i).
+    let mut alpha = vec![0.0; m];
+    alpha[m - 1] = 1.0;
+    for i in 0..n {
+        alpha[i + 1] -= gamma[i];
+        alpha[i] += gamma[i];
+    }
+    alpha
 }
