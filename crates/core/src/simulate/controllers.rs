@@ -29,8 +29,13 @@ pub trait Controller {
         SVector::<f64, NC>::zeros()
     }
 
+    /// The desired output the controller tracks.
+    fn trajectory(&self) -> &Trajectory;
+
     /// The desired output at `t`.
-    fn reference(&self, t: f64) -> f64;
+    fn reference(&self, t: f64) -> f64 {
+        self.trajectory().eval(t).y
+    }
 }
 
 /// PD gains of (25) on the rotor angle relative to the platform, `theta_r - theta_p`.
@@ -117,8 +122,8 @@ impl Controller for StableInversionControl {
         }
     }
 
-    fn reference(&self, t: f64) -> f64 {
-        self.inverse.trajectory.eval(t).y
+    fn trajectory(&self) -> &Trajectory {
+        &self.inverse.trajectory
     }
 }
 
@@ -156,8 +161,8 @@ impl Controller for PdFeedback {
         )
     }
 
-    fn reference(&self, t: f64) -> f64 {
-        self.trajectory.eval(t).y
+    fn trajectory(&self) -> &Trajectory {
+        &self.trajectory
     }
 }
 
@@ -210,8 +215,8 @@ impl Controller for CausalInversion {
         self.model.equilibrium(self.trajectory.y_start())
     }
 
-    fn reference(&self, t: f64) -> f64 {
-        self.trajectory.eval(t).y
+    fn trajectory(&self) -> &Trajectory {
+        &self.trajectory
     }
 }
 

@@ -239,7 +239,7 @@ impl Controller for IoLinearization {
         ((v - lie.alpha) / lie.beta, SVector::<f64, NC>::zeros())
     }
 
-    fn reference(&self, t: f64) -> f64 {
-        self.trajectory.eval(t).y
+    fn trajectory(&self) -> &Trajectory {
+        &self.trajectory
     }
 }
