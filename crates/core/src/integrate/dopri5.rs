@@ -361,6 +361,68 @@ where
     )
 }
 
+/// [`dopri5_steps`] across breakpoints: the integration restarts at every time of `breaks`
+/// strictly between `t0` and `t1` (where the right-hand side is not smooth), in either
+/// direction. The dense output, if kept, is the concatenation of the pieces; the stats are
+/// their sum; `on_step` sees every accepted step of every piece and may stop the whole run.
+///
+/// # Errors
+/// As [`dopri5`].
+pub fn dopri5_piecewise<const N: usize, F, S>(
+    mut f: F,
+    t0: f64,
+    y0: SVector<f64, N>,
+    t1: f64,
+    breaks: &[f64],
+    opts: &Options,
+    mut on_step: S,
+) -> Result<Solution<N>, IntegrateError>
+where
+    F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
+    S: FnMut(&DenseStep<N>) -> Control,
+{
+    let dir = if t1 >= t0 { 1.0 } else { -1.0 };
+    let mut stops: Vec<f64> = breaks
+        .iter()
+        .copied()
+        .filter(|b| (b - t0) * dir > 0.0 && (t1 - b) * dir > 0.0)
+        .collect();
+    stops.sort_by(|a, b| (a * dir).total_cmp(&(b * dir)));
+    stops.push(t1);
+    let mut t = t0;
+    let mut y = y0;
+    let mut stats = Stats::default();
+    let mut dense: Option<DenseSolution<N>> = None;
+    for stop in stops {
+        let sol = dopri5_steps(&mut f, t, y, stop, opts, &mut on_step)?;
+        stats += sol.stats;
+        if let Some(d) = sol.dense {
+            match dense.as_mut() {
+                None => dense = Some(d),
+                Some(acc) => acc.extend(d)?,
+            }
+        }
+        if sol.stopped {
+            return Ok(Solution {
+                t_end: sol.t_end,
+                y_end: sol.y_end,
+                stats,
+                dense,
+                stopped: true,
+            });
+        }
+        t = stop;
+        y = sol.y_end;
+    }
+    Ok(Solution {
+        t_end: t,
+        y_end: y,
+        stats,
+        dense,
+        stopped: false,
+    })
+}
+
 /// The shared driver: `stop` gets the step's dense record when `want_steps` (or dense output
 /// is kept).
 fn run<const N: usize, F, S>(

@@ -86,7 +86,7 @@ mod solution;
 pub use nalgebra::SVector;
 
 pub use dense::{DenseSolution, DenseStep};
-pub use dopri5::{dopri5, dopri5_step, dopri5_steps, dopri5_until};
+pub use dopri5::{dopri5, dopri5_piecewise, dopri5_step, dopri5_steps, dopri5_until};
 pub use error::IntegrateError;
 pub use options::Options;
 pub use solution::{Control, RawStep, Solution, Stats};

@@ -7,7 +7,9 @@ use super::{
     EvalHint, InversionError, InversionOptions, IterationInfo, Method, Observer, StableInverse,
     Termination,
 };
-use crate::integrate::{dopri5_until, Control, DenseSolution, IntegrateError, Options, Stats};
+use crate::integrate::{
+    dopri5_piecewise, Control, DenseSolution, DenseStep, IntegrateError, Options, Stats,
+};
 use crate::linalg::Split;
 use crate::system::NormalForm;
 use crate::trajectory::Trajectory;
@@ -21,53 +23,34 @@ enum SweepFailure {
 /// Integrate `f` from `from` to `to`, stopping at the breakpoints strictly inside, and return the
 /// concatenated dense output. `|y|_inf > bound` ends the sweep as a blow-up.
 fn sweep<const N: usize, F>(
-    mut f: F,
+    f: F,
     from: f64,
     y0: SVector<f64, N>,
     to: f64,
     breaks: &[f64],
     opts: &Options,
     bound: f64,
-) -> Result<(DenseSolution<N>, SVector<f64, N>, Stats), SweepFailure>
+) -> Result<(DenseSolution<N>, Stats), SweepFailure>
 where
     F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
 {
-    let dir = if to >= from { 1.0 } else { -1.0 };
-    let mut stops: Vec<f64> = breaks
-        .iter()
-        .copied()
-        .filter(|b| (b - from) * dir > 0.0 && (to - b) * dir > 0.0)
-        .collect();
-    stops.sort_by(|a, b| (a * dir).total_cmp(&(b * dir)));
-    stops.push(to);
-    let mut t = from;
-    let mut y = y0;
-    let mut stats = Stats::default();
-    let mut dense: Option<DenseSolution<N>> = None;
-    for stop in stops {
-        let sol = dopri5_until(&mut f, t, y, stop, opts, |_, y: &SVector<f64, N>| {
-            if y.amax() > bound {
-                Control::Stop
-            } else {
-                Control::Continue
-            }
-        })
-        .map_err(SweepFailure::Integrate)?;
-        stats += sol.stats;
-        if sol.stopped {
-            return Err(SweepFailure::Blowup { t: sol.t_end });
+    let opts = Options {
+        dense: true,
+        ..*opts
+    };
+    let sol = dopri5_piecewise(f, from, y0, to, breaks, &opts, |step: &DenseStep<N>| {
+        if step.eval(step.t_old + step.h).amax() > bound {
+            Control::Stop
+        } else {
+            Control::Continue
         }
-        y = sol.y_end;
-        t = stop;
-        if let Some(d) = sol.dense {
-            match dense.as_mut() {
-                None => dense = Some(d),
-                Some(acc) => acc.extend(d).map_err(SweepFailure::Integrate)?,
-            }
-        }
+    })
+    .map_err(SweepFailure::Integrate)?;
+    if sol.stopped {
+        return Err(SweepFailure::Blowup { t: sol.t_end });
     }
-    match dense {
-        Some(d) => Ok((d, y, stats)),
+    match sol.dense {
+        Some(d) => Ok((d, sol.stats)),
         None => Err(SweepFailure::Integrate(IntegrateError::InvalidSpan {
             t0: from,
             t1: to,
@@ -393,7 +376,7 @@ impl<'a, S, const NW: usize> PicardProblem<'a, S, NW> {
             }
         };
         let mut rhs = self.half_rhs(part == Part::Stable, source);
-        let (dense, _, stats) = sweep(
+        let (dense, stats) = sweep(
             |t, z| rhs.eval::<NX>(t, z),
             from,
             z_init,
@@ -645,7 +628,7 @@ where
         rtol,
         atol,
         max_steps: 1_000_000,
-        dense: true,
+        dense: false,
         ..Options::default()
     };
     let mut hint = EvalHint::default();
@@ -660,35 +643,32 @@ where
             Err(_) => SVector::<f64, NX>::from_element(f64::NAN),
         }
     };
-    let (dense, _, stats) = sweep(
+    // |y - y_d| at every step end and at the check-grid times inside each step, read from the
+    // step's own dense record (no stored solution, no second pass).
+    let grid = named_grid(inv.t_start, inv.t_end, check_dt, "check_dt")?;
+    let mut next = 0;
+    let mut err = 0.0f64;
+    let sol = dopri5_piecewise(
         f,
         inv.t_start,
         x0,
         inv.t_end,
         &traj.breakpoints(),
         &opts,
-        f64::INFINITY,
+        |step: &DenseStep<NX>| {
+            let t_new = step.t_old + step.h;
+            while next < grid.len() && grid[next] <= t_new {
+                let x = step.eval(grid[next]);
+                err = err.max((system.output(&x) - traj.eval(grid[next]).y).abs());
+                next += 1;
+            }
+            let x = step.eval(t_new);
+            err = err.max((system.output(&x) - traj.eval(t_new).y).abs());
+            Control::Continue
+        },
     )
-    .map_err(|e| match e {
-        SweepFailure::Integrate(e) => InversionError::Replay(e),
-        SweepFailure::Blowup { t } => InversionError::Replay(IntegrateError::NonFinite {
-            t,
-            index: 0,
-            value: f64::INFINITY,
-        }),
-    })?;
-    let mut err = 0.0f64;
-    for step in dense.steps() {
-        let t = step.t_old + step.h;
-        let x = dense.eval(t).map_err(InversionError::Replay)?;
-        err = err.max((system.output(&x) - traj.eval(t).y).abs());
-    }
-    let mut h = 0;
-    for t in named_grid(inv.t_start, inv.t_end, check_dt, "check_dt")? {
-        let x = dense.eval_hint(t, &mut h);
-        err = err.max((system.output(&x) - traj.eval(t).y).abs());
-    }
-    Ok((err, stats.rhs_evals))
+    .map_err(InversionError::Replay)?;
+    Ok((err, sol.stats.rhs_evals))
 }
 
 /// Anderson coefficients `alpha` (summing to one) over the stored outputs, from their residuals

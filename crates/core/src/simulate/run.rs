@@ -4,7 +4,7 @@ use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
 
 use super::{Controller, SimulationError, NC};
-use crate::integrate::{dopri5_steps, Control, DenseStep, Options, Stats};
+use crate::integrate::{dopri5_piecewise, Control, DenseStep, Options, Stats};
 use crate::inversion::uniform_grid;
 use crate::model::{from_normal, Robot, NX};
 use crate::system::NormalForm;
@@ -193,14 +193,6 @@ pub fn simulate(
         ..Options::default()
     };
     let bound = opts.divergence_bound;
-    let mut stops: Vec<f64> = breakpoints
-        .iter()
-        .copied()
-        .filter(|b| *b > opts.t_start && *b < opts.t_end)
-        .collect();
-    stops.sort_by(f64::total_cmp);
-    stops.push(opts.t_end);
-
     // The output grid is sampled inside each accepted step from its dense record, so the
     // (long, stiff) run keeps no dense output.
     let full_grid = uniform_grid(opts.t_start, opts.t_end, opts.dt).map_err(|_| {
@@ -215,24 +207,26 @@ pub fn simulate(
     grid.push(opts.t_start);
     states.push(s0);
     let mut next = 1;
-    let mut stats = Stats::default();
-    let mut t = opts.t_start;
-    let mut s = s0;
-    let mut diverged_at = None;
-    for stop in stops {
-        let mut f = |tt: f64, st: &SVector<f64, NS>| -> SVector<f64, NS> {
-            let (x, c) = split_state(st);
-            let (u, dc) = controller.evaluate(tt, &x, &c);
-            let dx = match plant.plant_rhs(&x, u) {
-                Ok(dx) => dx,
-                Err(_) => SVector::<f64, NX>::from_element(f64::NAN),
-            };
-            let mut out = SVector::<f64, NS>::zeros();
-            out.fixed_rows_mut::<NX>(0).copy_from(&dx);
-            out.fixed_rows_mut::<NC>(NX).copy_from(&dc);
-            out
+    let f = |tt: f64, st: &SVector<f64, NS>| -> SVector<f64, NS> {
+        let (x, c) = split_state(st);
+        let (u, dc) = controller.evaluate(tt, &x, &c);
+        let dx = match plant.plant_rhs(&x, u) {
+            Ok(dx) => dx,
+            Err(_) => SVector::<f64, NX>::from_element(f64::NAN),
         };
-        let sol = dopri5_steps(&mut f, t, s, stop, &int_opts, |step: &DenseStep<NS>| {
+        let mut out = SVector::<f64, NS>::zeros();
+        out.fixed_rows_mut::<NX>(0).copy_from(&dx);
+        out.fixed_rows_mut::<NC>(NX).copy_from(&dc);
+        out
+    };
+    let sol = dopri5_piecewise(
+        f,
+        opts.t_start,
+        s0,
+        opts.t_end,
+        breakpoints,
+        &int_opts,
+        |step: &DenseStep<NS>| {
             let t_new = step.t_old + step.h;
             while next < full_grid.len() && full_grid[next] <= t_new {
                 grid.push(full_grid[next]);
@@ -244,19 +238,14 @@ pub fn simulate(
             } else {
                 Control::Continue
             }
-        })?;
-        stats += sol.stats;
-        if sol.stopped {
-            diverged_at = Some(sol.t_end);
-            // Close the record at the divergence time.
-            if grid.last().is_some_and(|&g| g < sol.t_end) {
-                grid.push(sol.t_end);
-                states.push(sol.y_end);
-            }
-            break;
-        }
-        t = stop;
-        s = sol.y_end;
+        },
+    )?;
+    let stats = sol.stats;
+    let diverged_at = sol.stopped.then_some(sol.t_end);
+    // Close the record at the divergence time.
+    if sol.stopped && grid.last().is_some_and(|&g| g < sol.t_end) {
+        grid.push(sol.t_end);
+        states.push(sol.y_end);
     }
     let n = grid.len();
     let mut out = SimResult {
