@@ -3,10 +3,13 @@
 The case is the paper's (Zhao and Chen, section 4): Table 1 robot, printed model (4) (with the
 link term ``- m r theta_l' (x_p' cos theta_l + y_p' sin theta_l)``), output ``y = theta_l -
 theta_p`` moving from 0 to 2 rad by ``y_d = 2 (t - t0) - sin(2 pi (t - t0)) / pi`` on
-``[t0, tf] = [1, 2]``, window ``[0, 3]``. Four solvers run in the same process, in two pairs:
+``[t0, tf] = [1, 2]``, window ``[0, 3]``. Six solvers run in the same process, in three pairs:
 
 ``stinv paper`` / ``stinv exact``
-    ``stinv.stable_inverse(method=...)`` (Rust core, Dormand-Prince 5(4) sweeps) at its default
+    ``stinv.stable_inverse(method=...)`` (Rust core; sweeps by Dormand-Prince 5(4) for the paper's
+    method and 8(5,3) for the exact one, the defaults; ``stinv paper dop853`` is the paper's
+    method with DOP853 sweeps, paired with ``SciPy DOP853 paper iteration``, the SciPy loop below
+    with ``solve_ivp(method="DOP853")``) at its default
     tolerances ``rtol``, ``atol``, ``tol`` (read from ``stinv.default_options``, printed with the
     results) with its tolerance continuation. Timed with ``replay=False`` (the SciPy solvers do
     no replay of their own) but with the default sampling of the result (3001 points); the
@@ -263,16 +266,18 @@ class Piecewise:
         return out
 
 
-def sweep(fun, t_from: float, y0: np.ndarray, t_to: float, rtol: float, atol: float) -> Piecewise:
-    """``solve_ivp(RK45)`` from ``t_from`` to ``t_to``, restarted at the breakpoints between."""
+def sweep(
+    fun, t_from: float, y0: np.ndarray, t_to: float, rtol: float, atol: float, method: str = "RK45"
+) -> Piecewise:
+    """``solve_ivp(method)`` from ``t_from`` to ``t_to``, restarted at the breakpoints between."""
     sign = 1.0 if t_to > t_from else -1.0
     stops = sorted((b for b in BREAKS if (b - t_from) * sign > 0 and (t_to - b) * sign > 0), key=lambda b: b * sign)
     pieces = []
     t, y = t_from, y0
     for stop in [*stops, t_to]:
-        res = solve_ivp(fun, (t, stop), y, method="RK45", rtol=rtol, atol=atol, dense_output=True)
+        res = solve_ivp(fun, (t, stop), y, method=method, rtol=rtol, atol=atol, dense_output=True)
         if not res.success:
-            raise SolverError(f"RK45 sweep {t} -> {stop}: {res.message}")
+            raise SolverError(f"{method} sweep {t} -> {stop}: {res.message}")
         pieces.append(res.sol)
         t, y = stop, res.y[:, -1]
     return Piecewise(len(y0), pieces)
@@ -299,10 +304,15 @@ class ScipyInverse:
 
 
 def paper_iteration(
-    rtol: float, atol: float, tol: float, continuation: bool = True, max_iterations: int = 60
+    rtol: float,
+    atol: float,
+    tol: float,
+    continuation: bool = True,
+    max_iterations: int = 60,
+    method: str = "RK45",
 ) -> ScipyInverse:
-    """Steps 1-6 of section 4 with ``solve_ivp(RK45)`` sweeps and (optionally) stinv's tolerance
-    continuation."""
+    """Steps 1-6 of section 4 with ``solve_ivp(method)`` sweeps (``"RK45"``, the paper's, or
+    ``"DOP853"``) and (optionally) stinv's tolerance continuation."""
     sp = split(linearisation(0.0))
     ns = sp.n_stable
     t1, t2 = sp.t[:, :ns], sp.t[:, ns:]
@@ -330,8 +340,8 @@ def paper_iteration(
     for iteration in range(1, max_iterations + 1):
         rtol_k = min(max(1e-3 * change / scale, rtol), max(rtol, 1e-6)) if continuation else rtol
         atol_k = atol * rtol_k / rtol
-        z2 = sweep(backward_rhs(z1), TF, np.zeros(8 - ns), WINDOW[0], rtol_k, atol_k)  # step 2
-        z1 = sweep(forward_rhs(z2), T0, np.zeros(ns), WINDOW[1], rtol_k, atol_k)  # step 3
+        z2 = sweep(backward_rhs(z1), TF, np.zeros(8 - ns), WINDOW[0], rtol_k, atol_k, method)  # step 2
+        z1 = sweep(forward_rhs(z2), T0, np.zeros(ns), WINDOW[1], rtol_k, atol_k, method)  # step 3
         new = z1.on(check)  # step 4
         change, scale = float(np.abs(new - old).max()), max(float(np.abs(new).max()), 1e-300)
         changes.append(change)
@@ -450,12 +460,13 @@ class Solver:
 #: The pairs compared: (name, stinv solver, SciPy solver).
 PAIRS = (
     ("paper", "stinv paper", "SciPy RK45 paper iteration"),
+    ("paper, DOP853 sweeps", "stinv paper dop853", "SciPy DOP853 paper iteration"),
     ("exact", "stinv exact", "SciPy solve_bvp exact"),
 )
 
 
 def solvers(quick: bool, bvp_tol: float) -> list[Solver]:
-    """The four solvers with their settings: stinv's default tolerances (``quick``: looser ones),
+    """The six solvers with their settings: stinv's default tolerances (``quick``: looser ones),
     the same on both sides of the paper pair."""
     max_nodes = 1_000_000
 
@@ -468,13 +479,14 @@ def solvers(quick: bool, bvp_tol: float) -> list[Solver]:
         text = ", ".join(f"{k}={v:g}" for k, v in tols.items()) + f", tolerance continuation {'on' if cont else 'off'}"
         return tols, cont, text
 
-    def stinv_solver(method: str) -> Solver:
+    def stinv_solver(method: str, integrator: str = "auto") -> Solver:
         tols, _, text = options(method)
+        opts = {**tols, "integrator": integrator}
         return Solver(
-            f"stinv {method}",
-            f"stable_inverse(method={method!r}), {text}",
-            lambda: StinvInverse(stinv.stable_inverse(method=method, **tols)),
-            lambda: stinv.stable_inverse(method=method, replay=False, **tols),
+            f"stinv {method}" + ("" if integrator == "auto" else f" {integrator}"),
+            f"stable_inverse(method={method!r}, integrator={integrator!r}), {text}",
+            lambda: StinvInverse(stinv.stable_inverse(method=method, **opts)),
+            lambda: stinv.stable_inverse(method=method, replay=False, **opts),
         )
 
     paper, cont, text = options("paper")
@@ -485,6 +497,13 @@ def solvers(quick: bool, bvp_tol: float) -> list[Solver]:
             f"solve_ivp RK45, {text} (as stinv's)",
             lambda: paper_iteration(**paper, continuation=cont),
             lambda: paper_iteration(**paper, continuation=cont),
+        ),
+        stinv_solver("paper", "dop853"),
+        Solver(
+            "SciPy DOP853 paper iteration",
+            f"solve_ivp DOP853, {text} (as stinv's)",
+            lambda: paper_iteration(**paper, continuation=cont, method="DOP853"),
+            lambda: paper_iteration(**paper, continuation=cont, method="DOP853"),
         ),
         stinv_solver("exact"),
         Solver(

@@ -118,6 +118,10 @@ class StableInverse:
         The desired output.
     method : str
         ``"exact"`` or ``"paper"``.
+    integrator : str
+        The sweeps' integrator: ``"rk45"`` (Dormand-Prince 5(4), the paper's; the default of
+        the paper's method) or ``"dop853"`` (Dormand-Prince 8(5,3); the default of the exact
+        method).
     options : dict
         Every solver option used (see :func:`default_options`).
     dt : float
@@ -200,6 +204,7 @@ class StableInverse:
         self.parameters = parameters
         self.trajectory = trajectory
         self.method: str = handle.method
+        self.integrator: str = handle.integrator
         self.options: dict[str, Any] = dict(handle.options)
         self.dt = dt
         for name in self._SCALARS:
@@ -364,7 +369,8 @@ def stable_inverse(
         (default: the transition padded by 1 s), ``rtol``, ``atol``, ``tol`` (iteration
         threshold), ``max_iterations``, ``check_dt``, ``divergence_bound``,
         ``hyperbolicity_tol``, ``replay``, ``replay_rtol``, ``replay_atol``, ``max_steps``,
-        ``accept_unconverged``.
+        ``accept_unconverged``, ``continuation``, ``anderson``, ``integrator``
+        (``"auto"``, ``"rk45"`` or ``"dop853"``).
 
     Returns
     -------

@@ -348,6 +348,7 @@ def test_non_hyperbolic_inverse_raises():
         ({"dt": 0.0}, "dt"),
         ({"dt": float("nan")}, "dt"),
         ({"frobnicate": 1}, "frobnicate"),
+        ({"integrator": "rk4"}, "integrator"),
     ],
 )
 def test_bad_options_raise_option_error(kwargs, name):
@@ -371,3 +372,18 @@ def test_bad_inputs_raise_their_errors():
 def test_default_options():
     opts = stinv.default_options("paper")
     assert opts["method"] == "paper" and opts["window"] is None and opts["replay"] is True
+
+
+@pytest.mark.parametrize("method, default", [("exact", "dop853"), ("paper", "rk45")])
+def test_both_sweep_integrators_give_the_same_inverse(method, default):
+    auto = stinv.stable_inverse(method=method, dt=0.01)
+    assert auto.integrator == default and auto.options["integrator"] == "auto"
+    other = "rk45" if default == "dop853" else "dop853"
+    alt = stinv.stable_inverse(method=method, dt=0.01, integrator=other)
+    assert alt.integrator == other
+    # Two integrators on the same problem: the same u_d to the sweeps' accuracy.
+    assert np.max(np.abs(alt.u_d - auto.u_d)) < 1e-7
+    # The integrator survives pickling (the handle is rebuilt from the options).
+    back = pickle.loads(pickle.dumps(alt))
+    assert back.integrator == other
+    assert abs(back.evaluate(1.5).u_d - alt.evaluate(1.5).u_d) < 1e-12

@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use clap::{Args, ValueEnum};
+use stinv::inversion::Integrator;
 use stinv::{Config, Method, Variant};
 
 /// `--variant` values.
@@ -38,6 +39,27 @@ impl From<MethodArg> for Method {
         match m {
             MethodArg::Exact => Method::Exact,
             MethodArg::Paper => Method::Paper,
+        }
+    }
+}
+
+/// `--integrator` values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum IntegratorArg {
+    /// The method's own: RK45 for the paper's method, DOP853 for the exact one.
+    Auto,
+    /// Dormand-Prince 5(4), the paper's integrator.
+    Rk45,
+    /// Dormand-Prince 8(5,3): fewer evaluations at tight tolerances.
+    Dop853,
+}
+
+impl From<IntegratorArg> for Integrator {
+    fn from(m: IntegratorArg) -> Self {
+        match m {
+            IntegratorArg::Auto => Integrator::Auto,
+            IntegratorArg::Rk45 => Integrator::Rk45,
+            IntegratorArg::Dop853 => Integrator::Dop853,
         }
     }
 }

@@ -7,7 +7,9 @@ use std::hint::black_box;
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::SVector;
 use stinv::integrate::{dopri5_step, Options};
-use stinv::inversion::{invert, Half, InversionOptions, Method, NoObserver, Part, PicardProblem};
+use stinv::inversion::{
+    invert, Half, Integrator, InversionOptions, Method, NoObserver, Part, PicardProblem,
+};
 use stinv::linalg::split::{Split, DEFAULT_HYPERBOLICITY_TOL};
 use stinv::model::{OutputDerivatives, NW, NX};
 use stinv::simulate::{simulate, PdGains, SimOptions, StableInversionControl};
@@ -55,14 +57,33 @@ fn benches(c: &mut Criterion) {
     // The whole methods, without and with the replay check.
     let mut group = c.benchmark_group("invert");
     group.sample_size(20);
-    for method in [Method::Paper, Method::Exact] {
+    // Each method with its default integrator (paper: RK45, exact: DOP853), then the other one.
+    let cases = [
+        (Method::Paper, Integrator::Auto),
+        (Method::Exact, Integrator::Auto),
+        (Method::Paper, Integrator::Dop853),
+        (Method::Exact, Integrator::Rk45),
+    ];
+    for (method, integrator) in cases {
         for replay in [false, true] {
+            if replay && integrator != Integrator::Auto {
+                continue;
+            }
             let o = InversionOptions {
                 method,
                 replay,
+                integrator,
                 ..InversionOptions::default()
             };
-            let name = format!("{}{}", method.name(), if replay { "+replay" } else { "" });
+            let name = format!(
+                "{}{}{}",
+                method.name(),
+                match integrator {
+                    Integrator::Auto => String::new(),
+                    other => format!("-{}", other.name()),
+                },
+                if replay { "+replay" } else { "" }
+            );
             group.bench_function(name, |b| {
                 b.iter(|| invert::<_, NW, NX>(&robot, &traj, black_box(&o), &mut NoObserver))
             });

@@ -3,7 +3,7 @@
 
 use nalgebra::{SMatrix, SVector};
 use stinv::inversion::{
-    invert, InversionError, InversionOptions, IterationInfo, Method, NoObserver,
+    invert, Integrator, InversionError, InversionOptions, IterationInfo, Method, NoObserver,
 };
 use stinv::linalg::SplitError;
 use stinv::model::{NW, NX};
@@ -505,4 +505,57 @@ fn anderson_mixing_reaches_the_same_inverse_with_less_work() {
             .changes
     };
     assert_eq!(paper(0), paper(3));
+}
+
+/// The two sweep integrators are different methods on the same problem: their exact inverses
+/// agree to the sweeps' accuracy, both replay, DOP853 needs fewer evaluations; `auto` is RK45
+/// for the paper's method (as printed) and DOP853 for the exact one.
+#[test]
+fn rk45_and_dop853_sweeps_give_the_same_inverse() {
+    let robot = Robot::default();
+    let run = |method: Method, integrator: Integrator| {
+        let opts = InversionOptions {
+            integrator,
+            ..InversionOptions::with_method(method)
+        };
+        invert::<_, NW, NX>(&robot, &Trajectory::default(), &opts, &mut NoObserver).unwrap()
+    };
+    for method in [Method::Exact, Method::Paper] {
+        let rk = run(method, Integrator::Rk45);
+        let dp = run(method, Integrator::Dop853);
+        assert_eq!(
+            (rk.integrator, dp.integrator),
+            (Integrator::Rk45, Integrator::Dop853)
+        );
+        assert!(
+            dp.rhs_evals < rk.rhs_evals,
+            "{method}: {} vs {}",
+            dp.rhs_evals,
+            rk.rhs_evals
+        );
+        let mut worst = 0.0f64;
+        for k in 0..=300 {
+            let t = rk.t_start + (rk.t_end - rk.t_start) * k as f64 / 300.0;
+            worst = worst.max((rk.eval(t).unwrap().u - dp.eval(t).unwrap().u).abs());
+        }
+        assert!(worst < 1e-7, "{method}: max |du_d| = {worst:e}");
+        let (e_rk, e_dp) = (rk.replay_max_error.unwrap(), dp.replay_max_error.unwrap());
+        match method {
+            Method::Exact => assert!(e_rk < 1e-9 && e_dp < 1e-9, "{e_rk:e} {e_dp:e}"),
+            // The paper's approximation error is the method's, not the integrator's.
+            Method::Paper => assert!((e_rk - e_dp).abs() < 1e-6 * e_rk, "{e_rk:e} {e_dp:e}"),
+        }
+    }
+    assert_eq!(
+        run(Method::Paper, Integrator::Auto).integrator,
+        Integrator::Rk45
+    );
+    assert_eq!(
+        run(Method::Exact, Integrator::Auto).integrator,
+        Integrator::Dop853
+    );
+    assert!(matches!(
+        "rk4".parse::<Integrator>(),
+        Err(InversionError::UnknownIntegrator { name }) if name == "rk4"
+    ));
 }

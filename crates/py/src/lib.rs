@@ -173,6 +173,11 @@ impl PyStableInverse {
     fn method(&self) -> &'static str {
         self.inner.method.name()
     }
+    /// The sweeps' integrator, `"rk45"` or `"dop853"` (`"auto"` resolved).
+    #[getter]
+    fn integrator(&self) -> &'static str {
+        self.inner.integrator.name()
+    }
     /// Window start.
     #[getter]
     fn t_start(&self) -> f64 {

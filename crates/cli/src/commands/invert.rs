@@ -11,7 +11,7 @@ use stinv::model::{NW, NX};
 use stinv::Robot;
 use stinv::StableInverse;
 
-use crate::common::{print_json, MethodArg, ModelArgs};
+use crate::common::{print_json, IntegratorArg, MethodArg, ModelArgs};
 
 /// Arguments of `stinv invert`.
 #[derive(Debug, Args)]
@@ -21,6 +21,9 @@ pub struct InvertArgs {
     /// Solution method; overrides `[solver] method`.
     #[arg(long, value_enum)]
     method: Option<MethodArg>,
+    /// Integrator of the sweeps; overrides `[solver] integrator`.
+    #[arg(long, value_enum)]
+    integrator: Option<IntegratorArg>,
     /// Grid spacing of the CSV output (s).
     #[arg(long, default_value_t = 1e-3, allow_negative_numbers = true)]
     dt: f64,
@@ -39,6 +42,7 @@ pub struct InvertArgs {
 #[derive(Debug, Serialize)]
 pub struct InvertSummary {
     method: String,
+    integrator: String,
     variant: String,
     iterations: usize,
     converged: bool,
@@ -58,6 +62,7 @@ impl InvertSummary {
     pub fn new(inv: &StableInverse<Robot, NW, NX>, seconds: f64) -> Self {
         Self {
             method: inv.method.name().to_string(),
+            integrator: inv.integrator.name().to_string(),
             variant: inv.system().variant().name().to_string(),
             iterations: inv.iterations,
             converged: inv.converged(),
@@ -108,6 +113,9 @@ pub fn run(args: &InvertArgs) -> anyhow::Result<()> {
     if let Some(m) = args.method {
         cfg.solver.method = m.into();
     }
+    if let Some(i) = args.integrator {
+        cfg.solver.integrator = i.into();
+    }
     if !(args.dt.is_finite() && args.dt > 0.0) {
         anyhow::bail!("--dt must be finite and > 0, got {}", args.dt);
     }
@@ -135,6 +143,7 @@ pub fn run(args: &InvertArgs) -> anyhow::Result<()> {
         return print_json(&summary);
     }
     outln!("method            {}", summary.method);
+    outln!("integrator        {}", summary.integrator);
     outln!("variant           {}", summary.variant);
     outln!(
         "window            [{}, {}] s",

@@ -1,4 +1,5 @@
-//! Dense output: Hairer's DOPRI5 continuous extension, stored step by step.
+//! Dense output: Hairer's continuous extensions of DOPRI5 (4th order) and DOP853 (7th order),
+//! stored step by step.
 
 use nalgebra::SVector;
 
@@ -7,49 +8,76 @@ use super::IntegrateError;
 /// Relative slack (of the span length) accepted at the ends of a dense solution.
 const SLACK_REL: f64 = 1e-12;
 
-/// One accepted step's dense-output record: Hairer's DOPRI5 continuous extension
-/// (`CONTD5`), 4th order:
+/// One accepted step's dense-output record: Hairer's continuous extension in the nested form
+/// shared by DOPRI5 (`CONTD5`, 4th order, `K = 5`) and DOP853 (`CONTD8`, 7th order, `K = 8`):
 ///
-/// `y(t_old + theta*h) = r1 + theta*(r2 + (1-theta)*(r3 + theta*(r4 + (1-theta)*r5)))`
+/// ```text
+/// y(t_old + θh) = r0 + θ (r1 + (1-θ) (r2 + θ (r3 + (1-θ) (r4 + θ (r5 + (1-θ) (r6 + θ r7))))))
+/// ```
 ///
-/// with `theta in [0, 1]`, `r = [r1, .., r5]`. `h` is signed (negative backward).
+/// truncated after `r_{K-1}`, with `θ ∈ [0, 1]` and `h` signed (negative backward). Both
+/// start `r0 = y_old`, `r1 = y_new - y_old`, `r2 = h f_old - r1`, `r3 = r1 - h f_new - r2`, so the
+/// extension interpolates `y` and `f` at both ends of the step (C¹ across steps); the further
+/// coefficients are the methods' own combinations of the stages.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct DenseStep<const N: usize> {
+pub struct DenseStep<const N: usize, const K: usize = 5> {
     /// Time at the start of the step.
     pub t_old: f64,
     /// Signed step size (`t_new - t_old` up to rounding).
     pub h: f64,
-    /// Coefficients `r1..r5` of the continuous extension: `r1 = y_old`,
-    /// `r2 = y_new - y_old`, `r3 = h k1 - r2`, `r4 = r2 - h k7 - r3`,
-    /// `r5 = h (d1 k1 + d3 k3 + d4 k4 + d5 k5 + d6 k6 + d7 k7)`.
-    pub r: [SVector<f64, N>; 5],
+    /// Coefficients `r0..r_{K-1}` of the continuous extension (see the type's docs).
+    pub r: [SVector<f64, N>; K],
 }
 
-impl<const N: usize> DenseStep<N> {
+impl<const N: usize, const K: usize> DenseStep<N, K> {
     /// Evaluate the continuous extension at `t` (not range checked; meaningful for
     /// `t` between `t_old` and `t_old + h`).
     #[inline(always)]
     pub fn eval(&self, t: f64) -> SVector<f64, N> {
+        self.eval_range(t, 0..N)
+    }
+
+    /// [`eval`](Self::eval) with the components outside `range` set to zero (for callers that
+    /// combine parts of states). The whole vector is computed: for small `N` that is as cheap
+    /// as a part, and it vectorises.
+    #[inline(always)]
+    pub fn eval_range(&self, t: f64, range: std::ops::Range<usize>) -> SVector<f64, N> {
         let theta = (t - self.t_old) / self.h;
         let th1 = 1.0 - theta;
-        let [r1, r2, r3, r4, r5] = &self.r;
-        let mut out = SVector::<f64, N>::zeros();
+        // Innermost first: X_{K-1} = r_{K-1}, X_j = r_j + m_j X_{j+1}, m_j = θ (j even) or 1-θ.
+        let mut out = self.r[K - 1];
+        for j in (0..K - 1).rev() {
+            let m = if j % 2 == 0 { theta } else { th1 };
+            let rj = &self.r[j];
+            for i in 0..N {
+                out[i] = rj[i] + m * out[i];
+            }
+        }
         for i in 0..N {
-            out[i] = r1[i] + theta * (r2[i] + th1 * (r3[i] + theta * (r4[i] + th1 * r5[i])));
+            if !range.contains(&i) {
+                out[i] = 0.0;
+            }
         }
         out
+    }
+
+    /// The end time `t_old + h` of the step.
+    #[inline(always)]
+    pub fn t_new(&self) -> f64 {
+        self.t_old + self.h
     }
 }
 
 /// Dense solution over a span, steps stored in integration order (forward or backward).
 ///
-/// Built by [`dopri5`](super::dopri5) / [`dopri5_until`](super::dopri5_until) when
-/// [`Options::dense`](super::Options::dense) is set; it always holds at least one step.
+/// Built by [`dopri5`](super::dopri5) (`K = 5`) or [`dop853`](super::dop853) (`K = 8`) and
+/// their variants when [`Options::dense`](super::Options::dense) is set; it always holds at
+/// least one step.
 /// Step start times are also kept in a contiguous array so that the binary search
 /// touches little memory.
 #[derive(Debug, Clone, PartialEq)]
-pub struct DenseSolution<const N: usize> {
-    steps: Vec<DenseStep<N>>,
+pub struct DenseSolution<const N: usize, const K: usize = 5> {
+    steps: Vec<DenseStep<N, K>>,
     /// `steps[i].t_old`, contiguous for the search.
     t_olds: Vec<f64>,
     t_start: f64,
@@ -57,7 +85,7 @@ pub struct DenseSolution<const N: usize> {
     dir: f64,
 }
 
-impl<const N: usize> DenseSolution<N> {
+impl<const N: usize, const K: usize> DenseSolution<N, K> {
     /// Empty solution starting at `t_start`, running in direction `dir` (+1/-1).
     pub(crate) fn with_capacity(t_start: f64, dir: f64, capacity: usize) -> Self {
         Self {
@@ -71,7 +99,7 @@ impl<const N: usize> DenseSolution<N> {
 
     /// Append one accepted step ending at `t_new`.
     #[inline]
-    pub(crate) fn push(&mut self, step: DenseStep<N>, t_new: f64) {
+    pub(crate) fn push(&mut self, step: DenseStep<N, K>, t_new: f64) {
         self.t_olds.push(step.t_old);
         self.steps.push(step);
         self.t_end = t_new;
@@ -104,7 +132,7 @@ impl<const N: usize> DenseSolution<N> {
 
     /// The stored steps, in integration order.
     #[inline]
-    pub fn steps(&self) -> &[DenseStep<N>] {
+    pub fn steps(&self) -> &[DenseStep<N, K>] {
         &self.steps
     }
 
@@ -202,6 +230,17 @@ impl<const N: usize> DenseSolution<N> {
     /// guaranteed the range. A NaN `t` gives a NaN vector.
     #[inline]
     pub fn eval_hint(&self, t: f64, hint: &mut usize) -> SVector<f64, N> {
+        self.eval_hint_range(t, hint, 0..N)
+    }
+
+    /// [`eval_hint`](Self::eval_hint) of the components in `range` only (the others are zero).
+    #[inline]
+    pub fn eval_hint_range(
+        &self,
+        t: f64,
+        hint: &mut usize,
+        range: std::ops::Range<usize>,
+    ) -> SVector<f64, N> {
         let n = self.steps.len();
         if n == 0 {
             return SVector::from_element(f64::NAN);
@@ -218,14 +257,14 @@ impl<const N: usize> DenseSolution<N> {
             }
         }
         *hint = i;
-        self.steps[i].eval(t)
+        self.steps[i].eval_range(t, range)
     }
 
     /// Append a contiguous continuation integrated in the same direction: `other` must
     /// start where `self` ends (up to the end slack). Otherwise
     /// [`IntegrateError::InvalidSpan`] with `t0 = self.t_end()` and
     /// `t1 = other.t_start()`, and `self` is unchanged.
-    pub fn extend(&mut self, other: DenseSolution<N>) -> Result<(), IntegrateError> {
+    pub fn extend(&mut self, other: DenseSolution<N, K>) -> Result<(), IntegrateError> {
         let gap = (other.t_start - self.t_end).abs();
         let tol = self.slack().max(other.slack());
         let contiguous = gap <= tol; // false for NaN

@@ -4,8 +4,8 @@ use std::convert::Infallible;
 
 use nalgebra::SVector;
 
-use super::error::first_non_finite;
-use super::{Control, DenseSolution, DenseStep, IntegrateError, Options, RawStep, Solution, Stats};
+use super::driver::{comb, integrate, piecewise, scaled, Scheme};
+use super::{Control, DenseStep, IntegrateError, Options, RawStep, Solution};
 
 // ---------------------------------------------------------------------------------------
 // Butcher tableau (Dormand & Prince 1980; coefficients as in Hairer's dopri5.f).
@@ -62,62 +62,19 @@ const FACC1: f64 = 1.0 / 0.2;
 const FACC2: f64 = 1.0 / 10.0;
 const BETA: f64 = 0.04;
 const EXPO1: f64 = 0.2 - BETA * 0.75;
-/// `ln(1e-4)`: lower bound (and initial value) of `ln(facold)`.
-const LN_FACOLD_MIN: f64 = -9.210340371976182;
-
-/// Bounds of the initial dense-output reservation of an adaptive run.
-const DENSE_RESERVE_MIN: usize = 16;
-const DENSE_RESERVE_MAX: usize = 512;
 
 // ---------------------------------------------------------------------------------------
 // One step
 // ---------------------------------------------------------------------------------------
 
 /// Stages of one step needed after it (error estimate, dense output, FSAL).
-struct Stages<const N: usize> {
+pub(crate) struct Stages<const N: usize> {
     y_new: SVector<f64, N>,
     k3: SVector<f64, N>,
     k4: SVector<f64, N>,
     k5: SVector<f64, N>,
     k6: SVector<f64, N>,
     k7: SVector<f64, N>,
-}
-
-/// `base + h * sum_j c[j] * k[j]`, component-wise in Hairer's evaluation order.
-#[inline(always)]
-fn comb<const N: usize, const M: usize>(
-    base: &SVector<f64, N>,
-    h: f64,
-    c: [f64; M],
-    k: [&SVector<f64, N>; M],
-) -> SVector<f64, N> {
-    let mut out = *base;
-    for i in 0..N {
-        let mut s = c[0] * k[0][i];
-        for j in 1..M {
-            s += c[j] * k[j][i];
-        }
-        out[i] += h * s;
-    }
-    out
-}
-
-/// `h * sum_j c[j] * k[j]`.
-#[inline(always)]
-fn scaled<const N: usize, const M: usize>(
-    h: f64,
-    c: [f64; M],
-    k: [&SVector<f64, N>; M],
-) -> SVector<f64, N> {
-    let mut out = SVector::<f64, N>::zeros();
-    for i in 0..N {
-        let mut s = c[0] * k[0][i];
-        for j in 1..M {
-            s += c[j] * k[j][i];
-        }
-        out[i] = h * s;
-    }
-    out
 }
 
 /// The six new stages of a step from `(t, y)` with `k1 = f(t, y)` and signed step `h`;
@@ -262,12 +219,76 @@ fn dense_step<const N: usize>(
     }
 }
 
-/// `Err(NonFinite)` for the first non-finite component of `v`.
-#[inline(always)]
-fn check_finite<const N: usize>(t: f64, v: &SVector<f64, N>) -> Result<(), IntegrateError> {
-    match first_non_finite(v.as_slice()) {
-        None => Ok(()),
-        Some((index, value)) => Err(IntegrateError::NonFinite { t, index, value }),
+// ---------------------------------------------------------------------------------------
+// The method, for the shared driver
+// ---------------------------------------------------------------------------------------
+
+/// Dormand-Prince 5(4) for the shared driver (Hairer's `DOPRI5` controller constants).
+pub(crate) struct Dopri5;
+
+impl<const N: usize> Scheme<N, 5> for Dopri5 {
+    type Stages = Stages<N>;
+    const STAGE_EVALS: usize = 6;
+    const DENSE_EVALS: usize = 0;
+    const HINIT_ORDER: i32 = 5;
+    const SAFE: f64 = SAFE;
+    const FACC1: f64 = FACC1;
+    const FACC2: f64 = FACC2;
+    const BETA: f64 = BETA;
+    const EXPO1: f64 = EXPO1;
+
+    #[inline(always)]
+    fn stages<F, E, C>(
+        f: &mut F,
+        t: f64,
+        y: &SVector<f64, N>,
+        k1: &SVector<f64, N>,
+        h: f64,
+        t_new: f64,
+        check: &mut C,
+    ) -> Result<Stages<N>, E>
+    where
+        F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
+        C: FnMut(f64, &SVector<f64, N>) -> Result<(), E>,
+    {
+        stages(f, t, y, k1, h, t_new, check)
+    }
+
+    #[inline(always)]
+    fn ln_error(
+        h: f64,
+        y: &SVector<f64, N>,
+        k1: &SVector<f64, N>,
+        s: &Stages<N>,
+        atol: f64,
+        rtol: f64,
+    ) -> f64 {
+        0.5 * error_norm_sq(h, y, k1, s, atol, rtol).ln()
+    }
+
+    #[inline(always)]
+    fn y_new(s: &Stages<N>) -> &SVector<f64, N> {
+        &s.y_new
+    }
+
+    #[inline(always)]
+    fn k_new(s: &Stages<N>) -> &SVector<f64, N> {
+        &s.k7
+    }
+
+    #[inline(always)]
+    fn dense<F>(
+        _f: &mut F,
+        t: f64,
+        h: f64,
+        y: &SVector<f64, N>,
+        k1: &SVector<f64, N>,
+        s: &Stages<N>,
+    ) -> Result<DenseStep<N, 5>, IntegrateError>
+    where
+        F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
+    {
+        Ok(dense_step(t, h, y, k1, s))
     }
 }
 
@@ -318,7 +339,7 @@ where
     F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
     S: FnMut(f64, &SVector<f64, N>) -> Control,
 {
-    run(
+    integrate::<Dopri5, N, 5, _, _>(
         f,
         t0,
         y0,
@@ -341,24 +362,13 @@ pub fn dopri5_steps<const N: usize, F, S>(
     y0: SVector<f64, N>,
     t1: f64,
     opts: &Options,
-    mut on_step: S,
+    on_step: S,
 ) -> Result<Solution<N>, IntegrateError>
 where
     F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
     S: FnMut(&DenseStep<N>) -> Control,
 {
-    run(
-        f,
-        t0,
-        y0,
-        t1,
-        opts,
-        true,
-        |step: Option<&DenseStep<N>>, _, _: &SVector<f64, N>| match step {
-            Some(step) => on_step(step),
-            None => Control::Continue,
-        },
-    )
+    piecewise::<Dopri5, N, 5, _, _>(f, t0, y0, t1, &[], opts, on_step)
 }
 
 /// [`dopri5_steps`] across breakpoints: the integration restarts at every time of `breaks`
@@ -369,379 +379,24 @@ where
 /// # Errors
 /// As [`dopri5`].
 pub fn dopri5_piecewise<const N: usize, F, S>(
-    mut f: F,
+    f: F,
     t0: f64,
     y0: SVector<f64, N>,
     t1: f64,
     breaks: &[f64],
     opts: &Options,
-    mut on_step: S,
+    on_step: S,
 ) -> Result<Solution<N>, IntegrateError>
 where
     F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
     S: FnMut(&DenseStep<N>) -> Control,
 {
-    let dir = if t1 >= t0 { 1.0 } else { -1.0 };
-    let mut stops: Vec<f64> = breaks
-        .iter()
-        .copied()
-        .filter(|b| (b - t0) * dir > 0.0 && (t1 - b) * dir > 0.0)
-        .collect();
-    stops.sort_by(|a, b| (a * dir).total_cmp(&(b * dir)));
-    stops.push(t1);
-    let mut t = t0;
-    let mut y = y0;
-    let mut stats = Stats::default();
-    let mut dense: Option<DenseSolution<N>> = None;
-    for stop in stops {
-        let sol = dopri5_steps(&mut f, t, y, stop, opts, &mut on_step)?;
-        stats += sol.stats;
-        if let Some(d) = sol.dense {
-            match dense.as_mut() {
-                None => dense = Some(d),
-                Some(acc) => acc.extend(d)?,
-            }
-        }
-        if sol.stopped {
-            return Ok(Solution {
-                t_end: sol.t_end,
-                y_end: sol.y_end,
-                stats,
-                dense,
-                stopped: true,
-            });
-        }
-        t = stop;
-        y = sol.y_end;
-    }
-    Ok(Solution {
-        t_end: t,
-        y_end: y,
-        stats,
-        dense,
-        stopped: false,
-    })
-}
-
-/// The shared driver: `stop` gets the step's dense record when `want_steps` (or dense output
-/// is kept).
-fn run<const N: usize, F, S>(
-    mut f: F,
-    t0: f64,
-    y0: SVector<f64, N>,
-    t1: f64,
-    opts: &Options,
-    want_steps: bool,
-    mut stop: S,
-) -> Result<Solution<N>, IntegrateError>
-where
-    F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
-    S: FnMut(Option<&DenseStep<N>>, f64, &SVector<f64, N>) -> Control,
-{
-    opts.validate()?;
-    let span = (t1 - t0).abs();
-    if !(t0.is_finite() && t1.is_finite() && span.is_finite()) || t0 == t1 {
-        return Err(IntegrateError::InvalidSpan { t0, t1 });
-    }
-    if let Some((index, value)) = first_non_finite(y0.as_slice()) {
-        return Err(IntegrateError::InvalidInitialState { index, value });
-    }
-    let dir = if t1 > t0 { 1.0 } else { -1.0 };
-    let k1 = f(t0, &y0);
-    check_finite(t0, &k1)?;
-    let run = Run {
-        t: t0,
-        y: y0,
-        k1,
-        t1,
-        dir,
-        stats: Stats {
-            rhs_evals: 1,
-            ..Stats::default()
-        },
-        dense: None,
-        want_steps,
-    };
-    match opts.fixed_step {
-        Some(h) => run.fixed(&mut f, &mut stop, h, span, opts),
-        None => run.adaptive(&mut f, &mut stop, span, opts),
-    }
-}
-
-/// State of a run in progress.
-struct Run<const N: usize> {
-    t: f64,
-    y: SVector<f64, N>,
-    k1: SVector<f64, N>,
-    t1: f64,
-    dir: f64,
-    stats: Stats,
-    dense: Option<DenseSolution<N>>,
-    want_steps: bool,
-}
-
-impl<const N: usize> Run<N> {
-    fn finish(self, stopped: bool) -> Solution<N> {
-        Solution {
-            t_end: self.t,
-            y_end: self.y,
-            stats: self.stats,
-            dense: self.dense,
-            stopped,
-        }
-    }
-
-    /// Record an accepted step of signed size `h` ending at `t_new`, advance, and ask
-    /// the stop predicate.
-    #[inline(always)]
-    fn accept<S>(&mut self, h: f64, t_new: f64, s: Stages<N>, stop: &mut S) -> Control
-    where
-        S: FnMut(Option<&DenseStep<N>>, f64, &SVector<f64, N>) -> Control,
-    {
-        self.stats.accepted += 1;
-        let record = (self.want_steps || self.dense.is_some())
-            .then(|| dense_step(self.t, h, &self.y, &self.k1, &s));
-        self.t = t_new;
-        self.y = s.y_new;
-        self.k1 = s.k7;
-        let control = stop(record.as_ref(), self.t, &self.y);
-        if let (Some(d), Some(r)) = (self.dense.as_mut(), record) {
-            d.push(r, t_new);
-        }
-        control
-    }
-
-    fn adaptive<F, S>(
-        mut self,
-        f: &mut F,
-        stop: &mut S,
-        span: f64,
-        opts: &Options,
-    ) -> Result<Solution<N>, IntegrateError>
-    where
-        F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
-        S: FnMut(Option<&DenseStep<N>>, f64, &SVector<f64, N>) -> Control,
-    {
-        let (rtol, atol, h_min) = (opts.rtol, opts.atol, opts.h_min);
-        let h_max = opts.h_max.unwrap_or(span).min(span);
-        // `h` is a magnitude throughout; `dir * h` is the signed step.
-        let mut h = match opts.h_init {
-            Some(h) => h,
-            None => {
-                self.stats.rhs_evals += 1;
-                hinit(
-                    f, self.t, &self.y, &self.k1, self.t1, self.dir, h_max, atol, rtol,
-                )?
-            }
-        };
-        h = h.max(h_min).min(h_max);
-        if opts.dense {
-            let est = if h > 0.0 {
-                (span / h).ceil() as usize
-            } else {
-                0
-            };
-            let cap = est
-                .clamp(DENSE_RESERVE_MIN, DENSE_RESERVE_MAX)
-                .min(opts.max_steps);
-            self.dense = Some(DenseSolution::with_capacity(self.t, self.dir, cap));
-        }
-        // ln(facold), facold = max(err_prev, 1e-4), initially 1e-4.
-        let mut ln_facold = LN_FACOLD_MIN;
-        let mut reject = false;
-        let mut check = check_finite::<N>;
-        loop {
-            if self.stats.accepted + self.stats.rejected >= opts.max_steps {
-                return Err(IntegrateError::TooManySteps {
-                    t: self.t,
-                    max_steps: opts.max_steps,
-                });
-            }
-            let advances = 0.1 * h > self.t.abs() * f64::EPSILON; // false for NaN
-            if !advances {
-                return Err(IntegrateError::StepSizeTooSmall {
-                    t: self.t,
-                    h: self.dir * h,
-                });
-            }
-            // Land exactly on t1; stretch a step by up to 1 % rather than leave a sliver.
-            let remaining = (self.t1 - self.t) * self.dir;
-            let last = 1.01 * h >= remaining;
-            let t_new = if last {
-                h = remaining;
-                self.t1
-            } else {
-                self.t + self.dir * h
-            };
-            let hs = self.dir * h;
-            let s = stages(f, self.t, &self.y, &self.k1, hs, t_new, &mut check)?;
-            self.stats.rhs_evals += 6;
-            // err = sqrt(err_sq) is the RMS norm; fac11 = err^expo1 and facold^beta
-            // come from one ln and one exp instead of two powf (ln(0) = -inf gives
-            // fac11 = 0; a NaN/inf norm is rejected below).
-            let err_sq = error_norm_sq(hs, &self.y, &self.k1, &s, atol, rtol);
-            let ln_err = 0.5 * err_sq.ln();
-            if err_sq <= 1.0 {
-                // Accepted: PI controller (Lund stabilisation).
-                let fac = ((EXPO1 * ln_err - BETA * ln_facold).exp() / SAFE).clamp(FACC2, FACC1);
-                let mut h_new = h / fac;
-                ln_facold = ln_err.max(LN_FACOLD_MIN);
-                if reject {
-                    h_new = h_new.min(h);
-                }
-                h_new = h_new.min(h_max);
-                reject = false;
-                if self.accept(hs, t_new, s, stop) == Control::Stop {
-                    return Ok(self.finish(true));
-                }
-                if last {
-                    return Ok(self.finish(false));
-                }
-                if h_new < h_min {
-                    return Err(IntegrateError::StepSizeTooSmall {
-                        t: self.t,
-                        h: self.dir * h_new,
-                    });
-                }
-                h = h_new;
-            } else {
-                // Rejected: shrink (by at most 5), never grow. NaN/inf err -> factor 5.
-                let fac11 = (EXPO1 * ln_err).exp();
-                let h_new = h / FACC1.min(fac11 / SAFE);
-                reject = true;
-                self.stats.rejected += 1;
-                let large_enough = h_new >= h_min; // false for NaN
-                if !large_enough {
-                    return Err(IntegrateError::StepSizeTooSmall {
-                        t: self.t,
-                        h: self.dir * h_new,
-                    });
-                }
-                h = h_new;
-            }
-        }
-    }
-
-    fn fixed<F, S>(
-        mut self,
-        f: &mut F,
-        stop: &mut S,
-        h: f64,
-        span: f64,
-        opts: &Options,
-    ) -> Result<Solution<N>, IntegrateError>
-    where
-        F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
-        S: FnMut(Option<&DenseStep<N>>, f64, &SVector<f64, N>) -> Control,
-    {
-        let n = fixed_step_count(span, h);
-        let t0 = self.t;
-        if opts.dense {
-            let cap = n.min(opts.max_steps);
-            self.dense = Some(DenseSolution::with_capacity(t0, self.dir, cap));
-        }
-        let mut check = check_finite::<N>;
-        for i in 1..=n {
-            if self.stats.accepted >= opts.max_steps {
-                return Err(IntegrateError::TooManySteps {
-                    t: self.t,
-                    max_steps: opts.max_steps,
-                });
-            }
-            // Grid times from t0 (no accumulated drift); the last one is exactly t1.
-            let t_new = if i == n {
-                self.t1
-            } else {
-                t0 + self.dir * (i as f64 * h)
-            };
-            let hs = t_new - self.t;
-            let advances = 0.1 * hs.abs() > self.t.abs() * f64::EPSILON;
-            if !advances {
-                return Err(IntegrateError::StepSizeTooSmall { t: self.t, h: hs });
-            }
-            let s = stages(f, self.t, &self.y, &self.k1, hs, t_new, &mut check)?;
-            self.stats.rhs_evals += 6;
-            if self.accept(hs, t_new, s, stop) == Control::Stop {
-                return Ok(self.finish(true));
-            }
-        }
-        Ok(self.finish(false))
-    }
-}
-
-/// Number of fixed steps of magnitude `h` covering `span`: `span / h` rounded up, except
-/// that a ratio within `1e-9` (relative) of an integer counts as that integer (no
-/// sliver step from rounding). At least 1.
-fn fixed_step_count(span: f64, h: f64) -> usize {
-    let ratio = span / h;
-    if ratio <= 1.0 {
-        return 1;
-    }
-    let r = ratio.round();
-    let n = if (ratio - r).abs() <= 1e-9 * r {
-        r
-    } else {
-        ratio.ceil()
-    };
-    // Saturating float -> int conversion; max_steps bounds the loop anyway.
-    n as usize
-}
-
-/// Hairer's HINIT: initial step magnitude from `f0 = f(t0, y0)` and one explicit Euler
-/// trial evaluation, such that `h^5 * max(||f0||, ||f'||) = 0.01`.
-#[allow(clippy::too_many_arguments)]
-fn hinit<const N: usize, F>(
-    f: &mut F,
-    t0: f64,
-    y0: &SVector<f64, N>,
-    f0: &SVector<f64, N>,
-    t1: f64,
-    dir: f64,
-    h_max: f64,
-    atol: f64,
-    rtol: f64,
-) -> Result<f64, IntegrateError>
-where
-    F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
-{
-    let mut dnf = 0.0;
-    let mut dny = 0.0;
-    for i in 0..N {
-        let sk = atol + rtol * y0[i].abs();
-        dnf += (f0[i] / sk).powi(2);
-        dny += (y0[i] / sk).powi(2);
-    }
-    let mut h: f64 = if dnf <= 1e-10 || dny <= 1e-10 {
-        1e-6
-    } else {
-        (dny / dnf).sqrt() * 0.01
-    };
-    h = h.min(h_max);
-    let t = if h >= (t1 - t0).abs() {
-        t1
-    } else {
-        t0 + dir * h
-    };
-    let y1 = comb(y0, dir * h, [1.0], [f0]);
-    let f1 = f(t, &y1);
-    check_finite(t, &f1)?;
-    let mut der2 = 0.0;
-    for i in 0..N {
-        let sk = atol + rtol * y0[i].abs();
-        der2 += ((f1[i] - f0[i]) / sk).powi(2);
-    }
-    let der2 = der2.sqrt() / h;
-    let der12 = der2.max(dnf.sqrt());
-    let h1 = if der12 <= 1e-15 {
-        (h * 1e-3).max(1e-6)
-    } else {
-        (0.01 / der12).powf(0.2)
-    };
-    Ok((100.0 * h).min(h1).min(h_max))
+    piecewise::<Dopri5, N, 5, _, _>(f, t0, y0, t1, breaks, opts, on_step)
 }
 
 #[cfg(test)]
 mod tests {
+    use super::super::driver::check_finite;
     use super::*;
 
     const B: [f64; 7] = [A71, 0.0, A73, A74, A75, A76, 0.0];
@@ -854,16 +509,7 @@ mod tests {
 
     #[test]
     fn controller_constants() {
-        assert_eq!(LN_FACOLD_MIN, 1e-4f64.ln());
         assert!((EXPO1 - 0.17).abs() < 1e-15);
         assert_eq!((FACC1, FACC2), (5.0, 0.1));
-    }
-
-    #[test]
-    fn fixed_step_count_rounding() {
-        assert_eq!(fixed_step_count(1.0, 0.1), 10);
-        assert_eq!(fixed_step_count(1.0, 0.3), 4);
-        assert_eq!(fixed_step_count(1.0, 2.0), 1);
-        assert_eq!(fixed_step_count(2.5, 0.5), 5);
     }
 }

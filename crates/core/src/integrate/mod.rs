@@ -1,5 +1,5 @@
-//! Explicit Runge-Kutta integration: Dormand-Prince 5(4) with dense output, forward and
-//! backward in time, on fixed-size states [`SVector<f64, N>`](SVector).
+//! Explicit Runge-Kutta integration: Dormand-Prince 5(4) and 8(5,3) with dense output, forward
+//! and backward in time, on fixed-size states [`SVector<f64, N>`](SVector).
 //!
 //! # Method
 //!
@@ -41,6 +41,34 @@
 //! (`h_min`, and `0.1 |h| <= |t| ε`) are bounded, so a hopeless problem returns an error
 //! promptly instead of hanging.
 //!
+//! # DOP853
+//!
+//! [`dop853`] and its variants ([`dop853_until`], [`dop853_steps`], [`dop853_piecewise`]) use
+//! the explicit 12-stage pair of order 8 of Dormand & Prince (Prince & Dormand 1981), as in
+//! Hairer's `dop853.f` (Hairer, Nørsett & Wanner, *Solving ODEs I*, §II.10):
+//!
+//! ```text
+//! k1 = f(t, y)                                   (= k13 of the previous step: FSAL)
+//! ki = f(t + ci h, y + h Σ_{j<i} aij kj),  i = 2..12
+//! y_new = y + h Σ bi ki                          (8th order)
+//! k13 = f(t + h, y_new)
+//! ```
+//!
+//! The error is estimated from two embedded solutions, of orders 5 and 3
+//! (`err5 = Σ e5_i k_i`, `err3 = Σ e3_i k_i`, scaled by `sk = atol + rtol max(|y|, |y_new|)`):
+//!
+//! ```text
+//! ‖err‖ = |h| ‖err5‖² / sqrt( N (‖err5‖² + 0.01 ‖err3‖²) )
+//! ```
+//!
+//! which behaves like an 8th-order estimate (`expo1 = 1/8`). Controller constants are Hairer's
+//! defaults for `DOP853`: `safe = 0.9`, `fac1 = 0.333`, `fac2 = 6`, `beta = 0`.
+//!
+//! The dense record of an accepted step costs three more evaluations (`k14..k16`) and gives
+//! Hairer's `CONTD8` (order 7): `r0 = y_old`, `r1 = Δy`, `r2 = h k1 - Δy`,
+//! `r3 = 2 Δy - h (k1 + k13)`, `r4..r7 = h Σ d_{m,i} k_i`, evaluated in the nested form of
+//! [`DenseStep`] with `K = 8`.
+//!
 //! # Dense output
 //!
 //! For each accepted step from `t_old` with step `h` the record [`DenseStep`] holds the
@@ -78,7 +106,9 @@
 //! ```
 
 mod dense;
+mod dop853;
 mod dopri5;
+mod driver;
 mod error;
 mod options;
 mod solution;
@@ -86,6 +116,7 @@ mod solution;
 pub use nalgebra::SVector;
 
 pub use dense::{DenseSolution, DenseStep};
+pub use dop853::{dop853, dop853_piecewise, dop853_step, dop853_steps, dop853_until};
 pub use dopri5::{dopri5, dopri5_piecewise, dopri5_step, dopri5_steps, dopri5_until};
 pub use error::IntegrateError;
 pub use options::Options;

@@ -6,10 +6,11 @@ use super::DenseSolution;
 
 /// Work counters of one integration.
 ///
-/// For an adaptive run with automatic initial step,
+/// For a DOPRI5 run with automatic initial step,
 /// `rhs_evals == 2 + 6 * (accepted + rejected)` (one evaluation of `f(t0, y0)`, one in
 /// the initial-step heuristic, six per step attempt thanks to FSAL); with `h_init` given
-/// or with fixed steps it is `1 + 6 * (accepted + rejected)`.
+/// or with fixed steps it is `1 + 6 * (accepted + rejected)`. DOP853 makes 12 per attempt, plus
+/// 3 per accepted step when its dense record is built.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Stats {
     /// Number of evaluations of the right-hand side.
@@ -29,9 +30,10 @@ impl std::ops::AddAssign for Stats {
     }
 }
 
-/// Result of [`dopri5`](super::dopri5) / [`dopri5_until`](super::dopri5_until).
+/// Result of [`dopri5`](super::dopri5) / [`dop853`](super::dop853) and their variants (`K` is
+/// the number of coefficients of the method's dense record: 5 for DOPRI5, 8 for DOP853).
 #[derive(Debug, Clone, PartialEq)]
-pub struct Solution<const N: usize> {
+pub struct Solution<const N: usize, const K: usize = 5> {
     /// Where the integration ended: exactly `t1`, or the time of the step after which the
     /// stop predicate said [`Control::Stop`].
     pub t_end: f64,
@@ -40,7 +42,7 @@ pub struct Solution<const N: usize> {
     /// Work counters.
     pub stats: Stats,
     /// Dense output over `[t0, t_end]`; `Some` iff [`Options::dense`](super::Options::dense).
-    pub dense: Option<DenseSolution<N>>,
+    pub dense: Option<DenseSolution<N, K>>,
     /// `true` iff the stop predicate returned [`Control::Stop`] (this ends the run at
     /// that step, even if it is the final one landing on `t1`).
     pub stopped: bool,

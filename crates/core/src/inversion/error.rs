@@ -90,6 +90,12 @@ pub enum InversionError {
         /// The name given.
         name: String,
     },
+    /// An integrator name that is not `auto`, `rk45` or `dop853`.
+    #[error("unknown sweep integrator '{name}' (expected 'auto', 'rk45' or 'dop853')")]
+    UnknownIntegrator {
+        /// The name given.
+        name: String,
+    },
     /// The zero dynamics at the start and the end output have different numbers of stable
     /// eigenvalues, so no single split serves both boundary conditions.
     #[error("the zero dynamics have {start} stable eigenvalues at the start output but {end} at the end output")]

@@ -6,8 +6,10 @@
 //! the coupled problem by Picard iteration: the unstable part `z2` is integrated backward in
 //! time with the previous stable part fixed, then the stable part `z1` forward in time with the
 //! new `z2` fixed, until `||z1 - z1^0||_inf` on a check grid falls below a threshold. Each sweep
-//! is a Dormand-Prince 5(4) integration of the full reference dynamics (16) whose other half is
-//! read from the previous sweep's dense output; sweeps stop at the trajectory's breakpoints.
+//! is an integration of the full reference dynamics (16), by Dormand-Prince 5(4) (RK45, the
+//! paper's integrator and the default of the paper's method) or Dormand-Prince 8(5,3) (DOP853,
+//! the default of the exact method; [`Integrator`]), whose other half is read from the previous
+//! sweep's dense output; sweeps stop at the trajectory's breakpoints.
 //!
 //! * [`Method::Paper`]: steps 1-6 exactly as printed: `z2(tf) = 0`, `z2` backward from `tf` to
 //!   the window start, `z1(t0) = 0`, `z1 = 0` before `t0`, `z1` forward from `t0` to the window
@@ -29,7 +31,7 @@ mod solver;
 
 pub use error::InversionError;
 pub use observer::{Cancellable, IterationInfo, NoObserver, Observer};
-pub use options::{InversionOptions, Method};
+pub use options::{Integrator, InversionOptions, Method};
 pub use solution::MAX_GRID_POINTS;
 pub use solution::{
     uniform_grid, DesiredPoint, EvalHint, Half, Samples, StableInverse, Termination,

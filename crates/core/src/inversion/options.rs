@@ -45,6 +45,62 @@ impl std::fmt::Display for Method {
     }
 }
 
+/// The integrator of the sweeps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Integrator {
+    /// The method's own: Dormand-Prince 5(4) ("RK45", as the paper prescribes) for the paper's
+    /// method, DOP853 for the exact one.
+    #[default]
+    Auto,
+    /// Dormand-Prince 5(4), [`crate::integrate::dopri5`].
+    Rk45,
+    /// Dormand-Prince 8(5,3), [`crate::integrate::dop853`]: at the default tolerances it needs
+    /// fewer evaluations per sweep for the same accuracy.
+    Dop853,
+}
+
+impl Integrator {
+    /// The lower-case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Integrator::Auto => "auto",
+            Integrator::Rk45 => "rk45",
+            Integrator::Dop853 => "dop853",
+        }
+    }
+
+    /// The integrator `Auto` stands for with `method` (`Rk45` or `Dop853`; the others are
+    /// returned unchanged).
+    pub fn resolve(self, method: Method) -> Self {
+        match (self, method) {
+            (Integrator::Auto, Method::Paper) => Integrator::Rk45,
+            (Integrator::Auto, Method::Exact) => Integrator::Dop853,
+            (other, _) => other,
+        }
+    }
+}
+
+impl std::str::FromStr for Integrator {
+    type Err = InversionError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "auto" => Ok(Integrator::Auto),
+            "rk45" => Ok(Integrator::Rk45),
+            "dop853" => Ok(Integrator::Dop853),
+            other => Err(InversionError::UnknownIntegrator {
+                name: other.to_string(),
+            }),
+        }
+    }
+}
+
+impl std::fmt::Display for Integrator {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// Options of [`crate::inversion::invert`].
 ///
 /// Defaults: method `exact`; window `[t0 - padding, tf + padding]` with `padding = 1` s
@@ -59,7 +115,8 @@ impl std::fmt::Display for Method {
 /// move in 20 ms `8.7e3`); hyperbolicity tolerance
 /// `1e-8`; the replay runs at `replay_rtol = 1e-12`, `replay_atol = 1e-14`; `max_steps = 200000`
 /// per sweep; an unconverged result is an error unless `accept_unconverged`; tolerance
-/// continuation on; Anderson mixing of depth `anderson = 2` for the exact method.
+/// continuation on; Anderson mixing of depth `anderson = 2` for the exact method; the sweeps'
+/// integrator `auto` (RK45 for the paper's method, DOP853 for the exact one).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct InversionOptions {
@@ -100,6 +157,8 @@ pub struct InversionOptions {
     /// Depth of Anderson mixing of the exact method's Picard iteration (0: plain Picard). The
     /// paper's method always runs as printed, unmixed.
     pub anderson: usize,
+    /// The sweeps' integrator.
+    pub integrator: Integrator,
 }
 
 impl Default for InversionOptions {
@@ -122,6 +181,7 @@ impl Default for InversionOptions {
             accept_unconverged: false,
             continuation: true,
             anderson: 2,
+            integrator: Integrator::Auto,
         }
     }
 }

@@ -3,7 +3,7 @@
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 
-use super::{InversionError, Method};
+use super::{Integrator, InversionError, Method};
 use crate::integrate::DenseSolution;
 use crate::model::OutputDerivatives;
 use crate::system::NormalForm;
@@ -37,25 +37,61 @@ impl Termination {
 /// span (step 1 of the paper: `z1^0 = 0`).
 #[derive(Debug, Clone, Default)]
 pub struct Half<const NW: usize> {
-    pub(crate) dense: Option<DenseSolution<NW>>,
+    pub(crate) dense: HalfDense<NW>,
+}
+
+/// The dense output of a sweep, by integrator.
+#[derive(Debug, Clone, Default)]
+pub(crate) enum HalfDense<const NW: usize> {
+    /// No sweep: zero everywhere.
+    #[default]
+    Zero,
+    /// A DOPRI5 sweep (4th-order extension).
+    Rk45(DenseSolution<NW, 5>),
+    /// A DOP853 sweep (7th-order extension).
+    Dop853(DenseSolution<NW, 8>),
 }
 
 impl<const NW: usize> Half<NW> {
     /// Zero everywhere.
     pub fn zero() -> Self {
-        Self { dense: None }
+        Self {
+            dense: HalfDense::Zero,
+        }
     }
 
-    /// The sweep's dense output, if any.
-    pub fn dense(&self) -> Option<&DenseSolution<NW>> {
-        self.dense.as_ref()
+    /// Number of integration steps stored (0 for [`Half::zero`]).
+    pub fn len(&self) -> usize {
+        match &self.dense {
+            HalfDense::Zero => 0,
+            HalfDense::Rk45(d) => d.len(),
+            HalfDense::Dop853(d) => d.len(),
+        }
+    }
+
+    /// `true` for [`Half::zero`].
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
     }
 
     /// The sweep's state at `t` (all components), or zero outside its span.
     #[inline]
     pub fn at(&self, t: f64, hint: &mut usize) -> SVector<f64, NW> {
+        self.at_range(t, hint, 0..NW)
+    }
+
+    /// The components `range` of the sweep's state at `t` (the others zero), or zero outside
+    /// its span.
+    #[inline]
+    pub fn at_range(
+        &self,
+        t: f64,
+        hint: &mut usize,
+        range: std::ops::Range<usize>,
+    ) -> SVector<f64, NW> {
         match &self.dense {
-            Some(d) if d.contains(t) => d.eval_hint(t, hint),
+            HalfDense::Rk45(d) if d.contains(t) => d.eval_hint_range(t, hint, range),
+            HalfDense::Dop853(d) if d.contains(t) => d.eval_hint_range(t, hint, range),
             _ => SVector::<f64, NW>::zeros(),
         }
     }
@@ -102,6 +138,8 @@ pub struct Samples<const NW: usize, const NX: usize> {
 /// diagnostics.
 #[derive(Debug, Clone)]
 pub struct StableInverse<S, const NW: usize, const NX: usize> {
+    /// The integrator the sweeps used (`Rk45` or `Dop853`, never `Auto`).
+    pub integrator: Integrator,
     /// The method used.
     pub method: Method,
     /// The desired output.
@@ -153,13 +191,9 @@ impl<S: NormalForm<NW, NX>, const NW: usize, const NX: usize> StableInverse<S, N
     /// The split coordinates `z = (z1, z2)` at `t` (no range check).
     #[inline]
     pub fn z_hint(&self, t: f64, hint: &mut EvalHint) -> SVector<f64, NW> {
-        let a = self.stable.at(t, &mut hint.stable);
-        let b = self.unstable.at(t, &mut hint.unstable);
-        let mut z = b;
-        for i in 0..self.n_stable {
-            z[i] = a[i];
-        }
-        z
+        let ns = self.n_stable;
+        self.stable.at_range(t, &mut hint.stable, 0..ns)
+            + self.unstable.at_range(t, &mut hint.unstable, ns..NW)
     }
 
     /// Desired internal state at `t` without a range check (clamped to the sweeps), for hot

@@ -2,13 +2,13 @@
 
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 
-use super::solution::{named_grid, Half};
+use super::solution::{named_grid, Half, HalfDense};
 use super::{
-    EvalHint, InversionError, InversionOptions, IterationInfo, Method, Observer, StableInverse,
-    Termination,
+    EvalHint, Integrator, InversionError, InversionOptions, IterationInfo, Method, Observer,
+    StableInverse, Termination,
 };
 use crate::integrate::{
-    dopri5_piecewise, Control, DenseSolution, DenseStep, IntegrateError, Options, Stats,
+    dop853_piecewise, dopri5_piecewise, Control, DenseStep, IntegrateError, Options, Stats,
 };
 use crate::linalg::Split;
 use crate::system::NormalForm;
@@ -20,9 +20,23 @@ enum SweepFailure {
     Blowup { t: f64 },
 }
 
-/// Integrate `f` from `from` to `to`, stopping at the breakpoints strictly inside, and return the
-/// concatenated dense output. `|y|_inf > bound` ends the sweep as a blow-up.
+/// The sweep's stop predicate: `|y|_inf > bound` at a step's end ends it as a blow-up.
+fn within<const N: usize, const K: usize>(bound: f64) -> impl FnMut(&DenseStep<N, K>) -> Control {
+    move |step: &DenseStep<N, K>| {
+        if step.eval(step.t_new()).amax() > bound {
+            Control::Stop
+        } else {
+            Control::Continue
+        }
+    }
+}
+
+/// Integrate `f` from `from` to `to` with `integrator` (resolved: `Rk45` or `Dop853`), stopping at
+/// the breakpoints strictly inside, and return the concatenated dense output. `|y|_inf > bound`
+/// ends the sweep as a blow-up.
+#[allow(clippy::too_many_arguments)]
 fn sweep<const N: usize, F>(
+    integrator: Integrator,
     f: F,
     from: f64,
     y0: SVector<f64, N>,
@@ -30,7 +44,7 @@ fn sweep<const N: usize, F>(
     breaks: &[f64],
     opts: &Options,
     bound: f64,
-) -> Result<(DenseSolution<N>, Stats), SweepFailure>
+) -> Result<(HalfDense<N>, Stats), SweepFailure>
 where
     F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
 {
@@ -38,24 +52,25 @@ where
         dense: true,
         ..*opts
     };
-    let sol = dopri5_piecewise(f, from, y0, to, breaks, &opts, |step: &DenseStep<N>| {
-        if step.eval(step.t_old + step.h).amax() > bound {
-            Control::Stop
-        } else {
-            Control::Continue
+    let missing = || SweepFailure::Integrate(IntegrateError::InvalidSpan { t0: from, t1: to });
+    let (dense, stopped, t_end, stats) = match integrator {
+        Integrator::Dop853 => {
+            let sol = dop853_piecewise(f, from, y0, to, breaks, &opts, within(bound))
+                .map_err(SweepFailure::Integrate)?;
+            let d = sol.dense.ok_or_else(missing)?;
+            (HalfDense::Dop853(d), sol.stopped, sol.t_end, sol.stats)
         }
-    })
-    .map_err(SweepFailure::Integrate)?;
-    if sol.stopped {
-        return Err(SweepFailure::Blowup { t: sol.t_end });
+        Integrator::Rk45 | Integrator::Auto => {
+            let sol = dopri5_piecewise(f, from, y0, to, breaks, &opts, within(bound))
+                .map_err(SweepFailure::Integrate)?;
+            let d = sol.dense.ok_or_else(missing)?;
+            (HalfDense::Rk45(d), sol.stopped, sol.t_end, sol.stats)
+        }
+    };
+    if stopped {
+        return Err(SweepFailure::Blowup { t: t_end });
     }
-    match sol.dense {
-        Some(d) => Ok((d, sol.stats)),
-        None => Err(SweepFailure::Integrate(IntegrateError::InvalidSpan {
-            t0: from,
-            t1: to,
-        })),
-    }
+    Ok((dense, stats))
 }
 
 /// `m v` for a small fixed-size matrix, column by column (vectorises; nalgebra's generic
@@ -86,12 +101,17 @@ impl<'a, const NW: usize> Mixture<'a, NW> {
     }
 
     #[inline]
-    fn at(&mut self, t: f64) -> SVector<f64, NW> {
-        let mut acc = SVector::<f64, NW>::zeros();
-        for (c, half, hint) in self.terms.iter_mut() {
-            acc += half.at(t, hint) * *c;
+    fn at(&mut self, t: f64, range: std::ops::Range<usize>) -> SVector<f64, NW> {
+        match self.terms.as_mut_slice() {
+            [(c, half, hint)] if *c == 1.0 => half.at_range(t, hint, range),
+            terms => {
+                let mut acc = SVector::<f64, NW>::zeros();
+                for (c, half, hint) in terms.iter_mut() {
+                    acc += half.at_range(t, hint, range.clone()) * *c;
+                }
+                acc
+            }
         }
-        acc
     }
 }
 
@@ -114,15 +134,15 @@ impl<S, const NW: usize> HalfRhs<'_, S, NW> {
     where
         S: NormalForm<NW, NX>,
     {
-        let src = self.source.at(time);
-        let mut zf = *z;
-        let range = if self.evolve_stable {
-            self.n_stable..NW
+        // The other half from the source, this half from the state.
+        let (other, own) = if self.evolve_stable {
+            (self.n_stable..NW, 0..self.n_stable)
         } else {
-            0..self.n_stable
+            (0..self.n_stable, self.n_stable..NW)
         };
-        for i in range {
-            zf[i] = src[i];
+        let mut zf = self.source.at(time, other);
+        for i in own {
+            zf[i] = z[i];
         }
         let w = self.w0 + mat_vec(&self.t, &zf);
         match self.system.internal(&w, &self.traj.eval(time)) {
@@ -194,6 +214,7 @@ pub struct PicardProblem<'a, S, const NW: usize> {
     system: &'a S,
     traj: Trajectory,
     method: Method,
+    integrator: Integrator,
     split0: Split<NW>,
     w0: SVector<f64, NW>,
     end_map: Option<(DMatrix<f64>, DVector<f64>)>,
@@ -275,6 +296,7 @@ impl<'a, S, const NW: usize> PicardProblem<'a, S, NW> {
             system,
             traj: *traj,
             method: opts.method,
+            integrator: opts.integrator.resolve(opts.method),
             split0,
             w0,
             end_map,
@@ -366,7 +388,7 @@ impl<'a, S, const NW: usize> PicardProblem<'a, S, NW> {
             Part::Stable => (fwd_from, fwd_to),
             Part::Unstable => {
                 if let Some((k, k0)) = &self.end_map {
-                    let z1 = source.at(bwd_from);
+                    let z1 = source.at(bwd_from, 0..ns);
                     let z2 = k * DVector::from_fn(ns, |i, _| z1[i]) + k0;
                     for i in 0..NW - ns {
                         z_init[ns + i] = z2[i];
@@ -377,6 +399,7 @@ impl<'a, S, const NW: usize> PicardProblem<'a, S, NW> {
         };
         let mut rhs = self.half_rhs(part == Part::Stable, source);
         let (dense, stats) = sweep(
+            self.integrator,
             |t, z| rhs.eval::<NX>(t, z),
             from,
             z_init,
@@ -385,7 +408,7 @@ impl<'a, S, const NW: usize> PicardProblem<'a, S, NW> {
             opts,
             self.bound,
         )?;
-        Ok((Half { dense: Some(dense) }, stats))
+        Ok((Half { dense }, stats))
     }
 }
 
@@ -470,7 +493,7 @@ where
         let mut hint = 0;
         let mut g = vec![0.0; grid.len() * ns];
         for (k, &t) in grid.iter().enumerate() {
-            let z = new_stable.at(t, &mut hint);
+            let z = new_stable.at_range(t, &mut hint, 0..ns);
             for i in 0..ns {
                 g[k * ns + i] = z[i];
                 change = change.max((z[i] - x_samples[k * ns + i]).abs());
@@ -492,7 +515,7 @@ where
             out_samples.remove(0);
             residuals.remove(0);
         }
-        coeffs = anderson_coefficients(&residuals);
+        coeffs = anderson_coefficients(&residuals, ns);
         x_samples.iter_mut().for_each(|v| *v = 0.0);
         for (c, gs) in coeffs.iter().zip(&out_samples) {
             for (x, gv) in x_samples.iter_mut().zip(gs) {
@@ -568,6 +591,7 @@ where
 
     let stable = outputs.pop().unwrap_or_default();
     let mut inv = StableInverse {
+        integrator: problem.integrator,
         method: opts.method,
         trajectory: *traj,
         t_start: ta,
@@ -608,7 +632,9 @@ where
 
 /// Integrate the plant open loop from the desired state at the window start with `u_d(t)`, and
 /// return the maximum `|y - y_d|` (at every accepted step and on a grid of spacing `check_dt`)
-/// and the number of right-hand-side evaluations.
+/// and the number of right-hand-side evaluations. The plant is integrated with DOP853 (at the
+/// replay's tight tolerances it needs a fraction of DOPRI5's evaluations), whatever integrator
+/// the sweeps used.
 ///
 /// # Errors
 /// [`InversionError::Replay`] if the integration fails.
@@ -648,15 +674,15 @@ where
     let grid = named_grid(inv.t_start, inv.t_end, check_dt, "check_dt")?;
     let mut next = 0;
     let mut err = 0.0f64;
-    let sol = dopri5_piecewise(
+    let sol = dop853_piecewise(
         f,
         inv.t_start,
         x0,
         inv.t_end,
         &traj.breakpoints(),
         &opts,
-        |step: &DenseStep<NX>| {
-            let t_new = step.t_old + step.h;
+        |step: &DenseStep<NX, 8>| {
+            let t_new = step.t_new();
             while next < grid.len() && grid[next] <= t_new {
                 let x = step.eval(grid[next]);
                 err = err.max((system.output(&x) - traj.eval(grid[next]).y).abs());
@@ -671,22 +697,38 @@ where
     Ok((err, sol.stats.rhs_evals))
 }
 
+/// Grid times used by the Anderson least-squares problem.
+const ANDERSON_POINTS: usize = 500;
+
 /// Anderson coefficients `alpha` (summing to one) over the stored outputs, from their residuals
-/// `f_j` (oldest first): `x_{k+1} = sum_j alpha_j g_j` with `alpha` minimising
-/// `|| sum_j alpha_j f_j ||_2`. One residual gives plain Picard (`alpha = [1]`).
-fn anderson_coefficients(residuals: &[Vec<f64>]) -> Vec<f64> {
+/// `f_j` (oldest first, `ns` values per grid time): `x_{k+1} = sum_j alpha_j g_j` with `alpha`
+/// minimising `|| sum_j alpha_j f_j ||_2`. One residual gives plain Picard (`alpha = [1]`).
+///
+/// The least-squares problem has `m - 1` unknowns and smooth residuals, so it is formed on at most
+/// [`ANDERSON_POINTS`] grid times (evenly strided) rather than on the whole check grid.
+fn anderson_coefficients(residuals: &[Vec<f64>], ns: usize) -> Vec<f64> {
     let m = residuals.len();
     if m <= 1 {
         return vec![1.0; m];
     }
-    let last = &residuals[m - 1];
+    let times = residuals[0].len() / ns.max(1);
+    let stride = times.div_ceil(ANDERSON_POINTS).max(1);
+    let pick = |f: &[f64]| -> Vec<f64> {
+        f.chunks(ns.max(1))
+            .step_by(stride)
+            .flatten()
+            .copied()
+            .collect()
+    };
+    let picked: Vec<Vec<f64>> = residuals.iter().map(|f| pick(f)).collect();
+    let last = &picked[m - 1];
     // Differences d_i = f_{i+1} - f_i; minimise ||f_k - D gamma||.
     let n = m - 1;
     let d: Vec<Vec<f64>> = (0..n)
         .map(|i| {
-            residuals[i + 1]
+            picked[i + 1]
                 .iter()
-                .zip(&residuals[i])
+                .zip(&picked[i])
                 .map(|(a, b)| a - b)
                 .collect()
         })

@@ -1,0 +1,564 @@
+//! The explicit Runge-Kutta driver shared by DOPRI5 and DOP853: validation, Hairer's initial
+//! step (`HINIT`), the PI step-size controller, fixed steps, dense records, breakpoints.
+//!
+//! A method plugs in through [`Scheme`]: its stages, its error norm, its dense record and its
+//! controller constants. Everything else (and every error path) is common, so both methods
+//! behave identically apart from their formulas.
+
+use nalgebra::SVector;
+
+use super::error::first_non_finite;
+use super::{Control, DenseSolution, DenseStep, IntegrateError, Options, Solution, Stats};
+
+/// `ln(1e-4)`: lower bound (and initial value) of `ln(facold)`.
+const LN_FACOLD_MIN: f64 = -9.210340371976182;
+
+/// Bounds of the initial dense-output reservation of an adaptive run.
+const DENSE_RESERVE_MIN: usize = 16;
+const DENSE_RESERVE_MAX: usize = 512;
+
+/// `base + h * sum_j c[j] * k[j]`, component-wise.
+#[inline(always)]
+pub(crate) fn comb<const N: usize, const M: usize>(
+    base: &SVector<f64, N>,
+    h: f64,
+    c: [f64; M],
+    k: [&SVector<f64, N>; M],
+) -> SVector<f64, N> {
+    let mut out = *base;
+    for i in 0..N {
+        let mut s = c[0] * k[0][i];
+        for j in 1..M {
+            s += c[j] * k[j][i];
+        }
+        out[i] += h * s;
+    }
+    out
+}
+
+/// `h * sum_j c[j] * k[j]`.
+#[inline(always)]
+pub(crate) fn scaled<const N: usize, const M: usize>(
+    h: f64,
+    c: [f64; M],
+    k: [&SVector<f64, N>; M],
+) -> SVector<f64, N> {
+    let mut out = SVector::<f64, N>::zeros();
+    for i in 0..N {
+        let mut s = c[0] * k[0][i];
+        for j in 1..M {
+            s += c[j] * k[j][i];
+        }
+        out[i] = h * s;
+    }
+    out
+}
+
+/// `Err(NonFinite)` for the first non-finite component of `v`.
+#[inline(always)]
+pub(crate) fn check_finite<const N: usize>(
+    t: f64,
+    v: &SVector<f64, N>,
+) -> Result<(), IntegrateError> {
+    match first_non_finite(v.as_slice()) {
+        None => Ok(()),
+        Some((index, value)) => Err(IntegrateError::NonFinite { t, index, value }),
+    }
+}
+
+/// An explicit embedded Runge-Kutta pair with FSAL and a `K`-coefficient continuous extension.
+pub(crate) trait Scheme<const N: usize, const K: usize> {
+    /// What a step keeps of its stages for the error estimate and the dense record.
+    type Stages;
+    /// Evaluations of `f` per step attempt (FSAL: the first stage is the previous last).
+    const STAGE_EVALS: usize;
+    /// Extra evaluations of `f` to build an accepted step's dense record.
+    const DENSE_EVALS: usize;
+    /// Order used by the initial-step heuristic (`h^ORDER max(|f0|, |f'|) = 0.01`).
+    const HINIT_ORDER: i32;
+    /// Safety factor of the controller.
+    const SAFE: f64;
+    /// `1 / fac1`: largest shrink factor.
+    const FACC1: f64;
+    /// `1 / fac2`: `1 / largest growth factor`.
+    const FACC2: f64;
+    /// Lund stabilisation exponent.
+    const BETA: f64;
+    /// `1 / (q + 1) - 0.75 BETA` (DOPRI5) or `1 / (q + 1) - 0.2 BETA` (DOP853).
+    const EXPO1: f64;
+
+    /// The stages of a step from `(t, y)`, `k1 = f(t, y)`, signed step `h`; `t_new` is the time
+    /// of the `c = 1` stages. `check` sees every rhs value and the new state.
+    #[allow(clippy::too_many_arguments)]
+    fn stages<F, E, C>(
+        f: &mut F,
+        t: f64,
+        y: &SVector<f64, N>,
+        k1: &SVector<f64, N>,
+        h: f64,
+        t_new: f64,
+        check: &mut C,
+    ) -> Result<Self::Stages, E>
+    where
+        F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
+        C: FnMut(f64, &SVector<f64, N>) -> Result<(), E>;
+
+    /// `ln` of the scaled error norm of the step (`-inf` for a zero error).
+    fn ln_error(
+        h: f64,
+        y: &SVector<f64, N>,
+        k1: &SVector<f64, N>,
+        s: &Self::Stages,
+        atol: f64,
+        rtol: f64,
+    ) -> f64;
+
+    /// The new state.
+    fn y_new(s: &Self::Stages) -> &SVector<f64, N>;
+
+    /// `f(t_new, y_new)`, the next step's `k1`.
+    fn k_new(s: &Self::Stages) -> &SVector<f64, N>;
+
+    /// The accepted step's dense record (may evaluate `f` [`Self::DENSE_EVALS`] times).
+    fn dense<F>(
+        f: &mut F,
+        t: f64,
+        h: f64,
+        y: &SVector<f64, N>,
+        k1: &SVector<f64, N>,
+        s: &Self::Stages,
+    ) -> Result<DenseStep<N, K>, IntegrateError>
+    where
+        F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>;
+}
+
+/// The shared entry point: validate, evaluate `f(t0, y0)`, and run adaptively or with fixed
+/// steps. `stop` gets the step's dense record when `want_steps` (or dense output is kept).
+pub(crate) fn integrate<M, const N: usize, const K: usize, F, S>(
+    mut f: F,
+    t0: f64,
+    y0: SVector<f64, N>,
+    t1: f64,
+    opts: &Options,
+    want_steps: bool,
+    mut stop: S,
+) -> Result<Solution<N, K>, IntegrateError>
+where
+    M: Scheme<N, K>,
+    F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
+    S: FnMut(Option<&DenseStep<N, K>>, f64, &SVector<f64, N>) -> Control,
+{
+    opts.validate()?;
+    let span = (t1 - t0).abs();
+    if !(t0.is_finite() && t1.is_finite() && span.is_finite()) || t0 == t1 {
+        return Err(IntegrateError::InvalidSpan { t0, t1 });
+    }
+    if let Some((index, value)) = first_non_finite(y0.as_slice()) {
+        return Err(IntegrateError::InvalidInitialState { index, value });
+    }
+    let dir = if t1 > t0 { 1.0 } else { -1.0 };
+    let k1 = f(t0, &y0);
+    check_finite(t0, &k1)?;
+    let run = Run::<N, K> {
+        t: t0,
+        y: y0,
+        k1,
+        t1,
+        dir,
+        stats: Stats {
+            rhs_evals: 1,
+            ..Stats::default()
+        },
+        dense: None,
+        want_steps,
+    };
+    match opts.fixed_step {
+        Some(h) => run.fixed::<M, F, S>(&mut f, &mut stop, h, span, opts),
+        None => run.adaptive::<M, F, S>(&mut f, &mut stop, span, opts),
+    }
+}
+
+/// [`integrate`] across breakpoints: restart at every time of `breaks` strictly between `t0` and
+/// `t1`, in either direction; dense outputs concatenated, stats summed, `on_step` sees every
+/// accepted step and may stop the whole run.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn piecewise<M, const N: usize, const K: usize, F, S>(
+    mut f: F,
+    t0: f64,
+    y0: SVector<f64, N>,
+    t1: f64,
+    breaks: &[f64],
+    opts: &Options,
+    mut on_step: S,
+) -> Result<Solution<N, K>, IntegrateError>
+where
+    M: Scheme<N, K>,
+    F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
+    S: FnMut(&DenseStep<N, K>) -> Control,
+{
+    let dir = if t1 >= t0 { 1.0 } else { -1.0 };
+    let mut stops: Vec<f64> = breaks
+        .iter()
+        .copied()
+        .filter(|b| (b - t0) * dir > 0.0 && (t1 - b) * dir > 0.0)
+        .collect();
+    stops.sort_by(|a, b| (a * dir).total_cmp(&(b * dir)));
+    stops.push(t1);
+    let mut t = t0;
+    let mut y = y0;
+    let mut stats = Stats::default();
+    let mut dense: Option<DenseSolution<N, K>> = None;
+    for stop in stops {
+        let sol = integrate::<M, N, K, _, _>(
+            &mut f,
+            t,
+            y,
+            stop,
+            opts,
+            true,
+            |step: Option<&DenseStep<N, K>>, _, _: &SVector<f64, N>| match step {
+                Some(step) => on_step(step),
+                None => Control::Continue,
+            },
+        )?;
+        stats += sol.stats;
+        if let Some(d) = sol.dense {
+            match dense.as_mut() {
+                None => dense = Some(d),
+                Some(acc) => acc.extend(d)?,
+            }
+        }
+        if sol.stopped {
+            return Ok(Solution {
+                t_end: sol.t_end,
+                y_end: sol.y_end,
+                stats,
+                dense,
+                stopped: true,
+            });
+        }
+        t = stop;
+        y = sol.y_end;
+    }
+    Ok(Solution {
+        t_end: t,
+        y_end: y,
+        stats,
+        dense,
+        stopped: false,
+    })
+}
+
+/// State of a run in progress.
+struct Run<const N: usize, const K: usize> {
+    t: f64,
+    y: SVector<f64, N>,
+    k1: SVector<f64, N>,
+    t1: f64,
+    dir: f64,
+    stats: Stats,
+    dense: Option<DenseSolution<N, K>>,
+    want_steps: bool,
+}
+
+impl<const N: usize, const K: usize> Run<N, K> {
+    fn finish(self, stopped: bool) -> Solution<N, K> {
+        Solution {
+            t_end: self.t,
+            y_end: self.y,
+            stats: self.stats,
+            dense: self.dense,
+            stopped,
+        }
+    }
+
+    /// Record an accepted step of signed size `h` ending at `t_new`, advance, and ask
+    /// the stop predicate.
+    #[inline(always)]
+    fn accept<M, F, S>(
+        &mut self,
+        f: &mut F,
+        h: f64,
+        t_new: f64,
+        s: M::Stages,
+        stop: &mut S,
+    ) -> Result<Control, IntegrateError>
+    where
+        M: Scheme<N, K>,
+        F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
+        S: FnMut(Option<&DenseStep<N, K>>, f64, &SVector<f64, N>) -> Control,
+    {
+        self.stats.accepted += 1;
+        let record = if self.want_steps || self.dense.is_some() {
+            self.stats.rhs_evals += M::DENSE_EVALS;
+            Some(M::dense(f, self.t, h, &self.y, &self.k1, &s)?)
+        } else {
+            None
+        };
+        self.t = t_new;
+        self.y = *M::y_new(&s);
+        self.k1 = *M::k_new(&s);
+        let control = stop(record.as_ref(), self.t, &self.y);
+        if let (Some(d), Some(r)) = (self.dense.as_mut(), record) {
+            d.push(r, t_new);
+        }
+        Ok(control)
+    }
+
+    fn adaptive<M, F, S>(
+        mut self,
+        f: &mut F,
+        stop: &mut S,
+        span: f64,
+        opts: &Options,
+    ) -> Result<Solution<N, K>, IntegrateError>
+    where
+        M: Scheme<N, K>,
+        F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
+        S: FnMut(Option<&DenseStep<N, K>>, f64, &SVector<f64, N>) -> Control,
+    {
+        let (rtol, atol, h_min) = (opts.rtol, opts.atol, opts.h_min);
+        let h_max = opts.h_max.unwrap_or(span).min(span);
+        // `h` is a magnitude throughout; `dir * h` is the signed step.
+        let mut h = match opts.h_init {
+            Some(h) => h,
+            None => {
+                self.stats.rhs_evals += 1;
+                hinit(
+                    f,
+                    self.t,
+                    &self.y,
+                    &self.k1,
+                    self.t1,
+                    self.dir,
+                    h_max,
+                    atol,
+                    rtol,
+                    M::HINIT_ORDER,
+                )?
+            }
+        };
+        h = h.max(h_min).min(h_max);
+        if opts.dense {
+            let est = if h > 0.0 {
+                (span / h).ceil() as usize
+            } else {
+                0
+            };
+            let cap = est
+                .clamp(DENSE_RESERVE_MIN, DENSE_RESERVE_MAX)
+                .min(opts.max_steps);
+            self.dense = Some(DenseSolution::with_capacity(self.t, self.dir, cap));
+        }
+        // ln(facold), facold = max(err_prev, 1e-4), initially 1e-4.
+        let mut ln_facold = LN_FACOLD_MIN;
+        let mut reject = false;
+        let mut check = check_finite::<N>;
+        loop {
+            if self.stats.accepted + self.stats.rejected >= opts.max_steps {
+                return Err(IntegrateError::TooManySteps {
+                    t: self.t,
+                    max_steps: opts.max_steps,
+                });
+            }
+            let advances = 0.1 * h > self.t.abs() * f64::EPSILON; // false for NaN
+            if !advances {
+                return Err(IntegrateError::StepSizeTooSmall {
+                    t: self.t,
+                    h: self.dir * h,
+                });
+            }
+            // Land exactly on t1; stretch a step by up to 1 % rather than leave a sliver.
+            let remaining = (self.t1 - self.t) * self.dir;
+            let last = 1.01 * h >= remaining;
+            let t_new = if last {
+                h = remaining;
+                self.t1
+            } else {
+                self.t + self.dir * h
+            };
+            let hs = self.dir * h;
+            let s = M::stages(f, self.t, &self.y, &self.k1, hs, t_new, &mut check)?;
+            self.stats.rhs_evals += M::STAGE_EVALS;
+            // fac11 = err^expo1 and facold^beta come from one ln and one exp instead of two
+            // powf (ln(0) = -inf gives fac11 = 0; a NaN/inf norm is rejected below).
+            let ln_err = M::ln_error(hs, &self.y, &self.k1, &s, atol, rtol);
+            if ln_err <= 0.0 {
+                // Accepted: PI controller (Lund stabilisation).
+                let fac = ((M::EXPO1 * ln_err - M::BETA * ln_facold).exp() / M::SAFE)
+                    .clamp(M::FACC2, M::FACC1);
+                let mut h_new = h / fac;
+                ln_facold = ln_err.max(LN_FACOLD_MIN);
+                if reject {
+                    h_new = h_new.min(h);
+                }
+                h_new = h_new.min(h_max);
+                reject = false;
+                if self.accept::<M, F, S>(f, hs, t_new, s, stop)? == Control::Stop {
+                    return Ok(self.finish(true));
+                }
+                if last {
+                    return Ok(self.finish(false));
+                }
+                if h_new < h_min {
+                    return Err(IntegrateError::StepSizeTooSmall {
+                        t: self.t,
+                        h: self.dir * h_new,
+                    });
+                }
+                h = h_new;
+            } else {
+                // Rejected: shrink (by at most 1/fac1), never grow. NaN/inf err -> maximum shrink.
+                let fac11 = (M::EXPO1 * ln_err).exp();
+                let h_new = h / M::FACC1.min(fac11 / M::SAFE);
+                reject = true;
+                self.stats.rejected += 1;
+                let large_enough = h_new >= h_min; // false for NaN
+                if !large_enough {
+                    return Err(IntegrateError::StepSizeTooSmall {
+                        t: self.t,
+                        h: self.dir * h_new,
+                    });
+                }
+                h = h_new;
+            }
+        }
+    }
+
+    fn fixed<M, F, S>(
+        mut self,
+        f: &mut F,
+        stop: &mut S,
+        h: f64,
+        span: f64,
+        opts: &Options,
+    ) -> Result<Solution<N, K>, IntegrateError>
+    where
+        M: Scheme<N, K>,
+        F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
+        S: FnMut(Option<&DenseStep<N, K>>, f64, &SVector<f64, N>) -> Control,
+    {
+        let n = fixed_step_count(span, h);
+        let t0 = self.t;
+        if opts.dense {
+            let cap = n.min(opts.max_steps);
+            self.dense = Some(DenseSolution::with_capacity(t0, self.dir, cap));
+        }
+        let mut check = check_finite::<N>;
+        for i in 1..=n {
+            if self.stats.accepted >= opts.max_steps {
+                return Err(IntegrateError::TooManySteps {
+                    t: self.t,
+                    max_steps: opts.max_steps,
+                });
+            }
+            // Grid times from t0 (no accumulated drift); the last one is exactly t1.
+            let t_new = if i == n {
+                self.t1
+            } else {
+                t0 + self.dir * (i as f64 * h)
+            };
+            let hs = t_new - self.t;
+            let advances = 0.1 * hs.abs() > self.t.abs() * f64::EPSILON;
+            if !advances {
+                return Err(IntegrateError::StepSizeTooSmall { t: self.t, h: hs });
+            }
+            let s = M::stages(f, self.t, &self.y, &self.k1, hs, t_new, &mut check)?;
+            self.stats.rhs_evals += M::STAGE_EVALS;
+            if self.accept::<M, F, S>(f, hs, t_new, s, stop)? == Control::Stop {
+                return Ok(self.finish(true));
+            }
+        }
+        Ok(self.finish(false))
+    }
+}
+
+/// Number of fixed steps of magnitude `h` covering `span`: `span / h` rounded up, except
+/// that a ratio within `1e-9` (relative) of an integer counts as that integer (no
+/// sliver step from rounding). At least 1.
+fn fixed_step_count(span: f64, h: f64) -> usize {
+    let ratio = span / h;
+    if ratio <= 1.0 {
+        return 1;
+    }
+    let r = ratio.round();
+    let n = if (ratio - r).abs() <= 1e-9 * r {
+        r
+    } else {
+        ratio.ceil()
+    };
+    // Saturating float -> int conversion; max_steps bounds the loop anyway.
+    n as usize
+}
+
+/// Hairer's HINIT: initial step magnitude from `f0 = f(t0, y0)` and one explicit Euler
+/// trial evaluation, such that `h^order * max(||f0||, ||f'||) = 0.01`.
+#[allow(clippy::too_many_arguments)]
+fn hinit<const N: usize, F>(
+    f: &mut F,
+    t0: f64,
+    y0: &SVector<f64, N>,
+    f0: &SVector<f64, N>,
+    t1: f64,
+    dir: f64,
+    h_max: f64,
+    atol: f64,
+    rtol: f64,
+    order: i32,
+) -> Result<f64, IntegrateError>
+where
+    F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
+{
+    let mut dnf = 0.0;
+    let mut dny = 0.0;
+    for i in 0..N {
+        let sk = atol + rtol * y0[i].abs();
+        dnf += (f0[i] / sk).powi(2);
+        dny += (y0[i] / sk).powi(2);
+    }
+    let mut h: f64 = if dnf <= 1e-10 || dny <= 1e-10 {
+        1e-6
+    } else {
+        (dny / dnf).sqrt() * 0.01
+    };
+    h = h.min(h_max);
+    let t = if h >= (t1 - t0).abs() {
+        t1
+    } else {
+        t0 + dir * h
+    };
+    let y1 = comb(y0, dir * h, [1.0], [f0]);
+    let f1 = f(t, &y1);
+    check_finite(t, &f1)?;
+    let mut der2 = 0.0;
+    for i in 0..N {
+        let sk = atol + rtol * y0[i].abs();
+        der2 += ((f1[i] - f0[i]) / sk).powi(2);
+    }
+    let der2 = der2.sqrt() / h;
+    let der12 = der2.max(dnf.sqrt());
+    let h1 = if der12 <= 1e-15 {
+        (h * 1e-3).max(1e-6)
+    } else {
+        (0.01 / der12).powf(1.0 / f64::from(order))
+    };
+    Ok((100.0 * h).min(h1).min(h_max))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn controller_constants() {
+        assert_eq!(LN_FACOLD_MIN, 1e-4f64.ln());
+    }
+
+    #[test]
+    fn fixed_step_count_rounding() {
+        assert_eq!(fixed_step_count(1.0, 0.1), 10);
+        assert_eq!(fixed_step_count(1.0, 0.3), 4);
+        assert_eq!(fixed_step_count(1.0, 2.0), 1);
+        assert_eq!(fixed_step_count(2.5, 0.5), 5);
+    }
+}
