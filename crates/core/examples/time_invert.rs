@@ -1,5 +1,5 @@
 //! Quick timing of the inversion (development aid): `cargo run --release -p stinv --example
-//! time_invert -- [exact|paper] [rk45|dop853|auto] [repeats]`.
+//! time_invert -- [exact|paper] [rk45|dop853|auto] [repeats] [anderson]`.
 use std::time::Instant;
 
 use stinv::inversion::{invert, InversionOptions, NoObserver};
@@ -11,7 +11,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let method = args.get(1).map_or("exact", String::as_str).parse()?;
     let integrator = args.get(2).map_or("auto", String::as_str).parse()?;
     let repeats: usize = args.get(3).map_or(Ok(50), |s| s.parse())?;
+    let anderson: usize = args.get(4).map_or(Ok(2), |s| s.parse())?;
     let opts = InversionOptions {
+        anderson,
         method,
         integrator,
         replay: false,

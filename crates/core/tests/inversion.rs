@@ -43,7 +43,7 @@ fn exact_inverse_of_the_paper_case_replays_to_1e9() {
     let b = inv.eval(3.0).unwrap();
     assert!(a.w.amax() < 1e-2 * mid.w.amax());
     assert!(b.w.amax() < 0.5 * mid.w.amax());
-    assert!(a.u.abs() < 1e-2 * inv.u_max);
+    assert!(a.u.abs() < 1e-2 * inv.u_max().unwrap());
     // The desired output is y_d: theta_l - theta_p of the desired state.
     for t in [0.3, 1.2, 1.7, 2.5] {
         let p = inv.eval(t).unwrap();
@@ -66,7 +66,7 @@ fn paper_method_converges_and_is_an_approximation() {
     // Both agree during the transition to the size of that error.
     let dp = paper.eval(1.5).unwrap();
     let de = exact.eval(1.5).unwrap();
-    assert!((dp.u - de.u).abs() < 0.05 * exact.u_max);
+    assert!((dp.u - de.u).abs() < 0.05 * exact.u_max().unwrap());
 }
 
 #[test]
@@ -410,7 +410,7 @@ fn tiny_and_fast_moves_converge_and_small_ones_scale_linearly() {
     let fast = Trajectory::paper(1.0, 1.2, 2.0).unwrap();
     let inv =
         invert::<_, NW, NX>(&robot, &fast, &InversionOptions::default(), &mut NoObserver).unwrap();
-    assert!(inv.converged() && inv.replay_max_error.unwrap() < 1e-8 && inv.u_max > 1e3);
+    assert!(inv.converged() && inv.replay_max_error.unwrap() < 1e-8 && inv.u_max().unwrap() > 1e3);
 }
 
 #[test]
@@ -491,7 +491,10 @@ fn anderson_mixing_reaches_the_same_inverse_with_less_work() {
         for k in 0..=30 {
             let t = plain.t_start + (plain.t_end - plain.t_start) * k as f64 / 30.0;
             let (a, b) = (plain.eval(t).unwrap().u, mixed.eval(t).unwrap().u);
-            assert!((a - b).abs() < 1e-7 * plain.u_max, "t = {t}: {a} vs {b}");
+            assert!(
+                (a - b).abs() < 1e-7 * plain.u_max().unwrap(),
+                "t = {t}: {a} vs {b}"
+            );
         }
     }
     // The paper's method is never mixed: it runs as printed.

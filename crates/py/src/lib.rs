@@ -230,8 +230,8 @@ impl PyStableInverse {
     }
     /// Maximum `|u_d|` on the check grid.
     #[getter]
-    fn u_max(&self) -> f64 {
-        self.inner.u_max
+    fn u_max(&self) -> Result<f64> {
+        Ok(self.inner.u_max()?)
     }
     /// The split's `T` (8 x 8).
     #[getter]

@@ -121,7 +121,7 @@ fn inversion_row(
         iterations: inv.iterations,
         termination: inv.termination.name().to_string(),
         replay_max_error: inv.replay_max_error.unwrap_or(f64::NAN),
-        u_max: inv.u_max,
+        u_max: inv.u_max()?,
         rhs_evals: inv.rhs_evals,
         milliseconds: ms,
     })

@@ -59,8 +59,8 @@ pub struct InvertSummary {
 
 impl InvertSummary {
     /// Summarise an inverse.
-    pub fn new(inv: &StableInverse<Robot, NW, NX>, seconds: f64) -> Self {
-        Self {
+    pub fn new(inv: &StableInverse<Robot, NW, NX>, seconds: f64) -> anyhow::Result<Self> {
+        Ok(Self {
             method: inv.method.name().to_string(),
             integrator: inv.integrator.name().to_string(),
             variant: inv.system().variant().name().to_string(),
@@ -69,13 +69,13 @@ impl InvertSummary {
             termination: inv.termination.name().to_string(),
             changes: inv.changes.clone(),
             replay_max_error: inv.replay_max_error,
-            u_max: inv.u_max,
+            u_max: inv.u_max()?,
             t_start: inv.t_start,
             t_end: inv.t_end,
             rhs_evals: inv.rhs_evals,
             steps: inv.steps,
             seconds,
-        }
+        })
     }
 }
 
@@ -135,7 +135,7 @@ pub fn run(args: &InvertArgs) -> anyhow::Result<()> {
         eprintln!();
     }
     let inv = result.context("stable inversion failed")?;
-    let summary = InvertSummary::new(&inv, start.elapsed().as_secs_f64());
+    let summary = InvertSummary::new(&inv, start.elapsed().as_secs_f64())?;
     if let Some(path) = &args.out {
         write_csv(&inv, args.dt, path)?;
     }

@@ -34,14 +34,6 @@ impl<const N: usize, const K: usize> DenseStep<N, K> {
     /// `t` between `t_old` and `t_old + h`).
     #[inline(always)]
     pub fn eval(&self, t: f64) -> SVector<f64, N> {
-        self.eval_range(t, 0..N)
-    }
-
-    /// [`eval`](Self::eval) with the components outside `range` set to zero (for callers that
-    /// combine parts of states). The whole vector is computed: for small `N` that is as cheap
-    /// as a part, and it vectorises.
-    #[inline(always)]
-    pub fn eval_range(&self, t: f64, range: std::ops::Range<usize>) -> SVector<f64, N> {
         let theta = (t - self.t_old) / self.h;
         let th1 = 1.0 - theta;
         // Innermost first: X_{K-1} = r_{K-1}, X_j = r_j + m_j X_{j+1}, m_j = θ (j even) or 1-θ.
@@ -51,11 +43,6 @@ impl<const N: usize, const K: usize> DenseStep<N, K> {
             let rj = &self.r[j];
             for i in 0..N {
                 out[i] = rj[i] + m * out[i];
-            }
-        }
-        for i in 0..N {
-            if !range.contains(&i) {
-                out[i] = 0.0;
             }
         }
         out
@@ -230,17 +217,6 @@ impl<const N: usize, const K: usize> DenseSolution<N, K> {
     /// guaranteed the range. A NaN `t` gives a NaN vector.
     #[inline]
     pub fn eval_hint(&self, t: f64, hint: &mut usize) -> SVector<f64, N> {
-        self.eval_hint_range(t, hint, 0..N)
-    }
-
-    /// [`eval_hint`](Self::eval_hint) of the components in `range` only (the others are zero).
-    #[inline]
-    pub fn eval_hint_range(
-        &self,
-        t: f64,
-        hint: &mut usize,
-        range: std::ops::Range<usize>,
-    ) -> SVector<f64, N> {
         let n = self.steps.len();
         if n == 0 {
             return SVector::from_element(f64::NAN);
@@ -257,7 +233,7 @@ impl<const N: usize, const K: usize> DenseSolution<N, K> {
             }
         }
         *hint = i;
-        self.steps[i].eval_range(t, range)
+        self.steps[i].eval(t)
     }
 
     /// Append a contiguous continuation integrated in the same direction: `other` must

@@ -77,21 +77,9 @@ impl<const NW: usize> Half<NW> {
     /// The sweep's state at `t` (all components), or zero outside its span.
     #[inline]
     pub fn at(&self, t: f64, hint: &mut usize) -> SVector<f64, NW> {
-        self.at_range(t, hint, 0..NW)
-    }
-
-    /// The components `range` of the sweep's state at `t` (the others zero), or zero outside
-    /// its span.
-    #[inline]
-    pub fn at_range(
-        &self,
-        t: f64,
-        hint: &mut usize,
-        range: std::ops::Range<usize>,
-    ) -> SVector<f64, NW> {
         match &self.dense {
-            HalfDense::Rk45(d) if d.contains(t) => d.eval_hint_range(t, hint, range),
-            HalfDense::Dop853(d) if d.contains(t) => d.eval_hint_range(t, hint, range),
+            HalfDense::Rk45(d) if d.contains(t) => d.eval_hint(t, hint),
+            HalfDense::Dop853(d) if d.contains(t) => d.eval_hint(t, hint),
             _ => SVector::<f64, NW>::zeros(),
         }
     }
@@ -162,8 +150,10 @@ pub struct StableInverse<S, const NW: usize, const NX: usize> {
     pub replay_max_error: Option<f64>,
     /// Right-hand-side evaluations of the replay.
     pub replay_rhs_evals: usize,
-    /// Maximum `|u_d|` on the check grid.
-    pub u_max: f64,
+    /// Grid spacing of [`StableInverse::u_max`] (the inversion's `check_dt`).
+    pub check_dt: f64,
+    /// `max |u_d|` on the check grid, computed on first use.
+    pub(crate) u_max: std::sync::OnceLock<f64>,
     /// The split's `T` (columns: stable basis, then unstable basis).
     pub t_matrix: SMatrix<f64, NW, NW>,
     /// Number of stable coordinates.
@@ -188,12 +178,36 @@ impl<S: NormalForm<NW, NX>, const NW: usize, const NX: usize> StableInverse<S, N
         &self.system
     }
 
+    /// `max |u_d|` on the grid of spacing [`check_dt`](Self::check_dt) over the window. Computed
+    /// on the first call (about 3000 evaluations of (22) for the paper's case) and cached, so
+    /// that an inversion does not pay for a diagnostic its caller may not need.
+    ///
+    /// # Errors
+    /// [`InversionError::System`] if the system cannot be evaluated on the grid.
+    pub fn u_max(&self) -> Result<f64, InversionError>
+    where
+        S: NormalForm<NW, NX>,
+    {
+        if let Some(&u) = self.u_max.get() {
+            return Ok(u);
+        }
+        let mut hint = EvalHint::default();
+        let mut u_max = 0.0f64;
+        for t in named_grid(self.t_start, self.t_end, self.check_dt, "check_dt")? {
+            u_max = u_max.max(self.eval_hint(t, &mut hint)?.u.abs());
+        }
+        Ok(*self.u_max.get_or_init(|| u_max))
+    }
+
     /// The split coordinates `z = (z1, z2)` at `t` (no range check).
     #[inline]
     pub fn z_hint(&self, t: f64, hint: &mut EvalHint) -> SVector<f64, NW> {
-        let ns = self.n_stable;
-        self.stable.at_range(t, &mut hint.stable, 0..ns)
-            + self.unstable.at_range(t, &mut hint.unstable, ns..NW)
+        let mut z = self.stable.at(t, &mut hint.stable);
+        let b = self.unstable.at(t, &mut hint.unstable);
+        for i in self.n_stable..NW {
+            z[i] = b[i];
+        }
+        z
     }
 
     /// Desired internal state at `t` without a range check (clamped to the sweeps), for hot

@@ -101,13 +101,13 @@ impl<'a, const NW: usize> Mixture<'a, NW> {
     }
 
     #[inline]
-    fn at(&mut self, t: f64, range: std::ops::Range<usize>) -> SVector<f64, NW> {
+    fn at(&mut self, t: f64) -> SVector<f64, NW> {
         match self.terms.as_mut_slice() {
-            [(c, half, hint)] if *c == 1.0 => half.at_range(t, hint, range),
+            [(c, half, hint)] if *c == 1.0 => half.at(t, hint),
             terms => {
                 let mut acc = SVector::<f64, NW>::zeros();
                 for (c, half, hint) in terms.iter_mut() {
-                    acc += half.at_range(t, hint, range.clone()) * *c;
+                    acc += half.at(t, hint) * *c;
                 }
                 acc
             }
@@ -135,12 +135,12 @@ impl<S, const NW: usize> HalfRhs<'_, S, NW> {
         S: NormalForm<NW, NX>,
     {
         // The other half from the source, this half from the state.
-        let (other, own) = if self.evolve_stable {
-            (self.n_stable..NW, 0..self.n_stable)
+        let own = if self.evolve_stable {
+            0..self.n_stable
         } else {
-            (0..self.n_stable, self.n_stable..NW)
+            self.n_stable..NW
         };
-        let mut zf = self.source.at(time, other);
+        let mut zf = self.source.at(time);
         for i in own {
             zf[i] = z[i];
         }
@@ -388,7 +388,7 @@ impl<'a, S, const NW: usize> PicardProblem<'a, S, NW> {
             Part::Stable => (fwd_from, fwd_to),
             Part::Unstable => {
                 if let Some((k, k0)) = &self.end_map {
-                    let z1 = source.at(bwd_from, 0..ns);
+                    let z1 = source.at(bwd_from);
                     let z2 = k * DVector::from_fn(ns, |i, _| z1[i]) + k0;
                     for i in 0..NW - ns {
                         z_init[ns + i] = z2[i];
@@ -493,7 +493,7 @@ where
         let mut hint = 0;
         let mut g = vec![0.0; grid.len() * ns];
         for (k, &t) in grid.iter().enumerate() {
-            let z = new_stable.at_range(t, &mut hint, 0..ns);
+            let z = new_stable.at(t, &mut hint);
             for i in 0..ns {
                 g[k * ns + i] = z[i];
                 change = change.max((z[i] - x_samples[k * ns + i]).abs());
@@ -603,7 +603,8 @@ where
         steps: total.accepted,
         replay_max_error: None,
         replay_rhs_evals: 0,
-        u_max: 0.0,
+        check_dt: opts.check_dt,
+        u_max: std::sync::OnceLock::new(),
         t_matrix: problem.split0.t,
         n_stable: ns,
         system: system.clone(),
@@ -611,12 +612,6 @@ where
         stable,
         unstable,
     };
-    let mut hint = EvalHint::default();
-    let mut u_max = 0.0f64;
-    for t in named_grid(ta, tb, opts.check_dt, "check_dt")? {
-        u_max = u_max.max(inv.eval_hint(t, &mut hint)?.u.abs());
-    }
-    inv.u_max = u_max;
     if opts.replay {
         let (err, evals) = replay(
             &inv,
