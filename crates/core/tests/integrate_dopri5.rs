@@ -834,7 +834,9 @@ fn stats_follow_the_documented_formula() {
         Stats {
             rhs_evals: 1 + 6 * 4,
             accepted: 4,
-            rejected: 0
+            rejected: 0,
+            jacobian_evals: 0,
+            lu_decompositions: 0,
         }
     );
     assert_eq!(calls.get(), 25);

@@ -41,6 +41,39 @@ impl<const N: usize> DenseStep<N> {
     }
 }
 
+/// What an integrator hands the per-step callback: one accepted step from `t_old` with
+/// signed step `h`, and its continuous extension. Implemented by [`DenseStep`] (DOPRI5)
+/// and [`RodasStep`](super::RodasStep) (RODAS4), so that code sampling a solution inside
+/// the steps works with either integrator.
+pub trait StepRecord<const N: usize> {
+    /// Time at the start of the step.
+    fn t_old(&self) -> f64;
+    /// Signed step size.
+    fn h(&self) -> f64;
+    /// End of the step, `t_old + h` (up to the rounding of the last step onto `t1`).
+    #[inline(always)]
+    fn t_new(&self) -> f64 {
+        self.t_old() + self.h()
+    }
+    /// The continuous extension at `t` (meaningful between `t_old` and `t_old + h`).
+    fn eval(&self, t: f64) -> SVector<f64, N>;
+}
+
+impl<const N: usize> StepRecord<N> for DenseStep<N> {
+    #[inline(always)]
+    fn t_old(&self) -> f64 {
+        self.t_old
+    }
+    #[inline(always)]
+    fn h(&self) -> f64 {
+        self.h
+    }
+    #[inline(always)]
+    fn eval(&self, t: f64) -> SVector<f64, N> {
+        DenseStep::eval(self, t)
+    }
+}
+
 /// Dense solution over a span, steps stored in integration order (forward or backward).
 ///
 /// Built by [`dopri5`](super::dopri5) / [`dopri5_until`](super::dopri5_until) when

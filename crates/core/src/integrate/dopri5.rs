@@ -530,7 +530,7 @@ impl<const N: usize> Run<N> {
             None => {
                 self.stats.rhs_evals += 1;
                 hinit(
-                    f, self.t, &self.y, &self.k1, self.t1, self.dir, h_max, atol, rtol,
+                    f, self.t, &self.y, &self.k1, self.t1, self.dir, h_max, atol, rtol, 5,
                 )?
             }
         };
@@ -672,7 +672,7 @@ impl<const N: usize> Run<N> {
 /// Number of fixed steps of magnitude `h` covering `span`: `span / h` rounded up, except
 /// that a ratio within `1e-9` (relative) of an integer counts as that integer (no
 /// sliver step from rounding). At least 1.
-fn fixed_step_count(span: f64, h: f64) -> usize {
+pub(super) fn fixed_step_count(span: f64, h: f64) -> usize {
     let ratio = span / h;
     if ratio <= 1.0 {
         return 1;
@@ -688,9 +688,10 @@ fn fixed_step_count(span: f64, h: f64) -> usize {
 }
 
 /// Hairer's HINIT: initial step magnitude from `f0 = f(t0, y0)` and one explicit Euler
-/// trial evaluation, such that `h^5 * max(||f0||, ||f'||) = 0.01`.
+/// trial evaluation, such that `h^iord * max(||f0||, ||f'||) = 0.01` (`iord` = 5 for
+/// DOPRI5, 4 for RODAS4).
 #[allow(clippy::too_many_arguments)]
-fn hinit<const N: usize, F>(
+pub(super) fn hinit<const N: usize, F>(
     f: &mut F,
     t0: f64,
     y0: &SVector<f64, N>,
@@ -700,6 +701,7 @@ fn hinit<const N: usize, F>(
     h_max: f64,
     atol: f64,
     rtol: f64,
+    iord: i32,
 ) -> Result<f64, IntegrateError>
 where
     F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
@@ -735,7 +737,7 @@ where
     let h1 = if der12 <= 1e-15 {
         (h * 1e-3).max(1e-6)
     } else {
-        (0.01 / der12).powf(0.2)
+        (0.01 / der12).powf(1.0 / f64::from(iord))
     };
     Ok((100.0 * h).min(h1).min(h_max))
 }

@@ -69,6 +69,17 @@ pub enum IntegrateError {
         value: f64,
     },
 
+    /// The iteration matrix `I/(hγ) - J` of the Rosenbrock method
+    /// ([`rodas4`](super::rodas4)) was exactly singular at the step from `t` with step
+    /// `h`, repeatedly (after halving the step 4 times; at once with fixed steps).
+    #[error("singular iteration matrix I/(h gamma) - J at t = {t} with step h = {h:e}")]
+    SingularMatrix {
+        /// Time of the step.
+        t: f64,
+        /// Its (signed) step size at the last attempt.
+        h: f64,
+    },
+
     /// A dense solution was evaluated outside its span.
     #[error("dense output evaluated at t = {t}, outside the span [{t_start}, {t_end}]")]
     OutOfRange {

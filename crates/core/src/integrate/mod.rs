@@ -1,5 +1,7 @@
 //! Explicit Runge-Kutta integration: Dormand-Prince 5(4) with dense output, forward and
-//! backward in time, on fixed-size states [`SVector<f64, N>`](SVector).
+//! backward in time, on fixed-size states [`SVector<f64, N>`](SVector); and, for stiff
+//! problems, the Rosenbrock method RODAS4 ([`rodas4`], [`rodas4_piecewise`]; see the
+//! [`rodas4` module docs](rodas) for its formulas).
 //!
 //! # Method
 //!
@@ -81,12 +83,14 @@ mod dense;
 mod dopri5;
 mod error;
 mod options;
+pub mod rodas;
 mod solution;
 
-pub use nalgebra::SVector;
+pub use nalgebra::{SMatrix, SVector};
 
-pub use dense::{DenseSolution, DenseStep};
+pub use dense::{DenseSolution, DenseStep, StepRecord};
 pub use dopri5::{dopri5, dopri5_piecewise, dopri5_step, dopri5_steps, dopri5_until};
 pub use error::IntegrateError;
 pub use options::Options;
+pub use rodas::{fd_jacobian, fd_jacobian_masked, rodas4, rodas4_piecewise, RodasStep};
 pub use solution::{Control, RawStep, Solution, Stats};

@@ -2,7 +2,9 @@
 
 use super::IntegrateError;
 
-/// Options of [`dopri5`](super::dopri5) and [`dopri5_until`](super::dopri5_until).
+/// Options of [`dopri5`](super::dopri5) and [`dopri5_until`](super::dopri5_until), and of
+/// [`rodas4`](super::rodas4) (which keeps no dense output and ignores `dense`; its automatic
+/// initial step is HINIT for order 4).
 ///
 /// Defaults (see [`Options::default`]):
 ///

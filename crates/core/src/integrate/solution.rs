@@ -6,10 +6,16 @@ use super::DenseSolution;
 
 /// Work counters of one integration.
 ///
-/// For an adaptive run with automatic initial step,
+/// For a DOPRI5 run with automatic initial step,
 /// `rhs_evals == 2 + 6 * (accepted + rejected)` (one evaluation of `f(t0, y0)`, one in
 /// the initial-step heuristic, six per step attempt thanks to FSAL); with `h_init` given
-/// or with fixed steps it is `1 + 6 * (accepted + rejected)`.
+/// or with fixed steps it is `1 + 6 * (accepted + rejected)`; `jacobian_evals` and
+/// `lu_decompositions` are 0.
+///
+/// For RODAS4 see the [`rodas4`](super::rodas4) module docs: `rhs_evals` counts the
+/// driver's own evaluations only (not those inside the Jacobian closure, e.g. in
+/// [`fd_jacobian`](super::fd_jacobian)); `jacobian_evals` the calls of the Jacobian closure,
+/// `lu_decompositions` the factorisations of the iteration matrix.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Stats {
     /// Number of evaluations of the right-hand side.
@@ -18,6 +24,10 @@ pub struct Stats {
     pub accepted: usize,
     /// Number of rejected step attempts.
     pub rejected: usize,
+    /// Number of Jacobian evaluations (implicit methods; 0 for DOPRI5).
+    pub jacobian_evals: usize,
+    /// Number of LU decompositions (implicit methods; 0 for DOPRI5).
+    pub lu_decompositions: usize,
 }
 
 impl std::ops::AddAssign for Stats {
@@ -26,10 +36,13 @@ impl std::ops::AddAssign for Stats {
         self.rhs_evals += rhs.rhs_evals;
         self.accepted += rhs.accepted;
         self.rejected += rhs.rejected;
+        self.jacobian_evals += rhs.jacobian_evals;
+        self.lu_decompositions += rhs.lu_decompositions;
     }
 }
 
-/// Result of [`dopri5`](super::dopri5) / [`dopri5_until`](super::dopri5_until).
+/// Result of [`dopri5`](super::dopri5) / [`dopri5_until`](super::dopri5_until) and of
+/// [`rodas4`](super::rodas4) / [`rodas4_piecewise`](super::rodas4_piecewise).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Solution<const N: usize> {
     /// Where the integration ended: exactly `t1`, or the time of the step after which the
@@ -39,7 +52,8 @@ pub struct Solution<const N: usize> {
     pub y_end: SVector<f64, N>,
     /// Work counters.
     pub stats: Stats,
-    /// Dense output over `[t0, t_end]`; `Some` iff [`Options::dense`](super::Options::dense).
+    /// Dense output over `[t0, t_end]`; `Some` iff [`Options::dense`](super::Options::dense)
+    /// (DOPRI5 only; always `None` for RODAS4).
     pub dense: Option<DenseSolution<N>>,
     /// `true` iff the stop predicate returned [`Control::Stop`] (this ends the run at
     /// that step, even if it is the final one landing on `t1`).
