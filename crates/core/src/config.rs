@@ -229,6 +229,32 @@ mod tests {
     }
 
     #[test]
+    fn simulation_integrator_by_name() {
+        use crate::simulate::SimIntegrator;
+        let c =
+            Config::from_toml_str("[simulation]\nintegrator = \"rodas4\"\nrtol = 1e-6\n").unwrap();
+        assert_eq!(c.simulation.integrator, SimIntegrator::Rodas4);
+        assert_eq!(c.simulation.rtol, 1e-6);
+        let c = Config::from_toml_str("[simulation]\nintegrator = \"rk45\"\n").unwrap();
+        assert_eq!(c.simulation.integrator, SimIntegrator::Rk45);
+        // Absent: the paper's Dormand-Prince.
+        let c = Config::from_toml_str("[simulation]\nt_end = 2.5\n").unwrap();
+        assert_eq!(c.simulation.integrator, SimIntegrator::Rk45);
+        let e = Config::from_toml_str("[simulation]\nintegrator = \"euler\"\n").unwrap_err();
+        assert!(matches!(e, ConfigError::Parse { .. }), "{e}");
+        assert!(e.to_string().contains("euler"), "{e}");
+        // The names round-trip through FromStr / Display and serde.
+        for i in [SimIntegrator::Rk45, SimIntegrator::Rodas4] {
+            assert_eq!(i.name().parse::<SimIntegrator>().unwrap(), i);
+            assert_eq!(i.to_string(), i.name());
+            let json = serde_json::to_string(&i).unwrap();
+            assert_eq!(json, format!("\"{}\"", i.name()));
+        }
+        let e = "euler".parse::<SimIntegrator>().unwrap_err();
+        assert!(e.to_string().contains("euler"), "{e}");
+    }
+
+    #[test]
     fn missing_file_is_named() {
         let e = Config::from_file(Path::new("/nonexistent/stinv.toml")).unwrap_err();
         assert!(e.to_string().contains("/nonexistent/stinv.toml"), "{e}");

@@ -5,7 +5,7 @@ use stinv::linalg::Split;
 use stinv::model::{Parameters, NW, NX};
 use stinv::simulate::{
     closed_loop_matrix, simulate, CausalInversion, IoLinearization, PdFeedback, PdGains,
-    ReducedModel, SimOptions, SimResult, StableInversionControl,
+    ReducedModel, SimIntegrator, SimOptions, SimResult, StableInversionControl,
 };
 use stinv::{Robot, StableInverse, Trajectory, Variant};
 
@@ -241,4 +241,138 @@ fn io_linearization_with_slow_poles_stays_bounded_and_fast_poles_destabilise() {
         .unwrap()
         .metrics;
     assert!(m.diverged, "{m:?}");
+}
+
+// ---------------------------------------------------------------------------------------
+// RODAS4 against the default DOPRI5
+// ---------------------------------------------------------------------------------------
+
+fn rodas(rtol: f64, atol: f64) -> SimOptions {
+    SimOptions {
+        integrator: SimIntegrator::Rodas4,
+        rtol,
+        atol,
+        ..SimOptions::default()
+    }
+}
+
+/// `max |y_a - y_b|` over the common output grid (which must coincide) and the largest
+/// difference of the error metrics.
+fn agreement(a: &SimResult, b: &SimResult) -> (f64, f64) {
+    let n = a.t.len().min(b.t.len());
+    let mut dy = 0.0f64;
+    for i in 0..n {
+        assert_eq!(a.t[i], b.t[i], "same output grid");
+        dy = dy.max((a.y[i] - b.y[i]).abs());
+    }
+    let (ma, mb) = (&a.metrics, &b.metrics);
+    let dm = [
+        (ma.max_abs_error - mb.max_abs_error).abs(),
+        (ma.rms_error - mb.rms_error).abs(),
+        (ma.final_abs_error - mb.final_abs_error).abs(),
+    ]
+    .into_iter()
+    .fold(0.0, f64::max);
+    (dy, dm)
+}
+
+#[test]
+fn rodas4_reproduces_the_dopri5_runs_of_the_tracking_controllers() {
+    // RODAS4 at rtol 1e-6 against DOPRI5 at the default rtol 1e-8: the outputs agree to a
+    // few 1e-9 rad (measured 8e-9, 9e-9, 5e-9), the metrics better, with far fewer steps.
+    let robot = Robot::default();
+    let traj = Trajectory::default();
+    let loose = rodas(1e-6, 1e-8);
+    let mut si = StableInversionControl::new(inverse(&robot, Method::Exact), PdGains::default());
+    let mut pd = PdFeedback::new(traj, PdGains::default());
+    let mut io = IoLinearization::new(robot, traj, &[-5.0; 3]).unwrap();
+    let controllers: [&mut dyn stinv::simulate::Controller; 3] = [&mut si, &mut pd, &mut io];
+    for c in controllers {
+        let name = c.name();
+        let rk = simulate(&robot, c, &traj.breakpoints(), &SimOptions::default()).unwrap();
+        let ro = simulate(&robot, c, &traj.breakpoints(), &loose).unwrap();
+        assert_eq!(rk.t.len(), ro.t.len(), "{name}");
+        let (dy, dm) = agreement(&rk, &ro);
+        assert!(dy < 3e-8, "{name}: max |y_rodas - y_rk45| = {dy:e}");
+        assert!(dm < 1e-8, "{name}: metrics differ by {dm:e}");
+        assert!(
+            (rk.metrics.u_max - ro.metrics.u_max).abs() < 1e-4 * rk.metrics.u_max,
+            "{name}: u_max {} vs {}",
+            rk.metrics.u_max,
+            ro.metrics.u_max
+        );
+        assert!(!ro.metrics.diverged, "{name}");
+        assert!(ro.stats.jacobian_evals > 0 && ro.stats.lu_decompositions > 0);
+        if name != "io-linearization" {
+            // The stiff PD loops: DOPRI5 is stability-limited.
+            assert!(
+                10 * ro.stats.accepted < rk.stats.accepted,
+                "{name}: {} vs {} steps",
+                ro.stats.accepted,
+                rk.stats.accepted
+            );
+        }
+    }
+}
+
+#[test]
+fn rodas4_reproduces_figure2_and_the_pd_baseline() {
+    let robot = Robot::default();
+    let traj = Trajectory::default();
+    let fast = rodas(1e-5, 1e-7);
+    let si = run_si(&robot, &robot, Method::Exact, &fast);
+    assert!(!si.metrics.diverged);
+    assert!(
+        (si.metrics.max_abs_error - 1.805e-3).abs() < 1e-6,
+        "{:e}",
+        si.metrics.max_abs_error
+    );
+    assert!(si.stats.accepted < 2000, "{:?}", si.stats);
+    // rhs_evals includes the finite-difference Jacobians: NX + 1 per Jacobian for the static
+    // law (25), plus at least 5 stage evaluations per step attempt.
+    assert!(
+        si.stats.rhs_evals >= (NX + 1) * si.stats.jacobian_evals + 5 * si.stats.accepted,
+        "{:?}",
+        si.stats
+    );
+    let mut pd = PdFeedback::new(traj, PdGains::default());
+    let pd = simulate(&robot, &mut pd, &traj.breakpoints(), &fast).unwrap();
+    assert!(!pd.metrics.diverged);
+    assert!(
+        (pd.metrics.max_abs_error - 1.5525).abs() < 1e-3,
+        "{:e}",
+        pd.metrics.max_abs_error
+    );
+    assert!(pd.metrics.max_abs_error > 100.0 * si.metrics.max_abs_error);
+}
+
+#[test]
+fn rodas4_reproduces_the_divergence_of_causal_inversion() {
+    let robot = Robot::default();
+    let traj = Trajectory::default();
+    let mut ci = CausalInversion::new(robot, traj, PdGains::default());
+    let rk = simulate(&robot, &mut ci, &traj.breakpoints(), &SimOptions::default()).unwrap();
+    let ro = simulate(&robot, &mut ci, &traj.breakpoints(), &rodas(1e-6, 1e-8)).unwrap();
+    let (t_rk, t_ro) = (
+        rk.metrics.diverged_at.unwrap(),
+        ro.metrics.diverged_at.unwrap(),
+    );
+    assert!((t_rk - 1.90).abs() < 0.01, "dopri5 diverges at {t_rk}");
+    // The run stops at the end of the first step beyond the bound: the larger RODAS4 steps
+    // detect it a little later.
+    assert!((t_ro - t_rk).abs() < 5e-3, "{t_ro} vs {t_rk}");
+    // Up to shortly before the blow-up both runs agree (causal inversion controller states
+    // included: this controller is not static, its Jacobian has all 18 columns).
+    let mut dy = 0.0f64;
+    for i in 0..rk.t.len().min(ro.t.len()) {
+        if rk.t[i] < 1.8 {
+            dy = dy.max((rk.y[i] - ro.y[i]).abs());
+        }
+    }
+    assert!(dy < 1e-7, "max |dy| before the blow-up {dy:e}");
+    assert!(
+        ro.stats.rhs_evals >= (NX + 8 + 1) * ro.stats.jacobian_evals,
+        "{:?}",
+        ro.stats
+    );
 }

@@ -24,6 +24,16 @@ pub trait Controller {
         c: &SVector<f64, NC>,
     ) -> (f64, SVector<f64, NC>);
 
+    /// `true` if [`evaluate`](Controller::evaluate) ignores the controller state `c` and
+    /// always returns a zero state derivative (a memoryless law). The closed loop's Jacobian
+    /// then has a zero controller-state block, which the RODAS4 integration of
+    /// [`simulate`](super::simulate) exploits (fewer finite differences). A wrong `true`
+    /// gives a wrong Jacobian (lost accuracy and stability of the Rosenbrock method), so the
+    /// default is `false`.
+    fn is_static(&self) -> bool {
+        false
+    }
+
     /// The controller state at the start time.
     fn initial_state(&self, _t0: f64) -> SVector<f64, NC> {
         SVector::<f64, NC>::zeros()
@@ -75,6 +85,9 @@ pub struct StableInversionControl {
     gains: PdGains,
     feedforward: bool,
     hint: EvalHint,
+    /// The time-only part of the law at the last time evaluated: `(t, u_d, desired)`.
+    /// Finite-difference Jacobians evaluate the law at one `t` for many states.
+    last: Option<(f64, f64, (f64, f64))>,
 }
 
 impl StableInversionControl {
@@ -85,6 +98,7 @@ impl StableInversionControl {
             gains,
             feedforward: true,
             hint: EvalHint::default(),
+            last: None,
         }
     }
 
@@ -104,6 +118,11 @@ impl Controller for StableInversionControl {
         "stable-inversion"
     }
 
+    /// `c` is not used and `dc = 0`.
+    fn is_static(&self) -> bool {
+        true
+    }
+
     #[inline]
     fn evaluate(
         &mut self,
@@ -112,14 +131,19 @@ impl Controller for StableInversionControl {
         _c: &SVector<f64, NC>,
     ) -> (f64, SVector<f64, NC>) {
         let zero = SVector::<f64, NC>::zeros();
-        match self.inverse.eval_hint(t, &mut self.hint) {
-            Ok(p) => {
-                let desired = (p.x[3] - p.x[4], p.x[8] - p.x[9]);
-                let ff = if self.feedforward { p.u } else { 0.0 };
-                (ff + self.gains.feedback(desired, x), zero)
-            }
-            Err(_) => (f64::NAN, zero),
-        }
+        let (ud, desired) = match self.last {
+            Some((tl, ud, desired)) if tl == t => (ud, desired),
+            _ => match self.inverse.eval_hint(t, &mut self.hint) {
+                Ok(p) => {
+                    let desired = (p.x[3] - p.x[4], p.x[8] - p.x[9]);
+                    self.last = Some((t, p.u, desired));
+                    (p.u, desired)
+                }
+                Err(_) => return (f64::NAN, zero),
+            },
+        };
+        let ff = if self.feedforward { ud } else { 0.0 };
+        (ff + self.gains.feedback(desired, x), zero)
     }
 
     fn trajectory(&self) -> &Trajectory {
@@ -145,6 +169,11 @@ impl PdFeedback {
 impl Controller for PdFeedback {
     fn name(&self) -> &'static str {
         "pd"
+    }
+
+    /// `c` is not used and `dc = 0`.
+    fn is_static(&self) -> bool {
+        true
     }
 
     #[inline]

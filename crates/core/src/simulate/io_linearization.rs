@@ -222,6 +222,11 @@ impl Controller for IoLinearization {
         "io-linearization"
     }
 
+    /// `c` is not used and `dc = 0`.
+    fn is_static(&self) -> bool {
+        true
+    }
+
     #[inline]
     fn evaluate(
         &mut self,

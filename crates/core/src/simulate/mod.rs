@@ -1,6 +1,7 @@
 //! Closed-loop tracking, paper section 4: the ten-state plant (7) under a controller, from a
 //! start time and state (the paper: `t = 0.5`, at rest) to an end time, integrated with the
-//! project's Dormand-Prince 5(4).
+//! project's Dormand-Prince 5(4) (the default) or, for this stiff loop much faster, the
+//! Rosenbrock method RODAS4 ([`SimIntegrator`]).
 //!
 //! The closed-loop state is `(x, c)`: the plant state `x` (10) and a controller state `c` (8),
 //! used by [`CausalInversion`] (the reference dynamics integrated forward in time) and ignored
@@ -16,7 +17,7 @@ pub use controllers::{
     closed_loop_matrix, CausalInversion, Controller, PdFeedback, PdGains, StableInversionControl,
 };
 pub use io_linearization::{IoLinearization, IoOptions, LieData, ReducedModel};
-pub use run::{simulate, Metrics, SimOptions, SimResult};
+pub use run::{simulate, Metrics, SimIntegrator, SimOptions, SimResult};
 pub use scenario::{ControllerConfig, ControllerKind, PlantConfig, Scenario, ScenarioResult};
 
 use crate::integrate::IntegrateError;
@@ -68,6 +69,12 @@ pub enum SimulationError {
     UnsupportedRelativeDegree {
         /// The relative degree found (5 means none up to 4).
         order: usize,
+    },
+    /// An integrator name that is not known.
+    #[error("unknown integrator '{name}' (expected rk45 or rodas4)")]
+    UnknownIntegrator {
+        /// The name given.
+        name: String,
     },
     /// A controller name that is not known.
     #[error("unknown controller '{name}' (expected stable-inversion, pd, io-linearization or causal-inversion)")]

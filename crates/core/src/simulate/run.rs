@@ -1,16 +1,67 @@
 //! The closed-loop run and its metrics.
 
+use std::cell::{Cell, RefCell};
+
 use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
 
 use super::{Controller, SimulationError, NC};
-use crate::integrate::{dopri5_piecewise, Control, DenseStep, Options, Stats};
+use crate::integrate::{
+    dopri5_piecewise, fd_jacobian_masked, rodas4_piecewise, Control, DenseStep, Options, RodasStep,
+    Stats, StepRecord,
+};
 use crate::inversion::uniform_grid;
 use crate::model::{from_normal, Robot, NX};
 use crate::system::NormalForm;
 
 /// Closed-loop state dimension (plant + controller).
 const NS: usize = NX + NC;
+
+/// The integrator of the closed loop.
+///
+/// The paper's gains make the loop stiff (a pole near `-32600 1/s`): the explicit
+/// Dormand-Prince method is held to `|h λ| <~ 3.3` by stability (some 25 000 steps over the
+/// paper's run), the L-stable Rosenbrock method RODAS4 is not (a few hundred steps; its
+/// Jacobian is by finite differences, see [`simulate`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum SimIntegrator {
+    /// Dormand-Prince 5(4) ([`dopri5_piecewise`]), the paper's integrator: the default.
+    #[default]
+    #[serde(rename = "rk45")]
+    Rk45,
+    /// The Rosenbrock method RODAS4 ([`rodas4_piecewise`]), for the stiff loop.
+    #[serde(rename = "rodas4")]
+    Rodas4,
+}
+
+impl SimIntegrator {
+    /// The name used in configuration files: `rk45` or `rodas4`.
+    pub fn name(self) -> &'static str {
+        match self {
+            SimIntegrator::Rk45 => "rk45",
+            SimIntegrator::Rodas4 => "rodas4",
+        }
+    }
+}
+
+impl std::str::FromStr for SimIntegrator {
+    type Err = SimulationError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "rk45" => Ok(SimIntegrator::Rk45),
+            "rodas4" => Ok(SimIntegrator::Rodas4),
+            other => Err(SimulationError::UnknownIntegrator {
+                name: other.to_string(),
+            }),
+        }
+    }
+}
+
+impl std::fmt::Display for SimIntegrator {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
 
 /// Options of [`simulate`].
 ///
@@ -19,7 +70,9 @@ const NS: usize = NX + NC;
 /// stiff, a pole near `-32600 1/s`: tighter tolerances only add steps, the metrics agree to seven
 /// digits with `1e-11`); output every `dt = 1e-3` s;
 /// the run counts as diverged (and stops) when a plant or controller state exceeds
-/// `divergence_bound = 1e3` in magnitude; at most `max_steps = 2_000_000` steps.
+/// `divergence_bound = 1e3` in magnitude; at most `max_steps = 2_000_000` steps;
+/// `integrator = rk45` (Dormand-Prince, as in the paper; `rodas4` is the fast choice for
+/// this stiff loop, see [`SimIntegrator`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SimOptions {
@@ -39,6 +92,8 @@ pub struct SimOptions {
     pub divergence_bound: f64,
     /// Step limit.
     pub max_steps: usize,
+    /// The integrator (`"rk45"` or `"rodas4"` in configuration files). Default `rk45`.
+    pub integrator: SimIntegrator,
 }
 
 impl Default for SimOptions {
@@ -52,6 +107,7 @@ impl Default for SimOptions {
             dt: 1e-3,
             divergence_bound: 1e3,
             max_steps: 2_000_000,
+            integrator: SimIntegrator::Rk45,
         }
     }
 }
@@ -149,7 +205,8 @@ pub struct SimResult {
     pub x: Vec<SVector<f64, NX>>,
     /// Metrics.
     pub metrics: Metrics,
-    /// Integrator work.
+    /// Integrator work. With [`SimIntegrator::Rodas4`], `rhs_evals` includes the
+    /// evaluations made for the finite-difference Jacobians.
     pub stats: Stats,
 }
 
@@ -161,8 +218,40 @@ fn split_state(s: &SVector<f64, NS>) -> (SVector<f64, NX>, SVector<f64, NC>) {
     )
 }
 
+/// The output grid, sampled inside each accepted step from its continuous extension (so the
+/// long, stiff run keeps no dense output), and the divergence check.
+struct Sampler<'a> {
+    full_grid: &'a [f64],
+    next: usize,
+    grid: Vec<f64>,
+    states: Vec<SVector<f64, NS>>,
+    bound: f64,
+}
+
+impl Sampler<'_> {
+    fn step<R: StepRecord<NS>>(&mut self, step: &R) -> Control {
+        let t_new = step.t_new();
+        while self.next < self.full_grid.len() && self.full_grid[self.next] <= t_new {
+            let tg = self.full_grid[self.next];
+            self.grid.push(tg);
+            self.states.push(step.eval(tg));
+            self.next += 1;
+        }
+        if step.eval(t_new).amax() > self.bound {
+            Control::Stop
+        } else {
+            Control::Continue
+        }
+    }
+}
+
 /// Simulate `plant` under `controller` with `breakpoints` (times where the reference is not
 /// smooth; the integration stops there).
+///
+/// With [`SimIntegrator::Rodas4`] the Jacobian of the closed-loop right-hand side is computed
+/// by forward differences ([`fd_jacobian_masked`](crate::integrate::fd_jacobian_masked)) at
+/// every accepted step: `NX + NC + 1` evaluations, or `NX + 1` when the controller is
+/// [static](Controller::is_static) (its state block of the Jacobian is then zero).
 ///
 /// # Errors
 /// [`SimulationError`]: invalid options, a failed integration (e.g. a non-finite input). A
@@ -192,9 +281,6 @@ pub fn simulate(
         dense: false,
         ..Options::default()
     };
-    let bound = opts.divergence_bound;
-    // The output grid is sampled inside each accepted step from its dense record, so the
-    // (long, stiff) run keeps no dense output.
     let full_grid = uniform_grid(opts.t_start, opts.t_end, opts.dt).map_err(|_| {
         SimulationError::InvalidOption {
             name: "dt",
@@ -202,11 +288,16 @@ pub fn simulate(
             reason: "gives an invalid output grid",
         }
     })?;
-    let mut grid: Vec<f64> = Vec::with_capacity(full_grid.len());
-    let mut states: Vec<SVector<f64, NS>> = Vec::with_capacity(full_grid.len());
-    grid.push(opts.t_start);
-    states.push(s0);
-    let mut next = 1;
+    let mut sampler = Sampler {
+        full_grid: &full_grid,
+        next: 1,
+        grid: Vec::with_capacity(full_grid.len()),
+        states: Vec::with_capacity(full_grid.len()),
+        bound: opts.divergence_bound,
+    };
+    sampler.grid.push(opts.t_start);
+    sampler.states.push(s0);
+    let is_static = controller.is_static();
     let f = |tt: f64, st: &SVector<f64, NS>| -> SVector<f64, NS> {
         let (x, c) = split_state(st);
         let (u, dc) = controller.evaluate(tt, &x, &c);
@@ -219,27 +310,46 @@ pub fn simulate(
         out.fixed_rows_mut::<NC>(NX).copy_from(&dc);
         out
     };
-    let sol = dopri5_piecewise(
-        f,
-        opts.t_start,
-        s0,
-        opts.t_end,
-        breakpoints,
-        &int_opts,
-        |step: &DenseStep<NS>| {
-            let t_new = step.t_old + step.h;
-            while next < full_grid.len() && full_grid[next] <= t_new {
-                grid.push(full_grid[next]);
-                states.push(step.eval(full_grid[next]));
-                next += 1;
-            }
-            if step.eval(t_new).amax() > bound {
-                Control::Stop
-            } else {
-                Control::Continue
-            }
-        },
-    )?;
+    let sol = match opts.integrator {
+        SimIntegrator::Rk45 => dopri5_piecewise(
+            f,
+            opts.t_start,
+            s0,
+            opts.t_end,
+            breakpoints,
+            &int_opts,
+            |step: &DenseStep<NS>| sampler.step(step),
+        )?,
+        SimIntegrator::Rodas4 => {
+            // One right-hand side shared by the integrator and the finite differences.
+            let rhs = RefCell::new(f);
+            let eval = |tt: f64, st: &SVector<f64, NS>| (rhs.borrow_mut())(tt, st);
+            let active: [bool; NS] = std::array::from_fn(|i| i < NX || !is_static);
+            let per_jacobian = 1 + active.iter().filter(|&&a| a).count();
+            let fd_evals = Cell::new(0usize);
+            let jac = |tt: f64, st: &SVector<f64, NS>, fy: &SVector<f64, NS>| {
+                fd_evals.set(fd_evals.get() + per_jacobian);
+                fd_jacobian_masked(eval, tt, st, fy, &active, 1.0)
+            };
+            let mut sol = rodas4_piecewise(
+                eval,
+                jac,
+                opts.t_start,
+                s0,
+                opts.t_end,
+                breakpoints,
+                &int_opts,
+                |step: &RodasStep<NS>| sampler.step(step),
+            )?;
+            sol.stats.rhs_evals += fd_evals.get();
+            sol
+        }
+    };
+    let Sampler {
+        mut grid,
+        mut states,
+        ..
+    } = sampler;
     let stats = sol.stats;
     let diverged_at = sol.stopped.then_some(sol.t_end);
     // Close the record at the divergence time.
