@@ -10,7 +10,7 @@ use stinv::integrate::{dopri5_step, Options};
 use stinv::inversion::{invert, Half, InversionOptions, Method, NoObserver, Part, PicardProblem};
 use stinv::linalg::split::{Split, DEFAULT_HYPERBOLICITY_TOL};
 use stinv::model::{OutputDerivatives, NW, NX};
-use stinv::simulate::{simulate, PdGains, SimOptions, StableInversionControl};
+use stinv::simulate::{simulate, PdGains, SimIntegrator, SimOptions, StableInversionControl};
 use stinv::{Robot, Trajectory};
 
 fn benches(c: &mut Criterion) {
@@ -70,7 +70,9 @@ fn benches(c: &mut Criterion) {
     }
     group.finish();
 
-    // A closed-loop simulation over [0.5, 3] s with law (25) (inverse computed once, outside).
+    // A closed-loop simulation over [0.5, 3] s with law (25) (inverse computed once, outside):
+    // DOPRI5 at the default tolerances, and RODAS4 at the tolerances that reproduce its output
+    // to ~6e-8 rad (rtol 1e-5) and ~8e-9 rad (rtol 1e-6).
     let inv = invert::<_, NW, NX>(&robot, &traj, &InversionOptions::default(), &mut NoObserver)
         .expect("paper case");
     let mut group = c.benchmark_group("closed_loop");
@@ -86,6 +88,23 @@ fn benches(c: &mut Criterion) {
             )
         })
     });
+    for (rtol, atol) in [(1e-5, 1e-7), (1e-6, 1e-8)] {
+        let o = SimOptions {
+            integrator: SimIntegrator::Rodas4,
+            rtol,
+            atol,
+            ..SimOptions::default()
+        };
+        group.bench_function(
+            format!("stable_inversion_0.5_to_3_rodas4_rtol{rtol:e}"),
+            |b| {
+                b.iter(|| {
+                    let mut ctrl = StableInversionControl::new(inv.clone(), PdGains::default());
+                    simulate(&robot, &mut ctrl, &traj.breakpoints(), black_box(&o))
+                })
+            },
+        );
+    }
     group.finish();
 
     // `stinv eig`: linearisation by AD plus the eigendecomposition.
