@@ -309,8 +309,9 @@ where
         yp[j] = ysafe + delt;
         let d = yp[j] - ysafe;
         let fp = f(t, &yp);
-        for i in 0..N {
-            jac[(i, j)] = (fp[i] - fy[i]) / d;
+        let col = &mut jac.as_mut_slice()[N * j..N * (j + 1)];
+        for ((c, &a), &b) in col.iter_mut().zip(fp.as_slice()).zip(fy.as_slice()) {
+            *c = (a - b) / d;
         }
         yp[j] = ysafe;
     }
@@ -405,86 +406,107 @@ struct Lu<const N: usize> {
     lu: SMatrix<f64, N, N>,
     /// Row interchanged with row `k` at step `k`.
     perm: [usize; N],
+    /// `1 / U_kk` (a multiplication instead of a division on the back substitution's
+    /// critical path).
+    inv_diag: [f64; N],
 }
 
 impl<const N: usize> Lu<N> {
-    /// Factor `a`; `None` if a pivot is exactly zero (or not finite).
+    /// An empty buffer (factor it before solving).
+    fn new() -> Self {
+        Self {
+            lu: SMatrix::zeros(),
+            perm: [0; N],
+            inv_diag: [0.0; N],
+        }
+    }
+
+    /// Factor `E = fac I - jac` in place; `false` if a pivot is exactly zero or not finite
+    /// (the factors are then garbage).
     #[inline]
-    fn factor(mut a: SMatrix<f64, N, N>) -> Option<Self> {
-        let mut perm = [0usize; N];
-        let s = a.as_mut_slice();
+    fn factor_iteration(&mut self, jac: &SMatrix<f64, N, N>, fac: f64) -> bool {
+        let s = self.lu.as_mut_slice();
+        for (e, &j) in s.iter_mut().zip(jac.as_slice()) {
+            *e = -j;
+        }
+        for i in 0..N {
+            s[i + N * i] += fac;
+        }
+        self.factor_in_place()
+    }
+
+    /// Factor the matrix held in `lu` in place.
+    #[inline]
+    fn factor_in_place(&mut self) -> bool {
+        let s = self.lu.as_mut_slice();
         for k in 0..N {
+            let col = N * k;
             let mut p = k;
-            let mut best = s[k + N * k].abs();
-            for i in k + 1..N {
-                let v = s[i + N * k].abs();
-                if v > best {
-                    best = v;
-                    p = i;
+            let mut best = s[col + k].abs();
+            for (i, v) in s[col + k + 1..col + N].iter().enumerate() {
+                if v.abs() > best {
+                    best = v.abs();
+                    p = k + 1 + i;
                 }
             }
             let usable = best > 0.0 && best.is_finite(); // false for NaN
             if !usable {
-                return None;
+                return false;
             }
-            perm[k] = p;
+            self.perm[k] = p;
             if p != k {
                 for j in 0..N {
                     s.swap(k + N * j, p + N * j);
                 }
             }
-            let inv = 1.0 / s[k + N * k];
-            for i in k + 1..N {
-                s[i + N * k] *= inv;
+            let inv = 1.0 / s[col + k];
+            self.inv_diag[k] = inv;
+            for l in &mut s[col + k + 1..col + N] {
+                *l *= inv;
             }
-            for j in k + 1..N {
-                let akj = s[k + N * j];
+            // Right-looking update of the trailing columns, skipping zero pivot-row entries.
+            let (left, right) = s.split_at_mut(col + N);
+            let lk = &left[col + k + 1..col + N];
+            for cj in right.chunks_exact_mut(N) {
+                let akj = cj[k];
                 if akj != 0.0 {
-                    for i in k + 1..N {
-                        s[i + N * j] -= s[i + N * k] * akj;
+                    for (a, &l) in cj[k + 1..].iter_mut().zip(lk) {
+                        *a -= l * akj;
                     }
                 }
             }
         }
-        Some(Self { lu: a, perm })
+        true
     }
 
-    /// Solve `A x = b` in place.
+    /// Solve `E x = b` in place with the factors.
     #[inline]
     fn solve(&self, b: &mut SVector<f64, N>) {
         let s = self.lu.as_slice();
-        for k in 0..N {
-            b.swap_rows(k, self.perm[k]);
+        let b = b.as_mut_slice();
+        for (k, &p) in self.perm.iter().enumerate() {
+            b.swap(k, p);
         }
         for k in 0..N {
             let bk = b[k];
             if bk != 0.0 {
-                for i in k + 1..N {
-                    b[i] -= s[i + N * k] * bk;
+                let lk = &s[N * k + k + 1..N * k + N];
+                for (bi, &l) in b[k + 1..].iter_mut().zip(lk) {
+                    *bi -= l * bk;
                 }
             }
         }
         for k in (0..N).rev() {
-            b[k] /= s[k + N * k];
+            b[k] *= self.inv_diag[k];
             let bk = b[k];
             if bk != 0.0 {
-                for i in 0..k {
-                    b[i] -= s[i + N * k] * bk;
+                let uk = &s[N * k..N * k + k];
+                for (bi, &u) in b[..k].iter_mut().zip(uk) {
+                    *bi -= u * bk;
                 }
             }
         }
     }
-}
-
-/// LU factors of `E = I/(hγ) - J`; `None` if it is singular.
-#[inline(always)]
-fn iteration_matrix<const N: usize>(jac: &SMatrix<f64, N, N>, h: f64) -> Option<Lu<N>> {
-    let fac = 1.0 / (h * GAMMA);
-    let mut e = -jac;
-    for i in 0..N {
-        e[(i, i)] += fac;
-    }
-    Lu::factor(e)
 }
 
 /// The six stages of a step from `(t, y)` with `fy = f(t, y)`, `ft = ∂f/∂t`, the
@@ -767,6 +789,8 @@ struct Run<const N: usize> {
     dir: f64,
     span: f64,
     stats: Stats,
+    /// LU factors of the current iteration matrix (a buffer reused by every attempt).
+    lu: Lu<N>,
 }
 
 impl<const N: usize> Run<N> {
@@ -801,6 +825,7 @@ impl<const N: usize> Run<N> {
                 jacobian_evals: 1,
                 ..Stats::default()
             },
+            lu: Lu::new(),
         })
     }
 
@@ -909,7 +934,7 @@ impl<const N: usize> Run<N> {
             };
             let hs = self.dir * h;
             self.stats.lu_decompositions += 1;
-            let Some(lu) = iteration_matrix(&self.jac, hs) else {
+            if !self.lu.factor_iteration(&self.jac, 1.0 / (hs * GAMMA)) {
                 // rodas.f: halve the step and retry, a few times.
                 n_singular += 1;
                 self.stats.rejected += 1;
@@ -919,9 +944,9 @@ impl<const N: usize> Run<N> {
                 h *= 0.5;
                 reject = true;
                 continue;
-            };
+            }
             n_singular = 0;
-            let s = stages(f, self.t, &self.y, &self.fy, &self.ft, &lu, hs, t_new)?;
+            let s = stages(f, self.t, &self.y, &self.fy, &self.ft, &self.lu, hs, t_new)?;
             self.stats.rhs_evals += 5;
             let err = error_norm_sq(&self.y, &s, atol, rtol).sqrt();
             // clamp(NaN) is NaN: a non-finite norm shrinks by FAC1.
@@ -1009,10 +1034,10 @@ impl<const N: usize> Run<N> {
                 return Err(IntegrateError::StepSizeTooSmall { t: self.t, h: hs });
             }
             self.stats.lu_decompositions += 1;
-            let Some(lu) = iteration_matrix(&self.jac, hs) else {
+            if !self.lu.factor_iteration(&self.jac, 1.0 / (hs * GAMMA)) {
                 return Err(IntegrateError::SingularMatrix { t: self.t, h: hs });
-            };
-            let s = stages(f, self.t, &self.y, &self.fy, &self.ft, &lu, hs, t_new)?;
+            }
+            let s = stages(f, self.t, &self.y, &self.fy, &self.ft, &self.lu, hs, t_new)?;
             self.stats.rhs_evals += 5;
             if self.accept(hs, t_new, &s, on_step) == Control::Stop {
                 return Ok(self.finish(true));
@@ -1291,7 +1316,12 @@ mod tests {
             ((i * 7 + j * 3) % 5) as f64 - 1.5 + if i == j { 0.0 } else { 0.1 * j as f64 }
         });
         let b = SVector::<f64, 4>::new(1.0, -2.0, 0.5, 3.0);
-        let lu = Lu::factor(a).expect("regular");
+        let factor = |m: SMatrix<f64, 4, 4>| {
+            let mut lu = Lu::new();
+            // E = fac I - jac with fac = 0 and jac = -m.
+            lu.factor_iteration(&(-m), 0.0).then_some(lu)
+        };
+        let lu = factor(a).expect("regular");
         let mut x = b;
         lu.solve(&mut x);
         assert!(
@@ -1305,7 +1335,7 @@ mod tests {
             .copy_from(&SMatrix::<f64, 2, 2>::new(0.0, 2.0, 3.0, 1.0));
         blk[(2, 2)] = 4.0;
         blk[(3, 3)] = 5.0;
-        let lu = Lu::factor(blk).expect("regular");
+        let lu = factor(blk).expect("regular");
         let mut x = SVector::<f64, 4>::new(2.0, 4.0, 0.0, 0.0);
         lu.solve(&mut x);
         assert!((blk * x - SVector::<f64, 4>::new(2.0, 4.0, 0.0, 0.0)).amax() < 1e-15);
@@ -1314,11 +1344,35 @@ mod tests {
         sing.set_row(2, &(r0 * 2.0));
         // Exactly dependent rows need not give an exactly zero pivot; a zero column does.
         sing.set_column(1, &SVector::<f64, 4>::zeros());
-        assert!(Lu::factor(sing).is_none());
+        assert!(factor(sing).is_none());
         let mut nan = a;
         nan[(0, 0)] = f64::NAN;
         nan.set_column(1, &SVector::<f64, 4>::zeros());
-        assert!(Lu::factor(nan).is_none());
+        assert!(factor(nan).is_none());
+        // Zero blocks and row interchanges together, against nalgebra's LU.
+        let m = SMatrix::<f64, 8, 8>::from_fn(|i, j| {
+            let v = ((i * 5 + j * 11) % 7) as f64 - 3.0;
+            if (i < 5) == (j < 5) || (i >= 5 && j < 5) {
+                v + 0.3 * (i as f64 - j as f64)
+            } else {
+                0.0
+            }
+        });
+        let rhs =
+            SVector::<f64, 8>::from_fn(|i, _| (i as f64 - 2.5) * if i < 5 { 1.0 } else { 0.0 });
+        let mut lu8 = Lu::new();
+        assert!(lu8.factor_iteration(&(-m), 0.0));
+        let mut x8 = rhs;
+        lu8.solve(&mut x8);
+        let want = m.lu().solve(&rhs).expect("regular");
+        assert!((x8 - want).amax() < 1e-12, "{x8} vs {want}");
+        // The shift: fac I - jac.
+        let mut lu = Lu::new();
+        assert!(lu.factor_iteration(&a, 3.0));
+        let mut x = b;
+        lu.solve(&mut x);
+        let e = SMatrix::<f64, 4, 4>::identity() * 3.0 - a;
+        assert!((e * x - b).amax() < 1e-12);
     }
 
     #[test]
