@@ -20,9 +20,19 @@ const NS: usize = NX + NC;
 /// The integrator of the closed loop.
 ///
 /// The paper's gains make the loop stiff (a pole near `-32600 1/s`): the explicit
-/// Dormand-Prince method is held to `|h λ| <~ 3.3` by stability (some 25 000 steps over the
-/// paper's run), the L-stable Rosenbrock method RODAS4 is not (a few hundred steps; its
-/// Jacobian is by finite differences, see [`simulate`]).
+/// Dormand-Prince method is held to `|h λ| <~ 3.3` by stability (25 000 to 44 000 steps over
+/// the paper's run, far more accurate than its tolerance asks), the L-stable Rosenbrock
+/// method RODAS4 is not (its Jacobian is by finite differences, see [`simulate`]).
+///
+/// Choose RODAS4's tolerances looser than DOPRI5's: its error estimate is dominated by the
+/// stiff rotor velocity, for which RODAS4 shows the order reduction of Rosenbrock methods
+/// (see [`crate::integrate::rodas`]), so its steps multiply quickly with tighter
+/// tolerances. For law (25) on the paper's run: `rtol = 1e-5, atol = 1e-7` takes about 400
+/// steps and reproduces the DOPRI5 output `y` to 6e-8 rad (the error metrics to 6e-9);
+/// `1e-6, 1e-8` about 1700 steps, 8e-9 rad; at the default `1e-8, 1e-10` some 22 000 steps,
+/// slower than DOPRI5. The input `u` on the output grid contains the PD term of the stiff
+/// rotor velocity and is less accurate in between the steps (1.3 N m at `rtol = 1e-5`,
+/// 0.3 N m at `1e-6`, of `u_max = 200`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum SimIntegrator {
     /// Dormand-Prince 5(4) ([`dopri5_piecewise`]), the paper's integrator: the default.
