@@ -476,7 +476,7 @@ impl<const N: usize, const K: usize> Run<N, K> {
 /// Number of fixed steps of magnitude `h` covering `span`: `span / h` rounded up, except
 /// that a ratio within `1e-9` (relative) of an integer counts as that integer (no
 /// sliver step from rounding). At least 1.
-fn fixed_step_count(span: f64, h: f64) -> usize {
+pub(crate) fn fixed_step_count(span: f64, h: f64) -> usize {
     let ratio = span / h;
     if ratio <= 1.0 {
         return 1;
@@ -494,7 +494,7 @@ fn fixed_step_count(span: f64, h: f64) -> usize {
 /// Hairer's HINIT: initial step magnitude from `f0 = f(t0, y0)` and one explicit Euler
 /// trial evaluation, such that `h^order * max(||f0||, ||f'||) = 0.01`.
 #[allow(clippy::too_many_arguments)]
-fn hinit<const N: usize, F>(
+pub(crate) fn hinit<const N: usize, F>(
     f: &mut F,
     t0: f64,
     y0: &SVector<f64, N>,

@@ -1,5 +1,7 @@
-//! Explicit Runge-Kutta integration: Dormand-Prince 5(4) and 8(5,3) with dense output, forward
-//! and backward in time, on fixed-size states [`SVector<f64, N>`](SVector).
+//! Runge-Kutta integration on fixed-size states [`SVector<f64, N>`](SVector), forward and
+//! backward in time: the explicit Dormand-Prince pairs 5(4) and 8(5,3) with dense output, and,
+//! for stiff problems, the Rosenbrock method RODAS4 ([`rodas4`], [`rodas4_piecewise`]; see the
+//! [`rodas` module docs](rodas) for its formulas).
 //!
 //! # Method
 //!
@@ -111,13 +113,15 @@ mod dopri5;
 mod driver;
 mod error;
 mod options;
+pub mod rodas;
 mod solution;
 
-pub use nalgebra::SVector;
+pub use nalgebra::{SMatrix, SVector};
 
-pub use dense::{DenseSolution, DenseStep};
+pub use dense::{DenseSolution, DenseStep, StepRecord};
 pub use dop853::{dop853, dop853_piecewise, dop853_step, dop853_steps, dop853_until};
 pub use dopri5::{dopri5, dopri5_piecewise, dopri5_step, dopri5_steps, dopri5_until};
 pub use error::IntegrateError;
 pub use options::Options;
+pub use rodas::{fd_jacobian, fd_jacobian_masked, rodas4, rodas4_piecewise, RodasStep};
 pub use solution::{Control, RawStep, Solution, Stats};
