@@ -150,6 +150,7 @@ def simulate(
     rtol: float | None = None,
     atol: float | None = None,
     dt: float | None = None,
+    integrator: str | None = None,
     solver_options: Mapping[str, Any] | None = None,
 ) -> Simulation:
     """Simulate the closed loop from ``t_start`` (at rest unless ``x0``) to ``t_end``.
@@ -179,9 +180,15 @@ def simulate(
     x0 : sequence of 10 floats, optional
         Initial plant state ``(psi, psi')``; rest at ``y_d(t_start)`` by default.
     rtol, atol : float, optional
-        Integrator tolerances (default 1e-8, 1e-10).
+        Integrator tolerances (default: the integrator's, 1e-8 and 1e-10 for ``"rk45"``, 1e-5
+        and 1e-7 for ``"rodas4"``).
     dt : float, optional
         Output spacing (default 1e-3 s).
+    integrator : {"rk45", "rodas4"}, optional
+        ``"rk45"`` (Dormand-Prince 5(4), the paper's; default) or ``"rodas4"`` (the L-stable
+        Rosenbrock method: the paper's gains make the loop stiff, and RODAS4 runs it in some
+        400 steps instead of 44 000, reproducing ``y`` to about 6e-8 rad and ``u`` to about
+        1.3 N m (of 200) at its default tolerances).
 
     Every default left as ``None`` is the Rust core's own (``stinv simulate`` uses the same).
     solver_options : mapping, optional
@@ -213,7 +220,7 @@ def simulate(
     if not isinstance(controller, str):
         raise TypeError(f"controller must be a str, got {controller!r}")
     _core.inversion_options(method)  # an unknown method is an OptionError naming it
-    given = {"t_start": t_start, "t_end": t_end, "rtol": rtol, "atol": atol, "dt": dt}
+    given = {"t_start": t_start, "t_end": t_end, "rtol": rtol, "atol": atol, "dt": dt, "integrator": integrator}
     sim: dict[str, Any] = {k: v for k, v in given.items() if v is not None}
     if x0 is not None:
         sim["x0"] = [float(v) for v in x0]

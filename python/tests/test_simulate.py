@@ -107,3 +107,22 @@ def test_plant_mapping_overrides_the_model_and_bad_method_is_an_option_error():
     assert via_mapping.max_abs_error == explicit.max_abs_error
     with pytest.raises(stinv.OptionError, match="foo"):
         stinv.simulate(method="foo")
+
+
+def test_rodas4_reproduces_the_rk45_closed_loop():
+    rk = stinv.simulate(controller="stable-inversion")
+    ro = stinv.simulate(controller="stable-inversion", integrator="rodas4")
+    assert ro.t.shape == rk.t.shape
+    # Two integrators on the same stiff loop: y agrees far below the tracking error (1.8e-3).
+    assert np.max(np.abs(ro.y - rk.y)) < 1e-6
+    assert abs(ro.max_abs_error - rk.max_abs_error) < 1e-7
+    # ... with a small fraction of the work.
+    assert ro.steps * 20 < rk.steps
+    tight = stinv.simulate(controller="stable-inversion", integrator="rodas4", rtol=1e-6, atol=1e-8)
+    assert np.max(np.abs(tight.y - rk.y)) < np.max(np.abs(ro.y - rk.y))
+
+
+def test_unknown_integrator_is_a_value_error_naming_it():
+    with pytest.raises(ValueError) as info:
+        stinv.simulate(integrator="euler")
+    assert "euler" in str(info.value)

@@ -112,8 +112,8 @@ fn benches(c: &mut Criterion) {
     for (rtol, atol) in [(1e-5, 1e-7), (1e-6, 1e-8)] {
         let o = SimOptions {
             integrator: SimIntegrator::Rodas4,
-            rtol,
-            atol,
+            rtol: Some(rtol),
+            atol: Some(atol),
             ..SimOptions::default()
         };
         group.bench_function(

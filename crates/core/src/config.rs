@@ -234,7 +234,7 @@ mod tests {
         let c =
             Config::from_toml_str("[simulation]\nintegrator = \"rodas4\"\nrtol = 1e-6\n").unwrap();
         assert_eq!(c.simulation.integrator, SimIntegrator::Rodas4);
-        assert_eq!(c.simulation.rtol, 1e-6);
+        assert_eq!(c.simulation.rtol, Some(1e-6));
         let c = Config::from_toml_str("[simulation]\nintegrator = \"rk45\"\n").unwrap();
         assert_eq!(c.simulation.integrator, SimIntegrator::Rk45);
         // Absent: the paper's Dormand-Prince.

@@ -68,8 +68,8 @@ fn feedforward_only_from_the_desired_state_is_the_replay() {
     let opts = SimOptions {
         t_start: 0.0,
         x0: Some(x0),
-        rtol: 1e-12,
-        atol: 1e-14,
+        rtol: Some(1e-12),
+        atol: Some(1e-14),
         ..SimOptions::default()
     };
     let r = simulate(&robot, &mut c, &Trajectory::default().breakpoints(), &opts).unwrap();
@@ -201,7 +201,7 @@ fn bad_simulation_options_are_named() {
         (
             "rtol",
             SimOptions {
-                rtol: -1.0,
+                rtol: Some(-1.0),
                 ..SimOptions::default()
             },
         ),
@@ -250,8 +250,8 @@ fn io_linearization_with_slow_poles_stays_bounded_and_fast_poles_destabilise() {
 fn rodas(rtol: f64, atol: f64) -> SimOptions {
     SimOptions {
         integrator: SimIntegrator::Rodas4,
-        rtol,
-        atol,
+        rtol: Some(rtol),
+        atol: Some(atol),
         ..SimOptions::default()
     }
 }

@@ -7,7 +7,7 @@ use anyhow::Context;
 use clap::{Args, ValueEnum};
 use serde::Serialize;
 use stinv::inversion::NoObserver;
-use stinv::simulate::{ControllerKind, Metrics, SimResult};
+use stinv::simulate::{ControllerKind, Metrics, SimIntegrator, SimResult};
 
 use crate::common::{print_json, MethodArg, ModelArgs};
 
@@ -35,6 +35,24 @@ impl From<ControllerArg> for ControllerKind {
     }
 }
 
+/// `--integrator` values of `stinv simulate`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum SimIntegratorArg {
+    /// Dormand-Prince 5(4), the paper's (default; defaults rtol 1e-8, atol 1e-10).
+    Rk45,
+    /// The L-stable Rosenbrock method RODAS4, for the stiff loop (defaults rtol 1e-5, atol 1e-7).
+    Rodas4,
+}
+
+impl From<SimIntegratorArg> for SimIntegrator {
+    fn from(i: SimIntegratorArg) -> Self {
+        match i {
+            SimIntegratorArg::Rk45 => SimIntegrator::Rk45,
+            SimIntegratorArg::Rodas4 => SimIntegrator::Rodas4,
+        }
+    }
+}
+
 /// Arguments of `stinv simulate`.
 #[derive(Debug, Args)]
 pub struct SimulateArgs {
@@ -46,6 +64,10 @@ pub struct SimulateArgs {
     /// Inversion method of the stable-inversion controller; overrides `[solver] method`.
     #[arg(long, value_enum)]
     method: Option<MethodArg>,
+    /// Integrator of the closed loop; overrides `[simulation] integrator` (tolerances left unset
+    /// take its defaults).
+    #[arg(long, value_enum)]
+    integrator: Option<SimIntegratorArg>,
     /// Write t, y, y_d, u and the ten plant states as CSV to this file.
     #[arg(long, value_name = "FILE.csv")]
     out: Option<PathBuf>,
@@ -59,6 +81,9 @@ pub struct SimulateArgs {
 struct SimulateSummary<'a> {
     controller: &'a str,
     method: Option<&'a str>,
+    integrator: &'a str,
+    rtol: f64,
+    atol: f64,
     #[serde(flatten)]
     metrics: Metrics,
     t_start: f64,
@@ -101,6 +126,9 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     if let Some(c) = args.controller {
         cfg.controller.kind = c.into();
     }
+    if let Some(i) = args.integrator {
+        cfg.simulation.integrator = i.into();
+    }
     let scenario = cfg.scenario()?;
     let kind = scenario.controller.kind;
     let start = std::time::Instant::now();
@@ -115,6 +143,9 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     let summary = SimulateSummary {
         controller: kind.name(),
         method: (kind == ControllerKind::StableInversion).then(|| scenario.solver.method.name()),
+        integrator: scenario.simulation.integrator.name(),
+        rtol: scenario.simulation.tolerances().0,
+        atol: scenario.simulation.tolerances().1,
         metrics: sim.metrics,
         t_start: scenario.simulation.t_start,
         t_end: sim.t.last().copied().unwrap_or(scenario.simulation.t_start),
@@ -130,6 +161,12 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     if let Some(method) = summary.method {
         outln!("inverse           {method}");
     }
+    outln!(
+        "integrator        {} (rtol {:e}, atol {:e})",
+        summary.integrator,
+        summary.rtol,
+        summary.atol
+    );
     outln!(
         "span              [{}, {}] s",
         summary.t_start,

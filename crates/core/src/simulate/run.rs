@@ -24,15 +24,16 @@ const NS: usize = NX + NC;
 /// the paper's run, far more accurate than its tolerance asks), the L-stable Rosenbrock
 /// method RODAS4 is not (its Jacobian is by finite differences, see [`simulate`]).
 ///
-/// Choose RODAS4's tolerances looser than DOPRI5's: its error estimate is dominated by the
-/// stiff rotor velocity, for which RODAS4 shows the order reduction of Rosenbrock methods
-/// (see [`crate::integrate::rodas`]), so its steps multiply quickly with tighter
-/// tolerances. For law (25) on the paper's run: `rtol = 1e-5, atol = 1e-7` takes about 400
-/// steps and reproduces the DOPRI5 output `y` to 6e-8 rad (the error metrics to 6e-9);
-/// `1e-6, 1e-8` about 1700 steps, 8e-9 rad; at the default `1e-8, 1e-10` some 22 000 steps,
-/// slower than DOPRI5. The input `u` on the output grid contains the PD term of the stiff
-/// rotor velocity and is less accurate in between the steps (1.3 N m at `rtol = 1e-5`,
-/// 0.3 N m at `1e-6`, of `u_max = 200`).
+/// Each has its own default tolerances ([`SimIntegrator::default_tolerances`]), used when
+/// [`SimOptions::rtol`] / [`SimOptions::atol`] are `None`. RODAS4's are looser than DOPRI5's:
+/// its error estimate is dominated by the stiff rotor velocity, for which RODAS4 shows the
+/// order reduction of Rosenbrock methods (see [`crate::integrate::rodas`]), so its steps
+/// multiply quickly with tighter tolerances. For law (25) on the paper's run, against the
+/// DOPRI5 run at its defaults: `rtol = 1e-5, atol = 1e-7` (RODAS4's default) takes about 400
+/// steps and reproduces the output `y` to 6e-8 rad (the tracking metrics to 6e-9);
+/// `1e-6, 1e-8` about 1700 steps, 8e-9 rad; at `1e-8, 1e-10` some 22 000 steps, slower than
+/// DOPRI5. The input `u` is a high-gain function of the state (`a_p = 30300`), so it is
+/// reproduced less closely: to 1.3 N m at `1e-5`, 0.3 N m at `1e-6` (of `u_max = 200`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum SimIntegrator {
     /// Dormand-Prince 5(4) ([`dopri5_piecewise`]), the paper's integrator: the default.
@@ -45,6 +46,15 @@ pub enum SimIntegrator {
 }
 
 impl SimIntegrator {
+    /// `(rtol, atol)` when [`SimOptions`] leaves them unset: `(1e-8, 1e-10)` for `Rk45`,
+    /// `(1e-5, 1e-7)` for `Rodas4`.
+    pub fn default_tolerances(self) -> (f64, f64) {
+        match self {
+            SimIntegrator::Rk45 => (1e-8, 1e-10),
+            SimIntegrator::Rodas4 => (1e-5, 1e-7),
+        }
+    }
+
     /// The name used in configuration files: `rk45` or `rodas4`.
     pub fn name(self) -> &'static str {
         match self {
@@ -76,9 +86,10 @@ impl std::fmt::Display for SimIntegrator {
 /// Options of [`simulate`].
 ///
 /// Defaults: the paper's `t_start = 0.5` s to `t_end = 3` s, starting at rest at the desired
-/// output of `t_start` (`x0 = None`); `rtol = 1e-8`, `atol = 1e-10` (the paper's gains make the loop
-/// stiff, a pole near `-32600 1/s`: tighter tolerances only add steps, the metrics agree to seven
-/// digits with `1e-11`); output every `dt = 1e-3` s;
+/// output of `t_start` (`x0 = None`); `rtol`, `atol` unset: the integrator's defaults
+/// ([`SimIntegrator::default_tolerances`]; for `rk45` `1e-8`, `1e-10`: the paper's gains make the
+/// loop stiff, a pole near `-32600 1/s`, so tighter tolerances only add steps, the metrics agree
+/// to seven digits with `1e-11`); output every `dt = 1e-3` s;
 /// the run counts as diverged (and stops) when a plant or controller state exceeds
 /// `divergence_bound = 1e3` in magnitude; at most `max_steps = 2_000_000` steps;
 /// `integrator = rk45` (Dormand-Prince, as in the paper; `rodas4` is the fast choice for
@@ -92,10 +103,10 @@ pub struct SimOptions {
     pub t_end: f64,
     /// Initial plant state `(psi, psi')`; `None` is rest at `y_d(t_start)`.
     pub x0: Option<[f64; NX]>,
-    /// Relative tolerance.
-    pub rtol: f64,
-    /// Absolute tolerance.
-    pub atol: f64,
+    /// Relative tolerance; `None`: the integrator's default.
+    pub rtol: Option<f64>,
+    /// Absolute tolerance; `None`: the integrator's default.
+    pub atol: Option<f64>,
     /// Output grid spacing (s).
     pub dt: f64,
     /// State magnitude that counts as divergence.
@@ -112,8 +123,8 @@ impl Default for SimOptions {
             t_start: 0.5,
             t_end: 3.0,
             x0: None,
-            rtol: 1e-8,
-            atol: 1e-10,
+            rtol: None,
+            atol: None,
             dt: 1e-3,
             divergence_bound: 1e3,
             max_steps: 2_000_000,
@@ -123,6 +134,13 @@ impl Default for SimOptions {
 }
 
 impl SimOptions {
+    /// The tolerances `(rtol, atol)` of the run: the given ones, the integrator's default for
+    /// those left `None`.
+    pub fn tolerances(&self) -> (f64, f64) {
+        let (r, a) = self.integrator.default_tolerances();
+        (self.rtol.unwrap_or(r), self.atol.unwrap_or(a))
+    }
+
     /// Check every option.
     ///
     /// # Errors
@@ -145,8 +163,8 @@ impl SimOptions {
             });
         }
         for (name, value) in [
-            ("rtol", self.rtol),
-            ("atol", self.atol),
+            ("rtol", self.tolerances().0),
+            ("atol", self.tolerances().1),
             ("dt", self.dt),
             ("divergence_bound", self.divergence_bound),
         ] {
@@ -284,9 +302,10 @@ pub fn simulate(
     let mut s0 = SVector::<f64, NS>::zeros();
     s0.fixed_rows_mut::<NX>(0).copy_from(&x0);
     s0.fixed_rows_mut::<NC>(NX).copy_from(&c0);
+    let (rtol, atol) = opts.tolerances();
     let int_opts = Options {
-        rtol: opts.rtol,
-        atol: opts.atol,
+        rtol,
+        atol,
         max_steps: opts.max_steps,
         dense: false,
         ..Options::default()
