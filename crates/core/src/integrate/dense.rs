@@ -117,6 +117,12 @@ impl<const N: usize, const K: usize> DenseSolution<N, K> {
         }
     }
 
+    /// Reserve room for `additional` more steps.
+    pub(crate) fn reserve(&mut self, additional: usize) {
+        self.steps.reserve(additional);
+        self.t_olds.reserve(additional);
+    }
+
     /// Append one accepted step ending at `t_new`.
     #[inline]
     pub(crate) fn push(&mut self, step: DenseStep<N, K>, t_new: f64) {

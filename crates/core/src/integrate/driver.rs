@@ -135,6 +135,26 @@ pub(crate) trait Scheme<const N: usize, const K: usize> {
 /// The shared entry point: validate, evaluate `f(t0, y0)`, and run adaptively or with fixed
 /// steps. `stop` gets the step's dense record when `want_steps` (or dense output is kept).
 pub(crate) fn integrate<M, const N: usize, const K: usize, F, S>(
+    f: F,
+    t0: f64,
+    y0: SVector<f64, N>,
+    t1: f64,
+    opts: &Options,
+    want_steps: bool,
+    stop: S,
+) -> Result<Solution<N, K>, IntegrateError>
+where
+    M: Scheme<N, K>,
+    F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
+    S: FnMut(Option<&DenseStep<N, K>>, f64, &SVector<f64, N>) -> Control,
+{
+    integrate_into::<M, N, K, F, S>(f, t0, y0, t1, opts, want_steps, stop, None)
+}
+
+/// [`integrate`], appending the dense output (if kept) to `dense` when given: a continuation
+/// that must end where `dense` ends, in the same direction (the caller's guarantee).
+#[allow(clippy::too_many_arguments)]
+fn integrate_into<M, const N: usize, const K: usize, F, S>(
     mut f: F,
     t0: f64,
     y0: SVector<f64, N>,
@@ -142,6 +162,7 @@ pub(crate) fn integrate<M, const N: usize, const K: usize, F, S>(
     opts: &Options,
     want_steps: bool,
     mut stop: S,
+    dense: Option<DenseSolution<N, K>>,
 ) -> Result<Solution<N, K>, IntegrateError>
 where
     M: Scheme<N, K>,
@@ -169,7 +190,7 @@ where
             rhs_evals: 1,
             ..Stats::default()
         },
-        dense: None,
+        dense: dense.filter(|_| opts.dense),
         want_steps,
     };
     match opts.fixed_step {
@@ -209,7 +230,8 @@ where
     let mut stats = Stats::default();
     let mut dense: Option<DenseSolution<N, K>> = None;
     for stop in stops {
-        let sol = integrate::<M, N, K, _, _>(
+        // Each piece appends its steps to the dense output of the previous ones (no copies).
+        let sol = integrate_into::<M, N, K, _, _>(
             &mut f,
             t,
             y,
@@ -220,14 +242,10 @@ where
                 Some(step) => on_step(step),
                 None => Control::Continue,
             },
+            dense.take(),
         )?;
         stats += sol.stats;
-        if let Some(d) = sol.dense {
-            match dense.as_mut() {
-                None => dense = Some(d),
-                Some(acc) => acc.extend(d)?,
-            }
-        }
+        dense = sol.dense;
         if sol.stopped {
             return Ok(Solution {
                 t_end: sol.t_end,
@@ -348,7 +366,9 @@ impl<const N: usize, const K: usize> Run<N, K> {
             let cap = est
                 .clamp(DENSE_RESERVE_MIN, DENSE_RESERVE_MAX)
                 .min(opts.max_steps);
-            self.dense = Some(DenseSolution::with_capacity(self.t, self.dir, cap));
+            if self.dense.is_none() {
+                self.dense = Some(DenseSolution::with_capacity(self.t, self.dir, cap));
+            }
         }
         // ln(facold), facold = max(err_prev, 1e-4), initially 1e-4.
         let mut ln_facold = LN_FACOLD_MIN;
@@ -442,7 +462,10 @@ impl<const N: usize, const K: usize> Run<N, K> {
         let t0 = self.t;
         if opts.dense {
             let cap = n.min(opts.max_steps);
-            self.dense = Some(DenseSolution::with_capacity(t0, self.dir, cap));
+            match self.dense.as_mut() {
+                Some(d) => d.reserve(cap),
+                None => self.dense = Some(DenseSolution::with_capacity(t0, self.dir, cap)),
+            }
         }
         let mut check = check_finite::<N>;
         for i in 1..=n {
