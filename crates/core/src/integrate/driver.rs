@@ -375,28 +375,15 @@ impl<const N: usize, const K: usize> Run<N, K> {
         let mut reject = false;
         let mut check = check_finite::<N>;
         loop {
-            if self.stats.accepted + self.stats.rejected >= opts.max_steps {
-                return Err(IntegrateError::TooManySteps {
-                    t: self.t,
-                    max_steps: opts.max_steps,
-                });
-            }
-            let advances = 0.1 * h > self.t.abs() * f64::EPSILON; // false for NaN
-            if !advances {
-                return Err(IntegrateError::StepSizeTooSmall {
-                    t: self.t,
-                    h: self.dir * h,
-                });
-            }
-            // Land exactly on t1; stretch a step by up to 1 % rather than leave a sliver.
-            let remaining = (self.t1 - self.t) * self.dir;
-            let last = 1.01 * h >= remaining;
-            let t_new = if last {
-                h = remaining;
-                self.t1
-            } else {
-                self.t + self.dir * h
-            };
+            let (h_step, t_new, last) = next_attempt(
+                self.stats.accepted + self.stats.rejected,
+                opts.max_steps,
+                self.t,
+                self.t1,
+                self.dir,
+                h,
+            )?;
+            h = h_step;
             let hs = self.dir * h;
             let s = M::stages(f, self.t, &self.y, &self.k1, hs, t_new, &mut check)?;
             self.stats.rhs_evals += M::STAGE_EVALS;
@@ -420,12 +407,7 @@ impl<const N: usize, const K: usize> Run<N, K> {
                 if last {
                     return Ok(self.finish(false));
                 }
-                if h_new < h_min {
-                    return Err(IntegrateError::StepSizeTooSmall {
-                        t: self.t,
-                        h: self.dir * h_new,
-                    });
-                }
+                let h_new = proposed_step(h_new, h_min, self.t, self.dir)?;
                 h = h_new;
             } else {
                 // Rejected: shrink (by at most 1/fac1), never grow. NaN/inf err -> maximum shrink.
@@ -433,14 +415,7 @@ impl<const N: usize, const K: usize> Run<N, K> {
                 let h_new = h / M::FACC1.min(fac11 / M::SAFE);
                 reject = true;
                 self.stats.rejected += 1;
-                let large_enough = h_new >= h_min; // false for NaN
-                if !large_enough {
-                    return Err(IntegrateError::StepSizeTooSmall {
-                        t: self.t,
-                        h: self.dir * h_new,
-                    });
-                }
-                h = h_new;
+                h = proposed_step(h_new, h_min, self.t, self.dir)?;
             }
         }
     }
@@ -469,23 +444,13 @@ impl<const N: usize, const K: usize> Run<N, K> {
         }
         let mut check = check_finite::<N>;
         for i in 1..=n {
-            if self.stats.accepted >= opts.max_steps {
-                return Err(IntegrateError::TooManySteps {
-                    t: self.t,
-                    max_steps: opts.max_steps,
-                });
-            }
-            // Grid times from t0 (no accumulated drift); the last one is exactly t1.
-            let t_new = if i == n {
-                self.t1
-            } else {
-                t0 + self.dir * (i as f64 * h)
-            };
-            let hs = t_new - self.t;
-            let advances = 0.1 * hs.abs() > self.t.abs() * f64::EPSILON;
-            if !advances {
-                return Err(IntegrateError::StepSizeTooSmall { t: self.t, h: hs });
-            }
+            let (t_new, hs) = fixed_attempt(
+                self.stats.accepted,
+                opts.max_steps,
+                (t0, self.t, self.t1),
+                self.dir,
+                (i, n, h),
+            )?;
             let s = M::stages(f, self.t, &self.y, &self.k1, hs, t_new, &mut check)?;
             self.stats.rhs_evals += M::STAGE_EVALS;
             if self.accept::<M, F, S>(f, hs, t_new, s, stop)? == Control::Stop {
@@ -493,6 +458,70 @@ impl<const N: usize, const K: usize> Run<N, K> {
             }
         }
         Ok(self.finish(false))
+    }
+}
+
+/// The next adaptive step attempt of magnitude `h` from `t` towards `t1` (direction `dir`), after
+/// `attempts` attempts: [`IntegrateError::TooManySteps`] once `max_steps` attempts are spent,
+/// [`IntegrateError::StepSizeTooSmall`] when `h` no longer advances `t` (or is NaN); otherwise
+/// `(h, t_new, last)`, where the last step lands exactly on `t1` (stretched by up to 1 % rather
+/// than leave a sliver).
+pub(crate) fn next_attempt(
+    attempts: usize,
+    max_steps: usize,
+    t: f64,
+    t1: f64,
+    dir: f64,
+    h: f64,
+) -> Result<(f64, f64, bool), IntegrateError> {
+    if attempts >= max_steps {
+        return Err(IntegrateError::TooManySteps { t, max_steps });
+    }
+    let advances = 0.1 * h > t.abs() * f64::EPSILON; // false for NaN
+    if !advances {
+        return Err(IntegrateError::StepSizeTooSmall { t, h: dir * h });
+    }
+    let remaining = (t1 - t) * dir;
+    if 1.01 * h >= remaining {
+        Ok((remaining, t1, true))
+    } else {
+        Ok((h, t + dir * h, false))
+    }
+}
+
+/// Step `i` of `n` fixed steps of magnitude `h` from `t0` (now at `t`, towards `t1`): the grid
+/// time `t0 + i h` (no accumulated drift; the last one is exactly `t1`) and the signed step from
+/// `t`, or [`IntegrateError::TooManySteps`] / [`IntegrateError::StepSizeTooSmall`].
+pub(crate) fn fixed_attempt(
+    accepted: usize,
+    max_steps: usize,
+    (t0, t, t1): (f64, f64, f64),
+    dir: f64,
+    (i, n, h): (usize, usize, f64),
+) -> Result<(f64, f64), IntegrateError> {
+    if accepted >= max_steps {
+        return Err(IntegrateError::TooManySteps { t, max_steps });
+    }
+    let t_new = if i == n {
+        t1
+    } else {
+        t0 + dir * (i as f64 * h)
+    };
+    let hs = t_new - t;
+    let advances = 0.1 * hs.abs() > t.abs() * f64::EPSILON;
+    if !advances {
+        return Err(IntegrateError::StepSizeTooSmall { t, h: hs });
+    }
+    Ok((t_new, hs))
+}
+
+/// A proposed step magnitude, or [`IntegrateError::StepSizeTooSmall`] (at `t`, signed by `dir`)
+/// if it is below `h_min` or NaN.
+pub(crate) fn proposed_step(h: f64, h_min: f64, t: f64, dir: f64) -> Result<f64, IntegrateError> {
+    if h >= h_min {
+        Ok(h)
+    } else {
+        Err(IntegrateError::StepSizeTooSmall { t, h: dir * h })
     }
 }
 

@@ -125,7 +125,7 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use super::driver::{fixed_step_count, hinit};
+use super::driver::{fixed_attempt, fixed_step_count, hinit, next_attempt, proposed_step};
 use super::error::first_non_finite;
 use super::{Control, IntegrateError, Options, Solution, Stats, StepRecord};
 
@@ -910,28 +910,15 @@ impl<const N: usize> Run<N> {
         let mut n_singular = 0usize;
         let (mut h_acc, mut err_acc) = (0.0f64, 1.0f64);
         loop {
-            if self.stats.accepted + self.stats.rejected >= opts.max_steps {
-                return Err(IntegrateError::TooManySteps {
-                    t: self.t,
-                    max_steps: opts.max_steps,
-                });
-            }
-            let advances = 0.1 * h > self.t.abs() * f64::EPSILON; // false for NaN
-            if !advances {
-                return Err(IntegrateError::StepSizeTooSmall {
-                    t: self.t,
-                    h: self.dir * h,
-                });
-            }
-            // Land exactly on t1; stretch a step by up to 1 % rather than leave a sliver.
-            let remaining = (self.t1 - self.t) * self.dir;
-            let last = 1.01 * h >= remaining;
-            let t_new = if last {
-                h = remaining;
-                self.t1
-            } else {
-                self.t + self.dir * h
-            };
+            let (h_step, t_new, last) = next_attempt(
+                self.stats.accepted + self.stats.rejected,
+                opts.max_steps,
+                self.t,
+                self.t1,
+                self.dir,
+                h,
+            )?;
+            h = h_step;
             let hs = self.dir * h;
             self.stats.lu_decompositions += 1;
             if !self.lu.factor_iteration(&self.jac, 1.0 / (hs * GAMMA)) {
@@ -977,25 +964,13 @@ impl<const N: usize> Run<N> {
                 if last {
                     return Ok(self.finish(false));
                 }
-                if h_new < h_min {
-                    return Err(IntegrateError::StepSizeTooSmall {
-                        t: self.t,
-                        h: self.dir * h_new,
-                    });
-                }
+                let h_new = proposed_step(h_new, h_min, self.t, self.dir)?;
                 self.refresh(f, jac)?;
                 h = h_new;
             } else {
                 reject = true;
                 self.stats.rejected += 1;
-                let large_enough = h_new >= h_min; // false for NaN
-                if !large_enough {
-                    return Err(IntegrateError::StepSizeTooSmall {
-                        t: self.t,
-                        h: self.dir * h_new,
-                    });
-                }
-                h = h_new;
+                h = proposed_step(h_new, h_min, self.t, self.dir)?;
             }
         }
     }
@@ -1016,23 +991,13 @@ impl<const N: usize> Run<N> {
         let n = fixed_step_count(self.span, h);
         let t0 = self.t;
         for i in 1..=n {
-            if self.stats.accepted >= opts.max_steps {
-                return Err(IntegrateError::TooManySteps {
-                    t: self.t,
-                    max_steps: opts.max_steps,
-                });
-            }
-            // Grid times from t0 (no accumulated drift); the last one is exactly t1.
-            let t_new = if i == n {
-                self.t1
-            } else {
-                t0 + self.dir * (i as f64 * h)
-            };
-            let hs = t_new - self.t;
-            let advances = 0.1 * hs.abs() > self.t.abs() * f64::EPSILON;
-            if !advances {
-                return Err(IntegrateError::StepSizeTooSmall { t: self.t, h: hs });
-            }
+            let (t_new, hs) = fixed_attempt(
+                self.stats.accepted,
+                opts.max_steps,
+                (t0, self.t, self.t1),
+                self.dir,
+                (i, n, h),
+            )?;
             self.stats.lu_decompositions += 1;
             if !self.lu.factor_iteration(&self.jac, 1.0 / (hs * GAMMA)) {
                 return Err(IntegrateError::SingularMatrix { t: self.t, h: hs });
