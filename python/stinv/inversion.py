@@ -207,11 +207,12 @@ class StableInverse:
         self.integrator: str = handle.integrator
         self.options: dict[str, Any] = dict(handle.options)
         self.dt = dt
+        # Samples first: on the default grid they also give u_max (no second pass).
+        samples = handle.sample(dt)
         for name in self._SCALARS:
             setattr(self, name, getattr(handle, name))
         self.changes = np.asarray(handle.changes)
         self.T = np.asarray(handle.T)
-        samples = handle.sample(dt)
         for name in ("t", "y_d", "dy_d", "ddy_d", "x", "w", "u_d"):
             setattr(self, name, samples[name])
 

@@ -562,3 +562,25 @@ fn rk45_and_dop853_sweeps_give_the_same_inverse() {
         Err(InversionError::UnknownIntegrator { name }) if name == "rk4"
     ));
 }
+
+/// `u_max` is computed on first use, on the check grid; sampling on that grid fills it from the
+/// samples (the same grid, so the same value), another grid leaves it to be computed.
+#[test]
+fn u_max_is_the_same_however_it_is_reached() {
+    let inv = robot_inverse(Method::Exact);
+    let fresh = || inv.clone();
+    let direct = fresh().u_max().unwrap();
+    let from_samples = {
+        let i = fresh();
+        let s = i.sample(i.check_dt).unwrap();
+        let m = s.u.iter().fold(0.0f64, |m, u| m.max(u.abs()));
+        assert_eq!(i.u_max().unwrap(), m);
+        m
+    };
+    assert_eq!(direct, from_samples);
+    let other = fresh();
+    let _ = other.sample(0.01).unwrap();
+    assert_eq!(other.u_max().unwrap(), direct);
+    // The paper's peak input, |u_d| = 7.44 N m.
+    assert!((direct - 7.4387).abs() < 1e-3, "{direct}");
+}

@@ -252,13 +252,7 @@ impl PyStableInverse {
 
     /// Sample on the uniform grid `t_start, t_start + dt, ..., t_end`.
     fn sample<'py>(&self, py: Python<'py>, dt: f64) -> Result<Bound<'py, PyDict>> {
-        let points = py.detach(|| -> std::result::Result<_, inversion::InversionError> {
-            let grid = inversion::uniform_grid(self.inner.t_start, self.inner.t_end, dt)?;
-            let mut hint = EvalHint::default();
-            grid.into_iter()
-                .map(|t| self.inner.eval_hint(t, &mut hint))
-                .collect()
-        })?;
+        let points = py.detach(|| self.inner.points(dt))?;
         Ok(points_dict(py, points)?)
     }
 

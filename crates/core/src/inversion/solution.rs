@@ -269,25 +269,51 @@ impl<S: NormalForm<NW, NX>, const NW: usize, const NX: usize> StableInverse<S, N
     /// # Errors
     /// [`InversionError::InvalidOption`] for a non-positive or non-finite `dt`, or one giving
     /// more than [`MAX_GRID_POINTS`](crate::inversion::MAX_GRID_POINTS) points.
-    pub fn sample(&self, dt: f64) -> Result<Samples<NW, NX>, InversionError> {
-        let grid = uniform_grid(self.t_start, self.t_end, dt)?;
+    pub fn sample(&self, dt: f64) -> Result<Samples<NW, NX>, InversionError>
+    where
+        S: NormalForm<NW, NX>,
+    {
+        let points = self.points(dt)?;
+        let n = points.len();
         let mut out = Samples {
-            t: Vec::with_capacity(grid.len()),
-            yd: Vec::with_capacity(grid.len()),
-            w: Vec::with_capacity(grid.len()),
-            x: Vec::with_capacity(grid.len()),
-            u: Vec::with_capacity(grid.len()),
+            t: Vec::with_capacity(n),
+            yd: Vec::with_capacity(n),
+            w: Vec::with_capacity(n),
+            x: Vec::with_capacity(n),
+            u: Vec::with_capacity(n),
         };
-        let mut hint = EvalHint::default();
-        for t in grid {
-            let p = self.eval_hint(t, &mut hint)?;
-            out.t.push(t);
+        for p in points {
+            out.t.push(p.t);
             out.yd.push(p.yd.y);
             out.w.push(p.w);
             out.x.push(p.x);
             out.u.push(p.u);
         }
         Ok(out)
+    }
+
+    /// The desired points on the uniform grid `t_start, t_start + dt, ..` up to and including
+    /// `t_end`. When `dt` is the inversion's `check_dt`, the grid is [`u_max`](Self::u_max)'s, and
+    /// its value is kept from these points instead of being computed again.
+    ///
+    /// # Errors
+    /// As [`sample`](Self::sample).
+    pub fn points(&self, dt: f64) -> Result<Vec<DesiredPoint<NW, NX>>, InversionError>
+    where
+        S: NormalForm<NW, NX>,
+    {
+        let grid = uniform_grid(self.t_start, self.t_end, dt)?;
+        let mut hint = EvalHint::default();
+        let points = grid
+            .into_iter()
+            .map(|t| self.eval_hint(t, &mut hint))
+            .collect::<Result<Vec<_>, _>>()?;
+        if dt == self.check_dt {
+            let u_max = points.iter().fold(0.0f64, |m, p| m.max(p.u.abs()));
+            // Already set (by an earlier call) to the same value: nothing to do.
+            let _ = self.u_max.set(u_max);
+        }
+        Ok(points)
     }
 }
 
