@@ -78,6 +78,7 @@ def zero_dynamics(
 # -- stable inversion ---------------------------------------------------------------------
 
 def inversion_options(method: str = "exact", options: Mapping[str, Any] | None = None) -> dict[str, Any]: ...
+def sim_integrator(name: str) -> Literal["rk45", "rodas4"]: ...
 
 class StableInverse:
     """Handle on the Rust stable inverse (not picklable; the facade's result is)."""

@@ -58,6 +58,10 @@ class Simulation:
         When.
     rhs_evals, steps : int
         Integrator work.
+    integrator : str
+        ``"rk45"`` or ``"rodas4"``.
+    rtol, atol : float
+        The tolerances used (the integrator's defaults unless given).
     """
 
     def __init__(self, raw: Mapping[str, Any]) -> None:
@@ -79,6 +83,9 @@ class Simulation:
         self.diverged_at: float | None = m["diverged_at"]
         self.rhs_evals: int = raw["rhs_evals"]
         self.steps: int = raw["steps"]
+        self.integrator: str = raw["integrator"]
+        self.rtol: float = raw["rtol"]
+        self.atol: float = raw["atol"]
 
     @property
     def psi(self) -> np.ndarray:
@@ -220,6 +227,8 @@ def simulate(
     if not isinstance(controller, str):
         raise TypeError(f"controller must be a str, got {controller!r}")
     _core.inversion_options(method)  # an unknown method is an OptionError naming it
+    if integrator is not None:
+        integrator = _core.sim_integrator(integrator)  # likewise an unknown integrator
     given = {"t_start": t_start, "t_end": t_end, "rtol": rtol, "atol": atol, "dt": dt, "integrator": integrator}
     sim: dict[str, Any] = {k: v for k, v in given.items() if v is not None}
     if x0 is not None:

@@ -56,6 +56,20 @@ def test_metrics_agree_with_the_cli():
         for key in ("max_abs_error", "rms_error", "final_abs_error", "u_max"):
             assert py.metrics[key] == pytest.approx(c[key], rel=1e-12, abs=1e-15), key
         assert py.diverged == c["diverged"]
+    # The integrator flags reach the same runs.
+    out = subprocess.run(
+        [str(cli), "simulate", "--integrator", "rodas4", "--json"], check=True, capture_output=True, text=True
+    ).stdout
+    c = json.loads(out)
+    py = stinv.simulate(integrator="rodas4")
+    assert (c["integrator"], c["rtol"], c["atol"]) == ("rodas4", py.rtol, py.atol)
+    assert c["steps"] == py.steps and py.max_abs_error == pytest.approx(c["max_abs_error"], rel=1e-12)
+    out = subprocess.run(
+        [str(cli), "invert", "--integrator", "rk45", "--json", "-q"], check=True, capture_output=True, text=True
+    ).stdout
+    c = json.loads(out)
+    py_inv = stinv.stable_inverse(integrator="rk45", dt=0.01)
+    assert c["integrator"] == py_inv.integrator == "rk45" and c["rhs_evals"] == py_inv.rhs_evals
 
 
 def test_feedforward_only_from_the_desired_state_replays_y_d():
@@ -118,11 +132,16 @@ def test_rodas4_reproduces_the_rk45_closed_loop():
     assert abs(ro.max_abs_error - rk.max_abs_error) < 1e-7
     # ... with a small fraction of the work.
     assert ro.steps * 20 < rk.steps
-    tight = stinv.simulate(controller="stable-inversion", integrator="rodas4", rtol=1e-6, atol=1e-8)
+    assert (rk.integrator, rk.rtol, rk.atol) == ("rk45", 1e-8, 1e-10)
+    assert (ro.integrator, ro.rtol, ro.atol) == ("rodas4", 1e-5, 1e-7)
+    # rtol alone tightens atol with it (the default ratio, 1/100).
+    tight = stinv.simulate(controller="stable-inversion", integrator="rodas4", rtol=1e-6)
+    assert tight.rtol == 1e-6 and tight.atol == pytest.approx(1e-8, rel=1e-12)
     assert np.max(np.abs(tight.y - rk.y)) < np.max(np.abs(ro.y - rk.y))
 
 
-def test_unknown_integrator_is_a_value_error_naming_it():
-    with pytest.raises(ValueError) as info:
+def test_unknown_integrator_is_an_option_error_naming_it():
+    with pytest.raises(stinv.OptionError) as info:
         stinv.simulate(integrator="euler")
+    assert info.value.name == "integrator" and info.value.value == "euler"
     assert "euler" in str(info.value)

@@ -10,7 +10,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
     let method = args.get(1).map_or("exact", String::as_str).parse()?;
     let integrator = args.get(2).map_or("auto", String::as_str).parse()?;
-    let repeats: usize = args.get(3).map_or(Ok(50), |s| s.parse())?;
+    let repeats: usize = args.get(3).map_or(Ok(50), |s| s.parse())?.max(1);
     let anderson: usize = args.get(4).map_or(Ok(2), |s| s.parse())?;
     let opts = InversionOptions {
         anderson,

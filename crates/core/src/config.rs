@@ -229,6 +229,17 @@ mod tests {
     }
 
     #[test]
+    fn solver_integrator_by_name() {
+        use crate::inversion::Integrator;
+        let c = Config::from_toml_str("[solver]\nintegrator = \"dop853\"\n").unwrap();
+        assert_eq!(c.solver.integrator, Integrator::Dop853);
+        let c = Config::from_toml_str("[solver]\nmethod = \"paper\"\n").unwrap();
+        assert_eq!(c.solver.integrator, Integrator::Auto);
+        let e = Config::from_toml_str("[solver]\nintegrator = \"rk4\"\n").unwrap_err();
+        assert!(e.to_string().contains("rk4"), "{e}");
+    }
+
+    #[test]
     fn simulation_integrator_by_name() {
         use crate::simulate::SimIntegrator;
         let c =

@@ -9,8 +9,8 @@
 //! Layers, each with its own error type:
 //! * [`model`]: parameters, forward dynamics, coordinate change, inverse map ([`model::ModelError`]);
 //! * [`linalg`]: small generic solves and the stable/unstable split ([`linalg::SplitError`]);
-//! * [`integrate`]: Dormand-Prince 5(4) with dense output, and the Rosenbrock method RODAS4
-//!   for stiff problems ([`integrate::IntegrateError`]);
+//! * [`integrate`]: Dormand-Prince 5(4) and 8(5,3) with dense output, and the Rosenbrock method
+//!   RODAS4 for stiff problems ([`integrate::IntegrateError`]);
 //! * [`inversion`]: the paper's iteration and the exact stable inverse
 //!   ([`inversion::InversionError`]), generic over [`system::NormalForm`];
 //! * [`simulate`]: the closed loop (25) and the comparison controllers

@@ -121,22 +121,28 @@ fn fewer_evaluations_than_dopri5_at_tight_tolerances() {
 }
 
 #[test]
-fn stats_count_twelve_per_attempt_and_three_per_dense_record() {
-    let opts = Options::with_tolerances(1e-9, 1e-12);
-    let sol = dop853(expsin, 0.0, V1::new(1.0), 5.0, &opts).expect("run");
-    let s = sol.stats;
-    assert_eq!(
-        s.rhs_evals,
-        2 + 12 * (s.accepted + s.rejected) + 3 * s.accepted
-    );
-    let no_dense = Options {
-        dense: false,
-        ..opts
+fn stats_count_every_call_of_the_right_hand_side() {
+    // A tolerance tight enough for rejected steps to occur, and a counter independent of the
+    // integrator's own bookkeeping.
+    let calls = std::cell::Cell::new(0usize);
+    let f = |t: f64, y: &V1| {
+        calls.set(calls.get() + 1);
+        expsin(t, y)
     };
-    let sol = dop853(expsin, 0.0, V1::new(1.0), 5.0, &no_dense).expect("run");
-    let s = sol.stats;
-    assert_eq!(s.rhs_evals, 2 + 12 * (s.accepted + s.rejected));
-    assert!(sol.dense.is_none());
+    let opts = Options::with_tolerances(1e-9, 1e-12);
+    for dense in [true, false] {
+        calls.set(0);
+        let sol = dop853(f, 0.0, V1::new(1.0), 20.0, &Options { dense, ..opts }).expect("run");
+        let s = sol.stats;
+        assert_eq!(s.rhs_evals, calls.get());
+        // f(t0), HINIT, 11 per attempt, 1 per accepted step (its FSAL stage), 3 per dense record.
+        let records = if dense { 3 * s.accepted } else { 0 };
+        assert_eq!(
+            s.rhs_evals,
+            2 + 11 * (s.accepted + s.rejected) + s.accepted + records
+        );
+        assert_eq!(sol.dense.is_some(), dense);
+    }
 }
 
 #[test]

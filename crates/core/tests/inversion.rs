@@ -572,7 +572,7 @@ fn u_max_is_the_same_however_it_is_reached() {
     let direct = fresh().u_max().unwrap();
     let from_samples = {
         let i = fresh();
-        let s = i.sample(i.check_dt).unwrap();
+        let s = i.sample(i.check_dt()).unwrap();
         let m = s.u.iter().fold(0.0f64, |m, u| m.max(u.abs()));
         assert_eq!(i.u_max().unwrap(), m);
         m

@@ -458,6 +458,9 @@ impl From<InversionError> for Error {
             InversionError::UnknownMethod { name } => {
                 Error::option("method", Attr::Str(name), message)
             }
+            InversionError::UnknownIntegrator { name } => {
+                Error::option("integrator", Attr::Str(name), message)
+            }
             InversionError::SplitMismatch { .. } => Error::new(Kind::Hyperbolicity, message),
             // Replay (and anything added later): a numerical failure.
             _ => Error::new(Kind::Integration, message),
@@ -507,6 +510,9 @@ impl From<SimulationError> for Error {
             }
             SimulationError::UnknownController { name } => {
                 Error::option("controller", Attr::Str(name), message)
+            }
+            SimulationError::UnknownIntegrator { name } => {
+                Error::option("integrator", Attr::Str(name), message)
             }
             SimulationError::OutsideInverseWindow { t_start, t_end, .. } => {
                 Error::new(Kind::Option, message)

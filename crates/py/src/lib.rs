@@ -124,6 +124,12 @@ fn inversion_options<'py>(
     convert::to_py(py, &opts)
 }
 
+/// The closed-loop integrator's name, checked (`OptionError` naming `integrator` otherwise).
+#[pyfunction]
+fn sim_integrator(name: &str) -> Result<&'static str> {
+    Ok(name.parse::<stinv::simulate::SimIntegrator>()?.name())
+}
+
 /// A TOML configuration (text) as a dict with `variant`, `parameters`, `trajectory`, `solver`.
 #[pyfunction]
 fn config_from_toml<'py>(py: Python<'py>, text: &str) -> Result<Bound<'py, PyAny>> {
@@ -388,6 +394,9 @@ fn simulate<'py>(
     d.set_item("metrics", convert::to_py(py, &sim.metrics)?)?;
     d.set_item("rhs_evals", sim.stats.rhs_evals)?;
     d.set_item("steps", sim.stats.accepted)?;
+    d.set_item("integrator", sim.integrator.name())?;
+    d.set_item("rtol", sim.tolerances.0)?;
+    d.set_item("atol", sim.tolerances.1)?;
     if let Some(inv) = result.inverse {
         d.set_item("replay_max_error", inv.replay_max_error)?;
         d.set_item("iterations", inv.iterations)?;
@@ -432,6 +441,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(trajectory_jet, m)?)?;
     m.add_function(wrap_pyfunction!(zero_dynamics, m)?)?;
     m.add_function(wrap_pyfunction!(inversion_options, m)?)?;
+    m.add_function(wrap_pyfunction!(sim_integrator, m)?)?;
     m.add_function(wrap_pyfunction!(config_from_toml, m)?)?;
     m.add_function(wrap_pyfunction!(config_from_file, m)?)?;
     m.add_function(wrap_pyfunction!(invert, m)?)?;

@@ -34,6 +34,7 @@ impl<const N: usize, const K: usize> DenseStep<N, K> {
     /// `t` between `t_old` and `t_old + h`).
     #[inline(always)]
     pub fn eval(&self, t: f64) -> SVector<f64, N> {
+        const { assert!(K >= 1, "a dense record has at least one coefficient") };
         let theta = (t - self.t_old) / self.h;
         let th1 = 1.0 - theta;
         // Innermost first: X_{K-1} = r_{K-1}, X_j = r_j + m_j X_{j+1}, m_j = θ (j even) or 1-θ.
@@ -56,7 +57,7 @@ impl<const N: usize, const K: usize> DenseStep<N, K> {
 }
 
 /// What an integrator hands the per-step callback: one accepted step from `t_old` with
-/// signed step `h`, and its continuous extension. Implemented by [`DenseStep`] (DOPRI5)
+/// signed step `h`, and its continuous extension. Implemented by [`DenseStep`] (DOPRI5, DOP853)
 /// and [`RodasStep`](super::RodasStep) (RODAS4), so that code sampling a solution inside
 /// the steps works with either integrator.
 pub trait StepRecord<const N: usize> {

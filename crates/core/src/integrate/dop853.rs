@@ -285,11 +285,11 @@ where
         [B1, B6, B7, B8, B9, B10, B11, B12],
         [k1, &k6, &k7, &k8, &k9, &k10, &k11, &k12],
     );
-    check(t_new, &y_new)?;
-    let k13 = eval!(t_new, y_new)?;
+    // k13 = f(t_new, y_new) is evaluated only once the step is accepted (`fsal`), as in Hairer's
+    // code: a rejected step costs 11 evaluations, and a non-finite value there cannot end the run.
     Ok(Stages {
         y_new,
-        k: [k6, k7, k8, k9, k10, k11, k12, k13],
+        k: [k6, k7, k8, k9, k10, k11, k12, SVector::zeros()],
     })
 }
 
@@ -309,7 +309,8 @@ where
     F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
 {
     let mut no_check = |_: f64, _: &SVector<f64, N>| -> Result<(), Infallible> { Ok(()) };
-    let Ok(s) = stages(f, t, y, k1, h, t + h, &mut no_check);
+    let Ok(mut s) = stages(f, t, y, k1, h, t + h, &mut no_check);
+    s.k[7] = f(t + h, &s.y_new);
     let [k6, k7, k8, k9, k10, k11, k12, k13] = &s.k;
     let err = scaled(
         h,
@@ -442,7 +443,8 @@ pub(crate) struct Dop853;
 
 impl<const N: usize> Scheme<N, 8> for Dop853 {
     type Stages = Stages<N>;
-    const STAGE_EVALS: usize = 12;
+    const STAGE_EVALS: usize = 11;
+    const ACCEPT_EVALS: usize = 1;
     const DENSE_EVALS: usize = 3;
     const HINIT_ORDER: i32 = 8;
     const SAFE: f64 = SAFE;
@@ -488,6 +490,18 @@ impl<const N: usize> Scheme<N, 8> for Dop853 {
     #[inline(always)]
     fn k_new(s: &Stages<N>) -> &SVector<f64, N> {
         &s.k[7]
+    }
+
+    #[inline(always)]
+    fn fsal<F>(f: &mut F, t_new: f64, s: &mut Stages<N>) -> Result<(), IntegrateError>
+    where
+        F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
+    {
+        check_finite(t_new, &s.y_new)?;
+        let k13 = f(t_new, &s.y_new);
+        check_finite(t_new, &k13)?;
+        s.k[7] = k13;
+        Ok(())
     }
 
     #[inline(always)]
@@ -640,6 +654,34 @@ mod tests {
         }
     }
 
+    /// The error weights: `e5 = b - b̂5` with `b̂5` of order 5, so `Σ e5 c^(q-1) = 0` for
+    /// `q <= 5` but not 6; `bhh` is the order-3 solution, `Σ bhh c^(q-1) = 1/q` for `q <= 3` but
+    /// not 4 (a typo in any weight breaks one of these).
+    #[test]
+    fn error_weights_have_their_orders() {
+        let (c, _, _) = tableau();
+        let mut e5 = [0.0; 12];
+        e5[0] = ER1;
+        e5[5..12].copy_from_slice(&[ER6, ER7, ER8, ER9, ER10, ER11, ER12]);
+        let mut bhh = [0.0; 12];
+        (bhh[0], bhh[8], bhh[11]) = (BHH1, BHH2, BHH3);
+        let moment =
+            |w: &[f64; 12], q: i32| -> f64 { (0..12).map(|i| w[i] * c[i].powi(q - 1)).sum() };
+        for q in 1..=5 {
+            assert!(
+                moment(&e5, q).abs() < 1e-14,
+                "e5, q = {q}: {}",
+                moment(&e5, q)
+            );
+        }
+        assert!(moment(&e5, 6).abs() > 1e-6);
+        for q in 1..=3 {
+            let m = moment(&bhh, q);
+            assert!((m - 1.0 / q as f64).abs() < 1e-14, "bhh, q = {q}: {m}");
+        }
+        assert!((moment(&bhh, 4) - 0.25).abs() > 1e-6);
+    }
+
     /// The quadrature conditions `Σ b c^(q-1) = 1/q` hold to order 8, and a few others.
     #[test]
     fn eighth_order_conditions() {
@@ -672,7 +714,10 @@ mod tests {
             let y = SVector::<f64, 1>::new(gi(t));
             let k1 = f(t, &y);
             let mut check = check_finite::<1>;
-            let Ok(s) = stages(&mut f, t, &y, &k1, h, t + h, &mut check) else {
+            let Ok(mut s) = stages(&mut f, t, &y, &k1, h, t + h, &mut check) else {
+                panic!("finite")
+            };
+            let Ok(()) = <Dop853 as Scheme<1, 8>>::fsal(&mut f, t + h, &mut s) else {
                 panic!("finite")
             };
             let Ok(d) = dense_step(&mut f, t, h, &y, &k1, &s) else {

@@ -229,6 +229,7 @@ pub(crate) struct Dopri5;
 impl<const N: usize> Scheme<N, 5> for Dopri5 {
     type Stages = Stages<N>;
     const STAGE_EVALS: usize = 6;
+    const ACCEPT_EVALS: usize = 0;
     const DENSE_EVALS: usize = 0;
     const HINIT_ORDER: i32 = 5;
     const SAFE: f64 = SAFE;
@@ -274,6 +275,15 @@ impl<const N: usize> Scheme<N, 5> for Dopri5 {
     #[inline(always)]
     fn k_new(s: &Stages<N>) -> &SVector<f64, N> {
         &s.k7
+    }
+
+    /// Nothing to do: `k7` is part of the error estimate, so `stages` evaluated it.
+    #[inline(always)]
+    fn fsal<F>(_f: &mut F, _t_new: f64, _s: &mut Stages<N>) -> Result<(), IntegrateError>
+    where
+        F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
+    {
+        Ok(())
     }
 
     #[inline(always)]

@@ -72,6 +72,8 @@ pub(crate) trait Scheme<const N: usize, const K: usize> {
     type Stages;
     /// Evaluations of `f` per step attempt (FSAL: the first stage is the previous last).
     const STAGE_EVALS: usize;
+    /// Evaluations of `f` once a step is accepted ([`Scheme::fsal`]).
+    const ACCEPT_EVALS: usize;
     /// Extra evaluations of `f` to build an accepted step's dense record.
     const DENSE_EVALS: usize;
     /// Order used by the initial-step heuristic (`h^ORDER max(|f0|, |f'|) = 0.01`).
@@ -116,8 +118,14 @@ pub(crate) trait Scheme<const N: usize, const K: usize> {
     /// The new state.
     fn y_new(s: &Self::Stages) -> &SVector<f64, N>;
 
-    /// `f(t_new, y_new)`, the next step's `k1`.
+    /// `f(t_new, y_new)`, the next step's `k1` (after [`Scheme::fsal`]).
     fn k_new(s: &Self::Stages) -> &SVector<f64, N>;
+
+    /// Complete an accepted step: evaluate `f(t_new, y_new)` if the stages did not (DOP853
+    /// needs it only for the next step and the dense record, so a rejected step skips it).
+    fn fsal<F>(f: &mut F, t_new: f64, s: &mut Self::Stages) -> Result<(), IntegrateError>
+    where
+        F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>;
 
     /// The accepted step's dense record (may evaluate `f` [`Self::DENSE_EVALS`] times).
     fn dense<F>(
@@ -224,6 +232,7 @@ where
         .filter(|b| (b - t0) * dir > 0.0 && (t1 - b) * dir > 0.0)
         .collect();
     stops.sort_by(|a, b| (a * dir).total_cmp(&(b * dir)));
+    stops.dedup(); // a repeated breakpoint is one restart, not an empty piece
     stops.push(t1);
     let mut t = t0;
     let mut y = y0;
@@ -298,7 +307,7 @@ impl<const N: usize, const K: usize> Run<N, K> {
         f: &mut F,
         h: f64,
         t_new: f64,
-        s: M::Stages,
+        mut s: M::Stages,
         stop: &mut S,
     ) -> Result<Control, IntegrateError>
     where
@@ -307,6 +316,8 @@ impl<const N: usize, const K: usize> Run<N, K> {
         S: FnMut(Option<&DenseStep<N, K>>, f64, &SVector<f64, N>) -> Control,
     {
         self.stats.accepted += 1;
+        self.stats.rhs_evals += M::ACCEPT_EVALS;
+        M::fsal(f, t_new, &mut s)?;
         let record = if self.want_steps || self.dense.is_some() {
             self.stats.rhs_evals += M::DENSE_EVALS;
             Some(M::dense(f, self.t, h, &self.y, &self.k1, &s)?)

@@ -2,7 +2,7 @@
 
 use super::IntegrateError;
 
-/// Options of [`dopri5`](super::dopri5) and [`dopri5_until`](super::dopri5_until), and of
+/// Options of [`dopri5`](super::dopri5), [`dop853`](super::dop853) and their variants, and of
 /// [`rodas4`](super::rodas4) (which keeps no dense output and ignores `dense`; its automatic
 /// initial step is HINIT for order 4).
 ///

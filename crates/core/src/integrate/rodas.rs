@@ -691,6 +691,7 @@ where
         .filter(|b| (b - t0) * dir > 0.0 && (t1 - b) * dir > 0.0)
         .collect();
     stops.sort_by(|a, b| (a * dir).total_cmp(&(b * dir)));
+    stops.dedup(); // a repeated breakpoint is one restart, not an empty piece
     stops.push(t1);
     let mut t = t0;
     let mut y = y0;

@@ -9,8 +9,9 @@ use super::DenseSolution;
 /// For a DOPRI5 run with automatic initial step,
 /// `rhs_evals == 2 + 6 * (accepted + rejected)` (one evaluation of `f(t0, y0)`, one in
 /// the initial-step heuristic, six per step attempt thanks to FSAL); with `h_init` given
-/// or with fixed steps it is `1 + 6 * (accepted + rejected)`. DOP853 makes 12 per attempt, plus
-/// 3 per accepted step when its dense record is built. `jacobian_evals` and `lu_decompositions`
+/// or with fixed steps it is `1 + 6 * (accepted + rejected)`. DOP853 makes 11 per attempt, 1 per
+/// accepted step (the next step's first stage) and 3 more per accepted step when its dense record
+/// is built. `jacobian_evals` and `lu_decompositions`
 /// are 0 for both.
 ///
 /// For RODAS4 see the [`rodas4`](super::rodas4) module docs: `rhs_evals` counts the

@@ -263,3 +263,26 @@ impl InversionOptions {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn integrator_names_resolve_and_round_trip() {
+        for i in [Integrator::Auto, Integrator::Rk45, Integrator::Dop853] {
+            assert_eq!(i.name().parse::<Integrator>().unwrap(), i);
+            assert_eq!(i.to_string(), i.name());
+            let json = serde_json::to_string(&i).unwrap();
+            assert_eq!(serde_json::from_str::<Integrator>(&json).unwrap(), i);
+        }
+        assert_eq!(Integrator::Auto.resolve(Method::Paper), Integrator::Rk45);
+        assert_eq!(Integrator::Auto.resolve(Method::Exact), Integrator::Dop853);
+        assert_eq!(Integrator::Rk45.resolve(Method::Exact), Integrator::Rk45);
+        assert_eq!(
+            Integrator::Dop853.resolve(Method::Paper),
+            Integrator::Dop853
+        );
+        assert_eq!(InversionOptions::default().integrator, Integrator::Auto);
+    }
+}

@@ -150,8 +150,9 @@ pub struct StableInverse<S, const NW: usize, const NX: usize> {
     pub replay_max_error: Option<f64>,
     /// Right-hand-side evaluations of the replay.
     pub replay_rhs_evals: usize,
-    /// Grid spacing of [`StableInverse::u_max`] (the inversion's `check_dt`).
-    pub check_dt: f64,
+    /// Grid spacing of [`StableInverse::u_max`] (the inversion's `check_dt`); read it with
+    /// [`StableInverse::check_dt`].
+    pub(crate) check_dt: f64,
     /// `max |u_d|` on the check grid, computed on first use.
     pub(crate) u_max: std::sync::OnceLock<f64>,
     /// The split's `T` (columns: stable basis, then unstable basis).
@@ -176,6 +177,12 @@ impl<S: NormalForm<NW, NX>, const NW: usize, const NX: usize> StableInverse<S, N
     /// The system the inverse was computed for.
     pub fn system(&self) -> &S {
         &self.system
+    }
+
+    /// The grid spacing of the change norm and of [`u_max`](Self::u_max) (the inversion's
+    /// `check_dt`).
+    pub fn check_dt(&self) -> f64 {
+        self.check_dt
     }
 
     /// `max |u_d|` on the grid of spacing [`check_dt`](Self::check_dt) over the window. Computed

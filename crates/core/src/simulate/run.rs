@@ -134,11 +134,17 @@ impl Default for SimOptions {
 }
 
 impl SimOptions {
-    /// The tolerances `(rtol, atol)` of the run: the given ones, the integrator's default for
-    /// those left `None`.
+    /// The tolerances `(rtol, atol)` of the run: both given, or the integrator's defaults; with
+    /// only `rtol` given, `atol` keeps the default's ratio to it (`atol = rtol / 100` for both
+    /// integrators), so that tightening `rtol` alone tightens both.
     pub fn tolerances(&self) -> (f64, f64) {
         let (r, a) = self.integrator.default_tolerances();
-        (self.rtol.unwrap_or(r), self.atol.unwrap_or(a))
+        match (self.rtol, self.atol) {
+            (Some(rtol), Some(atol)) => (rtol, atol),
+            (Some(rtol), None) => (rtol, rtol * (a / r)),
+            (None, Some(atol)) => (r, atol),
+            (None, None) => (r, a),
+        }
     }
 
     /// Check every option.
@@ -236,6 +242,10 @@ pub struct SimResult {
     /// Integrator work. With [`SimIntegrator::Rodas4`], `rhs_evals` includes the
     /// evaluations made for the finite-difference Jacobians.
     pub stats: Stats,
+    /// The integrator used.
+    pub integrator: SimIntegrator,
+    /// The tolerances used, `(rtol, atol)` ([`SimOptions::tolerances`]).
+    pub tolerances: (f64, f64),
 }
 
 #[inline]
@@ -405,6 +415,8 @@ pub fn simulate(
             diverged_at,
         },
         stats,
+        integrator: opts.integrator,
+        tolerances: opts.tolerances(),
     };
     let mut sq = 0.0;
     for (&tt, st) in grid.iter().zip(&states) {
@@ -431,4 +443,62 @@ pub fn simulate(
     }
     out.metrics.rms_error = (sq / n as f64).sqrt();
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tolerances_default_per_integrator_and_follow_a_given_rtol() {
+        let rk = SimOptions::default();
+        assert_eq!(rk.tolerances(), (1e-8, 1e-10));
+        let ro = SimOptions {
+            integrator: SimIntegrator::Rodas4,
+            ..SimOptions::default()
+        };
+        assert_eq!(ro.tolerances(), (1e-5, 1e-7));
+        let only_rtol = SimOptions {
+            rtol: Some(1e-6),
+            ..ro
+        };
+        let (r, a) = only_rtol.tolerances();
+        assert_eq!(r, 1e-6);
+        assert!((a / 1e-8 - 1.0).abs() < 1e-12, "{a}");
+        let only_atol = SimOptions {
+            atol: Some(1e-9),
+            ..ro
+        };
+        assert_eq!(only_atol.tolerances(), (1e-5, 1e-9));
+        let both = SimOptions {
+            rtol: Some(1e-3),
+            atol: Some(1e-4),
+            ..rk
+        };
+        assert_eq!(both.tolerances(), (1e-3, 1e-4));
+        // A bad resolved tolerance is named by validate.
+        let bad = SimOptions {
+            rtol: Some(f64::NAN),
+            ..rk
+        };
+        assert!(matches!(
+            bad.validate(),
+            Err(SimulationError::InvalidOption { name: "rtol", .. })
+        ));
+    }
+
+    #[test]
+    fn integrator_names_round_trip() {
+        for i in [SimIntegrator::Rk45, SimIntegrator::Rodas4] {
+            assert_eq!(i.name().parse::<SimIntegrator>().unwrap(), i);
+            assert_eq!(i.to_string(), i.name());
+            let json = serde_json::to_string(&i).unwrap();
+            assert_eq!(json, format!("\"{}\"", i.name()));
+            assert_eq!(serde_json::from_str::<SimIntegrator>(&json).unwrap(), i);
+        }
+        assert!(matches!(
+            "euler".parse::<SimIntegrator>(),
+            Err(SimulationError::UnknownIntegrator { name }) if name == "euler"
+        ));
+    }
 }
