@@ -210,3 +210,31 @@ fn errors_are_reported_promptly_with_their_values() {
         Err(IntegrateError::InvalidSpan { .. })
     ));
 }
+
+/// At a break the right-hand side is evaluated on the piece's own side: `y' = 0` before `t = 1`
+/// and `1` from there on, with the value *at* `t = 1` from the left branch (as a trajectory's
+/// jet at `t0` gives the rest branch). Fixed steps are exact for piecewise-constant slopes only if
+/// no stage of the second piece sees the left branch: `y(2) = 1` exactly, forward; backward the
+/// same for the mirrored jump.
+#[test]
+fn breaks_are_evaluated_one_sided() {
+    let fwd = |t: f64, _y: &V1| V1::new(if t <= 1.0 { 0.0 } else { 1.0 });
+    let opts = Options::with_fixed_step(0.25);
+    let a = dop853_piecewise(fwd, 0.0, V1::new(0.0), 2.0, &[1.0], &opts, |_| {
+        Control::Continue
+    })
+    .expect("dop853");
+    let b = stinv::integrate::dopri5_piecewise(fwd, 0.0, V1::new(0.0), 2.0, &[1.0], &opts, |_| {
+        Control::Continue
+    })
+    .expect("dopri5");
+    assert!((a.y_end[0] - 1.0).abs() < 1e-14, "dop853 {}", a.y_end[0]);
+    assert!((b.y_end[0] - 1.0).abs() < 1e-14, "dopri5 {}", b.y_end[0]);
+    // Backward from 2 to 0: y' = 1 on [1, 2] with the value at t = 1 from the right branch.
+    let bwd = |t: f64, _y: &V1| V1::new(if t >= 1.0 { 0.0 } else { 1.0 });
+    let c = dop853_piecewise(bwd, 2.0, V1::new(0.0), 0.0, &[1.0], &opts, |_| {
+        Control::Continue
+    })
+    .expect("backward");
+    assert!((c.y_end[0] + 1.0).abs() < 1e-14, "backward {}", c.y_end[0]);
+}

@@ -226,22 +226,15 @@ where
     S: FnMut(&DenseStep<N, K>) -> Control,
 {
     let dir = if t1 >= t0 { 1.0 } else { -1.0 };
-    let mut stops: Vec<f64> = breaks
-        .iter()
-        .copied()
-        .filter(|b| (b - t0) * dir > 0.0 && (t1 - b) * dir > 0.0)
-        .collect();
-    stops.sort_by(|a, b| (a * dir).total_cmp(&(b * dir)));
-    stops.dedup(); // a repeated breakpoint is one restart, not an empty piece
-    stops.push(t1);
     let mut t = t0;
     let mut y = y0;
     let mut stats = Stats::default();
     let mut dense: Option<DenseSolution<N, K>> = None;
-    for stop in stops {
+    for stop in piece_ends(t0, t1, breaks, dir) {
         // Each piece appends its steps to the dense output of the previous ones (no copies).
+        let inside = OneSided::new(t, stop, breaks, dir);
         let sol = integrate_into::<M, N, K, _, _>(
-            &mut f,
+            |tt: f64, yy: &SVector<f64, N>| f(inside.at(tt), yy),
             t,
             y,
             stop,
@@ -470,6 +463,68 @@ impl<const N: usize, const K: usize> Run<N, K> {
         }
         Ok(self.finish(false))
     }
+}
+
+/// The ends of the pieces of a run from `t0` to `t1` (direction `dir`) with restarts at `breaks`:
+/// the breaks strictly inside, in integration order and without repeats, then `t1`.
+pub(crate) fn piece_ends(t0: f64, t1: f64, breaks: &[f64], dir: f64) -> Vec<f64> {
+    let mut stops: Vec<f64> = breaks
+        .iter()
+        .copied()
+        .filter(|b| (b - t0) * dir > 0.0 && (t1 - b) * dir > 0.0)
+        .collect();
+    stops.sort_by(|a, b| (a * dir).total_cmp(&(b * dir)));
+    stops.dedup(); // a repeated breakpoint is one restart, not an empty piece
+    stops.push(t1);
+    stops
+}
+
+/// One-sided evaluation on a piece `[a, b]` (integration direction `dir`): an end that is a
+/// break is moved one ulp into the piece, so that a right-hand side that jumps there (say a
+/// trajectory's jerk at `t0`) is evaluated on the piece's own side.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct OneSided {
+    a: f64,
+    b: f64,
+    a_eval: f64,
+    b_eval: f64,
+}
+
+impl OneSided {
+    /// The evaluation times of the ends of `[a, b]`.
+    pub(crate) fn new(a: f64, b: f64, breaks: &[f64], dir: f64) -> Self {
+        let is_break = |x: f64| breaks.contains(&x);
+        Self {
+            a,
+            b,
+            a_eval: if is_break(a) { next_toward(a, dir) } else { a },
+            b_eval: if is_break(b) { next_toward(b, -dir) } else { b },
+        }
+    }
+
+    /// The time at which to evaluate for the integration time `t`.
+    #[inline(always)]
+    pub(crate) fn at(&self, t: f64) -> f64 {
+        if t == self.a {
+            self.a_eval
+        } else if t == self.b {
+            self.b_eval
+        } else {
+            t
+        }
+    }
+}
+
+/// The neighbour of `x` one ulp away in direction `dir` (`+1`: towards `+inf`).
+pub(crate) fn next_toward(x: f64, dir: f64) -> f64 {
+    if x == 0.0 {
+        let tiny = f64::from_bits(1);
+        return if dir > 0.0 { tiny } else { -tiny };
+    }
+    let bits = x.to_bits();
+    // Away from zero increments the magnitude bits, towards zero decrements them.
+    let away = (x > 0.0) == (dir > 0.0);
+    f64::from_bits(if away { bits + 1 } else { bits - 1 })
 }
 
 /// The next adaptive step attempt of magnitude `h` from `t` towards `t1` (direction `dir`), after

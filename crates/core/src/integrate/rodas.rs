@@ -125,7 +125,9 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use super::driver::{fixed_attempt, fixed_step_count, hinit, next_attempt, proposed_step};
+use super::driver::{
+    fixed_attempt, fixed_step_count, hinit, next_attempt, piece_ends, proposed_step, OneSided,
+};
 use super::error::first_non_finite;
 use super::{Control, IntegrateError, Options, Solution, Stats, StepRecord};
 
@@ -685,32 +687,13 @@ where
     // Validate once, up front, also when there are breaks.
     let start = Start::new(t0, &y0, t1, opts)?;
     let dir = start.dir;
-    let mut stops: Vec<f64> = breaks
-        .iter()
-        .copied()
-        .filter(|b| (b - t0) * dir > 0.0 && (t1 - b) * dir > 0.0)
-        .collect();
-    stops.sort_by(|a, b| (a * dir).total_cmp(&(b * dir)));
-    stops.dedup(); // a repeated breakpoint is one restart, not an empty piece
-    stops.push(t1);
     let mut t = t0;
     let mut y = y0;
     let mut stats = Stats::default();
-    let is_break = |x: f64| breaks.contains(&x);
-    for stop in stops {
+    for stop in piece_ends(t0, t1, breaks, dir) {
         // One-sided evaluation at the ends of the piece [t, stop] that are breaks.
-        let (a, b) = (t, stop);
-        let a_eval = if is_break(a) { next_toward(a, dir) } else { a };
-        let b_eval = if is_break(b) { next_toward(b, -dir) } else { b };
-        let inside = |tt: f64| {
-            if tt == a {
-                a_eval
-            } else if tt == b {
-                b_eval
-            } else {
-                tt
-            }
-        };
+        let one_sided = OneSided::new(t, stop, breaks, dir);
+        let inside = |tt: f64| one_sided.at(tt);
         let mut fp = |tt: f64, yy: &SVector<f64, N>| f(inside(tt), yy);
         let mut jp = |tt: f64, yy: &SVector<f64, N>, fy: &SVector<f64, N>| jac(inside(tt), yy, fy);
         let run = Run::start(&mut fp, &mut jp, t, y, stop, opts)?;
@@ -738,18 +721,6 @@ where
         dense: None,
         stopped: false,
     })
-}
-
-/// The floating-point number next to the finite `x` in the direction of `dir` (`+1`/`-1`).
-fn next_toward(x: f64, dir: f64) -> f64 {
-    if x == 0.0 {
-        let tiny = f64::from_bits(1);
-        return if dir > 0.0 { tiny } else { -tiny };
-    }
-    let bits = x.to_bits();
-    // Away from zero increments the magnitude bits, towards zero decrements them.
-    let away = (x > 0.0) == (dir > 0.0);
-    f64::from_bits(if away { bits + 1 } else { bits - 1 })
 }
 
 /// Validated span of a run.
@@ -1019,6 +990,7 @@ impl<const N: usize> Run<N> {
 #[cfg(test)]
 #[allow(clippy::needless_range_loop)] // index-heavy tableau algebra reads best with indices
 mod tests {
+    use super::super::driver::next_toward;
     use super::*;
 
     const S: usize = 6;
