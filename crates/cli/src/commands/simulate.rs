@@ -143,9 +143,9 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     let summary = SimulateSummary {
         controller: kind.name(),
         method: (kind == ControllerKind::StableInversion).then(|| scenario.solver.method.name()),
-        integrator: scenario.simulation.integrator.name(),
-        rtol: scenario.simulation.tolerances().0,
-        atol: scenario.simulation.tolerances().1,
+        integrator: sim.integrator.name(),
+        rtol: sim.tolerances.0,
+        atol: sim.tolerances.1,
         metrics: sim.metrics,
         t_start: scenario.simulation.t_start,
         t_end: sim.t.last().copied().unwrap_or(scenario.simulation.t_start),

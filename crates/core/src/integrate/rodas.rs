@@ -693,9 +693,9 @@ where
     for stop in piece_ends(t0, t1, breaks, dir) {
         // One-sided evaluation at the ends of the piece [t, stop] that are breaks.
         let one_sided = OneSided::new(t, stop, breaks, dir);
-        let inside = |tt: f64| one_sided.at(tt);
-        let mut fp = |tt: f64, yy: &SVector<f64, N>| f(inside(tt), yy);
-        let mut jp = |tt: f64, yy: &SVector<f64, N>, fy: &SVector<f64, N>| jac(inside(tt), yy, fy);
+        let mut fp = |tt: f64, yy: &SVector<f64, N>| f(one_sided.at(tt), yy);
+        let mut jp =
+            |tt: f64, yy: &SVector<f64, N>, fy: &SVector<f64, N>| jac(one_sided.at(tt), yy, fy);
         let run = Run::start(&mut fp, &mut jp, t, y, stop, opts)?;
         let sol = match opts.fixed_step {
             Some(h) => run.fixed(&mut fp, &mut jp, &mut on_step, h, opts),

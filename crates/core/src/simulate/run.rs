@@ -168,9 +168,10 @@ impl SimOptions {
                 reason: "must exceed t_start",
             });
         }
+        let (rtol, atol) = self.tolerances();
         for (name, value) in [
-            ("rtol", self.tolerances().0),
-            ("atol", self.tolerances().1),
+            ("rtol", rtol),
+            ("atol", atol),
             ("dt", self.dt),
             ("divergence_bound", self.divergence_bound),
         ] {
@@ -416,7 +417,7 @@ pub fn simulate(
         },
         stats,
         integrator: opts.integrator,
-        tolerances: opts.tolerances(),
+        tolerances: (rtol, atol),
     };
     let mut sq = 0.0;
     for (&tt, st) in grid.iter().zip(&states) {
