@@ -276,6 +276,34 @@ impl<const N: usize, const K: usize> DenseSolution<N, K> {
         self.steps[i].eval(t)
     }
 
+    /// [`eval_hint`](Self::eval_hint) inside the span, `None` outside it: one range check
+    /// (the one of [`contains`](Self::contains)) and a cursor lookup, for hot loops that
+    /// treat times outside the span themselves.
+    #[inline]
+    pub fn get_hint(&self, t: f64, hint: &mut usize) -> Option<SVector<f64, N>> {
+        let n = self.steps.len();
+        let (lo, hi) = self.bounds();
+        let t = if t >= lo && t <= hi {
+            t
+        } else if self.contains(t) && n > 0 {
+            self.clamp(t)
+        } else {
+            return None;
+        };
+        let mut i = (*hint).min(n.checked_sub(1)?);
+        if !self.in_step(i, t) {
+            if i + 1 < n && self.in_step(i + 1, t) {
+                i += 1;
+            } else if i > 0 && self.in_step(i - 1, t) {
+                i -= 1;
+            } else {
+                i = self.locate(t);
+            }
+        }
+        *hint = i;
+        Some(self.steps[i].eval(t))
+    }
+
     /// Append a contiguous continuation integrated in the same direction: `other` must
     /// start where `self` ends (up to the end slack). Otherwise
     /// [`IntegrateError::InvalidSpan`] with `t0 = self.t_end()` and

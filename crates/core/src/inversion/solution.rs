@@ -78,10 +78,11 @@ impl<const NW: usize> Half<NW> {
     #[inline]
     pub fn at(&self, t: f64, hint: &mut usize) -> SVector<f64, NW> {
         match &self.dense {
-            HalfDense::Rk45(d) if d.contains(t) => d.eval_hint(t, hint),
-            HalfDense::Dop853(d) if d.contains(t) => d.eval_hint(t, hint),
-            _ => SVector::<f64, NW>::zeros(),
+            HalfDense::Rk45(d) => d.get_hint(t, hint),
+            HalfDense::Dop853(d) => d.get_hint(t, hint),
+            HalfDense::Zero => None,
         }
+        .unwrap_or_else(SVector::<f64, NW>::zeros)
     }
 }
 

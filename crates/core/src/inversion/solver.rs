@@ -445,9 +445,12 @@ where
     };
     let mut outputs: Vec<Half<NW>> = Vec::new(); // g_j, newest last
     let mut out_samples: Vec<Vec<f64>> = Vec::new(); // g_j on the grid (stable components)
-    let mut residuals: Vec<Vec<f64>> = Vec::new(); // f_j = g_j - x_j
+    let mut residuals: Vec<Vec<f64>> = Vec::new(); // f_j = g_j - x_j at the Anderson points
     let mut coeffs: Vec<f64> = Vec::new(); // x_k = sum_j coeffs[j] g_j (empty: x_k = 0)
     let mut x_samples = vec![0.0; grid.len() * ns];
+    // Grid samples of dropped outputs, reused for new ones.
+    let mut spare: Vec<Vec<f64>> = Vec::new();
+    let stride = anderson_stride(grid.len());
     let mut changes = Vec::new();
     let mut total = Stats::default();
     let mut termination = Termination::IterationCap;
@@ -487,24 +490,37 @@ where
             .map_err(|f| diverged(iteration, last_change, "forward", f))?;
         total += stats_f;
 
-        // Step 4: the change ||g_k - x_k||_inf of z1 on the grid.
+        // Step 4: the change ||g_k - x_k||_inf of z1 on the grid. The samples of g_k are kept
+        // for the next x; the residual g_k - x_k only at the Anderson points.
         let mut change = 0.0f64;
         let mut scale = 0.0f64;
         let mut hint = 0;
-        let mut g = vec![0.0; grid.len() * ns];
-        for (k, &t) in grid.iter().enumerate() {
+        let mut g = spare.pop().unwrap_or_default();
+        g.clear();
+        g.reserve(grid.len() * ns);
+        let mut f = Vec::with_capacity(grid.len().div_ceil(stride) * ns);
+        for (k, (&t, x)) in grid
+            .iter()
+            .zip(x_samples.chunks_exact(ns.max(1)))
+            .enumerate()
+        {
             let z = new_stable.at(t, &mut hint);
-            for i in 0..ns {
-                g[k * ns + i] = z[i];
-                change = change.max((z[i] - x_samples[k * ns + i]).abs());
-                scale = scale.max(z[i].abs());
+            let picked = k % stride == 0;
+            let z = &z.as_slice()[..ns];
+            g.extend_from_slice(z);
+            for (&zi, &xi) in z.iter().zip(x) {
+                let d = zi - xi;
+                change = change.max(d.abs());
+                scale = scale.max(zi.abs());
+                if picked {
+                    f.push(d);
+                }
             }
         }
-        let f: Vec<f64> = g.iter().zip(&x_samples).map(|(a, b)| a - b).collect();
         // Restart the mixing when the residual grew (the linear model failed).
         if change > last_change {
             outputs.clear();
-            out_samples.clear();
+            spare.append(&mut out_samples);
             residuals.clear();
         }
         outputs.push(new_stable);
@@ -512,14 +528,19 @@ where
         residuals.push(f);
         while outputs.len() > depth + 1 {
             outputs.remove(0);
-            out_samples.remove(0);
+            spare.push(out_samples.remove(0));
             residuals.remove(0);
         }
-        coeffs = anderson_coefficients(&residuals, ns);
-        x_samples.iter_mut().for_each(|v| *v = 0.0);
-        for (c, gs) in coeffs.iter().zip(&out_samples) {
-            for (x, gv) in x_samples.iter_mut().zip(gs) {
-                *x += c * gv;
+        coeffs = anderson_coefficients(&residuals);
+        // x_{k+1} = sum_j alpha_j g_j on the grid.
+        for (j, (c, gs)) in coeffs.iter().zip(&out_samples).enumerate() {
+            if j == 0 {
+                x_samples.iter_mut().zip(gs).for_each(|(x, gv)| *x = c * gv);
+            } else {
+                x_samples
+                    .iter_mut()
+                    .zip(gs)
+                    .for_each(|(x, gv)| *x += c * gv);
             }
         }
         z_scale = scale.max(1e-300);
@@ -695,27 +716,23 @@ where
 /// Grid times used by the Anderson least-squares problem.
 const ANDERSON_POINTS: usize = 500;
 
+/// Stride of the Anderson points on a check grid of `times` points: at most
+/// [`ANDERSON_POINTS`] of them, evenly strided.
+fn anderson_stride(times: usize) -> usize {
+    times.div_ceil(ANDERSON_POINTS).max(1)
+}
+
 /// Anderson coefficients `alpha` (summing to one) over the stored outputs, from their residuals
-/// `f_j` (oldest first, `ns` values per grid time): `x_{k+1} = sum_j alpha_j g_j` with `alpha`
+/// `f_j` (oldest first, at the Anderson points): `x_{k+1} = sum_j alpha_j g_j` with `alpha`
 /// minimising `|| sum_j alpha_j f_j ||_2`. One residual gives plain Picard (`alpha = [1]`).
 ///
 /// The least-squares problem has `m - 1` unknowns and smooth residuals, so it is formed on at most
-/// [`ANDERSON_POINTS`] grid times (evenly strided) rather than on the whole check grid.
-fn anderson_coefficients(residuals: &[Vec<f64>], ns: usize) -> Vec<f64> {
-    let m = residuals.len();
+/// [`ANDERSON_POINTS`] grid times (see [`anderson_stride`]) rather than on the whole check grid.
+fn anderson_coefficients(picked: &[Vec<f64>]) -> Vec<f64> {
+    let m = picked.len();
     if m <= 1 {
         return vec![1.0; m];
     }
-    let times = residuals[0].len() / ns.max(1);
-    let stride = times.div_ceil(ANDERSON_POINTS).max(1);
-    let pick = |f: &[f64]| -> Vec<f64> {
-        f.chunks(ns.max(1))
-            .step_by(stride)
-            .flatten()
-            .copied()
-            .collect()
-    };
-    let picked: Vec<Vec<f64>> = residuals.iter().map(|f| pick(f)).collect();
     let last = &picked[m - 1];
     // Differences d_i = f_{i+1} - f_i; minimise ||f_k - D gamma||.
     let n = m - 1;
