@@ -32,21 +32,32 @@ pub struct DenseStep<const N: usize, const K: usize = 5> {
 impl<const N: usize, const K: usize> DenseStep<N, K> {
     /// Evaluate the continuous extension at `t` (not range checked; meaningful for
     /// `t` between `t_old` and `t_old + h`).
+    ///
+    /// The nested form is expanded into `y = sum_j b_j(θ) r_j` with the scalar weights
+    /// `b_0 = 1`, `b_j = b_{j-1} m_{j-1}` (`m_j = θ` for even `j`, `1-θ` for odd `j`), all in
+    /// `[0, 1]`, and the sum is taken in two independent halves: the same polynomial, but its
+    /// vector operations no longer wait on one another (Horner's rule chains `K - 1` dependent
+    /// multiply-adds over the whole state, and every evaluation of a sweep waits on this read).
     #[inline(always)]
     pub fn eval(&self, t: f64) -> SVector<f64, N> {
         const { assert!(K >= 1, "a dense record has at least one coefficient") };
         let theta = (t - self.t_old) / self.h;
         let th1 = 1.0 - theta;
-        // Innermost first: X_{K-1} = r_{K-1}, X_j = r_j + m_j X_{j+1}, m_j = θ (j even) or 1-θ.
-        let mut out = self.r[K - 1];
-        for j in (0..K - 1).rev() {
-            let m = if j % 2 == 0 { theta } else { th1 };
-            let rj = &self.r[j];
+        let mut b = [1.0; K];
+        for j in 1..K {
+            b[j] = b[j - 1] * if (j - 1) % 2 == 0 { theta } else { th1 };
+        }
+        // Even terms into `out`, odd ones into `odd`, each in increasing order.
+        let mut out = self.r[0];
+        let mut odd = SVector::<f64, N>::zeros();
+        for j in 1..K {
+            let (rj, bj) = (&self.r[j], b[j]);
+            let acc = if j % 2 == 0 { &mut out } else { &mut odd };
             for i in 0..N {
-                out[i] = rj[i] + m * out[i];
+                acc[i] += bj * rj[i];
             }
         }
-        out
+        out + odd
     }
 
     /// The end time `t_old + h` of the step.
@@ -262,6 +273,15 @@ impl<const N: usize, const K: usize> DenseSolution<N, K> {
             return SVector::from_element(f64::NAN);
         }
         let t = self.clamp(t);
+        self.steps[self.cursor(t, hint)].eval(t)
+    }
+
+    /// Index of the step containing `t` (inside the span; at least one step stored), from
+    /// the cursor `hint`, which is updated: the hinted step and its two neighbours first,
+    /// else a binary search.
+    #[inline(always)]
+    fn cursor(&self, t: f64, hint: &mut usize) -> usize {
+        let n = self.steps.len();
         let mut i = (*hint).min(n - 1);
         if !self.in_step(i, t) {
             if i + 1 < n && self.in_step(i + 1, t) {
@@ -273,7 +293,7 @@ impl<const N: usize, const K: usize> DenseSolution<N, K> {
             }
         }
         *hint = i;
-        self.steps[i].eval(t)
+        i
     }
 
     /// [`eval_hint`](Self::eval_hint) inside the span, `None` outside it: one range check
@@ -281,27 +301,18 @@ impl<const N: usize, const K: usize> DenseSolution<N, K> {
     /// treat times outside the span themselves.
     #[inline]
     pub fn get_hint(&self, t: f64, hint: &mut usize) -> Option<SVector<f64, N>> {
-        let n = self.steps.len();
+        if self.steps.is_empty() {
+            return None;
+        }
         let (lo, hi) = self.bounds();
         let t = if t >= lo && t <= hi {
             t
-        } else if self.contains(t) && n > 0 {
+        } else if self.contains(t) {
             self.clamp(t)
         } else {
             return None;
         };
-        let mut i = (*hint).min(n.checked_sub(1)?);
-        if !self.in_step(i, t) {
-            if i + 1 < n && self.in_step(i + 1, t) {
-                i += 1;
-            } else if i > 0 && self.in_step(i - 1, t) {
-                i -= 1;
-            } else {
-                i = self.locate(t);
-            }
-        }
-        *hint = i;
-        Some(self.steps[i].eval(t))
+        Some(self.steps[self.cursor(t, hint)].eval(t))
     }
 
     /// Append a contiguous continuation integrated in the same direction: `other` must
@@ -343,5 +354,89 @@ impl<const N: usize, const K: usize> DenseSolution<N, K> {
             out.push(self.eval_hint(t, &mut hint));
         }
         Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Hairer's nested (Horner) form, written out as printed in `CONTD5` / `CONTD8`.
+    fn nested<const N: usize, const K: usize>(s: &DenseStep<N, K>, t: f64) -> SVector<f64, N> {
+        let theta = (t - s.t_old) / s.h;
+        let mut out = s.r[K - 1];
+        for j in (0..K - 1).rev() {
+            let m = if j % 2 == 0 { theta } else { 1.0 - theta };
+            out = s.r[j] + out * m;
+        }
+        out
+    }
+
+    fn record<const K: usize>(seed: f64) -> DenseStep<3, K> {
+        DenseStep {
+            t_old: 0.3,
+            h: -0.07,
+            r: std::array::from_fn(|j| {
+                SVector::<f64, 3>::from_fn(|i, _| {
+                    ((seed + (7 * j + i) as f64) * 1.7).sin() * 10f64.powi(-(j as i32))
+                })
+            }),
+        }
+    }
+
+    #[test]
+    fn expanded_sum_is_the_nested_form() {
+        for seed in 0..5 {
+            let (s5, s8) = (record::<5>(seed as f64), record::<8>(seed as f64));
+            for k in 0..=20 {
+                let t = 0.3 - 0.07 * k as f64 / 20.0;
+                assert!(
+                    (s5.eval(t) - nested(&s5, t)).amax() < 1e-15,
+                    "K = 5, t = {t}"
+                );
+                assert!(
+                    (s8.eval(t) - nested(&s8, t)).amax() < 1e-15,
+                    "K = 8, t = {t}"
+                );
+            }
+            // Both ends interpolate: y_old at θ = 0, y_old + r1 at θ = 1.
+            assert_eq!(s8.eval(0.3), s8.r[0]);
+            assert!((s8.eval(0.3 - 0.07) - (s8.r[0] + s8.r[1])).amax() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn get_hint_is_eval_inside_and_none_outside() {
+        let mut d = DenseSolution::<3, 8>::with_capacity(0.3, -1.0, 2);
+        d.push(record::<8>(0.0), 0.23);
+        d.push(
+            DenseStep {
+                t_old: 0.23,
+                ..record::<8>(1.0)
+            },
+            0.16,
+        );
+        let mut hint = 7; // any hint is accepted
+        for &t in &[0.3, 0.25, 0.23, 0.2, 0.16, 0.29, 0.17] {
+            assert_eq!(
+                d.get_hint(t, &mut hint),
+                Some(d.eval(t).unwrap()),
+                "t = {t}"
+            );
+        }
+        // Within the end slack: clamped to the end; beyond it, or NaN: none.
+        assert_eq!(
+            d.get_hint(0.16 - 1e-15, &mut hint),
+            Some(d.eval(0.16).unwrap())
+        );
+        assert_eq!(
+            d.get_hint(0.3 + 1e-15, &mut hint),
+            Some(d.eval(0.3).unwrap())
+        );
+        for t in [0.31, 0.15, f64::NAN] {
+            assert_eq!(d.get_hint(t, &mut hint), None, "t = {t}");
+        }
+        let empty = DenseSolution::<3, 8>::with_capacity(0.0, 1.0, 0);
+        assert_eq!(empty.get_hint(0.0, &mut hint), None);
     }
 }

@@ -68,7 +68,7 @@
 //!
 //! The dense record of an accepted step costs three more evaluations (`k14..k16`) and gives
 //! Hairer's `CONTD8` (order 7): `r0 = y_old`, `r1 = Δy`, `r2 = h k1 - Δy`,
-//! `r3 = 2 Δy - h (k1 + k13)`, `r4..r7 = h Σ d_{m,i} k_i`, evaluated in the nested form of
+//! `r3 = 2 Δy - h (k1 + k13)`, `r4..r7 = h Σ d_{m,i} k_i`, in the nested form of
 //! [`DenseStep`] with `K = 8`.
 //!
 //! # Dense output
