@@ -146,23 +146,9 @@ impl<S, const NW: usize> HalfRhs<'_, S, NW> {
         }
         let w = self.w0 + mat_vec(&self.t, &zf);
         match self.system.internal(&w, &self.traj.eval(time)) {
-            Ok((dw, _)) => {
-                // Only the evolving half's rows of T^{-1}: the other half's derivative is zero.
-                let rows = if self.evolve_stable {
-                    0..self.n_stable
-                } else {
-                    self.n_stable..NW
-                };
-                let mut dz = SVector::<f64, NW>::zeros();
-                for i in rows {
-                    let mut acc = 0.0;
-                    for j in 0..NW {
-                        acc += self.t_inv[(i, j)] * dw[j];
-                    }
-                    dz[i] = acc;
-                }
-                dz
-            }
+            // `t_inv` holds only the evolving half's rows of T^{-1}: the other half's
+            // derivative is zero.
+            Ok((dw, _)) => mat_vec(&self.t_inv, &dw),
             Err(_) => SVector::<f64, NW>::from_element(f64::NAN),
         }
     }
@@ -365,7 +351,13 @@ impl<'a, S, const NW: usize> PicardProblem<'a, S, NW> {
             traj: self.traj,
             w0: self.w0,
             t: self.split0.t,
-            t_inv: self.split0.t_inv,
+            t_inv: SMatrix::<f64, NW, NW>::from_fn(|i, j| {
+                if (i < self.split0.n_stable) == evolve_stable {
+                    self.split0.t_inv[(i, j)]
+                } else {
+                    0.0
+                }
+            }),
             n_stable: self.split0.n_stable,
             evolve_stable,
             source,
