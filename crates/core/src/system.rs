@@ -85,7 +85,7 @@ pub trait NormalForm<const NW: usize, const NX: usize> {
 }
 
 impl NormalForm<ROBOT_NW, ROBOT_NX> for Robot {
-    #[inline]
+    #[inline(always)]
     fn internal(
         &self,
         w: &SVector<f64, ROBOT_NW>,

@@ -302,7 +302,7 @@ impl<const N: usize, const K: usize> DenseSolution<N, K> {
     /// [`eval_hint`](Self::eval_hint) inside the span, `None` outside it: one range check
     /// (the one of [`contains`](Self::contains)) and a cursor lookup, for hot loops that
     /// treat times outside the span themselves.
-    #[inline]
+    #[inline(always)]
     pub fn get_hint(&self, t: f64, hint: &mut usize) -> Option<SVector<f64, N>> {
         if self.steps.is_empty() {
             return None;

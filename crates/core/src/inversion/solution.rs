@@ -75,7 +75,7 @@ impl<const NW: usize> Half<NW> {
     }
 
     /// The sweep's state at `t` (all components), or zero outside its span.
-    #[inline]
+    #[inline(always)]
     pub fn at(&self, t: f64, hint: &mut usize) -> SVector<f64, NW> {
         match &self.dense {
             HalfDense::Rk45(d) => d.get_hint(t, hint),

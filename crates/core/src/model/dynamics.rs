@@ -241,7 +241,7 @@ impl Robot {
     /// # Errors
     /// [`ModelError::Singular`] if the 5x5 system is singular (impossible for validated
     /// parameters: its determinant is `det(M1) / I_p` times a nonzero constant).
-    #[inline]
+    #[inline(always)] // see `reference_rhs`
     pub fn inverse<T: Scalar>(
         &self,
         w: &[T; NW],
@@ -302,7 +302,9 @@ impl Robot {
     ///
     /// # Errors
     /// As [`Robot::inverse`].
-    #[inline]
+    // Always inlined: a sweep calls it at every evaluation, and left to the heuristics some
+    // binaries (the criterion benches) kept it out of line and ran 10% slower.
+    #[inline(always)]
     pub fn reference_rhs(
         &self,
         w: &SVector<f64, NW>,
