@@ -147,7 +147,8 @@ impl<S, const NW: usize> HalfRhs<'_, S, NW> {
         let w = self.w0 + mat_vec(&self.t, &zf);
         match self.system.internal(&w, &self.traj.eval(time)) {
             // `t_inv` holds only the evolving half's rows of T^{-1}: the other half's
-            // derivative is zero.
+            // derivative is zero (`0 * dw`, so a non-finite `dw` from the model fails the sweep
+            // even where no row evolves).
             Ok((dw, _)) => mat_vec(&self.t_inv, &dw),
             Err(_) => SVector::<f64, NW>::from_element(f64::NAN),
         }
