@@ -122,7 +122,8 @@ struct HalfRhs<'a, S, const NW: usize> {
     traj: Trajectory,
     w0: SVector<f64, NW>,
     t: SMatrix<f64, NW, NW>,
-    t_inv: SMatrix<f64, NW, NW>,
+    /// `T^{-1}` with the other half's rows zeroed.
+    t_inv_own: SMatrix<f64, NW, NW>,
     n_stable: usize,
     evolve_stable: bool,
     source: Mixture<'a, NW>,
@@ -146,10 +147,10 @@ impl<S, const NW: usize> HalfRhs<'_, S, NW> {
         }
         let w = self.w0 + mat_vec(&self.t, &zf);
         match self.system.internal(&w, &self.traj.eval(time)) {
-            // `t_inv` holds only the evolving half's rows of T^{-1}: the other half's
+            // `t_inv_own` holds only the evolving half's rows of T^{-1}: the other half's
             // derivative is zero (`0 * dw`, so a non-finite `dw` from the model fails the sweep
             // even where no row evolves).
-            Ok((dw, _)) => mat_vec(&self.t_inv, &dw),
+            Ok((dw, _)) => mat_vec(&self.t_inv_own, &dw),
             Err(_) => SVector::<f64, NW>::from_element(f64::NAN),
         }
     }
@@ -352,7 +353,7 @@ impl<'a, S, const NW: usize> PicardProblem<'a, S, NW> {
             traj: self.traj,
             w0: self.w0,
             t: self.split0.t,
-            t_inv: SMatrix::<f64, NW, NW>::from_fn(|i, j| {
+            t_inv_own: SMatrix::<f64, NW, NW>::from_fn(|i, j| {
                 if (i < self.split0.n_stable) == evolve_stable {
                     self.split0.t_inv[(i, j)]
                 } else {
