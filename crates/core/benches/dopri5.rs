@@ -10,7 +10,7 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use stinv::integrate::{dopri5, dopri5_step, Options, SVector};
+use stinv::integrate::{dopri5, dopri5_step, keep_going, Options, SVector};
 
 /// Number of masses of the chain (state = positions then velocities).
 const MASSES: usize = 5;
@@ -68,7 +68,7 @@ fn bench_system<const N: usize, F>(
 {
     let opts = Options::with_tolerances(rtol, 1e-3 * rtol);
     // Print the work once so that per-step costs can be derived from the timings.
-    let steps = match dopri5(f, 0.0, y0, t1, &opts) {
+    let steps = match dopri5(f, 0.0, y0, t1, &[], &opts, keep_going) {
         Ok(sol) => {
             println!(
                 "{name}: t1 = {t1}, rtol = {rtol:e}: {} accepted, {} rejected, {} rhs evals",
@@ -94,14 +94,24 @@ fn bench_system<const N: usize, F>(
         })
     });
     g.bench_function("integrate_dense", |b| {
-        b.iter(|| dopri5(f, 0.0, black_box(y0), black_box(t1), &opts))
+        b.iter(|| dopri5(f, 0.0, black_box(y0), black_box(t1), &[], &opts, keep_going))
     });
     let no_dense = Options {
         dense: false,
         ..opts
     };
     g.bench_function("integrate_no_dense", |b| {
-        b.iter(|| dopri5(f, 0.0, black_box(y0), black_box(t1), &no_dense))
+        b.iter(|| {
+            dopri5(
+                f,
+                0.0,
+                black_box(y0),
+                black_box(t1),
+                &[],
+                &no_dense,
+                keep_going,
+            )
+        })
     });
     // Same number of steps without error control: the difference to
     // `integrate_no_dense` is the cost of the error norm and the step-size controller.
@@ -111,11 +121,21 @@ fn bench_system<const N: usize, F>(
         ..opts
     };
     g.bench_function("integrate_fixed_no_dense", |b| {
-        b.iter(|| dopri5(f, 0.0, black_box(y0), black_box(t1), &fixed))
+        b.iter(|| {
+            dopri5(
+                f,
+                0.0,
+                black_box(y0),
+                black_box(t1),
+                &[],
+                &fixed,
+                keep_going,
+            )
+        })
     });
     // Dense-output lookups: 1000 times sweeping the span backward (as a backward sweep
     // reading a forward solution), with the cursor and with the binary search.
-    if let Ok(Some(dense)) = dopri5(f, 0.0, y0, t1, &opts).map(|s| s.dense) {
+    if let Ok(Some(dense)) = dopri5(f, 0.0, y0, t1, &[], &opts, keep_going).map(|s| s.dense) {
         let ts: Vec<f64> = (0..1000).map(|j| t1 * (1.0 - j as f64 / 999.0)).collect();
         g.bench_function("dense_eval_hint_1000", |b| {
             b.iter(|| {

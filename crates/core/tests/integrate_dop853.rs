@@ -3,7 +3,7 @@
 
 use nalgebra::SMatrix;
 use stinv::integrate::{
-    dop853, dop853_piecewise, dop853_step, dopri5, Control, IntegrateError, Options, SVector,
+    dop853, dop853_step, dopri5, keep_going, Control, IntegrateError, Options, SVector,
 };
 
 type V1 = SVector<f64, 1>;
@@ -20,8 +20,16 @@ fn fixed_step_global_error_is_eighth_order() {
     let exact = 1.0f64.sin().exp();
     let err = |n: usize| -> f64 {
         let h = 1.0 / n as f64;
-        let sol = dop853(expsin, 0.0, V1::new(1.0), 1.0, &Options::with_fixed_step(h))
-            .expect("fixed-step run");
+        let sol = dop853(
+            expsin,
+            0.0,
+            V1::new(1.0),
+            1.0,
+            &[],
+            &Options::with_fixed_step(h),
+            keep_going,
+        )
+        .expect("fixed-step run");
         (sol.y_end[0] - exact).abs()
     };
     let (e1, e2, e3) = (err(4), err(8), err(16));
@@ -41,7 +49,16 @@ fn raw_step_matches_the_fixed_step_driver() {
     let mut f = expsin;
     let k1 = f(0.0, &y0);
     let raw = dop853_step(&mut f, 0.0, &y0, &k1, 0.25);
-    let sol = dop853(expsin, 0.0, y0, 0.25, &Options::with_fixed_step(0.25)).expect("one step");
+    let sol = dop853(
+        expsin,
+        0.0,
+        y0,
+        0.25,
+        &[],
+        &Options::with_fixed_step(0.25),
+        keep_going,
+    )
+    .expect("one step");
     assert_eq!(raw.y_new, sol.y_end);
     // The 5th-order embedded difference is small but not zero.
     assert!(raw.err[0].abs() > 0.0 && raw.err[0].abs() < 1e-5);
@@ -52,7 +69,8 @@ fn harmonic_oscillator_forward_and_backward_to_tolerance() {
     let f = |_t: f64, y: &V2| V2::new(y[1], -y[0]);
     let opts = Options::with_tolerances(1e-12, 1e-14);
     for t1 in [10.0, -10.0] {
-        let sol = dop853(f, 0.0, V2::new(1.0, 0.0), t1, &opts).expect("oscillator");
+        let sol =
+            dop853(f, 0.0, V2::new(1.0, 0.0), t1, &[], &opts, keep_going).expect("oscillator");
         let want = V2::new(t1.cos(), -t1.sin());
         assert!(
             (sol.y_end - want).amax() < 1e-10,
@@ -92,7 +110,9 @@ fn linear_4x4_matches_matrix_exponential() {
         0.0,
         y0,
         t1,
+        &[],
         &Options::with_tolerances(1e-12, 1e-14),
+        keep_going,
     )
     .expect("linear");
     assert!((sol.y_end - want).amax() < 1e-11);
@@ -104,8 +124,8 @@ fn linear_4x4_matches_matrix_exponential() {
 fn fewer_evaluations_than_dopri5_at_tight_tolerances() {
     let exact = 10.0f64.sin().exp();
     let opts = Options::with_tolerances(1e-11, 1e-13);
-    let a = dop853(expsin, 0.0, V1::new(1.0), 10.0, &opts).expect("dop853");
-    let b = dopri5(expsin, 0.0, V1::new(1.0), 10.0, &opts).expect("dopri5");
+    let a = dop853(expsin, 0.0, V1::new(1.0), 10.0, &[], &opts, keep_going).expect("dop853");
+    let b = dopri5(expsin, 0.0, V1::new(1.0), 10.0, &[], &opts, keep_going).expect("dopri5");
     let (ea, eb) = (
         (a.y_end[0] - exact).abs() / exact,
         (b.y_end[0] - exact).abs() / exact,
@@ -132,14 +152,23 @@ fn stats_count_every_call_of_the_right_hand_side() {
     let opts = Options::with_tolerances(1e-9, 1e-12);
     for dense in [true, false] {
         calls.set(0);
-        let sol = dop853(f, 0.0, V1::new(1.0), 20.0, &Options { dense, ..opts }).expect("run");
+        let sol = dop853(
+            f,
+            0.0,
+            V1::new(1.0),
+            20.0,
+            &[],
+            &Options { dense, ..opts },
+            keep_going,
+        )
+        .expect("run");
         let s = sol.stats;
         assert_eq!(s.rhs_evals, calls.get());
-        // f(t0), HINIT, 11 per attempt, 1 per accepted step (its FSAL stage), 3 per dense record.
-        let records = if dense { 3 * s.accepted } else { 0 };
+        // f(t0), HINIT, 11 per attempt, 1 per accepted step (its FSAL stage), 3 per dense record
+        // (every accepted step's: the step callback receives it, kept or not).
         assert_eq!(
             s.rhs_evals,
-            2 + 11 * (s.accepted + s.rejected) + s.accepted + records
+            2 + 11 * (s.accepted + s.rejected) + s.accepted + 3 * s.accepted
         );
         assert_eq!(sol.dense.is_some(), dense);
     }
@@ -150,7 +179,7 @@ fn piecewise_restarts_at_breakpoints_and_step_records_match_the_dense_output() {
     // y' = |t - 1| has a kink at t = 1; y(0) = 0 gives y(2) = 1.
     let f = |t: f64, _y: &V1| V1::new((t - 1.0).abs());
     let mut ends = Vec::new();
-    let sol = dop853_piecewise(
+    let sol = dop853(
         f,
         0.0,
         V1::new(0.0),
@@ -185,7 +214,15 @@ fn errors_are_reported_promptly_with_their_values() {
             V1::new(-y[0])
         }
     };
-    match dop853(nan, 0.0, V1::new(1.0), 1.0, &Options::default()) {
+    match dop853(
+        nan,
+        0.0,
+        V1::new(1.0),
+        1.0,
+        &[],
+        &Options::default(),
+        keep_going,
+    ) {
         Err(IntegrateError::NonFinite { t, index, .. }) => {
             assert!(t > 0.5 && index == 0);
         }
@@ -197,16 +234,24 @@ fn errors_are_reported_promptly_with_their_values() {
         ..Options::default()
     };
     assert!(matches!(
-        dop853(stiff, 0.0, V1::new(1.0), 1.0, &opts),
+        dop853(stiff, 0.0, V1::new(1.0), 1.0, &[], &opts, keep_going),
         Err(IntegrateError::TooManySteps { max_steps: 200, .. })
     ));
     let bad = Options::with_tolerances(-1.0, 1e-10);
     assert!(matches!(
-        dop853(expsin, 0.0, V1::new(1.0), 1.0, &bad),
+        dop853(expsin, 0.0, V1::new(1.0), 1.0, &[], &bad, keep_going),
         Err(IntegrateError::InvalidTolerance { name: "rtol", .. })
     ));
     assert!(matches!(
-        dop853(expsin, 1.0, V1::new(1.0), 1.0, &Options::default()),
+        dop853(
+            expsin,
+            1.0,
+            V1::new(1.0),
+            1.0,
+            &[],
+            &Options::default(),
+            keep_going
+        ),
         Err(IntegrateError::InvalidSpan { .. })
     ));
 }
@@ -220,11 +265,11 @@ fn errors_are_reported_promptly_with_their_values() {
 fn breaks_are_evaluated_one_sided() {
     let fwd = |t: f64, _y: &V1| V1::new(if t <= 1.0 { 0.0 } else { 1.0 });
     let opts = Options::with_fixed_step(0.25);
-    let a = dop853_piecewise(fwd, 0.0, V1::new(0.0), 2.0, &[1.0], &opts, |_| {
+    let a = dop853(fwd, 0.0, V1::new(0.0), 2.0, &[1.0], &opts, |_| {
         Control::Continue
     })
     .expect("dop853");
-    let b = stinv::integrate::dopri5_piecewise(fwd, 0.0, V1::new(0.0), 2.0, &[1.0], &opts, |_| {
+    let b = dopri5(fwd, 0.0, V1::new(0.0), 2.0, &[1.0], &opts, |_| {
         Control::Continue
     })
     .expect("dopri5");
@@ -232,7 +277,7 @@ fn breaks_are_evaluated_one_sided() {
     assert!((b.y_end[0] - 1.0).abs() < 1e-14, "dopri5 {}", b.y_end[0]);
     // Backward from 2 to 0: y' = 1 on [1, 2] with the value at t = 1 from the right branch.
     let bwd = |t: f64, _y: &V1| V1::new(if t >= 1.0 { 0.0 } else { 1.0 });
-    let c = dop853_piecewise(bwd, 2.0, V1::new(0.0), 0.0, &[1.0], &opts, |_| {
+    let c = dop853(bwd, 2.0, V1::new(0.0), 0.0, &[1.0], &opts, |_| {
         Control::Continue
     })
     .expect("backward");

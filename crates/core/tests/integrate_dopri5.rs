@@ -3,11 +3,15 @@
 
 use std::cell::Cell;
 
+use nalgebra::Const;
 use nalgebra::{SMatrix, Vector1};
 use stinv::integrate::{
-    dopri5, dopri5_step, dopri5_until, Control, DenseSolution, IntegrateError, Options, SVector,
+    dopri5, dopri5_step, keep_going, Control, DenseSolution, IntegrateError, Options, SVector,
     Stats,
 };
+
+mod common;
+use common::until;
 
 type V1 = SVector<f64, 1>;
 type V2 = SVector<f64, 2>;
@@ -21,7 +25,9 @@ fn tight() -> Options {
     Options::with_tolerances(1e-11, 1e-13)
 }
 
-fn dense_of<const N: usize>(sol: &stinv::integrate::Solution<N>) -> &DenseSolution<N> {
+fn dense_of<const N: usize>(
+    sol: &stinv::integrate::Solution<Const<N>>,
+) -> &DenseSolution<Const<N>> {
     sol.dense.as_ref().expect("dense output requested")
 }
 
@@ -47,7 +53,16 @@ fn exponential_growth_and_decay_forward_and_backward() {
     ];
     for &(lambda, t0, t1) in &cases {
         let f = |_t: f64, y: &V1| y * lambda;
-        let sol = dopri5(f, t0, v1((lambda * t0).exp()), t1, &tight()).expect("integrates");
+        let sol = dopri5(
+            f,
+            t0,
+            v1((lambda * t0).exp()),
+            t1,
+            &[],
+            &tight(),
+            keep_going,
+        )
+        .expect("integrates");
         let truth = (lambda * t1).exp();
         let rel = (sol.y_end[0] - truth).abs() / truth;
         assert!(rel < 1e-9, "lambda {lambda}, {t0} -> {t1}: rel err {rel:e}");
@@ -77,7 +92,16 @@ fn harmonic_oscillator_many_periods_and_energy() {
     let periods = 25.0;
     let t1 = periods * 2.0 * std::f64::consts::PI / w;
     let y0 = V2::new(1.0, 0.0);
-    let sol = dopri5(f, 0.0, y0, t1, &Options::with_tolerances(1e-10, 1e-12)).expect("ok");
+    let sol = dopri5(
+        f,
+        0.0,
+        y0,
+        t1,
+        &[],
+        &Options::with_tolerances(1e-10, 1e-12),
+        keep_going,
+    )
+    .expect("ok");
     let truth = |t: f64| V2::new((w * t).cos(), -w * (w * t).sin());
     let e_end = dist(&sol.y_end, &truth(t1));
     assert!(e_end < 1e-7, "end error {e_end:e}");
@@ -170,7 +194,7 @@ fn linear_4x4_matches_matrix_exponential() {
     let f = move |_t: f64, y: &V4| a * y;
     let y0 = V4::new(1.0, -0.5, 0.25, 2.0);
     for &t1 in &[6.0, -4.0] {
-        let sol = dopri5(f, 0.0, y0, t1, &tight()).expect("ok");
+        let sol = dopri5(f, 0.0, y0, t1, &[], &tight(), keep_going).expect("ok");
         let truth = sys.expm(t1) * y0;
         let e = dist(&sol.y_end, &truth) / truth.amax();
         assert!(e < 1e-9, "t1 = {t1}: rel err {e:e}");
@@ -207,7 +231,9 @@ fn global_error_scales_with_tolerance() {
             0.0,
             y0,
             t1,
+            &[],
             &Options::with_tolerances(tol, tol),
+            keep_going,
         )
         .expect("ok");
         (dist(&sol.y_end, &truth), sol.stats)
@@ -227,7 +253,9 @@ fn global_error_scales_with_tolerance() {
             0.0,
             v1(1.0),
             20.0,
+            &[],
             &Options::with_tolerances(tol, tol),
+            keep_going,
         )
         .expect("ok");
         (sol.y_end[0] - 20f64.sin().exp()).abs()
@@ -242,7 +270,16 @@ fn fixed_step_global_error_is_fifth_order() {
     let t1: f64 = 5.0;
     let truth = t1.sin().exp();
     let err = |h: f64| {
-        let sol = dopri5(expsin, 0.0, v1(1.0), t1, &Options::with_fixed_step(h)).expect("ok");
+        let sol = dopri5(
+            expsin,
+            0.0,
+            v1(1.0),
+            t1,
+            &[],
+            &Options::with_fixed_step(h),
+            keep_going,
+        )
+        .expect("ok");
         assert_eq!(sol.t_end, t1);
         assert_eq!(sol.stats.accepted, (t1 / h).round() as usize);
         assert_eq!(sol.stats.rejected, 0);
@@ -275,7 +312,16 @@ fn dense_output_is_fourth_order_between_steps() {
     let truth = |t: f64| V2::new(t.cos(), -t.sin());
     let t1 = 4.0;
     let mid_err = |h: f64, t1: f64| {
-        let sol = dopri5(f, 0.0, V2::new(1.0, 0.0), t1, &Options::with_fixed_step(h)).expect("ok");
+        let sol = dopri5(
+            f,
+            0.0,
+            V2::new(1.0, 0.0),
+            t1,
+            &[],
+            &Options::with_fixed_step(h),
+            keep_going,
+        )
+        .expect("ok");
         let d = dense_of(&sol);
         let mut m: f64 = 0.0;
         for s in d.steps() {
@@ -318,7 +364,9 @@ fn dense_local_errors_have_the_expected_orders() {
             0.0,
             V2::new(1.0, 0.5),
             -3.2,
+            &[],
             &Options::with_fixed_step(h),
+            keep_going,
         )
         .expect("ok");
         let mut m: f64 = 0.0;
@@ -372,8 +420,8 @@ fn forward_then_backward_returns_to_start() {
         (van_der_pol, V2::new(2.0, 0.0), 3.0, 1e-8),
     ];
     for (f, y0, t1, tol) in cases {
-        let fwd = dopri5(f, 0.0, y0, t1, &opts).expect("fwd");
-        let back = dopri5(f, t1, fwd.y_end, 0.0, &opts).expect("back");
+        let fwd = dopri5(f, 0.0, y0, t1, &[], &opts, keep_going).expect("fwd");
+        let back = dopri5(f, t1, fwd.y_end, 0.0, &[], &opts, keep_going).expect("back");
         assert_eq!(back.t_end, 0.0);
         let e = dist(&back.y_end, &y0);
         println!("round trip 0 -> {t1} -> 0: error {e:e}");
@@ -385,7 +433,7 @@ fn forward_then_backward_returns_to_start() {
 fn backward_dense_eval_and_cursor_in_both_query_orders() {
     // y' = -y integrated backward from t = 2 (y = e^-2) to t = -1.
     let f = |_t: f64, y: &V1| -y;
-    let sol = dopri5(f, 2.0, v1((-2.0f64).exp()), -1.0, &tight()).expect("ok");
+    let sol = dopri5(f, 2.0, v1((-2.0f64).exp()), -1.0, &[], &tight(), keep_going).expect("ok");
     let d = dense_of(&sol);
     assert_eq!(d.direction(), -1.0);
     assert!(d.len() > 3 && !d.is_empty());
@@ -453,7 +501,9 @@ fn dense_continuity_and_end_values() {
         0.0,
         V2::new(2.0, 0.0),
         7.0,
+        &[],
         &Options::default(),
+        keep_going,
     )
     .expect("ok");
     let d = dense_of(&sol);
@@ -474,8 +524,8 @@ fn extend_contiguous_pieces_both_directions() {
     let opts = tight();
     for &dir in &[1.0, -1.0] {
         let (ta, tb, tc) = (0.0, dir * 1.3, dir * 3.0);
-        let a = dopri5(f, ta, truth(ta), tb, &opts).expect("a");
-        let b = dopri5(f, a.t_end, a.y_end, tc, &opts).expect("b");
+        let a = dopri5(f, ta, truth(ta), tb, &[], &opts, keep_going).expect("a");
+        let b = dopri5(f, a.t_end, a.y_end, tc, &[], &opts, keep_going).expect("b");
         let mut d = a.dense.clone().expect("dense");
         let (la, lb) = (d.len(), b.dense.as_ref().expect("dense").len());
         d.extend(b.dense.clone().expect("dense"))
@@ -490,7 +540,16 @@ fn extend_contiguous_pieces_both_directions() {
             assert_eq!(d.eval_hint(t, &mut hint), y);
         }
         // Not contiguous: a gap.
-        let c = dopri5(f, dir * 3.5, truth(dir * 3.5), dir * 4.0, &opts).expect("c");
+        let c = dopri5(
+            f,
+            dir * 3.5,
+            truth(dir * 3.5),
+            dir * 4.0,
+            &[],
+            &opts,
+            keep_going,
+        )
+        .expect("c");
         let before = d.clone();
         match d.extend(c.dense.expect("dense")) {
             Err(IntegrateError::InvalidSpan { t0, t1 }) => assert_eq!((t0, t1), (tc, dir * 3.5)),
@@ -498,7 +557,7 @@ fn extend_contiguous_pieces_both_directions() {
         }
         assert_eq!(d, before, "unchanged on error");
         // Wrong direction (starts at the end but runs back).
-        let r = dopri5(f, tc, truth(tc), 0.0, &opts).expect("r");
+        let r = dopri5(f, tc, truth(tc), 0.0, &[], &opts, keep_going).expect("r");
         assert!(matches!(
             d.extend(r.dense.expect("dense")),
             Err(IntegrateError::InvalidSpan { .. })
@@ -521,7 +580,15 @@ fn nan_rhs_gives_non_finite_promptly() {
             V2::new(y[1], -y[0])
         }
     };
-    match dopri5(f, 0.0, V2::new(1.0, 0.0), 10.0, &Options::default()) {
+    match dopri5(
+        f,
+        0.0,
+        V2::new(1.0, 0.0),
+        10.0,
+        &[],
+        &Options::default(),
+        keep_going,
+    ) {
         Err(IntegrateError::NonFinite { t, index, value }) => {
             assert!(t > 0.5 && t < 1.0, "t = {t}");
             assert_eq!(index, 1);
@@ -534,7 +601,16 @@ fn nan_rhs_gives_non_finite_promptly() {
     // Infinite at the very first evaluation, and backward.
     let g = |_t: f64, _y: &V2| V2::new(0.0, f64::INFINITY);
     assert_eq!(
-        dopri5(g, 1.0, V2::zeros(), -1.0, &Options::default()).map(|s| s.t_end),
+        dopri5(
+            g,
+            1.0,
+            V2::zeros(),
+            -1.0,
+            &[],
+            &Options::default(),
+            keep_going
+        )
+        .map(|s| s.t_end),
         Err(IntegrateError::NonFinite {
             t: 1.0,
             index: 1,
@@ -552,7 +628,7 @@ fn nan_rhs_gives_non_finite_promptly() {
         }
     };
     assert!(matches!(
-        dopri5(h, 0.0, v1(1.0), -1.0, &Options::with_fixed_step(0.1)),
+        dopri5(h, 0.0, v1(1.0), -1.0, &[], &Options::with_fixed_step(0.1), keep_going),
         Err(IntegrateError::NonFinite { t, index: 0, .. }) if (-0.4..-0.3).contains(&t)
     ));
     assert!(calls.get() <= 1 + 6 * 4);
@@ -569,7 +645,7 @@ fn stiff_problem_hits_max_steps_promptly() {
         max_steps: 50,
         ..Options::default()
     };
-    match dopri5(f, 0.0, v1(0.0), 1.0, &opts) {
+    match dopri5(f, 0.0, v1(0.0), 1.0, &[], &opts, keep_going) {
         Err(IntegrateError::TooManySteps { t, max_steps }) => {
             assert_eq!(max_steps, 50);
             assert!((0.0..1e-3).contains(&t), "t = {t}");
@@ -583,7 +659,7 @@ fn stiff_problem_hits_max_steps_promptly() {
         ..Options::with_fixed_step(0.01)
     };
     assert!(matches!(
-        dopri5(|_t, y: &V1| -y, 0.0, v1(1.0), 1.0, &opts),
+        dopri5(|_t, y: &V1| -y, 0.0, v1(1.0), 1.0, &[], &opts, keep_going),
         Err(IntegrateError::TooManySteps { max_steps: 5, t }) if (t - 0.05).abs() < 1e-12
     ));
 }
@@ -592,7 +668,7 @@ fn stiff_problem_hits_max_steps_promptly() {
 fn step_size_too_small_near_blow_up() {
     // y' = y^2, y(0) = 1: y = 1 / (1 - t) blows up at t = 1.
     let f = |_t: f64, y: &V1| v1(y[0] * y[0]);
-    match dopri5(f, 0.0, v1(1.0), 2.0, &Options::default()) {
+    match dopri5(f, 0.0, v1(1.0), 2.0, &[], &Options::default(), keep_going) {
         Err(IntegrateError::StepSizeTooSmall { t, h }) => {
             // The numerical blow-up time differs from 1 by the global error.
             assert!((t - 1.0).abs() < 1e-6, "t = {t}");
@@ -607,7 +683,7 @@ fn step_size_too_small_near_blow_up() {
     };
     let g = |t: f64, _y: &V1| v1((50.0 * t).cos());
     assert!(matches!(
-        dopri5(g, 0.0, v1(0.0), -10.0, &opts),
+        dopri5(g, 0.0, v1(0.0), -10.0, &[], &opts, keep_going),
         Err(IntegrateError::StepSizeTooSmall { h, .. }) if h < 0.0 && h > -0.5
     ));
 }
@@ -618,36 +694,45 @@ fn invalid_inputs_report_the_value() {
     let y0 = V2::new(1.0, 2.0);
     let ok = Options::default();
     assert_eq!(
-        dopri5(f, 1.0, y0, 1.0, &ok).err(),
+        dopri5(f, 1.0, y0, 1.0, &[], &ok, keep_going).err(),
         Some(IntegrateError::InvalidSpan { t0: 1.0, t1: 1.0 })
     );
     assert!(matches!(
-        dopri5(f, 0.0, y0, f64::NAN, &ok),
+        dopri5(f, 0.0, y0, f64::NAN, &[], &ok, keep_going),
         Err(IntegrateError::InvalidSpan { t0, t1 }) if t0 == 0.0 && t1.is_nan()
     ));
     assert_eq!(
-        dopri5(f, f64::NEG_INFINITY, y0, 0.0, &ok).err(),
+        dopri5(f, f64::NEG_INFINITY, y0, 0.0, &[], &ok, keep_going).err(),
         Some(IntegrateError::InvalidSpan {
             t0: f64::NEG_INFINITY,
             t1: 0.0
         })
     );
     assert_eq!(
-        dopri5(f, -f64::MAX, y0, f64::MAX, &ok).err(),
+        dopri5(f, -f64::MAX, y0, f64::MAX, &[], &ok, keep_going).err(),
         Some(IntegrateError::InvalidSpan {
             t0: -f64::MAX,
             t1: f64::MAX
         })
     );
     assert_eq!(
-        dopri5(f, 0.0, V2::new(1.0, f64::INFINITY), 1.0, &ok).err(),
+        dopri5(
+            f,
+            0.0,
+            V2::new(1.0, f64::INFINITY),
+            1.0,
+            &[],
+            &ok,
+            keep_going
+        )
+        .err(),
         Some(IntegrateError::InvalidInitialState {
             index: 1,
             value: f64::INFINITY
         })
     );
     let bad = |o: Options, name: &str, value: f64| {
-        match dopri5(f, 0.0, y0, 1.0, &o) {
+        match dopri5(f, 0.0, y0, 1.0, &[], &o, keep_going) {
             Err(IntegrateError::InvalidTolerance { name: n, value: v }) => {
                 assert_eq!(n, name);
                 assert!(
@@ -745,15 +830,23 @@ fn dopri5_until_stops_where_asked() {
             ..Options::default()
         };
         let seen = Cell::new(0usize);
-        let sol = dopri5_until(f, 0.0, v1(0.0), dir * 10.0, &opts, |t, y| {
-            seen.set(seen.get() + 1);
-            assert!((y[0] - t).abs() < 1e-12);
-            if dir * y[0] >= 3.0 {
-                Control::Stop
-            } else {
-                Control::Continue
-            }
-        })
+        let sol = dopri5(
+            f,
+            0.0,
+            v1(0.0),
+            dir * 10.0,
+            &[],
+            &opts,
+            until(|t, y| {
+                seen.set(seen.get() + 1);
+                assert!((y[0] - t).abs() < 1e-12);
+                if dir * y[0] >= 3.0 {
+                    Control::Stop
+                } else {
+                    Control::Continue
+                }
+            }),
+        )
         .expect("ok");
         assert!(sol.stopped);
         assert!(
@@ -777,19 +870,26 @@ fn dopri5_until_stops_where_asked() {
         assert!(d.eval(dir * 2.5).is_ok() && d.eval(dir * 5.0).is_err());
     }
     // Never stopping: not stopped, ends on t1.
-    let sol = dopri5_until(f, 0.0, v1(0.0), 2.0, &Options::default(), |_, _| {
-        Control::Continue
-    })
-    .expect("ok");
-    assert!(!sol.stopped && sol.t_end == 2.0);
-    // Stopping at the first step with fixed steps.
-    let sol = dopri5_until(
+    let sol = dopri5(
         f,
         0.0,
         v1(0.0),
         2.0,
+        &[],
+        &Options::default(),
+        until(|_, _| Control::Continue),
+    )
+    .expect("ok");
+    assert!(!sol.stopped && sol.t_end == 2.0);
+    // Stopping at the first step with fixed steps.
+    let sol = dopri5(
+        f,
+        0.0,
+        v1(0.0),
+        2.0,
+        &[],
         &Options::with_fixed_step(0.5),
-        |_, _| Control::Stop,
+        until(|_, _| Control::Stop),
     )
     .expect("ok");
     assert!(sol.stopped && sol.t_end == 0.5 && sol.stats.accepted == 1);
@@ -803,7 +903,16 @@ fn stats_follow_the_documented_formula() {
         van_der_pol(0.0, y)
     };
     // Automatic initial step: 2 + 6 (accepted + rejected).
-    let sol = dopri5(f, 0.0, V2::new(2.0, 0.0), 20.0, &Options::default()).expect("ok");
+    let sol = dopri5(
+        f,
+        0.0,
+        V2::new(2.0, 0.0),
+        20.0,
+        &[],
+        &Options::default(),
+        keep_going,
+    )
+    .expect("ok");
     let s = sol.stats;
     assert_eq!(s.rhs_evals, calls.get());
     assert_eq!(s.rhs_evals, 2 + 6 * (s.accepted + s.rejected));
@@ -814,7 +923,7 @@ fn stats_follow_the_documented_formula() {
         h_init: Some(5.0),
         ..Options::default()
     };
-    let sol = dopri5(f, 0.0, V2::new(2.0, 0.0), 20.0, &opts).expect("ok");
+    let sol = dopri5(f, 0.0, V2::new(2.0, 0.0), 20.0, &[], &opts, keep_going).expect("ok");
     let s2 = sol.stats;
     assert!(s2.rejected > 0);
     assert_eq!(s2.rhs_evals, calls.get());
@@ -826,7 +935,9 @@ fn stats_follow_the_documented_formula() {
         0.0,
         V2::new(2.0, 0.0),
         1.0,
+        &[],
         &Options::with_fixed_step(0.3),
+        keep_going,
     )
     .expect("ok");
     assert_eq!(
@@ -866,7 +977,7 @@ fn no_overshoot_h_max_and_no_dense() {
             h_max: Some(0.05),
             ..Options::default()
         };
-        let sol = dopri5(f, t0, V2::new(2.0, 0.0), t1, &opts).expect("ok");
+        let sol = dopri5(f, t0, V2::new(2.0, 0.0), t1, &[], &opts, keep_going).expect("ok");
         assert_eq!(out_of_span.get(), 0, "rhs evaluated outside the span");
         assert_eq!(sol.t_end, t1);
         let d = dense_of(&sol);
@@ -878,10 +989,12 @@ fn no_overshoot_h_max_and_no_dense() {
             t0,
             V2::new(2.0, 0.0),
             t1,
+            &[],
             &Options {
                 dense: false,
                 ..opts
             },
+            keep_going,
         )
         .expect("ok");
         assert!(nd.dense.is_none());
@@ -932,19 +1045,19 @@ fn raw_step_forward_and_backward() {
 
 #[test]
 fn step_callback_sees_every_accepted_step_and_matches_the_dense_output() {
-    use stinv::integrate::{dopri5_steps, DenseStep};
+    use stinv::integrate::DenseStep;
     let f = |_t: f64, y: &SVector<f64, 2>| SVector::<f64, 2>::new(y[1], -y[0]);
     let y0 = SVector::<f64, 2>::new(1.0, 0.0);
     let opts = Options::with_tolerances(1e-10, 1e-12);
-    let full = dopri5(f, 0.0, y0, 7.0, &opts).unwrap();
+    let full = dopri5(f, 0.0, y0, 7.0, &[], &opts, keep_going).unwrap();
     let dense = full.dense.unwrap();
-    let mut records: Vec<DenseStep<2>> = Vec::new();
+    let mut records: Vec<DenseStep<Const<2>>> = Vec::new();
     let lean = Options {
         dense: false,
         ..opts
     };
-    let sol = dopri5_steps(f, 0.0, y0, 7.0, &lean, |s: &DenseStep<2>| {
-        records.push(*s);
+    let sol = dopri5(f, 0.0, y0, 7.0, &[], &lean, |s: &DenseStep<Const<2>>| {
+        records.push(s.clone());
         Control::Continue
     })
     .unwrap();
@@ -960,7 +1073,7 @@ fn step_callback_sees_every_accepted_step_and_matches_the_dense_output() {
     }
     // Stopping from the callback.
     let mut n = 0;
-    let sol = dopri5_steps(f, 0.0, y0, 7.0, &lean, |_s: &DenseStep<2>| {
+    let sol = dopri5(f, 0.0, y0, 7.0, &[], &lean, |_s: &DenseStep<Const<2>>| {
         n += 1;
         if n == 5 {
             Control::Stop

@@ -4,10 +4,10 @@
 
 use std::cell::Cell;
 
-use nalgebra::{SMatrix, Vector1};
+use nalgebra::{Const, SMatrix, Vector1};
 use stinv::integrate::{
-    dopri5, fd_jacobian, fd_jacobian_masked, rodas4, rodas4_piecewise, Control, IntegrateError,
-    Options, RodasStep, SVector, Stats, StepRecord,
+    dopri5, fd_jacobian, fd_jacobian_masked, keep_going, rodas4, Control, IntegrateError, Options,
+    RodasStep, SVector, Stats, StepRecord,
 };
 
 type V1 = SVector<f64, 1>;
@@ -65,7 +65,7 @@ fn prothero_jac(t: f64, _y: &V1, _fy: &V1) -> (M1, V1) {
     (M1::new(LAMBDA), v1(LAMBDA * t.sin() - t.cos()))
 }
 
-fn no_steps<const N: usize>(_: &RodasStep<N>) -> Control {
+fn no_steps<const N: usize>(_: &RodasStep<Const<N>>) -> Control {
     Control::Continue
 }
 
@@ -86,10 +86,12 @@ fn fixed_errors(h: f64, fd: bool) -> [f64; 3] {
             0.0,
             y0,
             2.0,
+            &[],
             &opts,
+            keep_going,
         )
     } else {
-        rodas4(circle, circle_jac, 0.0, y0, 2.0, &opts)
+        rodas4(circle, circle_jac, 0.0, y0, 2.0, &[], &opts, keep_going)
     }
     .expect("integrates");
     let a = M2::new(0.0, -1.0, 1.0, 0.0);
@@ -99,7 +101,9 @@ fn fixed_errors(h: f64, fd: bool) -> [f64; 3] {
         0.0,
         y0,
         2.0,
+        &[],
         &opts,
+        keep_going,
     )
     .expect("integrates");
     let ric = if fd {
@@ -109,10 +113,21 @@ fn fixed_errors(h: f64, fd: bool) -> [f64; 3] {
             -1.0,
             v1(0.5),
             2.0,
+            &[],
             &opts,
+            keep_going,
         )
     } else {
-        rodas4(riccati, riccati_jac, -1.0, v1(0.5), 2.0, &opts)
+        rodas4(
+            riccati,
+            riccati_jac,
+            -1.0,
+            v1(0.5),
+            2.0,
+            &[],
+            &opts,
+            keep_going,
+        )
     }
     .expect("integrates");
     [
@@ -210,15 +225,24 @@ fn stiff_linear_system_in_few_steps_where_dopri5_needs_tens_of_thousands() {
     let y0 = V3::new(1.0, 2.0, -1.0);
     let opts = Options::with_tolerances(1e-8, 1e-10);
     let mut worst = 0.0f64;
-    let sol = rodas4_piecewise(f, jac, 0.0, y0, 2.0, &[], &opts, |s: &RodasStep<3>| {
-        // Check the solution inside every step (the transient included).
-        for j in 0..=4 {
-            let t = s.t_old + 0.25 * j as f64 * s.h;
-            let e = (s.eval(t) - sys.exact(t, &y0)).amax();
-            worst = worst.max(e);
-        }
-        Control::Continue
-    })
+    let sol = rodas4(
+        f,
+        jac,
+        0.0,
+        y0,
+        2.0,
+        &[],
+        &opts,
+        |s: &RodasStep<Const<3>>| {
+            // Check the solution inside every step (the transient included).
+            for j in 0..=4 {
+                let t = s.t_old + 0.25 * j as f64 * s.h;
+                let e = (s.eval(t) - sys.exact(t, &y0)).amax();
+                worst = worst.max(e);
+            }
+            Control::Continue
+        },
+    )
     .expect("integrates");
     let err = (sol.y_end - sys.exact(2.0, &y0)).amax();
     assert!(err < 1e-8, "end error {err:e}");
@@ -229,7 +253,16 @@ fn stiff_linear_system_in_few_steps_where_dopri5_needs_tens_of_thousands() {
         sol.stats.accepted
     );
     // The explicit method is stability-limited (|h λ| <= 3.3): > 2e4 steps even when loose.
-    let d = dopri5(f, 0.0, y0, 2.0, &Options::with_tolerances(1e-6, 1e-8)).expect("dopri5");
+    let d = dopri5(
+        f,
+        0.0,
+        y0,
+        2.0,
+        &[],
+        &Options::with_tolerances(1e-6, 1e-8),
+        keep_going,
+    )
+    .expect("dopri5");
     assert!(
         d.stats.accepted > 20_000,
         "dopri5 took {} steps",
@@ -245,7 +278,7 @@ fn stiff_non_autonomous_problem_needs_the_time_derivative() {
     // tight tolerances cost many steps: rtol 1e-6 takes ~130 steps, 1e-8 ~7000.
     let opts = Options::with_tolerances(1e-6, 1e-8);
     let (mut worst_end, mut worst_inside) = (0.0f64, 0.0f64);
-    let sol = rodas4_piecewise(
+    let sol = rodas4(
         prothero,
         prothero_jac,
         0.0,
@@ -253,7 +286,7 @@ fn stiff_non_autonomous_problem_needs_the_time_derivative() {
         10.0,
         &[],
         &opts,
-        |s: &RodasStep<1>| {
+        |s: &RodasStep<Const<1>>| {
             let t1 = s.t_new();
             let e0 = (s.eval(s.t_old)[0] - s.t_old.cos()).abs();
             let e1 = (s.eval(t1)[0] - t1.cos()).abs();
@@ -285,9 +318,19 @@ fn stiff_non_autonomous_problem_needs_the_time_derivative() {
     // With fixed steps h = 0.05 (|h λ| = 500), the f_t terms make the difference between
     // an accurate solution and an O(h) one.
     let fixed = Options::with_fixed_step(0.05);
-    let good = rodas4(prothero, prothero_jac, 0.0, v1(1.0), 10.0, &fixed).expect("ok");
+    let good = rodas4(
+        prothero,
+        prothero_jac,
+        0.0,
+        v1(1.0),
+        10.0,
+        &[],
+        &fixed,
+        keep_going,
+    )
+    .expect("ok");
     let no_ft = |t: f64, y: &V1, fy: &V1| (prothero_jac(t, y, fy).0, v1(0.0));
-    let bad = rodas4(prothero, no_ft, 0.0, v1(1.0), 10.0, &fixed).expect("ok");
+    let bad = rodas4(prothero, no_ft, 0.0, v1(1.0), 10.0, &[], &fixed, keep_going).expect("ok");
     let e_good = (good.y_end[0] - 10f64.cos()).abs();
     let e_bad = (bad.y_end[0] - 10f64.cos()).abs();
     assert!(e_good < 1e-7, "with f_t: {e_good:e}");
@@ -307,7 +350,7 @@ fn backward_in_time() {
     let opts = Options::with_tolerances(1e-10, 1e-12);
     let mut last_t = 2.0;
     let mut hs_negative = true;
-    let sol = rodas4_piecewise(
+    let sol = rodas4(
         riccati,
         riccati_jac,
         2.0,
@@ -315,7 +358,7 @@ fn backward_in_time() {
         -1.0,
         &[],
         &opts,
-        |s: &RodasStep<1>| {
+        |s: &RodasStep<Const<1>>| {
             hs_negative &= s.h < 0.0;
             assert_eq!(s.t_old, last_t, "contiguous steps");
             last_t = s.t_new();
@@ -331,7 +374,7 @@ fn backward_in_time() {
     // Exponential growth backward = decay forward.
     let f = |_t: f64, y: &V1| -y;
     let j = |_t: f64, _y: &V1, _fy: &V1| (M1::new(-1.0), v1(0.0));
-    let sol = rodas4(f, j, 0.0, v1(1.0), -3.0, &opts).expect("ok");
+    let sol = rodas4(f, j, 0.0, v1(1.0), -3.0, &[], &opts, keep_going).expect("ok");
     assert!(((sol.y_end[0] - 3f64.exp()) / 3f64.exp()).abs() < 1e-9);
 }
 
@@ -341,7 +384,7 @@ fn dense_output_is_continuous_and_third_order() {
     let opts = Options::with_tolerances(1e-10, 1e-12);
     let mut prev_end: Option<V2> = None;
     let mut worst = 0.0f64;
-    rodas4_piecewise(
+    rodas4(
         circle,
         circle_jac,
         0.0,
@@ -349,7 +392,7 @@ fn dense_output_is_continuous_and_third_order() {
         6.0,
         &[],
         &opts,
-        |s: &RodasStep<2>| {
+        |s: &RodasStep<Const<2>>| {
             assert_eq!(s.eval(s.t_old), s.r[0]);
             assert!((s.eval(s.t_old + s.h) - s.r[1]).amax() < 1e-15);
             if let Some(p) = prev_end {
@@ -370,7 +413,7 @@ fn dense_output_is_continuous_and_third_order() {
     // global error h^4 too: check the ratio of the max mid-step errors.
     let mid_error = |h: f64| -> f64 {
         let mut e = 0.0f64;
-        rodas4_piecewise(
+        rodas4(
             circle,
             circle_jac,
             0.0,
@@ -378,7 +421,7 @@ fn dense_output_is_continuous_and_third_order() {
             1.0,
             &[],
             &Options::with_fixed_step(h),
-            |s: &RodasStep<2>| {
+            |s: &RodasStep<Const<2>>| {
                 let t = s.t_old + 0.4 * s.h;
                 e = e.max((s.eval(t) - circle_truth(t)).amax());
                 Control::Continue
@@ -403,7 +446,7 @@ fn breaks_restart_the_integration_and_the_stats_add_up() {
     let opts = Options::with_fixed_step(0.3);
     let mut starts = Vec::new();
     let mut pieces = Stats::default();
-    let sol = rodas4_piecewise(f, fwd, 0.0, v1(0.0), 2.0, &[1.0, 5.0, -1.0], &opts, |s| {
+    let sol = rodas4(f, fwd, 0.0, v1(0.0), 2.0, &[1.0, 5.0, -1.0], &opts, |s| {
         starts.push(s.t_old);
         Control::Continue
     })
@@ -414,14 +457,14 @@ fn breaks_restart_the_integration_and_the_stats_add_up() {
     );
     assert!((sol.y_end[0] - 1.0).abs() < 1e-14, "{}", sol.y_end[0]);
     for (a, b) in [(0.0, 1.0), (1.0, 2.0)] {
-        let p = rodas4(f, fwd, a, v1(0.0), b, &opts).expect("ok");
+        let p = rodas4(f, fwd, a, v1(0.0), b, &[], &opts, keep_going).expect("ok");
         pieces += p.stats;
     }
     assert_eq!(sol.stats, pieces, "the stats are the sum over the pieces");
-    let across = rodas4(f, fwd, 0.0, v1(0.0), 2.0, &opts).expect("ok");
+    let across = rodas4(f, fwd, 0.0, v1(0.0), 2.0, &[], &opts, keep_going).expect("ok");
     assert!((across.y_end[0] - 1.0).abs() > 1e-6, "{}", across.y_end[0]);
     // Backward over the same break.
-    let sol = rodas4_piecewise(f, bwd, 2.0, v1(1.0), 0.0, &[1.0], &opts, no_steps).expect("ok");
+    let sol = rodas4(f, bwd, 2.0, v1(1.0), 0.0, &[1.0], &opts, no_steps).expect("ok");
     assert!(sol.y_end[0].abs() < 1e-14, "{}", sol.y_end[0]);
 }
 
@@ -433,25 +476,25 @@ fn a_jump_at_a_break_is_seen_one_sidedly() {
     let f = |t: f64, _y: &V1| v1(if t <= 1.0 { 0.0 } else { 1.0 });
     let j = |t: f64, y: &V1, fy: &V1| fd_jacobian(f, t, y, fy);
     let opts = Options::with_tolerances(1e-12, 1e-14);
-    let fwd = rodas4_piecewise(f, j, 0.0, v1(0.0), 2.0, &[1.0], &opts, no_steps).expect("ok");
+    let fwd = rodas4(f, j, 0.0, v1(0.0), 2.0, &[1.0], &opts, no_steps).expect("ok");
     assert!((fwd.y_end[0] - 1.0).abs() < 1e-11, "{}", fwd.y_end[0]);
     assert!(fwd.stats.accepted < 40, "{:?}", fwd.stats);
     // Backward, the time difference must look backward too.
-    let jb = |t: f64, y: &V1, fy: &V1| fd_jacobian_masked(f, t, y, fy, &[true], -1.0);
-    let bwd = rodas4_piecewise(f, jb, 2.0, v1(1.0), 0.0, &[1.0], &opts, no_steps).expect("ok");
+    let jb = |t: f64, y: &V1, fy: &V1| fd_jacobian_masked(f, t, y, fy, Some(&[true]), -1.0);
+    let bwd = rodas4(f, jb, 2.0, v1(1.0), 0.0, &[1.0], &opts, no_steps).expect("ok");
     assert!(bwd.y_end[0].abs() < 1e-11, "{}", bwd.y_end[0]);
     assert!(bwd.stats.accepted < 40, "{:?}", bwd.stats);
     // A break at the start of the span counts too.
     let g = |t: f64, _y: &V1| v1(if t <= 0.0 { 5.0 } else { 1.0 });
     let jg = |t: f64, y: &V1, fy: &V1| fd_jacobian(g, t, y, fy);
-    let s = rodas4_piecewise(g, jg, 0.0, v1(0.0), 1.0, &[0.0], &opts, no_steps).expect("ok");
+    let s = rodas4(g, jg, 0.0, v1(0.0), 1.0, &[0.0], &opts, no_steps).expect("ok");
     assert!((s.y_end[0] - 1.0).abs() < 1e-11, "{}", s.y_end[0]);
 }
 
 #[test]
 fn stop_ends_the_run_at_the_step() {
     let opts = Options::with_tolerances(1e-8, 1e-10);
-    let sol = rodas4_piecewise(
+    let sol = rodas4(
         circle,
         circle_jac,
         0.0,
@@ -459,7 +502,7 @@ fn stop_ends_the_run_at_the_step() {
         10.0,
         &[3.0],
         &opts,
-        |s: &RodasStep<2>| {
+        |s: &RodasStep<Const<2>>| {
             if s.t_new() > 2.0 {
                 Control::Stop
             } else {
@@ -491,7 +534,7 @@ fn work_counters_match_the_calls() {
         circle_jac(t, y, fy)
     };
     let opts = Options::with_tolerances(1e-9, 1e-11);
-    let sol = rodas4(f, j, 0.0, V2::new(1.0, 0.0), 5.0, &opts).expect("ok");
+    let sol = rodas4(f, j, 0.0, V2::new(1.0, 0.0), 5.0, &[], &opts, keep_going).expect("ok");
     let s = sol.stats;
     assert_eq!(s.rhs_evals, calls.get());
     assert_eq!(s.jacobian_evals, jcalls.get());
@@ -510,7 +553,9 @@ fn work_counters_match_the_calls() {
         0.0,
         V2::new(1.0, 0.0),
         1.0,
+        &[],
         &Options::with_fixed_step(0.3),
+        keep_going,
     )
     .unwrap();
     assert_eq!(sol.stats.accepted, 4);
@@ -534,7 +579,16 @@ fn nan_from_f_is_reported_promptly() {
         }
     };
     let j = |_t: f64, _y: &V1, _fy: &V1| (M1::new(-1.0), v1(0.0));
-    match rodas4(f, j, 0.0, v1(1.0), 1.0, &Options::default()) {
+    match rodas4(
+        f,
+        j,
+        0.0,
+        v1(1.0),
+        1.0,
+        &[],
+        &Options::default(),
+        keep_going,
+    ) {
         Err(IntegrateError::NonFinite { t, index, value }) => {
             assert!(t > 0.5 && t < 0.7, "t = {t}");
             assert_eq!(index, 0);
@@ -546,12 +600,21 @@ fn nan_from_f_is_reported_promptly() {
     // A NaN at the start, and a NaN Jacobian entry (index i + N j).
     let f0 = |_t: f64, _y: &V1| v1(f64::NAN);
     assert!(matches!(
-        rodas4(f0, j, 0.0, v1(1.0), 1.0, &Options::default()),
+        rodas4(f0, j, 0.0, v1(1.0), 1.0, &[], &Options::default(), keep_going),
         Err(IntegrateError::NonFinite { t, .. }) if t == 0.0
     ));
     let g = |_t: f64, y: &V2| -y;
     let jbad = |_t: f64, _y: &V2, _fy: &V2| (M2::new(-1.0, 0.0, f64::INFINITY, -1.0), V2::zeros());
-    match rodas4(g, jbad, 0.0, V2::new(1.0, 1.0), 1.0, &Options::default()) {
+    match rodas4(
+        g,
+        jbad,
+        0.0,
+        V2::new(1.0, 1.0),
+        1.0,
+        &[],
+        &Options::default(),
+        keep_going,
+    ) {
         Err(IntegrateError::NonFinite { index, value, .. }) => {
             assert_eq!(index, 1, "entry (1, 0) is index 1 + 2*0");
             assert_eq!(value, f64::INFINITY);
@@ -560,7 +623,16 @@ fn nan_from_f_is_reported_promptly() {
     }
     let jbad_t = |_t: f64, _y: &V2, _fy: &V2| (-M2::identity(), V2::new(0.0, f64::NAN));
     assert!(matches!(
-        rodas4(g, jbad_t, 0.0, V2::new(1.0, 1.0), 1.0, &Options::default()),
+        rodas4(
+            g,
+            jbad_t,
+            0.0,
+            V2::new(1.0, 1.0),
+            1.0,
+            &[],
+            &Options::default(),
+            keep_going
+        ),
         Err(IntegrateError::NonFinite { index: 5, .. })
     ));
 }
@@ -573,7 +645,7 @@ fn step_and_option_limits() {
         max_steps: 5,
         ..Options::with_tolerances(1e-10, 1e-12)
     };
-    match rodas4(circle, j, 0.0, y0, 100.0, &o) {
+    match rodas4(circle, j, 0.0, y0, 100.0, &[], &o, keep_going) {
         Err(IntegrateError::TooManySteps { t, max_steps }) => {
             assert_eq!(max_steps, 5);
             assert!(t > 0.0 && t < 100.0);
@@ -585,7 +657,7 @@ fn step_and_option_limits() {
         ..Options::with_fixed_step(0.1)
     };
     assert!(matches!(
-        rodas4(circle, j, 0.0, y0, 1.0, &fixed),
+        rodas4(circle, j, 0.0, y0, 1.0, &[], &fixed, keep_going),
         Err(IntegrateError::TooManySteps { max_steps: 3, .. })
     ));
     // h_min larger than what the controller needs.
@@ -595,13 +667,13 @@ fn step_and_option_limits() {
         ..Options::with_tolerances(1e-12, 1e-14)
     };
     assert!(matches!(
-        rodas4(circle, j, 0.0, y0, 10.0, &o),
+        rodas4(circle, j, 0.0, y0, 10.0, &[], &o, keep_going),
         Err(IntegrateError::StepSizeTooSmall { .. })
     ));
     // Spans, initial states, options.
     for (t0, t1) in [(1.0, 1.0), (0.0, f64::NAN), (f64::INFINITY, 1.0)] {
         assert!(matches!(
-            rodas4(circle, j, t0, y0, t1, &Options::default()),
+            rodas4(circle, j, t0, y0, t1, &[], &Options::default(), keep_going),
             Err(IntegrateError::InvalidSpan { .. })
         ));
     }
@@ -612,7 +684,9 @@ fn step_and_option_limits() {
             0.0,
             V2::new(1.0, f64::NAN),
             1.0,
-            &Options::default()
+            &[],
+            &Options::default(),
+            keep_going
         ),
         Err(IntegrateError::InvalidInitialState { index: 1, .. })
     ));
@@ -628,14 +702,14 @@ fn step_and_option_limits() {
             },
         ),
     ] {
-        match rodas4(circle, j, 0.0, y0, 1.0, &o) {
+        match rodas4(circle, j, 0.0, y0, 1.0, &[], &o, keep_going) {
             Err(IntegrateError::InvalidTolerance { name: n, .. }) => assert_eq!(n, name),
             other => panic!("{name}: {other:?}"),
         }
     }
     // Breaks do not bypass the validation.
     assert!(matches!(
-        rodas4_piecewise(
+        rodas4(
             circle,
             j,
             0.0,
@@ -654,7 +728,16 @@ fn singular_iteration_matrix() {
     // y' = 40 y: with h = 0.1, E = I/(h γ) - J = 40 - 40 = 0.
     let f = |_t: f64, y: &V1| y * 40.0;
     let j = |_t: f64, _y: &V1, _fy: &V1| (M1::new(40.0), v1(0.0));
-    match rodas4(f, j, 0.0, v1(1.0), 1.0, &Options::with_fixed_step(0.1)) {
+    match rodas4(
+        f,
+        j,
+        0.0,
+        v1(1.0),
+        1.0,
+        &[],
+        &Options::with_fixed_step(0.1),
+        keep_going,
+    ) {
         Err(IntegrateError::SingularMatrix { t, h }) => assert_eq!((t, h), (0.0, 0.1)),
         other => panic!("{other:?}"),
     }
@@ -665,7 +748,7 @@ fn singular_iteration_matrix() {
         h_init: Some(0.1),
         ..Options::with_tolerances(1e-8, 1e-10)
     };
-    let sol = rodas4(f, j, 0.0, v1(1.0), 0.2, &o).expect("recovers");
+    let sol = rodas4(f, j, 0.0, v1(1.0), 0.2, &[], &o, keep_going).expect("recovers");
     assert!(((sol.y_end[0] - 8f64.exp()) / 8f64.exp()).abs() < 1e-6);
     assert!(sol.stats.rejected >= 1);
 }

@@ -1,7 +1,7 @@
 //! The forward model (5)/(7) and the inverse map (15)-(16) against independent truths.
 
 use nalgebra::SVector;
-use stinv::integrate::{dopri5, Options};
+use stinv::integrate::{dopri5, keep_going, Options};
 use stinv::model::{from_normal, ModelError, OutputDerivatives, Parameters, Robot, Variant};
 
 fn pseudo_random(seed: usize, n: usize, scale: f64) -> Vec<f64> {
@@ -75,7 +75,9 @@ fn energy_drift(robot: &Robot, t_end: f64) -> (f64, f64, Vec<f64>) {
         0.0,
         x0,
         t_end,
+        &[],
         &opts,
+        keep_going,
     )
     .unwrap();
     let dense = sol.dense.unwrap();

@@ -1,7 +1,8 @@
 //! Dense output: Hairer's continuous extensions of DOPRI5 (4th order) and DOP853 (7th order),
 //! stored step by step.
 
-use nalgebra::SVector;
+use nalgebra::allocator::Allocator;
+use nalgebra::{DefaultAllocator, Dim, OVector, U1};
 
 use super::IntegrateError;
 
@@ -19,17 +20,23 @@ const SLACK_REL: f64 = 1e-12;
 /// start `r0 = y_old`, `r1 = y_new - y_old`, `r2 = h f_old - r1`, `r3 = r1 - h f_new - r2`, so the
 /// extension interpolates `y` and `f` at both ends of the step (C¹ across steps); the further
 /// coefficients are the methods' own combinations of the stages.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct DenseStep<const N: usize, const K: usize = 5> {
+#[derive(Debug, Clone, PartialEq)]
+pub struct DenseStep<D: Dim, const K: usize = 5>
+where
+    DefaultAllocator: Allocator<D>,
+{
     /// Time at the start of the step.
     pub t_old: f64,
     /// Signed step size (`t_new - t_old` up to rounding).
     pub h: f64,
     /// Coefficients `r0..r_{K-1}` of the continuous extension (see the type's docs).
-    pub r: [SVector<f64, N>; K],
+    pub r: [OVector<f64, D>; K],
 }
 
-impl<const N: usize, const K: usize> DenseStep<N, K> {
+impl<D: Dim, const K: usize> DenseStep<D, K>
+where
+    DefaultAllocator: Allocator<D>,
+{
     /// Evaluate the continuous extension at `t` (not range checked; meaningful for
     /// `t` between `t_old` and `t_old + h`).
     ///
@@ -39,7 +46,7 @@ impl<const N: usize, const K: usize> DenseStep<N, K> {
     /// vector operations no longer wait on one another (Horner's rule chains `K - 1` dependent
     /// multiply-adds over the whole state, and every evaluation of a sweep waits on this read).
     #[inline(always)]
-    pub fn eval(&self, t: f64) -> SVector<f64, N> {
+    pub fn eval(&self, t: f64) -> OVector<f64, D> {
         const { assert!(K >= 1, "a dense record has at least one coefficient") };
         let theta = (t - self.t_old) / self.h;
         let th1 = 1.0 - theta;
@@ -48,15 +55,16 @@ impl<const N: usize, const K: usize> DenseStep<N, K> {
             b[j] = b[j - 1] * if (j - 1) % 2 == 0 { theta } else { th1 };
         }
         // Even terms into `out`, odd ones into `odd`, each in increasing order.
-        let mut out = self.r[0];
-        let mut odd = SVector::<f64, N>::zeros();
+        let mut out = self.r[0].clone();
+        let mut odd = OVector::<f64, D>::zeros_generic(out.shape_generic().0, U1);
+        let n = out.len();
         // Indexed: the iterator form (zip, enumerate, skip) measured 7 % slower on the whole
         // inversion.
         #[allow(clippy::needless_range_loop)]
         for j in 1..K {
             let (rj, bj) = (&self.r[j], b[j]);
             let acc = if j % 2 == 0 { &mut out } else { &mut odd };
-            for i in 0..N {
+            for i in 0..n {
                 acc[i] += bj * rj[i];
             }
         }
@@ -74,7 +82,10 @@ impl<const N: usize, const K: usize> DenseStep<N, K> {
 /// signed step `h`, and its continuous extension. Implemented by [`DenseStep`] (DOPRI5, DOP853)
 /// and [`RodasStep`](super::RodasStep) (RODAS4), so that code sampling a solution inside
 /// the steps works with either integrator.
-pub trait StepRecord<const N: usize> {
+pub trait StepRecord<D: Dim>
+where
+    DefaultAllocator: Allocator<D>,
+{
     /// Time at the start of the step.
     fn t_old(&self) -> f64;
     /// Signed step size.
@@ -85,10 +96,13 @@ pub trait StepRecord<const N: usize> {
         self.t_old() + self.h()
     }
     /// The continuous extension at `t` (meaningful between `t_old` and `t_old + h`).
-    fn eval(&self, t: f64) -> SVector<f64, N>;
+    fn eval(&self, t: f64) -> OVector<f64, D>;
 }
 
-impl<const N: usize, const K: usize> StepRecord<N> for DenseStep<N, K> {
+impl<D: Dim, const K: usize> StepRecord<D> for DenseStep<D, K>
+where
+    DefaultAllocator: Allocator<D>,
+{
     #[inline(always)]
     fn t_old(&self) -> f64 {
         self.t_old
@@ -98,7 +112,7 @@ impl<const N: usize, const K: usize> StepRecord<N> for DenseStep<N, K> {
         self.h
     }
     #[inline(always)]
-    fn eval(&self, t: f64) -> SVector<f64, N> {
+    fn eval(&self, t: f64) -> OVector<f64, D> {
         DenseStep::eval(self, t)
     }
 }
@@ -111,24 +125,34 @@ impl<const N: usize, const K: usize> StepRecord<N> for DenseStep<N, K> {
 /// Step start times are also kept in a contiguous array so that the binary search
 /// touches little memory.
 #[derive(Debug, Clone, PartialEq)]
-pub struct DenseSolution<const N: usize, const K: usize = 5> {
-    steps: Vec<DenseStep<N, K>>,
+pub struct DenseSolution<D: Dim, const K: usize = 5>
+where
+    DefaultAllocator: Allocator<D>,
+{
+    steps: Vec<DenseStep<D, K>>,
     /// `steps[i].t_old`, contiguous for the search.
     t_olds: Vec<f64>,
     t_start: f64,
     t_end: f64,
     dir: f64,
+    /// The state dimension (for the NaN vector of an empty solution).
+    dim: D,
 }
 
-impl<const N: usize, const K: usize> DenseSolution<N, K> {
-    /// Empty solution starting at `t_start`, running in direction `dir` (+1/-1).
-    pub(crate) fn with_capacity(t_start: f64, dir: f64, capacity: usize) -> Self {
+impl<D: Dim, const K: usize> DenseSolution<D, K>
+where
+    DefaultAllocator: Allocator<D>,
+{
+    /// Empty solution of states of dimension `dim`, starting at `t_start`, running in
+    /// direction `dir` (+1/-1).
+    pub(crate) fn with_capacity(t_start: f64, dir: f64, capacity: usize, dim: D) -> Self {
         Self {
             steps: Vec::with_capacity(capacity),
             t_olds: Vec::with_capacity(capacity),
             t_start,
             t_end: t_start,
             dir,
+            dim,
         }
     }
 
@@ -140,7 +164,7 @@ impl<const N: usize, const K: usize> DenseSolution<N, K> {
 
     /// Append one accepted step ending at `t_new`.
     #[inline]
-    pub(crate) fn push(&mut self, step: DenseStep<N, K>, t_new: f64) {
+    pub(crate) fn push(&mut self, step: DenseStep<D, K>, t_new: f64) {
         self.t_olds.push(step.t_old);
         self.steps.push(step);
         self.t_end = t_new;
@@ -173,7 +197,7 @@ impl<const N: usize, const K: usize> DenseSolution<N, K> {
 
     /// The stored steps, in integration order.
     #[inline]
-    pub fn steps(&self) -> &[DenseStep<N, K>] {
+    pub fn steps(&self) -> &[DenseStep<D, K>] {
         &self.steps
     }
 
@@ -249,7 +273,7 @@ impl<const N: usize, const K: usize> DenseSolution<N, K> {
     ///
     /// Errors with [`IntegrateError::OutOfRange`] unless [`contains`](Self::contains)`(t)`;
     /// a `t` within the end slack is clamped to the span.
-    pub fn eval(&self, t: f64) -> Result<SVector<f64, N>, IntegrateError> {
+    pub fn eval(&self, t: f64) -> Result<OVector<f64, D>, IntegrateError> {
         if self.steps.is_empty() || !self.contains(t) {
             return Err(IntegrateError::OutOfRange {
                 t,
@@ -270,10 +294,9 @@ impl<const N: usize, const K: usize> DenseSolution<N, K> {
     /// `t` is clamped to the span (no error) — for hot loops whose caller already
     /// guaranteed the range. A NaN `t` gives a NaN vector.
     #[inline]
-    pub fn eval_hint(&self, t: f64, hint: &mut usize) -> SVector<f64, N> {
-        let n = self.steps.len();
-        if n == 0 {
-            return SVector::from_element(f64::NAN);
+    pub fn eval_hint(&self, t: f64, hint: &mut usize) -> OVector<f64, D> {
+        if self.steps.is_empty() {
+            return OVector::<f64, D>::from_element_generic(self.dim, U1, f64::NAN);
         }
         let t = self.clamp(t);
         self.steps[self.cursor(t, hint)].eval(t)
@@ -303,7 +326,7 @@ impl<const N: usize, const K: usize> DenseSolution<N, K> {
     /// (the one of [`contains`](Self::contains)) and a cursor lookup, for hot loops that
     /// treat times outside the span themselves.
     #[inline(always)]
-    pub fn get_hint(&self, t: f64, hint: &mut usize) -> Option<SVector<f64, N>> {
+    pub fn get_hint(&self, t: f64, hint: &mut usize) -> Option<OVector<f64, D>> {
         if self.steps.is_empty() {
             return None;
         }
@@ -322,7 +345,7 @@ impl<const N: usize, const K: usize> DenseSolution<N, K> {
     /// start where `self` ends (up to the end slack). Otherwise
     /// [`IntegrateError::InvalidSpan`] with `t0 = self.t_end()` and
     /// `t1 = other.t_start()`, and `self` is unchanged.
-    pub fn extend(&mut self, other: DenseSolution<N, K>) -> Result<(), IntegrateError> {
+    pub fn extend(&mut self, other: DenseSolution<D, K>) -> Result<(), IntegrateError> {
         let gap = (other.t_start - self.t_end).abs();
         let tol = self.slack().max(other.slack());
         let contiguous = gap <= tol; // false for NaN
@@ -343,7 +366,7 @@ impl<const N: usize, const K: usize> DenseSolution<N, K> {
     /// Values at the requested times (any order; each must satisfy
     /// [`contains`](Self::contains), else [`IntegrateError::OutOfRange`]). Uses a cursor,
     /// so sorted `ts` (either direction) cost O(1) per value.
-    pub fn sample(&self, ts: &[f64]) -> Result<Vec<SVector<f64, N>>, IntegrateError> {
+    pub fn sample(&self, ts: &[f64]) -> Result<Vec<OVector<f64, D>>, IntegrateError> {
         let mut out = Vec::with_capacity(ts.len());
         let mut hint = 0;
         for &t in ts {
@@ -363,9 +386,13 @@ impl<const N: usize, const K: usize> DenseSolution<N, K> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::{Const, SVector};
 
     /// Hairer's nested (Horner) form, written out as printed in `CONTD5` / `CONTD8`.
-    fn nested<const N: usize, const K: usize>(s: &DenseStep<N, K>, t: f64) -> SVector<f64, N> {
+    fn nested<const N: usize, const K: usize>(
+        s: &DenseStep<Const<N>, K>,
+        t: f64,
+    ) -> SVector<f64, N> {
         let theta = (t - s.t_old) / s.h;
         let mut out = s.r[K - 1];
         for j in (0..K - 1).rev() {
@@ -375,7 +402,7 @@ mod tests {
         out
     }
 
-    fn record<const K: usize>(seed: f64) -> DenseStep<3, K> {
+    fn record<const K: usize>(seed: f64) -> DenseStep<Const<3>, K> {
         DenseStep {
             t_old: 0.3,
             h: -0.07,
@@ -410,7 +437,7 @@ mod tests {
 
     #[test]
     fn get_hint_is_eval_inside_and_none_outside() {
-        let mut d = DenseSolution::<3, 8>::with_capacity(0.3, -1.0, 2);
+        let mut d = DenseSolution::<Const<3>, 8>::with_capacity(0.3, -1.0, 2, Const);
         d.push(record::<8>(0.0), 0.23);
         d.push(
             DenseStep {
@@ -439,7 +466,7 @@ mod tests {
         for t in [0.31, 0.15, f64::NAN] {
             assert_eq!(d.get_hint(t, &mut hint), None, "t = {t}");
         }
-        let empty = DenseSolution::<3, 8>::with_capacity(0.0, 1.0, 0);
+        let empty = DenseSolution::<Const<3>, 8>::with_capacity(0.0, 1.0, 0, Const);
         assert_eq!(empty.get_hint(0.0, &mut hint), None);
     }
 }

@@ -7,9 +7,10 @@
 
 use std::convert::Infallible;
 
-use nalgebra::SVector;
+use nalgebra::allocator::Allocator;
+use nalgebra::{DefaultAllocator, Dim, OVector, U1};
 
-use super::driver::{check_finite, comb, integrate, piecewise, scaled, Scheme};
+use super::driver::{check_finite, comb, piecewise, scaled, Scheme};
 use super::{Control, DenseStep, IntegrateError, Options, RawStep, Solution};
 
 // ---------------------------------------------------------------------------------------
@@ -201,26 +202,30 @@ const EXPO1: f64 = 1.0 / 8.0 - BETA * 0.2;
 
 /// Stages of one step needed after it (error estimate, dense output, FSAL): `k[0..8]` are
 /// `k6..k13`.
-pub(crate) struct Stages<const N: usize> {
-    y_new: SVector<f64, N>,
-    k: [SVector<f64, N>; 8],
+pub(crate) struct Stages<D: Dim>
+where
+    DefaultAllocator: Allocator<D>,
+{
+    y_new: OVector<f64, D>,
+    k: [OVector<f64, D>; 8],
 }
 
 /// The new stages of a step from `(t, y)` with `k1 = f(t, y)`; `t_new` is the time of the
 /// `c = 1` stages.
 #[inline(always)]
-fn stages<const N: usize, F, E, C>(
+fn stages<D: Dim, F, E, C>(
     f: &mut F,
     t: f64,
-    y: &SVector<f64, N>,
-    k1: &SVector<f64, N>,
+    y: &OVector<f64, D>,
+    k1: &OVector<f64, D>,
     h: f64,
     t_new: f64,
     check: &mut C,
-) -> Result<Stages<N>, E>
+) -> Result<Stages<D>, E>
 where
-    F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
-    C: FnMut(f64, &SVector<f64, N>) -> Result<(), E>,
+    DefaultAllocator: Allocator<D>,
+    F: FnMut(f64, &OVector<f64, D>) -> OVector<f64, D>,
+    C: FnMut(f64, &OVector<f64, D>) -> Result<(), E>,
 {
     // One stage: evaluate and check (a macro, so that `check` stays usable for `y_new`).
     macro_rules! eval {
@@ -287,9 +292,10 @@ where
     );
     // k13 = f(t_new, y_new) is evaluated only once the step is accepted (`fsal`), as in Hairer's
     // code: a rejected step costs 11 evaluations, and a non-finite value there cannot end the run.
+    let k13 = OVector::<f64, D>::zeros_generic(y.shape_generic().0, U1);
     Ok(Stages {
         y_new,
-        k: [k6, k7, k8, k9, k10, k11, k12, SVector::zeros()],
+        k: [k6, k7, k8, k9, k10, k11, k12, k13],
     })
 }
 
@@ -298,17 +304,18 @@ where
 /// (the controller combines it with the 3rd-order one, see the module docs). Twelve
 /// evaluations of `f`; no finiteness checks and no allocation.
 #[inline]
-pub fn dop853_step<const N: usize, F>(
+pub fn dop853_step<D: Dim, F>(
     f: &mut F,
     t: f64,
-    y: &SVector<f64, N>,
-    k1: &SVector<f64, N>,
+    y: &OVector<f64, D>,
+    k1: &OVector<f64, D>,
     h: f64,
-) -> RawStep<N>
+) -> RawStep<D>
 where
-    F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
+    DefaultAllocator: Allocator<D>,
+    F: FnMut(f64, &OVector<f64, D>) -> OVector<f64, D>,
 {
-    let mut no_check = |_: f64, _: &SVector<f64, N>| -> Result<(), Infallible> { Ok(()) };
+    let mut no_check = |_: f64, _: &OVector<f64, D>| -> Result<(), Infallible> { Ok(()) };
     let Ok(mut s) = stages(f, t, y, k1, h, t + h, &mut no_check);
     s.k[7] = f(t + h, &s.y_new);
     let [k6, k7, k8, k9, k10, k11, k12, k13] = &s.k;
@@ -318,29 +325,35 @@ where
         [k1, k6, k7, k8, k9, k10, k11, k12],
     );
     RawStep {
-        y_new: s.y_new,
-        k_new: *k13,
+        y_new: s.y_new.clone(),
+        k_new: k13.clone(),
         err,
     }
 }
 
-/// `ln ‖err‖` of Hairer's DOP853 (see the module docs).
+/// `ln ‖err‖` of Hairer's DOP853 (see the module docs), the means taken over `count`
+/// components.
 #[inline(always)]
-fn ln_error_norm<const N: usize>(
+fn ln_error_norm<D: Dim>(
     h: f64,
-    y: &SVector<f64, N>,
-    k1: &SVector<f64, N>,
-    s: &Stages<N>,
+    y: &OVector<f64, D>,
+    k1: &OVector<f64, D>,
+    s: &Stages<D>,
     atol: f64,
     rtol: f64,
-) -> f64 {
-    if N == 0 {
+    count: f64,
+) -> f64
+where
+    DefaultAllocator: Allocator<D>,
+{
+    let n = y.len();
+    if n == 0 {
         return f64::NEG_INFINITY;
     }
     let [k6, k7, k8, k9, k10, k11, k12, _] = &s.k;
     let mut e5 = [0.0f64; 2];
     let mut e3 = [0.0f64; 2];
-    for i in 0..N {
+    for i in 0..n {
         let sk = atol + rtol * y[i].abs().max(s.y_new[i].abs());
         let b = B1 * k1[i]
             + B6 * k6[i]
@@ -369,24 +382,25 @@ fn ln_error_norm<const N: usize>(
         return f64::NEG_INFINITY;
     }
     let deno = err5 + 0.01 * err3;
-    h.abs().ln() + err5.ln() - 0.5 * (deno * N as f64).ln()
+    h.abs().ln() + err5.ln() - 0.5 * (deno * count).ln()
 }
 
 /// The dense record of an accepted step: three more stages, then `CONTD8`'s coefficients.
 #[inline(always)]
-fn dense_step<const N: usize, F>(
+fn dense_step<D: Dim, F>(
     f: &mut F,
     t: f64,
     h: f64,
-    y: &SVector<f64, N>,
-    k1: &SVector<f64, N>,
-    s: &Stages<N>,
-) -> Result<DenseStep<N, 8>, IntegrateError>
+    y: &OVector<f64, D>,
+    k1: &OVector<f64, D>,
+    s: &Stages<D>,
+) -> Result<DenseStep<D, 8>, IntegrateError>
 where
-    F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
+    DefaultAllocator: Allocator<D>,
+    F: FnMut(f64, &OVector<f64, D>) -> OVector<f64, D>,
 {
     let [k6, k7, k8, k9, k10, k11, k12, k13] = &s.k;
-    let mut eval = |tt: f64, yy: SVector<f64, N>| -> Result<SVector<f64, N>, IntegrateError> {
+    let mut eval = |tt: f64, yy: OVector<f64, D>| -> Result<OVector<f64, D>, IntegrateError> {
         let k = f(tt, &yy);
         check_finite(tt, &k)?;
         Ok(k)
@@ -419,9 +433,11 @@ where
         ),
     )?;
     let ks = [k1, k6, k7, k8, k9, k10, k11, k12, k13, &k14, &k15, &k16];
-    let mut r = [SVector::<f64, N>::zeros(); 8];
-    r[0] = *y;
-    for i in 0..N {
+    let dim = y.shape_generic().0;
+    let mut r: [OVector<f64, D>; 8] =
+        std::array::from_fn(|_| OVector::<f64, D>::zeros_generic(dim, U1));
+    r[0] = y.clone();
+    for i in 0..y.len() {
         let dy = s.y_new[i] - y[i];
         let bspl = h * k1[i] - dy;
         r[1][i] = dy;
@@ -441,8 +457,11 @@ where
 /// DOP853 for the shared driver.
 pub(crate) struct Dop853;
 
-impl<const N: usize> Scheme<N, 8> for Dop853 {
-    type Stages = Stages<N>;
+impl<D: Dim> Scheme<D, 8> for Dop853
+where
+    DefaultAllocator: Allocator<D>,
+{
+    type Stages = Stages<D>;
     const STAGE_EVALS: usize = 11;
     const ACCEPT_EVALS: usize = 1;
     const DENSE_EVALS: usize = 3;
@@ -457,15 +476,15 @@ impl<const N: usize> Scheme<N, 8> for Dop853 {
     fn stages<F, E, C>(
         f: &mut F,
         t: f64,
-        y: &SVector<f64, N>,
-        k1: &SVector<f64, N>,
+        y: &OVector<f64, D>,
+        k1: &OVector<f64, D>,
         h: f64,
         t_new: f64,
         check: &mut C,
-    ) -> Result<Stages<N>, E>
+    ) -> Result<Stages<D>, E>
     where
-        F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
-        C: FnMut(f64, &SVector<f64, N>) -> Result<(), E>,
+        F: FnMut(f64, &OVector<f64, D>) -> OVector<f64, D>,
+        C: FnMut(f64, &OVector<f64, D>) -> Result<(), E>,
     {
         stages(f, t, y, k1, h, t_new, check)
     }
@@ -473,29 +492,30 @@ impl<const N: usize> Scheme<N, 8> for Dop853 {
     #[inline(always)]
     fn ln_error(
         h: f64,
-        y: &SVector<f64, N>,
-        k1: &SVector<f64, N>,
-        s: &Stages<N>,
+        y: &OVector<f64, D>,
+        k1: &OVector<f64, D>,
+        s: &Stages<D>,
         atol: f64,
         rtol: f64,
+        count: f64,
     ) -> f64 {
-        ln_error_norm(h, y, k1, s, atol, rtol)
+        ln_error_norm(h, y, k1, s, atol, rtol, count)
     }
 
     #[inline(always)]
-    fn y_new(s: &Stages<N>) -> &SVector<f64, N> {
+    fn y_new(s: &Stages<D>) -> &OVector<f64, D> {
         &s.y_new
     }
 
     #[inline(always)]
-    fn k_new(s: &Stages<N>) -> &SVector<f64, N> {
+    fn k_new(s: &Stages<D>) -> &OVector<f64, D> {
         &s.k[7]
     }
 
     #[inline(always)]
-    fn fsal<F>(f: &mut F, t_new: f64, s: &mut Stages<N>) -> Result<(), IntegrateError>
+    fn fsal<F>(f: &mut F, t_new: f64, s: &mut Stages<D>) -> Result<(), IntegrateError>
     where
-        F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
+        F: FnMut(f64, &OVector<f64, D>) -> OVector<f64, D>,
     {
         check_finite(t_new, &s.y_new)?;
         let k13 = f(t_new, &s.y_new);
@@ -509,12 +529,12 @@ impl<const N: usize> Scheme<N, 8> for Dop853 {
         f: &mut F,
         t: f64,
         h: f64,
-        y: &SVector<f64, N>,
-        k1: &SVector<f64, N>,
-        s: &Stages<N>,
-    ) -> Result<DenseStep<N, 8>, IntegrateError>
+        y: &OVector<f64, D>,
+        k1: &OVector<f64, D>,
+        s: &Stages<D>,
+    ) -> Result<DenseStep<D, 8>, IntegrateError>
     where
-        F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
+        F: FnMut(f64, &OVector<f64, D>) -> OVector<f64, D>,
     {
         dense_step(f, t, h, y, k1, s)
     }
@@ -525,95 +545,34 @@ impl<const N: usize> Scheme<N, 8> for Dop853 {
 // ---------------------------------------------------------------------------------------
 
 /// Integrate `y' = f(t, y)` from `(t0, y0)` to `t1` with DOP853 (see the
-/// [module docs](super#dop853)); otherwise exactly like [`dopri5`](super::dopri5): same [`Options`],
-/// same errors, the dense output (if kept) of order 7 (`K = 8`).
+/// [module docs](super#dop853)), restarting at the `breaks`; otherwise exactly like
+/// [`dopri5`](super::dopri5): same arguments, [`Options`], callbacks and errors, the dense
+/// output (if kept) of order 7 (`K = 8`).
 ///
 /// # Errors
 /// As [`dopri5`](super::dopri5).
-pub fn dop853<const N: usize, F>(
+#[allow(clippy::too_many_arguments)]
+pub fn dop853<D: Dim, F, S>(
     f: F,
     t0: f64,
-    y0: SVector<f64, N>,
-    t1: f64,
-    opts: &Options,
-) -> Result<Solution<N, 8>, IntegrateError>
-where
-    F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
-{
-    dop853_until(f, t0, y0, t1, opts, |_, _| Control::Continue)
-}
-
-/// [`dop853`] with a stop predicate after every accepted step, like
-/// [`dopri5_until`](super::dopri5_until).
-///
-/// # Errors
-/// As [`dopri5`](super::dopri5).
-pub fn dop853_until<const N: usize, F, S>(
-    f: F,
-    t0: f64,
-    y0: SVector<f64, N>,
-    t1: f64,
-    opts: &Options,
-    mut stop: S,
-) -> Result<Solution<N, 8>, IntegrateError>
-where
-    F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
-    S: FnMut(f64, &SVector<f64, N>) -> Control,
-{
-    integrate::<Dop853, N, 8, _, _>(
-        f,
-        t0,
-        y0,
-        t1,
-        opts,
-        false,
-        |_: Option<&DenseStep<N, 8>>, t, y: &SVector<f64, N>| stop(t, y),
-    )
-}
-
-/// [`dop853`] handing every accepted step's dense record to `on_step`, like
-/// [`dopri5_steps`](super::dopri5_steps).
-///
-/// # Errors
-/// As [`dopri5`](super::dopri5).
-pub fn dop853_steps<const N: usize, F, S>(
-    f: F,
-    t0: f64,
-    y0: SVector<f64, N>,
-    t1: f64,
-    opts: &Options,
-    on_step: S,
-) -> Result<Solution<N, 8>, IntegrateError>
-where
-    F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
-    S: FnMut(&DenseStep<N, 8>) -> Control,
-{
-    piecewise::<Dop853, N, 8, _, _>(f, t0, y0, t1, &[], opts, on_step)
-}
-
-/// [`dop853_steps`] across breakpoints, like [`dopri5_piecewise`](super::dopri5_piecewise).
-///
-/// # Errors
-/// As [`dopri5`](super::dopri5).
-pub fn dop853_piecewise<const N: usize, F, S>(
-    f: F,
-    t0: f64,
-    y0: SVector<f64, N>,
+    y0: OVector<f64, D>,
     t1: f64,
     breaks: &[f64],
     opts: &Options,
     on_step: S,
-) -> Result<Solution<N, 8>, IntegrateError>
+) -> Result<Solution<D, 8>, IntegrateError>
 where
-    F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
-    S: FnMut(&DenseStep<N, 8>) -> Control,
+    DefaultAllocator: Allocator<D>,
+    F: FnMut(f64, &OVector<f64, D>) -> OVector<f64, D>,
+    S: FnMut(&DenseStep<D, 8>) -> Control,
 {
-    piecewise::<Dop853, N, 8, _, _>(f, t0, y0, t1, breaks, opts, on_step)
+    piecewise::<Dop853, D, 8, _, _>(f, t0, y0, t1, breaks, opts, on_step)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::{Const, SVector};
 
     /// Nodes and rows of the 12-stage tableau, for the order conditions.
     fn tableau() -> ([f64; 12], [[f64; 12]; 12], [f64; 12]) {
@@ -713,11 +672,11 @@ mod tests {
         for &(t, h) in &[(0.3, 0.7), (1.0, -0.4)] {
             let y = SVector::<f64, 1>::new(gi(t));
             let k1 = f(t, &y);
-            let mut check = check_finite::<1>;
+            let mut check = check_finite::<Const<1>>;
             let Ok(mut s) = stages(&mut f, t, &y, &k1, h, t + h, &mut check) else {
                 panic!("finite")
             };
-            let Ok(()) = <Dop853 as Scheme<1, 8>>::fsal(&mut f, t + h, &mut s) else {
+            let Ok(()) = <Dop853 as Scheme<Const<1>, 8>>::fsal(&mut f, t + h, &mut s) else {
                 panic!("finite")
             };
             let Ok(d) = dense_step(&mut f, t, h, &y, &k1, &s) else {

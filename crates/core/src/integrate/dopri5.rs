@@ -2,9 +2,10 @@
 
 use std::convert::Infallible;
 
-use nalgebra::SVector;
+use nalgebra::allocator::Allocator;
+use nalgebra::{DefaultAllocator, Dim, OVector, U1};
 
-use super::driver::{comb, integrate, piecewise, scaled, Scheme};
+use super::driver::{comb, mean_square, piecewise, scaled, Scheme};
 use super::{Control, DenseStep, IntegrateError, Options, RawStep, Solution};
 
 // ---------------------------------------------------------------------------------------
@@ -68,31 +69,35 @@ const EXPO1: f64 = 0.2 - BETA * 0.75;
 // ---------------------------------------------------------------------------------------
 
 /// Stages of one step needed after it (error estimate, dense output, FSAL).
-pub(crate) struct Stages<const N: usize> {
-    y_new: SVector<f64, N>,
-    k3: SVector<f64, N>,
-    k4: SVector<f64, N>,
-    k5: SVector<f64, N>,
-    k6: SVector<f64, N>,
-    k7: SVector<f64, N>,
+pub(crate) struct Stages<D: Dim>
+where
+    DefaultAllocator: Allocator<D>,
+{
+    y_new: OVector<f64, D>,
+    k3: OVector<f64, D>,
+    k4: OVector<f64, D>,
+    k5: OVector<f64, D>,
+    k6: OVector<f64, D>,
+    k7: OVector<f64, D>,
 }
 
 /// The six new stages of a step from `(t, y)` with `k1 = f(t, y)` and signed step `h`;
 /// `t_new` is the time used for the `c = 1` stages (`t + h`, or exactly `t1` on the
 /// last step). `check` sees every rhs value and the new state.
 #[inline(always)]
-fn stages<const N: usize, F, E, C>(
+fn stages<D: Dim, F, E, C>(
     f: &mut F,
     t: f64,
-    y: &SVector<f64, N>,
-    k1: &SVector<f64, N>,
+    y: &OVector<f64, D>,
+    k1: &OVector<f64, D>,
     h: f64,
     t_new: f64,
     check: &mut C,
-) -> Result<Stages<N>, E>
+) -> Result<Stages<D>, E>
 where
-    F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
-    C: FnMut(f64, &SVector<f64, N>) -> Result<(), E>,
+    DefaultAllocator: Allocator<D>,
+    F: FnMut(f64, &OVector<f64, D>) -> OVector<f64, D>,
+    C: FnMut(f64, &OVector<f64, D>) -> Result<(), E>,
 {
     let t2 = t + C2 * h;
     let k2 = f(t2, &comb(y, h, [A21], [k1]));
@@ -132,17 +137,18 @@ where
 /// and the embedded error estimate `err = y5 - y4`. Six evaluations of `f`; no
 /// finiteness checks and no allocation.
 #[inline]
-pub fn dopri5_step<const N: usize, F>(
+pub fn dopri5_step<D: Dim, F>(
     f: &mut F,
     t: f64,
-    y: &SVector<f64, N>,
-    k1: &SVector<f64, N>,
+    y: &OVector<f64, D>,
+    k1: &OVector<f64, D>,
     h: f64,
-) -> RawStep<N>
+) -> RawStep<D>
 where
-    F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
+    DefaultAllocator: Allocator<D>,
+    F: FnMut(f64, &OVector<f64, D>) -> OVector<f64, D>,
 {
-    let mut no_check = |_: f64, _: &SVector<f64, N>| -> Result<(), Infallible> { Ok(()) };
+    let mut no_check = |_: f64, _: &OVector<f64, D>| -> Result<(), Infallible> { Ok(()) };
     let Ok(s) = stages(f, t, y, k1, h, t + h, &mut no_check);
     let err = scaled(
         h,
@@ -156,51 +162,45 @@ where
     }
 }
 
-/// Mean square over components of `err_i / (atol + rtol * max(|y_i|, |y_new_i|))`,
-/// i.e. the square of the RMS error norm (the square root is folded into the logarithm
-/// of the controller, keeping it off the step's critical path).
-///
-/// The squares are summed in four interleaved partial sums so that the loop vectorises
-/// (a single running sum would serialise on the FP-add latency).
+/// The square of the step's RMS error norm (the mean over `count` components).
 #[inline(always)]
-fn error_norm_sq<const N: usize>(
+fn error_norm_sq<D: Dim>(
     h: f64,
-    y: &SVector<f64, N>,
-    k1: &SVector<f64, N>,
-    s: &Stages<N>,
+    y: &OVector<f64, D>,
+    k1: &OVector<f64, D>,
+    s: &Stages<D>,
     atol: f64,
     rtol: f64,
-) -> f64 {
-    if N == 0 {
-        return 0.0;
-    }
+    count: f64,
+) -> f64
+where
+    DefaultAllocator: Allocator<D>,
+{
     let e = scaled(
         h,
         [E1, E3, E4, E5, E6, E7],
         [k1, &s.k3, &s.k4, &s.k5, &s.k6, &s.k7],
     );
-    let mut acc = [0.0f64; 4];
-    for i in 0..N {
-        let sk = atol + rtol * y[i].abs().max(s.y_new[i].abs());
-        let q = e[i] / sk;
-        acc[i % 4] += q * q;
-    }
-    ((acc[0] + acc[1]) + (acc[2] + acc[3])) / N as f64
+    mean_square(&e, y, &s.y_new, atol, rtol, count)
 }
 
 /// Dense-output record of an accepted step (Hairer's `CONT` array).
 #[inline(always)]
-fn dense_step<const N: usize>(
+fn dense_step<D: Dim>(
     t: f64,
     h: f64,
-    y: &SVector<f64, N>,
-    k1: &SVector<f64, N>,
-    s: &Stages<N>,
-) -> DenseStep<N> {
-    let mut r2 = SVector::<f64, N>::zeros();
-    let mut r3 = SVector::<f64, N>::zeros();
-    let mut r4 = SVector::<f64, N>::zeros();
-    for i in 0..N {
+    y: &OVector<f64, D>,
+    k1: &OVector<f64, D>,
+    s: &Stages<D>,
+) -> DenseStep<D>
+where
+    DefaultAllocator: Allocator<D>,
+{
+    let dim = y.shape_generic().0;
+    let mut r2 = OVector::<f64, D>::zeros_generic(dim, U1);
+    let mut r3 = OVector::<f64, D>::zeros_generic(dim, U1);
+    let mut r4 = OVector::<f64, D>::zeros_generic(dim, U1);
+    for i in 0..y.len() {
         let ydiff = s.y_new[i] - y[i];
         let bspl = h * k1[i] - ydiff;
         r2[i] = ydiff;
@@ -215,7 +215,7 @@ fn dense_step<const N: usize>(
     DenseStep {
         t_old: t,
         h,
-        r: [*y, r2, r3, r4, r5],
+        r: [y.clone(), r2, r3, r4, r5],
     }
 }
 
@@ -226,8 +226,11 @@ fn dense_step<const N: usize>(
 /// Dormand-Prince 5(4) for the shared driver (Hairer's `DOPRI5` controller constants).
 pub(crate) struct Dopri5;
 
-impl<const N: usize> Scheme<N, 5> for Dopri5 {
-    type Stages = Stages<N>;
+impl<D: Dim> Scheme<D, 5> for Dopri5
+where
+    DefaultAllocator: Allocator<D>,
+{
+    type Stages = Stages<D>;
     const STAGE_EVALS: usize = 6;
     const ACCEPT_EVALS: usize = 0;
     const DENSE_EVALS: usize = 0;
@@ -242,15 +245,15 @@ impl<const N: usize> Scheme<N, 5> for Dopri5 {
     fn stages<F, E, C>(
         f: &mut F,
         t: f64,
-        y: &SVector<f64, N>,
-        k1: &SVector<f64, N>,
+        y: &OVector<f64, D>,
+        k1: &OVector<f64, D>,
         h: f64,
         t_new: f64,
         check: &mut C,
-    ) -> Result<Stages<N>, E>
+    ) -> Result<Stages<D>, E>
     where
-        F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
-        C: FnMut(f64, &SVector<f64, N>) -> Result<(), E>,
+        F: FnMut(f64, &OVector<f64, D>) -> OVector<f64, D>,
+        C: FnMut(f64, &OVector<f64, D>) -> Result<(), E>,
     {
         stages(f, t, y, k1, h, t_new, check)
     }
@@ -258,30 +261,31 @@ impl<const N: usize> Scheme<N, 5> for Dopri5 {
     #[inline(always)]
     fn ln_error(
         h: f64,
-        y: &SVector<f64, N>,
-        k1: &SVector<f64, N>,
-        s: &Stages<N>,
+        y: &OVector<f64, D>,
+        k1: &OVector<f64, D>,
+        s: &Stages<D>,
         atol: f64,
         rtol: f64,
+        count: f64,
     ) -> f64 {
-        0.5 * error_norm_sq(h, y, k1, s, atol, rtol).ln()
+        0.5 * error_norm_sq(h, y, k1, s, atol, rtol, count).ln()
     }
 
     #[inline(always)]
-    fn y_new(s: &Stages<N>) -> &SVector<f64, N> {
+    fn y_new(s: &Stages<D>) -> &OVector<f64, D> {
         &s.y_new
     }
 
     #[inline(always)]
-    fn k_new(s: &Stages<N>) -> &SVector<f64, N> {
+    fn k_new(s: &Stages<D>) -> &OVector<f64, D> {
         &s.k7
     }
 
     /// Nothing to do: `k7` is part of the error estimate, so `stages` evaluated it.
     #[inline(always)]
-    fn fsal<F>(_f: &mut F, _t_new: f64, _s: &mut Stages<N>) -> Result<(), IntegrateError>
+    fn fsal<F>(_f: &mut F, _t_new: f64, _s: &mut Stages<D>) -> Result<(), IntegrateError>
     where
-        F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
+        F: FnMut(f64, &OVector<f64, D>) -> OVector<f64, D>,
     {
         Ok(())
     }
@@ -291,12 +295,12 @@ impl<const N: usize> Scheme<N, 5> for Dopri5 {
         _f: &mut F,
         t: f64,
         h: f64,
-        y: &SVector<f64, N>,
-        k1: &SVector<f64, N>,
-        s: &Stages<N>,
-    ) -> Result<DenseStep<N, 5>, IntegrateError>
+        y: &OVector<f64, D>,
+        k1: &OVector<f64, D>,
+        s: &Stages<D>,
+    ) -> Result<DenseStep<D, 5>, IntegrateError>
     where
-        F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
+        F: FnMut(f64, &OVector<f64, D>) -> OVector<f64, D>,
     {
         Ok(dense_step(t, h, y, k1, s))
     }
@@ -306,108 +310,55 @@ impl<const N: usize> Scheme<N, 5> for Dopri5 {
 // Drivers
 // ---------------------------------------------------------------------------------------
 
-/// Integrate `y' = f(t, y)` from `(t0, y0)` to `t1`.
+/// Integrate `y' = f(t, y)` from `(t0, y0)` to `t1` with Dormand-Prince 5(4), restarting at
+/// every time of `breaks` strictly between `t0` and `t1`.
 ///
-/// The direction follows the sign of `t1 - t0` (backward when `t1 < t0`; step options are
-/// magnitudes). The run ends exactly on `t1`. See the [module docs](super) for the method
-/// and [`Options`] for the settings.
+/// This is the explicit methods' one entry point; [`dop853`](super::dop853) has the same
+/// signature and behaviour with the 8(5,3) pair. The state may have a static dimension
+/// (`SVector<f64, N>`, no heap allocation per step) or one known at run time (`DVector<f64>`).
+///
+/// * The direction follows the sign of `t1 - t0` (backward when `t1 < t0`; step options are
+///   magnitudes). The run ends exactly on `t1`. See the [module docs](super) for the method and
+///   [`Options`] for the settings.
+/// * `breaks`: times where the right-hand side is not smooth (`&[]` for none). The integration
+///   restarts there with a fresh initial step; `f` is evaluated *one-sidedly* at the ends of
+///   each piece that are breaks (the time passed is moved one ulp into the piece), so that a
+///   right-hand side that jumps there always sees the branch of the piece being integrated.
+/// * `on_step`: a closure `FnMut(&DenseStep) -> Control` called after every accepted step with
+///   its dense record (evaluate output times inside the step with [`DenseStep::eval`] without
+///   storing the whole solution; [`Control::Stop`] ends the run there with
+///   [`Solution::stopped`] set), or [`keep_going`](super::keep_going).
+/// * The dense output ([`Solution::dense`]), when [`Options::dense`] keeps it, is the
+///   concatenation of the pieces; the stats are their sum.
 ///
 /// # Errors
 /// [`IntegrateError::InvalidTolerance`] (bad options), [`IntegrateError::InvalidSpan`],
 /// [`IntegrateError::InvalidInitialState`], [`IntegrateError::NonFinite`] (the rhs
 /// returned NaN/inf or the state became non-finite), [`IntegrateError::TooManySteps`],
 /// [`IntegrateError::StepSizeTooSmall`].
-pub fn dopri5<const N: usize, F>(
+#[allow(clippy::too_many_arguments)]
+pub fn dopri5<D: Dim, F, S>(
     f: F,
     t0: f64,
-    y0: SVector<f64, N>,
-    t1: f64,
-    opts: &Options,
-) -> Result<Solution<N>, IntegrateError>
-where
-    F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
-{
-    dopri5_until(f, t0, y0, t1, opts, |_, _| Control::Continue)
-}
-
-/// Same as [`dopri5`], calling `stop(t, &y)` after every accepted step; on
-/// [`Control::Stop`] the integration ends there with [`Solution::stopped`] set (the end
-/// is the step's end time, not an interpolated event time: refine with the dense output
-/// if needed).
-///
-/// # Errors
-/// As [`dopri5`].
-pub fn dopri5_until<const N: usize, F, S>(
-    f: F,
-    t0: f64,
-    y0: SVector<f64, N>,
-    t1: f64,
-    opts: &Options,
-    mut stop: S,
-) -> Result<Solution<N>, IntegrateError>
-where
-    F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
-    S: FnMut(f64, &SVector<f64, N>) -> Control,
-{
-    integrate::<Dopri5, N, 5, _, _>(
-        f,
-        t0,
-        y0,
-        t1,
-        opts,
-        false,
-        |_: Option<&DenseStep<N>>, t, y: &SVector<f64, N>| stop(t, y),
-    )
-}
-
-/// Same as [`dopri5_until`], but the callback receives every accepted step's dense-output
-/// record (built whether or not [`Options::dense`] keeps them): evaluate output times inside
-/// the step with [`DenseStep::eval`] without storing the whole solution.
-///
-/// # Errors
-/// As [`dopri5`].
-pub fn dopri5_steps<const N: usize, F, S>(
-    f: F,
-    t0: f64,
-    y0: SVector<f64, N>,
-    t1: f64,
-    opts: &Options,
-    on_step: S,
-) -> Result<Solution<N>, IntegrateError>
-where
-    F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
-    S: FnMut(&DenseStep<N>) -> Control,
-{
-    piecewise::<Dopri5, N, 5, _, _>(f, t0, y0, t1, &[], opts, on_step)
-}
-
-/// [`dopri5_steps`] across breakpoints: the integration restarts at every time of `breaks`
-/// strictly between `t0` and `t1` (where the right-hand side is not smooth), in either
-/// direction. The dense output, if kept, is the concatenation of the pieces; the stats are
-/// their sum; `on_step` sees every accepted step of every piece and may stop the whole run.
-///
-/// # Errors
-/// As [`dopri5`].
-pub fn dopri5_piecewise<const N: usize, F, S>(
-    f: F,
-    t0: f64,
-    y0: SVector<f64, N>,
+    y0: OVector<f64, D>,
     t1: f64,
     breaks: &[f64],
     opts: &Options,
     on_step: S,
-) -> Result<Solution<N>, IntegrateError>
+) -> Result<Solution<D, 5>, IntegrateError>
 where
-    F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
-    S: FnMut(&DenseStep<N>) -> Control,
+    DefaultAllocator: Allocator<D>,
+    F: FnMut(f64, &OVector<f64, D>) -> OVector<f64, D>,
+    S: FnMut(&DenseStep<D, 5>) -> Control,
 {
-    piecewise::<Dopri5, N, 5, _, _>(f, t0, y0, t1, breaks, opts, on_step)
+    piecewise::<Dopri5, D, 5, _, _>(f, t0, y0, t1, breaks, opts, on_step)
 }
 
 #[cfg(test)]
 mod tests {
     use super::super::driver::check_finite;
     use super::*;
+    use nalgebra::{Const, SVector};
 
     const B: [f64; 7] = [A71, 0.0, A73, A74, A75, A76, 0.0];
     const C: [f64; 7] = [0.0, C2, C3, C4, C5, 1.0, 1.0];
@@ -483,7 +434,7 @@ mod tests {
         for &(t, h) in &[(0.3, 0.7), (1.0, -0.4)] {
             let y = SVector::<f64, 1>::new(gi(t));
             let k1 = f(t, &y);
-            let mut check = check_finite::<1>;
+            let mut check = check_finite::<Const<1>>;
             let Ok(s) = stages(&mut f, t, &y, &k1, h, t + h, &mut check) else {
                 panic!("finite")
             };

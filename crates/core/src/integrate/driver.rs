@@ -5,7 +5,8 @@
 //! controller constants. Everything else (and every error path) is common, so both methods
 //! behave identically apart from their formulas.
 
-use nalgebra::SVector;
+use nalgebra::allocator::Allocator;
+use nalgebra::{DefaultAllocator, Dim, OVector, U1};
 
 use super::error::first_non_finite;
 use super::{Control, DenseSolution, DenseStep, IntegrateError, Options, Solution, Stats};
@@ -19,14 +20,17 @@ const DENSE_RESERVE_MAX: usize = 512;
 
 /// `base + h * sum_j c[j] * k[j]`, component-wise.
 #[inline(always)]
-pub(crate) fn comb<const N: usize, const M: usize>(
-    base: &SVector<f64, N>,
+pub(crate) fn comb<D: Dim, const M: usize>(
+    base: &OVector<f64, D>,
     h: f64,
     c: [f64; M],
-    k: [&SVector<f64, N>; M],
-) -> SVector<f64, N> {
-    let mut out = *base;
-    for i in 0..N {
+    k: [&OVector<f64, D>; M],
+) -> OVector<f64, D>
+where
+    DefaultAllocator: Allocator<D>,
+{
+    let mut out = base.clone();
+    for i in 0..out.len() {
         let mut s = c[0] * k[0][i];
         for j in 1..M {
             s += c[j] * k[j][i];
@@ -38,13 +42,16 @@ pub(crate) fn comb<const N: usize, const M: usize>(
 
 /// `h * sum_j c[j] * k[j]`.
 #[inline(always)]
-pub(crate) fn scaled<const N: usize, const M: usize>(
+pub(crate) fn scaled<D: Dim, const M: usize>(
     h: f64,
     c: [f64; M],
-    k: [&SVector<f64, N>; M],
-) -> SVector<f64, N> {
-    let mut out = SVector::<f64, N>::zeros();
-    for i in 0..N {
+    k: [&OVector<f64, D>; M],
+) -> OVector<f64, D>
+where
+    DefaultAllocator: Allocator<D>,
+{
+    let mut out = OVector::<f64, D>::zeros_generic(k[0].shape_generic().0, U1);
+    for i in 0..out.len() {
         let mut s = c[0] * k[0][i];
         for j in 1..M {
             s += c[j] * k[j][i];
@@ -54,20 +61,84 @@ pub(crate) fn scaled<const N: usize, const M: usize>(
     out
 }
 
-/// `Err(NonFinite)` for the first non-finite component of `v`.
+/// `Err(NonFinite)` for the first non-finite component of `v` (every integrator's check of
+/// right-hand-side values and new states).
 #[inline(always)]
-pub(crate) fn check_finite<const N: usize>(
-    t: f64,
-    v: &SVector<f64, N>,
-) -> Result<(), IntegrateError> {
+pub(crate) fn check_finite<D: Dim>(t: f64, v: &OVector<f64, D>) -> Result<(), IntegrateError>
+where
+    DefaultAllocator: Allocator<D>,
+{
     match first_non_finite(v.as_slice()) {
         None => Ok(()),
         Some((index, value)) => Err(IntegrateError::NonFinite { t, index, value }),
     }
 }
 
-/// An explicit embedded Runge-Kutta pair with FSAL and a `K`-coefficient continuous extension.
-pub(crate) trait Scheme<const N: usize, const K: usize> {
+/// Validate a run from `(t0, y0)` to `t1` (options, span, initial state) and return its
+/// direction, `+1.0` or `-1.0`: the checks every integrator makes before its first evaluation.
+pub(crate) fn validate_run<D: Dim>(
+    t0: f64,
+    y0: &OVector<f64, D>,
+    t1: f64,
+    opts: &Options,
+) -> Result<f64, IntegrateError>
+where
+    DefaultAllocator: Allocator<D>,
+{
+    opts.validate()?;
+    let span = (t1 - t0).abs();
+    if !(t0.is_finite() && t1.is_finite() && span.is_finite()) || t0 == t1 {
+        return Err(IntegrateError::InvalidSpan { t0, t1 });
+    }
+    if let Some((index, value)) = first_non_finite(y0.as_slice()) {
+        return Err(IntegrateError::InvalidInitialState { index, value });
+    }
+    Ok(if t1 > t0 { 1.0 } else { -1.0 })
+}
+
+/// `(1/count) Σi (err_i / (atol + rtol max(|y_i|, |y_new_i|)))²`: the square of the RMS error
+/// norm of DOPRI5 and RODAS4 (the square root is folded into the controller's logarithm, off
+/// the step's critical path). Summed in four interleaved partial sums, so that the loop
+/// vectorises (a single running sum would serialise on the FP-add latency).
+#[inline(always)]
+pub(crate) fn mean_square<D: Dim>(
+    err: &OVector<f64, D>,
+    y: &OVector<f64, D>,
+    y_new: &OVector<f64, D>,
+    atol: f64,
+    rtol: f64,
+    count: f64,
+) -> f64
+where
+    DefaultAllocator: Allocator<D>,
+{
+    let n = y.len();
+    if n == 0 {
+        return 0.0;
+    }
+    let mut acc = [0.0f64; 4];
+    for i in 0..n {
+        let sk = atol + rtol * y[i].abs().max(y_new[i].abs());
+        let q = err[i] / sk;
+        acc[i % 4] += q * q;
+    }
+    ((acc[0] + acc[1]) + (acc[2] + acc[3])) / count
+}
+
+/// The RMS error norm's mean over `n` components, or over [`Options::norm_components`] when
+/// set (the components outside it carry no error).
+#[inline(always)]
+pub(crate) fn norm_count(n: usize, opts_count: Option<usize>) -> f64 {
+    opts_count.unwrap_or(n).clamp(1, n.max(1)) as f64
+}
+
+/// An explicit embedded Runge-Kutta pair with FSAL and a `K`-coefficient continuous extension,
+/// on states of dimension `D`. Implemented by [`Dopri5`](super::dopri5::Dopri5) and
+/// [`Dop853`](super::dop853::Dop853); everything else is the shared driver.
+pub(crate) trait Scheme<D: Dim, const K: usize>
+where
+    DefaultAllocator: Allocator<D>,
+{
     /// What a step keeps of its stages for the error estimate and the dense record.
     type Stages;
     /// Evaluations of `f` per step attempt (FSAL: the first stage is the previous last).
@@ -95,157 +166,83 @@ pub(crate) trait Scheme<const N: usize, const K: usize> {
     fn stages<F, E, C>(
         f: &mut F,
         t: f64,
-        y: &SVector<f64, N>,
-        k1: &SVector<f64, N>,
+        y: &OVector<f64, D>,
+        k1: &OVector<f64, D>,
         h: f64,
         t_new: f64,
         check: &mut C,
     ) -> Result<Self::Stages, E>
     where
-        F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
-        C: FnMut(f64, &SVector<f64, N>) -> Result<(), E>;
+        F: FnMut(f64, &OVector<f64, D>) -> OVector<f64, D>,
+        C: FnMut(f64, &OVector<f64, D>) -> Result<(), E>;
 
-    /// `ln` of the scaled error norm of the step (`-inf` for a zero error).
+    /// `ln` of the scaled error norm of the step (`-inf` for a zero error), the mean taken over
+    /// `count` components.
     fn ln_error(
         h: f64,
-        y: &SVector<f64, N>,
-        k1: &SVector<f64, N>,
+        y: &OVector<f64, D>,
+        k1: &OVector<f64, D>,
         s: &Self::Stages,
         atol: f64,
         rtol: f64,
+        count: f64,
     ) -> f64;
 
     /// The new state.
-    fn y_new(s: &Self::Stages) -> &SVector<f64, N>;
+    fn y_new(s: &Self::Stages) -> &OVector<f64, D>;
 
     /// `f(t_new, y_new)`, the next step's `k1` (after [`Scheme::fsal`]).
-    fn k_new(s: &Self::Stages) -> &SVector<f64, N>;
+    fn k_new(s: &Self::Stages) -> &OVector<f64, D>;
 
     /// Complete an accepted step: evaluate `f(t_new, y_new)` if the stages did not (DOP853
     /// needs it only for the next step and the dense record, so a rejected step skips it).
     fn fsal<F>(f: &mut F, t_new: f64, s: &mut Self::Stages) -> Result<(), IntegrateError>
     where
-        F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>;
+        F: FnMut(f64, &OVector<f64, D>) -> OVector<f64, D>;
 
     /// The accepted step's dense record (may evaluate `f` [`Self::DENSE_EVALS`] times).
     fn dense<F>(
         f: &mut F,
         t: f64,
         h: f64,
-        y: &SVector<f64, N>,
-        k1: &SVector<f64, N>,
+        y: &OVector<f64, D>,
+        k1: &OVector<f64, D>,
         s: &Self::Stages,
-    ) -> Result<DenseStep<N, K>, IntegrateError>
+    ) -> Result<DenseStep<D, K>, IntegrateError>
     where
-        F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>;
+        F: FnMut(f64, &OVector<f64, D>) -> OVector<f64, D>;
 }
 
-/// The shared entry point: validate, evaluate `f(t0, y0)`, and run adaptively or with fixed
-/// steps. `stop` gets the step's dense record when `want_steps` (or dense output is kept).
-pub(crate) fn integrate<M, const N: usize, const K: usize, F, S>(
-    f: F,
+/// Run the pieces of an integration from `(t0, y0)` to `t1` with restarts at `breaks` (every
+/// time strictly between `t0` and `t1`, in either direction): `piece(inside, from, y, to,
+/// dense)` integrates one piece, with `inside` the one-sided evaluation times at its ends, and
+/// appends to `dense`. Stats are summed; a stopped piece ends the whole run. Shared by the
+/// explicit methods and RODAS4 (which keeps no dense output).
+pub(crate) fn run_pieces<D: Dim, const K: usize, P>(
     t0: f64,
-    y0: SVector<f64, N>,
-    t1: f64,
-    opts: &Options,
-    want_steps: bool,
-    stop: S,
-) -> Result<Solution<N, K>, IntegrateError>
-where
-    M: Scheme<N, K>,
-    F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
-    S: FnMut(Option<&DenseStep<N, K>>, f64, &SVector<f64, N>) -> Control,
-{
-    integrate_into::<M, N, K, F, S>(f, t0, y0, t1, opts, want_steps, stop, None)
-}
-
-/// [`integrate`], appending the dense output (if kept) to `dense` when given: a continuation
-/// that must end where `dense` ends, in the same direction (the caller's guarantee).
-#[allow(clippy::too_many_arguments)]
-fn integrate_into<M, const N: usize, const K: usize, F, S>(
-    mut f: F,
-    t0: f64,
-    y0: SVector<f64, N>,
-    t1: f64,
-    opts: &Options,
-    want_steps: bool,
-    mut stop: S,
-    dense: Option<DenseSolution<N, K>>,
-) -> Result<Solution<N, K>, IntegrateError>
-where
-    M: Scheme<N, K>,
-    F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
-    S: FnMut(Option<&DenseStep<N, K>>, f64, &SVector<f64, N>) -> Control,
-{
-    opts.validate()?;
-    let span = (t1 - t0).abs();
-    if !(t0.is_finite() && t1.is_finite() && span.is_finite()) || t0 == t1 {
-        return Err(IntegrateError::InvalidSpan { t0, t1 });
-    }
-    if let Some((index, value)) = first_non_finite(y0.as_slice()) {
-        return Err(IntegrateError::InvalidInitialState { index, value });
-    }
-    let dir = if t1 > t0 { 1.0 } else { -1.0 };
-    let k1 = f(t0, &y0);
-    check_finite(t0, &k1)?;
-    let run = Run::<N, K> {
-        t: t0,
-        y: y0,
-        k1,
-        t1,
-        dir,
-        stats: Stats {
-            rhs_evals: 1,
-            ..Stats::default()
-        },
-        dense: dense.filter(|_| opts.dense),
-        want_steps,
-    };
-    match opts.fixed_step {
-        Some(h) => run.fixed::<M, F, S>(&mut f, &mut stop, h, span, opts),
-        None => run.adaptive::<M, F, S>(&mut f, &mut stop, span, opts),
-    }
-}
-
-/// [`integrate`] across breakpoints: restart at every time of `breaks` strictly between `t0` and
-/// `t1`, in either direction; dense outputs concatenated, stats summed, `on_step` sees every
-/// accepted step and may stop the whole run.
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn piecewise<M, const N: usize, const K: usize, F, S>(
-    mut f: F,
-    t0: f64,
-    y0: SVector<f64, N>,
+    y0: OVector<f64, D>,
     t1: f64,
     breaks: &[f64],
-    opts: &Options,
-    mut on_step: S,
-) -> Result<Solution<N, K>, IntegrateError>
+    mut piece: P,
+) -> Result<Solution<D, K>, IntegrateError>
 where
-    M: Scheme<N, K>,
-    F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
-    S: FnMut(&DenseStep<N, K>) -> Control,
+    DefaultAllocator: Allocator<D>,
+    P: FnMut(
+        OneSided,
+        f64,
+        OVector<f64, D>,
+        f64,
+        Option<DenseSolution<D, K>>,
+    ) -> Result<Solution<D, K>, IntegrateError>,
 {
     let dir = if t1 >= t0 { 1.0 } else { -1.0 };
     let mut t = t0;
     let mut y = y0;
     let mut stats = Stats::default();
-    let mut dense: Option<DenseSolution<N, K>> = None;
+    let mut dense: Option<DenseSolution<D, K>> = None;
     for stop in piece_ends(t0, t1, breaks, dir) {
-        // Each piece appends its steps to the dense output of the previous ones (no copies).
         let inside = OneSided::new(t, stop, breaks, dir);
-        let sol = integrate_into::<M, N, K, _, _>(
-            |tt: f64, yy: &SVector<f64, N>| f(inside.at(tt), yy),
-            t,
-            y,
-            stop,
-            opts,
-            true,
-            |step: Option<&DenseStep<N, K>>, _, _: &SVector<f64, N>| match step {
-                Some(step) => on_step(step),
-                None => Control::Continue,
-            },
-            dense.take(),
-        )?;
+        let sol = piece(inside, t, y, stop, dense.take())?;
         stats += sol.stats;
         dense = sol.dense;
         if sol.stopped {
@@ -269,20 +266,101 @@ where
     })
 }
 
+/// An explicit method across breakpoints: restart at every time of `breaks` strictly between
+/// `t0` and `t1`, in either direction; dense outputs concatenated, stats summed, `on_step` sees
+/// every accepted step and may stop the whole run. The right-hand side is evaluated one-sidedly
+/// at breaks (see [`OneSided`]).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn piecewise<M, D: Dim, const K: usize, F, S>(
+    mut f: F,
+    t0: f64,
+    y0: OVector<f64, D>,
+    t1: f64,
+    breaks: &[f64],
+    opts: &Options,
+    mut on_step: S,
+) -> Result<Solution<D, K>, IntegrateError>
+where
+    M: Scheme<D, K>,
+    DefaultAllocator: Allocator<D>,
+    F: FnMut(f64, &OVector<f64, D>) -> OVector<f64, D>,
+    S: FnMut(&DenseStep<D, K>) -> Control,
+{
+    // Validate once, up front, also when there are breaks.
+    validate_run(t0, &y0, t1, opts)?;
+    run_pieces(t0, y0, t1, breaks, |inside, from, y, to, dense| {
+        // Each piece appends its steps to the dense output of the previous ones (no copies).
+        integrate_piece::<M, D, K, _, _>(
+            |tt: f64, yy: &OVector<f64, D>| f(inside.at(tt), yy),
+            from,
+            y,
+            to,
+            opts,
+            &mut on_step,
+            dense,
+        )
+    })
+}
+
+/// One piece: evaluate `f(t0, y0)` and run adaptively or with fixed steps, appending the dense
+/// output (if kept) to `dense` when given: a continuation that must end where `dense` ends, in
+/// the same direction (the caller's guarantee).
+fn integrate_piece<M, D: Dim, const K: usize, F, S>(
+    mut f: F,
+    t0: f64,
+    y0: OVector<f64, D>,
+    t1: f64,
+    opts: &Options,
+    stop: &mut S,
+    dense: Option<DenseSolution<D, K>>,
+) -> Result<Solution<D, K>, IntegrateError>
+where
+    M: Scheme<D, K>,
+    DefaultAllocator: Allocator<D>,
+    F: FnMut(f64, &OVector<f64, D>) -> OVector<f64, D>,
+    S: FnMut(&DenseStep<D, K>) -> Control,
+{
+    let dir = validate_run(t0, &y0, t1, opts)?;
+    let span = (t1 - t0).abs();
+    let k1 = f(t0, &y0);
+    check_finite(t0, &k1)?;
+    let run = Run::<D, K> {
+        t: t0,
+        y: y0,
+        k1,
+        t1,
+        dir,
+        stats: Stats {
+            rhs_evals: 1,
+            ..Stats::default()
+        },
+        dense: dense.filter(|_| opts.dense),
+    };
+    match opts.fixed_step {
+        Some(h) => run.fixed::<M, F, S>(&mut f, stop, h, span, opts),
+        None => run.adaptive::<M, F, S>(&mut f, stop, span, opts),
+    }
+}
+
 /// State of a run in progress.
-struct Run<const N: usize, const K: usize> {
+struct Run<D: Dim, const K: usize>
+where
+    DefaultAllocator: Allocator<D>,
+{
     t: f64,
-    y: SVector<f64, N>,
-    k1: SVector<f64, N>,
+    y: OVector<f64, D>,
+    k1: OVector<f64, D>,
     t1: f64,
     dir: f64,
     stats: Stats,
-    dense: Option<DenseSolution<N, K>>,
-    want_steps: bool,
+    dense: Option<DenseSolution<D, K>>,
 }
 
-impl<const N: usize, const K: usize> Run<N, K> {
-    fn finish(self, stopped: bool) -> Solution<N, K> {
+impl<D: Dim, const K: usize> Run<D, K>
+where
+    DefaultAllocator: Allocator<D>,
+{
+    fn finish(self, stopped: bool) -> Solution<D, K> {
         Solution {
             t_end: self.t,
             y_end: self.y,
@@ -293,7 +371,7 @@ impl<const N: usize, const K: usize> Run<N, K> {
     }
 
     /// Record an accepted step of signed size `h` ending at `t_new`, advance, and ask
-    /// the stop predicate.
+    /// the step callback.
     #[inline(always)]
     fn accept<M, F, S>(
         &mut self,
@@ -304,25 +382,21 @@ impl<const N: usize, const K: usize> Run<N, K> {
         stop: &mut S,
     ) -> Result<Control, IntegrateError>
     where
-        M: Scheme<N, K>,
-        F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
-        S: FnMut(Option<&DenseStep<N, K>>, f64, &SVector<f64, N>) -> Control,
+        M: Scheme<D, K>,
+        F: FnMut(f64, &OVector<f64, D>) -> OVector<f64, D>,
+        S: FnMut(&DenseStep<D, K>) -> Control,
     {
         self.stats.accepted += 1;
         self.stats.rhs_evals += M::ACCEPT_EVALS;
         M::fsal(f, t_new, &mut s)?;
-        let record = if self.want_steps || self.dense.is_some() {
-            self.stats.rhs_evals += M::DENSE_EVALS;
-            Some(M::dense(f, self.t, h, &self.y, &self.k1, &s)?)
-        } else {
-            None
-        };
+        self.stats.rhs_evals += M::DENSE_EVALS;
+        let record = M::dense(f, self.t, h, &self.y, &self.k1, &s)?;
         self.t = t_new;
-        self.y = *M::y_new(&s);
-        self.k1 = *M::k_new(&s);
-        let control = stop(record.as_ref(), self.t, &self.y);
-        if let (Some(d), Some(r)) = (self.dense.as_mut(), record) {
-            d.push(r, t_new);
+        self.y = M::y_new(&s).clone();
+        self.k1 = M::k_new(&s).clone();
+        let control = stop(&record);
+        if let Some(d) = self.dense.as_mut() {
+            d.push(record, t_new);
         }
         Ok(control)
     }
@@ -333,13 +407,14 @@ impl<const N: usize, const K: usize> Run<N, K> {
         stop: &mut S,
         span: f64,
         opts: &Options,
-    ) -> Result<Solution<N, K>, IntegrateError>
+    ) -> Result<Solution<D, K>, IntegrateError>
     where
-        M: Scheme<N, K>,
-        F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
-        S: FnMut(Option<&DenseStep<N, K>>, f64, &SVector<f64, N>) -> Control,
+        M: Scheme<D, K>,
+        F: FnMut(f64, &OVector<f64, D>) -> OVector<f64, D>,
+        S: FnMut(&DenseStep<D, K>) -> Control,
     {
         let (rtol, atol, h_min) = (opts.rtol, opts.atol, opts.h_min);
+        let count = norm_count(self.y.len(), opts.norm_components);
         let h_max = opts.h_max.unwrap_or(span).min(span);
         // `h` is a magnitude throughout; `dir * h` is the signed step.
         let mut h = match opts.h_init {
@@ -371,13 +446,18 @@ impl<const N: usize, const K: usize> Run<N, K> {
                 .clamp(DENSE_RESERVE_MIN, DENSE_RESERVE_MAX)
                 .min(opts.max_steps);
             if self.dense.is_none() {
-                self.dense = Some(DenseSolution::with_capacity(self.t, self.dir, cap));
+                self.dense = Some(DenseSolution::with_capacity(
+                    self.t,
+                    self.dir,
+                    cap,
+                    self.y.shape_generic().0,
+                ));
             }
         }
         // ln(facold), facold = max(err_prev, 1e-4), initially 1e-4.
         let mut ln_facold = LN_FACOLD_MIN;
         let mut reject = false;
-        let mut check = check_finite::<N>;
+        let mut check = check_finite::<D>;
         loop {
             let (h_step, t_new, last) = next_attempt(
                 self.stats.accepted + self.stats.rejected,
@@ -393,7 +473,7 @@ impl<const N: usize, const K: usize> Run<N, K> {
             self.stats.rhs_evals += M::STAGE_EVALS;
             // fac11 = err^expo1 and facold^beta come from one ln and one exp instead of two
             // powf (ln(0) = -inf gives fac11 = 0; a NaN/inf norm is rejected below).
-            let ln_err = M::ln_error(hs, &self.y, &self.k1, &s, atol, rtol);
+            let ln_err = M::ln_error(hs, &self.y, &self.k1, &s, atol, rtol, count);
             if ln_err <= 0.0 {
                 // Accepted: PI controller (Lund stabilisation).
                 let fac = ((M::EXPO1 * ln_err - M::BETA * ln_facold).exp() / M::SAFE)
@@ -431,11 +511,11 @@ impl<const N: usize, const K: usize> Run<N, K> {
         h: f64,
         span: f64,
         opts: &Options,
-    ) -> Result<Solution<N, K>, IntegrateError>
+    ) -> Result<Solution<D, K>, IntegrateError>
     where
-        M: Scheme<N, K>,
-        F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
-        S: FnMut(Option<&DenseStep<N, K>>, f64, &SVector<f64, N>) -> Control,
+        M: Scheme<D, K>,
+        F: FnMut(f64, &OVector<f64, D>) -> OVector<f64, D>,
+        S: FnMut(&DenseStep<D, K>) -> Control,
     {
         let n = fixed_step_count(span, h);
         let t0 = self.t;
@@ -443,10 +523,17 @@ impl<const N: usize, const K: usize> Run<N, K> {
             let cap = n.min(opts.max_steps);
             match self.dense.as_mut() {
                 Some(d) => d.reserve(cap),
-                None => self.dense = Some(DenseSolution::with_capacity(t0, self.dir, cap)),
+                None => {
+                    self.dense = Some(DenseSolution::with_capacity(
+                        t0,
+                        self.dir,
+                        cap,
+                        self.y.shape_generic().0,
+                    ))
+                }
             }
         }
-        let mut check = check_finite::<N>;
+        let mut check = check_finite::<D>;
         for i in 1..=n {
             let (t_new, hs) = fixed_attempt(
                 self.stats.accepted,
@@ -612,11 +699,11 @@ pub(crate) fn fixed_step_count(span: f64, h: f64) -> usize {
 /// Hairer's HINIT: initial step magnitude from `f0 = f(t0, y0)` and one explicit Euler
 /// trial evaluation, such that `h^order * max(||f0||, ||f'||) = 0.01`.
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn hinit<const N: usize, F>(
+pub(crate) fn hinit<D: Dim, F>(
     f: &mut F,
     t0: f64,
-    y0: &SVector<f64, N>,
-    f0: &SVector<f64, N>,
+    y0: &OVector<f64, D>,
+    f0: &OVector<f64, D>,
     t1: f64,
     dir: f64,
     h_max: f64,
@@ -625,11 +712,13 @@ pub(crate) fn hinit<const N: usize, F>(
     order: i32,
 ) -> Result<f64, IntegrateError>
 where
-    F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
+    DefaultAllocator: Allocator<D>,
+    F: FnMut(f64, &OVector<f64, D>) -> OVector<f64, D>,
 {
+    let n = y0.len();
     let mut dnf = 0.0;
     let mut dny = 0.0;
-    for i in 0..N {
+    for i in 0..n {
         let sk = atol + rtol * y0[i].abs();
         dnf += (f0[i] / sk).powi(2);
         dny += (y0[i] / sk).powi(2);
@@ -649,7 +738,7 @@ where
     let f1 = f(t, &y1);
     check_finite(t, &f1)?;
     let mut der2 = 0.0;
-    for i in 0..N {
+    for i in 0..n {
         let sk = atol + rtol * y0[i].abs();
         der2 += ((f1[i] - f0[i]) / sk).powi(2);
     }

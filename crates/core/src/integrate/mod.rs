@@ -1,7 +1,15 @@
-//! Runge-Kutta integration on fixed-size states [`SVector<f64, N>`](SVector), forward and
-//! backward in time: the explicit Dormand-Prince pairs 5(4) and 8(5,3) with dense output, and,
-//! for stiff problems, the Rosenbrock method RODAS4 ([`rodas4`], [`rodas4_piecewise`]; see the
-//! [`rodas` module docs](rodas) for its formulas).
+//! Runge-Kutta integration forward and backward in time: the explicit Dormand-Prince pairs 5(4)
+//! ([`dopri5`]) and 8(5,3) ([`dop853`]) with dense output, and, for stiff problems, the
+//! Rosenbrock method RODAS4 ([`rodas4`]; see the [`rodas` module docs](rodas) for its formulas).
+//!
+//! States are nalgebra vectors [`OVector<f64, D>`](OVector) of any dimension `D`: a static one
+//! ([`SVector<f64, N>`](SVector), `D = Const<N>`, on the stack, no heap allocation per step) or
+//! one known only at run time ([`DVector<f64>`](DVector), `D = Dyn`). The same code serves both.
+//!
+//! Three entry points, one per method, with the same shape: the right-hand side, the span, the
+//! *breakpoints* where the right-hand side is not smooth (the integration restarts there), the
+//! [`Options`], and a step callback (a closure that sees each accepted step's dense record and
+//! may stop the run, or [`keep_going`]). RODAS4 takes the Jacobian as well.
 //!
 //! # Method
 //!
@@ -45,8 +53,8 @@
 //!
 //! # DOP853
 //!
-//! [`dop853`] and its variants ([`dop853_until`], [`dop853_steps`], [`dop853_piecewise`]) use
-//! the explicit 12-stage pair of order 8 of Dormand & Prince (Prince & Dormand 1981), as in
+//! [`dop853`] uses the explicit 12-stage pair of order 8 of Dormand & Prince (Prince & Dormand
+//! 1981), as in
 //! Hairer's `dop853.f` (Hairer, Nørsett & Wanner, *Solving ODEs I*, §II.10):
 //!
 //! ```text
@@ -90,20 +98,27 @@
 //!
 //! # Performance
 //!
-//! No heap allocation per step: states are `SVector`s on the stack; the only allocation
-//! is the amortised growth of the dense-output vectors (initial capacity estimated from
-//! the first step, or exact for fixed steps).
+//! With a static dimension there is no heap allocation per step: states are `SVector`s on the
+//! stack; the only allocation is the amortised growth of the dense-output vectors (initial
+//! capacity estimated from the first step, or exact for fixed steps). With `Dyn` every stage
+//! allocates its vector (a few tens of allocations per step).
 //!
 //! # Example
 //!
 //! ```
-//! use stinv::integrate::{dopri5, Options, SVector};
+//! use stinv::integrate::{dopri5, keep_going, DVector, Options, SVector};
 //! // Harmonic oscillator, backward from t = 0 to t = -1.
 //! let f = |_t: f64, y: &SVector<f64, 2>| SVector::<f64, 2>::new(y[1], -y[0]);
-//! let sol = dopri5(f, 0.0, SVector::<f64, 2>::new(1.0, 0.0), -1.0, &Options::default())?;
+//! let y0 = SVector::<f64, 2>::new(1.0, 0.0);
+//! let sol = dopri5(f, 0.0, y0, -1.0, &[], &Options::default(), keep_going)?;
 //! assert!((sol.y_end[0] - (-1.0f64).cos()).abs() < 1e-7);
 //! let dense = sol.dense.as_ref().expect("dense output is on by default");
 //! assert!((dense.eval(-0.5)?[1] - 0.5f64.sin()).abs() < 1e-7);
+//!
+//! // The same with a dimension known at run time.
+//! let g = |_t: f64, y: &DVector<f64>| DVector::from_vec(vec![y[1], -y[0]]);
+//! let sol = dopri5(g, 0.0, DVector::from_vec(vec![1.0, 0.0]), -1.0, &[], &Options::default(), keep_going)?;
+//! assert!((sol.y_end[0] - (-1.0f64).cos()).abs() < 1e-7);
 //! # Ok::<(), stinv::integrate::IntegrateError>(())
 //! ```
 
@@ -116,12 +131,12 @@ mod options;
 pub mod rodas;
 mod solution;
 
-pub use nalgebra::{SMatrix, SVector};
+pub use nalgebra::{Const, DMatrix, DVector, Dyn, OMatrix, OVector, SMatrix, SVector};
 
 pub use dense::{DenseSolution, DenseStep, StepRecord};
-pub use dop853::{dop853, dop853_piecewise, dop853_step, dop853_steps, dop853_until};
-pub use dopri5::{dopri5, dopri5_piecewise, dopri5_step, dopri5_steps, dopri5_until};
+pub use dop853::{dop853, dop853_step};
+pub use dopri5::{dopri5, dopri5_step};
 pub use error::IntegrateError;
 pub use options::Options;
-pub use rodas::{fd_jacobian, fd_jacobian_masked, rodas4, rodas4_piecewise, RodasStep};
-pub use solution::{Control, RawStep, Solution, Stats};
+pub use rodas::{fd_jacobian, fd_jacobian_masked, rodas4, RodasStep};
+pub use solution::{keep_going, Control, RawStep, Solution, Stats};

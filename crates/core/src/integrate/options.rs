@@ -18,6 +18,7 @@ use super::IntegrateError;
 /// | `h_min`      | `1e-12`   | smallest step magnitude the error controller may ask for (absolute, >= 0) |
 /// | `fixed_step` | `None`    | `Some(h)`: no error control, steps of magnitude `h`, the last one shortened to land on `t1` |
 /// | `dense`      | `true`    | keep the dense output ([`DenseSolution`](super::DenseSolution)) |
+/// | `norm_components` | `None` | number of components the RMS error norm averages over; `None` = all |
 ///
 /// Step sizes are magnitudes: the sign is taken from `t1 - t0`.
 /// With `fixed_step`, `rtol`, `atol`, `h_init`, `h_max` and `h_min` are not used (they are
@@ -44,11 +45,17 @@ pub struct Options {
     pub fixed_step: Option<f64>,
     /// Keep the dense output. Default `true`.
     pub dense: bool,
+    /// The number of components the RMS error norm averages over (`None`, the default: all
+    /// `N`). For a state some of whose components are frozen (zero derivative, hence zero
+    /// error), `Some(active)` makes the norm the RMS over the active ones, so that the
+    /// tolerance means what it says for them. Values above `N` count as `N`, 0 as 1.
+    pub norm_components: Option<usize>,
 }
 
 impl Default for Options {
     /// `rtol = 1e-8`, `atol = 1e-10`, `max_steps = 100_000`, `h_init = None`,
-    /// `h_max = None`, `h_min = 1e-12`, `fixed_step = None`, `dense = true`.
+    /// `h_max = None`, `h_min = 1e-12`, `fixed_step = None`, `dense = true`,
+    /// `norm_components = None`.
     fn default() -> Self {
         Self {
             rtol: 1e-8,
@@ -59,6 +66,7 @@ impl Default for Options {
             h_min: 1e-12,
             fixed_step: None,
             dense: true,
+            norm_components: None,
         }
     }
 }

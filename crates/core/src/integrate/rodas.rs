@@ -72,7 +72,7 @@
 //! # Dense output
 //!
 //! Each accepted step gives a [`RodasStep`] (passed to the callback of
-//! [`rodas4_piecewise`]) holding `rodas.f`'s continuous extension (`CONTRO`), of order 3,
+//! [`rodas4`]) holding `rodas.f`'s continuous extension (`CONTRO`), of order 3,
 //! for `θ = (t - t_old) / h ∈ [0, 1]`:
 //!
 //! ```text
@@ -106,27 +106,30 @@
 //! skipped for a singular `E` (normally 0), `jacobian_evals = a`, `lu_decompositions =
 //! a + r` (the Jacobian and `f` are not evaluated after the final step).
 //!
-//! No heap allocation per step: states, Jacobian and LU factors are `SVector`/`SMatrix`
-//! on the stack.
+//! With a static dimension there is no heap allocation per step: states, Jacobian and LU factors
+//! are `SVector`/`SMatrix` on the stack.
 //!
 //! # Example
 //!
 //! ```
-//! use stinv::integrate::{rodas4, Options, SMatrix, SVector};
+//! use stinv::integrate::{keep_going, rodas4, Options, SMatrix, SVector};
 //! // A stiff linear system: eigenvalues -1 and -1e5.
 //! let a = SMatrix::<f64, 2, 2>::new(-1.0, 0.0, 1e5, -1e5);
 //! let f = |_t: f64, y: &SVector<f64, 2>| a * y;
 //! let jac = |_t: f64, _y: &SVector<f64, 2>, _fy: &SVector<f64, 2>| (a, SVector::<f64, 2>::zeros());
-//! let sol = rodas4(f, jac, 0.0, SVector::<f64, 2>::new(1.0, 0.0), 1.0, &Options::with_tolerances(1e-8, 1e-10))?;
+//! let opts = Options::with_tolerances(1e-8, 1e-10);
+//! let sol = rodas4(f, jac, 0.0, SVector::<f64, 2>::new(1.0, 0.0), 1.0, &[], &opts, keep_going)?;
 //! assert!((sol.y_end[0] - (-1.0f64).exp()).abs() < 1e-7);
 //! assert!(sol.stats.accepted < 200); // an explicit method needs > 10^4 steps
 //! # Ok::<(), stinv::integrate::IntegrateError>(())
 //! ```
 
-use nalgebra::{SMatrix, SVector};
+use nalgebra::allocator::Allocator;
+use nalgebra::{DefaultAllocator, Dim, OMatrix, OVector, U1};
 
 use super::driver::{
-    fixed_attempt, fixed_step_count, hinit, next_attempt, piece_ends, proposed_step, OneSided,
+    check_finite, fixed_attempt, fixed_step_count, hinit, mean_square, next_attempt, norm_count,
+    proposed_step, run_pieces, scaled, validate_run,
 };
 use super::error::first_non_finite;
 use super::{Control, IntegrateError, Options, Solution, Stats, StepRecord};
@@ -212,34 +215,43 @@ const HINIT_ORDER: i32 = 4;
 /// `y(t_old + θh) = (1-θ) r1 + θ (r2 + (1-θ) (r3 + θ r4))`, `θ = (t - t_old) / h ∈ [0, 1]`,
 ///
 /// with `r = [y_old, y_new, q1, q2]`. `h` is signed (negative backward).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RodasStep<const N: usize> {
+#[derive(Debug, Clone, PartialEq)]
+pub struct RodasStep<D: Dim>
+where
+    DefaultAllocator: Allocator<D>,
+{
     /// Time at the start of the step.
     pub t_old: f64,
     /// Signed step size (`t_new - t_old` up to rounding).
     pub h: f64,
     /// Coefficients: `r1 = y_old`, `r2 = y_new`, `r3 = q1 = Σ h2j u_j`,
     /// `r4 = q2 = Σ h3j u_j`.
-    pub r: [SVector<f64, N>; 4],
+    pub r: [OVector<f64, D>; 4],
 }
 
-impl<const N: usize> RodasStep<N> {
+impl<D: Dim> RodasStep<D>
+where
+    DefaultAllocator: Allocator<D>,
+{
     /// Evaluate the continuous extension at `t` (not range checked; meaningful for `t`
     /// between `t_old` and `t_old + h`).
     #[inline(always)]
-    pub fn eval(&self, t: f64) -> SVector<f64, N> {
+    pub fn eval(&self, t: f64) -> OVector<f64, D> {
         let s = (t - self.t_old) / self.h;
         let s1 = 1.0 - s;
         let [y0, y1, q1, q2] = &self.r;
-        let mut out = SVector::<f64, N>::zeros();
-        for i in 0..N {
+        let mut out = OVector::<f64, D>::zeros_generic(y0.shape_generic().0, U1);
+        for i in 0..y0.len() {
             out[i] = s1 * y0[i] + s * (y1[i] + s1 * (q1[i] + s * q2[i]));
         }
         out
     }
 }
 
-impl<const N: usize> StepRecord<N> for RodasStep<N> {
+impl<D: Dim> StepRecord<D> for RodasStep<D>
+where
+    DefaultAllocator: Allocator<D>,
+{
     #[inline(always)]
     fn t_old(&self) -> f64 {
         self.t_old
@@ -249,7 +261,7 @@ impl<const N: usize> StepRecord<N> for RodasStep<N> {
         self.h
     }
     #[inline(always)]
-    fn eval(&self, t: f64) -> SVector<f64, N> {
+    fn eval(&self, t: f64) -> OVector<f64, D> {
         RodasStep::eval(self, t)
     }
 }
@@ -265,23 +277,25 @@ impl<const N: usize> StepRecord<N> for RodasStep<N> {
 /// representable differences `(y_j + δ_j) - y_j`). `N + 1` evaluations of `f`.
 ///
 /// The time difference looks forward (`t + δ_t`). For a right-hand side that is only
-/// piecewise smooth in `t`, integrated *backward* with [`rodas4_piecewise`], it reaches across
+/// piecewise smooth in `t`, integrated *backward* with [`rodas4`], it reaches across
 /// the break at the start of each piece: use [`fd_jacobian_masked`] with `t_dir = -1` there.
 /// Pass `&mut f` to keep using `f` afterwards.
-pub fn fd_jacobian<const N: usize, F>(
+pub fn fd_jacobian<D: Dim, F>(
     f: F,
     t: f64,
-    y: &SVector<f64, N>,
-    fy: &SVector<f64, N>,
-) -> (SMatrix<f64, N, N>, SVector<f64, N>)
+    y: &OVector<f64, D>,
+    fy: &OVector<f64, D>,
+) -> (OMatrix<f64, D, D>, OVector<f64, D>)
 where
-    F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
+    DefaultAllocator: Allocator<D> + Allocator<D, D>,
+    F: FnMut(f64, &OVector<f64, D>) -> OVector<f64, D>,
 {
-    fd_jacobian_masked(f, t, y, fy, &[true; N], 1.0)
+    fd_jacobian_masked(f, t, y, fy, None, 1.0)
 }
 
-/// [`fd_jacobian`] with two refinements: a right-hand side known not to depend on the
-/// components `j` with `active[j] == false` gets zero columns there without evaluating `f`,
+/// [`fd_jacobian`] with two refinements: with `active = Some(mask)`, a right-hand side known
+/// not to depend on the components `j` with `mask[j] == false` gets zero columns there without
+/// evaluating `f` (components beyond the mask's length count as active; `None` is all active),
 /// and the time difference is taken towards `t + t_dir δ_t` (`t_dir = -1.0` for a backward
 /// integration keeps it inside the piece; any other value means `+1`).
 /// `1 + (number of active components)` evaluations of `f`.
@@ -289,21 +303,24 @@ where
 /// Use the mask only when the independence is structural (for example a controller state
 /// that the right-hand side ignores); a wrong mask gives a wrong Jacobian, which costs a
 /// Rosenbrock method its order and stability.
-pub fn fd_jacobian_masked<const N: usize, F>(
+pub fn fd_jacobian_masked<D: Dim, F>(
     mut f: F,
     t: f64,
-    y: &SVector<f64, N>,
-    fy: &SVector<f64, N>,
-    active: &[bool; N],
+    y: &OVector<f64, D>,
+    fy: &OVector<f64, D>,
+    active: Option<&[bool]>,
     t_dir: f64,
-) -> (SMatrix<f64, N, N>, SVector<f64, N>)
+) -> (OMatrix<f64, D, D>, OVector<f64, D>)
 where
-    F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
+    DefaultAllocator: Allocator<D> + Allocator<D, D>,
+    F: FnMut(f64, &OVector<f64, D>) -> OVector<f64, D>,
 {
-    let mut jac = SMatrix::<f64, N, N>::zeros();
-    let mut yp = *y;
-    for j in 0..N {
-        if !active[j] {
+    let dim = y.shape_generic().0;
+    let n = y.len();
+    let mut jac = OMatrix::<f64, D, D>::zeros_generic(dim, dim);
+    let mut yp = y.clone();
+    for j in 0..n {
+        if active.and_then(|m| m.get(j)) == Some(&false) {
             continue;
         }
         let ysafe = y[j];
@@ -311,7 +328,7 @@ where
         yp[j] = ysafe + delt;
         let d = yp[j] - ysafe;
         let fp = f(t, &yp);
-        let col = &mut jac.as_mut_slice()[N * j..N * (j + 1)];
+        let col = &mut jac.as_mut_slice()[n * j..n * (j + 1)];
         for ((c, &a), &b) in col.iter_mut().zip(fp.as_slice()).zip(fy.as_slice()) {
             *c = (a - b) / d;
         }
@@ -329,60 +346,26 @@ where
 // ---------------------------------------------------------------------------------------
 
 /// The stage solutions `u1..u6` and the new state of one step.
-struct Stages<const N: usize> {
-    u: [SVector<f64, N>; 6],
-    y_new: SVector<f64, N>,
-}
-
-/// `base + Σ_j c[j] * v[j]`.
-#[inline(always)]
-fn comb<const N: usize, const M: usize>(
-    base: &SVector<f64, N>,
-    c: [f64; M],
-    v: [&SVector<f64, N>; M],
-) -> SVector<f64, N> {
-    let mut out = *base;
-    for i in 0..N {
-        let mut s = c[0] * v[0][i];
-        for j in 1..M {
-            s += c[j] * v[j][i];
-        }
-        out[i] += s;
-    }
-    out
-}
-
-/// `Σ_j c[j] * v[j]`.
-#[inline(always)]
-fn lin<const N: usize, const M: usize>(c: [f64; M], v: [&SVector<f64, N>; M]) -> SVector<f64, N> {
-    let mut out = SVector::<f64, N>::zeros();
-    for i in 0..N {
-        let mut s = c[0] * v[0][i];
-        for j in 1..M {
-            s += c[j] * v[j][i];
-        }
-        out[i] = s;
-    }
-    out
-}
-
-/// `Err(NonFinite)` for the first non-finite component of `v`.
-#[inline(always)]
-fn check_finite<const N: usize>(t: f64, v: &SVector<f64, N>) -> Result<(), IntegrateError> {
-    match first_non_finite(v.as_slice()) {
-        None => Ok(()),
-        Some((index, value)) => Err(IntegrateError::NonFinite { t, index, value }),
-    }
+struct Stages<D: Dim>
+where
+    DefaultAllocator: Allocator<D>,
+{
+    u: [OVector<f64, D>; 6],
+    y_new: OVector<f64, D>,
 }
 
 /// `Err(NonFinite)` for the first non-finite entry of the Jacobian (index `i + N j` for
 /// `∂f_i/∂y_j`, `N² + i` for `∂f_i/∂t`).
 #[inline(always)]
-fn check_jacobian<const N: usize>(
+fn check_jacobian<D: Dim>(
     t: f64,
-    jac: &SMatrix<f64, N, N>,
-    ft: &SVector<f64, N>,
-) -> Result<(), IntegrateError> {
+    jac: &OMatrix<f64, D, D>,
+    ft: &OVector<f64, D>,
+) -> Result<(), IntegrateError>
+where
+    DefaultAllocator: Allocator<D> + Allocator<D, D>,
+{
+    let n = ft.len();
     if let Some((index, value)) = first_non_finite(jac.as_slice()) {
         return Err(IntegrateError::NonFinite { t, index, value });
     }
@@ -390,7 +373,7 @@ fn check_jacobian<const N: usize>(
         None => Ok(()),
         Some((i, value)) => Err(IntegrateError::NonFinite {
             t,
-            index: N * N + i,
+            index: n * n + i,
             value,
         }),
     }
@@ -403,36 +386,43 @@ fn check_jacobian<const N: usize>(
 /// entry or a zero right-hand side entry are skipped, so block structure (a zero block of
 /// the Jacobian) is not paid for. nalgebra's generic `LU` took about a third of the run
 /// time of the closed loop; this is several times faster for `N = 18`.
-struct Lu<const N: usize> {
+struct Lu<D: Dim>
+where
+    DefaultAllocator: Allocator<D> + Allocator<D, D>,
+{
     /// `L` (unit diagonal, below) and `U` (on and above the diagonal).
-    lu: SMatrix<f64, N, N>,
+    lu: OMatrix<f64, D, D>,
     /// Row interchanged with row `k` at step `k`.
-    perm: [usize; N],
+    perm: OVector<usize, D>,
     /// `1 / U_kk` (a multiplication instead of a division on the back substitution's
     /// critical path).
-    inv_diag: [f64; N],
+    inv_diag: OVector<f64, D>,
 }
 
-impl<const N: usize> Lu<N> {
-    /// An empty buffer (factor it before solving).
-    fn new() -> Self {
+impl<D: Dim> Lu<D>
+where
+    DefaultAllocator: Allocator<D> + Allocator<D, D>,
+{
+    /// An empty buffer of dimension `dim` (factor it before solving).
+    fn new(dim: D) -> Self {
         Self {
-            lu: SMatrix::zeros(),
-            perm: [0; N],
-            inv_diag: [0.0; N],
+            lu: OMatrix::zeros_generic(dim, dim),
+            perm: OVector::zeros_generic(dim, U1),
+            inv_diag: OVector::zeros_generic(dim, U1),
         }
     }
 
     /// Factor `E = fac I - jac` in place; `false` if a pivot is exactly zero or not finite
     /// (the factors are then garbage).
     #[inline]
-    fn factor_iteration(&mut self, jac: &SMatrix<f64, N, N>, fac: f64) -> bool {
+    fn factor_iteration(&mut self, jac: &OMatrix<f64, D, D>, fac: f64) -> bool {
+        let n = self.inv_diag.len();
         let s = self.lu.as_mut_slice();
         for (e, &j) in s.iter_mut().zip(jac.as_slice()) {
             *e = -j;
         }
-        for i in 0..N {
-            s[i + N * i] += fac;
+        for i in 0..n {
+            s[i + n * i] += fac;
         }
         self.factor_in_place()
     }
@@ -440,12 +430,13 @@ impl<const N: usize> Lu<N> {
     /// Factor the matrix held in `lu` in place.
     #[inline]
     fn factor_in_place(&mut self) -> bool {
+        let n = self.inv_diag.len();
         let s = self.lu.as_mut_slice();
-        for k in 0..N {
-            let col = N * k;
+        for k in 0..n {
+            let col = n * k;
             let mut p = k;
             let mut best = s[col + k].abs();
-            for (i, v) in s[col + k + 1..col + N].iter().enumerate() {
+            for (i, v) in s[col + k + 1..col + n].iter().enumerate() {
                 if v.abs() > best {
                     best = v.abs();
                     p = k + 1 + i;
@@ -457,19 +448,19 @@ impl<const N: usize> Lu<N> {
             }
             self.perm[k] = p;
             if p != k {
-                for j in 0..N {
-                    s.swap(k + N * j, p + N * j);
+                for j in 0..n {
+                    s.swap(k + n * j, p + n * j);
                 }
             }
             let inv = 1.0 / s[col + k];
             self.inv_diag[k] = inv;
-            for l in &mut s[col + k + 1..col + N] {
+            for l in &mut s[col + k + 1..col + n] {
                 *l *= inv;
             }
             // Right-looking update of the trailing columns, skipping zero pivot-row entries.
-            let (left, right) = s.split_at_mut(col + N);
-            let lk = &left[col + k + 1..col + N];
-            for cj in right.chunks_exact_mut(N) {
+            let (left, right) = s.split_at_mut(col + n);
+            let lk = &left[col + k + 1..col + n];
+            for cj in right.chunks_exact_mut(n) {
                 let akj = cj[k];
                 if akj != 0.0 {
                     for (a, &l) in cj[k + 1..].iter_mut().zip(lk) {
@@ -483,26 +474,27 @@ impl<const N: usize> Lu<N> {
 
     /// Solve `E x = b` in place with the factors.
     #[inline]
-    fn solve(&self, b: &mut SVector<f64, N>) {
+    fn solve(&self, b: &mut OVector<f64, D>) {
+        let n = self.inv_diag.len();
         let s = self.lu.as_slice();
         let b = b.as_mut_slice();
         for (k, &p) in self.perm.iter().enumerate() {
             b.swap(k, p);
         }
-        for k in 0..N {
+        for k in 0..n {
             let bk = b[k];
             if bk != 0.0 {
-                let lk = &s[N * k + k + 1..N * k + N];
+                let lk = &s[n * k + k + 1..n * k + n];
                 for (bi, &l) in b[k + 1..].iter_mut().zip(lk) {
                     *bi -= l * bk;
                 }
             }
         }
-        for k in (0..N).rev() {
+        for k in (0..n).rev() {
             b[k] *= self.inv_diag[k];
             let bk = b[k];
             if bk != 0.0 {
-                let uk = &s[N * k..N * k + k];
+                let uk = &s[n * k..n * k + k];
                 for (bi, &u) in b[..k].iter_mut().zip(uk) {
                     *bi -= u * bk;
                 }
@@ -516,23 +508,35 @@ impl<const N: usize> Lu<N> {
 /// (`t + h`, or exactly `t1` on the last step). Five evaluations of `f`.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn stages<const N: usize, F>(
+fn stages<D: Dim, F>(
     f: &mut F,
     t: f64,
-    y: &SVector<f64, N>,
-    fy: &SVector<f64, N>,
-    ft: &SVector<f64, N>,
-    lu: &Lu<N>,
+    y: &OVector<f64, D>,
+    fy: &OVector<f64, D>,
+    ft: &OVector<f64, D>,
+    lu: &Lu<D>,
     h: f64,
     t_new: f64,
-) -> Result<Stages<N>, IntegrateError>
+) -> Result<Stages<D>, IntegrateError>
 where
-    F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
+    DefaultAllocator: Allocator<D> + Allocator<D, D>,
+    F: FnMut(f64, &OVector<f64, D>) -> OVector<f64, D>,
 {
-    let solve = |mut b: SVector<f64, N>| -> SVector<f64, N> {
+    let solve = |mut b: OVector<f64, D>| -> OVector<f64, D> {
         lu.solve(&mut b);
         b
     };
+    // `base + Σ_j c[j] v[j]` (the driver's combination with unit step: `1.0 * s` is exact).
+    fn comb<D: Dim, const M: usize>(
+        base: &OVector<f64, D>,
+        c: [f64; M],
+        v: [&OVector<f64, D>; M],
+    ) -> OVector<f64, D>
+    where
+        DefaultAllocator: Allocator<D>,
+    {
+        super::driver::comb(base, 1.0, c, v)
+    }
     let hi = 1.0 / h;
     let u1 = solve(comb(fy, [h * D1], [ft]));
 
@@ -565,7 +569,7 @@ where
     ));
 
     // Embedded solution = stage-6 argument.
-    let y6 = y5 + u5;
+    let y6 = y5 + &u5;
     let f6 = f(t_new, &y6);
     check_finite(t_new, &f6)?;
     let u6 = solve(comb(
@@ -573,7 +577,7 @@ where
         [hi * C61, hi * C62, hi * C63, hi * C64, hi * C65],
         [&u1, &u2, &u3, &u4, &u5],
     ));
-    let y_new = y6 + u6;
+    let y_new = &y6 + &u6;
     check_finite(t_new, &y_new)?;
     Ok(Stages {
         u: [u1, u2, u3, u4, u5, u6],
@@ -581,34 +585,21 @@ where
     })
 }
 
-/// Square of the RMS error norm of `err = u6`.
-#[inline(always)]
-fn error_norm_sq<const N: usize>(y: &SVector<f64, N>, s: &Stages<N>, atol: f64, rtol: f64) -> f64 {
-    if N == 0 {
-        return 0.0;
-    }
-    let e = &s.u[5];
-    let mut acc = [0.0f64; 4];
-    for i in 0..N {
-        let sk = atol + rtol * y[i].abs().max(s.y_new[i].abs());
-        let q = e[i] / sk;
-        acc[i % 4] += q * q;
-    }
-    ((acc[0] + acc[1]) + (acc[2] + acc[3])) / N as f64
-}
-
 /// The dense record of an accepted step.
 #[inline(always)]
-fn record<const N: usize>(t: f64, h: f64, y: &SVector<f64, N>, s: &Stages<N>) -> RodasStep<N> {
+fn record<D: Dim>(t: f64, h: f64, y: &OVector<f64, D>, s: &Stages<D>) -> RodasStep<D>
+where
+    DefaultAllocator: Allocator<D>,
+{
     let [u1, u2, u3, u4, u5, _] = &s.u;
     RodasStep {
         t_old: t,
         h,
         r: [
-            *y,
-            s.y_new,
-            lin([H21, H22, H23, H24, H25], [u1, u2, u3, u4, u5]),
-            lin([H31, H32, H33, H34, H35], [u1, u2, u3, u4, u5]),
+            y.clone(),
+            s.y_new.clone(),
+            scaled(1.0, [H21, H22, H23, H24, H25], [u1, u2, u3, u4, u5]),
+            scaled(1.0, [H31, H32, H33, H34, H35], [u1, u2, u3, u4, u5]),
         ],
     }
 }
@@ -617,13 +608,26 @@ fn record<const N: usize>(t: f64, h: f64, y: &SVector<f64, N>, s: &Stages<N>) ->
 // Drivers
 // ---------------------------------------------------------------------------------------
 
-/// Integrate the (possibly stiff) `y' = f(t, y)` from `(t0, y0)` to `t1` with RODAS4.
+/// Integrate the (possibly stiff) `y' = f(t, y)` from `(t0, y0)` to `t1` with RODAS4,
+/// restarting at every time of `breaks` strictly between `t0` and `t1`, calling `on_step` with
+/// every accepted step's [`RodasStep`] (evaluate output times inside the step with
+/// [`RodasStep::eval`]).
 ///
 /// `jac(t, y, fy)` returns `(∂f/∂y, ∂f/∂t)` at `(t, y)`, given `fy = f(t, y)`; without an
 /// analytic Jacobian use [`fd_jacobian`] (on a second handle to `f`, e.g. a shared
 /// reference to a `Fn` closure). The direction follows the sign of `t1 - t0`; the run
 /// ends exactly on `t1`. See the [module docs](self) for the method; [`Options::dense`]
-/// is ignored (no dense solution is kept).
+/// is ignored (no dense solution is kept, [`Solution::dense`] is `None`).
+///
+/// The breaks are handled as by [`dopri5`](super::dopri5): each piece starts with a fresh
+/// Jacobian, controller memory and initial step, and `f` and `jac` are evaluated one-sidedly at
+/// the ends of a piece that are breaks (`t0` and `t1` included), so that a right-hand side that
+/// jumps there (say `if t <= b { .. } else { .. }`) always sees the branch of the piece being
+/// integrated: its first stage, its `c = 1` stages and the time difference of [`fd_jacobian`]
+/// at the piece start stay on the piece's side (a difference across the jump would give an
+/// `f_t` of the size `jump / sqrt(ε)` and stall the step-size control). On [`Control::Stop`]
+/// the whole run ends at that step with [`Solution::stopped`] set; the stats are the sum over
+/// the pieces.
 ///
 /// # Errors
 /// [`IntegrateError::InvalidTolerance`] (bad options), [`IntegrateError::InvalidSpan`],
@@ -631,154 +635,75 @@ fn record<const N: usize>(t: f64, h: f64, y: &SVector<f64, N>, s: &Stages<N>) ->
 /// Jacobian returned NaN/inf, or the state became non-finite),
 /// [`IntegrateError::TooManySteps`], [`IntegrateError::StepSizeTooSmall`],
 /// [`IntegrateError::SingularMatrix`].
-pub fn rodas4<const N: usize, F, J>(
-    f: F,
-    jac: J,
-    t0: f64,
-    y0: SVector<f64, N>,
-    t1: f64,
-    opts: &Options,
-) -> Result<Solution<N>, IntegrateError>
-where
-    F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
-    J: FnMut(f64, &SVector<f64, N>, &SVector<f64, N>) -> (SMatrix<f64, N, N>, SVector<f64, N>),
-{
-    rodas4_piecewise(f, jac, t0, y0, t1, &[], opts, |_: &RodasStep<N>| {
-        Control::Continue
-    })
-}
-
-/// [`rodas4`] across breakpoints, calling `on_step` with every accepted step's
-/// [`RodasStep`] (evaluate output times inside the step with [`RodasStep::eval`]).
-///
-/// The integration restarts at every time of `breaks` strictly between `t0` and `t1` (where
-/// the right-hand side is not smooth), in either direction, as
-/// [`dopri5_piecewise`](super::dopri5_piecewise) does: each piece starts with a fresh
-/// Jacobian, controller memory and initial step. On [`Control::Stop`] the whole run ends at
-/// that step with [`Solution::stopped`] set. The stats are the sum over the pieces;
-/// [`Solution::dense`] is `None`.
-///
-/// Unlike `dopri5_piecewise`, `f` and `jac` are evaluated *one-sidedly* at the breaks: where
-/// a piece starts or ends on a time of `breaks` (`t0` and `t1` included), the time passed to
-/// them is moved by one ulp into the piece. A right-hand side that jumps at a break (say
-/// `if t <= b { .. } else { .. }`) thus always sees the branch of the piece being integrated:
-/// its first stage, its `c = 1` stages and the time difference of [`fd_jacobian`] at the piece
-/// start stay on the piece's side (a difference across the jump would give an `f_t` of the
-/// size `jump / sqrt(ε)` and stall the step-size control).
-///
-/// # Errors
-/// As [`rodas4`].
 #[allow(clippy::too_many_arguments)]
-pub fn rodas4_piecewise<const N: usize, F, J, S>(
+pub fn rodas4<D: Dim, F, J, S>(
     mut f: F,
     mut jac: J,
     t0: f64,
-    y0: SVector<f64, N>,
+    y0: OVector<f64, D>,
     t1: f64,
     breaks: &[f64],
     opts: &Options,
     mut on_step: S,
-) -> Result<Solution<N>, IntegrateError>
+) -> Result<Solution<D>, IntegrateError>
 where
-    F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
-    J: FnMut(f64, &SVector<f64, N>, &SVector<f64, N>) -> (SMatrix<f64, N, N>, SVector<f64, N>),
-    S: FnMut(&RodasStep<N>) -> Control,
+    DefaultAllocator: Allocator<D> + Allocator<D, D>,
+    F: FnMut(f64, &OVector<f64, D>) -> OVector<f64, D>,
+    J: FnMut(f64, &OVector<f64, D>, &OVector<f64, D>) -> (OMatrix<f64, D, D>, OVector<f64, D>),
+    S: FnMut(&RodasStep<D>) -> Control,
 {
     // Validate once, up front, also when there are breaks.
-    let start = Start::new(t0, &y0, t1, opts)?;
-    let dir = start.dir;
-    let mut t = t0;
-    let mut y = y0;
-    let mut stats = Stats::default();
-    for stop in piece_ends(t0, t1, breaks, dir) {
-        // One-sided evaluation at the ends of the piece [t, stop] that are breaks.
-        let one_sided = OneSided::new(t, stop, breaks, dir);
-        let mut fp = |tt: f64, yy: &SVector<f64, N>| f(one_sided.at(tt), yy);
+    validate_run(t0, &y0, t1, opts)?;
+    run_pieces(t0, y0, t1, breaks, |one_sided, from, y, to, _| {
+        // One-sided evaluation at the ends of the piece [from, to] that are breaks.
+        let mut fp = |tt: f64, yy: &OVector<f64, D>| f(one_sided.at(tt), yy);
         let mut jp =
-            |tt: f64, yy: &SVector<f64, N>, fy: &SVector<f64, N>| jac(one_sided.at(tt), yy, fy);
-        let run = Run::start(&mut fp, &mut jp, t, y, stop, opts)?;
-        let sol = match opts.fixed_step {
+            |tt: f64, yy: &OVector<f64, D>, fy: &OVector<f64, D>| jac(one_sided.at(tt), yy, fy);
+        let run = Run::start(&mut fp, &mut jp, from, y, to, opts)?;
+        match opts.fixed_step {
             Some(h) => run.fixed(&mut fp, &mut jp, &mut on_step, h, opts),
             None => run.adaptive(&mut fp, &mut jp, &mut on_step, opts),
-        }?;
-        stats += sol.stats;
-        if sol.stopped {
-            return Ok(Solution {
-                t_end: sol.t_end,
-                y_end: sol.y_end,
-                stats,
-                dense: None,
-                stopped: true,
-            });
         }
-        t = stop;
-        y = sol.y_end;
-    }
-    Ok(Solution {
-        t_end: t,
-        y_end: y,
-        stats,
-        dense: None,
-        stopped: false,
     })
-}
-
-/// Validated span of a run.
-struct Start {
-    dir: f64,
-}
-
-impl Start {
-    fn new<const N: usize>(
-        t0: f64,
-        y0: &SVector<f64, N>,
-        t1: f64,
-        opts: &Options,
-    ) -> Result<Self, IntegrateError> {
-        opts.validate()?;
-        let span = (t1 - t0).abs();
-        if !(t0.is_finite() && t1.is_finite() && span.is_finite()) || t0 == t1 {
-            return Err(IntegrateError::InvalidSpan { t0, t1 });
-        }
-        if let Some((index, value)) = first_non_finite(y0.as_slice()) {
-            return Err(IntegrateError::InvalidInitialState { index, value });
-        }
-        Ok(Self {
-            dir: if t1 > t0 { 1.0 } else { -1.0 },
-        })
-    }
 }
 
 /// State of a run (one piece) in progress: at `(t, y)` with `fy = f(t, y)` and the
 /// Jacobian `(jac, ft)` there.
-struct Run<const N: usize> {
+struct Run<D: Dim>
+where
+    DefaultAllocator: Allocator<D> + Allocator<D, D>,
+{
     t: f64,
-    y: SVector<f64, N>,
-    fy: SVector<f64, N>,
-    jac: SMatrix<f64, N, N>,
-    ft: SVector<f64, N>,
+    y: OVector<f64, D>,
+    fy: OVector<f64, D>,
+    jac: OMatrix<f64, D, D>,
+    ft: OVector<f64, D>,
     t1: f64,
     dir: f64,
     span: f64,
     stats: Stats,
     /// LU factors of the current iteration matrix (a buffer reused by every attempt).
-    lu: Lu<N>,
+    lu: Lu<D>,
 }
 
-impl<const N: usize> Run<N> {
+impl<D: Dim> Run<D>
+where
+    DefaultAllocator: Allocator<D> + Allocator<D, D>,
+{
     fn start<F, J>(
         f: &mut F,
         jac: &mut J,
         t0: f64,
-        y0: SVector<f64, N>,
+        y0: OVector<f64, D>,
         t1: f64,
         opts: &Options,
     ) -> Result<Self, IntegrateError>
     where
-        F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
-        J: FnMut(f64, &SVector<f64, N>, &SVector<f64, N>) -> (SMatrix<f64, N, N>, SVector<f64, N>),
+        F: FnMut(f64, &OVector<f64, D>) -> OVector<f64, D>,
+        J: FnMut(f64, &OVector<f64, D>, &OVector<f64, D>) -> (OMatrix<f64, D, D>, OVector<f64, D>),
     {
-        let Start { dir } = Start::new(t0, &y0, t1, opts)?;
+        let dir = validate_run(t0, &y0, t1, opts)?;
+        let dim = y0.shape_generic().0;
         let fy = f(t0, &y0);
         check_finite(t0, &fy)?;
         let (j, ft) = jac(t0, &y0, &fy);
@@ -797,11 +722,11 @@ impl<const N: usize> Run<N> {
                 jacobian_evals: 1,
                 ..Stats::default()
             },
-            lu: Lu::new(),
+            lu: Lu::new(dim),
         })
     }
 
-    fn finish(self, stopped: bool) -> Solution<N> {
+    fn finish(self, stopped: bool) -> Solution<D> {
         Solution {
             t_end: self.t,
             y_end: self.y,
@@ -814,23 +739,23 @@ impl<const N: usize> Run<N> {
     /// Record an accepted step of signed size `h` ending at `t_new`, advance, and ask the
     /// callback.
     #[inline(always)]
-    fn accept<S>(&mut self, h: f64, t_new: f64, s: &Stages<N>, on_step: &mut S) -> Control
+    fn accept<S>(&mut self, h: f64, t_new: f64, s: Stages<D>, on_step: &mut S) -> Control
     where
-        S: FnMut(&RodasStep<N>) -> Control,
+        S: FnMut(&RodasStep<D>) -> Control,
     {
         self.stats.accepted += 1;
-        let rec = record(self.t, h, &self.y, s);
+        let control = on_step(&record(self.t, h, &self.y, &s));
         self.t = t_new;
         self.y = s.y_new;
-        on_step(&rec)
+        control
     }
 
     /// `f` and the Jacobian at the new point, for the next step.
     #[inline(always)]
     fn refresh<F, J>(&mut self, f: &mut F, jac: &mut J) -> Result<(), IntegrateError>
     where
-        F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
-        J: FnMut(f64, &SVector<f64, N>, &SVector<f64, N>) -> (SMatrix<f64, N, N>, SVector<f64, N>),
+        F: FnMut(f64, &OVector<f64, D>) -> OVector<f64, D>,
+        J: FnMut(f64, &OVector<f64, D>, &OVector<f64, D>) -> (OMatrix<f64, D, D>, OVector<f64, D>),
     {
         self.fy = f(self.t, &self.y);
         self.stats.rhs_evals += 1;
@@ -849,13 +774,14 @@ impl<const N: usize> Run<N> {
         jac: &mut J,
         on_step: &mut S,
         opts: &Options,
-    ) -> Result<Solution<N>, IntegrateError>
+    ) -> Result<Solution<D>, IntegrateError>
     where
-        F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
-        J: FnMut(f64, &SVector<f64, N>, &SVector<f64, N>) -> (SMatrix<f64, N, N>, SVector<f64, N>),
-        S: FnMut(&RodasStep<N>) -> Control,
+        F: FnMut(f64, &OVector<f64, D>) -> OVector<f64, D>,
+        J: FnMut(f64, &OVector<f64, D>, &OVector<f64, D>) -> (OMatrix<f64, D, D>, OVector<f64, D>),
+        S: FnMut(&RodasStep<D>) -> Control,
     {
         let (rtol, atol, h_min) = (opts.rtol, opts.atol, opts.h_min);
+        let count = norm_count(self.y.len(), opts.norm_components);
         let h_max = opts.h_max.unwrap_or(self.span).min(self.span);
         // `h` is a magnitude throughout; `dir * h` is the signed step.
         let mut h = match opts.h_init {
@@ -907,7 +833,7 @@ impl<const N: usize> Run<N> {
             n_singular = 0;
             let s = stages(f, self.t, &self.y, &self.fy, &self.ft, &self.lu, hs, t_new)?;
             self.stats.rhs_evals += 5;
-            let err = error_norm_sq(&self.y, &s, atol, rtol).sqrt();
+            let err = mean_square(&s.u[5], &self.y, &s.y_new, atol, rtol, count).sqrt();
             // clamp(NaN) is NaN: a non-finite norm shrinks by FAC1.
             let fac = if err.is_finite() {
                 (err.powf(0.25) / SAFE).clamp(FAC2, FAC1)
@@ -930,7 +856,7 @@ impl<const N: usize> Run<N> {
                     h_new = h_new.min(h);
                 }
                 reject = false;
-                if self.accept(hs, t_new, &s, on_step) == Control::Stop {
+                if self.accept(hs, t_new, s, on_step) == Control::Stop {
                     return Ok(self.finish(true));
                 }
                 if last {
@@ -954,11 +880,11 @@ impl<const N: usize> Run<N> {
         on_step: &mut S,
         h: f64,
         opts: &Options,
-    ) -> Result<Solution<N>, IntegrateError>
+    ) -> Result<Solution<D>, IntegrateError>
     where
-        F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
-        J: FnMut(f64, &SVector<f64, N>, &SVector<f64, N>) -> (SMatrix<f64, N, N>, SVector<f64, N>),
-        S: FnMut(&RodasStep<N>) -> Control,
+        F: FnMut(f64, &OVector<f64, D>) -> OVector<f64, D>,
+        J: FnMut(f64, &OVector<f64, D>, &OVector<f64, D>) -> (OMatrix<f64, D, D>, OVector<f64, D>),
+        S: FnMut(&RodasStep<D>) -> Control,
     {
         let n = fixed_step_count(self.span, h);
         let t0 = self.t;
@@ -976,7 +902,7 @@ impl<const N: usize> Run<N> {
             }
             let s = stages(f, self.t, &self.y, &self.fy, &self.ft, &self.lu, hs, t_new)?;
             self.stats.rhs_evals += 5;
-            if self.accept(hs, t_new, &s, on_step) == Control::Stop {
+            if self.accept(hs, t_new, s, on_step) == Control::Stop {
                 return Ok(self.finish(true));
             }
             if i < n {
@@ -992,6 +918,7 @@ impl<const N: usize> Run<N> {
 mod tests {
     use super::super::driver::next_toward;
     use super::*;
+    use nalgebra::{Const, SMatrix, SVector};
 
     const S: usize = 6;
     type M6 = [[f64; S]; S];
@@ -1255,7 +1182,7 @@ mod tests {
         });
         let b = SVector::<f64, 4>::new(1.0, -2.0, 0.5, 3.0);
         let factor = |m: SMatrix<f64, 4, 4>| {
-            let mut lu = Lu::new();
+            let mut lu = Lu::new(Const::<4>);
             // E = fac I - jac with fac = 0 and jac = -m.
             lu.factor_iteration(&(-m), 0.0).then_some(lu)
         };
@@ -1298,14 +1225,14 @@ mod tests {
         });
         let rhs =
             SVector::<f64, 8>::from_fn(|i, _| (i as f64 - 2.5) * if i < 5 { 1.0 } else { 0.0 });
-        let mut lu8 = Lu::new();
+        let mut lu8 = Lu::new(Const::<8>);
         assert!(lu8.factor_iteration(&(-m), 0.0));
         let mut x8 = rhs;
         lu8.solve(&mut x8);
         let want = m.lu().solve(&rhs).expect("regular");
         assert!((x8 - want).amax() < 1e-12, "{x8} vs {want}");
         // The shift: fac I - jac.
-        let mut lu = Lu::new();
+        let mut lu = Lu::new(Const::<4>);
         assert!(lu.factor_iteration(&a, 3.0));
         let mut x = b;
         lu.solve(&mut x);
@@ -1326,7 +1253,7 @@ mod tests {
         assert!((j - exact).amax() < 1e-6, "{j} vs {exact}");
         assert!((ft - exact_t).amax() < 1e-6, "{ft} vs {exact_t}");
         // Masked: the second column is declared independent and left zero.
-        let (jm, ftb) = fd_jacobian_masked(f, t, &y, &fy, &[true, false], -1.0);
+        let (jm, ftb) = fd_jacobian_masked(f, t, &y, &fy, Some(&[true, false]), -1.0);
         assert_eq!(jm[(0, 1)], 0.0);
         assert_eq!(jm.column(0), j.column(0));
         assert!((ftb - exact_t).amax() < 1e-6, "backward difference {ftb}");

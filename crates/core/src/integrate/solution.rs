@@ -1,6 +1,7 @@
 //! Results of an integration.
 
-use nalgebra::SVector;
+use nalgebra::allocator::Allocator;
+use nalgebra::{DefaultAllocator, Dim, OVector};
 
 use super::DenseSolution;
 
@@ -10,8 +11,9 @@ use super::DenseSolution;
 /// `rhs_evals == 2 + 6 * (accepted + rejected)` (one evaluation of `f(t0, y0)`, one in
 /// the initial-step heuristic, six per step attempt thanks to FSAL); with `h_init` given
 /// or with fixed steps it is `1 + 6 * (accepted + rejected)`. DOP853 makes 11 per attempt, 1 per
-/// accepted step (the next step's first stage) and 3 more per accepted step when its dense record
-/// is built. `jacobian_evals` and `lu_decompositions`
+/// accepted step (the next step's first stage) and 3 more per accepted step for its dense record
+/// (built for every accepted step: the step callback receives it, whether or not the dense output
+/// is kept). `jacobian_evals` and `lu_decompositions`
 /// are 0 for both.
 ///
 /// For RODAS4 see the [`rodas4`](super::rodas4) module docs: `rhs_evals` counts the
@@ -43,28 +45,30 @@ impl std::ops::AddAssign for Stats {
     }
 }
 
-/// Result of [`dopri5`](super::dopri5) / [`dop853`](super::dop853) and their variants (`K` is
-/// the number of coefficients of the method's dense record: 5 for DOPRI5, 8 for DOP853), and of
-/// [`rodas4`](super::rodas4) / [`rodas4_piecewise`](super::rodas4_piecewise).
+/// Result of [`dopri5`](super::dopri5) and [`dop853`](super::dop853) (`K` is the number of
+/// coefficients of the method's dense record: 5 for DOPRI5, 8 for DOP853), and of
+/// [`rodas4`](super::rodas4).
 #[derive(Debug, Clone, PartialEq)]
-pub struct Solution<const N: usize, const K: usize = 5> {
+pub struct Solution<D: Dim, const K: usize = 5>
+where
+    DefaultAllocator: Allocator<D>,
+{
     /// Where the integration ended: exactly `t1`, or the time of the step after which the
     /// stop predicate said [`Control::Stop`].
     pub t_end: f64,
     /// State at `t_end`.
-    pub y_end: SVector<f64, N>,
+    pub y_end: OVector<f64, D>,
     /// Work counters.
     pub stats: Stats,
     /// Dense output over `[t0, t_end]`; `Some` iff [`Options::dense`](super::Options::dense)
     /// (explicit methods only; always `None` for RODAS4).
-    pub dense: Option<DenseSolution<N, K>>,
+    pub dense: Option<DenseSolution<D, K>>,
     /// `true` iff the stop predicate returned [`Control::Stop`] (this ends the run at
     /// that step, even if it is the final one landing on `t1`).
     pub stopped: bool,
 }
 
-/// What the stop predicate of [`dopri5_until`](super::dopri5_until) says after each
-/// accepted step.
+/// What a step callback says after each accepted step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Control {
     /// Go on integrating.
@@ -73,13 +77,25 @@ pub enum Control {
     Stop,
 }
 
-/// Result of one raw Dormand-Prince step ([`dopri5_step`](super::dopri5_step)).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RawStep<const N: usize> {
-    /// 5th-order solution at `t + h`.
-    pub y_new: SVector<f64, N>,
+/// Result of one raw step ([`dopri5_step`](super::dopri5_step),
+/// [`dop853_step`](super::dop853_step)).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RawStep<D: Dim>
+where
+    DefaultAllocator: Allocator<D>,
+{
+    /// The solution at `t + h` (5th order for DOPRI5, 8th for DOP853).
+    pub y_new: OVector<f64, D>,
     /// `f(t + h, y_new)`: the next step's `k1` (FSAL).
-    pub k_new: SVector<f64, N>,
-    /// Embedded error estimate `y5 - y4` (unscaled).
-    pub err: SVector<f64, N>,
+    pub k_new: OVector<f64, D>,
+    /// Embedded error estimate (unscaled): `y5 - y4` for DOPRI5, the 5th-order difference
+    /// `h Σ e5_i k_i` for DOP853.
+    pub err: OVector<f64, D>,
+}
+
+/// The step callback that looks at no step and never stops the integration: pass it where an
+/// integrator asks for `on_step` and nothing is to be done per step.
+#[inline(always)]
+pub fn keep_going<R>(_record: &R) -> Control {
+    Control::Continue
 }

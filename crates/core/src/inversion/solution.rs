@@ -1,6 +1,6 @@
 //! The stable inverse: dense desired state, nominal input and diagnostics.
 
-use nalgebra::{SMatrix, SVector};
+use nalgebra::{Const, SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 
 use super::{Integrator, InversionError, Method};
@@ -47,9 +47,9 @@ pub(crate) enum HalfDense<const NW: usize> {
     #[default]
     Zero,
     /// A DOPRI5 sweep (4th-order extension).
-    Rk45(DenseSolution<NW, 5>),
+    Rk45(DenseSolution<Const<NW>, 5>),
     /// A DOP853 sweep (7th-order extension).
-    Dop853(DenseSolution<NW, 8>),
+    Dop853(DenseSolution<Const<NW>, 8>),
 }
 
 impl<const NW: usize> Half<NW> {

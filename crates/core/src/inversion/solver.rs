@@ -7,9 +7,9 @@ use super::{
     EvalHint, Integrator, InversionError, InversionOptions, IterationInfo, Method, Observer,
     StableInverse, Termination,
 };
-use crate::integrate::{
-    dop853_piecewise, dopri5_piecewise, Control, DenseStep, IntegrateError, Options, Stats,
-};
+use nalgebra::Const;
+
+use crate::integrate::{dop853, dopri5, Control, DenseStep, IntegrateError, Options, Stats};
 use crate::linalg::Split;
 use crate::system::NormalForm;
 use crate::trajectory::Trajectory;
@@ -21,8 +21,10 @@ enum SweepFailure {
 }
 
 /// The sweep's stop predicate: `|y|_inf > bound` at a step's end ends it as a blow-up.
-fn within<const N: usize, const K: usize>(bound: f64) -> impl FnMut(&DenseStep<N, K>) -> Control {
-    move |step: &DenseStep<N, K>| {
+fn within<const N: usize, const K: usize>(
+    bound: f64,
+) -> impl FnMut(&DenseStep<Const<N>, K>) -> Control {
+    move |step: &DenseStep<Const<N>, K>| {
         if step.eval(step.t_new()).amax() > bound {
             Control::Stop
         } else {
@@ -55,13 +57,13 @@ where
     let missing = || SweepFailure::Integrate(IntegrateError::InvalidSpan { t0: from, t1: to });
     let (dense, stopped, t_end, stats) = match integrator {
         Integrator::Dop853 => {
-            let sol = dop853_piecewise(f, from, y0, to, breaks, &opts, within(bound))
+            let sol = dop853(f, from, y0, to, breaks, &opts, within(bound))
                 .map_err(SweepFailure::Integrate)?;
             let d = sol.dense.ok_or_else(missing)?;
             (HalfDense::Dop853(d), sol.stopped, sol.t_end, sol.stats)
         }
         Integrator::Rk45 | Integrator::Auto => {
-            let sol = dopri5_piecewise(f, from, y0, to, breaks, &opts, within(bound))
+            let sol = dopri5(f, from, y0, to, breaks, &opts, within(bound))
                 .map_err(SweepFailure::Integrate)?;
             let d = sol.dense.ok_or_else(missing)?;
             (HalfDense::Rk45(d), sol.stopped, sol.t_end, sol.stats)
@@ -684,14 +686,14 @@ where
     let grid = named_grid(inv.t_start, inv.t_end, check_dt, "check_dt")?;
     let mut next = 0;
     let mut err = 0.0f64;
-    let sol = dop853_piecewise(
+    let sol = dop853(
         f,
         inv.t_start,
         x0,
         inv.t_end,
         &traj.breakpoints(),
         &opts,
-        |step: &DenseStep<NX, 8>| {
+        |step: &DenseStep<Const<NX>, 8>| {
             let t_new = step.t_new();
             while next < grid.len() && grid[next] <= t_new {
                 let x = step.eval(grid[next]);

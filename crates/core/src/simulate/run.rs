@@ -6,9 +6,10 @@ use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
 
 use super::{Controller, SimulationError, NC};
+use nalgebra::Const;
+
 use crate::integrate::{
-    dopri5_piecewise, fd_jacobian_masked, rodas4_piecewise, Control, DenseStep, Options, RodasStep,
-    Stats, StepRecord,
+    dopri5, fd_jacobian_masked, rodas4, Control, DenseStep, Options, RodasStep, Stats, StepRecord,
 };
 use crate::inversion::uniform_grid;
 use crate::model::{from_normal, Robot, NX};
@@ -36,11 +37,11 @@ const NS: usize = NX + NC;
 /// reproduced less closely: to 1.3 N m at `1e-5`, 0.3 N m at `1e-6` (of `u_max = 200`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum SimIntegrator {
-    /// Dormand-Prince 5(4) ([`dopri5_piecewise`]), the paper's integrator: the default.
+    /// Dormand-Prince 5(4) ([`dopri5`]), the paper's integrator: the default.
     #[default]
     #[serde(rename = "rk45")]
     Rk45,
-    /// The Rosenbrock method RODAS4 ([`rodas4_piecewise`]), for the stiff loop.
+    /// The Rosenbrock method RODAS4 ([`rodas4`]), for the stiff loop.
     #[serde(rename = "rodas4")]
     Rodas4,
 }
@@ -268,7 +269,7 @@ struct Sampler<'a> {
 }
 
 impl Sampler<'_> {
-    fn step<R: StepRecord<NS>>(&mut self, step: &R) -> Control {
+    fn step<R: StepRecord<Const<NS>>>(&mut self, step: &R) -> Control {
         let t_new = step.t_new();
         while self.next < self.full_grid.len() && self.full_grid[self.next] <= t_new {
             let tg = self.full_grid[self.next];
@@ -351,14 +352,14 @@ pub fn simulate(
         out
     };
     let sol = match opts.integrator {
-        SimIntegrator::Rk45 => dopri5_piecewise(
+        SimIntegrator::Rk45 => dopri5(
             f,
             opts.t_start,
             s0,
             opts.t_end,
             breakpoints,
             &int_opts,
-            |step: &DenseStep<NS>| sampler.step(step),
+            |step: &DenseStep<Const<NS>>| sampler.step(step),
         )?,
         SimIntegrator::Rodas4 => {
             // One right-hand side shared by the integrator and the finite differences.
@@ -369,9 +370,9 @@ pub fn simulate(
             let fd_evals = Cell::new(0usize);
             let jac = |tt: f64, st: &SVector<f64, NS>, fy: &SVector<f64, NS>| {
                 fd_evals.set(fd_evals.get() + per_jacobian);
-                fd_jacobian_masked(eval, tt, st, fy, &active, 1.0)
+                fd_jacobian_masked(eval, tt, st, fy, Some(&active), 1.0)
             };
-            let mut sol = rodas4_piecewise(
+            let mut sol = rodas4(
                 eval,
                 jac,
                 opts.t_start,
@@ -379,7 +380,7 @@ pub fn simulate(
                 opts.t_end,
                 breakpoints,
                 &int_opts,
-                |step: &RodasStep<NS>| sampler.step(step),
+                |step: &RodasStep<Const<NS>>| sampler.step(step),
             )?;
             sol.stats.rhs_evals += fd_evals.get();
             sol
