@@ -12,8 +12,10 @@ Examples
 >>> zd.n_stable, zd.n_unstable
 (6, 2)
 >>> r = stinv.stable_inverse(dt=0.01)          # the paper's case, exact stable inverse
->>> r.converged, r.psi.shape
-(True, (301, 5))
+>>> r.converged, r.psi.shape[1]                # window sized from the zero dynamics
+(True, 5)
+>>> round(r.t_start, 2), round(r.t_end, 2)
+(-1.26, 11.87)
 
 Main names
 ----------

@@ -74,9 +74,16 @@ class Config:
 
 
 def _from_raw(raw: dict[str, Any]) -> Config:
-    params = Parameters.from_dict(raw["parameters"], variant=raw["variant"])
+    system = raw.get("system", {})
+    overrides = raw.get("parameters") or system.get("parameters") or {}
+    variant = raw.get("variant") or system.get("variant") or "printed"
+    params = Parameters.from_dict({**Parameters().to_dict(), **overrides}, variant=variant)
+    raw = {**raw, "parameters": params.to_dict(), "variant": variant}
     t = raw["trajectory"]
-    traj = _trajectory_from_fields(t["kind"], t["t0"], t["tf"], t["start"], t["height"])
+    kind = t["kind"]
+    if kind == "polynomial" and t.get("smoothness") == 3:
+        kind = "septic"
+    traj = _trajectory_from_fields(kind, t["t0"], t["tf"], t["start"], t["height"])
     return Config(parameters=params, trajectory=traj, solver=dict(raw["solver"]), raw=raw)
 
 

@@ -88,7 +88,9 @@ def default_options(method: str = "exact") -> dict[str, Any]:
     >>> import stinv
     >>> opts = stinv.default_options()
     >>> opts["method"], opts["rtol"], opts["tol"], opts["max_iterations"], opts["padding"]
-    ('exact', 1e-10, 1e-08, 60, 1.0)
+    ('exact', 1e-10, 1e-08, 60, None)
+    >>> opts["tail_tol"], opts["max_padding"]
+    (1e-06, 100.0)
     """
     return dict(_core.inversion_options(method))
 
@@ -393,7 +395,7 @@ def stable_inverse(
     Examples
     --------
     >>> import stinv
-    >>> r = stinv.stable_inverse()
+    >>> r = stinv.stable_inverse(padding=1.0)          # the paper's window
     >>> r.converged, r.termination, (r.t_start, r.t_end)
     (True, 'converged', (0.0, 3.0))
     >>> r.t.shape, r.psi.shape, r.w.shape, r.u_d.shape

@@ -78,7 +78,7 @@ class Simulation:
         self.final_abs_error: float = m["final_abs_error"]
         self.u_max: float = m["u_max"]
         self.max_internal: float = m["max_internal"]
-        self.max_link_deflection: float = m["max_link_deflection"]
+        self.max_link_deflection: float = float(np.max(np.abs(self.x[:, 2] - self.x[:, 3]))) if len(self.x) else 0.0
         self.diverged: bool = m["diverged"]
         self.diverged_at: float | None = m["diverged_at"]
         self.rhs_evals: int = raw["rhs_evals"]

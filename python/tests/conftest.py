@@ -6,5 +6,6 @@ import stinv
 
 @pytest.fixture(scope="session")
 def paper_inverse() -> stinv.StableInverse:
-    """The exact stable inverse of the paper's trajectory with Table 1 (printed model)."""
-    return stinv.stable_inverse()
+    """The exact stable inverse of the paper's trajectory with Table 1 (printed model), on the
+    paper's window [0, 3] s."""
+    return stinv.stable_inverse(padding=1.0)

@@ -101,7 +101,7 @@ def test_nothing_crashes_the_interpreter():
             "  lambda: stinv.stable_inverse(trajectory=stinv.PaperTrajectory(t0=1, tf=1 + 1e-12)),",
             "  lambda: stinv.stable_inverse({'k1': 1e308}), lambda: stinv.stable_inverse({'I_p': 1e-300}),",
             "  lambda: stinv.stable_inverse(window=[-1e6, 1e6]), lambda: stinv.stable_inverse(max_steps=1),",
-            "  lambda: stinv.stable_inverse(dt=0.1).evaluate(99.0), lambda: stinv.load_config('/nonexistent.toml'),",
+            "  lambda: stinv.stable_inverse(dt=0.1).evaluate(float('nan')), lambda: stinv.load_config('/nonexistent.toml'),",
             "]",
             "for f in bad:",
             "    try:",

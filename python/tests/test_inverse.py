@@ -180,10 +180,21 @@ def test_evaluate_scalar_and_array(paper_inverse):
     assert r.evaluate([]).x.shape == (0, 10)
 
 
-@pytest.mark.parametrize("t", [-0.5, 3.5, float("nan"), float("inf")])
-def test_evaluate_outside_the_window_raises(paper_inverse, t):
+def test_evaluate_outside_the_window_follows_the_tails(paper_inverse):
+    r = paper_inverse
+    inside = r.evaluate([0.0, 3.0])
+    near = r.evaluate([-1e-9, 3.0 + 1e-9])
+    # Continuous to the iteration's threshold (tol = 1e-8): the tails start from the converged
+    # halves, whose boundary conditions hold to that accuracy.
+    np.testing.assert_allclose(near.w, inside.w, atol=1e-8)
+    far = r.evaluate([-5.0, 20.0])
+    assert np.all(np.abs(far.w) < 1e-6 * np.abs(inside.w).max())
+    np.testing.assert_allclose(far.y_d, [0.0, 2.0])
+
+
+def test_evaluate_nan_raises(paper_inverse):
     with pytest.raises(stinv.OptionError) as info:
-        paper_inverse.evaluate(t)
+        paper_inverse.evaluate(float("nan"))
     assert info.value.name == "t"
 
 

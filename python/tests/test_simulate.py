@@ -91,8 +91,9 @@ def test_model_mismatch_and_errors():
         stinv.simulate(t_end=0.1)
     with pytest.raises(stinv.OptionError):
         stinv.simulate(controller="io-linearization", poles=(-1.0, -2.0))  # relative degree 3
-    with pytest.raises(stinv.StinvError):
-        stinv.simulate(t_end=5.0)  # outside the inverse's window [0, 3]
+    # Beyond the inverse's window the feedforward follows its tails: no error.
+    late = stinv.simulate(t_end=5.0, integrator="rodas4")
+    assert not late.diverged and late.final_abs_error < 1e-3
     with pytest.raises(stinv.StinvError):
         stinv.simulate(x0=[float("nan")] * 10)
 

@@ -8,26 +8,27 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::SVector;
 use stinv::integrate::{dopri5_step, Options};
 use stinv::inversion::{
-    invert, Half, Integrator, InversionOptions, Method, NoObserver, Part, PicardProblem,
+    invert, Integrator, InversionOptions, Method, NoObserver, Part, PicardProblem,
 };
 use stinv::linalg::split::{Split, DEFAULT_HYPERBOLICITY_TOL};
-use stinv::model::{OutputDerivatives, NW, NX};
-use stinv::simulate::{simulate, PdGains, SimIntegrator, SimOptions, StableInversionControl};
-use stinv::{Robot, Trajectory};
+use stinv::plants::robot::{PdGains, RobotPlant};
+use stinv::plants::CartPole;
+use stinv::reference::{PaperTrajectory, RestToRest};
+use stinv::simulate::{simulate, SimIntegrator, SimOptions, Tracking};
+use stinv::system::{Jet, NormalForm, Plant};
+
+const NW: usize = 8;
+const NX: usize = 10;
 
 fn benches(c: &mut Criterion) {
-    let robot = Robot::default();
-    let traj = Trajectory::default();
+    let robot = RobotPlant::default();
+    let traj = PaperTrajectory::default();
 
     // One evaluation of the reference dynamics (16): the inner linear solve.
     let w = SVector::<f64, NW>::from_fn(|i, _| 0.05 * (i as f64 + 1.0).sin());
-    let yd = OutputDerivatives {
-        y: 1.0,
-        dy: 2.0,
-        ddy: 5.0,
-    };
+    let yd = Jet::new(&[1.0, 2.0, 5.0], 2);
     c.bench_function("reference_rhs", |b| {
-        b.iter(|| robot.reference_rhs(black_box(&w), black_box(&yd)))
+        b.iter(|| robot.internal(black_box(&w), black_box(&yd)))
     });
 
     // One DOPRI5 step of the 10-state plant.
@@ -40,18 +41,18 @@ fn benches(c: &mut Criterion) {
     });
 
     // One backward and one forward sweep of the exact method at its full tolerance.
-    let opts = InversionOptions::default();
-    let problem = PicardProblem::new::<NX>(&robot, &traj, &opts).expect("paper case");
+    let opts = InversionOptions::paper_window(Method::Exact);
+    let problem = PicardProblem::new(&robot, &traj, &opts).expect("paper case");
     let sweep_opts: Options = problem.options_at(opts.rtol);
-    let zero = Half::<NW>::zero();
+    let zero = problem.zero_half();
     let (unstable, _) = problem
-        .sweep::<NX>(Part::Unstable, &zero, &sweep_opts)
+        .sweep(Part::Unstable, &zero, &sweep_opts)
         .expect("sweep");
     c.bench_function("sweep_backward_exact", |b| {
-        b.iter(|| problem.sweep::<NX>(Part::Unstable, black_box(&zero), &sweep_opts))
+        b.iter(|| problem.sweep(Part::Unstable, black_box(&zero), &sweep_opts))
     });
     c.bench_function("sweep_forward_exact", |b| {
-        b.iter(|| problem.sweep::<NX>(Part::Stable, black_box(&unstable), &sweep_opts))
+        b.iter(|| problem.sweep(Part::Stable, black_box(&unstable), &sweep_opts))
     });
 
     // The whole methods, without and with the replay check.
@@ -70,10 +71,9 @@ fn benches(c: &mut Criterion) {
                 continue;
             }
             let o = InversionOptions {
-                method,
                 replay,
                 integrator,
-                ..InversionOptions::default()
+                ..InversionOptions::paper_window(method)
             };
             let name = format!(
                 "{}{}{}",
@@ -85,28 +85,53 @@ fn benches(c: &mut Criterion) {
                 if replay { "+replay" } else { "" }
             );
             group.bench_function(name, |b| {
-                b.iter(|| invert::<_, NW, NX>(&robot, &traj, black_box(&o), &mut NoObserver))
+                b.iter(|| invert(&robot, &traj, black_box(&o), &mut NoObserver))
             });
         }
+    }
+    // The robot with the automatic window (tails below 1e-6: [-1.26, 11.9] s).
+    group.bench_function("exact-auto-window", |b| {
+        let o = InversionOptions {
+            replay: false,
+            ..InversionOptions::default()
+        };
+        b.iter(|| invert(&robot, &traj, black_box(&o), &mut NoObserver))
+    });
+    // The cart-pole: a septic move of 0.5 m over [1, 2.5] s, automatic window.
+    let cart = CartPole::default().plant().expect("default cart-pole");
+    let septic = RestToRest::septic(1.0, 2.5, 0.0, 0.5).expect("septic");
+    for replay in [false, true] {
+        let o = InversionOptions {
+            replay,
+            ..InversionOptions::default()
+        };
+        let name = if replay {
+            "cart-pole+replay"
+        } else {
+            "cart-pole"
+        };
+        group.bench_function(name, |b| {
+            b.iter(|| invert(&cart, &septic, black_box(&o), &mut NoObserver))
+        });
     }
     group.finish();
 
     // A closed-loop simulation over [0.5, 3] s with law (25) (inverse computed once, outside):
     // DOPRI5 at the default tolerances, and RODAS4 at the tolerances that reproduce its output
     // to ~6e-8 rad (rtol 1e-5) and ~8e-9 rad (rtol 1e-6).
-    let inv = invert::<_, NW, NX>(&robot, &traj, &InversionOptions::default(), &mut NoObserver)
-        .expect("paper case");
+    let inv = invert(
+        &robot,
+        &traj,
+        &InversionOptions::paper_window(Method::Exact),
+        &mut NoObserver,
+    )
+    .expect("paper case");
     let mut group = c.benchmark_group("closed_loop");
     group.sample_size(10);
     group.bench_function("stable_inversion_0.5_to_3", |b| {
         b.iter(|| {
-            let mut ctrl = StableInversionControl::new(inv.clone(), PdGains::default());
-            simulate(
-                &robot,
-                &mut ctrl,
-                &traj.breakpoints(),
-                &SimOptions::default(),
-            )
+            let mut ctrl = Tracking::new(inv.clone(), PdGains::default());
+            simulate(&robot, &mut ctrl, &SimOptions::default())
         })
     });
     for (rtol, atol) in [(1e-5, 1e-7), (1e-6, 1e-8)] {
@@ -120,8 +145,8 @@ fn benches(c: &mut Criterion) {
             format!("stable_inversion_0.5_to_3_rodas4_rtol{rtol:e}"),
             |b| {
                 b.iter(|| {
-                    let mut ctrl = StableInversionControl::new(inv.clone(), PdGains::default());
-                    simulate(&robot, &mut ctrl, &traj.breakpoints(), black_box(&o))
+                    let mut ctrl = Tracking::new(inv.clone(), PdGains::default());
+                    simulate(&robot, &mut ctrl, black_box(&o))
                 })
             },
         );

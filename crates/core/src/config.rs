@@ -1,45 +1,56 @@
-//! The TOML configuration file shared by the CLI and the Python package.
+//! The TOML configuration file shared by the command line and the Python package.
 //!
 //! ```toml
-//! variant = "printed"          # or "lagrangian"
-//!
-//! [parameters]                 # Table 1 overrides, by the paper's names
-//! k3 = 8.0
+//! [system]                     # the plant (default: the paper's robot)
+//! kind = "robot"               # or "cart-pole"
+//! variant = "printed"          # robot: or "lagrangian"
+//! parameters = { k3 = 8.0 }    # robot: Table 1 names; cart-pole: m_c, m_p, l, g, b_c, b_p
 //!
 //! [trajectory]                 # the desired output
-//! kind = "paper"               # or "septic"
+//! kind = "paper"               # or "septic", "polynomial" (with smoothness = k)
 //! t0 = 1.0
 //! tf = 2.0
 //! height = 2.0
 //!
 //! [solver]                     # stable inversion options (see InversionOptions)
 //! method = "exact"
-//! padding = 1.0
+//! padding = 1.0                # unset: the window is sized from the zero dynamics
 //! rtol = 1e-10
 //!
 //! [controller]                 # closed loop (see ControllerConfig)
-//! kind = "stable-inversion"    # pd, io-linearization, causal-inversion
-//! ap = 30300.0
+//! kind = "stable-inversion"    # pd, causal-inversion; io-linearization for the robot
+//! ap = 30300.0                 # robot: the PD gains of law (25)
 //! ad = 1616.0
+//! # gains = [..]               # state feedback K (x_d - x), one gain per state
 //!
 //! [plant]                      # model mismatch: the simulated plant
 //! parameters = { k3 = 8.4 }
 //!
-//! [simulation]                 # the run (see SimOptions)
+//! [simulation]                 # the run (see SimulationSpec)
 //! t_start = 0.5
 //! t_end = 3.0
 //! ```
 //!
-//! Unknown keys anywhere are errors.
+//! For the robot the top-level `variant = ..` and `[parameters]` of earlier versions are still
+//! read (they may not be combined with the same keys in `[system]`). Unknown keys anywhere
+//! are errors; so are fields a system or trajectory kind does not take.
 
+use std::collections::BTreeMap;
+use std::io::Read;
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
 use crate::inversion::InversionOptions;
-use crate::model::{ModelError, Parameters, Robot, Variant};
-use crate::simulate::{ControllerConfig, PlantConfig, Scenario, SimOptions};
-use crate::trajectory::{Trajectory, TrajectoryError};
+use crate::names::UnknownName;
+use crate::plants::cartpole::CartPoleError;
+use crate::plants::robot::{ModelError, Parameters, Robot, Variant};
+use crate::plants::CartPole;
+use crate::reference::{ReferenceError, Trajectory, TrajectorySpec};
+use crate::simulate::{SimIntegrator, SimOptions};
+
+/// The largest configuration file read (4 MiB); larger files are refused before reading.
+pub const MAX_CONFIG_BYTES: u64 = 4 * 1024 * 1024;
 
 /// Errors of reading a configuration.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -52,35 +63,315 @@ pub enum ConfigError {
         /// The OS message.
         message: String,
     },
+    /// The file is larger than [`MAX_CONFIG_BYTES`].
+    #[error("config file '{path}' is too large ({size} bytes; at most {max})")]
+    TooLarge {
+        /// The path.
+        path: String,
+        /// Its size (or the bytes read before giving up).
+        size: u64,
+        /// The limit.
+        max: u64,
+    },
     /// The TOML is malformed or has unknown keys / wrong types.
     #[error("invalid config{}: {message}", path.as_ref().map(|p| format!(" '{p}'")).unwrap_or_default())]
     Parse {
         /// The path, if from a file.
         path: Option<String>,
-        /// The parser's message (with line and column).
+        /// The parser's message (with line and column), shortened.
         message: String,
     },
-    /// A parameter is invalid.
+    /// A robot parameter is invalid.
     #[error(transparent)]
     Model(#[from] ModelError),
+    /// A cart-pole parameter is invalid.
+    #[error(transparent)]
+    CartPole(#[from] CartPoleError),
     /// The trajectory is invalid.
     #[error(transparent)]
-    Trajectory(#[from] TrajectoryError),
-    /// A solver option is invalid.
-    #[error("{0}")]
-    Solver(String),
+    Reference(#[from] ReferenceError),
+    /// An unknown name.
+    #[error(transparent)]
+    UnknownName(#[from] UnknownName),
+    /// An option of a section is invalid.
+    #[error("[{section}] {message}")]
+    Section {
+        /// The section (`solver`, `controller`, `simulation`, `system`, `plant`).
+        section: &'static str,
+        /// What is wrong, naming the field.
+        message: String,
+    },
+}
+
+/// Shorten a parser message: at most a few lines and a few hundred characters (a deep array
+/// would otherwise be echoed whole).
+pub(crate) fn shorten(message: &str) -> String {
+    const MAX: usize = 400;
+    let mut out: String = message.lines().take(6).collect::<Vec<_>>().join("\n");
+    if out.len() > MAX {
+        let mut cut = MAX;
+        while !out.is_char_boundary(cut) {
+            cut -= 1;
+        }
+        out.truncate(cut);
+        out.push_str(" ...");
+    }
+    out
+}
+
+crate::named_enum! {
+    /// The kinds of system a configuration can select.
+    #[derive(Default)]
+    pub enum SystemKind: "system kind" {
+        /// The paper's flexible-joint robot on a wobbly platform.
+        #[default]
+        Robot = "robot",
+        /// The cart-pole (output: the cart position).
+        CartPole = "cart-pole",
+    }
+}
+
+/// `[system]`: which plant, and its parameters.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SystemSpec {
+    /// The kind.
+    pub kind: SystemKind,
+    /// The robot's model variant.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub variant: Option<Variant>,
+    /// Parameter overrides by name (the robot's Table 1 names, the cart-pole's `m_c, m_p, l,
+    /// g, b_c, b_p`).
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub parameters: BTreeMap<String, f64>,
+}
+
+/// `[plant]`: how the simulated plant differs from the model the controller was designed on.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlantConfig {
+    /// The robot plant's variant (default: the model's).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub variant: Option<Variant>,
+    /// Parameter overrides on top of the model's, by name.
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub parameters: BTreeMap<String, f64>,
+}
+
+crate::named_enum! {
+    /// Which controller.
+    #[derive(Default)]
+    pub enum ControllerKind: "controller" {
+        /// Tracking: `u_d` from the stable inverse plus feedback (law (25) for the robot).
+        #[default]
+        StableInversion = "stable-inversion",
+        /// The same feedback on the quasi-static reference, no feed-forward.
+        Pd = "pd",
+        /// Input/output linearisation on the robot's reduced model (Figure 3; robot only).
+        IoLinearization = "io-linearization",
+        /// Classical causal inversion (diverges for a non-minimum-phase system).
+        CausalInversion = "causal-inversion",
+    }
+}
+
+/// LQR weights of the default feedback of plants other than the robot: `Q = diag(q)` (one
+/// weight per state; empty: the identity) and `r`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LqrSpec {
+    /// The state weights (the diagonal of `Q`).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub q: Vec<f64>,
+    /// The input weight.
+    pub r: f64,
+}
+
+impl Default for LqrSpec {
+    fn default() -> Self {
+        Self {
+            q: Vec::new(),
+            r: 1.0,
+        }
+    }
+}
+
+/// `[controller]`: which controller and its feedback.
+///
+/// The feedback is `gains` (state feedback `K (x_d - x)`, one gain per state) when given;
+/// otherwise for the robot the PD law of (25) with `ap`, `ad`, and for other plants the LQR
+/// design `lqr` on the linearisation at the start equilibrium.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControllerConfig {
+    /// Which controller.
+    pub kind: ControllerKind,
+    /// `a_p` of (25) (robot).
+    pub ap: f64,
+    /// `a_d` of (25) (robot).
+    pub ad: f64,
+    /// Error-dynamics poles of io-linearization (as many as the reduced relative degree).
+    pub poles: Vec<f64>,
+    /// State feedback gains `K`, one per plant state.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gains: Option<Vec<f64>>,
+    /// LQR weights of the default feedback of plants other than the robot.
+    pub lqr: LqrSpec,
+}
+
+impl Default for ControllerConfig {
+    /// Stable inversion with the paper's `a_p = 30300`, `a_d = 1616`; io-linearization poles
+    /// `-5, -5, -5` (faster error poles, somewhere between -10 and -20, destabilise the full
+    /// plant through the neglected platform rotation); LQR with `Q = I`, `r = 1`.
+    fn default() -> Self {
+        let g = crate::plants::robot::PdGains::default();
+        Self {
+            kind: ControllerKind::StableInversion,
+            ap: g.ap,
+            ad: g.ad,
+            poles: vec![-5.0; 3],
+            gains: None,
+            lqr: LqrSpec::default(),
+        }
+    }
+}
+
+impl ControllerConfig {
+    /// The robot's PD gains.
+    pub fn pd_gains(&self) -> crate::plants::robot::PdGains {
+        crate::plants::robot::PdGains {
+            ap: self.ap,
+            ad: self.ad,
+        }
+    }
+
+    /// Check the gains.
+    ///
+    /// # Errors
+    /// [`ConfigError::Section`] naming a non-finite gain.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let bad = |message: String| ConfigError::Section {
+            section: "controller",
+            message,
+        };
+        for (name, value) in [("ap", self.ap), ("ad", self.ad), ("lqr.r", self.lqr.r)] {
+            if !value.is_finite() {
+                return Err(bad(format!("{name} = {value} must be finite")));
+            }
+        }
+        if self.lqr.r <= 0.0 {
+            return Err(bad(format!("lqr.r = {} must be > 0", self.lqr.r)));
+        }
+        for (i, v) in self.gains.iter().flatten().enumerate() {
+            if !v.is_finite() {
+                return Err(bad(format!("gains[{i}] = {v} must be finite")));
+            }
+        }
+        for (i, v) in self.lqr.q.iter().enumerate() {
+            if !(v.is_finite() && *v >= 0.0) {
+                return Err(bad(format!("lqr.q[{i}] = {v} must be finite and >= 0")));
+            }
+        }
+        for (i, p) in self.poles.iter().enumerate() {
+            if !(p.is_finite() && *p < 0.0) {
+                return Err(bad(format!("poles[{i}] = {p} must be finite and < 0")));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// `[simulation]`: the closed-loop run. Unset times default to the paper's `[0.5, 3]` s for the
+/// robot and to the stable inverse's window for other plants; the rest as [`SimOptions`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SimulationSpec {
+    /// Start time (s).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub t_start: Option<f64>,
+    /// End time (s).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub t_end: Option<f64>,
+    /// Initial plant state, one value per state; unset: rest at `y_d(t_start)`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub x0: Option<Vec<f64>>,
+    /// Relative tolerance; unset: the integrator's default.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rtol: Option<f64>,
+    /// Absolute tolerance; unset: the integrator's default.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub atol: Option<f64>,
+    /// Output grid spacing (s).
+    pub dt: f64,
+    /// State magnitude that counts as divergence.
+    pub divergence_bound: f64,
+    /// Step limit.
+    pub max_steps: usize,
+    /// The integrator.
+    pub integrator: SimIntegrator,
+}
+
+impl Default for SimulationSpec {
+    fn default() -> Self {
+        let d = SimOptions::default();
+        Self {
+            t_start: None,
+            t_end: None,
+            x0: None,
+            rtol: None,
+            atol: None,
+            dt: d.dt,
+            divergence_bound: d.divergence_bound,
+            max_steps: d.max_steps,
+            integrator: d.integrator,
+        }
+    }
+}
+
+impl SimulationSpec {
+    /// The options of a run, with `window` for the unset times.
+    pub fn options(&self, window: [f64; 2]) -> SimOptions {
+        SimOptions {
+            t_start: self.t_start.unwrap_or(window[0]),
+            t_end: self.t_end.unwrap_or(window[1]),
+            x0: self.x0.clone(),
+            rtol: self.rtol,
+            atol: self.atol,
+            dt: self.dt,
+            divergence_bound: self.divergence_bound,
+            max_steps: self.max_steps,
+            integrator: self.integrator,
+        }
+    }
+
+    /// Check the options that do not depend on the system.
+    ///
+    /// # Errors
+    /// [`ConfigError::Section`] naming the field.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.options([0.0, 1.0])
+            .validate()
+            .map_err(|e| ConfigError::Section {
+                section: "simulation",
+                message: e.to_string(),
+            })
+    }
 }
 
 /// A whole configuration: every section optional, defaults are the paper's case.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Config {
-    /// The model variant of the inverse (and of the plant unless `[plant]` says otherwise).
-    pub variant: Variant,
-    /// Table 1 overrides.
-    pub parameters: Parameters,
-    /// The desired output.
-    pub trajectory: Trajectory,
+    /// The plant.
+    pub system: SystemSpec,
+    /// The robot's model variant (the form of earlier versions; same as `[system] variant`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub variant: Option<Variant>,
+    /// The robot's Table 1 overrides (the form of earlier versions; same as
+    /// `[system] parameters`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub parameters: Option<BTreeMap<String, f64>>,
+    /// The desired output, as written ([`Config::trajectory`] builds it).
+    pub trajectory: TrajectorySpec,
     /// Inversion options.
     pub solver: InversionOptions,
     /// The closed-loop controller.
@@ -88,41 +379,138 @@ pub struct Config {
     /// How the simulated plant differs from the model.
     pub plant: PlantConfig,
     /// The closed-loop run.
-    pub simulation: SimOptions,
+    pub simulation: SimulationSpec,
 }
 
 impl Config {
     /// Parse TOML text.
     ///
     /// # Errors
-    /// [`ConfigError::Parse`] for syntax errors, unknown keys or wrong types;
-    /// [`ConfigError::Model`] / [`ConfigError::Trajectory`] / [`ConfigError::Solver`] for
-    /// invalid values.
+    /// [`ConfigError::Parse`] for syntax errors, unknown keys or wrong types; the other
+    /// variants for invalid values.
     pub fn from_toml_str(text: &str) -> Result<Self, ConfigError> {
         let cfg: Config = toml::from_str(text).map_err(|e| ConfigError::Parse {
             path: None,
-            message: e.to_string(),
+            message: shorten(&e.to_string()),
         })?;
         cfg.validate()?;
         Ok(cfg)
     }
 
-    /// Read and parse a TOML file.
+    /// Read and parse a TOML file (at most [`MAX_CONFIG_BYTES`]).
     ///
     /// # Errors
-    /// [`ConfigError::Io`] if it cannot be read, else as [`Config::from_toml_str`].
+    /// [`ConfigError::Io`] if it cannot be read, [`ConfigError::TooLarge`], else as
+    /// [`Config::from_toml_str`].
     pub fn from_file(path: &Path) -> Result<Self, ConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Io {
-            path: path.display().to_string(),
+        let shown = path.display().to_string();
+        let io = |e: std::io::Error| ConfigError::Io {
+            path: shown.clone(),
             message: e.to_string(),
+        };
+        let file = std::fs::File::open(path).map_err(io)?;
+        if let Ok(meta) = file.metadata() {
+            if meta.is_file() && meta.len() > MAX_CONFIG_BYTES {
+                return Err(ConfigError::TooLarge {
+                    path: shown,
+                    size: meta.len(),
+                    max: MAX_CONFIG_BYTES,
+                });
+            }
+        }
+        // Devices and pipes have no size: read at most one byte past the limit.
+        let mut bytes = Vec::new();
+        file.take(MAX_CONFIG_BYTES + 1)
+            .read_to_end(&mut bytes)
+            .map_err(io)?;
+        if bytes.len() as u64 > MAX_CONFIG_BYTES {
+            return Err(ConfigError::TooLarge {
+                path: shown,
+                size: bytes.len() as u64,
+                max: MAX_CONFIG_BYTES,
+            });
+        }
+        let text = String::from_utf8(bytes).map_err(|e| ConfigError::Parse {
+            path: Some(shown.clone()),
+            message: format!("not UTF-8 text: {e}"),
         })?;
         Self::from_toml_str(&text).map_err(|e| match e {
             ConfigError::Parse { message, .. } => ConfigError::Parse {
-                path: Some(path.display().to_string()),
+                path: Some(shown),
                 message,
             },
             other => other,
         })
+    }
+
+    /// The desired output.
+    ///
+    /// # Errors
+    /// [`ConfigError::Reference`] naming the bad field.
+    pub fn trajectory(&self) -> Result<Trajectory, ConfigError> {
+        Ok(Trajectory::try_from(self.trajectory.clone())?)
+    }
+
+    /// The robot's variant and parameter overrides, from `[system]` or the top-level keys.
+    ///
+    /// # Errors
+    /// [`ConfigError::Section`] when both give the same key.
+    pub fn robot_spec(&self) -> Result<(Variant, BTreeMap<String, f64>), ConfigError> {
+        let both = |what: &str| ConfigError::Section {
+            section: "system",
+            message: format!("{what} is given both at the top level and in [system]"),
+        };
+        let variant = match (self.variant, self.system.variant) {
+            (Some(_), Some(_)) => return Err(both("variant")),
+            (a, b) => a.or(b).unwrap_or_default(),
+        };
+        let parameters = match &self.parameters {
+            Some(p) if !self.system.parameters.is_empty() => {
+                let _ = p;
+                return Err(both("parameters"));
+            }
+            Some(p) => p.clone(),
+            None => self.system.parameters.clone(),
+        };
+        Ok((variant, parameters))
+    }
+
+    /// The robot of this configuration (with the plant's overrides when `plant` is set).
+    ///
+    /// # Errors
+    /// [`ConfigError::Model`] for unknown names or invalid values.
+    pub fn robot(&self, plant: bool) -> Result<Robot, ConfigError> {
+        let (variant, overrides) = self.robot_spec()?;
+        let mut p = Parameters::default();
+        for (name, value) in &overrides {
+            p.set(name, *value)?;
+        }
+        let variant = if plant {
+            for (name, value) in &self.plant.parameters {
+                p.set(name, *value)?;
+            }
+            self.plant.variant.unwrap_or(variant)
+        } else {
+            variant
+        };
+        Ok(Robot::new(p, variant)?)
+    }
+
+    /// The cart-pole of this configuration (with the plant's overrides when `plant` is set).
+    ///
+    /// # Errors
+    /// [`ConfigError::CartPole`] for unknown names or invalid values.
+    pub fn cart_pole(&self, plant: bool) -> Result<CartPole, ConfigError> {
+        let mut c = CartPole::default();
+        for (name, value) in &self.system.parameters {
+            c.set(name, *value)?;
+        }
+        if plant {
+            for (name, value) in &self.plant.parameters {
+                c.set(name, *value)?;
+            }
+        }
+        Ok(c.validated()?)
     }
 
     /// Validate every section.
@@ -130,43 +518,40 @@ impl Config {
     /// # Errors
     /// As [`Config::from_toml_str`].
     pub fn validate(&self) -> Result<(), ConfigError> {
-        self.parameters.validate()?;
-        self.trajectory.validate()?;
-        self.solver
-            .validate()
-            .map_err(|e| ConfigError::Solver(e.to_string()))?;
-        self.controller
-            .validate()
-            .map_err(|e| ConfigError::Solver(e.to_string()))?;
-        self.simulation
-            .validate()
-            .map_err(|e| ConfigError::Solver(e.to_string()))?;
-        self.plant.plant(&self.robot()?)?;
+        let not_for = |field: &str| ConfigError::Section {
+            section: "system",
+            message: format!("{field} does not apply to kind '{}'", self.system.kind),
+        };
+        match self.system.kind {
+            SystemKind::Robot => {
+                self.robot(false)?;
+                self.robot(true)?;
+            }
+            SystemKind::CartPole => {
+                if self.system.variant.is_some() || self.variant.is_some() {
+                    return Err(not_for("variant"));
+                }
+                if self.parameters.is_some() {
+                    return Err(not_for("the top-level [parameters]"));
+                }
+                if self.plant.variant.is_some() {
+                    return Err(ConfigError::Section {
+                        section: "plant",
+                        message: "variant does not apply to kind 'cart-pole'".into(),
+                    });
+                }
+                self.cart_pole(false)?;
+                self.cart_pole(true)?;
+            }
+        }
+        self.trajectory()?;
+        self.solver.validate().map_err(|e| ConfigError::Section {
+            section: "solver",
+            message: e.to_string(),
+        })?;
+        self.controller.validate()?;
+        self.simulation.validate()?;
         Ok(())
-    }
-
-    /// The closed-loop scenario of this configuration.
-    ///
-    /// # Errors
-    /// [`ConfigError::Model`] for invalid model or plant parameters.
-    pub fn scenario(&self) -> Result<Scenario, ConfigError> {
-        let model = self.robot()?;
-        Ok(Scenario {
-            model,
-            plant: self.plant.plant(&model)?,
-            trajectory: self.trajectory,
-            solver: self.solver,
-            controller: self.controller.clone(),
-            simulation: self.simulation,
-        })
-    }
-
-    /// The robot of this configuration.
-    ///
-    /// # Errors
-    /// [`ConfigError::Model`] for invalid parameters.
-    pub fn robot(&self) -> Result<Robot, ConfigError> {
-        Ok(Robot::new(self.parameters, self.variant)?)
     }
 }
 
@@ -181,10 +566,43 @@ mod tests {
         let c =
             Config::from_toml_str("variant = \"lagrangian\"\n[parameters]\nk3 = 9.5\nI_l = 0.7\n")
                 .unwrap();
-        assert_eq!(c.variant, Variant::Lagrangian);
-        assert_eq!(c.parameters.k3, 9.5);
-        assert_eq!(c.parameters.i_l, 0.7);
-        assert_eq!(c.parameters.k1, 2600.0);
+        let r = c.robot(false).unwrap();
+        assert_eq!(r.variant(), Variant::Lagrangian);
+        assert_eq!(r.params().k3, 9.5);
+        assert_eq!(r.params().i_l, 0.7);
+        assert_eq!(r.params().k1, 2600.0);
+        // The same in [system].
+        let s = Config::from_toml_str(
+            "[system]\nkind = \"robot\"\nvariant = \"lagrangian\"\nparameters = { k3 = 9.5, I_l = 0.7 }\n",
+        )
+        .unwrap();
+        assert_eq!(s.robot(false).unwrap(), r);
+        let e = Config::from_toml_str("variant = \"printed\"\n[system]\nvariant = \"printed\"\n")
+            .unwrap_err();
+        assert!(e.to_string().contains("both"), "{e}");
+    }
+
+    #[test]
+    fn cart_pole_section() {
+        let c = Config::from_toml_str("[system]\nkind = \"cart-pole\"\nparameters = { m_p = 0.2 }\n[plant]\nparameters = { l = 0.6 }\n").unwrap();
+        assert_eq!(c.cart_pole(false).unwrap().m_p, 0.2);
+        assert_eq!(c.cart_pole(true).unwrap().l, 0.6);
+        let e = Config::from_toml_str("[system]\nkind = \"cart-pole\"\nvariant = \"printed\"\n")
+            .unwrap_err();
+        assert!(e.to_string().contains("variant"), "{e}");
+        let e =
+            Config::from_toml_str("[system]\nkind = \"cart-pole\"\nparameters = { k3 = 1.0 }\n")
+                .unwrap_err();
+        assert!(e.to_string().contains("k3"), "{e}");
+        let e =
+            Config::from_toml_str("[system]\nkind = \"cart-pole\"\nparameters = { l = -1.0 }\n")
+                .unwrap_err();
+        assert!(e.to_string().contains("l = -1"), "{e}");
+        let e = Config::from_toml_str("[system]\nkind = \"boat\"\n").unwrap_err();
+        assert!(
+            e.to_string().contains("boat") && e.to_string().contains("cart-pole"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -210,18 +628,27 @@ mod tests {
         let e = Config::from_toml_str("[trajectory]\nt0 = 3.0\n").unwrap_err();
         assert!(e.to_string().contains("t0 = 3"), "{e}");
         let e = Config::from_toml_str("[solver]\nrtol = -1.0\n").unwrap_err();
-        assert!(e.to_string().contains("rtol"), "{e}");
+        assert!(
+            e.to_string().contains("rtol") && e.to_string().contains("[solver]"),
+            "{e}"
+        );
+        let e = Config::from_toml_str("[controller]\nap = nan\n").unwrap_err();
+        assert!(e.to_string().contains("[controller] ap"), "{e}");
+        let e = Config::from_toml_str("[simulation]\nt_start = nan\n").unwrap_err();
+        assert!(
+            e.to_string().contains("[simulation]") && e.to_string().contains("t_start"),
+            "{e}"
+        );
     }
 
     #[test]
     fn plant_and_controller_sections() {
         let c = Config::from_toml_str("[controller]\nkind = \"pd\"\nap = 100.0\n[plant]\nvariant = \"lagrangian\"\nparameters = { k3 = 8.4 }\n[simulation]\nt_start = 0.0\n").unwrap();
-        let s = c.scenario().unwrap();
-        assert_eq!(s.plant.params().k3, 8.4);
-        assert_eq!(s.model.params().k3, 8.0);
-        assert_eq!(s.plant.variant(), Variant::Lagrangian);
-        assert_eq!(s.controller.ap, 100.0);
-        assert_eq!(s.simulation.t_start, 0.0);
+        assert_eq!(c.robot(true).unwrap().params().k3, 8.4);
+        assert_eq!(c.robot(false).unwrap().params().k3, 8.0);
+        assert_eq!(c.robot(true).unwrap().variant(), Variant::Lagrangian);
+        assert_eq!(c.controller.ap, 100.0);
+        assert_eq!(c.simulation.t_start, Some(0.0));
         let e = Config::from_toml_str("[plant]\nparameters = { k7 = 1.0 }\n").unwrap_err();
         assert!(e.to_string().contains("k7"), "{e}");
         let e = Config::from_toml_str("[controller]\nkind = \"lqr\"\n").unwrap_err();
@@ -229,45 +656,37 @@ mod tests {
     }
 
     #[test]
-    fn solver_integrator_by_name() {
+    fn integrators_by_name() {
         use crate::inversion::Integrator;
         let c = Config::from_toml_str("[solver]\nintegrator = \"dop853\"\n").unwrap();
         assert_eq!(c.solver.integrator, Integrator::Dop853);
-        let c = Config::from_toml_str("[solver]\nmethod = \"paper\"\n").unwrap();
-        assert_eq!(c.solver.integrator, Integrator::Auto);
         let e = Config::from_toml_str("[solver]\nintegrator = \"rk4\"\n").unwrap_err();
         assert!(e.to_string().contains("rk4"), "{e}");
-    }
-
-    #[test]
-    fn simulation_integrator_by_name() {
-        use crate::simulate::SimIntegrator;
         let c =
             Config::from_toml_str("[simulation]\nintegrator = \"rodas4\"\nrtol = 1e-6\n").unwrap();
         assert_eq!(c.simulation.integrator, SimIntegrator::Rodas4);
         assert_eq!(c.simulation.rtol, Some(1e-6));
-        let c = Config::from_toml_str("[simulation]\nintegrator = \"rk45\"\n").unwrap();
-        assert_eq!(c.simulation.integrator, SimIntegrator::Rk45);
-        // Absent: the paper's Dormand-Prince.
-        let c = Config::from_toml_str("[simulation]\nt_end = 2.5\n").unwrap();
-        assert_eq!(c.simulation.integrator, SimIntegrator::Rk45);
         let e = Config::from_toml_str("[simulation]\nintegrator = \"euler\"\n").unwrap_err();
         assert!(matches!(e, ConfigError::Parse { .. }), "{e}");
-        assert!(e.to_string().contains("euler"), "{e}");
-        // The names round-trip through FromStr / Display and serde.
-        for i in [SimIntegrator::Rk45, SimIntegrator::Rodas4] {
-            assert_eq!(i.name().parse::<SimIntegrator>().unwrap(), i);
-            assert_eq!(i.to_string(), i.name());
-            let json = serde_json::to_string(&i).unwrap();
-            assert_eq!(json, format!("\"{}\"", i.name()));
-        }
-        let e = "euler".parse::<SimIntegrator>().unwrap_err();
         assert!(e.to_string().contains("euler"), "{e}");
     }
 
     #[test]
-    fn missing_file_is_named() {
+    fn files_are_named_and_capped() {
         let e = Config::from_file(Path::new("/nonexistent/stinv.toml")).unwrap_err();
         assert!(e.to_string().contains("/nonexistent/stinv.toml"), "{e}");
+        let e = Config::from_file(Path::new("/dev/zero")).unwrap_err();
+        assert!(matches!(e, ConfigError::TooLarge { .. }), "{e}");
+    }
+
+    #[test]
+    fn long_parser_messages_are_shortened() {
+        let deep = format!(
+            "[solver]\nwindow = {}1{}\n",
+            "[".repeat(5000),
+            "]".repeat(5000)
+        );
+        let e = Config::from_toml_str(&deep).unwrap_err().to_string();
+        assert!(e.len() < 600, "{} characters", e.len());
     }
 }

@@ -6,28 +6,30 @@ use stinv::inversion::{
     invert, Integrator, InversionError, InversionOptions, IterationInfo, Method, NoObserver,
 };
 use stinv::linalg::SplitError;
-use stinv::model::{NW, NX};
-use stinv::systems::LinearNmp;
-use stinv::{Robot, Trajectory};
+use stinv::plants::robot::RobotPlant;
+use stinv::plants::LinearNmp;
+use stinv::reference::{Reference, Trajectory};
 
-fn robot_inverse(method: Method) -> stinv::StableInverse<Robot, NW, NX> {
-    let opts = InversionOptions::with_method(method);
-    invert::<_, NW, NX>(
-        &Robot::default(),
-        &Trajectory::default(),
-        &opts,
-        &mut NoObserver,
-    )
-    .unwrap()
+fn robot() -> RobotPlant {
+    RobotPlant::default()
+}
+
+/// The paper's window, `[t0 - 1, tf + 1]`.
+fn paper_window() -> InversionOptions {
+    InversionOptions::paper_window(Method::Exact)
+}
+
+fn robot_inverse(method: Method) -> stinv::StableInverse<RobotPlant, Trajectory> {
+    let opts = InversionOptions::paper_window(method);
+    invert(&robot(), &Trajectory::default(), &opts, &mut NoObserver).unwrap()
 }
 
 #[test]
 fn exact_inverse_of_the_paper_case_replays_to_1e9() {
     let mut changes = Vec::new();
     let mut obs = |i: &IterationInfo| changes.push(i.change);
-    let opts = InversionOptions::default();
-    let inv =
-        invert::<_, NW, NX>(&Robot::default(), &Trajectory::default(), &opts, &mut obs).unwrap();
+    let opts = paper_window();
+    let inv = invert(&robot(), &Trajectory::default(), &opts, &mut obs).unwrap();
     assert!(inv.converged());
     assert_eq!(changes.len(), inv.iterations);
     assert_eq!((inv.t_start, inv.t_end), (0.0, 3.0));
@@ -47,12 +49,68 @@ fn exact_inverse_of_the_paper_case_replays_to_1e9() {
     // The desired output is y_d: theta_l - theta_p of the desired state.
     for t in [0.3, 1.2, 1.7, 2.5] {
         let p = inv.eval(t).unwrap();
-        assert!((p.x[2] - p.x[4] - p.yd.y).abs() < 1e-14);
+        assert!((p.x[2] - p.x[4] - p.jet.y()).abs() < 1e-14);
     }
+    // Outside the window the tails continue it: continuous at both ends, decaying away.
+    let (a_in, a_out) = (inv.eval(0.0).unwrap(), inv.eval(-1e-9).unwrap());
+    assert!((a_in.w - a_out.w).amax() < 1e-9 * mid.w.amax());
+    let (b_in, b_out) = (inv.eval(3.0).unwrap(), inv.eval(3.0 + 1e-9).unwrap());
+    assert!((b_in.w - b_out.w).amax() < 1e-9 * mid.w.amax());
+    assert!(inv.eval(-2.0).unwrap().w.amax() < 1e-4 * a.w.amax().max(1e-300));
+    assert!(inv.eval(15.0).unwrap().w.amax() < 1e-4 * b.w.amax());
     assert!(matches!(
-        inv.eval(3.5),
-        Err(InversionError::OutOfWindow { .. })
+        inv.eval(f64::NAN),
+        Err(InversionError::InvalidTime { .. })
     ));
+}
+
+#[test]
+fn the_automatic_window_makes_the_tails_negligible() {
+    let inv = invert(
+        &robot(),
+        &Trajectory::default(),
+        &InversionOptions::default(),
+        &mut NoObserver,
+    )
+    .unwrap();
+    // Slowest unstable Re 6.12 at the start, slowest stable Re -1.40 at the end, tail_tol 1e-6.
+    let (before, after) = (1.0 - inv.t_start, inv.t_end - 2.0);
+    assert!((before - 1e6f64.ln() / 6.12).abs() < 0.01, "{before}");
+    assert!((after - 1e6f64.ln() / 1.40).abs() < 0.05, "{after}");
+    assert!(inv.window_note.is_none());
+    assert!(
+        inv.tail_start < 1e-5 && inv.tail_end < 1e-5,
+        "{} {}",
+        inv.tail_start,
+        inv.tail_end
+    );
+    assert!(inv.replay_max_error.unwrap() <= 1e-9);
+    // Inside the paper's window it agrees with the paper-window inverse to its truncation.
+    let paper = robot_inverse(Method::Exact);
+    let mut worst = 0.0f64;
+    for k in 0..=100 {
+        let t = 1.0 + k as f64 / 100.0;
+        worst = worst.max((inv.eval(t).unwrap().u - paper.eval(t).unwrap().u).abs());
+    }
+    assert!(worst < 1e-7, "{worst:e}");
+    // A cap cuts: said so, naming the option.
+    let capped = invert(
+        &robot(),
+        &Trajectory::default(),
+        &InversionOptions {
+            max_padding: 2.0,
+            replay: false,
+            ..InversionOptions::default()
+        },
+        &mut NoObserver,
+    )
+    .unwrap();
+    assert_eq!(capped.t_end, 4.0);
+    let note = capped.window_note.clone().unwrap();
+    assert!(
+        note.contains("max_padding") && note.contains("end"),
+        "{note}"
+    );
 }
 
 #[test]
@@ -72,13 +130,7 @@ fn paper_method_converges_and_is_an_approximation() {
 #[test]
 fn septic_trajectory_inverts_exactly_too() {
     let traj = Trajectory::septic(1.0, 1.8, 0.3, 1.2).unwrap();
-    let inv = invert::<_, NW, NX>(
-        &Robot::default(),
-        &traj,
-        &InversionOptions::default(),
-        &mut NoObserver,
-    )
-    .unwrap();
+    let inv = invert(&robot(), &traj, &paper_window(), &mut NoObserver).unwrap();
     assert!(inv.replay_max_error.unwrap() <= 1e-9);
 }
 
@@ -86,10 +138,10 @@ fn septic_trajectory_inverts_exactly_too() {
 fn too_aggressive_trajectory_is_a_prompt_error() {
     let traj = Trajectory::paper(1.0, 1.05, 200.0).unwrap();
     for method in [Method::Exact, Method::Paper] {
-        let err = invert::<_, NW, NX>(
-            &Robot::default(),
+        let err = invert(
+            &robot(),
             &traj,
-            &InversionOptions::with_method(method),
+            &InversionOptions::paper_window(method),
             &mut NoObserver,
         )
         .unwrap_err();
@@ -106,15 +158,9 @@ fn too_aggressive_trajectory_is_a_prompt_error() {
 fn iteration_cap_is_reported_or_accepted() {
     let opts = InversionOptions {
         max_iterations: 2,
-        ..InversionOptions::default()
+        ..paper_window()
     };
-    let err = invert::<_, NW, NX>(
-        &Robot::default(),
-        &Trajectory::default(),
-        &opts,
-        &mut NoObserver,
-    )
-    .unwrap_err();
+    let err = invert(&robot(), &Trajectory::default(), &opts, &mut NoObserver).unwrap_err();
     match err {
         InversionError::IterationCap {
             iterations, change, ..
@@ -129,13 +175,7 @@ fn iteration_cap_is_reported_or_accepted() {
         replay: false,
         ..opts
     };
-    let inv = invert::<_, NW, NX>(
-        &Robot::default(),
-        &Trajectory::default(),
-        &opts,
-        &mut NoObserver,
-    )
-    .unwrap();
+    let inv = invert(&robot(), &Trajectory::default(), &opts, &mut NoObserver).unwrap();
     assert_eq!(inv.termination, stinv::inversion::Termination::IterationCap);
     assert!(inv.replay_max_error.is_none());
 }
@@ -151,24 +191,13 @@ fn an_observer_can_cancel_and_integration_failures_are_not_divergence() {
             ControlFlow::Continue(())
         }
     });
-    let err = invert::<_, NW, NX>(
-        &Robot::default(),
-        &Trajectory::default(),
-        &InversionOptions::default(),
-        &mut obs,
-    )
-    .unwrap_err();
+    let err = invert(&robot(), &Trajectory::default(), &paper_window(), &mut obs).unwrap_err();
     assert_eq!(err, InversionError::Cancelled { iteration: 2 });
     let opts = InversionOptions {
         max_steps: 3,
-        ..InversionOptions::default()
+        ..paper_window()
     };
-    match invert::<_, NW, NX>(
-        &Robot::default(),
-        &Trajectory::default(),
-        &opts,
-        &mut NoObserver,
-    ) {
+    match invert(&robot(), &Trajectory::default(), &opts, &mut NoObserver) {
         Err(InversionError::Sweep {
             iteration: 1,
             sweep: "backward",
@@ -177,18 +206,17 @@ fn an_observer_can_cancel_and_integration_failures_are_not_divergence() {
         other => panic!("{other:?}"),
     }
     let opts = InversionOptions {
-        padding: 1e9,
+        padding: Some(1e9),
         ..InversionOptions::default()
     };
-    match invert::<_, NW, NX>(
-        &Robot::default(),
-        &Trajectory::default(),
-        &opts,
-        &mut NoObserver,
-    ) {
-        Err(InversionError::InvalidOption {
-            name: "check_dt", ..
-        }) => {}
+    match invert(&robot(), &Trajectory::default(), &opts, &mut NoObserver) {
+        Err(
+            e @ InversionError::GridTooLarge {
+                name: "check_dt", ..
+            },
+        ) => {
+            assert!(e.to_string().contains("window"), "{e}");
+        }
         other => panic!("{other:?}"),
     }
 }
@@ -201,7 +229,7 @@ fn bad_window_and_options_are_named() {
         ..InversionOptions::default()
     };
     assert!(matches!(
-        invert::<_, NW, NX>(&Robot::default(), &traj, &opts, &mut NoObserver),
+        invert(&robot(), &traj, &opts, &mut NoObserver),
         Err(InversionError::InvalidWindow { t_start, .. }) if t_start == 1.2
     ));
     for (name, opts) in [
@@ -222,7 +250,7 @@ fn bad_window_and_options_are_named() {
         (
             "padding",
             InversionOptions {
-                padding: -1.0,
+                padding: Some(-1.0),
                 ..InversionOptions::default()
             },
         ),
@@ -234,7 +262,7 @@ fn bad_window_and_options_are_named() {
             },
         ),
     ] {
-        match invert::<_, NW, NX>(&Robot::default(), &traj, &opts, &mut NoObserver) {
+        match invert(&robot(), &traj, &opts, &mut NoObserver) {
             Err(InversionError::InvalidOption { name: n, .. }) => assert_eq!(n, name),
             other => panic!("{name}: {other:?}"),
         }
@@ -249,7 +277,7 @@ fn non_hyperbolic_zero_dynamics_are_refused() {
         q: SMatrix::<f64, 2, 2>::new(0.0, 1.0, 0.0, -1.0), // eigenvalues 0 and -1
         ..LinearNmp::default()
     };
-    let err = invert::<_, 2, 4>(
+    let err = invert(
         &sys,
         &Trajectory::default(),
         &InversionOptions::default(),
@@ -270,8 +298,8 @@ fn non_hyperbolic_zero_dynamics_are_refused() {
 /// and `p = (0, 1)`: `P_s p = (-0.2, 0.6)`, `P_u p = (0.2, 0.4)`, so
 /// `eta(t) = int_{-inf}^t e^{-3(t-s)} (-0.2, 0.6) y_d(s) ds - int_t^inf e^{2(t-s)} (0.2, 0.4) y_d(s) ds`.
 fn convolution_truth(traj: &Trajectory, t: f64) -> SVector<f64, 2> {
-    let (t0, tf) = (traj.t0, traj.tf);
-    let (y0, y1) = (traj.y_start(), traj.y_end());
+    let (t0, tf) = traj.transition();
+    let (y0, y1) = traj.rest();
     // Tails where y_d is constant, analytically.
     let b = t.min(t0);
     let mut stable = y0 * (-3.0 * (t - b)).exp() / 3.0; // int_{-inf}^{b}
@@ -307,12 +335,12 @@ fn convolution_truth(traj: &Trajectory, t: f64) -> SVector<f64, 2> {
         }
         s
     };
-    stable += gl(&|s| (-3.0 * (t - s)).exp() * traj.eval(s).y, b, t.min(tf));
+    stable += gl(&|s| (-3.0 * (t - s)).exp() * traj.y(s), b, t.min(tf));
     // For t > tf the stable integral also covers [tf, t] with y_d = y1.
     if t > tf {
         stable += y1 * (1.0 - (-3.0 * (t - tf)).exp()) / 3.0;
     }
-    unstable += gl(&|s| (2.0 * (t - s)).exp() * traj.eval(s).y, t.max(t0), a);
+    unstable += gl(&|s| (2.0 * (t - s)).exp() * traj.y(s), t.max(t0), a);
     if t < t0 {
         unstable += y0 * (1.0 - (2.0 * (t - t0)).exp()) / 2.0;
     }
@@ -333,11 +361,11 @@ fn linear_system_matches_its_convolution_solution() {
         // Without tolerance continuation every sweep is at full accuracy, so the iteration count
         // shows the coupling alone: a linear system decouples exactly in the split coordinates.
         let opts = InversionOptions {
-            padding: 6.0,
+            padding: Some(6.0),
             continuation: false,
             ..InversionOptions::default()
         };
-        let inv = invert::<_, 2, 4>(&sys, &traj, &opts, &mut NoObserver).unwrap();
+        let inv = invert(&sys, &traj, &opts, &mut NoObserver).unwrap();
         assert!(inv.converged());
         // Two iterations, plus at most two more for the noise-floor test where the change of the
         // second is already at the sweeps' integration error.
@@ -359,6 +387,25 @@ fn linear_system_matches_its_convolution_solution() {
             worst = worst.max((got - want).amax());
         }
         assert!(worst < 1e-8, "{traj:?}: max |w - convolution| = {worst:e}");
+        // For a linear system the tails are exact: far outside the window too.
+        for t in [
+            inv.t_start - 3.0,
+            inv.t_start - 0.5,
+            inv.t_end + 0.5,
+            inv.t_end + 4.0,
+        ] {
+            let d = (inv.eval(t).unwrap().w - convolution_truth(&traj, t)).amax();
+            assert!(d < 1e-8, "{traj:?}: tail at t = {t}: {d:e}");
+        }
+        // The automatic window sizes from the zeros 2 and -3; its tails are as exact.
+        let auto = invert(&sys, &traj, &InversionOptions::default(), &mut NoObserver).unwrap();
+        let (t0, tf) = traj.transition();
+        assert!((t0 - auto.t_start - 1e6f64.ln() / 2.0).abs() < 1e-9);
+        assert!((auto.t_end - tf - 1e6f64.ln() / 3.0).abs() < 1e-9);
+        for t in [t0 - 10.0, t0 - 1.0, 0.5 * (t0 + tf), tf + 1.0, tf + 10.0] {
+            let d = (auto.eval(t).unwrap().w - convolution_truth(&traj, t)).amax();
+            assert!(d < 1e-8, "{traj:?}: automatic window at t = {t}: {d:e}");
+        }
     }
 }
 
@@ -370,19 +417,18 @@ fn convolution_truth_solves_the_ode() {
     for t in [0.2, 1.3, 1.77, 2.6] {
         let h = 1e-5;
         let d = (convolution_truth(&traj, t + h) - convolution_truth(&traj, t - h)) / (2.0 * h);
-        let want = sys.q * convolution_truth(&traj, t) + sys.p * traj.eval(t).y;
+        let want = sys.q * convolution_truth(&traj, t) + sys.p * traj.y(t);
         assert!((d - want).amax() < 1e-6, "t = {t}: {d} vs {want}");
     }
 }
 
 #[test]
 fn tiny_and_fast_moves_converge_and_small_ones_scale_linearly() {
-    let robot = Robot::default();
+    let robot = robot();
     let reference = robot_inverse(Method::Exact);
     for h in [1e-6, 1e-10] {
         let traj = Trajectory::paper(1.0, 2.0, h).unwrap();
-        let inv = invert::<_, NW, NX>(&robot, &traj, &InversionOptions::default(), &mut NoObserver)
-            .unwrap();
+        let inv = invert(&robot, &traj, &paper_window(), &mut NoObserver).unwrap();
         assert!(inv.converged());
         // For a tiny move the dynamics are linear: u_d / h is the same for every small h, and
         // the paper's move (h = 2) differs from 2x that only through the nonlinearity.
@@ -394,10 +440,10 @@ fn tiny_and_fast_moves_converge_and_small_ones_scale_linearly() {
         );
         assert!(inv.replay_max_error.unwrap() <= 1e-9 * h);
         if h == 1e-6 {
-            let other = invert::<_, NW, NX>(
+            let other = invert(
                 &robot,
                 &Trajectory::paper(1.0, 2.0, 1e-10).unwrap(),
-                &InversionOptions::default(),
+                &paper_window(),
                 &mut NoObserver,
             )
             .unwrap();
@@ -408,8 +454,7 @@ fn tiny_and_fast_moves_converge_and_small_ones_scale_linearly() {
     }
     // A feasible but fast move (2 rad in 0.2 s, u up to 1.3 kN m) is not "divergence".
     let fast = Trajectory::paper(1.0, 1.2, 2.0).unwrap();
-    let inv =
-        invert::<_, NW, NX>(&robot, &fast, &InversionOptions::default(), &mut NoObserver).unwrap();
+    let inv = invert(&robot, &fast, &paper_window(), &mut NoObserver).unwrap();
     assert!(inv.converged() && inv.replay_max_error.unwrap() < 1e-8 && inv.u_max().unwrap() > 1e3);
 }
 
@@ -417,15 +462,15 @@ fn tiny_and_fast_moves_converge_and_small_ones_scale_linearly() {
 fn padding_converges_the_truncated_boundary_conditions() {
     // The replay checks the ODE, not the boundary conditions: compare windows instead. The exact
     // inverse on [t0 - p, tf + p] must settle as p grows (the linearised manifolds become exact).
-    let robot = Robot::default();
+    let robot = robot();
     let traj = Trajectory::default();
     let run = |padding: f64| {
         let opts = InversionOptions {
-            padding,
+            padding: Some(padding),
             replay: false,
             ..InversionOptions::default()
         };
-        invert::<_, NW, NX>(&robot, &traj, &opts, &mut NoObserver).unwrap()
+        invert(&robot, &traj, &opts, &mut NoObserver).unwrap()
     };
     let (p05, p1, p2) = (run(0.5), run(1.0), run(2.0));
     let mut d05: f64 = 0.0;
@@ -452,28 +497,22 @@ fn an_unreachable_threshold_is_a_cap_not_a_divergence() {
         max_iterations: 25,
         accept_unconverged: true,
         replay: false,
-        ..InversionOptions::default()
+        ..paper_window()
     };
-    let inv = invert::<_, NW, NX>(
-        &Robot::default(),
-        &Trajectory::default(),
-        &opts,
-        &mut NoObserver,
-    )
-    .unwrap();
+    let inv = invert(&robot(), &Trajectory::default(), &opts, &mut NoObserver).unwrap();
     assert_eq!(inv.termination, stinv::inversion::Termination::IterationCap);
     assert_eq!(inv.iterations, 25);
 }
 
 #[test]
 fn anderson_mixing_reaches_the_same_inverse_with_less_work() {
-    let robot = Robot::default();
+    let robot = robot();
     let run = |traj: &Trajectory, anderson: usize| {
         let opts = InversionOptions {
             anderson,
-            ..InversionOptions::default()
+            ..paper_window()
         };
-        invert::<_, NW, NX>(&robot, traj, &opts, &mut NoObserver).unwrap()
+        invert(&robot, traj, &opts, &mut NoObserver).unwrap()
     };
     for traj in [
         Trajectory::default(),
@@ -501,9 +540,9 @@ fn anderson_mixing_reaches_the_same_inverse_with_less_work() {
     let paper = |anderson| {
         let opts = InversionOptions {
             anderson,
-            ..InversionOptions::with_method(Method::Paper)
+            ..InversionOptions::paper_window(Method::Paper)
         };
-        invert::<_, NW, NX>(&robot, &Trajectory::default(), &opts, &mut NoObserver)
+        invert(&robot, &Trajectory::default(), &opts, &mut NoObserver)
             .unwrap()
             .changes
     };
@@ -515,13 +554,13 @@ fn anderson_mixing_reaches_the_same_inverse_with_less_work() {
 /// for the paper's method (as printed) and DOP853 for the exact one.
 #[test]
 fn rk45_and_dop853_sweeps_give_the_same_inverse() {
-    let robot = Robot::default();
+    let robot = robot();
     let run = |method: Method, integrator: Integrator| {
         let opts = InversionOptions {
             integrator,
-            ..InversionOptions::with_method(method)
+            ..InversionOptions::paper_window(method)
         };
-        invert::<_, NW, NX>(&robot, &Trajectory::default(), &opts, &mut NoObserver).unwrap()
+        invert(&robot, &Trajectory::default(), &opts, &mut NoObserver).unwrap()
     };
     for method in [Method::Exact, Method::Paper] {
         let rk = run(method, Integrator::Rk45);
@@ -559,7 +598,7 @@ fn rk45_and_dop853_sweeps_give_the_same_inverse() {
     );
     assert!(matches!(
         "rk4".parse::<Integrator>(),
-        Err(InversionError::UnknownIntegrator { name }) if name == "rk4"
+        Err(stinv::names::UnknownName { name, .. }) if name == "rk4"
     ));
 }
 

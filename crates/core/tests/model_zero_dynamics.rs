@@ -1,7 +1,10 @@
 //! Zero dynamics and Table 2, checked against independent truths.
 
+use nalgebra::U8;
 use stinv::linalg::split::{Split, DEFAULT_HYPERBOLICITY_TOL};
-use stinv::model::{OutputDerivatives, Parameters, Robot, Variant};
+use stinv::plants::robot::{Parameters, Robot, RobotPlant, Variant};
+use stinv::system::{internal_jacobian, Jet, NormalForm};
+use stinv::zero_dynamics::ZeroDynamics;
 
 /// Table 2 of the paper, `(re, |im|)`.
 const TABLE2: [(f64, f64); 4] = [
@@ -11,15 +14,17 @@ const TABLE2: [(f64, f64); 4] = [
     (-9.91, 27.47),
 ];
 
-fn robot(variant: Variant) -> Robot {
-    Robot::new(Parameters::default(), variant).expect("Table 1 is valid")
+fn robot(variant: Variant) -> RobotPlant {
+    Robot::new(Parameters::default(), variant)
+        .expect("Table 1 is valid")
+        .plant()
 }
 
 fn round2(x: f64) -> f64 {
     (x * 100.0).round() / 100.0
 }
 
-fn assert_table2(split: &Split<8>) {
+fn assert_table2(split: &Split<U8>) {
     let mut pairs: Vec<(f64, f64)> = split
         .eigenvalues
         .iter()
@@ -52,6 +57,19 @@ fn table2_for_both_variants_and_at_the_final_output() {
             let a = robot(variant).linearisation(at).unwrap();
             let split = Split::new(&a, DEFAULT_HYPERBOLICITY_TOL).unwrap();
             assert_table2(&split);
+            // The report says the same, with the relative degree and 1/I_p.
+            let zd = ZeroDynamics::new(&robot(variant), at, DEFAULT_HYPERBOLICITY_TOL).unwrap();
+            assert_table2(&zd.split);
+            assert_eq!(zd.relative_degree, 2);
+            assert!((zd.decoupling - 0.2).abs() < 1e-15);
+            // The plant's own poles: a rigid-body mode at 0 (the link angle at zero input).
+            assert!(
+                zd.poles
+                    .iter()
+                    .any(|p| p.re.abs() < 1e-9 && p.im.abs() < 1e-9),
+                "{:?}",
+                zd.poles
+            );
         }
     }
 }
@@ -113,20 +131,16 @@ fn ad_jacobian_matches_central_differences() {
     for k in 0..5 {
         let s = k as f64;
         let w = nalgebra::SVector::<f64, 8>::from_fn(|i, _| 0.05 * (s + 1.7 * i as f64).sin());
-        let yd = OutputDerivatives {
-            y: 0.4 * s,
-            dy: 1.0 - 0.3 * s,
-            ddy: 2.0 * (s - 2.0),
-        };
-        let jac = r.reference_jacobian(&w, &yd).unwrap();
+        let yd = Jet::new(&[0.4 * s, 1.0 - 0.3 * s, 2.0 * (s - 2.0)], 2);
+        let jac = internal_jacobian(&r, &w, &yd).unwrap();
         let h = 1e-6;
         for j in 0..8 {
             let mut wp = w;
             let mut wm = w;
             wp[j] += h;
             wm[j] -= h;
-            let fp = r.reference_rhs(&wp, &yd).unwrap().0;
-            let fm = r.reference_rhs(&wm, &yd).unwrap().0;
+            let fp = r.internal(&wp, &yd).unwrap().0;
+            let fm = r.internal(&wm, &yd).unwrap().0;
             let fd = (fp - fm) / (2.0 * h);
             for i in 0..8 {
                 let scale = 1.0 + jac[(i, j)].abs();

@@ -1,6 +1,7 @@
 //! Conversions between Python objects and the core's types. No numerics.
 
-use nalgebra::{SMatrix, SVector};
+use nalgebra::allocator::Allocator;
+use nalgebra::{DefaultAllocator, Dim, OMatrix};
 use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::prelude::*;
@@ -8,8 +9,8 @@ use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 use serde_json::{Map, Number, Value};
 
 use stinv::inversion::{InversionOptions, Method};
-use stinv::model::{Parameters, Robot, Variant};
-use stinv::trajectory::{Trajectory, TrajectoryKind};
+use stinv::plants::robot::{Parameters, Robot, Variant};
+use stinv::reference::{Trajectory, TrajectorySpec};
 
 use crate::error::{Attr, Error, Result};
 
@@ -55,15 +56,14 @@ pub fn parameters_dict<'py>(py: Python<'py>, p: &Parameters) -> PyResult<Bound<'
 
 /// A validated trajectory from its fields.
 pub fn trajectory(kind: &str, t0: f64, tf: f64, start: f64, height: f64) -> Result<Trajectory> {
-    let kind: TrajectoryKind = kind.parse()?;
-    Ok(Trajectory {
-        kind,
-        t0,
-        tf,
-        start,
-        height,
-    }
-    .validated()?)
+    Ok(Trajectory::try_from(TrajectorySpec {
+        kind: Some(kind.to_string()),
+        t0: Some(t0),
+        tf: Some(tf),
+        start: Some(start),
+        height: Some(height),
+        smoothness: None,
+    })?)
 }
 
 /// The method from its name.
@@ -191,7 +191,10 @@ pub fn inversion_options(
     method_name: &str,
     overrides: Option<&Bound<'_, PyDict>>,
 ) -> Result<InversionOptions> {
-    let defaults = InversionOptions::with_method(method(method_name)?);
+    let defaults = InversionOptions {
+        method: method(method_name)?,
+        ..InversionOptions::default()
+    };
     let Some(overrides) = overrides else {
         defaults.validate()?;
         return Ok(defaults);
@@ -243,20 +246,20 @@ pub fn inversion_options(
     Ok(opts)
 }
 
-/// An `R x C` matrix as a 2-D array.
-pub fn matrix<'py, const R: usize, const C: usize>(
+/// A matrix as a 2-D array.
+pub fn matrix<'py, R: Dim, C: Dim>(
     py: Python<'py>,
-    m: &SMatrix<f64, R, C>,
-) -> Bound<'py, PyArray2<f64>> {
-    Array2::from_shape_fn((R, C), |(i, j)| m[(i, j)]).into_pyarray(py)
+    m: &OMatrix<f64, R, C>,
+) -> Bound<'py, PyArray2<f64>>
+where
+    DefaultAllocator: Allocator<R, C>,
+{
+    Array2::from_shape_fn((m.nrows(), m.ncols()), |(i, j)| m[(i, j)]).into_pyarray(py)
 }
 
-/// Rows of vectors as an `n x N` array.
-pub fn rows<'py, const N: usize>(
-    py: Python<'py>,
-    v: &[SVector<f64, N>],
-) -> Bound<'py, PyArray2<f64>> {
-    Array2::from_shape_fn((v.len(), N), |(i, j)| v[i][j]).into_pyarray(py)
+/// Rows of vectors (all of length `width`) as an `n x width` array.
+pub fn rows<'py>(py: Python<'py>, v: &[Vec<f64>], width: usize) -> Bound<'py, PyArray2<f64>> {
+    Array2::from_shape_fn((v.len(), width), |(i, j)| v[i][j]).into_pyarray(py)
 }
 
 /// A vector of floats as a 1-D array.

@@ -30,10 +30,13 @@ use pyo3::types::{PyComplex, PyDict, PyTuple, PyType};
 use stinv::config::ConfigError;
 use stinv::inversion::InversionError;
 use stinv::linalg::SplitError;
-use stinv::model::ModelError;
+use stinv::names::UnknownName;
+use stinv::plants::cartpole::CartPoleError;
+use stinv::plants::robot::ModelError;
+use stinv::plants::MechanicalError;
+use stinv::reference::ReferenceError;
 use stinv::simulate::SimulationError;
 use stinv::system::SystemError;
-use stinv::trajectory::TrajectoryError;
 use stinv::zero_dynamics::ZeroDynamicsError;
 
 /// The exception classes, created once.
@@ -355,28 +358,64 @@ impl From<ModelError> for Error {
             ModelError::UnknownParameter { name } => {
                 Error::new(Kind::Parameter, message).with("name", Attr::Str(name))
             }
-            ModelError::UnknownVariant { name } => Error::new(Kind::Option, message)
-                .with("name", Attr::Str("variant".to_string()))
-                .with("value", Attr::Str(name)),
             // NonFinite, Singular, NoRelativeDegree (and anything added later): numerical.
             _ => Error::new(Kind::Integration, message),
         }
     }
 }
 
-impl From<TrajectoryError> for Error {
-    fn from(e: TrajectoryError) -> Self {
+impl From<ReferenceError> for Error {
+    fn from(e: ReferenceError) -> Self {
         let message = e.to_string();
+        let err = Error::new(Kind::Trajectory, message);
         match e {
-            TrajectoryError::NonFinite { name, value } => Error::new(Kind::Trajectory, message)
+            ReferenceError::NonFinite { name, value } => err
                 .with("name", Attr::Str(name.to_string()))
                 .with("value", Attr::Float(value)),
-            TrajectoryError::EmptyTransition { tf, .. } => Error::new(Kind::Trajectory, message)
+            ReferenceError::EmptyTransition { tf, .. } => err
                 .with("name", Attr::Str("tf".to_string()))
                 .with("value", Attr::Float(tf)),
-            TrajectoryError::UnknownKind { name } => Error::new(Kind::Trajectory, message)
+            ReferenceError::UnknownKind { name } => err
                 .with("name", Attr::Str("kind".to_string()))
                 .with("value", Attr::Str(name)),
+            ReferenceError::OutOfRange { name, value, .. } => err
+                .with("name", Attr::Str(name.to_string()))
+                .with("value", Attr::Float(value)),
+            ReferenceError::UnusedField { field, .. }
+            | ReferenceError::MissingField { field, .. } => {
+                err.with("name", Attr::Str(field.to_string()))
+            }
+            _ => err,
+        }
+    }
+}
+
+impl From<UnknownName> for Error {
+    fn from(e: UnknownName) -> Self {
+        let name = match e.what {
+            "inversion method" => "method",
+            "sweep integrator" | "closed-loop integrator" => "integrator",
+            "model variant" => "variant",
+            "controller" => "controller",
+            "system kind" => "kind",
+            other => other,
+        };
+        Error::option(name, Attr::Str(e.name.clone()), e.to_string())
+    }
+}
+
+impl From<CartPoleError> for Error {
+    fn from(e: CartPoleError) -> Self {
+        let message = e.to_string();
+        match e {
+            CartPoleError::InvalidParameter { name, value, .. } => {
+                Error::new(Kind::Parameter, message)
+                    .with("name", Attr::Str(name.to_string()))
+                    .with("value", Attr::Float(value))
+            }
+            CartPoleError::UnknownParameter { name } => {
+                Error::new(Kind::Parameter, message).with("name", Attr::Str(name))
+            }
         }
     }
 }
@@ -404,7 +443,7 @@ impl From<ZeroDynamicsError> for Error {
     fn from(e: ZeroDynamicsError) -> Self {
         let message = e.to_string();
         match e {
-            ZeroDynamicsError::Model(m) => m.into(),
+            ZeroDynamicsError::System(s) => s.into(),
             ZeroDynamicsError::Split(s) => split_error(&s, None, message),
             ZeroDynamicsError::NonFiniteOutput { value } => {
                 Error::option("at", Attr::Float(value), message)
@@ -415,10 +454,14 @@ impl From<ZeroDynamicsError> for Error {
 
 impl From<SystemError> for Error {
     fn from(e: SystemError) -> Self {
-        match e {
-            SystemError::Model(m) => m.into(),
-            other @ SystemError::Other(_) => Error::new(Kind::Integration, other.to_string()),
+        if let Some(MechanicalError::Model(m)) = e.downcast_ref::<MechanicalError<ModelError>>() {
+            return m.clone().into();
         }
+        if let Some(MechanicalError::Model(m)) = e.downcast_ref::<MechanicalError<CartPoleError>>()
+        {
+            return m.clone().into();
+        }
+        Error::new(Kind::Integration, e.to_string())
     }
 }
 
@@ -426,7 +469,7 @@ impl From<InversionError> for Error {
     fn from(e: InversionError) -> Self {
         let message = e.to_string();
         match e {
-            InversionError::Trajectory(t) => t.into(),
+            InversionError::Reference(t) => t.into(),
             InversionError::System(s) => s.into(),
             InversionError::Split { at, error } => split_error(&error, Some(at), message),
             InversionError::InvalidWindow { t_start, t_end, .. } => {
@@ -454,12 +497,10 @@ impl From<InversionError> for Error {
                 .with("iterations", Attr::Int(iterations))
                 .with("change", Attr::Float(change))
                 .with("tol", Attr::Float(tol)),
-            InversionError::OutOfWindow { t, .. } => Error::option("t", Attr::Float(t), message),
-            InversionError::UnknownMethod { name } => {
-                Error::option("method", Attr::Str(name), message)
-            }
-            InversionError::UnknownIntegrator { name } => {
-                Error::option("integrator", Attr::Str(name), message)
+            InversionError::InvalidTime { t } => Error::option("t", Attr::Float(t), message),
+            InversionError::UnknownName(n) => n.into(),
+            InversionError::GridTooLarge { name, dt, .. } => {
+                Error::option(name, Attr::Float(dt), message)
             }
             InversionError::SplitMismatch { .. } => Error::new(Kind::Hyperbolicity, message),
             // Replay (and anything added later): a numerical failure.
@@ -481,9 +522,13 @@ impl From<ConfigError> for Error {
                 format!("invalid config: {message}"),
                 Some(Box::new(Error::from(m))),
             ),
-            ConfigError::Trajectory(t) => (
+            ConfigError::Reference(t) => (
                 format!("invalid config: {message}"),
                 Some(Box::new(Error::from(t))),
+            ),
+            ConfigError::CartPole(c) => (
+                format!("invalid config: {message}"),
+                Some(Box::new(Error::from(c))),
             ),
             // Io, Parse, Solver (and sections added later): the message says it all.
             _ => (message, None),
@@ -503,21 +548,23 @@ impl From<SimulationError> for Error {
     fn from(e: SimulationError) -> Self {
         let message = e.to_string();
         match e {
-            SimulationError::Model(m) => m.into(),
+            SimulationError::System(s) => s.into(),
             SimulationError::Inversion(i) => i.into(),
             SimulationError::InvalidOption { name, value, .. } => {
                 Error::option(name, Attr::Float(value), message)
             }
-            SimulationError::UnknownController { name } => {
+            SimulationError::UnknownName(n) => n.into(),
+            SimulationError::StateLength { got, .. } => {
+                Error::option("x0", Attr::Int(got), message)
+            }
+            SimulationError::GainLength { got, .. } => {
+                Error::option("gains", Attr::Int(got), message)
+            }
+            SimulationError::GridTooLarge { dt, .. } => {
+                Error::option("dt", Attr::Float(dt), message)
+            }
+            SimulationError::UnavailableController { name, .. } => {
                 Error::option("controller", Attr::Str(name), message)
-            }
-            SimulationError::UnknownIntegrator { name } => {
-                Error::option("integrator", Attr::Str(name), message)
-            }
-            SimulationError::OutsideInverseWindow { t_start, t_end, .. } => {
-                Error::new(Kind::Option, message)
-                    .with("name", Attr::Str("simulation span".to_string()))
-                    .with("value", Attr::Str(format!("[{t_start}, {t_end}]")))
             }
             SimulationError::UnsupportedRelativeDegree { order } => {
                 Error::new(Kind::Option, message)

@@ -19,9 +19,11 @@ use pyo3::types::{PyDict, PyTuple};
 
 use std::ops::ControlFlow;
 
-use stinv::inversion::{self, Cancellable, EvalHint, InversionOptions, IterationInfo};
-use stinv::model::{Robot, NW, NX, PARAMETER_NAMES};
-use stinv::simulate::ControllerKind;
+use stinv::config::ControllerKind;
+use stinv::inversion::{self, Cancellable, InversionOptions, IterationInfo};
+use stinv::plants::robot::PARAMETER_NAMES;
+use stinv::reference::Reference;
+use stinv::scenario::{AnyInverse, AnySystem, Row, Scenario};
 use stinv::zero_dynamics::ZeroDynamics;
 use stinv::Config;
 
@@ -30,7 +32,7 @@ use crate::error::{Error, Result};
 /// The Table 1 values as a dict `{paper name: value}`.
 #[pyfunction]
 fn default_parameters(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
-    convert::parameters_dict(py, &stinv::Parameters::default())
+    convert::parameters_dict(py, &stinv::plants::robot::Parameters::default())
 }
 
 /// Table 1 with the overrides, validated (and the variant name checked); returns all thirteen.
@@ -74,8 +76,8 @@ fn trajectory_jet<'py>(
         .with("name", error::Attr::Str("t".to_string()))
         .with("value", error::Attr::Float(*bad)));
     }
-    let jets: Vec<[f64; 4]> = t.iter().map(|&x| traj.jet(x)).collect();
-    Ok(Array2::from_shape_fn((jets.len(), 4), |(i, j)| jets[i][j]).into_pyarray(py))
+    let jets: Vec<_> = t.iter().map(|&x| traj.jet(x, 3)).collect();
+    Ok(Array2::from_shape_fn((jets.len(), 4), |(i, j)| jets[i].d(j)).into_pyarray(py))
 }
 
 /// The linearised zero dynamics at the constant output `at`, as a dict of arrays and numbers.
@@ -89,7 +91,8 @@ fn zero_dynamics<'py>(
     tol: f64,
 ) -> Result<Bound<'py, PyDict>> {
     let robot = convert::robot(parameters, variant)?;
-    let zd = ZeroDynamics::new(&robot, at, tol)?;
+    let plant = robot.plant();
+    let zd = ZeroDynamics::new(&plant, at, tol)?;
     let d = PyDict::new(py);
     let eig: Vec<Complex64> = zd
         .split
@@ -98,10 +101,16 @@ fn zero_dynamics<'py>(
         .map(|e| Complex64::new(e.re, e.im))
         .collect();
     d.set_item("at", zd.at)?;
-    d.set_item("variant", zd.variant.name())?;
-    d.set_item("relative_degree", zd.relative_degree.order)?;
-    d.set_item("decoupling", zd.relative_degree.decoupling)?;
-    d.set_item("decoupling_spread", zd.relative_degree.spread)?;
+    d.set_item("variant", robot.variant().name())?;
+    d.set_item("relative_degree", zd.relative_degree)?;
+    d.set_item("decoupling", zd.decoupling)?;
+    d.set_item(
+        "decoupling_spread",
+        robot
+            .relative_degree()
+            .map(|r| r.spread)
+            .unwrap_or(f64::NAN),
+    )?;
     d.set_item("eigenvalues", PyArray1::from_vec(py, eig))?;
     d.set_item("n_stable", zd.split.n_stable)?;
     d.set_item("A", convert::matrix(py, &zd.a))?;
@@ -130,46 +139,58 @@ fn sim_integrator(name: &str) -> Result<&'static str> {
     Ok(name.parse::<stinv::simulate::SimIntegrator>()?.name())
 }
 
-/// A TOML configuration (text) as a dict with `variant`, `parameters`, `trajectory`, `solver`.
-#[pyfunction]
-fn config_from_toml<'py>(py: Python<'py>, text: &str) -> Result<Bound<'py, PyAny>> {
-    let cfg = Config::from_toml_str(text)?;
-    convert::to_py(py, &cfg)
+/// A configuration as a dict, with its trajectory resolved (every field given).
+fn config_dict<'py>(py: Python<'py>, cfg: &Config) -> Result<Bound<'py, PyAny>> {
+    let d = convert::to_py(py, cfg)?;
+    d.set_item("trajectory", convert::to_py(py, &cfg.trajectory()?)?)?;
+    Ok(d)
 }
 
-/// A TOML configuration file as a dict (see [`config_from_toml`]).
+/// A TOML configuration (text) as a dict (see [`config_dict`]).
+#[pyfunction]
+fn config_from_toml<'py>(py: Python<'py>, text: &str) -> Result<Bound<'py, PyAny>> {
+    config_dict(py, &Config::from_toml_str(text)?)
+}
+
+/// A TOML configuration file as a dict (see [`config_dict`]).
 #[pyfunction]
 fn config_from_file<'py>(py: Python<'py>, path: std::path::PathBuf) -> Result<Bound<'py, PyAny>> {
-    let cfg = Config::from_file(&path)?;
-    convert::to_py(py, &cfg)
+    config_dict(py, &Config::from_file(&path)?)
 }
 
 /// The stable inverse computed by [`invert`]: a handle on the core's dense solution.
 #[pyclass(module = "stinv._core", name = "StableInverse", frozen)]
 struct PyStableInverse {
-    inner: inversion::StableInverse<Robot, NW, NX>,
+    inner: AnyInverse,
     options: InversionOptions,
 }
 
 /// Samples of the desired state at the given times, as a dict of arrays.
 fn points_dict<'py>(
     py: Python<'py>,
-    points: Vec<inversion::DesiredPoint<NW, NX>>,
+    points: Vec<Row>,
+    nx: usize,
+    nw: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    let col = |f: &dyn Fn(&inversion::DesiredPoint<NW, NX>) -> f64| -> Vec<f64> {
-        points.iter().map(f).collect()
-    };
+    let col = |f: &dyn Fn(&Row) -> f64| -> Vec<f64> { points.iter().map(f).collect() };
     d.set_item("t", convert::vector(py, col(&|p| p.t)))?;
-    d.set_item("y_d", convert::vector(py, col(&|p| p.yd.y)))?;
-    d.set_item("dy_d", convert::vector(py, col(&|p| p.yd.dy)))?;
-    d.set_item("ddy_d", convert::vector(py, col(&|p| p.yd.ddy)))?;
+    d.set_item("y_d", convert::vector(py, col(&|p| p.jet.y())))?;
+    d.set_item("dy_d", convert::vector(py, col(&|p| p.jet.d(1))))?;
+    d.set_item("ddy_d", convert::vector(py, col(&|p| p.jet.d(2))))?;
     d.set_item("u_d", convert::vector(py, col(&|p| p.u)))?;
-    let x: Vec<_> = points.iter().map(|p| p.x).collect();
-    let w: Vec<_> = points.iter().map(|p| p.w).collect();
-    d.set_item("x", convert::rows(py, &x))?;
-    d.set_item("w", convert::rows(py, &w))?;
+    let x: Vec<_> = points.iter().map(|p| p.x.clone()).collect();
+    let w: Vec<_> = points.iter().map(|p| p.w.clone()).collect();
+    d.set_item("x", convert::rows(py, &x, nx))?;
+    d.set_item("w", convert::rows(py, &w, nw))?;
     Ok(d)
+}
+
+/// A field of the inverse, whatever its system.
+macro_rules! field {
+    ($inv:expr, $i:ident => $e:expr) => {
+        stinv::with_inverse!(&$inv, $i => $e)
+    };
 }
 
 #[pymethods]
@@ -177,62 +198,62 @@ impl PyStableInverse {
     /// `"exact"` or `"paper"`.
     #[getter]
     fn method(&self) -> &'static str {
-        self.inner.method.name()
+        field!(self.inner, i => i.method.name())
     }
     /// The sweeps' integrator, `"rk45"` or `"dop853"` (`"auto"` resolved).
     #[getter]
     fn integrator(&self) -> &'static str {
-        self.inner.integrator.name()
+        field!(self.inner, i => i.integrator.name())
     }
     /// Window start.
     #[getter]
     fn t_start(&self) -> f64 {
-        self.inner.t_start
+        field!(self.inner, i => i.t_start)
     }
     /// Window end.
     #[getter]
     fn t_end(&self) -> f64 {
-        self.inner.t_end
+        field!(self.inner, i => i.t_end)
     }
     /// Picard iterations done.
     #[getter]
     fn iterations(&self) -> usize {
-        self.inner.iterations
+        field!(self.inner, i => i.iterations)
     }
     /// `"converged"`, `"noise_floor"` or `"iteration_cap"`.
     #[getter]
     fn termination(&self) -> &'static str {
-        self.inner.termination.name()
+        field!(self.inner, i => i.termination.name())
     }
     /// Whether the iteration converged.
     #[getter]
     fn converged(&self) -> bool {
-        self.inner.converged()
+        field!(self.inner, i => i.converged())
     }
     /// The change of the stable part after each iteration.
     #[getter]
     fn changes<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        convert::vector(py, self.inner.changes.clone())
+        convert::vector(py, field!(self.inner, i => i.changes.clone()))
     }
     /// Right-hand-side evaluations of the sweeps.
     #[getter]
     fn rhs_evals(&self) -> usize {
-        self.inner.rhs_evals
+        field!(self.inner, i => i.rhs_evals)
     }
     /// Accepted steps of the sweeps.
     #[getter]
     fn steps(&self) -> usize {
-        self.inner.steps
+        field!(self.inner, i => i.steps)
     }
     /// Maximum `|y - y_d|` of the open-loop replay (None if not run).
     #[getter]
     fn replay_max_error(&self) -> Option<f64> {
-        self.inner.replay_max_error
+        field!(self.inner, i => i.replay_max_error)
     }
     /// Right-hand-side evaluations of the replay.
     #[getter]
     fn replay_rhs_evals(&self) -> usize {
-        self.inner.replay_rhs_evals
+        field!(self.inner, i => i.replay_rhs_evals)
     }
     /// Maximum `|u_d|` on the check grid.
     #[getter]
@@ -243,12 +264,12 @@ impl PyStableInverse {
     #[getter]
     #[pyo3(name = "T")]
     fn t_matrix<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        convert::matrix(py, &self.inner.t_matrix)
+        field!(self.inner, i => convert::matrix(py, &i.t_matrix))
     }
     /// Number of stable coordinates.
     #[getter]
     fn n_stable(&self) -> usize {
-        self.inner.n_stable
+        field!(self.inner, i => i.n_stable)
     }
     /// The effective options (every field), as a dict.
     #[getter]
@@ -258,40 +279,47 @@ impl PyStableInverse {
 
     /// Sample on the uniform grid `t_start, t_start + dt, ..., t_end`.
     fn sample<'py>(&self, py: Python<'py>, dt: f64) -> Result<Bound<'py, PyDict>> {
-        let points = py.detach(|| self.inner.points(dt))?;
-        Ok(points_dict(py, points)?)
+        let [a, b] = self.inner.window();
+        let points = py.detach(
+            || -> std::result::Result<Vec<Row>, inversion::InversionError> {
+                let grid = inversion::uniform_grid(a, b, dt)?;
+                let rows = self.inner.rows(&grid)?;
+                if dt == field!(self.inner, i => i.check_dt()) {
+                    let _ = self.inner.u_max();
+                }
+                Ok(rows)
+            },
+        )?;
+        let (nx, nw) = (
+            self.inner.state_names().len(),
+            self.inner.internal_names().len(),
+        );
+        Ok(points_dict(py, points, nx, nw)?)
     }
 
-    /// The desired state at each time (inside the window).
+    /// The desired state at each time (any time: outside the window, the tails).
     fn evaluate<'py>(
         &self,
         py: Python<'py>,
         t: PyReadonlyArray1<'py, f64>,
     ) -> Result<Bound<'py, PyDict>> {
         let times: Vec<f64> = t.as_array().to_vec();
-        let points = py.detach(
-            || -> std::result::Result<Vec<_>, inversion::InversionError> {
-                let mut hint = EvalHint::default();
-                times
-                    .iter()
-                    .map(|&t| {
-                        self.inner.check_window(t)?;
-                        self.inner.eval_hint(t, &mut hint)
-                    })
-                    .collect()
-            },
-        )?;
-        Ok(points_dict(py, points)?)
+        let points = py.detach(|| self.inner.rows(&times))?;
+        let (nx, nw) = (
+            self.inner.state_names().len(),
+            self.inner.internal_names().len(),
+        );
+        Ok(points_dict(py, points, nx, nw)?)
     }
 
     fn __repr__(&self) -> String {
         format!(
             "<stinv._core.StableInverse method={} window=[{}, {}] iterations={} termination={}>",
-            self.inner.method.name(),
-            self.inner.t_start,
-            self.inner.t_end,
-            self.inner.iterations,
-            self.inner.termination.name()
+            field!(self.inner, i => i.method.name()),
+            field!(self.inner, i => i.t_start),
+            field!(self.inner, i => i.t_end),
+            field!(self.inner, i => i.iterations),
+            field!(self.inner, i => i.termination.name())
         )
     }
 }
@@ -310,7 +338,7 @@ fn invert(
     options: Option<&Bound<'_, PyDict>>,
     progress: Option<Py<PyAny>>,
 ) -> Result<PyStableInverse> {
-    let robot = convert::robot(parameters, variant)?;
+    let robot = AnySystem::Robot(convert::robot(parameters, variant)?.plant());
     let (kind, t0, tf, start, height) = trajectory;
     let traj = convert::trajectory(&kind, t0, tf, start, height)?;
     let opts = convert::inversion_options(method, options)?;
@@ -342,7 +370,7 @@ fn invert(
                 ControlFlow::Continue(())
             }
         });
-        inversion::invert::<Robot, NW, NX>(&robot, &traj, &opts, &mut observer)
+        robot.invert(&traj, &opts, &mut observer)
     });
     if let Some(e) = pending {
         return Err(e.into());
@@ -381,16 +409,17 @@ fn simulate<'py>(
 ) -> Result<Bound<'py, PyDict>> {
     let cfg = config_from_dict(config)?;
     let kind: ControllerKind = controller.parse()?;
-    let scenario = cfg.scenario()?;
+    let scenario = Scenario::from_config(&cfg)?;
     let result = py.detach(|| scenario.run_with(kind, &mut inversion::NoObserver))?;
     let sim = result.sim;
     let d = PyDict::new(py);
+    let nx = sim.state_names.len();
     d.set_item("controller", kind.name())?;
     d.set_item("t", convert::vector(py, sim.t))?;
     d.set_item("y", convert::vector(py, sim.y))?;
     d.set_item("y_d", convert::vector(py, sim.yd))?;
     d.set_item("u", convert::vector(py, sim.u))?;
-    d.set_item("x", convert::rows(py, &sim.x))?;
+    d.set_item("x", convert::rows(py, &sim.x, nx))?;
     d.set_item("metrics", convert::to_py(py, &sim.metrics)?)?;
     d.set_item("rhs_evals", sim.stats.rhs_evals)?;
     d.set_item("steps", sim.stats.accepted)?;
@@ -398,8 +427,8 @@ fn simulate<'py>(
     d.set_item("rtol", sim.tolerances.0)?;
     d.set_item("atol", sim.tolerances.1)?;
     if let Some(inv) = result.inverse {
-        d.set_item("replay_max_error", inv.replay_max_error)?;
-        d.set_item("iterations", inv.iterations)?;
+        d.set_item("replay_max_error", field!(inv, i => i.replay_max_error))?;
+        d.set_item("iterations", field!(inv, i => i.iterations))?;
     }
     Ok(d)
 }

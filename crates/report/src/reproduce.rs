@@ -1,17 +1,28 @@
 //! `reproduce`: the paper's results end to end.
+//!
+//! Each inverse is computed once: the exact and the paper's inverse of the trajectory, on the
+//! paper's window (the transition padded by 1 s) unless the configuration sets another; the
+//! closed loops reuse them.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use serde::Serialize;
-use stinv::inversion::{invert, InversionOptions, Method, NoObserver};
+use stinv::config::{ConfigError, SystemKind};
+use stinv::inversion::{
+    invert, InversionError, InversionOptions, Method, NoObserver, StableInverse,
+};
 use stinv::linalg::split::DEFAULT_HYPERBOLICITY_TOL;
-use stinv::model::{NW, NX};
-use stinv::simulate::{ControllerKind, Metrics, Scenario, SimulationError};
+use stinv::plants::robot::{IoLinearization, RobotPlant};
+use stinv::reference::{Reference, Trajectory};
+use stinv::simulate::{
+    simulate, CausalInversion, FeedbackOnly, Metrics, SimOptions, SimulationError, Tracking,
+};
 use stinv::zero_dynamics::{ZeroDynamics, ZeroDynamicsError, ZeroDynamicsSummary};
-use stinv::{Config, Robot};
+use stinv::Config;
 
 use crate::figures::{write_tracking_figure, FigureError, TrackingFigure};
+use crate::rows::{ControllerRow, InversionRow};
 use crate::tables;
 
 /// Errors of the reproduction.
@@ -22,16 +33,22 @@ pub enum ReproduceError {
     ZeroDynamics(#[from] ZeroDynamicsError),
     /// Inversion.
     #[error(transparent)]
-    Inversion(#[from] stinv::inversion::InversionError),
+    Inversion(#[from] InversionError),
     /// Simulation.
     #[error(transparent)]
     Simulation(#[from] SimulationError),
     /// Configuration.
     #[error(transparent)]
-    Config(#[from] stinv::config::ConfigError),
+    Config(#[from] ConfigError),
     /// Figures.
     #[error(transparent)]
     Figure(#[from] FigureError),
+    /// The configuration is not the robot's: the paper's reproduction is about the robot.
+    #[error("reproduce runs the paper's robot; this configuration's system is '{kind}' (use invert and simulate for it)")]
+    NotTheRobot {
+        /// The system's kind.
+        kind: String,
+    },
     /// Files.
     #[error("cannot write {path}: {message}")]
     Io {
@@ -51,34 +68,6 @@ pub struct ReproduceOptions {
     pub no_figures: bool,
 }
 
-/// One inversion method's results.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct InversionRow {
-    /// Method name.
-    pub method: String,
-    /// Iterations.
-    pub iterations: usize,
-    /// Termination reason.
-    pub termination: String,
-    /// Replay error (rad).
-    pub replay_max_error: f64,
-    /// `max |u_d|`.
-    pub u_max: f64,
-    /// Right-hand-side evaluations of the sweeps.
-    pub rhs_evals: usize,
-    /// Wall time (ms), including the replay.
-    pub milliseconds: f64,
-}
-
-/// One controller's results.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct ControllerRow {
-    /// Controller name.
-    pub controller: String,
-    /// Its metrics.
-    pub metrics: Metrics,
-}
-
 /// Everything `reproduce` computed (also written as `summary.json`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ReproduceSummary {
@@ -89,34 +78,46 @@ pub struct ReproduceSummary {
     /// The four controllers (stable inversion with the exact inverse), plus stable inversion
     /// with the paper's inverse.
     pub controllers: Vec<ControllerRow>,
-    /// The closed loop of Figure 2 started at t = 0 instead of 0.5 (pre-actuation included).
+    /// The closed loop of Figure 2 started at the window start instead (pre-actuation
+    /// included).
     pub stable_inversion_from_t0: Metrics,
     /// Files written.
     pub files: Vec<PathBuf>,
 }
 
+/// Write `text` to `path` atomically (a temporary file beside it, renamed once complete).
 fn write(path: PathBuf, text: &str, files: &mut Vec<PathBuf>) -> Result<(), ReproduceError> {
-    std::fs::write(&path, text).map_err(|e| ReproduceError::Io {
+    let io = |e: std::io::Error| ReproduceError::Io {
         path: path.display().to_string(),
         message: e.to_string(),
-    })?;
+    };
+    let mut tmp_name = std::ffi::OsString::from(".");
+    tmp_name.push(path.file_name().unwrap_or_default());
+    tmp_name.push(format!(".tmp-{}", std::process::id()));
+    let tmp = path.with_file_name(tmp_name);
+    let done = std::fs::write(&tmp, text).and_then(|()| std::fs::rename(&tmp, &path));
+    if let Err(e) = done {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(io(e));
+    }
     files.push(path);
     Ok(())
 }
 
-fn inversion_row(
-    robot: &Robot,
-    cfg: &Config,
+type Inverse = StableInverse<RobotPlant, Trajectory>;
+
+/// Invert with `method` and tabulate it.
+fn inversion(
+    robot: &RobotPlant,
+    traj: &Trajectory,
+    opts: &InversionOptions,
     method: Method,
-) -> Result<InversionRow, ReproduceError> {
-    let opts = InversionOptions {
-        method,
-        ..cfg.solver
-    };
+) -> Result<(Inverse, InversionRow), ReproduceError> {
+    let opts = InversionOptions { method, ..*opts };
     let start = Instant::now();
-    let inv = invert::<_, NW, NX>(robot, &cfg.trajectory, &opts, &mut NoObserver)?;
+    let inv = invert(robot, traj, &opts, &mut NoObserver)?;
     let ms = start.elapsed().as_secs_f64() * 1e3;
-    Ok(InversionRow {
+    let row = InversionRow {
         method: method.name().to_string(),
         iterations: inv.iterations,
         termination: inv.termination.name().to_string(),
@@ -124,77 +125,86 @@ fn inversion_row(
         u_max: inv.u_max()?,
         rhs_evals: inv.rhs_evals,
         milliseconds: ms,
-    })
+    };
+    Ok((inv, row))
 }
 
 /// Run the paper's case (or `opts.config`) end to end and write into `out_dir`:
 /// `table2.md`, `inversion.md`, `comparison.md`, `summary.json`, and unless `no_figures`
 /// `figure2.png`/`.svg` (stable inversion, law (25)) and `figure3.png`/`.svg` (input/output
-/// linearisation).
+/// linearisation). Every file is written whole or not at all.
 ///
 /// # Errors
-/// [`ReproduceError`].
+/// [`ReproduceError`]; [`ReproduceError::NotTheRobot`] for another system.
 pub fn reproduce(
     out_dir: &Path,
     opts: &ReproduceOptions,
 ) -> Result<ReproduceSummary, ReproduceError> {
+    let cfg = &opts.config;
+    if cfg.system.kind != SystemKind::Robot {
+        return Err(ReproduceError::NotTheRobot {
+            kind: cfg.system.kind.name().to_string(),
+        });
+    }
+    cfg.validate()?;
     std::fs::create_dir_all(out_dir).map_err(|e| ReproduceError::Io {
         path: out_dir.display().to_string(),
         message: e.to_string(),
     })?;
-    let cfg = &opts.config;
-    let robot = cfg.robot()?;
+    let model_robot = cfg.robot(false)?;
+    let model = model_robot.plant();
+    let plant = cfg.robot(true)?.plant();
+    let traj = &cfg.trajectory()?;
     let mut files = Vec::new();
 
-    let zd =
-        ZeroDynamics::new(&robot, cfg.trajectory.y_start(), DEFAULT_HYPERBOLICITY_TOL)?.summary();
+    let zd = ZeroDynamics::new(&model, traj.rest().0, DEFAULT_HYPERBOLICITY_TOL)?.summary(
+        "robot",
+        Some(model_robot.variant().name()),
+        stinv::system::NormalForm::internal_names(&model),
+    );
     write(out_dir.join("table2.md"), &tables::table2(&zd), &mut files)?;
 
-    let inversions = vec![
-        inversion_row(&robot, cfg, Method::Exact)?,
-        inversion_row(&robot, cfg, Method::Paper)?,
-    ];
+    // The paper's window unless the configuration sets one.
+    let mut solver = cfg.solver;
+    if solver.window.is_none() && solver.padding.is_none() {
+        solver.padding = Some(1.0);
+    }
+    let (exact, exact_row) = inversion(&model, traj, &solver, Method::Exact)?;
+    let (paper, paper_row) = inversion(&model, traj, &solver, Method::Paper)?;
+    let inversions = vec![exact_row, paper_row];
     write(
         out_dir.join("inversion.md"),
         &tables::inversions(&inversions),
         &mut files,
     )?;
 
-    let base: Scenario = cfg.scenario()?;
-    let mut controllers = Vec::new();
-    let mut figure2 = None;
-    let mut figure3 = None;
-    for kind in ControllerKind::ALL {
-        let mut sc = base.clone();
-        sc.solver.method = Method::Exact;
-        let r = sc.run_with(kind, &mut NoObserver)?;
-        controllers.push(ControllerRow {
-            controller: kind.name().to_string(),
-            metrics: r.sim.metrics,
-        });
-        match kind {
-            ControllerKind::StableInversion => figure2 = Some(r),
-            ControllerKind::IoLinearization => figure3 = Some(r),
-            _ => {}
-        }
-    }
-    let mut paper_sc = base.clone();
-    paper_sc.solver.method = Method::Paper;
-    let paper_run = paper_sc.run_with(ControllerKind::StableInversion, &mut NoObserver)?;
-    controllers.push(ControllerRow {
-        controller: "stable-inversion (paper's inverse)".to_string(),
-        metrics: paper_run.sim.metrics,
-    });
-    let mut early = base.clone();
-    early.solver.method = Method::Exact;
-    early.simulation.t_start = early
-        .simulation
-        .t_start
-        .min(cfg.solver.window_for(&cfg.trajectory)[0]);
-    let from_t0 = early
-        .run_with(ControllerKind::StableInversion, &mut NoObserver)?
-        .sim
-        .metrics;
+    let sim = cfg.simulation.options([0.5, 3.0]);
+    let gains = cfg.controller.pd_gains();
+    let row = |controller: &str, metrics: &Metrics| ControllerRow {
+        controller: controller.to_string(),
+        metrics: metrics.clone(),
+    };
+    let figure2 = simulate(&plant, &mut Tracking::new(exact.clone(), gains), &sim)?;
+    let mut pd =
+        FeedbackOnly::new(model.clone(), traj.clone(), gains).map_err(SimulationError::from)?;
+    let pd = simulate(&plant, &mut pd, &sim)?;
+    let mut io = IoLinearization::new(model_robot, traj.clone(), &cfg.controller.poles)?;
+    let figure3 = simulate(&plant, &mut io, &sim)?;
+    let mut ci = CausalInversion::new(model.clone(), traj.clone(), gains);
+    let causal = simulate(&plant, &mut ci, &sim)?;
+    let paper_run = simulate(&plant, &mut Tracking::new(paper.clone(), gains), &sim)?;
+    let controllers = vec![
+        row("stable-inversion", &figure2.metrics),
+        row("pd", &pd.metrics),
+        row("io-linearization", &figure3.metrics),
+        row("causal-inversion", &causal.metrics),
+        row("stable-inversion (paper's inverse)", &paper_run.metrics),
+    ];
+    let early = SimOptions {
+        t_start: sim.t_start.min(exact.t_start),
+        ..sim.clone()
+    };
+    let from_t0 = simulate(&plant, &mut Tracking::new(exact.clone(), gains), &early)?.metrics;
     write(
         out_dir.join("comparison.md"),
         &tables::comparison(&controllers),
@@ -202,29 +212,25 @@ pub fn reproduce(
     )?;
 
     if !opts.no_figures {
-        if let Some(r) = &figure2 {
-            let ud = r.inverse.as_ref().map(|inv| inv.sample(1e-3)).transpose()?;
-            let fig = TrackingFigure {
-                title: "Figure 2: tracking by stable inversion, law (25)",
-                t: &r.sim.t,
-                y: &r.sim.y,
-                yd: &r.sim.yd,
-                u: &r.sim.u,
-                u_d: ud.as_ref().map(|s| (s.t.as_slice(), s.u.as_slice())),
-            };
-            files.extend(write_tracking_figure(out_dir, "figure2", &fig)?);
-        }
-        if let Some(r) = &figure3 {
-            let fig = TrackingFigure {
-                title: "Figure 3: tracking by input/output linearisation (reduced model)",
-                t: &r.sim.t,
-                y: &r.sim.y,
-                yd: &r.sim.yd,
-                u: &r.sim.u,
-                u_d: None,
-            };
-            files.extend(write_tracking_figure(out_dir, "figure3", &fig)?);
-        }
+        let ud = exact.sample(1e-3)?;
+        let fig = TrackingFigure {
+            title: "Figure 2: tracking by stable inversion, law (25)",
+            t: &figure2.t,
+            y: &figure2.y,
+            yd: &figure2.yd,
+            u: &figure2.u,
+            u_d: Some((ud.t.as_slice(), ud.u.as_slice())),
+        };
+        files.extend(write_tracking_figure(out_dir, "figure2", &fig)?);
+        let fig = TrackingFigure {
+            title: "Figure 3: tracking by input/output linearisation (reduced model)",
+            t: &figure3.t,
+            y: &figure3.y,
+            yd: &figure3.yd,
+            u: &figure3.u,
+            u_d: None,
+        };
+        files.extend(write_tracking_figure(out_dir, "figure3", &fig)?);
     }
     let mut summary = ReproduceSummary {
         zero_dynamics: zd,
@@ -239,9 +245,7 @@ pub fn reproduce(
         path: json_path.display().to_string(),
         message: e.to_string(),
     })?;
-    std::fs::write(&json_path, json).map_err(|e| ReproduceError::Io {
-        path: json_path.display().to_string(),
-        message: e.to_string(),
-    })?;
+    let mut ignored = Vec::new();
+    write(json_path, &json, &mut ignored)?;
     Ok(summary)
 }

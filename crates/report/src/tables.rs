@@ -2,7 +2,7 @@
 
 use stinv::zero_dynamics::ZeroDynamicsSummary;
 
-use crate::reproduce::{ControllerRow, InversionRow};
+use crate::rows::{ControllerRow, InversionRow};
 
 /// Table 2: the eigenvalues of the linearised zero dynamics, one pair per row, with the
 /// paper's printed values beside them.
@@ -16,7 +16,9 @@ pub fn table2(zd: &ZeroDynamicsSummary) -> String {
     let mut s = String::new();
     s.push_str(&format!(
         "Eigenvalues of the zero dynamics at y = {} ({} model), relative degree {}\n\n",
-        zd.at, zd.variant, zd.relative_degree
+        zd.at,
+        zd.variant.as_deref().unwrap_or("-"),
+        zd.relative_degree
     ));
     s.push_str("| eigenvalue (computed) | part | Table 2 (paper) |\n|---|---|---|\n");
     for e in zd.eigenvalues.iter().filter(|e| e.im >= 0.0) {

@@ -1,8 +1,8 @@
-//! `stinv eig`: Table 2.
+//! `stinv eig`: the zero dynamics (Table 2 for the robot), the poles and the relative degree.
 
 use clap::Args;
 use stinv::linalg::split::DEFAULT_HYPERBOLICITY_TOL;
-use stinv::zero_dynamics::ZeroDynamics;
+use stinv::scenario::AnySystem;
 
 use crate::common::{print_json, ModelArgs};
 
@@ -11,7 +11,7 @@ use crate::common::{print_json, ModelArgs};
 pub struct EigArgs {
     #[command(flatten)]
     model: ModelArgs,
-    /// Linearise at the equilibrium of this constant output y (rad); 0 is the paper's origin.
+    /// Linearise at the equilibrium of this constant output y; 0 is the paper's origin.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     at: f64,
     /// Print one JSON object instead of the table.
@@ -22,16 +22,21 @@ pub struct EigArgs {
 /// Run `stinv eig`.
 pub fn run(args: &EigArgs) -> anyhow::Result<()> {
     let cfg = args.model.load()?;
-    let robot = cfg.robot()?;
-    let zd = ZeroDynamics::new(&robot, args.at, DEFAULT_HYPERBOLICITY_TOL)?;
-    let s = zd.summary();
+    let system = AnySystem::from_config(&cfg, false)?;
+    let s = system.zero_dynamics(args.at, DEFAULT_HYPERBOLICITY_TOL)?;
     if args.json {
         return print_json(&s);
     }
+    let model = s
+        .variant
+        .as_ref()
+        .map(|v| format!(", {v} model"))
+        .unwrap_or_default();
     outln!(
-        "Zero dynamics at y = {} ({} model)\nrelative degree {}  (d y''/du = {:.6} = 1/I_p)",
+        "Zero dynamics of the {} at y = {}{model}\nrelative degree {}  (d y^({})/du = {:.6})",
+        s.system,
         s.at,
-        s.variant,
+        s.relative_degree,
         s.relative_degree,
         s.decoupling
     );
@@ -55,5 +60,17 @@ pub fn run(args: &EigArgs) -> anyhow::Result<()> {
         s.condition_number,
         s.block_residual
     );
+    let poles: Vec<String> = s
+        .poles
+        .iter()
+        .map(|p| {
+            if p.im == 0.0 {
+                format!("{:.4}", p.re)
+            } else {
+                format!("{:.4}{:+.4}j", p.re, p.im)
+            }
+        })
+        .collect();
+    outln!("plant poles at rest: {}", poles.join(", "));
     Ok(())
 }

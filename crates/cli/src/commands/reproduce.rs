@@ -37,7 +37,7 @@ pub fn run(args: &ReproduceArgs) -> anyhow::Result<()> {
     );
     outln!(
         "# Closed loop from t = {} s (Figures 2 and 3)\n\n{}",
-        args.model.load()?.simulation.t_start,
+        args.model.load()?.simulation.t_start.unwrap_or(0.5),
         tables::comparison(&summary.controllers)
     );
     outln!(

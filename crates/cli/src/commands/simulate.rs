@@ -1,57 +1,16 @@
 //! `stinv simulate`: one closed-loop run.
 
-use std::io::Write;
 use std::path::PathBuf;
 
 use anyhow::Context;
-use clap::{Args, ValueEnum};
+use clap::Args;
 use serde::Serialize;
-use stinv::inversion::NoObserver;
-use stinv::simulate::{ControllerKind, Metrics, SimIntegrator, SimResult};
+use stinv::config::ControllerKind;
+use stinv::inversion::{Method, NoObserver};
+use stinv::scenario::{RunRecord, Scenario};
+use stinv::simulate::{Metrics, SimIntegrator};
 
-use crate::common::{print_json, MethodArg, ModelArgs};
-
-/// `--controller` values.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum ControllerArg {
-    /// Law (25): u_d of the stable inverse plus PD feedback on theta_r - theta_p.
-    StableInversion,
-    /// The same PD feedback on the output reference, no feed-forward.
-    Pd,
-    /// Input/output linearisation on the reduced model neglecting the platform rotation (Figure 3).
-    IoLinearization,
-    /// Classical inversion: the reference dynamics integrated forward in time (diverges).
-    CausalInversion,
-}
-
-impl From<ControllerArg> for ControllerKind {
-    fn from(c: ControllerArg) -> Self {
-        match c {
-            ControllerArg::StableInversion => ControllerKind::StableInversion,
-            ControllerArg::Pd => ControllerKind::Pd,
-            ControllerArg::IoLinearization => ControllerKind::IoLinearization,
-            ControllerArg::CausalInversion => ControllerKind::CausalInversion,
-        }
-    }
-}
-
-/// `--integrator` values of `stinv simulate`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum SimIntegratorArg {
-    /// Dormand-Prince 5(4), the paper's (default; defaults rtol 1e-8, atol 1e-10).
-    Rk45,
-    /// The L-stable Rosenbrock method RODAS4, for the stiff loop (defaults rtol 1e-5, atol 1e-7).
-    Rodas4,
-}
-
-impl From<SimIntegratorArg> for SimIntegrator {
-    fn from(i: SimIntegratorArg) -> Self {
-        match i {
-            SimIntegratorArg::Rk45 => SimIntegrator::Rk45,
-            SimIntegratorArg::Rodas4 => SimIntegrator::Rodas4,
-        }
-    }
-}
+use crate::common::{names, print_json, write_atomically, ModelArgs};
 
 /// Arguments of `stinv simulate`.
 #[derive(Debug, Args)]
@@ -59,16 +18,16 @@ pub struct SimulateArgs {
     #[command(flatten)]
     model: ModelArgs,
     /// Controller; overrides `[controller] kind`.
-    #[arg(long, value_enum)]
-    controller: Option<ControllerArg>,
+    #[arg(long, value_parser = names::<ControllerKind>(ControllerKind::NAMES))]
+    controller: Option<ControllerKind>,
     /// Inversion method of the stable-inversion controller; overrides `[solver] method`.
-    #[arg(long, value_enum)]
-    method: Option<MethodArg>,
+    #[arg(long, value_parser = names::<Method>(Method::NAMES))]
+    method: Option<Method>,
     /// Integrator of the closed loop; overrides `[simulation] integrator` (tolerances left unset
-    /// take its defaults).
-    #[arg(long, value_enum)]
-    integrator: Option<SimIntegratorArg>,
-    /// Write t, y, y_d, u and the ten plant states as CSV to this file.
+    /// take its defaults: rk45 1e-8/1e-10, rodas4 1e-5/1e-7).
+    #[arg(long, value_parser = names::<SimIntegrator>(SimIntegrator::NAMES))]
+    integrator: Option<SimIntegrator>,
+    /// Write t, y, y_d, u and the plant states as CSV to this file.
     #[arg(long, value_name = "FILE.csv")]
     out: Option<PathBuf>,
     /// Print one JSON object with the metrics instead of text.
@@ -79,13 +38,14 @@ pub struct SimulateArgs {
 /// The JSON summary of a run.
 #[derive(Debug, Serialize)]
 struct SimulateSummary<'a> {
+    system: &'a str,
     controller: &'a str,
     method: Option<&'a str>,
     integrator: &'a str,
     rtol: f64,
     atol: f64,
     #[serde(flatten)]
-    metrics: Metrics,
+    metrics: &'a Metrics,
     t_start: f64,
     t_end: f64,
     rhs_evals: usize,
@@ -93,43 +53,37 @@ struct SimulateSummary<'a> {
     seconds: f64,
 }
 
-/// CSV header of `--out`.
-pub const CSV_HEADER: &str =
-    "t,y,y_d,u,x_p,y_p,theta_l,theta_r,theta_p,dx_p,dy_p,dtheta_l,dtheta_r,dtheta_p";
-
-fn write_csv(sim: &SimResult, path: &PathBuf) -> anyhow::Result<()> {
-    let file =
-        std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
-    let mut f = std::io::BufWriter::new(file);
-    writeln!(f, "{CSV_HEADER}")?;
-    for k in 0..sim.t.len() {
-        write!(
-            f,
-            "{:.6},{:.17e},{:.17e},{:.17e}",
-            sim.t[k], sim.y[k], sim.yd[k], sim.u[k]
-        )?;
-        for v in sim.x[k].iter() {
-            write!(f, ",{v:.17e}")?;
+fn write_csv(sim: &RunRecord, path: &std::path::Path) -> anyhow::Result<()> {
+    write_atomically(path, |f| {
+        writeln!(f, "t,y,y_d,u,{}", sim.state_names.join(","))?;
+        for k in 0..sim.t.len() {
+            write!(
+                f,
+                "{},{:.17e},{:.17e},{:.17e}",
+                sim.t[k], sim.y[k], sim.yd[k], sim.u[k]
+            )?;
+            for v in &sim.x[k] {
+                write!(f, ",{v:.17e}")?;
+            }
+            writeln!(f)?;
         }
-        writeln!(f)?;
-    }
-    f.flush()?;
-    Ok(())
+        Ok(())
+    })
 }
 
 /// Run `stinv simulate`.
 pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     let mut cfg = args.model.load()?;
     if let Some(m) = args.method {
-        cfg.solver.method = m.into();
+        cfg.solver.method = m;
     }
     if let Some(c) = args.controller {
-        cfg.controller.kind = c.into();
+        cfg.controller.kind = c;
     }
     if let Some(i) = args.integrator {
-        cfg.simulation.integrator = i.into();
+        cfg.simulation.integrator = i;
     }
-    let scenario = cfg.scenario()?;
+    let scenario = Scenario::from_config(&cfg)?;
     let kind = scenario.controller.kind;
     let start = std::time::Instant::now();
     let result = scenario
@@ -141,14 +95,15 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
         write_csv(sim, path)?;
     }
     let summary = SimulateSummary {
+        system: scenario.model.kind().name(),
         controller: kind.name(),
         method: (kind == ControllerKind::StableInversion).then(|| scenario.solver.method.name()),
         integrator: sim.integrator.name(),
         rtol: sim.tolerances.0,
         atol: sim.tolerances.1,
-        metrics: sim.metrics,
-        t_start: scenario.simulation.t_start,
-        t_end: sim.t.last().copied().unwrap_or(scenario.simulation.t_start),
+        metrics: &sim.metrics,
+        t_start: sim.span[0],
+        t_end: sim.span[1],
         rhs_evals: sim.stats.rhs_evals,
         steps: sim.stats.accepted,
         seconds,
@@ -157,6 +112,7 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
         return print_json(&summary);
     }
     let m = &sim.metrics;
+    outln!("system            {}", summary.system);
     outln!("controller        {}", summary.controller);
     if let Some(method) = summary.method {
         outln!("inverse           {method}");
@@ -172,10 +128,10 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
         summary.t_start,
         summary.t_end
     );
-    outln!("max |y - y_d|     {:.3e} rad", m.max_abs_error);
-    outln!("rms error         {:.3e} rad", m.rms_error);
-    outln!("final |y - y_d|   {:.3e} rad", m.final_abs_error);
-    outln!("u_max             {:.4} N m", m.u_max);
+    outln!("max |y - y_d|     {:.3e}", m.max_abs_error);
+    outln!("rms error         {:.3e}", m.rms_error);
+    outln!("final |y - y_d|   {:.3e}", m.final_abs_error);
+    outln!("u_max             {:.4}", m.u_max);
     outln!("max internal      {:.3e}", m.max_internal);
     match m.diverged_at {
         Some(t) => outln!("diverged          yes, at t = {t:.4} s"),

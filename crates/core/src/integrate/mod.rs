@@ -131,7 +131,7 @@ mod options;
 pub mod rodas;
 mod solution;
 
-pub use nalgebra::{Const, DMatrix, DVector, Dyn, OMatrix, OVector, SMatrix, SVector};
+pub use nalgebra::{Const, DMatrix, DVector, Dyn, OMatrix, OVector, SMatrix, SVector, U1, U2};
 
 pub use dense::{DenseSolution, DenseStep, StepRecord};
 pub use dop853::{dop853, dop853_step};

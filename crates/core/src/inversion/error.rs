@@ -2,16 +2,17 @@
 
 use crate::integrate::IntegrateError;
 use crate::linalg::SplitError;
+use crate::reference::ReferenceError;
 use crate::system::SystemError;
-use crate::trajectory::TrajectoryError;
 
 /// Errors of stable inversion.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum InversionError {
-    /// The trajectory is invalid.
+    /// The reference is invalid, or not smooth enough for the system.
     #[error(transparent)]
-    Trajectory(#[from] TrajectoryError),
-    /// The system could not be evaluated.
+    Reference(#[from] ReferenceError),
+    /// The system could not be evaluated: the implementation's own error, boxed (recover it
+    /// with [`SystemError::downcast_ref`]).
     #[error(transparent)]
     System(#[from] SystemError),
     /// The zero dynamics could not be split (e.g. not hyperbolic).
@@ -23,7 +24,7 @@ pub enum InversionError {
         error: SplitError,
     },
     /// The solution window does not contain the transition `[t0, tf]`.
-    #[error("window [{t_start}, {t_end}] must contain the transition [{t0}, {tf}]")]
+    #[error("window = [{t_start}, {t_end}] must contain the transition [{t0}, {tf}]")]
     InvalidWindow {
         /// Window start.
         t_start: f64,
@@ -84,18 +85,9 @@ pub enum InversionError {
         /// The last iteration done.
         iteration: usize,
     },
-    /// A method name that is neither `exact` nor `paper`.
-    #[error("unknown inversion method '{name}' (expected 'exact' or 'paper')")]
-    UnknownMethod {
-        /// The name given.
-        name: String,
-    },
-    /// An integrator name that is not `auto`, `rk45` or `dop853`.
-    #[error("unknown sweep integrator '{name}' (expected 'auto', 'rk45' or 'dop853')")]
-    UnknownIntegrator {
-        /// The name given.
-        name: String,
-    },
+    /// A name (of a method, an integrator) that is not known.
+    #[error(transparent)]
+    UnknownName(#[from] crate::names::UnknownName),
     /// The zero dynamics at the start and the end output have different numbers of stable
     /// eigenvalues, so no single split serves both boundary conditions.
     #[error("the zero dynamics have {start} stable eigenvalues at the start output but {end} at the end output")]
@@ -108,15 +100,33 @@ pub enum InversionError {
     /// The replay integration of the plant failed.
     #[error("replay of the inverse failed: {0}")]
     Replay(IntegrateError),
-    /// A time outside the solution window.
-    #[error("t = {t} is outside the solution window [{t_start}, {t_end}]")]
-    OutOfWindow {
-        /// Requested time.
-        t: f64,
+    /// A uniform grid would have more than [`MAX_GRID_POINTS`](super::MAX_GRID_POINTS) points.
+    #[error("{name} = {dt:e} s over the window [{t_start}, {t_end}] s would need {points:.3e} grid points (at most 1e7): widen {name} or narrow the window")]
+    GridTooLarge {
+        /// The option that set the spacing (`"dt"`, `"check_dt"`).
+        name: &'static str,
+        /// The spacing.
+        dt: f64,
         /// Window start.
         t_start: f64,
         /// Window end.
         t_end: f64,
+        /// The points it would need.
+        points: f64,
+    },
+    /// A time that is not a number.
+    #[error("time t = {t} is not a number")]
+    InvalidTime {
+        /// Requested time.
+        t: f64,
+    },
+    /// The system's relative degree exceeds what jets hold.
+    #[error("relative degree {order} exceeds the largest supported, {max}")]
+    RelativeDegree {
+        /// The relative degree.
+        order: usize,
+        /// [`crate::system::MAX_ORDER`].
+        max: usize,
     },
 }
 

@@ -1,40 +1,49 @@
 //! Stable inversion, paper sections 3 and 4: the bounded solution of the two-point boundary
-//! value problem (19)-(20) and the stable inverse pair `(psi_d, psi_d')`, `u_d` of (21)-(22).
+//! value problem (19)-(20) and the stable inverse pair (desired state, `u_d`) of (21)-(22), for
+//! any [`NormalForm`](crate::system::NormalForm) system and any
+//! [`Reference`](crate::reference::Reference).
 //!
-//! Both methods work in the split coordinates `(eta, eta') = w* + T (z1, z2)` of (24), with `T`
-//! from the linearisation at the starting output (for the paper's case, the origin), and solve
-//! the coupled problem by Picard iteration: the unstable part `z2` is integrated backward in
-//! time with the previous stable part fixed, then the stable part `z1` forward in time with the
-//! new `z2` fixed, until `||z1 - z1^0||_inf` on a check grid falls below a threshold. Each sweep
-//! is an integration of the full reference dynamics (16), by Dormand-Prince 5(4) (RK45, the
-//! paper's integrator and the default of the paper's method) or Dormand-Prince 8(5,3) (DOP853,
-//! the default of the exact method; [`Integrator`]), whose other half is read from the previous
-//! sweep's dense output; sweeps stop at the trajectory's breakpoints.
+//! Both methods work in the split coordinates `w = w* + T (z1, z2)` of (24), with `T` from the
+//! linearisation at the starting output, and solve the coupled problem by Picard iteration: the
+//! unstable part `z2` is integrated backward in time with the previous stable part fixed, then
+//! the stable part `z1` forward in time with the new `z2` fixed, until `||z1 - z1^0||_inf` on a
+//! check grid falls below a threshold. Each sweep is an integration of the full reference
+//! dynamics (16), by Dormand-Prince 5(4) (RK45, the paper's integrator and the default of the
+//! paper's method) or Dormand-Prince 8(5,3) (DOP853, the default of the exact method;
+//! [`Integrator`]), whose other half is read from the previous sweep's dense output; sweeps stop
+//! at the reference's breakpoints.
 //!
-//! * [`Method::Paper`]: steps 1-6 exactly as printed: `z2(tf) = 0`, `z2` backward from `tf` to
-//!   the window start, `z1(t0) = 0`, `z1 = 0` before `t0`, `z1` forward from `t0` to the window
-//!   end, `z2 = 0` after `tf`. The result is an approximation: before `t0` and after `tf` the
-//!   halves are not solutions of the coupled equations, and the end condition belongs to the
-//!   linearisation at the origin while the output ends at `y_d(tf)`.
-//! * [`Method::Exact`]: both sweeps over the whole padded window `[t0 - pad, tf + pad]`; the
-//!   boundary conditions are those of (20) linearised at the right equilibria: stable part of
-//!   `w - w*(y_d(t0))` zero at the window start (`z1 = 0`), unstable part of `w - w*(y_d(tf))`
-//!   with respect to the linearisation at the *final* output zero at the window end. The
-//!   converged pair satisfies the reference dynamics on the whole window to integration accuracy,
-//!   so the plant replays `y_d` open loop; the replay error is reported.
+//! * [`Method::Paper`]: steps 1-6 exactly as printed: `z2(tf) = 0` (with respect to the final
+//!   equilibrium), `z2` backward from `tf` to the window start, `z1(t0) = 0`, `z1 = 0` before
+//!   `t0`, `z1` forward from `t0` to the window end, `z2 = 0` after `tf`. The result is an
+//!   approximation: before `t0` and after `tf` the halves are not solutions of the coupled
+//!   equations, and the end condition belongs to the linearisation at the start output while
+//!   the output ends at `y_d(tf)`.
+//! * [`Method::Exact`]: both sweeps over the whole window; the boundary conditions are those of
+//!   (20) linearised at the right equilibria: stable part of `w - w*(y_d(t0))` zero at the
+//!   window start (`z1 = 0`), unstable part of `w - w*(y_d(tf))` with respect to the
+//!   linearisation at the *final* output zero at the window end. The converged pair satisfies
+//!   the reference dynamics on the whole window to integration accuracy, so the plant replays
+//!   `y_d` open loop; the replay error is reported.
+//!
+//! Outside the window the inverse continues along the linearised manifolds (the tails, see
+//! [`StableInverse`]), so it is defined for every `t`. The default window is sized from the
+//! zero dynamics so that the tails are negligible at its ends ([`InversionOptions`]).
 
 mod error;
+mod grid;
 mod observer;
 mod options;
+mod problem;
+mod replay;
 mod solution;
 mod solver;
 
 pub use error::InversionError;
+pub use grid::{uniform_grid, MAX_GRID_POINTS};
 pub use observer::{Cancellable, IterationInfo, NoObserver, Observer};
 pub use options::{Integrator, InversionOptions, Method};
-pub use solution::MAX_GRID_POINTS;
-pub use solution::{
-    uniform_grid, DesiredPoint, EvalHint, Half, Samples, StableInverse, Termination,
-};
-pub use solver::replay;
-pub use solver::{invert, Part, PicardProblem};
+pub use problem::{Part, PicardProblem};
+pub use replay::{replay, Replay, REPLAY_GROWTH};
+pub use solution::{DesiredPoint, EvalHint, Half, PointOf, Samples, StableInverse, Termination};
+pub use solver::invert;

@@ -3,73 +3,37 @@
 use serde::{Deserialize, Serialize};
 
 use super::InversionError;
-use crate::trajectory::Trajectory;
+use crate::reference::Reference;
 
-/// Which solution of the boundary value problem.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Method {
-    /// The exact stable inverse (see the module docs).
-    #[default]
-    Exact,
-    /// The paper's steps 1-6 as printed.
-    Paper,
-}
-
-impl Method {
-    /// The lower-case name.
-    pub fn name(self) -> &'static str {
-        match self {
-            Method::Exact => "exact",
-            Method::Paper => "paper",
-        }
+crate::named_enum! {
+    /// Which solution of the boundary value problem.
+    #[derive(Default)]
+    pub enum Method: "inversion method" {
+        /// The exact stable inverse (see the module docs).
+        #[default]
+        Exact = "exact",
+        /// The paper's steps 1-6 as printed.
+        Paper = "paper",
     }
 }
 
-impl std::str::FromStr for Method {
-    type Err = InversionError;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "exact" => Ok(Method::Exact),
-            "paper" => Ok(Method::Paper),
-            other => Err(InversionError::UnknownMethod {
-                name: other.to_string(),
-            }),
-        }
+crate::named_enum! {
+    /// The integrator of the sweeps.
+    #[derive(Default)]
+    pub enum Integrator: "sweep integrator" {
+        /// The method's own: Dormand-Prince 5(4) ("RK45", as the paper prescribes) for the
+        /// paper's method, DOP853 for the exact one.
+        #[default]
+        Auto = "auto",
+        /// Dormand-Prince 5(4), [`crate::integrate::dopri5`].
+        Rk45 = "rk45",
+        /// Dormand-Prince 8(5,3), [`crate::integrate::dop853`]: at the default tolerances it
+        /// needs fewer evaluations per sweep for the same accuracy.
+        Dop853 = "dop853",
     }
-}
-
-impl std::fmt::Display for Method {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-/// The integrator of the sweeps.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Integrator {
-    /// The method's own: Dormand-Prince 5(4) ("RK45", as the paper prescribes) for the paper's
-    /// method, DOP853 for the exact one.
-    #[default]
-    Auto,
-    /// Dormand-Prince 5(4), [`crate::integrate::dopri5`].
-    Rk45,
-    /// Dormand-Prince 8(5,3), [`crate::integrate::dop853`]: at the default tolerances it needs
-    /// fewer evaluations per sweep for the same accuracy.
-    Dop853,
 }
 
 impl Integrator {
-    /// The lower-case name.
-    pub fn name(self) -> &'static str {
-        match self {
-            Integrator::Auto => "auto",
-            Integrator::Rk45 => "rk45",
-            Integrator::Dop853 => "dop853",
-        }
-    }
-
     /// The integrator `Auto` stands for with `method` (`Rk45` or `Dop853`; the others are
     /// returned unchanged).
     pub fn resolve(self, method: Method) -> Self {
@@ -81,30 +45,16 @@ impl Integrator {
     }
 }
 
-impl std::str::FromStr for Integrator {
-    type Err = InversionError;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "auto" => Ok(Integrator::Auto),
-            "rk45" => Ok(Integrator::Rk45),
-            "dop853" => Ok(Integrator::Dop853),
-            other => Err(InversionError::UnknownIntegrator {
-                name: other.to_string(),
-            }),
-        }
-    }
-}
-
-impl std::fmt::Display for Integrator {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
 /// Options of [`crate::inversion::invert`].
 ///
-/// Defaults: method `exact`; window `[t0 - padding, tf + padding]` with `padding = 1` s
-/// (`[0, 3]` for the paper's trajectory, the paper's own window); `rtol = 1e-10`,
+/// Defaults: method `exact`; the window sized from the zero dynamics (`window` and `padding`
+/// unset): the transition `[t0, tf]` padded before by `ln(1 / tail_tol) / sigma_u` and after
+/// by `ln(1 / tail_tol) / sigma_s`, where `sigma_u` is the slowest unstable rate at the start
+/// output and `sigma_s` the slowest stable rate at the final output, so that the tails
+/// outside the window have decayed to `tail_tol = 1e-6` of their size at the transition; each
+/// padding at most `max_padding = 100` s (the result's `window_note` says where the cap cut).
+/// `padding = Some(p)` pads by `p` on both sides instead (the paper's own window `[0, 3]` is
+/// `padding = 1`), `window = Some([a, b])` sets it outright; `rtol = 1e-10`,
 /// `atol = 1e-12` for the sweeps; iteration threshold `tol = 1e-8` on `||z1 - z1^0||_inf` (`atol` and
 /// `tol` are absolute for moves of 1 rad or more and scale down with `|height|` below that; the
 /// replay error of the paper case is the same 8e-11 at 1e-8 as at 1e-10: it is set by the sweeps'
@@ -122,10 +72,16 @@ impl std::fmt::Display for Integrator {
 pub struct InversionOptions {
     /// Which method.
     pub method: Method,
-    /// Explicit window `[t_start, t_end]`; `None` pads the transition by `padding`.
+    /// Explicit window `[t_start, t_end]`; `None`: from `padding`, or sized automatically.
     pub window: Option<[f64; 2]>,
-    /// Padding of the transition on both sides when `window` is `None` (s).
-    pub padding: f64,
+    /// Padding of the transition on both sides when `window` is `None` (s); `None` sizes
+    /// both paddings from the zero dynamics (see the type's docs).
+    pub padding: Option<f64>,
+    /// The automatic window's target: the tails at its ends, relative to their size at the
+    /// transition.
+    pub tail_tol: f64,
+    /// The largest automatic padding on either side (s).
+    pub max_padding: f64,
     /// Relative tolerance of the sweeps.
     pub rtol: f64,
     /// Absolute tolerance of the sweeps.
@@ -166,7 +122,9 @@ impl Default for InversionOptions {
         Self {
             method: Method::Exact,
             window: None,
-            padding: 1.0,
+            padding: None,
+            tail_tol: 1e-6,
+            max_padding: 100.0,
             rtol: 1e-10,
             atol: 1e-12,
             tol: 1e-8,
@@ -195,10 +153,22 @@ impl InversionOptions {
         }
     }
 
-    /// The window for a trajectory.
-    pub fn window_for(&self, traj: &Trajectory) -> [f64; 2] {
+    /// The defaults with the paper's window: the transition padded by 1 s on both sides
+    /// (`[0, 3]` for the paper's trajectory), as the paper computes it.
+    pub fn paper_window(method: Method) -> Self {
+        Self {
+            method,
+            padding: Some(1.0),
+            ..Self::default()
+        }
+    }
+
+    /// The window for `reference` when it does not depend on the zero dynamics (`window` or
+    /// `padding` given); `None` for the automatic window.
+    pub fn fixed_window<R: Reference + ?Sized>(&self, reference: &R) -> Option<[f64; 2]> {
+        let (t0, tf) = reference.transition();
         self.window
-            .unwrap_or([traj.t0 - self.padding, traj.tf + self.padding])
+            .or_else(|| self.padding.map(|p| [t0 - p, tf + p]))
     }
 
     /// Check every option.
@@ -224,11 +194,27 @@ impl InversionOptions {
                 });
             }
         }
-        if !(self.padding.is_finite() && self.padding >= 0.0) {
+        if let Some(p) = self.padding {
+            if !(p.is_finite() && p >= 0.0) {
+                return Err(InversionError::InvalidOption {
+                    name: "padding",
+                    value: p,
+                    reason: "must be finite and >= 0",
+                });
+            }
+        }
+        if !(self.tail_tol.is_finite() && self.tail_tol > 0.0 && self.tail_tol < 1.0) {
             return Err(InversionError::InvalidOption {
-                name: "padding",
-                value: self.padding,
-                reason: "must be finite and >= 0",
+                name: "tail_tol",
+                value: self.tail_tol,
+                reason: "must be in (0, 1)",
+            });
+        }
+        if !(self.max_padding.is_finite() && self.max_padding > 0.0) {
+            return Err(InversionError::InvalidOption {
+                name: "max_padding",
+                value: self.max_padding,
+                reason: "must be finite and > 0",
             });
         }
         if self.max_iterations == 0 {

@@ -1,62 +1,64 @@
-//! The stable inverse: dense desired state, nominal input and diagnostics.
+//! The stable inverse: the dense desired state and nominal input, for every time (tails
+//! outside the window), with diagnostics.
 
-use nalgebra::{Const, SMatrix, SVector};
-use serde::{Deserialize, Serialize};
+use nalgebra::allocator::Allocator;
+use nalgebra::{DMatrix, DVector, DefaultAllocator, Dim, OMatrix, OVector, U1};
 
+use super::grid::{named_grid, uniform_grid};
 use super::{Integrator, InversionError, Method};
 use crate::integrate::DenseSolution;
-use crate::model::OutputDerivatives;
-use crate::system::NormalForm;
-use crate::trajectory::Trajectory;
+use crate::reference::Reference;
+use crate::system::{Jet, NormalForm, SystemError};
 
-/// Why the iteration ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Termination {
-    /// The change fell below the threshold.
-    Converged,
-    /// The change stopped contracting within `1e3 x tol` of the threshold, at the sweeps' own
-    /// integration error (the noise floor): converged as far as the tolerances allow.
-    NoiseFloor,
-    /// The iteration cap was reached (only returned with `accept_unconverged`).
-    IterationCap,
-}
-
-impl Termination {
-    /// The snake-case name.
-    pub fn name(self) -> &'static str {
-        match self {
-            Termination::Converged => "converged",
-            Termination::NoiseFloor => "noise_floor",
-            Termination::IterationCap => "iteration_cap",
-        }
+crate::named_enum! {
+    /// Why the iteration ended.
+    pub enum Termination: "termination" {
+        /// The change fell below the threshold.
+        Converged = "converged",
+        /// The change stopped contracting within `1e3 x tol` of the threshold, at the sweeps'
+        /// own integration error (the noise floor): converged as far as the tolerances allow.
+        NoiseFloor = "noise_floor",
+        /// The iteration cap was reached (only returned with `accept_unconverged`).
+        IterationCap = "iteration_cap",
     }
 }
 
 /// One half of the split solution (`z1` or `z2`): the dense output of a sweep, zero outside its
 /// span (step 1 of the paper: `z1^0 = 0`).
-#[derive(Debug, Clone, Default)]
-pub struct Half<const NW: usize> {
-    pub(crate) dense: HalfDense<NW>,
+#[derive(Debug, Clone)]
+pub struct Half<D: Dim>
+where
+    DefaultAllocator: Allocator<D>,
+{
+    pub(crate) dense: HalfDense<D>,
+    /// The value outside the sweep's span (zero, or for the paper's method the unstable
+    /// coordinates of the final equilibrium after `tf`).
+    pub(crate) outside: OVector<f64, D>,
 }
 
 /// The dense output of a sweep, by integrator.
-#[derive(Debug, Clone, Default)]
-pub(crate) enum HalfDense<const NW: usize> {
+#[derive(Debug, Clone)]
+pub(crate) enum HalfDense<D: Dim>
+where
+    DefaultAllocator: Allocator<D>,
+{
     /// No sweep: zero everywhere.
-    #[default]
     Zero,
     /// A DOPRI5 sweep (4th-order extension).
-    Rk45(DenseSolution<Const<NW>, 5>),
+    Rk45(DenseSolution<D, 5>),
     /// A DOP853 sweep (7th-order extension).
-    Dop853(DenseSolution<Const<NW>, 8>),
+    Dop853(DenseSolution<D, 8>),
 }
 
-impl<const NW: usize> Half<NW> {
-    /// Zero everywhere.
-    pub fn zero() -> Self {
+impl<D: Dim> Half<D>
+where
+    DefaultAllocator: Allocator<D>,
+{
+    /// Zero everywhere, on states of dimension `dim`.
+    pub fn zero(dim: D) -> Self {
         Self {
             dense: HalfDense::Zero,
+            outside: OVector::<f64, D>::zeros_generic(dim, U1),
         }
     }
 
@@ -74,15 +76,31 @@ impl<const NW: usize> Half<NW> {
         self.len() == 0
     }
 
-    /// The sweep's state at `t` (all components), or zero outside its span.
+    /// The largest `|z_i|`, `i in range`, over the states at the sweep's step starts (a cheap
+    /// estimate of the half's size; zero for [`Half::zero`]).
+    pub fn max_abs(&self, range: std::ops::Range<usize>) -> f64 {
+        let scan = |states: &mut dyn Iterator<Item = &OVector<f64, D>>| {
+            states.fold(0.0f64, |m, z| {
+                range.clone().fold(m, |m, i| m.max(z[i].abs()))
+            })
+        };
+        match &self.dense {
+            HalfDense::Zero => 0.0,
+            HalfDense::Rk45(d) => scan(&mut d.steps().iter().map(|s| &s.r[0])),
+            HalfDense::Dop853(d) => scan(&mut d.steps().iter().map(|s| &s.r[0])),
+        }
+    }
+
+    /// The sweep's state at `t` (all components), or its outside value (zero unless said
+    /// otherwise) outside its span.
     #[inline(always)]
-    pub fn at(&self, t: f64, hint: &mut usize) -> SVector<f64, NW> {
+    pub fn at(&self, t: f64, hint: &mut usize) -> OVector<f64, D> {
         match &self.dense {
             HalfDense::Rk45(d) => d.get_hint(t, hint),
             HalfDense::Dop853(d) => d.get_hint(t, hint),
             HalfDense::Zero => None,
         }
-        .unwrap_or_else(SVector::<f64, NW>::zeros)
+        .unwrap_or_else(|| self.outside.clone())
     }
 }
 
@@ -94,49 +112,103 @@ pub struct EvalHint {
 }
 
 /// The desired state and nominal input at one time.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct DesiredPoint<const NW: usize, const NX: usize> {
+#[derive(Debug, Clone, PartialEq)]
+pub struct DesiredPoint<X: Dim, W: Dim>
+where
+    DefaultAllocator: Allocator<X> + Allocator<W>,
+{
     /// Time.
     pub t: f64,
-    /// `(y_d, y_d', y_d'')`.
-    pub yd: OutputDerivatives,
-    /// Internal state `w_d = (eta_d, eta_d')`.
-    pub w: SVector<f64, NW>,
-    /// Full desired state `(psi_d, psi_d')`, equation (21).
-    pub x: SVector<f64, NX>,
+    /// `(y_d, .., y_d^(r))`.
+    pub jet: Jet,
+    /// Internal state `w_d` (`(eta_d, eta_d')` for a mechanical plant).
+    pub w: OVector<f64, W>,
+    /// Full desired state `x_d` (`(psi_d, psi_d')` for the robot), equation (21).
+    pub x: OVector<f64, X>,
     /// Nominal input `u_d`, equation (22).
     pub u: f64,
 }
 
-/// Samples of a stable inverse on a uniform grid.
+/// The desired point of a system `S`.
+pub type PointOf<S> = DesiredPoint<<S as crate::system::Plant>::State, <S as NormalForm>::Internal>;
+
+/// Samples of a stable inverse on a grid.
 #[derive(Debug, Clone, PartialEq, Default)]
-pub struct Samples<const NW: usize, const NX: usize> {
+pub struct Samples<X: Dim, W: Dim>
+where
+    DefaultAllocator: Allocator<X> + Allocator<W>,
+{
     /// Times.
     pub t: Vec<f64>,
     /// Desired output.
     pub yd: Vec<f64>,
     /// Internal states.
-    pub w: Vec<SVector<f64, NW>>,
+    pub w: Vec<OVector<f64, W>>,
     /// Full desired states.
-    pub x: Vec<SVector<f64, NX>>,
+    pub x: Vec<OVector<f64, X>>,
     /// Nominal inputs.
     pub u: Vec<f64>,
 }
 
-/// The result of [`crate::inversion::invert`]: a dense stable inverse over its window, with
-/// diagnostics.
+/// The bounded solution outside the window, along the linearised manifold: `w(t) = w* + V
+/// e^{A (t - t_edge)} z` with `V` a basis of the invariant subspace (the unstable one before the
+/// window, the stable one after it) and `A` the zero dynamics on it.
 #[derive(Debug, Clone)]
-pub struct StableInverse<S, const NW: usize, const NX: usize> {
+pub(crate) struct Tail {
+    /// The equilibrium `w*` of the rest output on this side.
+    pub(crate) w_eq: DVector<f64>,
+    /// `V` (`NW x m`).
+    pub(crate) basis: DMatrix<f64>,
+    /// `A` (`m x m`).
+    pub(crate) block: DMatrix<f64>,
+    /// `z` at the window's edge (`m`).
+    pub(crate) z: DVector<f64>,
+    /// The window's edge.
+    pub(crate) edge: f64,
+}
+
+impl Tail {
+    /// `w(t)`.
+    pub(crate) fn at<W: Dim>(&self, t: f64, dim: W) -> OVector<f64, W>
+    where
+        DefaultAllocator: Allocator<W>,
+    {
+        let shift = if self.z.is_empty() {
+            DVector::zeros(self.w_eq.len())
+        } else {
+            let e = (&self.block * (t - self.edge)).exp();
+            &self.basis * (e * &self.z)
+        };
+        OVector::<f64, W>::from_fn_generic(dim, U1, |i, _| self.w_eq[i] + shift[i])
+    }
+}
+
+/// The result of [`crate::inversion::invert`]: the stable inverse of a [`NormalForm`] system
+/// along a [`Reference`], for every time: dense inside the window `[t_start, t_end]`, along the
+/// linearised manifolds outside it (the tails), with diagnostics.
+#[derive(Debug, Clone)]
+pub struct StableInverse<S: NormalForm, R>
+where
+    DefaultAllocator: Allocator<S::Internal> + Allocator<S::Internal, S::Internal>,
+{
     /// The integrator the sweeps used (`Rk45` or `Dop853`, never `Auto`).
     pub integrator: Integrator,
     /// The method used.
     pub method: Method,
     /// The desired output.
-    pub trajectory: Trajectory,
+    pub reference: R,
     /// Window start.
     pub t_start: f64,
     /// Window end.
     pub t_end: f64,
+    /// Why the window is what it is, when the automatic sizing was capped by `max_padding`.
+    pub window_note: Option<String>,
+    /// The size of the unstable part at the window start relative to its largest size in the
+    /// window (how much of the pre-actuation the window cuts; about `tail_tol` for the
+    /// automatic window).
+    pub tail_start: f64,
+    /// The size of the stable part at the window end relative to its largest size.
+    pub tail_end: f64,
     /// Picard iterations done.
     pub iterations: usize,
     /// Why the iteration ended.
@@ -151,22 +223,32 @@ pub struct StableInverse<S, const NW: usize, const NX: usize> {
     pub replay_max_error: Option<f64>,
     /// Right-hand-side evaluations of the replay.
     pub replay_rhs_evals: usize,
-    /// Grid spacing of [`StableInverse::u_max`] (the inversion's `check_dt`); read it with
-    /// [`StableInverse::check_dt`].
+    /// The number of segments of the replay: each restarts from the desired state, so that an
+    /// unstable plant does not amplify the integration error over the whole window (1 for a
+    /// plant that is not unstable).
+    pub replay_segments: usize,
+    /// Grid spacing of [`StableInverse::u_max`] (the inversion's `check_dt`).
     pub(crate) check_dt: f64,
     /// `max |u_d|` on the check grid, computed on first use.
     pub(crate) u_max: std::sync::OnceLock<f64>,
     /// The split's `T` (columns: stable basis, then unstable basis).
-    pub t_matrix: SMatrix<f64, NW, NW>,
+    pub t_matrix: OMatrix<f64, S::Internal, S::Internal>,
     /// Number of stable coordinates.
     pub n_stable: usize,
     pub(crate) system: S,
-    pub(crate) w0: SVector<f64, NW>,
-    pub(crate) stable: Half<NW>,
-    pub(crate) unstable: Half<NW>,
+    pub(crate) order: usize,
+    pub(crate) w0: OVector<f64, S::Internal>,
+    pub(crate) stable: Half<S::Internal>,
+    pub(crate) unstable: Half<S::Internal>,
+    pub(crate) before: Tail,
+    pub(crate) after: Tail,
 }
 
-impl<S: NormalForm<NW, NX>, const NW: usize, const NX: usize> StableInverse<S, NW, NX> {
+impl<S: NormalForm, R: Reference> StableInverse<S, R>
+where
+    DefaultAllocator:
+        Allocator<S::State> + Allocator<S::Internal> + Allocator<S::Internal, S::Internal>,
+{
     /// Whether the iteration converged.
     pub fn converged(&self) -> bool {
         matches!(
@@ -178,6 +260,11 @@ impl<S: NormalForm<NW, NX>, const NW: usize, const NX: usize> StableInverse<S, N
     /// The system the inverse was computed for.
     pub fn system(&self) -> &S {
         &self.system
+    }
+
+    /// The window `[t_start, t_end]`.
+    pub fn window(&self) -> [f64; 2] {
+        [self.t_start, self.t_end]
     }
 
     /// The grid spacing of the change norm and of [`u_max`](Self::u_max) (the inversion's
@@ -192,10 +279,7 @@ impl<S: NormalForm<NW, NX>, const NW: usize, const NX: usize> StableInverse<S, N
     ///
     /// # Errors
     /// [`InversionError::System`] if the system cannot be evaluated on the grid.
-    pub fn u_max(&self) -> Result<f64, InversionError>
-    where
-        S: NormalForm<NW, NX>,
-    {
+    pub fn u_max(&self) -> Result<f64, InversionError> {
         if let Some(&u) = self.u_max.get() {
             return Ok(u);
         }
@@ -207,25 +291,31 @@ impl<S: NormalForm<NW, NX>, const NW: usize, const NX: usize> StableInverse<S, N
         Ok(*self.u_max.get_or_init(|| u_max))
     }
 
-    /// The split coordinates `z = (z1, z2)` at `t` (no range check).
+    /// The split coordinates `z = (z1, z2)` at `t` inside the window (clamped to the sweeps).
     #[inline]
-    pub fn z_hint(&self, t: f64, hint: &mut EvalHint) -> SVector<f64, NW> {
+    pub fn z_hint(&self, t: f64, hint: &mut EvalHint) -> OVector<f64, S::Internal> {
         let mut z = self.stable.at(t, &mut hint.stable);
         let b = self.unstable.at(t, &mut hint.unstable);
-        for i in self.n_stable..NW {
+        for i in self.n_stable..z.len() {
             z[i] = b[i];
         }
         z
     }
 
-    /// Desired internal state at `t` without a range check (clamped to the sweeps), for hot
-    /// loops whose caller has checked the window.
+    /// The desired internal state at any `t`: the sweeps inside the window, the tails outside.
     #[inline]
-    pub fn w_hint(&self, t: f64, hint: &mut EvalHint) -> SVector<f64, NW> {
-        self.w0 + self.t_matrix * self.z_hint(t, hint)
+    pub fn w_hint(&self, t: f64, hint: &mut EvalHint) -> OVector<f64, S::Internal> {
+        if t < self.t_start {
+            return self.before.at(t, self.w0.shape_generic().0);
+        }
+        if t > self.t_end {
+            return self.after.at(t, self.w0.shape_generic().0);
+        }
+        &self.w0 + &self.t_matrix * self.z_hint(t, hint)
     }
 
-    /// Desired state and nominal input at `t`, using cursors (no range check).
+    /// The desired state and nominal input at `t`, using cursors (fast for nearly monotone
+    /// times).
     ///
     /// # Errors
     /// [`InversionError::System`] if the system cannot be evaluated.
@@ -234,53 +324,71 @@ impl<S: NormalForm<NW, NX>, const NW: usize, const NX: usize> StableInverse<S, N
         &self,
         t: f64,
         hint: &mut EvalHint,
-    ) -> Result<DesiredPoint<NW, NX>, InversionError> {
-        let yd = self.trajectory.eval(t);
+    ) -> Result<DesiredPoint<S::State, S::Internal>, InversionError> {
+        let jet = self.reference.jet(t, self.order);
         let w = self.w_hint(t, hint);
-        let (_, u) = self.system.internal(&w, &yd)?;
+        let (_, u) = self.system.internal(&w, &jet).map_err(SystemError::new)?;
         Ok(DesiredPoint {
             t,
-            yd,
+            jet,
+            x: self.system.full_state(&w, &jet),
             w,
-            x: self.system.full_state(&w, &yd),
             u,
         })
     }
 
-    /// Desired state and nominal input at any `t` in the window.
+    /// The desired state and nominal input at any `t` (inside the window from the sweeps,
+    /// outside it from the tails).
     ///
     /// # Errors
-    /// [`InversionError::OutOfWindow`] outside `[t_start, t_end]`.
-    pub fn eval(&self, t: f64) -> Result<DesiredPoint<NW, NX>, InversionError> {
-        self.check_window(t)?;
+    /// [`InversionError::InvalidTime`] for a NaN `t`; as [`eval_hint`](Self::eval_hint).
+    pub fn eval(&self, t: f64) -> Result<DesiredPoint<S::State, S::Internal>, InversionError> {
+        if t.is_nan() {
+            return Err(InversionError::InvalidTime { t });
+        }
         self.eval_hint(t, &mut EvalHint::default())
     }
 
-    /// Error unless `t` is in the window.
+    /// The desired points at the given times (any order, any time; sorted times are fastest).
     ///
     /// # Errors
-    /// [`InversionError::OutOfWindow`].
-    pub fn check_window(&self, t: f64) -> Result<(), InversionError> {
-        let slack = 1e-12 * (self.t_end - self.t_start).abs().max(1.0);
-        if !(t >= self.t_start - slack && t <= self.t_end + slack) {
-            return Err(InversionError::OutOfWindow {
-                t,
-                t_start: self.t_start,
-                t_end: self.t_end,
-            });
+    /// As [`eval`](Self::eval).
+    pub fn points_at(&self, times: &[f64]) -> Result<Vec<PointOf<S>>, InversionError> {
+        let mut hint = EvalHint::default();
+        times
+            .iter()
+            .map(|&t| {
+                if t.is_nan() {
+                    Err(InversionError::InvalidTime { t })
+                } else {
+                    self.eval_hint(t, &mut hint)
+                }
+            })
+            .collect()
+    }
+
+    /// The desired points on the uniform grid `t_start, t_start + dt, ..` up to and including
+    /// `t_end`. When `dt` is the inversion's `check_dt`, the grid is [`u_max`](Self::u_max)'s,
+    /// and its value is kept from these points instead of being computed again.
+    ///
+    /// # Errors
+    /// As [`uniform_grid`], and as [`eval`](Self::eval).
+    pub fn points(&self, dt: f64) -> Result<Vec<PointOf<S>>, InversionError> {
+        let grid = uniform_grid(self.t_start, self.t_end, dt)?;
+        let points = self.points_at(&grid)?;
+        if dt == self.check_dt {
+            let u_max = points.iter().fold(0.0f64, |m, p| m.max(p.u.abs()));
+            // Already set (by an earlier call) to the same value: nothing to do.
+            let _ = self.u_max.set(u_max);
         }
-        Ok(())
+        Ok(points)
     }
 
     /// Sample on the uniform grid `t_start, t_start + dt, ..` up to and including `t_end`.
     ///
     /// # Errors
-    /// [`InversionError::InvalidOption`] for a non-positive or non-finite `dt`, or one giving
-    /// more than [`MAX_GRID_POINTS`](crate::inversion::MAX_GRID_POINTS) points.
-    pub fn sample(&self, dt: f64) -> Result<Samples<NW, NX>, InversionError>
-    where
-        S: NormalForm<NW, NX>,
-    {
+    /// As [`points`](Self::points).
+    pub fn sample(&self, dt: f64) -> Result<Samples<S::State, S::Internal>, InversionError> {
         let points = self.points(dt)?;
         let n = points.len();
         let mut out = Samples {
@@ -292,78 +400,11 @@ impl<S: NormalForm<NW, NX>, const NW: usize, const NX: usize> StableInverse<S, N
         };
         for p in points {
             out.t.push(p.t);
-            out.yd.push(p.yd.y);
+            out.yd.push(p.jet.y());
             out.w.push(p.w);
             out.x.push(p.x);
             out.u.push(p.u);
         }
         Ok(out)
     }
-
-    /// The desired points on the uniform grid `t_start, t_start + dt, ..` up to and including
-    /// `t_end`. When `dt` is the inversion's `check_dt`, the grid is [`u_max`](Self::u_max)'s, and
-    /// its value is kept from these points instead of being computed again.
-    ///
-    /// # Errors
-    /// As [`sample`](Self::sample).
-    pub fn points(&self, dt: f64) -> Result<Vec<DesiredPoint<NW, NX>>, InversionError>
-    where
-        S: NormalForm<NW, NX>,
-    {
-        let grid = uniform_grid(self.t_start, self.t_end, dt)?;
-        let mut hint = EvalHint::default();
-        let points = grid
-            .into_iter()
-            .map(|t| self.eval_hint(t, &mut hint))
-            .collect::<Result<Vec<_>, _>>()?;
-        if dt == self.check_dt {
-            let u_max = points.iter().fold(0.0f64, |m, p| m.max(p.u.abs()));
-            // Already set (by an earlier call) to the same value: nothing to do.
-            let _ = self.u_max.set(u_max);
-        }
-        Ok(points)
-    }
-}
-
-/// The most points a uniform grid may have (10^7: about 1 GB of desired states).
-pub const MAX_GRID_POINTS: usize = 10_000_000;
-
-/// `a, a + dt, ..., b` (the last point is `b` exactly; a last gap below `dt/1000` is merged).
-///
-/// # Errors
-/// [`InversionError::InvalidOption`] for a bad `dt`.
-pub fn uniform_grid(a: f64, b: f64, dt: f64) -> Result<Vec<f64>, InversionError> {
-    named_grid(a, b, dt, "dt")
-}
-
-/// [`uniform_grid`] whose errors name the option `name` that set `dt`.
-pub(crate) fn named_grid(
-    a: f64,
-    b: f64,
-    dt: f64,
-    name: &'static str,
-) -> Result<Vec<f64>, InversionError> {
-    if !(dt.is_finite() && dt > 0.0) {
-        return Err(InversionError::InvalidOption {
-            name,
-            value: dt,
-            reason: "must be finite and > 0",
-        });
-    }
-    let n = ((b - a) / dt).floor();
-    if !(n.is_finite() && n < MAX_GRID_POINTS as f64) {
-        return Err(InversionError::InvalidOption {
-            name,
-            value: dt,
-            reason: "gives too many grid points (more than 1e7) over the window",
-        });
-    }
-    let n = n as usize;
-    let mut v: Vec<f64> = (0..=n).map(|i| a + i as f64 * dt).collect();
-    if b - v[n] > 1e-3 * dt {
-        v.push(b);
-    } else {
-        v[n] = b;
-    }
-    Ok(v)
 }

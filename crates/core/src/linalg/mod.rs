@@ -1,8 +1,10 @@
 //! Linear algebra: a small generic dense solver (used on dual numbers too) and the
 //! stable/unstable splitting of a linearisation (eigendecomposition with faer).
 
+pub mod lqr;
 pub mod small;
 pub mod split;
 
-pub use small::{solve_dense, Scalar};
+pub use lqr::{lqr, LqrError};
+pub use small::{solve_dense, solve_in_place, Scalar};
 pub use split::{Split, SplitError};

@@ -1,65 +1,82 @@
-//! A fixed-size Gaussian elimination with partial pivoting, generic over the scalar so that
-//! the same code runs on `f64` and on dual numbers (forward-mode automatic differentiation).
+//! A small dense Gaussian elimination with partial pivoting, generic over the scalar (so that
+//! the same code runs on `f64` and on dual numbers: forward-mode automatic differentiation)
+//! and over the dimension (static or known at run time).
 
+use nalgebra::allocator::Allocator;
+use nalgebra::{DefaultAllocator, Dim, OMatrix, OVector};
 use num_dual::DualNum;
 
-/// A real scalar or a dual number over `f64`: what the model is written against.
-pub trait Scalar: DualNum<Primitive = f64> + Copy {}
-impl<T: DualNum<Primitive = f64> + Copy> Scalar for T {}
+/// A real scalar or a dual number over `f64`: what models are written against.
+pub trait Scalar: DualNum<Primitive = f64> + nalgebra::Scalar + Copy + Send + Sync {}
+impl<T: DualNum<Primitive = f64> + nalgebra::Scalar + Copy + Send + Sync> Scalar for T {}
 
-/// Solve `a x = b` for a small dense `N x N` system by Gaussian elimination with partial
-/// pivoting on the real parts.
+/// Solve `a x = b` in place (`b` becomes `x`, `a` is overwritten by its factors) by Gaussian
+/// elimination with partial pivoting on the real parts.
 ///
-/// Returns `None` when a pivot is exactly zero or not finite (singular matrix). The caller
-/// decides what that means (for the robot it cannot happen with validated parameters).
+/// Returns `false` when a pivot is exactly zero or not finite (a singular matrix); the caller
+/// decides what that means. On dual numbers the derivative parts follow the same operations,
+/// so `x` carries the exact derivative of the solution.
 #[inline]
-pub fn solve_dense<T: Scalar, const N: usize>(mut a: [[T; N]; N], mut b: [T; N]) -> Option<[T; N]> {
-    for col in 0..N {
+pub fn solve_in_place<T: Scalar, D: Dim>(a: &mut OMatrix<T, D, D>, b: &mut OVector<T, D>) -> bool
+where
+    DefaultAllocator: Allocator<D, D> + Allocator<D>,
+{
+    let n = b.len();
+    for col in 0..n {
         // Pivot search on the real part.
         let mut piv = col;
-        let mut best = a[col][col].re().abs();
-        for (row, a_row) in a.iter().enumerate().skip(col + 1) {
-            let v = a_row[col].re().abs();
+        let mut best = a[(col, col)].re().abs();
+        for row in col + 1..n {
+            let v = a[(row, col)].re().abs();
             if v > best {
                 best = v;
                 piv = row;
             }
         }
         if best == 0.0 || !best.is_finite() {
-            return None;
+            return false;
         }
         if piv != col {
-            a.swap(piv, col);
-            b.swap(piv, col);
+            a.swap_rows(piv, col);
+            b.swap_rows(piv, col);
         }
-        let inv = a[col][col].recip();
-        for row in col + 1..N {
-            let factor = a[row][col] * inv;
+        let inv = a[(col, col)].recip();
+        for row in col + 1..n {
+            let factor = a[(row, col)] * inv;
             if factor.re() == 0.0 && factor == T::from(0.0) {
                 continue;
             }
-            let pivot_row = a[col];
-            for (dst, &src) in a[row][col..].iter_mut().zip(&pivot_row[col..]) {
-                *dst -= factor * src;
+            for k in col..n {
+                let v = a[(col, k)];
+                a[(row, k)] -= factor * v;
             }
             let t = b[col];
             b[row] -= factor * t;
         }
     }
-    let mut x = b;
-    for row in (0..N).rev() {
-        let mut s = x[row];
-        for k in row + 1..N {
-            s -= a[row][k] * x[k];
+    for row in (0..n).rev() {
+        let mut s = b[row];
+        for k in row + 1..n {
+            s -= a[(row, k)] * b[k];
         }
-        x[row] = s / a[row][row];
+        b[row] = s / a[(row, row)];
     }
-    Some(x)
+    true
+}
+
+/// Solve `a x = b` for a small `N x N` system given as arrays (see [`solve_in_place`]);
+/// `None` for a singular matrix.
+#[inline]
+pub fn solve_dense<T: Scalar, const N: usize>(a: [[T; N]; N], b: [T; N]) -> Option<[T; N]> {
+    let mut m = nalgebra::SMatrix::<T, N, N>::from_fn(|i, j| a[i][j]);
+    let mut v = nalgebra::SVector::<T, N>::from_fn(|i, _| b[i]);
+    solve_in_place(&mut m, &mut v).then(|| std::array::from_fn(|i| v[i]))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::{DMatrix, DVector};
     use num_dual::Dual64;
 
     #[test]
@@ -77,12 +94,20 @@ mod tests {
         for i in 0..3 {
             assert!((x[i] - x_true[i]).abs() < 1e-14);
         }
+        // The same on a run-time dimension.
+        let mut m = DMatrix::from_fn(3, 3, |i, j| a[i][j]);
+        let mut v = DVector::from_vec(b.to_vec());
+        assert!(solve_in_place(&mut m, &mut v));
+        for i in 0..3 {
+            assert_eq!(v[i], x[i]);
+        }
     }
 
     #[test]
     fn singular_is_none() {
         let a = [[1.0, 2.0], [2.0, 4.0]];
         assert!(solve_dense(a, [1.0, 1.0]).is_none());
+        assert!(solve_dense([[f64::NAN, 0.0], [0.0, 1.0]], [1.0, 1.0]).is_none());
     }
 
     #[test]

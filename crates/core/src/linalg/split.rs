@@ -11,7 +11,8 @@ use faer::diag::Diag;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::evd::{self, ComputeEigenvectors};
 use faer::{Mat, Par};
-use nalgebra::{DMatrix, SMatrix};
+use nalgebra::allocator::Allocator;
+use nalgebra::{DMatrix, DefaultAllocator, Dim, OMatrix};
 use serde::{Deserialize, Serialize};
 
 /// One eigenvalue `re + j im`.
@@ -66,16 +67,22 @@ pub enum SplitError {
     },
 }
 
-/// The stable/unstable split of an `N x N` matrix `A`.
+/// The stable/unstable split of an `N x N` matrix `A` (`N` static or known at run time).
 #[derive(Debug, Clone, PartialEq)]
-pub struct Split<const N: usize> {
+pub struct Split<D: Dim>
+where
+    DefaultAllocator: Allocator<D, D>,
+{
     /// The eigenvalues, stable ones first, each group sorted by real part then imaginary part,
     /// in the order of the columns of `t` (a complex pair: `+im` then `-im`).
     pub eigenvalues: Vec<Eigenvalue>,
     /// `T`: columns are a real basis of the stable subspace, then of the unstable subspace.
-    pub t: SMatrix<f64, N, N>,
+    pub t: OMatrix<f64, D, D>,
     /// `T^{-1}`.
-    pub t_inv: SMatrix<f64, N, N>,
+    pub t_inv: OMatrix<f64, D, D>,
+    /// `T^{-1} A T`: block diagonal in the real modal form (a `1 x 1` block per real
+    /// eigenvalue, `[[a, b], [-b, a]]` per complex pair), up to round-off.
+    pub modal: OMatrix<f64, D, D>,
     /// Dimension of the stable subspace (`z1`).
     pub n_stable: usize,
     /// 2-norm condition number of `T`.
@@ -85,18 +92,23 @@ pub struct Split<const N: usize> {
 /// Default relative hyperbolicity tolerance: `|Re lambda| < 1e-8 rho(A)` is an error.
 pub const DEFAULT_HYPERBOLICITY_TOL: f64 = 1e-8;
 
-impl<const N: usize> Split<N> {
+impl<D: Dim> Split<D>
+where
+    DefaultAllocator: Allocator<D, D>,
+{
     /// Split `a`, refusing eigenvalues with `|Re| < tol * rho(a)` (`rho` the spectral radius).
     ///
     /// # Errors
     /// [`SplitError::NotHyperbolic`] naming the eigenvalue; [`SplitError::NonFinite`],
     /// [`SplitError::NoConvergence`], [`SplitError::Defective`], [`SplitError::InvalidTolerance`].
-    pub fn new(a: &SMatrix<f64, N, N>, tol: f64) -> Result<Self, SplitError> {
+    pub fn new(a: &OMatrix<f64, D, D>, tol: f64) -> Result<Self, SplitError> {
         if !(tol.is_finite() && (0.0..1.0).contains(&tol)) {
             return Err(SplitError::InvalidTolerance { value: tol });
         }
-        for j in 0..N {
-            for i in 0..N {
+        let (dim, _) = a.shape_generic();
+        let n = a.nrows();
+        for j in 0..n {
+            for i in 0..n {
                 let v = a[(i, j)];
                 if !v.is_finite() {
                     return Err(SplitError::NonFinite {
@@ -107,13 +119,13 @@ impl<const N: usize> Split<N> {
                 }
             }
         }
-        let fa = Mat::<f64>::from_fn(N, N, |i, j| a[(i, j)]);
-        let mut u = Mat::<f64>::zeros(N, N);
-        let mut s_re = Diag::<f64>::zeros(N);
-        let mut s_im = Diag::<f64>::zeros(N);
+        let fa = Mat::<f64>::from_fn(n, n, |i, j| a[(i, j)]);
+        let mut u = Mat::<f64>::zeros(n, n);
+        let mut s_re = Diag::<f64>::zeros(n);
+        let mut s_im = Diag::<f64>::zeros(n);
         let par = Par::Seq;
         let mut buf = MemBuffer::new(evd::evd_scratch::<f64>(
-            N,
+            n,
             ComputeEigenvectors::No,
             ComputeEigenvectors::Yes,
             par,
@@ -132,14 +144,14 @@ impl<const N: usize> Split<N> {
         .map_err(|_| SplitError::NoConvergence)?;
 
         // Blocks: (first column, size, eigenvalue with im >= 0).
-        let mut blocks: Vec<(usize, usize, Eigenvalue)> = Vec::with_capacity(N);
+        let mut blocks: Vec<(usize, usize, Eigenvalue)> = Vec::with_capacity(n);
         let mut j = 0;
-        while j < N {
+        while j < n {
             let ev = Eigenvalue {
                 re: s_re.column_vector()[j],
                 im: s_im.column_vector()[j],
             };
-            if ev.im != 0.0 && j + 1 < N {
+            if ev.im != 0.0 && j + 1 < n {
                 blocks.push((
                     j,
                     2,
@@ -173,18 +185,18 @@ impl<const N: usize> Split<N> {
                 .then(x.2.re.total_cmp(&y.2.re))
                 .then(x.2.im.total_cmp(&y.2.im))
         });
-        let mut t = SMatrix::<f64, N, N>::zeros();
-        let mut eigenvalues = Vec::with_capacity(N);
+        let mut t = OMatrix::<f64, D, D>::zeros_generic(dim, dim);
+        let mut eigenvalues = Vec::with_capacity(n);
         let mut col = 0;
         let mut n_stable = 0;
         for (first, size, ev) in &blocks {
             for k in 0..*size {
                 let mut norm = 0.0;
-                for i in 0..N {
+                for i in 0..n {
                     norm += u[(i, first + k)] * u[(i, first + k)];
                 }
                 let norm = norm.sqrt();
-                for i in 0..N {
+                for i in 0..n {
                     t[(i, col)] = u[(i, first + k)] / norm;
                 }
                 col += 1;
@@ -203,37 +215,45 @@ impl<const N: usize> Split<N> {
             }
         }
         let condition = condition_number(&t);
-        let t_inv = match t.try_inverse() {
+        let t_inv = match t.clone().try_inverse() {
             Some(inv) if condition.is_finite() && condition < 1e14 => inv,
             _ => return Err(SplitError::Defective { condition }),
         };
+        let modal = &t_inv * a * &t;
         Ok(Self {
             eigenvalues,
             t,
             t_inv,
+            modal,
             n_stable,
             condition,
         })
     }
 
+    /// The dimension `N`.
+    pub fn dim(&self) -> usize {
+        self.t.nrows()
+    }
+
     /// Dimension of the unstable subspace (`z2`).
     pub fn n_unstable(&self) -> usize {
-        N - self.n_stable
+        self.dim() - self.n_stable
     }
 
     /// `T^{-1} A T`, block diagonal (stable block, unstable block) up to round-off.
-    pub fn transformed(&self, a: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N> {
-        self.t_inv * a * self.t
+    pub fn transformed(&self, a: &OMatrix<f64, D, D>) -> OMatrix<f64, D, D> {
+        &self.t_inv * a * &self.t
     }
 
     /// The largest entry of the off-diagonal blocks of `T^{-1} A T`, relative to `|A|_max`:
     /// how well `T` block-diagonalises `a`.
-    pub fn off_diagonal_residual(&self, a: &SMatrix<f64, N, N>) -> f64 {
+    pub fn off_diagonal_residual(&self, a: &OMatrix<f64, D, D>) -> f64 {
         let b = self.transformed(a);
         let ns = self.n_stable;
+        let n = self.dim();
         let mut m = 0.0f64;
-        for i in 0..N {
-            for j in 0..N {
+        for i in 0..n {
+            for j in 0..n {
                 if (i < ns) != (j < ns) {
                     m = m.max(b[(i, j)].abs());
                 }
@@ -244,20 +264,98 @@ impl<const N: usize> Split<N> {
 
     /// Rows of `T^{-1}` that give the unstable coordinates `z2 = L_u w` (a `n_u x N` matrix).
     pub fn unstable_rows(&self) -> DMatrix<f64> {
-        DMatrix::from_fn(self.n_unstable(), N, |i, j| {
+        DMatrix::from_fn(self.n_unstable(), self.dim(), |i, j| {
             self.t_inv[(self.n_stable + i, j)]
         })
     }
 
     /// Rows of `T^{-1}` that give the stable coordinates `z1 = L_s w` (a `n_s x N` matrix).
     pub fn stable_rows(&self) -> DMatrix<f64> {
-        DMatrix::from_fn(self.n_stable, N, |i, j| self.t_inv[(i, j)])
+        DMatrix::from_fn(self.n_stable, self.dim(), |i, j| self.t_inv[(i, j)])
+    }
+
+    /// Columns of `T` spanning the stable subspace (`N x n_s`).
+    pub fn stable_columns(&self) -> DMatrix<f64> {
+        DMatrix::from_fn(self.dim(), self.n_stable, |i, j| self.t[(i, j)])
+    }
+
+    /// Columns of `T` spanning the unstable subspace (`N x n_u`).
+    pub fn unstable_columns(&self) -> DMatrix<f64> {
+        DMatrix::from_fn(self.dim(), self.n_unstable(), |i, j| {
+            self.t[(i, self.n_stable + j)]
+        })
+    }
+
+    /// The stable block `A_s` of [`modal`](Self::modal) (`n_s x n_s`): `z1' = A_s z1` on the
+    /// linearisation.
+    pub fn stable_block(&self) -> DMatrix<f64> {
+        let ns = self.n_stable;
+        DMatrix::from_fn(ns, ns, |i, j| self.modal[(i, j)])
+    }
+
+    /// The unstable block `A_u` of [`modal`](Self::modal) (`n_u x n_u`).
+    pub fn unstable_block(&self) -> DMatrix<f64> {
+        let (ns, nu) = (self.n_stable, self.n_unstable());
+        DMatrix::from_fn(nu, nu, |i, j| self.modal[(ns + i, ns + j)])
+    }
+
+    /// The slowest decay rate of the stable part, `min |Re λ|` over the stable eigenvalues
+    /// (`None` without any).
+    pub fn slowest_stable_rate(&self) -> Option<f64> {
+        self.eigenvalues
+            .iter()
+            .filter(|e| e.re < 0.0)
+            .map(|e| -e.re)
+            .reduce(f64::min)
+    }
+
+    /// The slowest growth rate of the unstable part, `min Re λ` over the unstable eigenvalues
+    /// (`None` without any).
+    pub fn slowest_unstable_rate(&self) -> Option<f64> {
+        self.eigenvalues
+            .iter()
+            .filter(|e| e.re > 0.0)
+            .map(|e| e.re)
+            .reduce(f64::min)
     }
 }
 
+/// The eigenvalues of a square matrix (no eigenvectors), in faer's order.
+///
+/// # Errors
+/// [`SplitError::NonFinite`] for a non-finite entry, [`SplitError::NoConvergence`].
+pub fn eigenvalues<D: Dim>(a: &OMatrix<f64, D, D>) -> Result<Vec<Eigenvalue>, SplitError>
+where
+    DefaultAllocator: Allocator<D, D>,
+{
+    let n = a.nrows();
+    for j in 0..n {
+        for i in 0..n {
+            let v = a[(i, j)];
+            if !v.is_finite() {
+                return Err(SplitError::NonFinite {
+                    row: i,
+                    col: j,
+                    value: v,
+                });
+            }
+        }
+    }
+    let fa = Mat::<f64>::from_fn(n, n, |i, j| a[(i, j)]);
+    let ev = fa.eigenvalues().map_err(|_| SplitError::NoConvergence)?;
+    Ok(ev
+        .iter()
+        .map(|c| Eigenvalue { re: c.re, im: c.im })
+        .collect())
+}
+
 /// 2-norm condition number `sigma_max / sigma_min` (infinite for a singular matrix).
-pub fn condition_number<const N: usize>(m: &SMatrix<f64, N, N>) -> f64 {
-    let fm = Mat::<f64>::from_fn(N, N, |i, j| m[(i, j)]);
+pub fn condition_number<D: Dim>(m: &OMatrix<f64, D, D>) -> f64
+where
+    DefaultAllocator: Allocator<D, D>,
+{
+    let n = m.nrows();
+    let fm = Mat::<f64>::from_fn(n, n, |i, j| m[(i, j)]);
     let Ok(sv) = fm.singular_values() else {
         return f64::INFINITY;
     };
@@ -273,6 +371,7 @@ pub fn condition_number<const N: usize>(m: &SMatrix<f64, N, N>) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::SMatrix;
 
     #[test]
     fn splits_a_known_matrix() {
@@ -301,6 +400,19 @@ mod tests {
         assert!(sp.off_diagonal_residual(&a) < 1e-12);
         assert!((sp.t * sp.t_inv - SMatrix::<f64, 4, 4>::identity()).amax() < 1e-12);
         assert!(sp.condition >= 1.0 && sp.condition.is_finite());
+        // The modal form: a rotation block for -1 +- 2j, then -4 before it, 3 last.
+        assert!((sp.modal - sp.transformed(&a)).amax() < 1e-12);
+        // The complex pair's 2x2 block has trace -2 and determinant 5 (eigenvalues -1 +- 2j).
+        let blk = sp.modal.fixed_view::<2, 2>(1, 1);
+        assert!((blk.trace() + 2.0).abs() < 1e-12 && (blk.determinant() - 5.0).abs() < 1e-11);
+        assert!(sp.modal[(1, 0)].abs() < 1e-12 && sp.modal[(3, 1)].abs() < 1e-12);
+        assert_eq!(sp.slowest_stable_rate(), Some(sp.eigenvalues[1].re.abs()));
+        assert!((sp.slowest_unstable_rate().unwrap() - 3.0).abs() < 1e-12);
+        // The same on a run-time dimension.
+        let ad = nalgebra::DMatrix::from_fn(4, 4, |i, j| a[(i, j)]);
+        let sd = Split::new(&ad, DEFAULT_HYPERBOLICITY_TOL).unwrap();
+        assert_eq!(sd.n_stable, 3);
+        assert_eq!(sd.eigenvalues, sp.eigenvalues);
     }
 
     #[test]

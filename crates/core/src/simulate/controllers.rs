@@ -1,121 +1,86 @@
-//! The controllers: the control law (25) with the stable inverse, plain PD feedback, and
-//! classical (causal) inversion.
+//! The generic controllers: tracking with a feedforward (the law (25) with the stable inverse),
+//! feedback alone, and classical (causal) inversion.
 
-use nalgebra::{SMatrix, SVector};
-use serde::{Deserialize, Serialize};
+use nalgebra::allocator::Allocator;
+use nalgebra::{Const, DefaultAllocator, Dim, OVector, U0, U1};
 
-use super::NC;
-use crate::inversion::{EvalHint, StableInverse};
-use crate::model::{Robot, NW, NX};
-use crate::system::NormalForm;
-use crate::trajectory::Trajectory;
+use super::{Feedback, Feedforward};
+use crate::reference::{integration_breakpoints, Reference};
+use crate::system::{NormalForm, SystemError};
 
-/// A feedback law for the robot: `u` from the time, the plant state and the controller's state.
-pub trait Controller {
-    /// The controller's name (`stable-inversion`, `pd`, ...).
-    fn name(&self) -> &'static str;
-
-    /// The input `u` and the derivative of the controller state at `(t, x, c)`.
-    /// A non-finite `u` ends the simulation with an error.
-    fn evaluate(
-        &mut self,
-        t: f64,
-        x: &SVector<f64, NX>,
-        c: &SVector<f64, NC>,
-    ) -> (f64, SVector<f64, NC>);
-
-    /// `true` if [`evaluate`](Controller::evaluate) ignores the controller state `c` and
-    /// always returns a zero state derivative (a memoryless law). The closed loop's Jacobian
-    /// then has a zero controller-state block, which the RODAS4 integration of
-    /// [`simulate`](super::simulate) exploits (fewer finite differences). A wrong `true`
-    /// gives a wrong Jacobian (lost accuracy and stability of the Rosenbrock method), so the
-    /// default is `false`.
-    fn is_static(&self) -> bool {
-        false
-    }
-
-    /// The controller state at the start time.
-    fn initial_state(&self, _t0: f64) -> SVector<f64, NC> {
-        SVector::<f64, NC>::zeros()
-    }
-
-    /// The desired output the controller tracks.
-    fn trajectory(&self) -> &Trajectory;
-
-    /// The desired output at `t`.
-    fn reference(&self, t: f64) -> f64 {
-        self.trajectory().eval(t).y
-    }
+/// The controller state of a memoryless law: a vector of dimension 0. (A free function: in the
+/// generic impls, the allocator bounds in scope hide nalgebra's constructors for `U0`.)
+#[inline(always)]
+fn empty() -> OVector<f64, U0> {
+    OVector::<f64, U0>::zeros()
 }
 
-/// PD gains of (25) on the rotor angle relative to the platform, `theta_r - theta_p`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct PdGains {
-    /// `a_p` (N m/rad); the paper's 30300.
-    pub ap: f64,
-    /// `a_d` (N m s/rad); the paper's 1616.
-    pub ad: f64,
-}
-
-impl Default for PdGains {
-    fn default() -> Self {
-        Self {
-            ap: 30300.0,
-            ad: 1616.0,
-        }
-    }
-}
-
-impl PdGains {
-    /// `a_p [(theta_r - theta_p)_d - (theta_r - theta_p)] + a_d [rate error]`.
-    #[inline]
-    pub fn feedback(&self, desired: (f64, f64), x: &SVector<f64, NX>) -> f64 {
-        let rel = x[3] - x[4];
-        let rel_rate = x[8] - x[9];
-        self.ap * (desired.0 - rel) + self.ad * (desired.1 - rel_rate)
-    }
-}
-
-/// The control law (25): `u = u_d + a_p [(theta_r - theta_p)_d - (theta_r - theta_p)] + a_d [..]'`,
-/// with `u_d` and the desired state from a stable inverse.
+/// Feedforward plus feedback: `u = u_d + fb(x_d, x)`, with `(x_d, u_d)` from a [`Feedforward`]
+/// (a stable inverse). With the robot's [`PdGains`](crate::plants::robot::PdGains) this is the
+/// paper's law (25); with a [`StateFeedback`](super::StateFeedback) `u = u_d + K (x_d - x)`.
 #[derive(Debug, Clone)]
-pub struct StableInversionControl {
-    inverse: StableInverse<Robot, NW, NX>,
-    gains: PdGains,
-    feedforward: bool,
-    hint: EvalHint,
-    /// The time-only part of the law at the last time evaluated: `(t, u_d, desired)`.
+pub struct Tracking<F, B, X: Dim>
+where
+    F: Feedforward<X>,
+    DefaultAllocator: Allocator<X>,
+{
+    feedforward: F,
+    feedback: B,
+    name: String,
+    hint: F::Hint,
+    /// The time-only part of the law at the last time evaluated: `(t, x_d, u_d)`.
     /// Finite-difference Jacobians evaluate the law at one `t` for many states.
-    last: Option<(f64, f64, (f64, f64))>,
+    last: Option<(f64, OVector<f64, X>, f64)>,
 }
 
-impl StableInversionControl {
-    /// Law (25) with a stable inverse and gains.
-    pub fn new(inverse: StableInverse<Robot, NW, NX>, gains: PdGains) -> Self {
+impl<F, B, X: Dim> Tracking<F, B, X>
+where
+    F: Feedforward<X>,
+    B: Feedback<X>,
+    DefaultAllocator: Allocator<X>,
+{
+    /// `u = u_d + fb(x_d, x)`, named `stable-inversion`.
+    pub fn new(feedforward: F, feedback: B) -> Self {
         Self {
-            inverse,
-            gains,
-            feedforward: true,
-            hint: EvalHint::default(),
+            feedforward,
+            feedback,
+            name: "stable-inversion".to_string(),
+            hint: F::Hint::default(),
             last: None,
         }
     }
 
-    /// Without the feedback (gains zero): the open-loop replay of the inverse.
-    pub fn feedforward_only(inverse: StableInverse<Robot, NW, NX>) -> Self {
-        Self::new(inverse, PdGains { ap: 0.0, ad: 0.0 })
+    /// The same law with another name.
+    pub fn named(mut self, name: impl Into<String>) -> Self {
+        self.name = name.into();
+        self
     }
 
-    /// The inverse it uses.
-    pub fn inverse(&self) -> &StableInverse<Robot, NW, NX> {
-        &self.inverse
+    /// The feedforward.
+    pub fn feedforward(&self) -> &F {
+        &self.feedforward
+    }
+
+    /// The feedback law.
+    pub fn feedback(&self) -> &B {
+        &self.feedback
     }
 }
 
-impl Controller for StableInversionControl {
-    fn name(&self) -> &'static str {
-        "stable-inversion"
+impl<F, B, X: Dim> super::Controller<X> for Tracking<F, B, X>
+where
+    F: Feedforward<X>,
+    B: Feedback<X>,
+    DefaultAllocator: Allocator<X>,
+{
+    type State = U0;
+
+    fn name(&self) -> String {
+        self.name.clone()
+    }
+
+    fn state_dim(&self) -> U0 {
+        Const::<0>
     }
 
     /// `c` is not used and `dc = 0`.
@@ -127,48 +92,108 @@ impl Controller for StableInversionControl {
     fn evaluate(
         &mut self,
         t: f64,
-        x: &SVector<f64, NX>,
-        _c: &SVector<f64, NC>,
-    ) -> (f64, SVector<f64, NC>) {
-        let zero = SVector::<f64, NC>::zeros();
-        let (ud, desired) = match self.last {
-            Some((tl, ud, desired)) if tl == t => (ud, desired),
-            _ => match self.inverse.eval_hint(t, &mut self.hint) {
-                Ok(p) => {
-                    let desired = (p.x[3] - p.x[4], p.x[8] - p.x[9]);
-                    self.last = Some((t, p.u, desired));
-                    (p.u, desired)
-                }
-                Err(_) => return (f64::NAN, zero),
-            },
+        x: &OVector<f64, X>,
+        _c: &OVector<f64, U0>,
+    ) -> (f64, OVector<f64, U0>) {
+        let zero = empty();
+        let fresh = !matches!(&self.last, Some((tl, _, _)) if *tl == t);
+        if fresh {
+            match self.feedforward.desired(t, &mut self.hint) {
+                Some((xd, ud)) => self.last = Some((t, xd, ud)),
+                None => return (f64::NAN, zero),
+            }
+        }
+        let Some((_, xd, ud)) = &self.last else {
+            return (f64::NAN, zero);
         };
-        let ff = if self.feedforward { ud } else { 0.0 };
-        (ff + self.gains.feedback(desired, x), zero)
+        (*ud + self.feedback.feedback(xd, x), zero)
     }
 
-    fn trajectory(&self) -> &Trajectory {
-        &self.inverse.trajectory
+    fn initial_state(&self, _t0: f64) -> OVector<f64, U0> {
+        empty()
     }
-}
 
-/// PD feedback of (25) with the output reference as its set point and no feed-forward:
-/// `u = a_p (y_d - (theta_r - theta_p)) + a_d (y_d' - (theta_r' - theta_p'))`.
-#[derive(Debug, Clone, Copy)]
-pub struct PdFeedback {
-    trajectory: Trajectory,
-    gains: PdGains,
-}
+    fn reference(&self, t: f64) -> f64 {
+        self.feedforward.output(t)
+    }
 
-impl PdFeedback {
-    /// PD on the output reference.
-    pub fn new(trajectory: Trajectory, gains: PdGains) -> Self {
-        Self { trajectory, gains }
+    fn breakpoints(&self) -> Vec<f64> {
+        self.feedforward.breakpoints()
     }
 }
 
-impl Controller for PdFeedback {
-    fn name(&self) -> &'static str {
-        "pd"
+/// Feedback alone, on the quasi-static reference state: `u = fb(x_ref(t), x)` with
+/// `x_ref(t) = x(w_ref, y_d(t), .., y_d^(r-1))`, where `w_ref` interpolates the equilibria of
+/// the two rest outputs linearly in `y_d` (exact for a linear plant and for plants whose
+/// equilibrium does not move, like the robot and the cart-pole). For the robot with its PD
+/// gains this is the paper's PD comparison: `a_p (y_d - (theta_r - theta_p)) + a_d (..)'`.
+#[derive(Debug, Clone)]
+pub struct FeedbackOnly<S: NormalForm, R, B>
+where
+    DefaultAllocator: Allocator<S::Internal>,
+{
+    system: S,
+    reference: R,
+    feedback: B,
+    order: usize,
+    rest: (f64, f64),
+    w_rest: (OVector<f64, S::Internal>, OVector<f64, S::Internal>),
+}
+
+impl<S, R, B> FeedbackOnly<S, R, B>
+where
+    S: NormalForm,
+    R: Reference,
+    B: Feedback<S::State>,
+    DefaultAllocator: Allocator<S::State> + Allocator<S::Internal>,
+{
+    /// Feedback `feedback` on the quasi-static reference of `reference` for `system`.
+    ///
+    /// # Errors
+    /// [`SystemError`] when the equilibria of the rest outputs cannot be found.
+    pub fn new(system: S, reference: R, feedback: B) -> Result<Self, SystemError> {
+        let rest = reference.rest();
+        let w0 = system.equilibrium(rest.0).map_err(SystemError::new)?;
+        let w1 = system.equilibrium(rest.1).map_err(SystemError::new)?;
+        Ok(Self {
+            order: system.relative_degree(),
+            system,
+            reference,
+            feedback,
+            rest,
+            w_rest: (w0, w1),
+        })
+    }
+
+    /// The quasi-static reference state at `t`.
+    pub fn reference_state(&self, t: f64) -> OVector<f64, S::State> {
+        let jet = self.reference.jet(t, self.order);
+        let (c0, c1) = self.rest;
+        let s = if c1 != c0 {
+            (jet.y() - c0) / (c1 - c0)
+        } else {
+            0.0
+        };
+        let w = &self.w_rest.0 + (&self.w_rest.1 - &self.w_rest.0) * s;
+        self.system.full_state(&w, &jet)
+    }
+}
+
+impl<S, R, B> super::Controller<S::State> for FeedbackOnly<S, R, B>
+where
+    S: NormalForm,
+    R: Reference,
+    B: Feedback<S::State>,
+    DefaultAllocator: Allocator<S::State> + Allocator<S::Internal>,
+{
+    type State = U0;
+
+    fn name(&self) -> String {
+        "pd".to_string()
+    }
+
+    fn state_dim(&self) -> U0 {
+        Const::<0>
     }
 
     /// `c` is not used and `dc = 0`.
@@ -180,100 +205,100 @@ impl Controller for PdFeedback {
     fn evaluate(
         &mut self,
         t: f64,
-        x: &SVector<f64, NX>,
-        _c: &SVector<f64, NC>,
-    ) -> (f64, SVector<f64, NC>) {
-        let yd = self.trajectory.eval(t);
-        (
-            self.gains.feedback((yd.y, yd.dy), x),
-            SVector::<f64, NC>::zeros(),
-        )
+        x: &OVector<f64, S::State>,
+        _c: &OVector<f64, U0>,
+    ) -> (f64, OVector<f64, U0>) {
+        let xr = self.reference_state(t);
+        (self.feedback.feedback(&xr, x), empty())
     }
 
-    fn trajectory(&self) -> &Trajectory {
-        &self.trajectory
+    fn initial_state(&self, _t0: f64) -> OVector<f64, U0> {
+        empty()
+    }
+
+    fn reference(&self, t: f64) -> f64 {
+        self.reference.y(t)
+    }
+
+    fn breakpoints(&self) -> Vec<f64> {
+        integration_breakpoints(&self.reference, self.order)
     }
 }
 
 /// Classical (causal) inversion: the reference dynamics (16) integrated forward in time from
-/// rest at the start time (controller state `c = w`), its input fed forward together with the
-/// PD feedback of (25) on its desired state. For a non-minimum-phase system `w` grows without
-/// bound.
-#[derive(Debug, Clone, Copy)]
-pub struct CausalInversion {
-    model: Robot,
-    trajectory: Trajectory,
-    gains: PdGains,
+/// the equilibrium of `y_d(t0)` at the start time `t0` (controller state `c = w`), its input fed
+/// forward together with feedback on its desired state. For a non-minimum-phase system `w`
+/// grows without bound.
+#[derive(Debug, Clone)]
+pub struct CausalInversion<S: NormalForm, R, B> {
+    model: S,
+    reference: R,
+    feedback: B,
+    order: usize,
 }
 
-impl CausalInversion {
-    /// Causal inversion of `model` along `trajectory`, with PD gains.
-    pub fn new(model: Robot, trajectory: Trajectory, gains: PdGains) -> Self {
+impl<S: NormalForm, R: Reference, B> CausalInversion<S, R, B> {
+    /// Causal inversion of `model` along `reference`, with `feedback`.
+    pub fn new(model: S, reference: R, feedback: B) -> Self {
         Self {
+            order: model.relative_degree(),
             model,
-            trajectory,
-            gains,
+            reference,
+            feedback,
         }
     }
 }
 
-impl Controller for CausalInversion {
-    fn name(&self) -> &'static str {
-        "causal-inversion"
+impl<S, R, B> super::Controller<S::State> for CausalInversion<S, R, B>
+where
+    S: NormalForm,
+    R: Reference,
+    B: Feedback<S::State>,
+    DefaultAllocator: Allocator<S::State> + Allocator<S::Internal>,
+{
+    type State = S::Internal;
+
+    fn name(&self) -> String {
+        "causal-inversion".to_string()
+    }
+
+    fn state_dim(&self) -> S::Internal {
+        self.model.internal_dim()
     }
 
     #[inline]
     fn evaluate(
         &mut self,
         t: f64,
-        x: &SVector<f64, NX>,
-        c: &SVector<f64, NC>,
-    ) -> (f64, SVector<f64, NC>) {
-        let yd = self.trajectory.eval(t);
-        match self.model.internal(c, &yd) {
+        x: &OVector<f64, S::State>,
+        c: &OVector<f64, S::Internal>,
+    ) -> (f64, OVector<f64, S::Internal>) {
+        let jet = self.reference.jet(t, self.order);
+        match self.model.internal(c, &jet) {
             Ok((dw, u)) => {
-                let xd = self.model.full_state(c, &yd);
-                let desired = (xd[3] - xd[4], xd[8] - xd[9]);
-                (u + self.gains.feedback(desired, x), dw)
+                let xd = self.model.full_state(c, &jet);
+                (u + self.feedback.feedback(&xd, x), dw)
             }
-            Err(_) => (f64::NAN, SVector::<f64, NC>::zeros()),
+            Err(_) => (
+                f64::NAN,
+                OVector::<f64, S::Internal>::zeros_generic(c.shape_generic().0, U1),
+            ),
         }
     }
 
-    fn initial_state(&self, _t0: f64) -> SVector<f64, NC> {
-        self.model.equilibrium(self.trajectory.y_start())
+    /// The equilibrium of the output at `t0`: `w*(y_d(t0))` (zero if there is none).
+    fn initial_state(&self, t0: f64) -> OVector<f64, S::Internal> {
+        let c = self.reference.y(t0);
+        self.model.equilibrium(c).unwrap_or_else(|_| {
+            OVector::<f64, S::Internal>::zeros_generic(self.model.internal_dim(), U1)
+        })
     }
 
-    fn trajectory(&self) -> &Trajectory {
-        &self.trajectory
+    fn reference(&self, t: f64) -> f64 {
+        self.reference.y(t)
     }
-}
 
-/// The linearisation at rest (`y = c`) of the plant under the PD part of (25) (the set point
-/// and the feed-forward only shift the equilibrium; the Jacobian does not depend on them): `A_cl = d/dx f(x, -a_p (theta_r - theta_p) - a_d (theta_r' - theta_p'))`, by automatic
-/// differentiation. Its eigenvalues decide local stability of the closed loop.
-///
-/// # Errors
-/// [`crate::model::ModelError`] if the model cannot be evaluated.
-pub fn closed_loop_matrix(
-    plant: &Robot,
-    gains: PdGains,
-    c: f64,
-) -> Result<SMatrix<f64, NX, NX>, crate::model::ModelError> {
-    use num_dual::Dual64;
-    let mut a = SMatrix::<f64, NX, NX>::zeros();
-    let x0 = crate::model::from_normal(c, 0.0, &plant.equilibrium(c));
-    for j in 0..NX {
-        let xd: [Dual64; NX] =
-            std::array::from_fn(|i| Dual64::new(x0[i], if i == j { 1.0 } else { 0.0 }));
-        let psi = [xd[0], xd[1], xd[2], xd[3], xd[4]];
-        let dpsi = [xd[5], xd[6], xd[7], xd[8], xd[9]];
-        let u = -((xd[3] - xd[4]) * gains.ap) - (xd[8] - xd[9]) * gains.ad;
-        let acc = plant.accelerations(&psi, &dpsi, u)?;
-        for i in 0..5 {
-            a[(i, j)] = dpsi[i].eps;
-            a[(5 + i, j)] = acc[i].eps;
-        }
+    fn breakpoints(&self) -> Vec<f64> {
+        integration_breakpoints(&self.reference, self.order)
     }
-    Ok(a)
 }

@@ -2,48 +2,43 @@
 
 use std::cell::{Cell, RefCell};
 
-use nalgebra::SVector;
+use nalgebra::allocator::Allocator;
+use nalgebra::{DefaultAllocator, Dim, DimAdd, DimSum, OVector, U1};
 use serde::{Deserialize, Serialize};
 
-use super::{Controller, SimulationError, NC};
-use nalgebra::Const;
-
+use super::{Controller, SimulationError};
 use crate::integrate::{
     dopri5, fd_jacobian_masked, rodas4, Control, DenseStep, Options, RodasStep, Stats, StepRecord,
 };
 use crate::inversion::uniform_grid;
-use crate::model::{from_normal, Robot, NX};
-use crate::system::NormalForm;
+use crate::system::{output_gradient, Jet, NormalForm, SystemError};
 
-/// Closed-loop state dimension (plant + controller).
-const NS: usize = NX + NC;
-
-/// The integrator of the closed loop.
-///
-/// The paper's gains make the loop stiff (a pole near `-32600 1/s`): the explicit
-/// Dormand-Prince method is held to `|h λ| <~ 3.3` by stability (25 000 to 44 000 steps over
-/// the paper's run, far more accurate than its tolerance asks), the L-stable Rosenbrock
-/// method RODAS4 is not (its Jacobian is by finite differences, see [`simulate`]).
-///
-/// Each has its own default tolerances ([`SimIntegrator::default_tolerances`]), used when
-/// [`SimOptions::rtol`] / [`SimOptions::atol`] are `None`. RODAS4's are looser than DOPRI5's:
-/// its error estimate is dominated by the stiff rotor velocity, for which RODAS4 shows the
-/// order reduction of Rosenbrock methods (see [`crate::integrate::rodas`]), so its steps
-/// multiply quickly with tighter tolerances. For law (25) on the paper's run, against the
-/// DOPRI5 run at its defaults: `rtol = 1e-5, atol = 1e-7` (RODAS4's default) takes about 400
-/// steps and reproduces the output `y` to 6e-8 rad (the tracking metrics to 6e-9);
-/// `1e-6, 1e-8` about 1700 steps, 8e-9 rad; at `1e-8, 1e-10` some 22 000 steps, slower than
-/// DOPRI5. The input `u` is a high-gain function of the state (`a_p = 30300`), so it is
-/// reproduced less closely: to 1.3 N m at `1e-5`, 0.3 N m at `1e-6` (of `u_max = 200`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-pub enum SimIntegrator {
-    /// Dormand-Prince 5(4) ([`dopri5`]), the paper's integrator: the default.
-    #[default]
-    #[serde(rename = "rk45")]
-    Rk45,
-    /// The Rosenbrock method RODAS4 ([`rodas4`]), for the stiff loop.
-    #[serde(rename = "rodas4")]
-    Rodas4,
+crate::named_enum! {
+    /// The integrator of the closed loop.
+    ///
+    /// The paper's gains make the robot's loop stiff (a pole near `-32600 1/s`): the explicit
+    /// Dormand-Prince method is held to `|h λ| <~ 3.3` by stability (25 000 to 44 000 steps over
+    /// the paper's run, far more accurate than its tolerance asks), the L-stable Rosenbrock
+    /// method RODAS4 is not (its Jacobian is by finite differences, see [`simulate`]).
+    ///
+    /// Each has its own default tolerances ([`SimIntegrator::default_tolerances`]), used when
+    /// [`SimOptions::rtol`] / [`SimOptions::atol`] are `None`. RODAS4's are looser than DOPRI5's:
+    /// its error estimate is dominated by the stiff rotor velocity, for which RODAS4 shows the
+    /// order reduction of Rosenbrock methods (see [`crate::integrate::rodas`]), so its steps
+    /// multiply quickly with tighter tolerances. For law (25) on the paper's run, against the
+    /// DOPRI5 run at its defaults: `rtol = 1e-5, atol = 1e-7` (RODAS4's default) takes about 400
+    /// steps and reproduces the output `y` to 6e-8 rad (the tracking metrics to 6e-9);
+    /// `1e-6, 1e-8` about 1700 steps, 8e-9 rad; at `1e-8, 1e-10` some 22 000 steps, slower than
+    /// DOPRI5. The input `u` is a high-gain function of the state (`a_p = 30300`), so it is
+    /// reproduced less closely: to 1.3 N m at `1e-5`, 0.3 N m at `1e-6` (of `u_max = 200`).
+    #[derive(Default)]
+    pub enum SimIntegrator: "closed-loop integrator" {
+        /// Dormand-Prince 5(4) ([`dopri5`]), the paper's integrator: the default.
+        #[default]
+        Rk45 = "rk45",
+        /// The Rosenbrock method RODAS4 ([`rodas4`]), for stiff loops.
+        Rodas4 = "rodas4",
+    }
 }
 
 impl SimIntegrator {
@@ -54,33 +49,6 @@ impl SimIntegrator {
             SimIntegrator::Rk45 => (1e-8, 1e-10),
             SimIntegrator::Rodas4 => (1e-5, 1e-7),
         }
-    }
-
-    /// The name used in configuration files: `rk45` or `rodas4`.
-    pub fn name(self) -> &'static str {
-        match self {
-            SimIntegrator::Rk45 => "rk45",
-            SimIntegrator::Rodas4 => "rodas4",
-        }
-    }
-}
-
-impl std::str::FromStr for SimIntegrator {
-    type Err = SimulationError;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "rk45" => Ok(SimIntegrator::Rk45),
-            "rodas4" => Ok(SimIntegrator::Rodas4),
-            other => Err(SimulationError::UnknownIntegrator {
-                name: other.to_string(),
-            }),
-        }
-    }
-}
-
-impl std::fmt::Display for SimIntegrator {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
     }
 }
 
@@ -94,16 +62,16 @@ impl std::fmt::Display for SimIntegrator {
 /// the run counts as diverged (and stops) when a plant or controller state exceeds
 /// `divergence_bound = 1e3` in magnitude; at most `max_steps = 2_000_000` steps;
 /// `integrator = rk45` (Dormand-Prince, as in the paper; `rodas4` is the fast choice for
-/// this stiff loop, see [`SimIntegrator`]).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+/// stiff loops, see [`SimIntegrator`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SimOptions {
     /// Start time (s).
     pub t_start: f64,
     /// End time (s).
     pub t_end: f64,
-    /// Initial plant state `(psi, psi')`; `None` is rest at `y_d(t_start)`.
-    pub x0: Option<[f64; NX]>,
+    /// Initial plant state (one value per state); `None` is rest at `y_d(t_start)`.
+    pub x0: Option<Vec<f64>>,
     /// Relative tolerance; `None`: the integrator's default.
     pub rtol: Option<f64>,
     /// Absolute tolerance; `None`: the integrator's default.
@@ -184,17 +152,20 @@ impl SimOptions {
                 });
             }
         }
-        if let Some(x0) = self.x0 {
-            for (i, v) in x0.iter().enumerate() {
+        if self.max_steps == 0 {
+            return Err(SimulationError::InvalidOption {
+                name: "max_steps",
+                value: 0.0,
+                reason: "must be >= 1",
+            });
+        }
+        if let Some(x0) = &self.x0 {
+            for v in x0 {
                 if !v.is_finite() {
                     return Err(SimulationError::InvalidOption {
                         name: "x0",
                         value: *v,
-                        reason: if i < 5 {
-                            "position must be finite"
-                        } else {
-                            "velocity must be finite"
-                        },
+                        reason: "every state must be finite",
                     });
                 }
             }
@@ -203,21 +174,23 @@ impl SimOptions {
     }
 }
 
-/// Tracking metrics of a run (over the output grid, up to divergence).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+/// Tracking metrics of a run, over the whole run (every accepted step and the output grid, up
+/// to divergence).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Metrics {
-    /// `max |y - y_d|` (rad).
+    /// `max |y - y_d|`, at every step end and on the output grid.
     pub max_abs_error: f64,
-    /// RMS of `y - y_d` (rad).
+    /// RMS of `y - y_d` over time, `sqrt(int e^2 dt / T)` (three-point Gauss-Legendre on
+    /// every step, from its continuous extension).
     pub rms_error: f64,
-    /// `|y - y_d|` at the last time (rad).
+    /// `|y - y_d|` at the last time.
     pub final_abs_error: f64,
-    /// `max |u|` (N m).
+    /// `max |u|`, at every step end and on the output grid.
     pub u_max: f64,
-    /// Largest internal deflection `max |eta|_inf`, `eta = (x_p, y_p, theta_l - theta_r, theta_p)`.
+    /// The largest internal deflection (the plant's
+    /// [`internal_size`](crate::system::NormalForm::internal_size) of its internal state, on
+    /// the output grid; `max |eta|_inf` for a mechanical plant).
     pub max_internal: f64,
-    /// Largest link-rotor deflection `max |theta_l - theta_r|` (rad).
-    pub max_link_deflection: f64,
     /// Whether the run diverged.
     pub diverged: bool,
     /// When it diverged.
@@ -226,19 +199,24 @@ pub struct Metrics {
 
 /// The result of a closed-loop run.
 #[derive(Debug, Clone, PartialEq)]
-pub struct SimResult {
+pub struct SimResult<X: Dim>
+where
+    DefaultAllocator: Allocator<X>,
+{
     /// Controller name.
     pub controller: String,
     /// Output times.
     pub t: Vec<f64>,
-    /// Output `y = theta_l - theta_p`.
+    /// Output `y`.
     pub y: Vec<f64>,
     /// Desired output.
     pub yd: Vec<f64>,
     /// Input.
     pub u: Vec<f64>,
     /// Plant states.
-    pub x: Vec<SVector<f64, NX>>,
+    pub x: Vec<OVector<f64, X>>,
+    /// The plant's state names.
+    pub state_names: Vec<String>,
     /// Metrics.
     pub metrics: Metrics,
     /// Integrator work. With [`SimIntegrator::Rodas4`], `rhs_evals` includes the
@@ -250,43 +228,19 @@ pub struct SimResult {
     pub tolerances: (f64, f64),
 }
 
-#[inline]
-fn split_state(s: &SVector<f64, NS>) -> (SVector<f64, NX>, SVector<f64, NC>) {
-    (
-        s.fixed_rows::<NX>(0).into_owned(),
-        s.fixed_rows::<NC>(NX).into_owned(),
-    )
-}
+/// Gauss-Legendre nodes and weights on `[0, 1]` (three points, exact for degree 5).
+const GL3: [(f64, f64); 3] = [
+    (0.112_701_665_379_258_3, 5.0 / 18.0),
+    (0.5, 8.0 / 18.0),
+    (0.887_298_334_620_741_7, 5.0 / 18.0),
+];
 
-/// The output grid, sampled inside each accepted step from its continuous extension (so the
-/// long, stiff run keeps no dense output), and the divergence check.
-struct Sampler<'a> {
-    full_grid: &'a [f64],
-    next: usize,
-    grid: Vec<f64>,
-    states: Vec<SVector<f64, NS>>,
-    bound: f64,
-}
-
-impl Sampler<'_> {
-    fn step<R: StepRecord<Const<NS>>>(&mut self, step: &R) -> Control {
-        let t_new = step.t_new();
-        while self.next < self.full_grid.len() && self.full_grid[self.next] <= t_new {
-            let tg = self.full_grid[self.next];
-            self.grid.push(tg);
-            self.states.push(step.eval(tg));
-            self.next += 1;
-        }
-        if step.eval(t_new).amax() > self.bound {
-            Control::Stop
-        } else {
-            Control::Continue
-        }
-    }
-}
-
-/// Simulate `plant` under `controller` with `breakpoints` (times where the reference is not
-/// smooth; the integration stops there).
+/// Simulate `plant` under `controller` over `[t_start, t_end]` (restarting at the controller's
+/// breakpoints).
+///
+/// The closed-loop state is `(x, c)`: the plant state and the controller's own state. The
+/// metrics cover the whole run: the error and the input at every accepted step's end and on
+/// the output grid, the RMS error integrated over every step.
 ///
 /// With [`SimIntegrator::Rodas4`] the Jacobian of the closed-loop right-hand side is computed
 /// by forward differences ([`fd_jacobian_masked`](crate::integrate::fd_jacobian_masked)) at
@@ -294,26 +248,54 @@ impl Sampler<'_> {
 /// [static](Controller::is_static) (its state block of the Jacobian is then zero).
 ///
 /// # Errors
-/// [`SimulationError`]: invalid options, a failed integration (e.g. a non-finite input). A
-/// diverging run is not an error: it stops and reports `diverged`.
-pub fn simulate(
-    plant: &Robot,
-    controller: &mut dyn Controller,
-    breakpoints: &[f64],
+/// [`SimulationError`]: invalid options (an `x0` of the wrong length among them), a failed
+/// integration (e.g. a non-finite input). A diverging run is not an error: it stops and
+/// reports `diverged`.
+pub fn simulate<P, C>(
+    plant: &P,
+    controller: &mut C,
     opts: &SimOptions,
-) -> Result<SimResult, SimulationError> {
+) -> Result<SimResult<P::State>, SimulationError>
+where
+    P: NormalForm,
+    C: Controller<P::State>,
+    P::State: DimAdd<C::State>,
+    DefaultAllocator: Allocator<P::State>
+        + Allocator<P::Internal>
+        + Allocator<C::State>
+        + Allocator<DimSum<P::State, C::State>>
+        + Allocator<DimSum<P::State, C::State>, DimSum<P::State, C::State>>,
+{
     opts.validate()?;
-    let x0 = match opts.x0 {
-        Some(v) => SVector::<f64, NX>::from(v),
+    let xdim = plant.state_dim();
+    let nx = xdim.value();
+    let cdim = controller.state_dim();
+    let nc = cdim.value();
+    let sdim = xdim.add(cdim);
+    let x0: OVector<f64, P::State> = match &opts.x0 {
+        Some(v) => {
+            if v.len() != nx {
+                return Err(SimulationError::StateLength {
+                    got: v.len(),
+                    states: nx,
+                });
+            }
+            OVector::<f64, P::State>::from_fn_generic(xdim, U1, |i, _| v[i])
+        }
         None => {
             let y0 = controller.reference(opts.t_start);
-            from_normal(y0, 0.0, &plant.equilibrium(y0))
+            let w0 = plant.equilibrium(y0).map_err(SystemError::new)?;
+            plant.full_state(&w0, &Jet::constant(y0, plant.relative_degree()))
         }
     };
     let c0 = controller.initial_state(opts.t_start);
-    let mut s0 = SVector::<f64, NS>::zeros();
-    s0.fixed_rows_mut::<NX>(0).copy_from(&x0);
-    s0.fixed_rows_mut::<NC>(NX).copy_from(&c0);
+    let s0 = OVector::<f64, DimSum<P::State, C::State>>::from_fn_generic(sdim, U1, |i, _| {
+        if i < nx {
+            x0[i]
+        } else {
+            c0[i - nx]
+        }
+    });
     let (rtol, atol) = opts.tolerances();
     let int_opts = Options {
         rtol,
@@ -322,34 +304,91 @@ pub fn simulate(
         dense: false,
         ..Options::default()
     };
-    let full_grid = uniform_grid(opts.t_start, opts.t_end, opts.dt).map_err(|_| {
-        SimulationError::InvalidOption {
+    let full_grid = uniform_grid(opts.t_start, opts.t_end, opts.dt).map_err(|e| match e {
+        crate::inversion::InversionError::GridTooLarge { points, .. } => {
+            SimulationError::GridTooLarge {
+                dt: opts.dt,
+                t_start: opts.t_start,
+                t_end: opts.t_end,
+                points,
+            }
+        }
+        _ => SimulationError::InvalidOption {
             name: "dt",
             value: opts.dt,
             reason: "gives an invalid output grid",
-        }
+        },
     })?;
-    let mut sampler = Sampler {
-        full_grid: &full_grid,
-        next: 1,
-        grid: Vec::with_capacity(full_grid.len()),
-        states: Vec::with_capacity(full_grid.len()),
-        bound: opts.divergence_bound,
-    };
-    sampler.grid.push(opts.t_start);
-    sampler.states.push(s0);
+    let breakpoints = controller.breakpoints();
     let is_static = controller.is_static();
-    let f = |tt: f64, st: &SVector<f64, NS>| -> SVector<f64, NS> {
-        let (x, c) = split_state(st);
-        let (u, dc) = controller.evaluate(tt, &x, &c);
-        let dx = match plant.plant_rhs(&x, u) {
-            Ok(dx) => dx,
-            Err(_) => SVector::<f64, NX>::from_element(f64::NAN),
-        };
-        let mut out = SVector::<f64, NS>::zeros();
-        out.fixed_rows_mut::<NX>(0).copy_from(&dx);
-        out.fixed_rows_mut::<NC>(NX).copy_from(&dc);
-        out
+    let name = controller.name();
+    let controller = RefCell::new(controller);
+    let split = |st: &OVector<f64, DimSum<P::State, C::State>>| {
+        (
+            OVector::<f64, P::State>::from_fn_generic(xdim, U1, |i, _| st[i]),
+            OVector::<f64, C::State>::from_fn_generic(cdim, U1, |i, _| st[nx + i]),
+        )
+    };
+    let f = |tt: f64, st: &OVector<f64, DimSum<P::State, C::State>>| {
+        let (x, c) = split(st);
+        let (u, dc) = controller.borrow_mut().evaluate(tt, &x, &c);
+        let dx = plant
+            .rhs(&x, u)
+            .unwrap_or_else(|_| OVector::<f64, P::State>::from_element_generic(xdim, U1, f64::NAN));
+        OVector::<f64, DimSum<P::State, C::State>>::from_fn_generic(sdim, U1, |i, _| {
+            if i < nx {
+                dx[i]
+            } else {
+                dc[i - nx]
+            }
+        })
+    };
+    // The output's feedthrough decides whether y needs u.
+    let feedthrough = output_gradient(plant, &x0, 0.0).1 != 0.0;
+    let input_at = |t: f64, st: &OVector<f64, DimSum<P::State, C::State>>| {
+        let (x, c) = split(st);
+        controller.borrow_mut().evaluate(t, &x, &c).0
+    };
+    let error_at = |t: f64, st: &OVector<f64, DimSum<P::State, C::State>>| -> f64 {
+        let u = if feedthrough { input_at(t, st) } else { 0.0 };
+        let (x, _) = split(st);
+        let e = plant.output(&x, u) - controller.borrow().reference(t);
+        if e.is_nan() {
+            f64::INFINITY
+        } else {
+            e
+        }
+    };
+    let mut grid = Vec::with_capacity(full_grid.len());
+    let mut states = Vec::with_capacity(full_grid.len());
+    grid.push(opts.t_start);
+    states.push(s0.clone());
+    let mut next = 1;
+    let mut max_e = error_at(opts.t_start, &s0).abs();
+    let mut u_max = input_at(opts.t_start, &s0).abs();
+    let mut sq = 0.0;
+    let mut on_step = |step: &dyn StepRecord<DimSum<P::State, C::State>>| -> Control {
+        let (t_old, h) = (step.t_old(), step.h());
+        let t_new = step.t_new();
+        while next < full_grid.len() && full_grid[next] <= t_new {
+            let tg = full_grid[next];
+            grid.push(tg);
+            states.push(step.eval(tg));
+            next += 1;
+        }
+        for (theta, weight) in GL3 {
+            let t = t_old + theta * h;
+            let e = error_at(t, &step.eval(t));
+            sq += weight * h.abs() * e * e;
+        }
+        let end = step.eval(t_new);
+        max_e = max_e.max(error_at(t_new, &end).abs());
+        u_max = u_max.max(input_at(t_new, &end).abs());
+        if end.amax() > opts.divergence_bound {
+            Control::Stop
+        } else {
+            Control::Continue
+        }
     };
     let sol = match opts.integrator {
         SimIntegrator::Rk45 => dopri5(
@@ -357,18 +396,21 @@ pub fn simulate(
             opts.t_start,
             s0,
             opts.t_end,
-            breakpoints,
+            &breakpoints,
             &int_opts,
-            |step: &DenseStep<Const<NS>>| sampler.step(step),
+            |step: &DenseStep<DimSum<P::State, C::State>>| on_step(step),
         )?,
         SimIntegrator::Rodas4 => {
             // One right-hand side shared by the integrator and the finite differences.
             let rhs = RefCell::new(f);
-            let eval = |tt: f64, st: &SVector<f64, NS>| (rhs.borrow_mut())(tt, st);
-            let active: [bool; NS] = std::array::from_fn(|i| i < NX || !is_static);
+            let eval =
+                |tt: f64, st: &OVector<f64, DimSum<P::State, C::State>>| (rhs.borrow_mut())(tt, st);
+            let active: Vec<bool> = (0..nx + nc).map(|i| i < nx || !is_static).collect();
             let per_jacobian = 1 + active.iter().filter(|&&a| a).count();
             let fd_evals = Cell::new(0usize);
-            let jac = |tt: f64, st: &SVector<f64, NS>, fy: &SVector<f64, NS>| {
+            let jac = |tt: f64,
+                       st: &OVector<f64, DimSum<P::State, C::State>>,
+                       fy: &OVector<f64, DimSum<P::State, C::State>>| {
                 fd_evals.set(fd_evals.get() + per_jacobian);
                 fd_jacobian_masked(eval, tt, st, fy, Some(&active), 1.0)
             };
@@ -378,41 +420,37 @@ pub fn simulate(
                 opts.t_start,
                 s0,
                 opts.t_end,
-                breakpoints,
+                &breakpoints,
                 &int_opts,
-                |step: &RodasStep<Const<NS>>| sampler.step(step),
+                |step: &RodasStep<DimSum<P::State, C::State>>| on_step(step),
             )?;
             sol.stats.rhs_evals += fd_evals.get();
             sol
         }
     };
-    let Sampler {
-        mut grid,
-        mut states,
-        ..
-    } = sampler;
     let stats = sol.stats;
     let diverged_at = sol.stopped.then_some(sol.t_end);
     // Close the record at the divergence time.
     if sol.stopped && grid.last().is_some_and(|&g| g < sol.t_end) {
         grid.push(sol.t_end);
-        states.push(sol.y_end);
+        states.push(sol.y_end.clone());
     }
+    let t_final = *grid.last().unwrap_or(&opts.t_start);
     let n = grid.len();
     let mut out = SimResult {
-        controller: controller.name().to_string(),
+        controller: name,
         t: Vec::with_capacity(n),
         y: Vec::with_capacity(n),
         yd: Vec::with_capacity(n),
         u: Vec::with_capacity(n),
         x: Vec::with_capacity(n),
+        state_names: plant.state_names(),
         metrics: Metrics {
-            max_abs_error: 0.0,
-            rms_error: 0.0,
-            final_abs_error: 0.0,
-            u_max: 0.0,
+            max_abs_error: max_e,
+            rms_error: (sq / (t_final - opts.t_start).max(f64::MIN_POSITIVE)).sqrt(),
+            final_abs_error: error_at(sol.t_end, &sol.y_end).abs(),
+            u_max,
             max_internal: 0.0,
-            max_link_deflection: 0.0,
             diverged: diverged_at.is_some(),
             diverged_at,
         },
@@ -420,30 +458,23 @@ pub fn simulate(
         integrator: opts.integrator,
         tolerances: (rtol, atol),
     };
-    let mut sq = 0.0;
     for (&tt, st) in grid.iter().zip(&states) {
-        let (x, c) = split_state(st);
-        let (u, _) = controller.evaluate(tt, &x, &c);
-        let y = Robot::output(&x);
-        let yd = controller.reference(tt);
-        let e = (y - yd).abs();
+        let u = input_at(tt, st);
+        let (x, _) = split(st);
+        let y = plant.output(&x, u);
+        let yd = controller.borrow().reference(tt);
         let m = &mut out.metrics;
-        m.max_abs_error = m.max_abs_error.max(e);
-        m.final_abs_error = e;
+        m.max_abs_error = m.max_abs_error.max((y - yd).abs());
         m.u_max = m.u_max.max(u.abs());
-        let lr = (x[2] - x[3]).abs();
-        m.max_link_deflection = m.max_link_deflection.max(lr);
         m.max_internal = m
             .max_internal
-            .max(x[0].abs().max(x[1].abs()).max(lr).max(x[4].abs()));
-        sq += e * e;
+            .max(plant.internal_size(&plant.internal_state(&x)));
         out.t.push(tt);
         out.y.push(y);
         out.yd.push(yd);
         out.u.push(u);
         out.x.push(x);
     }
-    out.metrics.rms_error = (sq / n as f64).sqrt();
     Ok(out)
 }
 
@@ -462,7 +493,7 @@ mod tests {
         assert_eq!(ro.tolerances(), (1e-5, 1e-7));
         let only_rtol = SimOptions {
             rtol: Some(1e-6),
-            ..ro
+            ..ro.clone()
         };
         let (r, a) = only_rtol.tolerances();
         assert_eq!(r, 1e-6);
@@ -475,7 +506,7 @@ mod tests {
         let both = SimOptions {
             rtol: Some(1e-3),
             atol: Some(1e-4),
-            ..rk
+            ..rk.clone()
         };
         assert_eq!(both.tolerances(), (1e-3, 1e-4));
         // A bad resolved tolerance is named by validate.
@@ -491,7 +522,7 @@ mod tests {
 
     #[test]
     fn integrator_names_round_trip() {
-        for i in [SimIntegrator::Rk45, SimIntegrator::Rodas4] {
+        for &i in SimIntegrator::ALL {
             assert_eq!(i.name().parse::<SimIntegrator>().unwrap(), i);
             assert_eq!(i.to_string(), i.name());
             let json = serde_json::to_string(&i).unwrap();
@@ -500,7 +531,7 @@ mod tests {
         }
         assert!(matches!(
             "euler".parse::<SimIntegrator>(),
-            Err(SimulationError::UnknownIntegrator { name }) if name == "euler"
+            Err(crate::names::UnknownName { name, .. }) if name == "euler"
         ));
     }
 }

@@ -1,35 +1,16 @@
-//! Forward dynamics (5)/(7), the inverse map (15)-(16)/(22), energy and relative degree.
+//! The robot's model as a mechanical plant: the inertia matrix, the forces and the torque
+//! distribution of (5), the paper's internal coordinates (11)-(14), and the structured solves of
+//! the forward dynamics (7) and of the inverse map (15)-(16)/(22); energy and relative degree.
 //!
 //! Everything is written once, generic over [`Scalar`], so that the same code gives values on
 //! `f64` and exact derivatives on dual numbers.
 
-use nalgebra::{SMatrix, SVector};
+use nalgebra::{Const, OMatrix, OVector, SVector, U4, U5};
 use num_dual::Dual64;
 
-use super::{ModelError, Parameters, Variant, NQ, NW, NX};
-use crate::linalg::{solve_dense, Scalar};
-
-/// The desired output and its first two derivatives at one instant: `(y_d, y_d', y_d'')`.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct OutputDerivatives {
-    /// `y_d`.
-    pub y: f64,
-    /// `y_d'`.
-    pub dy: f64,
-    /// `y_d''`.
-    pub ddy: f64,
-}
-
-impl OutputDerivatives {
-    /// A constant output `y = c`.
-    pub fn constant(c: f64) -> Self {
-        Self {
-            y: c,
-            dy: 0.0,
-            ddy: 0.0,
-        }
-    }
-}
+use super::{ModelError, Parameters, Variant, NQ, NX};
+use crate::linalg::Scalar;
+use crate::plants::Mechanical;
 
 /// The relative degree of the output, computed from the model (equations (9)-(10)).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -166,42 +147,6 @@ impl Robot {
         Ok([q[0], q[1], q[2], rhs[3] / m1[3][3], rhs[4] / m1[4][4]])
     }
 
-    /// [`Robot::accelerations`] by the general 5x5 elimination (no structure used): the
-    /// reference the structured solve is tested against.
-    ///
-    /// # Errors
-    /// As [`Robot::accelerations`].
-    pub fn accelerations_dense<T: Scalar>(
-        &self,
-        psi: &[T; NQ],
-        dpsi: &[T; NQ],
-        u: T,
-    ) -> Result<[T; NQ], ModelError> {
-        let b = self.bias(psi, dpsi);
-        let mut rhs = [c::<T>(0.0); NQ];
-        for i in 0..NQ {
-            rhs[i] = u * Self::D[i] - b[i];
-        }
-        solve_dense(self.mass_matrix(psi[2]), rhs).ok_or(ModelError::Singular {
-            what: "inertia",
-            theta_l: psi[2].re(),
-        })
-    }
-
-    /// Ten-state right-hand side `x' = f(x, u)` of (7) on `f64`.
-    ///
-    /// # Errors
-    /// As [`Robot::accelerations`].
-    #[inline]
-    pub fn rhs(&self, x: &SVector<f64, NX>, u: f64) -> Result<SVector<f64, NX>, ModelError> {
-        let psi = [x[0], x[1], x[2], x[3], x[4]];
-        let dpsi = [x[5], x[6], x[7], x[8], x[9]];
-        let a = self.accelerations(&psi, &dpsi, u)?;
-        Ok(SVector::<f64, NX>::from([
-            dpsi[0], dpsi[1], dpsi[2], dpsi[3], dpsi[4], a[0], a[1], a[2], a[3], a[4],
-        ]))
-    }
-
     /// Output (6)/(8): `y = theta_l - theta_p`.
     #[inline]
     pub fn output(x: &SVector<f64, NX>) -> f64 {
@@ -230,133 +175,6 @@ impl Robot {
     /// Total energy `T + P`.
     pub fn energy(&self, x: &SVector<f64, NX>) -> f64 {
         self.kinetic_energy(x) + self.potential_energy(x)
-    }
-
-    /// The inverse map: given `w = (eta, eta')` and `(y_d, y_d', y_d'')`, solve (4) with the
-    /// constraint `theta_l'' - theta_p'' = y_d''` for the internal accelerations `eta''` and the
-    /// input `u`. This is `p(.)` of (16) and `u` of (15)/(22).
-    ///
-    /// With `psi'' = E eta'' + e y_d''` (from (21)), (5) becomes `[M1 E, -D] (eta'', u) = -b - M1 e y_d''`.
-    ///
-    /// # Errors
-    /// [`ModelError::Singular`] if the 5x5 system is singular (impossible for validated
-    /// parameters: its determinant is `det(M1) / I_p` times a nonzero constant).
-    #[inline(always)] // see `reference_rhs`
-    pub fn inverse<T: Scalar>(
-        &self,
-        w: &[T; NW],
-        yd: &OutputDerivatives,
-    ) -> Result<([T; 4], T), ModelError> {
-        let (psi, dpsi) = psi_of_normal(w, yd);
-        let tl = psi[2];
-        let sc = tl.sin_cos();
-        let m1 = self.mass_matrix_sc(sc);
-        let b = self.bias_sc(&psi, &dpsi, sc);
-        // M1 = blockdiag(B, I_r, I_p) and D = (0, 0, 0, D3, D4): the first three rows of (5)
-        // give (x_p'', y_p'', theta_l'') with theta_l'' = eta4'' + y_d'' (eta4 = theta_p);
-        // the platform row then gives u, the rotor row theta_r'' = theta_l'' - eta3''.
-        let q = solve_spd3(&m1, [-b[0], -b[1], -b[2]]).ok_or(ModelError::Singular {
-            what: "inverse",
-            theta_l: tl.re(),
-        })?;
-        let tp_dd = q[2] - yd.ddy;
-        let u = (m1[4][4] * tp_dd + b[4]) / Self::D[4];
-        let tr_dd = (u * Self::D[3] - b[3]) / m1[3][3];
-        Ok(([q[0], q[1], q[2] - tr_dd, tp_dd], u))
-    }
-
-    /// [`Robot::inverse`] by the general 5x5 elimination of `[M1 E, -D] (eta'', u) = ..`: the
-    /// reference the structured solve is tested against.
-    ///
-    /// # Errors
-    /// As [`Robot::inverse`].
-    pub fn inverse_dense<T: Scalar>(
-        &self,
-        w: &[T; NW],
-        yd: &OutputDerivatives,
-    ) -> Result<([T; 4], T), ModelError> {
-        let (psi, dpsi) = psi_of_normal(w, yd);
-        let tl = psi[2];
-        let m1 = self.mass_matrix(tl);
-        let b = self.bias(&psi, &dpsi);
-        let z = c::<T>(0.0);
-        // Columns of [M1 E, -D]: d psi''/d eta'' = (e1, e2, -e4, e3 + e4 + e5).
-        let mut k = [[z; 5]; 5];
-        let mut rhs = [z; 5];
-        for i in 0..NQ {
-            k[i][0] = m1[i][0];
-            k[i][1] = m1[i][1];
-            k[i][2] = -m1[i][3];
-            k[i][3] = m1[i][2] + m1[i][3] + m1[i][4];
-            k[i][4] = c::<T>(-Self::D[i]);
-            rhs[i] = -b[i] - (m1[i][2] + m1[i][3]) * yd.ddy;
-        }
-        let x = solve_dense(k, rhs).ok_or(ModelError::Singular {
-            what: "inverse",
-            theta_l: tl.re(),
-        })?;
-        Ok(([x[0], x[1], x[2], x[3]], x[4]))
-    }
-
-    /// Reference dynamics (16): `w' = (eta', p(y_d, y_d', y_d'', eta, eta'))`, and the input `u`.
-    ///
-    /// # Errors
-    /// As [`Robot::inverse`].
-    // Always inlined: a sweep calls it at every evaluation, and left to the heuristics some
-    // binaries (the criterion benches) kept it out of line and ran 10% slower.
-    #[inline(always)]
-    pub fn reference_rhs(
-        &self,
-        w: &SVector<f64, NW>,
-        yd: &OutputDerivatives,
-    ) -> Result<(SVector<f64, NW>, f64), ModelError> {
-        let wa: [f64; NW] = (*w).into();
-        let (a, u) = self.inverse(&wa, yd)?;
-        Ok((
-            SVector::<f64, NW>::from([w[4], w[5], w[6], w[7], a[0], a[1], a[2], a[3]]),
-            u,
-        ))
-    }
-
-    /// Exact Jacobian `d w'/d w` of the reference dynamics at `(w, y_d)`, by forward-mode
-    /// automatic differentiation (one dual-number pass per column).
-    ///
-    /// # Errors
-    /// As [`Robot::inverse`].
-    pub fn reference_jacobian(
-        &self,
-        w: &SVector<f64, NW>,
-        yd: &OutputDerivatives,
-    ) -> Result<SMatrix<f64, NW, NW>, ModelError> {
-        let mut jac = SMatrix::<f64, NW, NW>::zeros();
-        for j in 0..NW {
-            let mut wd = [Dual64::from(0.0); NW];
-            for (i, slot) in wd.iter_mut().enumerate() {
-                *slot = Dual64::new(w[i], if i == j { 1.0 } else { 0.0 });
-            }
-            let (a, _) = self.inverse(&wd, yd)?;
-            let col = [wd[4], wd[5], wd[6], wd[7], a[0], a[1], a[2], a[3]];
-            for i in 0..NW {
-                jac[(i, j)] = col[i].eps;
-            }
-        }
-        Ok(jac)
-    }
-
-    /// The internal equilibrium at a constant output `y = c`: `w = 0` (`x_p = y_p = 0`,
-    /// `theta_l = theta_r = c`, `theta_p = 0`), with `u = 0`.
-    pub fn equilibrium(&self, _c: f64) -> SVector<f64, NW> {
-        SVector::<f64, NW>::zeros()
-    }
-
-    /// Jacobian linearisation `A` of the reference dynamics at the equilibrium of the constant
-    /// output `y = c`: the matrix `A_eta` of (23) for `c = 0`, i.e. the linearised zero dynamics
-    /// (18) whose eigenvalues are Table 2.
-    ///
-    /// # Errors
-    /// As [`Robot::inverse`].
-    pub fn linearisation(&self, c: f64) -> Result<SMatrix<f64, NW, NW>, ModelError> {
-        self.reference_jacobian(&self.equilibrium(c), &OutputDerivatives::constant(c))
     }
 
     /// The relative degree (9)-(10), computed from the model: the order `r` of the first output
@@ -448,11 +266,133 @@ fn solve_spd3<T: Scalar>(m: &[[T; NQ]; NQ], r: [T; 3]) -> Option<[T; 3]> {
     Some([q0, q1, q2])
 }
 
-/// `(psi, psi')` of `w = (eta, eta')` and the output derivatives, equation (21), generic.
-#[inline]
-fn psi_of_normal<T: Scalar>(w: &[T; NW], yd: &OutputDerivatives) -> ([T; NQ], [T; NQ]) {
-    let [xp, yp, tlr, tp, dxp, dyp, dtlr, dtp] = *w;
-    let tl = tp + yd.y;
-    let dtl = dtp + yd.dy;
-    ([xp, yp, tl, tl - tlr, tp], [dxp, dyp, dtl, dtl - dtlr, dtp])
+/// The paper's output row (6): `y = theta_l - theta_p`.
+pub const OUTPUT_ROW: [f64; NQ] = [0.0, 0.0, 1.0, 0.0, -1.0];
+
+/// The paper's internal coordinates (11)-(14): `eta = (x_p, y_p, theta_l - theta_r, theta_p)`.
+pub const COMPLEMENT_ROWS: [[f64; NQ]; 4] = [
+    [1.0, 0.0, 0.0, 0.0, 0.0],
+    [0.0, 1.0, 0.0, 0.0, 0.0],
+    [0.0, 0.0, 1.0, -1.0, 0.0],
+    [0.0, 0.0, 0.0, 0.0, 1.0],
+];
+
+#[inline(always)]
+fn to_array<T: Scalar>(v: &OVector<T, U5>) -> [T; NQ] {
+    [v[0], v[1], v[2], v[3], v[4]]
+}
+
+/// The robot is a mechanical plant: (5) is `M1(psi) psi'' + f(psi, psi') = D u` with
+/// `f = H + M2 psi' + M3 psi`, output `y = theta_l - theta_p`. Its normal form is
+/// [`MechanicalPlant<Robot>`](crate::plants::MechanicalPlant) ([`RobotPlant`](super::RobotPlant)),
+/// in the paper's coordinates (11)-(14), with the structured solves of (7) and of the inverse
+/// map as fast paths (the generic solve is their test).
+impl Mechanical for Robot {
+    type Dof = U5;
+    type Error = ModelError;
+
+    fn dof(&self) -> U5 {
+        Const
+    }
+
+    fn mass<T: Scalar>(&self, q: &OVector<T, U5>) -> Result<OMatrix<T, U5, U5>, ModelError> {
+        let m = self.mass_matrix(q[2]);
+        Ok(OMatrix::<T, U5, U5>::from_fn(|i, j| m[i][j]))
+    }
+
+    fn forces<T: Scalar>(
+        &self,
+        q: &OVector<T, U5>,
+        dq: &OVector<T, U5>,
+    ) -> Result<OVector<T, U5>, ModelError> {
+        let b = self.bias(&to_array(q), &to_array(dq));
+        Ok(OVector::<T, U5>::from_fn(|i, _| b[i]))
+    }
+
+    fn input<T: Scalar>(&self, _q: &OVector<T, U5>) -> Result<OVector<T, U5>, ModelError> {
+        Ok(OVector::<T, U5>::from_fn(|i, _| T::from(Self::D[i])))
+    }
+
+    fn output(&self) -> OVector<f64, U5> {
+        OVector::<f64, U5>::from_fn(|i, _| OUTPUT_ROW[i])
+    }
+
+    fn coordinate_names(&self) -> Vec<String> {
+        ["x_p", "y_p", "theta_l", "theta_r", "theta_p"]
+            .map(String::from)
+            .to_vec()
+    }
+
+    fn complement(&self) -> Option<OMatrix<f64, U4, U5>> {
+        Some(OMatrix::<f64, U4, U5>::from_fn(|i, j| {
+            COMPLEMENT_ROWS[i][j]
+        }))
+    }
+
+    fn internal_coordinate_names(&self) -> Option<Vec<String>> {
+        Some(
+            ["x_p", "y_p", "theta_lr", "theta_p"]
+                .map(String::from)
+                .to_vec(),
+        )
+    }
+
+    /// (21): `theta_l = theta_p + y`, `theta_r = theta_l - (theta_l - theta_r)`.
+    #[inline(always)]
+    fn configuration<T: Scalar>(&self, y: T, eta: &OVector<T, U4>) -> Option<OVector<T, U5>> {
+        let tl = eta[3] + y;
+        Some(OVector::<T, U5>::new(
+            eta[0],
+            eta[1],
+            tl,
+            tl - eta[2],
+            eta[3],
+        ))
+    }
+
+    /// The structured solve of (7) ([`Robot::accelerations`]).
+    #[inline(always)]
+    fn accelerations<T: Scalar>(
+        &self,
+        q: &OVector<T, U5>,
+        dq: &OVector<T, U5>,
+        u: T,
+    ) -> Option<Result<OVector<T, U5>, ModelError>> {
+        Some(
+            Robot::accelerations(self, &to_array(q), &to_array(dq), u)
+                .map(|a| OVector::<T, U5>::from_fn(|i, _| a[i])),
+        )
+    }
+
+    /// The inverse map: (4) with the constraint `theta_l'' - theta_p'' = y_d''` solved for the
+    /// internal accelerations `eta''` and the input `u`, `p(.)` of (16) and `u` of (15)/(22).
+    /// `M1 = blockdiag(B, I_r, I_p)` and `D = (0, 0, 0, D3, D4)`: the first three rows of (5)
+    /// give `(x_p'', y_p'', theta_l'')` with `theta_l'' = eta4'' + y_d''` (`eta4 = theta_p`);
+    /// the platform row then gives `u`, the rotor row `theta_r'' = theta_l'' - eta3''`.
+    #[inline(always)]
+    fn constrained<T: Scalar>(
+        &self,
+        q: &OVector<T, U5>,
+        dq: &OVector<T, U5>,
+        ddy: f64,
+    ) -> Option<Result<(OVector<T, U4>, T), ModelError>> {
+        let (psi, dpsi) = (to_array(q), to_array(dq));
+        let tl = psi[2];
+        let sc = tl.sin_cos();
+        let m1 = self.mass_matrix_sc(sc);
+        let b = self.bias_sc(&psi, &dpsi, sc);
+        let Some(q) = solve_spd3(&m1, [-b[0], -b[1], -b[2]]) else {
+            return Some(Err(ModelError::Singular {
+                what: "inverse",
+                theta_l: tl.re(),
+            }));
+        };
+        let tp_dd = q[2] - ddy;
+        let u = (m1[4][4] * tp_dd + b[4]) / Self::D[4];
+        let tr_dd = (u * Self::D[3] - b[3]) / m1[3][3];
+        Some(Ok((
+            OVector::<T, U4>::new(q[0], q[1], q[2] - tr_dd, tp_dd),
+            u,
+        )))
+    }
 }

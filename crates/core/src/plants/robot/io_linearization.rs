@@ -14,14 +14,14 @@
 //! On the full plant the reduced angles are taken relative to the platform
 //! (`theta_l - theta_p`, `theta_r - theta_p`), so the reduced output is the true output.
 
-use nalgebra::SVector;
+use nalgebra::{SVector, U0, U10};
 use num_dual::Dual64;
 use serde::{Deserialize, Serialize};
 
-use super::{Controller, SimulationError, NC};
+use super::{Robot, NX};
 use crate::linalg::Scalar;
-use crate::model::{Robot, NX};
-use crate::trajectory::Trajectory;
+use crate::reference::Reference;
+use crate::simulate::{Controller, SimulationError};
 
 /// The reduced (platform rotation neglected) model.
 #[derive(Debug, Clone, Copy)]
@@ -143,25 +143,21 @@ impl Default for IoOptions {
 /// Input/output linearisation on the reduced model: `u = (y_d^(r) + sum_k c_k e^(k) - alpha) / beta`
 /// with `e = y_d - y` and `s^r + c_{r-1} s^{r-1} + .. + c_0 = prod (s - p_i)`.
 #[derive(Debug, Clone)]
-pub struct IoLinearization {
+pub struct IoLinearization<R> {
     model: ReducedModel,
-    trajectory: Trajectory,
+    trajectory: R,
     order: usize,
     coeffs: [f64; 3],
 }
 
-impl IoLinearization {
+impl<R: Reference> IoLinearization<R> {
     /// Design on the reduced model of `robot` with the given error poles.
     ///
     /// # Errors
     /// [`SimulationError::UnsupportedRelativeDegree`], or
     /// [`SimulationError::InvalidOption`] if the number of poles differs from the relative
     /// degree or a pole is not finite and negative.
-    pub fn new(
-        robot: Robot,
-        trajectory: Trajectory,
-        poles: &[f64],
-    ) -> Result<Self, SimulationError> {
+    pub fn new(robot: Robot, trajectory: R, poles: &[f64]) -> Result<Self, SimulationError> {
         let model = ReducedModel::new(robot);
         let order = model.relative_degree();
         if order > 3 {
@@ -217,9 +213,19 @@ impl IoLinearization {
     }
 }
 
-impl Controller for IoLinearization {
-    fn name(&self) -> &'static str {
-        "io-linearization"
+fn empty() -> SVector<f64, 0> {
+    SVector::<f64, 0>::zeros()
+}
+
+impl<R: Reference> Controller<U10> for IoLinearization<R> {
+    type State = U0;
+
+    fn name(&self) -> String {
+        "io-linearization".to_string()
+    }
+
+    fn state_dim(&self) -> U0 {
+        nalgebra::Const::<0>
     }
 
     /// `c` is not used and `dc = 0`.
@@ -232,19 +238,27 @@ impl Controller for IoLinearization {
         &mut self,
         t: f64,
         x: &SVector<f64, NX>,
-        _c: &SVector<f64, NC>,
-    ) -> (f64, SVector<f64, NC>) {
+        _c: &SVector<f64, 0>,
+    ) -> (f64, SVector<f64, 0>) {
         let xr = ReducedModel::reduce(x);
         let lie = self.model.lie(&xr, self.order);
-        let jet = self.trajectory.jet(t);
-        let mut v = jet[self.order];
-        for ((c, j), y) in self.coeffs.iter().zip(&jet).zip(&lie.y).take(self.order) {
-            v += c * (j - y);
+        let jet = self.trajectory.jet(t, self.order);
+        let mut v = jet.d(self.order);
+        for (k, (c, y)) in self.coeffs.iter().zip(&lie.y).take(self.order).enumerate() {
+            v += c * (jet.d(k) - y);
         }
-        ((v - lie.alpha) / lie.beta, SVector::<f64, NC>::zeros())
+        ((v - lie.alpha) / lie.beta, empty())
     }
 
-    fn trajectory(&self) -> &Trajectory {
-        &self.trajectory
+    fn initial_state(&self, _t0: f64) -> SVector<f64, 0> {
+        empty()
+    }
+
+    fn reference(&self, t: f64) -> f64 {
+        self.trajectory.y(t)
+    }
+
+    fn breakpoints(&self) -> Vec<f64> {
+        crate::reference::integration_breakpoints(&self.trajectory, self.order)
     }
 }

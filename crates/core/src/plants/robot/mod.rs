@@ -1,5 +1,6 @@
 //! The five-degree-of-freedom model of the paper, section 2 and 3: a flexible-joint robot
-//! mounted on a wobbly platform.
+//! mounted on a wobbly platform, as one instance of the mechanical plants
+//! ([`Mechanical`](crate::plants::Mechanical)).
 //!
 //! Generalised coordinates `psi = (x_p, y_p, theta_l, theta_r, theta_p)`, ten states
 //! `x = (psi, psi')`, equation (5)
@@ -12,17 +13,59 @@
 //! and `w = (eta, eta')`. Given `w` and the output derivatives `(y, y', y'')`, equations (4)
 //! with the constraint `theta_l'' - theta_p'' = y''` are linear in `(eta'', u)`; one 5x5 solve
 //! gives the reference dynamics `p(.)` of (16) and the input (15)/(22) from the same code as the
-//! forward dynamics (7).
+//! forward dynamics (7). That solve is the one every mechanical plant gets
+//! ([`MechanicalPlant`]); the robot supplies a structured version of it (its inertia matrix is
+//! block diagonal) and the generic one is its test.
+//!
+//! ```
+//! use stinv::plants::robot::Robot;
+//! use stinv::system::NormalForm;
+//! let plant = Robot::default().plant(); // Table 1, (4) as printed, the paper's coordinates
+//! assert_eq!(plant.relative_degree(), 2);
+//! assert!((plant.decoupling(0.0)? - 1.0 / 5.0).abs() < 1e-15); // 1/I_p, equation (10)
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
+mod control;
 mod coordinates;
-mod dynamics;
+mod io_linearization;
+mod model;
 mod parameters;
 
+pub use control::PdGains;
 pub use coordinates::{from_normal, m_phi, to_normal, NormalCoordinates};
-pub use dynamics::{OutputDerivatives, RelativeDegree, Robot};
+pub use io_linearization::{IoLinearization, IoOptions, LieData, ReducedModel};
+pub use model::{RelativeDegree, Robot, COMPLEMENT_ROWS, OUTPUT_ROW};
 pub use parameters::{Parameters, PARAMETER_NAMES};
 
-use serde::{Deserialize, Serialize};
+use crate::plants::MechanicalPlant;
+
+/// The robot's normal form: [`MechanicalPlant`] of [`Robot`], a [`NormalForm`] with 10 states
+/// and 8 internal states.
+///
+/// [`NormalForm`]: crate::system::NormalForm
+pub type RobotPlant = MechanicalPlant<Robot>;
+
+impl Robot {
+    /// The robot's normal form in the paper's coordinates (11)-(14).
+    ///
+    /// Infallible: the coordinates complete the output row exactly, and with validated
+    /// parameters `d(y'')/du = 1/I_p` never vanishes.
+    pub fn plant(self) -> RobotPlant {
+        match MechanicalPlant::unchecked(self) {
+            Ok(p) => p,
+            // The rows of (11)-(14) and c form a unimodular integer matrix.
+            Err(e) => unreachable!("the paper's coordinates complete its output: {e}"),
+        }
+    }
+}
+
+impl Default for RobotPlant {
+    /// Table 1 with the printed model.
+    fn default() -> Self {
+        Robot::default().plant()
+    }
+}
 
 /// Number of generalised coordinates.
 pub const NQ: usize = 5;
@@ -31,44 +74,16 @@ pub const NX: usize = 10;
 /// Number of internal states `(eta, eta')`.
 pub const NW: usize = 8;
 
-/// Which form of the link equation of (4) to use.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Variant {
-    /// Equation (4) as printed, with the link-equation term
-    /// `- m r theta_l' (x_p' cos theta_l + y_p' sin theta_l)` (what the paper simulated).
-    #[default]
-    Printed,
-    /// The Lagrangian of (1)-(2): that term cancels. Conserves `T + P` without friction.
-    Lagrangian,
-}
-
-impl Variant {
-    /// The lower-case name used on the command line and in files.
-    pub fn name(self) -> &'static str {
-        match self {
-            Variant::Printed => "printed",
-            Variant::Lagrangian => "lagrangian",
-        }
-    }
-}
-
-impl std::str::FromStr for Variant {
-    type Err = ModelError;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "printed" => Ok(Variant::Printed),
-            "lagrangian" => Ok(Variant::Lagrangian),
-            other => Err(ModelError::UnknownVariant {
-                name: other.to_string(),
-            }),
-        }
-    }
-}
-
-impl std::fmt::Display for Variant {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
+crate::named_enum! {
+    /// Which form of the link equation of (4) to use.
+    #[derive(Default)]
+    pub enum Variant: "model variant" {
+        /// Equation (4) as printed, with the link-equation term
+        /// `- m r theta_l' (x_p' cos theta_l + y_p' sin theta_l)` (what the paper simulated).
+        #[default]
+        Printed = "printed",
+        /// The Lagrangian of (1)-(2): that term cancels. Conserves `T + P` without friction.
+        Lagrangian = "lagrangian",
     }
 }
 
@@ -99,12 +114,7 @@ pub enum ModelError {
         /// The name given.
         name: String,
     },
-    /// A model variant name that is neither `printed` nor `lagrangian`.
-    #[error("unknown model variant '{name}' (expected 'printed' or 'lagrangian')")]
-    UnknownVariant {
-        /// The name given.
-        name: String,
-    },
+
     /// A state or input value that is not finite.
     #[error("non-finite {what} at index {index}: {value}")]
     NonFinite {

@@ -1,0 +1,20 @@
+//! The plants: classes of systems users bring, and the instances this crate ships.
+//!
+//! * [`mechanical`]: `M(q) q'' + f(q, q') = B(q) u`, `y = c . q` ([`Mechanical`], normal form
+//!   [`MechanicalPlant`]), with the instances
+//!   * [`robot`]: the paper's flexible-joint robot on a wobbly platform ([`Robot`]);
+//!   * [`cartpole`]: the cart-pole ([`CartPole`]);
+//! * [`LinearNmp`]: a linear non-minimum-phase test system written directly in normal form
+//!   (the example of implementing [`NormalForm`](crate::system::NormalForm) by hand).
+
+pub mod cartpole;
+mod linear_nmp;
+pub mod mechanical;
+pub mod robot;
+
+pub use cartpole::CartPole;
+pub use linear_nmp::LinearNmp;
+pub use mechanical::{
+    DofM1, MechInternal, MechState, Mechanical, MechanicalError, MechanicalPlant,
+};
+pub use robot::{Robot, RobotPlant};

@@ -1,0 +1,215 @@
+//! The built-in references by name: what configuration files, the command line and the Python
+//! package describe.
+
+use serde::{Deserialize, Serialize};
+
+use super::{PaperTrajectory, Reference, ReferenceError, RestToRest};
+use crate::system::Jet;
+
+/// The names of the built-in kinds, as `[trajectory] kind = ..` takes them.
+pub const KINDS: [&str; 3] = ["paper", "septic", "polynomial"];
+
+/// Any built-in reference.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "TrajectorySpec", into = "TrajectorySpec")]
+pub enum Trajectory {
+    /// The paper's `s - sin(2 pi s) / (2 pi)` ([`PaperTrajectory`]).
+    Paper(PaperTrajectory),
+    /// A rest-to-rest polynomial ([`RestToRest`]; `kind = "septic"` is smoothness 3).
+    Polynomial(RestToRest),
+}
+
+impl Default for Trajectory {
+    /// The paper's trajectory of section 4.
+    fn default() -> Self {
+        Trajectory::Paper(PaperTrajectory::default())
+    }
+}
+
+impl Trajectory {
+    /// The paper's trajectory from 0 to `height` over `[t0, tf]`.
+    ///
+    /// # Errors
+    /// As [`PaperTrajectory::new`].
+    pub fn paper(t0: f64, tf: f64, height: f64) -> Result<Self, ReferenceError> {
+        Ok(Trajectory::Paper(PaperTrajectory::new(
+            t0, tf, 0.0, height,
+        )?))
+    }
+
+    /// The septic (`C^3`) move from `start` to `start + height` over `[t0, tf]`.
+    ///
+    /// # Errors
+    /// As [`RestToRest::new`].
+    pub fn septic(t0: f64, tf: f64, start: f64, height: f64) -> Result<Self, ReferenceError> {
+        Ok(Trajectory::Polynomial(RestToRest::septic(
+            t0, tf, start, height,
+        )?))
+    }
+
+    /// The kind's name (`"paper"` or `"polynomial"`).
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Trajectory::Paper(_) => "paper",
+            Trajectory::Polynomial(_) => "polynomial",
+        }
+    }
+
+    /// The reference as a trait object.
+    pub fn as_reference(&self) -> &dyn Reference {
+        match self {
+            Trajectory::Paper(r) => r,
+            Trajectory::Polynomial(r) => r,
+        }
+    }
+}
+
+impl Reference for Trajectory {
+    #[inline]
+    fn jet(&self, t: f64, order: usize) -> Jet {
+        match self {
+            Trajectory::Paper(r) => r.jet(t, order),
+            Trajectory::Polynomial(r) => r.jet(t, order),
+        }
+    }
+    fn max_order(&self) -> usize {
+        self.as_reference().max_order()
+    }
+    fn smoothness(&self) -> usize {
+        self.as_reference().smoothness()
+    }
+    fn breakpoints(&self, order: usize) -> Vec<f64> {
+        self.as_reference().breakpoints(order)
+    }
+    fn rest(&self) -> (f64, f64) {
+        self.as_reference().rest()
+    }
+    fn transition(&self) -> (f64, f64) {
+        self.as_reference().transition()
+    }
+}
+
+/// A [`Trajectory`] as configuration files write it: `kind` and the kind's fields, every one
+/// optional (defaults: the paper's `kind = "paper"`, `t0 = 1`, `tf = 2`, `start = 0`,
+/// `height = 2`; `smoothness = 3` for `"polynomial"`). Fields a kind does not take are errors.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrajectorySpec {
+    /// `"paper"`, `"septic"` or `"polynomial"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kind: Option<String>,
+    /// Start of the transition (s).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub t0: Option<f64>,
+    /// End of the transition (s).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tf: Option<f64>,
+    /// Output before `t0`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start: Option<f64>,
+    /// Change of the output over the transition.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub height: Option<f64>,
+    /// `k` of the `C^k` polynomial (`"polynomial"` only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub smoothness: Option<usize>,
+}
+
+impl TryFrom<TrajectorySpec> for Trajectory {
+    type Error = ReferenceError;
+
+    fn try_from(spec: TrajectorySpec) -> Result<Self, ReferenceError> {
+        let kind = spec.kind.clone().unwrap_or_else(|| "paper".to_string());
+        let t0 = spec.t0.unwrap_or(1.0);
+        let tf = spec.tf.unwrap_or(2.0);
+        let start = spec.start.unwrap_or(0.0);
+        let height = spec.height.unwrap_or(2.0);
+        let unused = |field: &'static str| ReferenceError::UnusedField {
+            kind: kind.clone(),
+            field,
+        };
+        match kind.as_str() {
+            "paper" => {
+                if spec.smoothness.is_some() {
+                    return Err(unused("smoothness"));
+                }
+                Ok(Trajectory::Paper(PaperTrajectory::new(
+                    t0, tf, start, height,
+                )?))
+            }
+            "septic" => {
+                if spec.smoothness.is_some_and(|k| k != 3) {
+                    return Err(unused("smoothness"));
+                }
+                Trajectory::septic(t0, tf, start, height)
+            }
+            "polynomial" => Ok(Trajectory::Polynomial(RestToRest::new(
+                t0,
+                tf,
+                start,
+                height,
+                spec.smoothness.unwrap_or(3),
+            )?)),
+            _ => Err(ReferenceError::UnknownKind { name: kind }),
+        }
+    }
+}
+
+impl From<Trajectory> for TrajectorySpec {
+    fn from(t: Trajectory) -> Self {
+        match t {
+            Trajectory::Paper(p) => {
+                let (t0, tf, start, height) = p.fields();
+                TrajectorySpec {
+                    kind: Some("paper".into()),
+                    t0: Some(t0),
+                    tf: Some(tf),
+                    start: Some(start),
+                    height: Some(height),
+                    smoothness: None,
+                }
+            }
+            Trajectory::Polynomial(p) => {
+                let (t0, tf, start, height) = p.fields();
+                TrajectorySpec {
+                    kind: Some("polynomial".into()),
+                    t0: Some(t0),
+                    tf: Some(tf),
+                    start: Some(start),
+                    height: Some(height),
+                    smoothness: Some(p.smoothness()),
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn specs_round_trip_and_name_their_mistakes() {
+        let t: Trajectory = serde_json::from_str(r#"{"kind": "septic", "t0": 0.5}"#).unwrap();
+        assert_eq!(t, Trajectory::septic(0.5, 2.0, 0.0, 2.0).unwrap());
+        let back: Trajectory = serde_json::from_str(&serde_json::to_string(&t).unwrap()).unwrap();
+        assert_eq!(back, t);
+        let d: Trajectory = serde_json::from_str("{}").unwrap();
+        assert_eq!(d, Trajectory::default());
+        let e = serde_json::from_str::<Trajectory>(r#"{"kind": "paper", "smoothness": 4}"#)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("smoothness"), "{e}");
+        let e = serde_json::from_str::<Trajectory>(r#"{"kind": "cubic"}"#)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("cubic") && e.contains("polynomial"), "{e}");
+        let e = serde_json::from_str::<Trajectory>(r#"{"tf": 0.5}"#)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("tf > t0"), "{e}");
+        let p: Trajectory =
+            serde_json::from_str(r#"{"kind": "polynomial", "smoothness": 5}"#).unwrap();
+        assert_eq!(p.smoothness(), 5);
+    }
+}
