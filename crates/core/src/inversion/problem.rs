@@ -17,12 +17,71 @@ pub(crate) enum SweepFailure {
     Blowup { t: f64 },
 }
 
-/// The sweep's stop predicate: `|y|_inf > bound` at a step's end ends it as a blow-up.
-fn within<D: Dim, const K: usize>(bound: f64) -> impl FnMut(&DenseStep<D, K>) -> Control
+/// Grid samples taken during a sweep: the first `components` components of the state at each
+/// time of `grid`, appended to `out`, from each step's own record.
+pub(crate) struct GridSampler<'g> {
+    pub(crate) grid: &'g [f64],
+    pub(crate) components: usize,
+    pub(crate) out: &'g mut Vec<f64>,
+    next: usize,
+}
+
+impl<'g> GridSampler<'g> {
+    /// Sample `grid` (increasing) into `out` (cleared).
+    pub(crate) fn new(grid: &'g [f64], components: usize, out: &'g mut Vec<f64>) -> Self {
+        out.clear();
+        out.reserve(grid.len() * components);
+        Self {
+            grid,
+            components,
+            out,
+            next: 0,
+        }
+    }
+
+    /// The grid times before the step's end (a time at a step boundary belongs to the step that
+    /// starts there, as in the dense output's lookup; the last one is read from the dense output
+    /// after the sweep).
+    #[inline]
+    fn step<D: Dim, const K: usize>(&mut self, step: &DenseStep<D, K>)
+    where
+        DefaultAllocator: Allocator<D>,
+    {
+        let t_new = step.t_new();
+        while self.next < self.grid.len() && self.grid[self.next] < t_new {
+            let z = step.eval(self.grid[self.next]);
+            self.out.extend_from_slice(&z.as_slice()[..self.components]);
+            self.next += 1;
+        }
+    }
+
+    /// The grid times not sampled yet, read from `half`.
+    pub(crate) fn finish<D: Dim>(&mut self, half: &Half<D>)
+    where
+        DefaultAllocator: Allocator<D>,
+    {
+        let mut hint = half.len().saturating_sub(1);
+        while self.next < self.grid.len() {
+            let z = half.at(self.grid[self.next], &mut hint);
+            self.out.extend_from_slice(&z.as_slice()[..self.components]);
+            self.next += 1;
+        }
+    }
+}
+
+/// The sweep's step callback: samples the grid (if asked), and ends the sweep as a blow-up when
+/// `|y|_inf > bound` at a step's end.
+fn within<'a, 'g: 'a, D: Dim, const K: usize>(
+    bound: f64,
+    mut sampler: Option<&'a mut GridSampler<'g>>,
+) -> impl FnMut(&DenseStep<D, K>) -> Control + use<'a, 'g, D, K>
 where
     DefaultAllocator: Allocator<D>,
 {
     move |step: &DenseStep<D, K>| {
+        if let Some(s) = sampler.as_deref_mut() {
+            s.step(step);
+        }
         if step.eval(step.t_new()).amax() > bound {
             Control::Stop
         } else {
@@ -44,6 +103,7 @@ fn sweep<D: Dim, F>(
     breaks: &[f64],
     opts: &Options,
     bound: f64,
+    mut sampler: Option<&mut GridSampler<'_>>,
 ) -> Result<(HalfDense<D>, Stats), SweepFailure>
 where
     DefaultAllocator: Allocator<D>,
@@ -56,13 +116,21 @@ where
     let missing = || SweepFailure::Integrate(IntegrateError::InvalidSpan { t0: from, t1: to });
     let (dense, stopped, t_end, stats) = match integrator {
         Integrator::Dop853 => {
-            let sol = dop853(f, from, y0, to, breaks, &opts, within(bound))
-                .map_err(SweepFailure::Integrate)?;
+            let sol = dop853(
+                f,
+                from,
+                y0,
+                to,
+                breaks,
+                &opts,
+                within(bound, sampler.as_deref_mut()),
+            )
+            .map_err(SweepFailure::Integrate)?;
             let d = sol.dense.ok_or_else(missing)?;
             (HalfDense::Dop853(d), sol.stopped, sol.t_end, sol.stats)
         }
         Integrator::Rk45 | Integrator::Auto => {
-            let sol = dopri5(f, from, y0, to, breaks, &opts, within(bound))
+            let sol = dopri5(f, from, y0, to, breaks, &opts, within(bound, sampler))
                 .map_err(SweepFailure::Integrate)?;
             let d = sol.dense.ok_or_else(missing)?;
             (HalfDense::Rk45(d), sol.stopped, sol.t_end, sol.stats)
@@ -423,7 +491,7 @@ where
         source: &Half<S::Internal>,
         opts: &Options,
     ) -> Result<(Half<S::Internal>, Stats), InversionError> {
-        self.half_sweep(part, Mixture::single(source), opts)
+        self.half_sweep(part, Mixture::single(source), opts, None)
             .map_err(|f| diverged(0, f64::INFINITY, part.sweep_name(), f))
     }
 
@@ -457,11 +525,13 @@ where
         }
     }
 
+    /// One sweep from `source`; with `sampler`, the grid samples of the new half too.
     pub(crate) fn half_sweep<'s>(
         &'s self,
         part: Part,
         mut source: Mixture<'s, S::Internal>,
         opts: &Options,
+        mut sampler: Option<&mut GridSampler<'_>>,
     ) -> Result<(Half<S::Internal>, Stats), SweepFailure> {
         let ns = self.split0.n_stable;
         let nw = self.w0.len();
@@ -498,8 +568,13 @@ where
             &self.breaks,
             opts,
             self.bound,
+            sampler.as_deref_mut(),
         )?;
-        Ok((Half { dense, outside }, stats))
+        let half = Half { dense, outside };
+        if let Some(s) = sampler {
+            s.finish(&half);
+        }
+        Ok((half, stats))
     }
 
     /// The tails outside the window, from the solution's values at its edges.

@@ -4,7 +4,7 @@ use nalgebra::allocator::Allocator;
 use nalgebra::{DMatrix, DVector, DefaultAllocator};
 
 use super::grid::named_grid;
-use super::problem::{diverged, Mixture, Part, PicardProblem};
+use super::problem::{diverged, GridSampler, Mixture, Part, PicardProblem};
 use super::replay::replay;
 use super::solution::Half;
 use super::{
@@ -89,13 +89,21 @@ where
             dim,
         };
         let (u, stats_b) = problem
-            .half_sweep(Part::Unstable, source, &int_opts)
+            .half_sweep(Part::Unstable, source, &int_opts, None)
             .map_err(|f| diverged(iteration, last_change, "backward", f))?;
         total += stats_b;
         unstable = u;
-        // Step 3: the stable part, forward in time, from z1 = 0.
+        // Step 3: the stable part, forward in time, from z1 = 0; its samples g_k on the check
+        // grid are taken inside the sweep, from each step's record.
+        let mut g = spare.pop().unwrap_or_default();
+        let mut sampler = GridSampler::new(&grid, ns, &mut g);
         let (new_stable, stats_f) = problem
-            .half_sweep(Part::Stable, Mixture::single(&unstable), &int_opts)
+            .half_sweep(
+                Part::Stable,
+                Mixture::single(&unstable),
+                &int_opts,
+                Some(&mut sampler),
+            )
             .map_err(|f| diverged(iteration, last_change, "forward", f))?;
         total += stats_f;
 
@@ -103,28 +111,17 @@ where
         // for the next x; the residual g_k - x_k only at the Anderson points.
         let mut change = 0.0f64;
         let mut scale = 0.0f64;
-        let mut hint = 0;
-        let mut g = spare.pop().unwrap_or_default();
-        g.clear();
-        g.reserve(grid.len() * ns);
+        for (&zi, &xi) in g.iter().zip(&x_samples) {
+            change = change.max((zi - xi).abs());
+            scale = scale.max(zi.abs());
+        }
         let mut f = Vec::with_capacity(grid.len().div_ceil(stride) * ns);
-        for (k, (&t, x)) in grid
-            .iter()
+        for (z, x) in g
+            .chunks_exact(ns.max(1))
             .zip(x_samples.chunks_exact(ns.max(1)))
-            .enumerate()
+            .step_by(stride)
         {
-            let z = new_stable.at(t, &mut hint);
-            let picked = k % stride == 0;
-            let z = &z.as_slice()[..ns];
-            g.extend_from_slice(z);
-            for (&zi, &xi) in z.iter().zip(x) {
-                let d = zi - xi;
-                change = change.max(d.abs());
-                scale = scale.max(zi.abs());
-                if picked {
-                    f.push(d);
-                }
-            }
+            f.extend(z.iter().zip(x).map(|(zi, xi)| zi - xi));
         }
         // Restart the mixing when the residual grew (the linear model failed).
         if change > last_change {

@@ -22,13 +22,67 @@ pub const MAX_SMOOTHNESS: usize = MAX_ORDER;
 ///
 /// Evaluated without cancellation: `p_k` as the sum of positive terms above, its derivatives
 /// from `p_k'(s) = s^k (1-s)^k / B(k+1, k+1)` by Leibniz's rule.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+#[serde(from = "Fields", into = "Fields")]
 pub struct RestToRest {
     t0: f64,
     tf: f64,
     start: f64,
     height: f64,
     smoothness: usize,
+    /// Monomial coefficients of `p_k^(m)`, `m = 0..=TABLE_ORDERS - 1` (for `k <= TABLE_MAX`).
+    table: [[f64; TABLE_LEN]; TABLE_ORDERS],
+}
+
+/// The smoothness up to which [`RestToRest`] evaluates by its coefficient table (Horner on
+/// `[0, 1/2]`, folded by symmetry: within `1e-13` of the general routine, scaled by `1 + |p^(m)|`);
+/// above, by the sums
+/// of positive terms and Leibniz's rule.
+const TABLE_MAX: usize = 4;
+/// Derivatives tabulated (higher ones use the general routine).
+const TABLE_ORDERS: usize = 4;
+/// Coefficients per row (degree `2 TABLE_MAX + 1`).
+const TABLE_LEN: usize = 2 * TABLE_MAX + 2;
+
+/// The serialised fields of a [`RestToRest`].
+#[derive(Serialize, Deserialize)]
+struct Fields {
+    t0: f64,
+    tf: f64,
+    start: f64,
+    height: f64,
+    smoothness: usize,
+}
+
+impl From<Fields> for RestToRest {
+    fn from(f: Fields) -> Self {
+        Self::build(f.t0, f.tf, f.start, f.height, f.smoothness)
+    }
+}
+
+impl From<RestToRest> for Fields {
+    fn from(r: RestToRest) -> Self {
+        Fields {
+            t0: r.t0,
+            tf: r.tf,
+            start: r.start,
+            height: r.height,
+            smoothness: r.smoothness,
+        }
+    }
+}
+
+impl PartialEq for RestToRest {
+    fn eq(&self, other: &Self) -> bool {
+        (self.t0, self.tf, self.start, self.height, self.smoothness)
+            == (
+                other.t0,
+                other.tf,
+                other.start,
+                other.height,
+                other.smoothness,
+            )
+    }
 }
 
 impl RestToRest {
@@ -52,13 +106,40 @@ impl RestToRest {
                 reason: "must be between 1 and 15",
             });
         }
-        Ok(Self {
+        Ok(Self::build(t0, tf, start, height, smoothness))
+    }
+
+    /// The value with its coefficient table (the fields already checked).
+    fn build(t0: f64, tf: f64, start: f64, height: f64, smoothness: usize) -> Self {
+        let mut table = [[0.0; TABLE_LEN]; TABLE_ORDERS];
+        let k = smoothness;
+        if k <= TABLE_MAX {
+            // p_k(s) = s^(k+1) sum_j C(k+j, j) (1 - s)^j, expanded: exact integers.
+            let mut binom = 1.0; // C(k+j, j)
+            for j in 0..=k {
+                // (1 - s)^j = sum_i C(j, i) (-1)^i s^i
+                let mut c = 1.0;
+                for i in 0..=j {
+                    let sign = if i % 2 == 0 { 1.0 } else { -1.0 };
+                    table[0][k + 1 + i] += binom * sign * c;
+                    c = c * (j - i) as f64 / (i + 1) as f64;
+                }
+                binom = binom * (k + j + 1) as f64 / (j + 1) as f64;
+            }
+            for m in 1..TABLE_ORDERS {
+                for i in 0..TABLE_LEN - 1 {
+                    table[m][i] = table[m - 1][i + 1] * (i + 1) as f64;
+                }
+            }
+        }
+        Self {
             t0,
             tf,
             start,
             height,
             smoothness,
-        })
+            table,
+        }
     }
 
     /// The septic (`k = 3`, `C^3`) move.
@@ -74,52 +155,85 @@ impl RestToRest {
         (self.t0, self.tf, self.start, self.height)
     }
 
+    /// [`shape`](Self::shape) from the coefficient table (`k <= TABLE_MAX`, `order <
+    /// TABLE_ORDERS`): Horner's rule at `min(s, 1 - s)`, with `p(s) = 1 - p(1 - s)` and
+    /// `p^(m)(s) = (-1)^(m+1) p^(m)(1 - s)`.
+    #[inline]
+    fn shape_table(&self, s: f64, order: usize, out: &mut [f64]) {
+        let fold = s > 0.5;
+        let x = if fold { 1.0 - s } else { s };
+        let degree = 2 * self.smoothness + 1;
+        for (m, slot) in out.iter_mut().enumerate().take(order + 1) {
+            let row = &self.table[m];
+            let mut acc = 0.0;
+            for &a in row[..=degree - m].iter().rev() {
+                acc = acc * x + a;
+            }
+            *slot = match (fold, m) {
+                (false, _) => acc,
+                (true, 0) => 1.0 - acc,
+                (true, m) if m % 2 == 1 => acc,
+                (true, _) => -acc,
+            };
+        }
+    }
+
     /// The normalised shape `p_k(s)` and its derivatives `p_k^(m)(s)`, `m = 0..=order`, for
     /// `s in [0, 1]`.
+    #[inline]
     fn shape(&self, s: f64, order: usize, out: &mut [f64]) {
+        if self.smoothness <= TABLE_MAX && order < TABLE_ORDERS {
+            return self.shape_table(s, order, out);
+        }
+        self.shape_general(s, order, out);
+    }
+
+    /// [`shape`](Self::shape) for any smoothness and order: `p_k` as the sum of positive terms,
+    /// its derivatives by Leibniz's rule.
+    #[inline]
+    fn shape_general(&self, s: f64, order: usize, out: &mut [f64]) {
         let k = self.smoothness;
         let u = 1.0 - s;
+        // Powers s^0..s^(k+1) and u^0..u^k, by repeated multiplication.
+        let mut sp = [1.0; MAX_SMOOTHNESS + 2];
+        let mut up = [1.0; MAX_SMOOTHNESS + 1];
+        for j in 1..=k {
+            sp[j] = sp[j - 1] * s;
+            up[j] = up[j - 1] * u;
+        }
+        sp[k + 1] = sp[k] * s;
         // p_k(s) = s^(k+1) sum_j C(k+j, j) u^j, all terms positive.
         let mut sum = 0.0;
         let mut binom = 1.0; // C(k+j, j)
-        let mut uj = 1.0;
-        for j in 0..=k {
+        for (j, uj) in up.iter().enumerate().take(k + 1) {
             sum += binom * uj;
             binom = binom * (k + j + 1) as f64 / (j + 1) as f64;
-            uj *= u;
         }
-        out[0] = s.powi(k as i32 + 1) * sum;
+        out[0] = sp[k + 1] * sum;
         if order == 0 {
             return;
         }
-        // p' = c s^k u^k, c = (2k+1)! / (k!)^2; p^(m) = c d^(m-1)/ds^(m-1) [s^k u^k].
-        let mut c = 1.0;
+        // p' = c s^k u^k, c = (2k+1)! / (k!)^2; p^(m) = c d^(m-1)/ds^(m-1) [s^k u^k] by Leibniz:
+        // sum_i C(n, i) (k!/(k-i)!) s^(k-i) (-1)^(n-i) (k!/(k-n+i)!) u^(k-n+i), n = m - 1.
+        let mut c = (2 * k + 1) as f64;
         for i in 1..=k {
             c *= (k + i) as f64 / i as f64;
         }
-        c *= (2 * k + 1) as f64;
-        // falling[i] = k! / (k - i)! (zero beyond k).
-        let falling = |i: usize| -> f64 {
-            if i > k {
-                0.0
-            } else {
-                ((k - i + 1)..=k).map(|v| v as f64).product()
-            }
-        };
+        // falling[i] = k! / (k - i)!.
+        let mut falling = [0.0; MAX_SMOOTHNESS + 1];
+        falling[0] = 1.0;
+        for i in 1..=k {
+            falling[i] = falling[i - 1] * (k - i + 1) as f64;
+        }
         for (m, slot) in out.iter_mut().enumerate().take(order + 1).skip(1) {
-            let n = m - 1; // derivative order of s^k u^k
+            let n = m - 1;
             let mut acc = 0.0;
             let mut binom_n = 1.0; // C(n, i)
             for i in 0..=n {
                 let j = n - i;
                 if i <= k && j <= k {
-                    let sign = if j % 2 == 0 { 1.0 } else { -1.0 };
-                    acc += binom_n
-                        * falling(i)
-                        * s.powi((k - i) as i32)
-                        * sign
-                        * falling(j)
-                        * u.powi((k - j) as i32);
+                    let term = binom_n * falling[i] * sp[k - i] * falling[j] * up[k - j];
+                    acc += if j % 2 == 0 { term } else { -term };
                 }
                 binom_n = binom_n * (n - i) as f64 / (i + 1) as f64;
             }
@@ -263,6 +377,25 @@ mod tests {
                     j.d(d + 1)
                 );
             }
+        }
+    }
+
+    #[test]
+    fn the_table_agrees_with_the_general_routine() {
+        for k in 1..=TABLE_MAX {
+            let tr = RestToRest::new(0.0, 1.0, 0.0, 1.0, k).unwrap();
+            let mut worst = 0.0f64;
+            for i in 0..=200 {
+                let s = i as f64 / 200.0;
+                let (mut a, mut b) = ([0.0; 4], [0.0; 4]);
+                tr.shape_table(s, 3, &mut a);
+                tr.shape_general(s, 3, &mut b);
+                for m in 0..4 {
+                    let scale = 1.0 + b[m].abs();
+                    worst = worst.max((a[m] - b[m]).abs() / scale);
+                }
+            }
+            assert!(worst < 1e-13, "k = {k}: {worst:e}");
         }
     }
 

@@ -10,6 +10,8 @@ use crate::system::Jet;
 pub const KINDS: [&str; 3] = ["paper", "septic", "polynomial"];
 
 /// Any built-in reference.
+// RestToRest carries its coefficient table (320 bytes): a reference is cloned once per inverse.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "TrajectorySpec", into = "TrajectorySpec")]
 pub enum Trajectory {

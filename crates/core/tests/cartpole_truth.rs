@@ -1,0 +1,163 @@
+//! The cart-pole's exact inverse against an independent truth.
+//!
+//! With the cart held on `y_d`, the rod obeys the pendulum equation
+//! `theta'' = (g sin(theta) - cos(theta) y_d'') / l` (no friction), and the bounded solution is
+//! the one that decays at both ends. The truth solves that boundary-value problem directly, on
+//! `[-5, 8.5]` with `theta = 0` at both ends (the neglected tails are below
+//! `exp(-sqrt(g/l) 6) ~ 3e-12` of the peak), by Numerov's fourth-order scheme and Newton's method
+//! on the tridiagonal system: no integrator, no dichotomy, no iteration of the library's. The
+//! force then follows from the cart's equation
+//! `F = (m_c + m_p) y_d'' + m_p l (cos(theta) theta'' - sin(theta) theta'^2)`, with `theta'` by
+//! the five-point stencil. The truth's own error is estimated by halving the step.
+
+use stinv::inversion::{invert, InversionOptions, Method, NoObserver};
+use stinv::plants::CartPole;
+use stinv::reference::{Reference, RestToRest};
+use stinv::zero_dynamics::ZeroDynamics;
+
+const A: f64 = -5.0;
+const B: f64 = 8.5;
+
+/// `y_d''` of the septic move at `t`.
+fn accel(traj: &RestToRest, t: f64) -> f64 {
+    traj.jet(t, 2).d(2)
+}
+
+/// `theta` on the grid `A + i h`, `i = 0..=n`, by Numerov and Newton.
+fn pendulum(p: &CartPole, traj: &RestToRest, n: usize) -> (f64, Vec<f64>, Vec<f64>) {
+    let h = (B - A) / n as f64;
+    let t: Vec<f64> = (0..=n).map(|i| A + i as f64 * h).collect();
+    let acc: Vec<f64> = t.iter().map(|&t| accel(traj, t)).collect();
+    let f = |i: usize, th: f64| (p.g * th.sin() - th.cos() * acc[i]) / p.l;
+    let df = |i: usize, th: f64| (p.g * th.cos() + th.sin() * acc[i]) / p.l;
+    let mut th = vec![0.0; n + 1];
+    let c = h * h / 12.0;
+    let mut polished = false;
+    for _newton in 0..50 {
+        // Residual of th[i+1] - 2 th[i] + th[i-1] - c (f[i+1] + 10 f[i] + f[i-1]), i = 1..n-1.
+        let m = n - 1;
+        let (mut sub, mut diag, mut sup, mut rhs) =
+            (vec![0.0; m], vec![0.0; m], vec![0.0; m], vec![0.0; m]);
+        for k in 0..m {
+            let i = k + 1;
+            rhs[k] = -(th[i + 1] - 2.0 * th[i] + th[i - 1]
+                - c * (f(i + 1, th[i + 1]) + 10.0 * f(i, th[i]) + f(i - 1, th[i - 1])));
+            sub[k] = 1.0 - c * df(i - 1, th[i - 1]);
+            diag[k] = -2.0 - 10.0 * c * df(i, th[i]);
+            sup[k] = 1.0 - c * df(i + 1, th[i + 1]);
+        }
+        // Thomas algorithm.
+        for k in 1..m {
+            let w = sub[k] / diag[k - 1];
+            diag[k] -= w * sup[k - 1];
+            rhs[k] -= w * rhs[k - 1];
+        }
+        let mut delta = vec![0.0; m];
+        delta[m - 1] = rhs[m - 1] / diag[m - 1];
+        for k in (0..m - 1).rev() {
+            delta[k] = (rhs[k] - sup[k] * delta[k + 1]) / diag[k];
+        }
+        let step = delta.iter().fold(0.0f64, |a, d| a.max(d.abs()));
+        for k in 0..m {
+            th[k + 1] += delta[k];
+        }
+        // Quadratic convergence: after a step below 1e-11 the next is at rounding level.
+        if polished {
+            return (h, t, th);
+        }
+        polished = step < 1e-11;
+    }
+    panic!("Newton did not converge");
+}
+
+/// The truth at grid node `i`: `(theta, theta', F)`.
+fn truth_at(p: &CartPole, traj: &RestToRest, h: f64, t: &[f64], th: &[f64], i: usize) -> [f64; 3] {
+    let dth = (-th[i + 2] + 8.0 * th[i + 1] - 8.0 * th[i - 1] + th[i - 2]) / (12.0 * h);
+    let a = accel(traj, t[i]);
+    let ddth = (p.g * th[i].sin() - th[i].cos() * a) / p.l;
+    let force = (p.m_c + p.m_p) * a + p.m_p * p.l * (th[i].cos() * ddth - th[i].sin() * dth * dth);
+    [th[i], dth, force]
+}
+
+#[test]
+fn septic_move_matches_the_boundary_value_truth_tails_included() {
+    let p = CartPole::default();
+    let traj = RestToRest::septic(1.0, 2.5, 0.0, 0.5).unwrap();
+    let inv = invert(
+        &p.plant().unwrap(),
+        &traj,
+        &InversionOptions::with_method(Method::Exact),
+        &mut NoObserver,
+    )
+    .unwrap();
+    assert!(inv.converged());
+    let [w0, w1] = inv.window();
+    // The comparison reaches well past the window on both sides: the tails are tested too.
+    let (lo, hi) = (-4.0, 7.5);
+    assert!(lo < w0 - 1.0 && hi > w1 + 1.0, "window [{w0}, {w1}]");
+
+    // Two resolutions: steps of 1/1000 and 1/2000 s (the nodes hit 1 and 2.5 s exactly).
+    let n = 13_500;
+    let (h, t, th) = pendulum(&p, &traj, n);
+    let (h2, _, th2) = pendulum(&p, &traj, 2 * n);
+    let nodes: Vec<usize> = (0..=n)
+        .step_by(5)
+        .filter(|&i| t[i] >= lo && t[i] <= hi)
+        .collect();
+    let times: Vec<f64> = nodes.iter().map(|&i| t[i]).collect();
+    let points = inv.points_at(&times).unwrap();
+    let t2: Vec<f64> = (0..=2 * n).map(|i| A + i as f64 * h2).collect();
+
+    let mut peak = [0.0f64; 3];
+    let mut err = [0.0f64; 3];
+    let mut truth_err = [0.0f64; 3];
+    for (&i, pt) in nodes.iter().zip(&points) {
+        let truth = truth_at(&p, &traj, h, &t, &th, i);
+        let fine = truth_at(&p, &traj, h2, &t2, &th2, 2 * i);
+        let got = [pt.x[1], pt.x[3], pt.u];
+        for k in 0..3 {
+            peak[k] = peak[k].max(fine[k].abs());
+            err[k] = err[k].max((got[k] - fine[k]).abs());
+            truth_err[k] = truth_err[k].max((truth[k] - fine[k]).abs());
+        }
+        // The cart itself is on y_d, and its velocity on y_d'.
+        let jet = traj.jet(pt.t, 2);
+        assert!((pt.x[0] - jet.d(0)).abs() < 1e-14 && (pt.x[2] - jet.d(1)).abs() < 1e-14);
+    }
+    for (k, name) in ["theta", "theta'", "u_d"].iter().enumerate() {
+        let (rel, truth_rel) = (err[k] / peak[k], truth_err[k] / peak[k]);
+        eprintln!(
+            "{name}: inverse {rel:.2e}, truth {truth_rel:.2e} of the peak {:.4e}",
+            peak[k]
+        );
+        // The truth is good to ten times better than the claim it checks...
+        assert!(truth_rel < 1e-7, "{name}: truth's own error {truth_rel:e}");
+        // ...and the inverse matches it to 1e-6 of the peak, tails included.
+        assert!(rel < 1e-6, "{name}: {rel:e} of the peak {}", peak[k]);
+    }
+    // The force acts half a second before the move starts: the non-causal pre-action.
+    let before = inv.eval(0.5).unwrap();
+    assert!(before.u.abs() > 1e-3 * peak[2], "pre-action {}", before.u);
+}
+
+#[test]
+fn zero_dynamics_are_the_inverted_pendulum() {
+    let p = CartPole::default();
+    let zd = ZeroDynamics::new(&p.plant().unwrap(), 0.0, 1e-9)
+        .unwrap()
+        .summary("cart-pole", None, vec![]);
+    let lambda = (p.g / p.l).sqrt();
+    assert_eq!((zd.stable, zd.unstable), (1, 1));
+    let re: Vec<f64> = zd.eigenvalues.iter().map(|e| e.re).collect();
+    assert!(
+        (re[0] + lambda).abs() < 1e-12 && (re[1] - lambda).abs() < 1e-12,
+        "{re:?}"
+    );
+    assert!(zd.eigenvalues.iter().all(|e| e.im == 0.0));
+    // c M^-1 B at rest: 1 / (m_c + m_p sin^2 0) = 1 / m_c.
+    assert!(
+        (zd.decoupling - 1.0 / p.m_c).abs() < 1e-14,
+        "{}",
+        zd.decoupling
+    );
+}
