@@ -7,7 +7,7 @@
 //! Results come back with their vectors as `Vec<f64>` (one value per state, named by the plant).
 
 use nalgebra::allocator::Allocator;
-use nalgebra::{DMatrix, DVector, DefaultAllocator, Dim, DimAdd, DimSum, OVector, U1};
+use nalgebra::{DefaultAllocator, Dim, DimAdd, DimSum, OVector, U1};
 use serde::Serialize;
 
 use crate::config::{
@@ -17,15 +17,14 @@ use crate::inversion::{
     invert, EvalHint, Integrator, InversionError, InversionOptions, Method, Observer,
     PicardProblem, StableInverse, Termination,
 };
-use crate::linalg::lqr;
 use crate::plants::robot::{IoLinearization, RobotPlant, Variant};
 use crate::plants::{CartPole, MechanicalPlant};
 use crate::reference::{Reference, Trajectory};
 use crate::simulate::{
-    simulate, CausalInversion, Feedback, FeedbackOnly, Metrics, SimIntegrator, SimOptions,
-    SimResult, SimulationError, StateFeedback, Tracking,
+    lqr_at_rest, simulate, CausalInversion, Feedback, FeedbackOnly, Metrics, SimIntegrator,
+    SimOptions, SimResult, SimulationError, StateFeedback, Tracking,
 };
-use crate::system::{jacobians, Jet, NormalForm, Plant, SystemError};
+use crate::system::{Jet, NormalForm, Plant};
 use crate::zero_dynamics::{ZeroDynamics, ZeroDynamicsError, ZeroDynamicsSummary};
 
 /// The cart-pole's normal form.
@@ -516,41 +515,8 @@ impl Scenario {
         if let Some(g) = &self.controller.gains {
             return state_feedback(model, g);
         }
-        let c = self.trajectory.rest().0;
-        let jet = Jet::constant(c, model.relative_degree());
-        let w = model.equilibrium(c).map_err(SystemError::new)?;
-        let (_, u) = model.internal(&w, &jet).map_err(SystemError::new)?;
-        let x = model.full_state(&w, &jet);
-        let (a, b) = jacobians(model, &x, u).map_err(SystemError::new)?;
-        let n = x.len();
         let spec = &self.controller.lqr;
-        if !spec.q.is_empty() && spec.q.len() != n {
-            return Err(SimulationError::GainLength {
-                got: spec.q.len(),
-                states: n,
-            });
-        }
-        let q = DMatrix::from_fn(n, n, |i, j| {
-            if i != j {
-                0.0
-            } else if spec.q.is_empty() {
-                1.0
-            } else {
-                spec.q[i]
-            }
-        });
-        let k = lqr(
-            &DMatrix::from_fn(n, n, |i, j| a[(i, j)]),
-            &DVector::from_fn(n, |i, _| b[i]),
-            &q,
-            spec.r,
-        )
-        .map_err(|e| SimulationError::Design {
-            reason: e.to_string(),
-        })?;
-        Ok(StateFeedback::new(
-            OVector::<f64, S::State>::from_fn_generic(x.shape_generic().0, U1, |i, _| k[i]),
-        ))
+        lqr_at_rest(model, self.trajectory.rest().0, &spec.q, spec.r)
     }
 }
 

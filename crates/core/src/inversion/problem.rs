@@ -559,6 +559,16 @@ where
             }
         };
         let mut rhs = self.half_rhs(part == Part::Stable, source);
+        // The other half is frozen at zero (its derivative vanishes): the error norm averages
+        // over the evolving half only, so that the sweep honours the requested tolerance.
+        let own = match part {
+            Part::Stable => ns,
+            Part::Unstable => nw - ns,
+        };
+        let opts = Options {
+            norm_components: Some(own),
+            ..*opts
+        };
         let (dense, stats) = sweep(
             self.integrator,
             |t, z| rhs.eval(t, z),
@@ -566,7 +576,7 @@ where
             z_init,
             to,
             &self.breaks,
-            opts,
+            &opts,
             self.bound,
             sampler.as_deref_mut(),
         )?;

@@ -17,10 +17,11 @@ pub use controllers::{CausalInversion, FeedbackOnly, Tracking};
 pub use run::{simulate, Metrics, SimIntegrator, SimOptions, SimResult};
 
 use nalgebra::allocator::Allocator;
-use nalgebra::{DefaultAllocator, OMatrix};
+use nalgebra::{DMatrix, DVector, DefaultAllocator, OMatrix, OVector};
 
 use crate::integrate::IntegrateError;
 use crate::inversion::InversionError;
+use crate::linalg::lqr;
 use crate::system::{jacobians, Jet, NormalForm, SystemError};
 
 /// Errors of the simulation layer.
@@ -120,11 +121,7 @@ pub fn closed_loop_matrix<P: NormalForm>(
 where
     DefaultAllocator: Allocator<P::State> + Allocator<P::State, P::State> + Allocator<P::Internal>,
 {
-    let jet = Jet::constant(c, plant.relative_degree());
-    let w = plant.equilibrium(c).map_err(SystemError::new)?;
-    let (_, u) = plant.internal(&w, &jet).map_err(SystemError::new)?;
-    let x = plant.full_state(&w, &jet);
-    let (mut a, b) = jacobians(plant, &x, u).map_err(SystemError::new)?;
+    let (mut a, b) = rest_linearisation(plant, c)?;
     let n = k.len();
     for i in 0..n {
         for j in 0..n {
@@ -132,4 +129,66 @@ where
         }
     }
     Ok(a)
+}
+
+/// `(A, b)`: the Jacobians of `x' = f(x, u)`.
+type Linearisation<X> = (OMatrix<f64, X, X>, OVector<f64, X>);
+
+/// The exact Jacobians `(A, b)` of `x' = f(x, u)` at the rest state where `y = c`.
+fn rest_linearisation<P: NormalForm>(
+    plant: &P,
+    c: f64,
+) -> Result<Linearisation<P::State>, SystemError>
+where
+    DefaultAllocator: Allocator<P::State> + Allocator<P::State, P::State> + Allocator<P::Internal>,
+{
+    let jet = Jet::constant(c, plant.relative_degree());
+    let w = plant.equilibrium(c).map_err(SystemError::new)?;
+    let (_, u) = plant.internal(&w, &jet).map_err(SystemError::new)?;
+    let x = plant.full_state(&w, &jet);
+    jacobians(plant, &x, u).map_err(SystemError::new)
+}
+
+/// The LQR state feedback at the rest state where `y = c`: the gain `K` minimising
+/// `int (dx' Q dx + r du^2) dt` for the exact linearisation there, `Q = diag(q)` (all ones when
+/// `q` is empty), so that `u = u_d + K (x_d - x)` stabilises the tracking error locally.
+///
+/// # Errors
+/// [`SimulationError::GainLength`] for a `q` of the wrong length, [`SimulationError::Design`]
+/// where the Riccati equation has no stabilising solution (e.g. an uncontrollable unstable
+/// mode, or `r <= 0`), [`SimulationError::System`] where the plant cannot be evaluated.
+pub fn lqr_at_rest<P: NormalForm>(
+    plant: &P,
+    c: f64,
+    q: &[f64],
+    r: f64,
+) -> Result<StateFeedback<P::State>, SimulationError>
+where
+    DefaultAllocator: Allocator<P::State> + Allocator<P::State, P::State> + Allocator<P::Internal>,
+{
+    let (a, b) = rest_linearisation(plant, c)?;
+    let n = b.len();
+    if !q.is_empty() && q.len() != n {
+        return Err(SimulationError::GainLength {
+            got: q.len(),
+            states: n,
+        });
+    }
+    let qm = DMatrix::from_fn(n, n, |i, j| match (i == j, q.is_empty()) {
+        (false, _) => 0.0,
+        (true, true) => 1.0,
+        (true, false) => q[i],
+    });
+    let k = lqr(
+        &DMatrix::from_fn(n, n, |i, j| a[(i, j)]),
+        &DVector::from_fn(n, |i, _| b[i]),
+        &qm,
+        r,
+    )
+    .map_err(|e| SimulationError::Design {
+        reason: e.to_string(),
+    })?;
+    Ok(StateFeedback::new(
+        OVector::<f64, P::State>::from_fn_generic(b.shape_generic().0, nalgebra::U1, |i, _| k[i]),
+    ))
 }
