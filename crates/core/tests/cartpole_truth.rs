@@ -161,3 +161,35 @@ fn zero_dynamics_are_the_inverted_pendulum() {
         zd.decoupling
     );
 }
+
+#[test]
+fn samples_of_the_septic_give_the_septics_inverse() {
+    // The degree-7 spline through samples of the septic move is the septic itself (same end
+    // conditions, unique interpolant): the inverse from 16 uneven samples must be the same.
+    use stinv::reference::SampledReference;
+    let p = CartPole::default();
+    let plant = p.plant().unwrap();
+    let septic = RestToRest::septic(1.0, 2.5, 0.0, 0.5).unwrap();
+    let times: Vec<f64> = (0..=15)
+        .map(|i| {
+            let x = i as f64 / 15.0;
+            1.0 + 1.5 * (x + 0.04 * (6.0 * x).sin() * x * (1.0 - x))
+        })
+        .collect();
+    let values: Vec<f64> = times.iter().map(|&t| septic.y(t)).collect();
+    let samples = SampledReference::new(times, values, 7).unwrap();
+    let opts = InversionOptions::with_method(Method::Exact);
+    let a = invert(&plant, &septic, &opts, &mut NoObserver).unwrap();
+    let b = invert(&plant, &samples, &opts, &mut NoObserver).unwrap();
+    assert_eq!(a.window(), b.window());
+    let times: Vec<f64> = (0..=1000)
+        .map(|i| -3.0 + 10.0 * i as f64 / 1000.0)
+        .collect();
+    let (pa, pb) = (a.points_at(&times).unwrap(), b.points_at(&times).unwrap());
+    let peak = pa.iter().fold(0.0f64, |m, p| m.max(p.u.abs()));
+    let worst = pa
+        .iter()
+        .zip(&pb)
+        .fold(0.0f64, |m, (x, y)| m.max((x.u - y.u).abs()));
+    assert!(worst < 1e-8 * peak, "{worst:e} of {peak}");
+}

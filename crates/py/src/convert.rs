@@ -62,7 +62,7 @@ pub fn trajectory(kind: &str, t0: f64, tf: f64, start: f64, height: f64) -> Resu
         tf: Some(tf),
         start: Some(start),
         height: Some(height),
-        smoothness: None,
+        ..TrajectorySpec::default()
     })?)
 }
 

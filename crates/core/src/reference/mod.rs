@@ -10,6 +10,8 @@
 //! * [`RestToRest`]: the rest-to-rest polynomial of degree `2k + 1` with `k` vanishing
 //!   derivatives at both ends, `C^k` (`k = 3` is the septic
 //!   `35 s^4 - 84 s^5 + 70 s^6 - 20 s^7`);
+//! * [`SampledReference`]: samples `(t_i, y_i)`, through the interpolating spline of odd degree
+//!   (quintic by default), at rest at both ends;
 //! * [`FnReference`]: a closure of the user's;
 //! * [`Trajectory`]: any of the built-in ones by name, as configuration files and the Python
 //!   package describe them.
@@ -20,11 +22,13 @@
 mod closure;
 mod paper;
 mod polynomial;
+mod spline;
 mod trajectory;
 
 pub use closure::FnReference;
 pub use paper::PaperTrajectory;
 pub use polynomial::RestToRest;
+pub use spline::{SampledReference, DEFAULT_DEGREE};
 pub use trajectory::{Trajectory, TrajectorySpec, KINDS};
 
 use crate::system::{Jet, MAX_ORDER};

@@ -3,11 +3,11 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{PaperTrajectory, Reference, ReferenceError, RestToRest};
+use super::{PaperTrajectory, Reference, ReferenceError, RestToRest, SampledReference};
 use crate::system::Jet;
 
 /// The names of the built-in kinds, as `[trajectory] kind = ..` takes them.
-pub const KINDS: [&str; 3] = ["paper", "septic", "polynomial"];
+pub const KINDS: [&str; 4] = ["paper", "septic", "polynomial", "samples"];
 
 /// Any built-in reference.
 // RestToRest carries its coefficient table (320 bytes): a reference is cloned once per inverse.
@@ -19,6 +19,8 @@ pub enum Trajectory {
     Paper(PaperTrajectory),
     /// A rest-to-rest polynomial ([`RestToRest`]; `kind = "septic"` is smoothness 3).
     Polynomial(RestToRest),
+    /// The spline through samples ([`SampledReference`]).
+    Samples(SampledReference),
 }
 
 impl Default for Trajectory {
@@ -49,11 +51,12 @@ impl Trajectory {
         )?))
     }
 
-    /// The kind's name (`"paper"` or `"polynomial"`).
+    /// The kind's name (`"paper"`, `"polynomial"` or `"samples"`).
     pub fn kind(&self) -> &'static str {
         match self {
             Trajectory::Paper(_) => "paper",
             Trajectory::Polynomial(_) => "polynomial",
+            Trajectory::Samples(_) => "samples",
         }
     }
 
@@ -62,6 +65,7 @@ impl Trajectory {
         match self {
             Trajectory::Paper(r) => r,
             Trajectory::Polynomial(r) => r,
+            Trajectory::Samples(r) => r,
         }
     }
 }
@@ -72,6 +76,7 @@ impl Reference for Trajectory {
         match self {
             Trajectory::Paper(r) => r.jet(t, order),
             Trajectory::Polynomial(r) => r.jet(t, order),
+            Trajectory::Samples(r) => r.jet(t, order),
         }
     }
     fn max_order(&self) -> usize {
@@ -93,7 +98,9 @@ impl Reference for Trajectory {
 
 /// A [`Trajectory`] as configuration files write it: `kind` and the kind's fields, every one
 /// optional (defaults: the paper's `kind = "paper"`, `t0 = 1`, `tf = 2`, `start = 0`,
-/// `height = 2`; `smoothness = 3` for `"polynomial"`). Fields a kind does not take are errors.
+/// `height = 2`; `smoothness = 3` for `"polynomial"`), except that `"samples"` needs `times`
+/// and `values` (and takes `degree`, default 5, and nothing else). Fields a kind does not take
+/// are errors.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TrajectorySpec {
@@ -115,6 +122,15 @@ pub struct TrajectorySpec {
     /// `k` of the `C^k` polynomial (`"polynomial"` only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub smoothness: Option<usize>,
+    /// Sample times, strictly increasing (`"samples"` only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub times: Option<Vec<f64>>,
+    /// Sample values (`"samples"` only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub values: Option<Vec<f64>>,
+    /// The spline's odd degree (`"samples"` only; default 5).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub degree: Option<usize>,
 }
 
 impl TryFrom<TrajectorySpec> for Trajectory {
@@ -130,7 +146,42 @@ impl TryFrom<TrajectorySpec> for Trajectory {
             kind: kind.clone(),
             field,
         };
+        if kind != "samples" {
+            for (field, given) in [
+                ("times", spec.times.is_some()),
+                ("values", spec.values.is_some()),
+                ("degree", spec.degree.is_some()),
+            ] {
+                if given {
+                    return Err(unused(field));
+                }
+            }
+        }
         match kind.as_str() {
+            "samples" => {
+                for (field, given) in [
+                    ("t0", spec.t0.is_some()),
+                    ("tf", spec.tf.is_some()),
+                    ("start", spec.start.is_some()),
+                    ("height", spec.height.is_some()),
+                    ("smoothness", spec.smoothness.is_some()),
+                ] {
+                    if given {
+                        return Err(unused(field));
+                    }
+                }
+                let missing = |field| ReferenceError::MissingField {
+                    kind: kind.clone(),
+                    field,
+                };
+                let times = spec.times.ok_or_else(|| missing("times"))?;
+                let values = spec.values.ok_or_else(|| missing("values"))?;
+                Ok(Trajectory::Samples(SampledReference::new(
+                    times,
+                    values,
+                    spec.degree.unwrap_or(super::DEFAULT_DEGREE),
+                )?))
+            }
             "paper" => {
                 if spec.smoothness.is_some() {
                     return Err(unused("smoothness"));
@@ -168,7 +219,7 @@ impl From<Trajectory> for TrajectorySpec {
                     tf: Some(tf),
                     start: Some(start),
                     height: Some(height),
-                    smoothness: None,
+                    ..TrajectorySpec::default()
                 }
             }
             Trajectory::Polynomial(p) => {
@@ -180,8 +231,16 @@ impl From<Trajectory> for TrajectorySpec {
                     start: Some(start),
                     height: Some(height),
                     smoothness: Some(p.smoothness()),
+                    ..TrajectorySpec::default()
                 }
             }
+            Trajectory::Samples(r) => TrajectorySpec {
+                kind: Some("samples".into()),
+                times: Some(r.times().to_vec()),
+                values: Some(r.values().to_vec()),
+                degree: Some(r.degree()),
+                ..TrajectorySpec::default()
+            },
         }
     }
 }
@@ -213,5 +272,38 @@ mod tests {
         let p: Trajectory =
             serde_json::from_str(r#"{"kind": "polynomial", "smoothness": 5}"#).unwrap();
         assert_eq!(p.smoothness(), 5);
+    }
+
+    #[test]
+    fn samples_by_name() {
+        let t: Trajectory =
+            toml::from_str("kind = \"samples\"\ntimes = [1.0, 1.5, 2.0]\nvalues = [0.0, 0.4, 1.0]")
+                .unwrap();
+        assert_eq!(t.kind(), "samples");
+        assert_eq!((t.rest(), t.transition()), ((0.0, 1.0), (1.0, 2.0)));
+        assert!((t.y(1.5) - 0.4).abs() < 1e-15);
+        let back: Trajectory = serde_json::from_str(&serde_json::to_string(&t).unwrap()).unwrap();
+        assert_eq!(back, t);
+        for (text, needle) in [
+            (r#"{"kind": "samples", "times": [0, 1]}"#, "needs 'values'"),
+            (
+                r#"{"kind": "samples", "times": [0, 1], "values": [0, 1], "t0": 0}"#,
+                "'t0'",
+            ),
+            (r#"{"kind": "paper", "times": [0, 1]}"#, "'times'"),
+            (
+                r#"{"kind": "samples", "times": [0, 2, 1], "values": [0, 1, 1]}"#,
+                "t[2] = 1",
+            ),
+            (
+                r#"{"kind": "samples", "times": [0], "values": [0]}"#,
+                "too few",
+            ),
+        ] {
+            let e = serde_json::from_str::<Trajectory>(text)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(needle), "{text}: {e}");
+        }
     }
 }

@@ -1,0 +1,519 @@
+//! A reference from samples: the interpolating spline of odd degree `2m + 1` through
+//! `(t_i, y_i)`, at rest at both ends.
+//!
+//! On each interval the spline is the polynomial of degree `2m + 1` fixed by the values and the
+//! first `m` derivatives at both knots (Hermite data). The derivatives at the interior knots
+//! are the unknowns; continuity of the derivatives `m + 1 .. 2m` across each interior knot gives
+//! `m` equations per knot, a block-tridiagonal system with `m x m` blocks (for the cubic, the
+//! familiar tridiagonal one for the slopes). At the first and the last sample the derivatives
+//! `1 .. m` vanish: the reference rests at `y_0` before `t_0` and at `y_N` after `t_N`.
+//!
+//! The spline is `C^(2m)` between the samples and `C^m` at the two ends (where it joins the rest
+//! values); the default degree 5 is `C^4` inside, so that a plant of relative degree up to 2 sees
+//! no interior breakpoints.
+
+use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+
+use super::{Reference, ReferenceError};
+use crate::system::{Jet, MAX_ORDER};
+
+/// The default spline degree (quintic).
+pub const DEFAULT_DEGREE: usize = 5;
+
+/// The interpolating spline through samples, at rest at both ends (see the
+/// [module docs](self)).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "SplineFields", into = "SplineFields")]
+pub struct SampledReference {
+    t: Vec<f64>,
+    y: Vec<f64>,
+    degree: usize,
+    /// Monomial coefficients in `s = (t - t_i) / h_i`, `degree + 1` per interval.
+    coef: Vec<f64>,
+}
+
+/// The serialised fields of a [`SampledReference`].
+#[derive(Serialize, Deserialize)]
+struct SplineFields {
+    t: Vec<f64>,
+    y: Vec<f64>,
+    degree: usize,
+}
+
+impl TryFrom<SplineFields> for SampledReference {
+    type Error = ReferenceError;
+    fn try_from(f: SplineFields) -> Result<Self, ReferenceError> {
+        SampledReference::new(f.t, f.y, f.degree)
+    }
+}
+
+impl From<SampledReference> for SplineFields {
+    fn from(r: SampledReference) -> Self {
+        SplineFields {
+            t: r.t,
+            y: r.y,
+            degree: r.degree,
+        }
+    }
+}
+
+impl SampledReference {
+    /// The spline of odd `degree` (3 to 15) through `(t[i], y[i])`, at rest before `t[0]` and
+    /// after the last time.
+    ///
+    /// # Errors
+    /// [`ReferenceError::LengthMismatch`], [`ReferenceError::TooFewSamples`] (fewer than 2),
+    /// [`ReferenceError::NonFiniteSample`], [`ReferenceError::Unsorted`] (times not strictly
+    /// increasing, naming the index), [`ReferenceError::OutOfRange`] for the degree, and
+    /// [`ReferenceError::Spline`] where the knot spacing is so uneven that the system is
+    /// singular.
+    pub fn new(t: Vec<f64>, y: Vec<f64>, degree: usize) -> Result<Self, ReferenceError> {
+        if t.len() != y.len() {
+            return Err(ReferenceError::LengthMismatch {
+                t: t.len(),
+                y: y.len(),
+            });
+        }
+        if degree % 2 == 0 || !(3..=MAX_ORDER).contains(&degree) {
+            return Err(ReferenceError::OutOfRange {
+                name: "degree",
+                value: degree as f64,
+                reason: "must be odd, from 3 to 15",
+            });
+        }
+        if t.len() < 2 {
+            return Err(ReferenceError::TooFewSamples {
+                got: t.len(),
+                needed: 2,
+                degree,
+            });
+        }
+        for (index, (&ti, &yi)) in t.iter().zip(&y).enumerate() {
+            for (name, value) in [("t", ti), ("y", yi)] {
+                if !value.is_finite() {
+                    return Err(ReferenceError::NonFiniteSample { index, name, value });
+                }
+            }
+            if index > 0 && ti <= t[index - 1] {
+                return Err(ReferenceError::Unsorted {
+                    index,
+                    t: ti,
+                    previous: t[index - 1],
+                });
+            }
+        }
+        let coef = coefficients(&t, &y, degree)?;
+        Ok(Self { t, y, degree, coef })
+    }
+
+    /// The quintic spline through the samples.
+    ///
+    /// # Errors
+    /// As [`new`](Self::new).
+    pub fn quintic(t: Vec<f64>, y: Vec<f64>) -> Result<Self, ReferenceError> {
+        Self::new(t, y, DEFAULT_DEGREE)
+    }
+
+    /// The sample times.
+    pub fn times(&self) -> &[f64] {
+        &self.t
+    }
+
+    /// The sample values.
+    pub fn values(&self) -> &[f64] {
+        &self.y
+    }
+
+    /// The spline's degree.
+    pub fn degree(&self) -> usize {
+        self.degree
+    }
+
+    /// `m`: the derivatives `1 .. m` are the Hermite unknowns (and vanish at the ends).
+    fn half(&self) -> usize {
+        (self.degree - 1) / 2
+    }
+}
+
+/// `d^q/ds^q s^j` at `s = 1`: `j! / (j - q)!`.
+fn falling(j: usize, q: usize) -> f64 {
+    if q > j {
+        0.0
+    } else {
+        ((j - q + 1)..=j).map(|v| v as f64).product()
+    }
+}
+
+/// `G`: the monomial coefficients on `[0, 1]` from the Hermite data
+/// `(y(0), y'(0), .., y^(m)(0), y(1), .., y^(m)(1))`.
+fn hermite_inverse(m: usize) -> Result<DMatrix<f64>, ReferenceError> {
+    let n = 2 * m + 2;
+    let h = DMatrix::from_fn(n, n, |row, j| {
+        if row <= m {
+            if j == row {
+                falling(j, j)
+            } else {
+                0.0
+            }
+        } else {
+            falling(j, row - m - 1)
+        }
+    });
+    h.try_inverse().ok_or_else(|| ReferenceError::Spline {
+        reason: format!("the Hermite basis of degree {} is singular", 2 * m + 1),
+    })
+}
+
+/// The monomial coefficients of every interval.
+fn coefficients(t: &[f64], y: &[f64], degree: usize) -> Result<Vec<f64>, ReferenceError> {
+    let m = (degree - 1) / 2;
+    let n = t.len() - 1; // intervals
+    let g = hermite_inverse(m)?;
+    let np = degree + 1;
+    // Rows q = m+1..=2m of "derivative q at s = 1" (p1) and "at s = 0" (p0), through G.
+    let p1 = DMatrix::<f64>::from_fn(m, np, |r, c| {
+        (0..np).map(|j| falling(j, m + 1 + r) * g[(j, c)]).sum()
+    });
+    let p0 = DMatrix::<f64>::from_fn(m, np, |r, c| {
+        let q = m + 1 + r;
+        falling(q, q) * g[(q, c)]
+    });
+    let h: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    // Scale of the unknowns at knot i: E_ik = hbar_i^k D_ik.
+    let hbar: Vec<f64> = (0..=n)
+        .map(|i| match (i, n) {
+            (0, _) => h[0],
+            (i, n) if i == n => h[n - 1],
+            (i, _) => 0.5 * (h[i - 1] + h[i]),
+        })
+        .collect();
+    // Derivatives at the knots, D[i][k-1] = y^(k)(t_i); zero at both ends.
+    let mut d = vec![DVector::<f64>::zeros(m); n + 1];
+    if n >= 2 {
+        let interior = n - 1;
+        let mut a_blk = Vec::with_capacity(interior);
+        let mut b_blk = Vec::with_capacity(interior);
+        let mut c_blk = Vec::with_capacity(interior);
+        let mut rhs = Vec::with_capacity(interior);
+        for i in 1..n {
+            let (hl, hr) = (h[i - 1], h[i]);
+            let scale = hbar[i];
+            let (mut a, mut b, mut c) = (
+                DMatrix::<f64>::zeros(m, m),
+                DMatrix::<f64>::zeros(m, m),
+                DMatrix::<f64>::zeros(m, m),
+            );
+            let mut r = DVector::<f64>::zeros(m);
+            for row in 0..m {
+                let q = (m + 1 + row) as i32;
+                // Equation scaled by hbar^q: (scale/hl)^q [P a_L] - (scale/hr)^q [Q a_R] = 0.
+                let (fl, fr) = ((scale / hl).powi(q), (scale / hr).powi(q));
+                r[row] = -(fl * (p1[(row, 0)] * y[i - 1] + p1[(row, m + 1)] * y[i])
+                    - fr * (p0[(row, 0)] * y[i] + p0[(row, m + 1)] * y[i + 1]));
+                for k in 1..=m {
+                    let kk = k as i32;
+                    // D_ik h^k = E_ik (h / hbar_i)^k.
+                    a[(row, k - 1)] = fl * p1[(row, k)] * (hl / hbar[i - 1]).powi(kk);
+                    b[(row, k - 1)] = fl * p1[(row, m + 1 + k)] * (hl / hbar[i]).powi(kk)
+                        - fr * p0[(row, k)] * (hr / hbar[i]).powi(kk);
+                    c[(row, k - 1)] = -fr * p0[(row, m + 1 + k)] * (hr / hbar[i + 1]).powi(kk);
+                }
+            }
+            a_blk.push(a);
+            b_blk.push(b);
+            c_blk.push(c);
+            rhs.push(r);
+        }
+        let e = block_thomas(&a_blk, b_blk, &c_blk, rhs)?;
+        for (j, ej) in e.into_iter().enumerate() {
+            let i = j + 1;
+            d[i] = DVector::from_fn(m, |k, _| ej[k] / hbar[i].powi(k as i32 + 1));
+        }
+    }
+    let mut coef: Vec<f64> = Vec::with_capacity(n * np);
+    for i in 0..n {
+        let hi = h[i];
+        let mut data = DVector::<f64>::zeros(np);
+        data[0] = y[i];
+        data[m + 1] = y[i + 1];
+        for k in 1..=m {
+            let hk = hi.powi(k as i32);
+            data[k] = hk * d[i][k - 1];
+            data[m + 1 + k] = hk * d[i + 1][k - 1];
+        }
+        coef.extend((&g * data).iter());
+    }
+    if let Some(bad) = coef.iter().find(|c| !c.is_finite()) {
+        return Err(ReferenceError::Spline {
+            reason: format!("a coefficient came out as {bad} (degenerate knot spacing)"),
+        });
+    }
+    Ok(coef)
+}
+
+/// Solve the block-tridiagonal system `a_i x_(i-1) + b_i x_i + c_i x_(i+1) = r_i`.
+fn block_thomas(
+    a: &[DMatrix<f64>],
+    mut b: Vec<DMatrix<f64>>,
+    c: &[DMatrix<f64>],
+    mut r: Vec<DVector<f64>>,
+) -> Result<Vec<DVector<f64>>, ReferenceError> {
+    let n = b.len();
+    let singular = |i: usize| ReferenceError::Spline {
+        reason: format!("the system is singular at interior knot {}", i + 1),
+    };
+    // b_i <- b_i - a_i b_(i-1)^-1 c_(i-1); store b_(i-1)^-1 c_(i-1) and b_(i-1)^-1 r_(i-1).
+    let mut bc: Vec<DMatrix<f64>> = Vec::with_capacity(n);
+    for i in 0..n {
+        if i > 0 {
+            let lower = &a[i] * &bc[i - 1];
+            b[i] -= lower;
+            let carried = &a[i] * &r[i - 1];
+            r[i] -= carried;
+        }
+        let lu = b[i].clone().lu();
+        let solved_c = lu.solve(&c[i]).ok_or_else(|| singular(i))?;
+        let solved_r = lu.solve(&r[i]).ok_or_else(|| singular(i))?;
+        bc.push(solved_c);
+        r[i] = solved_r;
+    }
+    // Back substitution: x_i = b_i^-1 r_i - b_i^-1 c_i x_(i+1).
+    let mut x = r;
+    for i in (0..n.saturating_sub(1)).rev() {
+        let next = &bc[i] * &x[i + 1];
+        x[i] -= next;
+    }
+    Ok(x)
+}
+
+impl Reference for SampledReference {
+    fn jet(&self, t: f64, order: usize) -> Jet {
+        let order = order.min(MAX_ORDER);
+        let n = self.t.len() - 1;
+        if t <= self.t[0] {
+            return Jet::constant(self.y[0], order);
+        }
+        if t >= self.t[n] {
+            return Jet::constant(self.y[n], order);
+        }
+        let i = self
+            .t
+            .partition_point(|&ti| ti <= t)
+            .saturating_sub(1)
+            .min(n - 1);
+        let h = self.t[i + 1] - self.t[i];
+        let s = (t - self.t[i]) / h;
+        let np = self.degree + 1;
+        let c = &self.coef[i * np..(i + 1) * np];
+        Jet::from_fn(order, |v| {
+            let mut scale = 1.0;
+            for (q, slot) in v.iter_mut().enumerate().take(order + 1) {
+                if q > self.degree {
+                    *slot = 0.0;
+                    continue;
+                }
+                // Horner on the q-th derivative's coefficients.
+                let mut acc = 0.0;
+                for j in (q..np).rev() {
+                    acc = acc * s + c[j] * falling(j, q);
+                }
+                *slot = acc / scale;
+                scale *= h;
+            }
+        })
+    }
+
+    fn max_order(&self) -> usize {
+        MAX_ORDER
+    }
+
+    fn smoothness(&self) -> usize {
+        self.half()
+    }
+
+    fn breakpoints(&self, order: usize) -> Vec<f64> {
+        let n = self.t.len() - 1;
+        if order >= self.degree {
+            self.t.clone()
+        } else if order > self.half() {
+            vec![self.t[0], self.t[n]]
+        } else {
+            Vec::new()
+        }
+    }
+
+    fn rest(&self) -> (f64, f64) {
+        (self.y[0], self.y[self.y.len() - 1])
+    }
+
+    fn transition(&self) -> (f64, f64) {
+        (self.t[0], self.t[self.t.len() - 1])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::reference::{PaperTrajectory, RestToRest};
+
+    /// Uneven times: `a + (b - a) * u_i` with a fixed irregular pattern.
+    fn uneven(a: f64, b: f64, n: usize) -> Vec<f64> {
+        let mut u: Vec<f64> = (0..=n)
+            .map(|i| {
+                let x = i as f64 / n as f64;
+                x + 0.3 * (x * (1.0 - x)) * (7.0 * x).sin()
+            })
+            .collect();
+        u[0] = 0.0;
+        u[n] = 1.0;
+        u.iter().map(|x| a + (b - a) * x).collect()
+    }
+
+    #[test]
+    fn a_polynomial_that_is_itself_such_a_spline_is_reproduced() {
+        // The rest-to-rest polynomial of degree 2m + 1 is a spline of that degree with the
+        // same end conditions: interpolation must return it, on any knots.
+        for (degree, k) in [(3, 1), (5, 2), (7, 3), (9, 4)] {
+            let truth = RestToRest::new(0.5, 2.0, -0.2, 1.3, k).unwrap();
+            for n in [1, 2, 3, 7, 40] {
+                let t = uneven(0.5, 2.0, n);
+                let y: Vec<f64> = t.iter().map(|&t| truth.y(t)).collect();
+                let s = SampledReference::new(t, y, degree).unwrap();
+                // Each derivative relative to its own peak over the transition.
+                let grid: Vec<f64> = (0..=500).map(|i| 0.3 + 2.0 * i as f64 / 500.0).collect();
+                let mut peak = vec![0.0f64; degree + 1];
+                let mut err = vec![0.0f64; degree + 1];
+                for &tt in &grid {
+                    let (a, b) = (s.jet(tt, degree), truth.jet(tt, degree));
+                    for q in 0..=degree {
+                        peak[q] = peak[q].max(b.d(q).abs());
+                        err[q] = err[q].max((a.d(q) - b.d(q)).abs());
+                    }
+                }
+                // Exact but for rounding, which the q-th derivative amplifies as (1/h)^q.
+                for q in 0..=degree {
+                    let (rel, bound) = (err[q] / peak[q], 1e-12 * (n as f64).powi(q as i32));
+                    assert!(
+                        rel < bound,
+                        "degree {degree}, {n} intervals, order {q}: {rel:e}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn interpolates_and_converges_at_its_order() {
+        // The paper's trajectory is C^2 at its ends only; inside the spline converges as h^6
+        // (quintic) in the value. Halving the spacing: error down by about 64.
+        let truth = PaperTrajectory::new(0.0, 1.0, 0.0, 1.0).unwrap();
+        let err = |n: usize| {
+            let t: Vec<f64> = (0..=n).map(|i| i as f64 / n as f64).collect();
+            let y: Vec<f64> = t.iter().map(|&t| truth.y(t)).collect();
+            let s = SampledReference::quintic(t.clone(), y.clone()).unwrap();
+            for (ti, yi) in t.iter().zip(&y) {
+                assert!((s.y(*ti) - yi).abs() < 1e-14);
+            }
+            (0..=997)
+                .map(|i| {
+                    let tt = 0.25 + 0.5 * i as f64 / 997.0;
+                    (s.y(tt) - truth.y(tt)).abs()
+                })
+                .fold(0.0f64, f64::max)
+        };
+        let (e1, e2) = (err(20), err(40));
+        let ratio = e1 / e2;
+        assert!(
+            ratio > 40.0 && ratio < 100.0,
+            "{e1:e} -> {e2:e}: ratio {ratio}"
+        );
+    }
+
+    #[test]
+    fn derivatives_match_finite_differences_and_join_the_rest() {
+        let t = vec![0.0, 0.3, 0.45, 1.0, 1.2, 2.0];
+        let y = vec![0.0, 0.1, 0.5, 0.4, 0.9, 1.0];
+        let s = SampledReference::quintic(t, y).unwrap();
+        let h = 1e-5;
+        for &tt in &[0.1, 0.33, 0.7, 1.5, 1.99] {
+            let (jm, j0, jp) = (s.jet(tt - h, 5), s.jet(tt, 5), s.jet(tt + h, 5));
+            for q in 0..5 {
+                let fd = (jp.d(q) - jm.d(q)) / (2.0 * h);
+                let tol = 1e-5 * (1.0 + j0.d(q + 1).abs());
+                assert!(
+                    (fd - j0.d(q + 1)).abs() < tol,
+                    "t {tt} q {q}: {fd} vs {}",
+                    j0.d(q + 1)
+                );
+            }
+        }
+        // C^4 across the interior knots, C^2 at the ends (derivatives 1, 2 vanish there).
+        for &k in &[0.3, 0.45, 1.0, 1.2] {
+            let (l, r) = (s.jet(k - 1e-12, 5), s.jet(k + 1e-12, 5));
+            for q in 0..=4 {
+                assert!(
+                    (l.d(q) - r.d(q)).abs() < 1e-6 * (1.0 + l.d(q).abs()),
+                    "knot {k} q {q}"
+                );
+            }
+        }
+        let end = s.jet(2.0 - 1e-12, 2);
+        assert!(end.d(1).abs() < 1e-9 && end.d(2).abs() < 1e-6);
+        assert_eq!(s.smoothness(), 2);
+        assert_eq!(s.rest(), (0.0, 1.0));
+        assert_eq!(s.breakpoints(4), vec![0.0, 2.0]);
+        assert_eq!(s.breakpoints(5).len(), 6);
+    }
+
+    #[test]
+    fn bad_samples_are_named() {
+        use ReferenceError as E;
+        let r = |t: Vec<f64>, y: Vec<f64>, d| SampledReference::new(t, y, d).unwrap_err();
+        assert!(matches!(
+            r(vec![0.0, 1.0], vec![0.0], 5),
+            E::LengthMismatch { t: 2, y: 1 }
+        ));
+        assert!(matches!(
+            r(vec![0.0], vec![0.0], 5),
+            E::TooFewSamples { got: 1, .. }
+        ));
+        assert!(matches!(
+            r(vec![0.0, 2.0, 1.0], vec![0.0; 3], 5),
+            E::Unsorted { index: 2, .. }
+        ));
+        assert!(matches!(
+            r(vec![0.0, 1.0, 1.0], vec![0.0; 3], 5),
+            E::Unsorted { index: 2, .. }
+        ));
+        assert!(matches!(
+            r(vec![0.0, 1.0], vec![0.0, f64::NAN], 5),
+            E::NonFiniteSample {
+                index: 1,
+                name: "y",
+                ..
+            }
+        ));
+        assert!(matches!(
+            r(vec![f64::INFINITY, 1.0], vec![0.0, 0.0], 5),
+            E::NonFiniteSample {
+                index: 0,
+                name: "t",
+                ..
+            }
+        ));
+        assert!(matches!(
+            r(vec![0.0, 1.0], vec![0.0, 1.0], 4),
+            E::OutOfRange { .. }
+        ));
+        assert!(matches!(
+            r(vec![0.0, 1.0], vec![0.0, 1.0], 17),
+            E::OutOfRange { .. }
+        ));
+        let msg = r(vec![0.0, 2.0, 1.0], vec![0.0; 3], 5).to_string();
+        assert!(
+            msg.contains("t[2] = 1") && msg.contains("t[1] = 2"),
+            "{msg}"
+        );
+    }
+}
