@@ -10,6 +10,12 @@ import numpy.typing as npt
 
 __version__: Final[str]
 PARAMETER_NAMES: Final[tuple[str, ...]]
+METHODS: Final[tuple[str, ...]]
+INTEGRATORS: Final[tuple[str, ...]]
+SIM_INTEGRATORS: Final[tuple[str, ...]]
+CONTROLLERS: Final[tuple[str, ...]]
+VARIANTS: Final[tuple[str, ...]]
+SYSTEM_KINDS: Final[tuple[str, ...]]
 DEFAULT_HYPERBOLICITY_TOL: Final[float]
 
 # -- exceptions (created in Rust with `type(name, bases, ns)`; __module__ is "stinv") ---------

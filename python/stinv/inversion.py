@@ -28,7 +28,7 @@ from .trajectory import _resolve as _resolve_trajectory
 __all__ = ["StableInverse", "DesiredState", "stable_inverse", "METHODS", "STATE_NAMES", "default_options"]
 
 #: The inversion methods.
-METHODS: tuple[str, ...] = ("exact", "paper")
+METHODS: tuple[str, ...] = _core.METHODS
 
 #: Names of the ten plant states ``x = (psi, psi')``, ``psi = (x_p, y_p, theta_l, theta_r, theta_p)``.
 STATE_NAMES: tuple[str, ...] = (

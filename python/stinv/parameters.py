@@ -15,7 +15,7 @@ PARAMETER_NAMES: tuple[str, ...] = tuple(_core.PARAMETER_NAMES)
 #: The model variants: ``"printed"`` is equation (4) as printed (with the link-equation term
 #: ``- m r θl'(xp' cos θl + yp' sin θl)``, what the paper simulated); ``"lagrangian"`` is the
 #: model of the Lagrangian (1)-(2), where that term cancels.
-VARIANTS: tuple[str, ...] = ("printed", "lagrangian")
+VARIANTS: tuple[str, ...] = _core.VARIANTS
 
 _DEFAULTS: dict[str, float] = dict(_core.default_parameters())
 

@@ -28,7 +28,7 @@ from .trajectory import _resolve as _resolve_trajectory
 __all__ = ["CONTROLLERS", "Simulation", "simulate"]
 
 #: The controller names.
-CONTROLLERS: tuple[str, ...] = ("stable-inversion", "pd", "io-linearization", "causal-inversion")
+CONTROLLERS: tuple[str, ...] = _core.CONTROLLERS
 
 
 class Simulation:

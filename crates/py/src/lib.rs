@@ -459,6 +459,25 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     error::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("PARAMETER_NAMES", PyTuple::new(py, PARAMETER_NAMES)?)?;
+    // The names of the named enums, from their one list in the core.
+    m.add("METHODS", PyTuple::new(py, inversion::Method::NAMES)?)?;
+    m.add(
+        "INTEGRATORS",
+        PyTuple::new(py, inversion::Integrator::NAMES)?,
+    )?;
+    m.add(
+        "SIM_INTEGRATORS",
+        PyTuple::new(py, stinv::simulate::SimIntegrator::NAMES)?,
+    )?;
+    m.add("CONTROLLERS", PyTuple::new(py, ControllerKind::NAMES)?)?;
+    m.add(
+        "VARIANTS",
+        PyTuple::new(py, stinv::plants::robot::Variant::NAMES)?,
+    )?;
+    m.add(
+        "SYSTEM_KINDS",
+        PyTuple::new(py, stinv::config::SystemKind::NAMES)?,
+    )?;
     m.add(
         "DEFAULT_HYPERBOLICITY_TOL",
         stinv::linalg::split::DEFAULT_HYPERBOLICITY_TOL,

@@ -21,8 +21,11 @@ use crate::system::{Jet, MAX_ORDER};
 /// The default spline degree (quintic).
 pub const DEFAULT_DEGREE: usize = 5;
 
-/// The interpolating spline through samples, at rest at both ends (see the
-/// [module docs](self)).
+/// The interpolating spline of odd degree `2m + 1` through samples `(t_i, y_i)`, at rest at
+/// both ends: on each interval the polynomial fixed by the values and the first `m` derivatives
+/// at its knots, the interior derivatives from the continuity of the derivatives `m + 1 .. 2m`
+/// (a block-tridiagonal solve), the derivatives `1 .. m` zero at the first and last sample.
+/// `C^(2m)` between the samples, `C^m` where it joins the rest values.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "SplineFields", into = "SplineFields")]
 pub struct SampledReference {
