@@ -49,7 +49,7 @@ CASES = [
     (stinv.DivergenceError, lambda: stinv.stable_inverse(trajectory=stinv.PaperTrajectory(t0=1, tf=1.05, height=200))),
     (stinv.IterationCapError, lambda: stinv.stable_inverse(max_iterations=1, dt=0.1)),
     # The plant's open-loop replay at tolerances the integrator cannot meet.
-    (stinv.IntegrationError, lambda: stinv.stable_inverse(dt=0.1, replay_rtol=1e-300, replay_atol=1e-300)),
+    (stinv.IntegrationError, lambda: stinv.stable_inverse(dt=0.1, max_steps=20)),
 ]
 
 
@@ -117,3 +117,10 @@ def test_nothing_crashes_the_interpreter():
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "ok"
     assert "panicked" not in out.stderr
+
+
+def test_tolerances_below_double_precision_are_refused_with_the_reason():
+    with pytest.raises(stinv.OptionError) as info:
+        stinv.stable_inverse(rtol=1e-30)
+    message = str(info.value)
+    assert "rtol = 1e-30" in message and "double precision" in message

@@ -634,6 +634,17 @@ mod tests {
         );
         let e = Config::from_toml_str("[controller]\nap = nan\n").unwrap_err();
         assert!(e.to_string().contains("[controller] ap"), "{e}");
+        for w in ["[0.5, 2.5, 99]", "[0.5]", "[]"] {
+            let e = Config::from_toml_str(&format!("[solver]\nwindow = {w}\n")).unwrap_err();
+            assert!(e.to_string().contains("exactly 2 values"), "{w}: {e}");
+        }
+        let c = Config::from_toml_str("[solver]\nwindow = [0.5, 2.5]\n").unwrap();
+        assert_eq!(c.solver.window, Some([0.5, 2.5]));
+        let e = Config::from_toml_str("[solver]\nrtol = 1e-320\n").unwrap_err();
+        assert!(
+            e.to_string().contains("rtol = 1e-320") && e.to_string().len() < 200,
+            "{e}"
+        );
         let e = Config::from_toml_str("[simulation]\nt_start = nan\n").unwrap_err();
         assert!(
             e.to_string().contains("[simulation]") && e.to_string().contains("t_start"),

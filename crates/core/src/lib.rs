@@ -101,6 +101,7 @@
 #[macro_use]
 pub mod names;
 pub mod config;
+pub mod display;
 pub mod integrate;
 pub mod inversion;
 pub mod linalg;

@@ -623,3 +623,34 @@ fn u_max_is_the_same_however_it_is_reached() {
     // The paper's peak input, |u_d| = 7.44 N m.
     assert!((direct - 7.4387).abs() < 1e-3, "{direct}");
 }
+
+#[test]
+fn tolerances_at_the_limit_of_double_precision_converge_and_below_it_are_refused() {
+    // rtol = 1e-14 with the default atol once loosened atol to 1e-4 at the continuation's start
+    // and reported a false divergence; 3e-15 never reached "full accuracy".
+    for rtol in [1e-14, 3e-15] {
+        let opts = InversionOptions {
+            rtol,
+            ..paper_window()
+        };
+        let inv = invert(&robot(), &Trajectory::default(), &opts, &mut NoObserver).unwrap();
+        assert!(inv.converged(), "rtol {rtol:e}");
+        let replay = inv.replay_max_error.unwrap();
+        assert!(replay < 1e-11, "rtol {rtol:e}: replay {replay:e}");
+    }
+    for (rtol, replay_rtol) in [(1e-30, 1e-10), (1e-18, 1e-10), (1e-10, 1e-16)] {
+        let opts = InversionOptions {
+            rtol,
+            replay_rtol,
+            ..paper_window()
+        };
+        let e = invert(&robot(), &Trajectory::default(), &opts, &mut NoObserver).unwrap_err();
+        let bad = if rtol < 1e-15 { "rtol" } else { "replay_rtol" };
+        assert!(
+            matches!(e, InversionError::InvalidOption { name, .. } if name == bad),
+            "{e}"
+        );
+        let msg = e.to_string();
+        assert!(msg.contains("double precision") && msg.len() < 200, "{msg}");
+    }
+}

@@ -36,7 +36,7 @@ pub enum InversionError {
         tf: f64,
     },
     /// A solver option is out of range.
-    #[error("invalid solver option {name} = {value}: {reason}")]
+    #[error("invalid solver option {name} = {}: {reason}", crate::display::Short(*value))]
     InvalidOption {
         /// Option name.
         name: &'static str,

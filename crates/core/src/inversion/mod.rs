@@ -42,7 +42,7 @@ mod solver;
 pub use error::InversionError;
 pub use grid::{uniform_grid, MAX_GRID_POINTS};
 pub use observer::{Cancellable, IterationInfo, NoObserver, Observer};
-pub use options::{Integrator, InversionOptions, Method};
+pub use options::{Integrator, InversionOptions, Method, MIN_RTOL};
 pub use problem::{Part, PicardProblem};
 pub use replay::{replay, Replay, REPLAY_GROWTH};
 pub use solution::{DesiredPoint, EvalHint, Half, PointOf, Samples, StableInverse, Termination};

@@ -45,6 +45,10 @@ impl Integrator {
     }
 }
 
+/// The smallest relative tolerance accepted: 10 machine epsilons (about `2.2e-15`); below,
+/// the sweeps' rounding error exceeds what they are asked for and the iteration cannot finish.
+pub const MIN_RTOL: f64 = 10.0 * f64::EPSILON;
+
 /// Options of [`crate::inversion::invert`].
 ///
 /// Defaults: method `exact`; the window sized from the zero dynamics (`window` and `padding`
@@ -73,6 +77,7 @@ pub struct InversionOptions {
     /// Which method.
     pub method: Method,
     /// Explicit window `[t_start, t_end]`; `None`: from `padding`, or sized automatically.
+    #[serde(deserialize_with = "exact_pair")]
     pub window: Option<[f64; 2]>,
     /// Padding of the transition on both sides when `window` is `None` (s); `None` sizes
     /// both paddings from the zero dynamics (see the type's docs).
@@ -194,6 +199,15 @@ impl InversionOptions {
                 });
             }
         }
+        for (name, value) in [("rtol", self.rtol), ("replay_rtol", self.replay_rtol)] {
+            if value < MIN_RTOL {
+                return Err(InversionError::InvalidOption {
+                    name,
+                    value,
+                    reason: "is below what double precision can deliver (at least 10 machine epsilons, 2.2e-15)",
+                });
+            }
+        }
         if let Some(p) = self.padding {
             if !(p.is_finite() && p >= 0.0) {
                 return Err(InversionError::InvalidOption {
@@ -247,6 +261,19 @@ impl InversionOptions {
             }
         }
         Ok(())
+    }
+}
+
+/// `Option<[f64; 2]>` from a list of exactly two numbers (serde's arrays ignore extra
+/// elements in some formats, so that `window = [0.5, 2.5, 99]` would pass).
+fn exact_pair<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<[f64; 2]>, D::Error> {
+    match Option::<Vec<f64>>::deserialize(d)? {
+        None => Ok(None),
+        Some(v) if v.len() == 2 => Ok(Some([v[0], v[1]])),
+        Some(v) => Err(serde::de::Error::custom(format!(
+            "window takes exactly 2 values [start, end], got {}",
+            v.len()
+        ))),
     }
 }
 

@@ -11,6 +11,9 @@ use crate::linalg::{Split, SplitError};
 use crate::reference::{check_reference, integration_breakpoints, Reference};
 use crate::system::{NormalForm, SystemError, MAX_ORDER};
 
+/// The ratio `atol / rtol` of the default tolerances, the loosest the continuation allows.
+const ATOL_PER_RTOL: f64 = 1e-2;
+
 /// Why a sweep ended early.
 pub(crate) enum SweepFailure {
     Integrate(IntegrateError),
@@ -454,11 +457,16 @@ where
         self.window
     }
 
-    /// The integrator options at relative tolerance `rtol` (absolute scaled alike).
+    /// The integrator options at relative tolerance `rtol`: the absolute tolerance scaled
+    /// alike, but never looser than `ATOL_PER_RTOL * rtol` (scaled to the move) where the
+    /// requested pair has a larger ratio (a tight `rtol` with the default `atol` would otherwise
+    /// loosen `atol` to 1e-4 at the continuation's start, and to 1e12 for `rtol = 1e-30`).
     pub fn options_at(&self, rtol: f64) -> Options {
+        let loosened = self.base.atol * rtol / self.base.rtol;
+        let cap = (ATOL_PER_RTOL * rtol * self.small).max(self.base.atol);
         Options {
             rtol,
-            atol: self.base.atol * rtol / self.base.rtol,
+            atol: loosened.min(cap),
             ..self.base
         }
     }

@@ -71,8 +71,10 @@ where
     let mut unstable = problem.zero_half();
     for iteration in 1..=opts.max_iterations {
         // Tolerance continuation: early iterations, whose change is large, need no more accuracy
-        // than a thousandth of that change; the last ones run at the requested tolerance.
-        let rtol_k = if opts.continuation {
+        // than a thousandth of that change; the last ones run at the requested tolerance, and
+        // so does every iteration after a change below the threshold (which, at a tolerance far
+        // below the change, would otherwise never come to full accuracy).
+        let rtol_k = if opts.continuation && last_change > tol {
             (1e-3 * last_change / z_scale).clamp(opts.rtol, opts.rtol.max(1e-6))
         } else {
             opts.rtol

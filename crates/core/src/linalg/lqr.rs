@@ -21,7 +21,7 @@ pub enum LqrError {
         what: String,
     },
     /// A weight that is not positive (semi)definite or not finite.
-    #[error("invalid LQR weight {name} = {value}: {reason}")]
+    #[error("invalid LQR weight {name} = {}: {reason}", crate::display::Short(*value))]
     Weight {
         /// Which weight.
         name: &'static str,

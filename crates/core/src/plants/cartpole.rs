@@ -27,7 +27,7 @@ use crate::system::Scalar;
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CartPoleError {
     /// A parameter out of its range.
-    #[error("invalid cart-pole parameter {name} = {value}: {reason}")]
+    #[error("invalid cart-pole parameter {name} = {}: {reason}", crate::display::Short(*value))]
     InvalidParameter {
         /// The parameter's name.
         name: &'static str,

@@ -75,7 +75,7 @@ pub enum ReferenceError {
         field: &'static str,
     },
     /// An out-of-range smoothness or degree.
-    #[error("trajectory {name} = {value} is out of range: {reason}")]
+    #[error("trajectory {name} = {} is out of range: {reason}", crate::display::Short(*value))]
     OutOfRange {
         /// The field.
         name: &'static str,

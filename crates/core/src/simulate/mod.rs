@@ -37,7 +37,7 @@ pub enum SimulationError {
     #[error("closed-loop integration failed: {0}")]
     Integrate(#[from] IntegrateError),
     /// An invalid option.
-    #[error("invalid simulation option {name} = {value}: {reason}")]
+    #[error("invalid simulation option {name} = {}: {reason}", crate::display::Short(*value))]
     InvalidOption {
         /// Option name.
         name: &'static str,

@@ -91,7 +91,7 @@ crate::named_enum! {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ModelError {
     /// A parameter violates its physical constraint.
-    #[error("invalid parameter {name} = {value}: {reason}")]
+    #[error("invalid parameter {name} = {}: {reason}", crate::display::Short(*value))]
     InvalidParameter {
         /// The paper's name of the parameter.
         name: &'static str,
