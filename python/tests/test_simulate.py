@@ -146,3 +146,19 @@ def test_unknown_integrator_is_an_option_error_naming_it():
         stinv.simulate(integrator="euler")
     assert info.value.name == "integrator" and info.value.value == "euler"
     assert "euler" in str(info.value)
+
+
+def test_ctrl_c_stops_a_long_closed_loop_run():
+    # io-linearization with error poles at -1e6 holds RK45 to tiny steps: uninterrupted, the
+    # run ends at max_steps after seconds. A Ctrl-C (simulated in the main thread) 0.2 s in must
+    # surface as KeyboardInterrupt, not as the run's own end.
+    import _thread
+    import threading
+
+    timer = threading.Timer(0.2, _thread.interrupt_main)
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            stinv.simulate(controller="io-linearization", poles=[-1e6] * 3)
+    finally:
+        timer.cancel()

@@ -21,8 +21,8 @@ use crate::plants::robot::{IoLinearization, RobotPlant, Variant};
 use crate::plants::{CartPole, MechanicalPlant};
 use crate::reference::{Reference, Trajectory};
 use crate::simulate::{
-    lqr_at_rest, simulate, CausalInversion, Feedback, FeedbackOnly, Metrics, SimIntegrator,
-    SimOptions, SimResult, SimulationError, StateFeedback, Tracking,
+    lqr_at_rest, simulate_observed, CausalInversion, Feedback, FeedbackOnly, Metrics,
+    SimIntegrator, SimOptions, SimResult, SimulationError, StateFeedback, Tracking,
 };
 use crate::system::{Jet, NormalForm, Plant};
 use crate::zero_dynamics::{ZeroDynamics, ZeroDynamicsError, ZeroDynamicsSummary};
@@ -455,7 +455,7 @@ impl Scenario {
                         self.trajectory.clone(),
                         &self.controller.poles,
                     )?;
-                    let sim = simulate(p, &mut c, &opts)?;
+                    let sim = simulate_observed(p, &mut c, &opts, observer)?;
                     return Ok(ScenarioResult {
                         sim: sim.into(),
                         inverse: None,
@@ -581,16 +581,22 @@ where
         ControllerKind::StableInversion => {
             let inv = invert(model, trajectory, solver, observer)?;
             let mut c = Tracking::new(inv.clone(), feedback);
-            let sim = simulate(plant, &mut c, opts)?;
+            let sim = simulate_observed(plant, &mut c, opts, observer)?;
             Ok((sim.into(), Some(inv)))
         }
         ControllerKind::Pd => {
             let mut c = FeedbackOnly::new(model.clone(), trajectory.clone(), feedback)?;
-            Ok((simulate(plant, &mut c, opts)?.into(), None))
+            Ok((
+                simulate_observed(plant, &mut c, opts, observer)?.into(),
+                None,
+            ))
         }
         ControllerKind::CausalInversion => {
             let mut c = CausalInversion::new(model.clone(), trajectory.clone(), feedback);
-            Ok((simulate(plant, &mut c, opts)?.into(), None))
+            Ok((
+                simulate_observed(plant, &mut c, opts, observer)?.into(),
+                None,
+            ))
         }
         ControllerKind::IoLinearization => Err(SimulationError::UnavailableController {
             name: kind.name().to_string(),

@@ -409,3 +409,50 @@ fn rodas4_reproduces_the_divergence_of_causal_inversion() {
         ro.stats
     );
 }
+
+#[test]
+fn an_observer_stops_a_run_between_steps() {
+    use std::ops::ControlFlow;
+    use stinv::inversion::{IterationInfo, Observer};
+    use stinv::simulate::{simulate_observed, SimulationError};
+
+    /// Stops at the first accepted step past `at`, counting the ticks before.
+    struct StopAt {
+        at: f64,
+        ticks: usize,
+    }
+    impl Observer for StopAt {
+        fn observe(&mut self, _: &IterationInfo) -> ControlFlow<()> {
+            ControlFlow::Continue(())
+        }
+        fn tick(&mut self, t: f64) -> ControlFlow<()> {
+            self.ticks += 1;
+            if t > self.at {
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
+            }
+        }
+    }
+    let robot = RobotPlant::default();
+    let mut c = pd(&robot);
+    let mut obs = StopAt { at: 1.0, ticks: 0 };
+    let e = simulate_observed(&robot, &mut c, &SimOptions::default(), &mut obs).unwrap_err();
+    let SimulationError::Cancelled { t } = e else {
+        panic!("{e}")
+    };
+    // Stopped at the first accepted step past 1.0 s.
+    assert!(t > 1.0 && t < 1.1, "t = {t}");
+    assert!(obs.ticks >= 2, "{} ticks", obs.ticks);
+    assert!(e.to_string().contains("cancelled"), "{e}");
+    // Without a stop the same run completes: ticks are only a chance to stop.
+    let mut c = pd(&robot);
+    let mut never = StopAt {
+        at: f64::INFINITY,
+        ticks: 0,
+    };
+    let run = simulate_observed(&robot, &mut c, &SimOptions::default(), &mut never).unwrap();
+    let plain = simulate(&robot, &mut pd(&robot), &SimOptions::default()).unwrap();
+    assert_eq!(run.y, plain.y);
+    assert_eq!(never.ticks, run.stats.accepted);
+}

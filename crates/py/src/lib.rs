@@ -381,6 +381,46 @@ fn invert(
     })
 }
 
+/// An observer that honours Ctrl-C (any pending Python signal): checked after every iteration
+/// of an inversion and, at most every 20 ms, between the steps of a closed-loop run. The first
+/// exception stops the run and is raised.
+#[derive(Default)]
+struct Interrupts {
+    pending: Option<PyErr>,
+    last: Option<std::time::Instant>,
+}
+
+impl Interrupts {
+    fn check(&mut self) -> ControlFlow<()> {
+        self.last = Some(std::time::Instant::now());
+        Python::attach(|py| {
+            if let Err(e) = py.check_signals() {
+                self.pending = Some(e);
+            }
+        });
+        if self.pending.is_some() {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
+    }
+}
+
+impl inversion::Observer for Interrupts {
+    fn observe(&mut self, _info: &IterationInfo) -> ControlFlow<()> {
+        self.check()
+    }
+
+    fn tick(&mut self, _t: f64) -> ControlFlow<()> {
+        match self.last {
+            Some(last) if last.elapsed() < std::time::Duration::from_millis(20) => {
+                ControlFlow::Continue(())
+            }
+            _ => self.check(),
+        }
+    }
+}
+
 /// A configuration from a dict shaped like the TOML file (`variant`, `parameters`,
 /// `trajectory`, `solver`, `controller`, `plant`, `simulation`), validated.
 fn config_from_dict(config: Option<&Bound<'_, PyDict>>) -> Result<Config> {
@@ -410,7 +450,12 @@ fn simulate<'py>(
     let cfg = config_from_dict(config)?;
     let kind: ControllerKind = controller.parse()?;
     let scenario = Scenario::from_config(&cfg)?;
-    let result = py.detach(|| scenario.run_with(kind, &mut inversion::NoObserver))?;
+    let mut interrupts = Interrupts::default();
+    let result = py.detach(|| scenario.run_with(kind, &mut interrupts));
+    if let Some(e) = interrupts.pending {
+        return Err(e.into());
+    }
+    let result = result?;
     let sim = result.sim;
     let d = PyDict::new(py);
     let nx = sim.state_names.len();

@@ -19,6 +19,15 @@ pub trait Observer {
     /// Called after every iteration; `ControlFlow::Break(())` ends the iteration with
     /// [`crate::inversion::InversionError::Cancelled`].
     fn observe(&mut self, info: &IterationInfo) -> ControlFlow<()>;
+
+    /// Called during long integrations, after each accepted step of a closed-loop run
+    /// ([`simulate_observed`](crate::simulate::simulate_observed)) at its time `t`, so that a
+    /// caller can stop it (an interrupt); `ControlFlow::Break(())` ends the run with
+    /// [`SimulationError::Cancelled`](crate::simulate::SimulationError::Cancelled). By default
+    /// it never stops.
+    fn tick(&mut self, _t: f64) -> ControlFlow<()> {
+        ControlFlow::Continue(())
+    }
 }
 
 /// Any closure `FnMut(&IterationInfo)` observes and never stops the iteration.

@@ -14,7 +14,7 @@ mod run;
 
 pub use controller::{Controller, Feedback, Feedforward, StateFeedback};
 pub use controllers::{CausalInversion, FeedbackOnly, Tracking};
-pub use run::{simulate, Metrics, SimIntegrator, SimOptions, SimResult};
+pub use run::{simulate, simulate_observed, Metrics, SimIntegrator, SimOptions, SimResult};
 
 use nalgebra::allocator::Allocator;
 use nalgebra::{DMatrix, DVector, DefaultAllocator, OMatrix, OVector};
@@ -98,8 +98,8 @@ pub enum SimulationError {
         /// What failed.
         reason: String,
     },
-    /// The observer asked to stop.
-    #[error("cancelled at t = {t}")]
+    /// The observer stopped the run (an interrupt).
+    #[error("the simulation was cancelled at t = {t}")]
     Cancelled {
         /// The time reached.
         t: f64,

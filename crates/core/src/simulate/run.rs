@@ -10,7 +10,7 @@ use super::{Controller, SimulationError};
 use crate::integrate::{
     dopri5, fd_jacobian_masked, rodas4, Control, DenseStep, Options, RodasStep, Stats, StepRecord,
 };
-use crate::inversion::uniform_grid;
+use crate::inversion::{uniform_grid, NoObserver, Observer};
 use crate::system::{output_gradient, Jet, NormalForm, SystemError};
 
 crate::named_enum! {
@@ -266,6 +266,31 @@ where
         + Allocator<DimSum<P::State, C::State>>
         + Allocator<DimSum<P::State, C::State>, DimSum<P::State, C::State>>,
 {
+    simulate_observed(plant, controller, opts, &mut NoObserver)
+}
+
+/// [`simulate`], with `observer`'s [`tick`](Observer::tick) called after every accepted step:
+/// a `ControlFlow::Break(())` ends the run with [`SimulationError::Cancelled`] (how the Python
+/// package honours Ctrl-C in long runs).
+///
+/// # Errors
+/// As [`simulate`], and [`SimulationError::Cancelled`].
+pub fn simulate_observed<P, C>(
+    plant: &P,
+    controller: &mut C,
+    opts: &SimOptions,
+    observer: &mut dyn Observer,
+) -> Result<SimResult<P::State>, SimulationError>
+where
+    P: NormalForm,
+    C: Controller<P::State>,
+    P::State: DimAdd<C::State>,
+    DefaultAllocator: Allocator<P::State>
+        + Allocator<P::Internal>
+        + Allocator<C::State>
+        + Allocator<DimSum<P::State, C::State>>
+        + Allocator<DimSum<P::State, C::State>, DimSum<P::State, C::State>>,
+{
     opts.validate()?;
     let xdim = plant.state_dim();
     let nx = xdim.value();
@@ -367,6 +392,7 @@ where
     let mut max_e = error_at(opts.t_start, &s0).abs();
     let mut u_max = input_at(opts.t_start, &s0).abs();
     let mut sq = 0.0;
+    let mut cancelled: Option<f64> = None;
     let mut on_step = |step: &dyn StepRecord<DimSum<P::State, C::State>>| -> Control {
         let (t_old, h) = (step.t_old(), step.h());
         let t_new = step.t_new();
@@ -384,6 +410,10 @@ where
         let end = step.eval(t_new);
         max_e = max_e.max(error_at(t_new, &end).abs());
         u_max = u_max.max(input_at(t_new, &end).abs());
+        if observer.tick(t_new).is_break() {
+            cancelled = Some(t_new);
+            return Control::Stop;
+        }
         if end.amax() > opts.divergence_bound {
             Control::Stop
         } else {
@@ -428,6 +458,9 @@ where
             sol
         }
     };
+    if let Some(t) = cancelled {
+        return Err(SimulationError::Cancelled { t });
+    }
     let stats = sol.stats;
     let diverged_at = sol.stopped.then_some(sol.t_end);
     // Close the record at the divergence time.
