@@ -14,6 +14,7 @@ Controllers (``controller=``):
 
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -232,6 +233,8 @@ def simulate(
     given = {"t_start": t_start, "t_end": t_end, "rtol": rtol, "atol": atol, "dt": dt, "integrator": integrator}
     sim: dict[str, Any] = {k: v for k, v in given.items() if v is not None}
     if x0 is not None:
+        if isinstance(x0, (str, bytes)):
+            raise TypeError(f"x0 must be a sequence of numbers, got the string {x0!r}")
         sim["x0"] = [float(v) for v in x0]
     cfg = _config(p, traj, method, solver_options, ap, ad, poles, plant, sim)
     return Simulation(_core.simulate(cfg, controller))
@@ -248,4 +251,6 @@ def reproduce(out_dir: str = "stinv-out", *, no_figures: bool = False) -> dict[s
     >>> [row["method"] for row in s["inversions"]]
     ['exact', 'paper']
     """
-    return dict(_core.reproduce(str(out_dir), None, no_figures))
+    if not isinstance(out_dir, (str, os.PathLike)):
+        raise TypeError(f"out_dir must be a path (str or os.PathLike), got {out_dir!r}")
+    return dict(_core.reproduce(os.fspath(out_dir), None, no_figures))

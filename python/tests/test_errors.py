@@ -124,3 +124,17 @@ def test_tolerances_below_double_precision_are_refused_with_the_reason():
         stinv.stable_inverse(rtol=1e-30)
     message = str(info.value)
     assert "rtol = 1e-30" in message and "double precision" in message
+
+
+def test_numpy_integers_are_integers():
+    import numpy as np
+
+    r = stinv.stable_inverse(max_iterations=np.int64(60), padding=1.0)
+    assert r.converged
+
+
+def test_strings_are_not_sequences_of_numbers_and_none_is_not_a_path():
+    with pytest.raises(TypeError, match="x0"):
+        stinv.simulate(x0="0000000000")
+    with pytest.raises(TypeError, match="out_dir"):
+        stinv.reproduce(None)

@@ -125,6 +125,12 @@ pub fn to_json(name: &str, v: &Bound<'_, PyAny>) -> Result<Value> {
         }
         return Ok(Value::Array(out));
     }
+    // Integers of other types (numpy's np.int64 and the like) by their __index__.
+    if !v.is_instance_of::<PyFloat>() && v.hasattr("__index__")? {
+        if let Ok(index) = v.call_method0("__index__") {
+            return to_json(name, &index);
+        }
+    }
     if v.is_instance_of::<PyFloat>() || v.hasattr("__float__")? {
         if let Ok(x) = v.extract::<f64>() {
             return match Number::from_f64(x) {

@@ -199,7 +199,12 @@ impl InversionOptions {
                 });
             }
         }
-        for (name, value) in [("rtol", self.rtol), ("replay_rtol", self.replay_rtol)] {
+        let replay_rtol = if self.replay {
+            self.replay_rtol
+        } else {
+            MIN_RTOL
+        };
+        for (name, value) in [("rtol", self.rtol), ("replay_rtol", replay_rtol)] {
             if value < MIN_RTOL {
                 return Err(InversionError::InvalidOption {
                     name,
