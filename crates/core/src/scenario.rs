@@ -465,16 +465,7 @@ impl Scenario {
                     Some(g) => Box::new(state_feedback(m, g)?),
                     None => Box::new(self.controller.pd_gains()),
                 };
-                let (sim, inv) = run_generic(
-                    m,
-                    p,
-                    &self.trajectory,
-                    &self.solver,
-                    fb,
-                    kind,
-                    &opts,
-                    observer,
-                )?;
+                let (sim, inv) = self.run_generic(m, p, fb, kind, &opts, observer)?;
                 Ok(ScenarioResult {
                     sim,
                     inverse: inv.map(AnyInverse::Robot),
@@ -482,16 +473,7 @@ impl Scenario {
             }
             (AnySystem::CartPole(m), AnySystem::CartPole(p)) => {
                 let fb = Box::new(self.default_feedback(m)?);
-                let (sim, inv) = run_generic(
-                    m,
-                    p,
-                    &self.trajectory,
-                    &self.solver,
-                    fb,
-                    kind,
-                    &opts,
-                    observer,
-                )?;
+                let (sim, inv) = self.run_generic(m, p, fb, kind, &opts, observer)?;
                 Ok(ScenarioResult {
                     sim,
                     inverse: inv.map(AnyInverse::CartPole),
@@ -500,6 +482,58 @@ impl Scenario {
             (model, _) => Err(SimulationError::UnavailableController {
                 name: kind.name().to_string(),
                 system: model.kind().name().to_string(),
+            }),
+        }
+    }
+
+    /// A run of one of the generic controllers on a plant of type `S`, with the scenario's
+    /// trajectory and solver options.
+    #[allow(clippy::type_complexity)]
+    fn run_generic<S>(
+        &self,
+        model: &S,
+        plant: &S,
+        feedback: Box<dyn Feedback<S::State>>,
+        kind: ControllerKind,
+        opts: &SimOptions,
+        observer: &mut dyn Observer,
+    ) -> Result<(RunRecord, Option<StableInverse<S, Trajectory>>), SimulationError>
+    where
+        S: NormalForm + Clone,
+        S::State: DimAdd<nalgebra::U0> + DimAdd<S::Internal>,
+        DefaultAllocator: Allocator<S::State>
+            + Allocator<S::State, S::State>
+            + Allocator<S::Internal>
+            + Allocator<S::Internal, S::Internal>
+            + Allocator<DimSum<S::State, nalgebra::U0>>
+            + Allocator<DimSum<S::State, nalgebra::U0>, DimSum<S::State, nalgebra::U0>>
+            + Allocator<DimSum<S::State, S::Internal>>
+            + Allocator<DimSum<S::State, S::Internal>, DimSum<S::State, S::Internal>>,
+    {
+        match kind {
+            ControllerKind::StableInversion => {
+                let inv = invert(model, &self.trajectory, &self.solver, observer)?;
+                let mut c = Tracking::new(inv.clone(), feedback);
+                let sim = simulate_observed(plant, &mut c, opts, observer)?;
+                Ok((sim.into(), Some(inv)))
+            }
+            ControllerKind::Pd => {
+                let mut c = FeedbackOnly::new(model.clone(), self.trajectory.clone(), feedback)?;
+                Ok((
+                    simulate_observed(plant, &mut c, opts, observer)?.into(),
+                    None,
+                ))
+            }
+            ControllerKind::CausalInversion => {
+                let mut c = CausalInversion::new(model.clone(), self.trajectory.clone(), feedback);
+                Ok((
+                    simulate_observed(plant, &mut c, opts, observer)?.into(),
+                    None,
+                ))
+            }
+            ControllerKind::IoLinearization => Err(SimulationError::UnavailableController {
+                name: kind.name().to_string(),
+                system: "plant".to_string(),
             }),
         }
     }
@@ -550,58 +584,6 @@ where
     }
     fn gains(&self) -> OVector<f64, X> {
         (**self).gains()
-    }
-}
-
-/// A run of one of the generic controllers on a plant of type `S`.
-#[allow(clippy::too_many_arguments, clippy::type_complexity)]
-fn run_generic<S>(
-    model: &S,
-    plant: &S,
-    trajectory: &Trajectory,
-    solver: &InversionOptions,
-    feedback: Box<dyn Feedback<S::State>>,
-    kind: ControllerKind,
-    opts: &SimOptions,
-    observer: &mut dyn Observer,
-) -> Result<(RunRecord, Option<StableInverse<S, Trajectory>>), SimulationError>
-where
-    S: NormalForm + Clone,
-    S::State: DimAdd<nalgebra::U0> + DimAdd<S::Internal>,
-    DefaultAllocator: Allocator<S::State>
-        + Allocator<S::State, S::State>
-        + Allocator<S::Internal>
-        + Allocator<S::Internal, S::Internal>
-        + Allocator<DimSum<S::State, nalgebra::U0>>
-        + Allocator<DimSum<S::State, nalgebra::U0>, DimSum<S::State, nalgebra::U0>>
-        + Allocator<DimSum<S::State, S::Internal>>
-        + Allocator<DimSum<S::State, S::Internal>, DimSum<S::State, S::Internal>>,
-{
-    match kind {
-        ControllerKind::StableInversion => {
-            let inv = invert(model, trajectory, solver, observer)?;
-            let mut c = Tracking::new(inv.clone(), feedback);
-            let sim = simulate_observed(plant, &mut c, opts, observer)?;
-            Ok((sim.into(), Some(inv)))
-        }
-        ControllerKind::Pd => {
-            let mut c = FeedbackOnly::new(model.clone(), trajectory.clone(), feedback)?;
-            Ok((
-                simulate_observed(plant, &mut c, opts, observer)?.into(),
-                None,
-            ))
-        }
-        ControllerKind::CausalInversion => {
-            let mut c = CausalInversion::new(model.clone(), trajectory.clone(), feedback);
-            Ok((
-                simulate_observed(plant, &mut c, opts, observer)?.into(),
-                None,
-            ))
-        }
-        ControllerKind::IoLinearization => Err(SimulationError::UnavailableController {
-            name: kind.name().to_string(),
-            system: "plant".to_string(),
-        }),
     }
 }
 

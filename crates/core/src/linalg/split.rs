@@ -107,18 +107,7 @@ where
         }
         let (dim, _) = a.shape_generic();
         let n = a.nrows();
-        for j in 0..n {
-            for i in 0..n {
-                let v = a[(i, j)];
-                if !v.is_finite() {
-                    return Err(SplitError::NonFinite {
-                        row: i,
-                        col: j,
-                        value: v,
-                    });
-                }
-            }
-        }
+        check_finite(a)?;
         let fa = Mat::<f64>::from_fn(n, n, |i, j| a[(i, j)]);
         let mut u = Mat::<f64>::zeros(n, n);
         let mut s_re = Diag::<f64>::zeros(n);
@@ -319,6 +308,20 @@ where
             .reduce(f64::min)
     }
 }
+/// [`SplitError::NonFinite`] naming the first non-finite entry of `a` (column by column).
+fn check_finite<D: Dim>(a: &OMatrix<f64, D, D>) -> Result<(), SplitError>
+where
+    DefaultAllocator: Allocator<D, D>,
+{
+    match a.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(k) => Err(SplitError::NonFinite {
+            row: k % a.nrows(),
+            col: k / a.nrows(),
+            value: a[k],
+        }),
+    }
+}
 
 /// The eigenvalues of a square matrix (no eigenvectors), in faer's order.
 ///
@@ -329,18 +332,7 @@ where
     DefaultAllocator: Allocator<D, D>,
 {
     let n = a.nrows();
-    for j in 0..n {
-        for i in 0..n {
-            let v = a[(i, j)];
-            if !v.is_finite() {
-                return Err(SplitError::NonFinite {
-                    row: i,
-                    col: j,
-                    value: v,
-                });
-            }
-        }
-    }
+    check_finite(a)?;
     let fa = Mat::<f64>::from_fn(n, n, |i, j| a[(i, j)]);
     let ev = fa.eigenvalues().map_err(|_| SplitError::NoConvergence)?;
     Ok(ev
