@@ -17,6 +17,16 @@ cargo test --workspace --release
 echo "== the CLI binary (the Python tests compare with it)"
 cargo build --workspace --release --bins
 
+echo "== examples: the Rust examples and every configuration file in examples/ run"
+cargo run --release --quiet -p stinv --example cartpole > /dev/null
+cargo run --release --quiet -p stinv --example time_invert -- exact auto 2 > /dev/null
+cargo run --release --quiet -p stinv --example time_invert -- exact auto 2 2 - cart-pole > /dev/null
+for config in examples/*.toml; do
+    target/release/stinv eig --config "$config" > /dev/null
+    target/release/stinv invert --config "$config" --quiet > /dev/null
+    target/release/stinv simulate --config "$config" > /dev/null
+done
+
 echo "== cargo doc (warnings are errors)"
 RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --release
 
