@@ -378,6 +378,8 @@ where
         let w1 = system.equilibrium(c1).map_err(SystemError::new)?;
         let (window, window_note) = match opts.fixed_window(reference) {
             Some(w) => (w, None),
+            // Linear: the tails are exact, the transition is the whole problem.
+            None if system.exact_tails() => ([t0, tf], None),
             None => auto_window(&split0, &split1, t0, tf, opts),
         };
         let [ta, tb] = window;

@@ -7,4 +7,4 @@ pub mod split;
 
 pub use lqr::{lqr, LqrError};
 pub use small::{solve_dense, solve_in_place, Scalar};
-pub use split::{Split, SplitError};
+pub use split::{Boundary, Split, SplitError};

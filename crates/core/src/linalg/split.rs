@@ -24,21 +24,36 @@ pub struct Eigenvalue {
     pub im: f64,
 }
 
+/// Where stable and unstable eigenvalues part.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Boundary {
+    /// Continuous time: stable `Re lambda < 0`.
+    ImaginaryAxis,
+    /// Discrete time: stable `|lambda| < 1`.
+    UnitCircle,
+}
+
 /// Errors of the splitting layer.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SplitError {
     /// An eigenvalue on (or too near) the imaginary axis: the equilibrium is not hyperbolic and
     /// the stable inverse does not exist.
     #[error(
-        "not hyperbolic: eigenvalue {re:.6e} + {im:.6e}j has |Re| below {tol:e} x spectral radius"
+        "not hyperbolic: eigenvalue {re:.6e} + {im:.6e}j is {}",
+        match boundary {
+            Boundary::ImaginaryAxis => format!("within {tol:e} x spectral radius of the imaginary axis"),
+            Boundary::UnitCircle => format!("within {tol:e} of the unit circle"),
+        }
     )]
     NotHyperbolic {
         /// Real part of the offending eigenvalue.
         re: f64,
         /// Imaginary part.
         im: f64,
-        /// The relative tolerance.
+        /// The tolerance (relative to the spectral radius for the imaginary axis).
         tol: f64,
+        /// Where stability changes.
+        boundary: Boundary,
     },
     /// The matrix has a non-finite entry.
     #[error("non-finite matrix entry ({row}, {col}) = {value}")]
@@ -102,6 +117,27 @@ where
     /// [`SplitError::NotHyperbolic`] naming the eigenvalue; [`SplitError::NonFinite`],
     /// [`SplitError::NoConvergence`], [`SplitError::Defective`], [`SplitError::InvalidTolerance`].
     pub fn new(a: &OMatrix<f64, D, D>, tol: f64) -> Result<Self, SplitError> {
+        Self::with_boundary(a, tol, Boundary::ImaginaryAxis)
+    }
+
+    /// Split `a` at the unit circle (discrete time: stable `|lambda| < 1`), refusing
+    /// eigenvalues with `||lambda| - 1| <= tol`.
+    ///
+    /// # Errors
+    /// As [`Split::new`] ([`SplitError::NotHyperbolic`] names the eigenvalue).
+    pub fn discrete(a: &OMatrix<f64, D, D>, tol: f64) -> Result<Self, SplitError> {
+        Self::with_boundary(a, tol, Boundary::UnitCircle)
+    }
+
+    /// Split `a` at `boundary` (see [`Split::new`] and [`Split::discrete`]).
+    ///
+    /// # Errors
+    /// As [`Split::new`].
+    pub fn with_boundary(
+        a: &OMatrix<f64, D, D>,
+        tol: f64,
+        boundary: Boundary,
+    ) -> Result<Self, SplitError> {
         if !(tol.is_finite() && (0.0..1.0).contains(&tol)) {
             return Err(SplitError::InvalidTolerance { value: tol });
         }
@@ -159,17 +195,26 @@ where
             .iter()
             .fold(0.0f64, |m, b| m.max(b.2.re.hypot(b.2.im)));
         for b in &blocks {
-            if b.2.re.abs() <= tol * rho {
+            let near = match boundary {
+                Boundary::ImaginaryAxis => b.2.re.abs() <= tol * rho,
+                Boundary::UnitCircle => (b.2.re.hypot(b.2.im) - 1.0).abs() <= tol,
+            };
+            if near {
                 return Err(SplitError::NotHyperbolic {
                     re: b.2.re,
                     im: b.2.im,
                     tol,
+                    boundary,
                 });
             }
         }
+        let unstable = |ev: &Eigenvalue| match boundary {
+            Boundary::ImaginaryAxis => ev.re > 0.0,
+            Boundary::UnitCircle => ev.re.hypot(ev.im) > 1.0,
+        };
         blocks.sort_by(|x, y| {
-            let sx = x.2.re > 0.0;
-            let sy = y.2.re > 0.0;
+            let sx = unstable(&x.2);
+            let sy = unstable(&y.2);
             sx.cmp(&sy)
                 .then(x.2.re.total_cmp(&y.2.re))
                 .then(x.2.im.total_cmp(&y.2.im))
@@ -199,7 +244,7 @@ where
             } else {
                 eigenvalues.push(*ev);
             }
-            if ev.re < 0.0 {
+            if !unstable(ev) {
                 n_stable += size;
             }
         }

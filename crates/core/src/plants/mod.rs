@@ -8,6 +8,7 @@
 //!   (the example of implementing [`NormalForm`](crate::system::NormalForm) by hand).
 
 pub mod cartpole;
+pub mod linear;
 mod linear_nmp;
 pub mod mechanical;
 pub mod robot;

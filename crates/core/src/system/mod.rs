@@ -171,6 +171,13 @@ pub trait NormalForm: Plant {
         Ok(1.0 / (u1 - u0))
     }
 
+    /// Whether the tails along the linearised manifolds are exact (a linear plant): then the
+    /// bounded solution is fixed by the transition alone, and the automatic window is the
+    /// transition `[t0, tf]` itself instead of one padded until the tails have decayed.
+    fn exact_tails(&self) -> bool {
+        false
+    }
+
     /// The names of the internal states; `w0, w1, ..` unless the implementation knows better.
     fn internal_names(&self) -> Vec<String> {
         (0..self.internal_dim().value())

@@ -1,0 +1,727 @@
+//! Discrete-time linear plants: the bounded inverse by forward and backward recursion, the
+//! practitioners' baselines (ZPETC, ZMETC, NPZ-ignore, the causal inverse) and the plant's
+//! response to any input sequence.
+//!
+//! With delay `d` the normal form ([`LinearNormalForm`]) reads, on the samples `y[k] = y_d(k dt)`,
+//!
+//! ```text
+//! eta[k+1] = Q eta[k] + R (y[k], .., y[k+d-1]) + b y[k+d],    u[k] = (y[k+d] - C A^d x[k]) / g
+//! ```
+//!
+//! Split `Q` at the unit circle, `eta = T_s z_s + T_u z_u`: the stable modes are recursed
+//! forward from the rest before the move, the unstable ones backward from the rest after it.
+//! Both boundary values are exact (the reference rests there), so the inverse sequence gives
+//! `y[k] = y_d(k dt)` for every `k` to round-off, and outside the computed range the modes
+//! follow their exact tails (`z_u[k] = z_u* + L_u^(k - ka) (z_u[ka] - z_u*)` before it, the
+//! stable part after it).
+
+use nalgebra::{DMatrix, DVector, Dyn};
+use serde::Serialize;
+
+use super::normal_form::LinearNormalForm;
+use super::state_space::sort_eigenvalues;
+use super::{poly, rest_state, LinearError, StateSpace};
+use crate::linalg::split::{eigenvalues, Eigenvalue};
+use crate::linalg::Split;
+use crate::reference::Reference;
+
+/// The most samples one inverse or baseline computes (1e7, as the continuous grids).
+pub const MAX_SAMPLES: u64 = 10_000_000;
+
+/// A discrete-time SISO plant `x[k+1] = A x[k] + B u[k]`, `y[k] = C x[k] + D u[k]`, sample
+/// time `dt`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DiscretePlant {
+    ss: StateSpace,
+    dt: f64,
+    nf: LinearNormalForm,
+}
+
+/// Options of [`DiscretePlant::invert`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DiscreteOptions {
+    /// The default output range extends until the tails have decayed to this fraction
+    /// (default `1e-12`).
+    pub tail_tol: f64,
+    /// Zeros with `||z| - 1| <= hyperbolicity_tol` are refused (default `1e-8`).
+    pub hyperbolicity_tol: f64,
+    /// The longest automatic pre-actuation or settling range, in samples (default 100000).
+    pub max_tail_samples: u64,
+}
+
+impl Default for DiscreteOptions {
+    fn default() -> Self {
+        Self {
+            tail_tol: 1e-12,
+            hyperbolicity_tol: 1e-8,
+            max_tail_samples: 100_000,
+        }
+    }
+}
+
+impl DiscreteOptions {
+    /// Check the options, naming the bad one.
+    ///
+    /// # Errors
+    /// [`LinearError::InvalidOption`].
+    pub fn validate(&self) -> Result<(), LinearError> {
+        let bad = |name, value, reason| {
+            Err(LinearError::InvalidOption {
+                name,
+                value,
+                reason,
+            })
+        };
+        if !(self.tail_tol.is_finite() && self.tail_tol > 0.0 && self.tail_tol < 1.0) {
+            return bad("tail_tol", self.tail_tol, "must be in (0, 1)");
+        }
+        if !(self.hyperbolicity_tol.is_finite() && (0.0..1.0).contains(&self.hyperbolicity_tol)) {
+            return bad(
+                "hyperbolicity_tol",
+                self.hyperbolicity_tol,
+                "must be in [0, 1)",
+            );
+        }
+        if self.max_tail_samples > MAX_SAMPLES / 2 {
+            return bad(
+                "max_tail_samples",
+                self.max_tail_samples as f64,
+                "must be at most 5e6",
+            );
+        }
+        Ok(())
+    }
+}
+
+impl DiscretePlant {
+    /// The plant of a state-space model with sample time `dt`.
+    ///
+    /// # Errors
+    /// [`LinearError::InvalidDt`]; as [`LinearNormalForm::new`].
+    pub fn new(ss: StateSpace, dt: f64) -> Result<Self, LinearError> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(LinearError::InvalidDt { value: dt });
+        }
+        let nf = LinearNormalForm::new(&ss)?;
+        Ok(Self { ss, dt, nf })
+    }
+
+    /// The plant `G(z) = num(z) / den(z)` (highest power first) with sample time `dt`.
+    ///
+    /// # Errors
+    /// As [`StateSpace::from_tf`] and [`DiscretePlant::new`].
+    pub fn from_tf(num: &[f64], den: &[f64], dt: f64) -> Result<Self, LinearError> {
+        Self::new(StateSpace::from_tf(num, den)?, dt)
+    }
+
+    /// The state-space model.
+    pub fn state_space(&self) -> &StateSpace {
+        &self.ss
+    }
+
+    /// The normal form.
+    pub fn normal_form(&self) -> &LinearNormalForm {
+        &self.nf
+    }
+
+    /// The sample time.
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// The delay `d`: `u[k]` first reaches `y[k + d]`.
+    pub fn delay(&self) -> usize {
+        self.nf.r
+    }
+
+    /// The zeros (eigenvalues of `Q`), sorted by real part.
+    ///
+    /// # Errors
+    /// [`LinearError::Eigen`].
+    pub fn zeros(&self) -> Result<Vec<Eigenvalue>, LinearError> {
+        if self.nf.m() == 0 {
+            return Ok(Vec::new());
+        }
+        let mut z = eigenvalues(&self.nf.q).map_err(LinearError::Eigen)?;
+        sort_eigenvalues(&mut z);
+        Ok(z)
+    }
+
+    /// The poles (eigenvalues of `A`), sorted by real part.
+    ///
+    /// # Errors
+    /// [`LinearError::Eigen`].
+    pub fn poles(&self) -> Result<Vec<Eigenvalue>, LinearError> {
+        self.ss.poles()
+    }
+
+    /// The static gain `G(1) = D + C (I - A)^{-1} B`.
+    ///
+    /// # Errors
+    /// [`LinearError::PoleAtRest`] for a pole at `z = 1`.
+    pub fn dc_gain(&self) -> Result<f64, LinearError> {
+        let n = self.ss.n();
+        let x = (DMatrix::identity(n, n) - self.ss.a())
+            .lu()
+            .solve(self.ss.b())
+            .ok_or(LinearError::PoleAtRest { discrete: true })?;
+        Ok(self.ss.d() + self.ss.c().dot(&x))
+    }
+
+    /// The state at rest at the output `c`.
+    ///
+    /// # Errors
+    /// [`LinearError::ZeroAtRest`].
+    pub fn rest_state(&self, c: f64) -> Result<DVector<f64>, LinearError> {
+        rest_state(&self.nf, c, true)
+    }
+
+    /// The response `y[k]` of the plant from the state `x0` to the inputs `u[0..]`, with the
+    /// state after each step (`x[k]` for the `k`-th input).
+    pub fn response(&self, x0: &DVector<f64>, u: &[f64]) -> Response {
+        let n = self.ss.n();
+        let (a, b, c, d) = (self.ss.a(), self.ss.b(), self.ss.c(), self.ss.d());
+        let mut x = x0.clone();
+        let mut next = DVector::zeros(n);
+        let mut y = Vec::with_capacity(u.len());
+        for &uk in u {
+            y.push(c.dot(&x) + d * uk);
+            a.mul_to(&x, &mut next);
+            next.axpy(uk, b, 1.0);
+            std::mem::swap(&mut x, &mut next);
+        }
+        Response { y, x_end: x }
+    }
+
+    /// The bounded inverse of `reference` sampled at `t_k = k dt`.
+    ///
+    /// # Errors
+    /// [`LinearError::InvalidOption`]; [`LinearError::Split`] for a zero on (or within
+    /// `hyperbolicity_tol` of) the unit circle; [`LinearError::ZeroAtRest`];
+    /// [`LinearError::Reference`] for a non-finite sample; [`LinearError::TooManySamples`].
+    pub fn invert<R: Reference + Clone>(
+        &self,
+        reference: &R,
+        opts: &DiscreteOptions,
+    ) -> Result<DiscreteInverse<R>, LinearError> {
+        opts.validate()?;
+        let d = self.nf.r;
+        let m = self.nf.m();
+        let (t0, tf) = reference.transition();
+        let (c0, c1) = reference.rest();
+        let ka = sample_index((t0 / self.dt).floor(), "t0 / dt")? - d as i64;
+        let kb = sample_index((tf / self.dt).ceil(), "tf / dt")?;
+        let count = (kb - ka + 1 + d as i64) as u64;
+        if count > MAX_SAMPLES {
+            return Err(LinearError::TooManySamples {
+                samples: count,
+                max: MAX_SAMPLES,
+            });
+        }
+        let y: Vec<f64> = (ka..=kb + d as i64)
+            .map(|k| reference.jet(k as f64 * self.dt, 0).y())
+            .collect();
+        if let Some(i) = y.iter().position(|v| !v.is_finite()) {
+            return Err(LinearError::Reference(format!(
+                "y_d({}) = {} is not finite",
+                (ka + i as i64) as f64 * self.dt,
+                y[i]
+            )));
+        }
+        let split = if m == 0 {
+            None
+        } else {
+            Some(Split::discrete(&self.nf.q, opts.hyperbolicity_tol).map_err(LinearError::Split)?)
+        };
+        let eta0 = self.nf.equilibrium(c0, true)?;
+        let eta1 = self.nf.equilibrium(c1, true)?;
+        let modes = Modes::new(split.as_ref(), m);
+        let ns = modes.ns;
+        let nu = m - ns;
+        let len = (kb - ka + 1) as usize;
+        let z0 = modes.to_modal(&eta0);
+        let z1 = modes.to_modal(&eta1);
+        // Modal forcing at sample j (index into y): L (R xi[j] + b y[j + d]).
+        let forcing = |j: usize, out: &mut DVector<f64>| {
+            let nf = &self.nf;
+            let mut f = DVector::<f64>::zeros(m);
+            for i in 0..m {
+                let mut s = nf.b_top[i] * y[j + d];
+                for k in 0..d {
+                    s += nf.r_xi[(i, k)] * y[j + k];
+                }
+                f[i] = s;
+            }
+            modes.t_inv.mul_to(&f, out);
+        };
+        let mut zs = vec![0.0; len * ns];
+        let mut zu = vec![0.0; len * nu];
+        let mut g = DVector::<f64>::zeros(m);
+        // Stable modes forward from the rest before the move.
+        let mut cur = DVector::from_fn(ns, |i, _| z0[i]);
+        for j in 0..len {
+            zs[j * ns..(j + 1) * ns].copy_from_slice(cur.as_slice());
+            if j + 1 < len && ns > 0 {
+                forcing(j, &mut g);
+                let mut next = &modes.ls * &cur;
+                for i in 0..ns {
+                    next[i] += g[i];
+                }
+                cur = next;
+            }
+        }
+        // Unstable modes backward from the rest after it: z[j] = L_u^{-1} (z[j+1] - g[j]).
+        let mut cur = DVector::from_fn(nu, |i, _| z1[ns + i]);
+        for j in (0..len).rev() {
+            zu[j * nu..(j + 1) * nu].copy_from_slice(cur.as_slice());
+            if j > 0 && nu > 0 {
+                forcing(j - 1, &mut g);
+                let diff = DVector::from_fn(nu, |i, _| cur[i] - g[ns + i]);
+                cur = &modes.lu_inv * diff;
+            }
+        }
+        // The automatic output range: until the tails decayed to tail_tol.
+        let pad = |rate: Option<f64>| -> i64 {
+            match rate {
+                Some(r) if r > 0.0 && r < 1.0 => {
+                    let n = (opts.tail_tol.ln() / r.ln()).ceil();
+                    (n.max(0.0) as u64).min(opts.max_tail_samples) as i64
+                }
+                Some(_) => 1,
+                None => 0,
+            }
+        };
+        let slow_u = modes.unstable_radius.map(|r| 1.0 / r);
+        let range = [
+            ka - pad(slow_u),
+            kb + pad(modes.stable_radius).max(d as i64),
+        ];
+        Ok(DiscreteInverse {
+            plant: self.clone(),
+            reference: reference.clone(),
+            ka,
+            kb,
+            y,
+            zs,
+            zu,
+            z0,
+            z1,
+            modes,
+            rest: (c0, c1),
+            range,
+        })
+    }
+}
+
+/// The index `k` of a sample time, checked to be representable.
+fn sample_index(v: f64, what: &'static str) -> Result<i64, LinearError> {
+    if v.is_finite() && v.abs() < 4e15 {
+        Ok(v as i64)
+    } else {
+        Err(LinearError::InvalidOption {
+            name: what,
+            value: v,
+            reason: "the transition is too far from t = 0 for the sample time",
+        })
+    }
+}
+
+/// The modal coordinates of the zero dynamics: `eta = T z`, `z = (z_s, z_u)`.
+#[derive(Debug, Clone, PartialEq)]
+struct Modes {
+    ns: usize,
+    t: DMatrix<f64>,
+    t_inv: DMatrix<f64>,
+    ls: DMatrix<f64>,
+    lu: DMatrix<f64>,
+    lu_inv: DMatrix<f64>,
+    /// The largest `|z|` of the stable zeros.
+    stable_radius: Option<f64>,
+    /// The smallest `|z|` of the unstable zeros.
+    unstable_radius: Option<f64>,
+}
+
+impl Modes {
+    fn new(split: Option<&Split<Dyn>>, m: usize) -> Self {
+        let Some(s) = split else {
+            return Self {
+                ns: 0,
+                t: DMatrix::zeros(0, 0),
+                t_inv: DMatrix::zeros(0, 0),
+                ls: DMatrix::zeros(0, 0),
+                lu: DMatrix::zeros(0, 0),
+                lu_inv: DMatrix::zeros(0, 0),
+                stable_radius: None,
+                unstable_radius: None,
+            };
+        };
+        let ns = s.n_stable;
+        let lu = s.unstable_block();
+        // |z| > 1 for every eigenvalue: the block is invertible.
+        let lu_inv = lu
+            .clone()
+            .try_inverse()
+            .unwrap_or_else(|| DMatrix::zeros(m - ns, m - ns));
+        let radius = |e: &Eigenvalue| e.re.hypot(e.im);
+        Self {
+            ns,
+            t: s.t.clone(),
+            t_inv: s.t_inv.clone(),
+            ls: s.stable_block(),
+            lu,
+            lu_inv,
+            stable_radius: s.eigenvalues[..ns].iter().map(radius).reduce(f64::max),
+            unstable_radius: s.eigenvalues[ns..].iter().map(radius).reduce(f64::min),
+        }
+    }
+
+    fn to_modal(&self, eta: &DVector<f64>) -> DVector<f64> {
+        &self.t_inv * eta
+    }
+}
+
+/// The response of a discrete plant to an input sequence.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Response {
+    /// `y[k]`, one per input.
+    pub y: Vec<f64>,
+    /// The state after the last input.
+    pub x_end: DVector<f64>,
+}
+
+/// The bounded inverse of a [`DiscretePlant`]: `u[k]` and `x[k]` for every integer `k`.
+#[derive(Debug, Clone)]
+pub struct DiscreteInverse<R> {
+    plant: DiscretePlant,
+    /// The reference.
+    pub reference: R,
+    ka: i64,
+    kb: i64,
+    y: Vec<f64>,
+    zs: Vec<f64>,
+    zu: Vec<f64>,
+    z0: DVector<f64>,
+    z1: DVector<f64>,
+    modes: Modes,
+    rest: (f64, f64),
+    range: [i64; 2],
+}
+
+/// The desired state and input at one sample.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DiscretePoint {
+    /// The sample index.
+    pub k: i64,
+    /// `t = k dt`.
+    pub t: f64,
+    /// `y_d(k dt)`.
+    pub y: f64,
+    /// The internal state `eta[k]`.
+    pub eta: DVector<f64>,
+    /// The plant state `x[k]`.
+    pub x: DVector<f64>,
+    /// The input `u[k]`.
+    pub u: f64,
+}
+
+impl<R: Reference> DiscreteInverse<R> {
+    /// The plant.
+    pub fn plant(&self) -> &DiscretePlant {
+        &self.plant
+    }
+
+    /// The samples where the recursions ran, `[ka, kb]` (exact tails outside).
+    pub fn computed(&self) -> [i64; 2] {
+        [self.ka, self.kb]
+    }
+
+    /// The default output range `[k_first, k_last]`: the computed range extended until the
+    /// tails have decayed to `tail_tol`.
+    pub fn range(&self) -> [i64; 2] {
+        self.range
+    }
+
+    /// `y_d(k dt)`.
+    pub fn y(&self, k: i64) -> f64 {
+        if k < self.ka {
+            self.rest.0
+        } else if let Some(v) = self.y.get((k - self.ka) as usize) {
+            *v
+        } else {
+            self.rest.1
+        }
+    }
+
+    /// The modal coordinates `(z_s, z_u)` at sample `k` (exact tails outside `[ka, kb]`).
+    fn z(&self, k: i64) -> DVector<f64> {
+        let ns = self.modes.ns;
+        let m = self.z0.len();
+        let nu = m - ns;
+        let mut z = DVector::zeros(m);
+        let kc = k.clamp(self.ka, self.kb);
+        let j = (kc - self.ka) as usize;
+        for i in 0..ns {
+            z[i] = self.zs[j * ns + i];
+        }
+        for i in 0..nu {
+            z[ns + i] = self.zu[j * nu + i];
+        }
+        if k < self.ka && nu > 0 {
+            // z_u[k] = z_u* + L_u^{-(ka - k)} (z_u[ka] - z_u*).
+            let mut dev = DVector::from_fn(nu, |i, _| z[ns + i] - self.z0[ns + i]);
+            for _ in 0..(self.ka - k).min(100_000_000) {
+                dev = &self.modes.lu_inv * dev;
+                if dev.amax() == 0.0 {
+                    break;
+                }
+            }
+            for i in 0..nu {
+                z[ns + i] = self.z0[ns + i] + dev[i];
+            }
+        } else if k > self.kb && ns > 0 {
+            let mut dev = DVector::from_fn(ns, |i, _| z[i] - self.z1[i]);
+            for _ in 0..(k - self.kb).min(100_000_000) {
+                dev = &self.modes.ls * dev;
+                if dev.amax() == 0.0 {
+                    break;
+                }
+            }
+            for i in 0..ns {
+                z[i] = self.z1[i] + dev[i];
+            }
+        }
+        z
+    }
+
+    /// The desired state and input at sample `k` (any `k`).
+    pub fn at(&self, k: i64) -> DiscretePoint {
+        let nf = &self.plant.nf;
+        let d = nf.r;
+        let eta = &self.modes.t * self.z(k);
+        let xi: Vec<f64> = (0..d as i64).map(|j| self.y(k + j)).collect();
+        let top = self.y(k + d as i64);
+        DiscretePoint {
+            k,
+            t: k as f64 * self.plant.dt,
+            y: self.y(k),
+            x: nf.state(&xi, eta.as_slice()),
+            u: nf.input(&xi, eta.as_slice(), top),
+            eta,
+        }
+    }
+
+    /// The inputs `u[k]` for `k` in `[first, last]`, fast (one pass, no tails recomputed per
+    /// sample inside the computed range).
+    ///
+    /// # Errors
+    /// [`LinearError::TooManySamples`].
+    pub fn inputs(&self, first: i64, last: i64) -> Result<Vec<f64>, LinearError> {
+        let count = (last - first + 1).max(0) as u64;
+        if count > MAX_SAMPLES {
+            return Err(LinearError::TooManySamples {
+                samples: count,
+                max: MAX_SAMPLES,
+            });
+        }
+        let nf = &self.plant.nf;
+        let d = nf.r;
+        let ns = self.modes.ns;
+        let m = self.z0.len();
+        let nu = m - ns;
+        let mut out = Vec::with_capacity(count as usize);
+        let mut z = DVector::zeros(m);
+        let mut xi = vec![0.0; d];
+        // u = u_xi . xi + (u_eta T) z + top / g.
+        let ut = self.modes.t.tr_mul(&nf.u_eta);
+        let mut tail_started = false;
+        for k in first..=last {
+            if (self.ka..=self.kb).contains(&k) {
+                let j = (k - self.ka) as usize;
+                z.as_mut_slice()[..ns].copy_from_slice(&self.zs[j * ns..(j + 1) * ns]);
+                z.as_mut_slice()[ns..].copy_from_slice(&self.zu[j * nu..(j + 1) * nu]);
+            } else if k < self.ka {
+                if tail_started {
+                    // Forward along the unstable tail: z_u[k] - z_u* = L_u (z_u[k-1] - z_u*).
+                    let dev = DVector::from_fn(nu, |i, _| z[ns + i] - self.z0[ns + i]);
+                    let next = &self.modes.lu * dev;
+                    for i in 0..nu {
+                        z[ns + i] = self.z0[ns + i] + next[i];
+                    }
+                } else {
+                    z = self.z(k);
+                    tail_started = true;
+                }
+            } else if k == self.kb + 1 || k == first {
+                z = self.z(k);
+            } else {
+                let dev = DVector::from_fn(ns, |i, _| z[i] - self.z1[i]);
+                let next = &self.modes.ls * dev;
+                for i in 0..ns {
+                    z[i] = self.z1[i] + next[i];
+                }
+            }
+            for (i, v) in xi.iter_mut().enumerate() {
+                *v = self.y(k + i as i64);
+            }
+            let mut u = self.y(k + d as i64) / nf.g + ut.dot(&z);
+            for (i, v) in xi.iter().enumerate() {
+                u += nf.u_xi[i] * v;
+            }
+            out.push(u);
+        }
+        Ok(out)
+    }
+
+    /// The tracking of `u` (inputs for `k = first, first + 1, ..`) fed through the plant from
+    /// the rest state at `y_d(first dt)`: the output and the largest and rms `|y - y_d|`.
+    ///
+    /// # Errors
+    /// [`LinearError::ZeroAtRest`].
+    pub fn track(
+        &self,
+        name: &str,
+        first: i64,
+        u: Vec<f64>,
+    ) -> Result<BaselineResult, LinearError> {
+        let x0 = self.plant.rest_state(self.y(first))?;
+        let resp = self.plant.response(&x0, &u);
+        let mut max = 0.0f64;
+        let mut sum = 0.0;
+        for (i, y) in resp.y.iter().enumerate() {
+            let e = (y - self.y(first + i as i64)).abs();
+            max = max.max(e);
+            sum += e * e;
+        }
+        let n = resp.y.len().max(1) as f64;
+        Ok(BaselineResult {
+            name: name.to_string(),
+            first,
+            u_max: u.iter().fold(0.0f64, |a, v| a.max(v.abs())),
+            u,
+            y: resp.y,
+            max_error: max,
+            rms_error: (sum / n).sqrt(),
+            diverged_at: None,
+        })
+    }
+
+    /// A baseline's input over `[first, last]` fed through the plant (see [`Baseline`]).
+    ///
+    /// # Errors
+    /// As [`DiscreteInverse::track`]; [`LinearError::Eigen`].
+    pub fn baseline(
+        &self,
+        kind: Baseline,
+        first: i64,
+        last: i64,
+    ) -> Result<BaselineResult, LinearError> {
+        let (p, dn) = self.plant.baseline_filter(kind)?;
+        let g = self.plant.nf.g;
+        let deg_p = p.len() as i64 - 1;
+        let deg_d = dn.len() as i64 - 1;
+        let rest_u = self.y(first) * poly::eval(&p, 1.0) / (g * poly::eval(&dn, 1.0));
+        let count = (last - first + 1).max(0) as usize;
+        let mut u: Vec<f64> = Vec::with_capacity(count);
+        let scale = self.rest.0.abs().max(self.rest.1.abs()).max(1.0) * rest_u.abs().max(1.0);
+        let mut diverged_at = None;
+        for idx in 0..count {
+            let j = first + idx as i64;
+            // dn(z) u = p(z) y / g at output index j: sum_i dn_i u[j - i] = sum_i p_i y[j - deg_d + deg_p - i] / g.
+            let mut rhs = 0.0;
+            for (i, pi) in p.iter().enumerate() {
+                rhs += pi * self.y(j - deg_d + deg_p - i as i64);
+            }
+            rhs /= g;
+            for (i, di) in dn.iter().enumerate().skip(1) {
+                let past = if idx >= i { u[idx - i] } else { rest_u };
+                rhs -= di * past;
+            }
+            let v = rhs / dn[0];
+            if !v.is_finite() || v.abs() > 1e100 * scale {
+                diverged_at = Some(j as f64 * self.plant.dt);
+                break;
+            }
+            u.push(v);
+        }
+        let mut result = self.track(kind.name(), first, u)?;
+        result.diverged_at = diverged_at;
+        Ok(result)
+    }
+}
+
+crate::named_enum! {
+    /// The feedforward baselines practitioners compare a discrete inverse with. Write
+    /// `G = g A(z)^{-1} B_a(z) B_u(z)` with the stable zeros in `B_a` and the unstable ones in
+    /// `B_u` (monic polynomials, `A` the poles'):
+    pub enum Baseline: "baseline" {
+        /// Tomizuka's zero-phase-error tracking controller (1987):
+        /// `F = A(z) B_u(1/z) / (g B_a(z) B_u(1)^2)`, so that `G F = B_u(z) B_u(1/z) / B_u(1)^2`
+        /// has zero phase and unit static gain but a gain error at higher frequencies.
+        Zpetc = "zpetc",
+        /// The zero-magnitude-error tracking controller: each unstable zero `(z - a)` is
+        /// inverted as its reflection `(1 - a z)`, so that `G F` is all-pass (unit magnitude,
+        /// a phase error).
+        Zmetc = "zmetc",
+        /// NPZ-ignore: the unstable zeros are replaced by their static gain,
+        /// `F = A(z) / (g B_a(z) B_u(1) z^(m_u))` (gain and phase errors).
+        NpzIgnore = "npz-ignore",
+        /// The causal inverse `F = 1/G` recursed forward: unbounded for a zero outside the
+        /// unit circle.
+        Causal = "causal",
+    }
+}
+
+/// A feedforward input and what it achieves through the plant.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BaselineResult {
+    /// `stable-inversion` or the baseline's name.
+    pub name: String,
+    /// The sample index of the first input.
+    pub first: i64,
+    /// The inputs (until divergence, for a diverging baseline).
+    #[serde(skip)]
+    pub u: Vec<f64>,
+    /// The plant's output for them.
+    #[serde(skip)]
+    pub y: Vec<f64>,
+    /// `max |u|`.
+    pub u_max: f64,
+    /// `max_k |y[k] - y_d(k dt)|`.
+    pub max_error: f64,
+    /// The rms of `y[k] - y_d(k dt)`.
+    pub rms_error: f64,
+    /// The time where the input exceeded `1e100` times the move (the causal inverse of a
+    /// non-minimum-phase plant); the errors are those up to there.
+    pub diverged_at: Option<f64>,
+}
+
+impl DiscretePlant {
+    /// The baseline's filter `F = p(z) / (g dn(z))` (polynomials highest power first).
+    fn baseline_filter(&self, kind: Baseline) -> Result<(Vec<f64>, Vec<f64>), LinearError> {
+        let poles = self.poles()?;
+        let zeros = self.zeros()?;
+        let (stable, unstable): (Vec<Eigenvalue>, Vec<Eigenvalue>) =
+            zeros.into_iter().partition(|z| z.re.hypot(z.im) < 1.0);
+        let a = poly::from_roots(&poles);
+        let ba = poly::from_roots(&stable);
+        let bu = poly::from_roots(&unstable);
+        let bu1 = poly::eval(&bu, 1.0);
+        let mut rev = bu.clone();
+        rev.reverse();
+        let mut z_mu = vec![0.0; unstable.len() + 1];
+        z_mu[0] = 1.0;
+        Ok(match kind {
+            Baseline::Zpetc => (
+                poly::mul(&a, &rev),
+                poly::mul(&ba, &z_mu.iter().map(|v| v * bu1 * bu1).collect::<Vec<_>>()),
+            ),
+            Baseline::Zmetc => (a, poly::mul(&ba, &rev)),
+            Baseline::NpzIgnore => (
+                a,
+                poly::mul(&ba, &z_mu.iter().map(|v| v * bu1).collect::<Vec<_>>()),
+            ),
+            Baseline::Causal => (a, poly::mul(&ba, &bu)),
+        })
+    }
+}

@@ -1,0 +1,140 @@
+//! Linear SISO plants, continuous and discrete: `x' = A x + B u` (or `x[k+1] = A x[k] + B u[k]`),
+//! `y = C x + D u`, from matrices or from a transfer function, of any relative degree.
+//!
+//! * [`StateSpace`]: the checked matrices, Markov parameters, relative degree, poles;
+//!   [`StateSpace::from_tf`] realises `num / den`.
+//! * [`LinearNormalForm`]: the normal form `u = (y^(r) - C A^r x) / g`,
+//!   `eta' = Q eta + R xi (+ b y)`, shared by both time axes; the eigenvalues of `Q` are the
+//!   zeros.
+//! * [`LinearPlant`]: continuous time, a [`NormalForm`](crate::system::NormalForm): the generic
+//!   inversion gives its exact stable inverse, the window is the transition itself (the tails
+//!   along the linear manifolds are exact), and the closed loops of
+//!   [`simulate`](crate::simulate) apply.
+//! * [`DiscretePlant`]: discrete time, inverted by recursion ([`DiscretePlant::invert`]): the
+//!   stable zero modes forward from the initial rest, the unstable ones backward from the final
+//!   rest, so that `y[k] = y_d(k dt)` for every `k`; with the practitioners' baselines
+//!   ([`Baseline`]: ZPETC, ZMETC, NPZ-ignore, the causal inverse) and the plant's response to
+//!   any input sequence.
+
+mod continuous;
+mod discrete;
+mod normal_form;
+pub mod poly;
+mod state_space;
+
+pub use continuous::{rest_state, LinearPlant};
+pub use discrete::{
+    Baseline, BaselineResult, DiscreteInverse, DiscreteOptions, DiscretePlant, Response,
+};
+pub use normal_form::LinearNormalForm;
+pub use state_space::{StateSpace, MARKOV_TOL, MAX_STATES};
+
+use crate::linalg::SplitError;
+
+/// Errors of building or using a linear plant: each names the offending value.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LinearError {
+    /// A non-finite matrix or coefficient entry.
+    #[error("{name} has a non-finite entry ({row}, {col}) = {value}")]
+    NonFinite {
+        /// `A`, `B`, `C`, `D`, `num` or `den`.
+        name: &'static str,
+        /// Row.
+        row: usize,
+        /// Column (the coefficient's index for `num`/`den`).
+        col: usize,
+        /// The value.
+        value: f64,
+    },
+    /// A matrix of the wrong size.
+    #[error("{name} is {rows} x {cols}, expected {expected}")]
+    Dimension {
+        /// `A`, `B` or `C`.
+        name: &'static str,
+        /// Its rows.
+        rows: usize,
+        /// Its columns.
+        cols: usize,
+        /// What it should be.
+        expected: String,
+    },
+    /// No states (`A` empty, or a transfer function that is a static gain).
+    #[error("the plant has no states (a static gain u = y / D has nothing to invert)")]
+    NoStates,
+    /// More states than [`MAX_STATES`].
+    #[error("the plant has {n} states; at most {max} are supported")]
+    TooLarge {
+        /// The states given.
+        n: usize,
+        /// The limit.
+        max: usize,
+    },
+    /// `den` is zero.
+    #[error("den is the zero polynomial ({len} zero coefficients)")]
+    ZeroDenominator {
+        /// Coefficients given.
+        len: usize,
+    },
+    /// The input never reaches the output.
+    #[error("the transfer function is zero: D = 0 and every Markov parameter C A^(k-1) B vanishes, so the input never reaches the output")]
+    ZeroTransferFunction,
+    /// `deg num > deg den`.
+    #[error("improper transfer function: num has degree {num} > den degree {den}")]
+    Improper {
+        /// Degree of the numerator.
+        num: usize,
+        /// Degree of the denominator.
+        den: usize,
+    },
+    /// An invalid sample time.
+    #[error("dt = {} must be finite and positive", crate::display::Short(*value))]
+    InvalidDt {
+        /// The value.
+        value: f64,
+    },
+    /// The normal-form coordinates cannot be used.
+    #[error("the normal-form coordinates are singular (condition number {condition:e})")]
+    SingularCoordinates {
+        /// Their 2-norm condition number.
+        condition: f64,
+    },
+    /// A zero at rest (`s = 0` or `z = 1`): no equilibrium at a constant output.
+    #[error("a zero at {}: the output cannot rest at a nonzero constant", if *discrete { "z = 1" } else { "s = 0" })]
+    ZeroAtRest {
+        /// Discrete time.
+        discrete: bool,
+    },
+    /// A pole at rest (`s = 0` or `z = 1`): no static gain.
+    #[error("a pole at {}: the static gain is infinite", if *discrete { "z = 1" } else { "s = 0" })]
+    PoleAtRest {
+        /// Discrete time.
+        discrete: bool,
+    },
+    /// The eigenvalues could not be computed.
+    #[error("eigenvalues: {0}")]
+    Eigen(SplitError),
+    /// The zero dynamics cannot be split (a zero on or near the unit circle / imaginary axis).
+    #[error("the zeros cannot be split: {0}")]
+    Split(SplitError),
+    /// A discrete inversion option is invalid.
+    #[error("{name} = {} is invalid: {reason}", crate::display::Short(*value))]
+    InvalidOption {
+        /// The option.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+        /// Why.
+        reason: &'static str,
+    },
+    /// The reference is unusable (not finite at a sample, say).
+    #[error("reference: {0}")]
+    Reference(String),
+    /// Too many samples.
+    #[error("{samples} samples requested; at most {max}")]
+    TooManySamples {
+        /// Requested.
+        samples: u64,
+        /// The limit.
+        max: u64,
+    },
+}

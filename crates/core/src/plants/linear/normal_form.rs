@@ -1,0 +1,169 @@
+//! The normal form of a linear plant, the same algebra in continuous and discrete time.
+//!
+//! With relative degree `r` (the delay `d` in discrete time) and `g = C A^(r-1) B` (`g = D`
+//! for `r = 0`), the coordinates are `xi = (C x, C A x, .., C A^(r-1) x)` (the output and its
+//! first `r - 1` derivatives, or the next `r - 1` samples) and `eta = N x`, where the rows of
+//! `N` are an orthonormal basis of the vectors orthogonal to `B` and to `C, .., C A^(r-2)`
+//! (so `N B = 0` and `T = [C; ..; C A^(r-1); N]` is invertible). Then, writing `y^(r)` for
+//! the `r`-th derivative (or `y[k + r]`),
+//!
+//! ```text
+//! u    = (y^(r) - C A^r x) / g
+//! eta' = N (A - B C A^r / g) x + (N B / g) y^(r) = Q eta + R xi + b y^(r)
+//! ```
+//!
+//! with `x = T^{-1} (xi, eta)`. The eigenvalues of `Q` are the transmission zeros (`b = 0`
+//! unless `r = 0`, where `N = I`). Any other complement `N` changes the coordinates, not the
+//! zeros, `u_d` or `x_d`.
+
+use nalgebra::{DMatrix, DVector};
+
+use super::{LinearError, StateSpace};
+use crate::linalg::split::condition_number;
+
+/// Conditioning above which the coordinates `T` are refused.
+const MAX_CONDITION: f64 = 1e12;
+
+/// The normal form of a [`StateSpace`] (see the [module docs](self)).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinearNormalForm {
+    /// The relative degree (delay) `r`.
+    pub r: usize,
+    /// `g = C A^(r-1) B` (`D` for `r = 0`).
+    pub g: f64,
+    /// `T`: `(xi, eta) = T x`.
+    pub t: DMatrix<f64>,
+    /// `T^{-1}`.
+    pub t_inv: DMatrix<f64>,
+    /// `Q` (`m x m`, `m = n - r`): its eigenvalues are the zeros.
+    pub q: DMatrix<f64>,
+    /// `R` (`m x r`).
+    pub r_xi: DMatrix<f64>,
+    /// `b = N B / g` (`m`; zero unless `r = 0`).
+    pub b_top: DVector<f64>,
+    /// `u = u_xi . xi + u_eta . eta + y^(r) / g`: the `xi` part.
+    pub u_xi: DVector<f64>,
+    /// The `eta` part.
+    pub u_eta: DVector<f64>,
+}
+
+impl LinearNormalForm {
+    /// The normal form of `ss`.
+    ///
+    /// # Errors
+    /// As [`StateSpace::relative_degree`]; [`LinearError::SingularCoordinates`] when `T` is
+    /// too ill-conditioned to use.
+    pub fn new(ss: &StateSpace) -> Result<Self, LinearError> {
+        let r = ss.relative_degree()?;
+        let n = ss.n();
+        let m = n - r;
+        let a = ss.a();
+        let b = ss.b();
+        let (t, g, row_r) = if r == 0 {
+            (DMatrix::identity(n, n), ss.d(), ss.c().clone())
+        } else {
+            // V = [B, C^T, (C A)^T, .., (C A^(r-2))^T]; the last n - r columns of the Q of
+            // [V | I] are orthonormal and orthogonal to V.
+            let mut v = DMatrix::<f64>::zeros(n, r + n);
+            v.set_column(0, b);
+            for k in 0..r - 1 {
+                v.set_column(k + 1, &ss.c_a_pow(k));
+            }
+            for i in 0..n {
+                v[(i, r + i)] = 1.0;
+            }
+            let q = v.qr().q();
+            let mut t = DMatrix::<f64>::zeros(n, n);
+            for k in 0..r {
+                t.set_row(k, &ss.c_a_pow(k).transpose());
+            }
+            for i in 0..m {
+                t.set_row(r + i, &q.column(r + i).transpose());
+            }
+            let g = ss.c_a_pow(r - 1).dot(b);
+            (t, g, ss.c_a_pow(r))
+        };
+        let condition = condition_number(&t);
+        let t_inv = match t.clone().try_inverse() {
+            Some(inv) if condition.is_finite() && condition < MAX_CONDITION => inv,
+            _ => return Err(LinearError::SingularCoordinates { condition }),
+        };
+        let n_rows = t.rows(r, m).into_owned();
+        // M = A - B row_r / g; N M T^{-1} = [R | Q].
+        let mm = a - b * row_r.transpose() / g;
+        let nm = &n_rows * mm * &t_inv;
+        let r_xi = nm.columns(0, r).into_owned();
+        let q = nm.columns(r, m).into_owned();
+        let b_top = &n_rows * b / g;
+        let u_all = -(t_inv.tr_mul(&row_r)) / g;
+        Ok(Self {
+            r,
+            g,
+            q,
+            r_xi,
+            b_top,
+            u_xi: u_all.rows(0, r).into_owned(),
+            u_eta: u_all.rows(r, m).into_owned(),
+            t,
+            t_inv,
+        })
+    }
+
+    /// The internal dimension `m = n - r`.
+    pub fn m(&self) -> usize {
+        self.q.nrows()
+    }
+
+    /// The internal equilibrium at the constant output `y = c`:
+    /// `eta* = -Q^{-1} (R xi* + b y^(r)*)` with `xi* = (c, 0, ..)` (`y^(r)* = c` for `r = 0`,
+    /// else 0; in discrete time every sample is `c`: `xi* = (c, .., c)`).
+    ///
+    /// # Errors
+    /// [`LinearError::ZeroAtRest`] when `Q` is singular (a zero at `s = 0`, or `z = 1`).
+    pub fn equilibrium(&self, c: f64, discrete: bool) -> Result<DVector<f64>, LinearError> {
+        let xi = self.rest_xi(c, discrete);
+        let top = if self.r == 0 || discrete { c } else { 0.0 };
+        let (q, rhs) = if discrete {
+            // eta = Q eta + R xi + b y  =>  (I - Q) eta = R xi + b y.
+            (
+                DMatrix::identity(self.m(), self.m()) - &self.q,
+                &self.r_xi * &xi + &self.b_top * top,
+            )
+        } else {
+            (-self.q.clone(), &self.r_xi * &xi + &self.b_top * top)
+        };
+        q.lu()
+            .solve(&rhs)
+            .ok_or(LinearError::ZeroAtRest { discrete })
+    }
+
+    /// `xi` at rest at `y = c`.
+    pub fn rest_xi(&self, c: f64, discrete: bool) -> DVector<f64> {
+        DVector::from_fn(self.r, |k, _| if k == 0 || discrete { c } else { 0.0 })
+    }
+
+    /// `u` at `(xi, eta, y^(r))`.
+    #[inline]
+    pub fn input(&self, xi: &[f64], eta: &[f64], top: f64) -> f64 {
+        let mut u = top / self.g;
+        for (k, v) in xi.iter().enumerate() {
+            u += self.u_xi[k] * v;
+        }
+        for (k, v) in eta.iter().enumerate() {
+            u += self.u_eta[k] * v;
+        }
+        u
+    }
+
+    /// The plant state `x = T^{-1} (xi, eta)`.
+    pub fn state(&self, xi: &[f64], eta: &[f64]) -> DVector<f64> {
+        let n = self.t_inv.nrows();
+        DVector::from_fn(n, |i, _| {
+            let mut s = 0.0;
+            for (k, v) in xi.iter().chain(eta).enumerate() {
+                s += self.t_inv[(i, k)] * v;
+            }
+            s
+        })
+    }
+}

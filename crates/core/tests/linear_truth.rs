@@ -1,0 +1,387 @@
+//! Linear plants against truths that share no code with the solver: the partial fractions of
+//! `G^{-1}` (a polynomial part on the derivatives of `y_d` plus one causal or anti-causal
+//! first-order filter per zero, integrated in closed form on the piecewise-polynomial
+//! reference), and, in discrete time, the transfer function's difference equation.
+
+use stinv::inversion::{invert, InversionOptions, NoObserver};
+use stinv::plants::linear::{Baseline, DiscreteOptions, DiscretePlant, LinearPlant};
+use stinv::reference::{RestToRest, Trajectory};
+use stinv::system::NormalForm;
+
+// ---- polynomials, lowest power first (the test's own, independent of the crate's) ----
+
+fn deriv(p: &[f64]) -> Vec<f64> {
+    p.iter()
+        .enumerate()
+        .skip(1)
+        .map(|(k, c)| k as f64 * c)
+        .collect()
+}
+
+fn eval(p: &[f64], x: f64) -> f64 {
+    p.iter().rev().fold(0.0, |acc, c| acc * x + c)
+}
+
+fn mul(p: &[f64], q: &[f64]) -> Vec<f64> {
+    let mut out = vec![0.0; p.len() + q.len() - 1];
+    for (i, a) in p.iter().enumerate() {
+        for (j, b) in q.iter().enumerate() {
+            out[i + j] += a * b;
+        }
+    }
+    out
+}
+
+/// `prod (s - r_i)`, lowest power first.
+fn from_roots(roots: &[f64]) -> Vec<f64> {
+    roots.iter().fold(vec![1.0], |p, r| mul(&p, &[-r, 1.0]))
+}
+
+/// Quotient of `num / den` (both lowest first, `den` monic).
+fn quotient(num: &[f64], den: &[f64]) -> Vec<f64> {
+    let mut rem = num.to_vec();
+    let dd = den.len() - 1;
+    if num.len() <= dd {
+        return vec![0.0];
+    }
+    let mut q = vec![0.0; num.len() - dd];
+    for k in (0..q.len()).rev() {
+        let c = rem[k + dd] / den[dd];
+        q[k] = c;
+        for (j, dj) in den.iter().enumerate() {
+            rem[k + j] -= c * dj;
+        }
+    }
+    q
+}
+
+/// The septic rest-to-rest move of `height` from 0 over `[t0, t0 + 1]`, in powers of `t`.
+fn septic_in_t(t0: f64, height: f64) -> Vec<f64> {
+    // 35 s^4 - 84 s^5 + 70 s^6 - 20 s^7 with s = t - t0.
+    let s = [-t0, 1.0];
+    let mut out = vec![0.0];
+    let mut pow = vec![1.0];
+    for k in 0..=7 {
+        let c = [0.0, 0.0, 0.0, 0.0, 35.0, -84.0, 70.0, -20.0][k] * height;
+        let term: Vec<f64> = pow.iter().map(|v| v * c).collect();
+        if term.len() > out.len() {
+            out.resize(term.len(), 0.0);
+        }
+        for (i, v) in term.iter().enumerate() {
+            out[i] += v;
+        }
+        pow = mul(&pow, &s);
+    }
+    out
+}
+
+/// A piecewise-polynomial reference: 0 before `t0`, `p` on `[t0, t1]`, `h` after.
+struct Piecewise {
+    t0: f64,
+    t1: f64,
+    p: Vec<f64>,
+    h: f64,
+}
+
+impl Piecewise {
+    fn pieces(&self) -> [(f64, f64, Vec<f64>); 3] {
+        [
+            (f64::NEG_INFINITY, self.t0, vec![0.0]),
+            (self.t0, self.t1, self.p.clone()),
+            (self.t1, f64::INFINITY, vec![self.h]),
+        ]
+    }
+
+    fn derivative(&self, t: f64, k: usize) -> f64 {
+        for (lo, hi, p) in self.pieces() {
+            if t >= lo && t < hi {
+                let mut q = p;
+                for _ in 0..k {
+                    q = deriv(&q);
+                    if q.is_empty() {
+                        return 0.0;
+                    }
+                }
+                return eval(&q, t);
+            }
+        }
+        0.0
+    }
+
+    /// `S_a(x) = sum_k p^(k)(x) / a^(k+1)`: `int e^{-a tau} p = -e^{-a tau} S_a`.
+    fn s_a(p: &[f64], a: f64, x: f64) -> f64 {
+        let mut q = p.to_vec();
+        let mut out = 0.0;
+        let mut apow = a;
+        while !q.is_empty() {
+            out += eval(&q, x) / apow;
+            q = deriv(&q);
+            apow *= a;
+        }
+        out
+    }
+
+    /// The bounded solution of `v' = a v + y` at `t`: causal for `a < 0`
+    /// (`int_{-inf}^t e^{a(t - tau)} y`), anti-causal for `a > 0` (`-int_t^inf`).
+    fn filter(&self, a: f64, t: f64) -> f64 {
+        // int_alpha^beta e^{a (t - tau)} p = e^{a (t - alpha)} S(alpha) - e^{a (t - beta)} S(beta).
+        let part = |alpha: f64, beta: f64, p: &[f64]| {
+            let term = |x: f64| {
+                if x.is_infinite() {
+                    0.0
+                } else {
+                    (a * (t - x)).exp() * Self::s_a(p, a, x)
+                }
+            };
+            term(alpha) - term(beta)
+        };
+        let mut v = 0.0;
+        for (lo, hi, p) in self.pieces() {
+            if a < 0.0 {
+                let hi = hi.min(t);
+                if lo < hi {
+                    v += part(lo, hi, &p);
+                }
+            } else {
+                let lo = lo.max(t);
+                if lo < hi {
+                    v -= part(lo, hi, &p);
+                }
+            }
+        }
+        v
+    }
+}
+
+/// The partial-fraction truth of `u_d = G^{-1} y_d` for `G = k prod(s - z_i) / den(s)` with
+/// distinct real zeros `z_i` and `den` lowest power first, monic.
+fn truth(k: f64, zeros: &[f64], den: &[f64], y: &Piecewise, t: f64) -> f64 {
+    let b = from_roots(zeros);
+    let q = quotient(den, &b);
+    let mut u = 0.0;
+    for (j, c) in q.iter().enumerate() {
+        u += c * y.derivative(t, j);
+    }
+    for (i, &z) in zeros.iter().enumerate() {
+        let others: f64 = zeros
+            .iter()
+            .enumerate()
+            .filter(|(j, _)| *j != i)
+            .map(|(_, w)| z - w)
+            .product();
+        let residue = eval(den, z) / others;
+        u += residue * y.filter(z, t);
+    }
+    u / k
+}
+
+/// Highest-power-first coefficients for the crate.
+fn hi_first(p: &[f64]) -> Vec<f64> {
+    p.iter().rev().copied().collect()
+}
+
+fn septic_reference() -> (Trajectory, Piecewise) {
+    let traj = Trajectory::septic(1.0, 2.0, 0.0, 1.0).unwrap();
+    let y = Piecewise {
+        t0: 1.0,
+        t1: 2.0,
+        p: septic_in_t(1.0, 1.0),
+        h: 1.0,
+    };
+    (traj, y)
+}
+
+#[test]
+fn the_issue_example_matches_partial_fractions_to_1e_8() {
+    // G(s) = (1 - s) / ((s + 1)(s + 2)(s + 3)) = -(s - 1) / den.
+    let den = from_roots(&[-1.0, -2.0, -3.0]);
+    let plant = LinearPlant::from_tf(&[-1.0, 1.0], &hi_first(&den)).unwrap();
+    assert_eq!(plant.relative_degree(), 2);
+    let (traj, y) = septic_reference();
+    let inv = invert(&plant, &traj, &InversionOptions::default(), &mut NoObserver).unwrap();
+    assert_eq!(inv.window(), [1.0, 2.0]); // the transition: exact tails outside
+    let mut peak = 0.0f64;
+    let mut worst = 0.0f64;
+    for i in 0..=1300 {
+        let t = -5.0 + i as f64 * 0.01;
+        let want = truth(-1.0, &[1.0], &den, &y, t);
+        let got = inv.eval(t).unwrap().u;
+        peak = peak.max(want.abs());
+        worst = worst.max((got - want).abs());
+    }
+    eprintln!("issue example: max |u_d - truth| = {worst:e}, peak {peak}");
+    assert!(worst < 1e-8, "max |u_d - truth| = {worst:e} (peak {peak})");
+    // Final value 1/G(0) = 6, pre-actuation ~ e^t.
+    assert!((inv.eval(8.0).unwrap().u - 6.0).abs() < 1e-12);
+    let (u_a, u_b) = (inv.eval(-3.0).unwrap().u, inv.eval(-2.0).unwrap().u);
+    assert!(
+        ((u_b / u_a).ln() - 1.0).abs() < 1e-9,
+        "growth rate {}",
+        (u_b / u_a).ln()
+    );
+    assert!((plant.dc_gain().unwrap() - 1.0 / 6.0).abs() < 1e-15);
+}
+
+#[test]
+fn relative_degrees_0_to_3_match_partial_fractions() {
+    let (traj, y) = septic_reference();
+    // (gain k, zeros, poles): r = n - m.
+    let cases: [(f64, &[f64], &[f64]); 4] = [
+        (1.0, &[2.0], &[-3.0]),                               // r = 0: (s - 2)/(s + 3)
+        (2.0, &[2.0, -0.5], &[-1.0, -3.0, -4.0]),             // r = 1
+        (1.5, &[0.7, -2.5], &[-1.0, -2.0, -3.0, -0.8]),       // r = 2, zeros both sides
+        (3.0, &[1.0, -4.0], &[-1.0, -2.0, -3.0, -5.0, -6.0]), // r = 3
+    ];
+    for (k, zeros, poles) in cases {
+        let den = from_roots(poles);
+        let num: Vec<f64> = from_roots(zeros).iter().map(|c| c * k).collect();
+        let plant = LinearPlant::from_tf(&hi_first(&num), &hi_first(&den)).unwrap();
+        assert_eq!(plant.relative_degree(), poles.len() - zeros.len());
+        let mut z: Vec<f64> = plant.zeros().unwrap().iter().map(|e| e.re).collect();
+        z.sort_by(f64::total_cmp);
+        let mut want_z = zeros.to_vec();
+        want_z.sort_by(f64::total_cmp);
+        for (a, b) in z.iter().zip(&want_z) {
+            assert!((a - b).abs() < 1e-9, "zeros {z:?} vs {want_z:?}");
+        }
+        let inv = invert(&plant, &traj, &InversionOptions::default(), &mut NoObserver).unwrap();
+        let mut peak = 0.0f64;
+        let mut worst = 0.0f64;
+        for i in 0..=1000 {
+            let t = -3.0 + i as f64 * 0.01;
+            let want = truth(k, zeros, &den, &y, t);
+            let got = inv.eval(t).unwrap().u;
+            peak = peak.max(want.abs());
+            worst = worst.max((got - want).abs());
+        }
+        eprintln!(
+            "r = {}: max |u_d - truth| = {worst:e}, peak {peak}",
+            poles.len() - zeros.len()
+        );
+        assert!(
+            worst < 1e-8 * peak.max(1.0),
+            "r = {}: max |u_d - truth| = {worst:e} (peak {peak})",
+            poles.len() - zeros.len()
+        );
+    }
+}
+
+#[test]
+fn state_space_and_tf_forms_give_the_same_inverse() {
+    // A modal two-mass model written by hand: the same plant as its transfer function.
+    // x = (p1, p2, v1, v2); force on mass 1, output: position of mass 2 minus 0.3 x mass 1
+    // (non-collocated with a right-half-plane zero).
+    let (k, c) = (4.0, 0.2);
+    let a = vec![
+        vec![0.0, 0.0, 1.0, 0.0],
+        vec![0.0, 0.0, 0.0, 1.0],
+        vec![-k, k, -c, c],
+        vec![k, -k, c, -c - 0.1],
+    ];
+    let ss = stinv::plants::linear::StateSpace::from_rows(
+        &a,
+        &[0.0, 0.0, 1.0, 0.0],
+        &[-0.3, 1.0, 0.0, 0.0],
+        0.0,
+    )
+    .unwrap();
+    let plant = LinearPlant::new(ss).unwrap();
+    let zeros = plant.zeros().unwrap();
+    assert!(zeros.iter().any(|z| z.re > 0.0), "{zeros:?}");
+    let traj = Trajectory::Polynomial(RestToRest::new(1.0, 3.0, 0.0, 0.1, 4).unwrap());
+    let inv = invert(&plant, &traj, &InversionOptions::default(), &mut NoObserver).unwrap();
+    // The replay through the plant (the generic check) reproduces y_d.
+    assert!(
+        inv.replay_max_error.unwrap() < 1e-9,
+        "{:?}",
+        inv.replay_max_error
+    );
+}
+
+// ---- discrete time ----
+
+/// `sum_i den_i y[k - i] = sum_i num_i u[k - i]` (highest power first, padded): the residual
+/// of the difference equation of `G(z) = num/den` on the given samples.
+fn difference_residual(num: &[f64], den: &[f64], y: &[f64], u: &[f64]) -> f64 {
+    let n = den.len() - 1;
+    let mut numf = vec![0.0; den.len() - num.len()];
+    numf.extend_from_slice(num);
+    let mut worst = 0.0f64;
+    for k in n..y.len() {
+        let mut r = 0.0;
+        for i in 0..=n {
+            r += den[i] * y[k - i] - numf[i] * u[k - i];
+        }
+        worst = worst.max(r.abs());
+    }
+    worst
+}
+
+#[test]
+fn discrete_inverses_satisfy_the_difference_equation_for_delays_1_and_2() {
+    // Zeros 1.5 (outside) and 0.4, poles 0.5, 0.6 (+ 0.2 for delay 2).
+    let cases: [(&[f64], &[f64]); 2] = [
+        (&[1.5, 0.4], &[0.5, 0.6, 0.3]),
+        (&[1.5, 0.4], &[0.5, 0.6, 0.3, 0.2]),
+    ];
+    let traj = Trajectory::septic(1.0, 2.0, 0.0, 1.0).unwrap();
+    for (zeros, poles) in cases {
+        let num = hi_first(&from_roots(zeros));
+        let den = hi_first(&from_roots(poles));
+        let plant = DiscretePlant::from_tf(&num, &den, 0.01).unwrap();
+        assert_eq!(plant.delay(), poles.len() - zeros.len());
+        let inv = plant.invert(&traj, &DiscreteOptions::default()).unwrap();
+        let [k0, k1] = inv.range();
+        let u = inv.inputs(k0, k1).unwrap();
+        let yd: Vec<f64> = (k0..=k1).map(|k| inv.y(k)).collect();
+        // The difference equation holds between y_d and u_d (no state-space code involved).
+        let res = difference_residual(&num, &den, &yd, &u);
+        eprintln!("delay {}: residual {res:e}, track {:e}, zpetc {:e}, zmetc {:e}, npz {:e}, causal {:?}/{:e}", plant.delay(), inv.track("s", k0, u.clone()).unwrap().max_error,
+            inv.baseline(Baseline::Zpetc, k0, k1).unwrap().max_error, inv.baseline(Baseline::Zmetc, k0, k1).unwrap().max_error, inv.baseline(Baseline::NpzIgnore, k0, k1).unwrap().max_error, inv.baseline(Baseline::Causal, k0, k1).unwrap().diverged_at, inv.baseline(Baseline::Causal, k0, k1).unwrap().u_max);
+        assert!(res < 1e-12, "delay {}: residual {res:e}", plant.delay());
+        // The plant's response from rest reproduces y_d to round-off.
+        let run = inv.track("stable-inversion", k0, u.clone()).unwrap();
+        assert!(
+            run.max_error < 1e-11,
+            "delay {}: {:e}",
+            plant.delay(),
+            run.max_error
+        );
+        // The pre-actuation decays like 1.5^k backwards; the final value is 1/G(1).
+        let g1 = plant.dc_gain().unwrap();
+        assert!((u.last().unwrap() - 1.0 / g1).abs() < 1e-10);
+        let (a, b) = (inv.at(k0 + 10).u, inv.at(k0 + 11).u);
+        assert!((b / a - 1.5).abs() < 1e-6, "ratio {}", b / a);
+        // Single samples agree with the fast sequence.
+        assert!((inv.at(k0 + 77).u - u[77]).abs() < 1e-13);
+        // Baselines: ZPETC and ZMETC track approximately, the causal inverse diverges.
+        let zp = inv.baseline(Baseline::Zpetc, k0, k1).unwrap();
+        let zm = inv.baseline(Baseline::Zmetc, k0, k1).unwrap();
+        let npz = inv.baseline(Baseline::NpzIgnore, k0, k1).unwrap();
+        let causal = inv.baseline(Baseline::Causal, k0, k1).unwrap();
+        for b in [&zp, &zm, &npz] {
+            assert!(b.diverged_at.is_none(), "{}", b.name);
+            assert!(
+                b.max_error > 1e3 * run.max_error.max(1e-15),
+                "{}: {}",
+                b.name,
+                b.max_error
+            );
+            assert!(b.max_error < 0.2, "{}: {}", b.name, b.max_error);
+        }
+        assert!(
+            causal.diverged_at.is_some() || causal.u_max > 1e6,
+            "{causal:?}"
+        );
+    }
+}
+
+#[test]
+fn zero_on_the_unit_circle_is_refused() {
+    let plant = DiscretePlant::from_tf(&[1.0, -1.0], &[1.0, -0.5, 0.06], 0.1).unwrap();
+    let traj = Trajectory::septic(1.0, 2.0, 0.0, 1.0).unwrap();
+    let e = plant
+        .invert(&traj, &DiscreteOptions::default())
+        .unwrap_err();
+    assert!(e.to_string().contains("unit circle"), "{e}");
+}
