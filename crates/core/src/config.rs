@@ -2,9 +2,11 @@
 //!
 //! ```toml
 //! [system]                     # the plant (default: the paper's robot)
-//! kind = "robot"               # or "cart-pole"
+//! kind = "robot"               # or "cart-pole", "linear"
 //! variant = "printed"          # robot: or "lagrangian"
 //! parameters = { k3 = 8.0 }    # robot: Table 1 names; cart-pole: m_c, m_p, l, g, b_c, b_p
+//! # linear: num = [-1, 1], den = [1, 6, 11, 6] (highest power first), or
+//! #         A = [[..], ..], B = [..], C = [..], D = 0; dt = 0.01 for discrete time
 //!
 //! [trajectory]                 # the desired output
 //! kind = "paper"               # or "septic", "polynomial" (with smoothness = k)
@@ -45,6 +47,7 @@ use crate::inversion::InversionOptions;
 use crate::names::UnknownName;
 use crate::plants::cartpole::CartPoleError;
 use crate::plants::robot::{ModelError, Parameters, Robot, Variant};
+use crate::plants::linear::{DiscretePlant, LinearPlant, StateSpace};
 use crate::plants::CartPole;
 use crate::reference::{ReferenceError, Trajectory, TrajectorySpec};
 use crate::simulate::{SimIntegrator, SimOptions};
@@ -93,6 +96,9 @@ pub enum ConfigError {
     /// An unknown name.
     #[error(transparent)]
     UnknownName(#[from] UnknownName),
+    /// A linear plant is invalid.
+    #[error("[system] {0}")]
+    Linear(#[from] crate::plants::linear::LinearError),
     /// An option of a section is invalid.
     #[error("[{section}] {message}")]
     Section {
@@ -128,6 +134,42 @@ crate::named_enum! {
         Robot = "robot",
         /// The cart-pole (output: the cart position).
         CartPole = "cart-pole",
+        /// A linear plant, from `num`/`den` or `A`/`B`/`C`/`D`; discrete with `dt`.
+        Linear = "linear",
+    }
+}
+
+/// A column `B` or a row `C`, flat (`[b1, b2]`) or nested (`[[b1], [b2]]`, `[[c1, c2]]`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum VectorSpec {
+    /// `[v1, v2, ..]`.
+    Flat(Vec<f64>),
+    /// `[[v1], [v2], ..]` or `[[v1, v2, ..]]`.
+    Nested(Vec<Vec<f64>>),
+}
+
+impl VectorSpec {
+    /// The values, from either form.
+    ///
+    /// # Errors
+    /// [`ConfigError::Section`] for a nested matrix that is neither one column nor one row.
+    pub fn values(&self, name: &str) -> Result<Vec<f64>, ConfigError> {
+        match self {
+            VectorSpec::Flat(v) => Ok(v.clone()),
+            VectorSpec::Nested(rows) if rows.len() == 1 => Ok(rows[0].clone()),
+            VectorSpec::Nested(rows) if rows.iter().all(|r| r.len() == 1) => {
+                Ok(rows.iter().map(|r| r[0]).collect())
+            }
+            VectorSpec::Nested(rows) => Err(ConfigError::Section {
+                section: "system",
+                message: format!(
+                    "{name} must be one column or one row (a SISO plant), got {} rows of lengths {:?}",
+                    rows.len(),
+                    rows.iter().map(Vec::len).take(8).collect::<Vec<_>>()
+                ),
+            }),
+        }
     }
 }
 
@@ -144,6 +186,27 @@ pub struct SystemSpec {
     /// g, b_c, b_p`).
     #[serde(skip_serializing_if = "BTreeMap::is_empty")]
     pub parameters: BTreeMap<String, f64>,
+    /// Linear: the transfer function's numerator, highest power first.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub num: Option<Vec<f64>>,
+    /// Linear: the denominator, highest power first.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub den: Option<Vec<f64>>,
+    /// Linear: `A`, as rows.
+    #[serde(rename = "A", skip_serializing_if = "Option::is_none")]
+    pub a: Option<Vec<Vec<f64>>>,
+    /// Linear: `B`, the input column.
+    #[serde(rename = "B", skip_serializing_if = "Option::is_none")]
+    pub b: Option<VectorSpec>,
+    /// Linear: `C`, the output row.
+    #[serde(rename = "C", skip_serializing_if = "Option::is_none")]
+    pub c: Option<VectorSpec>,
+    /// Linear: `D` (default 0).
+    #[serde(rename = "D", skip_serializing_if = "Option::is_none")]
+    pub d: Option<f64>,
+    /// Linear: the sample time of a discrete plant (unset: continuous time).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dt: Option<f64>,
 }
 
 /// `[plant]`: how the simulated plant differs from the model the controller was designed on.
@@ -513,6 +576,79 @@ impl Config {
         Ok(c.validated()?)
     }
 
+    /// The linear model of `[system] kind = "linear"`: `num`/`den` or `A`/`B`/`C`/`D`.
+    ///
+    /// # Errors
+    /// [`ConfigError::Section`] for a missing or doubled form, [`ConfigError::Linear`] for
+    /// invalid matrices or coefficients.
+    pub fn linear_model(&self) -> Result<StateSpace, ConfigError> {
+        let sys = &self.system;
+        let section = |message: String| ConfigError::Section {
+            section: "system",
+            message,
+        };
+        let tf = sys.num.is_some() || sys.den.is_some();
+        let ss = sys.a.is_some() || sys.b.is_some() || sys.c.is_some() || sys.d.is_some();
+        match (tf, ss) {
+            (true, true) => Err(section(
+                "kind 'linear' takes either num/den or A/B/C/D, not both".into(),
+            )),
+            (false, false) => Err(section(
+                "kind 'linear' needs num and den, or A, B and C (and optionally D)".into(),
+            )),
+            (true, false) => {
+                let (Some(num), Some(den)) = (&sys.num, &sys.den) else {
+                    let missing = if sys.num.is_none() { "num" } else { "den" };
+                    return Err(section(format!("kind 'linear' needs {missing} too")));
+                };
+                Ok(StateSpace::from_tf(num, den)?)
+            }
+            (false, true) => {
+                let (Some(a), Some(b), Some(c)) = (&sys.a, &sys.b, &sys.c) else {
+                    let missing = [("A", sys.a.is_none()), ("B", sys.b.is_none()), ("C", sys.c.is_none())]
+                        .iter()
+                        .filter(|(_, m)| *m)
+                        .map(|(n, _)| *n)
+                        .collect::<Vec<_>>()
+                        .join(", ");
+                    return Err(section(format!("kind 'linear' with matrices needs {missing} too")));
+                };
+                Ok(StateSpace::from_rows(a, &b.values("B")?, &c.values("C")?, sys.d.unwrap_or(0.0))?)
+            }
+        }
+    }
+
+    /// The discrete plant of a linear configuration with `dt` (`None` for any other).
+    ///
+    /// # Errors
+    /// As [`Config::linear_model`] and [`DiscretePlant::new`].
+    pub fn discrete_plant(&self) -> Result<Option<DiscretePlant>, ConfigError> {
+        match (self.system.kind, self.system.dt) {
+            (SystemKind::Linear, Some(dt)) => Ok(Some(DiscretePlant::new(self.linear_model()?, dt)?)),
+            _ => Ok(None),
+        }
+    }
+
+    /// The continuous linear plant of a linear configuration without `dt`.
+    ///
+    /// # Errors
+    /// As [`Config::linear_model`] and [`LinearPlant::new`]; [`ConfigError::Section`] for a
+    /// discrete one.
+    pub fn linear_plant(&self) -> Result<LinearPlant, ConfigError> {
+        if self.system.dt.is_some() {
+            return Err(ConfigError::Section {
+                section: "system",
+                message: "this plant is discrete (dt is set): it is inverted by recursion, not as a continuous system".into(),
+            });
+        }
+        Ok(LinearPlant::new(self.linear_model()?)?)
+    }
+
+    /// Whether the plant is discrete (`kind = "linear"` with `dt`).
+    pub fn is_discrete(&self) -> bool {
+        self.system.kind == SystemKind::Linear && self.system.dt.is_some()
+    }
+
     /// Validate every section.
     ///
     /// # Errors
@@ -522,10 +658,44 @@ impl Config {
             section: "system",
             message: format!("{field} does not apply to kind '{}'", self.system.kind),
         };
+        let linear_fields = [
+            ("num", self.system.num.is_some()),
+            ("den", self.system.den.is_some()),
+            ("A", self.system.a.is_some()),
+            ("B", self.system.b.is_some()),
+            ("C", self.system.c.is_some()),
+            ("D", self.system.d.is_some()),
+            ("dt", self.system.dt.is_some()),
+        ];
+        if self.system.kind != SystemKind::Linear {
+            if let Some((name, _)) = linear_fields.iter().find(|(_, set)| *set) {
+                return Err(not_for(name));
+            }
+        }
         match self.system.kind {
             SystemKind::Robot => {
                 self.robot(false)?;
                 self.robot(true)?;
+            }
+            SystemKind::Linear => {
+                if self.system.variant.is_some() || self.variant.is_some() {
+                    return Err(not_for("variant"));
+                }
+                if self.parameters.is_some() || !self.system.parameters.is_empty() {
+                    return Err(not_for("parameters"));
+                }
+                if self.plant != PlantConfig::default() {
+                    return Err(ConfigError::Section {
+                        section: "plant",
+                        message: "kind 'linear' takes no [plant] overrides: the simulated plant is the model".into(),
+                    });
+                }
+                match self.discrete_plant()? {
+                    Some(_) => {}
+                    None => {
+                        self.linear_plant()?;
+                    }
+                }
             }
             SystemKind::CartPole => {
                 if self.system.variant.is_some() || self.variant.is_some() {

@@ -22,6 +22,9 @@ pub struct EigArgs {
 /// Run `stinv eig`.
 pub fn run(args: &EigArgs) -> anyhow::Result<()> {
     let cfg = args.model.load()?;
+    if let Some(sc) = stinv::scenario::DiscreteScenario::from_config(&cfg)? {
+        return super::discrete::eig(&sc, args.json);
+    }
     let system = AnySystem::from_config(&cfg, false)?;
     let s = system.zero_dynamics(args.at, DEFAULT_HYPERBOLICITY_TOL)?;
     if args.json {
@@ -32,14 +35,22 @@ pub fn run(args: &EigArgs) -> anyhow::Result<()> {
         .as_ref()
         .map(|v| format!(", {v} model"))
         .unwrap_or_default();
-    outln!(
-        "Zero dynamics of the {} at y = {}{model}\nrelative degree {}  (d y^({})/du = {:.6})",
-        s.system,
-        s.at,
-        s.relative_degree,
-        s.relative_degree,
-        s.decoupling
-    );
+    if s.system == "linear" {
+        outln!(
+            "Zeros of the linear plant (the zero-dynamics eigenvalues)\nrelative degree {}  (C A^(r-1) B = {:.6})",
+            s.relative_degree,
+            s.decoupling
+        );
+    } else {
+        outln!(
+            "Zero dynamics of the {} at y = {}{model}\nrelative degree {}  (d y^({})/du = {:.6})",
+            s.system,
+            s.at,
+            s.relative_degree,
+            s.relative_degree,
+            s.decoupling
+        );
+    }
     outln!();
     outln!("  {:>3}  {:>10}  {:>10}  {:<8}", "#", "Re", "Im", "part");
     for (i, e) in s.eigenvalues.iter().enumerate() {
@@ -71,6 +82,7 @@ pub fn run(args: &EigArgs) -> anyhow::Result<()> {
             }
         })
         .collect();
-    outln!("plant poles at rest: {}", poles.join(", "));
+    let label = if s.system == "linear" { "poles" } else { "plant poles at rest" };
+    outln!("{label}: {}", poles.join(", "));
     Ok(())
 }

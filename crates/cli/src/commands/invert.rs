@@ -30,14 +30,20 @@ pub struct InvertArgs {
     /// Print one JSON object with the summary instead of text.
     #[arg(long)]
     json: bool,
+    /// Discrete plants: draw each feedforward (the stable inverse and each baseline) fed
+    /// through the plant, with the stable inverse's u_d beside it, as `<name>.png` and `.svg`
+    /// in this directory.
+    #[arg(long, value_name = "DIR")]
+    figures: Option<PathBuf>,
     /// No progress line on stderr.
     #[arg(long, short)]
     quiet: bool,
 }
 
-/// Write an inverse sampled every `dt` over its window as CSV, row by row (streamed).
+/// Write an inverse sampled every `dt` over its output window (a linear plant's tails
+/// included) as CSV, row by row (streamed).
 pub fn write_csv(inv: &AnyInverse, dt: f64, path: &std::path::Path) -> anyhow::Result<()> {
-    let [a, b] = inv.window();
+    let [a, b] = inv.output_window();
     let grid = uniform_grid(a, b, dt)?;
     let header: Vec<String> = std::iter::once("t".to_string())
         .chain(std::iter::once("y_d".to_string()))
@@ -68,6 +74,12 @@ pub fn run(args: &InvertArgs) -> anyhow::Result<()> {
     }
     if !(args.dt.is_finite() && args.dt > 0.0) {
         anyhow::bail!("--dt must be finite and > 0, got {:.6e}", args.dt);
+    }
+    if let Some(sc) = stinv::scenario::DiscreteScenario::from_config(&cfg)? {
+        return super::discrete::invert(&sc, args.out.as_deref(), args.figures.as_deref(), args.json);
+    }
+    if args.figures.is_some() {
+        anyhow::bail!("--figures on invert draws the baselines of a discrete plant; for this plant, `stinv simulate --figures DIR` draws the closed loop with u_d");
     }
     let system = AnySystem::from_config(&cfg, false)?;
     let quiet = args.quiet;

@@ -1,5 +1,6 @@
 //! One module per subcommand.
 
+pub mod discrete;
 pub mod eig;
 pub mod invert;
 pub mod reproduce;

@@ -5,7 +5,8 @@ use std::path::PathBuf;
 use anyhow::Context;
 use clap::Args;
 use serde::Serialize;
-use stinv::config::ControllerKind;
+use stinv::config::{ControllerKind, SystemKind};
+use stinv_report::figures::{write_figure_with_units, TrackingFigure, Units};
 use stinv::inversion::{Method, NoObserver};
 use stinv::scenario::{RunRecord, Scenario};
 use stinv::simulate::{Metrics, SimIntegrator};
@@ -33,6 +34,10 @@ pub struct SimulateArgs {
     /// Print one JSON object with the metrics instead of text.
     #[arg(long)]
     json: bool,
+    /// Draw the run (y and y_d, the error, u and the stable inverse's u_d) as
+    /// `<controller>.png` and `.svg` in this directory.
+    #[arg(long, value_name = "DIR")]
+    figures: Option<PathBuf>,
 }
 
 /// The JSON summary of a run.
@@ -83,6 +88,14 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     if let Some(i) = args.integrator {
         cfg.simulation.integrator = i;
     }
+    if let Some(sc) = stinv::scenario::DiscreteScenario::from_config(&cfg)? {
+        return super::discrete::simulate(
+            &sc,
+            args.out.as_deref(),
+            args.figures.as_deref(),
+            args.json,
+        );
+    }
     let scenario = Scenario::from_config(&cfg)?;
     let kind = scenario.controller.kind;
     let start = std::time::Instant::now();
@@ -93,6 +106,29 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     let sim = &result.sim;
     if let Some(path) = &args.out {
         write_csv(sim, path)?;
+    }
+    if let Some(dir) = &args.figures {
+        let u_d: Option<Vec<f64>> = match &result.inverse {
+            Some(inv) => Some(inv.rows(&sim.t)?.iter().map(|r| r.u).collect()),
+            None => None,
+        };
+        let title = format!("{} on the {} plant", kind.name(), scenario.model.kind().name());
+        let fig = TrackingFigure {
+            title: &title,
+            t: &sim.t,
+            y: &sim.y,
+            yd: &sim.yd,
+            u: &sim.u,
+            u_d: u_d.as_deref().map(|u| (sim.t.as_slice(), u)),
+        };
+        let units = if scenario.model.kind() == SystemKind::Robot {
+            Units::ROBOT
+        } else {
+            Units::NONE
+        };
+        for p in write_figure_with_units(dir, kind.name(), &fig, &units)? {
+            outln!("wrote             {}", p.display());
+        }
     }
     let summary = SimulateSummary {
         system: scenario.model.kind().name(),

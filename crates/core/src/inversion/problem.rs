@@ -314,6 +314,9 @@ where
     pub(crate) breaks: Vec<f64>,
     pub(crate) window: [f64; 2],
     pub(crate) window_note: Option<String>,
+    /// Where results are shown by default: the window, or for exact tails the transition
+    /// padded until the tails have decayed to `tail_tol`.
+    pub(crate) output_window: [f64; 2],
     pub(crate) bound: f64,
     pub(crate) tol: f64,
     pub(crate) small: f64,
@@ -376,11 +379,18 @@ where
         }
         let w0 = system.equilibrium(c0).map_err(SystemError::new)?;
         let w1 = system.equilibrium(c1).map_err(SystemError::new)?;
-        let (window, window_note) = match opts.fixed_window(reference) {
-            Some(w) => (w, None),
-            // Linear: the tails are exact, the transition is the whole problem.
-            None if system.exact_tails() => ([t0, tf], None),
-            None => auto_window(&split0, &split1, t0, tf, opts),
+        let (window, window_note, output_window) = match opts.fixed_window(reference) {
+            Some(w) => (w, None, w),
+            None => {
+                let (w, note) = auto_window(&split0, &split1, t0, tf, opts);
+                if system.exact_tails() {
+                    // Linear: the tails are exact, the transition is the whole problem; the
+                    // padded window is where the output shows the tails.
+                    ([t0, tf], note, w)
+                } else {
+                    (w, note, w)
+                }
+            }
         };
         let [ta, tb] = window;
         if !(ta <= t0 && tb >= tf && ta < tb) {
@@ -436,6 +446,7 @@ where
             breaks: integration_breakpoints(reference, order),
             window,
             window_note,
+            output_window,
             bound: opts.divergence_bound * move_size.max(1.0),
             tol: opts.tol * small,
             small,
@@ -457,6 +468,13 @@ where
     /// The window `[t_start, t_end]` of the sweeps.
     pub fn window(&self) -> [f64; 2] {
         self.window
+    }
+
+    /// Where results are shown by default: the window, except for a plant with exact tails
+    /// (linear), whose window is the transition and whose output range extends it until the
+    /// tails have decayed to `tail_tol`.
+    pub fn output_window(&self) -> [f64; 2] {
+        self.output_window
     }
 
     /// The integrator options at relative tolerance `rtol`: the absolute tolerance scaled

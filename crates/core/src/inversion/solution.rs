@@ -201,6 +201,9 @@ where
     pub t_start: f64,
     /// Window end.
     pub t_end: f64,
+    /// Where results are shown by default (CSV, closed-loop span): the window, or for a plant
+    /// with exact tails (linear) the transition padded until the tails decayed to `tail_tol`.
+    pub output_window: [f64; 2],
     /// Why the window is what it is, when the automatic sizing was capped by `max_padding`.
     pub window_note: Option<String>,
     /// The size of the unstable part at the window start relative to its largest size in the

@@ -243,6 +243,7 @@ where
         t_start: ta,
         t_end: tb,
         window_note: problem.window_note.clone(),
+        output_window: problem.output_window,
         tail_start,
         tail_end,
         iterations: changes.len(),

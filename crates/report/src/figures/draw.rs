@@ -116,7 +116,7 @@ pub(crate) fn render<DB: DrawingBackend>(
     for (i, (panel, area)) in plan.panels.iter().zip(areas.iter()).enumerate() {
         let bottom = i + 1 == n_panels;
         let (_, ch) = area
-            .estimate_text_size(panel.caption, &cap_style)
+            .estimate_text_size(&panel.caption, &cap_style)
             .map_err(de)?;
         let (caption_area, chart_area) = area.split_vertically(ch as i32 + 10);
         let (y_range, legend) = fit_legend(&chart_area, plan.x_range, panel, bottom)?;
@@ -152,7 +152,7 @@ pub(crate) fn render<DB: DrawingBackend>(
         layout
             .caption_area
             .draw_text(
-                panel.caption,
+                &panel.caption,
                 &cap_style.pos(Pos::new(HPos::Center, VPos::Top)),
                 (cx, 6),
             )
@@ -275,7 +275,7 @@ fn draw_panel<DB: DrawingBackend>(
         .y_label_formatter(&y_label)
         .label_style(text_style(TICK_SIZE, false))
         .axis_desc_style(text_style(AXIS_DESC_SIZE, false))
-        .y_desc(panel.y_desc)
+        .y_desc(panel.y_desc.as_str())
         .bold_line_style(GRID_BOLD.stroke_width(1))
         .light_line_style(GRID_LIGHT.stroke_width(1))
         .axis_style(BLACK.stroke_width(1));

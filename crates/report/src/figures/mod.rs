@@ -43,6 +43,61 @@ pub struct TrackingFigure<'a> {
     pub u_d: Option<(&'a [f64], &'a [f64])>,
 }
 
+/// The units on a figure's axes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Units<'a> {
+    /// The output's unit (`rad` for the robot; empty for none).
+    pub output: &'a str,
+    /// The input's unit (`N m` for the robot; empty for none).
+    pub input: &'a str,
+    /// The input panel's caption (`Input torque` for the robot).
+    pub input_caption: &'a str,
+}
+
+impl Units<'_> {
+    /// The robot's: rad and N m.
+    pub const ROBOT: Units<'static> = Units {
+        output: "rad",
+        input: "N m",
+        input_caption: "Input torque",
+    };
+
+    /// No units (a plant given as numbers).
+    pub const NONE: Units<'static> = Units {
+        output: "",
+        input: "",
+        input_caption: "Input",
+    };
+
+    fn paren(unit: &str) -> String {
+        if unit.is_empty() {
+            String::new()
+        } else {
+            format!(" ({unit})")
+        }
+    }
+
+    pub(crate) fn output_suffix(&self) -> String {
+        if self.output.is_empty() {
+            String::new()
+        } else {
+            format!(" {}", self.output)
+        }
+    }
+
+    pub(crate) fn output_desc(&self) -> String {
+        format!("output y, y_d{}", Self::paren(self.output))
+    }
+
+    pub(crate) fn error_desc(&self) -> String {
+        format!("error y \u{2212} y_d{}", Self::paren(self.output))
+    }
+
+    pub(crate) fn input_desc(&self) -> String {
+        format!("input u{}", Self::paren(self.input))
+    }
+}
+
 /// Errors of figure writing.
 #[derive(Debug, thiserror::Error)]
 pub enum FigureError {
@@ -112,12 +167,25 @@ pub fn write_tracking_figure(
     stem: &str,
     fig: &TrackingFigure<'_>,
 ) -> Result<Vec<PathBuf>, FigureError> {
+    write_figure_with_units(dir, stem, fig, &Units::ROBOT)
+}
+
+/// [`write_tracking_figure`] with the axes in the given units (any plant).
+///
+/// # Errors
+/// As [`write_tracking_figure`].
+pub fn write_figure_with_units(
+    dir: &Path,
+    stem: &str,
+    fig: &TrackingFigure<'_>,
+    units: &Units<'_>,
+) -> Result<Vec<PathBuf>, FigureError> {
     if stem.is_empty() || stem.contains(['/', '\\']) || stem == "." || stem == ".." {
         return Err(FigureError::Data(format!(
             "invalid file stem {stem:?} (must be a plain, non-empty file name)"
         )));
     }
-    let plan = Plan::new(fig)?;
+    let plan = Plan::new(fig, units)?;
     std::fs::create_dir_all(dir).map_err(|e| FigureError::Draw {
         path: dir.display().to_string(),
         message: format!("cannot create directory: {e}"),

@@ -3,7 +3,7 @@
 
 use plotters::style::RGBColor;
 
-use super::{FigureError, TrackingFigure, BLUE_C, MAX_BUCKETS, ORANGE_C, RED_C};
+use super::{FigureError, TrackingFigure, Units, BLUE_C, MAX_BUCKETS, ORANGE_C, RED_C};
 
 /// One polyline in data coordinates (possibly several pieces after clipping).
 pub(crate) struct Series {
@@ -15,8 +15,8 @@ pub(crate) struct Series {
 
 /// One panel: its caption, axis description, value range and series.
 pub(crate) struct Panel {
-    pub(crate) caption: &'static str,
-    pub(crate) y_desc: &'static str,
+    pub(crate) caption: String,
+    pub(crate) y_desc: String,
     pub(crate) y_range: (f64, f64),
     pub(crate) series: Vec<Series>,
     pub(crate) zero_line: bool,
@@ -312,7 +312,7 @@ pub(crate) fn fmt_mag(v: f64) -> String {
 }
 
 impl Plan {
-    pub(crate) fn new(fig: &TrackingFigure<'_>) -> Result<Self, FigureError> {
+    pub(crate) fn new(fig: &TrackingFigure<'_>, units: &Units<'_>) -> Result<Self, FigureError> {
         let n = fig.t.len();
         if n < 2 {
             return Err(FigureError::Data(format!(
@@ -374,8 +374,9 @@ impl Plan {
         let e_max = e.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
         let s_e = make_series(
             format!(
-                "y \u{2212} y_d  (max |y \u{2212} y_d| = {} rad)",
-                fmt_mag(e_max)
+                "y \u{2212} y_d  (max |y \u{2212} y_d| = {}{})",
+                fmt_mag(e_max),
+                units.output_suffix()
             ),
             fig.t,
             &e,
@@ -413,7 +414,7 @@ impl Plan {
         let (lo, hi) = robust_range(&inputs).unwrap_or((-1.0, 1.0));
         let in_range = padded_range(lo, hi, "u and u_d")?;
         for s in &mut inputs {
-            s.label.push_str(&off_scale_note(s, in_range, "N m"));
+            s.label.push_str(&off_scale_note(s, in_range, units.input));
         }
 
         Ok(Plan {
@@ -421,22 +422,22 @@ impl Plan {
             x_range,
             panels: vec![
                 Panel {
-                    caption: "Output tracking",
-                    y_desc: "output y, y_d (rad)",
+                    caption: "Output tracking".into(),
+                    y_desc: units.output_desc(),
                     y_range: out_range,
                     series: vec![s_y, s_yd],
                     zero_line: false,
                 },
                 Panel {
-                    caption: "Tracking error",
-                    y_desc: "error y \u{2212} y_d (rad)",
+                    caption: "Tracking error".into(),
+                    y_desc: units.error_desc(),
                     y_range: err_range,
                     series: vec![s_e],
                     zero_line: true,
                 },
                 Panel {
-                    caption: "Input torque",
-                    y_desc: "input u (N m)",
+                    caption: units.input_caption.to_string(),
+                    y_desc: units.input_desc(),
                     y_range: in_range,
                     series: inputs,
                     zero_line: false,

@@ -638,7 +638,7 @@ impl<R: Reference> DiscreteInverse<R> {
                 rhs -= di * past;
             }
             let v = rhs / dn[0];
-            if !v.is_finite() || v.abs() > 1e100 * scale {
+            if !v.is_finite() || v.abs() > 1e8 * scale {
                 diverged_at = Some(j as f64 * self.plant.dt);
                 break;
             }
@@ -691,7 +691,7 @@ pub struct BaselineResult {
     pub max_error: f64,
     /// The rms of `y[k] - y_d(k dt)`.
     pub rms_error: f64,
-    /// The time where the input exceeded `1e100` times the move (the causal inverse of a
+    /// The time where the input exceeded `1e8` times the move (the causal inverse of a
     /// non-minimum-phase plant); the errors are those up to there.
     pub diverged_at: Option<f64>,
 }

@@ -6,6 +6,10 @@
 //! [`zero_dynamics`](crate::zero_dynamics) with the concrete type, so nothing here is numerics.
 //! Results come back with their vectors as `Vec<f64>` (one value per state, named by the plant).
 
+mod discrete;
+
+pub use discrete::{DiscreteReport, DiscreteRun, DiscreteSummary, DiscreteScenario};
+
 use nalgebra::allocator::Allocator;
 use nalgebra::{DefaultAllocator, Dim, DimAdd, DimSum, OVector, U1};
 use serde::Serialize;
@@ -18,6 +22,7 @@ use crate::inversion::{
     PicardProblem, StableInverse, Termination,
 };
 use crate::plants::robot::{IoLinearization, RobotPlant, Variant};
+use crate::plants::linear::LinearPlant;
 use crate::plants::{CartPole, MechanicalPlant};
 use crate::reference::{Reference, Trajectory};
 use crate::simulate::{
@@ -38,6 +43,8 @@ pub enum AnySystem {
     Robot(RobotPlant),
     /// The cart-pole.
     CartPole(CartPolePlant),
+    /// A continuous linear plant.
+    Linear(LinearPlant),
 }
 
 /// Call `$body` with `$s` bound to the concrete system inside an [`AnySystem`].
@@ -47,6 +54,7 @@ macro_rules! with_system {
         match $system {
             $crate::scenario::AnySystem::Robot($s) => $body,
             $crate::scenario::AnySystem::CartPole($s) => $body,
+            $crate::scenario::AnySystem::Linear($s) => $body,
         }
     };
 }
@@ -58,6 +66,7 @@ macro_rules! with_inverse {
         match $inverse {
             $crate::scenario::AnyInverse::Robot($i) => $body,
             $crate::scenario::AnyInverse::CartPole($i) => $body,
+            $crate::scenario::AnyInverse::Linear($i) => $body,
         }
     };
 }
@@ -72,6 +81,7 @@ impl AnySystem {
         Ok(match cfg.system.kind {
             SystemKind::Robot => AnySystem::Robot(cfg.robot(plant)?.plant()),
             SystemKind::CartPole => AnySystem::CartPole(cfg.cart_pole(plant)?.plant()?),
+            SystemKind::Linear => AnySystem::Linear(cfg.linear_plant()?),
         })
     }
 
@@ -80,6 +90,7 @@ impl AnySystem {
         match self {
             AnySystem::Robot(_) => SystemKind::Robot,
             AnySystem::CartPole(_) => SystemKind::CartPole,
+            AnySystem::Linear(_) => SystemKind::Linear,
         }
     }
 
@@ -133,11 +144,14 @@ impl AnySystem {
         Ok(match self {
             AnySystem::Robot(s) => AnyInverse::Robot(invert(s, reference, opts, observer)?),
             AnySystem::CartPole(s) => AnyInverse::CartPole(invert(s, reference, opts, observer)?),
+            AnySystem::Linear(s) => AnyInverse::Linear(invert(s, reference, opts, observer)?),
         })
     }
 
-    /// The inversion's window for `reference` (sized from the zero dynamics unless the options
-    /// fix it), without solving.
+    /// Where the inverse of `reference` is shown by default, without solving: the inversion's
+    /// window (sized from the zero dynamics unless the options fix it), or for a linear plant
+    /// the transition padded until the exact tails have decayed
+    /// ([`PicardProblem::output_window`]).
     ///
     /// # Errors
     /// As [`PicardProblem::new`].
@@ -146,7 +160,7 @@ impl AnySystem {
         reference: &Trajectory,
         opts: &InversionOptions,
     ) -> Result<[f64; 2], InversionError> {
-        with_system!(self, s => Ok(PicardProblem::new(s, reference, opts)?.window()))
+        with_system!(self, s => Ok(PicardProblem::new(s, reference, opts)?.output_window()))
     }
 }
 
@@ -158,6 +172,8 @@ pub enum AnyInverse {
     Robot(StableInverse<RobotPlant, Trajectory>),
     /// Of the cart-pole.
     CartPole(StableInverse<CartPolePlant, Trajectory>),
+    /// Of a continuous linear plant.
+    Linear(StableInverse<LinearPlant, Trajectory>),
 }
 
 /// One sample of an inverse, with its vectors as plain lists.
@@ -209,6 +225,9 @@ pub struct InverseSummary {
     pub tail_start: f64,
     /// See `tail_start`.
     pub tail_end: f64,
+    /// Where the results are shown by default (the window, or a linear plant's transition
+    /// with its tails).
+    pub output_window: [f64; 2],
     /// Why the window was capped, if it was.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub window_note: Option<String>,
@@ -234,6 +253,7 @@ impl AnyInverse {
         let (system, variant) = match self {
             AnyInverse::Robot(i) => (SystemKind::Robot, Some(i.system().model().variant())),
             AnyInverse::CartPole(_) => (SystemKind::CartPole, None),
+            AnyInverse::Linear(_) => (SystemKind::Linear, None),
         };
         with_inverse!(self, i => Ok(InverseSummary {
             method: i.method,
@@ -251,6 +271,7 @@ impl AnyInverse {
             t_end: i.t_end,
             tail_start: i.tail_start,
             tail_end: i.tail_end,
+            output_window: i.output_window,
             window_note: i.window_note.clone(),
             rhs_evals: i.rhs_evals,
             steps: i.steps,
@@ -260,6 +281,12 @@ impl AnyInverse {
     /// The window `[t_start, t_end]`.
     pub fn window(&self) -> [f64; 2] {
         with_inverse!(self, i => i.window())
+    }
+
+    /// Where the inverse is shown by default (the window, or for a linear plant the
+    /// transition with its tails).
+    pub fn output_window(&self) -> [f64; 2] {
+        with_inverse!(self, i => i.output_window)
     }
 
     /// The names of the plant states.
@@ -477,6 +504,14 @@ impl Scenario {
                 Ok(ScenarioResult {
                     sim,
                     inverse: inv.map(AnyInverse::CartPole),
+                })
+            }
+            (AnySystem::Linear(m), AnySystem::Linear(p)) => {
+                let fb = Box::new(self.default_feedback(m)?);
+                let (sim, inv) = self.run_generic(m, p, fb, kind, &opts, observer)?;
+                Ok(ScenarioResult {
+                    sim,
+                    inverse: inv.map(AnyInverse::Linear),
                 })
             }
             (model, _) => Err(SimulationError::UnavailableController {
