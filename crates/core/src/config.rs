@@ -46,8 +46,8 @@ use serde::{Deserialize, Serialize};
 use crate::inversion::InversionOptions;
 use crate::names::UnknownName;
 use crate::plants::cartpole::CartPoleError;
-use crate::plants::robot::{ModelError, Parameters, Robot, Variant};
 use crate::plants::linear::{DiscretePlant, LinearPlant, StateSpace};
+use crate::plants::robot::{ModelError, Parameters, Robot, Variant};
 use crate::plants::CartPole;
 use crate::reference::{ReferenceError, Trajectory, TrajectorySpec};
 use crate::simulate::{SimIntegrator, SimOptions};
@@ -605,15 +605,26 @@ impl Config {
             }
             (false, true) => {
                 let (Some(a), Some(b), Some(c)) = (&sys.a, &sys.b, &sys.c) else {
-                    let missing = [("A", sys.a.is_none()), ("B", sys.b.is_none()), ("C", sys.c.is_none())]
-                        .iter()
-                        .filter(|(_, m)| *m)
-                        .map(|(n, _)| *n)
-                        .collect::<Vec<_>>()
-                        .join(", ");
-                    return Err(section(format!("kind 'linear' with matrices needs {missing} too")));
+                    let missing = [
+                        ("A", sys.a.is_none()),
+                        ("B", sys.b.is_none()),
+                        ("C", sys.c.is_none()),
+                    ]
+                    .iter()
+                    .filter(|(_, m)| *m)
+                    .map(|(n, _)| *n)
+                    .collect::<Vec<_>>()
+                    .join(", ");
+                    return Err(section(format!(
+                        "kind 'linear' with matrices needs {missing} too"
+                    )));
                 };
-                Ok(StateSpace::from_rows(a, &b.values("B")?, &c.values("C")?, sys.d.unwrap_or(0.0))?)
+                Ok(StateSpace::from_rows(
+                    a,
+                    &b.values("B")?,
+                    &c.values("C")?,
+                    sys.d.unwrap_or(0.0),
+                )?)
             }
         }
     }
@@ -624,7 +635,9 @@ impl Config {
     /// As [`Config::linear_model`] and [`DiscretePlant::new`].
     pub fn discrete_plant(&self) -> Result<Option<DiscretePlant>, ConfigError> {
         match (self.system.kind, self.system.dt) {
-            (SystemKind::Linear, Some(dt)) => Ok(Some(DiscretePlant::new(self.linear_model()?, dt)?)),
+            (SystemKind::Linear, Some(dt)) => {
+                Ok(Some(DiscretePlant::new(self.linear_model()?, dt)?))
+            }
             _ => Ok(None),
         }
     }

@@ -31,7 +31,14 @@ pub fn eig(sc: &DiscreteScenario, json: bool) -> anyhow::Result<()> {
         s.gain
     );
     outln!();
-    outln!("  {:>3}  {:>12}  {:>12}  {:>10}  {:<8}", "#", "Re", "Im", "|z|", "zero");
+    outln!(
+        "  {:>3}  {:>12}  {:>12}  {:>10}  {:<8}",
+        "#",
+        "Re",
+        "Im",
+        "|z|",
+        "zero"
+    );
     for (i, z) in s.zeros.iter().enumerate() {
         let r = z.re.hypot(z.im);
         let part = if r < 1.0 { "stable" } else { "unstable" };
@@ -111,7 +118,9 @@ pub fn invert(
     if let Some(dir) = figures {
         let dt = sc.plant.dt();
         let [k0, _] = report.range;
-        let t: Vec<f64> = (0..report.u.len()).map(|i| (k0 + i as i64) as f64 * dt).collect();
+        let t: Vec<f64> = (0..report.u.len())
+            .map(|i| (k0 + i as i64) as f64 * dt)
+            .collect();
         for r in &report.results {
             let n = r.y.len();
             if n < 2 {
@@ -146,7 +155,10 @@ pub fn invert(
             "seconds": seconds,
         }));
     }
-    outln!("system            linear, discrete (dt = {dt} s, delay {})", sc.plant.delay());
+    outln!(
+        "system            linear, discrete (dt = {dt} s, delay {})",
+        sc.plant.delay()
+    );
     outln!(
         "range             k = {k0} .. {k1}  ([{}, {}] s, {} samples)",
         k0 as f64 * dt,
@@ -189,7 +201,11 @@ fn write_run_csv(run: &DiscreteRun, n: usize, path: &Path) -> anyhow::Result<()>
     write_atomically(path, |f| {
         writeln!(f, "t,y,y_d,u,{}", names.join(","))?;
         for k in 0..run.t.len() {
-            write!(f, "{},{:.17e},{:.17e},{:.17e}", run.t[k], run.y[k], run.yd[k], run.u[k])?;
+            write!(
+                f,
+                "{},{:.17e},{:.17e},{:.17e}",
+                run.t[k], run.y[k], run.yd[k], run.u[k]
+            )?;
             for v in &run.x[k] {
                 write!(f, ",{v:.17e}")?;
             }
@@ -243,7 +259,10 @@ pub fn simulate(
             "diverged_at": run.diverged_at,
         }));
     }
-    outln!("system            linear, discrete (dt = {} s)", sc.plant.dt());
+    outln!(
+        "system            linear, discrete (dt = {} s)",
+        sc.plant.dt()
+    );
     outln!("controller        {}", run.controller);
     outln!("span              [{}, {}] s", span[0], span[1]);
     outln!("max |y - y_d|     {:.3e}", run.max_error);

@@ -82,7 +82,11 @@ pub fn run(args: &EigArgs) -> anyhow::Result<()> {
             }
         })
         .collect();
-    let label = if s.system == "linear" { "poles" } else { "plant poles at rest" };
+    let label = if s.system == "linear" {
+        "poles"
+    } else {
+        "plant poles at rest"
+    };
     outln!("{label}: {}", poles.join(", "));
     Ok(())
 }

@@ -76,7 +76,12 @@ pub fn run(args: &InvertArgs) -> anyhow::Result<()> {
         anyhow::bail!("--dt must be finite and > 0, got {:.6e}", args.dt);
     }
     if let Some(sc) = stinv::scenario::DiscreteScenario::from_config(&cfg)? {
-        return super::discrete::invert(&sc, args.out.as_deref(), args.figures.as_deref(), args.json);
+        return super::discrete::invert(
+            &sc,
+            args.out.as_deref(),
+            args.figures.as_deref(),
+            args.json,
+        );
     }
     if args.figures.is_some() {
         anyhow::bail!("--figures on invert draws the baselines of a discrete plant; for this plant, `stinv simulate --figures DIR` draws the closed loop with u_d");

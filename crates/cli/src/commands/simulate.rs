@@ -6,10 +6,10 @@ use anyhow::Context;
 use clap::Args;
 use serde::Serialize;
 use stinv::config::{ControllerKind, SystemKind};
-use stinv_report::figures::{write_figure_with_units, TrackingFigure, Units};
 use stinv::inversion::{Method, NoObserver};
 use stinv::scenario::{RunRecord, Scenario};
 use stinv::simulate::{Metrics, SimIntegrator};
+use stinv_report::figures::{write_figure_with_units, TrackingFigure, Units};
 
 use crate::common::{names, print_json, write_atomically, ModelArgs};
 
@@ -112,7 +112,11 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
             Some(inv) => Some(inv.rows(&sim.t)?.iter().map(|r| r.u).collect()),
             None => None,
         };
-        let title = format!("{} on the {} plant", kind.name(), scenario.model.kind().name());
+        let title = format!(
+            "{} on the {} plant",
+            kind.name(),
+            scenario.model.kind().name()
+        );
         let fig = TrackingFigure {
             title: &title,
             t: &sim.t,

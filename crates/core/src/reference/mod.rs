@@ -179,6 +179,12 @@ pub trait Reference: std::fmt::Debug + Send + Sync {
     fn y(&self, t: f64) -> f64 {
         self.jet(t, 0).y()
     }
+
+    /// Append `y_d(t_first + k dt)`, `k = 0..count`, to `out` (the samples of a discrete
+    /// plant; implementations may batch them).
+    fn sample_uniform(&self, t_first: f64, dt: f64, count: usize, out: &mut Vec<f64>) {
+        out.extend((0..count).map(|k| self.y(t_first + k as f64 * dt)));
+    }
 }
 
 impl<R: Reference + ?Sized> Reference for &R {
@@ -190,6 +196,12 @@ impl<R: Reference + ?Sized> Reference for &R {
     }
     fn smoothness(&self) -> usize {
         (**self).smoothness()
+    }
+    fn y(&self, t: f64) -> f64 {
+        (**self).y(t)
+    }
+    fn sample_uniform(&self, t_first: f64, dt: f64, count: usize, out: &mut Vec<f64>) {
+        (**self).sample_uniform(t_first, dt, count, out)
     }
     fn breakpoints(&self, order: usize) -> Vec<f64> {
         (**self).breakpoints(order)

@@ -269,6 +269,49 @@ impl Reference for RestToRest {
         MAX_ORDER
     }
 
+    #[inline]
+    fn y(&self, t: f64) -> f64 {
+        if t <= self.t0 {
+            return self.start;
+        }
+        if t >= self.tf {
+            return self.start + self.height;
+        }
+        let mut v = [0.0];
+        self.shape((t - self.t0) / (self.tf - self.t0), 0, &mut v);
+        self.start + self.height * v[0]
+    }
+
+    /// Batched: one fixed-length Horner pass per sample over the coefficient table (the
+    /// samples are independent, so the loop pipelines).
+    fn sample_uniform(&self, t_first: f64, dt: f64, count: usize, out: &mut Vec<f64>) {
+        if self.smoothness > TABLE_MAX {
+            out.extend((0..count).map(|k| self.y(t_first + k as f64 * dt)));
+            return;
+        }
+        let row = &self.table[0];
+        let (t0, tf, start, height) = (self.t0, self.tf, self.start, self.height);
+        let inv = 1.0 / (tf - t0);
+        out.extend((0..count).map(|k| {
+            let t = t_first + k as f64 * dt;
+            let s = ((t - t0) * inv).clamp(0.0, 1.0);
+            let fold = s > 0.5;
+            let x = if fold { 1.0 - s } else { s };
+            let mut acc = 0.0;
+            for a in row.iter().rev() {
+                acc = acc * x + a;
+            }
+            let p = if fold { 1.0 - acc } else { acc };
+            if t <= t0 {
+                start
+            } else if t >= tf {
+                start + height
+            } else {
+                start + height * p
+            }
+        }));
+    }
+
     fn smoothness(&self) -> usize {
         self.smoothness
     }

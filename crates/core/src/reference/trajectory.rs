@@ -79,6 +79,21 @@ impl Reference for Trajectory {
             Trajectory::Samples(r) => r.jet(t, order),
         }
     }
+    #[inline]
+    fn y(&self, t: f64) -> f64 {
+        match self {
+            Trajectory::Paper(r) => r.y(t),
+            Trajectory::Polynomial(r) => r.y(t),
+            Trajectory::Samples(r) => r.y(t),
+        }
+    }
+    fn sample_uniform(&self, t_first: f64, dt: f64, count: usize, out: &mut Vec<f64>) {
+        match self {
+            Trajectory::Paper(r) => r.sample_uniform(t_first, dt, count, out),
+            Trajectory::Polynomial(r) => r.sample_uniform(t_first, dt, count, out),
+            Trajectory::Samples(r) => r.sample_uniform(t_first, dt, count, out),
+        }
+    }
     fn max_order(&self) -> usize {
         self.as_reference().max_order()
     }

@@ -225,7 +225,14 @@ impl DiscreteScenario {
         };
         let ss = self.plant.state_space();
         let mut x = self.plant.rest_state(inverse.y(k0))?;
-        let scale = 1e100 * self.trajectory.rest().1.abs().max(self.trajectory.rest().0.abs()).max(1.0);
+        let scale = 1e100
+            * self
+                .trajectory
+                .rest()
+                .1
+                .abs()
+                .max(self.trajectory.rest().0.abs())
+                .max(1.0);
         let mut run = DiscreteRun {
             controller: name.to_string(),
             t: Vec::new(),

@@ -8,7 +8,7 @@
 
 mod discrete;
 
-pub use discrete::{DiscreteReport, DiscreteRun, DiscreteSummary, DiscreteScenario};
+pub use discrete::{DiscreteReport, DiscreteRun, DiscreteScenario, DiscreteSummary};
 
 use nalgebra::allocator::Allocator;
 use nalgebra::{DefaultAllocator, Dim, DimAdd, DimSum, OVector, U1};
@@ -21,8 +21,8 @@ use crate::inversion::{
     invert, EvalHint, Integrator, InversionError, InversionOptions, Method, Observer,
     PicardProblem, StableInverse, Termination,
 };
-use crate::plants::robot::{IoLinearization, RobotPlant, Variant};
 use crate::plants::linear::LinearPlant;
+use crate::plants::robot::{IoLinearization, RobotPlant, Variant};
 use crate::plants::{CartPole, MechanicalPlant};
 use crate::reference::{Reference, Trajectory};
 use crate::simulate::{

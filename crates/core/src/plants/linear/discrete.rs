@@ -219,9 +219,8 @@ impl DiscretePlant {
                 max: MAX_SAMPLES,
             });
         }
-        let y: Vec<f64> = (ka..=kb + d as i64)
-            .map(|k| reference.jet(k as f64 * self.dt, 0).y())
-            .collect();
+        let mut y = Vec::with_capacity(count as usize);
+        reference.sample_uniform(ka as f64 * self.dt, self.dt, count as usize, &mut y);
         if let Some(i) = y.iter().position(|v| !v.is_finite()) {
             return Err(LinearError::Reference(format!(
                 "y_d({}) = {} is not finite",
@@ -242,45 +241,76 @@ impl DiscretePlant {
         let len = (kb - ka + 1) as usize;
         let z0 = modes.to_modal(&eta0);
         let z1 = modes.to_modal(&eta1);
-        // Modal forcing at sample j (index into y): L (R xi[j] + b y[j + d]).
-        let forcing = |j: usize, out: &mut DVector<f64>| {
-            let nf = &self.nf;
-            let mut f = DVector::<f64>::zeros(m);
-            for i in 0..m {
-                let mut s = nf.b_top[i] * y[j + d];
-                for k in 0..d {
-                    s += nf.r_xi[(i, k)] * y[j + k];
-                }
-                f[i] = s;
+        // Modal forcing at sample j (index into y): F (y[j], .., y[j + d]) with
+        // F = T^{-1} [R | b] (m x (d + 1)), stored row-major.
+        let mut rb = DMatrix::<f64>::zeros(m, d + 1);
+        for i in 0..m {
+            for k in 0..d {
+                rb[(i, k)] = self.nf.r_xi[(i, k)];
             }
-            modes.t_inv.mul_to(&f, out);
+            rb[(i, d)] = self.nf.b_top[i];
+        }
+        let fm = &modes.t_inv * rb;
+        let f_rows: Vec<f64> = (0..m)
+            .flat_map(|i| (0..=d).map(move |k| (i, k)))
+            .map(|(i, k)| fm[(i, k)])
+            .collect();
+        let ls = row_major(&modes.ls);
+        let lu_inv = row_major(&modes.lu_inv);
+        // The modal forcings first, in the slots the recursions will overwrite (independent
+        // samples: this pass vectorises): g_s[j] in zs[j + 1], g_u[j] in zu[j].
+        // Built by pushing in order (no zeroing pass): zs = (z0_s, g_s[0], g_s[1], ..),
+        // zu = (g_u[0], g_u[1], .., z1_u).
+        let mut zs = Vec::with_capacity(len * ns);
+        let mut zu = Vec::with_capacity(len * nu);
+        zs.extend_from_slice(&z0.as_slice()[..ns]);
+        let (rows_s, rows_u) = f_rows.split_at(ns * (d + 1));
+        match d + 1 {
+            1 => forcing_pass::<1>(&y, len, rows_s, rows_u, &mut zs, &mut zu),
+            2 => forcing_pass::<2>(&y, len, rows_s, rows_u, &mut zs, &mut zu),
+            3 => forcing_pass::<3>(&y, len, rows_s, rows_u, &mut zs, &mut zu),
+            4 => forcing_pass::<4>(&y, len, rows_s, rows_u, &mut zs, &mut zu),
+            _ => forcing_pass_dyn(&y, len, d + 1, rows_s, rows_u, &mut zs, &mut zu),
+        }
+        zu.extend_from_slice(&z1.as_slice()[ns..]);
+        // Stable modes forward from the rest before the move: z[j+1] = L_s z[j] + g_s[j].
+        if ns > 0 {
+            match ns {
+                1 => forward::<1>(&mut zs, &ls),
+                2 => forward::<2>(&mut zs, &ls),
+                3 => forward::<3>(&mut zs, &ls),
+                4 => forward::<4>(&mut zs, &ls),
+                _ => forward_dyn(&mut zs, &ls, ns),
+            }
+        }
+        // Unstable modes backward from the rest after it: z[j] = L_u^{-1} (z[j+1] - g_u[j]).
+        if nu > 0 {
+            match nu {
+                1 => backward::<1>(&mut zu, &lu_inv),
+                2 => backward::<2>(&mut zu, &lu_inv),
+                3 => backward::<3>(&mut zu, &lu_inv),
+                4 => backward::<4>(&mut zu, &lu_inv),
+                _ => backward_dyn(&mut zu, &lu_inv, nu),
+            }
+        }
+        // The inputs on the computed range: u = y[j + d] / g + u_xi . xi + (T^T u_eta) . z.
+        let ut = modes.t.tr_mul(&self.nf.u_eta);
+        let inv_g = 1.0 / self.nf.g;
+        let (ut_s, ut_u) = ut.as_slice().split_at(ns);
+        let coef = InputCoefficients {
+            inv_g,
+            u_xi: self.nf.u_xi.as_slice(),
+            ut_s,
+            ut_u,
         };
-        let mut zs = vec![0.0; len * ns];
-        let mut zu = vec![0.0; len * nu];
-        let mut g = DVector::<f64>::zeros(m);
-        // Stable modes forward from the rest before the move.
-        let mut cur = DVector::from_fn(ns, |i, _| z0[i]);
-        for j in 0..len {
-            zs[j * ns..(j + 1) * ns].copy_from_slice(cur.as_slice());
-            if j + 1 < len && ns > 0 {
-                forcing(j, &mut g);
-                let mut next = &modes.ls * &cur;
-                for i in 0..ns {
-                    next[i] += g[i];
-                }
-                cur = next;
-            }
-        }
-        // Unstable modes backward from the rest after it: z[j] = L_u^{-1} (z[j+1] - g[j]).
-        let mut cur = DVector::from_fn(nu, |i, _| z1[ns + i]);
-        for j in (0..len).rev() {
-            zu[j * nu..(j + 1) * nu].copy_from_slice(cur.as_slice());
-            if j > 0 && nu > 0 {
-                forcing(j - 1, &mut g);
-                let diff = DVector::from_fn(nu, |i, _| cur[i] - g[ns + i]);
-                cur = &modes.lu_inv * diff;
-            }
-        }
+        let u = match (d + 1, ns, nu) {
+            (2, 1, 1) => coef.pass::<2, 1, 1>(&y, len, &zs, &zu),
+            (3, 1, 1) => coef.pass::<3, 1, 1>(&y, len, &zs, &zu),
+            (2, 0, 1) => coef.pass::<2, 0, 1>(&y, len, &zs, &zu),
+            (3, 0, 1) => coef.pass::<3, 0, 1>(&y, len, &zs, &zu),
+            (2, 2, 1) => coef.pass::<2, 2, 1>(&y, len, &zs, &zu),
+            _ => coef.pass_dyn(&y, len, d + 1, ns, nu, &zs, &zu),
+        };
         // The automatic output range: until the tails decayed to tail_tol.
         let pad = |rate: Option<f64>| -> i64 {
             match rate {
@@ -305,6 +335,7 @@ impl DiscretePlant {
             y,
             zs,
             zu,
+            u,
             z0,
             z1,
             modes,
@@ -312,6 +343,197 @@ impl DiscretePlant {
             range,
         })
     }
+}
+
+/// The modal forcings `F_i . (y[j], .., y[j + d])` of every sample `j < len - 1`, the stable
+/// ones pushed onto `zs`, the unstable ones onto `zu` (`D1 = d + 1` known at compile time).
+fn forcing_pass<const D1: usize>(
+    y: &[f64],
+    len: usize,
+    rows_s: &[f64],
+    rows_u: &[f64],
+    zs: &mut Vec<f64>,
+    zu: &mut Vec<f64>,
+) {
+    for j in 0..len - 1 {
+        let window: &[f64; D1] = y[j..j + D1].try_into().unwrap_or(&[0.0; D1]);
+        for row in rows_s.chunks_exact(D1) {
+            zs.push((0..D1).map(|k| row[k] * window[k]).sum());
+        }
+        for row in rows_u.chunks_exact(D1) {
+            zu.push((0..D1).map(|k| row[k] * window[k]).sum());
+        }
+    }
+}
+
+/// [`forcing_pass`] for any delay.
+fn forcing_pass_dyn(
+    y: &[f64],
+    len: usize,
+    d1: usize,
+    rows_s: &[f64],
+    rows_u: &[f64],
+    zs: &mut Vec<f64>,
+    zu: &mut Vec<f64>,
+) {
+    for window in y.windows(d1).take(len - 1) {
+        for row in rows_s.chunks_exact(d1) {
+            zs.push(row.iter().zip(window).map(|(a, b)| a * b).sum());
+        }
+        for row in rows_u.chunks_exact(d1) {
+            zu.push(row.iter().zip(window).map(|(a, b)| a * b).sum());
+        }
+    }
+}
+
+/// `u = y[j + d] / g + u_xi . (y[j], .., y[j + d - 1]) + ut_s . z_s[j] + ut_u . z_u[j]`.
+struct InputCoefficients<'a> {
+    inv_g: f64,
+    u_xi: &'a [f64],
+    ut_s: &'a [f64],
+    ut_u: &'a [f64],
+}
+
+impl InputCoefficients<'_> {
+    /// The inputs of every sample, with the sizes known at compile time.
+    #[allow(clippy::needless_range_loop)] // fixed-size index loops, unrolled
+    fn pass<const D1: usize, const NS: usize, const NU: usize>(
+        &self,
+        y: &[f64],
+        len: usize,
+        zs: &[f64],
+        zu: &[f64],
+    ) -> Vec<f64> {
+        (0..len)
+            .map(|j| {
+                let w = &y[j..j + D1];
+                let mut acc = w[D1 - 1] * self.inv_g;
+                for k in 0..D1 - 1 {
+                    acc += self.u_xi[k] * w[k];
+                }
+                for i in 0..NS {
+                    acc += self.ut_s[i] * zs[j * NS + i];
+                }
+                for i in 0..NU {
+                    acc += self.ut_u[i] * zu[j * NU + i];
+                }
+                acc
+            })
+            .collect()
+    }
+
+    /// [`pass`](Self::pass) for any sizes.
+    #[allow(clippy::too_many_arguments)]
+    fn pass_dyn(
+        &self,
+        y: &[f64],
+        len: usize,
+        d1: usize,
+        ns: usize,
+        nu: usize,
+        zs: &[f64],
+        zu: &[f64],
+    ) -> Vec<f64> {
+        y.windows(d1)
+            .take(len)
+            .enumerate()
+            .map(|(j, w)| {
+                let mut acc = w[d1 - 1] * self.inv_g;
+                for (a, b) in self.u_xi.iter().zip(w) {
+                    acc += a * b;
+                }
+                for (a, b) in self.ut_s.iter().zip(&zs[j * ns..(j + 1) * ns]) {
+                    acc += a * b;
+                }
+                for (a, b) in self.ut_u.iter().zip(&zu[j * nu..(j + 1) * nu]) {
+                    acc += a * b;
+                }
+                acc
+            })
+            .collect()
+    }
+}
+
+/// `z[j+1] = L z[j] + g[j]` in place over `z` (blocks of `N`; `g[j]` is stored in block
+/// `j + 1`, block 0 holds the start), `L` row-major `N x N`.
+#[allow(clippy::needless_range_loop)] // fixed-size index loops, unrolled
+fn forward<const N: usize>(z: &mut [f64], l: &[f64]) {
+    let mut cur = [0.0; N];
+    cur.copy_from_slice(&z[..N]);
+    for chunk in z.chunks_exact_mut(N).skip(1) {
+        let mut next = [0.0; N];
+        for (i, out) in next.iter_mut().enumerate() {
+            let mut acc = chunk[i];
+            for k in 0..N {
+                acc += l[i * N + k] * cur[k];
+            }
+            *out = acc;
+        }
+        chunk.copy_from_slice(&next);
+        cur = next;
+    }
+}
+
+/// [`forward`] for any block size.
+fn forward_dyn(z: &mut [f64], l: &[f64], n: usize) {
+    let mut cur = z[..n].to_vec();
+    let mut next = vec![0.0; n];
+    for chunk in z.chunks_exact_mut(n).skip(1) {
+        for (i, out) in next.iter_mut().enumerate() {
+            let row = &l[i * n..(i + 1) * n];
+            *out = chunk[i] + row.iter().zip(&cur).map(|(a, b)| a * b).sum::<f64>();
+        }
+        chunk.copy_from_slice(&next);
+        std::mem::swap(&mut cur, &mut next);
+    }
+}
+
+/// `z[j] = L^{-1} (z[j+1] - g[j])` in place over `z`, from the last block back (`g[j]` is
+/// stored in block `j`, the last block holds the end), `L^{-1}` row-major `N x N`.
+#[allow(clippy::needless_range_loop)] // fixed-size index loops, unrolled
+fn backward<const N: usize>(z: &mut [f64], l_inv: &[f64]) {
+    let len = z.len() / N;
+    let mut cur = [0.0; N];
+    cur.copy_from_slice(&z[(len - 1) * N..]);
+    for chunk in z.chunks_exact_mut(N).rev().skip(1) {
+        let mut diff = [0.0; N];
+        for i in 0..N {
+            diff[i] = cur[i] - chunk[i];
+        }
+        for i in 0..N {
+            let mut acc = 0.0;
+            for k in 0..N {
+                acc += l_inv[i * N + k] * diff[k];
+            }
+            cur[i] = acc;
+        }
+        chunk.copy_from_slice(&cur);
+    }
+}
+
+/// [`backward`] for any block size.
+fn backward_dyn(z: &mut [f64], l_inv: &[f64], n: usize) {
+    let len = z.len() / n;
+    let mut cur = z[(len - 1) * n..].to_vec();
+    let mut diff = vec![0.0; n];
+    for chunk in z.chunks_exact_mut(n).rev().skip(1) {
+        for (dv, (c, g)) in diff.iter_mut().zip(cur.iter().zip(chunk.iter())) {
+            *dv = c - g;
+        }
+        for (i, out) in chunk.iter_mut().enumerate() {
+            let row = &l_inv[i * n..(i + 1) * n];
+            *out = row.iter().zip(&diff).map(|(a, b)| a * b).sum();
+        }
+        cur.copy_from_slice(chunk);
+    }
+}
+
+/// The entries of `m`, row by row.
+fn row_major(m: &DMatrix<f64>) -> Vec<f64> {
+    (0..m.nrows())
+        .flat_map(|i| (0..m.ncols()).map(move |j| (i, j)))
+        .map(|(i, j)| m[(i, j)])
+        .collect()
 }
 
 /// The index `k` of a sample time, checked to be representable.
@@ -401,6 +623,8 @@ pub struct DiscreteInverse<R> {
     y: Vec<f64>,
     zs: Vec<f64>,
     zu: Vec<f64>,
+    /// `u[k]` on `[ka, kb]`.
+    u: Vec<f64>,
     z0: DVector<f64>,
     z1: DVector<f64>,
     modes: Modes,
@@ -434,6 +658,11 @@ impl<R: Reference> DiscreteInverse<R> {
     /// The samples where the recursions ran, `[ka, kb]` (exact tails outside).
     pub fn computed(&self) -> [i64; 2] {
         [self.ka, self.kb]
+    }
+
+    /// `u[k]` for `k` in [`computed`](Self::computed) (no copy).
+    pub fn computed_inputs(&self) -> &[f64] {
+        &self.u
     }
 
     /// The default output range `[k_first, k_last]`: the computed range extended until the
@@ -511,8 +740,8 @@ impl<R: Reference> DiscreteInverse<R> {
         }
     }
 
-    /// The inputs `u[k]` for `k` in `[first, last]`, fast (one pass, no tails recomputed per
-    /// sample inside the computed range).
+    /// The inputs `u[k]` for `k` in `[first, last]`, fast: stored inside the computed range,
+    /// along the tails (one matrix-vector product per sample) outside it.
     ///
     /// # Errors
     /// [`LinearError::TooManySamples`].
@@ -524,53 +753,49 @@ impl<R: Reference> DiscreteInverse<R> {
                 max: MAX_SAMPLES,
             });
         }
-        let nf = &self.plant.nf;
-        let d = nf.r;
-        let ns = self.modes.ns;
-        let m = self.z0.len();
-        let nu = m - ns;
         let mut out = Vec::with_capacity(count as usize);
-        let mut z = DVector::zeros(m);
-        let mut xi = vec![0.0; d];
-        // u = u_xi . xi + (u_eta T) z + top / g.
-        let ut = self.modes.t.tr_mul(&nf.u_eta);
-        let mut tail_started = false;
-        for k in first..=last {
-            if (self.ka..=self.kb).contains(&k) {
-                let j = (k - self.ka) as usize;
-                z.as_mut_slice()[..ns].copy_from_slice(&self.zs[j * ns..(j + 1) * ns]);
-                z.as_mut_slice()[ns..].copy_from_slice(&self.zu[j * nu..(j + 1) * nu]);
-            } else if k < self.ka {
-                if tail_started {
-                    // Forward along the unstable tail: z_u[k] - z_u* = L_u (z_u[k-1] - z_u*).
-                    let dev = DVector::from_fn(nu, |i, _| z[ns + i] - self.z0[ns + i]);
-                    let next = &self.modes.lu * dev;
-                    for i in 0..nu {
-                        z[ns + i] = self.z0[ns + i] + next[i];
-                    }
-                } else {
-                    z = self.z(k);
-                    tail_started = true;
+        let ns = self.modes.ns;
+        // Before the computed range: the unstable tail, forward by L_u from its first sample.
+        let before_end = last.min(self.ka - 1);
+        if first <= before_end {
+            let mut z = self.z(first);
+            for k in first..=before_end {
+                out.push(self.input_at(k, &z));
+                let dev = z.rows(ns, z.len() - ns) - self.z0.rows(ns, z.len() - ns);
+                let next = &self.modes.lu * dev;
+                for i in 0..next.len() {
+                    z[ns + i] = self.z0[ns + i] + next[i];
                 }
-            } else if k == self.kb + 1 || k == first {
-                z = self.z(k);
-            } else {
-                let dev = DVector::from_fn(ns, |i, _| z[i] - self.z1[i]);
+            }
+        }
+        // Inside: stored.
+        let (lo, hi) = (first.max(self.ka), last.min(self.kb));
+        if lo <= hi {
+            out.extend_from_slice(&self.u[(lo - self.ka) as usize..=(hi - self.ka) as usize]);
+        }
+        // After: the stable tail, forward by L_s.
+        let after_start = first.max(self.kb + 1);
+        if after_start <= last {
+            let mut z = self.z(after_start);
+            for k in after_start..=last {
+                out.push(self.input_at(k, &z));
+                let dev = z.rows(0, ns) - self.z1.rows(0, ns);
                 let next = &self.modes.ls * dev;
                 for i in 0..ns {
                     z[i] = self.z1[i] + next[i];
                 }
             }
-            for (i, v) in xi.iter_mut().enumerate() {
-                *v = self.y(k + i as i64);
-            }
-            let mut u = self.y(k + d as i64) / nf.g + ut.dot(&z);
-            for (i, v) in xi.iter().enumerate() {
-                u += nf.u_xi[i] * v;
-            }
-            out.push(u);
         }
         Ok(out)
+    }
+
+    /// `u[k]` from the modal coordinates `z` at sample `k`.
+    fn input_at(&self, k: i64, z: &DVector<f64>) -> f64 {
+        let nf = &self.plant.nf;
+        let d = nf.r;
+        let eta = &self.modes.t * z;
+        let xi: Vec<f64> = (0..d as i64).map(|j| self.y(k + j)).collect();
+        nf.input(&xi, eta.as_slice(), self.y(k + d as i64))
     }
 
     /// The tracking of `u` (inputs for `k = first, first + 1, ..`) fed through the plant from
@@ -623,7 +848,17 @@ impl<R: Reference> DiscreteInverse<R> {
         let rest_u = self.y(first) * poly::eval(&p, 1.0) / (g * poly::eval(&dn, 1.0));
         let count = (last - first + 1).max(0) as usize;
         let mut u: Vec<f64> = Vec::with_capacity(count);
-        let scale = self.rest.0.abs().max(self.rest.1.abs()).max(1.0) * rest_u.abs().max(1.0);
+        // Diverged: the input left 100 times the larger static input of the two rests (or
+        // 1e8 when both are zero).
+        let static_u = match self.plant.dc_gain() {
+            Ok(g) if g != 0.0 => self.rest.0.abs().max(self.rest.1.abs()) / g.abs(),
+            _ => 0.0,
+        };
+        let limit = if static_u > 0.0 {
+            100.0 * static_u
+        } else {
+            1e8
+        };
         let mut diverged_at = None;
         for idx in 0..count {
             let j = first + idx as i64;
@@ -638,7 +873,7 @@ impl<R: Reference> DiscreteInverse<R> {
                 rhs -= di * past;
             }
             let v = rhs / dn[0];
-            if !v.is_finite() || v.abs() > 1e8 * scale {
+            if !v.is_finite() || v.abs() > limit {
                 diverged_at = Some(j as f64 * self.plant.dt);
                 break;
             }
@@ -691,8 +926,8 @@ pub struct BaselineResult {
     pub max_error: f64,
     /// The rms of `y[k] - y_d(k dt)`.
     pub rms_error: f64,
-    /// The time where the input exceeded `1e8` times the move (the causal inverse of a
-    /// non-minimum-phase plant); the errors are those up to there.
+    /// The time where the input exceeded 100 times the static input of the larger rest (the
+    /// causal inverse of a non-minimum-phase plant); the errors are those up to there.
     pub diverged_at: Option<f64>,
 }
 

@@ -1,0 +1,72 @@
+//! Criterion benches of the linear plants: a 20-state continuous modal model (relative degree
+//! 2, right-half-plane zeros) and a discrete inverse over 1e5 samples.
+//!
+//! `cargo bench -p stinv --bench linear`
+
+use std::hint::black_box;
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use nalgebra::{DMatrix, DVector};
+use stinv::inversion::{invert, InversionOptions, NoObserver};
+use stinv::plants::linear::{DiscreteOptions, DiscretePlant, LinearPlant, StateSpace};
+use stinv::reference::Trajectory;
+
+/// Ten lightly damped modes `x'' + 2 z w x' + w^2 x = b u`, output `sum c_i x_i` with mixed
+/// signs (a non-collocated sensor): 20 states, relative degree 2, zeros on both sides.
+pub fn modal20() -> LinearPlant {
+    let n = 20;
+    let mut a = DMatrix::<f64>::zeros(n, n);
+    let mut b = DVector::<f64>::zeros(n);
+    let mut c = DVector::<f64>::zeros(n);
+    for i in 0..10 {
+        let w = 1.0 + 0.7 * i as f64;
+        let z = 0.05;
+        a[(2 * i, 2 * i + 1)] = 1.0;
+        a[(2 * i + 1, 2 * i)] = -w * w;
+        a[(2 * i + 1, 2 * i + 1)] = -2.0 * z * w;
+        b[2 * i + 1] = 1.0;
+        c[2 * i] = if i % 3 == 1 {
+            -0.9
+        } else {
+            1.0 / (1.0 + i as f64)
+        };
+    }
+    let ss = StateSpace::new(a, b, c, 0.0).expect("valid model");
+    LinearPlant::new(ss).expect("valid plant")
+}
+
+fn benches(c: &mut Criterion) {
+    let plant = modal20();
+    let traj = Trajectory::septic(1.0, 2.0, 0.0, 1.0).expect("valid");
+    let opts = InversionOptions {
+        replay: false,
+        ..InversionOptions::default()
+    };
+    c.bench_function("linear20_exact", |bch| {
+        bch.iter(|| invert(black_box(&plant), &traj, &opts, &mut NoObserver).expect("converges"))
+    });
+
+    let g = LinearPlant::from_tf(&[-1.0, 1.0], &[1.0, 6.0, 11.0, 6.0]).expect("valid");
+    c.bench_function("linear_tf3_exact", |bch| {
+        bch.iter(|| invert(black_box(&g), &traj, &opts, &mut NoObserver).expect("converges"))
+    });
+
+    // Discrete: the transition [1, 2] s sampled at dt = 1e-5: 1e5 samples.
+    let d =
+        DiscretePlant::from_tf(&[1.0, -1.5, 0.44], &[1.0, -1.4, 0.63, -0.09], 1e-5).expect("valid");
+    let dopts = DiscreteOptions::default();
+    c.bench_function("discrete_1e5_inverse", |bch| {
+        bch.iter(|| {
+            let inv = d.invert(black_box(&traj), &dopts).expect("inverts");
+            black_box(inv.computed_inputs().len());
+            inv
+        })
+    });
+}
+
+criterion_group! {
+    name = linear;
+    config = Criterion::default().sample_size(20);
+    targets = benches
+}
+criterion_main!(linear);
