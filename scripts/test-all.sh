@@ -38,7 +38,7 @@ if [ ! -x "$VENV/bin/python" ]; then
     "$PYTHON" -m venv "$VENV"
 fi
 "$VENV/bin/python" -m pip install --quiet --upgrade pip
-"$VENV/bin/python" -m pip install --quiet "maturin>=1.9,<2" numpy scipy pytest pytest-timeout matplotlib
+"$VENV/bin/python" -m pip install --quiet "maturin>=1.9,<2" numpy scipy pytest pytest-timeout matplotlib "control>=0.10"
 
 echo "== Python: build and install the wheel"
 rm -rf target/wheels
@@ -47,6 +47,13 @@ rm -rf target/wheels
 
 echo "== benchmark script smoke test (no timing asserted)"
 "$VENV/bin/python" benches/compare_scipy.py --quick > /dev/null
+
+echo "== Python examples (each writes its figure to a temporary directory)"
+EXAMPLE_OUT="$(mktemp -d)"
+for example in examples/*.py; do
+    "$VENV/bin/python" "$example" --out-dir "$EXAMPLE_OUT" > /dev/null
+done
+rm -rf "$EXAMPLE_OUT"
 
 echo "== pytest"
 "$VENV/bin/python" -m pytest -q --timeout 600 python/tests --doctest-modules "$("$VENV/bin/python" -c 'import stinv, os; print(os.path.dirname(stinv.__file__))')"

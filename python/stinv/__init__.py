@@ -51,6 +51,14 @@ from .inversion import (
     default_options,
     stable_inverse,
 )
+from .linear import (
+    DiscreteInverse,
+    FeedforwardResult,
+    LinearDesiredState,
+    LinearInverse,
+    LinearSystem,
+    as_linear_system,
+)
 from .parameters import PARAMETER_NAMES, VARIANTS, Parameters
 from .trajectory import KINDS, OutputJet, PaperTrajectory, SepticTrajectory, Trajectory
 from .zero_dynamics import DEFAULT_HYPERBOLICITY_TOL, ZeroDynamics, zero_dynamics
@@ -68,6 +76,13 @@ __all__ = [
     "Parameters",
     "PARAMETER_NAMES",
     "VARIANTS",
+    # linear plants
+    "LinearSystem",
+    "LinearInverse",
+    "DiscreteInverse",
+    "LinearDesiredState",
+    "FeedforwardResult",
+    "as_linear_system",
     # trajectories
     "Trajectory",
     "PaperTrajectory",

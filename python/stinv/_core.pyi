@@ -121,8 +121,14 @@ class StableInverse:
     def n_stable(self) -> int: ...
     @property
     def options(self) -> dict[str, Any]: ...
+    @property
+    def output_window(self) -> tuple[float, float]: ...
+    @property
+    def state_names(self) -> list[str]: ...
+    @property
+    def internal_names(self) -> list[str]: ...
     def sample(self, dt: float) -> dict[str, FloatArray]:
-        """Keys t, y_d, dy_d, ddy_d, u_d (n,), x (n, 10), w (n, 8)."""
+        """Over the output window: keys t, y_d, dy_d, ddy_d, u_d (n,), x (n, states), w (n, internal)."""
     def evaluate(self, t: FloatArray) -> dict[str, FloatArray]:
         """As :meth:`sample`, at the given times (OptionError outside the window)."""
 
@@ -135,6 +141,65 @@ def invert(
     progress: Callable[[int, float, int], Any] | None = None,
 ) -> StableInverse:
     """Runs with the GIL released; ``progress(iteration, change, rhs_evals)`` re-acquires it."""
+
+# -- linear plants ------------------------------------------------------------------------
+
+class LinearSystem:
+    """A checked linear SISO plant in normal form (continuous, or discrete with dt)."""
+
+    @property
+    def A(self) -> FloatArray: ...
+    @property
+    def B(self) -> FloatArray: ...
+    @property
+    def C(self) -> FloatArray: ...
+    @property
+    def D(self) -> float: ...
+    @property
+    def dt(self) -> float | None: ...
+    @property
+    def relative_degree(self) -> int: ...
+    @property
+    def gain(self) -> float: ...
+    def zeros(self) -> npt.NDArray[np.complex128]: ...
+    def poles(self) -> npt.NDArray[np.complex128]: ...
+    def dc_gain(self) -> float: ...
+
+def linear_system(
+    a: list[list[float]], b: list[float], c: list[float], d: float = 0.0, dt: float | None = None
+) -> LinearSystem: ...
+def linear_from_tf(num: list[float], den: list[float], dt: float | None = None) -> LinearSystem: ...
+def invert_linear(
+    system: LinearSystem,
+    trajectory: tuple[str, float, float, float, float],
+    method: str = "exact",
+    options: Mapping[str, Any] | None = None,
+    progress: Callable[[int, float, int], Any] | None = None,
+) -> StableInverse:
+    """A continuous plant's inverse; runs with the GIL released."""
+
+class DiscreteInverse:
+    """Handle on a discrete plant's inverse sequences."""
+
+    @property
+    def range(self) -> tuple[int, int]: ...
+    @property
+    def computed(self) -> tuple[int, int]: ...
+    @property
+    def dt(self) -> float: ...
+    def samples(self, first: int, last: int) -> dict[str, Any]:
+        """Keys k, t, y_d, u_d (n,), x (n, states), w (n, internal)."""
+    def inputs_at(self, k: npt.NDArray[np.int64]) -> FloatArray: ...
+    def compare(self, first: int, last: int) -> list[dict[str, Any]]:
+        """The stable inverse and each baseline through the plant: name, u, y, max_error, rms_error, u_max, diverged_at."""
+
+def invert_discrete(
+    system: LinearSystem,
+    trajectory: tuple[str, float, float, float, float],
+    tail_tol: float = 1e-12,
+    hyperbolicity_tol: float = 1e-8,
+    max_tail_samples: int = 100000,
+) -> DiscreteInverse: ...
 
 # -- configuration ------------------------------------------------------------------------
 

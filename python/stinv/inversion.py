@@ -341,28 +341,31 @@ def _state(x: np.ndarray, name: str) -> np.ndarray:
 
 
 def stable_inverse(
-    params: Parameters | Mapping[str, Any] | None = None,
+    params: Any = None,
     trajectory: Trajectory | None = None,
     method: str = "exact",
-    dt: float = 1e-3,
+    dt: float | None = None,
     progress: Progress | None = None,
     **solver_options: Any,
-) -> StableInverse:
+) -> Any:
     """Compute the stable inverse of a desired output.
 
     The computation runs in Rust with the GIL released (other Python threads keep running).
 
     Parameters
     ----------
-    params : Parameters or mapping, optional
-        The robot; Table 1 with the printed model by default.
+    params : Parameters, mapping, LinearSystem or python-control model, optional
+        The system: the robot (Table 1 with the printed model by default, or a mapping of
+        overrides), or a linear plant (:class:`stinv.LinearSystem`, a python-control
+        ``StateSpace`` or ``TransferFunction``), for which the result is a
+        :class:`stinv.LinearInverse` (continuous) or :class:`stinv.DiscreteInverse` (discrete).
     trajectory : Trajectory, optional
         The desired output; :class:`PaperTrajectory` ``()`` (the paper's) by default.
     method : {"exact", "paper"}, optional
         The exact stable inverse (default) or the paper's steps 1-6 as printed.
     dt : float, optional
-        Sampling interval of the result's arrays (s); :meth:`StableInverse.evaluate` gives any
-        other time.
+        Sampling interval of the result's arrays (s, default 1e-3); :meth:`StableInverse.evaluate`
+        gives any other time. A discrete plant is sampled at its own ``dt``.
     progress : callable, optional
         Called after each iteration as ``progress(iteration, change, rhs_evals)`` (with the GIL
         held). An exception it raises stops further calls and is raised by this function once
@@ -403,6 +406,23 @@ def stable_inverse(
     >>> bool(r.replay_max_error < 1e-6)
     True
     """
+    from .linear import as_linear_system, stable_inverse_linear
+
+    linear = None if params is None or isinstance(params, (Parameters, Mapping)) else as_linear_system(params)
+    if linear is not None:
+        if not isinstance(method, str):
+            raise TypeError(f"method must be a str, got {method!r}")
+        if dt is not None:
+            if isinstance(dt, (str, bytes, bool)):
+                raise TypeError(f"dt must be a real number, got {dt!r}")
+            dt = float(dt)
+            if not (math.isfinite(dt) and dt > 0.0):
+                raise _option_error("dt", dt, f"invalid dt = {dt}: must be finite and > 0")
+        if progress is not None and not callable(progress):
+            raise TypeError("progress must be callable or None")
+        return stable_inverse_linear(linear, _resolve_trajectory(trajectory), method, dt, progress, **solver_options)
+    if dt is None:
+        dt = 1e-3
     p = _resolve_parameters(params)
     traj = _resolve_trajectory(trajectory)
     if not isinstance(method, str):

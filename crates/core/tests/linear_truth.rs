@@ -199,7 +199,7 @@ fn the_issue_example_matches_partial_fractions_to_1e_8() {
     assert_eq!(plant.relative_degree(), 2);
     let (traj, y) = septic_reference();
     let inv = invert(&plant, &traj, &InversionOptions::default(), &mut NoObserver).unwrap();
-    assert_eq!(inv.window(), [1.0, 2.0]); // the transition: exact tails outside
+    assert_eq!(inv.window(), [0.99, 2.01]); // the transition (1 % margins): exact tails outside
     let mut peak = 0.0f64;
     let mut worst = 0.0f64;
     for i in 0..=1300 {
@@ -352,8 +352,23 @@ fn discrete_inverses_satisfy_the_difference_equation_for_delays_1_and_2() {
         assert!((u.last().unwrap() - 1.0 / g1).abs() < 1e-10);
         let (a, b) = (inv.at(k0 + 10).u, inv.at(k0 + 11).u);
         assert!((b / a - 1.5).abs() < 1e-6, "ratio {}", b / a);
-        // Single samples agree with the fast sequence.
+        // Single samples agree with the fast sequence and the bulk samples (tails included).
         assert!((inv.at(k0 + 77).u - u[77]).abs() < 1e-13);
+        let bulk = inv.sample(k0 - 5, k1 + 5).unwrap();
+        let n = plant.state_space().n();
+        for (i, k) in [
+            (0usize, k0 - 5),
+            (5, k0),
+            (100, k0 + 95),
+            (bulk.k.len() - 1, k1 + 5),
+        ] {
+            let p = inv.at(k);
+            assert_eq!(bulk.k[i], k);
+            assert!((bulk.u[i] - p.u).abs() < 1e-13);
+            for j in 0..n {
+                assert!((bulk.x[i * n + j] - p.x[j]).abs() < 1e-12, "x at k = {k}");
+            }
+        }
         // Baselines: ZPETC and ZMETC track approximately, the causal inverse diverges.
         let zp = inv.baseline(Baseline::Zpetc, k0, k1).unwrap();
         let zm = inv.baseline(Baseline::Zmetc, k0, k1).unwrap();

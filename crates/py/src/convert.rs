@@ -272,3 +272,18 @@ pub fn rows<'py>(py: Python<'py>, v: &[Vec<f64>], width: usize) -> Bound<'py, Py
 pub fn vector<'py>(py: Python<'py>, v: Vec<f64>) -> Bound<'py, PyArray1<f64>> {
     Array1::from_vec(v).into_pyarray(py)
 }
+
+/// Row-major values as a `rows x cols` array.
+///
+/// # Errors
+/// An internal error if the length is not `rows x cols`.
+pub fn flat_rows<'py>(
+    py: Python<'py>,
+    v: Vec<f64>,
+    rows: usize,
+    cols: usize,
+) -> Result<Bound<'py, PyArray2<f64>>> {
+    Ok(Array2::from_shape_vec((rows, cols), v)
+        .map_err(internal)?
+        .into_pyarray(py))
+}

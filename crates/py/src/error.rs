@@ -32,6 +32,7 @@ use stinv::inversion::InversionError;
 use stinv::linalg::SplitError;
 use stinv::names::UnknownName;
 use stinv::plants::cartpole::CartPoleError;
+use stinv::plants::linear::LinearError;
 use stinv::plants::robot::ModelError;
 use stinv::plants::MechanicalError;
 use stinv::reference::ReferenceError;
@@ -439,6 +440,42 @@ pub fn split_error(e: &SplitError, at: Option<f64>, message: String) -> Error {
     }
 }
 
+impl From<LinearError> for Error {
+    fn from(e: LinearError) -> Self {
+        let message = e.to_string();
+        let named = |name: &str, value: Attr| {
+            Error::new(Kind::Parameter, message.clone())
+                .with("name", Attr::Str(name.to_string()))
+                .with("value", value)
+        };
+        match e {
+            LinearError::NonFinite { name, value, .. } => named(name, Attr::Float(value)),
+            LinearError::Dimension { name, rows, .. } => named(name, Attr::Int(rows)),
+            LinearError::Improper { num, .. } => named("num", Attr::Int(num)),
+            LinearError::ZeroDenominator { .. } => {
+                Error::new(Kind::Parameter, message).with("name", Attr::Str("den".into()))
+            }
+            LinearError::InvalidDt { value } => named("dt", Attr::Float(value)),
+            LinearError::NoStates
+            | LinearError::TooLarge { .. }
+            | LinearError::ZeroTransferFunction
+            | LinearError::SingularCoordinates { .. }
+            | LinearError::ZeroAtRest { .. }
+            | LinearError::PoleAtRest { .. } => Error::new(Kind::Parameter, message),
+            LinearError::Split(s) => split_error(&s, None, message),
+            LinearError::InvalidOption { name, value, .. } => {
+                Error::option(name, Attr::Float(value), message)
+            }
+            LinearError::TooManySamples { samples, .. } => {
+                Error::option("samples", Attr::Int(samples as usize), message)
+            }
+            LinearError::Reference(_) => Error::new(Kind::Trajectory, message),
+            // Eigen (and anything added later): numerical.
+            _ => Error::new(Kind::Integration, message),
+        }
+    }
+}
+
 impl From<ZeroDynamicsError> for Error {
     fn from(e: ZeroDynamicsError) -> Self {
         let message = e.to_string();
@@ -460,6 +497,9 @@ impl From<SystemError> for Error {
         if let Some(MechanicalError::Model(m)) = e.downcast_ref::<MechanicalError<CartPoleError>>()
         {
             return m.clone().into();
+        }
+        if let Some(l) = e.downcast_ref::<LinearError>() {
+            return l.clone().into();
         }
         Error::new(Kind::Integration, e.to_string())
     }
@@ -529,6 +569,10 @@ impl From<ConfigError> for Error {
             ConfigError::CartPole(c) => (
                 format!("invalid config: {message}"),
                 Some(Box::new(Error::from(c))),
+            ),
+            ConfigError::Linear(l) => (
+                format!("invalid config: {message}"),
+                Some(Box::new(Error::from(l))),
             ),
             // Io, Parse, Solver (and sections added later): the message says it all.
             _ => (message, None),

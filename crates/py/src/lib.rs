@@ -10,6 +10,7 @@
 
 mod convert;
 mod error;
+mod linear;
 
 use numpy::ndarray::Array2;
 use numpy::IntoPyArray;
@@ -277,9 +278,28 @@ impl PyStableInverse {
         convert::to_py(py, &self.options)
     }
 
-    /// Sample on the uniform grid `t_start, t_start + dt, ..., t_end`.
+    /// Where the results are shown by default: the window, or for a linear plant the
+    /// transition with its exact tails (until they decayed to `tail_tol`).
+    #[getter]
+    fn output_window(&self) -> (f64, f64) {
+        let [a, b] = self.inner.output_window();
+        (a, b)
+    }
+    /// The names of the plant states.
+    #[getter]
+    fn state_names(&self) -> Vec<String> {
+        self.inner.state_names()
+    }
+    /// The names of the internal states.
+    #[getter]
+    fn internal_names(&self) -> Vec<String> {
+        self.inner.internal_names()
+    }
+
+    /// Sample on the uniform grid `a, a + dt, ..., b` of the output window (the window, or a
+    /// linear plant's transition with its tails).
     fn sample<'py>(&self, py: Python<'py>, dt: f64) -> Result<Bound<'py, PyDict>> {
-        let [a, b] = self.inner.window();
+        let [a, b] = self.inner.output_window();
         let points = py.detach(
             || -> std::result::Result<Vec<Row>, inversion::InversionError> {
                 let grid = inversion::uniform_grid(a, b, dt)?;
@@ -339,6 +359,38 @@ fn invert(
     progress: Option<Py<PyAny>>,
 ) -> Result<PyStableInverse> {
     let robot = AnySystem::Robot(convert::robot(parameters, variant)?.plant());
+    invert_system(py, robot, trajectory, method, options, progress)
+}
+
+/// Compute the stable inverse of a continuous linear plant (as [`invert`]).
+#[pyfunction]
+#[pyo3(signature = (system, trajectory, method="exact", options=None, progress=None))]
+fn invert_linear(
+    py: Python<'_>,
+    system: &linear::PyLinearSystem,
+    trajectory: (String, f64, f64, f64, f64),
+    method: &str,
+    options: Option<&Bound<'_, PyDict>>,
+    progress: Option<Py<PyAny>>,
+) -> Result<PyStableInverse> {
+    let Some(any) = system.any_system() else {
+        return Err(Error::new(
+            error::Kind::Option,
+            "invert_linear needs a continuous plant (dt = None); discrete plants use invert_discrete",
+        ));
+    };
+    invert_system(py, any, trajectory, method, options, progress)
+}
+
+/// The body of [`invert`] and [`invert_linear`].
+fn invert_system(
+    py: Python<'_>,
+    robot: AnySystem,
+    trajectory: (String, f64, f64, f64, f64),
+    method: &str,
+    options: Option<&Bound<'_, PyDict>>,
+    progress: Option<Py<PyAny>>,
+) -> Result<PyStableInverse> {
     let (kind, t0, tf, start, height) = trajectory;
     let traj = convert::trajectory(&kind, t0, tf, start, height)?;
     let opts = convert::inversion_options(method, options)?;
@@ -528,6 +580,12 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         stinv::linalg::split::DEFAULT_HYPERBOLICITY_TOL,
     )?;
     m.add_class::<PyStableInverse>()?;
+    m.add_class::<linear::PyLinearSystem>()?;
+    m.add_class::<linear::PyDiscreteInverse>()?;
+    m.add_function(wrap_pyfunction!(linear::linear_system, m)?)?;
+    m.add_function(wrap_pyfunction!(linear::linear_from_tf, m)?)?;
+    m.add_function(wrap_pyfunction!(linear::invert_discrete, m)?)?;
+    m.add_function(wrap_pyfunction!(invert_linear, m)?)?;
     m.add_function(wrap_pyfunction!(default_parameters, m)?)?;
     m.add_function(wrap_pyfunction!(check_parameters, m)?)?;
     m.add_function(wrap_pyfunction!(check_trajectory, m)?)?;

@@ -385,8 +385,11 @@ where
                 let (w, note) = auto_window(&split0, &split1, t0, tf, opts);
                 if system.exact_tails() {
                     // Linear: the tails are exact, the transition is the whole problem; the
-                    // padded window is where the output shows the tails.
-                    ([t0, tf], note, w)
+                    // padded window is where the output shows the tails. A margin of 1 % keeps
+                    // the derivative jumps at t0 and tf off the window's ends (one-sided
+                    // evaluation inside the sweeps and the replay).
+                    let margin = 0.01 * (tf - t0);
+                    ([t0 - margin, tf + margin], note, w)
                 } else {
                     (w, note, w)
                 }
@@ -471,7 +474,7 @@ where
     }
 
     /// Where results are shown by default: the window, except for a plant with exact tails
-    /// (linear), whose window is the transition and whose output range extends it until the
+    /// (linear), whose window is the transition (with 1 % margins) and whose output range extends it until the
     /// tails have decayed to `tail_tol`.
     pub fn output_window(&self) -> [f64; 2] {
         self.output_window

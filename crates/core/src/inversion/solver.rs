@@ -74,7 +74,8 @@ where
         // than a thousandth of that change; the last ones run at the requested tolerance, and
         // so does every iteration after a change below the threshold (which, at a tolerance far
         // below the change, would otherwise never come to full accuracy).
-        let rtol_k = if opts.continuation && last_change > tol {
+        // A linear plant (exact tails) is solved by its first iteration: no continuation.
+        let rtol_k = if opts.continuation && !system.exact_tails() && last_change > tol {
             (1e-3 * last_change / z_scale).clamp(opts.rtol, opts.rtol.max(1e-6))
         } else {
             opts.rtol

@@ -632,6 +632,23 @@ pub struct DiscreteInverse<R> {
     range: [i64; 2],
 }
 
+/// Samples of a discrete inverse in bulk (see [`DiscreteInverse::sample`]).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct DiscreteSamples {
+    /// Sample indices.
+    pub k: Vec<i64>,
+    /// `k dt`.
+    pub t: Vec<f64>,
+    /// `y_d(k dt)`.
+    pub y: Vec<f64>,
+    /// `u_d[k]`.
+    pub u: Vec<f64>,
+    /// Plant states, row by row (`n` per sample).
+    pub x: Vec<f64>,
+    /// Internal states, row by row (`n - d` per sample).
+    pub eta: Vec<f64>,
+}
+
 /// The desired state and input at one sample.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DiscretePoint {
@@ -738,6 +755,95 @@ impl<R: Reference> DiscreteInverse<R> {
             u: nf.input(&xi, eta.as_slice(), top),
             eta,
         }
+    }
+
+    /// Call `f(k, z)` with the modal coordinates at every `k` in `[first, last]`, in order:
+    /// stored inside the computed range, along the exact tails (one matrix-vector product per
+    /// sample) outside it.
+    fn for_each_z(&self, first: i64, last: i64, mut f: impl FnMut(i64, &[f64])) {
+        let ns = self.modes.ns;
+        let m = self.z0.len();
+        let nu = m - ns;
+        let mut z = DVector::zeros(m);
+        let mut k = first;
+        // Before: z_u - z_u* = L_u (previous), from the power at `first`.
+        if k < self.ka && k <= last {
+            z = self.z(k);
+            while k < self.ka && k <= last {
+                f(k, z.as_slice());
+                let dev = z.rows(ns, nu) - self.z0.rows(ns, nu);
+                let next = &self.modes.lu * dev;
+                for i in 0..nu {
+                    z[ns + i] = self.z0[ns + i] + next[i];
+                }
+                k += 1;
+            }
+        }
+        while k <= last.min(self.kb) {
+            let j = (k - self.ka) as usize;
+            z.as_mut_slice()[..ns].copy_from_slice(&self.zs[j * ns..(j + 1) * ns]);
+            z.as_mut_slice()[ns..].copy_from_slice(&self.zu[j * nu..(j + 1) * nu]);
+            f(k, z.as_slice());
+            k += 1;
+        }
+        if k <= last {
+            z = self.z(k);
+            while k <= last {
+                f(k, z.as_slice());
+                let dev = z.rows(0, ns) - self.z1.rows(0, ns);
+                let next = &self.modes.ls * dev;
+                for i in 0..ns {
+                    z[i] = self.z1[i] + next[i];
+                }
+                k += 1;
+            }
+        }
+    }
+
+    /// The samples `k = first..=last` in bulk: `t`, `y_d`, `u_d` and, row by row, the plant
+    /// states `x` (`n` per sample) and the internal states `eta` (`n - d` per sample).
+    ///
+    /// # Errors
+    /// [`LinearError::TooManySamples`].
+    pub fn sample(&self, first: i64, last: i64) -> Result<DiscreteSamples, LinearError> {
+        let u = self.inputs(first, last)?;
+        let nf = &self.plant.nf;
+        let (n, m, d) = (nf.t.nrows(), nf.m(), nf.r);
+        let count = u.len();
+        let mut out = DiscreteSamples {
+            k: Vec::with_capacity(count),
+            t: Vec::with_capacity(count),
+            y: Vec::with_capacity(count),
+            u,
+            x: Vec::with_capacity(count * n),
+            eta: Vec::with_capacity(count * m),
+        };
+        let mut full = vec![0.0; n];
+        let dt = self.plant.dt;
+        self.for_each_z(first, last, |k, z| {
+            out.k.push(k);
+            out.t.push(k as f64 * dt);
+            out.y.push(self.y(k));
+            for (i, slot) in full.iter_mut().enumerate().take(d) {
+                *slot = self.y(k + i as i64);
+            }
+            for i in 0..m {
+                let mut acc = 0.0;
+                for (l, zl) in z.iter().enumerate() {
+                    acc += self.modes.t[(i, l)] * zl;
+                }
+                full[d + i] = acc;
+                out.eta.push(acc);
+            }
+            for i in 0..n {
+                let mut acc = 0.0;
+                for (l, v) in full.iter().enumerate() {
+                    acc += nf.t_inv[(i, l)] * v;
+                }
+                out.x.push(acc);
+            }
+        });
+        Ok(out)
     }
 
     /// The inputs `u[k]` for `k` in `[first, last]`, fast: stored inside the computed range,

@@ -7,7 +7,7 @@
 //!   `eta' = Q eta + R xi (+ b y)`, shared by both time axes; the eigenvalues of `Q` are the
 //!   zeros.
 //! * [`LinearPlant`]: continuous time, a [`NormalForm`](crate::system::NormalForm): the generic
-//!   inversion gives its exact stable inverse, the window is the transition itself (the tails
+//!   inversion gives its exact stable inverse, the window is the transition itself (1 % margins; the tails
 //!   along the linear manifolds are exact), and the closed loops of
 //!   [`simulate`](crate::simulate) apply.
 //! * [`DiscretePlant`]: discrete time, inverted by recursion ([`DiscretePlant::invert`]): the
@@ -24,7 +24,8 @@ mod state_space;
 
 pub use continuous::{rest_state, LinearPlant};
 pub use discrete::{
-    Baseline, BaselineResult, DiscreteInverse, DiscreteOptions, DiscretePlant, Response,
+    Baseline, BaselineResult, DiscreteInverse, DiscreteOptions, DiscretePlant, DiscretePoint,
+    DiscreteSamples, Response,
 };
 pub use normal_form::LinearNormalForm;
 pub use state_space::{StateSpace, MARKOV_TOL, MAX_STATES};

@@ -1,0 +1,299 @@
+//! Linear plants from Python: `LinearSystem` (continuous or discrete), its inverse and the
+//! discrete baselines. Conversion and delegation only; the numerics are the core's
+//! [`stinv::plants::linear`].
+
+use numpy::{PyArray1, PyReadonlyArray1};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use stinv::linalg::split::Eigenvalue;
+use stinv::plants::linear::{
+    Baseline, DiscreteInverse, DiscreteOptions, DiscretePlant, LinearPlant, StateSpace,
+};
+use stinv::reference::Trajectory;
+use stinv::scenario::AnySystem;
+
+use crate::convert;
+use crate::error::{Attr, Error, Kind, Result};
+
+/// The plant: continuous or discrete.
+#[derive(Debug, Clone)]
+pub enum Linear {
+    /// `x' = A x + B u`.
+    Continuous(LinearPlant),
+    /// `x[k+1] = A x[k] + B u[k]`.
+    Discrete(DiscretePlant),
+}
+
+/// A linear SISO plant, checked and in normal form (see `stinv.LinearSystem`).
+#[pyclass(module = "stinv._core", name = "LinearSystem", frozen)]
+pub struct PyLinearSystem {
+    pub(crate) inner: Linear,
+}
+
+fn finite_dt(dt: Option<f64>) -> Result<Option<f64>> {
+    match dt {
+        Some(v) if !(v.is_finite() && v > 0.0) => Err(Error::new(
+            Kind::Parameter,
+            format!("dt = {v} must be finite and positive (None for continuous time)"),
+        )
+        .with("name", Attr::Str("dt".into()))
+        .with("value", Attr::Float(v))),
+        other => Ok(other),
+    }
+}
+
+fn build(ss: StateSpace, dt: Option<f64>) -> Result<PyLinearSystem> {
+    Ok(PyLinearSystem {
+        inner: match finite_dt(dt)? {
+            Some(dt) => Linear::Discrete(DiscretePlant::new(ss, dt)?),
+            None => Linear::Continuous(LinearPlant::new(ss)?),
+        },
+    })
+}
+
+fn complex_list(v: &[Eigenvalue]) -> Vec<numpy::Complex64> {
+    v.iter()
+        .map(|e| numpy::Complex64::new(e.re, e.im))
+        .collect()
+}
+
+/// The plant from matrices: `a` as rows, `b` and `c` as `n` values each.
+#[pyfunction]
+#[pyo3(signature = (a, b, c, d=0.0, dt=None))]
+pub fn linear_system(
+    a: Vec<Vec<f64>>,
+    b: Vec<f64>,
+    c: Vec<f64>,
+    d: f64,
+    dt: Option<f64>,
+) -> Result<PyLinearSystem> {
+    build(StateSpace::from_rows(&a, &b, &c, d)?, dt)
+}
+
+/// The plant from a transfer function (highest power first).
+#[pyfunction]
+#[pyo3(signature = (num, den, dt=None))]
+pub fn linear_from_tf(num: Vec<f64>, den: Vec<f64>, dt: Option<f64>) -> Result<PyLinearSystem> {
+    build(StateSpace::from_tf(&num, &den)?, dt)
+}
+
+impl PyLinearSystem {
+    fn ss(&self) -> &StateSpace {
+        match &self.inner {
+            Linear::Continuous(p) => p.state_space(),
+            Linear::Discrete(p) => p.state_space(),
+        }
+    }
+
+    /// The continuous plant as a system of the scenario layer.
+    pub fn any_system(&self) -> Option<AnySystem> {
+        match &self.inner {
+            Linear::Continuous(p) => Some(AnySystem::Linear(p.clone())),
+            Linear::Discrete(_) => None,
+        }
+    }
+}
+
+#[pymethods]
+impl PyLinearSystem {
+    /// `A` (`n x n`).
+    #[getter]
+    #[pyo3(name = "A")]
+    fn a<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray2<f64>> {
+        convert::matrix(py, self.ss().a())
+    }
+    /// `B` (`n`).
+    #[getter]
+    #[pyo3(name = "B")]
+    fn b<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        convert::vector(py, self.ss().b().iter().copied().collect())
+    }
+    /// `C` (`n`).
+    #[getter]
+    #[pyo3(name = "C")]
+    fn c<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        convert::vector(py, self.ss().c().iter().copied().collect())
+    }
+    /// `D`.
+    #[getter]
+    #[pyo3(name = "D")]
+    fn d(&self) -> f64 {
+        self.ss().d()
+    }
+    /// The sample time (None: continuous).
+    #[getter]
+    fn dt(&self) -> Option<f64> {
+        match &self.inner {
+            Linear::Continuous(_) => None,
+            Linear::Discrete(p) => Some(p.dt()),
+        }
+    }
+    /// The relative degree (the delay in discrete time).
+    #[getter]
+    fn relative_degree(&self) -> usize {
+        match &self.inner {
+            Linear::Continuous(p) => p.normal_form().r,
+            Linear::Discrete(p) => p.delay(),
+        }
+    }
+    /// `C A^(r-1) B` (`D` for `r = 0`).
+    #[getter]
+    fn gain(&self) -> f64 {
+        match &self.inner {
+            Linear::Continuous(p) => p.normal_form().g,
+            Linear::Discrete(p) => p.normal_form().g,
+        }
+    }
+    /// The zeros, sorted by real part.
+    fn zeros<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyArray1<numpy::Complex64>>> {
+        let z = match &self.inner {
+            Linear::Continuous(p) => p.zeros()?,
+            Linear::Discrete(p) => p.zeros()?,
+        };
+        Ok(PyArray1::from_vec(py, complex_list(&z)))
+    }
+    /// The poles, sorted by real part.
+    fn poles<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyArray1<numpy::Complex64>>> {
+        let p = self.ss().poles().map_err(Error::from)?;
+        Ok(PyArray1::from_vec(py, complex_list(&p)))
+    }
+    /// The static gain `G(0)` (`G(1)` in discrete time).
+    fn dc_gain(&self) -> Result<f64> {
+        Ok(match &self.inner {
+            Linear::Continuous(p) => p.dc_gain()?,
+            Linear::Discrete(p) => p.dc_gain()?,
+        })
+    }
+    fn __repr__(&self) -> String {
+        let n = self.ss().n();
+        match &self.inner {
+            Linear::Continuous(p) => format!(
+                "<stinv LinearSystem: {n} states, relative degree {}>",
+                p.normal_form().r
+            ),
+            Linear::Discrete(p) => format!(
+                "<stinv LinearSystem: {n} states, dt = {}, delay {}>",
+                p.dt(),
+                p.delay()
+            ),
+        }
+    }
+}
+
+/// The bounded inverse of a discrete plant (a handle on the core's sequences).
+#[pyclass(module = "stinv._core", name = "DiscreteInverse", frozen)]
+pub struct PyDiscreteInverse {
+    inner: DiscreteInverse<Trajectory>,
+}
+
+/// Invert a discrete plant along a trajectory `(kind, t0, tf, start, height)`.
+#[pyfunction]
+#[pyo3(signature = (system, trajectory, tail_tol=1e-12, hyperbolicity_tol=1e-8, max_tail_samples=100_000))]
+pub fn invert_discrete(
+    py: Python<'_>,
+    system: &PyLinearSystem,
+    trajectory: (String, f64, f64, f64, f64),
+    tail_tol: f64,
+    hyperbolicity_tol: f64,
+    max_tail_samples: u64,
+) -> Result<PyDiscreteInverse> {
+    let Linear::Discrete(plant) = &system.inner else {
+        return Err(Error::new(
+            Kind::Option,
+            "invert_discrete needs a discrete plant (dt set)",
+        ));
+    };
+    let (kind, t0, tf, start, height) = trajectory;
+    let traj = convert::trajectory(&kind, t0, tf, start, height)?;
+    let opts = DiscreteOptions {
+        tail_tol,
+        hyperbolicity_tol,
+        max_tail_samples,
+    };
+    let inner = py.detach(|| plant.invert(&traj, &opts))?;
+    Ok(PyDiscreteInverse { inner })
+}
+
+#[pymethods]
+impl PyDiscreteInverse {
+    /// The default output range `(k_first, k_last)`.
+    #[getter]
+    fn range(&self) -> (i64, i64) {
+        let [a, b] = self.inner.range();
+        (a, b)
+    }
+    /// The samples where the recursions ran `(ka, kb)`.
+    #[getter]
+    fn computed(&self) -> (i64, i64) {
+        let [a, b] = self.inner.computed();
+        (a, b)
+    }
+    /// The sample time.
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.inner.plant().dt()
+    }
+
+    /// `t, y_d, u_d, x, w` at the samples `k = first..=last`, as a dict of arrays.
+    fn samples<'py>(&self, py: Python<'py>, first: i64, last: i64) -> Result<Bound<'py, PyDict>> {
+        let s = py.detach(|| self.inner.sample(first, last))?;
+        let n = self.inner.plant().state_space().n();
+        let m = self.inner.plant().normal_form().m();
+        let count = s.u.len();
+        let d = PyDict::new(py);
+        d.set_item("k", s.k)?;
+        d.set_item("t", convert::vector(py, s.t))?;
+        d.set_item("y_d", convert::vector(py, s.y))?;
+        d.set_item("u_d", convert::vector(py, s.u))?;
+        d.set_item("x", convert::flat_rows(py, s.x, count, n)?)?;
+        d.set_item("w", convert::flat_rows(py, s.eta, count, m)?)?;
+        Ok(d)
+    }
+
+    /// `u_d` at sample indices (any integers: tails outside the computed range).
+    fn inputs_at<'py>(
+        &self,
+        py: Python<'py>,
+        k: PyReadonlyArray1<'py, i64>,
+    ) -> Bound<'py, PyArray1<f64>> {
+        let ks: Vec<i64> = k.as_array().to_vec();
+        convert::vector(py, ks.iter().map(|&k| self.inner.at(k).u).collect())
+    }
+
+    /// The stable inverse and the baselines (`zpetc`, `zmetc`, `npz-ignore`, `causal`) over
+    /// `k = first..=last`, each fed through the plant from rest: a list of dicts with `name`,
+    /// `u`, `y`, `max_error`, `rms_error`, `u_max`, `diverged_at`.
+    fn compare<'py>(
+        &self,
+        py: Python<'py>,
+        first: i64,
+        last: i64,
+    ) -> Result<Vec<Bound<'py, PyDict>>> {
+        let results = py.detach(
+            || -> std::result::Result<_, stinv::plants::linear::LinearError> {
+                let u = self.inner.inputs(first, last)?;
+                let mut out = vec![self.inner.track("stable-inversion", first, u)?];
+                for kind in Baseline::ALL {
+                    out.push(self.inner.baseline(*kind, first, last)?);
+                }
+                Ok(out)
+            },
+        )?;
+        results
+            .into_iter()
+            .map(|r| {
+                let d = PyDict::new(py);
+                d.set_item("name", &r.name)?;
+                d.set_item("u", convert::vector(py, r.u))?;
+                d.set_item("y", convert::vector(py, r.y))?;
+                d.set_item("max_error", r.max_error)?;
+                d.set_item("rms_error", r.rms_error)?;
+                d.set_item("u_max", r.u_max)?;
+                d.set_item("diverged_at", r.diverged_at)?;
+                Ok(d)
+            })
+            .collect::<PyResult<Vec<_>>>()
+            .map_err(Error::from)
+    }
+}
