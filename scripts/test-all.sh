@@ -47,6 +47,7 @@ rm -rf target/wheels
 
 echo "== benchmark script smoke test (no timing asserted)"
 "$VENV/bin/python" benches/compare_scipy.py --quick > /dev/null
+"$VENV/bin/python" benches/linear_fft.py --quick > /dev/null
 
 echo "== Python examples (each writes its figure to a temporary directory)"
 EXAMPLE_OUT="$(mktemp -d)"
