@@ -70,13 +70,18 @@ def _vector(name: str, v: Any, n: int | None = None) -> list[float]:
 
 def _dt(dt: Any) -> float | None:
     """python-control's conventions: None, 0 or False continuous; True unspecified discrete."""
-    if dt is None or dt is False or (not isinstance(dt, bool) and isinstance(dt, (int, float)) and dt == 0):
+    if dt is None or dt is False:
         return None
     if dt is True:
         raise _param_error("dt", True, "a discrete model with an unspecified sample time (dt=True): give dt in seconds")
     if isinstance(dt, (str, bytes)):
         raise TypeError(f"dt must be a real number or None, got {dt!r}")
-    value = float(dt)
+    try:
+        value = float(dt)
+    except (TypeError, ValueError):
+        raise TypeError(f"dt must be a real number or None, got {dt!r}") from None
+    if value == 0.0:
+        return None
     if not (math.isfinite(value) and value > 0.0):
         raise _param_error("dt", value, f"dt = {value} must be finite and positive (None for continuous time)")
     return value
@@ -382,7 +387,10 @@ def stable_inverse_linear(
     system: LinearSystem, trajectory: Any, method: str, dt: float | None, progress: Any, **options: Any
 ) -> LinearInverse | DiscreteInverse:
     """The inverse of a linear plant (called by :func:`stinv.stable_inverse`)."""
+    if method not in _core.METHODS:
+        raise _option_error("method", method, f"unknown inversion method {method!r} (expected one of {', '.join(_core.METHODS)})")
     if system.is_discrete:
+        # The recursion is exact and immediate: ``method`` and ``progress`` have nothing to do.
         allowed = {"tail_tol", "hyperbolicity_tol", "max_tail_samples"}
         unknown = sorted(set(options) - allowed)
         if unknown:

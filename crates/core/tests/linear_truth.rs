@@ -75,6 +75,33 @@ fn septic_in_t(t0: f64, height: f64) -> Vec<f64> {
     out
 }
 
+/// The nodes and weights of `n`-point Gauss-Legendre quadrature on `[-1, 1]` (Newton on the
+/// Legendre polynomial from the Chebyshev guesses).
+fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
+    (0..n)
+        .map(|i| {
+            let mut x = (std::f64::consts::PI * (i as f64 + 0.75) / (n as f64 + 0.5)).cos();
+            let mut dp = 0.0;
+            for _ in 0..100 {
+                // P_n(x) and P_n'(x) by the three-term recurrence.
+                let (mut p0, mut p1) = (1.0, x);
+                for k in 2..=n {
+                    let p2 = ((2 * k - 1) as f64 * x * p1 - (k - 1) as f64 * p0) / k as f64;
+                    p0 = p1;
+                    p1 = p2;
+                }
+                dp = n as f64 * (x * p1 - p0) / (x * x - 1.0);
+                let dx = p1 / dp;
+                x -= dx;
+                if dx.abs() < 1e-16 {
+                    break;
+                }
+            }
+            (x, 2.0 / ((1.0 - x * x) * dp * dp))
+        })
+        .collect()
+}
+
 /// A piecewise-polynomial reference: 0 before `t0`, `p` on `[t0, t1]`, `h` after.
 struct Piecewise {
     t0: f64,
@@ -124,8 +151,21 @@ impl Piecewise {
     /// The bounded solution of `v' = a v + y` at `t`: causal for `a < 0`
     /// (`int_{-inf}^t e^{a(t - tau)} y`), anti-causal for `a > 0` (`-int_t^inf`).
     fn filter(&self, a: f64, t: f64) -> f64 {
-        // int_alpha^beta e^{a (t - tau)} p = e^{a (t - alpha)} S(alpha) - e^{a (t - beta)} S(beta).
+        // int_alpha^beta e^{a (t - tau)} p = e^{a (t - alpha)} S(alpha) - e^{a (t - beta)} S(beta)
+        // in closed form; on a finite piece with a slow mode (|a| < 1, where S's terms
+        // p^(k) / a^(k+1) cancel) by 40-point Gauss-Legendre quadrature instead, exact to
+        // round-off for a polynomial of degree 7 times an exponential of rate below 1.
         let part = |alpha: f64, beta: f64, p: &[f64]| {
+            if alpha.is_finite() && beta.is_finite() && a.abs() < 1.0 {
+                let (mid, half) = (0.5 * (alpha + beta), 0.5 * (beta - alpha));
+                return gauss_legendre(40)
+                    .iter()
+                    .map(|(x, w)| {
+                        let tau = mid + half * x;
+                        w * half * (a * (t - tau)).exp() * eval(p, tau)
+                    })
+                    .sum();
+            }
             let term = |x: f64| {
                 if x.is_infinite() {
                     0.0
@@ -399,4 +439,147 @@ fn zero_on_the_unit_circle_is_refused() {
         .invert(&traj, &DiscreteOptions::default())
         .unwrap_err();
     assert!(e.to_string().contains("unit circle"), "{e}");
+}
+
+// ---- property tests ----
+
+mod properties {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+        /// Random plants with known distinct real zeros on both sides and stable real poles:
+        /// the inverse matches the partial-fraction truth.
+        #[test]
+        fn random_linear_plants_match_partial_fractions(
+            zeros in proptest::collection::vec(prop_oneof![-3.0..-0.3f64, 0.3..3.0f64], 1..3),
+            extra_poles in proptest::collection::vec(-4.0..-0.5f64, 1..3),
+            gain in prop_oneof![-3.0..-0.2f64, 0.2..3.0f64],
+        ) {
+            // Distinct zeros (at least 0.2 apart); poles = one per zero plus the extra ones.
+            let mut zs = zeros.clone();
+            zs.sort_by(f64::total_cmp);
+            prop_assume!(zs.windows(2).all(|w| w[1] - w[0] > 0.2));
+            let mut poles: Vec<f64> = zs.iter().enumerate().map(|(i, _)| -0.7 - 0.9 * i as f64).collect();
+            poles.extend(extra_poles.iter());
+            let den = from_roots(&poles);
+            let num: Vec<f64> = from_roots(&zs).iter().map(|c| c * gain).collect();
+            let plant = LinearPlant::from_tf(&hi_first(&num), &hi_first(&den)).unwrap();
+            prop_assert_eq!(plant.relative_degree(), poles.len() - zs.len());
+            let (traj, y) = septic_reference();
+            let inv = invert(&plant, &traj, &InversionOptions::default(), &mut NoObserver).unwrap();
+            let mut peak = 0.0f64;
+            let mut worst = 0.0f64;
+            for i in 0..=120 {
+                let t = -4.0 + i as f64 * 0.1;
+                let want = truth(gain, &zs, &den, &y, t);
+                let got = inv.eval(t).unwrap().u;
+                peak = peak.max(want.abs());
+                worst = worst.max((got - want).abs());
+            }
+            prop_assert!(worst < 1e-7 * peak.max(1.0), "max |u_d - truth| = {:e}, peak {}", worst, peak);
+        }
+
+        /// Random discrete plants: the inverse reproduces y_d through the plant to round-off.
+        #[test]
+        fn random_discrete_plants_track_to_round_off(
+            zeros in proptest::collection::vec(prop_oneof![-2.5..-1.2f64, -0.8..0.8f64, 1.2..2.5f64], 1..3),
+            poles in proptest::collection::vec(-0.9..0.9f64, 2..4),
+        ) {
+            prop_assume!(poles.len() > zeros.len());
+            let mut zs = zeros.clone();
+            zs.sort_by(f64::total_cmp);
+            prop_assume!(zs.windows(2).all(|w| w[1] - w[0] > 0.1));
+            prop_assume!(zs.iter().all(|z| (z - 1.0).abs() > 0.05));
+            let num = hi_first(&from_roots(&zs));
+            let den = hi_first(&from_roots(&poles));
+            let plant = match DiscretePlant::from_tf(&num, &den, 0.01) {
+                Ok(p) => p,
+                Err(e) => return Err(TestCaseError::fail(format!("{e}"))),
+            };
+            let traj = Trajectory::septic(1.0, 2.0, 0.0, 1.0).unwrap();
+            let inv = plant.invert(&traj, &DiscreteOptions::default()).unwrap();
+            let [k0, k1] = inv.range();
+            let u = inv.inputs(k0, k1).unwrap();
+            let run = inv.track("stable-inversion", k0, u).unwrap();
+            let scale = run.u_max.max(1.0);
+            prop_assert!(run.max_error < 1e-10 * scale, "{:e} (u_max {})", run.max_error, run.u_max);
+        }
+    }
+}
+
+#[test]
+fn plants_without_zeros_invert_as_derivatives_of_y() {
+    // G = 1/((s+1)(s+2)): u = y'' + 3 y' + 2 y exactly; n = 1: G = 3/(s+3): u = (y' + 3 y)/3.
+    let (traj, y) = septic_reference();
+    let g2 = LinearPlant::from_tf(&[1.0], &[1.0, 3.0, 2.0]).unwrap();
+    let inv = invert(&g2, &traj, &InversionOptions::default(), &mut NoObserver).unwrap();
+    let g1 = LinearPlant::from_tf(&[3.0], &[1.0, 3.0]).unwrap();
+    let inv1 = invert(&g1, &traj, &InversionOptions::default(), &mut NoObserver).unwrap();
+    for i in 0..=60 {
+        let t = -1.0 + 0.07 * i as f64;
+        let want = y.derivative(t, 2) + 3.0 * y.derivative(t, 1) + 2.0 * y.derivative(t, 0);
+        // (The truth's septic is expanded in powers of t: it carries some 1e-12 of round-off.)
+        let got = inv.eval(t).unwrap().u;
+        assert!((got - want).abs() < 1e-10, "t = {t}: {got} vs {want}");
+        let want1 = (y.derivative(t, 1) + 3.0 * y.derivative(t, 0)) / 3.0;
+        assert!((inv1.eval(t).unwrap().u - want1).abs() < 1e-10, "t = {t}");
+    }
+    // Discrete without zeros, delay 2: u[k] = (y[k+2] - 0.9 y[k+1] + 0.2 y[k]) / 1.
+    let d = DiscretePlant::from_tf(&[1.0], &[1.0, -0.9, 0.2], 0.05).unwrap();
+    let dinv = d.invert(&traj, &DiscreteOptions::default()).unwrap();
+    let [k0, k1] = dinv.range();
+    let u = dinv.inputs(k0, k1).unwrap();
+    for (i, uk) in u.iter().enumerate() {
+        let k = k0 + i as i64;
+        let want = dinv.y(k + 2) - 0.9 * dinv.y(k + 1) + 0.2 * dinv.y(k);
+        assert!((uk - want).abs() < 1e-13);
+    }
+}
+
+#[test]
+fn relative_degree_is_read_off_scaled_markov_parameters() {
+    // 1/(s + 50)^3: companion entries up to 1.25e5, C A^2 B = 1.
+    for a in [30.0, 50.0, 100.0, 1000.0] {
+        let den = from_roots(&[-a, -a, -a]);
+        let p = LinearPlant::from_tf(&[1.0], &hi_first(&den)).unwrap();
+        assert_eq!(p.relative_degree(), 3, "a = {a}");
+    }
+    // A round-off feedthrough is no feedthrough.
+    let ss =
+        stinv::plants::linear::StateSpace::from_rows(&[vec![-1.0]], &[1.0], &[1.0], 1e-20).unwrap();
+    assert_eq!(ss.relative_degree().unwrap(), 1);
+}
+
+#[test]
+fn discrete_samples_far_away_and_extreme_indices() {
+    let plant =
+        DiscretePlant::from_tf(&[1.0, -1.5, 0.44], &[1.0, -1.4, 0.63, -0.09], 0.02).unwrap();
+    let traj = Trajectory::septic(1.0, 2.0, 0.0, 1.0).unwrap();
+    let inv = plant.invert(&traj, &DiscreteOptions::default()).unwrap();
+    let g1 = plant.dc_gain().unwrap();
+    // The rests, at any distance (powers by squaring; no overflow at the i64 ends).
+    assert!((inv.at(i64::MAX).u - 1.0 / g1).abs() < 1e-12);
+    assert!(inv.at(i64::MIN).u.abs() < 1e-12);
+    assert!((inv.at(10_000_000_000).u - 1.0 / g1).abs() < 1e-12);
+    // Ranges that overflow are refused, not looped over.
+    assert!(inv.inputs(i64::MIN / 2, i64::MAX / 2 + 10).is_err());
+    assert!(inv.sample(i64::MIN, i64::MAX).is_err());
+    // A zero near the circle and a fast one: tails stay accurate (computed backward).
+    let plant = DiscretePlant::from_tf(
+        &hi_first(&from_roots(&[1.01, 10.0])),
+        &hi_first(&from_roots(&[0.5, 0.3, 0.2])),
+        0.01,
+    )
+    .unwrap();
+    let inv = plant.invert(&traj, &DiscreteOptions::default()).unwrap();
+    let [k0, k1] = inv.range();
+    let u = inv.inputs(k0, k1).unwrap();
+    let run = inv.track("stable-inversion", k0, u.clone()).unwrap();
+    assert!(run.max_error < 1e-10, "{:e}", run.max_error);
+    for k in [k0, k0 + 1000, (k0 + k1) / 2] {
+        assert!((inv.at(k).u - u[(k - k0) as usize]).abs() < 1e-12);
+    }
 }

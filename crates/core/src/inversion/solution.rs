@@ -161,6 +161,8 @@ pub(crate) struct Tail {
     pub(crate) basis: DMatrix<f64>,
     /// `A` (`m x m`).
     pub(crate) block: DMatrix<f64>,
+    /// The sizes of `A`'s diagonal blocks (1 for a real eigenvalue, 2 for a complex pair).
+    pub(crate) sizes: Vec<usize>,
     /// `z` at the window's edge (`m`).
     pub(crate) z: DVector<f64>,
     /// The window's edge.
@@ -176,49 +178,52 @@ impl Tail {
         let shift = if self.z.is_empty() {
             DVector::zeros(self.w_eq.len())
         } else {
-            &self.basis * modal_exp_times(&self.block, t - self.edge, &self.z)
+            &self.basis * modal_exp_times(&self.block, &self.sizes, t - self.edge, &self.z)
         };
         OVector::<f64, W>::from_fn_generic(dim, U1, |i, _| self.w_eq[i] + shift[i])
     }
 }
 
-/// `e^{A s} z` for a matrix `A` in the real modal form of the split (block diagonal with
-/// `1 x 1` blocks and `2 x 2` blocks of complex pairs, up to round-off), block by block in closed
-/// form: `O(m)` instead of a dense matrix exponential per evaluation. The off-block entries are
-/// round-off (the split's `block_residual`) and are ignored.
-fn modal_exp_times(a: &DMatrix<f64>, s: f64, z: &DVector<f64>) -> DVector<f64> {
+/// `e^{A s} z` for a matrix `A` in the real modal form of the split (block diagonal with the
+/// given block sizes: 1 for a real eigenvalue, 2 for a complex pair, up to round-off), block by
+/// block in closed form: `O(m)` instead of a dense matrix exponential per evaluation. The
+/// off-block entries are round-off (the split's `block_residual`) and are ignored.
+fn modal_exp_times(a: &DMatrix<f64>, sizes: &[usize], s: f64, z: &DVector<f64>) -> DVector<f64> {
     let m = z.len();
-    let scale = a.amax().max(f64::MIN_POSITIVE);
     let mut out = DVector::zeros(m);
     let mut i = 0;
-    while i < m {
-        let pair = i + 1 < m
-            && (a[(i + 1, i)].abs() > 1e-10 * scale || a[(i, i + 1)].abs() > 1e-10 * scale);
-        if !pair {
+    for &size in sizes {
+        if i >= m {
+            break;
+        }
+        if size == 1 || i + 1 >= m {
             out[i] = (a[(i, i)] * s).exp() * z[i];
             i += 1;
             continue;
         }
-        // e^{M s} for M = [[p, q], [r, w]]: with mu = (p + w)/2 and M = mu I + N, N^2 = d I,
-        // e^{M s} = e^{mu s} (c(s) I + S(s) N) with d < 0 (a complex pair):
-        // c = cos(beta s), S = sin(beta s)/beta, beta = sqrt(-d).
+        // e^{M s} for M = [[p, q], [r, w]] = mu I + N with N^2 = d I: for a complex pair
+        // (d < 0) e^{M s} = e^{mu s} (cos(beta s) I + sin(beta s) / beta N), beta = sqrt(-d).
         let (p, q, r, w) = (a[(i, i)], a[(i, i + 1)], a[(i + 1, i)], a[(i + 1, i + 1)]);
         let mu = 0.5 * (p + w);
         let (n11, n22) = (p - mu, w - mu);
         let d = n11 * n11 + q * r;
-        let (c, sn) = if d < 0.0 {
+        let (ec, es) = if d < 0.0 {
             let beta = (-d).sqrt();
-            ((beta * s).cos(), (beta * s).sin() / beta)
+            let e = (mu * s).exp();
+            (e * (beta * s).cos(), e * (beta * s).sin() / beta)
         } else if d > 0.0 {
+            // Two real eigenvalues mu +- beta (not a pair after all): the exponentials apart,
+            // so that no inf * 0 appears for a large |s|.
             let beta = d.sqrt();
-            ((beta * s).cosh(), (beta * s).sinh() / beta)
+            let (ep, em) = (((mu + beta) * s).exp(), ((mu - beta) * s).exp());
+            (0.5 * (ep + em), 0.5 * (ep - em) / beta)
         } else {
-            (1.0, s)
+            let e = (mu * s).exp();
+            (e, e * s)
         };
-        let e = (mu * s).exp();
         let (z0, z1) = (z[i], z[i + 1]);
-        out[i] = e * ((c + sn * n11) * z0 + sn * q * z1);
-        out[i + 1] = e * (sn * r * z0 + (c + sn * n22) * z1);
+        out[i] = (ec + es * n11) * z0 + es * q * z1;
+        out[i + 1] = es * r * z0 + (ec + es * n22) * z1;
         i += 2;
     }
     out
@@ -473,7 +478,7 @@ mod tests {
         let z = DVector::from_vec(vec![1.0, -0.4, 0.8, 0.3]);
         for s in [-3.0, -0.25, 0.0, 0.6, 2.5] {
             let want = (&a * s).exp() * &z;
-            let got = modal_exp_times(&a, s, &z);
+            let got = modal_exp_times(&a, &[1, 2, 1], s, &z);
             assert!(
                 (want - got).amax() < 1e-13 * (1.9f64 * 3.0).exp(),
                 "s = {s}"

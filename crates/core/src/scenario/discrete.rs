@@ -216,12 +216,13 @@ impl DiscreteScenario {
             Some(g) => DVector::from_column_slice(g),
             None => DVector::zeros(n),
         };
+        let bulk = inverse.sample(k0, k1)?;
         let (name, ff) = match self.controller {
             ControllerKind::CausalInversion => {
                 let b = inverse.baseline(Baseline::Causal, k0, k1)?;
                 ("causal-inversion", b.u)
             }
-            _ => ("stable-inversion", inverse.inputs(k0, k1)?),
+            _ => ("stable-inversion", bulk.u.clone()),
         };
         let ss = self.plant.state_space();
         let mut x = self.plant.rest_state(inverse.y(k0))?;
@@ -248,7 +249,7 @@ impl DiscreteScenario {
         let mut sum = 0.0;
         for (i, uff) in ff.iter().enumerate() {
             let k = k0 + i as i64;
-            let xd = inverse.at(k).x;
+            let xd = DVector::from_column_slice(&bulk.x[i * n..(i + 1) * n]);
             let u = uff + gains.dot(&(&xd - &x));
             let y = ss.c().dot(&x) + ss.d() * u;
             let yd = inverse.y(k);
@@ -267,7 +268,7 @@ impl DiscreteScenario {
             run.x.push(x.iter().copied().collect());
             x = ss.a() * &x + ss.b() * u;
         }
-        if ff.len() < (k1 - k0 + 1) as usize && run.diverged_at.is_none() {
+        if ff.len() < bulk.k.len() && run.diverged_at.is_none() {
             run.diverged_at = Some((k0 + ff.len() as i64) as f64 * dt);
         }
         run.rms_error = (sum / run.t.len().max(1) as f64).sqrt();

@@ -528,12 +528,47 @@ fn backward_dyn(z: &mut [f64], l_inv: &[f64], n: usize) {
     }
 }
 
+/// `L^p v` by repeated squaring (`O(log p)` products; `L` contracting, so the powers decay
+/// instead of overflowing).
+fn power_times(l: &DMatrix<f64>, mut p: u64, mut v: DVector<f64>) -> DVector<f64> {
+    let mut sq = l.clone();
+    while p > 0 {
+        if p & 1 == 1 {
+            v = &sq * v;
+        }
+        p >>= 1;
+        if p > 0 {
+            sq = &sq * &sq;
+        }
+        if v.amax() == 0.0 {
+            break;
+        }
+    }
+    v
+}
+
 /// The entries of `m`, row by row.
 fn row_major(m: &DMatrix<f64>) -> Vec<f64> {
     (0..m.nrows())
         .flat_map(|i| (0..m.ncols()).map(move |j| (i, j)))
         .map(|(i, j)| m[(i, j)])
         .collect()
+}
+
+/// The number of samples in `[first, last]` (0 when empty), refusing ranges that overflow or
+/// exceed [`MAX_SAMPLES`].
+fn sample_count(first: i64, last: i64) -> Result<u64, LinearError> {
+    if last < first {
+        return Ok(0);
+    }
+    let count = last.abs_diff(first).saturating_add(1);
+    if count > MAX_SAMPLES || first.checked_add(count as i64).is_none() {
+        return Err(LinearError::TooManySamples {
+            samples: count,
+            max: MAX_SAMPLES,
+        });
+    }
+    Ok(count)
 }
 
 /// The index `k` of a sample time, checked to be representable.
@@ -715,24 +750,14 @@ impl<R: Reference> DiscreteInverse<R> {
         }
         if k < self.ka && nu > 0 {
             // z_u[k] = z_u* + L_u^{-(ka - k)} (z_u[ka] - z_u*).
-            let mut dev = DVector::from_fn(nu, |i, _| z[ns + i] - self.z0[ns + i]);
-            for _ in 0..(self.ka - k).min(100_000_000) {
-                dev = &self.modes.lu_inv * dev;
-                if dev.amax() == 0.0 {
-                    break;
-                }
-            }
+            let dev = DVector::from_fn(nu, |i, _| z[ns + i] - self.z0[ns + i]);
+            let dev = power_times(&self.modes.lu_inv, self.ka.abs_diff(k), dev);
             for i in 0..nu {
                 z[ns + i] = self.z0[ns + i] + dev[i];
             }
         } else if k > self.kb && ns > 0 {
-            let mut dev = DVector::from_fn(ns, |i, _| z[i] - self.z1[i]);
-            for _ in 0..(k - self.kb).min(100_000_000) {
-                dev = &self.modes.ls * dev;
-                if dev.amax() == 0.0 {
-                    break;
-                }
-            }
+            let dev = DVector::from_fn(ns, |i, _| z[i] - self.z1[i]);
+            let dev = power_times(&self.modes.ls, k.abs_diff(self.kb), dev);
             for i in 0..ns {
                 z[i] = self.z1[i] + dev[i];
             }
@@ -745,8 +770,8 @@ impl<R: Reference> DiscreteInverse<R> {
         let nf = &self.plant.nf;
         let d = nf.r;
         let eta = &self.modes.t * self.z(k);
-        let xi: Vec<f64> = (0..d as i64).map(|j| self.y(k + j)).collect();
-        let top = self.y(k + d as i64);
+        let xi: Vec<f64> = (0..d as i64).map(|j| self.y(k.saturating_add(j))).collect();
+        let top = self.y(k.saturating_add(d as i64));
         DiscretePoint {
             k,
             t: k as f64 * self.plant.dt,
@@ -755,6 +780,26 @@ impl<R: Reference> DiscreteInverse<R> {
             u: nf.input(&xi, eta.as_slice(), top),
             eta,
         }
+    }
+
+    /// The deviations `z_u[k] - z_u*` of the unstable tail for `k = first..=end` (`end < ka`),
+    /// flat and in order, computed backward from `ka` by `L_u^{-1}`.
+    fn before_tail(&self, first: i64, end: i64) -> Vec<f64> {
+        let ns = self.modes.ns;
+        let nu = self.z0.len() - ns;
+        let count = (end - first + 1).max(0) as usize;
+        let mut out = vec![0.0; count * nu];
+        if nu == 0 || count == 0 {
+            return out;
+        }
+        // The deviation at `end` from ka, then one L_u^{-1} per sample down to `first`.
+        let zk = self.z(end);
+        let mut dev = DVector::from_fn(nu, |i, _| zk[ns + i] - self.z0[ns + i]);
+        for i in (0..count).rev() {
+            out[i * nu..(i + 1) * nu].copy_from_slice(dev.as_slice());
+            dev = &self.modes.lu_inv * dev;
+        }
+        out
     }
 
     /// Call `f(k, z)` with the modal coordinates at every `k` in `[first, last]`, in order:
@@ -766,18 +811,24 @@ impl<R: Reference> DiscreteInverse<R> {
         let nu = m - ns;
         let mut z = DVector::zeros(m);
         let mut k = first;
-        // Before: z_u - z_u* = L_u (previous), from the power at `first`.
+        // Before: the unstable tail, computed backward from ka by L_u^{-1} (contracting; a
+        // forward pass by L_u would amplify round-off in the faster modes) and then visited
+        // in order.
         if k < self.ka && k <= last {
-            z = self.z(k);
-            while k < self.ka && k <= last {
-                f(k, z.as_slice());
-                let dev = z.rows(ns, nu) - self.z0.rows(ns, nu);
-                let next = &self.modes.lu * dev;
-                for i in 0..nu {
-                    z[ns + i] = self.z0[ns + i] + next[i];
+            let end = last.min(self.ka - 1);
+            let devs = self.before_tail(k, end);
+            z.as_mut_slice()[..ns].copy_from_slice(&self.z0.as_slice()[..ns]);
+            for (i, dev) in devs
+                .chunks_exact(nu.max(1))
+                .enumerate()
+                .take((end - k + 1) as usize)
+            {
+                for l in 0..nu {
+                    z[ns + l] = self.z0[ns + l] + dev[l];
                 }
-                k += 1;
+                f(k + i as i64, z.as_slice());
             }
+            k = end + 1;
         }
         while k <= last.min(self.kb) {
             let j = (k - self.ka) as usize;
@@ -852,7 +903,7 @@ impl<R: Reference> DiscreteInverse<R> {
     /// # Errors
     /// [`LinearError::TooManySamples`].
     pub fn inputs(&self, first: i64, last: i64) -> Result<Vec<f64>, LinearError> {
-        let count = (last - first + 1).max(0) as u64;
+        let count = sample_count(first, last)?;
         if count > MAX_SAMPLES {
             return Err(LinearError::TooManySamples {
                 samples: count,
@@ -861,18 +912,13 @@ impl<R: Reference> DiscreteInverse<R> {
         }
         let mut out = Vec::with_capacity(count as usize);
         let ns = self.modes.ns;
-        // Before the computed range: the unstable tail, forward by L_u from its first sample.
+        // Before the computed range: the unstable tail (computed backward, see for_each_z).
         let before_end = last.min(self.ka - 1);
         if first <= before_end {
-            let mut z = self.z(first);
-            for k in first..=before_end {
-                out.push(self.input_at(k, &z));
-                let dev = z.rows(ns, z.len() - ns) - self.z0.rows(ns, z.len() - ns);
-                let next = &self.modes.lu * dev;
-                for i in 0..next.len() {
-                    z[ns + i] = self.z0[ns + i] + next[i];
-                }
-            }
+            self.for_each_z(first, before_end, |k, z| {
+                let zv = DVector::from_column_slice(z);
+                out.push(self.input_at(k, &zv));
+            });
         }
         // Inside: stored.
         let (lo, hi) = (first.max(self.ka), last.min(self.kb));
@@ -952,7 +998,7 @@ impl<R: Reference> DiscreteInverse<R> {
         let deg_p = p.len() as i64 - 1;
         let deg_d = dn.len() as i64 - 1;
         let rest_u = self.y(first) * poly::eval(&p, 1.0) / (g * poly::eval(&dn, 1.0));
-        let count = (last - first + 1).max(0) as usize;
+        let count = sample_count(first, last)? as usize;
         let mut u: Vec<f64> = Vec::with_capacity(count);
         // Diverged: the input left 100 times the larger static input of the two rests (or
         // 1e8 when both are zero).

@@ -24,7 +24,7 @@ use crate::linalg::split::condition_number;
 /// Conditioning above which the coordinates `T` are refused.
 const MAX_CONDITION: f64 = 1e12;
 
-/// The normal form of a [`StateSpace`] (see the [module docs](self)).
+/// The normal form of a [`StateSpace`]: `u = (y^(r) - C A^r x) / g`, `eta' = Q eta + R xi + b y^(r)`, with `xi = (C x, .., C A^(r-1) x)`, `eta = N x`, `N B = 0`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LinearNormalForm {
     /// The relative degree (delay) `r`.
@@ -121,6 +121,10 @@ impl LinearNormalForm {
     /// # Errors
     /// [`LinearError::ZeroAtRest`] when `Q` is singular (a zero at `s = 0`, or `z = 1`).
     pub fn equilibrium(&self, c: f64, discrete: bool) -> Result<DVector<f64>, LinearError> {
+        if self.m() == 0 {
+            // No zeros: no internal state.
+            return Ok(DVector::zeros(0));
+        }
         let xi = self.rest_xi(c, discrete);
         let top = if self.r == 0 || discrete { c } else { 0.0 };
         let (q, rhs) = if discrete {

@@ -7,7 +7,8 @@ use super::{poly, LinearError};
 use crate::linalg::split::{eigenvalues, Eigenvalue};
 
 /// A Markov parameter `C A^(k-1) B` counts as zero when it is below this fraction of
-/// `|C| |A|^(k-1) |B|` (Frobenius norms): round-off in a product of `k` matrices, not a gain.
+/// `|C A^(k-1)| |B|` (2-norms of the row and the column it is the product of): round-off, not a
+/// gain. `D` counts as zero below this fraction of `|C| |B|`.
 pub const MARKOV_TOL: f64 = 1e-10;
 
 /// The largest state dimension accepted (the dense algebra is `O(n^3)`).
@@ -224,7 +225,8 @@ impl StateSpace {
         out
     }
 
-    /// The relative degree (the delay in discrete time): `0` when `D != 0`, else the first
+    /// The relative degree (the delay in discrete time): `0` when `D != 0` (beyond
+    /// [`MARKOV_TOL`]), else the first
     /// `k` with `C A^(k-1) B` nonzero (beyond [`MARKOV_TOL`]); read off the Markov
     /// parameters, never assumed.
     ///
@@ -232,19 +234,18 @@ impl StateSpace {
     /// [`LinearError::ZeroTransferFunction`] when `D` and the first `n` Markov parameters
     /// vanish (then all do: the input never reaches the output).
     pub fn relative_degree(&self) -> Result<usize, LinearError> {
-        if self.d != 0.0 {
+        let nb = self.b.norm();
+        if self.d != 0.0 && self.d.abs() > MARKOV_TOL * self.c.norm() * nb {
             return Ok(0);
         }
-        let (na, nb, nc) = (self.a.norm(), self.b.norm(), self.c.norm());
         let mut row = self.c.clone();
-        let mut scale = nb * nc;
         for k in 1..=self.n() {
+            // h_k against the size of its own factors |C A^(k-1)| |B|: round-off, or a gain.
             let h = row.dot(&self.b);
-            if h != 0.0 && h.abs() > MARKOV_TOL * scale {
+            if h != 0.0 && h.abs() > MARKOV_TOL * row.norm() * nb {
                 return Ok(k);
             }
             row = self.a.tr_mul(&row);
-            scale *= na;
         }
         Err(LinearError::ZeroTransferFunction)
     }
