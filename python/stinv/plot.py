@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .inversion import StableInverse, _state
+from .linear import DiscreteInverse, LinearInverse
 from .simulate import Simulation
 from .zero_dynamics import ZeroDynamics
 
@@ -54,6 +55,44 @@ def _new_figure(fig: Figure | None, figsize: tuple[float, float]) -> Figure:
     Figure = _figure_class()
     if fig is None:
         fig = Figure(figsize=figsize, layout="constrained")
+    elif not isinstance(fig, Figure):
+        raise TypeError(f"fig must be a matplotlib.figure.Figure or None, got {type(fig).__name__}")
+    return fig
+
+
+def _check(name: str, value: Any, types: tuple[type, ...], what: str) -> None:
+    if not isinstance(value, types):
+        raise TypeError(f"{name} must be {what}, got {type(value).__name__}")
+
+
+def _check_title(title: Any) -> None:
+    if title is not None and not isinstance(title, str):
+        raise TypeError(f"title must be a str or None, got {type(title).__name__}")
+
+
+def _linear_inverse(result: LinearInverse | DiscreteInverse, fig: Figure | None, title: str | None) -> Figure:
+    """``y_d``, ``u_d`` (the pre-actuation before the move) and the desired states of a linear
+    plant's inverse."""
+    fig = _new_figure(fig, (8.0, 7.0))
+    fig.clear()
+    axes = fig.subplots(3, 1, sharex=True)
+    discrete = isinstance(result, DiscreteInverse)
+    draw = (lambda ax, t, v, **kw: ax.step(t, v, where="post", **kw)) if discrete else (lambda ax, t, v, **kw: ax.plot(t, v, **kw))
+    draw(axes[0], result.t, result.y_d, label="$y_d$")
+    axes[0].set_ylabel("output")
+    draw(axes[1], result.t, result.u_d, color="C1", label="$u_d$")
+    axes[1].set_ylabel("input")
+    for i, name in enumerate(result.state_names):
+        draw(axes[2], result.t, result.x[:, i], label=name)
+    axes[2].set_ylabel("desired state")
+    tr = result.trajectory
+    for ax in axes:
+        for edge in (tr.t0, tr.tf):
+            ax.axvline(edge, color="0.6", linestyle=":", linewidth=1.0)
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="best", fontsize="small", ncol=2)
+    axes[-1].set_xlabel("time [s]")
+    fig.suptitle(title if title is not None else f"Stable inverse of a linear plant: {tr!r}")
     return fig
 
 
@@ -88,8 +127,13 @@ def stable_inverse(
     ------
     ImportError
         Without matplotlib (``pip install stinv[plot]``).
+    TypeError
+        For arguments of the wrong type (naming the argument).
     KeyError
         For an unknown state name.
+
+    A linear plant's inverse (:class:`stinv.LinearInverse`, :class:`stinv.DiscreteInverse`) is
+    drawn as ``y_d``, ``u_d`` and its desired states (``states`` does not apply).
 
     Examples
     --------
@@ -99,7 +143,15 @@ def stable_inverse(
     >>> [ax.get_ylabel() for ax in fig.axes]
     ['output [rad]', 'input [N m]', 'displacement [m]', 'angle [rad]']
     """
+    _check_title(title)
+    if isinstance(result, (LinearInverse, DiscreteInverse)):
+        return _linear_inverse(result, fig, title)
+    _check("result", result, (StableInverse,), "a stinv.StableInverse, LinearInverse or DiscreteInverse")
+    if isinstance(states, (str, bytes)) or not isinstance(states, Sequence):
+        raise TypeError(f"states must be a sequence of state names, got {type(states).__name__}")
     for name in states:
+        if not isinstance(name, str):
+            raise TypeError(f"states must hold str names, got {type(name).__name__}")
         if name not in STATE_LABELS:
             raise KeyError(f"unknown state {name!r} (expected one of {', '.join(STATE_LABELS)})")
     groups: dict[str, list[str]] = {}
@@ -146,6 +198,7 @@ def zero_dynamics(zd: ZeroDynamics, *, fig: Figure | None = None) -> Figure:
     >>> fig.axes[0].get_xlabel(), fig.axes[0].get_ylabel()
     ('Re [1/s]', 'Im [rad/s]')
     """
+    _check("zd", zd, (ZeroDynamics,), "a stinv.ZeroDynamics")
     fig = _new_figure(fig, (5.0, 4.0))
     fig.clear()
     ax = fig.subplots()
@@ -180,6 +233,10 @@ def tracking(
     >>> [ax.get_ylabel() for ax in fig.axes]
     ['output [rad]', 'error [rad]', 'input [N m]']
     """
+    _check("sim", sim, (Simulation,), "a stinv.Simulation")
+    if inverse is not None:
+        _check("inverse", inverse, (StableInverse,), "a stinv.StableInverse or None")
+    _check_title(title)
     fig = _new_figure(fig, (8.0, 7.0))
     fig.clear()
     axes = fig.subplots(3, 1, sharex=True)

@@ -45,3 +45,35 @@ def test_clear_message_without_matplotlib(monkeypatch, paper_inverse):
     monkeypatch.setitem(sys.modules, "matplotlib", None)  # makes `import matplotlib` fail
     with pytest.raises(ImportError, match=r"pip install stinv\[plot\]"):
         stinv.plot.stable_inverse(paper_inverse)
+
+
+def test_wrong_types_are_type_errors_naming_the_argument():
+    import stinv.plot
+
+    r = stinv.stable_inverse(dt=0.05)
+    with pytest.raises(TypeError, match="result must be"):
+        stinv.plot.stable_inverse("not a result")
+    with pytest.raises(TypeError, match="states must be"):
+        stinv.plot.stable_inverse(r, states="x_p")
+    with pytest.raises(TypeError, match="states must hold str"):
+        stinv.plot.stable_inverse(r, states=[1, 2])
+    with pytest.raises(TypeError, match="fig must be"):
+        stinv.plot.stable_inverse(r, fig=42)
+    with pytest.raises(TypeError, match="title must be"):
+        stinv.plot.stable_inverse(r, title=3)
+    with pytest.raises(TypeError, match="sim must be"):
+        stinv.plot.tracking(r)
+    with pytest.raises(TypeError, match="zd must be"):
+        stinv.plot.zero_dynamics(None)
+
+
+def test_linear_inverses_are_drawn():
+    import stinv.plot
+
+    traj = stinv.SepticTrajectory(1.0, 2.0, 0.0, 1.0)
+    g = stinv.LinearSystem.from_tf([-1, 1], [1, 6, 11, 6])
+    fig = stinv.plot.stable_inverse(stinv.stable_inverse(g, traj, dt=0.01))
+    assert [ax.get_ylabel() for ax in fig.axes] == ["output", "input", "desired state"]
+    d = stinv.LinearSystem.from_tf([1, -1.5, 0.44], [1, -1.4, 0.63, -0.09], dt=0.02)
+    fig = stinv.plot.stable_inverse(stinv.stable_inverse(d, traj))
+    assert len(fig.axes) == 3

@@ -323,6 +323,9 @@ where
     base: Options,
 }
 
+/// The smallest nonzero move the tolerances are scaled to.
+const MIN_MOVE: f64 = 1e-280;
+
 /// The split of the zero dynamics at the constant output `c`.
 fn split_at<S: NormalForm>(
     system: &S,
@@ -367,7 +370,16 @@ where
         // Absolute tolerances hold for moves of 1 or more and shrink with smaller moves,
         // whose solutions are proportionally smaller; the divergence bound grows with larger ones.
         let move_size = (c1 - c0).abs();
-        let small = move_size.clamp(1e-200, 1.0);
+        // Below 1e-280 the absolute tolerances would reach the subnormal range.
+        if move_size > 0.0 && move_size < MIN_MOVE {
+            return Err(crate::reference::ReferenceError::OutOfRange {
+                name: "height",
+                value: c1 - c0,
+                reason: "moves below 1e-280 are not resolved in f64 (scale the output)",
+            }
+            .into());
+        }
+        let small = move_size.clamp(MIN_MOVE, 1.0);
         let split0 = split_at(system, c0, opts.hyperbolicity_tol)?;
         let split1 = split_at(system, c1, opts.hyperbolicity_tol)?;
         let ns = split0.n_stable;

@@ -301,7 +301,21 @@ fn anderson_coefficients(picked: &[Vec<f64>]) -> Vec<f64> {
     if m <= 1 {
         return vec![1.0; m];
     }
-    let last = &picked[m - 1];
+    // Scale-free: the residuals of a tiny move (1e-150) would under-flow in the normal
+    // equations' products, so everything is divided by the largest residual first.
+    // The scale is a power of two, so that the division is exact: the coefficients of a move
+    // of ordinary size are bit-identical to the unscaled ones.
+    let largest = picked
+        .iter()
+        .flat_map(|f| f.iter())
+        .fold(0.0f64, |a, v| a.max(v.abs()));
+    let scale = 2f64.powi(largest.log2().floor().clamp(-1000.0, 1000.0) as i32);
+    if !(largest.is_finite() && largest > 0.0 && scale > 0.0) {
+        let mut alpha = vec![0.0; m];
+        alpha[m - 1] = 1.0;
+        return alpha;
+    }
+    let last: Vec<f64> = picked[m - 1].iter().map(|v| v / scale).collect();
     // Differences d_i = f_{i+1} - f_i; minimise ||f_k - D gamma||.
     let n = m - 1;
     let d: Vec<Vec<f64>> = (0..n)
@@ -309,7 +323,7 @@ fn anderson_coefficients(picked: &[Vec<f64>]) -> Vec<f64> {
             picked[i + 1]
                 .iter()
                 .zip(&picked[i])
-                .map(|(a, b)| a - b)
+                .map(|(a, b)| (a - b) / scale)
                 .collect()
         })
         .collect();
@@ -319,7 +333,7 @@ fn anderson_coefficients(picked: &[Vec<f64>]) -> Vec<f64> {
         for j in 0..n {
             a[(i, j)] = d[i].iter().zip(&d[j]).map(|(x, y)| x * y).sum();
         }
-        b[i] = d[i].iter().zip(last).map(|(x, y)| x * y).sum();
+        b[i] = d[i].iter().zip(&last).map(|(x, y)| x * y).sum();
     }
     let reg = 1e-12
         * (0..n)
@@ -329,7 +343,7 @@ fn anderson_coefficients(picked: &[Vec<f64>]) -> Vec<f64> {
     for i in 0..n {
         a[(i, i)] += reg;
     }
-    let Some(gamma) = a.lu().solve(&b) else {
+    let Some(gamma) = a.lu().solve(&b).filter(|g| g.iter().all(|v| v.is_finite())) else {
         let mut alpha = vec![0.0; m];
         alpha[m - 1] = 1.0;
         return alpha;
