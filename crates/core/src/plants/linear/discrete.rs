@@ -257,43 +257,7 @@ impl DiscretePlant {
             .collect();
         let ls = row_major(&modes.ls);
         let lu_inv = row_major(&modes.lu_inv);
-        // The modal forcings first, in the slots the recursions will overwrite (independent
-        // samples: this pass vectorises): g_s[j] in zs[j + 1], g_u[j] in zu[j].
-        // Built by pushing in order (no zeroing pass): zs = (z0_s, g_s[0], g_s[1], ..),
-        // zu = (g_u[0], g_u[1], .., z1_u).
-        let mut zs = Vec::with_capacity(len * ns);
-        let mut zu = Vec::with_capacity(len * nu);
-        zs.extend_from_slice(&z0.as_slice()[..ns]);
-        let (rows_s, rows_u) = f_rows.split_at(ns * (d + 1));
-        match d + 1 {
-            1 => forcing_pass::<1>(&y, len, rows_s, rows_u, &mut zs, &mut zu),
-            2 => forcing_pass::<2>(&y, len, rows_s, rows_u, &mut zs, &mut zu),
-            3 => forcing_pass::<3>(&y, len, rows_s, rows_u, &mut zs, &mut zu),
-            4 => forcing_pass::<4>(&y, len, rows_s, rows_u, &mut zs, &mut zu),
-            _ => forcing_pass_dyn(&y, len, d + 1, rows_s, rows_u, &mut zs, &mut zu),
-        }
-        zu.extend_from_slice(&z1.as_slice()[ns..]);
-        // Stable modes forward from the rest before the move: z[j+1] = L_s z[j] + g_s[j].
-        if ns > 0 {
-            match ns {
-                1 => forward::<1>(&mut zs, &ls),
-                2 => forward::<2>(&mut zs, &ls),
-                3 => forward::<3>(&mut zs, &ls),
-                4 => forward::<4>(&mut zs, &ls),
-                _ => forward_dyn(&mut zs, &ls, ns),
-            }
-        }
-        // Unstable modes backward from the rest after it: z[j] = L_u^{-1} (z[j+1] - g_u[j]).
-        if nu > 0 {
-            match nu {
-                1 => backward::<1>(&mut zu, &lu_inv),
-                2 => backward::<2>(&mut zu, &lu_inv),
-                3 => backward::<3>(&mut zu, &lu_inv),
-                4 => backward::<4>(&mut zu, &lu_inv),
-                _ => backward_dyn(&mut zu, &lu_inv, nu),
-            }
-        }
-        // The inputs on the computed range: u = y[j + d] / g + u_xi . xi + (T^T u_eta) . z.
+        // The inputs: u = y[j + d] / g + u_xi . xi + (T^T u_eta) . z.
         let ut = modes.t.tr_mul(&self.nf.u_eta);
         let inv_g = 1.0 / self.nf.g;
         let (ut_s, ut_u) = ut.as_slice().split_at(ns);
@@ -303,13 +267,74 @@ impl DiscretePlant {
             ut_s,
             ut_u,
         };
-        let u = match (d + 1, ns, nu) {
-            (2, 1, 1) => coef.pass::<2, 1, 1>(&y, len, &zs, &zu),
-            (3, 1, 1) => coef.pass::<3, 1, 1>(&y, len, &zs, &zu),
-            (2, 0, 1) => coef.pass::<2, 0, 1>(&y, len, &zs, &zu),
-            (3, 0, 1) => coef.pass::<3, 0, 1>(&y, len, &zs, &zu),
-            (2, 2, 1) => coef.pass::<2, 2, 1>(&y, len, &zs, &zu),
-            _ => coef.pass_dyn(&y, len, d + 1, ns, nu, &zs, &zu),
+        let fused = Fused {
+            y: &y,
+            len,
+            f_rows: &f_rows,
+            ls: &ls,
+            lu_inv: &lu_inv,
+            z0_s: &z0.as_slice()[..ns],
+            z1_u: &z1.as_slice()[ns..],
+            coef: &coef,
+        };
+        let fast = match (d + 1, ns, nu) {
+            (2, 1, 1) => Some(fused.run::<2, 1, 1>()),
+            (2, 0, 1) => Some(fused.run::<2, 0, 1>()),
+            (2, 1, 0) => Some(fused.run::<2, 1, 0>()),
+            (3, 1, 1) => Some(fused.run::<3, 1, 1>()),
+            (2, 2, 1) => Some(fused.run::<2, 2, 1>()),
+            (2, 1, 2) => Some(fused.run::<2, 1, 2>()),
+            (3, 0, 1) => Some(fused.run::<3, 0, 1>()),
+            _ => None,
+        };
+        let (zs, zu, u) = if let Some(done) = fast {
+            done
+        } else {
+            // The modal forcings first, in the slots the recursions will overwrite (independent
+            // samples: this pass vectorises): g_s[j] in zs[j + 1], g_u[j] in zu[j].
+            // Built by pushing in order (no zeroing pass): zs = (z0_s, g_s[0], g_s[1], ..),
+            // zu = (g_u[0], g_u[1], .., z1_u).
+            let mut zs = Vec::with_capacity(len * ns);
+            let mut zu = Vec::with_capacity(len * nu);
+            zs.extend_from_slice(&z0.as_slice()[..ns]);
+            let (rows_s, rows_u) = f_rows.split_at(ns * (d + 1));
+            match d + 1 {
+                1 => forcing_pass::<1>(&y, len, rows_s, rows_u, &mut zs, &mut zu),
+                2 => forcing_pass::<2>(&y, len, rows_s, rows_u, &mut zs, &mut zu),
+                3 => forcing_pass::<3>(&y, len, rows_s, rows_u, &mut zs, &mut zu),
+                4 => forcing_pass::<4>(&y, len, rows_s, rows_u, &mut zs, &mut zu),
+                _ => forcing_pass_dyn(&y, len, d + 1, rows_s, rows_u, &mut zs, &mut zu),
+            }
+            zu.extend_from_slice(&z1.as_slice()[ns..]);
+            // Stable modes forward from the rest before the move: z[j+1] = L_s z[j] + g_s[j].
+            if ns > 0 {
+                match ns {
+                    1 => forward::<1>(&mut zs, &ls),
+                    2 => forward::<2>(&mut zs, &ls),
+                    3 => forward::<3>(&mut zs, &ls),
+                    4 => forward::<4>(&mut zs, &ls),
+                    _ => forward_dyn(&mut zs, &ls, ns),
+                }
+            }
+            // Unstable modes backward from the rest after it: z[j] = L_u^{-1} (z[j+1] - g_u[j]).
+            if nu > 0 {
+                match nu {
+                    1 => backward::<1>(&mut zu, &lu_inv),
+                    2 => backward::<2>(&mut zu, &lu_inv),
+                    3 => backward::<3>(&mut zu, &lu_inv),
+                    4 => backward::<4>(&mut zu, &lu_inv),
+                    _ => backward_dyn(&mut zu, &lu_inv, nu),
+                }
+            }
+            let u = match (d + 1, ns, nu) {
+                (2, 1, 1) => coef.pass::<2, 1, 1>(&y, len, &zs, &zu),
+                (3, 1, 1) => coef.pass::<3, 1, 1>(&y, len, &zs, &zu),
+                (2, 0, 1) => coef.pass::<2, 0, 1>(&y, len, &zs, &zu),
+                (3, 0, 1) => coef.pass::<3, 0, 1>(&y, len, &zs, &zu),
+                (2, 2, 1) => coef.pass::<2, 2, 1>(&y, len, &zs, &zu),
+                _ => coef.pass_dyn(&y, len, d + 1, ns, nu, &zs, &zu),
+            };
+            (zs, zu, u)
         };
         // The automatic output range: until the tails decayed to tail_tol.
         let pad = |rate: Option<f64>| -> i64 {
@@ -383,6 +408,98 @@ fn forcing_pass_dyn(
         for row in rows_u.chunks_exact(d1) {
             zu.push(row.iter().zip(window).map(|(a, b)| a * b).sum());
         }
+    }
+}
+
+/// The whole recursion in two passes for small sizes known at compile time: forward (the
+/// forcings, the stable modes, the unstable forcings stored) and backward (the unstable modes
+/// and the inputs). Same arithmetic as the general path's passes, in the same order per sample.
+struct Fused<'a> {
+    y: &'a [f64],
+    len: usize,
+    f_rows: &'a [f64],
+    ls: &'a [f64],
+    lu_inv: &'a [f64],
+    z0_s: &'a [f64],
+    z1_u: &'a [f64],
+    coef: &'a InputCoefficients<'a>,
+}
+
+impl Fused<'_> {
+    /// `(zs, zu, u)` on the computed range.
+    #[allow(clippy::needless_range_loop)] // fixed-size index loops, unrolled
+    fn run<const D1: usize, const NS: usize, const NU: usize>(
+        &self,
+    ) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        let len = self.len;
+        let y = self.y;
+        let row = |i: usize| -> &[f64] { &self.f_rows[i * D1..(i + 1) * D1] };
+        let mut zs = vec![0.0; len * NS];
+        let mut zu = vec![0.0; len * NU];
+        let mut u = vec![0.0; len];
+        zs[..NS].copy_from_slice(self.z0_s);
+        let mut cur = [0.0; NS];
+        cur.copy_from_slice(self.z0_s);
+        for j in 0..len - 1 {
+            let w = &y[j..j + D1];
+            let mut next = [0.0; NS];
+            for i in 0..NS {
+                let f = row(i);
+                let mut acc = 0.0;
+                for k in 0..D1 {
+                    acc += f[k] * w[k];
+                }
+                for l in 0..NS {
+                    acc += self.ls[i * NS + l] * cur[l];
+                }
+                next[i] = acc;
+            }
+            zs[(j + 1) * NS..(j + 2) * NS].copy_from_slice(&next);
+            cur = next;
+            for i in 0..NU {
+                let f = row(NS + i);
+                let mut acc = 0.0;
+                for k in 0..D1 {
+                    acc += f[k] * w[k];
+                }
+                zu[j * NU + i] = acc;
+            }
+        }
+        let c = self.coef;
+        let input = |j: usize, zs_j: &[f64], zu_j: &[f64]| {
+            let w = &y[j..j + D1];
+            let mut acc = w[D1 - 1] * c.inv_g;
+            for k in 0..D1 - 1 {
+                acc += c.u_xi[k] * w[k];
+            }
+            for i in 0..NS {
+                acc += c.ut_s[i] * zs_j[i];
+            }
+            for i in 0..NU {
+                acc += c.ut_u[i] * zu_j[i];
+            }
+            acc
+        };
+        let mut curu = [0.0; NU];
+        curu.copy_from_slice(self.z1_u);
+        zu[(len - 1) * NU..].copy_from_slice(self.z1_u);
+        u[len - 1] = input(len - 1, &zs[(len - 1) * NS..], &curu);
+        for j in (0..len - 1).rev() {
+            let mut diff = [0.0; NU];
+            for i in 0..NU {
+                diff[i] = curu[i] - zu[j * NU + i];
+            }
+            for i in 0..NU {
+                let mut acc = 0.0;
+                for l in 0..NU {
+                    acc += self.lu_inv[i * NU + l] * diff[l];
+                }
+                curu[i] = acc;
+            }
+            zu[j * NU..(j + 1) * NU].copy_from_slice(&curu);
+            u[j] = input(j, &zs[j * NS..(j + 1) * NS], &curu);
+        }
+        (zs, zu, u)
     }
 }
 
