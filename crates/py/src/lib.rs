@@ -12,7 +12,7 @@ mod convert;
 mod error;
 mod linear;
 
-use numpy::ndarray::Array2;
+use numpy::ndarray::{Array1, Array2};
 use numpy::IntoPyArray;
 use numpy::{Complex64, PyArray1, PyArray2, PyReadonlyArray1};
 use pyo3::prelude::*;
@@ -24,7 +24,7 @@ use stinv::config::ControllerKind;
 use stinv::inversion::{self, Cancellable, InversionOptions, IterationInfo};
 use stinv::plants::robot::PARAMETER_NAMES;
 use stinv::reference::Reference;
-use stinv::scenario::{AnyInverse, AnySystem, Row, Scenario};
+use stinv::scenario::{AnyInverse, AnySystem, Scenario};
 use stinv::zero_dynamics::ZeroDynamics;
 use stinv::Config;
 
@@ -166,24 +166,49 @@ struct PyStableInverse {
     options: InversionOptions,
 }
 
-/// Samples of the desired state at the given times, as a dict of arrays.
+/// Samples of the desired state at the given times, as a dict of arrays, streamed: each row
+/// goes straight into the preallocated arrays (about 190 bytes per point for the robot, all in
+/// the arrays the caller keeps), with the GIL released while they fill.
 fn points_dict<'py>(
     py: Python<'py>,
-    points: Vec<Row>,
-    nx: usize,
-    nw: usize,
-) -> PyResult<Bound<'py, PyDict>> {
+    inv: &AnyInverse,
+    times: &[f64],
+) -> Result<Bound<'py, PyDict>> {
+    let n = times.len();
+    let (nx, nw) = (inv.state_names().len(), inv.internal_names().len());
+    let mut cols = [(); 5].map(|_| Array1::<f64>::zeros(n));
+    let mut x = Array2::<f64>::zeros((n, nx));
+    let mut w = Array2::<f64>::zeros((n, nw));
+    py.detach(|| {
+        let mut i = 0;
+        inv.for_each_row(times.iter().copied(), |r| {
+            let values = [r.t, r.jet.y(), r.jet.d(1), r.jet.d(2), r.u];
+            for (col, v) in cols.iter_mut().zip(values) {
+                col[i] = v;
+            }
+            for (j, v) in r.x.iter().enumerate() {
+                x[(i, j)] = *v;
+            }
+            for (j, v) in r.w.iter().enumerate() {
+                w[(i, j)] = *v;
+            }
+            i += 1;
+            Ok::<(), inversion::InversionError>(())
+        })
+    })?;
     let d = PyDict::new(py);
-    let col = |f: &dyn Fn(&Row) -> f64| -> Vec<f64> { points.iter().map(f).collect() };
-    d.set_item("t", convert::vector(py, col(&|p| p.t)))?;
-    d.set_item("y_d", convert::vector(py, col(&|p| p.jet.y())))?;
-    d.set_item("dy_d", convert::vector(py, col(&|p| p.jet.d(1))))?;
-    d.set_item("ddy_d", convert::vector(py, col(&|p| p.jet.d(2))))?;
-    d.set_item("u_d", convert::vector(py, col(&|p| p.u)))?;
-    let x: Vec<_> = points.iter().map(|p| p.x.clone()).collect();
-    let w: Vec<_> = points.iter().map(|p| p.w.clone()).collect();
-    d.set_item("x", convert::rows(py, &x, nx))?;
-    d.set_item("w", convert::rows(py, &w, nw))?;
+    let [t, y, dy, ddy, u] = cols;
+    for (name, col) in [
+        ("t", t),
+        ("y_d", y),
+        ("dy_d", dy),
+        ("ddy_d", ddy),
+        ("u_d", u),
+    ] {
+        d.set_item(name, col.into_pyarray(py))?;
+    }
+    d.set_item("x", x.into_pyarray(py))?;
+    d.set_item("w", w.into_pyarray(py))?;
     Ok(d)
 }
 
@@ -300,21 +325,15 @@ impl PyStableInverse {
     /// linear plant's transition with its tails).
     fn sample<'py>(&self, py: Python<'py>, dt: f64) -> Result<Bound<'py, PyDict>> {
         let [a, b] = self.inner.output_window();
-        let points = py.detach(
-            || -> std::result::Result<Vec<Row>, inversion::InversionError> {
-                let grid = inversion::uniform_grid(a, b, dt)?;
-                let rows = self.inner.rows(&grid)?;
-                if dt == field!(self.inner, i => i.check_dt()) {
-                    let _ = self.inner.u_max();
-                }
-                Ok(rows)
-            },
-        )?;
-        let (nx, nw) = (
-            self.inner.state_names().len(),
-            self.inner.internal_names().len(),
-        );
-        Ok(points_dict(py, points, nx, nw)?)
+        let grid = inversion::uniform_grid(a, b, dt)?;
+        let d = points_dict(py, &self.inner, &grid)?;
+        if dt == field!(self.inner, i => i.check_dt()) {
+            let inner = &self.inner;
+            py.detach(|| {
+                let _ = inner.u_max();
+            });
+        }
+        Ok(d)
     }
 
     /// The desired state at each time (any time: outside the window, the tails).
@@ -324,12 +343,7 @@ impl PyStableInverse {
         t: PyReadonlyArray1<'py, f64>,
     ) -> Result<Bound<'py, PyDict>> {
         let times: Vec<f64> = t.as_array().to_vec();
-        let points = py.detach(|| self.inner.rows(&times))?;
-        let (nx, nw) = (
-            self.inner.state_names().len(),
-            self.inner.internal_names().len(),
-        );
-        Ok(points_dict(py, points, nx, nw)?)
+        points_dict(py, &self.inner, &times)
     }
 
     fn __repr__(&self) -> String {
