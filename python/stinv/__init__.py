@@ -57,6 +57,7 @@ from .linear import (
     LinearDesiredState,
     LinearInverse,
     LinearSystem,
+    LinearZeros,
     as_linear_system,
 )
 from .parameters import PARAMETER_NAMES, VARIANTS, Parameters
@@ -83,6 +84,7 @@ __all__ = [
     "LinearDesiredState",
     "FeedforwardResult",
     "as_linear_system",
+    "LinearZeros",
     # trajectories
     "Trajectory",
     "PaperTrajectory",

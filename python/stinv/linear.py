@@ -52,6 +52,8 @@ __all__ = [
     "LinearDesiredState",
     "FeedforwardResult",
     "as_linear_system",
+    "LinearZeros",
+    "linear_zeros",
 ]
 
 
@@ -230,6 +232,42 @@ def as_linear_system(obj: Any) -> LinearSystem | None:
 
         return LinearSystem.from_tf(siso(num, "num"), siso(den, "den"), getattr(obj, "dt", None))
     return None
+
+
+class LinearZeros(NamedTuple):
+    """What :func:`stinv.zero_dynamics` reports for a linear plant."""
+
+    zeros: np.ndarray
+    """The transmission zeros (the zero-dynamics eigenvalues), sorted by real part."""
+    poles: np.ndarray
+    """The poles, sorted by real part."""
+    relative_degree: int
+    """The relative degree (the delay in discrete time)."""
+    gain: float
+    """``C A^(r-1) B`` (``D`` for relative degree 0)."""
+    n_stable: int
+    """Zeros with ``Re < 0`` (``|z| < 1`` in discrete time)."""
+    n_unstable: int
+    """The others: the pre-actuation of the stable inverse comes from these."""
+    dt: float | None
+    """The sample time (``None``: continuous)."""
+
+
+def linear_zeros(system: LinearSystem) -> LinearZeros:
+    """The zeros, poles and relative degree of a linear plant.
+
+    Examples
+    --------
+    >>> import stinv
+    >>> z = stinv.zero_dynamics(stinv.LinearSystem.from_tf([-1, 1], [1, 6, 11, 6]))
+    >>> z.relative_degree, z.n_stable, z.n_unstable, z.gain
+    (2, 0, 1, -1.0)
+    """
+    zeros = system.zeros()
+    stable = np.abs(zeros) < 1.0 if system.is_discrete else zeros.real < 0.0
+    return LinearZeros(
+        zeros, system.poles(), system.relative_degree, system.gain, int(stable.sum()), int((~stable).sum()), system.dt
+    )
 
 
 class LinearDesiredState(NamedTuple):

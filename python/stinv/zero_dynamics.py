@@ -97,18 +97,20 @@ class ZeroDynamics:
 
 
 def zero_dynamics(
-    params: Parameters | Mapping[str, Any] | None = None,
+    params: Any = None,
     at: float = 0.0,
     *,
     tol: float = DEFAULT_HYPERBOLICITY_TOL,
-) -> ZeroDynamics:
+) -> Any:
     """Linearise the zero dynamics at the equilibrium of the constant output ``y = at``.
 
     Parameters
     ----------
-    params : Parameters or mapping, optional
-        The robot (Table 1 with the printed model by default). A mapping is passed to
-        :meth:`Parameters.from_dict`.
+    params : Parameters, mapping, LinearSystem or python-control model, optional
+        The robot (Table 1 with the printed model by default; a mapping is passed to
+        :meth:`Parameters.from_dict`), or a linear plant, for which the result is a
+        :class:`stinv.LinearZeros` (zeros, poles, relative degree: the zero dynamics of a linear
+        plant do not depend on ``at``).
     at : float, optional
         The constant output (rad). The eigenvalues do not depend on it; the eigenvectors rotate
         in the ``(x_p, y_p)`` plane.
@@ -141,9 +143,15 @@ def zero_dynamics(
     >>> round(zd.decoupling, 12)  # 1 / I_p
     0.2
     """
-    p = _resolve(params)
     if isinstance(at, (str, bytes, bool)):
         raise TypeError(f"at must be a real number, got {at!r}")
+    if params is not None and not isinstance(params, (Parameters, Mapping)):
+        from .linear import as_linear_system, linear_zeros
+
+        linear = as_linear_system(params)
+        if linear is not None:
+            return linear_zeros(linear)
+    p = _resolve(params)
     d = _core.zero_dynamics(p.to_dict(), p.variant, float(at), float(tol))
     return ZeroDynamics(
         parameters=p,

@@ -220,3 +220,12 @@ def test_bad_linear_inputs_are_named():
     g4 = stinv.LinearSystem.from_tf([1, -1], np.poly([-1, -2, -3, -4, -5]))
     with pytest.raises(stinv.TrajectoryError, match="C\\^3"):
         stinv.stable_inverse(g4, stinv.PaperTrajectory(1.0, 2.0, 1.0))
+
+
+def test_zero_dynamics_of_linear_plants():
+    z = stinv.zero_dynamics(FakeTF([-1, 1], [1, 6, 11, 6]))
+    assert isinstance(z, stinv.LinearZeros)
+    assert z.relative_degree == 2 and (z.n_stable, z.n_unstable) == (0, 1)
+    assert np.allclose(z.zeros, [1.0]) and np.allclose(np.sort(z.poles.real), [-3, -2, -1])
+    d = stinv.zero_dynamics(stinv.LinearSystem.from_tf(np.poly([1.5, 0.4]), np.poly([0.5, 0.6, 0.3]), dt=0.1))
+    assert (d.n_stable, d.n_unstable, d.dt) == (1, 1, 0.1)
