@@ -32,11 +32,21 @@ pub use state_space::{StateSpace, MARKOV_TOL, MAX_STATES};
 
 use crate::linalg::SplitError;
 
+/// The message of [`LinearError::NonFinite`]: `num[1] = NaN` for a coefficient, the matrix
+/// entry otherwise.
+fn non_finite(name: &str, row: usize, col: usize, value: f64) -> String {
+    match name {
+        "num" | "den" => format!("{name}[{col}] = {value} is not finite"),
+        "D" => format!("D = {value} is not finite"),
+        _ => format!("{name} has a non-finite entry ({row}, {col}) = {value}"),
+    }
+}
+
 /// Errors of building or using a linear plant: each names the offending value.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum LinearError {
     /// A non-finite matrix or coefficient entry.
-    #[error("{name} has a non-finite entry ({row}, {col}) = {value}")]
+    #[error("{}", non_finite(name, *row, *col, *value))]
     NonFinite {
         /// `A`, `B`, `C`, `D`, `num` or `den`.
         name: &'static str,
