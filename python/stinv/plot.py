@@ -43,7 +43,7 @@ STATE_LABELS: dict[str, tuple[str, str]] = {
 
 def _figure_class() -> Any:
     try:
-        from matplotlib.figure import Figure
+        from matplotlib.figure import Figure, FigureBase  # noqa: F401
     except ImportError as e:  # pragma: no cover - exercised with matplotlib hidden
         raise ImportError(
             "stinv.plot needs matplotlib, which is not installed: pip install stinv[plot] (or pip install matplotlib)"
@@ -55,8 +55,11 @@ def _new_figure(fig: Figure | None, figsize: tuple[float, float]) -> Figure:
     Figure = _figure_class()
     if fig is None:
         fig = Figure(figsize=figsize, layout="constrained")
-    elif not isinstance(fig, Figure):
-        raise TypeError(f"fig must be a matplotlib.figure.Figure or None, got {type(fig).__name__}")
+    else:
+        from matplotlib.figure import FigureBase
+
+        if not isinstance(fig, FigureBase):
+            raise TypeError(f"fig must be a matplotlib Figure or SubFigure, or None, got {type(fig).__name__}")
     return fig
 
 

@@ -583,3 +583,24 @@ fn discrete_samples_far_away_and_extreme_indices() {
         assert!((inv.at(k).u - u[(k - k0) as usize]).abs() < 1e-12);
     }
 }
+
+#[test]
+fn samples_before_the_computed_range_of_a_minimum_phase_plant() {
+    // No unstable zeros: before ka the inverse rests; every requested sample is there.
+    let plant = DiscretePlant::from_tf(&[1.0, -0.5], &hi_first(&from_roots(&[0.2, 0.3, 0.4])), 0.1)
+        .unwrap();
+    let traj = Trajectory::septic(1.0, 2.0, 0.0, 1.0).unwrap();
+    let inv = plant.invert(&traj, &DiscreteOptions::default()).unwrap();
+    let [ka, kb] = inv.computed();
+    let u = inv.inputs(ka - 5, kb).unwrap();
+    let s = inv.sample(ka - 5, kb).unwrap();
+    assert_eq!(u.len(), (kb - ka + 6) as usize);
+    assert_eq!(s.k.len(), u.len());
+    assert_eq!(s.k[0], ka - 5);
+    assert!(u[..5].iter().all(|v| v.abs() < 1e-15));
+    // Near the i64 end: no overflow.
+    let far = inv.inputs(i64::MAX - 3, i64::MAX - 1).unwrap();
+    assert!(far
+        .iter()
+        .all(|v| (v - 1.0 / plant.dc_gain().unwrap()).abs() < 1e-12));
+}

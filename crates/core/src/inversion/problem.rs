@@ -375,11 +375,17 @@ where
             return Err(crate::reference::ReferenceError::OutOfRange {
                 name: "height",
                 value: c1 - c0,
-                reason: "moves below 1e-280 are not resolved in f64 (scale the output)",
+                reason: "net moves (y_end - y_start) below 1e-280 are not resolved in f64 (scale the output)",
             }
             .into());
         }
-        let small = move_size.clamp(MIN_MOVE, 1.0);
+        // A reference that comes back to where it started (no net move) is scaled as a move of
+        // 1: its excursion, not its net move, sets the size of the solution.
+        let small = if move_size == 0.0 {
+            1.0
+        } else {
+            move_size.clamp(MIN_MOVE, 1.0)
+        };
         let split0 = split_at(system, c0, opts.hyperbolicity_tol)?;
         let split1 = split_at(system, c1, opts.hyperbolicity_tol)?;
         let ns = split0.n_stable;

@@ -935,15 +935,12 @@ impl<R: Reference> DiscreteInverse<R> {
             let end = last.min(self.ka - 1);
             let devs = self.before_tail(k, end);
             z.as_mut_slice()[..ns].copy_from_slice(&self.z0.as_slice()[..ns]);
-            for (i, dev) in devs
-                .chunks_exact(nu.max(1))
-                .enumerate()
-                .take((end - k + 1) as usize)
-            {
+            for (i, kk) in (k..=end).enumerate() {
+                // (No unstable modes: the rest state itself, every sample.)
                 for l in 0..nu {
-                    z[ns + l] = self.z0[ns + l] + dev[l];
+                    z[ns + l] = self.z0[ns + l] + devs[i * nu + l];
                 }
-                f(k + i as i64, z.as_slice());
+                f(kk, z.as_slice());
             }
             k = end + 1;
         }
@@ -993,7 +990,7 @@ impl<R: Reference> DiscreteInverse<R> {
             out.t.push(k as f64 * dt);
             out.y.push(self.y(k));
             for (i, slot) in full.iter_mut().enumerate().take(d) {
-                *slot = self.y(k + i as i64);
+                *slot = self.y(k.saturating_add(i as i64));
             }
             for i in 0..m {
                 let mut acc = 0.0;
@@ -1063,8 +1060,8 @@ impl<R: Reference> DiscreteInverse<R> {
         let nf = &self.plant.nf;
         let d = nf.r;
         let eta = &self.modes.t * z;
-        let xi: Vec<f64> = (0..d as i64).map(|j| self.y(k + j)).collect();
-        nf.input(&xi, eta.as_slice(), self.y(k + d as i64))
+        let xi: Vec<f64> = (0..d as i64).map(|j| self.y(k.saturating_add(j))).collect();
+        nf.input(&xi, eta.as_slice(), self.y(k.saturating_add(d as i64)))
     }
 
     /// The tracking of `u` (inputs for `k = first, first + 1, ..`) fed through the plant from
