@@ -409,30 +409,21 @@ def stable_inverse(
     from .linear import as_linear_system, stable_inverse_linear
 
     linear = None if params is None or isinstance(params, (Parameters, Mapping)) else as_linear_system(params)
-    if linear is not None:
-        if not isinstance(method, str):
-            raise TypeError(f"method must be a str, got {method!r}")
-        if dt is not None:
-            if isinstance(dt, (str, bytes, bool)):
-                raise TypeError(f"dt must be a real number, got {dt!r}")
-            dt = float(dt)
-            if not (math.isfinite(dt) and dt > 0.0):
-                raise _option_error("dt", dt, f"invalid dt = {dt}: must be finite and > 0")
-        if progress is not None and not callable(progress):
-            raise TypeError("progress must be callable or None")
-        return stable_inverse_linear(linear, _resolve_trajectory(trajectory), method, dt, progress, **solver_options)
-    if dt is None:
-        dt = 1e-3
-    p = _resolve_parameters(params)
+    p = None if linear is not None else _resolve_parameters(params)
     traj = _resolve_trajectory(trajectory)
     if not isinstance(method, str):
         raise TypeError(f"method must be a str, got {method!r}")
-    if isinstance(dt, (str, bytes, bool)):
-        raise TypeError(f"dt must be a real number, got {dt!r}")
-    dt = float(dt)
-    if not (math.isfinite(dt) and dt > 0.0):
-        raise _option_error("dt", dt, f"invalid dt = {dt}: must be finite and > 0")
+    if dt is not None:
+        if isinstance(dt, (str, bytes, bool)):
+            raise TypeError(f"dt must be a real number, got {dt!r}")
+        dt = float(dt)
+        if not (math.isfinite(dt) and dt > 0.0):
+            raise _option_error("dt", dt, f"invalid dt = {dt}: must be finite and > 0")
     if progress is not None and not callable(progress):
         raise TypeError("progress must be callable or None")
+    if linear is not None:
+        return stable_inverse_linear(linear, traj, method, dt, progress, **solver_options)
+    if dt is None:
+        dt = 1e-3
     handle = _core.invert(p.to_dict(), p.variant, traj._fields(), method, solver_options, progress)
     return StableInverse(handle, p, traj, dt)

@@ -8,7 +8,8 @@ use pyo3::types::PyDict;
 
 use stinv::linalg::split::Eigenvalue;
 use stinv::plants::linear::{
-    Baseline, DiscreteInverse, DiscreteOptions, DiscretePlant, LinearPlant, StateSpace,
+    Baseline, DiscreteInverse, DiscreteOptions, DiscretePlant, LinearNormalForm, LinearPlant,
+    StateSpace,
 };
 use stinv::reference::Trajectory;
 use stinv::scenario::AnySystem;
@@ -86,6 +87,13 @@ impl PyLinearSystem {
         }
     }
 
+    fn nf(&self) -> &LinearNormalForm {
+        match &self.inner {
+            Linear::Continuous(p) => p.normal_form(),
+            Linear::Discrete(p) => p.normal_form(),
+        }
+    }
+
     /// The continuous plant as a system of the scenario layer.
     pub fn any_system(&self) -> Option<AnySystem> {
         match &self.inner {
@@ -132,25 +140,16 @@ impl PyLinearSystem {
     /// The relative degree (the delay in discrete time).
     #[getter]
     fn relative_degree(&self) -> usize {
-        match &self.inner {
-            Linear::Continuous(p) => p.normal_form().r,
-            Linear::Discrete(p) => p.delay(),
-        }
+        self.nf().r
     }
     /// `C A^(r-1) B` (`D` for `r = 0`).
     #[getter]
     fn gain(&self) -> f64 {
-        match &self.inner {
-            Linear::Continuous(p) => p.normal_form().g,
-            Linear::Discrete(p) => p.normal_form().g,
-        }
+        self.nf().g
     }
     /// The zeros, sorted by real part.
     fn zeros<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyArray1<numpy::Complex64>>> {
-        let z = match &self.inner {
-            Linear::Continuous(p) => p.zeros()?,
-            Linear::Discrete(p) => p.zeros()?,
-        };
+        let z = self.nf().zeros()?;
         Ok(PyArray1::from_vec(py, complex_list(&z)))
     }
     /// The poles, sorted by real part.

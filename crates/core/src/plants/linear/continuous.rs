@@ -4,9 +4,8 @@
 use nalgebra::{DMatrix, DVector, Dyn, OVector};
 
 use super::normal_form::LinearNormalForm;
-use super::state_space::sort_eigenvalues;
 use super::{LinearError, StateSpace};
-use crate::linalg::split::{eigenvalues, Eigenvalue};
+use crate::linalg::split::Eigenvalue;
 use crate::system::{Jet, NormalForm, Plant, Scalar};
 
 /// A continuous-time SISO plant `x' = A x + B u`, `y = C x + D u` in normal form.
@@ -72,12 +71,7 @@ impl LinearPlant {
     /// # Errors
     /// [`LinearError::Eigen`].
     pub fn zeros(&self) -> Result<Vec<Eigenvalue>, LinearError> {
-        if self.nf.m() == 0 {
-            return Ok(Vec::new());
-        }
-        let mut z = eigenvalues(&self.nf.q).map_err(LinearError::Eigen)?;
-        sort_eigenvalues(&mut z);
-        Ok(z)
+        self.nf.zeros()
     }
 
     /// The poles: the eigenvalues of `A`, sorted by real part.

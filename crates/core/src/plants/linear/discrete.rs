@@ -19,9 +19,8 @@ use nalgebra::{DMatrix, DVector, Dyn};
 use serde::Serialize;
 
 use super::normal_form::LinearNormalForm;
-use super::state_space::sort_eigenvalues;
 use super::{poly, rest_state, LinearError, StateSpace};
-use crate::linalg::split::{eigenvalues, Eigenvalue};
+use crate::linalg::split::Eigenvalue;
 use crate::linalg::Split;
 use crate::reference::Reference;
 
@@ -140,12 +139,7 @@ impl DiscretePlant {
     /// # Errors
     /// [`LinearError::Eigen`].
     pub fn zeros(&self) -> Result<Vec<Eigenvalue>, LinearError> {
-        if self.nf.m() == 0 {
-            return Ok(Vec::new());
-        }
-        let mut z = eigenvalues(&self.nf.q).map_err(LinearError::Eigen)?;
-        sort_eigenvalues(&mut z);
-        Ok(z)
+        self.nf.zeros()
     }
 
     /// The poles (eigenvalues of `A`), sorted by real part.
@@ -298,42 +292,17 @@ impl DiscretePlant {
             let mut zu = Vec::with_capacity(len * nu);
             zs.extend_from_slice(&z0.as_slice()[..ns]);
             let (rows_s, rows_u) = f_rows.split_at(ns * (d + 1));
-            match d + 1 {
-                1 => forcing_pass::<1>(&y, len, rows_s, rows_u, &mut zs, &mut zu),
-                2 => forcing_pass::<2>(&y, len, rows_s, rows_u, &mut zs, &mut zu),
-                3 => forcing_pass::<3>(&y, len, rows_s, rows_u, &mut zs, &mut zu),
-                4 => forcing_pass::<4>(&y, len, rows_s, rows_u, &mut zs, &mut zu),
-                _ => forcing_pass_dyn(&y, len, d + 1, rows_s, rows_u, &mut zs, &mut zu),
-            }
+            forcing_pass(&y, len, d + 1, rows_s, rows_u, &mut zs, &mut zu);
             zu.extend_from_slice(&z1.as_slice()[ns..]);
             // Stable modes forward from the rest before the move: z[j+1] = L_s z[j] + g_s[j].
             if ns > 0 {
-                match ns {
-                    1 => forward::<1>(&mut zs, &ls),
-                    2 => forward::<2>(&mut zs, &ls),
-                    3 => forward::<3>(&mut zs, &ls),
-                    4 => forward::<4>(&mut zs, &ls),
-                    _ => forward_dyn(&mut zs, &ls, ns),
-                }
+                forward(&mut zs, &ls, ns);
             }
             // Unstable modes backward from the rest after it: z[j] = L_u^{-1} (z[j+1] - g_u[j]).
             if nu > 0 {
-                match nu {
-                    1 => backward::<1>(&mut zu, &lu_inv),
-                    2 => backward::<2>(&mut zu, &lu_inv),
-                    3 => backward::<3>(&mut zu, &lu_inv),
-                    4 => backward::<4>(&mut zu, &lu_inv),
-                    _ => backward_dyn(&mut zu, &lu_inv, nu),
-                }
+                backward(&mut zu, &lu_inv, nu);
             }
-            let u = match (d + 1, ns, nu) {
-                (2, 1, 1) => coef.pass::<2, 1, 1>(&y, len, &zs, &zu),
-                (3, 1, 1) => coef.pass::<3, 1, 1>(&y, len, &zs, &zu),
-                (2, 0, 1) => coef.pass::<2, 0, 1>(&y, len, &zs, &zu),
-                (3, 0, 1) => coef.pass::<3, 0, 1>(&y, len, &zs, &zu),
-                (2, 2, 1) => coef.pass::<2, 2, 1>(&y, len, &zs, &zu),
-                _ => coef.pass_dyn(&y, len, d + 1, ns, nu, &zs, &zu),
-            };
+            let u = coef.pass(&y, len, d + 1, ns, nu, &zs, &zu);
             (zs, zu, u)
         };
         // The automatic output range: until the tails decayed to tail_tol.
@@ -370,29 +339,9 @@ impl DiscretePlant {
     }
 }
 
-/// The modal forcings `F_i . (y[j], .., y[j + d])` of every sample `j < len - 1`, the stable
-/// ones pushed onto `zs`, the unstable ones onto `zu` (`D1 = d + 1` known at compile time).
-fn forcing_pass<const D1: usize>(
-    y: &[f64],
-    len: usize,
-    rows_s: &[f64],
-    rows_u: &[f64],
-    zs: &mut Vec<f64>,
-    zu: &mut Vec<f64>,
-) {
-    for j in 0..len - 1 {
-        let window: &[f64; D1] = y[j..j + D1].try_into().unwrap_or(&[0.0; D1]);
-        for row in rows_s.chunks_exact(D1) {
-            zs.push((0..D1).map(|k| row[k] * window[k]).sum());
-        }
-        for row in rows_u.chunks_exact(D1) {
-            zu.push((0..D1).map(|k| row[k] * window[k]).sum());
-        }
-    }
-}
-
-/// [`forcing_pass`] for any delay.
-fn forcing_pass_dyn(
+/// The modal forcings `F_i . (y[j], .., y[j + d])` of every sample `j < len - 1` (`d1 = d + 1`),
+/// the stable ones pushed onto `zs`, the unstable ones onto `zu`.
+fn forcing_pass(
     y: &[f64],
     len: usize,
     d1: usize,
@@ -512,36 +461,9 @@ struct InputCoefficients<'a> {
 }
 
 impl InputCoefficients<'_> {
-    /// The inputs of every sample, with the sizes known at compile time.
-    #[allow(clippy::needless_range_loop)] // fixed-size index loops, unrolled
-    fn pass<const D1: usize, const NS: usize, const NU: usize>(
-        &self,
-        y: &[f64],
-        len: usize,
-        zs: &[f64],
-        zu: &[f64],
-    ) -> Vec<f64> {
-        (0..len)
-            .map(|j| {
-                let w = &y[j..j + D1];
-                let mut acc = w[D1 - 1] * self.inv_g;
-                for k in 0..D1 - 1 {
-                    acc += self.u_xi[k] * w[k];
-                }
-                for i in 0..NS {
-                    acc += self.ut_s[i] * zs[j * NS + i];
-                }
-                for i in 0..NU {
-                    acc += self.ut_u[i] * zu[j * NU + i];
-                }
-                acc
-            })
-            .collect()
-    }
-
-    /// [`pass`](Self::pass) for any sizes.
+    /// The inputs of every sample (`d1 = d + 1`, `ns` stable and `nu` unstable modes).
     #[allow(clippy::too_many_arguments)]
-    fn pass_dyn(
+    fn pass(
         &self,
         y: &[f64],
         len: usize,
@@ -571,34 +493,18 @@ impl InputCoefficients<'_> {
     }
 }
 
-/// `z[j+1] = L z[j] + g[j]` in place over `z` (blocks of `N`; `g[j]` is stored in block
-/// `j + 1`, block 0 holds the start), `L` row-major `N x N`.
-#[allow(clippy::needless_range_loop)] // fixed-size index loops, unrolled
-fn forward<const N: usize>(z: &mut [f64], l: &[f64]) {
-    let mut cur = [0.0; N];
-    cur.copy_from_slice(&z[..N]);
-    for chunk in z.chunks_exact_mut(N).skip(1) {
-        let mut next = [0.0; N];
-        for (i, out) in next.iter_mut().enumerate() {
-            let mut acc = chunk[i];
-            for k in 0..N {
-                acc += l[i * N + k] * cur[k];
-            }
-            *out = acc;
-        }
-        chunk.copy_from_slice(&next);
-        cur = next;
-    }
-}
-
-/// [`forward`] for any block size.
-fn forward_dyn(z: &mut [f64], l: &[f64], n: usize) {
+/// `z[j+1] = L z[j] + g[j]` in place over `z` (blocks of `n`; `g[j]` is stored in block
+/// `j + 1`, block 0 holds the start), `L` row-major `n x n`.
+fn forward(z: &mut [f64], l: &[f64], n: usize) {
     let mut cur = z[..n].to_vec();
     let mut next = vec![0.0; n];
     for chunk in z.chunks_exact_mut(n).skip(1) {
         for (i, out) in next.iter_mut().enumerate() {
             let row = &l[i * n..(i + 1) * n];
-            *out = chunk[i] + row.iter().zip(&cur).map(|(a, b)| a * b).sum::<f64>();
+            *out = row
+                .iter()
+                .zip(&cur)
+                .fold(chunk[i], |acc, (a, b)| acc + a * b);
         }
         chunk.copy_from_slice(&next);
         std::mem::swap(&mut cur, &mut next);
@@ -606,30 +512,8 @@ fn forward_dyn(z: &mut [f64], l: &[f64], n: usize) {
 }
 
 /// `z[j] = L^{-1} (z[j+1] - g[j])` in place over `z`, from the last block back (`g[j]` is
-/// stored in block `j`, the last block holds the end), `L^{-1}` row-major `N x N`.
-#[allow(clippy::needless_range_loop)] // fixed-size index loops, unrolled
-fn backward<const N: usize>(z: &mut [f64], l_inv: &[f64]) {
-    let len = z.len() / N;
-    let mut cur = [0.0; N];
-    cur.copy_from_slice(&z[(len - 1) * N..]);
-    for chunk in z.chunks_exact_mut(N).rev().skip(1) {
-        let mut diff = [0.0; N];
-        for i in 0..N {
-            diff[i] = cur[i] - chunk[i];
-        }
-        for i in 0..N {
-            let mut acc = 0.0;
-            for k in 0..N {
-                acc += l_inv[i * N + k] * diff[k];
-            }
-            cur[i] = acc;
-        }
-        chunk.copy_from_slice(&cur);
-    }
-}
-
-/// [`backward`] for any block size.
-fn backward_dyn(z: &mut [f64], l_inv: &[f64], n: usize) {
+/// stored in block `j`, the last block holds the end), `L^{-1}` row-major `n x n`.
+fn backward(z: &mut [f64], l_inv: &[f64], n: usize) {
     let len = z.len() / n;
     let mut cur = z[(len - 1) * n..].to_vec();
     let mut diff = vec![0.0; n];
@@ -708,7 +592,6 @@ struct Modes {
     t: DMatrix<f64>,
     t_inv: DMatrix<f64>,
     ls: DMatrix<f64>,
-    lu: DMatrix<f64>,
     lu_inv: DMatrix<f64>,
     /// The largest `|z|` of the stable zeros.
     stable_radius: Option<f64>,
@@ -724,17 +607,15 @@ impl Modes {
                 t: DMatrix::zeros(0, 0),
                 t_inv: DMatrix::zeros(0, 0),
                 ls: DMatrix::zeros(0, 0),
-                lu: DMatrix::zeros(0, 0),
                 lu_inv: DMatrix::zeros(0, 0),
                 stable_radius: None,
                 unstable_radius: None,
             };
         };
         let ns = s.n_stable;
-        let lu = s.unstable_block();
         // |z| > 1 for every eigenvalue: the block is invertible.
-        let lu_inv = lu
-            .clone()
+        let lu_inv = s
+            .unstable_block()
             .try_inverse()
             .unwrap_or_else(|| DMatrix::zeros(m - ns, m - ns));
         let radius = |e: &Eigenvalue| e.re.hypot(e.im);
@@ -743,7 +624,6 @@ impl Modes {
             t: s.t.clone(),
             t_inv: s.t_inv.clone(),
             ls: s.stable_block(),
-            lu,
             lu_inv,
             stable_radius: s.eigenvalues[..ns].iter().map(radius).reduce(f64::max),
             unstable_radius: s.eigenvalues[ns..].iter().map(radius).reduce(f64::min),
@@ -1025,41 +905,29 @@ impl<R: Reference> DiscreteInverse<R> {
             });
         }
         let mut out = Vec::with_capacity(count as usize);
-        let ns = self.modes.ns;
         // Before the computed range: the unstable tail (computed backward, see for_each_z).
         let before_end = last.min(self.ka - 1);
         if first <= before_end {
-            self.for_each_z(first, before_end, |k, z| {
-                let zv = DVector::from_column_slice(z);
-                out.push(self.input_at(k, &zv));
-            });
+            self.for_each_z(first, before_end, |k, z| out.push(self.input_at(k, z)));
         }
         // Inside: stored.
         let (lo, hi) = (first.max(self.ka), last.min(self.kb));
         if lo <= hi {
             out.extend_from_slice(&self.u[(lo - self.ka) as usize..=(hi - self.ka) as usize]);
         }
-        // After: the stable tail, forward by L_s.
+        // After: the stable tail.
         let after_start = first.max(self.kb + 1);
         if after_start <= last {
-            let mut z = self.z(after_start);
-            for k in after_start..=last {
-                out.push(self.input_at(k, &z));
-                let dev = z.rows(0, ns) - self.z1.rows(0, ns);
-                let next = &self.modes.ls * dev;
-                for i in 0..ns {
-                    z[i] = self.z1[i] + next[i];
-                }
-            }
+            self.for_each_z(after_start, last, |k, z| out.push(self.input_at(k, z)));
         }
         Ok(out)
     }
 
     /// `u[k]` from the modal coordinates `z` at sample `k`.
-    fn input_at(&self, k: i64, z: &DVector<f64>) -> f64 {
+    fn input_at(&self, k: i64, z: &[f64]) -> f64 {
         let nf = &self.plant.nf;
         let d = nf.r;
-        let eta = &self.modes.t * z;
+        let eta = &self.modes.t * DVector::from_column_slice(z);
         let xi: Vec<f64> = (0..d as i64).map(|j| self.y(k.saturating_add(j))).collect();
         nf.input(&xi, eta.as_slice(), self.y(k.saturating_add(d as i64)))
     }

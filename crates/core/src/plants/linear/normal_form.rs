@@ -18,8 +18,9 @@
 
 use nalgebra::{DMatrix, DVector};
 
+use super::state_space::sort_eigenvalues;
 use super::{LinearError, StateSpace};
-use crate::linalg::split::condition_number;
+use crate::linalg::split::{condition_number, eigenvalues, Eigenvalue};
 
 /// Conditioning above which the coordinates `T` are refused.
 const MAX_CONDITION: f64 = 1e12;
@@ -107,6 +108,19 @@ impl LinearNormalForm {
             t,
             t_inv,
         })
+    }
+
+    /// The transmission zeros: the eigenvalues of `Q`, sorted by real part (none for `m = 0`).
+    ///
+    /// # Errors
+    /// [`LinearError::Eigen`].
+    pub fn zeros(&self) -> Result<Vec<Eigenvalue>, LinearError> {
+        if self.m() == 0 {
+            return Ok(Vec::new());
+        }
+        let mut z = eigenvalues(&self.q).map_err(LinearError::Eigen)?;
+        sort_eigenvalues(&mut z);
+        Ok(z)
     }
 
     /// The internal dimension `m = n - r`.
