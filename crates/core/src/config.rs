@@ -2,11 +2,13 @@
 //!
 //! ```toml
 //! [system]                     # the plant (default: the paper's robot)
-//! kind = "robot"               # or "cart-pole", "linear"
+//! kind = "robot"               # or "cart-pole", "linear", "mechanical"
 //! variant = "printed"          # robot: or "lagrangian"
 //! parameters = { k3 = 8.0 }    # robot: Table 1 names; cart-pole: m_c, m_p, l, g, b_c, b_p
 //! # linear: num = [-1, 1], den = [1, 6, 11, 6] (highest power first), or
 //! #         A = [[..], ..], B = [..], C = [..], D = 0; dt = 0.01 for discrete time
+//! # mechanical: q = ["x", "theta"], dq = ["dx", "dtheta"], mass = [["m_c + m_p", ..], ..],
+//! #         forces = [..], input = [1, 0], output = "x", parameters = { m_c = 1.0, .. }
 //!
 //! [trajectory]                 # the desired output
 //! kind = "paper"               # or "septic", "polynomial" (with smoothness = k)
@@ -48,6 +50,7 @@ use crate::names::UnknownName;
 use crate::plants::cartpole::CartPoleError;
 use crate::plants::linear::{DiscretePlant, LinearPlant, StateSpace};
 use crate::plants::robot::{ModelError, Parameters, Robot, Variant};
+use crate::plants::expression::{Entry, ExpressionError, ExpressionPlant, MechanicalSpec};
 use crate::plants::CartPole;
 use crate::reference::{ReferenceError, Trajectory, TrajectorySpec};
 use crate::simulate::{SimIntegrator, SimOptions};
@@ -99,6 +102,9 @@ pub enum ConfigError {
     /// A linear plant is invalid.
     #[error("[system] {0}")]
     Linear(#[from] crate::plants::linear::LinearError),
+    /// A mechanical plant given as expressions is invalid.
+    #[error("[system] {0}")]
+    Expression(#[from] ExpressionError),
     /// An option of a section is invalid.
     #[error("[{section}] {message}")]
     Section {
@@ -136,6 +142,8 @@ crate::named_enum! {
         CartPole = "cart-pole",
         /// A linear plant, from `num`/`den` or `A`/`B`/`C`/`D`; discrete with `dt`.
         Linear = "linear",
+        /// A mechanical plant given as expressions ([`MechanicalSpec`]).
+        Mechanical = "mechanical",
     }
 }
 
@@ -207,6 +215,27 @@ pub struct SystemSpec {
     /// Linear: the sample time of a discrete plant (unset: continuous time).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub dt: Option<f64>,
+    /// Mechanical: the coordinates' names.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub q: Option<Vec<String>>,
+    /// Mechanical: the rates' names (default `d` + each coordinate).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dq: Option<Vec<String>>,
+    /// Mechanical: the mass matrix, rows of numbers or expressions in `q`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mass: Option<Vec<Vec<Entry>>>,
+    /// Mechanical: the forces `f(q, q')` of `M q'' + f = B u`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub forces: Option<Vec<Entry>>,
+    /// Mechanical: the input direction `B(q)`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub input: Option<Vec<Entry>>,
+    /// Mechanical: the output, an expression linear in `q`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub output: Option<Entry>,
+    /// Mechanical: the internal coordinates, `n - 1` expressions linear in `q` (optional).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub internal: Option<Vec<Entry>>,
 }
 
 /// `[plant]`: how the simulated plant differs from the model the controller was designed on.
@@ -576,6 +605,56 @@ impl Config {
         Ok(c.validated()?)
     }
 
+    /// The model of `[system] kind = "mechanical"` (with the `[plant]` parameter overrides when
+    /// `plant` is set; each must name a parameter of the model).
+    ///
+    /// # Errors
+    /// [`ConfigError::Section`] for a missing field or an unknown override,
+    /// [`ConfigError::Expression`] for entries that do not compile or a plant without a normal
+    /// form.
+    pub fn mechanical_spec(&self, plant: bool) -> Result<MechanicalSpec, ConfigError> {
+        let sys = &self.system;
+        let missing = |field: &str| ConfigError::Section {
+            section: "system",
+            message: format!("kind 'mechanical' needs {field} (q, mass, forces, input and output)"),
+        };
+        let mut spec = MechanicalSpec {
+            q: sys.q.clone().ok_or_else(|| missing("q"))?,
+            dq: sys.dq.clone().unwrap_or_default(),
+            mass: sys.mass.clone().ok_or_else(|| missing("mass"))?,
+            forces: sys.forces.clone().ok_or_else(|| missing("forces"))?,
+            input: sys.input.clone().ok_or_else(|| missing("input"))?,
+            output: sys.output.clone().ok_or_else(|| missing("output"))?,
+            parameters: sys.parameters.clone(),
+            internal: sys.internal.clone(),
+        };
+        if plant {
+            for (name, value) in &self.plant.parameters {
+                match spec.parameters.get_mut(name) {
+                    Some(v) => *v = *value,
+                    None => {
+                        return Err(ConfigError::Section {
+                            section: "plant",
+                            message: format!(
+                                "'{name}' is not a parameter of the model (its parameters: {})",
+                                spec.parameters.keys().cloned().collect::<Vec<_>>().join(", ")
+                            ),
+                        })
+                    }
+                }
+            }
+        }
+        Ok(spec)
+    }
+
+    /// The plant of `[system] kind = "mechanical"` (see [`Config::mechanical_spec`]).
+    ///
+    /// # Errors
+    /// As [`Config::mechanical_spec`] and [`MechanicalSpec::plant`].
+    pub fn mechanical_plant(&self, plant: bool) -> Result<ExpressionPlant, ConfigError> {
+        Ok(self.mechanical_spec(plant)?.plant()?)
+    }
+
     /// The linear model of `[system] kind = "linear"`: `num`/`den` or `A`/`B`/`C`/`D`.
     ///
     /// # Errors
@@ -685,6 +764,20 @@ impl Config {
                 return Err(not_for(name));
             }
         }
+        let mechanical_fields = [
+            ("q", self.system.q.is_some()),
+            ("dq", self.system.dq.is_some()),
+            ("mass", self.system.mass.is_some()),
+            ("forces", self.system.forces.is_some()),
+            ("input", self.system.input.is_some()),
+            ("output", self.system.output.is_some()),
+            ("internal", self.system.internal.is_some()),
+        ];
+        if self.system.kind != SystemKind::Mechanical {
+            if let Some((name, _)) = mechanical_fields.iter().find(|(_, set)| *set) {
+                return Err(not_for(name));
+            }
+        }
         match self.system.kind {
             SystemKind::Robot => {
                 self.robot(false)?;
@@ -708,6 +801,24 @@ impl Config {
                     None => {
                         self.linear_plant()?;
                     }
+                }
+            }
+            SystemKind::Mechanical => {
+                if self.system.variant.is_some() || self.variant.is_some() {
+                    return Err(not_for("variant"));
+                }
+                if self.parameters.is_some() {
+                    return Err(not_for("the top-level [parameters]"));
+                }
+                if self.plant.variant.is_some() {
+                    return Err(ConfigError::Section {
+                        section: "plant",
+                        message: "variant does not apply to kind 'mechanical'".into(),
+                    });
+                }
+                self.mechanical_plant(false)?;
+                if !self.plant.parameters.is_empty() {
+                    self.mechanical_plant(true)?;
                 }
             }
             SystemKind::CartPole => {

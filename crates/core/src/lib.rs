@@ -102,6 +102,7 @@
 pub mod names;
 pub mod config;
 pub mod display;
+pub mod expr;
 pub mod integrate;
 pub mod inversion;
 pub mod linalg;

@@ -136,6 +136,14 @@ pub trait Mechanical {
         (0..self.dof().value()).map(|i| format!("q{i}")).collect()
     }
 
+    /// The names of the rates (`d` and the coordinate's name by default).
+    fn rate_names(&self) -> Vec<String> {
+        self.coordinate_names()
+            .iter()
+            .map(|s| format!("d{s}"))
+            .collect()
+    }
+
     /// The rows `N` (`(n-1) x n`) of the internal coordinates `eta = N q`, if the model has its
     /// own (the paper's for the robot); `None` lets [`MechanicalPlant`] choose.
     fn complement(&self) -> Option<OMatrix<f64, DimDiff<Self::Dof, U1>, Self::Dof>>
@@ -272,6 +280,11 @@ where
     n: OMatrix<f64, DofM1<M>, M::Dof>,
     e: OVector<f64, M::Dof>,
     p: OMatrix<f64, M::Dof, DofM1<M>>,
+    /// The nonzero entries `(row, value)` of each column of `P` (usually one or two: the
+    /// products `M P` of the generic solve skip the zeros without scanning them).
+    p_cols: Vec<Vec<(usize, f64)>>,
+    /// The nonzero entries of `E`.
+    e_nz: Vec<(usize, f64)>,
 }
 
 impl<M: Mechanical> PartialEq for MechanicalPlant<M>
@@ -334,18 +347,58 @@ where
             return Err(bad("it is zero"));
         }
         let dm1 = dof.sub(U1);
-        let rows = match model.complement() {
-            Some(rows) => rows,
-            // The unit rows of every coordinate but the one c weights most.
-            None => OMatrix::<f64, DofM1<M>, M::Dof>::from_fn_generic(dm1, dof, |i, j| {
+        let own = model.complement();
+        let chosen = own.is_none();
+        // The unit rows of every coordinate but the one c weights most.
+        let rows = own.unwrap_or_else(|| {
+            OMatrix::<f64, DofM1<M>, M::Dof>::from_fn_generic(dm1, dof, |i, j| {
                 let k = if i < pivot { i } else { i + 1 };
                 if j == k {
                     1.0
                 } else {
                     0.0
                 }
-            }),
+            })
+        });
+        let plant = Self::with_rows(model, c, rows)?;
+        if !chosen {
+            return Ok(plant);
+        }
+        // Better coordinates follow the rest configurations: with E = dq*/dy at y = 0, the rows
+        // e_i - (E_i / E_j) e_j (j where |E_j| is largest) annihilate E, so that the internal
+        // coordinates stay put while the output moves between rest values (for the robot the
+        // paper's theta_r - theta_l). Where the tangent is not available, the unit rows stay.
+        let Ok(e) = plant.equilibrium_tangent(0.0) else {
+            return Ok(plant);
         };
+        let emax = e.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        if !emax.is_finite() || emax == 0.0 {
+            return Ok(plant);
+        }
+        let clean = |v: f64| if v.abs() <= 1e-12 * emax { 0.0 } else { v };
+        let j = (0..n).find(|&j| e[j].abs() == emax).unwrap_or(pivot);
+        let rows = OMatrix::<f64, DofM1<M>, M::Dof>::from_fn_generic(dm1, dof, |i, col| {
+            let k = if i < j { i } else { i + 1 };
+            let unit = if col == k { 1.0 } else { 0.0 };
+            if col == j {
+                -clean(e[k]) / e[j]
+            } else {
+                unit
+            }
+        });
+        let MechanicalPlant { model, c, .. } = plant;
+        Self::with_rows(model, c, rows)
+    }
+
+    /// The plant in the internal coordinates `eta = rows q`, checked.
+    fn with_rows(
+        model: M,
+        c: OVector<f64, M::Dof>,
+        rows: OMatrix<f64, DofM1<M>, M::Dof>,
+    ) -> Result<Self, MechanicalError<M::Error>> {
+        let dof = c.shape_generic().0;
+        let n = dof.value();
+        let dm1 = dof.sub(U1);
         // [c; N]^{-1} = [E P].
         let full =
             nalgebra::DMatrix::from_fn(n, n, |i, j| if i == 0 { c[j] } else { rows[(i - 1, j)] });
@@ -356,12 +409,18 @@ where
         };
         let e = OVector::<f64, M::Dof>::from_fn_generic(dof, U1, |i, _| inv[(i, 0)]);
         let p = OMatrix::<f64, M::Dof, DofM1<M>>::from_fn_generic(dof, dm1, |i, j| inv[(i, j + 1)]);
+        let p_cols = (0..n - 1)
+            .map(|j| (0..n).filter(|&l| p[(l, j)] != 0.0).map(|l| (l, p[(l, j)])).collect())
+            .collect();
+        let e_nz = (0..n).filter(|&l| e[l] != 0.0).map(|l| (l, e[l])).collect();
         Ok(Self {
             model,
             c,
             n: rows,
             e,
             p,
+            p_cols,
+            e_nz,
         })
     }
 
@@ -461,11 +520,8 @@ where
         let mut k = OMatrix::<T, M::Dof, M::Dof>::from_fn_generic(dof, dof, |i, j| {
             if j + 1 < n {
                 let mut s = T::from(0.0);
-                for l in 0..n {
-                    let plj = self.p[(l, j)];
-                    if plj != 0.0 {
-                        s += m[(i, l)] * plj;
-                    }
+                for &(l, plj) in &self.p_cols[j] {
+                    s += m[(i, l)] * plj;
                 }
                 s
             } else {
@@ -474,11 +530,8 @@ where
         });
         let mut rhs = OVector::<T, M::Dof>::from_fn_generic(dof, U1, |i, _| {
             let mut me = T::from(0.0);
-            for l in 0..n {
-                let el = self.e[l];
-                if el != 0.0 {
-                    me += m[(i, l)] * el;
-                }
+            for &(l, el) in &self.e_nz {
+                me += m[(i, l)] * el;
             }
             -f[i] - me * ddy
         });
@@ -524,6 +577,54 @@ where
         Ok(value)
     }
 
+    /// The residual `f(q(y, eta), 0) - B(q) u` of the rest equations at `z = (eta, u)`.
+    fn rest_residual(&self, z: &[Dual64], y: Dual64) -> Result<Vec<Dual64>, MechanicalError<M::Error>> {
+        let dof = self.c.shape_generic().0;
+        let n = dof.value();
+        let dm1 = dof.sub(U1);
+        let eta = OVector::<Dual64, DofM1<M>>::from_fn_generic(dm1, U1, |i, _| z[i]);
+        let q = self.configuration(y, &eta);
+        let zero = OVector::<Dual64, M::Dof>::zeros_generic(dof, U1);
+        let f = self
+            .model
+            .forces(&q, &zero)
+            .map_err(MechanicalError::Model)?;
+        let b = self.model.input(&q).map_err(MechanicalError::Model)?;
+        Ok((0..n).map(|i| f[i] - b[i] * z[n - 1]).collect())
+    }
+
+    /// The tangent `dq*/dy` of the rest configurations at the output `y` (implicit function
+    /// theorem on the rest equations; `c . dq*/dy = 1`).
+    ///
+    /// # Errors
+    /// As [`MechanicalPlant::equilibrium_coordinates`]; [`MechanicalError::Singular`] when the
+    /// rest equations' Jacobian is singular.
+    pub fn equilibrium_tangent(&self, y: f64) -> Result<OVector<f64, M::Dof>, MechanicalError<M::Error>> {
+        let (eta, u) = self.equilibrium_coordinates(y)?;
+        let n = self.c.len();
+        let mut z: Vec<f64> = eta.iter().copied().collect();
+        z.push(u);
+        let real: Vec<Dual64> = z.iter().map(|&v| Dual64::from(v)).collect();
+        let mut jac = nalgebra::DMatrix::<f64>::zeros(n, n);
+        for j in 0..n {
+            let mut zd = real.clone();
+            zd[j] = zd[j].derivative();
+            for (i, r) in self.rest_residual(&zd, Dual64::from(y))?.iter().enumerate() {
+                jac[(i, j)] = r.eps;
+            }
+        }
+        let dr_dy = self.rest_residual(&real, Dual64::from(y).derivative())?;
+        let mut dz = nalgebra::DVector::from_iterator(n, dr_dy.iter().map(|r| -r.eps));
+        if !solve_in_place::<f64, nalgebra::Dyn>(&mut jac, &mut dz) {
+            return Err(MechanicalError::Singular {
+                what: "rest equations",
+                q: reals(&self.configuration(y, &eta)),
+            });
+        }
+        let deta = OVector::<f64, DofM1<M>>::from_fn_generic(eta.shape_generic().0, U1, |i, _| dz[i]);
+        Ok(self.configuration(1.0, &deta))
+    }
+
     /// The rest configuration at the output `y`: `(eta*, u*)` with `f(q(y, eta*), 0) = B u*`,
     /// by Newton's method from `eta = 0, u = 0` (exact Jacobian by dual numbers).
     ///
@@ -534,21 +635,9 @@ where
         &self,
         y: f64,
     ) -> Result<(OVector<f64, DofM1<M>>, f64), MechanicalError<M::Error>> {
-        let dof = self.c.shape_generic().0;
-        let n = dof.value();
-        let dm1 = dof.sub(U1);
-        // Unknowns z = (eta, u); residual r(z) = f(q(y, eta), 0) - B(q) u.
-        let residual = |z: &[Dual64]| -> Result<Vec<Dual64>, MechanicalError<M::Error>> {
-            let eta = OVector::<Dual64, DofM1<M>>::from_fn_generic(dm1, U1, |i, _| z[i]);
-            let q = self.configuration(Dual64::from(y), &eta);
-            let zero = OVector::<Dual64, M::Dof>::zeros_generic(dof, U1);
-            let f = self
-                .model
-                .forces(&q, &zero)
-                .map_err(MechanicalError::Model)?;
-            let b = self.model.input(&q).map_err(MechanicalError::Model)?;
-            Ok((0..n).map(|i| f[i] - b[i] * z[n - 1]).collect())
-        };
+        let n = self.c.len();
+        let dm1 = self.c.shape_generic().0.sub(U1);
+        let residual = |z: &[Dual64]| self.rest_residual(z, Dual64::from(y));
         let mut z = vec![0.0; n];
         let mut last = f64::INFINITY;
         for iteration in 0..=50 {
@@ -655,8 +744,7 @@ where
 
     fn state_names(&self) -> Vec<String> {
         let q = self.model.coordinate_names();
-        let dq: Vec<String> = q.iter().map(|s| format!("d{s}")).collect();
-        q.into_iter().chain(dq).collect()
+        q.into_iter().chain(self.model.rate_names()).collect()
     }
 }
 

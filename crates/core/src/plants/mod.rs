@@ -4,16 +4,20 @@
 //!   [`MechanicalPlant`]), with the instances
 //!   * [`robot`]: the paper's flexible-joint robot on a wobbly platform ([`Robot`]);
 //!   * [`cartpole`]: the cart-pole ([`CartPole`]);
+//!   * [`expression`]: any mechanical plant given as text (TOML, Python strings, sympy), compiled
+//!     to tapes ([`ExpressionPlant`]);
 //! * [`LinearNmp`]: a linear non-minimum-phase test system written directly in normal form
 //!   (the example of implementing [`NormalForm`](crate::system::NormalForm) by hand).
 
 pub mod cartpole;
+pub mod expression;
 pub mod linear;
 mod linear_nmp;
 pub mod mechanical;
 pub mod robot;
 
 pub use cartpole::CartPole;
+pub use expression::{ExpressionPlant, MechanicalSpec};
 pub use linear_nmp::LinearNmp;
 pub use mechanical::{
     DofM1, MechInternal, MechState, Mechanical, MechanicalError, MechanicalPlant,

@@ -7,8 +7,10 @@
 //! Results come back with their vectors as `Vec<f64>` (one value per state, named by the plant).
 
 mod discrete;
+mod mechanical;
 
 pub use discrete::{DiscreteReport, DiscreteRun, DiscreteScenario, DiscreteSummary};
+pub use mechanical::{AnyMechanical, AnyMechanicalInverse};
 
 use nalgebra::allocator::Allocator;
 use nalgebra::{DefaultAllocator, Dim, DimAdd, DimSum, OVector, U1};
@@ -45,6 +47,8 @@ pub enum AnySystem {
     CartPole(CartPolePlant),
     /// A continuous linear plant.
     Linear(LinearPlant),
+    /// A mechanical plant given as expressions.
+    Mechanical(AnyMechanical),
 }
 
 /// Call `$body` with `$s` bound to the concrete system inside an [`AnySystem`].
@@ -55,6 +59,9 @@ macro_rules! with_system {
             $crate::scenario::AnySystem::Robot($s) => $body,
             $crate::scenario::AnySystem::CartPole($s) => $body,
             $crate::scenario::AnySystem::Linear($s) => $body,
+            $crate::scenario::AnySystem::Mechanical(m) => {
+                $crate::with_mechanical!($crate::scenario::AnyMechanical, m, $s => $body)
+            }
         }
     };
 }
@@ -67,6 +74,9 @@ macro_rules! with_inverse {
             $crate::scenario::AnyInverse::Robot($i) => $body,
             $crate::scenario::AnyInverse::CartPole($i) => $body,
             $crate::scenario::AnyInverse::Linear($i) => $body,
+            $crate::scenario::AnyInverse::Mechanical(m) => {
+                $crate::with_mechanical!($crate::scenario::AnyMechanicalInverse, m, $i => $body)
+            }
         }
     };
 }
@@ -82,6 +92,9 @@ impl AnySystem {
             SystemKind::Robot => AnySystem::Robot(cfg.robot(plant)?.plant()),
             SystemKind::CartPole => AnySystem::CartPole(cfg.cart_pole(plant)?.plant()?),
             SystemKind::Linear => AnySystem::Linear(cfg.linear_plant()?),
+            SystemKind::Mechanical => {
+                AnySystem::Mechanical(AnyMechanical::new(&cfg.mechanical_spec(plant)?)?)
+            }
         })
     }
 
@@ -91,6 +104,7 @@ impl AnySystem {
             AnySystem::Robot(_) => SystemKind::Robot,
             AnySystem::CartPole(_) => SystemKind::CartPole,
             AnySystem::Linear(_) => SystemKind::Linear,
+            AnySystem::Mechanical(_) => SystemKind::Mechanical,
         }
     }
 
@@ -145,6 +159,7 @@ impl AnySystem {
             AnySystem::Robot(s) => AnyInverse::Robot(invert(s, reference, opts, observer)?),
             AnySystem::CartPole(s) => AnyInverse::CartPole(invert(s, reference, opts, observer)?),
             AnySystem::Linear(s) => AnyInverse::Linear(invert(s, reference, opts, observer)?),
+            AnySystem::Mechanical(s) => AnyInverse::Mechanical(s.invert(reference, opts, observer)?),
         })
     }
 
@@ -174,6 +189,8 @@ pub enum AnyInverse {
     CartPole(StableInverse<CartPolePlant, Trajectory>),
     /// Of a continuous linear plant.
     Linear(StableInverse<LinearPlant, Trajectory>),
+    /// Of a mechanical plant given as expressions.
+    Mechanical(AnyMechanicalInverse),
 }
 
 /// One sample of an inverse, with its vectors as plain lists.
@@ -254,6 +271,7 @@ impl AnyInverse {
             AnyInverse::Robot(i) => (SystemKind::Robot, Some(i.system().model().variant())),
             AnyInverse::CartPole(_) => (SystemKind::CartPole, None),
             AnyInverse::Linear(_) => (SystemKind::Linear, None),
+            AnyInverse::Mechanical(_) => (SystemKind::Mechanical, None),
         };
         with_inverse!(self, i => Ok(InverseSummary {
             method: i.method,
@@ -513,6 +531,28 @@ impl Scenario {
                     sim,
                     inverse: inv.map(AnyInverse::Linear),
                 })
+            }
+            (AnySystem::Mechanical(m), AnySystem::Mechanical(p)) => {
+                // Model and plant come from one specification: the same size.
+                macro_rules! pair {
+                    ($($v:ident),*) => {
+                        match (m, p) {
+                            $((AnyMechanical::$v(m), AnyMechanical::$v(p)) => {
+                                let fb = Box::new(self.default_feedback(m)?);
+                                let (sim, inv) = self.run_generic(m, p, fb, kind, &opts, observer)?;
+                                Ok(ScenarioResult {
+                                    sim,
+                                    inverse: inv.map(|i| AnyInverse::Mechanical(AnyMechanicalInverse::$v(i))),
+                                })
+                            })*
+                            _ => Err(SimulationError::UnavailableController {
+                                name: kind.name().to_string(),
+                                system: "a plant of another size than its model".to_string(),
+                            }),
+                        }
+                    };
+                }
+                pair!(N2, N3, N4, N5, N6, Dyn)
             }
             (model, _) => Err(SimulationError::UnavailableController {
                 name: kind.name().to_string(),
