@@ -48,9 +48,9 @@ use serde::{Deserialize, Serialize};
 use crate::inversion::InversionOptions;
 use crate::names::UnknownName;
 use crate::plants::cartpole::CartPoleError;
+use crate::plants::expression::{Entry, ExpressionError, ExpressionPlant, MechanicalSpec};
 use crate::plants::linear::{DiscretePlant, LinearPlant, StateSpace};
 use crate::plants::robot::{ModelError, Parameters, Robot, Variant};
-use crate::plants::expression::{Entry, ExpressionError, ExpressionPlant, MechanicalSpec};
 use crate::plants::CartPole;
 use crate::reference::{ReferenceError, Trajectory, TrajectorySpec};
 use crate::simulate::{SimIntegrator, SimOptions};
@@ -637,7 +637,11 @@ impl Config {
                             section: "plant",
                             message: format!(
                                 "'{name}' is not a parameter of the model (its parameters: {})",
-                                spec.parameters.keys().cloned().collect::<Vec<_>>().join(", ")
+                                spec.parameters
+                                    .keys()
+                                    .cloned()
+                                    .collect::<Vec<_>>()
+                                    .join(", ")
                             ),
                         })
                     }

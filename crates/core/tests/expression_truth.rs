@@ -24,7 +24,9 @@ fn robot_spec() -> MechanicalSpec {
 }
 
 fn cart_pole_spec() -> MechanicalSpec {
-    example("cartpole_text.toml").mechanical_spec(false).unwrap()
+    example("cartpole_text.toml")
+        .mechanical_spec(false)
+        .unwrap()
 }
 
 fn text(s: &str) -> Entry {
@@ -76,14 +78,27 @@ fn the_robot_from_text_has_table_2_and_the_built_in_inverse() {
     et.sort_by(|a, b| a.partial_cmp(b).unwrap());
     er.sort_by(|a, b| a.partial_cmp(b).unwrap());
     for ((a, b), (c, d)) in et.iter().zip(&er) {
-        assert!((a - c).abs() < 1e-7 && (b - d).abs() < 1e-7, "{a}+{b}j vs {c}+{d}j");
+        assert!(
+            (a - c).abs() < 1e-7 && (b - d).abs() < 1e-7,
+            "{a}+{b}j vs {c}+{d}j"
+        );
     }
-    for (re, im) in [(-1.40, 22.76), (-1.41, 22.82), (6.12, 29.84), (-9.91, 27.47)] {
-        assert!(et.iter().any(|e| (e.0 - re).abs() < 0.006 && (e.1 - im).abs() < 0.006));
+    for (re, im) in [
+        (-1.40, 22.76),
+        (-1.41, 22.82),
+        (6.12, 29.84),
+        (-9.91, 27.47),
+    ] {
+        assert!(et
+            .iter()
+            .any(|e| (e.0 - re).abs() < 0.006 && (e.1 - im).abs() < 0.006));
     }
     // The coordinates chosen from the rest configurations are the paper's (up to sign).
     let rows = text.complement_rows();
-    assert_eq!(rows.row(2).iter().copied().collect::<Vec<_>>(), [0.0, 0.0, -1.0, 1.0, 0.0]);
+    assert_eq!(
+        rows.row(2).iter().copied().collect::<Vec<_>>(),
+        [0.0, 0.0, -1.0, 1.0, 0.0]
+    );
     // The same inverse as the built-in robot: u_d and the desired state to 1e-8.
     let traj = Trajectory::default();
     let opts = InversionOptions::default();
@@ -133,10 +148,17 @@ fn tape_jacobians_equal_finite_differences_and_the_built_in_robot() {
     let text: ExpressionPlant<U5> = robot_spec().plant_sized().unwrap();
     let robot = Robot::default().plant();
     for k in 0..4 {
-        let x0: Vec<f64> = (0..10).map(|i| 0.4 * ((k * 10 + i) as f64 * 1.3).sin()).collect();
+        let x0: Vec<f64> = (0..10)
+            .map(|i| 0.4 * ((k * 10 + i) as f64 * 1.3).sin())
+            .collect();
         let u = 0.3 * k as f64;
-        let f = |x: &[f64]| text.rhs(&OVector::<f64, U10>::from_column_slice(x), u).unwrap();
-        let fr = robot.rhs(&OVector::<f64, U10>::from_column_slice(&x0), u).unwrap();
+        let f = |x: &[f64]| {
+            text.rhs(&OVector::<f64, U10>::from_column_slice(x), u)
+                .unwrap()
+        };
+        let fr = robot
+            .rhs(&OVector::<f64, U10>::from_column_slice(&x0), u)
+            .unwrap();
         assert!((f(&x0) - fr).amax() < 1e-12);
         for j in 0..10 {
             // The dual-number column through the tapes ...
@@ -157,7 +179,12 @@ fn tape_jacobians_equal_finite_differences_and_the_built_in_robot() {
             let fd = (f(&xp) - f(&xm)) / (2.0 * h);
             for i in 0..10 {
                 let scale = 1.0 + fd[i].abs();
-                assert!((col[i].eps - fd[i]).abs() < 1e-6 * scale, "d f{i}/d x{j}: {} vs {}", col[i].eps, fd[i]);
+                assert!(
+                    (col[i].eps - fd[i]).abs() < 1e-6 * scale,
+                    "d f{i}/d x{j}: {} vs {}",
+                    col[i].eps,
+                    fd[i]
+                );
             }
         }
     }
@@ -191,7 +218,9 @@ fn a_one_coordinate_plant_is_inverted_in_closed_form() {
     }
 }
 
-fn cart_pole_with(edit: impl FnOnce(&mut MechanicalSpec)) -> Result<ExpressionPlant, ExpressionError> {
+fn cart_pole_with(
+    edit: impl FnOnce(&mut MechanicalSpec),
+) -> Result<ExpressionPlant, ExpressionError> {
     let mut spec = cart_pole_spec();
     edit(&mut spec);
     spec.plant()
@@ -201,12 +230,18 @@ fn cart_pole_with(edit: impl FnOnce(&mut MechanicalSpec)) -> Result<ExpressionPl
 fn errors_name_the_entry_the_expression_and_the_position() {
     let e = cart_pole_with(|s| s.mass[0][1] = text("m_p*L*cos(theta)")).unwrap_err();
     let msg = e.to_string();
-    assert!(msg.starts_with("mass[0][1]: unknown symbol 'L'") && msg.contains("position 4"), "{msg}");
+    assert!(
+        msg.starts_with("mass[0][1]: unknown symbol 'L'") && msg.contains("position 4"),
+        "{msg}"
+    );
     // A rate in the mass matrix is an unknown symbol there.
     let e = cart_pole_with(|s| s.mass[1][1] = text("m_p*l^2 + dtheta")).unwrap_err();
     assert!(e.to_string().contains("unknown symbol 'dtheta'"), "{e}");
     let e = cart_pole_with(|s| s.forces[1] = text("-m_p*g*l*sin(theta) +")).unwrap_err();
-    assert!(matches!(&e, ExpressionError::Expr { field, source: stinv::expr::ExprError::Syntax { position: 21, .. } } if field == "forces[1]"), "{e}");
+    assert!(
+        matches!(&e, ExpressionError::Expr { field, source: stinv::expr::ExprError::Syntax { position: 21, .. } } if field == "forces[1]"),
+        "{e}"
+    );
     let e = cart_pole_with(|s| s.output = text("x + l*sin(theta)")).unwrap_err();
     assert!(matches!(e, ExpressionError::OutputNotLinear { .. }), "{e}");
     assert!(e.to_string().contains("not linear in q"));
@@ -215,7 +250,10 @@ fn errors_name_the_entry_the_expression_and_the_position() {
     let e = cart_pole_with(|s| s.output = text("x + dx")).unwrap_err();
     assert!(e.to_string().contains("unknown symbol 'dx'"), "{e}");
     let e = cart_pole_with(|s| s.input.pop().map(|_| ()).unwrap()).unwrap_err();
-    assert!(e.to_string().contains("input has 1 entries, q has 2"), "{e}");
+    assert!(
+        e.to_string().contains("input has 1 entries, q has 2"),
+        "{e}"
+    );
     let e = cart_pole_with(|s| s.dq = vec!["dx".into(), "x".into()]).unwrap_err();
     assert!(e.to_string().contains("used twice"), "{e}");
     let e = cart_pole_with(|s| {
@@ -238,10 +276,22 @@ fn errors_name_the_entry_the_expression_and_the_position() {
         s.input = vec![Entry::Number(0.0), Entry::Number(1.0)];
     })
     .unwrap_err();
-    assert!(matches!(e, ExpressionError::Plant(MechanicalError::NoRelativeDegree { .. })), "{e}");
+    assert!(
+        matches!(
+            e,
+            ExpressionError::Plant(MechanicalError::NoRelativeDegree { .. })
+        ),
+        "{e}"
+    );
     // Internal coordinates that do not complete the output.
     let e = cart_pole_with(|s| s.internal = Some(vec![text("2*x")])).unwrap_err();
-    assert!(matches!(e, ExpressionError::Plant(MechanicalError::InvalidComplement { .. })), "{e}");
+    assert!(
+        matches!(
+            e,
+            ExpressionError::Plant(MechanicalError::InvalidComplement { .. })
+        ),
+        "{e}"
+    );
 }
 
 #[test]
@@ -250,7 +300,10 @@ fn given_internal_coordinates_change_the_coordinates_not_the_inverse() {
     let mut other = spec.clone();
     other.internal = Some(vec![text("theta + 0.5*x")]);
     let (a, b) = (spec.plant().unwrap(), other.plant().unwrap());
-    assert_eq!(b.internal_names(), ["theta+0.5*x", "dtheta+0.5*x"].map(|s| s.replace("dtheta+0.5*x", "dtheta+0.5*x")));
+    assert_eq!(
+        b.internal_names(),
+        ["theta+0.5*x", "dtheta+0.5*x"].map(|s| s.replace("dtheta+0.5*x", "dtheta+0.5*x"))
+    );
     let traj = Trajectory::septic(1.0, 2.5, 0.0, 0.5).unwrap();
     let opts = InversionOptions::default();
     let ia = invert(&a, &traj, &opts, &mut NoObserver).unwrap();

@@ -57,7 +57,9 @@ pub enum ExprError {
         message: String,
     },
     /// A name that is neither a variable, a parameter, nor `pi`.
-    #[error("unknown symbol '{name}' in expression '{expr}' at position {position} (known: {known})")]
+    #[error(
+        "unknown symbol '{name}' in expression '{expr}' at position {position} (known: {known})"
+    )]
     UnknownSymbol {
         /// The expression.
         expr: String,

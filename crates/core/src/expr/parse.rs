@@ -181,7 +181,10 @@ impl<'a> Parser<'a> {
                     self.symbol(&name, pos)
                 }
             }
-            Token::End => Err(self.syntax(pos, "the expression ends where an operand is expected".into())),
+            Token::End => Err(self.syntax(
+                pos,
+                "the expression ends where an operand is expected".into(),
+            )),
             t => Err(self.syntax(pos, format!("expected an operand, found {}", describe(&t)))),
         }
     }
@@ -193,7 +196,10 @@ impl<'a> Parser<'a> {
                 Ok(())
             }
             t => {
-                let msg = format!("expected ')' to close the '(' at position {open}, found {}", describe(t));
+                let msg = format!(
+                    "expected ')' to close the '(' at position {open}, found {}",
+                    describe(t)
+                );
                 Err(self.syntax(self.pos(), msg))
             }
         }
@@ -411,7 +417,10 @@ mod tests {
             ("abs(-x)", x),
             ("Abs(x - 1)", 0.7),
             ("sign(-x)", -1.0),
-            ("asin(x) + acos(x) + atan(x)", x.asin() + x.acos() + x.atan()),
+            (
+                "asin(x) + acos(x) + atan(x)",
+                x.asin() + x.acos() + x.atan(),
+            ),
         ] {
             assert!((eval(text, x) - want).abs() < 1e-15, "{text}");
         }
@@ -460,18 +469,36 @@ mod tests {
             }
             e => panic!("{e}"),
         }
-        assert!(matches!(err("foo(x)"), ExprError::UnknownFunction { position: 0, .. }));
+        assert!(matches!(
+            err("foo(x)"),
+            ExprError::UnknownFunction { position: 0, .. }
+        ));
         assert!(matches!(err("atan2(x)"), ExprError::UnknownFunction { .. }));
-        assert!(matches!(err("sin(x, x)"), ExprError::UnknownFunction { .. }));
+        assert!(matches!(
+            err("sin(x, x)"),
+            ExprError::UnknownFunction { .. }
+        ));
         assert!(matches!(err(""), ExprError::Syntax { .. }));
         assert!(matches!(err("x x"), ExprError::Syntax { position: 2, .. }));
         assert!(matches!(err("(x"), ExprError::Syntax { position: 2, .. }));
-        assert!(matches!(err("x $ 2"), ExprError::Syntax { position: 2, .. }));
+        assert!(matches!(
+            err("x $ 2"),
+            ExprError::Syntax { position: 2, .. }
+        ));
         assert!(matches!(err("1e999"), ExprError::NonFinite { .. }));
         assert!(matches!(err("log(0)"), ExprError::NonFinite { .. }));
-        assert!(matches!(err("1/0"), ExprError::NonFinite { position: 1, .. }));
-        assert!(matches!(err("1.2.3"), ExprError::Syntax { position: 0, .. }));
+        assert!(matches!(
+            err("1/0"),
+            ExprError::NonFinite { position: 1, .. }
+        ));
+        assert!(matches!(
+            err("1.2.3"),
+            ExprError::Syntax { position: 0, .. }
+        ));
         let text = err("2 * y").to_string();
-        assert!(text.contains("'y'") && text.contains("'2 * y'") && text.contains("position 4"), "{text}");
+        assert!(
+            text.contains("'y'") && text.contains("'2 * y'") && text.contains("position 4"),
+            "{text}"
+        );
     }
 }

@@ -300,11 +300,8 @@ impl TapeBuilder {
         let folded = match op.args() {
             [None, None] => op,
             args => {
-                let consts: Option<Vec<f64>> = args
-                    .iter()
-                    .flatten()
-                    .map(|&a| self.constant(a))
-                    .collect();
+                let consts: Option<Vec<f64>> =
+                    args.iter().flatten().map(|&a| self.constant(a)).collect();
                 match consts {
                     Some(c) => {
                         // The op reading its arguments from a two-value scratch.
@@ -361,7 +358,11 @@ impl TapeBuilder {
                     let k = nodes.len() as u32;
                     nodes.push(Op::SinCos(map[*a as usize]));
                     nodes.push(Op::Second);
-                    let (sin, cos) = if *f == Fun::Sin { (i, other) } else { (other, i) };
+                    let (sin, cos) = if *f == Fun::Sin {
+                        (i, other)
+                    } else {
+                        (other, i)
+                    };
                     map[sin] = k;
                     map[cos] = k + 1;
                 }
@@ -450,7 +451,12 @@ impl Tape {
     /// it has grown to the tape's size).
     #[inline]
     pub fn eval_with<T: Scalar>(&self, vars: &[T], out: &mut [T], buf: &mut Vec<T>) {
-        assert!(vars.len() >= self.n_vars, "{} variables given, the tape reads {}", vars.len(), self.n_vars);
+        assert!(
+            vars.len() >= self.n_vars,
+            "{} variables given, the tape reads {}",
+            vars.len(),
+            self.n_vars
+        );
         buf.clear();
         for &op in &self.nodes {
             let v = apply(op, buf, vars);

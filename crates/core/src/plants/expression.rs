@@ -7,7 +7,7 @@
 //!
 //! ```
 //! use stinv::plants::expression::{Entry, MechanicalSpec};
-//! use stinv::system::NormalForm;
+//! use stinv::system::Plant;
 //!
 //! // The cart-pole: cart position x, rod angle theta from upright.
 //! let spec = MechanicalSpec {
@@ -288,7 +288,10 @@ impl<D: Dim> ExpressionModel<D> {
         }
         let mut seen = std::collections::BTreeSet::new();
         for name in spec.q.iter().chain(&spec.dq) {
-            let ok = name.chars().next().is_some_and(|c| c.is_alphabetic() || c == '_')
+            let ok = name
+                .chars()
+                .next()
+                .is_some_and(|c| c.is_alphabetic() || c == '_')
                 && name.chars().all(|c| c.is_alphanumeric() || c == '_');
             if !ok {
                 return Err(shape(format!(
@@ -296,7 +299,9 @@ impl<D: Dim> ExpressionModel<D> {
                 )));
             }
             if !seen.insert(name.as_str()) {
-                return Err(shape(format!("the name '{name}' is used twice in q and dq")));
+                return Err(shape(format!(
+                    "the name '{name}' is used twice in q and dq"
+                )));
             }
         }
         for (name, &value) in &spec.parameters {
@@ -337,16 +342,25 @@ impl<D: Dim> ExpressionModel<D> {
         let mass = compile(
             &spec.q,
             (0..n * n)
-                .map(|k| (format!("mass[{}][{}]", k / n, k % n), &spec.mass[k / n][k % n]))
+                .map(|k| {
+                    (
+                        format!("mass[{}][{}]", k / n, k % n),
+                        &spec.mass[k / n][k % n],
+                    )
+                })
                 .collect(),
         )?;
         let forces = compile(
             &both,
-            (0..n).map(|i| (format!("forces[{i}]"), &spec.forces[i])).collect(),
+            (0..n)
+                .map(|i| (format!("forces[{i}]"), &spec.forces[i]))
+                .collect(),
         )?;
         let input = compile(
             &spec.q,
-            (0..n).map(|i| (format!("input[{i}]"), &spec.input[i])).collect(),
+            (0..n)
+                .map(|i| (format!("input[{i}]"), &spec.input[i]))
+                .collect(),
         )?;
         let output = compile(&spec.q, vec![("output".to_string(), &spec.output)])?;
         let c = linear_row(&output, n, "output", &spec.output.to_string())?;
@@ -443,8 +457,12 @@ fn linear_row(tape: &Tape, n: usize, field: &str, text: &str) -> Result<Vec<f64>
         let (y, g) = gradient(&q);
         let lin: f64 = c.iter().zip(&q).map(|(a, b)| a * b).sum();
         let tol = 1e-10 * (1.0 + scale);
-        let gap = g.iter().zip(&c).fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
-        if !(gap <= tol && (y - lin).abs() <= tol * (1.0 + q.iter().map(|v| v.abs()).sum::<f64>())) {
+        let gap = g
+            .iter()
+            .zip(&c)
+            .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+        if !(gap <= tol && (y - lin).abs() <= tol * (1.0 + q.iter().map(|v| v.abs()).sum::<f64>()))
+        {
             return Err(not_linear(format!(
                 "its gradient is {c:?} at q = 0 but {g:?} at q = {q:?}"
             )));
@@ -504,7 +522,11 @@ impl<D: DofDim> Mechanical for ExpressionModel<D> {
         DefaultAllocator: Allocator<D>,
     {
         let mut f = OVector::<T, D>::from_element_generic(self.dim, U1, T::from(0.0));
-        eval_at(&self.forces, &[q.as_slice(), dq.as_slice()], f.as_mut_slice());
+        eval_at(
+            &self.forces,
+            &[q.as_slice(), dq.as_slice()],
+            f.as_mut_slice(),
+        );
         Ok(f)
     }
 
@@ -548,6 +570,10 @@ impl<D: DofDim> Mechanical for ExpressionModel<D> {
 
     fn internal_coordinate_names(&self) -> Option<Vec<String>> {
         let rows = self.spec.internal.as_ref()?;
-        Some(rows.iter().map(|e| e.to_string().replace(' ', "")).collect())
+        Some(
+            rows.iter()
+                .map(|e| e.to_string().replace(' ', ""))
+                .collect(),
+        )
     }
 }

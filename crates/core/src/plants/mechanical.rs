@@ -410,7 +410,12 @@ where
         let e = OVector::<f64, M::Dof>::from_fn_generic(dof, U1, |i, _| inv[(i, 0)]);
         let p = OMatrix::<f64, M::Dof, DofM1<M>>::from_fn_generic(dof, dm1, |i, j| inv[(i, j + 1)]);
         let p_cols = (0..n - 1)
-            .map(|j| (0..n).filter(|&l| p[(l, j)] != 0.0).map(|l| (l, p[(l, j)])).collect())
+            .map(|j| {
+                (0..n)
+                    .filter(|&l| p[(l, j)] != 0.0)
+                    .map(|l| (l, p[(l, j)]))
+                    .collect()
+            })
             .collect();
         let e_nz = (0..n).filter(|&l| e[l] != 0.0).map(|l| (l, e[l])).collect();
         Ok(Self {
@@ -578,7 +583,11 @@ where
     }
 
     /// The residual `f(q(y, eta), 0) - B(q) u` of the rest equations at `z = (eta, u)`.
-    fn rest_residual(&self, z: &[Dual64], y: Dual64) -> Result<Vec<Dual64>, MechanicalError<M::Error>> {
+    fn rest_residual(
+        &self,
+        z: &[Dual64],
+        y: Dual64,
+    ) -> Result<Vec<Dual64>, MechanicalError<M::Error>> {
         let dof = self.c.shape_generic().0;
         let n = dof.value();
         let dm1 = dof.sub(U1);
@@ -599,7 +608,10 @@ where
     /// # Errors
     /// As [`MechanicalPlant::equilibrium_coordinates`]; [`MechanicalError::Singular`] when the
     /// rest equations' Jacobian is singular.
-    pub fn equilibrium_tangent(&self, y: f64) -> Result<OVector<f64, M::Dof>, MechanicalError<M::Error>> {
+    pub fn equilibrium_tangent(
+        &self,
+        y: f64,
+    ) -> Result<OVector<f64, M::Dof>, MechanicalError<M::Error>> {
         let (eta, u) = self.equilibrium_coordinates(y)?;
         let n = self.c.len();
         let mut z: Vec<f64> = eta.iter().copied().collect();
@@ -621,7 +633,8 @@ where
                 q: reals(&self.configuration(y, &eta)),
             });
         }
-        let deta = OVector::<f64, DofM1<M>>::from_fn_generic(eta.shape_generic().0, U1, |i, _| dz[i]);
+        let deta =
+            OVector::<f64, DofM1<M>>::from_fn_generic(eta.shape_generic().0, U1, |i, _| dz[i]);
         Ok(self.configuration(1.0, &deta))
     }
 

@@ -22,6 +22,7 @@
 mod closure;
 mod paper;
 mod polynomial;
+pub mod smoothing;
 mod spline;
 mod trajectory;
 

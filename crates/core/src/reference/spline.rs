@@ -18,6 +18,45 @@ use serde::{Deserialize, Serialize};
 use super::{Reference, ReferenceError};
 use crate::system::{Jet, MAX_ORDER};
 
+/// The checks of [`SampledReference::new`].
+fn check(t: &[f64], y: &[f64], degree: usize) -> Result<(), ReferenceError> {
+    if t.len() != y.len() {
+        return Err(ReferenceError::LengthMismatch {
+            t: t.len(),
+            y: y.len(),
+        });
+    }
+    if degree % 2 == 0 || !(3..=MAX_ORDER).contains(&degree) {
+        return Err(ReferenceError::OutOfRange {
+            name: "degree",
+            value: degree as f64,
+            reason: "must be odd, from 3 to 15",
+        });
+    }
+    if t.len() < 2 {
+        return Err(ReferenceError::TooFewSamples {
+            got: t.len(),
+            needed: 2,
+            degree,
+        });
+    }
+    for (index, (&ti, &yi)) in t.iter().zip(y).enumerate() {
+        for (name, value) in [("t", ti), ("y", yi)] {
+            if !value.is_finite() {
+                return Err(ReferenceError::NonFiniteSample { index, name, value });
+            }
+        }
+        if index > 0 && ti <= t[index - 1] {
+            return Err(ReferenceError::Unsorted {
+                index,
+                t: ti,
+                previous: t[index - 1],
+            });
+        }
+    }
+    Ok(())
+}
+
 /// The default spline degree (quintic).
 pub const DEFAULT_DEGREE: usize = 5;
 
@@ -72,42 +111,28 @@ impl SampledReference {
     /// [`ReferenceError::Spline`] where the knot spacing is so uneven that the system is
     /// singular.
     pub fn new(t: Vec<f64>, y: Vec<f64>, degree: usize) -> Result<Self, ReferenceError> {
-        if t.len() != y.len() {
-            return Err(ReferenceError::LengthMismatch {
-                t: t.len(),
-                y: y.len(),
-            });
-        }
-        if degree % 2 == 0 || !(3..=MAX_ORDER).contains(&degree) {
-            return Err(ReferenceError::OutOfRange {
-                name: "degree",
-                value: degree as f64,
-                reason: "must be odd, from 3 to 15",
-            });
-        }
-        if t.len() < 2 {
-            return Err(ReferenceError::TooFewSamples {
-                got: t.len(),
-                needed: 2,
-                degree,
-            });
-        }
-        for (index, (&ti, &yi)) in t.iter().zip(&y).enumerate() {
-            for (name, value) in [("t", ti), ("y", yi)] {
-                if !value.is_finite() {
-                    return Err(ReferenceError::NonFiniteSample { index, name, value });
-                }
-            }
-            if index > 0 && ti <= t[index - 1] {
-                return Err(ReferenceError::Unsorted {
-                    index,
-                    t: ti,
-                    previous: t[index - 1],
-                });
-            }
-        }
+        check(&t, &y, degree)?;
         let coef = coefficients(&t, &y, degree)?;
         Ok(Self { t, y, degree, coef })
+    }
+
+    /// The spline through the samples smoothed by the Whittaker-Henderson smoother of weight
+    /// `lambda` ([`whittaker`](super::smoothing::whittaker); 0: the samples themselves). The
+    /// reference rests at the first and last smoothed values; [`values`](Self::values) are the
+    /// smoothed values.
+    ///
+    /// # Errors
+    /// As [`new`](Self::new); [`ReferenceError::OutOfRange`] for a negative or non-finite
+    /// `lambda`.
+    pub fn smoothed(
+        t: Vec<f64>,
+        y: Vec<f64>,
+        degree: usize,
+        lambda: f64,
+    ) -> Result<Self, ReferenceError> {
+        check(&t, &y, degree)?;
+        let z = super::smoothing::whittaker(&t, &y, lambda)?;
+        Self::new(t, z, degree)
     }
 
     /// The quintic spline through the samples.

@@ -146,6 +146,11 @@ pub struct TrajectorySpec {
     /// The spline's odd degree (`"samples"` only; default 5).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub degree: Option<usize>,
+    /// The weight of the Whittaker-Henderson smoothing of the samples before the spline
+    /// (`"samples"` only; default 0: the spline interpolates). See
+    /// [`smoothing::whittaker`](super::smoothing::whittaker).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub smoothing: Option<f64>,
 }
 
 impl TryFrom<TrajectorySpec> for Trajectory {
@@ -166,6 +171,7 @@ impl TryFrom<TrajectorySpec> for Trajectory {
                 ("times", spec.times.is_some()),
                 ("values", spec.values.is_some()),
                 ("degree", spec.degree.is_some()),
+                ("smoothing", spec.smoothing.is_some()),
             ] {
                 if given {
                     return Err(unused(field));
@@ -191,11 +197,15 @@ impl TryFrom<TrajectorySpec> for Trajectory {
                 };
                 let times = spec.times.ok_or_else(|| missing("times"))?;
                 let values = spec.values.ok_or_else(|| missing("values"))?;
-                Ok(Trajectory::Samples(SampledReference::new(
-                    times,
-                    values,
-                    spec.degree.unwrap_or(super::DEFAULT_DEGREE),
-                )?))
+                let degree = spec.degree.unwrap_or(super::DEFAULT_DEGREE);
+                match spec.smoothing {
+                    None => Ok(Trajectory::Samples(SampledReference::new(
+                        times, values, degree,
+                    )?)),
+                    Some(lambda) => Ok(Trajectory::Samples(SampledReference::smoothed(
+                        times, values, degree, lambda,
+                    )?)),
+                }
             }
             "paper" => {
                 if spec.smoothness.is_some() {

@@ -159,7 +159,9 @@ impl AnySystem {
             AnySystem::Robot(s) => AnyInverse::Robot(invert(s, reference, opts, observer)?),
             AnySystem::CartPole(s) => AnyInverse::CartPole(invert(s, reference, opts, observer)?),
             AnySystem::Linear(s) => AnyInverse::Linear(invert(s, reference, opts, observer)?),
-            AnySystem::Mechanical(s) => AnyInverse::Mechanical(s.invert(reference, opts, observer)?),
+            AnySystem::Mechanical(s) => {
+                AnyInverse::Mechanical(s.invert(reference, opts, observer)?)
+            }
         })
     }
 

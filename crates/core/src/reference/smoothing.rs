@@ -1,0 +1,185 @@
+//! Smoothing of noisy samples before the spline: the Whittaker-Henderson smoother.
+//!
+//! Given samples `(t_i, y_i)`, the smoothed values `z` minimise
+//!
+//! ```text
+//! sum_i (z_i - y_i)^2 + lambda sum_j (6 h^3 z[t_j, .., t_j+3])^2
+//! ```
+//!
+//! where `z[t_j, .., t_j+3]` is the third divided difference and `h` the mean sample spacing
+//! (on a uniform grid the penalty is the classic third difference `(Delta^3 z)_j`). The normal
+//! equations `(I + lambda D^T D) z = y` are banded (seven diagonals) and symmetric positive
+//! definite: one banded Cholesky factorisation, `O(n)`. Quadratics pass unchanged (their third
+//! differences vanish); as `lambda` grows the result tends to the least-squares quadratic. On a
+//! uniform grid, components of period `P` samples are attenuated by
+//! `1 / (1 + lambda (2 sin(pi / P))^6)`: `lambda = 1e4` halves a period of about 29 samples.
+
+use super::ReferenceError;
+
+/// The smoothed values of `y` at the times `t` (strictly increasing, checked by the caller),
+/// with the weight `lambda >= 0` (0 returns `y`).
+///
+/// # Errors
+/// [`ReferenceError::OutOfRange`] for a negative or non-finite `lambda`.
+pub fn whittaker(t: &[f64], y: &[f64], lambda: f64) -> Result<Vec<f64>, ReferenceError> {
+    if !(lambda.is_finite() && lambda >= 0.0) {
+        return Err(ReferenceError::OutOfRange {
+            name: "smoothing",
+            value: lambda,
+            reason: "must be finite and >= 0",
+        });
+    }
+    let n = y.len();
+    if lambda == 0.0 || n < 4 {
+        return Ok(y.to_vec());
+    }
+    let h = (t[n - 1] - t[0]) / (n - 1) as f64;
+    // The rows of D: 6 h^3 times the third divided difference on t_j .. t_j+3.
+    let rows: Vec<[f64; 4]> = (0..n - 3)
+        .map(|j| {
+            let mut w = [0.0; 4];
+            for (a, wa) in w.iter_mut().enumerate() {
+                let mut denom = 1.0;
+                for b in 0..4 {
+                    if b != a {
+                        denom *= t[j + a] - t[j + b];
+                    }
+                }
+                *wa = 6.0 * h * h * h / denom;
+            }
+            w
+        })
+        .collect();
+    // A = I + lambda D^T D, lower band: band[i][k] = A[i][i - k], k = 0..=3.
+    let mut band = vec![[0.0f64; 4]; n];
+    for b in band.iter_mut() {
+        b[0] = 1.0;
+    }
+    for (j, w) in rows.iter().enumerate() {
+        for a in 0..4 {
+            for b in 0..=a {
+                band[j + a][a - b] += lambda * w[a] * w[b];
+            }
+        }
+    }
+    // Banded Cholesky A = L L^T, in place (L's band in `band`).
+    for i in 0..n {
+        for k in (1..=3.min(i)).rev() {
+            // L[i][i-k] = (A[i][i-k] - sum_{m > k} L[i][i-m] L[i-k][i-m]) / L[i-k][i-k]
+            let col = i - k;
+            let mut s = band[i][k];
+            for m in k + 1..=3.min(i) {
+                s -= band[i][m] * band[col][m - k];
+            }
+            band[i][k] = s / band[col][0];
+        }
+        let mut d = band[i][0];
+        for m in 1..=3.min(i) {
+            d -= band[i][m] * band[i][m];
+        }
+        band[i][0] = d.sqrt();
+    }
+    // Forward and back substitution.
+    let mut z = y.to_vec();
+    for i in 0..n {
+        let mut s = z[i];
+        for m in 1..=3.min(i) {
+            s -= band[i][m] * z[i - m];
+        }
+        z[i] = s / band[i][0];
+    }
+    for i in (0..n).rev() {
+        let mut s = z[i];
+        for m in 1..=3.min(n - 1 - i) {
+            s -= band[i + m][m] * z[i + m];
+        }
+        z[i] = s / band[i][0];
+    }
+    Ok(z)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::whittaker;
+
+    fn grid(n: usize, uneven: bool) -> Vec<f64> {
+        (0..n)
+            .map(|i| {
+                let x = i as f64 / (n - 1) as f64;
+                if uneven {
+                    x + 0.3 * x * x
+                } else {
+                    x
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn quadratics_pass_unchanged_on_any_grid() {
+        for uneven in [false, true] {
+            let t = grid(50, uneven);
+            let y: Vec<f64> = t.iter().map(|x| 1.0 - 2.0 * x + 3.0 * x * x).collect();
+            // (rounding in the divided differences, amplified by lambda, is the only change)
+            let z = whittaker(&t, &y, 1e4).unwrap();
+            for (a, b) in y.iter().zip(&z) {
+                assert!((a - b).abs() < 1e-9, "{a} {b}");
+            }
+        }
+    }
+
+    /// The dense normal equations solved by nalgebra's LU: the same values.
+    #[test]
+    fn the_banded_solve_equals_the_dense_one() {
+        let t = grid(40, true);
+        let y: Vec<f64> = t
+            .iter()
+            .map(|x| (7.0 * x).sin() + 0.1 * (91.0 * x).cos())
+            .collect();
+        let lambda = 30.0;
+        let z = whittaker(&t, &y, lambda).unwrap();
+        let n = t.len();
+        let h = (t[n - 1] - t[0]) / (n - 1) as f64;
+        let mut d = nalgebra::DMatrix::<f64>::zeros(n - 3, n);
+        for j in 0..n - 3 {
+            for a in 0..4 {
+                let denom: f64 = (0..4)
+                    .filter(|&b| b != a)
+                    .map(|b| t[j + a] - t[j + b])
+                    .product();
+                d[(j, j + a)] = 6.0 * h.powi(3) / denom;
+            }
+        }
+        let a = nalgebra::DMatrix::<f64>::identity(n, n) + d.transpose() * &d * lambda;
+        let want = a.lu().solve(&nalgebra::DVector::from_vec(y)).unwrap();
+        for i in 0..n {
+            assert!((z[i] - want[i]).abs() < 1e-12, "{i}: {} {}", z[i], want[i]);
+        }
+    }
+
+    /// On a uniform grid a pure tone of period P samples is attenuated by
+    /// 1 / (1 + lambda (2 sin(pi / P))^6) away from the ends.
+    #[test]
+    fn a_tone_is_attenuated_by_the_transfer_function() {
+        let n = 400;
+        let t = grid(n, false);
+        let p = 20.0;
+        let y: Vec<f64> = (0..n)
+            .map(|i| (2.0 * std::f64::consts::PI * i as f64 / p).cos())
+            .collect();
+        let lambda = 1e3;
+        let z = whittaker(&t, &y, lambda).unwrap();
+        let gain = 1.0 / (1.0 + lambda * (2.0 * (std::f64::consts::PI / p).sin()).powi(6));
+        for i in 150..250 {
+            assert!(
+                (z[i] - gain * y[i]).abs() < 1e-6,
+                "{i}: {} vs {}",
+                z[i],
+                gain * y[i]
+            );
+        }
+        assert!(whittaker(&t, &y, -1.0).is_err());
+        assert!(whittaker(&t, &y, f64::NAN).is_err());
+        assert_eq!(whittaker(&t, &y, 0.0).unwrap(), y);
+    }
+}
