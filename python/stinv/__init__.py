@@ -52,6 +52,7 @@ from .inversion import (
     stable_inverse,
 )
 from .linear import (
+    SystemInverse,
     DiscreteInverse,
     FeedforwardResult,
     LinearDesiredState,
@@ -61,7 +62,16 @@ from .linear import (
     as_linear_system,
 )
 from .parameters import PARAMETER_NAMES, VARIANTS, Parameters
-from .trajectory import KINDS, OutputJet, PaperTrajectory, SepticTrajectory, Trajectory
+from .mechanical import MechanicalSystem, SystemZeroDynamics
+from .trajectory import (
+    KINDS,
+    OutputJet,
+    PaperTrajectory,
+    PolynomialTrajectory,
+    SampledTrajectory,
+    SepticTrajectory,
+    Trajectory,
+)
 from .zero_dynamics import DEFAULT_HYPERBOLICITY_TOL, ZeroDynamics, zero_dynamics
 
 from .simulate import CONTROLLERS, Simulation, reproduce, simulate
@@ -85,10 +95,16 @@ __all__ = [
     "FeedforwardResult",
     "as_linear_system",
     "LinearZeros",
+    # mechanical plants from expressions
+    "MechanicalSystem",
+    "SystemZeroDynamics",
+    "SystemInverse",
     # trajectories
     "Trajectory",
     "PaperTrajectory",
     "SepticTrajectory",
+    "PolynomialTrajectory",
+    "SampledTrajectory",
     "OutputJet",
     "KINDS",
     # zero dynamics

@@ -249,7 +249,7 @@ class StableInverse:
             self._handle = _core.invert(
                 self.parameters.to_dict(),
                 self.parameters.variant,
-                self.trajectory._fields(),
+                self.trajectory._spec(),
                 method,
                 opts,
                 None,
@@ -354,13 +354,16 @@ def stable_inverse(
 
     Parameters
     ----------
-    params : Parameters, mapping, LinearSystem or python-control model, optional
+    params : Parameters, mapping, MechanicalSystem, LinearSystem or python-control model, optional
         The system: the robot (Table 1 with the printed model by default, or a mapping of
-        overrides), or a linear plant (:class:`stinv.LinearSystem`, a python-control
-        ``StateSpace`` or ``TransferFunction``), for which the result is a
-        :class:`stinv.LinearInverse` (continuous) or :class:`stinv.DiscreteInverse` (discrete).
+        overrides), a :class:`stinv.MechanicalSystem` (result: :class:`stinv.SystemInverse`),
+        or a linear plant (:class:`stinv.LinearSystem`, a python-control ``StateSpace`` or
+        ``TransferFunction``), for which the result is a :class:`stinv.LinearInverse`
+        (continuous) or :class:`stinv.DiscreteInverse` (discrete).
     trajectory : Trajectory, optional
-        The desired output; :class:`PaperTrajectory` ``()`` (the paper's) by default.
+        The desired output; :class:`PaperTrajectory` ``()`` (the paper's) by default. Any
+        kind: :class:`SepticTrajectory`, :class:`PolynomialTrajectory`, or samples
+        (:meth:`Trajectory.from_samples`).
     method : {"exact", "paper"}, optional
         The exact stable inverse (default) or the paper's steps 1-6 as printed.
     dt : float, optional
@@ -406,10 +409,14 @@ def stable_inverse(
     >>> bool(r.replay_max_error < 1e-6)
     True
     """
-    from .linear import as_linear_system, stable_inverse_linear
+    from .linear import SystemInverse, as_linear_system, stable_inverse_linear
+    from .mechanical import MechanicalSystem
 
-    linear = None if params is None or isinstance(params, (Parameters, Mapping)) else as_linear_system(params)
-    p = None if linear is not None else _resolve_parameters(params)
+    mechanical = params if isinstance(params, MechanicalSystem) else None
+    linear = (
+        None if params is None or mechanical is not None or isinstance(params, (Parameters, Mapping)) else as_linear_system(params)
+    )
+    p = None if linear is not None or mechanical is not None else _resolve_parameters(params)
     traj = _resolve_trajectory(trajectory)
     if not isinstance(method, str):
         raise TypeError(f"method must be a str, got {method!r}")
@@ -423,7 +430,12 @@ def stable_inverse(
         raise TypeError("progress must be callable or None")
     if linear is not None:
         return stable_inverse_linear(linear, traj, method, dt, progress, **solver_options)
+    if mechanical is not None:
+        if method not in METHODS:
+            raise _option_error("method", method, f"unknown inversion method {method!r} (expected one of {', '.join(METHODS)})")
+        handle = _core.invert_mechanical(mechanical._handle, traj._spec(), method, solver_options, progress)
+        return SystemInverse(handle, mechanical, traj, 1e-3 if dt is None else dt)
     if dt is None:
         dt = 1e-3
-    handle = _core.invert(p.to_dict(), p.variant, traj._fields(), method, solver_options, progress)
+    handle = _core.invert(p.to_dict(), p.variant, traj._spec(), method, solver_options, progress)
     return StableInverse(handle, p, traj, dt)

@@ -143,6 +143,19 @@ class LinearSystem:
         self._handle = _core.linear_from_tf(_vector("num", num), _vector("den", den), _dt(dt))
         return self
 
+    def _config_section(self) -> dict[str, Any]:
+        """The ``[system]`` table of this plant (its realisation ``A, B, C, D``)."""
+        sec: dict[str, Any] = {
+            "kind": "linear",
+            "A": self.A.tolist(),
+            "B": self.B.reshape(-1).tolist(),
+            "C": self.C.reshape(-1).tolist(),
+            "D": float(self.D),
+        }
+        if self.dt is not None:
+            sec["dt"] = float(self.dt)
+        return sec
+
     @property
     def A(self) -> np.ndarray:
         """``A``, ``(n, n)``."""
@@ -285,8 +298,9 @@ class LinearDesiredState(NamedTuple):
     """Nominal input."""
 
 
-class LinearInverse:
-    """The stable inverse of a continuous :class:`LinearSystem`.
+class SystemInverse:
+    """The stable inverse of a plant other than the robot: a continuous :class:`LinearSystem`
+    (:class:`LinearInverse`) or a :class:`stinv.MechanicalSystem`.
 
     Attributes
     ----------
@@ -298,14 +312,15 @@ class LinearInverse:
     w : numpy.ndarray
         Internal states (``eta``), ``(len(t), n - r)``.
     t_start, t_end : float
-        The window of the sweeps: the transition (tails outside are exact).
+        The window of the sweeps: for a linear plant the transition (the tails outside are
+        exact), for a mechanical plant sized from the zero dynamics (linearised tails outside).
     output_window : tuple of float
         Where the arrays are sampled.
-    iterations, converged, termination, replay_max_error, u_max
+    iterations, converged, termination, replay_max_error, u_max, rhs_evals, steps
         As :class:`stinv.StableInverse`.
     """
 
-    def __init__(self, handle: Any, system: LinearSystem, trajectory: Any, dt: float) -> None:
+    def __init__(self, handle: Any, system: Any, trajectory: Any, dt: float) -> None:
         self._handle = handle
         self.system = system
         self.trajectory = trajectory
@@ -324,6 +339,8 @@ class LinearInverse:
         self.replay_max_error: float | None = handle.replay_max_error
         self.u_max: float = handle.u_max
         self.method: str = handle.method
+        self.rhs_evals: int = handle.rhs_evals
+        self.steps: int = handle.steps
 
     def evaluate(self, t: Any) -> LinearDesiredState:
         """The inverse at any time(s): the sweeps inside the window, the exact tails outside."""
@@ -343,9 +360,13 @@ class LinearInverse:
     def __repr__(self) -> str:
         a, b = self.output_window
         return (
-            f"<LinearInverse window=[{self.t_start:g}, {self.t_end:g}] output=[{a:.4g}, {b:.4g}] "
+            f"<{type(self).__name__} window=[{self.t_start:g}, {self.t_end:g}] output=[{a:.4g}, {b:.4g}] "
             f"iterations={self.iterations} u_max={self.u_max:.4g} samples={len(self.t)}>"
         )
+
+
+class LinearInverse(SystemInverse):
+    """The stable inverse of a continuous :class:`LinearSystem` (see :class:`SystemInverse`)."""
 
 
 class FeedforwardResult(NamedTuple):
@@ -435,8 +456,8 @@ def stable_inverse_linear(
             raise _option_error(unknown[0], None, f"option {unknown[0]!r} does not apply to a discrete plant (options: {', '.join(sorted(allowed))})")
         if dt is not None:
             raise _option_error("dt", dt, "a discrete plant is sampled at its own dt; do not pass dt")
-        handle = _core.invert_discrete(system._handle, trajectory._fields(), **options)
+        handle = _core.invert_discrete(system._handle, trajectory._spec(), **options)
         return DiscreteInverse(handle, system, trajectory)
     step = 1e-3 if dt is None else dt
-    handle = _core.invert_linear(system._handle, trajectory._fields(), method, options, progress)
+    handle = _core.invert_linear(system._handle, trajectory._spec(), method, options, progress)
     return LinearInverse(handle, system, trajectory, step)

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .inversion import StableInverse, _state
-from .linear import DiscreteInverse, LinearInverse
+from .linear import DiscreteInverse, SystemInverse
 from .simulate import Simulation
 from .zero_dynamics import ZeroDynamics
 
@@ -73,9 +73,9 @@ def _check_title(title: Any) -> None:
         raise TypeError(f"title must be a str or None, got {type(title).__name__}")
 
 
-def _linear_inverse(result: LinearInverse | DiscreteInverse, fig: Figure | None, title: str | None) -> Figure:
-    """``y_d``, ``u_d`` (the pre-actuation before the move) and the desired states of a linear
-    plant's inverse."""
+def _linear_inverse(result: SystemInverse | DiscreteInverse, fig: Figure | None, title: str | None) -> Figure:
+    """``y_d``, ``u_d`` (the pre-actuation before the move) and the desired states of any
+    plant's inverse but the robot's (a linear or a mechanical plant)."""
     fig = _new_figure(fig, (8.0, 7.0))
     fig.clear()
     axes = fig.subplots(3, 1, sharex=True)
@@ -95,7 +95,8 @@ def _linear_inverse(result: LinearInverse | DiscreteInverse, fig: Figure | None,
         ax.grid(True, alpha=0.3)
         ax.legend(loc="best", fontsize="small", ncol=2)
     axes[-1].set_xlabel("time [s]")
-    fig.suptitle(title if title is not None else f"Stable inverse of a linear plant: {tr!r}")
+    kind = "a linear plant" if type(result).__name__ in ("LinearInverse", "DiscreteInverse") else "a mechanical plant"
+    fig.suptitle(title if title is not None else f"Stable inverse of {kind}: {tr!r}")
     return fig
 
 
@@ -135,7 +136,8 @@ def stable_inverse(
     KeyError
         For an unknown state name.
 
-    A linear plant's inverse (:class:`stinv.LinearInverse`, :class:`stinv.DiscreteInverse`) is
+    Any other plant's inverse (:class:`stinv.SystemInverse`, :class:`stinv.LinearInverse`,
+    :class:`stinv.DiscreteInverse`) is
     drawn as ``y_d``, ``u_d`` and its desired states (``states`` does not apply).
 
     Examples
@@ -147,9 +149,9 @@ def stable_inverse(
     ['output [rad]', 'input [N m]', 'displacement [m]', 'angle [rad]']
     """
     _check_title(title)
-    if isinstance(result, (LinearInverse, DiscreteInverse)):
+    if isinstance(result, (SystemInverse, DiscreteInverse)):
         return _linear_inverse(result, fig, title)
-    _check("result", result, (StableInverse,), "a stinv.StableInverse, LinearInverse or DiscreteInverse")
+    _check("result", result, (StableInverse,), "a stinv.StableInverse, SystemInverse, LinearInverse or DiscreteInverse")
     if isinstance(states, (str, bytes)) or not isinstance(states, Sequence):
         raise TypeError(f"states must be a sequence of state names, got {type(states).__name__}")
     for name in states:

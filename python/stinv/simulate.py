@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from . import _core
+from .errors import _option_error
 from .parameters import Parameters
 from .parameters import _resolve as _resolve_parameters
 from .trajectory import Trajectory
@@ -51,8 +52,12 @@ class Simulation:
         ``max |u|`` (N m).
     max_internal : float
         ``max |eta|_inf`` with ``eta = (x_p, y_p, theta_l - theta_r, theta_p)``.
-    max_link_deflection : float
-        ``max |theta_l - theta_r|`` (rad).
+    max_link_deflection : float or None
+        ``max |theta_l - theta_r|`` (rad; the robot only, else ``None``).
+    state_names : tuple of str
+        The columns of ``x``.
+    system : str
+        The plant's kind (``"robot"``, ``"mechanical"``, ``"linear"``, ...).
     diverged : bool
         Whether a state passed the divergence bound (the run stops there).
     diverged_at : float or None
@@ -79,7 +84,12 @@ class Simulation:
         self.final_abs_error: float = m["final_abs_error"]
         self.u_max: float = m["u_max"]
         self.max_internal: float = m["max_internal"]
-        self.max_link_deflection: float = float(np.max(np.abs(self.x[:, 2] - self.x[:, 3]))) if len(self.x) else 0.0
+        self.state_names: tuple[str, ...] = tuple(raw.get("state_names", ()))
+        self.system: str = raw.get("system", "robot")
+        robot = self.system == "robot" and len(self.x)
+        self.max_link_deflection: float | None = (
+            float(np.max(np.abs(self.x[:, 2] - self.x[:, 3]))) if robot else (0.0 if self.system == "robot" else None)
+        )
         self.diverged: bool = m["diverged"]
         self.diverged_at: float | None = m["diverged_at"]
         self.rhs_evals: int = raw["rhs_evals"]
@@ -122,11 +132,10 @@ def _config(
     plant: Parameters | Mapping[str, Any] | None,
     simulation: Mapping[str, Any],
 ) -> dict[str, Any]:
-    kind, t0, tf, start, height = trajectory._fields()
     cfg: dict[str, Any] = {
         "variant": params.variant,
         "parameters": params.to_dict(),
-        "trajectory": {"kind": kind, "t0": t0, "tf": tf, "start": start, "height": height},
+        "trajectory": trajectory._spec(),
         "solver": {"method": method, **dict(solver_options or {})},
         "controller": {
             k: v
@@ -160,6 +169,7 @@ def simulate(
     dt: float | None = None,
     integrator: str | None = None,
     solver_options: Mapping[str, Any] | None = None,
+    gains: Sequence[float] | None = None,
 ) -> Simulation:
     """Simulate the closed loop from ``t_start`` (at rest unless ``x0``) to ``t_end``.
 
@@ -167,8 +177,11 @@ def simulate(
 
     Parameters
     ----------
-    params : Parameters or mapping, optional
-        The model the controller is designed on (Table 1, printed model, by default).
+    params : Parameters, mapping, MechanicalSystem, LinearSystem or python-control model, optional
+        The model the controller is designed on (the robot: Table 1, printed model, by default).
+        For a plant other than the robot the feedback is the LQR design at the start
+        equilibrium (identity weights) unless ``gains`` are given, and ``controller`` is
+        ``"stable-inversion"``, ``"pd"`` (the feedback alone) or ``"causal-inversion"``.
     controller : str, optional
         One of :data:`CONTROLLERS`.
     trajectory : Trajectory, optional
@@ -201,6 +214,9 @@ def simulate(
     Every default left as ``None`` is the Rust core's own (``stinv simulate`` uses the same).
     solver_options : mapping, optional
         Options of the stable inverse (see :func:`stinv.default_options`).
+    gains : sequence of float, optional
+        State feedback ``u = u_d + K (x_d - x)``, one gain per state (any plant; for the robot
+        instead of the PD law (25)).
 
     Returns
     -------
@@ -223,7 +239,21 @@ def simulate(
     >>> stinv.simulate(controller="causal-inversion").diverged
     True
     """
-    p = _resolve_parameters(params)
+    from .linear import as_linear_system
+    from .mechanical import MechanicalSystem
+
+    other: dict[str, Any] | None = None
+    if isinstance(params, MechanicalSystem):
+        other = params._config_section()
+    elif params is not None and not isinstance(params, (Parameters, Mapping)):
+        linear = as_linear_system(params)
+        if linear is not None:
+            if linear.is_discrete:
+                raise _option_error(
+                    "params", None, "simulate runs continuous plants; a discrete plant's inverse is fed through the "
+                    "plant by stinv.stable_inverse(system, ...).compare()"
+                )
+            other = linear._config_section()
     traj = _resolve_trajectory(trajectory)
     if not isinstance(controller, str):
         raise TypeError(f"controller must be a str, got {controller!r}")
@@ -236,7 +266,32 @@ def simulate(
         if isinstance(x0, (str, bytes)):
             raise TypeError(f"x0 must be a sequence of numbers, got the string {x0!r}")
         sim["x0"] = [float(v) for v in x0]
+    if gains is not None:
+        if isinstance(gains, (str, bytes)):
+            raise TypeError(f"gains must be a sequence of numbers, got the string {gains!r}")
+        gains = [float(g) for g in gains]
+    if other is not None:
+        for name, value in (("ap", ap), ("ad", ad), ("poles", poles)):
+            if value is not None:
+                raise _option_error(name, value, f"{name} applies to the robot only (use gains for state feedback)")
+        cfg: dict[str, Any] = {
+            "system": other,
+            "trajectory": traj._spec(),
+            "solver": {"method": method, **dict(solver_options or {})},
+            "controller": {} if gains is None else {"gains": gains},
+            "simulation": sim,
+        }
+        if plant is not None:
+            if not isinstance(plant, Mapping):
+                raise TypeError("plant must be a mapping of parameter overrides for a mechanical system")
+            if other["kind"] != "mechanical":
+                raise _option_error("plant", None, "a linear plant takes no plant overrides: the simulated plant is the model")
+            cfg["plant"] = {"parameters": {str(k): float(v) for k, v in plant.items()}}
+        return Simulation(_core.simulate(cfg, controller))
+    p = _resolve_parameters(params)
     cfg = _config(p, traj, method, solver_options, ap, ad, poles, plant, sim)
+    if gains is not None:
+        cfg["controller"]["gains"] = gains
     return Simulation(_core.simulate(cfg, controller))
 
 

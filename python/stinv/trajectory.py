@@ -1,11 +1,15 @@
-"""Desired output trajectories ``y_d(t)`` with analytic derivatives.
+"""Desired output trajectories ``y_d(t)`` with analytic derivatives, evaluated in Rust.
 
-Both kinds are rest-to-rest: constant ``start`` before ``t0``, constant ``start + height`` after
+Every kind is rest-to-rest: constant ``start`` before ``t0``, constant ``start + height`` after
 ``tf``. With ``s = (t - t0) / (tf - t0)``:
 
 * ``"paper"`` (section 4): ``y_d = start + height (s - sin(2 pi s) / (2 pi))``; with ``t0 = 1``,
   ``tf = 2``, ``height = 2`` this is ``2 (t - t0) - sin(2 pi (t - t0)) / pi``. It is C^2.
 * ``"septic"``: ``y_d = start + height (35 s^4 - 84 s^5 + 70 s^6 - 20 s^7)``, C^3.
+* ``"polynomial"`` (:class:`PolynomialTrajectory`): the rest-to-rest polynomial of degree
+  ``2k + 1`` whose first ``k`` derivatives vanish at both ends, C^k (``k = 3`` is the septic).
+* ``"samples"`` (:meth:`Trajectory.from_samples`): the odd-degree spline through samples, at
+  rest at both ends, optionally after Whittaker-Henderson smoothing of noisy samples.
 """
 
 from __future__ import annotations
@@ -16,10 +20,18 @@ import numpy as np
 
 from . import _core
 
-__all__ = ["Trajectory", "PaperTrajectory", "SepticTrajectory", "OutputJet", "KINDS"]
+__all__ = [
+    "Trajectory",
+    "PaperTrajectory",
+    "SepticTrajectory",
+    "PolynomialTrajectory",
+    "SampledTrajectory",
+    "OutputJet",
+    "KINDS",
+]
 
-#: The trajectory kinds.
-KINDS: tuple[str, ...] = ("paper", "septic")
+#: The trajectory kinds (from the core).
+KINDS: tuple[str, ...] = _core.TRAJECTORY_KINDS
 
 ArrayOrFloat = Union[float, np.ndarray]
 
@@ -74,12 +86,14 @@ class Trajectory:
     0.25
     """
 
-    __slots__ = ("_kind", "_t0", "_tf", "_start", "_height")
+    __slots__ = ("_kind", "_t0", "_tf", "_start", "_height", "_extra", "_smoothness")
     _kind: str
     _t0: float
     _tf: float
     _start: float
     _height: float
+    _extra: tuple[tuple[str, Any], ...]
+    _smoothness: int
 
     def __init__(
         self,
@@ -91,17 +105,85 @@ class Trajectory:
     ) -> None:
         if not isinstance(kind, str):
             raise TypeError(f"trajectory kind must be a str, got {kind!r}")
-        fields = (kind, _field("t0", t0), _field("tf", tf), _field("start", start), _field("height", height))
-        _core.check_trajectory(*fields)
-        for slot, value in zip(Trajectory.__slots__, fields):
+        spec = {"kind": kind, "t0": _field("t0", t0), "tf": _field("tf", tf), "start": _field("start", start)}
+        spec["height"] = _field("height", height)
+        self._set(spec, kind)
+
+    def _set(self, spec: dict[str, Any], kind: str) -> None:
+        """Validate ``spec`` in the core and keep its resolved fields."""
+        resolved = dict(_core.check_trajectory(spec))
+        a, b = resolved.pop("rest")
+        t0, tf = resolved.pop("transition")
+        smoothness = resolved.pop("continuity")
+        extra = tuple(
+            (k, tuple(v) if isinstance(v, list) else v)
+            for k, v in sorted(resolved.items())
+            if k not in ("kind", "t0", "tf", "start", "height")
+        )
+        for slot, value in zip(
+            Trajectory.__slots__, (kind, float(t0), float(tf), float(a), float(b - a), extra, smoothness)
+        ):
             object.__setattr__(self, slot, value)
+
+    @classmethod
+    def from_samples(
+        cls, t: Any, y: Any, degree: int = 5, smoothing: float | None = None
+    ) -> SampledTrajectory:
+        """The reference through samples ``(t_i, y_i)``: the spline of odd ``degree`` (C^(degree-1)
+        between the samples), at rest at the first and last value.
+
+        Parameters
+        ----------
+        t, y : array_like
+            Sample times (strictly increasing) and values; at least 2.
+        degree : int, optional
+            Odd, 3 to 15 (default 5: C^4 inside, enough for relative degree 2 without breakpoints).
+        smoothing : float, optional
+            Weight ``lambda >= 0`` of the Whittaker-Henderson smoother applied to the samples
+            first (third differences, normalised to the mean spacing; default: none, the spline
+            interpolates). On a uniform grid a component of period ``P`` samples is attenuated
+            by ``1 / (1 + lambda (2 sin(pi / P))^6)``: ``lambda = 1e4`` halves a period of about
+            29 samples, quadratics pass unchanged.
+
+        Raises
+        ------
+        TrajectoryError
+            For unsorted or non-finite samples, an even or out-of-range degree, a negative
+            smoothing weight.
+
+        Examples
+        --------
+        >>> import numpy as np, stinv
+        >>> t = np.linspace(1.0, 2.0, 21)
+        >>> tr = stinv.Trajectory.from_samples(t, 0.5 * (1 - np.cos(np.pi * (t - 1))))
+        >>> tr.kind, tr.t0, tr.tf, tr.start, round(tr.y_end, 12)
+        ('samples', 1.0, 2.0, 0.0, 1.0)
+        >>> round(float(tr(1.5)), 6)
+        0.5
+        """
+        return SampledTrajectory(t, y, degree, smoothing)
+
+    def _spec(self) -> dict[str, Any]:
+        """The trajectory as the core reads it (the TOML ``[trajectory]`` table)."""
+        if self._kind == "samples":
+            spec: dict[str, Any] = {"kind": "samples"}
+        else:
+            spec = {"kind": self._kind, "t0": self._t0, "tf": self._tf, "start": self._start, "height": self._height}
+        for k, v in self._extra:
+            spec[k] = list(v) if isinstance(v, tuple) else v
+        return spec
 
     # -- fields -------------------------------------------------------------------------------
 
     @property
     def kind(self) -> str:
-        """``"paper"`` or ``"septic"``."""
+        """``"paper"``, ``"septic"``, ``"polynomial"`` or ``"samples"``."""
         return self._kind
+
+    @property
+    def smoothness(self) -> int:
+        """``k`` of C^k: how many derivatives are continuous everywhere."""
+        return self._smoothness
 
     @property
     def t0(self) -> float:
@@ -133,8 +215,8 @@ class Trajectory:
         """``tf - t0`` (s)."""
         return self._tf - self._t0
 
-    def _fields(self) -> tuple[str, float, float, float, float]:
-        return (self._kind, self._t0, self._tf, self._start, self._height)
+    def _fields(self) -> tuple[Any, ...]:
+        return (self._kind, self._t0, self._tf, self._start, self._height, self._extra)
 
     # -- evaluation ---------------------------------------------------------------------------
 
@@ -168,7 +250,7 @@ class Trajectory:
         """
         arr = np.asarray(t, dtype=float)
         flat = np.ascontiguousarray(arr.reshape(-1))
-        jet = _core.trajectory_jet(*self._fields(), flat)
+        jet = _core.trajectory_jet(self._spec(), flat)
         if arr.ndim == 0:
             return OutputJet(*(float(v) for v in jet[0]))
         return OutputJet(*(jet[:, k].reshape(arr.shape) for k in range(4)))
@@ -188,6 +270,15 @@ class Trajectory:
         return hash(self._fields())
 
     def __repr__(self) -> str:
+        if self._kind == "samples":
+            extra = dict(self._extra)
+            return f"SampledTrajectory(samples={len(extra['times'])}, t=[{self._t0!r}, {self._tf!r}], degree={extra['degree']})"
+        if self._kind == "polynomial":
+            k = dict(self._extra).get("smoothness", 3)
+            return (
+                f"PolynomialTrajectory(t0={self._t0!r}, tf={self._tf!r}, start={self._start!r}, "
+                f"height={self._height!r}, smoothness={k!r})"
+            )
         if self._kind == "paper":
             extra = f", start={self._start!r}" if self._start != 0.0 else ""
             return f"PaperTrajectory(t0={self._t0!r}, tf={self._tf!r}, height={self._height!r}{extra})"
@@ -197,7 +288,7 @@ class Trajectory:
         raise AttributeError("trajectories are immutable; build a new one")
 
     def __reduce__(self):
-        return (_trajectory_from_fields, self._fields())
+        return (_trajectory_from_spec, (self._spec(),))
 
     def __copy__(self) -> Trajectory:
         return self
@@ -262,12 +353,77 @@ class SepticTrajectory(Trajectory):
         super().__init__("septic", t0, tf, start, height)
 
 
-def _trajectory_from_fields(kind: str, t0: float, tf: float, start: float, height: float) -> Trajectory:
+class PolynomialTrajectory(Trajectory):
+    """The rest-to-rest polynomial of degree ``2k + 1`` from ``start`` to ``start + height``
+    over ``[t0, tf]``, its first ``k = smoothness`` derivatives zero at both ends (C^k).
+
+    A plant of relative degree ``r`` needs ``smoothness >= r`` (``y_d^(r)`` continuous) for an
+    inverse without jumps in ``u_d``.
+
+    Examples
+    --------
+    >>> import stinv
+    >>> tr = stinv.PolynomialTrajectory(0.0, 1.0, 0.0, 1.0, smoothness=5)
+    >>> tr.smoothness, tr(0.5), tr.evaluate(0.0).dddy
+    (5, 0.5, 0.0)
+    """
+
+    __slots__ = ()
+
+    def __init__(
+        self, t0: float = 1.0, tf: float = 2.0, start: float = 0.0, height: float = 2.0, smoothness: int = 3
+    ) -> None:
+        if isinstance(smoothness, bool) or not isinstance(smoothness, (int, np.integer)):
+            raise TypeError(f"smoothness must be an int, got {smoothness!r}")
+        spec = {"kind": "polynomial", "t0": _field("t0", t0), "tf": _field("tf", tf)}
+        spec.update(start=_field("start", start), height=_field("height", height), smoothness=int(smoothness))
+        self._set(spec, "polynomial")
+
+
+class SampledTrajectory(Trajectory):
+    """The reference through samples (see :meth:`Trajectory.from_samples`): ``t0``/``tf`` are
+    the first and last sample times, ``start``/``y_end`` the (smoothed) first and last values.
+    """
+
+    __slots__ = ()
+
+    def __init__(self, t: Any, y: Any, degree: int = 5, smoothing: float | None = None) -> None:
+        tt = np.asarray(t, dtype=float).reshape(-1)
+        yy = np.asarray(y, dtype=float).reshape(-1)
+        if isinstance(degree, bool) or not isinstance(degree, (int, np.integer)):
+            raise TypeError(f"degree must be an int, got {degree!r}")
+        spec: dict[str, Any] = {"kind": "samples", "times": tt.tolist(), "values": yy.tolist(), "degree": int(degree)}
+        if smoothing is not None:
+            spec["smoothing"] = _field("smoothing", smoothing)
+        self._set(spec, "samples")
+
+    @property
+    def times(self) -> np.ndarray:
+        """The sample times."""
+        return np.asarray(dict(self._extra)["times"])
+
+    @property
+    def values(self) -> np.ndarray:
+        """The sample values the spline passes through (smoothed if asked)."""
+        return np.asarray(dict(self._extra)["values"])
+
+
+def _trajectory_from_spec(spec: dict[str, Any]) -> Trajectory:
+    kind = spec["kind"]
+    if kind == "samples":
+        return SampledTrajectory(spec["times"], spec["values"], spec.get("degree", 5))
+    if kind == "polynomial":
+        return PolynomialTrajectory(spec["t0"], spec["tf"], spec["start"], spec["height"], spec.get("smoothness", 3))
     if kind == "paper":
-        return PaperTrajectory(t0, tf, height, start)
+        return PaperTrajectory(spec["t0"], spec["tf"], spec["height"], spec["start"])
     if kind == "septic":
-        return SepticTrajectory(t0, tf, start, height)
-    return Trajectory(kind, t0, tf, start, height)
+        return SepticTrajectory(spec["t0"], spec["tf"], spec["start"], spec["height"])
+    return Trajectory(kind, spec["t0"], spec["tf"], spec["start"], spec["height"])
+
+
+# Pickles of earlier versions name this constructor.
+def _trajectory_from_fields(kind: str, t0: float, tf: float, start: float, height: float) -> Trajectory:
+    return _trajectory_from_spec({"kind": kind, "t0": t0, "tf": tf, "start": start, "height": height})
 
 
 def _resolve(trajectory: Trajectory | None) -> Trajectory:

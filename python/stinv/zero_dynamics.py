@@ -106,9 +106,10 @@ def zero_dynamics(
 
     Parameters
     ----------
-    params : Parameters, mapping, LinearSystem or python-control model, optional
+    params : Parameters, mapping, MechanicalSystem, LinearSystem or python-control model, optional
         The robot (Table 1 with the printed model by default; a mapping is passed to
-        :meth:`Parameters.from_dict`), or a linear plant, for which the result is a
+        :meth:`Parameters.from_dict`), a :class:`stinv.MechanicalSystem` (result:
+        :class:`stinv.SystemZeroDynamics`), or a linear plant, for which the result is a
         :class:`stinv.LinearZeros` (zeros, poles, relative degree: the zero dynamics of a linear
         plant do not depend on ``at``).
     at : float, optional
@@ -147,6 +148,10 @@ def zero_dynamics(
         raise TypeError(f"at must be a real number, got {at!r}")
     if params is not None and not isinstance(params, (Parameters, Mapping)):
         from .linear import as_linear_system, linear_zeros
+        from .mechanical import MechanicalSystem, mechanical_zeros
+
+        if isinstance(params, MechanicalSystem):
+            return mechanical_zeros(params, float(at), float(tol))
 
         linear = as_linear_system(params)
         if linear is not None:

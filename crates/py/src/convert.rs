@@ -66,6 +66,28 @@ pub fn trajectory(kind: &str, t0: f64, tf: f64, start: f64, height: f64) -> Resu
     })?)
 }
 
+/// A trajectory from Python: a dict shaped like the TOML `[trajectory]` table (every kind,
+/// samples included), or the tuple `(kind, t0, tf, start, height)`.
+pub fn trajectory_arg(v: &Bound<'_, PyAny>) -> Result<Trajectory> {
+    if let Ok((kind, t0, tf, start, height)) = v.extract::<(String, f64, f64, f64, f64)>() {
+        return trajectory(&kind, t0, tf, start, height);
+    }
+    if !v.is_instance_of::<PyDict>() {
+        return Err(Error::type_error(format!(
+            "trajectory must be a dict or (kind, t0, tf, start, height), got {}",
+            v.get_type().name()?
+        )));
+    }
+    let value = to_json("trajectory", v)?;
+    let spec: TrajectorySpec = serde_json::from_value(value).map_err(|e| {
+        Error::new(
+            crate::error::Kind::Trajectory,
+            format!("invalid trajectory: {e}"),
+        )
+    })?;
+    Ok(Trajectory::try_from(spec)?)
+}
+
 /// The method from its name.
 pub fn method(name: &str) -> Result<Method> {
     name.parse::<Method>().map_err(|_| {

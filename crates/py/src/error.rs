@@ -31,7 +31,9 @@ use stinv::config::ConfigError;
 use stinv::inversion::InversionError;
 use stinv::linalg::SplitError;
 use stinv::names::UnknownName;
+use stinv::expr::ExprError;
 use stinv::plants::cartpole::CartPoleError;
+use stinv::plants::expression::ExpressionError;
 use stinv::plants::linear::LinearError;
 use stinv::plants::robot::ModelError;
 use stinv::plants::MechanicalError;
@@ -476,6 +478,65 @@ impl From<LinearError> for Error {
     }
 }
 
+impl From<ExpressionError> for Error {
+    fn from(e: ExpressionError) -> Self {
+        let message = e.to_string();
+        let err = Error::new(Kind::Parameter, message);
+        match e {
+            ExpressionError::Expr { field, source } => {
+                let err = err.with("name", Attr::Str(field));
+                match source {
+                    ExprError::Syntax { expr, position, .. }
+                    | ExprError::NonFinite { expr, position, .. } => err
+                        .with("expression", Attr::Str(expr))
+                        .with("position", Attr::Int(position)),
+                    ExprError::UnknownSymbol {
+                        expr,
+                        name,
+                        position,
+                        ..
+                    }
+                    | ExprError::UnknownFunction {
+                        expr,
+                        name,
+                        position,
+                        ..
+                    } => err
+                        .with("expression", Attr::Str(expr))
+                        .with("position", Attr::Int(position))
+                        .with("symbol", Attr::Str(name)),
+                }
+            }
+            ExpressionError::Parameter { name, value } => err
+                .with("name", Attr::Str(name))
+                .with("value", Attr::Float(value)),
+            ExpressionError::OutputNotLinear { field, .. } => {
+                err.with("name", Attr::Str(field))
+            }
+            ExpressionError::Shape { .. }
+            | ExpressionError::SingularMass { .. }
+            | ExpressionError::Plant(_) => err,
+        }
+    }
+}
+
+impl From<MechanicalError<std::convert::Infallible>> for Error {
+    fn from(e: MechanicalError<std::convert::Infallible>) -> Self {
+        match e {
+            // The description of the plant: ParameterError.
+            MechanicalError::InvalidOutput { .. }
+            | MechanicalError::InvalidComplement { .. }
+            | MechanicalError::NoRelativeDegree { .. }
+            | MechanicalError::NoEquilibrium { .. } => Error::new(Kind::Parameter, e.to_string()),
+            // Evaluations along a trajectory: numerical.
+            MechanicalError::Singular { .. } | MechanicalError::NonFinite { .. } => {
+                Error::new(Kind::Integration, e.to_string())
+            }
+            MechanicalError::Model(never) => match never {},
+        }
+    }
+}
+
 impl From<ZeroDynamicsError> for Error {
     fn from(e: ZeroDynamicsError) -> Self {
         let message = e.to_string();
@@ -500,6 +561,9 @@ impl From<SystemError> for Error {
         }
         if let Some(l) = e.downcast_ref::<LinearError>() {
             return l.clone().into();
+        }
+        if let Some(m) = e.downcast_ref::<MechanicalError<std::convert::Infallible>>() {
+            return m.clone().into();
         }
         Error::new(Kind::Integration, e.to_string())
     }
@@ -573,6 +637,10 @@ impl From<ConfigError> for Error {
             ConfigError::Linear(l) => (
                 format!("invalid config: {message}"),
                 Some(Box::new(Error::from(l))),
+            ),
+            ConfigError::Expression(x) => (
+                format!("invalid config: {message}"),
+                Some(Box::new(Error::from(x))),
             ),
             // Io, Parse, Solver (and sections added later): the message says it all.
             _ => (message, None),

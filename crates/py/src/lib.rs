@@ -11,6 +11,7 @@
 mod convert;
 mod error;
 mod linear;
+mod mechanical;
 
 use numpy::ndarray::{Array1, Array2};
 use numpy::IntoPyArray;
@@ -48,26 +49,29 @@ fn check_parameters<'py>(
     Ok(convert::parameters_dict(py, robot.params())?)
 }
 
-/// Validate a trajectory's fields.
+/// Validate a trajectory (a dict as the TOML `[trajectory]` table, or the 5-tuple); returns
+/// its resolved fields as a dict (every field given; samples smoothed) with its rest values
+/// and transition.
 #[pyfunction]
-fn check_trajectory(kind: &str, t0: f64, tf: f64, start: f64, height: f64) -> Result<()> {
-    convert::trajectory(kind, t0, tf, start, height)?;
-    Ok(())
+fn check_trajectory<'py>(py: Python<'py>, trajectory: &Bound<'py, PyAny>) -> Result<Bound<'py, PyAny>> {
+    let traj = convert::trajectory_arg(trajectory)?;
+    let d = convert::to_py(py, &traj)?;
+    let (a, b) = traj.rest();
+    let (t0, tf) = traj.transition();
+    d.set_item("rest", (a, b))?;
+    d.set_item("transition", (t0, tf))?;
+    d.set_item("continuity", traj.smoothness())?;
+    Ok(d)
 }
 
 /// `[y, y', y'', y''']` of a trajectory at each time (an `n x 4` array).
 #[pyfunction]
-#[allow(clippy::too_many_arguments)]
 fn trajectory_jet<'py>(
     py: Python<'py>,
-    kind: &str,
-    t0: f64,
-    tf: f64,
-    start: f64,
-    height: f64,
+    trajectory: &Bound<'py, PyAny>,
     t: PyReadonlyArray1<'py, f64>,
 ) -> Result<Bound<'py, PyArray2<f64>>> {
-    let traj = convert::trajectory(kind, t0, tf, start, height)?;
+    let traj = convert::trajectory_arg(trajectory)?;
     let t = t.as_array();
     if let Some(bad) = t.iter().find(|x| x.is_nan()) {
         return Err(Error::new(
@@ -367,7 +371,7 @@ fn invert(
     py: Python<'_>,
     parameters: Option<&Bound<'_, PyDict>>,
     variant: &str,
-    trajectory: (String, f64, f64, f64, f64),
+    trajectory: &Bound<'_, PyAny>,
     method: &str,
     options: Option<&Bound<'_, PyDict>>,
     progress: Option<Py<PyAny>>,
@@ -382,7 +386,7 @@ fn invert(
 fn invert_linear(
     py: Python<'_>,
     system: &linear::PyLinearSystem,
-    trajectory: (String, f64, f64, f64, f64),
+    trajectory: &Bound<'_, PyAny>,
     method: &str,
     options: Option<&Bound<'_, PyDict>>,
     progress: Option<Py<PyAny>>,
@@ -396,17 +400,44 @@ fn invert_linear(
     invert_system(py, any, trajectory, method, options, progress)
 }
 
-/// The body of [`invert`] and [`invert_linear`].
-fn invert_system(
+/// Compute the stable inverse of a mechanical plant given as expressions (as [`invert`]).
+#[pyfunction]
+#[pyo3(signature = (system, trajectory, method="exact", options=None, progress=None))]
+fn invert_mechanical(
     py: Python<'_>,
-    robot: AnySystem,
-    trajectory: (String, f64, f64, f64, f64),
+    system: &mechanical::PyMechanicalSystem,
+    trajectory: &Bound<'_, PyAny>,
     method: &str,
     options: Option<&Bound<'_, PyDict>>,
     progress: Option<Py<PyAny>>,
 ) -> Result<PyStableInverse> {
-    let (kind, t0, tf, start, height) = trajectory;
-    let traj = convert::trajectory(&kind, t0, tf, start, height)?;
+    invert_system(py, system.any_system(), trajectory, method, options, progress)
+}
+
+/// The linearised zero dynamics of a mechanical plant given as expressions at the constant
+/// output `at`, as a dict (eigenvalues, split, names).
+#[pyfunction]
+#[pyo3(signature = (system, at=0.0, tol=stinv::linalg::split::DEFAULT_HYPERBOLICITY_TOL))]
+fn mechanical_zero_dynamics<'py>(
+    py: Python<'py>,
+    system: &mechanical::PyMechanicalSystem,
+    at: f64,
+    tol: f64,
+) -> Result<Bound<'py, PyAny>> {
+    let summary = system.any_system().zero_dynamics(at, tol)?;
+    convert::to_py(py, &summary)
+}
+
+/// The body of [`invert`], [`invert_linear`] and [`invert_mechanical`].
+fn invert_system(
+    py: Python<'_>,
+    robot: AnySystem,
+    trajectory: &Bound<'_, PyAny>,
+    method: &str,
+    options: Option<&Bound<'_, PyDict>>,
+    progress: Option<Py<PyAny>>,
+) -> Result<PyStableInverse> {
+    let traj = convert::trajectory_arg(trajectory)?;
     let opts = convert::inversion_options(method, options)?;
     if let Some(cb) = &progress {
         if !cb.bind(py).is_callable() {
@@ -531,6 +562,8 @@ fn simulate<'py>(
     d.set_item("y_d", convert::vector(py, sim.yd))?;
     d.set_item("u", convert::vector(py, sim.u))?;
     d.set_item("x", convert::rows(py, &sim.x, nx))?;
+    d.set_item("state_names", sim.state_names.clone())?;
+    d.set_item("system", cfg.system.kind.name())?;
     d.set_item("metrics", convert::to_py(py, &sim.metrics)?)?;
     d.set_item("rhs_evals", sim.stats.rhs_evals)?;
     d.set_item("steps", sim.stats.accepted)?;
@@ -596,6 +629,11 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyStableInverse>()?;
     m.add_class::<linear::PyLinearSystem>()?;
     m.add_class::<linear::PyDiscreteInverse>()?;
+    m.add_class::<mechanical::PyMechanicalSystem>()?;
+    m.add_function(wrap_pyfunction!(mechanical::mechanical_system, m)?)?;
+    m.add_function(wrap_pyfunction!(invert_mechanical, m)?)?;
+    m.add_function(wrap_pyfunction!(mechanical_zero_dynamics, m)?)?;
+    m.add("TRAJECTORY_KINDS", PyTuple::new(py, stinv::reference::KINDS)?)?;
     m.add_function(wrap_pyfunction!(linear::linear_system, m)?)?;
     m.add_function(wrap_pyfunction!(linear::linear_from_tf, m)?)?;
     m.add_function(wrap_pyfunction!(linear::invert_discrete, m)?)?;

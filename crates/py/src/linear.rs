@@ -186,13 +186,14 @@ pub struct PyDiscreteInverse {
     inner: DiscreteInverse<Trajectory>,
 }
 
-/// Invert a discrete plant along a trajectory `(kind, t0, tf, start, height)`.
+/// Invert a discrete plant along a trajectory (a dict as the TOML `[trajectory]` table, or
+/// `(kind, t0, tf, start, height)`).
 #[pyfunction]
 #[pyo3(signature = (system, trajectory, tail_tol=1e-12, hyperbolicity_tol=1e-8, max_tail_samples=100_000))]
 pub fn invert_discrete(
     py: Python<'_>,
     system: &PyLinearSystem,
-    trajectory: (String, f64, f64, f64, f64),
+    trajectory: &Bound<'_, PyAny>,
     tail_tol: f64,
     hyperbolicity_tol: f64,
     max_tail_samples: u64,
@@ -203,8 +204,7 @@ pub fn invert_discrete(
             "invert_discrete needs a discrete plant (dt set)",
         ));
     };
-    let (kind, t0, tf, start, height) = trajectory;
-    let traj = convert::trajectory(&kind, t0, tf, start, height)?;
+    let traj = convert::trajectory_arg(trajectory)?;
     let opts = DiscreteOptions {
         tail_tol,
         hyperbolicity_tol,
