@@ -1,14 +1,14 @@
-"""The TOML configuration shared with the ``stinv`` command line.
+"""The TOML configuration shared with the ``stinv`` command line: every section.
 
 .. code-block:: toml
 
-    variant = "printed"          # or "lagrangian"
-
-    [parameters]                 # Table 1 overrides, by the paper's names
-    k3 = 8.0
+    [system]                     # the plant (default: the paper's robot)
+    kind = "robot"               # or "cart-pole", "linear", "mechanical"
+    variant = "printed"          # robot: or "lagrangian"
+    parameters = { k3 = 8.0 }    # Table 1 overrides, by the paper's names
 
     [trajectory]                 # the desired output
-    kind = "paper"               # or "septic"
+    kind = "paper"               # or "septic", "polynomial", "samples"
     t0 = 1.0
     tf = 2.0
     height = 2.0
@@ -16,6 +16,8 @@
     [solver]                     # stable inversion options (see stinv.default_options)
     method = "exact"
     padding = 1.0
+
+    [controller]                 # and [plant], [simulation]: see Config.simulate
 
 Unknown keys anywhere are errors (:class:`ConfigError`).
 """
@@ -27,38 +29,48 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from . import _core
-from .inversion import Progress, StableInverse, stable_inverse
+from .inversion import Progress, stable_inverse
 from .parameters import Parameters
-from .trajectory import Trajectory, _trajectory_from_fields
+from .trajectory import Trajectory, _trajectory_from_spec
 
 __all__ = ["Config", "load_config", "parse_config"]
 
 
 @dataclass(frozen=True)
 class Config:
-    """A parsed configuration: every section has the paper's defaults.
+    """A parsed configuration: every section, with the core's defaults filled in.
 
     Attributes
     ----------
-    parameters : Parameters
-        Table 1 with the ``[parameters]`` overrides and the ``variant``.
+    system : Parameters, MechanicalSystem, LinearSystem or dict
+        The ``[system]`` section as the object :func:`stinv.stable_inverse` takes: the robot's
+        :class:`Parameters` (``kind = "robot"``, the default), a
+        :class:`stinv.MechanicalSystem`, a :class:`stinv.LinearSystem`, or the table itself
+        (``kind = "cart-pole"``).
+    parameters : Parameters or None
+        The robot's parameters (Table 1 with the overrides and the ``variant``); ``None`` for
+        other plants.
     trajectory : Trajectory
-        The ``[trajectory]`` section.
+        The ``[trajectory]`` section (any kind, samples included).
     solver : dict
-        Every solver option (``[solver]`` over the defaults), including ``method``: pass as
-        ``stable_inverse(cfg.parameters, cfg.trajectory, **cfg.solver)``, or call
-        :meth:`stable_inverse`.
+        Every solver option (``[solver]`` over the defaults), including ``method``.
+    controller, plant, simulation : dict
+        The ``[controller]``, ``[plant]`` and ``[simulation]`` sections (used by
+        :meth:`simulate`).
     raw : dict
-        The whole configuration with every default filled in, as plain Python values
-        (including sections this package does not interpret).
+        The whole configuration with every default filled in, as plain Python values.
     """
 
-    parameters: Parameters
+    system: Any
+    parameters: Parameters | None
     trajectory: Trajectory
     solver: dict[str, Any]
+    controller: dict[str, Any]
+    plant: dict[str, Any]
+    simulation: dict[str, Any]
     raw: dict[str, Any] = field(repr=False)
 
-    def stable_inverse(self, dt: float = 1e-3, progress: Progress | None = None, **overrides: Any) -> StableInverse:
+    def stable_inverse(self, dt: float = 1e-3, progress: Progress | None = None, **overrides: Any) -> Any:
         """:func:`stinv.stable_inverse` with this configuration (``overrides`` replace solver options).
 
         Examples
@@ -70,21 +82,61 @@ class Config:
         (True, 1.0)
         """
         options = {**self.solver, **overrides}
-        return stable_inverse(self.parameters, self.trajectory, dt=dt, progress=progress, **options)
+        return stable_inverse(self.system, self.trajectory, dt=dt, progress=progress, **options)
+
+    def simulate(self, controller: str | None = None) -> Any:
+        """The closed loop of every section (as ``stinv simulate --config``): the
+        ``[controller]`` (or ``controller``), ``[plant]`` mismatch and ``[simulation]`` run.
+
+        Examples
+        --------
+        >>> import stinv
+        >>> sim = stinv.parse_config('[controller]\\nkind = "pd"\\n').simulate()
+        >>> sim.controller, bool(sim.max_abs_error > 1e-3)
+        ('pd', True)
+        """
+        from .simulate import Simulation
+
+        kind = self.controller.get("kind", "stable-inversion") if controller is None else controller
+        return Simulation(_core.simulate(self.raw, kind))
+
+
+def _system(raw: dict[str, Any]) -> tuple[Any, Parameters | None, dict[str, Any]]:
+    """The system object of a resolved configuration, the robot's parameters, and the raw
+    configuration as the core reads it back."""
+    system = raw.get("system", {})
+    kind = system.get("kind", "robot")
+    if kind == "robot":
+        overrides = raw.get("parameters") or system.get("parameters") or {}
+        variant = raw.get("variant") or system.get("variant") or "printed"
+        params = Parameters.from_dict({**Parameters().to_dict(), **overrides}, variant=variant)
+        return params, params, raw
+    if kind == "mechanical":
+        from .mechanical import _from_spec
+
+        return _from_spec(system), None, raw
+    if kind == "linear":
+        from .linear import LinearSystem
+
+        if "num" in system:
+            return LinearSystem.from_tf(system["num"], system["den"], system.get("dt")), None, raw
+        return LinearSystem(system["A"], system["B"], system["C"], system.get("D", 0.0), system.get("dt")), None, raw
+    return dict(system), None, raw
 
 
 def _from_raw(raw: dict[str, Any]) -> Config:
-    system = raw.get("system", {})
-    overrides = raw.get("parameters") or system.get("parameters") or {}
-    variant = raw.get("variant") or system.get("variant") or "printed"
-    params = Parameters.from_dict({**Parameters().to_dict(), **overrides}, variant=variant)
-    raw = {**raw, "parameters": params.to_dict(), "variant": variant}
-    t = raw["trajectory"]
-    kind = t["kind"]
-    if kind == "polynomial" and t.get("smoothness") == 3:
-        kind = "septic"
-    traj = _trajectory_from_fields(kind, t["t0"], t["tf"], t["start"], t["height"])
-    return Config(parameters=params, trajectory=traj, solver=dict(raw["solver"]), raw=raw)
+    system, params, raw = _system(raw)
+    traj = _trajectory_from_spec(raw["trajectory"])
+    return Config(
+        system=system,
+        parameters=params,
+        trajectory=traj,
+        solver=dict(raw["solver"]),
+        controller=dict(raw.get("controller", {})),
+        plant=dict(raw.get("plant", {})),
+        simulation=dict(raw.get("simulation", {})),
+        raw=raw,
+    )
 
 
 def parse_config(text: str) -> Config:

@@ -356,7 +356,9 @@ def stable_inverse(
     ----------
     params : Parameters, mapping, MechanicalSystem, LinearSystem or python-control model, optional
         The system: the robot (Table 1 with the printed model by default, or a mapping of
-        overrides), a :class:`stinv.MechanicalSystem` (result: :class:`stinv.SystemInverse`),
+        overrides), a :class:`stinv.MechanicalSystem` (result: :class:`stinv.SystemInverse`), a
+        mapping with ``"kind"`` shaped like the TOML ``[system]`` table (``{"kind":
+        "cart-pole", "parameters": {...}}``, ``"mechanical"``, ``"linear"``, ``"robot"``),
         or a linear plant (:class:`stinv.LinearSystem`, a python-control ``StateSpace`` or
         ``TransferFunction``), for which the result is a :class:`stinv.LinearInverse`
         (continuous) or :class:`stinv.DiscreteInverse` (discrete).
@@ -412,11 +414,16 @@ def stable_inverse(
     from .linear import SystemInverse, as_linear_system, stable_inverse_linear
     from .mechanical import MechanicalSystem
 
+    table = params if isinstance(params, Mapping) and "kind" in params and params["kind"] != "robot" else None
+    if isinstance(params, Mapping) and params.get("kind") == "robot":
+        params = Parameters.from_dict(dict(params.get("parameters", {})), variant=params.get("variant", "printed"))
     mechanical = params if isinstance(params, MechanicalSystem) else None
     linear = (
-        None if params is None or mechanical is not None or isinstance(params, (Parameters, Mapping)) else as_linear_system(params)
+        None
+        if params is None or mechanical is not None or isinstance(params, (Parameters, Mapping))
+        else as_linear_system(params)
     )
-    p = None if linear is not None or mechanical is not None else _resolve_parameters(params)
+    p = None if linear is not None or mechanical is not None or table is not None else _resolve_parameters(params)
     traj = _resolve_trajectory(trajectory)
     if not isinstance(method, str):
         raise TypeError(f"method must be a str, got {method!r}")
@@ -430,11 +437,14 @@ def stable_inverse(
         raise TypeError("progress must be callable or None")
     if linear is not None:
         return stable_inverse_linear(linear, traj, method, dt, progress, **solver_options)
-    if mechanical is not None:
+    if mechanical is not None or table is not None:
         if method not in METHODS:
             raise _option_error("method", method, f"unknown inversion method {method!r} (expected one of {', '.join(METHODS)})")
-        handle = _core.invert_mechanical(mechanical._handle, traj._spec(), method, solver_options, progress)
-        return SystemInverse(handle, mechanical, traj, 1e-3 if dt is None else dt)
+        if mechanical is not None:
+            handle = _core.invert_mechanical(mechanical._handle, traj._spec(), method, solver_options, progress)
+        else:
+            handle = _core.invert_table(dict(table), traj._spec(), method, solver_options, progress)
+        return SystemInverse(handle, mechanical if mechanical is not None else dict(table), traj, 1e-3 if dt is None else dt)
     if dt is None:
         dt = 1e-3
     handle = _core.invert(p.to_dict(), p.variant, traj._spec(), method, solver_options, progress)

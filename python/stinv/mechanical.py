@@ -24,7 +24,9 @@ __all__ = ["MechanicalSystem", "SystemZeroDynamics"]
 
 
 def _is_sympy(obj: Any) -> bool:
-    return type(obj).__module__.startswith("sympy")
+    # Applied undefined functions (dynamicsymbols) are classes made at run time, without a
+    # module of their own: look along the MRO.
+    return any((getattr(c, "__module__", None) or "").startswith("sympy") for c in type(obj).__mro__)
 
 
 def _param_error(name: str, message: str) -> ParameterError:
@@ -187,7 +189,7 @@ class MechanicalSystem:
     >>> cp.state_names
     ('x', 'theta', 'dx', 'dtheta')
     >>> zd = stinv.zero_dynamics(cp)            # theta'' = (g/l) sin(theta): +-sqrt(g/l)
-    >>> [round(z.real, 4) for z in zd.eigenvalues]
+    >>> [round(float(z.real), 4) for z in zd.eigenvalues]
     [-4.4294, 4.4294]
     >>> r = stinv.stable_inverse(cp, stinv.SepticTrajectory(1.0, 2.5, 0.0, 0.5), dt=0.01)
     >>> r.converged, r.x.shape[1], round(r.u_max, 3)

@@ -216,6 +216,9 @@ class Trajectory:
         return self._tf - self._t0
 
     def _fields(self) -> tuple[Any, ...]:
+        # The septic is the polynomial of smoothness 3: equal, whichever way it was written.
+        if self._kind in ("septic", "polynomial") and self._smoothness == 3:
+            return ("septic", self._t0, self._tf, self._start, self._height)
         return (self._kind, self._t0, self._tf, self._start, self._height, self._extra)
 
     # -- evaluation ---------------------------------------------------------------------------
@@ -412,8 +415,10 @@ def _trajectory_from_spec(spec: dict[str, Any]) -> Trajectory:
     kind = spec["kind"]
     if kind == "samples":
         return SampledTrajectory(spec["times"], spec["values"], spec.get("degree", 5))
+    if kind == "polynomial" and spec.get("smoothness", 3) != 3:
+        return PolynomialTrajectory(spec["t0"], spec["tf"], spec["start"], spec["height"], spec["smoothness"])
     if kind == "polynomial":
-        return PolynomialTrajectory(spec["t0"], spec["tf"], spec["start"], spec["height"], spec.get("smoothness", 3))
+        return SepticTrajectory(spec["t0"], spec["tf"], spec["start"], spec["height"])
     if kind == "paper":
         return PaperTrajectory(spec["t0"], spec["tf"], spec["height"], spec["start"])
     if kind == "septic":

@@ -78,6 +78,34 @@ pub fn trajectory_arg(v: &Bound<'_, PyAny>) -> Result<Trajectory> {
             v.get_type().name()?
         )));
     }
+    // Non-finite numbers are the trajectory's errors (naming the field and the sample), not
+    // the generic conversion's.
+    if let Ok(d) = v.cast::<PyDict>() {
+        for (key, item) in d.iter() {
+            let name: String = key.extract().unwrap_or_default();
+            let bad = |index: Option<usize>, x: f64| {
+                let what = match index {
+                    Some(i) => format!("{name}[{i}]"),
+                    None => name.clone(),
+                };
+                Error::new(
+                    crate::error::Kind::Trajectory,
+                    format!("trajectory {what} = {x} is not finite"),
+                )
+                .with("name", Attr::Str(name.clone()))
+                .with("value", Attr::Float(x))
+            };
+            if let Ok(x) = item.extract::<f64>() {
+                if !x.is_finite() {
+                    return Err(bad(None, x));
+                }
+            } else if let Ok(xs) = item.extract::<Vec<f64>>() {
+                if let Some((i, x)) = xs.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+                    return Err(bad(Some(i), *x));
+                }
+            }
+        }
+    }
     let value = to_json("trajectory", v)?;
     let spec: TrajectorySpec = serde_json::from_value(value).map_err(|e| {
         Error::new(
@@ -160,7 +188,7 @@ pub fn to_json(name: &str, v: &Bound<'_, PyAny>) -> Result<Value> {
                 None => Err(Error::option(
                     name,
                     Attr::Float(x),
-                    format!("invalid solver option {name} = {x}: must be finite"),
+                    format!("invalid {name} = {x}: must be finite"),
                 )),
             };
         }

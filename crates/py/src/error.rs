@@ -28,10 +28,10 @@ use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyComplex, PyDict, PyTuple, PyType};
 
 use stinv::config::ConfigError;
+use stinv::expr::ExprError;
 use stinv::inversion::InversionError;
 use stinv::linalg::SplitError;
 use stinv::names::UnknownName;
-use stinv::expr::ExprError;
 use stinv::plants::cartpole::CartPoleError;
 use stinv::plants::expression::ExpressionError;
 use stinv::plants::linear::LinearError;
@@ -510,9 +510,7 @@ impl From<ExpressionError> for Error {
             ExpressionError::Parameter { name, value } => err
                 .with("name", Attr::Str(name))
                 .with("value", Attr::Float(value)),
-            ExpressionError::OutputNotLinear { field, .. } => {
-                err.with("name", Attr::Str(field))
-            }
+            ExpressionError::OutputNotLinear { field, .. } => err.with("name", Attr::Str(field)),
             ExpressionError::Shape { .. }
             | ExpressionError::SingularMass { .. }
             | ExpressionError::Plant(_) => err,

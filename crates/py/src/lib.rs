@@ -53,7 +53,10 @@ fn check_parameters<'py>(
 /// its resolved fields as a dict (every field given; samples smoothed) with its rest values
 /// and transition.
 #[pyfunction]
-fn check_trajectory<'py>(py: Python<'py>, trajectory: &Bound<'py, PyAny>) -> Result<Bound<'py, PyAny>> {
+fn check_trajectory<'py>(
+    py: Python<'py>,
+    trajectory: &Bound<'py, PyAny>,
+) -> Result<Bound<'py, PyAny>> {
     let traj = convert::trajectory_arg(trajectory)?;
     let d = convert::to_py(py, &traj)?;
     let (a, b) = traj.rest();
@@ -411,7 +414,51 @@ fn invert_mechanical(
     options: Option<&Bound<'_, PyDict>>,
     progress: Option<Py<PyAny>>,
 ) -> Result<PyStableInverse> {
-    invert_system(py, system.any_system(), trajectory, method, options, progress)
+    invert_system(
+        py,
+        system.any_system(),
+        trajectory,
+        method,
+        options,
+        progress,
+    )
+}
+
+/// The system of a `[system]` table (a dict shaped like the TOML section: any kind), checked.
+fn system_from_table(system: &Bound<'_, PyAny>) -> Result<AnySystem> {
+    let value = convert::to_json("system", system)?;
+    let spec: stinv::config::SystemSpec =
+        serde_json::from_value(value).map_err(|e| stinv::config::ConfigError::Parse {
+            path: None,
+            message: format!("[system] {e}"),
+        })?;
+    let cfg = Config {
+        system: spec,
+        ..Config::default()
+    };
+    cfg.validate()?;
+    if cfg.is_discrete() {
+        return Err(Error::new(
+            error::Kind::Option,
+            "a discrete plant is inverted by stinv.LinearSystem(..., dt=...) (invert_discrete)",
+        ));
+    }
+    Ok(AnySystem::from_config(&cfg, false)?)
+}
+
+/// Compute the stable inverse of the system of a `[system]` table (as [`invert`]).
+#[pyfunction]
+#[pyo3(signature = (system, trajectory, method="exact", options=None, progress=None))]
+fn invert_table(
+    py: Python<'_>,
+    system: &Bound<'_, PyAny>,
+    trajectory: &Bound<'_, PyAny>,
+    method: &str,
+    options: Option<&Bound<'_, PyDict>>,
+    progress: Option<Py<PyAny>>,
+) -> Result<PyStableInverse> {
+    let any = system_from_table(system)?;
+    invert_system(py, any, trajectory, method, options, progress)
 }
 
 /// The linearised zero dynamics of a mechanical plant given as expressions at the constant
@@ -632,8 +679,12 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<mechanical::PyMechanicalSystem>()?;
     m.add_function(wrap_pyfunction!(mechanical::mechanical_system, m)?)?;
     m.add_function(wrap_pyfunction!(invert_mechanical, m)?)?;
+    m.add_function(wrap_pyfunction!(invert_table, m)?)?;
     m.add_function(wrap_pyfunction!(mechanical_zero_dynamics, m)?)?;
-    m.add("TRAJECTORY_KINDS", PyTuple::new(py, stinv::reference::KINDS)?)?;
+    m.add(
+        "TRAJECTORY_KINDS",
+        PyTuple::new(py, stinv::reference::KINDS)?,
+    )?;
     m.add_function(wrap_pyfunction!(linear::linear_system, m)?)?;
     m.add_function(wrap_pyfunction!(linear::linear_from_tf, m)?)?;
     m.add_function(wrap_pyfunction!(linear::invert_discrete, m)?)?;
