@@ -140,10 +140,12 @@ class Trajectory:
             Odd, 3 to 15 (default 5: C^4 inside, enough for relative degree 2 without breakpoints).
         smoothing : float, optional
             Weight ``lambda >= 0`` of the Whittaker-Henderson smoother applied to the samples
-            first (third differences, normalised to the mean spacing; default: none, the spline
-            interpolates). On a uniform grid a component of period ``P`` samples is attenuated
-            by ``1 / (1 + lambda (2 sin(pi / P))^6)``: ``lambda = 1e4`` halves a period of about
-            29 samples, quadratics pass unchanged.
+            first (third differences, normalised to the mean spacing; the samples extended by
+            their rest values at both ends; default: none, the spline interpolates). On a
+            uniform grid a component of period ``P`` samples is attenuated by
+            ``1 / (1 + lambda (2 sin(pi / P))^6)``: ``lambda = 1e4`` halves a period of about
+            29 samples. The inverse differentiates the reference ``r`` times: noisy samples
+            need smoothing (see ``examples/noisy_samples.py``).
 
         Raises
         ------

@@ -226,7 +226,7 @@ def test_noisy_samples_are_smoothed_and_inverted():
     noisy = truth + 1e-3 * rng.standard_normal(t.size)
     noisy[0], noisy[-1] = 0.0, 0.5
     raw = stinv.Trajectory.from_samples(t, noisy)
-    smooth = stinv.Trajectory.from_samples(t, noisy, smoothing=1e5)
+    smooth = stinv.Trajectory.from_samples(t, noisy, smoothing=1e4)
     fine = np.linspace(1.0, 2.5, 3001)
     err_raw = np.max(np.abs(raw.evaluate(fine).ddy - MOVE.evaluate(fine).ddy))
     err_smooth = np.max(np.abs(smooth.evaluate(fine).ddy - MOVE.evaluate(fine).ddy))

@@ -98,9 +98,39 @@ pub fn whittaker(t: &[f64], y: &[f64], lambda: f64) -> Result<Vec<f64>, Referenc
     Ok(z)
 }
 
+/// [`whittaker`] for a rest-to-rest reference: the samples are extended at both ends by their
+/// rest values (as many samples as the smoother's reach, about `4 lambda^(1/6)`, spaced by the
+/// mean spacing), so that the smoothed path arrives at rest instead of being pulled towards a
+/// quadratic trend; the smoothed values at the given times are returned.
+///
+/// # Errors
+/// As [`whittaker`].
+pub fn whittaker_at_rest(t: &[f64], y: &[f64], lambda: f64) -> Result<Vec<f64>, ReferenceError> {
+    let n = y.len();
+    if lambda == 0.0 || n < 2 {
+        return whittaker(t, y, lambda);
+    }
+    let h = (t[n - 1] - t[0]) / (n - 1) as f64;
+    let reach = (4.0 * lambda.max(1.0).powf(1.0 / 6.0)).ceil().min(10_000.0) as usize + 4;
+    let mut tt = Vec::with_capacity(n + 2 * reach);
+    let mut yy = Vec::with_capacity(n + 2 * reach);
+    for k in (1..=reach).rev() {
+        tt.push(t[0] - k as f64 * h);
+        yy.push(y[0]);
+    }
+    tt.extend_from_slice(t);
+    yy.extend_from_slice(y);
+    for k in 1..=reach {
+        tt.push(t[n - 1] + k as f64 * h);
+        yy.push(y[n - 1]);
+    }
+    let z = whittaker(&tt, &yy, lambda)?;
+    Ok(z[reach..reach + n].to_vec())
+}
+
 #[cfg(test)]
 mod tests {
-    use super::whittaker;
+    use super::{whittaker, whittaker_at_rest};
 
     fn grid(n: usize, uneven: bool) -> Vec<f64> {
         (0..n)
@@ -126,6 +156,32 @@ mod tests {
                 assert!((a - b).abs() < 1e-9, "{a} {b}");
             }
         }
+    }
+
+    /// A rest-to-rest move sampled with noise: the smoothed path's second derivative (by the
+    /// same finite differences) is much closer to the truth than the noisy one's, and the
+    /// ends stay at rest.
+    #[test]
+    fn noise_is_removed_and_the_ends_stay_at_rest() {
+        let n = 151;
+        let t: Vec<f64> = (0..n).map(|i| i as f64 / (n - 1) as f64).collect();
+        let truth: Vec<f64> = t.iter().map(|s| s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)).collect();
+        // Deterministic "noise" of amplitude 1e-3.
+        let y: Vec<f64> = truth
+            .iter()
+            .enumerate()
+            .map(|(i, v)| v + 1e-3 * ((i * 7919 % 101) as f64 / 50.0 - 1.0))
+            .collect();
+        let z = whittaker_at_rest(&t, &y, 1e5).unwrap();
+        let dd = |v: &[f64], i: usize| v[i + 1] - 2.0 * v[i] + v[i - 1];
+        let (mut noisy, mut smooth) = (0.0f64, 0.0f64);
+        for i in 1..n - 1 {
+            noisy = noisy.max((dd(&y, i) - dd(&truth, i)).abs());
+            smooth = smooth.max((dd(&z, i) - dd(&truth, i)).abs());
+        }
+        assert!(smooth < noisy / 20.0, "{smooth:e} vs {noisy:e}");
+        assert!((z[0] - y[0]).abs() < 2e-3 && (z[n - 1] - y[n - 1]).abs() < 2e-3);
+        assert!((z[1] - z[0]).abs() < 3e-4, "the path leaves rest gently: {}", z[1] - z[0]);
     }
 
     /// The dense normal equations solved by nalgebra's LU: the same values.

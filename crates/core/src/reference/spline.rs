@@ -117,7 +117,8 @@ impl SampledReference {
     }
 
     /// The spline through the samples smoothed by the Whittaker-Henderson smoother of weight
-    /// `lambda` ([`whittaker`](super::smoothing::whittaker); 0: the samples themselves). The
+    /// `lambda`, the samples extended by their rest values at both ends
+    /// ([`whittaker_at_rest`](super::smoothing::whittaker_at_rest); 0: the samples themselves). The
     /// reference rests at the first and last smoothed values; [`values`](Self::values) are the
     /// smoothed values.
     ///
@@ -131,7 +132,7 @@ impl SampledReference {
         lambda: f64,
     ) -> Result<Self, ReferenceError> {
         check(&t, &y, degree)?;
-        let z = super::smoothing::whittaker(&t, &y, lambda)?;
+        let z = super::smoothing::whittaker_at_rest(&t, &y, lambda)?;
         Self::new(t, z, degree)
     }
 
