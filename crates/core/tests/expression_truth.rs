@@ -2,7 +2,7 @@
 //! describe (the paper's robot, the cart-pole), the paper's Table 2, finite differences of the
 //! compiled tapes, a closed-form inverse, and the errors a user's typo must produce.
 
-use nalgebra::{DVector, OVector, U10, U2, U5};
+use nalgebra::{OVector, U10, U2, U5};
 use num_dual::Dual64;
 use stinv::config::Config;
 use stinv::inversion::{invert, InversionOptions, NoObserver};
@@ -300,15 +300,14 @@ fn given_internal_coordinates_change_the_coordinates_not_the_inverse() {
     let mut other = spec.clone();
     other.internal = Some(vec![text("theta + 0.5*x")]);
     let (a, b) = (spec.plant().unwrap(), other.plant().unwrap());
-    assert_eq!(
-        b.internal_names(),
-        ["theta+0.5*x", "dtheta+0.5*x"].map(|s| s.replace("dtheta+0.5*x", "dtheta+0.5*x"))
-    );
+    assert_eq!(b.internal_names(), ["theta+0.5*x", "d(theta+0.5*x)"]);
+    let robot: ExpressionPlant = robot_spec().plant().unwrap();
+    assert_eq!(robot.internal_names()[2], "theta_r-theta_l");
+    assert_eq!(robot.internal_names()[6], "d(theta_r-theta_l)");
     let traj = Trajectory::septic(1.0, 2.5, 0.0, 0.5).unwrap();
     let opts = InversionOptions::default();
     let ia = invert(&a, &traj, &opts, &mut NoObserver).unwrap();
     let ib = invert(&b, &traj, &opts, &mut NoObserver).unwrap();
     let (du, dx) = gap(&ia, &ib, ia.t_start.max(ib.t_start), ia.t_end.min(ib.t_end));
     assert!(du < 1e-9 && dx < 1e-9, "{du:e} {dx:e}");
-    let _ = DVector::<f64>::zeros(1);
 }

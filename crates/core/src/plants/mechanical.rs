@@ -381,7 +381,8 @@ where
             let k = if i < j { i } else { i + 1 };
             let unit = if col == k { 1.0 } else { 0.0 };
             if col == j {
-                -clean(e[k]) / e[j]
+                // (+ 0.0 turns -0.0 into 0.0: the rows print as they read)
+                -clean(e[k]) / e[j] + 0.0
             } else {
                 unit
             }
@@ -865,14 +866,38 @@ where
                     let row: Vec<usize> = (0..self.n.ncols())
                         .filter(|&j| self.n[(i, j)] != 0.0)
                         .collect();
-                    match row.as_slice() {
-                        [j] if self.n[(i, *j)] == 1.0 => names[*j].clone(),
-                        _ => format!("eta{i}"),
+                    // Short combinations by name (`theta_r-theta_l`), longer ones as eta{i}.
+                    if row.is_empty() || row.len() > 3 {
+                        return format!("eta{i}");
                     }
+                    let mut name = String::new();
+                    let mut row = row;
+                    // Positive terms first: theta_r-theta_l, not -theta_l+theta_r.
+                    row.sort_by_key(|&j| self.n[(i, j)] < 0.0);
+                    for &j in &row {
+                        let c = self.n[(i, j)];
+                        let sign = if c < 0.0 { "-" } else if name.is_empty() { "" } else { "+" };
+                        let mag = c.abs();
+                        if mag == 1.0 {
+                            name.push_str(&format!("{sign}{}", names[j]));
+                        } else {
+                            name.push_str(&format!("{sign}{mag}*{}", names[j]));
+                        }
+                    }
+                    name
                 })
                 .collect()
         });
-        let deta: Vec<String> = eta.iter().map(|s| format!("d{s}")).collect();
+        let deta: Vec<String> = eta
+            .iter()
+            .map(|s| {
+                if s.chars().all(|c| c.is_alphanumeric() || c == '_') {
+                    format!("d{s}")
+                } else {
+                    format!("d({s})")
+                }
+            })
+            .collect();
         eta.into_iter().chain(deta).collect()
     }
 }
