@@ -38,7 +38,7 @@ if [ ! -x "$VENV/bin/python" ]; then
     "$PYTHON" -m venv "$VENV"
 fi
 "$VENV/bin/python" -m pip install --quiet --upgrade pip
-"$VENV/bin/python" -m pip install --quiet "maturin>=1.9,<2" numpy scipy pytest pytest-timeout matplotlib "control>=0.10" hypothesis
+"$VENV/bin/python" -m pip install --quiet "maturin>=1.9,<2" numpy scipy pytest pytest-timeout matplotlib "control>=0.10" hypothesis sympy
 
 echo "== Python: build and install the wheel"
 rm -rf target/wheels
@@ -48,6 +48,7 @@ rm -rf target/wheels
 echo "== benchmark script smoke test (no timing asserted)"
 "$VENV/bin/python" benches/compare_scipy.py --quick > /dev/null
 "$VENV/bin/python" benches/linear_fft.py --quick > /dev/null
+"$VENV/bin/python" benches/mechanical.py --quick > /dev/null
 
 echo "== Python examples (each writes its figure to a temporary directory)"
 EXAMPLE_OUT="$(mktemp -d)"

@@ -1,9 +1,14 @@
-"""stinv: stable inversion for output tracking of a flexible-joint robot on a wobbly platform.
+"""stinv: stable inversion for output tracking of nonlinear non-minimum-phase plants.
 
-The Python face of the Rust library (H. Zhao and D. Chen, *Tip trajectory tracking of a
-flexible-joint robot using stable inversion*): the five-degree-of-freedom model (4) with the
-parameters of Table 1, its zero dynamics (Table 2) and the stable inverse ``(psi_d, u_d)`` of a
-desired output.
+The Python face of the Rust library. Bring a plant as a :class:`MechanicalSystem` (strings,
+numbers or sympy expressions, or ``sympy.physics.mechanics`` via
+:meth:`MechanicalSystem.from_sympy`), a :class:`LinearSystem` or a python-control model, give a
+reference (:class:`SepticTrajectory`, :class:`PolynomialTrajectory`,
+:meth:`Trajectory.from_samples`), and get the bounded feedforward ``u_d``, the desired state,
+the closed loop and accuracy figures. The default case is the paper's (H. Zhao and D. Chen,
+*Tip trajectory tracking of a flexible-joint robot using stable inversion*): the
+five-degree-of-freedom model (4) with the parameters of Table 1, its zero dynamics (Table 2)
+and the stable inverse ``(psi_d, u_d)`` of a desired output.
 
 Examples
 --------
@@ -19,7 +24,8 @@ Examples
 
 Main names
 ----------
-:class:`Parameters`, :class:`PaperTrajectory`, :class:`SepticTrajectory`,
+:class:`MechanicalSystem`, :class:`LinearSystem`, :class:`Parameters` (the robot),
+:class:`PaperTrajectory`, :class:`SepticTrajectory`, :class:`PolynomialTrajectory`,
 :func:`zero_dynamics`, :func:`stable_inverse` (-> :class:`StableInverse`),
 :func:`simulate` (-> :class:`Simulation`), :func:`reproduce`,
 :func:`load_config` / :func:`parse_config`, the exceptions of :mod:`stinv.errors`, and the

@@ -16,6 +16,9 @@ SIM_INTEGRATORS: Final[tuple[str, ...]]
 CONTROLLERS: Final[tuple[str, ...]]
 VARIANTS: Final[tuple[str, ...]]
 SYSTEM_KINDS: Final[tuple[str, ...]]
+TRAJECTORY_KINDS: Final[tuple[str, ...]]
+ROBOT_STATE_NAMES: Final[tuple[str, ...]]
+ROBOT_INTERNAL_NAMES: Final[tuple[str, ...]]
 DEFAULT_HYPERBOLICITY_TOL: Final[float]
 
 # -- exceptions (created in Rust with `type(name, bases, ns)`; __module__ is "stinv") ---------
@@ -25,6 +28,9 @@ class StinvError(Exception): ...
 class ParameterError(StinvError, ValueError):
     name: str | None
     value: float | None
+    expression: str | None
+    position: int | None
+    symbol: str | None
 
 class TrajectoryError(StinvError, ValueError):
     name: str | None
@@ -57,7 +63,11 @@ class IntegrationError(StinvError, RuntimeError): ...
 # -- model --------------------------------------------------------------------------------
 
 Variant = Literal["printed", "lagrangian"]
-Kind = Literal["paper", "septic"]
+Kind = Literal["paper", "septic", "polynomial", "samples"]
+TrajectorySpec = dict[str, Any]
+"""A trajectory as the TOML ``[trajectory]`` table: ``kind`` and its fields (``t0, tf, start,
+height``; ``smoothness``; ``times, values, degree, smoothing``); the tuple
+``(kind, t0, tf, start, height)`` is accepted too."""
 Method = Literal["exact", "paper"]
 FloatArray = npt.NDArray[np.float64]
 
@@ -66,8 +76,10 @@ def check_parameters(overrides: Mapping[str, float] | None = None, variant: str 
 
 # -- trajectories -------------------------------------------------------------------------
 
-def check_trajectory(kind: str, t0: float, tf: float, start: float, height: float) -> None: ...
-def trajectory_jet(kind: str, t0: float, tf: float, start: float, height: float, t: FloatArray) -> FloatArray:
+def check_trajectory(trajectory: TrajectorySpec) -> dict[str, Any]:
+    """The resolved fields (samples smoothed) plus ``rest`` (start, end values), ``transition``
+    (t0, tf) and ``continuity`` (k of C^k)."""
+def trajectory_jet(trajectory: TrajectorySpec, t: FloatArray) -> FloatArray:
     """``[y, y', y'', y''']`` at each time: an ``(n, 4)`` array."""
 
 # -- zero dynamics ------------------------------------------------------------------------
@@ -135,7 +147,7 @@ class StableInverse:
 def invert(
     parameters: Mapping[str, float] | None,
     variant: str,
-    trajectory: tuple[str, float, float, float, float],
+    trajectory: TrajectorySpec,
     method: str = "exact",
     options: Mapping[str, Any] | None = None,
     progress: Callable[[int, float, int], Any] | None = None,
@@ -171,7 +183,7 @@ def linear_system(
 def linear_from_tf(num: list[float], den: list[float], dt: float | None = None) -> LinearSystem: ...
 def invert_linear(
     system: LinearSystem,
-    trajectory: tuple[str, float, float, float, float],
+    trajectory: TrajectorySpec,
     method: str = "exact",
     options: Mapping[str, Any] | None = None,
     progress: Callable[[int, float, int], Any] | None = None,
@@ -195,11 +207,55 @@ class DiscreteInverse:
 
 def invert_discrete(
     system: LinearSystem,
-    trajectory: tuple[str, float, float, float, float],
+    trajectory: TrajectorySpec,
     tail_tol: float = 1e-12,
     hyperbolicity_tol: float = 1e-8,
     max_tail_samples: int = 100000,
 ) -> DiscreteInverse: ...
+
+# -- mechanical plants from expressions ---------------------------------------------------
+
+class MechanicalSystem:
+    """A compiled mechanical plant ``M(q) q'' + f(q, q') = B(q) u``, ``y = c . q``."""
+
+    @property
+    def dof(self) -> int: ...
+    @property
+    def state_names(self) -> list[str]: ...
+    @property
+    def internal_names(self) -> list[str]: ...
+    @property
+    def output_row(self) -> list[float]: ...
+    @property
+    def internal_rows(self) -> FloatArray: ...
+    @property
+    def spec(self) -> dict[str, Any]: ...
+    @property
+    def relative_degree(self) -> int: ...
+    def rhs(self, x: list[float], u: float) -> list[float]: ...
+
+def mechanical_system(spec: Mapping[str, Any]) -> MechanicalSystem:
+    """Compile ``{q, dq, mass, forces, input, output, parameters, internal}`` (entries numbers
+    or strings of the expression language); ParameterError naming the entry, the expression
+    and the position otherwise."""
+def invert_mechanical(
+    system: MechanicalSystem,
+    trajectory: TrajectorySpec,
+    method: str = "exact",
+    options: Mapping[str, Any] | None = None,
+    progress: Callable[[int, float, int], Any] | None = None,
+) -> StableInverse: ...
+def invert_table(
+    system: Mapping[str, Any],
+    trajectory: TrajectorySpec,
+    method: str = "exact",
+    options: Mapping[str, Any] | None = None,
+    progress: Callable[[int, float, int], Any] | None = None,
+) -> StableInverse:
+    """The inverse of the system of a ``[system]`` table (any continuous kind)."""
+def mechanical_zero_dynamics(system: MechanicalSystem, at: float = 0.0, tol: float = ...) -> dict[str, Any]:
+    """Keys: system, at, relative_degree, decoupling, eigenvalues and poles (lists of
+    ``{re, im}``), stable, unstable, condition_number, block_residual, internal_names."""
 
 # -- configuration ------------------------------------------------------------------------
 

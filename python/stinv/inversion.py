@@ -31,30 +31,10 @@ __all__ = ["StableInverse", "DesiredState", "stable_inverse", "METHODS", "STATE_
 METHODS: tuple[str, ...] = _core.METHODS
 
 #: Names of the ten plant states ``x = (psi, psi')``, ``psi = (x_p, y_p, theta_l, theta_r, theta_p)``.
-STATE_NAMES: tuple[str, ...] = (
-    "x_p",
-    "y_p",
-    "theta_l",
-    "theta_r",
-    "theta_p",
-    "dx_p",
-    "dy_p",
-    "dtheta_l",
-    "dtheta_r",
-    "dtheta_p",
-)
+STATE_NAMES: tuple[str, ...] = _core.ROBOT_STATE_NAMES
 
 #: Names of the eight internal states ``w = (eta, eta')``, ``eta = (x_p, y_p, theta_l - theta_r, theta_p)``.
-INTERNAL_NAMES: tuple[str, ...] = (
-    "x_p",
-    "y_p",
-    "theta_lr",
-    "theta_p",
-    "dx_p",
-    "dy_p",
-    "dtheta_lr",
-    "dtheta_p",
-)
+INTERNAL_NAMES: tuple[str, ...] = _core.ROBOT_INTERNAL_NAMES
 
 ArrayOrFloat = Union[float, np.ndarray]
 Progress = Callable[[int, float, int], Any]

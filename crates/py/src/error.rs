@@ -361,8 +361,11 @@ impl From<ModelError> for Error {
             ModelError::UnknownParameter { name } => {
                 Error::new(Kind::Parameter, message).with("name", Attr::Str(name))
             }
-            // NonFinite, Singular, NoRelativeDegree (and anything added later): numerical.
-            _ => Error::new(Kind::Integration, message),
+            ModelError::NoRelativeDegree { .. } => Error::new(Kind::Parameter, message),
+            // Evaluations that failed: numerical.
+            ModelError::NonFinite { .. } | ModelError::Singular { .. } => {
+                Error::new(Kind::Integration, message)
+            }
         }
     }
 }
@@ -388,7 +391,19 @@ impl From<ReferenceError> for Error {
             | ReferenceError::MissingField { field, .. } => {
                 err.with("name", Attr::Str(field.to_string()))
             }
-            _ => err,
+            ReferenceError::NonFiniteSample { index, name, value } => err
+                .with("name", Attr::Str(name.to_string()))
+                .with("index", Attr::Int(index))
+                .with("value", Attr::Float(value)),
+            ReferenceError::Unsorted { index, t, .. } => err
+                .with("name", Attr::Str("t".to_string()))
+                .with("index", Attr::Int(index))
+                .with("value", Attr::Float(t)),
+            ReferenceError::NotSmoothEnough { .. }
+            | ReferenceError::NonFiniteValue { .. }
+            | ReferenceError::TooFewSamples { .. }
+            | ReferenceError::LengthMismatch { .. }
+            | ReferenceError::Spline { .. } => err,
         }
     }
 }
@@ -472,8 +487,7 @@ impl From<LinearError> for Error {
                 Error::option("samples", Attr::Int(samples as usize), message)
             }
             LinearError::Reference(_) => Error::new(Kind::Trajectory, message),
-            // Eigen (and anything added later): numerical.
-            _ => Error::new(Kind::Integration, message),
+            LinearError::Eigen(_) => Error::new(Kind::Integration, message),
         }
     }
 }
@@ -605,8 +619,14 @@ impl From<InversionError> for Error {
                 Error::option(name, Attr::Float(dt), message)
             }
             InversionError::SplitMismatch { .. } => Error::new(Kind::Hyperbolicity, message),
-            // Replay (and anything added later): a numerical failure.
-            _ => Error::new(Kind::Integration, message),
+            InversionError::RelativeDegree { order, .. } => {
+                Error::option("relative_degree", Attr::Int(order), message)
+            }
+            // A cancelled run raises the Python exception that cancelled it (see `invert`);
+            // this is the message if none is pending.
+            InversionError::Sweep { .. }
+            | InversionError::Replay(_)
+            | InversionError::Cancelled { .. } => Error::new(Kind::Integration, message),
         }
     }
 }
@@ -640,8 +660,12 @@ impl From<ConfigError> for Error {
                 format!("invalid config: {message}"),
                 Some(Box::new(Error::from(x))),
             ),
-            // Io, Parse, Solver (and sections added later): the message says it all.
-            _ => (message, None),
+            // The message says it all.
+            ConfigError::Io { .. }
+            | ConfigError::TooLarge { .. }
+            | ConfigError::Parse { .. }
+            | ConfigError::UnknownName(_)
+            | ConfigError::Section { .. } => (message, None),
         };
         let mut err = Error::new(Kind::Config, message);
         if let Some(path) = path {
@@ -681,8 +705,9 @@ impl From<SimulationError> for Error {
                     .with("name", Attr::Str("controller".to_string()))
                     .with("value", Attr::Int(order))
             }
-            // Integration failures (and anything added later): numerical.
-            _ => Error::new(Kind::Integration, message),
+            SimulationError::Integrate(_)
+            | SimulationError::Design { .. }
+            | SimulationError::Cancelled { .. } => Error::new(Kind::Integration, message),
         }
     }
 }

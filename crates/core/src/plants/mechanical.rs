@@ -876,7 +876,13 @@ where
                     row.sort_by_key(|&j| self.n[(i, j)] < 0.0);
                     for &j in &row {
                         let c = self.n[(i, j)];
-                        let sign = if c < 0.0 { "-" } else if name.is_empty() { "" } else { "+" };
+                        let sign = if c < 0.0 {
+                            "-"
+                        } else if name.is_empty() {
+                            ""
+                        } else {
+                            "+"
+                        };
                         let mag = c.abs();
                         if mag == 1.0 {
                             name.push_str(&format!("{sign}{}", names[j]));

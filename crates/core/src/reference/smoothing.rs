@@ -73,10 +73,7 @@ pub fn whittaker(t: &[f64], y: &[f64], lambda: f64) -> Result<Vec<f64>, Referenc
             }
             band[i][k] = s / band[col][0];
         }
-        let mut d = band[i][0];
-        for m in 1..=3.min(i) {
-            d -= band[i][m] * band[i][m];
-        }
+        let d = band[i][0] - band[i][1..=3.min(i)].iter().map(|l| l * l).sum::<f64>();
         band[i][0] = d.sqrt();
     }
     // Forward and back substitution.
@@ -165,7 +162,10 @@ mod tests {
     fn noise_is_removed_and_the_ends_stay_at_rest() {
         let n = 151;
         let t: Vec<f64> = (0..n).map(|i| i as f64 / (n - 1) as f64).collect();
-        let truth: Vec<f64> = t.iter().map(|s| s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)).collect();
+        let truth: Vec<f64> = t
+            .iter()
+            .map(|s| s * s * s * (10.0 - 15.0 * s + 6.0 * s * s))
+            .collect();
         // Deterministic "noise" of amplitude 1e-3.
         let y: Vec<f64> = truth
             .iter()
@@ -181,7 +181,11 @@ mod tests {
         }
         assert!(smooth < noisy / 20.0, "{smooth:e} vs {noisy:e}");
         assert!((z[0] - y[0]).abs() < 2e-3 && (z[n - 1] - y[n - 1]).abs() < 2e-3);
-        assert!((z[1] - z[0]).abs() < 3e-4, "the path leaves rest gently: {}", z[1] - z[0]);
+        assert!(
+            (z[1] - z[0]).abs() < 3e-4,
+            "the path leaves rest gently: {}",
+            z[1] - z[0]
+        );
     }
 
     /// The dense normal equations solved by nalgebra's LU: the same values.

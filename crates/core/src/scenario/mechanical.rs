@@ -25,7 +25,9 @@ pub enum AnyMechanical {
     Dyn(ExpressionPlant<Dyn>),
 }
 
-/// The stable inverse of an [`AnyMechanical`].
+/// The stable inverse of an [`AnyMechanical`] (its fixed-size variants hold their samples in
+/// place, so the variants differ in size; an inverse is made once per inversion).
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
 pub enum AnyMechanicalInverse {
     /// Two coordinates.
