@@ -253,6 +253,8 @@ def invert_table(
     progress: Callable[[int, float, int], Any] | None = None,
 ) -> StableInverse:
     """The inverse of the system of a ``[system]`` table (any continuous kind)."""
+def table_zero_dynamics(system: Mapping[str, Any], at: float = 0.0, tol: float = ...) -> dict[str, Any]:
+    """As :func:`mechanical_zero_dynamics`, for the system of a ``[system]`` table."""
 def mechanical_zero_dynamics(system: MechanicalSystem, at: float = 0.0, tol: float = ...) -> dict[str, Any]:
     """Keys: system, at, relative_degree, decoupling, eigenvalues and poles (lists of
     ``{re, im}``), stable, unstable, condition_number, block_residual, internal_names."""

@@ -82,6 +82,10 @@ class Config:
         (True, 1.0)
         """
         options = {**self.solver, **overrides}
+        if getattr(self.system, "is_discrete", False):
+            # A discrete plant is sampled at its own dt and takes only its own options.
+            allowed = ("tail_tol", "hyperbolicity_tol", "max_tail_samples")
+            return stable_inverse(self.system, self.trajectory, **{k: overrides[k] for k in overrides if k in allowed})
         return stable_inverse(self.system, self.trajectory, dt=dt, progress=progress, **options)
 
     def simulate(self, controller: str | None = None) -> Any:

@@ -394,9 +394,11 @@ def stable_inverse(
     from .linear import SystemInverse, as_linear_system, stable_inverse_linear
     from .mechanical import MechanicalSystem
 
-    table = params if isinstance(params, Mapping) and "kind" in params and params["kind"] != "robot" else None
-    if isinstance(params, Mapping) and params.get("kind") == "robot":
-        params = Parameters.from_dict(dict(params.get("parameters", {})), variant=params.get("variant", "printed"))
+    from .mechanical import is_table, robot_table
+
+    if is_table(params) and params["kind"] == "robot":
+        params = robot_table(params)
+    table = params if is_table(params) else None
     mechanical = params if isinstance(params, MechanicalSystem) else None
     linear = (
         None

@@ -143,6 +143,10 @@ class LinearSystem:
         self._handle = _core.linear_from_tf(_vector("num", num), _vector("den", den), _dt(dt))
         return self
 
+    def __reduce__(self):
+        # The realisation reproduces the plant exactly (from_tf's companion form included).
+        return (LinearSystem, (self.A, self.B.reshape(-1), self.C.reshape(-1), self.D, self.dt))
+
     def _config_section(self) -> dict[str, Any]:
         """The ``[system]`` table of this plant (its realisation ``A, B, C, D``)."""
         sec: dict[str, Any] = {
@@ -342,10 +346,29 @@ class SystemInverse:
         self.rhs_evals: int = handle.rhs_evals
         self.steps: int = handle.steps
 
+    def __getstate__(self) -> dict[str, Any]:
+        # The arrays and inputs pickle; the Rust solution is recomputed on the first evaluate().
+        state = dict(self.__dict__)
+        state["_handle"] = None
+        state["_options"] = dict(self._handle.options) if self._handle is not None else self._options
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+
+    def _ensure_handle(self) -> Any:
+        if self._handle is None:
+            from .inversion import stable_inverse
+
+            opts = dict(self._options)
+            method = opts.pop("method", self.method)
+            self._handle = stable_inverse(self.system, self.trajectory, method=method, dt=self.dt, **opts)._handle
+        return self._handle
+
     def evaluate(self, t: Any) -> LinearDesiredState:
         """The inverse at any time(s): the sweeps inside the window, the exact tails outside."""
         arr = np.asarray(t, dtype=float)
-        d = self._handle.evaluate(np.ascontiguousarray(arr.reshape(-1)))
+        d = self._ensure_handle().evaluate(np.ascontiguousarray(arr.reshape(-1)))
         if arr.ndim == 0:
             return LinearDesiredState(float(d["t"][0]), float(d["y_d"][0]), d["x"][0], d["w"][0], float(d["u_d"][0]))
         s = arr.shape

@@ -98,11 +98,19 @@ class _Converter:
                 if _is_sympy(v) and not isinstance(v, sympy.Symbol):
                     self.coords[v] = sympy.Symbol(name)
 
+    @staticmethod
+    def _finite(value: float, field: str) -> float:
+        if not np.isfinite(value):
+            e = _param_error(field, f"{field} = {value} is not finite")
+            e.value = value
+            raise e
+        return value
+
     def entry(self, value: Any, field: str) -> Any:
         if isinstance(value, bool):
             raise TypeError(f"{field}: expected a number, a string or a sympy expression, got {value!r}")
         if isinstance(value, (int, float, np.integer, np.floating)):
-            return float(value)
+            return self._finite(float(value), field)
         if isinstance(value, str):
             return value
         if _is_sympy(value):
@@ -113,8 +121,11 @@ class _Converter:
                 expr = expr.xreplace(self.rates)
             if self.coords:
                 expr = expr.xreplace(self.coords)
-            if expr.is_Number:
-                return float(expr)
+            if expr.is_Number or expr in (sympy.oo, -sympy.oo, sympy.zoo, sympy.nan):
+                try:
+                    return self._finite(float(expr), field)
+                except (TypeError, OverflowError):
+                    raise _param_error(field, f"{field} = {expr} is not a finite number") from None
             if self._print is None:
                 self._print = _printer()
             try:
@@ -136,7 +147,9 @@ def _parameters(parameters: Mapping[Any, Any] | None) -> dict[str, float]:
             raise TypeError(f"parameter {name} must be a real number, got {v!r}")
         value = float(v)
         if not np.isfinite(value):
-            raise _param_error(name, f"parameter {name} = {value} is not finite")
+            e = _param_error(name, f"parameter {name} = {value} is not finite")
+            e.value = value
+            raise e
         out[name] = value
     return out
 
@@ -381,7 +394,12 @@ class MechanicalSystem:
                 lines.append(f"{key} = {value(self._spec[key])}")
         params = self._spec.get("parameters", {})
         if params:
-            lines.append("parameters = { " + ", ".join(f"{k} = {float(v)!r}" for k, v in params.items()) + " }")
+
+            def key(k: str) -> str:
+                # TOML bare keys are ASCII letters, digits, _ and -; anything else is quoted.
+                return k if k and all(c.isascii() and (c.isalnum() or c in "_-") for c in k) else value(k)
+
+            lines.append("parameters = { " + ", ".join(f"{key(k)} = {float(v)!r}" for k, v in params.items()) + " }")
         return "\n".join(lines) + "\n"
 
     def _config_section(self) -> dict[str, Any]:
@@ -414,7 +432,8 @@ class SystemZeroDynamics:
 
     Attributes
     ----------
-    system : MechanicalSystem
+    system : MechanicalSystem or dict
+        The system (a ``[system]`` table for the built-in cart-pole).
     at : float
         The constant output of the equilibrium.
     eigenvalues : numpy.ndarray
@@ -430,7 +449,7 @@ class SystemZeroDynamics:
         Of the stable/unstable split.
     """
 
-    system: MechanicalSystem
+    system: Any
     at: float
     eigenvalues: np.ndarray
     n_stable: int
@@ -470,9 +489,29 @@ def _complex(values: Any) -> np.ndarray:
     return np.asarray([complex(e["re"], e["im"]) for e in values], dtype=complex)
 
 
-def mechanical_zeros(system: MechanicalSystem, at: float, tol: float) -> SystemZeroDynamics:
-    """The zero dynamics of a mechanical system (called by :func:`stinv.zero_dynamics`)."""
-    d = _core.mechanical_zero_dynamics(system._handle, float(at), float(tol))
+def robot_table(table: Mapping[str, Any]) -> Any:
+    """The robot's :class:`Parameters` of a ``[system]`` table with ``kind = "robot"`` (unknown
+    keys are a TypeError naming them, not silently the default robot)."""
+    from .parameters import Parameters
+
+    unknown = sorted(set(table) - {"kind", "variant", "parameters"})
+    if unknown:
+        raise TypeError(f"unknown key {unknown[0]!r} in a robot [system] table (keys: kind, variant, parameters)")
+    return Parameters.from_dict(dict(table.get("parameters", {})), variant=table.get("variant", "printed"))
+
+
+def is_table(obj: Any) -> bool:
+    """Whether ``obj`` is a ``[system]`` table (a mapping with ``kind``)."""
+    return isinstance(obj, Mapping) and "kind" in obj
+
+
+def mechanical_zeros(system: Any, at: float, tol: float) -> SystemZeroDynamics:
+    """The zero dynamics of a mechanical system or of the system of a ``[system]`` table
+    (called by :func:`stinv.zero_dynamics`)."""
+    if isinstance(system, MechanicalSystem):
+        d = _core.mechanical_zero_dynamics(system._handle, float(at), float(tol))
+    else:
+        d = _core.table_zero_dynamics(dict(system), float(at), float(tol))
     return SystemZeroDynamics(
         system=system,
         at=float(d["at"]),

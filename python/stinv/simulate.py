@@ -242,9 +242,15 @@ def simulate(
     from .linear import as_linear_system
     from .mechanical import MechanicalSystem
 
+    from .mechanical import is_table, robot_table
+
     other: dict[str, Any] | None = None
+    if is_table(params) and params["kind"] == "robot":
+        params = robot_table(params)
     if isinstance(params, MechanicalSystem):
         other = params._config_section()
+    elif is_table(params):
+        other = dict(params)
     elif params is not None and not isinstance(params, (Parameters, Mapping)):
         linear = as_linear_system(params)
         if linear is not None:
@@ -284,7 +290,7 @@ def simulate(
         if plant is not None:
             if not isinstance(plant, Mapping):
                 raise TypeError("plant must be a mapping of parameter overrides for a mechanical system")
-            if other["kind"] != "mechanical":
+            if other["kind"] == "linear":
                 raise _option_error("plant", None, "a linear plant takes no plant overrides: the simulated plant is the model")
             cfg["plant"] = {"parameters": {str(k): float(v) for k, v in plant.items()}}
         return Simulation(_core.simulate(cfg, controller))

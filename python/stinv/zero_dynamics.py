@@ -146,12 +146,14 @@ def zero_dynamics(
     """
     if isinstance(at, (str, bytes, bool)):
         raise TypeError(f"at must be a real number, got {at!r}")
+    from .mechanical import MechanicalSystem, is_table, mechanical_zeros, robot_table
+
+    if is_table(params) and params["kind"] == "robot":
+        params = robot_table(params)
+    elif isinstance(params, MechanicalSystem) or is_table(params):
+        return mechanical_zeros(params, float(at), float(tol))
     if params is not None and not isinstance(params, (Parameters, Mapping)):
         from .linear import as_linear_system, linear_zeros
-        from .mechanical import MechanicalSystem, mechanical_zeros
-
-        if isinstance(params, MechanicalSystem):
-            return mechanical_zeros(params, float(at), float(tol))
 
         linear = as_linear_system(params)
         if linear is not None:

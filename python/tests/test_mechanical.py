@@ -240,3 +240,56 @@ def test_noisy_samples_are_smoothed_and_inverted():
     with pytest.raises(stinv.TrajectoryError):
         stinv.Trajectory.from_samples(t[::-1], noisy)
     assert pickle.loads(pickle.dumps(smooth)) == smooth
+
+
+def test_results_pickle_and_recompute_their_solution():
+    r = stinv.stable_inverse(cart_pole_strings(), MOVE, dt=0.01)
+    back = pickle.loads(pickle.dumps(r))
+    assert np.array_equal(back.u_d, r.u_d)
+    times = np.array([-3.0, 1.7, 9.0])
+    assert np.allclose(back.evaluate(times).u_d, r.evaluate(times).u_d, atol=1e-14)
+    lin = stinv.stable_inverse(stinv.LinearSystem.from_tf([-1, 1], [1, 6, 11, 6]), MOVE, dt=0.01)
+    assert np.allclose(pickle.loads(pickle.dumps(lin)).evaluate(times).u_d, lin.evaluate(times).u_d, atol=1e-12)
+
+
+def test_tables_go_wherever_a_system_goes():
+    table = {"kind": "cart-pole", "parameters": {"m_p": 0.1}}
+    zd = stinv.zero_dynamics(table)
+    assert np.allclose(sorted(zd.eigenvalues.real), [-np.sqrt(9.81 / 0.5), np.sqrt(9.81 / 0.5)])
+    sim = stinv.simulate(table, trajectory=MOVE)
+    assert sim.system == "cart-pole" and sim.max_abs_error < 1e-5
+    assert stinv.zero_dynamics({"kind": "robot"}).n_unstable == 2
+    with pytest.raises(TypeError, match="paramters"):
+        stinv.stable_inverse({"kind": "robot", "paramters": {"k3": 9.0}})
+
+
+def test_default_rates_names_and_non_finite_entries():
+    s = stinv.MechanicalSystem(["x", "th"], [], [[1, 0], [0, 1]], ["x", "th - x"], [1, 0], "x")
+    assert s.dq == ("dx", "dth") and s.state_names == ("x", "th", "dx", "dth")
+    for bad in (float("nan"), float("inf"), sp.oo, sp.nan):
+        with pytest.raises(stinv.ParameterError) as e:
+            stinv.MechanicalSystem(["x"], ["dx"], [[bad]], ["x"], [1], "x")
+        assert e.value.name == "mass[0][0]"
+    e = pytest.raises(stinv.ParameterError, stinv.MechanicalSystem, ["x"], ["dx"], [["1/(x-x)"]], ["x"], [1], "x")
+    assert e.value.expression is None or isinstance(e.value.expression, str)
+    with pytest.raises(stinv.ParameterError) as e:
+        stinv.MechanicalSystem(["x", "th"], ["dx", "dth"], [[1, 0], [0, 1]], [0, "th"], [1, 0], "abs(x)")
+    assert e.value.name == "output" and e.value.expression == "abs(x)" and e.value.position is None
+
+
+def test_unicode_parameters_print_as_valid_toml():
+    s = stinv.MechanicalSystem(["x"], ["dx"], [["μ"]], ["x"], [1], "x", {"μ": 2.0})
+    cfg = stinv.parse_config(s.to_toml())
+    assert cfg.system.parameters == {"μ": 2.0}
+
+
+def test_config_of_a_discrete_plant_inverts():
+    cfg = stinv.load_config(EXAMPLES / "discrete.toml")
+    r = cfg.stable_inverse()
+    assert isinstance(r, stinv.DiscreteInverse)
+
+
+def test_too_much_smoothing_is_refused():
+    t = np.linspace(0.0, 1.0, 50)
+    with pytest.raises(stinv.TrajectoryError, match="smoothing"):
+        stinv.Trajectory.from_samples(t, t**2, smoothing=1e12)

@@ -245,6 +245,24 @@ fn errors_name_the_entry_the_expression_and_the_position() {
     let e = cart_pole_with(|s| s.output = text("x + l*sin(theta)")).unwrap_err();
     assert!(matches!(e, ExpressionError::OutputNotLinear { .. }), "{e}");
     assert!(e.to_string().contains("not linear in q"));
+    // abs(x) agrees with x on half the space: the mirrored test points catch it.
+    for output in ["abs(x)", "x + 0.5*abs(x)", "x*theta"] {
+        let e = cart_pole_with(|s| s.output = text(output)).unwrap_err();
+        assert!(
+            matches!(e, ExpressionError::OutputNotLinear { .. }),
+            "{output}: {e}"
+        );
+    }
+    // A residual that turns NaN on the way is no equilibrium (not a converged one).
+    let e =
+        cart_pole_with(|s| s.forces[1] = text("theta - 2 + 0.001*sqrt(1.5 - theta)")).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            ExpressionError::Plant(MechanicalError::NoEquilibrium { .. })
+        ),
+        "{e}"
+    );
     let e = cart_pole_with(|s| s.output = text("x + 1")).unwrap_err();
     assert!(e.to_string().contains("it is 1 at q = 0"), "{e}");
     let e = cart_pole_with(|s| s.output = text("x + dx")).unwrap_err();

@@ -96,9 +96,12 @@ fn create(py: Python<'_>) -> PyResult<Classes> {
         py,
         "ParameterError",
         &[&base, &value_error],
-        "A Table 1 parameter is unknown or violates its physical constraint.\n\n\
-         Attributes: ``name`` (the paper's name of the parameter, or None) and ``value``.",
-        &["name", "value"],
+        "A parameter or a plant's description is invalid: a Table 1 parameter unknown or out of its \
+         range, a linear plant's matrices, a mechanical plant's expressions.\n\n\
+         Attributes: ``name`` (the parameter or the entry, e.g. ``mass[0][1]``, or None), \
+         ``value``; for expressions ``expression``, ``position`` (0-based character) and \
+         ``symbol`` (an unknown name), else None.",
+        &["name", "value", "expression", "position", "symbol"],
     )?;
     let trajectory = new_class(
         py,
@@ -500,10 +503,17 @@ impl From<ExpressionError> for Error {
             ExpressionError::Expr { field, source } => {
                 let err = err.with("name", Attr::Str(field));
                 match source {
-                    ExprError::Syntax { expr, position, .. }
-                    | ExprError::NonFinite { expr, position, .. } => err
+                    ExprError::Syntax { expr, position, .. } => err
                         .with("expression", Attr::Str(expr))
                         .with("position", Attr::Int(position)),
+                    ExprError::NonFinite {
+                        expr,
+                        position,
+                        value,
+                    } => err
+                        .with("expression", Attr::Str(expr))
+                        .with("position", Attr::Int(position))
+                        .with("value", Attr::Float(value)),
                     ExprError::UnknownSymbol {
                         expr,
                         name,
@@ -524,10 +534,13 @@ impl From<ExpressionError> for Error {
             ExpressionError::Parameter { name, value } => err
                 .with("name", Attr::Str(name))
                 .with("value", Attr::Float(value)),
-            ExpressionError::OutputNotLinear { field, .. } => err.with("name", Attr::Str(field)),
-            ExpressionError::Shape { .. }
-            | ExpressionError::SingularMass { .. }
-            | ExpressionError::Plant(_) => err,
+            ExpressionError::OutputNotLinear { field, output, .. } => err
+                .with("name", Attr::Str(field))
+                .with("expression", Attr::Str(output)),
+            ExpressionError::SingularMass { pivot, .. } => err
+                .with("name", Attr::Str("mass".into()))
+                .with("value", Attr::Float(pivot)),
+            ExpressionError::Shape { .. } | ExpressionError::Plant(_) => err,
         }
     }
 }

@@ -475,6 +475,20 @@ fn mechanical_zero_dynamics<'py>(
     convert::to_py(py, &summary)
 }
 
+/// The linearised zero dynamics of the system of a `[system]` table (any continuous kind), as
+/// [`mechanical_zero_dynamics`].
+#[pyfunction]
+#[pyo3(signature = (system, at=0.0, tol=stinv::linalg::split::DEFAULT_HYPERBOLICITY_TOL))]
+fn table_zero_dynamics<'py>(
+    py: Python<'py>,
+    system: &Bound<'py, PyAny>,
+    at: f64,
+    tol: f64,
+) -> Result<Bound<'py, PyAny>> {
+    let summary = system_from_table(system)?.zero_dynamics(at, tol)?;
+    convert::to_py(py, &summary)
+}
+
 /// The body of [`invert`], [`invert_linear`] and [`invert_mechanical`].
 fn invert_system(
     py: Python<'_>,
@@ -680,11 +694,21 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(mechanical::mechanical_system, m)?)?;
     m.add_function(wrap_pyfunction!(invert_mechanical, m)?)?;
     m.add_function(wrap_pyfunction!(invert_table, m)?)?;
+    m.add_function(wrap_pyfunction!(table_zero_dynamics, m)?)?;
     m.add_function(wrap_pyfunction!(mechanical_zero_dynamics, m)?)?;
     m.add(
         "TRAJECTORY_KINDS",
         PyTuple::new(py, stinv::reference::KINDS)?,
     )?;
+    {
+        use stinv::system::{NormalForm, Plant};
+        let robot = stinv::plants::robot::RobotPlant::default();
+        m.add("ROBOT_STATE_NAMES", PyTuple::new(py, robot.state_names())?)?;
+        m.add(
+            "ROBOT_INTERNAL_NAMES",
+            PyTuple::new(py, robot.internal_names())?,
+        )?;
+    }
     m.add_function(wrap_pyfunction!(linear::linear_system, m)?)?;
     m.add_function(wrap_pyfunction!(linear::linear_from_tf, m)?)?;
     m.add_function(wrap_pyfunction!(linear::invert_discrete, m)?)?;

@@ -39,6 +39,8 @@ pub fn mechanical_system(spec: &Bound<'_, PyAny>) -> Result<PyMechanicalSystem> 
         )
     })?;
     let plant = AnyMechanical::new(&spec)?;
+    // The specification as compiled: the rates' default names filled in.
+    let spec = stinv::with_mechanical!(AnyMechanical, &plant, p => p.model().spec().clone());
     Ok(PyMechanicalSystem { spec, plant })
 }
 

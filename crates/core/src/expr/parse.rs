@@ -29,11 +29,16 @@ enum Token {
     End,
 }
 
+/// The deepest nesting of parentheses, calls, signs and powers accepted (deeper text is a
+/// syntax error, not a stack overflow).
+pub(crate) const MAX_DEPTH: usize = 200;
+
 /// A recursive-descent parser writing into a [`TapeBuilder`].
 pub(crate) struct Parser<'a> {
     text: &'a str,
     tokens: Vec<(Token, usize)>,
     at: usize,
+    depth: usize,
     builder: &'a mut TapeBuilder,
 }
 
@@ -45,6 +50,7 @@ impl<'a> Parser<'a> {
             text,
             tokens,
             at: 0,
+            depth: 0,
             builder,
         })
     }
@@ -58,7 +64,7 @@ impl<'a> Parser<'a> {
         match self.peek() {
             Token::End => Ok(node),
             t => {
-                let msg = format!("unexpected {} after a complete expression", describe(t));
+                let msg = format!("found {} after a complete expression", describe(t));
                 Err(self.syntax(self.pos(), msg))
             }
         }
@@ -130,6 +136,20 @@ impl<'a> Parser<'a> {
     }
 
     fn unary(&mut self) -> Result<u32, ExprError> {
+        // Every recursion (parentheses, calls, signs, powers) passes here.
+        self.depth += 1;
+        if self.depth > MAX_DEPTH {
+            return Err(self.syntax(
+                self.pos(),
+                format!("the expression is nested more than {MAX_DEPTH} levels deep"),
+            ));
+        }
+        let r = self.unary_inner();
+        self.depth -= 1;
+        r
+    }
+
+    fn unary_inner(&mut self) -> Result<u32, ExprError> {
         match self.peek() {
             Token::Minus => {
                 self.bump();
@@ -438,6 +458,18 @@ mod tests {
         let want = 3.0 * x * x * y.sin() - y / (x * x + y * y) + 0.5 / (x.sqrt() * y);
         assert!((out[0].eps - want).abs() < 1e-13);
         assert!((out[0].re - (x.powi(3) * y.sin() + y.atan2(x) + x.sqrt() / y)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn fractional_powers_above_one_are_smooth_at_zero() {
+        let mut b = TapeBuilder::new(&["x".to_string()], &BTreeMap::new());
+        b.add("x**1.5 + x**(5/2)").unwrap();
+        let t = b.finish();
+        let mut out = [Dual64::from(0.0)];
+        t.eval(&[Dual64::from(0.0).derivative()], &mut out);
+        assert_eq!((out[0].re, out[0].eps), (0.0, 0.0));
+        t.eval(&[Dual64::from(4.0).derivative()], &mut out);
+        assert!((out[0].re - 40.0).abs() < 1e-12 && (out[0].eps - (3.0 + 20.0)).abs() < 1e-12);
     }
 
     #[test]

@@ -201,10 +201,15 @@ fn apply<T: Scalar>(op: Op, v: &[T], vars: &[T]) -> T {
             _ => g(a).powi(n),
         },
         Op::PowF(a, p) => {
+            let x = g(a);
             if p == 0.5 {
-                g(a).sqrt()
+                x.sqrt()
+            } else if p > 1.0 && x.re() == 0.0 {
+                // x^p and its derivative p x^(p-1) vanish at 0 for p > 1 (num-dual's powf
+                // would form inf * 0 there).
+                x * T::from(0.0)
             } else {
-                g(a).powf(p)
+                x.powf(p)
             }
         }
         Op::Pow(a, b) => g(a).powd(g(b)),
@@ -441,26 +446,6 @@ impl Tape {
                 Op::Second => {}
                 _ => buf[i] = apply(op, &buf[..i], vars),
             }
-        }
-        for (o, &i) in out.iter_mut().zip(&self.outputs) {
-            *o = buf[i as usize];
-        }
-    }
-
-    /// [`Tape::eval`] with a caller's scratch buffer (cleared and refilled: no allocation once
-    /// it has grown to the tape's size).
-    #[inline]
-    pub fn eval_with<T: Scalar>(&self, vars: &[T], out: &mut [T], buf: &mut Vec<T>) {
-        assert!(
-            vars.len() >= self.n_vars,
-            "{} variables given, the tape reads {}",
-            vars.len(),
-            self.n_vars
-        );
-        buf.clear();
-        for &op in &self.nodes {
-            let v = apply(op, buf, vars);
-            buf.push(v);
         }
         for (o, &i) in out.iter_mut().zip(&self.outputs) {
             *o = buf[i as usize];

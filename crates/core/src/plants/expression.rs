@@ -218,16 +218,23 @@ impl MechanicalSpec {
 /// The smallest pivot of Gaussian elimination with partial pivoting, relative to the largest
 /// entry (0 for a singular matrix, NaN for a non-finite one).
 fn relative_pivot(m: &OMatrix<f64, Dyn, Dyn>) -> f64 {
-    let scale = m.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-    if !scale.is_finite() {
+    if m.iter().any(|v| !v.is_finite()) {
         return f64::NAN;
     }
+    let scale = m.iter().fold(0.0f64, |a, v| a.max(v.abs()));
     if scale == 0.0 {
         return 0.0;
     }
     let lu = m.clone().lu();
     let u = lu.u();
-    (0..u.nrows()).fold(f64::INFINITY, |a, i| a.min(u[(i, i)].abs() / scale))
+    (0..u.nrows()).fold(f64::INFINITY, |a, i| {
+        let p = u[(i, i)].abs() / scale;
+        if p.is_nan() {
+            f64::NAN
+        } else {
+            a.min(p)
+        }
+    })
 }
 
 /// `D - 1`.
@@ -450,22 +457,37 @@ fn linear_row(tape: &Tape, n: usize, field: &str, text: &str) -> Result<Vec<f64>
         )));
     }
     let scale = c.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    // Points with mixed signs, and their mirror images (abs(x) agrees with x on the first
+    // orthant and with -x on its mirror).
     for k in 1..=3 {
         let q: Vec<f64> = (0..n)
             .map(|i| 0.7 * ((k * 7 + i * 3) as f64).sin() * k as f64)
             .collect();
-        let (y, g) = gradient(&q);
-        let lin: f64 = c.iter().zip(&q).map(|(a, b)| a * b).sum();
-        let tol = 1e-10 * (1.0 + scale);
-        let gap = g
-            .iter()
-            .zip(&c)
-            .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
-        if !(gap <= tol && (y - lin).abs() <= tol * (1.0 + q.iter().map(|v| v.abs()).sum::<f64>()))
-        {
-            return Err(not_linear(format!(
-                "its gradient is {c:?} at q = 0 but {g:?} at q = {q:?}"
-            )));
+        for sign in [1.0, -1.0] {
+            let q: Vec<f64> = q
+                .iter()
+                .enumerate()
+                .map(|(i, v)| {
+                    if (i + k) % 2 == 0 {
+                        sign * v
+                    } else {
+                        -sign * v.abs()
+                    }
+                })
+                .collect();
+            let (y, g) = gradient(&q);
+            let lin: f64 = c.iter().zip(&q).map(|(a, b)| a * b).sum();
+            let tol = 1e-10 * (1.0 + scale);
+            let gap = g
+                .iter()
+                .zip(&c)
+                .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+            let value_ok = (y - lin).abs() <= tol * (1.0 + q.iter().map(|v| v.abs()).sum::<f64>());
+            if !(gap <= tol && value_ok) {
+                return Err(not_linear(format!(
+                    "its gradient is {c:?} at q = 0 but {g:?} at q = {q:?}"
+                )));
+            }
         }
     }
     Ok(c)

@@ -659,7 +659,14 @@ where
                 .iter()
                 .map(|v| v.re)
                 .collect();
-            let norm = r0.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            // (NaN is not dropped: a non-finite residual is a failure, not a zero)
+            let norm = r0.iter().fold(0.0f64, |m, v| {
+                if v.is_finite() {
+                    m.max(v.abs())
+                } else {
+                    f64::INFINITY
+                }
+            });
             let scale = 1.0 + z.iter().fold(0.0f64, |m, v| m.max(v.abs()));
             last = norm;
             if norm <= 1e-13 * scale {
@@ -693,7 +700,13 @@ where
                     .map(|(a, s)| a - lambda * s)
                     .collect();
                 let rt = residual(&trial.iter().map(|&v| Dual64::from(v)).collect::<Vec<_>>())?;
-                let nt = rt.iter().fold(0.0f64, |m, v| m.max(v.re.abs()));
+                let nt = rt.iter().fold(0.0f64, |m, v| {
+                    if v.re.is_finite() {
+                        m.max(v.re.abs())
+                    } else {
+                        f64::INFINITY
+                    }
+                });
                 if nt < norm || lambda < 1e-4 {
                     z = trial;
                     break;
