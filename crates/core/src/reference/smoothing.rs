@@ -80,7 +80,7 @@ pub fn whittaker(t: &[f64], y: &[f64], lambda: f64) -> Result<Vec<f64>, Referenc
             band[i][k] = s / band[col][0];
         }
         let d = band[i][0] - band[i][1..=3.min(i)].iter().map(|l| l * l).sum::<f64>();
-        if !(d > 0.0) {
+        if d.is_nan() || d <= 0.0 {
             // Rounding made the (positive definite) matrix lose definiteness.
             return Err(ReferenceError::OutOfRange {
                 name: "smoothing",
