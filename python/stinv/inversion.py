@@ -199,6 +199,21 @@ class StableInverse:
             setattr(self, name, samples[name])
 
     @property
+    def state_names(self) -> tuple[str, ...]:
+        """The columns of :attr:`x` (:data:`STATE_NAMES`), as every system's result has them."""
+        return STATE_NAMES
+
+    @property
+    def internal_names(self) -> tuple[str, ...]:
+        """The columns of :attr:`w` (:data:`INTERNAL_NAMES`)."""
+        return INTERNAL_NAMES
+
+    @property
+    def output_window(self) -> tuple[float, float]:
+        """Where the arrays are sampled: the window ``(t_start, t_end)``."""
+        return (self.t_start, self.t_end)
+
+    @property
     def psi(self) -> np.ndarray:
         """Desired coordinates ``psi_d``, ``(n, 5)``."""
         return self.x[:, :5]

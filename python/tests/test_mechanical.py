@@ -293,3 +293,14 @@ def test_too_much_smoothing_is_refused():
     t = np.linspace(0.0, 1.0, 50)
     with pytest.raises(stinv.TrajectoryError, match="smoothing"):
         stinv.Trajectory.from_samples(t, t**2, smoothing=1e12)
+
+
+def test_every_result_has_the_generic_names():
+    robot = stinv.stable_inverse(dt=0.01)
+    mech = stinv.stable_inverse(cart_pole_strings(), MOVE, dt=0.01)
+    for r in (robot, mech):
+        assert r.x.shape[1] == len(r.state_names) and r.w.shape[1] == len(r.internal_names)
+        assert r.t.shape == r.y_d.shape == r.u_d.shape
+        a, b = r.output_window
+        assert a <= r.t[0] and r.t[-1] <= b + 1e-9
+    assert robot.state_names[:5] == ("x_p", "y_p", "theta_l", "theta_r", "theta_p")

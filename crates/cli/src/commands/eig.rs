@@ -44,7 +44,11 @@ pub fn run(args: &EigArgs) -> anyhow::Result<()> {
     } else {
         outln!(
             "Zero dynamics of the {} at y = {}{model}\nrelative degree {}  (d y^({})/du = {:.6})",
-            s.system,
+            if s.system == "mechanical" {
+                "mechanical plant"
+            } else {
+                s.system.as_str()
+            },
             s.at,
             s.relative_degree,
             s.relative_degree,
