@@ -35,11 +35,32 @@ def _param_error(name: str, message: str) -> ParameterError:
     return e
 
 
+def _clean(name: str) -> str:
+    """A sympy name as the expression language spells names: LaTeX-ish decorations
+    (``m_{c}``, ``theta'``) become underscores (``m_c``, ``theta_``)."""
+    out = "".join(c if (c.isalnum() or c == "_") else "_" for c in name.replace("{", "").replace("}", ""))
+    if not out or out[0].isdigit():
+        out = "_" + out
+    return out
+
+
 def _printer() -> Any:
     """A sympy printer whose output the expression language reads exactly."""
     from sympy.printing.str import StrPrinter
 
     class _Printer(StrPrinter):  # type: ignore[misc]
+        def _print_Symbol(self, expr: Any) -> str:
+            return _clean(expr.name)
+
+        def _print_sec(self, expr: Any) -> str:
+            return f"(1/cos({self._print(expr.args[0])}))"
+
+        def _print_csc(self, expr: Any) -> str:
+            return f"(1/sin({self._print(expr.args[0])}))"
+
+        def _print_cot(self, expr: Any) -> str:
+            return f"(1/tan({self._print(expr.args[0])}))"
+
         def _print_Float(self, expr: Any) -> str:
             return repr(float(expr))
 
@@ -70,11 +91,11 @@ def _dynamic_name(obj: Any, what: str) -> str:
         import sympy
 
         if isinstance(obj, sympy.Symbol):
-            return obj.name
+            return _clean(obj.name)
         if isinstance(obj, sympy.Derivative) and len(obj.variables) == 1:
             return "d" + _dynamic_name(obj.expr, what)
         if isinstance(obj, sympy.core.function.AppliedUndef):
-            return obj.func.__name__
+            return _clean(obj.func.__name__)
     raise TypeError(f"{what} entries must be names (str) or sympy symbols, got {obj!r}")
 
 
@@ -141,6 +162,8 @@ def _parameters(parameters: Mapping[Any, Any] | None) -> dict[str, float]:
     out: dict[str, float] = {}
     for k, v in dict(parameters or {}).items():
         name = k if isinstance(k, str) else getattr(k, "name", None)
+        if _is_sympy(k) and isinstance(name, str):
+            name = _clean(name)
         if not isinstance(name, str):
             raise TypeError(f"parameter names must be str or sympy symbols, got {k!r}")
         if isinstance(v, (str, bytes, bool)):

@@ -304,3 +304,17 @@ def test_every_result_has_the_generic_names():
         a, b = r.output_window
         assert a <= r.t[0] and r.t[-1] <= b + 1e-9
     assert robot.state_names[:5] == ("x_p", "y_p", "theta_l", "theta_r", "theta_p")
+
+
+def test_sympy_names_and_functions_are_translated():
+    x, th = sp.symbols("x theta_{1}")
+    m, k = sp.symbols("m_{c} k'")
+    s = stinv.MechanicalSystem(
+        q=[x, th], dq=sp.symbols("v w"),
+        mass=[[m, 0], [0, 1]], forces=[k * x, th * sp.sec(th) ** 2 - th], input=[1, 0], output=x,
+        parameters={m: 2.0, k: 3.0},
+    )
+    assert s.q == ("x", "theta_1") and set(s.parameters) == {"m_c", "k_"}
+    # rhs: x'' = (u - k x) / m, theta'' = th - th sec^2(th)
+    got = s.rhs([0.5, 0.3, 0.0, 0.0], 1.0)
+    assert np.allclose(got, [0.0, 0.0, (1.0 - 1.5) / 2.0, 0.3 - 0.3 / np.cos(0.3) ** 2], atol=1e-14)
