@@ -19,6 +19,7 @@ import numpy as np
 
 from . import _core
 from .errors import ParameterError
+from .zero_dynamics import EigenSplit
 
 __all__ = ["MechanicalSystem", "SystemZeroDynamics"]
 
@@ -449,7 +450,7 @@ def _from_spec(spec: Mapping[str, Any]) -> MechanicalSystem:
 
 
 @dataclass(frozen=True, eq=False, repr=False)
-class SystemZeroDynamics:
+class SystemZeroDynamics(EigenSplit):
     """The zero dynamics of a :class:`MechanicalSystem` linearised at the equilibrium of a
     constant output (from :func:`stinv.zero_dynamics`).
 
@@ -482,26 +483,6 @@ class SystemZeroDynamics:
     internal_names: tuple[str, ...]
     condition_number: float
     block_residual: float
-
-    @property
-    def stable(self) -> np.ndarray:
-        """The stable eigenvalues."""
-        return self.eigenvalues[: self.n_stable]
-
-    @property
-    def unstable(self) -> np.ndarray:
-        """The unstable eigenvalues: non-minimum phase when not empty."""
-        return self.eigenvalues[self.n_stable :]
-
-    @property
-    def n_unstable(self) -> int:
-        """Number of unstable eigenvalues."""
-        return len(self.eigenvalues) - self.n_stable
-
-    @property
-    def minimum_phase(self) -> bool:
-        """Whether every eigenvalue is stable."""
-        return self.n_unstable == 0
 
     def __repr__(self) -> str:
         eig = ", ".join(f"{z.real:.4g}{z.imag:+.4g}j" for z in self.eigenvalues)

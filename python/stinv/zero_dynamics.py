@@ -18,8 +18,36 @@ __all__ = ["ZeroDynamics", "zero_dynamics", "DEFAULT_HYPERBOLICITY_TOL"]
 DEFAULT_HYPERBOLICITY_TOL: float = float(_core.DEFAULT_HYPERBOLICITY_TOL)
 
 
+class EigenSplit:
+    """The stable/unstable views of zero-dynamics eigenvalues sorted stable first (the fields
+    ``eigenvalues`` and ``n_stable`` of the dataclasses that use it)."""
+
+    eigenvalues: np.ndarray
+    n_stable: int
+
+    @property
+    def stable(self) -> np.ndarray:
+        """The stable eigenvalues (``Re < 0``)."""
+        return self.eigenvalues[: self.n_stable]
+
+    @property
+    def unstable(self) -> np.ndarray:
+        """The unstable eigenvalues (``Re > 0``): non-minimum phase when not empty."""
+        return self.eigenvalues[self.n_stable :]
+
+    @property
+    def n_unstable(self) -> int:
+        """Number of unstable eigenvalues (dimension of ``z2``)."""
+        return len(self.eigenvalues) - self.n_stable
+
+    @property
+    def minimum_phase(self) -> bool:
+        """Whether every eigenvalue is stable."""
+        return self.n_unstable == 0
+
+
 @dataclass(frozen=True, eq=False, repr=False)
-class ZeroDynamics:
+class ZeroDynamics(EigenSplit):
     """The zero dynamics of the robot linearised at the equilibrium of a constant output.
 
     Built by :func:`zero_dynamics`. Internal coordinates ``w = (eta, eta')`` with
@@ -67,26 +95,6 @@ class ZeroDynamics:
     def variant(self) -> str:
         """The model variant."""
         return self.parameters.variant
-
-    @property
-    def stable(self) -> np.ndarray:
-        """The stable eigenvalues (``Re < 0``)."""
-        return self.eigenvalues[: self.n_stable]
-
-    @property
-    def unstable(self) -> np.ndarray:
-        """The unstable eigenvalues (``Re > 0``): non-minimum phase when not empty."""
-        return self.eigenvalues[self.n_stable :]
-
-    @property
-    def n_unstable(self) -> int:
-        """Number of unstable eigenvalues (dimension of ``z2``)."""
-        return len(self.eigenvalues) - self.n_stable
-
-    @property
-    def minimum_phase(self) -> bool:
-        """Whether every eigenvalue is stable."""
-        return self.n_unstable == 0
 
     def __repr__(self) -> str:
         eig = ", ".join(f"{z.real:.2f}{z.imag:+.2f}j" for z in self.eigenvalues)

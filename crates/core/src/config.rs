@@ -745,6 +745,29 @@ impl Config {
         self.system.kind == SystemKind::Linear && self.system.dt.is_some()
     }
 
+    /// A mechanical plant other than the robot takes no model variant and no top-level
+    /// `[parameters]` (the robot's legacy table), in `[system]` or in `[plant]`.
+    fn check_no_robot_fields(&self) -> Result<(), ConfigError> {
+        let kind = self.system.kind;
+        let not_for = |field: &str| ConfigError::Section {
+            section: "system",
+            message: format!("{field} does not apply to kind '{kind}'"),
+        };
+        if self.system.variant.is_some() || self.variant.is_some() {
+            return Err(not_for("variant"));
+        }
+        if self.parameters.is_some() {
+            return Err(not_for("the top-level [parameters]"));
+        }
+        if self.plant.variant.is_some() {
+            return Err(ConfigError::Section {
+                section: "plant",
+                message: format!("variant does not apply to kind '{kind}'"),
+            });
+        }
+        Ok(())
+    }
+
     /// Validate every section.
     ///
     /// # Errors
@@ -808,36 +831,14 @@ impl Config {
                 }
             }
             SystemKind::Mechanical => {
-                if self.system.variant.is_some() || self.variant.is_some() {
-                    return Err(not_for("variant"));
-                }
-                if self.parameters.is_some() {
-                    return Err(not_for("the top-level [parameters]"));
-                }
-                if self.plant.variant.is_some() {
-                    return Err(ConfigError::Section {
-                        section: "plant",
-                        message: "variant does not apply to kind 'mechanical'".into(),
-                    });
-                }
+                self.check_no_robot_fields()?;
                 self.mechanical_plant(false)?;
                 if !self.plant.parameters.is_empty() {
                     self.mechanical_plant(true)?;
                 }
             }
             SystemKind::CartPole => {
-                if self.system.variant.is_some() || self.variant.is_some() {
-                    return Err(not_for("variant"));
-                }
-                if self.parameters.is_some() {
-                    return Err(not_for("the top-level [parameters]"));
-                }
-                if self.plant.variant.is_some() {
-                    return Err(ConfigError::Section {
-                        section: "plant",
-                        message: "variant does not apply to kind 'cart-pole'".into(),
-                    });
-                }
+                self.check_no_robot_fields()?;
                 self.cart_pole(false)?;
                 self.cart_pole(true)?;
             }

@@ -451,29 +451,4 @@ impl Tape {
             *o = buf[i as usize];
         }
     }
-
-    /// Which variables output `k` reads (indices, ascending).
-    pub fn variables_of(&self, k: usize) -> Vec<usize> {
-        let mut live = vec![false; self.nodes.len()];
-        if let Some(&o) = self.outputs.get(k) {
-            live[o as usize] = true;
-        }
-        let mut vars = Vec::new();
-        for i in (0..self.nodes.len()).rev() {
-            if live[i] {
-                if let Op::Var(v) = self.nodes[i] {
-                    vars.push(v as usize);
-                }
-                if self.nodes[i] == Op::Second {
-                    live[i - 1] = true;
-                }
-                for a in self.nodes[i].args().into_iter().flatten() {
-                    live[a as usize] = true;
-                }
-            }
-        }
-        vars.sort_unstable();
-        vars.dedup();
-        vars
-    }
 }
