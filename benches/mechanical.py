@@ -17,7 +17,9 @@ Two comparisons:
     (vectorised over the mesh with ``numpy.linalg.solve``), ``theta = 0`` at both ends of
     ``[-5, 8.5]`` (the neglected tails are below ``exp(-sqrt(g/l) 6) ~ 3e-12``), a zero initial
     guess on a 10 ms mesh, residual tolerance 1e-8, the force from the cart's equation. Both
-    results are compared on a common grid, and each against the other's accuracy.
+    results are compared on a common grid, and each against the other's accuracy. Timed twice:
+    the solve alone (stinv samples its result arrays only when first read), and the solve
+    followed by ``u_d`` every 1 ms over stinv's output window from each side's solution.
 
 Run from the repository root::
 
@@ -175,9 +177,23 @@ def main() -> None:
     Mf, ff, Bf = lambdified(lm, symbols, params)
     move = stinv.SepticTrajectory(1.0, 2.5, 0.0, 0.5)
     tol = 1e-6 if args.quick else 1e-8
+    # The samples: u_d every 1 ms over stinv's output window, from each side's solution (stinv
+    # samples its arrays when first read; solve_bvp's interpolant through the constrained solve).
+    samples = stinv.stable_inverse(system, move, replay=False).t
+
+    def stinv_sampled():
+        r = stinv.stable_inverse(system, move, replay=False)
+        return r, r.u_d
+
+    def bvp_sampled():
+        res, u_at, evals = scipy_bvp(move, Mf, ff, Bf, tol)
+        return u_at(samples)
+
     fns = {
         "stinv": lambda: stinv.stable_inverse(system, move, replay=False),
         "solve_bvp": lambda: scipy_bvp(move, Mf, ff, Bf, tol),
+        "stinv + samples": stinv_sampled,
+        "solve_bvp + samples": bvp_sampled,
     }
     t, out = median_times(fns, repeats)
     inv = out["stinv"]
@@ -188,6 +204,8 @@ def main() -> None:
     print(f"  stinv (Rust tapes)  {t['stinv'] * 1e3:8.2f} ms   ({inv.rhs_evals} rhs evaluations)")
     print(f"  SciPy solve_bvp     {t['solve_bvp'] * 1e3:8.2f} ms   ({evals} point evaluations, {res.x.size} nodes, tol {tol:g})")
     print(f"  speed-up {t['solve_bvp'] / t['stinv']:.0f}x;  max |u_d(stinv) - u_d(solve_bvp)| = {gap:.1e} N (u_max {inv.u_max:.4f})")
+    print(f"  with u_d every 1 ms ({samples.size} samples): stinv {t['stinv + samples'] * 1e3:.2f} ms, "
+          f"solve_bvp {t['solve_bvp + samples'] * 1e3:.2f} ms, speed-up {t['solve_bvp + samples'] / t['stinv + samples']:.0f}x")
 
 
 if __name__ == "__main__":

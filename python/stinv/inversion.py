@@ -19,6 +19,7 @@ from typing import Any, NamedTuple, Union
 import numpy as np
 
 from . import _core
+from ._samples import LazySamples
 from .errors import _option_error
 from .parameters import Parameters
 from .parameters import _resolve as _resolve_parameters
@@ -75,7 +76,7 @@ def default_options(method: str = "exact") -> dict[str, Any]:
     return dict(_core.inversion_options(method))
 
 
-class StableInverse:
+class StableInverse(LazySamples):
     """The result of :func:`stable_inverse`: the desired state and nominal input on a uniform
     grid, diagnostics, and :meth:`evaluate` at any time in the window.
 
@@ -140,6 +141,7 @@ class StableInverse:
     (deterministically, so the values agree with the arrays).
     """
 
+    _ARRAYS = ("t", "y_d", "dy_d", "ddy_d", "x", "w", "u_d")
     _SCALARS = (
         "iterations",
         "converged",
@@ -148,7 +150,6 @@ class StableInverse:
         "steps",
         "replay_max_error",
         "replay_rhs_evals",
-        "u_max",
         "t_start",
         "t_end",
         "n_stable",
@@ -189,14 +190,11 @@ class StableInverse:
         self.integrator: str = handle.integrator
         self.options: dict[str, Any] = dict(handle.options)
         self.dt = dt
-        # Samples first: on the default grid they also give u_max (no second pass).
-        samples = handle.sample(dt)
         for name in self._SCALARS:
             setattr(self, name, getattr(handle, name))
         self.changes = np.asarray(handle.changes)
         self.T = np.asarray(handle.T)
-        for name in ("t", "y_d", "dy_d", "ddy_d", "x", "w", "u_d"):
-            setattr(self, name, samples[name])
+        # The arrays (and u_max) are sampled when first read (LazySamples).
 
     @property
     def state_names(self) -> tuple[str, ...]:
@@ -300,14 +298,6 @@ class StableInverse:
             d["w"].reshape(shape + (8,)),
             d["u_d"].reshape(shape),
         )
-
-    def __getstate__(self) -> dict[str, Any]:
-        state = dict(self.__dict__)
-        state["_handle"] = None
-        return state
-
-    def __setstate__(self, state: dict[str, Any]) -> None:
-        self.__dict__.update(state)
 
     def __repr__(self) -> str:
         replay = "n/a" if self.replay_max_error is None else f"{self.replay_max_error:.1e}"

@@ -35,6 +35,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from . import _core
+from ._samples import LazySamples
 from .errors import ParameterError, _option_error
 
 
@@ -302,7 +303,7 @@ class LinearDesiredState(NamedTuple):
     """Nominal input."""
 
 
-class SystemInverse:
+class SystemInverse(LazySamples):
     """The stable inverse of a plant other than the robot: a continuous :class:`LinearSystem`
     (:class:`LinearInverse`) or a :class:`stinv.MechanicalSystem`.
 
@@ -324,14 +325,20 @@ class SystemInverse:
         As :class:`stinv.StableInverse`.
     """
 
+    _ARRAYS = ("t", "y_d", "x", "w", "u_d")
+    t: np.ndarray
+    y_d: np.ndarray
+    x: np.ndarray
+    w: np.ndarray
+    u_d: np.ndarray
+    u_max: float
+
     def __init__(self, handle: Any, system: Any, trajectory: Any, dt: float) -> None:
         self._handle = handle
         self.system = system
         self.trajectory = trajectory
         self.dt = dt
-        samples = handle.sample(dt)
-        for name in ("t", "y_d", "x", "w", "u_d"):
-            setattr(self, name, samples[name])
+        # The arrays (and u_max) are sampled when first read (LazySamples).
         self.state_names: tuple[str, ...] = tuple(handle.state_names)
         self.internal_names: tuple[str, ...] = tuple(handle.internal_names)
         self.t_start: float = handle.t_start
@@ -341,20 +348,16 @@ class SystemInverse:
         self.converged: bool = handle.converged
         self.termination: str = handle.termination
         self.replay_max_error: float | None = handle.replay_max_error
-        self.u_max: float = handle.u_max
         self.method: str = handle.method
         self.rhs_evals: int = handle.rhs_evals
         self.steps: int = handle.steps
 
     def __getstate__(self) -> dict[str, Any]:
         # The arrays and inputs pickle; the Rust solution is recomputed on the first evaluate().
-        state = dict(self.__dict__)
-        state["_handle"] = None
-        state["_options"] = dict(self._handle.options) if self._handle is not None else self._options
+        options = dict(self._handle.options) if self._handle is not None else self._options
+        state = super().__getstate__()
+        state["_options"] = options
         return state
-
-    def __setstate__(self, state: dict[str, Any]) -> None:
-        self.__dict__.update(state)
 
     def _ensure_handle(self) -> Any:
         if self._handle is None:

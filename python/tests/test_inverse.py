@@ -236,6 +236,27 @@ def test_result_pickles_and_evaluates_after_unpickling(paper_inverse):
     assert len(data) < 1.1 * arrays  # psi and dpsi are views of x, not pickled again
 
 
+def test_arrays_are_sampled_on_first_read_all_at_once():
+    # stable_inverse() solves only; the first read of any array (or u_max) samples them all.
+    r = stinv.stable_inverse(padding=1.0, replay=False)
+    assert not {"t", "x", "u_d", "u_max"} & set(vars(r))
+    u = r.u_d
+    assert {"t", "y_d", "dy_d", "ddy_d", "x", "w", "u_d", "u_max"} <= set(vars(r))
+    assert r.u_d is u  # kept, not sampled again
+    # The samples are the dense solution's values, and on the default (check) grid u_max is
+    # their maximum.
+    np.testing.assert_array_equal(r.evaluate(r.t[::97]).u_d, r.u_d[::97])
+    assert r.u_max == np.max(np.abs(r.u_d))
+    # A result pickled before any read carries its arrays.
+    fresh = stinv.stable_inverse(padding=1.0, replay=False)
+    back = pickle.loads(pickle.dumps(fresh))
+    assert back._handle is None
+    np.testing.assert_array_equal(back.x, r.x)
+    assert back.u_max == r.u_max
+    with pytest.raises(AttributeError, match="no attribute 'nope'"):
+        r.nope
+
+
 def test_non_default_inputs_survive_pickling():
     r = stinv.stable_inverse(
         stinv.Parameters(k3=9.0, variant="lagrangian"),

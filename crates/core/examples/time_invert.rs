@@ -6,7 +6,10 @@
 use std::io::Write;
 use std::time::Instant;
 
+use nalgebra::U2;
+use stinv::config::Config;
 use stinv::inversion::{invert, InversionOptions, NoObserver, StableInverse};
+use stinv::plants::expression::ExpressionPlant;
 use stinv::plants::robot::Robot;
 use stinv::plants::CartPole;
 use stinv::reference::{PaperTrajectory, Reference, RestToRest};
@@ -68,6 +71,27 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             } else {
                 Vec::new()
             };
+            (times, inv.rhs_evals, rows)
+        }
+        "cart-pole-text" => {
+            let opts = InversionOptions {
+                padding: None,
+                ..opts
+            };
+            let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../../examples/cartpole_text.toml");
+            let plant: ExpressionPlant<U2> = Config::from_file(&path)?
+                .mechanical_spec(false)?
+                .plant_sized()?;
+            let septic = RestToRest::septic(1.0, 2.5, 0.0, 0.5)?;
+            let (times, inv) = time(&plant, &septic, &opts, repeats)?;
+            let start = Instant::now();
+            let rows = rows(&inv)?;
+            println!(
+                "sampling {} points: {:.3} ms",
+                rows.len(),
+                start.elapsed().as_secs_f64() * 1e3
+            );
             (times, inv.rhs_evals, rows)
         }
         _ => {

@@ -13,7 +13,7 @@ mod error;
 mod linear;
 mod mechanical;
 
-use numpy::ndarray::{Array1, Array2};
+use numpy::ndarray::Array2;
 use numpy::IntoPyArray;
 use numpy::{Complex64, PyArray1, PyArray2, PyReadonlyArray1};
 use pyo3::prelude::*;
@@ -25,7 +25,7 @@ use stinv::config::ControllerKind;
 use stinv::inversion::{self, Cancellable, InversionOptions, IterationInfo};
 use stinv::plants::robot::PARAMETER_NAMES;
 use stinv::reference::Reference;
-use stinv::scenario::{AnyInverse, AnySystem, Scenario};
+use stinv::scenario::{AnyInverse, AnySystem, Row, Scenario};
 use stinv::zero_dynamics::ZeroDynamics;
 use stinv::Config;
 
@@ -173,36 +173,34 @@ struct PyStableInverse {
     options: InversionOptions,
 }
 
-/// Samples of the desired state at the given times, as a dict of arrays, streamed: each row
-/// goes straight into the preallocated arrays (about 190 bytes per point for the robot, all in
-/// the arrays the caller keeps), with the GIL released while they fill.
-fn points_dict<'py>(
+/// Samples of the desired state as a dict of arrays: `stream` hands each row to the sink,
+/// which appends it to the columns (about 190 bytes per point for the robot, all in the arrays
+/// the caller keeps), with the GIL released while they fill.
+fn rows_dict<'py>(
     py: Python<'py>,
     inv: &AnyInverse,
-    times: &[f64],
+    capacity: usize,
+    stream: impl Send
+        + FnOnce(
+            &mut dyn FnMut(&Row) -> std::result::Result<(), inversion::InversionError>,
+        ) -> std::result::Result<(), inversion::InversionError>,
 ) -> Result<Bound<'py, PyDict>> {
-    let n = times.len();
     let (nx, nw) = (inv.state_names().len(), inv.internal_names().len());
-    let mut cols = [(); 5].map(|_| Array1::<f64>::zeros(n));
-    let mut x = Array2::<f64>::zeros((n, nx));
-    let mut w = Array2::<f64>::zeros((n, nw));
+    let mut cols = [(); 5].map(|_| Vec::<f64>::with_capacity(capacity));
+    let mut x = Vec::<f64>::with_capacity(capacity * nx);
+    let mut w = Vec::<f64>::with_capacity(capacity * nw);
     py.detach(|| {
-        let mut i = 0;
-        inv.for_each_row(times.iter().copied(), |r| {
+        stream(&mut |r| {
             let values = [r.t, r.jet.y(), r.jet.d(1), r.jet.d(2), r.u];
             for (col, v) in cols.iter_mut().zip(values) {
-                col[i] = v;
+                col.push(v);
             }
-            for (j, v) in r.x.iter().enumerate() {
-                x[(i, j)] = *v;
-            }
-            for (j, v) in r.w.iter().enumerate() {
-                w[(i, j)] = *v;
-            }
-            i += 1;
-            Ok::<(), inversion::InversionError>(())
+            x.extend_from_slice(&r.x);
+            w.extend_from_slice(&r.w);
+            Ok(())
         })
     })?;
+    let n = cols[0].len();
     let d = PyDict::new(py);
     let [t, y, dy, ddy, u] = cols;
     for (name, col) in [
@@ -214,8 +212,10 @@ fn points_dict<'py>(
     ] {
         d.set_item(name, col.into_pyarray(py))?;
     }
-    d.set_item("x", x.into_pyarray(py))?;
-    d.set_item("w", w.into_pyarray(py))?;
+    // Row-major `(n, m)` from the rows appended in order.
+    let table = |v: &[f64], m: usize| Array2::from_shape_fn((n, m), |(i, j)| v[i * m + j]);
+    d.set_item("x", table(&x, nx).into_pyarray(py))?;
+    d.set_item("w", table(&w, nw).into_pyarray(py))?;
     Ok(d)
 }
 
@@ -332,15 +332,13 @@ impl PyStableInverse {
     /// linear plant's transition with its tails).
     fn sample<'py>(&self, py: Python<'py>, dt: f64) -> Result<Bound<'py, PyDict>> {
         let [a, b] = self.inner.output_window();
-        let grid = inversion::uniform_grid(a, b, dt)?;
-        let d = points_dict(py, &self.inner, &grid)?;
-        if dt == field!(self.inner, i => i.check_dt()) {
-            let inner = &self.inner;
-            py.detach(|| {
-                let _ = inner.u_max();
-            });
-        }
-        Ok(d)
+        let capacity = if dt > 0.0 {
+            ((b - a) / dt).clamp(0.0, 1e7) as usize + 2
+        } else {
+            0
+        };
+        let inner = &self.inner;
+        rows_dict(py, inner, capacity, |sink| inner.for_each_sample(dt, sink))
     }
 
     /// The desired state at each time (any time: outside the window, the tails).
@@ -350,7 +348,10 @@ impl PyStableInverse {
         t: PyReadonlyArray1<'py, f64>,
     ) -> Result<Bound<'py, PyDict>> {
         let times: Vec<f64> = t.as_array().to_vec();
-        points_dict(py, &self.inner, &times)
+        let inner = &self.inner;
+        rows_dict(py, inner, times.len(), |sink| {
+            inner.for_each_row(times.iter().copied(), sink)
+        })
     }
 
     fn __repr__(&self) -> String {
@@ -661,7 +662,7 @@ fn reproduce<'py>(
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
-    error::register(m)?;
+    // The exception classes are declared in stinv/errors.py (see error.rs).
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("PARAMETER_NAMES", PyTuple::new(py, PARAMETER_NAMES)?)?;
     // The names of the named enums, from their one list in the core.

@@ -340,6 +340,13 @@ where
         Ok(*self.u_max.get_or_init(|| u_max))
     }
 
+    /// Keep `u_max`, the maximum of `|u_d|` over the check grid sampled by a caller (see
+    /// [`AnyInverse::for_each_sample`](crate::scenario::AnyInverse::for_each_sample)); a value
+    /// already kept stays.
+    pub(crate) fn keep_u_max(&self, u_max: f64) {
+        let _ = self.u_max.set(u_max);
+    }
+
     /// The split coordinates `z = (z1, z2)` at `t` inside the window (clamped to the sweeps).
     #[inline]
     pub fn z_hint(&self, t: f64, hint: &mut EvalHint) -> OVector<f64, S::Internal> {

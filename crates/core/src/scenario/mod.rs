@@ -339,15 +339,58 @@ impl AnyInverse {
     ) -> Result<(), E> {
         with_inverse!(self, i => {
             let mut hint = EvalHint::default();
+            // One row, refilled: no allocation per sample.
+            let mut row: Option<Row> = None;
             for t in times {
                 if t.is_nan() {
                     return Err(InversionError::InvalidTime { t }.into());
                 }
                 let p = i.eval_hint(t, &mut hint)?;
-                f(&Row { t, jet: p.jet, x: to_vec(&p.x), w: to_vec(&p.w), u: p.u })?;
+                let r = match row.as_mut() {
+                    Some(r) => {
+                        r.t = t;
+                        r.jet = p.jet;
+                        r.x.clear();
+                        r.x.extend(p.x.iter().copied());
+                        r.w.clear();
+                        r.w.extend(p.w.iter().copied());
+                        r.u = p.u;
+                        r
+                    }
+                    None => row.insert(Row { t, jet: p.jet, x: to_vec(&p.x), w: to_vec(&p.w), u: p.u }),
+                };
+                f(r)?;
             }
             Ok(())
         })
+    }
+
+    /// Call `f` with the sample at each time of the uniform grid `a, a + dt, ..` over the
+    /// [`output_window`](Self::output_window) `[a, b]`, streaming. When that grid is the check
+    /// grid (`dt = check_dt` and the output window is the window), [`u_max`](Self::u_max) is
+    /// kept from these samples instead of being computed by a second pass.
+    ///
+    /// # Errors
+    /// As [`uniform_grid`](crate::inversion::uniform_grid) (a bad `dt`), and as
+    /// [`AnyInverse::for_each_row`].
+    pub fn for_each_sample<E: From<InversionError>>(
+        &self,
+        dt: f64,
+        mut f: impl FnMut(&Row) -> Result<(), E>,
+    ) -> Result<(), E> {
+        let [a, b] = self.output_window();
+        let grid = crate::inversion::uniform_grid(a, b, dt)?;
+        let mut u_max = 0.0f64;
+        self.for_each_row(grid.iter().copied(), |r| {
+            u_max = u_max.max(r.u.abs());
+            f(r)
+        })?;
+        with_inverse!(self, i => {
+            if dt == i.check_dt() && [a, b] == i.window() {
+                i.keep_u_max(u_max);
+            }
+        });
+        Ok(())
     }
 
     /// The samples at `times`.
