@@ -21,44 +21,7 @@ ROBOT_STATE_NAMES: Final[tuple[str, ...]]
 ROBOT_INTERNAL_NAMES: Final[tuple[str, ...]]
 DEFAULT_HYPERBOLICITY_TOL: Final[float]
 
-# -- exceptions (created in Rust with `type(name, bases, ns)`; __module__ is "stinv") ---------
-
-class StinvError(Exception): ...
-
-class ParameterError(StinvError, ValueError):
-    name: str | None
-    value: float | None
-    expression: str | None
-    position: int | None
-    symbol: str | None
-
-class TrajectoryError(StinvError, ValueError):
-    name: str | None
-    value: float | str | None
-
-class OptionError(StinvError, ValueError):
-    name: str | None
-    value: Any
-
-class ConfigError(StinvError, ValueError):
-    path: str | None
-
-class HyperbolicityError(StinvError):
-    eigenvalue: complex | None
-    at: float | None
-
-class ConvergenceError(StinvError, RuntimeError):
-    iteration: int | None
-    change: float | None
-
-class DivergenceError(ConvergenceError):
-    reason: str | None
-
-class IterationCapError(ConvergenceError):
-    iterations: int | None
-    tol: float | None
-
-class IntegrationError(StinvError, RuntimeError): ...
+# The exceptions it raises are declared in stinv/errors.py (stinv.ParameterError, ...).
 
 # -- model --------------------------------------------------------------------------------
 

@@ -25,7 +25,8 @@ HIERARCHY = {
 @pytest.mark.parametrize("name, bases", HIERARCHY.items())
 def test_hierarchy(name, bases):
     cls = getattr(stinv, name)
-    assert cls is getattr(_core, name) is getattr(stinv.errors, name)
+    assert cls is getattr(stinv.errors, name)
+    assert not hasattr(_core, name)  # declared in Python; the extension only raises them
     assert cls.__bases__ == bases
     assert cls.__module__ == "stinv" and cls.__name__ == name
     assert cls.__doc__

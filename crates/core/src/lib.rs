@@ -101,6 +101,7 @@
 #[macro_use]
 pub mod names;
 pub mod config;
+pub mod diagnostic;
 pub mod display;
 pub mod expr;
 pub mod integrate;
