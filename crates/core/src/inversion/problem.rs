@@ -52,8 +52,7 @@ impl<'g> GridSampler<'g> {
     {
         let t_new = step.t_new();
         while self.next < self.grid.len() && self.grid[self.next] < t_new {
-            let z = step.eval(self.grid[self.next]);
-            self.out.extend_from_slice(&z.as_slice()[..self.components]);
+            step.eval_leading_into(self.grid[self.next], self.components, self.out);
             self.next += 1;
         }
     }
@@ -85,7 +84,7 @@ where
         if let Some(s) = sampler.as_deref_mut() {
             s.step(step);
         }
-        if step.eval(step.t_new()).amax() > bound {
+        if step.end_amax() > bound {
             Control::Stop
         } else {
             Control::Continue
