@@ -25,7 +25,11 @@ Run from the repository root::
 
     .venv/bin/python benches/mechanical.py [--repeats N] [--quick]
 
-``--quick`` is a smoke test (1 repeat, solve_bvp at tol 1e-6).
+``--quick`` is a smoke test (1 repeat, solve_bvp at tol 1e-6). ``--precision`` adds a
+work-precision table of the cart-pole: stinv at ``rtol`` 1e-6, 1e-8, 1e-10 and solve_bvp at
+``tol`` 1e-4, 1e-6, 1e-8, each timed and measured against a reference solution (stinv at
+``rtol`` 1e-13 with ``tail_tol`` 1e-9, whose own agreement with solve_bvp at ``tol`` 1e-10 is
+printed), so that the speed-up can be read at equal accuracy.
 """
 
 from __future__ import annotations
@@ -149,10 +153,31 @@ def median_times(fns, repeats):
     return {name: statistics.median(v) for name, v in times.items()}, out
 
 
+def precision_table(system, move, Mf, ff, Bf, repeats: int) -> None:
+    """Time and error of both solvers over their tolerances (see the module docs)."""
+    grid = np.linspace(-2.0, 5.5, 3001)
+    ref = stinv.stable_inverse(system, move, replay=False, rtol=1e-13, atol=1e-15, tol=1e-12, tail_tol=1e-9)
+    u_ref = ref.evaluate(grid).u_d
+    _, u_tight, _ = scipy_bvp(move, Mf, ff, Bf, 1e-10)
+    print("work-precision, cart-pole (error: max |u_d - u_ref| on [-2, 5.5] s; u_ref = stinv at rtol 1e-13,")
+    print(f"  itself within {np.max(np.abs(u_tight(grid) - u_ref)):.1e} N of solve_bvp at tol 1e-10):")
+    for rtol in (1e-6, 1e-8, 1e-10):
+        opts = {"rtol": rtol, "atol": 1e-2 * rtol, "tol": max(1e-8, 10 * rtol)}
+        t, out = median_times({"s": lambda: stinv.stable_inverse(system, move, replay=False, **opts)}, repeats)
+        err = float(np.max(np.abs(out["s"].evaluate(grid).u_d - u_ref)))
+        print(f"  stinv     rtol {rtol:7.0e}  {t['s'] * 1e3:8.2f} ms   error {err:.1e} N   ({out['s'].rhs_evals} evaluations)")
+    for tol in (1e-4, 1e-6, 1e-8):
+        t, out = median_times({"b": lambda: scipy_bvp(move, Mf, ff, Bf, tol)}, max(1, repeats // 2))
+        res, u_at, _ = out["b"]
+        err = float(np.max(np.abs(u_at(grid) - u_ref)))
+        print(f"  solve_bvp tol  {tol:7.0e}  {t['b'] * 1e3:8.2f} ms   error {err:.1e} N   ({res.x.size} nodes)")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=None)
     parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--precision", action="store_true", help="add the work-precision table")
     args = parser.parse_args()
     repeats = args.repeats or (1 if args.quick else 7)
 
@@ -206,6 +231,8 @@ def main() -> None:
     print(f"  speed-up {t['solve_bvp'] / t['stinv']:.0f}x;  max |u_d(stinv) - u_d(solve_bvp)| = {gap:.1e} N (u_max {inv.u_max:.4f})")
     print(f"  with u_d every 1 ms ({samples.size} samples): stinv {t['stinv + samples'] * 1e3:.2f} ms, "
           f"solve_bvp {t['solve_bvp + samples'] * 1e3:.2f} ms, speed-up {t['solve_bvp + samples'] / t['stinv + samples']:.0f}x")
+    if args.precision:
+        precision_table(system, move, Mf, ff, Bf, repeats)
 
 
 if __name__ == "__main__":

@@ -136,6 +136,9 @@ class StableInverse(LazySamples):
 
     Notes
     -----
+    The arrays (and ``u_max``) are sampled from the Rust solution when one of them is first
+    read, all in one pass: :func:`stable_inverse` itself costs only the solve.
+
     A result pickles with its arrays and inputs, without the Rust solution it samples; after
     unpickling, the first :meth:`evaluate` recomputes that solution from the same inputs
     (deterministically, so the values agree with the arrays).

@@ -311,7 +311,8 @@ class SystemInverse(LazySamples):
     ----------
     t, y_d, u_d : numpy.ndarray
         Samples over :attr:`output_window` (the transition padded until the tails decayed to
-        ``tail_tol``), every ``dt``.
+        ``tail_tol``), every ``dt``; taken from the Rust solution, all arrays in one pass, when
+        one of them (or ``u_max``) is first read.
     x : numpy.ndarray
         Desired plant states, ``(len(t), n)``, columns :attr:`state_names`.
     w : numpy.ndarray
