@@ -1,6 +1,12 @@
-//! `stinv`: stable inversion for tip tracking of a flexible-joint robot on a wobbly platform.
+//! `stinv`: stable inversion for output tracking of nonlinear non-minimum-phase plants (the
+//! paper's flexible-joint robot on a wobbly platform by default).
 //!
 //! The command line parses, calls the `stinv` library and prints; it holds no numerics.
+//!
+//! Exit status: 0 on success; 2 for invalid input (a usage error, a bad parameter, trajectory,
+//! option or configuration, or an I/O failure); 3 when the zero dynamics are not hyperbolic (no
+//! stable inverse); 4 when the iteration diverged or reached its cap; 5 for a numerical failure
+//! along the way (read off the core's [`stinv::diagnostic::Category`]).
 
 /// `println!` that ends the process quietly when stdout is closed (e.g. piped into `head`).
 macro_rules! outln {
@@ -19,10 +25,12 @@ mod common;
 
 use clap::{Parser, Subcommand};
 
-/// Stable inversion for output tracking of a flexible-joint robot on a wobbly platform
-/// (Zhao & Chen). Every command runs the paper's case by default; `--config FILE` reads a TOML
-/// file with `[parameters]` (Table 1 overrides by the paper's names), `[trajectory]`,
-/// `[solver]`, `[controller]` and `[plant]` tables.
+/// Stable inversion for output tracking of nonlinear non-minimum-phase plants. Every command
+/// runs the paper's case (Zhao & Chen's flexible-joint robot on a wobbly platform) by default;
+/// `--config FILE` reads a TOML file with `[system]` (robot, cart-pole, linear, mechanical),
+/// `[parameters]`, `[trajectory]`, `[solver]`, `[controller]`, `[plant]` and `[simulation]`
+/// tables. Exit status: 2 invalid input, 3 zero dynamics not hyperbolic, 4 no convergence,
+/// 5 numerical failure.
 #[derive(Debug, Parser)]
 #[command(name = "stinv", version, propagate_version = true)]
 struct Cli {
@@ -52,7 +60,24 @@ fn main() {
     };
     if let Err(e) = result {
         eprintln!("error: {}", describe(&e));
-        std::process::exit(2);
+        std::process::exit(exit_status(&e));
+    }
+}
+
+/// The exit status of a failure: the category of the first core error in the chain.
+fn exit_status(e: &anyhow::Error) -> i32 {
+    use stinv::diagnostic::{diagnose_dyn, Category};
+    // The most specific diagnosis: a configuration's invalid plant says why it is invalid.
+    let mut diagnosis = e.chain().find_map(diagnose_dyn);
+    while let Some(cause) = diagnosis.as_mut().and_then(|d| d.cause.take()) {
+        diagnosis = Some(*cause);
+    }
+    match diagnosis.map(|d| d.category) {
+        Some(Category::Hyperbolicity) => 3,
+        Some(Category::Divergence | Category::IterationCap) => 4,
+        Some(Category::Numerical) => 5,
+        Some(Category::Parameter | Category::Trajectory | Category::Option | Category::Config)
+        | None => 2,
     }
 }
 

@@ -477,6 +477,36 @@ impl Diagnose for ConfigError {
     }
 }
 
+/// The diagnosis of `error` if it is one of the core's error types (for front ends that hold
+/// errors as `dyn Error`, such as a chain of `anyhow` causes); `None` for any other error.
+pub fn diagnose_dyn(error: &(dyn std::error::Error + 'static)) -> Option<Diagnosis> {
+    macro_rules! first_of {
+        ($($t:ty),* $(,)?) => {
+            $(if let Some(e) = error.downcast_ref::<$t>() {
+                return Some(e.diagnose());
+            })*
+        };
+    }
+    first_of!(
+        ConfigError,
+        InversionError,
+        SimulationError,
+        ZeroDynamicsError,
+        SystemError,
+        ReferenceError,
+        ModelError,
+        CartPoleError,
+        LinearError,
+        ExpressionError,
+        MechanicalError<Infallible>,
+        MechanicalError<ModelError>,
+        MechanicalError<CartPoleError>,
+        SplitError,
+        UnknownName,
+    );
+    None
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -491,6 +521,16 @@ mod tests {
         assert_eq!(cause.category, Category::Parameter);
         assert_eq!(cause.field("name"), Some(&Field::Str("k3".into())));
         assert_eq!(cause.field("value"), Some(&Field::Float(-2.0)));
+    }
+
+    #[test]
+    fn a_boxed_core_error_is_found_and_others_are_not() {
+        let err = "newton".parse::<crate::Method>().unwrap_err();
+        let boxed: Box<dyn std::error::Error> = Box::new(InversionError::UnknownName(err));
+        let d = diagnose_dyn(boxed.as_ref()).expect("a core error");
+        assert_eq!(d.category, Category::Option);
+        let io = std::io::Error::other("disk full");
+        assert!(diagnose_dyn(&io).is_none());
     }
 
     #[test]

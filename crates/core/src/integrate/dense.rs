@@ -82,6 +82,8 @@ where
         for j in 1..K {
             b[j] = b[j - 1] * if (j - 1) % 2 == 0 { theta } else { th1 };
         }
+        // Indexed, as in `eval`: the same operations in the same order (bit-identical values).
+        #[allow(clippy::needless_range_loop)]
         for i in 0..m {
             let (mut even, mut odd) = (self.r[0][i], 0.0);
             for j in 1..K {

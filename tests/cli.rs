@@ -1,0 +1,189 @@
+//! End-to-end tests of the `stinv` binary (built from `crates/cli`): its outputs against
+//! independent truths (Table 2 of the paper, the partial-fraction inverse of a transfer function)
+//! and its exit status for each kind of failure.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn stinv(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_stinv"))
+        .args(args)
+        .output()
+        .expect("the stinv binary runs")
+}
+
+/// A fresh directory for one test's files.
+fn scratch(test: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("stinv-cli-{}-{test}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temporary directory");
+    dir
+}
+
+/// Write `text` to `name` in `dir`; the path as a string.
+fn file(dir: &std::path::Path, name: &str, text: &str) -> String {
+    let path = dir.join(name);
+    std::fs::write(&path, text).expect("write the configuration");
+    path.to_string_lossy().into_owned()
+}
+
+fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+#[test]
+fn eig_prints_table_2() {
+    let out = stinv(&["eig", "--json"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let mut got: Vec<(f64, f64)> = json["eigenvalues"]
+        .as_array()
+        .expect("eigenvalues")
+        .iter()
+        .map(|e| {
+            let (re, im) = (
+                e["re"].as_f64().unwrap_or(f64::NAN),
+                e["im"].as_f64().unwrap_or(f64::NAN),
+            );
+            (
+                (re * 100.0).round() / 100.0,
+                (im.abs() * 100.0).round() / 100.0,
+            )
+        })
+        .collect();
+    got.sort_by(|a, b| a.partial_cmp(b).expect("finite"));
+    got.dedup();
+    // Table 2 of the paper: three stable pairs and one unstable pair.
+    let want = [
+        (-9.91, 27.47),
+        (-1.41, 22.82),
+        (-1.40, 22.76),
+        (6.12, 29.84),
+    ];
+    assert_eq!(got, want);
+    assert_eq!(json["relative_degree"], 2);
+}
+
+#[test]
+fn a_transfer_function_is_inverted_as_partial_fractions_say() {
+    // G(s) = (1 - s) / ((s + 1)(s + 2)(s + 3)): 1 / G has the residue 24 at the zero s = 1, so
+    // before the move u_d(t) = 24 e^t * int_{t0}^inf e^-tau y_d(tau) dtau (the anti-causal part;
+    // the polynomial part vanishes where y_d does), and after it u_d = 1 / G(0) = 6.
+    let dir = scratch("tf");
+    let cfg = file(
+        &dir,
+        "tf.toml",
+        "[system]\nkind = \"linear\"\nnum = [-1.0, 1.0]\nden = [1.0, 6.0, 11.0, 6.0]\n\
+         [trajectory]\nkind = \"septic\"\nt0 = 1.0\ntf = 2.0\nheight = 1.0\n",
+    );
+    let csv = dir.join("u.csv");
+    let out = stinv(&[
+        "invert",
+        "--config",
+        &cfg,
+        "--quiet",
+        "--dt",
+        "0.01",
+        "--out",
+        csv.to_str().unwrap_or_default(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = std::fs::read_to_string(&csv).expect("the CSV");
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().expect("a header").split(',').collect();
+    assert_eq!(header.first(), Some(&"t"));
+    assert_eq!(header.last(), Some(&"u_d"));
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().expect("a number")).collect())
+        .collect();
+    // The septic y_d = s^4 (35 - 84 s + 70 s^2 - 20 s^3), s = t - 1 on [1, 2]; Simpson's rule.
+    let septic = |s: f64| s.powi(4) * (35.0 - 84.0 * s + 70.0 * s * s - 20.0 * s.powi(3));
+    let n = 2000;
+    let h = 1.0 / n as f64;
+    let mut integral = 0.0;
+    for k in 0..=n {
+        let s = k as f64 * h;
+        let w = if k == 0 || k == n {
+            1.0
+        } else if k % 2 == 1 {
+            4.0
+        } else {
+            2.0
+        };
+        integral += w * (-(1.0 + s)).exp() * septic(s);
+    }
+    integral = integral * h / 3.0 + (-2.0f64).exp();
+    let mut checked = 0;
+    for r in &rows {
+        let (t, u) = (r[0], r[r.len() - 1]);
+        if t <= 1.0 {
+            let truth = 24.0 * t.exp() * integral;
+            assert!(
+                (u - truth).abs() < 1e-8 * truth.abs().max(1.0),
+                "t = {t}: {u} vs {truth}"
+            );
+            checked += 1;
+        }
+    }
+    assert!(
+        checked > 50,
+        "the output window reaches before the move ({checked} rows)"
+    );
+    let last = rows.last().expect("rows");
+    assert!(
+        (last[last.len() - 1] - 6.0).abs() < 1e-8,
+        "u_d ends at {}",
+        last[last.len() - 1]
+    );
+}
+
+/// The exit status and the error message of `stinv invert` with the configuration `text`.
+fn invert_fails(test: &str, text: &str) -> (Option<i32>, String) {
+    let dir = scratch(test);
+    let cfg = file(&dir, "c.toml", text);
+    let out = stinv(&["invert", "--config", &cfg, "--quiet"]);
+    assert!(!out.status.success(), "{test}: expected a failure");
+    (out.status.code(), stderr(&out))
+}
+
+#[test]
+fn invalid_input_exits_with_2_and_names_the_value() {
+    let (code, msg) = invert_fails("param", "[parameters]\nk3 = -2.0\n");
+    assert_eq!(code, Some(2), "{msg}");
+    assert!(msg.contains("k3") && msg.contains("-2"), "{msg}");
+    let (code, msg) = invert_fails("traj", "[trajectory]\nt0 = 2.0\ntf = 1.0\n");
+    assert_eq!(code, Some(2), "{msg}");
+    let usage = stinv(&["invert", "--no-such-flag"]);
+    assert_eq!(usage.status.code(), Some(2));
+}
+
+#[test]
+fn no_stable_inverse_exits_with_3() {
+    // Zeros at +-i: the zero dynamics are not hyperbolic.
+    let (code, msg) = invert_fails(
+        "hyperbolic",
+        "[system]\nkind = \"linear\"\nnum = [1.0, 0.0, 1.0]\nden = [1.0, 4.0, 6.0, 4.0, 1.0]\n",
+    );
+    assert_eq!(code, Some(3), "{msg}");
+    assert!(msg.contains("not hyperbolic"), "{msg}");
+}
+
+#[test]
+fn no_convergence_exits_with_4() {
+    // A move of 100 rad in 50 ms: the iteration leaves the divergence bound.
+    let (code, msg) = invert_fails(
+        "diverged",
+        "[trajectory]\nkind = \"septic\"\nt0 = 1.0\ntf = 1.05\nheight = 100.0\n",
+    );
+    assert_eq!(code, Some(4), "{msg}");
+    assert!(msg.contains("diverged"), "{msg}");
+    let (code, msg) = invert_fails("cap", "[solver]\nmax_iterations = 2\n");
+    assert_eq!(code, Some(4), "{msg}");
+    assert!(msg.contains("no convergence in 2 iterations"), "{msg}");
+}
+
+#[test]
+fn a_numerical_failure_exits_with_5() {
+    let (code, msg) = invert_fails("steps", "[solver]\nmax_steps = 10\n");
+    assert_eq!(code, Some(5), "{msg}");
+    assert!(msg.contains("max_steps = 10"), "{msg}");
+}
