@@ -102,6 +102,8 @@ class StableInverse:
     def state_names(self) -> list[str]: ...
     @property
     def internal_names(self) -> list[str]: ...
+    def sample_count(self, dt: float) -> int:
+        """Samples every ``dt`` over the output window (OptionError for a bad ``dt``)."""
     def sample(self, dt: float) -> dict[str, FloatArray]:
         """Over the output window: keys t, y_d, dy_d, ddy_d, u_d (n,), x (n, states), w (n, internal)."""
     def evaluate(self, t: FloatArray) -> dict[str, FloatArray]:

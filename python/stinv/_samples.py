@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import threading
 from typing import Any
 
 
@@ -20,13 +21,23 @@ class LazySamples:
     def _ensure_handle(self) -> Any:  # pragma: no cover - every result class defines it
         raise NotImplementedError
 
+    def _check_samples(self, handle: Any, dt: float) -> None:
+        """Check ``dt`` now (a bad one, or too many samples, is an OptionError of the call that
+        made the result, not of a later read)."""
+        handle.sample_count(dt)
+
     def _fill_samples(self) -> None:
-        handle = self._ensure_handle()
-        samples = handle.sample(self.dt)  # type: ignore[attr-defined]
-        for name in self._ARRAYS:
-            self.__dict__[name] = samples[name]
-        # On the check grid the samples above already gave u_max (no second pass).
-        self.__dict__["u_max"] = handle.u_max
+        # One thread samples; others reading at the same time wait for its arrays.
+        lock = self.__dict__.setdefault("_samples_lock", threading.Lock())
+        with lock:
+            if "u_max" in self.__dict__:
+                return
+            handle = self._ensure_handle()
+            samples = handle.sample(self.dt)  # type: ignore[attr-defined]
+            for name in self._ARRAYS:
+                self.__dict__[name] = samples[name]
+            # On the check grid the samples above already gave u_max (no second pass).
+            self.__dict__["u_max"] = handle.u_max
 
     def __getattr__(self, name: str) -> Any:
         # Only called when the normal lookup fails: an array not sampled yet.
@@ -40,6 +51,7 @@ class LazySamples:
             self._fill_samples()
         state = dict(self.__dict__)
         state["_handle"] = None
+        state.pop("_samples_lock", None)
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:

@@ -197,7 +197,8 @@ class StableInverse(LazySamples):
             setattr(self, name, getattr(handle, name))
         self.changes = np.asarray(handle.changes)
         self.T = np.asarray(handle.T)
-        # The arrays (and u_max) are sampled when first read (LazySamples).
+        # The arrays (and u_max) are sampled when first read (LazySamples); dt is checked now.
+        self._check_samples(handle, dt)
 
     @property
     def state_names(self) -> tuple[str, ...]:

@@ -339,7 +339,8 @@ class SystemInverse(LazySamples):
         self.system = system
         self.trajectory = trajectory
         self.dt = dt
-        # The arrays (and u_max) are sampled when first read (LazySamples).
+        # The arrays (and u_max) are sampled when first read (LazySamples); dt is checked now.
+        self._check_samples(handle, dt)
         self.state_names: tuple[str, ...] = tuple(handle.state_names)
         self.internal_names: tuple[str, ...] = tuple(handle.internal_names)
         self.t_start: float = handle.t_start

@@ -257,6 +257,34 @@ def test_arrays_are_sampled_on_first_read_all_at_once():
         r.nope
 
 
+def test_a_bad_dt_fails_the_call_not_a_later_read():
+    # 3 s every 1e-7 s is 3e7 samples, beyond the grid limit: an OptionError of stable_inverse.
+    with pytest.raises(stinv.OptionError) as e:
+        stinv.stable_inverse(dt=1e-7, padding=1.0, replay=False)
+    assert e.value.name == "dt" and e.value.value == 1e-7
+    with pytest.raises(stinv.OptionError):
+        stinv.stable_inverse(stinv.LinearSystem.from_tf([-1, 1], [1, 6, 11, 6]), dt=1e-8)
+
+
+def test_concurrent_first_reads_sample_once():
+    import threading
+
+    r = stinv.stable_inverse(padding=1.0, replay=False)
+    seen = []
+    barrier = threading.Barrier(4)
+
+    def read():
+        barrier.wait()
+        seen.append(r.x)
+
+    threads = [threading.Thread(target=read) for _ in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert all(x is r.x for x in seen)  # one sampling, every thread sees its arrays
+
+
 def test_non_default_inputs_survive_pickling():
     r = stinv.stable_inverse(
         stinv.Parameters(k3=9.0, variant="lagrangian"),

@@ -6,7 +6,7 @@
 //! multiple inheritance `ParameterError(StinvError, ValueError)`, their docstrings and their
 //! attribute defaults in one readable place); they are looked up once per interpreter.
 
-use pyo3::exceptions::PyTypeError;
+use pyo3::exceptions::{PyRuntimeError, PyTypeError};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyComplex, PyModule, PyType};
@@ -138,7 +138,17 @@ fn instantiate(
     message: &str,
     attributes: &[(&str, Attr)],
 ) -> PyResult<PyErr> {
-    let instance = class(py, kind)?.call1((message,))?;
+    let class = match class(py, kind) {
+        Ok(class) => class,
+        // `stinv.errors` cannot be imported (a broken installation): keep the message, as a
+        // RuntimeError caused by the import's failure.
+        Err(import) => {
+            let err = PyRuntimeError::new_err(message.to_string());
+            err.set_cause(py, Some(import));
+            return Ok(err);
+        }
+    };
+    let instance = class.call1((message,))?;
     for (name, value) in attributes {
         match value {
             Attr::Float(v) => instance.setattr(*name, *v)?,

@@ -212,10 +212,17 @@ fn rows_dict<'py>(
     ] {
         d.set_item(name, col.into_pyarray(py))?;
     }
-    // Row-major `(n, m)` from the rows appended in order.
-    let table = |v: &[f64], m: usize| Array2::from_shape_fn((n, m), |(i, j)| v[i * m + j]);
-    d.set_item("x", table(&x, nx).into_pyarray(py))?;
-    d.set_item("w", table(&w, nw).into_pyarray(py))?;
+    // Row-major `(n, m)` from the rows appended in order (moved, not copied).
+    let table = |v: Vec<f64>, m: usize| {
+        Array2::from_shape_vec((n, m), v).map_err(|e| {
+            Error::new(
+                error::Kind::Numerical,
+                format!("samples of inconsistent length: {e}"),
+            )
+        })
+    };
+    d.set_item("x", table(x, nx)?.into_pyarray(py))?;
+    d.set_item("w", table(w, nw)?.into_pyarray(py))?;
     Ok(d)
 }
 
@@ -328,17 +335,21 @@ impl PyStableInverse {
         self.inner.internal_names()
     }
 
+    /// The number of samples every `dt` over the output window (checks `dt`: OptionError for a
+    /// bad one or a grid beyond the size limit, without sampling).
+    fn sample_count(&self, dt: f64) -> Result<usize> {
+        Ok(self.inner.sample_grid(dt)?.len())
+    }
+
     /// Sample on the uniform grid `a, a + dt, ..., b` of the output window (the window, or a
     /// linear plant's transition with its tails).
     fn sample<'py>(&self, py: Python<'py>, dt: f64) -> Result<Bound<'py, PyDict>> {
-        let [a, b] = self.inner.output_window();
-        let capacity = if dt > 0.0 {
-            ((b - a) / dt).clamp(0.0, 1e7) as usize + 2
-        } else {
-            0
-        };
+        // The grid first: a bad dt is an error before anything is allocated for the samples.
+        let grid = self.inner.sample_grid(dt)?;
         let inner = &self.inner;
-        rows_dict(py, inner, capacity, |sink| inner.for_each_sample(dt, sink))
+        rows_dict(py, inner, grid.len(), |sink| {
+            inner.for_each_sample(&grid, sink)
+        })
     }
 
     /// The desired state at each time (any time: outside the window, the tails).

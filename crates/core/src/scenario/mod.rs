@@ -195,6 +195,31 @@ pub enum AnyInverse {
     Mechanical(AnyMechanicalInverse),
 }
 
+/// The sample times of an inverse over its output window (see [`AnyInverse::sample_grid`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SampleGrid {
+    times: Vec<f64>,
+    /// Whether this is the inversion's check grid (the samples give `u_max`).
+    check: bool,
+}
+
+impl SampleGrid {
+    /// The number of samples.
+    pub fn len(&self) -> usize {
+        self.times.len()
+    }
+
+    /// Whether there are none (never, for a grid over a window).
+    pub fn is_empty(&self) -> bool {
+        self.times.is_empty()
+    }
+
+    /// The times.
+    pub fn times(&self) -> &[f64] {
+        &self.times
+    }
+}
+
 /// One sample of an inverse, with its vectors as plain lists.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Row {
@@ -365,31 +390,41 @@ impl AnyInverse {
         })
     }
 
-    /// Call `f` with the sample at each time of the uniform grid `a, a + dt, ..` over the
-    /// [`output_window`](Self::output_window) `[a, b]`, streaming. When that grid is the check
-    /// grid (`dt = check_dt` and the output window is the window), [`u_max`](Self::u_max) is
-    /// kept from these samples instead of being computed by a second pass.
+    /// The uniform grid `a, a + dt, ..` over the [`output_window`](Self::output_window)
+    /// `[a, b]`, checked (a bad `dt`, or more than
+    /// [`MAX_GRID_POINTS`](crate::inversion::MAX_GRID_POINTS)), for
+    /// [`for_each_sample`](Self::for_each_sample).
     ///
     /// # Errors
-    /// As [`uniform_grid`](crate::inversion::uniform_grid) (a bad `dt`), and as
-    /// [`AnyInverse::for_each_row`].
+    /// As [`uniform_grid`](crate::inversion::uniform_grid).
+    pub fn sample_grid(&self, dt: f64) -> Result<SampleGrid, InversionError> {
+        let [a, b] = self.output_window();
+        let times = crate::inversion::uniform_grid(a, b, dt)?;
+        // The check grid: the samples give u_max too.
+        let check = with_inverse!(self, i => dt == i.check_dt() && [a, b] == i.window());
+        Ok(SampleGrid { times, check })
+    }
+
+    /// Call `f` with the sample at each time of `grid` (from [`sample_grid`](Self::sample_grid)),
+    /// streaming. When that grid is the check grid (`dt = check_dt` and the output window is the
+    /// window), [`u_max`](Self::u_max) is kept from these samples instead of being computed by a
+    /// second pass.
+    ///
+    /// # Errors
+    /// As [`AnyInverse::for_each_row`].
     pub fn for_each_sample<E: From<InversionError>>(
         &self,
-        dt: f64,
+        grid: &SampleGrid,
         mut f: impl FnMut(&Row) -> Result<(), E>,
     ) -> Result<(), E> {
-        let [a, b] = self.output_window();
-        let grid = crate::inversion::uniform_grid(a, b, dt)?;
         let mut u_max = 0.0f64;
-        self.for_each_row(grid.iter().copied(), |r| {
+        self.for_each_row(grid.times.iter().copied(), |r| {
             u_max = u_max.max(r.u.abs());
             f(r)
         })?;
-        with_inverse!(self, i => {
-            if dt == i.check_dt() && [a, b] == i.window() {
-                i.keep_u_max(u_max);
-            }
-        });
+        if grid.check {
+            with_inverse!(self, i => i.keep_u_max(u_max));
+        }
         Ok(())
     }
 
