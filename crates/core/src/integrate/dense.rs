@@ -71,33 +71,6 @@ where
         out + odd
     }
 
-    /// The first `m` components of the continuous extension at `t`, appended to `out` (the
-    /// same sums as [`eval`](Self::eval), restricted to those components: a caller that keeps
-    /// only part of the state does not pay for the rest).
-    #[inline(always)]
-    pub fn eval_leading_into(&self, t: f64, m: usize, out: &mut Vec<f64>) {
-        let theta = (t - self.t_old) / self.h;
-        let th1 = 1.0 - theta;
-        let mut b = [1.0; K];
-        for j in 1..K {
-            b[j] = b[j - 1] * if (j - 1) % 2 == 0 { theta } else { th1 };
-        }
-        // Indexed, as in `eval`: the same operations in the same order (bit-identical values).
-        #[allow(clippy::needless_range_loop)]
-        for i in 0..m {
-            let (mut even, mut odd) = (self.r[0][i], 0.0);
-            for j in 1..K {
-                let v = b[j] * self.r[j][i];
-                if j % 2 == 0 {
-                    even += v;
-                } else {
-                    odd += v;
-                }
-            }
-            out.push(even + odd);
-        }
-    }
-
     /// `max |y_i|` at the end of the step, `t_old + h`: there the continuous extension is
     /// `r0 + r1` (every later weight has a factor `1 - θ`).
     #[inline(always)]
@@ -467,14 +440,7 @@ mod tests {
                     "K = 8, t = {t}"
                 );
             }
-            // The leading components are the same sums, bit for bit; the end's size is the
-            // nested form's at θ = 1.
-            for k in 0..=4 {
-                let t = 0.3 - 0.07 * k as f64 / 4.0;
-                let mut lead = Vec::new();
-                s8.eval_leading_into(t, 2, &mut lead);
-                assert_eq!(lead, s8.eval(t).as_slice()[..2].to_vec(), "t = {t}");
-            }
+            // The end's size is the nested form's at θ = 1.
             assert!((s8.end_amax() - nested(&s8, 0.3 - 0.07).amax()).abs() < 1e-15);
             assert!((s5.end_amax() - nested(&s5, 0.3 - 0.07).amax()).abs() < 1e-15);
             // Both ends interpolate: y_old at θ = 0, y_old + r1 at θ = 1.

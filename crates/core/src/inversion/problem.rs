@@ -52,7 +52,8 @@ impl<'g> GridSampler<'g> {
     {
         let t_new = step.t_new();
         while self.next < self.grid.len() && self.grid[self.next] < t_new {
-            step.eval_leading_into(self.grid[self.next], self.components, self.out);
+            let z = step.eval(self.grid[self.next]);
+            self.out.extend_from_slice(&z.as_slice()[..self.components]);
             self.next += 1;
         }
     }
