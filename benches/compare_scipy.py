@@ -479,14 +479,22 @@ def solvers(quick: bool, bvp_tol: float) -> list[Solver]:
         text = ", ".join(f"{k}={v:g}" for k, v in tols.items()) + f", tolerance continuation {'on' if cont else 'off'}"
         return tols, cont, text
 
+    def sampled(r: "stinv.StableInverse") -> "stinv.StableInverse":
+        # The arrays are sampled when first read: read one, so that the timing includes the
+        # default sampling (3001 points, which also gives u_max), as SciPy's results hold theirs.
+        _ = r.u_d
+        return r
+
     def stinv_solver(method: str, integrator: str = "auto") -> Solver:
         tols, _, text = options(method)
-        opts = {**tols, "integrator": integrator}
+        # The paper's window [0, 3] (the transition padded by 1 s), on which the SciPy solvers
+        # run; stinv's default is an automatic window sized from the zero dynamics.
+        opts = {**tols, "integrator": integrator, "padding": 1.0}
         return Solver(
             f"stinv {method}" + ("" if integrator == "auto" else f" {integrator}"),
             f"stable_inverse(method={method!r}, integrator={integrator!r}), {text}",
             lambda: StinvInverse(stinv.stable_inverse(method=method, **opts)),
-            lambda: stinv.stable_inverse(method=method, replay=False, **opts),
+            lambda: sampled(stinv.stable_inverse(method=method, replay=False, **opts)),
         )
 
     paper, cont, text = options("paper")

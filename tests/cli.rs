@@ -95,39 +95,53 @@ fn a_transfer_function_is_inverted_as_partial_fractions_say() {
     let rows: Vec<Vec<f64>> = lines
         .map(|l| l.split(',').map(|v| v.parse().expect("a number")).collect())
         .collect();
-    // The septic y_d = s^4 (35 - 84 s + 70 s^2 - 20 s^3), s = t - 1 on [1, 2]; Simpson's rule.
-    let septic = |s: f64| s.powi(4) * (35.0 - 84.0 * s + 70.0 * s * s - 20.0 * s.powi(3));
-    let n = 2000;
-    let h = 1.0 / n as f64;
-    let mut integral = 0.0;
-    for k in 0..=n {
-        let s = k as f64 * h;
-        let w = if k == 0 || k == n {
-            1.0
-        } else if k % 2 == 1 {
-            4.0
-        } else {
-            2.0
-        };
-        integral += w * (-(1.0 + s)).exp() * septic(s);
-    }
-    integral = integral * h / 3.0 + (-2.0f64).exp();
-    let mut checked = 0;
+    // The septic y_d = 35 s^4 - 84 s^5 + 70 s^6 - 20 s^7, s = t - 1 on [1, 2] (a unit duration:
+    // derivatives in s are those in t), and its first two derivatives.
+    let y = |s: f64| s.powi(4) * (35.0 - 84.0 * s + 70.0 * s * s - 20.0 * s.powi(3));
+    let dy = |s: f64| s.powi(3) * (140.0 - 420.0 * s + 420.0 * s * s - 140.0 * s.powi(3));
+    let ddy = |s: f64| s * s * (420.0 - 1680.0 * s + 2100.0 * s * s - 840.0 * s.powi(3));
+    // x(t) for t <= 2: e^t (int_max(t,1)^2 e^-tau y_d dtau + e^-2), by Simpson's rule.
+    let x = |t: f64| {
+        let a = t.max(1.0);
+        let n = 2000;
+        let h = (2.0 - a) / n as f64;
+        let mut sum = 0.0;
+        for k in 0..=n {
+            let tau = a + k as f64 * h;
+            let w = if k == 0 || k == n {
+                1.0
+            } else if k % 2 == 1 {
+                4.0
+            } else {
+                2.0
+            };
+            sum += w * (-tau).exp() * y(tau - 1.0);
+        }
+        t.exp() * (sum * h / 3.0 + (-2.0f64).exp())
+    };
+    let (mut before, mut during) = (0, 0);
     for r in &rows {
         let (t, u) = (r[0], r[r.len() - 1]);
-        if t <= 1.0 {
-            let truth = 24.0 * t.exp() * integral;
-            assert!(
-                (u - truth).abs() < 1e-8 * truth.abs().max(1.0),
-                "t = {t}: {u} vs {truth}"
-            );
-            checked += 1;
-        }
+        let truth = if t <= 1.0 {
+            before += 1;
+            24.0 * x(t)
+        } else if t < 2.0 {
+            during += 1;
+            let s = t - 1.0;
+            -(ddy(s) + 7.0 * dy(s) + 18.0 * y(s)) + 24.0 * x(t)
+        } else {
+            continue;
+        };
+        assert!(
+            (u - truth).abs() < 1e-8 * truth.abs().max(1.0),
+            "t = {t}: {u} vs {truth}"
+        );
     }
     assert!(
-        checked > 50,
-        "the output window reaches before the move ({checked} rows)"
+        before > 50,
+        "the output window reaches before the move ({before} rows)"
     );
+    assert!(during > 90, "rows inside the move: {during}");
     let last = rows.last().expect("rows");
     assert!(
         (last[last.len() - 1] - 6.0).abs() < 1e-8,
@@ -179,6 +193,23 @@ fn no_convergence_exits_with_4() {
     let (code, msg) = invert_fails("cap", "[solver]\nmax_iterations = 2\n");
     assert_eq!(code, Some(4), "{msg}");
     assert!(msg.contains("no convergence in 2 iterations"), "{msg}");
+}
+
+#[test]
+fn reproduce_reports_the_same_statuses() {
+    let dir = scratch("reproduce");
+    let cfg = file(&dir, "c.toml", "[solver]\nmax_iterations = 2\n");
+    let out_dir = dir.join("out");
+    let out = stinv(&[
+        "reproduce",
+        "--config",
+        &cfg,
+        "--no-figures",
+        "--out-dir",
+        out_dir.to_str().unwrap_or_default(),
+    ]);
+    assert_eq!(out.status.code(), Some(4), "{}", stderr(&out));
+    assert!(stderr(&out).contains("no convergence in 2 iterations"));
 }
 
 #[test]

@@ -20,7 +20,7 @@ def main(argv: list[str] | None = None) -> int:
         summary = reproduce(args.out_dir, no_figures=args.no_figures)
     except (errors.StinvError, OSError) as e:
         print(f"error: {e}", file=sys.stderr)
-        return 2
+        return _exit_status(e)
     out = pathlib.Path(args.out_dir)
     for name, title in (("table2.md", "Table 2"), ("inversion.md", "Stable inversion"), ("comparison.md", "Closed loop")):
         print(f"# {title}\n\n{(out / name).read_text()}")
@@ -28,6 +28,20 @@ def main(argv: list[str] | None = None) -> int:
     for f in summary["files"]:
         print(f"  {f}")
     return 0
+
+
+def _exit_status(e: BaseException) -> int:
+    """The CLI's exit status of a failure: 3 no stable inverse, 4 no convergence, 5 numerical,
+    2 anything else (invalid input, I/O)."""
+    from . import errors
+
+    if isinstance(e, errors.HyperbolicityError):
+        return 3
+    if isinstance(e, errors.ConvergenceError):
+        return 4
+    if isinstance(e, errors.IntegrationError):
+        return 5
+    return 2
 
 
 if __name__ == "__main__":

@@ -139,3 +139,16 @@ def test_strings_are_not_sequences_of_numbers_and_none_is_not_a_path():
         stinv.simulate(x0="0000000000")
     with pytest.raises(TypeError, match="out_dir"):
         stinv.reproduce(None)
+
+
+def test_python_m_stinv_exits_as_the_cli():
+    # python -m stinv reproduces the paper: the same exit statuses as `stinv reproduce`.
+    from stinv.__main__ import _exit_status, main
+
+    assert _exit_status(stinv.HyperbolicityError("x")) == 3
+    assert _exit_status(stinv.DivergenceError("x")) == 4
+    assert _exit_status(stinv.IterationCapError("x")) == 4
+    assert _exit_status(stinv.IntegrationError("x")) == 5
+    assert _exit_status(stinv.ParameterError("x")) == 2
+    assert _exit_status(OSError("x")) == 2
+    assert main(["--out-dir", "/dev/null/cannot", "--no-figures"]) == 2  # an I/O failure

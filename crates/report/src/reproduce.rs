@@ -25,23 +25,24 @@ use crate::figures::{write_tracking_figure, FigureError, TrackingFigure};
 use crate::rows::{ControllerRow, InversionRow};
 use crate::tables;
 
-/// Errors of the reproduction.
+/// Errors of the reproduction. The wrapping variants keep the layer's error as their source
+/// (not `transparent`), so that a front end finds it in the chain (the CLI's exit status).
 #[derive(Debug, thiserror::Error)]
 pub enum ReproduceError {
     /// Zero dynamics.
-    #[error(transparent)]
+    #[error("{0}")]
     ZeroDynamics(#[from] ZeroDynamicsError),
     /// Inversion.
-    #[error(transparent)]
+    #[error("{0}")]
     Inversion(#[from] InversionError),
     /// Simulation.
-    #[error(transparent)]
+    #[error("{0}")]
     Simulation(#[from] SimulationError),
     /// Configuration.
-    #[error(transparent)]
+    #[error("{0}")]
     Config(#[from] ConfigError),
     /// Figures.
-    #[error(transparent)]
+    #[error("{0}")]
     Figure(#[from] FigureError),
     /// The configuration is not the robot's: the paper's reproduction is about the robot.
     #[error("reproduce runs the paper's robot; this configuration's system is '{kind}' (use invert and simulate for it)")]
