@@ -11,7 +11,7 @@ import pytest
 import stinv
 
 hypothesis = pytest.importorskip("hypothesis")
-from hypothesis import given, settings  # noqa: E402
+from hypothesis import example, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 SEPTIC = stinv.SepticTrajectory(1.0, 2.0, 0.0, 1.0)
@@ -24,6 +24,9 @@ floats = st.one_of(
 
 @settings(max_examples=150, deadline=None)
 @given(num=st.lists(floats, min_size=0, max_size=5), den=st.lists(floats, min_size=0, max_size=6))
+# Found by this test: poles at +-5.6e8, whose replay needed 2.5e8 restarts (it ran for hours);
+# now an IntegrationError naming the growth rate, at once.
+@example(num=[-1.0, -1.0], den=[0.00006103515625, 1, 0, 1, -64051127562183790, 0])
 def test_transfer_functions_are_values_or_typed_errors(num, den):
     try:
         g = stinv.LinearSystem.from_tf(num, den)

@@ -412,6 +412,7 @@ impl Diagnose for InversionError {
             }
             InversionError::Sweep { .. }
             | InversionError::Replay(_)
+            | InversionError::ReplayTooUnstable { .. }
             | InversionError::Cancelled { .. } => d(Category::Numerical),
         }
     }

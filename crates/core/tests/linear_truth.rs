@@ -604,3 +604,60 @@ fn samples_before_the_computed_range_of_a_minimum_phase_plant() {
         .iter()
         .all(|v| (v - 1.0 / plant.dc_gain().unwrap()).abs() < 1e-12));
 }
+
+/// A plant with poles at +-5.6e8 (found by the Python property test): a replay would need
+/// 2.5e8 restarts of its segments, so it is refused at once, naming the growth rate, instead
+/// of integrating for hours; without the replay the inverse itself is fine and bounded.
+#[test]
+fn a_violently_unstable_plant_is_not_replayed() {
+    let den = [6.103515625e-5, 1.0, 0.0, 1.0, -6.405112756218379e16, 0.0];
+    let plant = LinearPlant::from_tf(&[-1.0, -1.0], &den).expect("a valid plant");
+    let septic = RestToRest::septic(1.0, 2.0, 0.0, 1.0).expect("septic");
+    let opts = InversionOptions {
+        tail_tol: 1e-4,
+        ..InversionOptions::default()
+    };
+    match invert(&plant, &septic, &opts, &mut NoObserver) {
+        Err(stinv::inversion::InversionError::ReplayTooUnstable {
+            growth, segments, ..
+        }) => {
+            assert!((growth / 5.6e8 - 1.0).abs() < 1e-2, "growth {growth:e}");
+            assert!(segments > stinv::inversion::MAX_REPLAY_SEGMENTS as f64);
+        }
+        other => panic!("expected ReplayTooUnstable, got {other:?}"),
+    }
+    let inv = invert(
+        &plant,
+        &septic,
+        &InversionOptions {
+            replay: false,
+            ..opts
+        },
+        &mut NoObserver,
+    )
+    .expect("the inverse without a replay");
+    let points = inv.points(1e-3).expect("samples");
+    assert!(points.iter().all(|p| p.u.is_finite()));
+}
+
+/// An unstable and stiff plant (poles at +50 and -1e8): its replay is cut into segments, and
+/// they share one budget of step attempts, so the explicit replay gives up after
+/// `REPLAY_MAX_STEPS` attempts in all (before: that many per segment, for every one of them).
+#[test]
+fn a_stiff_unstable_plant_spends_one_replay_budget() {
+    // (s - 2) / ((s - 50)(s + 1)(1e-8 s + 1))
+    let den = mul(&mul(&[1.0, -50.0], &[1.0, 1.0]), &[1e-8, 1.0]);
+    let plant = LinearPlant::from_tf(&[1.0, -2.0], &den).expect("a valid plant");
+    let septic = RestToRest::septic(1.0, 2.0, 0.0, 1.0).expect("septic");
+    match invert(
+        &plant,
+        &septic,
+        &InversionOptions::default(),
+        &mut NoObserver,
+    ) {
+        Err(stinv::inversion::InversionError::Replay(
+            stinv::integrate::IntegrateError::TooManySteps { max_steps, .. },
+        )) => assert_eq!(max_steps, stinv::inversion::REPLAY_MAX_STEPS),
+        other => panic!("expected the replay's step budget to run out, got {other:?}"),
+    }
+}

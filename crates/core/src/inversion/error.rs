@@ -100,6 +100,18 @@ pub enum InversionError {
     /// The replay integration of the plant failed.
     #[error("replay of the inverse failed: {0}")]
     Replay(IntegrateError),
+    /// The plant grows so fast at rest that a replay would need more restarts than
+    /// [`MAX_REPLAY_SEGMENTS`](super::MAX_REPLAY_SEGMENTS) (each segment may amplify the
+    /// integration error by at most 10).
+    #[error("the plant grows at rate {growth:e} 1/s at rest: replaying the inverse over the window would need {segments:.3e} restarts (at most {max}); check it another way, or pass replay = false")]
+    ReplayTooUnstable {
+        /// The largest real part of the plant's linearisation at rest (1/s).
+        growth: f64,
+        /// The restarts a replay would need.
+        segments: f64,
+        /// The limit.
+        max: usize,
+    },
     /// A uniform grid would have more than [`MAX_GRID_POINTS`](super::MAX_GRID_POINTS) points.
     #[error("{name} = {dt:e} s over the window [{t_start}, {t_end}] s would need {points:.3e} grid points (at most 1e7): widen {name} or narrow the window")]
     GridTooLarge {

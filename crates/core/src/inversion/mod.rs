@@ -44,6 +44,6 @@ pub use grid::{uniform_grid, MAX_GRID_POINTS};
 pub use observer::{Cancellable, IterationInfo, NoObserver, Observer};
 pub use options::{Integrator, InversionOptions, Method, MIN_RTOL};
 pub use problem::{Part, PicardProblem};
-pub use replay::{replay, Replay, REPLAY_GROWTH};
+pub use replay::{replay, Replay, MAX_REPLAY_SEGMENTS, REPLAY_GROWTH, REPLAY_MAX_STEPS};
 pub use solution::{DesiredPoint, EvalHint, Half, PointOf, Samples, StableInverse, Termination};
 pub use solver::invert;

@@ -5,7 +5,7 @@ use nalgebra::{DefaultAllocator, OVector};
 
 use super::grid::named_grid;
 use super::{EvalHint, InversionError, StableInverse};
-use crate::integrate::{dop853, Control, DenseStep, Options};
+use crate::integrate::{dop853, Control, DenseStep, IntegrateError, Options};
 use crate::linalg::split::eigenvalues;
 use crate::reference::{integration_breakpoints, Reference};
 use crate::system::{jacobians, output_gradient, Jet, NormalForm};
@@ -24,6 +24,16 @@ pub struct Replay {
 /// The amplification of the integration error a replay segment may see: segments of an
 /// unstable plant last `ln(REPLAY_GROWTH) / sigma` for its largest growth rate `sigma`.
 pub const REPLAY_GROWTH: f64 = 10.0;
+
+/// The most segments a replay is cut into; a plant that would need more (it grows faster than
+/// `ln(10) * MAX_REPLAY_SEGMENTS / T` over a window of length `T`) is not replayed
+/// ([`InversionError::ReplayTooUnstable`]).
+pub const MAX_REPLAY_SEGMENTS: usize = 10_000;
+
+/// The step attempts of a whole replay, over all its segments: a stiff plant (poles far left
+/// for an explicit integrator) fails with [`IntegrateError::TooManySteps`](crate::integrate::IntegrateError::TooManySteps)
+/// after this many instead of integrating for hours.
+pub const REPLAY_MAX_STEPS: usize = 1_000_000;
 
 /// The largest real part of the plant's linearisation at the rest states of the start and the
 /// final output (`0` if it cannot be computed).
@@ -85,18 +95,20 @@ where
     let order = inv.order;
     let (ta, tb) = (inv.t_start, inv.t_end);
     let sigma = growth_rate(inv);
-    let segments = if sigma * (tb - ta) <= REPLAY_GROWTH.ln() {
+    let needed = ((tb - ta) * sigma / REPLAY_GROWTH.ln()).ceil();
+    let segments = if needed.is_nan() || needed <= 1.0 {
         1
+    } else if needed <= MAX_REPLAY_SEGMENTS as f64 {
+        needed as usize
     } else {
-        ((tb - ta) * sigma / REPLAY_GROWTH.ln()).ceil().min(1e6) as usize
+        return Err(InversionError::ReplayTooUnstable {
+            growth: sigma,
+            segments: needed,
+            max: MAX_REPLAY_SEGMENTS,
+        });
     };
-    let opts = Options {
-        rtol,
-        atol,
-        max_steps: 1_000_000,
-        dense: false,
-        ..Options::default()
-    };
+    // One budget of step attempts for all the segments.
+    let mut budget = REPLAY_MAX_STEPS;
     let x_start = inv.eval(ta)?.x;
     // The output's feedthrough: only then does y need u at the sampled times.
     let feedthrough = output_gradient(system, &x_start, 0.0).1 != 0.0;
@@ -155,6 +167,19 @@ where
         // |y - y_d| at every step end and at the check-grid times inside each step, read from
         // the step's own dense record (no stored solution, no second pass).
         breaks.retain(|&t| t > ta && t < tb);
+        if budget == 0 {
+            return Err(InversionError::Replay(IntegrateError::TooManySteps {
+                t: a,
+                max_steps: REPLAY_MAX_STEPS,
+            }));
+        }
+        let opts = Options {
+            rtol,
+            atol,
+            max_steps: budget,
+            dense: false,
+            ..Options::default()
+        };
         let sol = dop853(
             f,
             a,
@@ -172,8 +197,18 @@ where
                 Control::Continue
             },
         )
-        .map_err(InversionError::Replay)?;
+        .map_err(|e| {
+            // The segment's share ran out: report the whole replay's budget.
+            InversionError::Replay(match e {
+                IntegrateError::TooManySteps { t, .. } => IntegrateError::TooManySteps {
+                    t,
+                    max_steps: REPLAY_MAX_STEPS,
+                },
+                other => other,
+            })
+        })?;
         evals += sol.stats.rhs_evals;
+        budget = budget.saturating_sub(sol.stats.accepted + sol.stats.rejected);
     }
     Ok(Replay {
         max_error: err,
