@@ -58,4 +58,6 @@ done
 rm -rf "$EXAMPLE_OUT"
 
 echo "== pytest"
-"$VENV/bin/python" -m pytest -q --timeout 600 python/tests --doctest-modules "$("$VENV/bin/python" -c 'import stinv, os; print(os.path.dirname(stinv.__file__))')"
+# --timeout-method thread: a test stuck inside a Rust call (which no signal interrupts) ends the
+# run with its stack dumped instead of hanging CI.
+"$VENV/bin/python" -m pytest -q --timeout 600 --timeout-method thread python/tests --doctest-modules "$("$VENV/bin/python" -c 'import stinv, os; print(os.path.dirname(stinv.__file__))')"
