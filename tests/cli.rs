@@ -159,13 +159,20 @@ fn invert_fails(test: &str, text: &str) -> (Option<i32>, String) {
     (out.status.code(), stderr(&out))
 }
 
+/// `stinv invert` with the configuration `text` exits with `code`, and its message contains
+/// each of `needles`.
+fn expect_status(test: &str, text: &str, code: i32, needles: &[&str]) {
+    let (got, msg) = invert_fails(test, text);
+    assert_eq!(got, Some(code), "{test}: {msg}");
+    for needle in needles {
+        assert!(msg.contains(needle), "{test}: {needle:?} not in {msg}");
+    }
+}
+
 #[test]
 fn invalid_input_exits_with_2_and_names_the_value() {
-    let (code, msg) = invert_fails("param", "[parameters]\nk3 = -2.0\n");
-    assert_eq!(code, Some(2), "{msg}");
-    assert!(msg.contains("k3") && msg.contains("-2"), "{msg}");
-    let (code, msg) = invert_fails("traj", "[trajectory]\nt0 = 2.0\ntf = 1.0\n");
-    assert_eq!(code, Some(2), "{msg}");
+    expect_status("param", "[parameters]\nk3 = -2.0\n", 2, &["k3", "-2"]);
+    expect_status("traj", "[trajectory]\nt0 = 2.0\ntf = 1.0\n", 2, &[]);
     let usage = stinv(&["invert", "--no-such-flag"]);
     assert_eq!(usage.status.code(), Some(2));
 }
@@ -173,26 +180,29 @@ fn invalid_input_exits_with_2_and_names_the_value() {
 #[test]
 fn no_stable_inverse_exits_with_3() {
     // Zeros at +-i: the zero dynamics are not hyperbolic.
-    let (code, msg) = invert_fails(
+    expect_status(
         "hyperbolic",
         "[system]\nkind = \"linear\"\nnum = [1.0, 0.0, 1.0]\nden = [1.0, 4.0, 6.0, 4.0, 1.0]\n",
+        3,
+        &["not hyperbolic"],
     );
-    assert_eq!(code, Some(3), "{msg}");
-    assert!(msg.contains("not hyperbolic"), "{msg}");
 }
 
 #[test]
 fn no_convergence_exits_with_4() {
     // A move of 100 rad in 50 ms: the iteration leaves the divergence bound.
-    let (code, msg) = invert_fails(
+    expect_status(
         "diverged",
         "[trajectory]\nkind = \"septic\"\nt0 = 1.0\ntf = 1.05\nheight = 100.0\n",
+        4,
+        &["diverged"],
     );
-    assert_eq!(code, Some(4), "{msg}");
-    assert!(msg.contains("diverged"), "{msg}");
-    let (code, msg) = invert_fails("cap", "[solver]\nmax_iterations = 2\n");
-    assert_eq!(code, Some(4), "{msg}");
-    assert!(msg.contains("no convergence in 2 iterations"), "{msg}");
+    expect_status(
+        "cap",
+        "[solver]\nmax_iterations = 2\n",
+        4,
+        &["no convergence in 2 iterations"],
+    );
 }
 
 #[test]
@@ -214,7 +224,10 @@ fn reproduce_reports_the_same_statuses() {
 
 #[test]
 fn a_numerical_failure_exits_with_5() {
-    let (code, msg) = invert_fails("steps", "[solver]\nmax_steps = 10\n");
-    assert_eq!(code, Some(5), "{msg}");
-    assert!(msg.contains("max_steps = 10"), "{msg}");
+    expect_status(
+        "steps",
+        "[solver]\nmax_steps = 10\n",
+        5,
+        &["max_steps = 10"],
+    );
 }

@@ -31,16 +31,14 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _exit_status(e: BaseException) -> int:
-    """The CLI's exit status of a failure: 3 no stable inverse, 4 no convergence, 5 numerical,
-    2 anything else (invalid input, I/O)."""
-    from . import errors
+    """The command line's exit status of a failure (``_core.EXIT_STATUS`` by exception class:
+    3 no stable inverse, 4 no convergence, 5 numerical), 2 for anything else (I/O)."""
+    from . import _core
 
-    if isinstance(e, errors.HyperbolicityError):
-        return 3
-    if isinstance(e, errors.ConvergenceError):
-        return 4
-    if isinstance(e, errors.IntegrationError):
-        return 5
+    for cls in type(e).__mro__:
+        status = _core.EXIT_STATUS.get(cls.__name__)
+        if status is not None:
+            return int(status)
     return 2
 
 

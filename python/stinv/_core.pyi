@@ -22,6 +22,8 @@ ROBOT_INTERNAL_NAMES: Final[tuple[str, ...]]
 DEFAULT_HYPERBOLICITY_TOL: Final[float]
 
 # The exceptions it raises are declared in stinv/errors.py (stinv.ParameterError, ...).
+EXIT_STATUS: Final[dict[str, int]]
+"""The command line's exit status by exception class name (``"ParameterError": 2``, ...)."""
 
 # -- model --------------------------------------------------------------------------------
 

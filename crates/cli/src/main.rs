@@ -64,21 +64,15 @@ fn main() {
     }
 }
 
-/// The exit status of a failure: the category of the first core error in the chain.
+/// The exit status of a failure: that of the category of the first core error in the chain
+/// ([`stinv::diagnostic::Category::exit_status`]), 2 for any other error.
 fn exit_status(e: &anyhow::Error) -> i32 {
-    use stinv::diagnostic::{diagnose_dyn, Category};
     // The most specific diagnosis: a configuration's invalid plant says why it is invalid.
-    let mut diagnosis = e.chain().find_map(diagnose_dyn);
+    let mut diagnosis = e.chain().find_map(stinv::diagnostic::diagnose_dyn);
     while let Some(cause) = diagnosis.as_mut().and_then(|d| d.cause.take()) {
         diagnosis = Some(*cause);
     }
-    match diagnosis.map(|d| d.category) {
-        Some(Category::Hyperbolicity) => 3,
-        Some(Category::Divergence | Category::IterationCap) => 4,
-        Some(Category::Numerical) => 5,
-        Some(Category::Parameter | Category::Trajectory | Category::Option | Category::Config)
-        | None => 2,
-    }
+    diagnosis.map_or(2, |d| d.category.exit_status())
 }
 
 /// The error and its causes, each cause only if the message before does not already say it

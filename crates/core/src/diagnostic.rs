@@ -65,6 +65,32 @@ pub enum Category {
     Numerical,
 }
 
+impl Category {
+    /// Every category.
+    pub const ALL: [Category; 8] = [
+        Category::Parameter,
+        Category::Trajectory,
+        Category::Option,
+        Category::Config,
+        Category::Hyperbolicity,
+        Category::Divergence,
+        Category::IterationCap,
+        Category::Numerical,
+    ];
+
+    /// The exit status of a command that failed this way: 2 invalid input, 3 no stable
+    /// inverse (zero dynamics not hyperbolic), 4 no convergence, 5 a numerical failure (the
+    /// `stinv` command line and `python -m stinv`).
+    pub fn exit_status(self) -> i32 {
+        match self {
+            Category::Parameter | Category::Trajectory | Category::Option | Category::Config => 2,
+            Category::Hyperbolicity => 3,
+            Category::Divergence | Category::IterationCap => 4,
+            Category::Numerical => 5,
+        }
+    }
+}
+
 /// A value attached to a diagnosis.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Field {
@@ -343,19 +369,7 @@ impl Diagnose for SystemError {
     /// The boxed implementation's own diagnosis when it is one of the core's plants; any other
     /// implementation's error is numerical (it failed during an evaluation).
     fn diagnose(&self) -> Diagnosis {
-        if let Some(m) = self.downcast_ref::<MechanicalError<ModelError>>() {
-            return m.diagnose();
-        }
-        if let Some(m) = self.downcast_ref::<MechanicalError<CartPoleError>>() {
-            return m.diagnose();
-        }
-        if let Some(m) = self.downcast_ref::<MechanicalError<Infallible>>() {
-            return m.diagnose();
-        }
-        if let Some(l) = self.downcast_ref::<LinearError>() {
-            return l.diagnose();
-        }
-        Diagnosis::new(Category::Numerical, self)
+        diagnose_dyn(self.inner()).unwrap_or_else(|| Diagnosis::new(Category::Numerical, self))
     }
 }
 

@@ -32,12 +32,9 @@ pub use stinv::diagnostic::Category as Kind;
 /// The module that declares the classes.
 static ERRORS: PyOnceLock<Py<PyModule>> = PyOnceLock::new();
 
-/// The Python class of `kind` (from `stinv.errors`).
-fn class(py: Python<'_>, kind: Kind) -> PyResult<Bound<'_, PyType>> {
-    let module = ERRORS.get_or_try_init(py, || {
-        PyModule::import(py, "stinv.errors").map(Bound::unbind)
-    })?;
-    let name = match kind {
+/// The name of the Python class of `kind` (in `stinv.errors`).
+pub fn class_name(kind: Kind) -> &'static str {
+    match kind {
         Kind::Parameter => "ParameterError",
         Kind::Trajectory => "TrajectoryError",
         Kind::Option => "OptionError",
@@ -46,8 +43,18 @@ fn class(py: Python<'_>, kind: Kind) -> PyResult<Bound<'_, PyType>> {
         Kind::Divergence => "DivergenceError",
         Kind::IterationCap => "IterationCapError",
         Kind::Numerical => "IntegrationError",
-    };
-    Ok(module.bind(py).getattr(name)?.cast_into::<PyType>()?)
+    }
+}
+
+/// The Python class of `kind` (from `stinv.errors`).
+fn class(py: Python<'_>, kind: Kind) -> PyResult<Bound<'_, PyType>> {
+    let module = ERRORS.get_or_try_init(py, || {
+        PyModule::import(py, "stinv.errors").map(Bound::unbind)
+    })?;
+    Ok(module
+        .bind(py)
+        .getattr(class_name(kind))?
+        .cast_into::<PyType>()?)
 }
 
 /// An attribute value of an exception instance.

@@ -673,7 +673,13 @@ fn reproduce<'py>(
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
-    // The exception classes are declared in stinv/errors.py (see error.rs).
+    // The exception classes are declared in stinv/errors.py (see error.rs); the exit status of
+    // each, as the command line's.
+    let exit_status = PyDict::new(py);
+    for kind in error::Kind::ALL {
+        exit_status.set_item(error::class_name(kind), kind.exit_status())?;
+    }
+    m.add("EXIT_STATUS", exit_status)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("PARAMETER_NAMES", PyTuple::new(py, PARAMETER_NAMES)?)?;
     // The names of the named enums, from their one list in the core.

@@ -340,9 +340,10 @@ where
         Ok(*self.u_max.get_or_init(|| u_max))
     }
 
-    /// Keep `u_max`, the maximum of `|u_d|` over the check grid sampled by a caller (see
+    /// Keep `u_max`, the maximum of `|u_d|` over the check grid sampled by [`points`](Self::points)
+    /// or a caller (see
     /// [`AnyInverse::for_each_sample`](crate::scenario::AnyInverse::for_each_sample)); a value
-    /// already kept stays.
+    /// already kept (the same, from an earlier pass) stays.
     pub(crate) fn keep_u_max(&self, u_max: f64) {
         let _ = self.u_max.set(u_max);
     }
@@ -433,9 +434,7 @@ where
         let grid = uniform_grid(self.t_start, self.t_end, dt)?;
         let points = self.points_at(&grid)?;
         if dt == self.check_dt {
-            let u_max = points.iter().fold(0.0f64, |m, p| m.max(p.u.abs()));
-            // Already set (by an earlier call) to the same value: nothing to do.
-            let _ = self.u_max.set(u_max);
+            self.keep_u_max(points.iter().fold(0.0f64, |m, p| m.max(p.u.abs())));
         }
         Ok(points)
     }

@@ -371,19 +371,20 @@ impl AnyInverse {
                     return Err(InversionError::InvalidTime { t }.into());
                 }
                 let p = i.eval_hint(t, &mut hint)?;
-                let r = match row.as_mut() {
-                    Some(r) => {
-                        r.t = t;
-                        r.jet = p.jet;
-                        r.x.clear();
-                        r.x.extend(p.x.iter().copied());
-                        r.w.clear();
-                        r.w.extend(p.w.iter().copied());
-                        r.u = p.u;
-                        r
-                    }
-                    None => row.insert(Row { t, jet: p.jet, x: to_vec(&p.x), w: to_vec(&p.w), u: p.u }),
-                };
+                let r = row.get_or_insert_with(|| Row {
+                    t,
+                    jet: p.jet,
+                    x: Vec::with_capacity(p.x.len()),
+                    w: Vec::with_capacity(p.w.len()),
+                    u: p.u,
+                });
+                r.t = t;
+                r.jet = p.jet;
+                r.x.clear();
+                r.x.extend(p.x.iter().copied());
+                r.w.clear();
+                r.w.extend(p.w.iter().copied());
+                r.u = p.u;
                 f(r)?;
             }
             Ok(())
