@@ -355,8 +355,14 @@ def stable_inverse(
         The desired output; :class:`PaperTrajectory` ``()`` (the paper's) by default. Any
         kind: :class:`SepticTrajectory`, :class:`PolynomialTrajectory`, or samples
         (:meth:`Trajectory.from_samples`).
-    method : {"exact", "paper"}, optional
-        The exact stable inverse (default) or the paper's steps 1-6 as printed.
+    method : {"exact", "paper", "spectral"}, optional
+        The exact stable inverse (default, DOP853 sweeps), the paper's steps 1-6 as printed,
+        or the exact stable inverse by piecewise Chebyshev collocation (``"spectral"``: the
+        same boundary conditions, iterated with the linearised zero dynamics as preconditioner;
+        a fraction of the work for plants whose nonlinearity is mild, such as the cart-pole,
+        and a divergence error where it is not). ``rtol`` sets its resolution relative to the
+        solution's size; ``integrator``, ``atol``, ``continuation`` and ``max_steps``
+        do not apply to it.
     dt : float, optional
         Sampling interval of the result's arrays (s, default 1e-3); :meth:`StableInverse.evaluate`
         gives any other time. A discrete plant is sampled at its own ``dt``.

@@ -186,7 +186,7 @@ def simulate(
         One of :data:`CONTROLLERS`.
     trajectory : Trajectory, optional
         The desired output (the paper's by default).
-    method : {"exact", "paper"}, optional
+    method : {"exact", "paper", "spectral"}, optional
         The stable inverse used by ``"stable-inversion"``.
     ap, ad : float, optional
         The PD gains of (25) (default: the paper's 30300 and 1616).

@@ -421,6 +421,12 @@ impl Diagnose for InversionError {
                 d(Category::Option).named(name, Field::Float(*dt))
             }
             InversionError::SplitMismatch { .. } => d(Category::Hyperbolicity),
+            InversionError::Unresolved {
+                pieces, tail, at, ..
+            } => d(Category::Numerical)
+                .with("pieces", Field::Int(*pieces))
+                .with("tail", Field::Float(*tail))
+                .with("t", Field::Float(*at)),
             InversionError::RelativeDegree { order, .. } => {
                 d(Category::Option).named("relative_degree", Field::Int(*order))
             }

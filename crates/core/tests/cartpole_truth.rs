@@ -81,12 +81,21 @@ fn truth_at(p: &CartPole, traj: &RestToRest, h: f64, t: &[f64], th: &[f64], i: u
 
 #[test]
 fn septic_move_matches_the_boundary_value_truth_tails_included() {
+    septic_move_against_the_truth(Method::Exact);
+}
+
+#[test]
+fn spectral_septic_move_matches_the_boundary_value_truth_tails_included() {
+    septic_move_against_the_truth(Method::Spectral);
+}
+
+fn septic_move_against_the_truth(method: Method) {
     let p = CartPole::default();
     let traj = RestToRest::septic(1.0, 2.5, 0.0, 0.5).unwrap();
     let inv = invert(
         &p.plant().unwrap(),
         &traj,
-        &InversionOptions::with_method(Method::Exact),
+        &InversionOptions::with_method(method),
         &mut NoObserver,
     )
     .unwrap();
@@ -127,7 +136,7 @@ fn septic_move_matches_the_boundary_value_truth_tails_included() {
     for (k, name) in ["theta", "theta'", "u_d"].iter().enumerate() {
         let (rel, truth_rel) = (err[k] / peak[k], truth_err[k] / peak[k]);
         eprintln!(
-            "{name}: inverse {rel:.2e}, truth {truth_rel:.2e} of the peak {:.4e}",
+            "{method} {name}: inverse {rel:.2e}, truth {truth_rel:.2e} of the peak {:.4e}",
             peak[k]
         );
         // The truth is good to ten times better than the claim it checks...
@@ -178,18 +187,28 @@ fn samples_of_the_septic_give_the_septics_inverse() {
         .collect();
     let values: Vec<f64> = times.iter().map(|&t| septic.y(t)).collect();
     let samples = SampledReference::new(times, values, 7).unwrap();
+    // The exact method on the septic against either method on the samples (the spectral
+    // method cuts the window at each of the spline's 14 inner knots).
     let opts = InversionOptions::with_method(Method::Exact);
     let a = invert(&plant, &septic, &opts, &mut NoObserver).unwrap();
-    let b = invert(&plant, &samples, &opts, &mut NoObserver).unwrap();
-    assert_eq!(a.window(), b.window());
-    let times: Vec<f64> = (0..=1000)
-        .map(|i| -3.0 + 10.0 * i as f64 / 1000.0)
-        .collect();
-    let (pa, pb) = (a.points_at(&times).unwrap(), b.points_at(&times).unwrap());
-    let peak = pa.iter().fold(0.0f64, |m, p| m.max(p.u.abs()));
-    let worst = pa
-        .iter()
-        .zip(&pb)
-        .fold(0.0f64, |m, (x, y)| m.max((x.u - y.u).abs()));
-    assert!(worst < 1e-8 * peak, "{worst:e} of {peak}");
+    for method in [Method::Exact, Method::Spectral] {
+        let b = invert(
+            &plant,
+            &samples,
+            &InversionOptions::with_method(method),
+            &mut NoObserver,
+        )
+        .unwrap();
+        assert_eq!(a.window(), b.window());
+        let times: Vec<f64> = (0..=1000)
+            .map(|i| -3.0 + 10.0 * i as f64 / 1000.0)
+            .collect();
+        let (pa, pb) = (a.points_at(&times).unwrap(), b.points_at(&times).unwrap());
+        let peak = pa.iter().fold(0.0f64, |m, p| m.max(p.u.abs()));
+        let worst = pa
+            .iter()
+            .zip(&pb)
+            .fold(0.0f64, |m, (x, y)| m.max((x.u - y.u).abs()));
+        assert!(worst < 1e-8 * peak, "{method}: {worst:e} of {peak}");
+    }
 }

@@ -3,7 +3,7 @@
 //! first-order filter per zero, integrated in closed form on the piecewise-polynomial
 //! reference), and, in discrete time, the transfer function's difference equation.
 
-use stinv::inversion::{invert, InversionOptions, NoObserver};
+use stinv::inversion::{invert, InversionOptions, Method, NoObserver};
 use stinv::plants::linear::{Baseline, DiscreteOptions, DiscretePlant, LinearPlant};
 use stinv::reference::{RestToRest, Trajectory};
 use stinv::system::NormalForm;
@@ -238,27 +238,39 @@ fn the_issue_example_matches_partial_fractions_to_1e_8() {
     let plant = LinearPlant::from_tf(&[-1.0, 1.0], &hi_first(&den)).unwrap();
     assert_eq!(plant.relative_degree(), 2);
     let (traj, y) = septic_reference();
-    let inv = invert(&plant, &traj, &InversionOptions::default(), &mut NoObserver).unwrap();
-    assert_eq!(inv.window(), [0.99, 2.01]); // the transition (1 % margins): exact tails outside
-    let mut peak = 0.0f64;
-    let mut worst = 0.0f64;
-    for i in 0..=1300 {
-        let t = -5.0 + i as f64 * 0.01;
-        let want = truth(-1.0, &[1.0], &den, &y, t);
-        let got = inv.eval(t).unwrap().u;
-        peak = peak.max(want.abs());
-        worst = worst.max((got - want).abs());
+    // Both exact solvers: the sweeps and the Chebyshev collocation.
+    for method in [Method::Exact, Method::Spectral] {
+        let inv = invert(
+            &plant,
+            &traj,
+            &InversionOptions::with_method(method),
+            &mut NoObserver,
+        )
+        .unwrap();
+        assert_eq!(inv.window(), [0.99, 2.01]); // the transition (1 % margins): exact tails outside
+        let mut peak = 0.0f64;
+        let mut worst = 0.0f64;
+        for i in 0..=1300 {
+            let t = -5.0 + i as f64 * 0.01;
+            let want = truth(-1.0, &[1.0], &den, &y, t);
+            let got = inv.eval(t).unwrap().u;
+            peak = peak.max(want.abs());
+            worst = worst.max((got - want).abs());
+        }
+        eprintln!("issue example, {method}: max |u_d - truth| = {worst:e}, peak {peak}");
+        assert!(
+            worst < 1e-8,
+            "{method}: max |u_d - truth| = {worst:e} (peak {peak})"
+        );
+        // Final value 1/G(0) = 6, pre-actuation ~ e^t.
+        assert!((inv.eval(8.0).unwrap().u - 6.0).abs() < 1e-12);
+        let (u_a, u_b) = (inv.eval(-3.0).unwrap().u, inv.eval(-2.0).unwrap().u);
+        assert!(
+            ((u_b / u_a).ln() - 1.0).abs() < 1e-9,
+            "growth rate {}",
+            (u_b / u_a).ln()
+        );
     }
-    eprintln!("issue example: max |u_d - truth| = {worst:e}, peak {peak}");
-    assert!(worst < 1e-8, "max |u_d - truth| = {worst:e} (peak {peak})");
-    // Final value 1/G(0) = 6, pre-actuation ~ e^t.
-    assert!((inv.eval(8.0).unwrap().u - 6.0).abs() < 1e-12);
-    let (u_a, u_b) = (inv.eval(-3.0).unwrap().u, inv.eval(-2.0).unwrap().u);
-    assert!(
-        ((u_b / u_a).ln() - 1.0).abs() < 1e-9,
-        "growth rate {}",
-        (u_b / u_a).ln()
-    );
     assert!((plant.dc_gain().unwrap() - 1.0 / 6.0).abs() < 1e-15);
 }
 
@@ -284,25 +296,33 @@ fn relative_degrees_0_to_3_match_partial_fractions() {
         for (a, b) in z.iter().zip(&want_z) {
             assert!((a - b).abs() < 1e-9, "zeros {z:?} vs {want_z:?}");
         }
-        let inv = invert(&plant, &traj, &InversionOptions::default(), &mut NoObserver).unwrap();
-        let mut peak = 0.0f64;
-        let mut worst = 0.0f64;
-        for i in 0..=1000 {
-            let t = -3.0 + i as f64 * 0.01;
-            let want = truth(k, zeros, &den, &y, t);
-            let got = inv.eval(t).unwrap().u;
-            peak = peak.max(want.abs());
-            worst = worst.max((got - want).abs());
+        for method in [Method::Exact, Method::Spectral] {
+            let inv = invert(
+                &plant,
+                &traj,
+                &InversionOptions::with_method(method),
+                &mut NoObserver,
+            )
+            .unwrap();
+            let mut peak = 0.0f64;
+            let mut worst = 0.0f64;
+            for i in 0..=1000 {
+                let t = -3.0 + i as f64 * 0.01;
+                let want = truth(k, zeros, &den, &y, t);
+                let got = inv.eval(t).unwrap().u;
+                peak = peak.max(want.abs());
+                worst = worst.max((got - want).abs());
+            }
+            eprintln!(
+                "r = {}, {method}: max |u_d - truth| = {worst:e}, peak {peak}",
+                poles.len() - zeros.len()
+            );
+            assert!(
+                worst < 1e-8 * peak.max(1.0),
+                "r = {}, {method}: max |u_d - truth| = {worst:e} (peak {peak})",
+                poles.len() - zeros.len()
+            );
         }
-        eprintln!(
-            "r = {}: max |u_d - truth| = {worst:e}, peak {peak}",
-            poles.len() - zeros.len()
-        );
-        assert!(
-            worst < 1e-8 * peak.max(1.0),
-            "r = {}: max |u_d - truth| = {worst:e} (peak {peak})",
-            poles.len() - zeros.len()
-        );
     }
 }
 

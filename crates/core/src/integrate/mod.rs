@@ -126,6 +126,7 @@ mod dense;
 mod dop853;
 mod dopri5;
 mod driver;
+pub(crate) use driver::next_toward;
 mod error;
 mod options;
 pub mod rodas;

@@ -126,6 +126,19 @@ pub enum InversionError {
         /// The points it would need.
         points: f64,
     },
+    /// The spectral method's refinement reached [`MAX_PIECES`](super::MAX_PIECES) pieces
+    /// without resolving the solution.
+    #[error("the spectral method did not resolve the solution with {pieces} pieces: the highest Chebyshev coefficients reach {tail:e} near t = {at} (threshold {threshold:e}); use method = \"exact\"")]
+    Unresolved {
+        /// Pieces of the last mesh.
+        pieces: usize,
+        /// The largest of the pieces' highest Chebyshev coefficients.
+        tail: f64,
+        /// The middle of the worst piece.
+        at: f64,
+        /// What they had to be below.
+        threshold: f64,
+    },
     /// A time that is not a number.
     #[error("time t = {t} is not a number")]
     InvalidTime {

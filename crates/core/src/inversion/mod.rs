@@ -38,6 +38,7 @@ mod problem;
 mod replay;
 mod solution;
 mod solver;
+mod spectral;
 
 pub use error::InversionError;
 pub use grid::{uniform_grid, MAX_GRID_POINTS};
@@ -47,3 +48,4 @@ pub use problem::{Part, PicardProblem};
 pub use replay::{replay, Replay, MAX_REPLAY_SEGMENTS, REPLAY_GROWTH, REPLAY_MAX_STEPS};
 pub use solution::{DesiredPoint, EvalHint, Half, PointOf, Samples, StableInverse, Termination};
 pub use solver::invert;
+pub use spectral::MAX_PIECES;

@@ -14,6 +14,11 @@ crate::named_enum! {
         Exact = "exact",
         /// The paper's steps 1-6 as printed.
         Paper = "paper",
+        /// The exact stable inverse by piecewise Chebyshev collocation, iterated with the
+        /// linearised zero dynamics as the preconditioner (see
+        /// [`crate::inversion`]'s module docs): for plants whose nonlinearity is a small
+        /// perturbation of the linearisation it needs a fraction of the exact method's work.
+        Spectral = "spectral",
     }
 }
 
@@ -39,7 +44,7 @@ impl Integrator {
     pub fn resolve(self, method: Method) -> Self {
         match (self, method) {
             (Integrator::Auto, Method::Paper) => Integrator::Rk45,
-            (Integrator::Auto, Method::Exact) => Integrator::Dop853,
+            (Integrator::Auto, Method::Exact | Method::Spectral) => Integrator::Dop853,
             (other, _) => other,
         }
     }

@@ -435,7 +435,7 @@ where
         // w = w0 + T1 z1 + T2 z2  =>  z2(tb) = K z1(tb) + k0.
         let end_map = match opts.method {
             Method::Paper => None,
-            Method::Exact => {
+            Method::Exact | Method::Spectral => {
                 let lu = split1.unstable_rows();
                 let t1 = DMatrix::from_fn(nw, ns, |i, j| split0.t[(i, j)]);
                 let t2 = DMatrix::from_fn(nw, nw - ns, |i, j| split0.t[(i, ns + j)]);
@@ -481,6 +481,12 @@ where
         })
     }
 
+    /// The exact method's end condition `z2(t_end) = K z1(t_end) + k0` as `(K, k0)` (`None`
+    /// for the paper's method).
+    pub(crate) fn end_map(&self) -> Option<(DMatrix<f64>, DVector<f64>)> {
+        self.end_map.clone()
+    }
+
     /// Number of stable coordinates `z1`.
     pub fn n_stable(&self) -> usize {
         self.split0.n_stable
@@ -518,7 +524,7 @@ where
         let (t0, tf) = self.reference.transition();
         match self.method {
             Method::Paper => (tf, ta, t0, tb),
-            Method::Exact => (tb, ta, ta, tb),
+            Method::Exact | Method::Spectral => (tb, ta, ta, tb),
         }
     }
 

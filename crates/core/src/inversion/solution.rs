@@ -48,6 +48,8 @@ where
     Rk45(DenseSolution<D, 5>),
     /// A DOP853 sweep (7th-order extension).
     Dop853(DenseSolution<D, 8>),
+    /// The spectral method's piecewise Chebyshev interpolant (all components).
+    Chebyshev(super::spectral::ChebDense<D>),
 }
 
 impl<D: Dim> Half<D>
@@ -62,12 +64,14 @@ where
         }
     }
 
-    /// Number of integration steps stored (0 for [`Half::zero`]).
+    /// Number of integration steps stored (0 for [`Half::zero`]; the number of pieces for the
+    /// spectral method).
     pub fn len(&self) -> usize {
         match &self.dense {
             HalfDense::Zero => 0,
             HalfDense::Rk45(d) => d.len(),
             HalfDense::Dop853(d) => d.len(),
+            HalfDense::Chebyshev(d) => d.len(),
         }
     }
 
@@ -88,6 +92,7 @@ where
             HalfDense::Zero => 0.0,
             HalfDense::Rk45(d) => scan(&mut d.steps().iter().map(|s| &s.r[0])),
             HalfDense::Dop853(d) => scan(&mut d.steps().iter().map(|s| &s.r[0])),
+            HalfDense::Chebyshev(d) => d.max_abs(range),
         }
     }
 
@@ -98,6 +103,7 @@ where
         match &self.dense {
             HalfDense::Rk45(d) => d.get_hint(t, hint),
             HalfDense::Dop853(d) => d.get_hint(t, hint),
+            HalfDense::Chebyshev(d) => d.get_hint(t, hint),
             HalfDense::Zero => None,
         }
         .unwrap_or_else(|| self.outside.clone())

@@ -6,7 +6,7 @@ use nalgebra::{DMatrix, DVector, DefaultAllocator};
 use super::grid::named_grid;
 use super::problem::{diverged, GridSampler, Mixture, Part, PicardProblem};
 use super::replay::replay;
-use super::solution::Half;
+use super::solution::{Half, HalfDense};
 use super::{
     InversionError, InversionOptions, IterationInfo, Method, Observer, StableInverse, Termination,
 };
@@ -39,8 +39,10 @@ where
         + Allocator<S::Internal, S::Internal>,
 {
     let problem = PicardProblem::new(system, reference, opts)?;
+    if opts.method == Method::Spectral {
+        return invert_spectral(&problem, opts, observer);
+    }
     let ns = problem.n_stable();
-    let [ta, tb] = problem.window;
     let (_, _, fwd_from, fwd_to) = problem.spans();
     let grid = named_grid(fwd_from, fwd_to, opts.check_dt, "check_dt")?;
     // Anderson mixing (depth `opts.anderson`) of the stable part on the check grid: the next
@@ -48,7 +50,7 @@ where
     // residual; depth 0 is the paper's plain Picard iteration `x_{k+1} = g_k`.
     let depth = match opts.method {
         Method::Paper => 0,
-        Method::Exact => opts.anderson,
+        Method::Exact | Method::Spectral => opts.anderson,
     };
     let mut outputs: Vec<Half<S::Internal>> = Vec::new(); // g_j, newest last
     let mut out_samples: Vec<Vec<f64>> = Vec::new(); // g_j on the grid (stable components)
@@ -220,6 +222,93 @@ where
     }
 
     let stable = outputs.pop().unwrap_or_else(|| problem.zero_half());
+    assemble(
+        &problem,
+        opts,
+        Outcome {
+            stable,
+            unstable,
+            changes,
+            termination,
+            stats: total,
+        },
+    )
+}
+
+/// What an iteration hands to [`assemble`].
+struct Outcome<D: nalgebra::Dim>
+where
+    DefaultAllocator: Allocator<D>,
+{
+    stable: Half<D>,
+    unstable: Half<D>,
+    changes: Vec<f64>,
+    termination: Termination,
+    stats: Stats,
+}
+
+/// The spectral method on `problem` (see [`super::spectral`]), assembled like the sweeps'.
+fn invert_spectral<S, R>(
+    problem: &PicardProblem<'_, S, R>,
+    opts: &InversionOptions,
+    observer: &mut dyn Observer,
+) -> Result<StableInverse<S, R>, InversionError>
+where
+    S: NormalForm + Clone,
+    R: Reference + Clone,
+    DefaultAllocator: Allocator<S::State>
+        + Allocator<S::State, S::State>
+        + Allocator<S::Internal>
+        + Allocator<S::Internal, S::Internal>,
+{
+    let solution = super::spectral::solve(problem, opts, observer)?;
+    let half = Half {
+        dense: HalfDense::Chebyshev(solution.dense),
+        outside: problem.zero_half().outside,
+    };
+    assemble(
+        problem,
+        opts,
+        Outcome {
+            stable: half.clone(),
+            unstable: half,
+            changes: solution.changes,
+            termination: solution.termination,
+            stats: Stats {
+                rhs_evals: solution.rhs_evals,
+                accepted: solution.nodes,
+                ..Stats::default()
+            },
+        },
+    )
+}
+
+/// The stable inverse from the converged halves: the tails from the values at the window's
+/// edges, the diagnostics, and the replay if asked.
+fn assemble<S, R>(
+    problem: &PicardProblem<'_, S, R>,
+    opts: &InversionOptions,
+    outcome: Outcome<S::Internal>,
+) -> Result<StableInverse<S, R>, InversionError>
+where
+    S: NormalForm + Clone,
+    R: Reference + Clone,
+    DefaultAllocator: Allocator<S::State>
+        + Allocator<S::State, S::State>
+        + Allocator<S::Internal>
+        + Allocator<S::Internal, S::Internal>,
+{
+    let Outcome {
+        stable,
+        unstable,
+        changes,
+        termination,
+        stats: total,
+    } = outcome;
+    let system = problem.system;
+    let reference = problem.reference;
+    let ns = problem.n_stable();
+    let [ta, tb] = problem.window;
     let w_at = |t: f64| {
         let mut z = stable.at(t, &mut 0);
         let b = unstable.at(t, &mut 0);
@@ -296,7 +385,7 @@ fn anderson_stride(times: usize) -> usize {
 ///
 /// The least-squares problem has `m - 1` unknowns and smooth residuals, so it is formed on at most
 /// [`ANDERSON_POINTS`] grid times (see [`anderson_stride`]) rather than on the whole check grid.
-fn anderson_coefficients(picked: &[Vec<f64>]) -> Vec<f64> {
+pub(crate) fn anderson_coefficients(picked: &[Vec<f64>]) -> Vec<f64> {
     let m = picked.len();
     if m <= 1 {
         return vec![1.0; m];

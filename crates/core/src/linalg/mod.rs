@@ -1,6 +1,7 @@
 //! Linear algebra: a small generic dense solver (used on dual numbers too) and the
 //! stable/unstable splitting of a linearisation (eigendecomposition with faer).
 
+pub mod chebyshev;
 pub mod lqr;
 pub mod small;
 pub mod split;
