@@ -161,16 +161,22 @@ def precision_table(system, move, Mf, ff, Bf, repeats: int) -> None:
     _, u_tight, _ = scipy_bvp(move, Mf, ff, Bf, 1e-10)
     print("work-precision, cart-pole (error: max |u_d - u_ref| on [-2, 5.5] s; u_ref = stinv at rtol 1e-13,")
     print(f"  itself within {np.max(np.abs(u_tight(grid) - u_ref)):.1e} N of solve_bvp at tol 1e-10):")
-    for rtol in (1e-6, 1e-8, 1e-10):
-        opts = {"rtol": rtol, "atol": 1e-2 * rtol, "tol": max(1e-8, 10 * rtol)}
-        t, out = median_times({"s": lambda: stinv.stable_inverse(system, move, replay=False, **opts)}, repeats)
-        err = float(np.max(np.abs(out["s"].evaluate(grid).u_d - u_ref)))
-        print(f"  stinv     rtol {rtol:7.0e}  {t['s'] * 1e3:8.2f} ms   error {err:.1e} N   ({out['s'].rhs_evals} evaluations)")
+    for method, rtols in (("exact", (1e-6, 1e-8, 1e-10)), ("spectral", (1e-6, 1e-8, 1e-10, 1e-12))):
+        for rtol in rtols:
+            opts = {"rtol": rtol, "atol": 1e-2 * rtol, "tol": max(1e-8, 10 * rtol)}
+            t, out = median_times(
+                {"s": lambda: stinv.stable_inverse(system, move, method=method, replay=False, **opts)}, repeats
+            )
+            err = float(np.max(np.abs(out["s"].evaluate(grid).u_d - u_ref)))
+            print(
+                f"  stinv {method:8s} rtol {rtol:7.0e}  {t['s'] * 1e3:8.3f} ms   error {err:.1e} N   "
+                f"({out['s'].rhs_evals} evaluations)"
+            )
     for tol in (1e-4, 1e-6, 1e-8):
         t, out = median_times({"b": lambda: scipy_bvp(move, Mf, ff, Bf, tol)}, max(1, repeats // 2))
         res, u_at, _ = out["b"]
         err = float(np.max(np.abs(u_at(grid) - u_ref)))
-        print(f"  solve_bvp tol  {tol:7.0e}  {t['b'] * 1e3:8.2f} ms   error {err:.1e} N   ({res.x.size} nodes)")
+        print(f"  solve_bvp            tol  {tol:7.0e}  {t['b'] * 1e3:8.3f} ms   error {err:.1e} N   ({res.x.size} nodes)")
 
 
 def main() -> None:
@@ -206,8 +212,8 @@ def main() -> None:
     # samples its arrays when first read; solve_bvp's interpolant through the constrained solve).
     samples = stinv.stable_inverse(system, move, replay=False).t
 
-    def stinv_sampled():
-        r = stinv.stable_inverse(system, move, replay=False)
+    def stinv_sampled(method="exact"):
+        r = stinv.stable_inverse(system, move, method=method, replay=False)
         return r, r.u_d
 
     def bvp_sampled():
@@ -219,6 +225,8 @@ def main() -> None:
         "solve_bvp": lambda: scipy_bvp(move, Mf, ff, Bf, tol),
         "stinv + samples": stinv_sampled,
         "solve_bvp + samples": bvp_sampled,
+        "stinv spectral": lambda: stinv.stable_inverse(system, move, method="spectral", replay=False),
+        "stinv spectral + samples": lambda: stinv_sampled("spectral"),
     }
     t, out = median_times(fns, repeats)
     inv = out["stinv"]
@@ -231,6 +239,14 @@ def main() -> None:
     print(f"  speed-up {t['solve_bvp'] / t['stinv']:.0f}x;  max |u_d(stinv) - u_d(solve_bvp)| = {gap:.1e} N (u_max {inv.u_max:.4f})")
     print(f"  with u_d every 1 ms ({samples.size} samples): stinv {t['stinv + samples'] * 1e3:.2f} ms, "
           f"solve_bvp {t['solve_bvp + samples'] * 1e3:.2f} ms, speed-up {t['solve_bvp + samples'] / t['stinv + samples']:.0f}x")
+    spec = out["stinv spectral"]
+    gap_s = float(np.max(np.abs(spec.evaluate(grid).u_d - u_bvp(grid))))
+    gap_e = float(np.max(np.abs(spec.evaluate(grid).u_d - inv.evaluate(grid).u_d)))
+    print(f"  stinv spectral      {t['stinv spectral'] * 1e3:8.3f} ms   ({spec.rhs_evals} rhs evaluations, {spec.iterations} iterations)")
+    print(f"  speed-up {t['solve_bvp'] / t['stinv spectral']:.0f}x;  max |u_d(spectral) - u_d(solve_bvp)| = {gap_s:.1e} N, "
+          f"- u_d(exact) = {gap_e:.1e} N")
+    print(f"  with u_d every 1 ms: stinv spectral {t['stinv spectral + samples'] * 1e3:.2f} ms, "
+          f"speed-up {t['solve_bvp + samples'] / t['stinv spectral + samples']:.0f}x")
     if args.precision:
         precision_table(system, move, Mf, ff, Bf, repeats)
 
