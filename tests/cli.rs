@@ -75,79 +75,84 @@ fn a_transfer_function_is_inverted_as_partial_fractions_say() {
         "[system]\nkind = \"linear\"\nnum = [-1.0, 1.0]\nden = [1.0, 6.0, 11.0, 6.0]\n\
          [trajectory]\nkind = \"septic\"\nt0 = 1.0\ntf = 2.0\nheight = 1.0\n",
     );
-    let csv = dir.join("u.csv");
-    let out = stinv(&[
-        "invert",
-        "--config",
-        &cfg,
-        "--quiet",
-        "--dt",
-        "0.01",
-        "--out",
-        csv.to_str().unwrap_or_default(),
-    ]);
-    assert!(out.status.success(), "{}", stderr(&out));
-    let text = std::fs::read_to_string(&csv).expect("the CSV");
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().expect("a header").split(',').collect();
-    assert_eq!(header.first(), Some(&"t"));
-    assert_eq!(header.last(), Some(&"u_d"));
-    let rows: Vec<Vec<f64>> = lines
-        .map(|l| l.split(',').map(|v| v.parse().expect("a number")).collect())
-        .collect();
-    // The septic y_d = 35 s^4 - 84 s^5 + 70 s^6 - 20 s^7, s = t - 1 on [1, 2] (a unit duration:
-    // derivatives in s are those in t), and its first two derivatives.
-    let y = |s: f64| s.powi(4) * (35.0 - 84.0 * s + 70.0 * s * s - 20.0 * s.powi(3));
-    let dy = |s: f64| s.powi(3) * (140.0 - 420.0 * s + 420.0 * s * s - 140.0 * s.powi(3));
-    let ddy = |s: f64| s * s * (420.0 - 1680.0 * s + 2100.0 * s * s - 840.0 * s.powi(3));
-    // x(t) for t <= 2: e^t (int_max(t,1)^2 e^-tau y_d dtau + e^-2), by Simpson's rule.
-    let x = |t: f64| {
-        let a = t.max(1.0);
-        let n = 2000;
-        let h = (2.0 - a) / n as f64;
-        let mut sum = 0.0;
-        for k in 0..=n {
-            let tau = a + k as f64 * h;
-            let w = if k == 0 || k == n {
-                1.0
-            } else if k % 2 == 1 {
-                4.0
-            } else {
-                2.0
-            };
-            sum += w * (-tau).exp() * y(tau - 1.0);
-        }
-        t.exp() * (sum * h / 3.0 + (-2.0f64).exp())
-    };
-    let (mut before, mut during) = (0, 0);
-    for r in &rows {
-        let (t, u) = (r[0], r[r.len() - 1]);
-        let truth = if t <= 1.0 {
-            before += 1;
-            24.0 * x(t)
-        } else if t < 2.0 {
-            during += 1;
-            let s = t - 1.0;
-            -(ddy(s) + 7.0 * dy(s) + 18.0 * y(s)) + 24.0 * x(t)
-        } else {
-            continue;
+    // Both exact solvers: the DOP853 sweeps and the Chebyshev collocation.
+    for method in ["exact", "spectral"] {
+        let csv = dir.join(format!("u-{method}.csv"));
+        let out = stinv(&[
+            "invert",
+            "--config",
+            &cfg,
+            "--quiet",
+            "--method",
+            method,
+            "--dt",
+            "0.01",
+            "--out",
+            csv.to_str().unwrap_or_default(),
+        ]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        let text = std::fs::read_to_string(&csv).expect("the CSV");
+        let mut lines = text.lines();
+        let header: Vec<&str> = lines.next().expect("a header").split(',').collect();
+        assert_eq!(header.first(), Some(&"t"));
+        assert_eq!(header.last(), Some(&"u_d"));
+        let rows: Vec<Vec<f64>> = lines
+            .map(|l| l.split(',').map(|v| v.parse().expect("a number")).collect())
+            .collect();
+        // The septic y_d = 35 s^4 - 84 s^5 + 70 s^6 - 20 s^7, s = t - 1 on [1, 2] (a unit duration:
+        // derivatives in s are those in t), and its first two derivatives.
+        let y = |s: f64| s.powi(4) * (35.0 - 84.0 * s + 70.0 * s * s - 20.0 * s.powi(3));
+        let dy = |s: f64| s.powi(3) * (140.0 - 420.0 * s + 420.0 * s * s - 140.0 * s.powi(3));
+        let ddy = |s: f64| s * s * (420.0 - 1680.0 * s + 2100.0 * s * s - 840.0 * s.powi(3));
+        // x(t) for t <= 2: e^t (int_max(t,1)^2 e^-tau y_d dtau + e^-2), by Simpson's rule.
+        let x = |t: f64| {
+            let a = t.max(1.0);
+            let n = 2000;
+            let h = (2.0 - a) / n as f64;
+            let mut sum = 0.0;
+            for k in 0..=n {
+                let tau = a + k as f64 * h;
+                let w = if k == 0 || k == n {
+                    1.0
+                } else if k % 2 == 1 {
+                    4.0
+                } else {
+                    2.0
+                };
+                sum += w * (-tau).exp() * y(tau - 1.0);
+            }
+            t.exp() * (sum * h / 3.0 + (-2.0f64).exp())
         };
+        let (mut before, mut during) = (0, 0);
+        for r in &rows {
+            let (t, u) = (r[0], r[r.len() - 1]);
+            let truth = if t <= 1.0 {
+                before += 1;
+                24.0 * x(t)
+            } else if t < 2.0 {
+                during += 1;
+                let s = t - 1.0;
+                -(ddy(s) + 7.0 * dy(s) + 18.0 * y(s)) + 24.0 * x(t)
+            } else {
+                continue;
+            };
+            assert!(
+                (u - truth).abs() < 1e-8 * truth.abs().max(1.0),
+                "{method}, t = {t}: {u} vs {truth}"
+            );
+        }
         assert!(
-            (u - truth).abs() < 1e-8 * truth.abs().max(1.0),
-            "t = {t}: {u} vs {truth}"
+            before > 50,
+            "the output window reaches before the move ({before} rows)"
+        );
+        assert!(during > 90, "rows inside the move: {during}");
+        let last = rows.last().expect("rows");
+        assert!(
+            (last[last.len() - 1] - 6.0).abs() < 1e-8,
+            "{method}: u_d ends at {}",
+            last[last.len() - 1]
         );
     }
-    assert!(
-        before > 50,
-        "the output window reaches before the move ({before} rows)"
-    );
-    assert!(during > 90, "rows inside the move: {during}");
-    let last = rows.last().expect("rows");
-    assert!(
-        (last[last.len() - 1] - 6.0).abs() < 1e-8,
-        "u_d ends at {}",
-        last[last.len() - 1]
-    );
 }
 
 /// The exit status and the error message of `stinv invert` with the configuration `text`.
@@ -202,6 +207,13 @@ fn no_convergence_exits_with_4() {
         "[solver]\nmax_iterations = 2\n",
         4,
         &["no convergence in 2 iterations"],
+    );
+    // The spectral method's linearised iteration on a cart-pole swung far from upright.
+    expect_status(
+        "spectral",
+        "[system]\nkind = \"cart-pole\"\n[trajectory]\nkind = \"septic\"\nt0 = 1.0\ntf = 2.5\nheight = 20.0\n[solver]\nmethod = \"spectral\"\nreplay = false\n",
+        4,
+        &["does not contract", "exact method"],
     );
 }
 
