@@ -42,6 +42,15 @@ def test_cart_pole_from_strings_matches_the_built_in_exact_inverse():
     assert spectral.replay_max_error < 1e-10
 
 
+def test_the_paper_case_by_collocation_matches_the_sweeps():
+    spectral = stinv.stable_inverse(method="spectral", padding=1.0)
+    exact = stinv.stable_inverse(padding=1.0)
+    assert (spectral.integrator, exact.integrator) == ("none", "dop853")
+    t = np.linspace(0.0, 3.0, 601)
+    assert np.max(np.abs(spectral.evaluate(t).u_d - exact.evaluate(t).u_d)) < 1e-7
+    assert spectral.replay_max_error < 1e-9 and spectral.rhs_evals < exact.rhs_evals
+
+
 def test_a_plant_without_internal_states_is_its_closed_form():
     # m x'' + b x' + k x + c x^3 = u, y = x: u_d = m y'' + b y' + k y + c y^3.
     m, b, k, c = 2.0, 0.5, 3.0, 0.25

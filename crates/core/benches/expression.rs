@@ -9,7 +9,7 @@ use std::hint::black_box;
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::{U2, U5};
 use stinv::config::Config;
-use stinv::inversion::{invert, InversionOptions, NoObserver};
+use stinv::inversion::{invert, InversionOptions, Method, NoObserver};
 use stinv::plants::expression::{ExpressionPlant, MechanicalSpec};
 use stinv::plants::robot::RobotPlant;
 use stinv::plants::CartPole;
@@ -64,6 +64,17 @@ fn benches(c: &mut Criterion) {
         .expect("cart-pole text");
     group.bench_function("text", |b| {
         b.iter(|| invert(&text, &septic, black_box(&opts), &mut NoObserver))
+    });
+    // The same inverse by the spectral method (Chebyshev collocation).
+    let spectral = InversionOptions {
+        method: Method::Spectral,
+        ..opts
+    };
+    group.bench_function("built-in-spectral", |b| {
+        b.iter(|| invert(&cart, &septic, black_box(&spectral), &mut NoObserver))
+    });
+    group.bench_function("text-spectral", |b| {
+        b.iter(|| invert(&text, &septic, black_box(&spectral), &mut NoObserver))
     });
     group.finish();
 

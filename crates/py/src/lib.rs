@@ -240,10 +240,15 @@ impl PyStableInverse {
     fn method(&self) -> &'static str {
         field!(self.inner, i => i.method.name())
     }
-    /// The sweeps' integrator, `"rk45"` or `"dop853"` (`"auto"` resolved).
+    /// The sweeps' integrator, `"rk45"` or `"dop853"` (`"auto"` resolved); `"none"` for the
+    /// spectral method, which has no sweeps.
     #[getter]
     fn integrator(&self) -> &'static str {
-        field!(self.inner, i => i.integrator.name())
+        field!(self.inner, i => if i.method == inversion::Method::Spectral {
+            "none"
+        } else {
+            i.integrator.name()
+        })
     }
     /// Window start.
     #[getter]

@@ -119,7 +119,11 @@ pub fn run(args: &InvertArgs) -> anyhow::Result<()> {
         outln!("variant           {v}");
     }
     outln!("method            {}", summary.method);
-    outln!("integrator        {}", summary.integrator);
+    if summary.method == stinv::inversion::Method::Spectral {
+        outln!("integrator        none (Chebyshev collocation)");
+    } else {
+        outln!("integrator        {}", summary.integrator);
+    }
     outln!(
         "window            [{}, {}] s",
         summary.t_start,

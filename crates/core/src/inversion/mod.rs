@@ -26,6 +26,15 @@
 //!   the reference dynamics on the whole window to integration accuracy, so the plant replays
 //!   `y_d` open loop; the replay error is reported.
 //!
+//! * [`Method::Spectral`]: the exact method's boundary value problem without sweeps: piecewise
+//!   Chebyshev collocation on the window (cut at the reference's breakpoints), iterated with the
+//!   linearised zero dynamics as the preconditioner and Anderson mixing, pieces halved until
+//!   their highest Chebyshev coefficients are below `rtol` of the solution's size (see
+//!   `spectral.rs`). Where the nonlinearity is a small perturbation of the linearisation (the
+//!   cart-pole: 1054 evaluations against the sweeps' 8559, and a smaller error) it is the fast
+//!   choice; where its iteration does not contract it reports a divergence, and the exact
+//!   method, whose sweeps integrate each half's own nonlinearity, is the robust one.
+//!
 //! Outside the window the inverse continues along the linearised manifolds (the tails, see
 //! [`StableInverse`]), so it is defined for every `t`. The default window is sized from the
 //! zero dynamics so that the tails are negligible at its ends ([`InversionOptions`]).

@@ -243,7 +243,8 @@ pub struct StableInverse<S: NormalForm, R>
 where
     DefaultAllocator: Allocator<S::Internal> + Allocator<S::Internal, S::Internal>,
 {
-    /// The integrator the sweeps used (`Rk45` or `Dop853`, never `Auto`).
+    /// The integrator the sweeps used (`Rk45` or `Dop853`, never `Auto`; the spectral method has
+    /// no sweeps and reports the resolved default, `Dop853`, here).
     pub integrator: Integrator,
     /// The method used.
     pub method: Method,
