@@ -42,7 +42,7 @@ use super::solver::anderson_coefficients;
 use super::{InversionError, InversionOptions, IterationInfo, Observer, Termination};
 use crate::integrate::next_toward;
 use crate::linalg::chebyshev::{
-    barycentric_weights, coefficient, differentiation_matrix, lobatto_points,
+    barycentric_weights, coefficient_with, cos_table, differentiation_matrix, lobatto_points,
 };
 use crate::reference::Reference;
 use crate::system::{NormalForm, SystemError, MAX_ORDER};
@@ -140,6 +140,8 @@ struct Mesh {
     weights: Vec<f64>,
     /// Row-major `(n + 1) x (n + 1)` on `[-1, 1]`.
     d: Vec<f64>,
+    /// `cos(r pi / n)`, `r = 0..2n` (the Chebyshev coefficients).
+    cosines: Vec<f64>,
 }
 
 impl Mesh {
@@ -153,6 +155,7 @@ impl Mesh {
             points,
             weights,
             d,
+            cosines: cos_table(n),
         }
     }
 
@@ -473,7 +476,8 @@ where
             let mut tail = 0.0f64;
             for i in 0..nw {
                 for c in [n - 1, n] {
-                    let a = coefficient(c, n, |j| y[(k * n1 + j) * nw + i]);
+                    let a =
+                        coefficient_with(c, n, &self.mesh.cosines, |j| y[(k * n1 + j) * nw + i]);
                     tail = tail.max(a.abs());
                 }
             }

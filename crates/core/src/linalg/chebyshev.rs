@@ -96,15 +96,27 @@ pub fn interpolation_row(x: f64, points: &[f64], weights: &[f64], out: &mut [f64
 /// `value(j)`: `a_k = (2 / n) sum_j'' f_j T_k(x_j)` (ends of the sum halved, and `a_0`, `a_n`
 /// halved too), with `T_k(x_j) = (-1)^k cos(k j pi / n)` for the ascending points.
 pub fn coefficient(k: usize, n: usize, value: impl Fn(usize) -> f64) -> f64 {
+    coefficient_with(k, n, &cos_table(n), value)
+}
+
+/// `cos(r pi / n)` for `r = 0..2n`: the table of [`coefficient_with`].
+pub fn cos_table(n: usize) -> Vec<f64> {
+    let nf = n.max(1) as f64;
+    (0..2 * n.max(1))
+        .map(|r| (std::f64::consts::PI * r as f64 / nf).cos())
+        .collect()
+}
+
+/// [`coefficient`] with the cosines read from `table = cos_table(n)`.
+pub fn coefficient_with(k: usize, n: usize, table: &[f64], value: impl Fn(usize) -> f64) -> f64 {
     if n == 0 {
         return value(0);
     }
     let nf = n as f64;
     let mut sum = 0.0;
     for j in 0..=n {
-        // cos(k j pi / n), with k j reduced mod 2n so that the argument stays small.
-        let r = (k * j) % (2 * n);
-        let t = (std::f64::consts::PI * r as f64 / nf).cos();
+        // cos(k j pi / n), with k j reduced mod 2n.
+        let t = table[(k * j) % (2 * n)];
         let term = value(j) * t;
         sum += if j == 0 || j == n { 0.5 * term } else { term };
     }
