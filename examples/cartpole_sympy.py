@@ -70,6 +70,11 @@ def main() -> None:
     gap = np.max(np.abs(inv.evaluate(times).u_d - built_in.evaluate(times).u_d))
     print(f"inverse: {inv}")
     print(f"max |u_d - u_d(built-in cart-pole)| = {gap:.1e}")
+    # The same inverse by piecewise Chebyshev collocation (method="spectral"): a fraction of the
+    # sweeps' work for a nonlinearity this mild.
+    spectral = stinv.stable_inverse(system, move, method="spectral")
+    gap_s = np.max(np.abs(spectral.evaluate(inv.t).u_d - inv.u_d))
+    print(f"spectral method: {spectral.rhs_evals} evaluations (sweeps: {inv.rhs_evals}), max |u_d - u_d(exact)| = {gap_s:.1e}")
     theta = inv.x[:, 1]
     print(f"the pole leans up to {np.degrees(np.abs(theta[inv.t < 1.0])).max():.2f} deg before the move starts")
 
