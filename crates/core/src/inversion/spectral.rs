@@ -14,7 +14,7 @@
 //!
 //! (the boundary conditions of the exact method, [`Method::Exact`](super::Method::Exact)), with
 //! Anderson mixing of depth `anderson` over the nodal values. On each piece of the window (the
-//! window is cut at every breakpoint of the reference and into pieces of at most `4 / |lambda|`
+//! window is cut at every breakpoint of the reference and into pieces of at most `6 / |lambda|`
 //! for the fastest zero-dynamics eigenvalue) the solution is the polynomial through its values
 //! at `n + 1` Chebyshev-Lobatto points; the stable part is collocated at all points but the
 //! piece's first (whose value the previous piece gives), the unstable part at all but its last.
@@ -24,9 +24,10 @@
 //!
 //! The iteration stops when the largest change of a nodal value is below
 //! `min(tol, rtol max(|z|, |height|))`: the discretisation resolves `rtol`, so the iteration is
-//! driven to that level too. A converged solution is then checked piece by piece: where the two
-//! highest Chebyshev coefficients of a component exceed `rtol max(|z|, |height|)`, the piece is
-//! halved and the iteration resumes from the interpolated solution. The degree `n` follows
+//! driven to that level too. The solution is checked piece by piece once its change is below 1 %
+//! of its size (once per mesh) and again at convergence: where the two highest Chebyshev
+//! coefficients of a component exceed `rtol max(|z|, |height|)`, the piece is halved and the
+//! iteration resumes from the interpolated solution. The degree `n` follows
 //! `rtol`: 16 at the default `1e-10` (between 8 and 32).
 //!
 //! It converges where the nonlinearity is a small perturbation of the linearised dichotomy
@@ -51,8 +52,15 @@ use crate::system::{NormalForm, SystemError, MAX_ORDER};
 pub const MAX_PIECES: usize = 100_000;
 
 /// The longest initial piece, in units of `1 / |lambda|_max` (the fastest zero-dynamics
-/// eigenvalue): `e^4` of growth or decay per piece, resolved to 1e-13 by degree 16.
-const PIECE_RATE: f64 = 4.0;
+/// eigenvalue): `e^6` of growth or decay per piece, whose Chebyshev coefficients fall below
+/// 1e-10 by degree 16; the refinement halves the pieces that need more (measured: 4 needs
+/// 35 % more evaluations on the cart-pole and the robot for the same error, 8 misses the
+/// error by more).
+const PIECE_RATE: f64 = 6.0;
+
+/// The relative change below which the iterate's shape counts as settled, so that its
+/// resolution can be checked before convergence.
+const SETTLED: f64 = 1e-2;
 
 /// The degree of the pieces' polynomials at relative tolerance `rtol`.
 fn degree_for(rtol: f64) -> usize {
@@ -313,14 +321,20 @@ where
         run
     }
 
-    /// Factor the collocation systems of every distinct piece length.
+    /// Factor the collocation systems of every distinct piece length (keeping those of the
+    /// lengths already factored).
     fn factor(&mut self) {
         let n = self.mesh.n;
         let n1 = n + 1;
+        let mut old = std::mem::take(&mut self.solvers);
         let mut solvers: Vec<PieceSolver> = Vec::new();
         for k in 0..self.mesh.pieces() {
             let length = self.mesh.edges[k + 1] - self.mesh.edges[k];
             if solvers.iter().any(|s| s.length == length) {
+                continue;
+            }
+            if let Some(i) = old.iter().position(|s| s.length == length) {
+                solvers.push(old.swap_remove(i));
                 continue;
             }
             let scale = 2.0 / length;
@@ -556,6 +570,7 @@ where
         let mut termination = Termination::IterationCap;
         let (mut stagnant, mut growing) = (0usize, 0usize);
         let mut latest: Vec<f64> = x.clone();
+        let mut checked = false;
         for iteration in 1..=opts.max_iterations {
             g.resize(x.len(), 0.0);
             self.residual(&x, &mut g)?;
@@ -643,11 +658,19 @@ where
             } else {
                 None
             };
-            if let Some(reason) = done {
+            // The resolution is checked as soon as the solution's shape has settled (its change
+            // below SETTLED of its size: a refinement then wastes few iterations on the coarse
+            // mesh), once per mesh, and again at convergence.
+            let settled = !checked && change <= SETTLED * scale;
+            if done.is_some() || settled {
+                checked = true;
                 let (bad, worst, at) = self.unresolved(&latest, threshold);
                 if bad.is_empty() {
-                    termination = reason;
-                    break;
+                    if let Some(reason) = done {
+                        termination = reason;
+                        break;
+                    }
+                    continue;
                 }
                 if self.mesh.pieces() + bad.len() > MAX_PIECES {
                     return Err(InversionError::Unresolved {
@@ -665,6 +688,7 @@ where
                 last_change = f64::INFINITY;
                 stagnant = 0;
                 growing = 0;
+                checked = false;
             }
         }
         if termination == Termination::IterationCap && !opts.accept_unconverged {
