@@ -161,7 +161,7 @@ def precision_table(system, move, Mf, ff, Bf, repeats: int) -> None:
     _, u_tight, _ = scipy_bvp(move, Mf, ff, Bf, 1e-10)
     print("work-precision, cart-pole (error: max |u_d - u_ref| on [-2, 5.5] s; u_ref = stinv at rtol 1e-13,")
     print(f"  itself within {np.max(np.abs(u_tight(grid) - u_ref)):.1e} N of solve_bvp at tol 1e-10):")
-    for method, rtols in (("exact", (1e-6, 1e-8, 1e-10)), ("spectral", (1e-6, 1e-8, 1e-10, 1e-12))):
+    for method, rtols in (("exact", (1e-6, 1e-8, 1e-10)), ("spectral", (1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-12))):
         for rtol in rtols:
             opts = {"rtol": rtol, "atol": 1e-2 * rtol, "tol": max(1e-8, 10 * rtol)}
             t, out = median_times(

@@ -421,6 +421,9 @@ impl Diagnose for InversionError {
                 d(Category::Option).named(name, Field::Float(*dt))
             }
             InversionError::SplitMismatch { .. } => d(Category::Hyperbolicity),
+            InversionError::TooManyPieces { pieces, .. } => {
+                d(Category::Numerical).with("pieces", Field::Float(*pieces))
+            }
             InversionError::Unresolved {
                 pieces, tail, at, ..
             } => d(Category::Numerical)

@@ -134,3 +134,20 @@ fn a_nonlinearity_beyond_the_linearised_iteration_is_a_divergence() {
         ),
     }
 }
+
+#[test]
+fn a_mesh_beyond_the_limit_is_refused_before_it_is_built() {
+    use stinv::plants::linear::LinearPlant;
+    // (1 - 1e-6 s) / ((s + 1)(s + 2)): an unstable zero at 1e6 over the 1 s transition needs
+    // about 1.7e5 pieces of 6e-6 s.
+    let plant = LinearPlant::from_tf(&[-1e-6, 1.0], &[1.0, 3.0, 2.0]).unwrap();
+    let traj = Trajectory::septic(1.0, 2.0, 0.0, 1.0).unwrap();
+    let opts = InversionOptions::with_method(Method::Spectral);
+    match invert(&plant, &traj, &opts, &mut NoObserver) {
+        Err(e @ InversionError::TooManyPieces { pieces, max, .. }) => {
+            assert!(pieces > 1.5e5 && max == stinv::inversion::MAX_PIECES, "{e}");
+            assert!(e.to_string().contains("exact"), "{e}");
+        }
+        other => panic!("expected TooManyPieces, got {:?}", other.map(|i| i.steps)),
+    }
+}

@@ -139,6 +139,17 @@ pub enum InversionError {
         /// What they had to be below.
         threshold: f64,
     },
+    /// The spectral method's initial mesh would exceed [`MAX_PIECES`](super::MAX_PIECES)
+    /// pieces.
+    #[error("the spectral method would need {pieces:.3e} pieces over the window (at most {max}) for the fastest zero-dynamics eigenvalue |lambda| = {fastest:e} and the reference's breakpoints; use method = \"exact\"")]
+    TooManyPieces {
+        /// The pieces it would need.
+        pieces: f64,
+        /// The fastest eigenvalue's modulus.
+        fastest: f64,
+        /// The limit.
+        max: usize,
+    },
     /// A time that is not a number.
     #[error("time t = {t} is not a number")]
     InvalidTime {

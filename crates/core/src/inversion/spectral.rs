@@ -221,7 +221,7 @@ where
     DefaultAllocator:
         Allocator<S::State> + Allocator<S::Internal> + Allocator<S::Internal, S::Internal>,
 {
-    let run = Spectral::new(problem, opts);
+    let run = Spectral::new(problem, opts)?;
     run.iterate(opts, observer)
 }
 
@@ -250,7 +250,10 @@ where
     DefaultAllocator:
         Allocator<S::State> + Allocator<S::Internal> + Allocator<S::Internal, S::Internal>,
 {
-    fn new(problem: &'p PicardProblem<'a, S, R>, opts: &InversionOptions) -> Self {
+    fn new(
+        problem: &'p PicardProblem<'a, S, R>,
+        opts: &InversionOptions,
+    ) -> Result<Self, InversionError> {
         let split = &problem.split0;
         let ns = split.n_stable;
         let nw = problem.w0.len();
@@ -295,12 +298,24 @@ where
             .collect();
         cuts.sort_by(f64::total_cmp);
         cuts.dedup();
+        // Refuse a mesh beyond MAX_PIECES before building it (a fast eigenvalue over a long
+        // window, or a reference with very many breakpoints).
+        let bounds: Vec<f64> = std::iter::once(ta).chain(cuts).chain([tb]).collect();
+        let needed: f64 = bounds
+            .windows(2)
+            .map(|w| ((w[1] - w[0]) / longest).ceil().max(1.0))
+            .sum();
+        if !(needed <= MAX_PIECES as f64) {
+            return Err(InversionError::TooManyPieces {
+                pieces: needed,
+                fastest,
+                max: MAX_PIECES,
+            });
+        }
         let mut edges = vec![ta];
-        for end in cuts.into_iter().chain([tb]) {
+        for &end in &bounds[1..] {
             let start = *edges.last().unwrap_or(&ta);
-            let count = ((end - start) / longest)
-                .ceil()
-                .clamp(1.0, MAX_PIECES as f64) as usize;
+            let count = ((end - start) / longest).ceil().max(1.0) as usize;
             for k in 1..count {
                 edges.push(start + (end - start) * k as f64 / count as f64);
             }
@@ -318,7 +333,7 @@ where
             solvers: Vec::new(),
         };
         run.factor();
-        run
+        Ok(run)
     }
 
     /// Factor the collocation systems of every distinct piece length (keeping those of the
