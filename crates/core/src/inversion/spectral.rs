@@ -305,7 +305,7 @@ where
             .windows(2)
             .map(|w| ((w[1] - w[0]) / longest).ceil().max(1.0))
             .sum();
-        if !(needed <= MAX_PIECES as f64) {
+        if needed.is_nan() || needed > MAX_PIECES as f64 {
             return Err(InversionError::TooManyPieces {
                 pieces: needed,
                 fastest,
