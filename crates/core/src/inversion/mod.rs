@@ -31,7 +31,7 @@
 //!   linearised zero dynamics as the preconditioner and Anderson mixing, pieces halved until
 //!   their highest Chebyshev coefficients are below `rtol` of the solution's size (see
 //!   `spectral.rs`). Where the nonlinearity is a small perturbation of the linearisation (the
-//!   cart-pole: 1054 evaluations against the sweeps' 8559, and a smaller error) it is the fast
+//!   cart-pole: 782 evaluations against the sweeps' 8559, and a smaller error) it is the fast
 //!   choice; where its iteration does not contract it reports a divergence, and the exact
 //!   method, whose sweeps integrate each half's own nonlinearity, is the robust one.
 //!
