@@ -3,7 +3,8 @@
 The case is the paper's (Zhao and Chen, section 4): Table 1 robot, printed model (4) (with the
 link term ``- m r theta_l' (x_p' cos theta_l + y_p' sin theta_l)``), output ``y = theta_l -
 theta_p`` moving from 0 to 2 rad by ``y_d = 2 (t - t0) - sin(2 pi (t - t0)) / pi`` on
-``[t0, tf] = [1, 2]``, window ``[0, 3]``. Six solvers run in the same process, in three pairs:
+``[t0, tf] = [1, 2]``, window ``[0, 3]``. Seven solvers run in the same process, in four pairs
+(``solve_bvp`` is paired with both of stinv's exact solvers):
 
 ``stinv paper`` / ``stinv exact``
     ``stinv.stable_inverse(method=...)`` (Rust core; sweeps by Dormand-Prince 5(4) for the paper's
@@ -28,7 +29,10 @@ theta_p`` moving from 0 to 2 rad by ``y_d = 2 (t - t0) - sin(2 pi (t - t0)) / pi
     ``k`` runs at ``rtol_k = clip(1e-3 change_{k-1} / max|z1|, rtol, 1e-6)`` (``atol`` scaled
     alike) and only a change measured at ``rtol`` ends the iteration. Both sides run one
     algorithm at one accuracy.
-``SciPy solve_bvp exact`` (pairs with ``stinv exact``)
+``stinv spectral`` (pairs with ``SciPy solve_bvp exact`` too)
+    ``stinv.stable_inverse(method="spectral")``: the same exact problem by stinv's piecewise
+    Chebyshev collocation (no sweeps; its ``integrator`` is ``"none"``), at the same defaults.
+``SciPy solve_bvp exact`` (pairs with ``stinv exact`` and ``stinv spectral``)
     The exact problem by collocation: the same reference dynamics on ``[0, 3]`` (8 states) with
     the boundary conditions of stinv's exact method: the stable part of ``w`` (6 rows of
     ``inv(T)`` at the origin) zero at ``t = 0``, the unstable part of ``w`` with respect to the
@@ -462,11 +466,12 @@ PAIRS = (
     ("paper", "stinv paper", "SciPy RK45 paper iteration"),
     ("paper, DOP853 sweeps", "stinv paper dop853", "SciPy DOP853 paper iteration"),
     ("exact", "stinv exact", "SciPy solve_bvp exact"),
+    ("exact, by collocation", "stinv spectral", "SciPy solve_bvp exact"),
 )
 
 
 def solvers(quick: bool, bvp_tol: float) -> list[Solver]:
-    """The six solvers with their settings: stinv's default tolerances (``quick``: looser ones),
+    """The seven solvers with their settings: stinv's default tolerances (``quick``: looser ones),
     the same on both sides of the paper pair."""
     max_nodes = 1_000_000
 
@@ -514,6 +519,7 @@ def solvers(quick: bool, bvp_tol: float) -> list[Solver]:
             lambda: paper_iteration(**paper, continuation=cont, method="DOP853"),
         ),
         stinv_solver("exact"),
+        stinv_solver("spectral"),
         Solver(
             "SciPy solve_bvp exact",
             f"solve_bvp tol={bvp_tol:g}, max_nodes={max_nodes}, zero initial guess, 10 ms initial mesh",
