@@ -360,7 +360,7 @@ def stable_inverse(
         or the exact stable inverse by piecewise Chebyshev collocation (``"spectral"``: the
         same boundary conditions, iterated with the linearised zero dynamics as preconditioner;
         a fraction of the work for plants whose nonlinearity is mild, such as the cart-pole,
-        and a divergence error where it is not). ``rtol`` sets its resolution relative to the
+        and a divergence or iteration-cap error where it is not). ``rtol`` sets its resolution relative to the
         solution's size; ``integrator``, ``atol``, ``continuation`` and ``max_steps``
         do not apply to it.
     dt : float, optional

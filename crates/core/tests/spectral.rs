@@ -151,3 +151,59 @@ fn a_mesh_beyond_the_limit_is_refused_before_it_is_built() {
         other => panic!("expected TooManyPieces, got {:?}", other.map(|i| i.steps)),
     }
 }
+
+#[test]
+fn a_model_that_is_not_finite_is_an_error_not_a_result() {
+    use stinv::config::Config;
+    use stinv::plants::expression::ExpressionPlant;
+    // The cart-pole with a force that is NaN while the cart is between 0.2 and 0.3 m
+    // (0 * sqrt(< 0)), finite at both rests.
+    let text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/cartpole_text.toml"),
+    )
+    .unwrap()
+    .replace("b_p*dtheta\"", "b_p*dtheta + 0*sqrt((x - 0.2)*(x - 0.3))\"");
+    assert!(text.contains("sqrt((x - 0.2)"));
+    let plant: ExpressionPlant<nalgebra::U2> = Config::from_toml_str(&text)
+        .unwrap()
+        .mechanical_spec(false)
+        .unwrap()
+        .plant_sized()
+        .unwrap();
+    let traj = RestToRest::septic(1.0, 2.5, 0.0, 0.5).unwrap();
+    let opts = InversionOptions::with_method(Method::Spectral);
+    match invert(&plant, &traj, &opts, &mut NoObserver) {
+        Err(e @ InversionError::Sweep { .. }) => {
+            assert!(e.to_string().contains("collocation"), "{e}");
+            assert!(e.to_string().contains("NaN"), "{e}");
+        }
+        other => panic!(
+            "expected a non-finite error, got {:?}",
+            other.map(|i| i.steps)
+        ),
+    }
+}
+
+#[test]
+fn a_slow_contraction_is_not_a_noise_floor() {
+    // 6 m in 1.5 s without Anderson mixing contracts slowly; it must end converged (to rtol) or
+    // at the cap, never accepted early.
+    let plant = CartPole::default().plant().unwrap();
+    let traj = RestToRest::septic(1.0, 2.5, 0.0, 6.0).unwrap();
+    let opts = InversionOptions {
+        anderson: 0,
+        max_iterations: 200,
+        replay: false,
+        ..InversionOptions::with_method(Method::Spectral)
+    };
+    let spectral = invert(&plant, &traj, &opts, &mut NoObserver).unwrap();
+    assert_eq!(spectral.termination, Termination::Converged);
+    let truth_opts = InversionOptions {
+        padding: None,
+        replay: false,
+        ..tight(Method::Exact)
+    };
+    let truth = invert(&plant, &traj, &truth_opts, &mut NoObserver).unwrap();
+    let (worst, peak) = gap(&spectral, &truth, -1.0, 4.5, 1100);
+    assert!(worst < 1e-8 * peak, "{worst:e} of {peak}");
+}

@@ -244,7 +244,7 @@ where
     DefaultAllocator: Allocator<S::Internal> + Allocator<S::Internal, S::Internal>,
 {
     /// The integrator the sweeps used (`Rk45` or `Dop853`, never `Auto`; the spectral method has
-    /// no sweeps and reports the resolved default, `Dop853`, here).
+    /// no sweeps and reports the resolved `integrator` option here, unused).
     pub integrator: Integrator,
     /// The method used.
     pub method: Method,

@@ -23,16 +23,18 @@
 //! dynamics per node and a few small triangular solves.
 //!
 //! The iteration stops when the largest change of a nodal value is below
-//! `min(tol, rtol max(|z|, |height|))`: the discretisation resolves `rtol`, so the iteration is
-//! driven to that level too. The solution is checked piece by piece once its change is below 1 %
+//! `min(tol, rtol s)` with `s = max(|z|, min(|height|, 1))` (never below the round-off,
+//! `100 eps s`): the discretisation resolves `rtol`, so the iteration is driven to that level
+//! too; a noise floor is declared only at round-off, so a slow contraction goes on (to the
+//! iteration cap if need be). The solution is checked piece by piece once its change is below 1 %
 //! of its size (once per mesh) and again at convergence: where the two highest Chebyshev
-//! coefficients of a component exceed `rtol max(|z|, |height|)`, the piece is halved and the
+//! coefficients of a component exceed `rtol s` (not `tol`), the piece is halved and the
 //! iteration resumes from the interpolated solution. The degree `n` follows
 //! `rtol`: 16 at the default `1e-10` (between 8 and 32).
 //!
 //! It converges where the nonlinearity is a small perturbation of the linearised dichotomy
-//! (the cart-pole's zero dynamics: a contraction of about 1e-5 per iteration); where it does not,
-//! the change grows and the iteration reports a divergence: the exact method's sweeps, which
+//! (the cart-pole's zero dynamics: a contraction of about 3e-3 per iteration); where it does not,
+//! the change grows and the iteration reports a divergence (or reaches the iteration cap): the exact method's sweeps, which
 //! integrate each half's own nonlinearity, are the robust choice there.
 
 use nalgebra::allocator::Allocator;
@@ -241,6 +243,8 @@ where
     end: (DMatrix<f64>, DVector<f64>),
     mesh: Mesh,
     solvers: Vec<PieceSolver>,
+    /// The index into `solvers` of each piece.
+    piece_solver: Vec<usize>,
 }
 
 impl<'p, 'a, S, R> Spectral<'p, 'a, S, R>
@@ -331,6 +335,7 @@ where
             end,
             mesh: Mesh::new(edges, degree_for(opts.rtol)),
             solvers: Vec::new(),
+            piece_solver: Vec::new(),
         };
         run.factor();
         Ok(run)
@@ -382,19 +387,25 @@ where
                 unstable: system(&self.lam_u, 0..n),
             });
         }
+        self.piece_solver = (0..self.mesh.pieces())
+            .map(|k| {
+                let length = self.mesh.edges[k + 1] - self.mesh.edges[k];
+                solvers
+                    .iter()
+                    .position(|s| s.length == length)
+                    .unwrap_or_default()
+            })
+            .collect();
         self.solvers = solvers;
     }
 
+    /// The factorisations of piece `k` (every piece's length was factored by [`Self::factor`]).
     fn solver(&self, k: usize) -> &PieceSolver {
-        let length = self.mesh.edges[k + 1] - self.mesh.edges[k];
-        self.solvers
-            .iter()
-            .find(|s| s.length == length)
-            .unwrap_or(&self.solvers[0])
+        &self.solvers[self.piece_solver[k]]
     }
 
     /// `g(t, z)` at every node, for the nodal values `x` (layout: node-major, `nw` per node).
-    fn residual(&self, x: &[f64], g: &mut [f64]) -> Result<(), InversionError> {
+    fn residual(&self, iteration: usize, x: &[f64], g: &mut [f64]) -> Result<(), InversionError> {
         let p = self.problem;
         let dim = p.w0.shape_generic().0;
         let nw = self.nw;
@@ -411,6 +422,17 @@ where
                     .map_err(SystemError::new)?;
                 let gz = &p.split0.t_inv * dw - &self.lam * &z;
                 for i in 0..nw {
+                    if !gz[i].is_finite() {
+                        return Err(InversionError::Sweep {
+                            iteration,
+                            sweep: "collocation",
+                            error: crate::integrate::IntegrateError::NonFinite {
+                                t: te,
+                                index: i,
+                                value: gz[i],
+                            },
+                        });
+                    }
                     g[base + i] = gz[i];
                 }
             }
@@ -507,7 +529,9 @@ where
                 for c in [n - 1, n] {
                     let a =
                         coefficient_with(c, n, &self.mesh.cosines, |j| y[(k * n1 + j) * nw + i]);
-                    tail = tail.max(a.abs());
+                    if a.is_nan() || a.abs() > tail {
+                        tail = a.abs();
+                    }
                 }
             }
             if tail.is_nan() || tail > threshold {
@@ -537,15 +561,20 @@ where
         }
     }
 
-    /// Halve the pieces `bad` and return `y` interpolated onto the new mesh.
-    fn refine(&mut self, y: &[f64], bad: &[usize]) -> Vec<f64> {
+    /// Halve the pieces `bad` and return `y` interpolated onto the new mesh; `None` (mesh
+    /// unchanged) when a piece is too short to halve in floating point.
+    fn refine(&mut self, y: &[f64], bad: &[usize]) -> Option<Vec<f64>> {
         let old = self.dense(y);
         let mut edges = Vec::with_capacity(self.mesh.edges.len() + bad.len());
         for k in 0..self.mesh.pieces() {
             let (a, b) = (self.mesh.edges[k], self.mesh.edges[k + 1]);
             edges.push(a);
             if bad.binary_search(&k).is_ok() {
-                edges.push(0.5 * (a + b));
+                let mid = 0.5 * (a + b);
+                if !(mid > a && mid < b) {
+                    return None;
+                }
+                edges.push(mid);
             }
         }
         edges.push(*self.mesh.edges.last().unwrap_or(&0.0));
@@ -565,7 +594,7 @@ where
                 }
             }
         }
-        x
+        Some(x)
     }
 
     fn iterate(
@@ -586,9 +615,10 @@ where
         let (mut stagnant, mut growing) = (0usize, 0usize);
         let mut latest: Vec<f64> = x.clone();
         let mut checked = false;
+        let mut last_threshold = problem.tol;
         for iteration in 1..=opts.max_iterations {
             g.resize(x.len(), 0.0);
-            self.residual(&x, &mut g)?;
+            self.residual(iteration, &x, &mut g)?;
             rhs_evals += self.mesh.nodes();
             let mut y = vec![0.0; x.len()];
             self.linear_solve(&g, &mut y);
@@ -598,8 +628,14 @@ where
                 .iter()
                 .zip(&x)
                 .map(|(yi, xi)| {
-                    change = change.max((yi - xi).abs());
-                    scale = scale.max(yi.abs());
+                    // NaN-propagating maxima (a failed solve must not pass as no change).
+                    let d = (yi - xi).abs();
+                    if d.is_nan() || d > change {
+                        change = d;
+                    }
+                    if yi.is_nan() || yi.abs() > scale {
+                        scale = yi.abs();
+                    }
                     yi - xi
                 })
                 .collect();
@@ -609,7 +645,18 @@ where
             let previous = last_change;
             changes.push(change);
             last_change = change;
-            let threshold = problem.tol.min(opts.rtol * scale.max(problem.small));
+            // The iteration's threshold, never below the round-off of the collocation solves;
+            // the resolution's is rtol of the size alone (not tol).
+            let size = if scale.is_finite() {
+                scale.max(problem.small)
+            } else {
+                problem.small
+            };
+            let roundoff = 100.0 * f64::EPSILON * size;
+            let threshold = problem.tol.min(opts.rtol * size).max(roundoff);
+            let resolution =
+                (opts.rtol * size).max(10.0 * self.mesh.n as f64 * f64::EPSILON * size);
+            last_threshold = threshold;
             if change > previous {
                 outputs.clear();
                 residuals.clear();
@@ -626,12 +673,13 @@ where
             for (c, out) in coeffs.iter().zip(&outputs) {
                 x.iter_mut().zip(out).for_each(|(v, o)| *v += c * o);
             }
-            if change > threshold && change >= 0.5 * previous && change <= 1e3 * threshold {
+            // A noise floor only at round-off: a slow but steady contraction above it goes on.
+            if change > threshold && change >= 0.5 * previous && change <= 1e3 * roundoff {
                 stagnant += 1;
             } else {
                 stagnant = 0;
             }
-            if iteration > 1 && change > previous && change > threshold {
+            if iteration > 1 && change > previous && change > threshold && change > 1e3 * roundoff {
                 growing += 1;
             } else {
                 growing = 0;
@@ -679,7 +727,7 @@ where
             let settled = !checked && change <= SETTLED * scale;
             if done.is_some() || settled {
                 checked = true;
-                let (bad, worst, at) = self.unresolved(&latest, threshold);
+                let (bad, worst, at) = self.unresolved(&latest, resolution);
                 if bad.is_empty() {
                     if let Some(reason) = done {
                         termination = reason;
@@ -687,16 +735,21 @@ where
                     }
                     continue;
                 }
-                if self.mesh.pieces() + bad.len() > MAX_PIECES {
+                let refined = if self.mesh.pieces() + bad.len() > MAX_PIECES {
+                    None
+                } else {
+                    self.refine(&latest, &bad)
+                };
+                let Some(refined) = refined else {
                     return Err(InversionError::Unresolved {
                         pieces: self.mesh.pieces(),
                         tail: worst,
                         at,
-                        threshold,
+                        threshold: resolution,
                     });
-                }
+                };
                 // Resume on the refined mesh from the interpolated solution.
-                x = self.refine(&latest, &bad);
+                x = refined;
                 latest.clone_from(&x);
                 outputs.clear();
                 residuals.clear();
@@ -710,7 +763,7 @@ where
             return Err(InversionError::IterationCap {
                 iterations: changes.len(),
                 change: last_change,
-                tol: problem.tol,
+                tol: last_threshold,
             });
         }
         Ok(SpectralSolution {
