@@ -75,3 +75,18 @@ def test_closed_loop_with_the_spectral_inverse():
     a = stinv.simulate({"kind": "cart-pole"}, trajectory=MOVE, method="spectral")
     b = stinv.simulate({"kind": "cart-pole"}, trajectory=MOVE, method="exact")
     assert a.metrics["max_abs_error"] == pytest.approx(b.metrics["max_abs_error"], rel=1e-3, abs=1e-9)
+
+
+def test_a_model_that_is_not_finite_is_an_integration_error_naming_the_time():
+    # NaN while the cart is between 0.2 and 0.3 m (0 * sqrt(< 0)), finite at both rests.
+    system = stinv.MechanicalSystem(
+        ["x", "theta"],
+        ["dx", "dtheta"],
+        [["m_c + m_p", "m_p*l*cos(theta)"], ["m_p*l*cos(theta)", "m_p*l^2"]],
+        ["-m_p*l*sin(theta)*dtheta^2", "-m_p*g*l*sin(theta) + 0*sqrt((x - 0.2)*(x - 0.3))"],
+        [1, 0],
+        "x",
+        {"m_c": 1.0, "m_p": 0.1, "l": 0.5, "g": 9.81},
+    )
+    with pytest.raises(stinv.IntegrationError, match="collocation.*NaN|NaN.*collocation"):
+        stinv.stable_inverse(system, MOVE, method="spectral")
