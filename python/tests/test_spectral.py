@@ -10,8 +10,7 @@ import pytest
 
 import stinv
 from test_linear import SEPTIC, FakeTF, truth_issue_example
-
-MOVE = stinv.SepticTrajectory(1.0, 2.5, 0.0, 0.5)
+from test_mechanical import CART_POLE, MOVE, cart_pole_strings
 
 
 def test_issue_example_by_partial_fractions():
@@ -23,15 +22,7 @@ def test_issue_example_by_partial_fractions():
 
 
 def test_cart_pole_from_strings_matches_the_built_in_exact_inverse():
-    strings = stinv.MechanicalSystem(
-        ["x", "theta"],
-        ["dx", "dtheta"],
-        [["m_c + m_p", "m_p*l*cos(theta)"], ["m_p*l*cos(theta)", "m_p*l^2"]],
-        ["-m_p*l*sin(theta)*dtheta^2", "-m_p*g*l*sin(theta)"],
-        [1, 0],
-        "x",
-        {"m_c": 1.0, "m_p": 0.1, "l": 0.5, "g": 9.81},
-    )
+    strings = cart_pole_strings()
     exact = stinv.stable_inverse({"kind": "cart-pole"}, MOVE, rtol=1e-12, atol=1e-14, tol=1e-11)
     spectral = stinv.stable_inverse(strings, MOVE, method="spectral")
     assert spectral.rhs_evals < exact.rhs_evals / 5
@@ -86,7 +77,7 @@ def test_a_model_that_is_not_finite_is_an_integration_error_naming_the_time():
         ["-m_p*l*sin(theta)*dtheta^2", "-m_p*g*l*sin(theta) + 0*sqrt((x - 0.2)*(x - 0.3))"],
         [1, 0],
         "x",
-        {"m_c": 1.0, "m_p": 0.1, "l": 0.5, "g": 9.81},
+        CART_POLE,
     )
     with pytest.raises(stinv.IntegrationError, match="collocation.*NaN|NaN.*collocation"):
         stinv.stable_inverse(system, MOVE, method="spectral")

@@ -30,6 +30,20 @@ pub trait Observer {
     }
 }
 
+/// Report an iteration to `observer`: [`InversionError::Cancelled`](crate::inversion::InversionError::Cancelled)
+/// when it asks to stop (both solvers' loops end through this).
+pub(crate) fn report(
+    observer: &mut dyn Observer,
+    info: IterationInfo,
+) -> Result<(), crate::inversion::InversionError> {
+    if observer.observe(&info).is_break() {
+        return Err(crate::inversion::InversionError::Cancelled {
+            iteration: info.iteration,
+        });
+    }
+    Ok(())
+}
+
 /// Any closure `FnMut(&IterationInfo)` observes and never stops the iteration.
 impl<F: FnMut(&IterationInfo)> Observer for F {
     fn observe(&mut self, info: &IterationInfo) -> ControlFlow<()> {

@@ -4,6 +4,7 @@ use nalgebra::allocator::Allocator;
 use nalgebra::{DMatrix, DVector, DefaultAllocator};
 
 use super::grid::named_grid;
+use super::observer::report;
 use super::problem::{diverged, GridSampler, Mixture, Part, PicardProblem};
 use super::replay::replay;
 use super::solution::{Half, HalfDense};
@@ -174,16 +175,14 @@ where
         } else {
             growing = 0;
         }
-        if observer
-            .observe(&IterationInfo {
+        report(
+            observer,
+            IterationInfo {
                 iteration,
                 change,
                 rhs_evals: total.rhs_evals,
-            })
-            .is_break()
-        {
-            return Err(InversionError::Cancelled { iteration });
-        }
+            },
+        )?;
         if !change.is_finite() || change > bound {
             return Err(InversionError::Diverged {
                 iteration,

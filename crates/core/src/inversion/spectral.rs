@@ -40,12 +40,14 @@
 use nalgebra::allocator::Allocator;
 use nalgebra::{DMatrix, DVector, DefaultAllocator, Dim, OMatrix, OVector, U1};
 
+use super::observer::report;
 use super::problem::PicardProblem;
 use super::solver::anderson_coefficients;
 use super::{InversionError, InversionOptions, IterationInfo, Observer, Termination};
 use crate::integrate::next_toward;
 use crate::linalg::chebyshev::{
-    barycentric_weights, coefficient_with, cos_table, differentiation_matrix, lobatto_points,
+    barycentric_weights, coefficient, cos_table, differentiation_matrix, interpolation_row,
+    lobatto_points,
 };
 use crate::reference::Reference;
 use crate::system::{NormalForm, SystemError, MAX_ORDER};
@@ -64,9 +66,12 @@ const PIECE_RATE: f64 = 6.0;
 /// resolution can be checked before convergence.
 const SETTLED: f64 = 1e-2;
 
+/// The highest degree of the pieces' polynomials.
+const MAX_DEGREE: usize = 32;
+
 /// The degree of the pieces' polynomials at relative tolerance `rtol`.
 fn degree_for(rtol: f64) -> usize {
-    ((1.6 * (1.0 / rtol).log10()).round() as usize).clamp(8, 32)
+    ((1.6 * (1.0 / rtol).log10()).round() as usize).clamp(8, MAX_DEGREE)
 }
 
 /// The dense output of the spectral method: on each piece `[e_k, e_{k+1}]` of the window the
@@ -119,18 +124,14 @@ where
         let x = ((2.0 * t - a - b) / (b - a)).clamp(-1.0, 1.0);
         let n1 = self.points.len();
         let values = &self.values[k * n1..(k + 1) * n1];
-        let mut out = values[0].clone() * 0.0;
-        let mut den = 0.0;
-        for ((v, &xj), &wj) in values.iter().zip(&self.points).zip(&self.weights) {
-            let dx = x - xj;
-            if dx == 0.0 {
-                return Some(v.clone());
-            }
-            let c = wj / dx;
+        let mut row = [0.0f64; MAX_DEGREE + 1];
+        let row = &mut row[..n1];
+        interpolation_row(x, &self.points, &self.weights, row);
+        let mut out = values[0].clone() * row[0];
+        for (v, &c) in values.iter().zip(row.iter()).skip(1) {
             out.axpy(c, v, 1.0);
-            den += c;
         }
-        Some(out / den)
+        Some(out)
     }
 }
 
@@ -527,8 +528,7 @@ where
             let mut tail = 0.0f64;
             for i in 0..nw {
                 for c in [n - 1, n] {
-                    let a =
-                        coefficient_with(c, n, &self.mesh.cosines, |j| y[(k * n1 + j) * nw + i]);
+                    let a = coefficient(c, n, &self.mesh.cosines, |j| y[(k * n1 + j) * nw + i]);
                     if a.is_nan() || a.abs() > tail {
                         tail = a.abs();
                     }
@@ -684,16 +684,14 @@ where
             } else {
                 growing = 0;
             }
-            if observer
-                .observe(&IterationInfo {
+            report(
+                observer,
+                IterationInfo {
                     iteration,
                     change,
                     rhs_evals,
-                })
-                .is_break()
-            {
-                return Err(InversionError::Cancelled { iteration });
-            }
+                },
+            )?;
             if !change.is_finite() || change > problem.bound {
                 return Err(InversionError::Diverged {
                     iteration,

@@ -56,50 +56,26 @@ pub fn differentiation_matrix(x: &[f64], w: &[f64]) -> Vec<f64> {
     d
 }
 
-/// The value at `x` of the polynomial through `(x_j, f_j)` (barycentric formula of the second
-/// kind), `f` read through `value(j)`. Exact at the points themselves.
-#[inline]
-pub fn interpolate(x: f64, points: &[f64], weights: &[f64], value: impl Fn(usize) -> f64) -> f64 {
-    let mut num = 0.0;
-    let mut den = 0.0;
-    for (j, (&xj, &wj)) in points.iter().zip(weights).enumerate() {
-        let dx = x - xj;
-        if dx == 0.0 {
-            return value(j);
-        }
-        let c = wj / dx;
-        num += c * value(j);
-        den += c;
-    }
-    num / den
-}
-
 /// The barycentric coefficients `c_j = (w_j / (x - x_j)) / sum_k w_k / (x - x_k)` of the
 /// interpolant at `x` (written into `out`, one per point): the interpolated value of any data
 /// `f` on the points is `sum_j c_j f_j`. At a point itself, the unit vector.
 pub fn interpolation_row(x: f64, points: &[f64], weights: &[f64], out: &mut [f64]) {
-    if let Some(j) = points.iter().position(|&xj| xj == x) {
-        out.iter_mut().for_each(|c| *c = 0.0);
-        out[j] = 1.0;
-        return;
-    }
     let mut den = 0.0;
-    for ((c, &xj), &wj) in out.iter_mut().zip(points).zip(weights) {
-        *c = wj / (x - xj);
+    for (j, ((c, &xj), &wj)) in out.iter_mut().zip(points).zip(weights).enumerate() {
+        let dx = x - xj;
+        if dx == 0.0 {
+            out.iter_mut().for_each(|c| *c = 0.0);
+            out[j] = 1.0;
+            return;
+        }
+        *c = wj / dx;
         den += *c;
     }
-    out.iter_mut().for_each(|c| *c /= den);
+    let scale = 1.0 / den;
+    out.iter_mut().for_each(|c| *c *= scale);
 }
 
-/// The Chebyshev coefficient `a_k` (`0 <= k <= n`) of the interpolant of the values `f_j` on
-/// the `n + 1` Lobatto points of [`lobatto_points`], `p(x) = sum_k a_k T_k(x)`, read through
-/// `value(j)`: `a_k = (2 / n) sum_j'' f_j T_k(x_j)` (ends of the sum halved, and `a_0`, `a_n`
-/// halved too), with `T_k(x_j) = (-1)^k cos(k j pi / n)` for the ascending points.
-pub fn coefficient(k: usize, n: usize, value: impl Fn(usize) -> f64) -> f64 {
-    coefficient_with(k, n, &cos_table(n), value)
-}
-
-/// `cos(r pi / n)` for `r = 0..2n`: the table of [`coefficient_with`].
+/// `cos(r pi / n)` for `r = 0..2n`: the table of [`coefficient`].
 pub fn cos_table(n: usize) -> Vec<f64> {
     let nf = n.max(1) as f64;
     (0..2 * n.max(1))
@@ -107,8 +83,12 @@ pub fn cos_table(n: usize) -> Vec<f64> {
         .collect()
 }
 
-/// [`coefficient`] with the cosines read from `table = cos_table(n)`.
-pub fn coefficient_with(k: usize, n: usize, table: &[f64], value: impl Fn(usize) -> f64) -> f64 {
+/// The Chebyshev coefficient `a_k` (`0 <= k <= n`) of the interpolant of the values `f_j` on
+/// the `n + 1` Lobatto points of [`lobatto_points`], `p(x) = sum_k a_k T_k(x)`, read through
+/// `value(j)`: `a_k = (2 / n) sum_j'' f_j T_k(x_j)` (ends of the sum halved, and `a_0`, `a_n`
+/// halved too), with `T_k(x_j) = (-1)^k cos(k j pi / n)` for the ascending points; the cosines
+/// are read from `table = cos_table(n)`.
+pub fn coefficient(k: usize, n: usize, table: &[f64], value: impl Fn(usize) -> f64) -> f64 {
     if n == 0 {
         return value(0);
     }
@@ -179,25 +159,31 @@ mod tests {
         let w = barycentric_weights(n);
         // cos(3 x): the interpolant of degree 12 is within 3^13 / 13! ~ 2.6e-4 / ... of it.
         let f = |t: f64| (3.0 * t).cos();
-        for &t in &[-0.93, -0.2, 0.0, 0.41, 0.999] {
-            let p = interpolate(t, &x, &w, |j| f(x[j]));
-            assert!((p - f(t)).abs() < 1e-7, "{p} vs {}", f(t));
+        let value = |t: f64| {
             let mut row = vec![0.0; n + 1];
             interpolation_row(t, &x, &w, &mut row);
-            let q: f64 = row.iter().zip(&x).map(|(c, &xj)| c * f(xj)).sum();
-            assert!((p - q).abs() < 1e-14);
+            assert!(
+                (row.iter().sum::<f64>() - 1.0).abs() < 1e-14,
+                "a partition of unity"
+            );
+            row.iter().zip(&x).map(|(c, &xj)| c * f(xj)).sum::<f64>()
+        };
+        for &t in &[-0.93, -0.2, 0.0, 0.41, 0.999] {
+            let p = value(t);
+            assert!((p - f(t)).abs() < 1e-7, "{p} vs {}", f(t));
         }
-        assert_eq!(interpolate(x[3], &x, &w, |j| f(x[j])), f(x[3]));
+        assert_eq!(value(x[3]), f(x[3]));
         // T_k's own values give the unit coefficient vector: T_5 = 16 x^5 - 20 x^3 + 5 x.
+        let table = cos_table(n);
         let t5 = |t: f64| 16.0 * t.powi(5) - 20.0 * t.powi(3) + 5.0 * t;
         for k in 0..=n {
-            let a = coefficient(k, n, |j| t5(x[j]));
+            let a = coefficient(k, n, &table, |j| t5(x[j]));
             let expected = if k == 5 { 1.0 } else { 0.0 };
             assert!((a - expected).abs() < 1e-13, "a_{k} = {a}");
         }
         // T_n itself (the end coefficient, halved in the sum and again in a_n).
         let tn = |t: f64| (n as f64 * t.clamp(-1.0, 1.0).acos()).cos();
-        assert!((coefficient(n, n, |j| tn(x[j])) - 1.0).abs() < 1e-13);
-        assert!(coefficient(0, n, |j| tn(x[j])).abs() < 1e-13);
+        assert!((coefficient(n, n, &table, |j| tn(x[j])) - 1.0).abs() < 1e-13);
+        assert!(coefficient(0, n, &table, |j| tn(x[j])).abs() < 1e-13);
     }
 }
