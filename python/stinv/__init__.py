@@ -24,7 +24,8 @@ Examples
 
 Main names
 ----------
-:class:`MechanicalSystem`, :class:`LinearSystem`, :class:`Parameters` (the robot),
+:class:`Robot` (the paper's robot; :class:`Parameters` stands for it too),
+:class:`MechanicalSystem`, :class:`LinearSystem`, :func:`as_system`,
 :class:`PaperTrajectory`, :class:`SepticTrajectory`, :class:`PolynomialTrajectory`,
 :func:`zero_dynamics`, :func:`stable_inverse` (-> :class:`StableInverse`),
 :func:`simulate` (-> :class:`Simulation`), :func:`reproduce`,
@@ -78,6 +79,7 @@ from .trajectory import (
     SepticTrajectory,
     Trajectory,
 )
+from .system import Robot, SystemTable, as_system
 from .zero_dynamics import DEFAULT_HYPERBOLICITY_TOL, ZeroDynamics, zero_dynamics
 
 from .simulate import CONTROLLERS, Simulation, reproduce, simulate
@@ -89,6 +91,10 @@ __all__ = [
     # submodules
     "errors",
     "plot",
+    # systems
+    "Robot",
+    "SystemTable",
+    "as_system",
     # model
     "Parameters",
     "PARAMETER_NAMES",

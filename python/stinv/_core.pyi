@@ -236,5 +236,21 @@ def simulate(config: dict[str, Any] | None = None, controller: str = "stable-inv
     """Closed loop of a configuration dict shaped like the TOML file; arrays ``t, y, y_d, u, x``
     and ``metrics``."""
 
+def simulate_system(
+    model: MechanicalSystem | LinearSystem,
+    trajectory: TrajectorySpec,
+    plant: MechanicalSystem | LinearSystem | None = None,
+    solver: Mapping[str, Any] | None = None,
+    controller_table: Mapping[str, Any] | None = None,
+    simulation: Mapping[str, Any] | None = None,
+    controller: str = "stable-inversion",
+) -> dict[str, Any]:
+    """Closed loop of a compiled system (``plant``: another of the same type, None the model
+    itself), with the ``[solver]``, ``[controller]`` and ``[simulation]`` tables as dicts; the
+    dict of :func:`simulate`."""
+
+def compilations() -> int:
+    """How many times a mechanical plant was compiled in this process."""
+
 def reproduce(out_dir: str, config: dict[str, Any] | None = None, no_figures: bool = False) -> dict[str, Any]:
     """The paper's reproduction into ``out_dir``; the summary."""

@@ -30,7 +30,10 @@ from typing import Any
 
 from . import _core
 from .inversion import Progress, stable_inverse
+from .linear import LinearSystem
+from .mechanical import MechanicalSystem, _from_spec
 from .parameters import Parameters
+from .simulate import Simulation
 from .trajectory import Trajectory, _trajectory_from_spec
 
 __all__ = ["Config", "load_config", "parse_config"]
@@ -99,9 +102,22 @@ class Config:
         >>> sim.controller, bool(sim.max_abs_error > 1e-3)
         ('pd', True)
         """
-        from .simulate import Simulation
-
         kind = self.controller.get("kind", "stable-inversion") if controller is None else controller
+        if isinstance(self.system, (MechanicalSystem, LinearSystem)) and not getattr(self.system, "is_discrete", False):
+            # The system compiled when the configuration was read, used as it is.
+            overrides = self.plant.get("parameters") or {}
+            plant = self.system._with_parameters(overrides)._handle if overrides else None
+            return Simulation(
+                _core.simulate_system(
+                    self.system._handle,
+                    self.raw["trajectory"],
+                    plant,
+                    self.raw["solver"],
+                    self.raw.get("controller"),
+                    self.raw.get("simulation"),
+                    kind,
+                )
+            )
         return Simulation(_core.simulate(self.raw, kind))
 
 
@@ -116,12 +132,8 @@ def _system(raw: dict[str, Any]) -> tuple[Any, Parameters | None, dict[str, Any]
         params = Parameters.from_dict({**Parameters().to_dict(), **overrides}, variant=variant)
         return params, params, raw
     if kind == "mechanical":
-        from .mechanical import _from_spec
-
         return _from_spec(system), None, raw
     if kind == "linear":
-        from .linear import LinearSystem
-
         if "num" in system:
             return LinearSystem.from_tf(system["num"], system["den"], system.get("dt")), None, raw
         return LinearSystem(system["A"], system["B"], system["C"], system.get("D", 0.0), system.get("dt")), None, raw

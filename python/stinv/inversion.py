@@ -21,10 +21,12 @@ import numpy as np
 from . import _core
 from ._samples import LazySamples
 from .errors import _option_error
+from .linear import LinearSystem, SystemInverse, stable_inverse_linear
+from .mechanical import MechanicalSystem
 from .parameters import Parameters
-from .parameters import _resolve as _resolve_parameters
 from .trajectory import Trajectory
 from .trajectory import _resolve as _resolve_trajectory
+from .system import Robot, SystemTable, as_system
 
 __all__ = ["StableInverse", "DesiredState", "stable_inverse", "METHODS", "STATE_NAMES", "default_options"]
 
@@ -406,21 +408,11 @@ def stable_inverse(
     >>> bool(r.replay_max_error < 1e-6)
     True
     """
-    from .linear import SystemInverse, as_linear_system, stable_inverse_linear
-    from .mechanical import MechanicalSystem
-
-    from .mechanical import is_table, robot_table
-
-    if is_table(params) and params["kind"] == "robot":
-        params = robot_table(params)
-    table = params if is_table(params) else None
-    mechanical = params if isinstance(params, MechanicalSystem) else None
-    linear = (
-        None
-        if params is None or mechanical is not None or isinstance(params, (Parameters, Mapping))
-        else as_linear_system(params)
-    )
-    p = None if linear is not None or mechanical is not None or table is not None else _resolve_parameters(params)
+    system = as_system(params, "params")
+    table = system if isinstance(system, SystemTable) else None
+    mechanical = system if isinstance(system, MechanicalSystem) else None
+    linear = system if isinstance(system, LinearSystem) else None
+    p = system.parameters if isinstance(system, Robot) else None
     traj = _resolve_trajectory(trajectory)
     if not isinstance(method, str):
         raise TypeError(f"method must be a str, got {method!r}")
@@ -442,6 +434,7 @@ def stable_inverse(
         else:
             handle = _core.invert_table(dict(table), traj._spec(), method, solver_options, progress)
         return SystemInverse(handle, mechanical if mechanical is not None else dict(table), traj, 1e-3 if dt is None else dt)
+    assert p is not None  # as_system returns one of the four kinds
     if dt is None:
         dt = 1e-3
     handle = _core.invert(p.to_dict(), p.variant, traj._spec(), method, solver_options, progress)

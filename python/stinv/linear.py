@@ -351,6 +351,7 @@ class SystemInverse(LazySamples):
         self.termination: str = handle.termination
         self.replay_max_error: float | None = handle.replay_max_error
         self.method: str = handle.method
+        self.integrator: str = handle.integrator
         self.rhs_evals: int = handle.rhs_evals
         self.steps: int = handle.steps
 

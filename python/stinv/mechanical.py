@@ -18,8 +18,8 @@ from typing import Any
 import numpy as np
 
 from . import _core
-from .errors import ParameterError
-from .zero_dynamics import EigenSplit
+from .errors import ConfigError, ParameterError
+from ._eigen import EigenSplit
 
 __all__ = ["MechanicalSystem", "SystemZeroDynamics"]
 
@@ -428,6 +428,17 @@ class MechanicalSystem:
 
     def _config_section(self) -> dict[str, Any]:
         return {"kind": "mechanical", **self._spec}
+
+    def _with_parameters(self, overrides: Mapping[Any, Any]) -> MechanicalSystem:
+        """The same plant with some parameter values changed (each must name a parameter)."""
+        params = dict(self.parameters)
+        for k, v in overrides.items():
+            name = str(k)
+            if name not in params:
+                known = ", ".join(sorted(params)) or "none"
+                raise ConfigError(f"invalid [plant]: '{name}' is not a parameter of the model (its parameters: {known})")
+            params[name] = float(v)
+        return _from_spec({**self._spec, "parameters": params})
 
     def __reduce__(self):
         return (_from_spec, (self._spec,))

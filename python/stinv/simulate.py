@@ -23,9 +23,11 @@ import numpy as np
 from . import _core
 from .errors import _option_error
 from .parameters import Parameters
-from .parameters import _resolve as _resolve_parameters
 from .trajectory import Trajectory
 from .trajectory import _resolve as _resolve_trajectory
+from .linear import LinearSystem
+from .mechanical import MechanicalSystem
+from .system import Robot, SystemTable, as_system
 
 __all__ = ["CONTROLLERS", "Simulation", "simulate"]
 
@@ -98,14 +100,24 @@ class Simulation:
         self.rtol: float = raw["rtol"]
         self.atol: float = raw["atol"]
 
+    def _robot_only(self, name: str) -> None:
+        if self.system != "robot":
+            raise AttributeError(
+                f"Simulation.{name} is the robot's coordinates; this run is of a {self.system} plant "
+                f"(its states are x, columns {', '.join(self.state_names)})"
+            )
+
     @property
     def psi(self) -> np.ndarray:
-        """``psi = (x_p, y_p, theta_l, theta_r, theta_p)``, ``(n, 5)``."""
+        """``psi = (x_p, y_p, theta_l, theta_r, theta_p)``, ``(n, 5)`` (the robot only; an
+        ``AttributeError`` for other plants, whose states are :attr:`x`)."""
+        self._robot_only("psi")
         return self.x[:, :5]
 
     @property
     def dpsi(self) -> np.ndarray:
-        """``psi'``, ``(n, 5)``."""
+        """``psi'``, ``(n, 5)`` (the robot only)."""
+        self._robot_only("dpsi")
         return self.x[:, 5:]
 
     @property
@@ -239,27 +251,17 @@ def simulate(
     >>> stinv.simulate(controller="causal-inversion").diverged
     True
     """
-    from .linear import as_linear_system
-    from .mechanical import MechanicalSystem
-
-    from .mechanical import is_table, robot_table
-
-    other: dict[str, Any] | None = None
-    if is_table(params) and params["kind"] == "robot":
-        params = robot_table(params)
-    if isinstance(params, MechanicalSystem):
-        other = params._config_section()
-    elif is_table(params):
-        other = dict(params)
-    elif params is not None and not isinstance(params, (Parameters, Mapping)):
-        linear = as_linear_system(params)
-        if linear is not None:
-            if linear.is_discrete:
-                raise _option_error(
-                    "params", None, "simulate runs continuous plants; a discrete plant's inverse is fed through the "
-                    "plant by stinv.stable_inverse(system, ...).compare()"
-                )
-            other = linear._config_section()
+    system = as_system(params, "params")
+    other: Any = None  # a plant other than the robot
+    if isinstance(system, LinearSystem):
+        if system.is_discrete:
+            raise _option_error(
+                "params", None, "simulate runs continuous plants; a discrete plant's inverse is fed through the "
+                "plant by stinv.stable_inverse(system, ...).compare()"
+            )
+        other = system
+    elif isinstance(system, (MechanicalSystem, SystemTable)):
+        other = system
     traj = _resolve_trajectory(trajectory)
     if not isinstance(controller, str):
         raise TypeError(f"controller must be a str, got {controller!r}")
@@ -280,21 +282,36 @@ def simulate(
         for name, value in (("ap", ap), ("ad", ad), ("poles", poles)):
             if value is not None:
                 raise _option_error(name, value, f"{name} applies to the robot only (use gains for state feedback)")
-        cfg: dict[str, Any] = {
-            "system": other,
-            "trajectory": traj._spec(),
-            "solver": {"method": method, **dict(solver_options or {})},
-            "controller": {} if gains is None else {"gains": gains},
-            "simulation": sim,
-        }
+        solver = {"method": method, **dict(solver_options or {})}
+        controller_table: dict[str, Any] = {} if gains is None else {"gains": gains}
+        if plant is not None and not isinstance(plant, Mapping):
+            raise TypeError("plant must be a mapping of parameter overrides for a mechanical system")
+        if isinstance(other, SystemTable):  # a [system] table: through the configuration
+            cfg: dict[str, Any] = {
+                "system": dict(other),
+                "trajectory": traj._spec(),
+                "solver": solver,
+                "controller": controller_table,
+                "simulation": sim,
+            }
+            if plant is not None:
+                if other.kind == "linear":
+                    raise _option_error("plant", None, "a linear plant takes no plant overrides: the simulated plant is the model")
+                cfg["plant"] = {"parameters": {str(k): float(v) for k, v in plant.items()}}
+            return Simulation(_core.simulate(cfg, controller))
+        # A compiled system: used as it is (compiled once, when it was made).
+        plant_handle = None
         if plant is not None:
-            if not isinstance(plant, Mapping):
-                raise TypeError("plant must be a mapping of parameter overrides for a mechanical system")
-            if other["kind"] == "linear":
+            if not isinstance(other, MechanicalSystem):
                 raise _option_error("plant", None, "a linear plant takes no plant overrides: the simulated plant is the model")
-            cfg["plant"] = {"parameters": {str(k): float(v) for k, v in plant.items()}}
-        return Simulation(_core.simulate(cfg, controller))
-    p = _resolve_parameters(params)
+            plant_handle = other._with_parameters(plant)._handle
+        return Simulation(
+            _core.simulate_system(
+                other._handle, traj._spec(), plant_handle, solver, controller_table, sim, controller
+            )
+        )
+    assert isinstance(system, Robot)  # as_system returns one of the four kinds
+    p = system.parameters
     cfg = _config(p, traj, method, solver_options, ap, ad, poles, plant, sim)
     if gains is not None:
         cfg["controller"]["gains"] = gains

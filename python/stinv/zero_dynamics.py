@@ -2,48 +2,23 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from . import _core
-from .parameters import Parameters, _resolve
+from ._eigen import EigenSplit
+from .linear import LinearSystem, linear_zeros
+from .mechanical import MechanicalSystem, mechanical_zeros
+from .parameters import Parameters
+from .system import SystemTable, as_system
 
 __all__ = ["ZeroDynamics", "zero_dynamics", "DEFAULT_HYPERBOLICITY_TOL"]
 
 #: Default relative hyperbolicity tolerance: an eigenvalue counts as on the imaginary axis when
 #: ``|Re| < tol x spectral radius``.
 DEFAULT_HYPERBOLICITY_TOL: float = float(_core.DEFAULT_HYPERBOLICITY_TOL)
-
-
-class EigenSplit:
-    """The stable/unstable views of zero-dynamics eigenvalues sorted stable first (the fields
-    ``eigenvalues`` and ``n_stable`` of the dataclasses that use it)."""
-
-    eigenvalues: np.ndarray
-    n_stable: int
-
-    @property
-    def stable(self) -> np.ndarray:
-        """The stable eigenvalues (``Re < 0``)."""
-        return self.eigenvalues[: self.n_stable]
-
-    @property
-    def unstable(self) -> np.ndarray:
-        """The unstable eigenvalues (``Re > 0``): non-minimum phase when not empty."""
-        return self.eigenvalues[self.n_stable :]
-
-    @property
-    def n_unstable(self) -> int:
-        """Number of unstable eigenvalues (dimension of ``z2``)."""
-        return len(self.eigenvalues) - self.n_stable
-
-    @property
-    def minimum_phase(self) -> bool:
-        """Whether every eigenvalue is stable."""
-        return self.n_unstable == 0
 
 
 @dataclass(frozen=True, eq=False, repr=False)
@@ -154,19 +129,12 @@ def zero_dynamics(
     """
     if isinstance(at, (str, bytes, bool)):
         raise TypeError(f"at must be a real number, got {at!r}")
-    from .mechanical import MechanicalSystem, is_table, mechanical_zeros, robot_table
-
-    if is_table(params) and params["kind"] == "robot":
-        params = robot_table(params)
-    elif isinstance(params, MechanicalSystem) or is_table(params):
-        return mechanical_zeros(params, float(at), float(tol))
-    if params is not None and not isinstance(params, (Parameters, Mapping)):
-        from .linear import as_linear_system, linear_zeros
-
-        linear = as_linear_system(params)
-        if linear is not None:
-            return linear_zeros(linear)
-    p = _resolve(params)
+    system = as_system(params, "params")
+    if isinstance(system, (MechanicalSystem, SystemTable)):
+        return mechanical_zeros(system, float(at), float(tol))
+    if isinstance(system, LinearSystem):
+        return linear_zeros(system)
+    p = system.parameters
     d = _core.zero_dynamics(p.to_dict(), p.variant, float(at), float(tol))
     return ZeroDynamics(
         parameters=p,

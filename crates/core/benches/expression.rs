@@ -20,7 +20,7 @@ fn spec(name: &str) -> MechanicalSpec {
         .join("../../examples")
         .join(name);
     Config::from_file(&path)
-        .and_then(|c| c.mechanical_spec(false))
+        .and_then(|c| c.mechanical_spec(stinv::config::Role::Model))
         .expect("example configuration")
 }
 

@@ -81,7 +81,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
                 .join("../../examples/cartpole_text.toml");
             let plant: ExpressionPlant<U2> = Config::from_file(&path)?
-                .mechanical_spec(false)?
+                .mechanical_spec(stinv::config::Role::Model)?
                 .plant_sized()?;
             let septic = RestToRest::septic(1.0, 2.5, 0.0, 0.5)?;
             let (times, inv) = time(&plant, &septic, &opts, repeats)?;

@@ -250,19 +250,22 @@ pub struct PlantConfig {
     pub parameters: BTreeMap<String, f64>,
 }
 
-crate::named_enum! {
-    /// Which controller.
-    #[derive(Default)]
-    pub enum ControllerKind: "controller" {
-        /// Tracking: `u_d` from the stable inverse plus feedback (law (25) for the robot).
-        #[default]
-        StableInversion = "stable-inversion",
-        /// The same feedback on the quasi-static reference, no feed-forward.
-        Pd = "pd",
-        /// Input/output linearisation on the robot's reduced model (Figure 3; robot only).
-        IoLinearization = "io-linearization",
-        /// Classical causal inversion (diverges for a non-minimum-phase system).
-        CausalInversion = "causal-inversion",
+pub use crate::simulate::ControllerKind;
+
+/// Which of a configuration's two systems: the model the controller and the inverse are
+/// designed on, or the simulated plant (the model with the `[plant]` overrides).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Role {
+    /// The model.
+    Model,
+    /// The simulated plant.
+    Plant,
+}
+
+impl PlantConfig {
+    /// Whether the plant is the model itself (no override).
+    pub fn is_empty(&self) -> bool {
+        self.variant.is_none() && self.parameters.is_empty()
     }
 }
 
@@ -567,11 +570,12 @@ impl Config {
         Ok((variant, parameters))
     }
 
-    /// The robot of this configuration (with the plant's overrides when `plant` is set).
+    /// The robot of this configuration (with the plant's overrides for [`Role::Plant`]).
     ///
     /// # Errors
     /// [`ConfigError::Model`] for unknown names or invalid values.
-    pub fn robot(&self, plant: bool) -> Result<Robot, ConfigError> {
+    pub fn robot(&self, role: Role) -> Result<Robot, ConfigError> {
+        let plant = role == Role::Plant;
         let (variant, overrides) = self.robot_spec()?;
         let mut p = Parameters::default();
         for (name, value) in &overrides {
@@ -588,11 +592,12 @@ impl Config {
         Ok(Robot::new(p, variant)?)
     }
 
-    /// The cart-pole of this configuration (with the plant's overrides when `plant` is set).
+    /// The cart-pole of this configuration (with the plant's overrides for [`Role::Plant`]).
     ///
     /// # Errors
     /// [`ConfigError::CartPole`] for unknown names or invalid values.
-    pub fn cart_pole(&self, plant: bool) -> Result<CartPole, ConfigError> {
+    pub fn cart_pole(&self, role: Role) -> Result<CartPole, ConfigError> {
+        let plant = role == Role::Plant;
         let mut c = CartPole::default();
         for (name, value) in &self.system.parameters {
             c.set(name, *value)?;
@@ -605,14 +610,15 @@ impl Config {
         Ok(c.validated()?)
     }
 
-    /// The model of `[system] kind = "mechanical"` (with the `[plant]` parameter overrides when
-    /// `plant` is set; each must name a parameter of the model).
+    /// The model of `[system] kind = "mechanical"` (with the `[plant]` parameter overrides for
+    /// [`Role::Plant`]; each must name a parameter of the model).
     ///
     /// # Errors
     /// [`ConfigError::Section`] for a missing field or an unknown override,
     /// [`ConfigError::Expression`] for entries that do not compile or a plant without a normal
     /// form.
-    pub fn mechanical_spec(&self, plant: bool) -> Result<MechanicalSpec, ConfigError> {
+    pub fn mechanical_spec(&self, role: Role) -> Result<MechanicalSpec, ConfigError> {
+        let plant = role == Role::Plant;
         let sys = &self.system;
         let missing = |field: &str| ConfigError::Section {
             section: "system",
@@ -655,8 +661,8 @@ impl Config {
     ///
     /// # Errors
     /// As [`Config::mechanical_spec`] and [`MechanicalSpec::plant`].
-    pub fn mechanical_plant(&self, plant: bool) -> Result<ExpressionPlant, ConfigError> {
-        Ok(self.mechanical_spec(plant)?.plant()?)
+    pub fn mechanical_plant(&self, role: Role) -> Result<ExpressionPlant, ConfigError> {
+        Ok(self.mechanical_spec(role)?.plant()?)
     }
 
     /// The linear model of `[system] kind = "linear"`: `num`/`den` or `A`/`B`/`C`/`D`.
@@ -773,6 +779,20 @@ impl Config {
     /// # Errors
     /// As [`Config::from_toml_str`].
     pub fn validate(&self) -> Result<(), ConfigError> {
+        self.check(true)
+    }
+
+    /// [`Config::validate`] without compiling a mechanical plant's expressions (whoever builds
+    /// the plants next reports their errors): a plant is compiled once, not once to check it
+    /// and again to use it.
+    ///
+    /// # Errors
+    /// As [`Config::validate`], except the errors of compiling the expressions.
+    pub fn validate_settings(&self) -> Result<(), ConfigError> {
+        self.check(false)
+    }
+
+    fn check(&self, build: bool) -> Result<(), ConfigError> {
         let not_for = |field: &str| ConfigError::Section {
             section: "system",
             message: format!("{field} does not apply to kind '{}'", self.system.kind),
@@ -807,8 +827,8 @@ impl Config {
         }
         match self.system.kind {
             SystemKind::Robot => {
-                self.robot(false)?;
-                self.robot(true)?;
+                self.robot(Role::Model)?;
+                self.robot(Role::Plant)?;
             }
             SystemKind::Linear => {
                 if self.system.variant.is_some() || self.variant.is_some() {
@@ -832,15 +852,20 @@ impl Config {
             }
             SystemKind::Mechanical => {
                 self.check_no_robot_fields()?;
-                self.mechanical_plant(false)?;
-                if !self.plant.parameters.is_empty() {
-                    self.mechanical_plant(true)?;
+                if build {
+                    self.mechanical_plant(Role::Model)?;
+                    if !self.plant.parameters.is_empty() {
+                        self.mechanical_plant(Role::Plant)?;
+                    }
+                } else {
+                    self.mechanical_spec(Role::Model)?;
+                    self.mechanical_spec(Role::Plant)?;
                 }
             }
             SystemKind::CartPole => {
                 self.check_no_robot_fields()?;
-                self.cart_pole(false)?;
-                self.cart_pole(true)?;
+                self.cart_pole(Role::Model)?;
+                self.cart_pole(Role::Plant)?;
             }
         }
         self.trajectory()?;
@@ -865,7 +890,7 @@ mod tests {
         let c =
             Config::from_toml_str("variant = \"lagrangian\"\n[parameters]\nk3 = 9.5\nI_l = 0.7\n")
                 .unwrap();
-        let r = c.robot(false).unwrap();
+        let r = c.robot(Role::Model).unwrap();
         assert_eq!(r.variant(), Variant::Lagrangian);
         assert_eq!(r.params().k3, 9.5);
         assert_eq!(r.params().i_l, 0.7);
@@ -875,7 +900,7 @@ mod tests {
             "[system]\nkind = \"robot\"\nvariant = \"lagrangian\"\nparameters = { k3 = 9.5, I_l = 0.7 }\n",
         )
         .unwrap();
-        assert_eq!(s.robot(false).unwrap(), r);
+        assert_eq!(s.robot(Role::Model).unwrap(), r);
         let e = Config::from_toml_str("variant = \"printed\"\n[system]\nvariant = \"printed\"\n")
             .unwrap_err();
         assert!(e.to_string().contains("both"), "{e}");
@@ -884,8 +909,8 @@ mod tests {
     #[test]
     fn cart_pole_section() {
         let c = Config::from_toml_str("[system]\nkind = \"cart-pole\"\nparameters = { m_p = 0.2 }\n[plant]\nparameters = { l = 0.6 }\n").unwrap();
-        assert_eq!(c.cart_pole(false).unwrap().m_p, 0.2);
-        assert_eq!(c.cart_pole(true).unwrap().l, 0.6);
+        assert_eq!(c.cart_pole(Role::Model).unwrap().m_p, 0.2);
+        assert_eq!(c.cart_pole(Role::Plant).unwrap().l, 0.6);
         let e = Config::from_toml_str("[system]\nkind = \"cart-pole\"\nvariant = \"printed\"\n")
             .unwrap_err();
         assert!(e.to_string().contains("variant"), "{e}");
@@ -954,9 +979,9 @@ mod tests {
     #[test]
     fn plant_and_controller_sections() {
         let c = Config::from_toml_str("[controller]\nkind = \"pd\"\nap = 100.0\n[plant]\nvariant = \"lagrangian\"\nparameters = { k3 = 8.4 }\n[simulation]\nt_start = 0.0\n").unwrap();
-        assert_eq!(c.robot(true).unwrap().params().k3, 8.4);
-        assert_eq!(c.robot(false).unwrap().params().k3, 8.0);
-        assert_eq!(c.robot(true).unwrap().variant(), Variant::Lagrangian);
+        assert_eq!(c.robot(Role::Plant).unwrap().params().k3, 8.4);
+        assert_eq!(c.robot(Role::Model).unwrap().params().k3, 8.0);
+        assert_eq!(c.robot(Role::Plant).unwrap().variant(), Variant::Lagrangian);
         assert_eq!(c.controller.ap, 100.0);
         assert_eq!(c.simulation.t_start, Some(0.0));
         let e = Config::from_toml_str("[plant]\nparameters = { k7 = 1.0 }\n").unwrap_err();

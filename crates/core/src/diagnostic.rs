@@ -457,6 +457,9 @@ impl Diagnose for SimulationError {
             SimulationError::UnavailableController { name, .. } => {
                 d().named("controller", Field::Str(name.clone()))
             }
+            SimulationError::PlantMismatch { plant, .. } => {
+                d().named("plant", Field::Str(plant.clone()))
+            }
             SimulationError::UnsupportedRelativeDegree { order } => {
                 d().named("controller", Field::Int(*order))
             }

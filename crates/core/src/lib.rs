@@ -24,7 +24,12 @@
 //!   feedback;
 //! * [`integrate`]: Dormand-Prince 5(4) and 8(5,3) with dense output, and RODAS4;
 //! * [`linalg`]: small solves, the stable/unstable split, LQR;
-//! * [`zero_dynamics`], [`config`] (the TOML file), [`scenario`] (systems chosen at run time).
+//! * [`zero_dynamics`], [`config`] (the TOML file), [`scenario`] (a configuration's systems and
+//!   closed loops);
+//! * [`system::DynSystem`] and [`system::DynInverse`]: any plant and its inverse, type-erased
+//!   (`Arc<dyn DynSystem>`), for code that chooses the plant at run time;
+//! * [`prelude`]: the names most programs need, and [`invert`] / [`Inversion`] for a first
+//!   inverse with the default options.
 //!
 //! # Example: a mechanical plant in one file
 //!
@@ -108,6 +113,7 @@ pub mod integrate;
 pub mod inversion;
 pub mod linalg;
 pub mod plants;
+pub mod prelude;
 pub mod reference;
 pub mod scenario;
 pub mod simulate;
@@ -115,4 +121,103 @@ pub mod system;
 pub mod zero_dynamics;
 
 pub use config::Config;
-pub use inversion::{invert, InversionOptions, Method, StableInverse};
+pub use inversion::{InversionOptions, Method, StableInverse};
+/// nalgebra, the crate's vector and matrix types, as this crate uses it (a user's plant needs
+/// no direct dependency on it).
+pub use nalgebra;
+
+use nalgebra::allocator::Allocator;
+use nalgebra::DefaultAllocator;
+
+/// The stable inverse of `reference` for `plant` with the default options
+/// ([`InversionOptions::default`]: the exact method, the window sized from the zero dynamics);
+/// [`Inversion`] for other options or an observer, [`inversion::invert`] for the full call.
+///
+/// # Errors
+/// As [`inversion::invert`].
+pub fn invert<S, R>(
+    plant: &S,
+    reference: &R,
+) -> Result<StableInverse<S, R>, inversion::InversionError>
+where
+    S: system::NormalForm + Clone,
+    R: reference::Reference + Clone,
+    DefaultAllocator: Allocator<S::State>
+        + Allocator<S::State, S::State>
+        + Allocator<S::Internal>
+        + Allocator<S::Internal, S::Internal>,
+{
+    Inversion::new(plant, reference).run()
+}
+
+/// A stable inversion to be run: the plant, the reference, options and an observer, set one by
+/// one ([`invert`] with the defaults).
+pub struct Inversion<'a, S, R> {
+    plant: &'a S,
+    reference: &'a R,
+    options: InversionOptions,
+    observer: Option<&'a mut dyn inversion::Observer>,
+}
+
+impl<'a, S, R> Inversion<'a, S, R>
+where
+    S: system::NormalForm + Clone,
+    R: reference::Reference + Clone,
+    DefaultAllocator: Allocator<S::State>
+        + Allocator<S::State, S::State>
+        + Allocator<S::Internal>
+        + Allocator<S::Internal, S::Internal>,
+{
+    /// The inversion of `reference` for `plant` with the default options and no observer.
+    pub fn new(plant: &'a S, reference: &'a R) -> Self {
+        Self {
+            plant,
+            reference,
+            options: InversionOptions::default(),
+            observer: None,
+        }
+    }
+
+    /// All options at once.
+    pub fn options(mut self, options: InversionOptions) -> Self {
+        self.options = options;
+        self
+    }
+
+    /// The method (`Exact`, `Paper` or `Spectral`).
+    pub fn method(mut self, method: Method) -> Self {
+        self.options.method = method;
+        self
+    }
+
+    /// A fixed window `[a, b]` instead of the one sized from the zero dynamics.
+    pub fn window(mut self, a: f64, b: f64) -> Self {
+        self.options.window = Some([a, b]);
+        self
+    }
+
+    /// The relative tolerance.
+    pub fn rtol(mut self, rtol: f64) -> Self {
+        self.options.rtol = rtol;
+        self
+    }
+
+    /// Report each iteration to `observer` (which may stop it).
+    pub fn observer(mut self, observer: &'a mut dyn inversion::Observer) -> Self {
+        self.observer = Some(observer);
+        self
+    }
+
+    /// Solve.
+    ///
+    /// # Errors
+    /// As [`inversion::invert`] (invalid options among them).
+    pub fn run(self) -> Result<StableInverse<S, R>, inversion::InversionError> {
+        let mut none = inversion::NoObserver;
+        let observer: &mut dyn inversion::Observer = match self.observer {
+            Some(o) => o,
+            None => &mut none,
+        };
+        inversion::invert(self.plant, self.reference, &self.options, observer)
+    }
+}

@@ -20,12 +20,14 @@ fn example(name: &str) -> Config {
 }
 
 fn robot_spec() -> MechanicalSpec {
-    example("robot_text.toml").mechanical_spec(false).unwrap()
+    example("robot_text.toml")
+        .mechanical_spec(stinv::config::Role::Model)
+        .unwrap()
 }
 
 fn cart_pole_spec() -> MechanicalSpec {
     example("cartpole_text.toml")
-        .mechanical_spec(false)
+        .mechanical_spec(stinv::config::Role::Model)
         .unwrap()
 }
 

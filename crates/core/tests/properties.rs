@@ -8,7 +8,7 @@ use proptest::prelude::*;
 use stinv::inversion::{invert, InversionOptions, NoObserver};
 use stinv::plants::CartPole;
 use stinv::reference::RestToRest;
-use stinv::scenario::{AnySystem, DiscreteScenario};
+use stinv::scenario::{system_from_config, DiscreteScenario, Role};
 use stinv::Config;
 
 const EXAMPLES: &[&str] = &[
@@ -53,7 +53,7 @@ fn exercise(text: &str) {
         let _ = sc.invert();
         return;
     }
-    if let Ok(system) = AnySystem::from_config(&cfg, false) {
+    if let Ok(system) = system_from_config(&cfg, Role::Model) {
         let _ = system.zero_dynamics(0.0, 1e-8);
         if let Ok(traj) = cfg.trajectory() {
             let _ = system.window(&traj, &cfg.solver);

@@ -166,7 +166,7 @@ fn a_model_that_is_not_finite_is_an_error_not_a_result() {
     assert!(text.contains("sqrt((x - 0.2)"));
     let plant: ExpressionPlant<nalgebra::U2> = Config::from_toml_str(&text)
         .unwrap()
-        .mechanical_spec(false)
+        .mechanical_spec(stinv::config::Role::Model)
         .unwrap()
         .plant_sized()
         .unwrap();

@@ -21,11 +21,15 @@ use pyo3::types::{PyDict, PyTuple};
 
 use std::ops::ControlFlow;
 
+use std::sync::Arc;
 use stinv::config::ControllerKind;
 use stinv::inversion::{self, Cancellable, InversionOptions, IterationInfo};
 use stinv::plants::robot::PARAMETER_NAMES;
 use stinv::reference::Reference;
-use stinv::scenario::{AnyInverse, AnySystem, Row, Scenario};
+
+use stinv::config::Role;
+use stinv::inversion::InversionReport;
+use stinv::scenario::{system_from_config, DynInverse, DynSystem, Row, Scenario};
 use stinv::zero_dynamics::ZeroDynamics;
 use stinv::Config;
 
@@ -169,7 +173,9 @@ fn config_from_file<'py>(py: Python<'py>, path: std::path::PathBuf) -> Result<Bo
 /// The stable inverse computed by [`invert`]: a handle on the core's dense solution.
 #[pyclass(module = "stinv._core", name = "StableInverse", frozen)]
 struct PyStableInverse {
-    inner: AnyInverse,
+    inner: Arc<dyn DynInverse>,
+    /// What is known at the end of the solve (`u_max` comes from `inner`, when first read).
+    summary: InversionReport,
     options: InversionOptions,
 }
 
@@ -178,7 +184,7 @@ struct PyStableInverse {
 /// the caller keeps), with the GIL released while they fill.
 fn rows_dict<'py>(
     py: Python<'py>,
-    inv: &AnyInverse,
+    inv: &dyn DynInverse,
     capacity: usize,
     stream: impl Send
         + FnOnce(
@@ -226,79 +232,68 @@ fn rows_dict<'py>(
     Ok(d)
 }
 
-/// A field of the inverse, whatever its system.
-macro_rules! field {
-    ($inv:expr, $i:ident => $e:expr) => {
-        stinv::with_inverse!(&$inv, $i => $e)
-    };
-}
-
 #[pymethods]
 impl PyStableInverse {
     /// `"exact"` or `"paper"`.
     #[getter]
     fn method(&self) -> &'static str {
-        field!(self.inner, i => i.method.name())
+        self.summary.method.name()
     }
     /// The sweeps' integrator, `"rk45"` or `"dop853"` (`"auto"` resolved); `"none"` for the
     /// spectral method, which has no sweeps.
     #[getter]
     fn integrator(&self) -> &'static str {
-        field!(self.inner, i => if i.method == inversion::Method::Spectral {
-            "none"
-        } else {
-            i.integrator.name()
-        })
+        self.summary.integrator.map_or("none", |i| i.name())
     }
     /// Window start.
     #[getter]
     fn t_start(&self) -> f64 {
-        field!(self.inner, i => i.t_start)
+        self.summary.t_start
     }
     /// Window end.
     #[getter]
     fn t_end(&self) -> f64 {
-        field!(self.inner, i => i.t_end)
+        self.summary.t_end
     }
     /// Picard iterations done.
     #[getter]
     fn iterations(&self) -> usize {
-        field!(self.inner, i => i.iterations)
+        self.summary.iterations
     }
     /// `"converged"`, `"noise_floor"` or `"iteration_cap"`.
     #[getter]
     fn termination(&self) -> &'static str {
-        field!(self.inner, i => i.termination.name())
+        self.summary.termination.name()
     }
     /// Whether the iteration converged.
     #[getter]
     fn converged(&self) -> bool {
-        field!(self.inner, i => i.converged())
+        self.summary.converged
     }
     /// The change of the stable part after each iteration.
     #[getter]
     fn changes<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        convert::vector(py, field!(self.inner, i => i.changes.clone()))
+        convert::vector(py, self.summary.changes.clone())
     }
     /// Right-hand-side evaluations of the sweeps.
     #[getter]
     fn rhs_evals(&self) -> usize {
-        field!(self.inner, i => i.rhs_evals)
+        self.summary.rhs_evals
     }
     /// Accepted steps of the sweeps.
     #[getter]
     fn steps(&self) -> usize {
-        field!(self.inner, i => i.steps)
+        self.summary.steps
     }
     /// Maximum `|y - y_d|` of the open-loop replay (None if not run).
     #[getter]
     fn replay_max_error(&self) -> Option<f64> {
-        field!(self.inner, i => i.replay_max_error)
+        self.summary.replay_max_error
     }
     /// Right-hand-side evaluations of the replay.
     #[getter]
     fn replay_rhs_evals(&self) -> usize {
-        field!(self.inner, i => i.replay_rhs_evals)
+        self.summary.replay_rhs_evals
     }
     /// Maximum `|u_d|` on the check grid.
     #[getter]
@@ -309,12 +304,12 @@ impl PyStableInverse {
     #[getter]
     #[pyo3(name = "T")]
     fn t_matrix<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        field!(self.inner, i => convert::matrix(py, &i.t_matrix))
+        convert::matrix(py, &self.inner.split().0)
     }
     /// Number of stable coordinates.
     #[getter]
     fn n_stable(&self) -> usize {
-        field!(self.inner, i => i.n_stable)
+        self.summary.n_stable
     }
     /// The effective options (every field), as a dict.
     #[getter]
@@ -326,7 +321,7 @@ impl PyStableInverse {
     /// transition with its exact tails (until they decayed to `tail_tol`).
     #[getter]
     fn output_window(&self) -> (f64, f64) {
-        let [a, b] = self.inner.output_window();
+        let [a, b] = self.summary.output_window;
         (a, b)
     }
     /// The names of the plant states.
@@ -351,7 +346,7 @@ impl PyStableInverse {
     fn sample<'py>(&self, py: Python<'py>, dt: f64) -> Result<Bound<'py, PyDict>> {
         // The grid first: a bad dt is an error before anything is allocated for the samples.
         let grid = self.inner.sample_grid(dt)?;
-        let inner = &self.inner;
+        let inner = &*self.inner;
         rows_dict(py, inner, grid.len(), |sink| {
             inner.for_each_sample(&grid, sink)
         })
@@ -364,7 +359,7 @@ impl PyStableInverse {
         t: PyReadonlyArray1<'py, f64>,
     ) -> Result<Bound<'py, PyDict>> {
         let times: Vec<f64> = t.as_array().to_vec();
-        let inner = &self.inner;
+        let inner = &*self.inner;
         rows_dict(py, inner, times.len(), |sink| {
             inner.for_each_row(times.iter().copied(), sink)
         })
@@ -373,11 +368,11 @@ impl PyStableInverse {
     fn __repr__(&self) -> String {
         format!(
             "<stinv._core.StableInverse method={} window=[{}, {}] iterations={} termination={}>",
-            field!(self.inner, i => i.method.name()),
-            field!(self.inner, i => i.t_start),
-            field!(self.inner, i => i.t_end),
-            field!(self.inner, i => i.iterations),
-            field!(self.inner, i => i.termination.name())
+            self.summary.method.name(),
+            self.summary.t_start,
+            self.summary.t_end,
+            self.summary.iterations,
+            self.summary.termination.name()
         )
     }
 }
@@ -396,8 +391,8 @@ fn invert(
     options: Option<&Bound<'_, PyDict>>,
     progress: Option<Py<PyAny>>,
 ) -> Result<PyStableInverse> {
-    let robot = AnySystem::Robot(convert::robot(parameters, variant)?.plant());
-    invert_system(py, robot, trajectory, method, options, progress)
+    let robot: Arc<dyn DynSystem> = Arc::new(convert::robot(parameters, variant)?.plant());
+    invert_system(py, &*robot, trajectory, method, options, progress)
 }
 
 /// Compute the stable inverse of a continuous linear plant (as [`invert`]).
@@ -411,13 +406,13 @@ fn invert_linear(
     options: Option<&Bound<'_, PyDict>>,
     progress: Option<Py<PyAny>>,
 ) -> Result<PyStableInverse> {
-    let Some(any) = system.any_system() else {
+    let Some(any) = system.system() else {
         return Err(Error::new(
             error::Kind::Option,
             "invert_linear needs a continuous plant (dt = None); discrete plants use invert_discrete",
         ));
     };
-    invert_system(py, any, trajectory, method, options, progress)
+    invert_system(py, &*any, trajectory, method, options, progress)
 }
 
 /// Compute the stable inverse of a mechanical plant given as expressions (as [`invert`]).
@@ -431,18 +426,11 @@ fn invert_mechanical(
     options: Option<&Bound<'_, PyDict>>,
     progress: Option<Py<PyAny>>,
 ) -> Result<PyStableInverse> {
-    invert_system(
-        py,
-        system.any_system(),
-        trajectory,
-        method,
-        options,
-        progress,
-    )
+    invert_system(py, &*system.system, trajectory, method, options, progress)
 }
 
 /// The system of a `[system]` table (a dict shaped like the TOML section: any kind), checked.
-fn system_from_table(system: &Bound<'_, PyAny>) -> Result<AnySystem> {
+fn system_from_table(system: &Bound<'_, PyAny>) -> Result<Arc<dyn DynSystem>> {
     let value = convert::to_json("system", system)?;
     let spec: stinv::config::SystemSpec =
         serde_json::from_value(value).map_err(|e| stinv::config::ConfigError::Parse {
@@ -453,14 +441,14 @@ fn system_from_table(system: &Bound<'_, PyAny>) -> Result<AnySystem> {
         system: spec,
         ..Config::default()
     };
-    cfg.validate()?;
+    cfg.validate_settings()?;
     if cfg.is_discrete() {
         return Err(Error::new(
             error::Kind::Option,
             "a discrete plant is inverted by stinv.LinearSystem(..., dt=...) (invert_discrete)",
         ));
     }
-    Ok(AnySystem::from_config(&cfg, false)?)
+    Ok(system_from_config(&cfg, Role::Model)?)
 }
 
 /// Compute the stable inverse of the system of a `[system]` table (as [`invert`]).
@@ -475,7 +463,7 @@ fn invert_table(
     progress: Option<Py<PyAny>>,
 ) -> Result<PyStableInverse> {
     let any = system_from_table(system)?;
-    invert_system(py, any, trajectory, method, options, progress)
+    invert_system(py, &*any, trajectory, method, options, progress)
 }
 
 /// The linearised zero dynamics of a mechanical plant given as expressions at the constant
@@ -488,7 +476,7 @@ fn mechanical_zero_dynamics<'py>(
     at: f64,
     tol: f64,
 ) -> Result<Bound<'py, PyAny>> {
-    let summary = system.any_system().zero_dynamics(at, tol)?;
+    let summary = system.system.zero_dynamics(at, tol)?;
     convert::to_py(py, &summary)
 }
 
@@ -509,7 +497,7 @@ fn table_zero_dynamics<'py>(
 /// The body of [`invert`], [`invert_linear`] and [`invert_mechanical`].
 fn invert_system(
     py: Python<'_>,
-    robot: AnySystem,
+    system: &dyn DynSystem,
     trajectory: &Bound<'_, PyAny>,
     method: &str,
     options: Option<&Bound<'_, PyDict>>,
@@ -545,13 +533,15 @@ fn invert_system(
                 ControlFlow::Continue(())
             }
         });
-        robot.invert(&traj, &opts, &mut observer)
+        system.invert(&traj, &opts, &mut observer)
     });
     if let Some(e) = pending {
         return Err(e.into());
     }
+    let inner = result?;
     Ok(PyStableInverse {
-        inner: result?,
+        summary: inner.summary(),
+        inner,
         options: opts,
     })
 }
@@ -625,6 +615,94 @@ fn simulate<'py>(
     let cfg = config_from_dict(config)?;
     let kind: ControllerKind = controller.parse()?;
     let scenario = Scenario::from_config(&cfg)?;
+    run_scenario(py, &scenario, kind)
+}
+
+/// A section of the configuration (`controller`, `simulation`) from a dict shaped like its
+/// TOML table; `None` is the defaults.
+fn section<T: serde::de::DeserializeOwned + Default>(
+    name: &str,
+    value: Option<&Bound<'_, PyAny>>,
+) -> Result<T> {
+    let Some(value) = value else {
+        return Ok(T::default());
+    };
+    let json = convert::to_json(name, value)?;
+    Ok(
+        serde_json::from_value(json).map_err(|e| stinv::config::ConfigError::Parse {
+            path: None,
+            message: format!("[{name}] {e}"),
+        })?,
+    )
+}
+
+/// The system object of a `stinv._core` class (`MechanicalSystem`, or a continuous
+/// `LinearSystem`): the plant it holds, compiled when it was made.
+fn held_system(name: &str, obj: &Bound<'_, PyAny>) -> Result<Arc<dyn DynSystem>> {
+    if let Ok(m) = obj.cast::<mechanical::PyMechanicalSystem>() {
+        return Ok(Arc::clone(&m.get().system));
+    }
+    if let Ok(l) = obj.cast::<linear::PyLinearSystem>() {
+        return l.get().system().ok_or_else(|| {
+            Error::option(
+                name,
+                error::Attr::Str("discrete".into()),
+                format!("{name}: the closed loop runs continuous plants; a discrete plant's inverse is fed through the plant by compare()"),
+            )
+        });
+    }
+    Err(Error::type_error(format!(
+        "{name} must be a stinv._core MechanicalSystem or LinearSystem"
+    )))
+}
+
+/// Simulate the closed loop of `model` (a `MechanicalSystem` or continuous `LinearSystem`,
+/// compiled once when it was made) on `plant` (another of the same type; `None`: the model
+/// itself), tracking `trajectory` with `controller`. `solver`, `controller_table` and
+/// `simulation` are dicts shaped like the TOML tables. Returns the dict of [`simulate`]. Runs
+/// with the GIL released.
+#[pyfunction]
+#[pyo3(signature = (model, trajectory, plant=None, solver=None, controller_table=None, simulation=None, controller="stable-inversion"))]
+#[allow(clippy::too_many_arguments)]
+fn simulate_system<'py>(
+    py: Python<'py>,
+    model: &Bound<'py, PyAny>,
+    trajectory: &Bound<'py, PyAny>,
+    plant: Option<&Bound<'py, PyAny>>,
+    solver: Option<&Bound<'py, PyAny>>,
+    controller_table: Option<&Bound<'py, PyAny>>,
+    simulation: Option<&Bound<'py, PyAny>>,
+    controller: &str,
+) -> Result<Bound<'py, PyDict>> {
+    let kind: ControllerKind = controller.parse()?;
+    let model = held_system("model", model)?;
+    let plant = match plant {
+        Some(p) if !p.is_none() => held_system("plant", p)?,
+        _ => Arc::clone(&model),
+    };
+    let solver: InversionOptions = section("solver", solver)?;
+    solver.validate()?;
+    let controller: stinv::config::ControllerConfig = section("controller", controller_table)?;
+    controller.validate()?;
+    let simulation: stinv::config::SimulationSpec = section("simulation", simulation)?;
+    simulation.validate()?;
+    let scenario = Scenario {
+        model,
+        plant,
+        trajectory: convert::trajectory_arg(trajectory)?,
+        solver,
+        controller,
+        simulation,
+    };
+    run_scenario(py, &scenario, kind)
+}
+
+/// Run a scenario with `kind` (GIL released, Ctrl-C honoured) and return the run as a dict.
+fn run_scenario<'py>(
+    py: Python<'py>,
+    scenario: &Scenario,
+    kind: ControllerKind,
+) -> Result<Bound<'py, PyDict>> {
     let mut interrupts = Interrupts::default();
     let result = py.detach(|| scenario.run_with(kind, &mut interrupts));
     if let Some(e) = interrupts.pending {
@@ -641,7 +719,7 @@ fn simulate<'py>(
     d.set_item("u", convert::vector(py, sim.u))?;
     d.set_item("x", convert::rows(py, &sim.x, nx))?;
     d.set_item("state_names", sim.state_names.clone())?;
-    d.set_item("system", cfg.system.kind.name())?;
+    d.set_item("system", scenario.model.kind())?;
     d.set_item("metrics", convert::to_py(py, &sim.metrics)?)?;
     d.set_item("rhs_evals", sim.stats.rhs_evals)?;
     d.set_item("steps", sim.stats.accepted)?;
@@ -649,8 +727,9 @@ fn simulate<'py>(
     d.set_item("rtol", sim.tolerances.0)?;
     d.set_item("atol", sim.tolerances.1)?;
     if let Some(inv) = result.inverse {
-        d.set_item("replay_max_error", field!(inv, i => i.replay_max_error))?;
-        d.set_item("iterations", field!(inv, i => i.iterations))?;
+        let summary = inv.summary();
+        d.set_item("replay_max_error", summary.replay_max_error)?;
+        d.set_item("iterations", summary.iterations)?;
     }
     Ok(d)
 }
@@ -715,6 +794,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<linear::PyDiscreteInverse>()?;
     m.add_class::<mechanical::PyMechanicalSystem>()?;
     m.add_function(wrap_pyfunction!(mechanical::mechanical_system, m)?)?;
+    m.add_function(wrap_pyfunction!(mechanical::compilations, m)?)?;
     m.add_function(wrap_pyfunction!(invert_mechanical, m)?)?;
     m.add_function(wrap_pyfunction!(invert_table, m)?)?;
     m.add_function(wrap_pyfunction!(table_zero_dynamics, m)?)?;
@@ -726,10 +806,13 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     {
         use stinv::system::{NormalForm, Plant};
         let robot = stinv::plants::robot::RobotPlant::default();
-        m.add("ROBOT_STATE_NAMES", PyTuple::new(py, robot.state_names())?)?;
+        m.add(
+            "ROBOT_STATE_NAMES",
+            PyTuple::new(py, Plant::state_names(&robot))?,
+        )?;
         m.add(
             "ROBOT_INTERNAL_NAMES",
-            PyTuple::new(py, robot.internal_names())?,
+            PyTuple::new(py, NormalForm::internal_names(&robot))?,
         )?;
     }
     m.add_function(wrap_pyfunction!(linear::linear_system, m)?)?;
@@ -747,6 +830,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(config_from_file, m)?)?;
     m.add_function(wrap_pyfunction!(invert, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate_system, m)?)?;
     m.add_function(wrap_pyfunction!(reproduce, m)?)?;
     Ok(())
 }

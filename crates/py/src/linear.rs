@@ -12,7 +12,7 @@ use stinv::plants::linear::{
     StateSpace,
 };
 use stinv::reference::Trajectory;
-use stinv::scenario::AnySystem;
+use stinv::system::DynSystem;
 
 use crate::convert;
 use crate::error::{Attr, Error, Kind, Result};
@@ -94,10 +94,10 @@ impl PyLinearSystem {
         }
     }
 
-    /// The continuous plant as a system of the scenario layer.
-    pub fn any_system(&self) -> Option<AnySystem> {
+    /// The continuous plant as a system chosen at run time.
+    pub fn system(&self) -> Option<std::sync::Arc<dyn DynSystem>> {
         match &self.inner {
-            Linear::Continuous(p) => Some(AnySystem::Linear(p.clone())),
+            Linear::Continuous(p) => Some(std::sync::Arc::new(p.clone())),
             Linear::Discrete(_) => None,
         }
     }

@@ -2,35 +2,31 @@
 //! as a dict of strings and numbers (the Python layer prints sympy expressions), is compiled
 //! by the core's expression layer once, and every evaluation runs in Rust.
 
-use nalgebra::Dim;
+use std::sync::Arc;
+
 use numpy::PyArray2;
 use pyo3::prelude::*;
 
 use stinv::plants::expression::MechanicalSpec;
-use stinv::scenario::{AnyMechanical, AnySystem};
-use stinv::system::{NormalForm, Plant};
+use stinv::system::DynSystem;
 
 use crate::convert;
 use crate::error::{Error, Result};
 
-/// A compiled mechanical plant (see `stinv.MechanicalSystem`).
+/// A compiled mechanical plant (see `stinv.MechanicalSystem`): compiled once, when it is made,
+/// and shared by every inversion, zero-dynamics analysis and closed loop of it.
 #[pyclass(module = "stinv._core", name = "MechanicalSystem", frozen)]
 pub struct PyMechanicalSystem {
     pub(crate) spec: MechanicalSpec,
-    pub(crate) plant: AnyMechanical,
-}
-
-impl PyMechanicalSystem {
-    /// The plant as a system of the scenario layer.
-    pub fn any_system(&self) -> AnySystem {
-        AnySystem::Mechanical(self.plant.clone())
-    }
+    pub(crate) system: Arc<dyn DynSystem>,
+    output_row: Vec<f64>,
+    internal_rows: nalgebra::DMatrix<f64>,
 }
 
 /// Compile a specification: a dict with `q`, `dq`, `mass`, `forces`, `input`, `output`,
 /// `parameters` and optionally `internal` (as `[system] kind = "mechanical"` in TOML).
 #[pyfunction]
-pub fn mechanical_system(spec: &Bound<'_, PyAny>) -> Result<PyMechanicalSystem> {
+pub fn mechanical_system(py: Python<'_>, spec: &Bound<'_, PyAny>) -> Result<PyMechanicalSystem> {
     let value = convert::to_json("system", spec)?;
     let spec: MechanicalSpec = serde_json::from_value(value).map_err(|e| {
         Error::new(
@@ -38,10 +34,20 @@ pub fn mechanical_system(spec: &Bound<'_, PyAny>) -> Result<PyMechanicalSystem> 
             format!("invalid mechanical system: {e}"),
         )
     })?;
-    let plant = AnyMechanical::new(&spec)?;
-    // The specification as compiled: the rates' default names filled in.
-    let spec = stinv::with_mechanical!(AnyMechanical, &plant, p => p.model().spec().clone());
-    Ok(PyMechanicalSystem { spec, plant })
+    let compiled = py.detach(|| spec.compile())?;
+    Ok(PyMechanicalSystem {
+        spec: compiled.spec,
+        system: compiled.system,
+        output_row: compiled.output_row,
+        internal_rows: compiled.internal_rows,
+    })
+}
+
+/// How many times a mechanical plant was compiled in this process (for the tests that check a
+/// plant is compiled once).
+#[pyfunction]
+pub fn compilations() -> usize {
+    stinv::plants::expression::compilations()
 }
 
 #[pymethods]
@@ -54,25 +60,22 @@ impl PyMechanicalSystem {
     /// The plant states: the coordinates, then the rates.
     #[getter]
     fn state_names(&self) -> Vec<String> {
-        stinv::with_mechanical!(AnyMechanical, &self.plant, p => p.state_names())
+        self.system.state_names()
     }
     /// The internal states `(eta, eta')`.
     #[getter]
     fn internal_names(&self) -> Vec<String> {
-        stinv::with_mechanical!(AnyMechanical, &self.plant, p => p.internal_names())
+        self.system.internal_names()
     }
     /// The output row `c` of `y = c . q`.
     #[getter]
     fn output_row(&self) -> Vec<f64> {
-        stinv::with_mechanical!(AnyMechanical, &self.plant, p => p.c().iter().copied().collect())
+        self.output_row.clone()
     }
     /// The rows `N` of the internal coordinates `eta = N q`, `(n - 1) x n`.
     #[getter]
     fn internal_rows<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        stinv::with_mechanical!(AnyMechanical, &self.plant, p => {
-            let n = p.complement_rows();
-            convert::matrix(py, &nalgebra::DMatrix::from_fn(n.nrows(), n.ncols(), |i, j| n[(i, j)]))
-        })
+        convert::matrix(py, &self.internal_rows)
     }
     /// The specification as compiled (rates' names filled in), a dict.
     #[getter]
@@ -82,24 +85,20 @@ impl PyMechanicalSystem {
     /// The relative degree (2).
     #[getter]
     fn relative_degree(&self) -> usize {
-        stinv::with_mechanical!(AnyMechanical, &self.plant, p => p.relative_degree())
+        self.system.relative_degree()
     }
     /// The plant's right-hand side `x' = f(x, u)` at one state (for checks; the inversion
     /// never calls back into Python).
     fn rhs(&self, x: Vec<f64>, u: f64) -> Result<Vec<f64>> {
-        stinv::with_mechanical!(AnyMechanical, &self.plant, p => {
-            let dim = p.state_dim();
-            if x.len() != dim.value() {
-                return Err(Error::option(
-                    "x",
-                    crate::error::Attr::Int(x.len()),
-                    format!("x has {} entries, the plant has {} states", x.len(), dim.value()),
-                ));
-            }
-            let xv = nalgebra::OVector::<f64, _>::from_fn_generic(dim, nalgebra::U1, |i, _| x[i]);
-            let dx = p.rhs(&xv, u)?;
-            Ok(dx.iter().copied().collect())
-        })
+        let n = self.system.state_dim();
+        if x.len() != n {
+            return Err(Error::option(
+                "x",
+                crate::error::Attr::Int(x.len()),
+                format!("x has {} entries, the plant has {n} states", x.len()),
+            ));
+        }
+        Ok(self.system.rhs(&x, u)?)
     }
 
     fn __repr__(&self) -> String {

@@ -152,9 +152,9 @@ pub fn reproduce(
         path: out_dir.display().to_string(),
         message: e.to_string(),
     })?;
-    let model_robot = cfg.robot(false)?;
+    let model_robot = cfg.robot(stinv::config::Role::Model)?;
     let model = model_robot.plant();
-    let plant = cfg.robot(true)?.plant();
+    let plant = cfg.robot(stinv::config::Role::Plant)?.plant();
     let traj = &cfg.trajectory()?;
     let mut files = Vec::new();
 

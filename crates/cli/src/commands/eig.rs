@@ -2,7 +2,7 @@
 
 use clap::Args;
 use stinv::linalg::split::DEFAULT_HYPERBOLICITY_TOL;
-use stinv::scenario::AnySystem;
+use stinv::scenario::{system_from_config, Role};
 
 use crate::common::{print_json, ModelArgs};
 
@@ -25,7 +25,7 @@ pub fn run(args: &EigArgs) -> anyhow::Result<()> {
     if let Some(sc) = stinv::scenario::DiscreteScenario::from_config(&cfg)? {
         return super::discrete::eig(&sc, args.json);
     }
-    let system = AnySystem::from_config(&cfg, false)?;
+    let system = system_from_config(&cfg, Role::Model)?;
     let s = system.zero_dynamics(args.at, DEFAULT_HYPERBOLICITY_TOL)?;
     if args.json {
         return print_json(&s);

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::Context;
 use clap::Args;
 use stinv::inversion::{uniform_grid, Integrator, IterationInfo, Method};
-use stinv::scenario::{AnyInverse, AnySystem};
+use stinv::scenario::{system_from_config, DynInverse, Role};
 
 use crate::common::{names, print_json, write_atomically, ModelArgs};
 
@@ -42,7 +42,7 @@ pub struct InvertArgs {
 
 /// Write an inverse sampled every `dt` over its output window (a linear plant's tails
 /// included) as CSV, row by row (streamed).
-pub fn write_csv(inv: &AnyInverse, dt: f64, path: &std::path::Path) -> anyhow::Result<()> {
+pub fn write_csv(inv: &dyn DynInverse, dt: f64, path: &std::path::Path) -> anyhow::Result<()> {
     let [a, b] = inv.output_window();
     let grid = uniform_grid(a, b, dt)?;
     let header: Vec<String> = std::iter::once("t".to_string())
@@ -86,7 +86,7 @@ pub fn run(args: &InvertArgs) -> anyhow::Result<()> {
     if args.figures.is_some() {
         anyhow::bail!("--figures on invert draws the baselines of a discrete plant; for this plant, `stinv simulate --figures DIR` draws the closed loop with u_d");
     }
-    let system = AnySystem::from_config(&cfg, false)?;
+    let system = system_from_config(&cfg, Role::Model)?;
     let quiet = args.quiet;
     let method = cfg.solver.method;
     let mut progress = |i: &IterationInfo| {
@@ -106,9 +106,9 @@ pub fn run(args: &InvertArgs) -> anyhow::Result<()> {
     let inv = result.context("stable inversion failed")?;
     let seconds = start.elapsed().as_secs_f64();
     if let Some(path) = &args.out {
-        write_csv(&inv, args.dt, path)?;
+        write_csv(&*inv, args.dt, path)?;
     }
-    let summary = inv.summary()?;
+    let summary = inv.report()?;
     if args.json {
         let mut value = serde_json::to_value(&summary)?;
         value["seconds"] = serde_json::json!(seconds);
@@ -119,10 +119,9 @@ pub fn run(args: &InvertArgs) -> anyhow::Result<()> {
         outln!("variant           {v}");
     }
     outln!("method            {}", summary.method);
-    if summary.method == stinv::inversion::Method::Spectral {
-        outln!("integrator        none (Chebyshev collocation)");
-    } else {
-        outln!("integrator        {}", summary.integrator);
+    match summary.integrator {
+        Some(integrator) => outln!("integrator        {integrator}"),
+        None => outln!("integrator        none (Chebyshev collocation)"),
     }
     outln!(
         "window            [{}, {}] s",
@@ -145,7 +144,9 @@ pub fn run(args: &InvertArgs) -> anyhow::Result<()> {
         Some(e) => outln!("replay max error  {e:.3e}"),
         None => outln!("replay max error  (not run)"),
     }
-    outln!("u_max             {:.4}", summary.u_max);
+    if let Some(u_max) = summary.u_max {
+        outln!("u_max             {u_max:.4}");
+    }
     outln!(
         "work              {} rhs evaluations, {} steps, {:.1} ms",
         summary.rhs_evals,

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::Context;
 use clap::Args;
 use serde::Serialize;
-use stinv::config::{ControllerKind, SystemKind};
+use stinv::config::ControllerKind;
 use stinv::inversion::{Method, NoObserver};
 use stinv::scenario::{RunRecord, Scenario};
 use stinv::simulate::{Metrics, SimIntegrator};
@@ -112,11 +112,7 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
             Some(inv) => Some(inv.rows(&sim.t)?.iter().map(|r| r.u).collect()),
             None => None,
         };
-        let title = format!(
-            "{} on the {} plant",
-            kind.name(),
-            scenario.model.kind().name()
-        );
+        let title = format!("{} on the {} plant", kind.name(), scenario.model.kind());
         let fig = TrackingFigure {
             title: &title,
             t: &sim.t,
@@ -125,7 +121,7 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
             u: &sim.u,
             u_d: u_d.as_deref().map(|u| (sim.t.as_slice(), u)),
         };
-        let units = if scenario.model.kind() == SystemKind::Robot {
+        let units = if scenario.model.robot().is_some() {
             Units::ROBOT
         } else {
             Units::NONE
@@ -135,7 +131,7 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
         }
     }
     let summary = SimulateSummary {
-        system: scenario.model.kind().name(),
+        system: scenario.model.kind(),
         controller: kind.name(),
         method: (kind == ControllerKind::StableInversion).then(|| scenario.solver.method.name()),
         integrator: sim.integrator.name(),

@@ -349,7 +349,7 @@ where
 
     /// Keep `u_max`, the maximum of `|u_d|` over the check grid sampled by [`points`](Self::points)
     /// or a caller (see
-    /// [`AnyInverse::for_each_sample`](crate::scenario::AnyInverse::for_each_sample)); a value
+    /// [`DynInverse::for_each_sample`](crate::system::DynInverse::for_each_sample)); a value
     /// already kept (the same, from an earlier pass) stays.
     pub(crate) fn keep_u_max(&self, u_max: f64) {
         let _ = self.u_max.set(u_max);

@@ -165,6 +165,10 @@ impl Mechanical for CartPole {
     type Dof = U2;
     type Error = CartPoleError;
 
+    fn kind(&self) -> &'static str {
+        "cart-pole"
+    }
+
     fn dof(&self) -> U2 {
         Const
     }

@@ -154,6 +154,29 @@ pub struct MechanicalSpec {
     pub internal: Option<Vec<Entry>>,
 }
 
+/// A mechanical plant compiled from its specification ([`MechanicalSpec::compile`]),
+/// type-erased, with what front ends show of it.
+#[derive(Debug, Clone)]
+pub struct CompiledMechanical {
+    /// The plant.
+    pub system: std::sync::Arc<dyn crate::system::DynSystem>,
+    /// The specification as compiled (the rates' default names filled in).
+    pub spec: MechanicalSpec,
+    /// The output row `c` of `y = c . q`.
+    pub output_row: Vec<f64>,
+    /// The rows `N` of the internal coordinates `eta = N q`, `(n - 1) x n`.
+    pub internal_rows: nalgebra::DMatrix<f64>,
+}
+
+/// How many times a [`MechanicalSpec`] was compiled into a plant in this process (for tests
+/// that check a front end compiles a plant once, not per call).
+static COMPILATIONS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+/// The number of compilations of a [`MechanicalSpec`] into a plant so far in this process.
+pub fn compilations() -> usize {
+    COMPILATIONS.load(std::sync::atomic::Ordering::Relaxed)
+}
+
 impl MechanicalSpec {
     /// Compile the model.
     ///
@@ -179,6 +202,46 @@ impl MechanicalSpec {
         self.plant_sized::<Dyn>()
     }
 
+    /// The plant as a system chosen at run time, with what front ends show of it: the one
+    /// place where the number of coordinates picks a fixed-size instance (2 to 6 coordinates:
+    /// states on the stack, no allocation per evaluation) or the dynamically sized one.
+    ///
+    /// # Errors
+    /// As [`MechanicalSpec::plant`].
+    pub fn compile(&self) -> Result<CompiledMechanical, ExpressionError> {
+        use nalgebra::{U3, U4, U5, U6};
+        macro_rules! erase {
+            ($plant:expr) => {{
+                let plant = $plant;
+                let n = plant.complement_rows();
+                CompiledMechanical {
+                    spec: plant.model().spec().clone(),
+                    output_row: plant.c().iter().copied().collect(),
+                    internal_rows: nalgebra::DMatrix::from_fn(n.nrows(), n.ncols(), |i, j| {
+                        n[(i, j)]
+                    }),
+                    system: std::sync::Arc::new(plant),
+                }
+            }};
+        }
+        Ok(match self.dof() {
+            2 => erase!(self.plant_sized::<U2>()?),
+            3 => erase!(self.plant_sized::<U3>()?),
+            4 => erase!(self.plant_sized::<U4>()?),
+            5 => erase!(self.plant_sized::<U5>()?),
+            6 => erase!(self.plant_sized::<U6>()?),
+            _ => erase!(self.plant()?),
+        })
+    }
+
+    /// The compiled plant as a system chosen at run time ([`MechanicalSpec::compile`]).
+    ///
+    /// # Errors
+    /// As [`MechanicalSpec::plant`].
+    pub fn system(&self) -> Result<std::sync::Arc<dyn crate::system::DynSystem>, ExpressionError> {
+        Ok(self.compile()?.system)
+    }
+
     /// [`MechanicalSpec::plant`] with `D` coordinates (`Const<n>` for `n` known at compile
     /// time: no allocation per evaluation).
     ///
@@ -195,6 +258,7 @@ impl MechanicalSpec {
             + Allocator<nalgebra::DimProd<D, U2>>
             + Allocator<nalgebra::DimDiff<nalgebra::DimProd<D, U2>, U2>>,
     {
+        COMPILATIONS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let plant = MechanicalPlant::unchecked(ExpressionModel::<D>::new_sized(self)?)?;
         let (eta, _) = plant.equilibrium_coordinates(0.0)?;
         let q = plant.configuration(0.0, &eta);

@@ -61,6 +61,10 @@ impl Plant for LinearNmp {
     type State = U4;
     type Error = LinearNmpError;
 
+    fn kind(&self) -> &'static str {
+        "linear"
+    }
+
     fn state_dim(&self) -> U4 {
         U4::name()
     }

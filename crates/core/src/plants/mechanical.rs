@@ -90,6 +90,12 @@ pub trait Mechanical {
     /// The value of `n`.
     fn dof(&self) -> Self::Dof;
 
+    /// The plant's kind ([`Plant::kind`](crate::system::Plant::kind)); `"mechanical"` unless
+    /// the implementation says otherwise.
+    fn kind(&self) -> &'static str {
+        "mechanical"
+    }
+
     /// The mass matrix `M(q)` (symmetric positive definite for a physical plant).
     ///
     /// # Errors
@@ -767,6 +773,10 @@ where
             }
         }
         y
+    }
+
+    fn kind(&self) -> &'static str {
+        self.model.kind()
     }
 
     fn state_names(&self) -> Vec<String> {

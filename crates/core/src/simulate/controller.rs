@@ -134,6 +134,27 @@ where
     fn breakpoints(&self) -> Vec<f64>;
 }
 
+/// A borrowed feedforward (an inverse kept by its caller, e.g. shared by many closed loops).
+impl<X: Dim, F: Feedforward<X>> Feedforward<X> for &F
+where
+    DefaultAllocator: Allocator<X>,
+{
+    type Hint = F::Hint;
+
+    #[inline]
+    fn desired(&self, t: f64, hint: &mut Self::Hint) -> Option<(OVector<f64, X>, f64)> {
+        (**self).desired(t, hint)
+    }
+
+    fn output(&self, t: f64) -> f64 {
+        (**self).output(t)
+    }
+
+    fn breakpoints(&self) -> Vec<f64> {
+        (**self).breakpoints()
+    }
+}
+
 impl<S: NormalForm, R: Reference> Feedforward<S::State> for StableInverse<S, R>
 where
     DefaultAllocator: Allocator<S::State>

@@ -8,9 +8,14 @@
 //! reference dynamics of [`CausalInversion`], none for the others). The simulated plant may
 //! differ from the model the controller was designed on (model mismatch).
 
+mod closed_loop;
 mod controller;
 mod controllers;
 mod run;
+
+pub use closed_loop::{
+    run_closed_loop, ClosedLoop, ClosedLoopRun, ControllerKind, FeedbackSpec, RunRecord,
+};
 
 pub use controller::{Controller, Feedback, Feedforward, StateFeedback};
 pub use controllers::{CausalInversion, FeedbackOnly, Tracking};
@@ -91,6 +96,14 @@ pub enum SimulationError {
         name: String,
         /// The system's kind.
         system: String,
+    },
+    /// A closed loop whose simulated plant is not of its model's type.
+    #[error("the simulated plant ({plant}) is not of the model's type ({model}): model mismatch is a change of parameters, not of the plant")]
+    PlantMismatch {
+        /// The model's kind.
+        model: String,
+        /// The plant's kind.
+        plant: String,
     },
     /// A feedback design failed.
     #[error("feedback design failed: {reason}")]

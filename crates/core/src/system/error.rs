@@ -48,6 +48,17 @@ impl Error for SystemError {
     }
 }
 
+/// A state vector of the wrong length passed to a plant chosen at run time
+/// ([`DynSystem::rhs`](crate::system::DynSystem::rhs)).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("x has {got} entries, the plant has {states} states")]
+pub struct StateLengthError {
+    /// The length given.
+    pub got: usize,
+    /// The plant's state dimension.
+    pub states: usize,
+}
+
 impl PartialEq for SystemError {
     /// Equal when both hold the same error (or errors with the same message and type name).
     fn eq(&self, other: &Self) -> bool {

@@ -28,10 +28,12 @@
 //! implementing these traits, or, for a mechanical plant, just
 //! [`Mechanical`](crate::plants::Mechanical).
 
+mod erased;
 mod error;
 mod jet;
 
-pub use error::SystemError;
+pub use erased::{DynInverse, DynSystem, Row, SampleGrid};
+pub use error::{StateLengthError, SystemError};
 pub use jet::{Jet, MAX_ORDER};
 
 use nalgebra::allocator::Allocator;
@@ -70,6 +72,12 @@ pub trait Plant {
     fn output<T: Scalar>(&self, x: &OVector<T, Self::State>, u: T) -> T
     where
         DefaultAllocator: Allocator<Self::State>;
+
+    /// The plant's kind as the front ends name it (`"robot"`, `"cart-pole"`, `"linear"`,
+    /// `"mechanical"`); `"custom"` unless the implementation says otherwise.
+    fn kind(&self) -> &'static str {
+        "custom"
+    }
 
     /// The names of the state components (CSV columns, Python's `state_names`); `x0, x1, ..`
     /// unless the implementation knows better.

@@ -102,6 +102,10 @@ impl Plant for LinearPlant {
     type State = Dyn;
     type Error = LinearError;
 
+    fn kind(&self) -> &'static str {
+        "linear"
+    }
+
     fn state_dim(&self) -> Dyn {
         Dyn(self.ss.n())
     }

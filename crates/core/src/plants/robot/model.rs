@@ -291,6 +291,10 @@ impl Mechanical for Robot {
     type Dof = U5;
     type Error = ModelError;
 
+    fn kind(&self) -> &'static str {
+        "robot"
+    }
+
     fn dof(&self) -> U5 {
         Const
     }
