@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Run every test of stinv: the Rust workspace (unit, integration and doc tests) and the Python
+# Run every test of stinv: the Rust workspace (unit, integration and doc tests), the Python
 # package (built into its own virtual environment with maturin, tested with pytest, doctests
-# included). Needs only Rust and Python >= 3.10; everything else is installed into .venv.
+# included) and the documentation site (scripts/docs.sh). Needs only Rust and Python >= 3.10;
+# everything else is installed into .venv.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -50,12 +51,8 @@ echo "== benchmark script smoke test (no timing asserted)"
 "$VENV/bin/python" benches/linear_fft.py --quick > /dev/null
 "$VENV/bin/python" benches/mechanical.py --quick > /dev/null
 
-echo "== Python examples (each writes its figure to a temporary directory)"
-EXAMPLE_OUT="$(mktemp -d)"
-for example in examples/*.py; do
-    "$VENV/bin/python" "$example" --out-dir "$EXAMPLE_OUT" > /dev/null
-done
-rm -rf "$EXAMPLE_OUT"
+echo "== documentation site into target/docs (runs every examples/*.py for the gallery)"
+bash scripts/docs.sh
 
 echo "== pytest"
 # --timeout-method thread: a test stuck inside a Rust call (which no signal interrupts) ends the
