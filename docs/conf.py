@@ -22,6 +22,7 @@ root_doc = "index"
 exclude_patterns = ["_build", "_generated/*.md", "_generated/reproduce/*"]  # generated pieces are included by the pages
 myst_enable_extensions = ["colon_fence", "dollarmath"]
 myst_heading_anchors = 3
+smartquotes = False  # keep --out-dir and quotes as written
 
 # The Python API: numpydoc renders the docstrings; members in source order.
 autodoc_member_order = "bysource"

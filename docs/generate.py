@@ -77,7 +77,9 @@ def generate_api(out: pathlib.Path) -> list[str]:
     import stinv
 
     api = out / "api"
-    api.mkdir(parents=True, exist_ok=True)
+    if api.exists():
+        shutil.rmtree(api)  # no page of a name that is gone
+    api.mkdir(parents=True)
     attr_docs = _attribute_docs()
     names = list(stinv.__all__)
     missing = [n for n in names if not hasattr(stinv, n)]
@@ -130,8 +132,8 @@ def generate_api(out: pathlib.Path) -> list[str]:
             f"constant): {undocumented}"
         )
     lines = [
-        "Python API",
-        "==========",
+        "Every public name",
+        "=================",
         "",
         "Every public name of ``stinv`` (``stinv.__all__``), generated when the site is built.",
         "",
@@ -290,7 +292,8 @@ def generate_gallery(out: pathlib.Path, stinv: str) -> None:
         for fig in figures:
             rel = "/_generated/" + fig.relative_to(out).as_posix()  # from the source root
             parts += [f"```{{image}} {rel}", f":alt: {fig.stem}", ":width: 100%", "```", ""]
-        parts += ["Its output:", "", "```text", res.stdout.rstrip() or "(nothing printed)", "```", ""]
+        shown = res.stdout.replace(str(fig_dir), "out").rstrip()
+        parts += ["Its output:", "", "```text", shown or "(nothing printed)", "```", ""]
         parts += [
             "```{literalinclude} " + f"/../examples/{script.name}",
             ":language: python",

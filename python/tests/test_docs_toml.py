@@ -203,3 +203,43 @@ def test_every_parser_key_is_documented():
         assert not missing, f"keys of [{section or 'top level'}] the parser accepts but docs/reference/toml.md does not document: {sorted(missing)}"
         extra = documented.get(section, set()) - keys
         assert not extra, f"keys of [{section or 'top level'}] documented but unknown to the parser: {sorted(extra)}"
+
+
+# ---------------------------------------------------------------------------------------------
+# The Python API pages (docs/generate.py) cover stinv.__all__ and refuse an undocumented name.
+# ---------------------------------------------------------------------------------------------
+
+
+def _generator():
+    pytest.importorskip("sphinx")  # docs/requirements.txt; scripts/docs.sh installs it
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("docs_generate", ROOT / "docs" / "generate.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_api_pages_cover_every_public_name(tmp_path):
+    names = _generator().generate_api(tmp_path)
+    assert names == list(stinv.__all__)
+    for name in ("stable_inverse", "LinearSystem", "MechanicalSystem", "simulate"):
+        assert (tmp_path / "api" / f"stinv.{name}.rst").exists()
+    index = (tmp_path / "api" / "index.rst").read_text(encoding="utf-8")
+    assert all(f"stinv.{n}" in index for n in stinv.__all__)
+
+
+def test_an_undocumented_public_name_fails_the_build(tmp_path, monkeypatch):
+    generate = _generator()
+
+    def undocumented():
+        pass
+
+    class Undocumented:
+        pass
+
+    for obj in (undocumented, Undocumented, 42):
+        monkeypatch.setattr(stinv, "Undocumented_", obj, raising=False)
+        monkeypatch.setattr(stinv, "__all__", [*stinv.__all__, "Undocumented_"])
+        with pytest.raises(generate.DocsError, match="Undocumented_"):
+            generate.generate_api(tmp_path)
