@@ -61,9 +61,9 @@ def check(site: pathlib.Path) -> list[str]:
             if not target.exists():
                 broken.append(f"{path.relative_to(site)}: {link} (no {target.relative_to(site)})")
                 continue
-            if parts.fragment and not in_rust and target.suffix == ".html" and rust not in target.parents:
-                if urllib.parse.unquote(parts.fragment) not in parse(target).ids:
-                    broken.append(f"{path.relative_to(site)}: {link} (no anchor #{parts.fragment})")
+            checked = parts.fragment and not in_rust and target.suffix == ".html" and rust not in target.parents
+            if checked and urllib.parse.unquote(parts.fragment) not in parse(target).ids:
+                broken.append(f"{path.relative_to(site)}: {link} (no anchor #{parts.fragment})")
     return broken
 
 

@@ -6,7 +6,7 @@ import stinv
 
 project = "stinv"
 author = "stinv developers"
-copyright = "stinv developers"  # noqa: A001 - Sphinx's name
+copyright = "stinv developers"
 release = stinv.__version__
 version = release
 

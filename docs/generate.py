@@ -54,11 +54,13 @@ def _attribute_docs() -> dict[str, tuple[str, str]]:
     import stinv
 
     found: dict[str, tuple[str, str]] = {}
-    modules = ["stinv"] + [f"stinv.{m.name}" for m in pkgutil.iter_modules(stinv.__path__) if not m.name.startswith("_")]
+    modules = ["stinv"] + [
+        f"stinv.{m.name}" for m in pkgutil.iter_modules(stinv.__path__) if not m.name.startswith("_")
+    ]
     for modname in modules:
         try:
             docs = ModuleAnalyzer.for_module(modname).find_attr_docs()
-        except Exception:  # noqa: BLE001 - a module without source (an extension) has none
+        except Exception:  # noqa: BLE001, S112 - a module without source (an extension) has none
             continue
         for (scope, name), lines in docs.items():
             if scope == "" and name not in found:
@@ -170,7 +172,7 @@ def _rst_inline(text: str) -> str:
 
 
 def _run(cmd: list[str], **kw) -> subprocess.CompletedProcess:
-    return subprocess.run(cmd, capture_output=True, text=True, **kw)
+    return subprocess.run(cmd, check=False, capture_output=True, text=True, **kw)
 
 
 def generate_cli(out: pathlib.Path, stinv: str) -> list[str]:
@@ -223,7 +225,10 @@ def generate_exit_status(out: pathlib.Path) -> None:
     table = getattr(_core, "EXIT_STATUS", None)
     if not isinstance(table, dict) or not table:
         raise DocsError("stinv._core.EXIT_STATUS is missing: the exit-status table cannot be generated")
-    lines = ["| Python exception | exit status (CLI, `python -m stinv`) | category (`stinv::diagnostic::Category`) |", "|---|---|---|"]
+    lines = [
+        "| Python exception | exit status (CLI, `python -m stinv`) | category (`stinv::diagnostic::Category`) |",
+        "|---|---|---|",
+    ]
     category = {
         "ParameterError": "Parameter",
         "TrajectoryError": "Trajectory",
@@ -301,14 +306,20 @@ def generate_gallery(out: pathlib.Path, stinv: str) -> None:
             "```",
             "",
         ]
-    parts += ["## Configuration files", "", "Each file runs with the command line "
-              "(see {doc}`/reference/toml` for every key)."]
+    parts += [
+        "## Configuration files",
+        "",
+        "Each file runs with the command line (see {doc}`/reference/toml` for every key).",
+    ]
     for config in sorted((ROOT / "examples").glob("*.toml")):
         rel = f"examples/{config.name}"
         res = _run([stinv, "eig", "--config", rel], cwd=ROOT)
         if res.returncode != 0:
             raise DocsError(f"stinv eig --config {rel} failed ({res.returncode}): {res.stderr}")
-        first = next((ln.lstrip("# ").strip() for ln in config.read_text(encoding="utf-8").splitlines() if ln.startswith("#")), "")
+        first = next(
+            (ln.lstrip("# ").strip() for ln in config.read_text(encoding="utf-8").splitlines() if ln.startswith("#")),
+            "",
+        )
         parts += [
             "",
             f"### `{rel}`",
@@ -340,7 +351,7 @@ def generate_gallery(out: pathlib.Path, stinv: str) -> None:
 
 
 def _code_blocks(text: str, lang: str) -> list[str]:
-    return re.findall(rf"^```{lang}\n(.*?)^```", text, flags=re.S | re.M)
+    return re.findall(rf"^```{lang}\n(.*?)^```", text, flags=re.DOTALL | re.MULTILINE)
 
 
 def _guide_pages() -> list[pathlib.Path]:
@@ -368,7 +379,7 @@ def check_quickstarts(stinv: str) -> int:
                     cmd = line.split("#")[0].strip()
                     if not cmd.startswith("stinv "):
                         continue
-                    res = _run(["bash", "-c", f'"{stinv}" {cmd[len("stinv "):]}'], cwd=tmp)
+                    res = _run(["bash", "-c", f'"{stinv}" {cmd[len("stinv ") :]}'], cwd=tmp)
                     if res.returncode != 0:
                         raise DocsError(f"{where}: command failed ({res.returncode}): {cmd}\n{res.stderr}")
                     checked += 1
@@ -385,6 +396,19 @@ def check_quickstarts(stinv: str) -> int:
                     )
             checked += 1
     return checked
+
+
+def check_readme_links() -> int:
+    """Every relative link and image of the README names a file of the repository."""
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    links = re.findall(r"\]\(([^)\s]+)\)", readme)
+    for link in links:
+        path = link.split("#")[0]
+        if re.match(r"^[a-z]+:", link) or not path:
+            continue
+        if not (ROOT / path).exists():
+            raise DocsError(f"README.md links {link}, which does not exist")
+    return len(links)
 
 
 def _norm(line: str) -> str:
@@ -416,7 +440,7 @@ def generate_reproduction(out: pathlib.Path, stinv: str) -> None:
         if not path.exists():
             raise DocsError(f"stinv reproduce wrote no {table}")
         # Its headings become bold lines: the page has its own.
-        text = re.sub(r"^#+\s*(.*)$", r"**\1**", path.read_text(encoding="utf-8"), flags=re.M)
+        text = re.sub(r"^#+\s*(.*)$", r"**\1**", path.read_text(encoding="utf-8"), flags=re.MULTILINE)
         parts.append(f"{text.strip()}\n")
     (out / "reproduce_tables.md").write_text("\n".join(parts), encoding="utf-8")
 
@@ -440,8 +464,8 @@ def main() -> int:
             generate_reproduction(OUT, stinv)
             print(f"docs: gallery and reproduction ({time.perf_counter() - t:.1f} s)")
         t = time.perf_counter()
-        n = check_quickstarts(stinv)
-        print(f"docs: {n} README quickstart blocks/commands checked ({time.perf_counter() - t:.1f} s)")
+        n = check_quickstarts(stinv) + check_readme_links()
+        print(f"docs: {n} code blocks, commands and README links checked ({time.perf_counter() - t:.1f} s)")
     except DocsError as e:
         print(f"docs: error: {e}", file=sys.stderr)
         return 1

@@ -110,7 +110,7 @@ def test_an_undocumented_example_would_fail():
     with pytest.raises(stinv.ConfigError):
         stinv.parse_config(_with_example("", "solver", "tolerance = 1e-8"))
     with pytest.raises(stinv.ConfigError):
-        stinv.parse_config(_with_example("[system]\nkind = \"cart-pole\"\n", "system", "num = [1.0]"))
+        stinv.parse_config(_with_example('[system]\nkind = "cart-pole"\n', "system", "num = [1.0]"))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -185,7 +185,11 @@ def _parser_keys() -> dict[str, set[str]]:
     sections: dict[str, set[str]] = {"": set()}
     for key, rust_type in _fields(config):
         inner = re.sub(r"^Option<(.*)>$", r"\1", rust_type.strip())
-        if re.fullmatch(r"\w+", inner) and (_body(src, "struct", inner) or _body(src, "enum", inner)) and inner not in ("Variant",):
+        if (
+            re.fullmatch(r"\w+", inner)
+            and (_body(src, "struct", inner) or _body(src, "enum", inner))
+            and inner not in ("Variant",)
+        ):
             sections[key] = _keys_of(src, inner)
         else:
             sections[""].add(key)
@@ -200,7 +204,8 @@ def test_every_parser_key_is_documented():
     assert set(parser) == {"", "system", "trajectory", "solver", "controller", "plant", "simulation"}, parser.keys()
     for section, keys in parser.items():
         missing = keys - documented.get(section, set())
-        assert not missing, f"keys of [{section or 'top level'}] the parser accepts but docs/reference/toml.md does not document: {sorted(missing)}"
+        where = section or "top level"
+        assert not missing, f"keys of [{where}] the parser accepts but docs/reference/toml.md lacks: {sorted(missing)}"
         extra = documented.get(section, set()) - keys
         assert not extra, f"keys of [{section or 'top level'}] documented but unknown to the parser: {sorted(extra)}"
 
