@@ -34,5 +34,10 @@ numpydoc_xref_param_type = False
 html_theme = "alabaster"
 html_title = f"stinv {release}"
 html_static_path: list[str] = []
-html_theme_options = {"description": "stable inversion for non-minimum-phase tracking", "fixed_sidebar": True}
+html_theme_options = {
+    "description": "stable inversion for non-minimum-phase tracking",
+    "fixed_sidebar": True,
+    "page_width": "1180px",
+    "sidebar_width": "230px",
+}
 html_show_sourcelink = False
