@@ -11,20 +11,8 @@ import pytest
 import stinv
 from stinv import _core
 
-CART_POLE = {"m_c": 1.0, "m_p": 0.1, "l": 0.5, "g": 9.81}
-MOVE = stinv.SepticTrajectory(1.0, 2.5, 0.0, 0.5)
-SPEC = dict(
-    q=["x", "theta"],
-    dq=["dx", "dtheta"],
-    mass=[["m_c + m_p", "m_p*l*cos(theta)"], ["m_p*l*cos(theta)", "m_p*l**2"]],
-    forces=["-m_p*l*sin(theta)*dtheta**2", "-m_p*g*l*sin(theta)"],
-    input=[1, 0],
-    output="x",
-)
-
-
-def cart_pole(**overrides):
-    return stinv.MechanicalSystem(**SPEC, parameters={**CART_POLE, **overrides})
+from test_mechanical import CART_POLE, MOVE
+from test_mechanical import cart_pole_strings as cart_pole
 
 
 def test_a_mechanical_system_is_compiled_once_for_every_use():
@@ -42,7 +30,7 @@ def test_a_mechanical_system_is_compiled_once_for_every_use():
 
 def test_the_compiled_route_runs_the_loop_of_the_table_route():
     cp = cart_pole()
-    table = {"kind": "mechanical", **SPEC, "parameters": CART_POLE}
+    table = {"kind": "mechanical", **cp.spec}
     for kw in ({}, {"plant": {"m_p": 0.12}}, {"controller": "pd"}):
         a = stinv.simulate(cp, trajectory=MOVE, dt=0.01, **kw)
         b = stinv.simulate(table, trajectory=MOVE, dt=0.01, **kw)
@@ -78,6 +66,7 @@ def test_a_config_simulates_with_the_system_it_compiled():
     sim = cfg.simulate()
     assert _core.compilations() == before
     truth = stinv.simulate(cart_pole(), trajectory=MOVE, dt=0.01)
+    assert CART_POLE["m_p"] == 0.1  # the configuration's values
     np.testing.assert_allclose(sim.y, truth.y, rtol=0, atol=1e-12)
 
 

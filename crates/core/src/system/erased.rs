@@ -152,7 +152,7 @@ impl dyn DynSystem {
 impl<S> DynSystem for S
 where
     S: NormalForm + Clone + Debug + Send + Sync + 'static,
-    StableInverse<S, Trajectory>: DynInverse,
+    StableInverse<S, Trajectory>: Send + Sync,
     S::State: DimAdd<U0> + DimAdd<S::Internal>,
     DefaultAllocator: Allocator<S::State>
         + Allocator<S::State, S::State>
@@ -324,17 +324,12 @@ pub trait DynInverse: Debug + Send + Sync + 'static {
 
 impl<S> DynInverse for StableInverse<S, Trajectory>
 where
-    S: NormalForm + Clone + Debug + Send + Sync + 'static,
+    S: DynSystem + NormalForm + Clone,
     Self: Send + Sync,
-    S::State: DimAdd<U0> + DimAdd<S::Internal>,
     DefaultAllocator: Allocator<S::State>
         + Allocator<S::State, S::State>
         + Allocator<S::Internal>
-        + Allocator<S::Internal, S::Internal>
-        + Allocator<DimSum<S::State, U0>>
-        + Allocator<DimSum<S::State, U0>, DimSum<S::State, U0>>
-        + Allocator<DimSum<S::State, S::Internal>>
-        + Allocator<DimSum<S::State, S::Internal>, DimSum<S::State, S::Internal>>,
+        + Allocator<S::Internal, S::Internal>,
 {
     fn report(&self) -> Result<InversionReport, InversionError> {
         let system: &dyn DynSystem = self.system();
