@@ -90,7 +90,7 @@ pub trait Mechanical {
     /// The value of `n`.
     fn dof(&self) -> Self::Dof;
 
-    /// The plant's kind ([`Plant::kind`](crate::system::Plant::kind)); `"mechanical"` unless
+    /// The plant's kind ([`Plant::kind`]); `"mechanical"` unless
     /// the implementation says otherwise.
     fn kind(&self) -> &'static str {
         "mechanical"

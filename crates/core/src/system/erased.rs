@@ -442,7 +442,7 @@ impl dyn DynInverse {
     /// The uniform grid `a, a + dt, ..` over the [`output_window`](DynInverse::output_window)
     /// `[a, b]`, checked (a bad `dt`, or more than
     /// [`MAX_GRID_POINTS`](crate::inversion::MAX_GRID_POINTS)), for
-    /// [`for_each_sample`](Self::for_each_sample).
+    /// `for_each_sample`.
     ///
     /// # Errors
     /// As [`uniform_grid`](crate::inversion::uniform_grid).
@@ -454,13 +454,13 @@ impl dyn DynInverse {
         Ok(SampleGrid { times, check })
     }
 
-    /// Call `f` with the sample at each time of `grid` (from [`sample_grid`](Self::sample_grid)),
+    /// Call `f` with the sample at each time of `grid` (from `sample_grid`),
     /// streaming. When that grid is the check grid (`dt = check_dt` and the output window is the
     /// window), [`u_max`](DynInverse::u_max) is kept from these samples instead of being
     /// computed by a second pass.
     ///
     /// # Errors
-    /// As [`for_each_row`](Self::for_each_row).
+    /// As `for_each_row`.
     pub fn for_each_sample<E: From<InversionError>>(
         &self,
         grid: &SampleGrid,
@@ -480,7 +480,7 @@ impl dyn DynInverse {
     /// The samples at `times`.
     ///
     /// # Errors
-    /// As [`for_each_row`](Self::for_each_row).
+    /// As `for_each_row`.
     pub fn rows(&self, times: &[f64]) -> Result<Vec<Row>, InversionError> {
         let mut out = Vec::with_capacity(times.len());
         self.for_each_row(times.iter().copied(), |r| {
