@@ -416,6 +416,9 @@ class FeedforwardResult(NamedTuple):
     """``max |u|``."""
     diverged_at: float | None
     """When ``|u|`` passed 100 times the static input (the causal inverse), else ``None``."""
+    note: str | None = None
+    """Set when the plant is unstable (poles outside the unit circle): fed open loop from rest,
+    any input error grows, and the errors measure that growth."""
 
 
 class DiscreteInverse:
@@ -461,7 +464,7 @@ class DiscreteInverse:
             n = len(r["u"])
             out.append(
                 FeedforwardResult(
-                    r["name"], self.t[:n], r["u"], r["y"], r["max_error"], r["rms_error"], r["u_max"], r["diverged_at"]
+                    r["name"], self.t[:n], r["u"], r["y"], r["max_error"], r["rms_error"], r["u_max"], r["diverged_at"], r.get("note")
                 )
             )
         return out

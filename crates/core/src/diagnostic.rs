@@ -289,6 +289,9 @@ impl Diagnose for LinearError {
             | LinearError::ZeroAtRest { .. }
             | LinearError::PoleAtRest { .. } => d(Category::Parameter),
             LinearError::Split(s) => split_diagnosis(s, None, self),
+            LinearError::TailTooLong { re, im, .. } => {
+                d(Category::Hyperbolicity).with("eigenvalue", Field::Complex { re: *re, im: *im })
+            }
             LinearError::InvalidOption { name, value, .. } => {
                 d(Category::Option).named(name, Field::Float(*value))
             }

@@ -681,3 +681,198 @@ fn a_stiff_unstable_plant_spends_one_replay_budget() {
         other => panic!("expected the replay's step budget to run out, got {other:?}"),
     }
 }
+
+// ---- issue 27: silent wrong results on linear plants ----
+
+/// A fast zero, `(s -+ 1e4) / ((s + 1)(s + 2)(s + 3))`: `u_d` against the partial fractions
+/// (and, at `t = 1.5`, the series `-(1/1e4) sum (D/1e4)^k (D+1)(D+2)(D+3) y` of the issue).
+#[test]
+#[ignore = "issue 27, open: the normal form's u cancels to 1e-3 of its terms (39 % of the peak off); needs the linear solver of issue 22"]
+fn a_fast_zero_matches_partial_fractions() {
+    let den = from_roots(&[-1.0, -2.0, -3.0]);
+    let (traj, y) = septic_reference();
+    for zero in [1e4, -1e4] {
+        let plant = LinearPlant::from_tf(&[1.0, -zero], &hi_first(&den)).unwrap();
+        let inv = invert(&plant, &traj, &InversionOptions::default(), &mut NoObserver).unwrap();
+        let mut peak = 0.0f64;
+        let mut worst = 0.0f64;
+        for i in 0..=1300 {
+            let t = -5.0 + i as f64 * 0.01;
+            let want = truth(1.0, &[zero], &den, &y, t);
+            let got = inv.eval(t).unwrap().u;
+            peak = peak.max(want.abs());
+            worst = worst.max((got - want).abs());
+        }
+        assert!(
+            worst < 1e-8 * peak,
+            "zero {zero:e}: max |u_d - truth| = {worst:e} (peak {peak})"
+        );
+        // The series at t = 1.5 for the zero at +1e4 (the issue's number).
+        if zero > 0.0 {
+            let u = inv.eval(1.5).unwrap().u;
+            assert!((u.abs() - 0.0025468).abs() < 5e-7, "u_d(1.5) = {u}");
+        }
+    }
+}
+
+/// Zeros near the unit circle: the long tail is computed when it fits the cap (1.001 needs
+/// about 27,600 samples to 1e-12), and the inverse tracks through the plant from rest; beyond
+/// the cap (1.0000001 and a pair at radius 1 + 2e-7) the inverse is refused, naming the zero.
+#[test]
+fn zeros_near_the_unit_circle_are_computed_or_refused_never_cut() {
+    let traj = Trajectory::septic(1.0, 2.0, 0.0, 1.0).unwrap();
+    let den = hi_first(&from_roots(&[0.5, 0.3, 0.2]));
+    let plant = DiscretePlant::from_tf(&hi_first(&from_roots(&[1.001, 0.4])), &den, 0.01).unwrap();
+    let inv = plant.invert(&traj, &DiscreteOptions::default()).unwrap();
+    let [k0, k1] = inv.range();
+    let [ka, _] = inv.computed();
+    // ln(1e-12) / ln(1 / 1.001) = 27,645 samples of pre-actuation.
+    assert!(ka - k0 >= 27_600, "pre-actuation of {} samples", ka - k0);
+    let u = inv.inputs(k0, k1).unwrap();
+    let run = inv.track("stable-inversion", k0, u).unwrap();
+    assert!(run.max_error < 1e-9, "{:e}", run.max_error);
+    // The same plant with a cap below what the tail needs: refused, not cut.
+    let opts = DiscreteOptions {
+        max_tail_samples: 10_000,
+        ..DiscreteOptions::default()
+    };
+    let e = plant.invert(&traj, &opts).unwrap_err().to_string();
+    assert!(
+        e.contains("z = 1.001") && e.contains("max_tail_samples = 10000"),
+        "{e}"
+    );
+    // 1 + 1e-7: 2.8e8 samples, beyond any cap.
+    let plant =
+        DiscretePlant::from_tf(&hi_first(&from_roots(&[1.0000001, 0.4])), &den, 0.01).unwrap();
+    let e = plant
+        .invert(&traj, &DiscreteOptions::default())
+        .unwrap_err();
+    let text = e.to_string();
+    assert!(
+        matches!(
+            e,
+            stinv::plants::linear::LinearError::TailTooLong { before: true, .. }
+        ) && text.contains("z = 1.00000010"),
+        "{text}"
+    );
+    // A pair at radius 1 + 2e-7: (z - r e^{j 0.3})(z - r e^{-j 0.3}).
+    let r = 1.0 + 2e-7;
+    let pair = [1.0, -2.0 * r * 0.3f64.cos(), r * r];
+    let plant = DiscretePlant::from_tf(&pair, &den, 0.01).unwrap();
+    let e = plant
+        .invert(&traj, &DiscreteOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("|z| - 1 = 2.0") && e.contains("j"), "{e}");
+    // The stable side: a zero at 1 - 1e-7 needs 2.8e8 samples of settling.
+    let plant =
+        DiscretePlant::from_tf(&hi_first(&from_roots(&[1.0 - 1e-7, 0.4])), &den, 0.01).unwrap();
+    let e = plant
+        .invert(&traj, &DiscreteOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("settling"), "{e}");
+}
+
+/// A plant sampled coarsely (dt = 10 s, septic over [100, 300]) from a configuration: the
+/// tails are capped in samples, not by max_padding in seconds (which left 10 samples), and
+/// the inverse fed through the plant from rest tracks; `[solver] tail_tol` reaches the
+/// discrete options.
+#[test]
+fn a_coarsely_sampled_plant_keeps_its_tails() {
+    // Zeros at 1.1 and 0.9: about 290 and 262 samples of tails to 1e-12.
+    let toml = "[system]\nkind = \"linear\"\nnum = [1.0, -2.0, 0.99]\nden = [1.0, -0.6, 0.11, -0.006]\ndt = 10.0\n\
+                [trajectory]\nkind = \"septic\"\nt0 = 100.0\ntf = 300.0\nheight = 1.0\n\
+                [solver]\ntail_tol = 1e-12\n";
+    let cfg = stinv::config::Config::from_toml_str(toml).unwrap();
+    let sc = stinv::scenario::DiscreteScenario::from_config(&cfg)
+        .unwrap()
+        .expect("a discrete scenario");
+    assert_eq!(sc.options.tail_tol, 1e-12);
+    assert!(sc.options.max_tail_samples >= 100_000);
+    let report = sc.invert().unwrap();
+    let [k0, k1] = report.range;
+    // ln(1e-12) / ln(1 / 1.1) = 290 samples before the move (k = 10), 263 after (k = 30).
+    assert!(k0 <= 10 - 290 && k1 >= 30 + 262, "range {k0} .. {k1}");
+    let run = &report.results[0];
+    assert_eq!(run.name, "stable-inversion");
+    assert!(run.max_error < 1e-10, "{:e}", run.max_error);
+    assert!(run.note.is_none());
+}
+
+/// Fed open loop from rest through a plant with a pole outside the unit circle, every result
+/// carries a note that says the plant is unstable (the errors measure the growth).
+#[test]
+fn an_unstable_plant_is_flagged_in_the_comparison() {
+    let traj = Trajectory::septic(1.0, 2.0, 0.0, 1.0).unwrap();
+    let plant = DiscretePlant::from_tf(
+        &hi_first(&from_roots(&[1.5])),
+        &hi_first(&from_roots(&[1.2, 0.5])),
+        0.01,
+    )
+    .unwrap();
+    let inv = plant.invert(&traj, &DiscreteOptions::default()).unwrap();
+    let [k0, k1] = inv.range();
+    let run = inv
+        .track("stable-inversion", k0, inv.inputs(k0, k1).unwrap())
+        .unwrap();
+    let note = run.note.expect("a note");
+    assert!(
+        note.contains("unstable") && note.contains("1.200000"),
+        "{note}"
+    );
+    let b = inv.baseline(Baseline::Zpetc, k0, k1).unwrap();
+    assert!(b.note.is_some());
+    // A stable plant: no note.
+    let plant = DiscretePlant::from_tf(
+        &hi_first(&from_roots(&[1.5])),
+        &hi_first(&from_roots(&[0.9, 0.5])),
+        0.01,
+    )
+    .unwrap();
+    let inv = plant.invert(&traj, &DiscreteOptions::default()).unwrap();
+    let [k0, k1] = inv.range();
+    let run = inv
+        .track("stable-inversion", k0, inv.inputs(k0, k1).unwrap())
+        .unwrap();
+    assert!(run.note.is_none());
+}
+
+/// The discrete plant of issue 22, `(z - 1.5)(z + 0.4) / ((z - 1)^2 (z - 0.5))`, `dt = 0.01`:
+/// two poles at `z = 1` (no finite static gain, not a huge one), the inverse rests at `u = 0`
+/// after the move, and the comparison is honest: the bounded baselines are not marked diverged
+/// (the limit is relative to the stable inverse's peak input), the causal one is, and no
+/// baseline that does not track shows an error of 0.
+#[test]
+fn an_integrating_discrete_plant_compares_honestly() {
+    let num = hi_first(&from_roots(&[1.5, -0.4]));
+    let den = hi_first(&from_roots(&[1.0, 1.0, 0.5]));
+    let plant = DiscretePlant::from_tf(&num, &den, 0.01).unwrap();
+    assert_eq!(plant.poles_at_rest().unwrap(), 2);
+    assert!(matches!(
+        plant.dc_gain(),
+        Err(stinv::plants::linear::LinearError::PoleAtRest { discrete: true })
+    ));
+    let traj = Trajectory::septic(1.0, 2.0, 0.0, 1.0).unwrap();
+    let inv = plant.invert(&traj, &DiscreteOptions::default()).unwrap();
+    let [k0, k1] = inv.range();
+    let u = inv.inputs(k0, k1).unwrap();
+    // At rest after the move: u = y_end / G(1) = 0 (to round-off of the peak).
+    let peak = u.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    assert!(
+        u.last().unwrap().abs() < 1e-9 * peak,
+        "{} of {peak}",
+        u.last().unwrap()
+    );
+    assert!(inv.at(k1 + 1_000_000).u.abs() < 1e-9 * peak);
+    let run = inv.track("stable-inversion", k0, u).unwrap();
+    assert!(run.max_error < 1e-9, "{:e}", run.max_error);
+    for kind in [Baseline::Zpetc, Baseline::Zmetc, Baseline::NpzIgnore] {
+        let b = inv.baseline(kind, k0, k1).unwrap();
+        assert!(b.diverged_at.is_none(), "{}: {:?}", b.name, b.diverged_at);
+        assert!(b.max_error > 1e-6, "{}: {:e}", b.name, b.max_error);
+    }
+    let causal = inv.baseline(Baseline::Causal, k0, k1).unwrap();
+    assert!(causal.diverged_at.is_some(), "{causal:?}");
+    assert_eq!(causal.max_error, f64::INFINITY);
+}

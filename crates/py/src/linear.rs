@@ -262,7 +262,8 @@ impl PyDiscreteInverse {
 
     /// The stable inverse and the baselines (`zpetc`, `zmetc`, `npz-ignore`, `causal`) over
     /// `k = first..=last`, each fed through the plant from rest: a list of dicts with `name`,
-    /// `u`, `y`, `max_error`, `rms_error`, `u_max`, `diverged_at`.
+    /// `u`, `y`, `max_error`, `rms_error`, `u_max`, `diverged_at`, `note` (set for an unstable
+    /// plant).
     fn compare<'py>(
         &self,
         py: Python<'py>,
@@ -290,6 +291,7 @@ impl PyDiscreteInverse {
                 d.set_item("rms_error", r.rms_error)?;
                 d.set_item("u_max", r.u_max)?;
                 d.set_item("diverged_at", r.diverged_at)?;
+                d.set_item("note", r.note)?;
                 Ok(d)
             })
             .collect::<PyResult<Vec<_>>>()

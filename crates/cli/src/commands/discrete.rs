@@ -10,12 +10,26 @@ use stinv_report::figures::{write_figure_with_units, TrackingFigure, Units};
 
 use crate::common::{print_json, write_atomically};
 
+/// `v` with six decimals, or in exponent form when that would hide it (`|v| < 1e-3`).
+fn fixed_or_exp(v: f64) -> String {
+    if v != 0.0 && v.abs() < 1e-3 {
+        format!("{v:.6e}")
+    } else {
+        format!("{v:.6}")
+    }
+}
+
 fn show(e: &Eigenvalue) -> String {
     if e.im == 0.0 {
         format!("{:.6}", e.re)
     } else {
         format!("{:.6}{:+.6}j", e.re, e.im)
     }
+}
+
+/// A pole at `z = 1` (to the accuracy of a multiple eigenvalue, `|p - 1| <= 1e-6`).
+fn at_rest(p: &Eigenvalue) -> bool {
+    (p.re - 1.0).hypot(p.im) <= 1e-6
 }
 
 /// `stinv eig` for a discrete plant.
@@ -25,7 +39,7 @@ pub fn eig(sc: &DiscreteScenario, json: bool) -> anyhow::Result<()> {
         return print_json(&s);
     }
     outln!(
-        "Discrete linear plant, dt = {} s: delay {} (C A^(d-1) B = {:.6})",
+        "Discrete linear plant, dt = {} s: delay {} (C A^(d-1) B = {:.6e})",
         s.dt,
         s.delay,
         s.gain
@@ -43,10 +57,10 @@ pub fn eig(sc: &DiscreteScenario, json: bool) -> anyhow::Result<()> {
         let r = z.re.hypot(z.im);
         let part = if r < 1.0 { "stable" } else { "unstable" };
         outln!(
-            "  {:>3}  {:>12.6}  {:>12.6}  {:>10.6}  {:<8}",
+            "  {:>3}  {:>12}  {:>12}  {:>10.6}  {:<8}",
             i + 1,
-            z.re,
-            z.im,
+            fixed_or_exp(z.re),
+            fixed_or_exp(z.im),
             r,
             part
         );
@@ -59,9 +73,15 @@ pub fn eig(sc: &DiscreteScenario, json: bool) -> anyhow::Result<()> {
     );
     let poles: Vec<String> = s.poles.iter().map(show).collect();
     outln!("poles: {}", poles.join(", "));
-    match s.dc_gain {
-        Some(g) => outln!("static gain G(1) = {g:.6}"),
-        None => outln!("static gain G(1): infinite (a pole at z = 1)"),
+    let at_one = s.poles.iter().filter(|p| at_rest(p)).count();
+    match (at_one, s.dc_gain) {
+        (0, Some(g)) => outln!("static gain G(1) = {g:.6e}"),
+        (0, None) => outln!("static gain G(1): infinite"),
+        (1, _) => outln!("one pole at z = 1 (an integrator): the static gain G(1) is infinite"),
+        (2, _) => outln!(
+            "two poles at z = 1 (a double integrator, a rigid body): the static gain G(1) is infinite"
+        ),
+        (k, _) => outln!("{k} poles at z = 1: the static gain G(1) is infinite"),
     }
     Ok(())
 }
@@ -184,6 +204,10 @@ pub fn invert(
                 .map(|t| format!("at t = {t:.4} s"))
                 .unwrap_or_else(|| "no".into())
         );
+    }
+    if let Some(note) = report.results.iter().find_map(|r| r.note.as_deref()) {
+        outln!();
+        outln!("note              {note}");
     }
     outln!();
     outln!("work              {:.2} ms", seconds * 1e3);

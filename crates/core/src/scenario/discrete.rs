@@ -106,8 +106,11 @@ impl DiscreteScenario {
         let options = DiscreteOptions {
             tail_tol: s.tail_tol,
             hyperbolicity_tol: s.hyperbolicity_tol,
+            // A cap in samples: max_padding in seconds, but never below the discrete default
+            // (a coarse dt would otherwise cut the tails to a few samples).
             max_tail_samples: if max_tail.is_finite() {
-                (max_tail.max(1.0) as u64).min(5_000_000)
+                (max_tail.max(DiscreteOptions::default().max_tail_samples as f64) as u64)
+                    .min(5_000_000)
             } else {
                 5_000_000
             },

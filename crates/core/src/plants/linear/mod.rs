@@ -42,6 +42,19 @@ fn non_finite(name: &str, row: usize, col: usize, value: f64) -> String {
     }
 }
 
+/// `re` or `re +- im j`, to ten decimals (a zero in a message).
+fn complex(re: f64, im: f64) -> String {
+    if im == 0.0 {
+        format!("{re:.10}")
+    } else {
+        format!(
+            "{re:.10} {} {:.10}j",
+            if im < 0.0 { '-' } else { '+' },
+            im.abs()
+        )
+    }
+}
+
 /// Errors of building or using a linear plant: each names the offending value.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum LinearError {
@@ -140,6 +153,25 @@ pub enum LinearError {
     /// The reference is unusable (not finite at a sample, say).
     #[error("reference: {0}")]
     Reference(String),
+    /// A zero so close to the unit circle that its tail needs more samples than the cap: the
+    /// inverse is refused rather than cut (a cut tail misses when fed through the plant).
+    #[error("the zero at z = {} (|z| - 1 = {:.3e}) needs {samples:.3e} samples {} for its tail to decay to tail_tol = {tail_tol:e}; at most max_tail_samples = {max} are computed: raise max_tail_samples (at most 5e6) or tail_tol",
+        complex(*re, *im), re.hypot(*im) - 1.0,
+        if *before { "of pre-actuation before the move" } else { "of settling after the move" })]
+    TailTooLong {
+        /// The zero's real part.
+        re: f64,
+        /// Its imaginary part.
+        im: f64,
+        /// The samples its tail needs.
+        samples: f64,
+        /// `max_tail_samples`.
+        max: u64,
+        /// `tail_tol`.
+        tail_tol: f64,
+        /// Before the move (an unstable zero), or after it (a stable one).
+        before: bool,
+    },
     /// Too many samples.
     #[error("{samples} samples requested; at most {max}")]
     TooManySamples {

@@ -12,10 +12,12 @@ use crate::reference::Reference;
 
 impl<R: Reference> DiscreteInverse<R> {
     /// The tracking of `u` (inputs for `k = first, first + 1, ..`) fed through the plant from
-    /// the rest state at `y_d(first dt)`: the output and the largest and rms `|y - y_d|`.
+    /// the rest state at `y_d(first dt)`: the output and the largest and rms `|y - y_d|`. On a
+    /// plant with poles outside the unit circle the result carries a
+    /// [`note`](BaselineResult::note) saying so: open loop from rest, any input error grows.
     ///
     /// # Errors
-    /// [`LinearError::ZeroAtRest`].
+    /// [`LinearError::ZeroAtRest`]; [`LinearError::Eigen`].
     pub fn track(
         &self,
         name: &str,
@@ -41,6 +43,7 @@ impl<R: Reference> DiscreteInverse<R> {
             max_error: max,
             rms_error: (sum / n).sqrt(),
             diverged_at: None,
+            note: self.plant.unstable_note()?,
         })
     }
 
@@ -61,17 +64,15 @@ impl<R: Reference> DiscreteInverse<R> {
         let rest_u = self.y(first) * poly::eval(&p, 1.0) / (g * poly::eval(&dn, 1.0));
         let count = sample_count(first, last)? as usize;
         let mut u: Vec<f64> = Vec::with_capacity(count);
-        // Diverged: the input left 100 times the larger static input of the two rests (or
-        // 1e8 when both are zero).
+        // Diverged: the input left 100 times the larger of the static inputs of the two rests
+        // and the stable inverse's peak input (an integrating plant rests at u = 0; 1e8 when
+        // all are zero).
         let static_u = match self.plant.dc_gain() {
             Ok(g) if g != 0.0 => self.rest.0.abs().max(self.rest.1.abs()) / g.abs(),
             _ => 0.0,
         };
-        let limit = if static_u > 0.0 {
-            100.0 * static_u
-        } else {
-            1e8
-        };
+        let peak = self.u.iter().fold(static_u, |a, v| a.max(v.abs()));
+        let limit = if peak > 0.0 { 100.0 * peak } else { 1e8 };
         let mut diverged_at = None;
         for idx in 0..count {
             let j = first + idx as i64;
@@ -93,6 +94,12 @@ impl<R: Reference> DiscreteInverse<R> {
             u.push(v);
         }
         let mut result = self.track(kind.name(), first, u)?;
+        if diverged_at.is_some() {
+            // It does not track: no finite error to show (the samples before the divergence
+            // may all match, as the rests do).
+            result.max_error = f64::INFINITY;
+            result.rms_error = f64::INFINITY;
+        }
         result.diverged_at = diverged_at;
         Ok(result)
     }
@@ -139,12 +146,36 @@ pub struct BaselineResult {
     pub max_error: f64,
     /// The rms of `y[k] - y_d(k dt)`.
     pub rms_error: f64,
-    /// The time where the input exceeded 100 times the static input of the larger rest (the
-    /// causal inverse of a non-minimum-phase plant); the errors are those up to there.
+    /// The time where the input exceeded 100 times the larger of the rests' static inputs and
+    /// the stable inverse's peak input (the causal inverse of a non-minimum-phase plant); the
+    /// errors are then infinite (the inputs and outputs are those up to there).
     pub diverged_at: Option<f64>,
+    /// Why the errors may not mean what they seem: the plant is unstable (poles outside the
+    /// unit circle), so the input fed open loop from rest amplifies any error.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub note: Option<String>,
 }
 
 impl DiscretePlant {
+    /// The note of an unstable plant fed open loop (see [`BaselineResult::note`]), `None` for
+    /// poles on or inside the unit circle.
+    fn unstable_note(&self) -> Result<Option<String>, LinearError> {
+        let poles = self.poles()?;
+        let unstable: Vec<f64> = poles
+            .iter()
+            .map(|p| p.re.hypot(p.im))
+            .filter(|r| *r > 1.0 + 1e-12)
+            .collect();
+        let Some(largest) = unstable.iter().copied().reduce(f64::max) else {
+            return Ok(None);
+        };
+        Ok(Some(format!(
+            "the plant is unstable ({} of its {} poles outside the unit circle, the largest |p| = {largest:.6}): fed open loop from rest, any input error grows as {largest:.4}^k, so these errors measure that growth, not the feedforward; replay from the desired initial state or with feedback",
+            unstable.len(),
+            poles.len()
+        )))
+    }
+
     /// The baseline's filter `F = p(z) / (g dn(z))` (polynomials highest power first).
     fn baseline_filter(&self, kind: Baseline) -> Result<(Vec<f64>, Vec<f64>), LinearError> {
         let poles = self.poles()?;

@@ -110,7 +110,7 @@ mod tests {
     #[test]
     fn fused_and_general_paths_agree_on_every_fused_size() {
         // (d + 1, stable zeros, unstable zeros) of each fused size, and a plant that has it.
-        let cases: [((usize, usize, usize), Vec<f64>, Vec<f64>); 7] = [
+        let cases = [
             ((2, 1, 1), roots(&[0.5, 1.5]), roots(&[0.2, -0.3, 0.6])),
             ((2, 0, 1), roots(&[1.5]), roots(&[0.2, 0.6])),
             ((2, 1, 0), roots(&[0.5]), roots(&[0.2, 0.6])),

@@ -81,14 +81,32 @@ impl DiscretePlant {
     /// The static gain `G(1) = D + C (I - A)^{-1} B`.
     ///
     /// # Errors
-    /// [`LinearError::PoleAtRest`] for a pole at `z = 1`.
+    /// [`LinearError::PoleAtRest`] for a pole at `z = 1` (within `1e-6`, the accuracy of a
+    /// double eigenvalue: a sampled double integrator's `I - A` is singular only to round-off,
+    /// and its solve would give a huge finite gain); [`LinearError::Eigen`].
     pub fn dc_gain(&self) -> Result<f64, LinearError> {
+        if self.poles_at_rest()? > 0 {
+            return Err(LinearError::PoleAtRest { discrete: true });
+        }
         let n = self.ss.n();
         let x = (DMatrix::identity(n, n) - self.ss.a())
             .lu()
             .solve(self.ss.b())
             .ok_or(LinearError::PoleAtRest { discrete: true })?;
         Ok(self.ss.d() + self.ss.c().dot(&x))
+    }
+
+    /// The number of poles at `z = 1` (integrators; within `1e-6`, see
+    /// [`dc_gain`](Self::dc_gain)).
+    ///
+    /// # Errors
+    /// [`LinearError::Eigen`].
+    pub fn poles_at_rest(&self) -> Result<usize, LinearError> {
+        Ok(self
+            .poles()?
+            .iter()
+            .filter(|p| (p.re - 1.0).hypot(p.im) <= 1e-6)
+            .count())
     }
 
     /// The state at rest at the output `c`.
@@ -216,20 +234,39 @@ impl DiscretePlant {
             recursion.general()
         };
         // The automatic output range: until the tails decayed to tail_tol.
-        let pad = |rate: Option<f64>| -> i64 {
-            match rate {
-                Some(r) if r > 0.0 && r < 1.0 => {
-                    let n = (opts.tail_tol.ln() / r.ln()).ceil();
-                    (n.max(0.0) as u64).min(opts.max_tail_samples) as i64
-                }
-                Some(_) => 1,
-                None => 0,
+        // Refused rather than cut when a zero near the unit circle needs a longer tail than
+        // max_tail_samples: an output range that ends before the tail has decayed is not the
+        // inverse (fed through the plant from rest, it misses).
+        let radius = |e: &Eigenvalue| e.re.hypot(e.im);
+        let zeros = split.as_ref().map_or(&[][..], |s| &s.eigenvalues[..]);
+        let slowest_stable = zeros[..ns]
+            .iter()
+            .max_by(|a, b| radius(a).total_cmp(&radius(b)));
+        let slowest_unstable = zeros[ns..]
+            .iter()
+            .min_by(|a, b| radius(a).total_cmp(&radius(b)));
+        let pad = |zero: Option<&Eigenvalue>, before: bool| -> Result<i64, LinearError> {
+            let Some(z) = zero else { return Ok(0) };
+            let rate = if before { 1.0 / radius(z) } else { radius(z) };
+            if !(rate > 0.0 && rate < 1.0) {
+                return Ok(1);
             }
+            let need = (opts.tail_tol.ln() / rate.ln()).ceil().max(0.0);
+            if need > opts.max_tail_samples as f64 {
+                return Err(LinearError::TailTooLong {
+                    re: z.re,
+                    im: z.im,
+                    samples: need,
+                    max: opts.max_tail_samples,
+                    tail_tol: opts.tail_tol,
+                    before,
+                });
+            }
+            Ok(need as i64)
         };
-        let slow_u = modes.unstable_radius.map(|r| 1.0 / r);
         let range = [
-            ka - pad(slow_u),
-            kb + pad(modes.stable_radius).max(d as i64),
+            ka - pad(slowest_unstable, true)?,
+            kb + pad(slowest_stable, false)?.max(d as i64),
         ];
         Ok(DiscreteInverse {
             plant: self.clone(),
