@@ -331,6 +331,11 @@ impl Diagnose for ExpressionError {
                         name,
                         position,
                         ..
+                    }
+                    | ExprError::NonSmooth {
+                        expr,
+                        name,
+                        position,
                     } => d
                         .with("expression", text(expr))
                         .with("position", Field::Int(*position))
@@ -342,6 +347,9 @@ impl Diagnose for ExpressionError {
                 d.with("name", text(field)).with("expression", text(output))
             }
             ExpressionError::SingularMass { pivot, .. } => d.named("mass", Field::Float(*pivot)),
+            ExpressionError::NonFiniteAtRest { field, expr, value } => d
+                .named(field, Field::Float(*value))
+                .with("expression", text(expr)),
             ExpressionError::Shape { .. } | ExpressionError::Plant(_) => d,
         }
     }

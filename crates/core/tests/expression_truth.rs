@@ -245,14 +245,8 @@ fn errors_name_the_entry_the_expression_and_the_position() {
     let e = cart_pole_with(|s| s.output = text("x + l*sin(theta)")).unwrap_err();
     assert!(matches!(e, ExpressionError::OutputNotLinear { .. }), "{e}");
     assert!(e.to_string().contains("not linear in q"));
-    // abs(x) agrees with x on half the space: the mirrored test points catch it.
-    for output in ["abs(x)", "x + 0.5*abs(x)", "x*theta"] {
-        let e = cart_pole_with(|s| s.output = text(output)).unwrap_err();
-        assert!(
-            matches!(e, ExpressionError::OutputNotLinear { .. }),
-            "{output}: {e}"
-        );
-    }
+    let e = cart_pole_with(|s| s.output = text("x*theta")).unwrap_err();
+    assert!(matches!(e, ExpressionError::OutputNotLinear { .. }), "{e}");
     // A residual that turns NaN on the way is no equilibrium (not a converged one).
     let e =
         cart_pole_with(|s| s.forces[1] = text("theta - 2 + 0.001*sqrt(1.5 - theta)")).unwrap_err();
@@ -328,4 +322,131 @@ fn given_internal_coordinates_change_the_coordinates_not_the_inverse() {
     let ib = invert(&b, &traj, &opts, &mut NoObserver).unwrap();
     let (du, dx) = gap(&ia, &ib, ia.t_start.max(ib.t_start), ia.t_end.min(ib.t_end));
     assert!(du < 1e-9 && dx < 1e-9, "{du:e} {dx:e}");
+}
+
+/// The function name and position of a [`stinv::expr::ExprError::NonSmooth`] in `field`.
+fn non_smooth(e: &ExpressionError) -> Option<(String, String, usize)> {
+    match e {
+        ExpressionError::Expr {
+            field,
+            source: stinv::expr::ExprError::NonSmooth { name, position, .. },
+        } => Some((field.clone(), name.clone(), *position)),
+        _ => None,
+    }
+}
+
+#[test]
+fn non_smooth_functions_of_the_state_are_refused_naming_the_entry() {
+    // An output linear at rest but not along the move: x for x < 10, 3 x - 20 above. With a
+    // move to 20 it was accepted and gave y != y_d; sign(theta) in a force gave a "converged"
+    // inverse with a residual of 7e-3.
+    let e = cart_pole_with(|s| s.output = text("x + (abs(x - 10) + (x - 10))")).unwrap_err();
+    assert_eq!(
+        non_smooth(&e),
+        Some(("output".into(), "abs".into(), 5)),
+        "{e}"
+    );
+    let e = cart_pole_with(|s| s.forces[1] = text("-m_p*g*l*sin(theta) + 0.01*sign(theta)"))
+        .unwrap_err();
+    assert_eq!(
+        non_smooth(&e),
+        Some(("forces[1]".into(), "sign".into(), 27)),
+        "{e}"
+    );
+    assert!(e.to_string().contains("tanh(v/eps)"), "{e}");
+    for (field, edit) in [
+        (
+            "mass[1][1]",
+            (|s: &mut MechanicalSpec| s.mass[1][1] = text("m_p*l^2 + 0*Abs(theta)"))
+                as fn(&mut MechanicalSpec),
+        ),
+        ("input[0]", |s| s.input[0] = text("1 + 0.1*abs(x)")),
+        ("output", |s| s.output = text("abs(x)")),
+        ("output", |s| s.output = text("x + 0.5*abs(x)")),
+    ] {
+        let e = cart_pole_with(edit).unwrap_err();
+        assert_eq!(non_smooth(&e).map(|v| v.0), Some(field.to_string()), "{e}");
+    }
+    // Of a constant (folded at compile time) they are harmless.
+    let plant =
+        cart_pole_with(|s| s.forces[1] = text("-abs(-m_p)*g*l*sin(theta)*sign(l) + b_p*dtheta"))
+            .unwrap();
+    let reference = cart_pole_spec().plant().unwrap();
+    let x = nalgebra::DVector::from_column_slice(&[0.1, 0.2, -0.3, 0.4]);
+    let (a, b) = (plant.rhs(&x, 0.5).unwrap(), reference.rhs(&x, 0.5).unwrap());
+    assert!((&a - &b).amax() < 1e-15, "{a} {b}");
+}
+
+#[test]
+fn parameters_named_like_a_coordinate_or_a_rate_are_refused() {
+    for (name, what) in [("x", "coordinate"), ("dtheta", "rate")] {
+        let e = cart_pole_with(|s| {
+            s.parameters.insert(name.into(), 3.0);
+        })
+        .unwrap_err();
+        let msg = e.to_string();
+        assert!(
+            matches!(e, ExpressionError::Shape { .. })
+                && msg.contains(&format!("parameter '{name}' = 3"))
+                && msg.contains(what),
+            "{msg}"
+        );
+    }
+}
+
+#[test]
+fn an_entry_not_finite_at_rest_is_named_with_its_value() {
+    // Was "no equilibrium found: residual inf after 50 Newton iterations".
+    for (field, edit, value) in [
+        (
+            "forces[0]",
+            (|s: &mut MechanicalSpec| s.forces[0] = text("1/x")) as fn(&mut MechanicalSpec),
+            f64::INFINITY,
+        ),
+        (
+            "forces[1]",
+            |s| s.forces[1] = text("log(theta)"),
+            f64::NEG_INFINITY,
+        ),
+        (
+            "mass[0][0]",
+            |s| s.mass[0][0] = text("sqrt(-1 - x^2)"),
+            f64::NAN,
+        ),
+    ] {
+        let e = cart_pole_with(edit).unwrap_err();
+        match &e {
+            ExpressionError::NonFiniteAtRest {
+                field: f, value: v, ..
+            } => {
+                assert_eq!(f, field, "{e}");
+                assert!(
+                    v.to_bits() == value.to_bits() || (v.is_nan() && value.is_nan()),
+                    "{e}"
+                );
+            }
+            other => panic!("{field}: {other:?}"),
+        }
+        assert!(e.to_string().starts_with(&format!("{field} = '")), "{e}");
+    }
+}
+
+#[test]
+fn messages_about_huge_expressions_show_an_excerpt() {
+    // A 900,000-character expression was echoed whole.
+    let long = format!("{}+ )", "x + ".repeat(225_000));
+    let e = cart_pole_with(|s| s.output = text(&long)).unwrap_err();
+    let msg = e.to_string();
+    assert!(msg.len() < 400, "{} characters", msg.len());
+    assert!(
+        msg.contains("(900003 characters)") && msg.contains("+ )"),
+        "{msg}"
+    );
+    match e {
+        ExpressionError::Expr {
+            source: stinv::expr::ExprError::Syntax { expr, position, .. },
+            ..
+        } => assert_eq!((expr.len(), position), (900_003, 900_002)),
+        other => panic!("{other:?}"),
+    }
 }

@@ -656,3 +656,101 @@ fn tolerances_at_the_limit_of_double_precision_converge_and_below_it_are_refused
         assert!(msg.contains("double precision") && msg.len() < 200, "{msg}");
     }
 }
+
+#[test]
+fn tolerances_too_loose_or_too_tight_and_window_with_padding_are_option_errors() {
+    // rtol 0.99 or 10 was accepted (dq errors of the size of dq), atol 1e-300 ended in a
+    // step-size underflow and atol 1e6 in a divergence, and window with padding silently
+    // dropped padding: each is an InvalidOption naming the option and its value.
+    let cases: [(&str, f64, InversionOptions); 7] = [
+        (
+            "rtol",
+            0.99,
+            InversionOptions {
+                rtol: 0.99,
+                ..paper_window()
+            },
+        ),
+        (
+            "rtol",
+            10.0,
+            InversionOptions {
+                rtol: 10.0,
+                ..paper_window()
+            },
+        ),
+        (
+            "replay_rtol",
+            0.5,
+            InversionOptions {
+                replay_rtol: 0.5,
+                ..paper_window()
+            },
+        ),
+        (
+            "atol",
+            1e-300,
+            InversionOptions {
+                atol: 1e-300,
+                ..paper_window()
+            },
+        ),
+        (
+            "atol",
+            1e6,
+            InversionOptions {
+                atol: 1e6,
+                ..paper_window()
+            },
+        ),
+        (
+            "replay_atol",
+            1e-31,
+            InversionOptions {
+                replay_atol: 1e-31,
+                ..paper_window()
+            },
+        ),
+        (
+            "padding",
+            1.0,
+            InversionOptions {
+                window: Some([0.0, 3.0]),
+                padding: Some(1.0),
+                ..InversionOptions::default()
+            },
+        ),
+    ];
+    for (name, value, opts) in cases {
+        let e = invert(&robot(), &Trajectory::default(), &opts, &mut NoObserver).unwrap_err();
+        match &e {
+            InversionError::InvalidOption {
+                name: n, value: v, ..
+            } => {
+                assert_eq!((*n, *v), (name, value), "{e}");
+            }
+            other => panic!("{name} = {value}: {other:?}"),
+        }
+        use stinv::diagnostic::Diagnose;
+        assert_eq!(e.diagnose().category.exit_status(), 2, "{e}");
+    }
+    // The bounds themselves are accepted.
+    for opts in [
+        InversionOptions {
+            rtol: 1e-2,
+            atol: 1e-2,
+            ..paper_window()
+        },
+        InversionOptions {
+            atol: 1e-30,
+            replay_atol: 1e-30,
+            ..paper_window()
+        },
+        InversionOptions {
+            window: Some([0.0, 3.0]),
+            ..InversionOptions::default()
+        },
+    ] {
+        assert!(opts.validate().is_ok(), "{opts:?}");
+    }
+}

@@ -42,12 +42,37 @@ mod tape;
 
 pub use tape::{Tape, TapeBuilder};
 
+/// The longest excerpt of an expression an error message shows (characters); the error's
+/// `expr` field keeps the whole text.
+pub const EXCERPT_CHARS: usize = 60;
+
+/// At most [`EXCERPT_CHARS`] characters of `text` around the character `position`, with `...`
+/// where it is cut and the full length, so that a message about a 900,000-character expression
+/// stays one line.
+pub fn excerpt(text: &str, position: usize) -> String {
+    let len = text.chars().count();
+    if len <= EXCERPT_CHARS {
+        return text.to_string();
+    }
+    let half = EXCERPT_CHARS / 2;
+    let start = position.saturating_sub(half).min(len - EXCERPT_CHARS);
+    let body: String = text.chars().skip(start).take(EXCERPT_CHARS).collect();
+    let head = if start > 0 { "..." } else { "" };
+    let tail = if start + EXCERPT_CHARS < len {
+        "..."
+    } else {
+        ""
+    };
+    format!("{head}{body}{tail} ({len} characters)")
+}
+
 /// Errors of compiling an expression. Every variant names the expression and the (0-based,
-/// in characters) position of the offending token.
+/// in characters) position of the offending token; the message shows an excerpt of a long
+/// expression around that position ([`excerpt`]), the `expr` field the whole text.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ExprError {
     /// The text is not an expression of the language.
-    #[error("cannot parse expression '{expr}' at position {position}: {message}")]
+    #[error("cannot parse expression '{}' at position {position}: {message}", excerpt(expr, *position))]
     Syntax {
         /// The expression.
         expr: String,
@@ -58,7 +83,8 @@ pub enum ExprError {
     },
     /// A name that is neither a variable, a parameter, nor `pi`.
     #[error(
-        "unknown symbol '{name}' in expression '{expr}' at position {position} (known: {known})"
+        "unknown symbol '{}' in expression '{}' at position {position} (known: {})",
+        excerpt(name, 0), excerpt(expr, *position), excerpt(known, 0)
     )]
     UnknownSymbol {
         /// The expression.
@@ -71,7 +97,7 @@ pub enum ExprError {
         known: String,
     },
     /// A function the language does not have, or called with the wrong number of arguments.
-    #[error("unknown function '{name}' in expression '{expr}' at position {position}: {message}")]
+    #[error("unknown function '{}' in expression '{}' at position {position}: {message}", excerpt(name, 0), excerpt(expr, *position))]
     UnknownFunction {
         /// The expression.
         expr: String,
@@ -84,12 +110,28 @@ pub enum ExprError {
     },
     /// A number in the text or a parameter that is not finite (or a constant subexpression
     /// that evaluates to a non-finite value, such as `log(0)`).
-    #[error("non-finite value {value} in expression '{expr}' at position {position}")]
+    #[error("non-finite value {value} in expression '{}' at position {position}", excerpt(expr, *position))]
     NonFinite {
         /// The expression.
         expr: String,
         /// The value.
         value: f64,
+        /// Where.
+        position: usize,
+    },
+    /// A function that is not differentiable where its argument vanishes (`abs`, `sign`), of
+    /// an argument that is not constant, in a tape that must be smooth (a plant's model: the
+    /// stable inverse needs its Jacobians, and a kink crossed along the motion gave a converged
+    /// inverse that does not track, or an output linear at rest but not along the move).
+    #[error(
+        "'{name}' at position {position} in expression '{}' is not smooth where its argument crosses 0; a plant's model must be smooth for its stable inverse (use a smooth approximation, e.g. tanh(v/eps) for sign(v), sqrt(v^2 + eps^2) for abs(v))",
+        excerpt(expr, *position)
+    )]
+    NonSmooth {
+        /// The expression.
+        expr: String,
+        /// The function (`abs`, `Abs`, `sign`).
+        name: String,
         /// Where.
         position: usize,
     },

@@ -274,6 +274,16 @@ impl<'a> Parser<'a> {
             if args.len() != 1 {
                 return Err(arity(1));
             }
+            if !f.is_smooth()
+                && self.builder.smooth_only()
+                && self.builder.constant(args[0]).is_none()
+            {
+                return Err(ExprError::NonSmooth {
+                    expr: self.text.to_string(),
+                    name: name.to_string(),
+                    position: pos,
+                });
+            }
             self.builder.push(Op::Fun(f, args[0]))
         } else {
             return Err(ExprError::UnknownFunction {

@@ -27,6 +27,11 @@ pub(crate) enum Fun {
 }
 
 impl Fun {
+    /// Whether the function is smooth wherever it is finite (`abs` and `sign` are not at 0).
+    pub(crate) fn is_smooth(self) -> bool {
+        !matches!(self, Fun::Abs | Fun::Sign)
+    }
+
     /// The function of a name (the language's and sympy's spellings).
     pub(crate) fn from_name(name: &str) -> Option<Fun> {
         Some(match name {
@@ -229,6 +234,7 @@ pub struct TapeBuilder {
     nodes: Vec<Op>,
     index: HashMap<(u8, u64, u64), u32>,
     outputs: Vec<u32>,
+    smooth: bool,
 }
 
 impl TapeBuilder {
@@ -241,7 +247,19 @@ impl TapeBuilder {
             nodes: Vec::new(),
             index: HashMap::new(),
             outputs: Vec::new(),
+            smooth: false,
         }
+    }
+
+    /// Refuse the functions that are not smooth (`abs`, `sign`) of a non-constant argument in
+    /// every expression added from now on ([`ExprError::NonSmooth`]): a plant's model.
+    pub fn require_smooth(&mut self) {
+        self.smooth = true;
+    }
+
+    /// Whether non-smooth functions are refused ([`TapeBuilder::require_smooth`]).
+    pub(crate) fn smooth_only(&self) -> bool {
+        self.smooth
     }
 
     /// Compile `text` as the next output; returns its index.

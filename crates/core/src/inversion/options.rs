@@ -54,6 +54,21 @@ impl Integrator {
 /// the sweeps' rounding error exceeds what they are asked for and the iteration cannot finish.
 pub const MIN_RTOL: f64 = 10.0 * f64::EPSILON;
 
+/// The largest relative tolerance accepted, `1e-2`: a sweep's local error is then already a
+/// percent of its state per step, and above it the embedded pairs' error estimates no longer
+/// control the error (`rtol = 0.99` gave errors in `dq` of the size of `dq`).
+pub const MAX_RTOL: f64 = 1e-2;
+
+/// The smallest absolute tolerance accepted, `1e-30`: below, the tolerance asks a component that
+/// has decayed to rounding noise to be resolved to far below its own rounding, and the step
+/// size underflows (`atol = 1e-300`) instead of an answer.
+pub const MIN_ATOL: f64 = 1e-30;
+
+/// The largest absolute tolerance accepted, `1e-2` (for a move of 1 rad or more; the tolerance
+/// scales down with smaller moves): above, the sweeps' error is as large as the motion itself
+/// and the iteration diverges (`atol = 1e6`) instead of converging.
+pub const MAX_ATOL: f64 = 1e-2;
+
 /// Options of [`crate::inversion::invert`].
 ///
 /// Defaults: method `exact`; the window sized from the zero dynamics (`window` and `padding`
@@ -217,6 +232,42 @@ impl InversionOptions {
                     reason: "is below what double precision can deliver (at least 10 machine epsilons, 2.2e-15)",
                 });
             }
+            if value > MAX_RTOL {
+                return Err(InversionError::InvalidOption {
+                    name,
+                    value,
+                    reason: "must be at most 1e-2 (above, the sweeps' error estimates no longer control their error)",
+                });
+            }
+        }
+        let replay_atol = if self.replay {
+            self.replay_atol
+        } else {
+            self.atol
+        };
+        for (name, value) in [("atol", self.atol), ("replay_atol", replay_atol)] {
+            if value < MIN_ATOL {
+                return Err(InversionError::InvalidOption {
+                    name,
+                    value,
+                    reason: "must be at least 1e-30 (below, the step size underflows on components that are rounding noise)",
+                });
+            }
+            if value > MAX_ATOL {
+                return Err(InversionError::InvalidOption {
+                    name,
+                    value,
+                    reason:
+                        "must be at most 1e-2 (above, the sweeps' error is as large as the motion)",
+                });
+            }
+        }
+        if let (Some(_), Some(p)) = (self.window, self.padding) {
+            return Err(InversionError::InvalidOption {
+                name: "padding",
+                value: p,
+                reason: "cannot be combined with window (window sets both ends outright; give one of them)",
+            });
         }
         if let Some(p) = self.padding {
             if !(p.is_finite() && p >= 0.0) {

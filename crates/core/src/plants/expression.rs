@@ -114,6 +114,17 @@ pub enum ExpressionError {
         /// The value.
         value: f64,
     },
+    /// An entry that is infinite or NaN at rest at the origin (`q = 0`, `dq = 0`), where the
+    /// search for the equilibrium of `y = 0` starts (`1/x`, `log(x)`, `sqrt(-1 - x^2)`).
+    #[error("{field} = '{}' is {value} at rest at q = 0, dq = 0 (where the search for the equilibrium of y = 0 starts); the model must be finite there", crate::expr::excerpt(expr, 0))]
+    NonFiniteAtRest {
+        /// Which entry (`mass[0][1]`, `forces[2]`, `input[0]`).
+        field: String,
+        /// Its expression.
+        expr: String,
+        /// The value there.
+        value: f64,
+    },
     /// The mass matrix at the equilibrium of `y = 0` is singular.
     #[error("the mass matrix is singular at the equilibrium q = {q:?} (pivot {pivot:e} relative to its largest entry)")]
     SingularMass {
@@ -195,7 +206,9 @@ impl MechanicalSpec {
             + Allocator<nalgebra::DimProd<D, U2>>
             + Allocator<nalgebra::DimDiff<nalgebra::DimProd<D, U2>, U2>>,
     {
-        let plant = MechanicalPlant::unchecked(ExpressionModel::<D>::new_sized(self)?)?;
+        let model = ExpressionModel::<D>::new_sized(self)?;
+        model.check_finite_at_rest()?;
+        let plant = MechanicalPlant::unchecked(model)?;
         let (eta, _) = plant.equilibrium_coordinates(0.0)?;
         let q = plant.configuration(0.0, &eta);
         let m: OMatrix<f64, D, D> = match plant.model().mass(&q) {
@@ -312,6 +325,16 @@ impl<D: Dim> ExpressionModel<D> {
             }
         }
         for (name, &value) in &spec.parameters {
+            if seen.contains(name.as_str()) {
+                let what = if spec.q.contains(name) {
+                    "coordinate"
+                } else {
+                    "rate"
+                };
+                return Err(shape(format!(
+                    "the parameter '{name}' = {value} has the name of a {what}: the {what} would shadow it in every expression; rename one of them"
+                )));
+            }
             if !value.is_finite() {
                 return Err(ExpressionError::Parameter {
                     name: name.clone(),
@@ -336,6 +359,7 @@ impl<D: Dim> ExpressionModel<D> {
         let both: Vec<String> = spec.q.iter().chain(&spec.dq).cloned().collect();
         let compile = |vars: &[String], entries: Vec<(String, &Entry)>| {
             let mut b = TapeBuilder::new(vars, &spec.parameters);
+            b.require_smooth();
             for (field, e) in entries {
                 let r = match e {
                     Entry::Number(v) => b.add_constant(*v),
@@ -405,6 +429,51 @@ impl<D: Dim> ExpressionModel<D> {
     /// The specification (with the rates' names filled in).
     pub fn spec(&self) -> &MechanicalSpec {
         &self.spec
+    }
+
+    /// [`ExpressionError::NonFiniteAtRest`] for the first entry (mass, forces, input, in this
+    /// order) that is not finite at `q = 0`, `dq = 0`.
+    fn check_finite_at_rest(&self) -> Result<(), ExpressionError> {
+        let n = self.n;
+        let zeros = vec![0.0f64; 2 * n];
+        let mut mass = vec![0.0f64; n * n];
+        self.mass.eval(&zeros[..n], &mut mass);
+        let mut forces = vec![0.0f64; n];
+        self.forces.eval(&zeros, &mut forces);
+        let mut input = vec![0.0f64; n];
+        self.input.eval(&zeros[..n], &mut input);
+        let entries = mass
+            .iter()
+            .enumerate()
+            .map(|(k, &v)| {
+                (
+                    format!("mass[{}][{}]", k / n, k % n),
+                    &self.spec.mass[k / n][k % n],
+                    v,
+                )
+            })
+            .chain(
+                forces
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &v)| (format!("forces[{i}]"), &self.spec.forces[i], v)),
+            )
+            .chain(
+                input
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &v)| (format!("input[{i}]"), &self.spec.input[i], v)),
+            );
+        for (field, entry, value) in entries {
+            if !value.is_finite() {
+                return Err(ExpressionError::NonFiniteAtRest {
+                    field,
+                    expr: entry.to_string(),
+                    value,
+                });
+            }
+        }
+        Ok(())
     }
 
     /// The number of tape nodes evaluated for the mass matrix, the forces and the input.
