@@ -243,3 +243,156 @@ fn a_numerical_failure_exits_with_5() {
         &["max_steps = 10"],
     );
 }
+
+#[cfg(unix)]
+#[test]
+fn out_writes_like_a_unix_tool_stdout_symlinks_and_pipes() {
+    use std::os::unix::fs::FileTypeExt;
+    let dir = scratch("out-unix");
+    let args = |out: &str| -> Vec<String> {
+        ["invert", "--quiet", "--dt", "0.01", "--out", out]
+            .map(String::from)
+            .to_vec()
+    };
+    let run = |out: &str| {
+        let a = args(out);
+        stinv(&a.iter().map(String::as_str).collect::<Vec<_>>())
+    };
+    // `-`: the CSV on stdout, the summary on stderr.
+    let out = run("-");
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.starts_with("t,y_d,"),
+        "{}",
+        &text[..text.len().min(200)]
+    );
+    assert!(stderr(&out).contains("u_max"), "{}", stderr(&out));
+    // The same CSV as written to a regular file.
+    let regular = dir.join("regular.csv");
+    let out = run(regular.to_str().unwrap());
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_eq!(std::fs::read_to_string(&regular).unwrap(), text);
+    // A symlink is written through, not replaced by a regular file.
+    let real = dir.join("real.csv");
+    std::fs::write(&real, "old").unwrap();
+    let link = dir.join("link.csv");
+    let _ = std::fs::remove_file(&link);
+    std::os::unix::fs::symlink(&real, &link).unwrap();
+    let out = run(link.to_str().unwrap());
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(std::fs::symlink_metadata(&link)
+        .unwrap()
+        .file_type()
+        .is_symlink());
+    assert!(std::fs::read_to_string(&real)
+        .unwrap()
+        .starts_with("t,y_d,"));
+    // A named pipe gets the CSV (it was renamed over, and the reader waited forever).
+    let fifo = dir.join("pipe.csv");
+    let _ = std::fs::remove_file(&fifo);
+    let made = Command::new("mkfifo").arg(&fifo).status().unwrap();
+    assert!(made.success());
+    let path = fifo.clone();
+    let reader = std::thread::spawn(move || std::fs::read_to_string(path).unwrap());
+    let out = run(fifo.to_str().unwrap());
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(reader.join().unwrap().starts_with("t,y_d,"));
+    assert!(std::fs::symlink_metadata(&fifo)
+        .unwrap()
+        .file_type()
+        .is_fifo());
+    // No temporary file is left beside any of them.
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains(".tmp-"))
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
+}
+
+#[cfg(unix)]
+#[test]
+fn a_signal_during_a_long_write_removes_the_temporary_file() {
+    use std::os::unix::process::ExitStatusExt;
+    let dir = scratch("out-signal");
+    let target = dir.join("big.csv");
+    let tmp_of = |pid: u32| dir.join(format!(".big.csv.tmp-{pid}"));
+    // The write of the paper's inverse every 2 us (1.5e6 rows, ~300 MB) takes seconds; the
+    // signal is sent once the temporary file has data (the run's own progress, not a timer).
+    // Should the write still finish first, a finer grid is tried.
+    let mut signalled = 0;
+    for (signal, dt) in [("-TERM", "2e-6"), ("-INT", "2e-6"), ("-TERM", "1e-6")] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_stinv"))
+            .args(["invert", "--quiet", "--dt", dt, "--out"])
+            .arg(&target)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        let tmp = tmp_of(child.id());
+        let status = loop {
+            if let Some(status) = child.try_wait().unwrap() {
+                break status;
+            }
+            if std::fs::metadata(&tmp).is_ok_and(|m| m.len() > 1_000_000) {
+                let sent = Command::new("kill")
+                    .args([signal, &child.id().to_string()])
+                    .status()
+                    .unwrap();
+                assert!(sent.success());
+                break child.wait().unwrap();
+            }
+            std::thread::sleep(std::time::Duration::from_millis(2));
+        };
+        assert!(!tmp.exists(), "{} left behind ({status:?})", tmp.display());
+        if status.signal().is_some() {
+            signalled += 1;
+            assert!(
+                !target.exists(),
+                "a partial {} was renamed",
+                target.display()
+            );
+        }
+        let _ = std::fs::remove_file(&target);
+    }
+    assert!(signalled > 0, "every write finished before the signal");
+}
+
+#[test]
+fn negative_infinity_is_a_value_and_a_too_fine_dt_is_refused_first() {
+    // `--at -inf` and `--dt -inf` were taken for unknown flags (`-i`).
+    let out = stinv(&["eig", "--at", "-inf"]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(
+        !stderr(&out).contains("unexpected argument"),
+        "{}",
+        stderr(&out)
+    );
+    assert!(stderr(&out).contains("inf"), "{}", stderr(&out));
+    let out = stinv(&["invert", "--quiet", "--dt", "-inf"]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("--dt must be finite"),
+        "{}",
+        stderr(&out)
+    );
+    // A dt too fine for the window is refused before the inversion: with an iteration cap of
+    // 2 the inversion itself would fail with exit 4.
+    let dir = scratch("fine-dt");
+    let cfg = file(&dir, "capped.toml", "[solver]\nmax_iterations = 2\n");
+    let csv = dir.join("u.csv");
+    let out = stinv(&[
+        "invert",
+        "--config",
+        &cfg,
+        "--quiet",
+        "--dt",
+        "1e-12",
+        "--out",
+        csv.to_str().unwrap_or_default(),
+    ]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(stderr(&out).contains("dt"), "{}", stderr(&out));
+    assert!(!csv.exists());
+}

@@ -8,11 +8,17 @@
 //! stable inverse); 4 when the iteration diverged or reached its cap; 5 for a numerical failure
 //! along the way (read off the core's [`stinv::diagnostic::Category`]).
 
-/// `println!` that ends the process quietly when stdout is closed (e.g. piped into `head`).
+/// `println!` that ends the process quietly when stdout is closed (e.g. piped into `head`), and
+/// that writes to stderr when stdout carries a `--out -` file.
 macro_rules! outln {
     ($($arg:tt)*) => {{
         use std::io::Write as _;
-        if let Err(e) = writeln!(std::io::stdout(), $($arg)*) {
+        let written = if crate::common::stdout_taken() {
+            writeln!(std::io::stderr(), $($arg)*)
+        } else {
+            writeln!(std::io::stdout(), $($arg)*)
+        };
+        if let Err(e) = written {
             if e.kind() == std::io::ErrorKind::BrokenPipe {
                 std::process::exit(0);
             }

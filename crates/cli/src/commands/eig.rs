@@ -12,7 +12,7 @@ pub struct EigArgs {
     #[command(flatten)]
     model: ModelArgs,
     /// Linearise at the equilibrium of this constant output y; 0 is the paper's origin.
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     at: f64,
     /// Print one JSON object instead of the table.
     #[arg(long)]

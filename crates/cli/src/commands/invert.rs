@@ -21,10 +21,10 @@ pub struct InvertArgs {
     #[arg(long, value_parser = names::<Integrator>(Integrator::NAMES))]
     integrator: Option<Integrator>,
     /// Grid spacing of the CSV output (s).
-    #[arg(long, default_value_t = 1e-3, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 1e-3, allow_hyphen_values = true)]
     dt: f64,
     /// Write t, y_d, the desired states (one column per state, named by the plant) and u_d as
-    /// CSV to this file.
+    /// CSV to this file (`-`: standard output, the summary then goes to standard error).
     #[arg(long, value_name = "FILE.csv")]
     out: Option<PathBuf>,
     /// Print one JSON object with the summary instead of text.
@@ -65,6 +65,9 @@ pub fn write_csv(inv: &AnyInverse, dt: f64, path: &std::path::Path) -> anyhow::R
 
 /// Run `stinv invert`.
 pub fn run(args: &InvertArgs) -> anyhow::Result<()> {
+    if args.out.as_deref().is_some_and(crate::common::is_stdout) {
+        crate::common::take_stdout();
+    }
     let mut cfg = args.model.load()?;
     if let Some(m) = args.method {
         cfg.solver.method = m;
@@ -99,6 +102,13 @@ pub fn run(args: &InvertArgs) -> anyhow::Result<()> {
     };
     let start = std::time::Instant::now();
     let trajectory = cfg.trajectory()?;
+    if args.out.is_some() {
+        // A dt too fine for the window is refused before seconds of solving: for the fixed
+        // window, or (automatic window) for the transition it always contains.
+        let (t0, tf) = stinv::reference::Reference::transition(&trajectory);
+        let [a, b] = cfg.solver.fixed_window(&trajectory).unwrap_or([t0, tf]);
+        stinv::inversion::check_grid(a, b, args.dt)?;
+    }
     let result = system.invert(&trajectory, &cfg.solver, &mut progress);
     if !quiet {
         eprintln!();

@@ -28,7 +28,8 @@ pub struct SimulateArgs {
     /// take its defaults: rk45 1e-8/1e-10, rodas4 1e-5/1e-7).
     #[arg(long, value_parser = names::<SimIntegrator>(SimIntegrator::NAMES))]
     integrator: Option<SimIntegrator>,
-    /// Write t, y, y_d, u and the plant states as CSV to this file.
+    /// Write t, y, y_d, u and the plant states as CSV to this file (`-`: standard output, the
+    /// summary then goes to standard error).
     #[arg(long, value_name = "FILE.csv")]
     out: Option<PathBuf>,
     /// Print one JSON object with the metrics instead of text.
@@ -78,6 +79,9 @@ fn write_csv(sim: &RunRecord, path: &std::path::Path) -> anyhow::Result<()> {
 
 /// Run `stinv simulate`.
 pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
+    if args.out.as_deref().is_some_and(crate::common::is_stdout) {
+        crate::common::take_stdout();
+    }
     let mut cfg = args.model.load()?;
     if let Some(m) = args.method {
         cfg.solver.method = m;

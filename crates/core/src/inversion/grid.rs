@@ -15,13 +15,18 @@ pub fn uniform_grid(a: f64, b: f64, dt: f64) -> Result<Vec<f64>, InversionError>
     named_grid(a, b, dt, "dt")
 }
 
-/// [`uniform_grid`] whose errors name the option `name` that set `dt`.
-pub(crate) fn named_grid(
-    a: f64,
-    b: f64,
-    dt: f64,
-    name: &'static str,
-) -> Result<Vec<f64>, InversionError> {
+/// The checks of [`uniform_grid`] without building it (cheap: for a front end to refuse a `dt`
+/// too fine for a window before the work that gives the grid its use). Returns the number of
+/// intervals `floor((b - a) / dt)`.
+///
+/// # Errors
+/// As [`uniform_grid`].
+pub fn check_grid(a: f64, b: f64, dt: f64) -> Result<usize, InversionError> {
+    grid_size(a, b, dt, "dt")
+}
+
+/// [`check_grid`] naming the option `name` that set `dt`.
+fn grid_size(a: f64, b: f64, dt: f64, name: &'static str) -> Result<usize, InversionError> {
     if !(dt.is_finite() && dt > 0.0) {
         return Err(InversionError::InvalidOption {
             name,
@@ -55,7 +60,17 @@ pub(crate) fn named_grid(
             points: n + 1.0,
         });
     }
-    let n = n as usize;
+    Ok(n as usize)
+}
+
+/// [`uniform_grid`] whose errors name the option `name` that set `dt`.
+pub(crate) fn named_grid(
+    a: f64,
+    b: f64,
+    dt: f64,
+    name: &'static str,
+) -> Result<Vec<f64>, InversionError> {
+    let n = grid_size(a, b, dt, name)?;
     let mut v: Vec<f64> = (0..=n).map(|i| a + i as f64 * dt).collect();
     if n == 0 {
         if b > a {
