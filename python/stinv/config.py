@@ -70,7 +70,7 @@ class Config:
     simulation: dict[str, Any]
     raw: dict[str, Any] = field(repr=False)
 
-    def stable_inverse(self, dt: float = 1e-3, progress: Progress | None = None, **overrides: Any) -> Any:
+    def stable_inverse(self, dt: float | None = None, progress: Progress | None = None, **overrides: Any) -> Any:
         """:func:`stinv.stable_inverse` with this configuration (``overrides`` replace solver options).
 
         Examples
@@ -84,9 +84,9 @@ class Config:
         options = {**self.solver, **overrides}
         if getattr(self.system, "is_discrete", False):
             # A discrete plant is sampled at its own dt and takes only its own options.
-            allowed = ("tail_tol", "hyperbolicity_tol", "max_tail_samples")
-            return stable_inverse(self.system, self.trajectory, **{k: overrides[k] for k in overrides if k in allowed})
-        return stable_inverse(self.system, self.trajectory, dt=dt, progress=progress, **options)
+            # Overrides that do not apply (dt, rtol, ..) are OptionErrors naming them, not dropped.
+            return stable_inverse(self.system, self.trajectory, dt=dt, **overrides)
+        return stable_inverse(self.system, self.trajectory, dt=1e-3 if dt is None else dt, progress=progress, **options)
 
     def simulate(self, controller: str | None = None) -> Any:
         """The closed loop of every section (as ``stinv simulate --config``): the

@@ -175,3 +175,12 @@ def _option_error(name: str, value: object, message: str) -> OptionError:
     err.name = name
     err.value = value
     return err
+
+
+def _trajectory_error(name: str, value: object, message: str, index: int | None = None) -> TrajectoryError:
+    """A :class:`TrajectoryError` raised from Python, with the same attributes as Rust's."""
+    err = TrajectoryError(message)
+    err.name = name
+    err.value = value
+    err.index = index
+    return err

@@ -125,6 +125,9 @@ class StableInverse(LazySamples):
         desired state at ``t_start`` (``None`` with ``replay=False``).
     replay_rhs_evals : int
         Right-hand-side evaluations of that replay.
+    window_note : str or None
+        Why the window is what it is when ``max_padding`` capped its automatic sizing (the
+        tails there have not decayed to ``tail_tol``; the CLI prints it as ``note``), else None.
     u_max : float
         Maximum ``|u_d|`` (N m).
     t_start, t_end : float
@@ -153,6 +156,7 @@ class StableInverse(LazySamples):
         "steps",
         "replay_max_error",
         "replay_rhs_evals",
+        "window_note",
         "t_start",
         "t_end",
         "n_stable",
@@ -174,6 +178,7 @@ class StableInverse(LazySamples):
     steps: int
     replay_max_error: float | None
     replay_rhs_evals: int
+    window_note: str | None
     u_max: float
     t_start: float
     t_end: float

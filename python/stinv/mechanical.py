@@ -71,6 +71,10 @@ def _printer() -> Any:
         def _print_Exp1(self, expr: Any) -> str:
             return "exp(1)"
 
+        def _print_Pi(self, expr: Any) -> str:
+            # sympy.pi as its value: the name pi would be a parameter or coordinate of that name.
+            return repr(float(expr))
+
         def _print_ImaginaryUnit(self, expr: Any) -> str:
             raise _param_error("I", "a mechanical plant's expressions must be real (found the imaginary unit I)")
 
@@ -109,6 +113,11 @@ class _Converter:
         self.rates: dict[Any, Any] = {}
         self.coords: dict[Any, Any] = {}
         self._print: Any = None
+        # The sympy name behind each printed name: two symbols printing alike would be merged.
+        self._names: dict[str, str] = {}
+        for v in list(q) + list(dq):
+            if _is_sympy(v):
+                self.register(v)
         sym = [v for v in list(q) + list(dq) if _is_sympy(v)]
         if sym:
             import sympy
@@ -119,6 +128,26 @@ class _Converter:
             for v, name in zip(q, self.q_names):
                 if _is_sympy(v) and not isinstance(v, sympy.Symbol):
                     self.coords[v] = sympy.Symbol(name)
+
+    def register(self, obj: Any, field: str | None = None) -> None:
+        """Note the sympy symbol (or dynamicsymbol, or derivative of one) ``obj`` under its
+        printed name; a :class:`ParameterError` naming both if another prints alike."""
+        import sympy
+
+        if isinstance(obj, sympy.Derivative):
+            return
+        raw = obj.func.__name__ if isinstance(obj, sympy.core.function.AppliedUndef) else getattr(obj, "name", None)
+        if not isinstance(raw, str):
+            return
+        name = _clean(raw)
+        other = self._names.setdefault(name, raw)
+        if other != raw:
+            where = f" (in {field})" if field else ""
+            raise _param_error(
+                name,
+                f"the sympy symbols {other!r} and {raw!r}{where} both print as {name!r} and would be "
+                "merged into one name; rename one of them",
+            )
 
     @staticmethod
     def _finite(value: float, field: str) -> float:
@@ -139,6 +168,10 @@ class _Converter:
             import sympy
 
             expr = sympy.sympify(value)
+            for sym in sorted(expr.free_symbols, key=str):
+                self.register(sym, field)
+            for fn in sorted(expr.atoms(sympy.core.function.AppliedUndef), key=str):
+                self.register(fn, field)
             if self.rates:
                 expr = expr.xreplace(self.rates)
             if self.coords:
@@ -159,12 +192,21 @@ class _Converter:
         )
 
 
-def _parameters(parameters: Mapping[Any, Any] | None) -> dict[str, float]:
+def _parameters(parameters: Mapping[Any, Any] | None, conv: _Converter | None = None) -> dict[str, float]:
     out: dict[str, float] = {}
+    given: dict[str, Any] = {}
     for k, v in dict(parameters or {}).items():
         name = k if isinstance(k, str) else getattr(k, "name", None)
         if _is_sympy(k) and isinstance(name, str):
+            if conv is not None:
+                conv.register(k, "parameters")
             name = _clean(name)
+        if isinstance(name, str) and name in given:
+            raise _param_error(
+                name, f"the parameters {given[name]!r} and {k!r} both print as {name!r}; rename one of them"
+            )
+        if isinstance(name, str):
+            given[name] = k
         if not isinstance(name, str):
             raise TypeError(f"parameter names must be str or sympy symbols, got {k!r}")
         if isinstance(v, (str, bytes, bool)):
@@ -258,7 +300,7 @@ class MechanicalSystem:
             "forces": [conv.entry(v, f"forces[{i}]") for i, v in enumerate(forces)],
             "input": [conv.entry(v, f"input[{i}]") for i, v in enumerate(input)],
             "output": conv.entry(output, "output"),
-            "parameters": _parameters(parameters),
+            "parameters": _parameters(parameters, conv),
         }
         if internal is not None:
             spec["internal"] = [conv.entry(v, f"internal[{i}]") for i, v in enumerate(internal)]
@@ -407,7 +449,7 @@ class MechanicalSystem:
 
         def value(v: Any) -> str:
             if isinstance(v, str):
-                return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+                return _toml_string(v)
             if isinstance(v, (list, tuple)):
                 return "[" + ", ".join(value(x) for x in v) + "]"
             return repr(float(v))
@@ -434,6 +476,28 @@ class MechanicalSystem:
 
     def __repr__(self) -> str:
         return f"MechanicalSystem(q={list(self.q)!r}, output={self._spec['output']!r}, parameters={len(self.parameters)})"
+
+
+def _toml_string(text: str) -> str:
+    """A TOML basic string: backslash, quote and every control character escaped (a newline or
+    carriage return in an expression wrote TOML that did not parse)."""
+    out = []
+    for c in text:
+        if c == "\\":
+            out.append("\\\\")
+        elif c == '"':
+            out.append('\\"')
+        elif c == "\n":
+            out.append("\\n")
+        elif c == "\r":
+            out.append("\\r")
+        elif c == "\t":
+            out.append("\\t")
+        elif ord(c) < 0x20 or ord(c) == 0x7F:
+            out.append(f"\\u{ord(c):04X}")
+        else:
+            out.append(c)
+    return '"' + "".join(out) + '"'
 
 
 def _from_spec(spec: Mapping[str, Any]) -> MechanicalSystem:

@@ -19,6 +19,7 @@ from typing import Any, NamedTuple, Union
 import numpy as np
 
 from . import _core
+from .errors import _trajectory_error
 
 __all__ = [
     "Trajectory",
@@ -50,9 +51,44 @@ class OutputJet(NamedTuple):
 
 
 def _field(name: str, value: Any) -> float:
-    if isinstance(value, (str, bytes, bool)):
+    if isinstance(value, (str, bytes, bool)) or value is None:
         raise TypeError(f"trajectory {name} must be a real number, got {value!r}")
-    return float(value)
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise TypeError(f"trajectory {name} must be a real number, got {value!r}") from None
+
+
+def _count(name: str, value: Any) -> int:
+    """A non-negative integer field (``smoothness``, ``degree``), named when it is not one."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise TypeError(f"{name} must be an int, got {value!r}")
+    if value < 0:
+        raise _trajectory_error(name, int(value), f"trajectory {name} = {value} must be >= 0")
+    return int(value)
+
+
+def _times(t: Any) -> np.ndarray:
+    """Times as a float array: real numbers only (a string such as ``"1.5"`` is not a time)."""
+    if isinstance(t, (str, bytes)):
+        raise TypeError(f"t must be a real number or an array of them, got {t!r}")
+    arr = np.asarray(t)
+    if arr.dtype.kind not in "iuf":
+        raise TypeError(f"t must be a real number or an array of them, got an array of {arr.dtype}")
+    return arr.astype(float, copy=False)
+
+
+def _samples(name: str, values: Any) -> np.ndarray:
+    """Sample times or values: one dimension (a 2-D array was flattened and then reported as
+    "times must increase")."""
+    if isinstance(values, (str, bytes)):
+        raise TypeError(f"{name} must be an array of real numbers, got {values!r}")
+    arr = np.asarray(values, dtype=float)
+    if arr.ndim != 1:
+        raise _trajectory_error(
+            name, arr.shape, f"trajectory {name} must be a 1-D array of samples, got an array of shape {arr.shape}"
+        )
+    return arr
 
 
 class Trajectory:
@@ -253,7 +289,7 @@ class Trajectory:
         >>> tr.evaluate(np.array([0.0, 1.25, 3.0])).y.round(6)
         array([0.     , 0.18169, 2.     ])
         """
-        arr = np.asarray(t, dtype=float)
+        arr = _times(t)
         flat = np.ascontiguousarray(arr.reshape(-1))
         jet = _core.trajectory_jet(self._spec(), flat)
         if arr.ndim == 0:
@@ -378,10 +414,9 @@ class PolynomialTrajectory(Trajectory):
     def __init__(
         self, t0: float = 1.0, tf: float = 2.0, start: float = 0.0, height: float = 2.0, smoothness: int = 3
     ) -> None:
-        if isinstance(smoothness, bool) or not isinstance(smoothness, (int, np.integer)):
-            raise TypeError(f"smoothness must be an int, got {smoothness!r}")
+        k = _count("smoothness", smoothness)
         spec = {"kind": "polynomial", "t0": _field("t0", t0), "tf": _field("tf", tf)}
-        spec.update(start=_field("start", start), height=_field("height", height), smoothness=int(smoothness))
+        spec.update(start=_field("start", start), height=_field("height", height), smoothness=k)
         self._set(spec, "polynomial")
 
 
@@ -393,11 +428,14 @@ class SampledTrajectory(Trajectory):
     __slots__ = ()
 
     def __init__(self, t: Any, y: Any, degree: int = 5, smoothing: float | None = None) -> None:
-        tt = np.asarray(t, dtype=float).reshape(-1)
-        yy = np.asarray(y, dtype=float).reshape(-1)
-        if isinstance(degree, bool) or not isinstance(degree, (int, np.integer)):
-            raise TypeError(f"degree must be an int, got {degree!r}")
-        spec: dict[str, Any] = {"kind": "samples", "times": tt.tolist(), "values": yy.tolist(), "degree": int(degree)}
+        tt = _samples("times", t)
+        yy = _samples("values", y)
+        spec: dict[str, Any] = {
+            "kind": "samples",
+            "times": tt.tolist(),
+            "values": yy.tolist(),
+            "degree": _count("degree", degree),
+        }
         if smoothing is not None:
             spec["smoothing"] = _field("smoothing", smoothing)
         self._set(spec, "samples")

@@ -274,7 +274,7 @@ def test_default_rates_names_and_non_finite_entries():
     assert e.value.expression is None or isinstance(e.value.expression, str)
     with pytest.raises(stinv.ParameterError) as e:
         stinv.MechanicalSystem(["x", "th"], ["dx", "dth"], [[1, 0], [0, 1]], [0, "th"], [1, 0], "abs(x)")
-    assert e.value.name == "output" and e.value.expression == "abs(x)" and e.value.position is None
+    assert e.value.name == "output" and e.value.expression == "abs(x)" and e.value.position == 0
 
 
 def test_unicode_parameters_print_as_valid_toml():

@@ -150,15 +150,23 @@ def test_unknown_integrator_is_an_option_error_naming_it():
 
 def test_ctrl_c_stops_a_long_closed_loop_run():
     # io-linearization with error poles at -1e6 holds RK45 to tiny steps: uninterrupted, the
-    # run ends at max_steps after seconds. A Ctrl-C (simulated in the main thread) 0.2 s in must
-    # surface as KeyboardInterrupt, not as the run's own end.
-    import _thread
-    import threading
+    # run ends at max_steps after seconds of CPU. An interrupt raised once the run has used
+    # 50 ms of this process's CPU time (ITIMER_VIRTUAL counts the run's own work, not the wall
+    # clock: a loaded machine delays it as much as the run) must surface as KeyboardInterrupt,
+    # not as the run's own end. (A 0.2 s wall-clock timer raced the run under load.)
+    import signal
 
-    timer = threading.Timer(0.2, _thread.interrupt_main)
-    timer.start()
+    if not hasattr(signal, "setitimer"):
+        pytest.skip("no interval timers on this platform")
+
+    def interrupt(signum, frame):
+        signal.default_int_handler(signal.SIGINT, frame)
+
+    previous = signal.signal(signal.SIGVTALRM, interrupt)
+    signal.setitimer(signal.ITIMER_VIRTUAL, 0.05)
     try:
         with pytest.raises(KeyboardInterrupt):
             stinv.simulate(controller="io-linearization", poles=[-1e6] * 3)
     finally:
-        timer.cancel()
+        signal.setitimer(signal.ITIMER_VIRTUAL, 0.0)
+        signal.signal(signal.SIGVTALRM, previous)

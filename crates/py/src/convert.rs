@@ -88,12 +88,16 @@ pub fn trajectory_arg(v: &Bound<'_, PyAny>) -> Result<Trajectory> {
                     Some(i) => format!("{name}[{i}]"),
                     None => name.clone(),
                 };
-                Error::new(
+                let e = Error::new(
                     crate::error::Kind::Trajectory,
                     format!("trajectory {what} = {x} is not finite"),
                 )
                 .with("name", Attr::Str(name.clone()))
-                .with("value", Attr::Float(x))
+                .with("value", Attr::Float(x));
+                match index {
+                    Some(i) => e.with("index", Attr::Int(i)),
+                    None => e,
+                }
             };
             if let Ok(x) = item.extract::<f64>() {
                 if !x.is_finite() {

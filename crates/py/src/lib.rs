@@ -300,6 +300,12 @@ impl PyStableInverse {
     fn replay_rhs_evals(&self) -> usize {
         field!(self.inner, i => i.replay_rhs_evals)
     }
+    /// Why the window is what it is when `max_padding` capped its automatic sizing (the note
+    /// the CLI prints), else None.
+    #[getter]
+    fn window_note(&self) -> Option<String> {
+        field!(self.inner, i => i.window_note.clone())
+    }
     /// Maximum `|u_d|` on the check grid.
     #[getter]
     fn u_max(&self) -> Result<f64> {

@@ -1,0 +1,176 @@
+"""Bad input from Python: each case of the adversarial sweep (issue 27) that was accepted, merged
+silently or reported misleadingly is an error naming the cause."""
+
+from __future__ import annotations
+
+import tomllib
+
+import numpy as np
+import pytest
+
+import stinv
+
+sp = pytest.importorskip("sympy")
+
+CART_POLE = {"m_c": 1.0, "m_p": 0.1, "l": 0.5, "g": 9.81}
+
+
+def cart_pole(output="x", forces=None, **params):
+    return stinv.MechanicalSystem(
+        q=["x", "theta"],
+        dq=["dx", "dtheta"],
+        mass=[["m_c + m_p", "m_p*l*cos(theta)"], ["m_p*l*cos(theta)", "m_p*l**2"]],
+        forces=forces or ["-m_p*l*sin(theta)*dtheta**2", "-m_p*g*l*sin(theta)"],
+        input=[1, 0],
+        output=output,
+        parameters={**CART_POLE, **params},
+    )
+
+
+# -- silent wrong results -------------------------------------------------------------------
+
+
+def test_an_output_linear_at_rest_only_and_a_kink_in_a_force_are_refused():
+    # x for x < 10, 3 x - 20 above: a move to 20 gave y != y_d; sign(theta) a "converged"
+    # inverse with a residual of 7e-3.
+    with pytest.raises(stinv.ParameterError) as e:
+        cart_pole(output="x + (abs(x - 10) + (x - 10))")
+    assert (e.value.name, e.value.symbol, e.value.position) == ("output", "abs", 5)
+    with pytest.raises(stinv.ParameterError) as e:
+        cart_pole(forces=["0", "-m_p*g*l*sin(theta) + 0.01*sign(theta)"])
+    assert (e.value.name, e.value.symbol) == ("forces[1]", "sign")
+    assert "smooth" in str(e.value)
+    theta = sp.Symbol("theta")
+    with pytest.raises(stinv.ParameterError) as e:
+        cart_pole(forces=["0", -sp.Symbol("m_p") * sp.Symbol("g") * sp.Symbol("l") * sp.sin(theta) + sp.Abs(theta)])
+    assert (e.value.name, e.value.symbol) == ("forces[1]", "Abs")
+
+
+def test_sympy_symbols_that_print_alike_are_refused_naming_both():
+    m1, m2 = sp.Symbol("m c"), sp.Symbol("m_c")
+    x = sp.Symbol("x")
+    with pytest.raises(stinv.ParameterError) as e:
+        stinv.MechanicalSystem([x], ["dx"], [[m1 + m2]], [x], [1], x, {m1: 1.0, m2: 2.0})
+    assert "'m c'" in str(e.value) and "'m_c'" in str(e.value) and e.value.name == "m_c"
+    # Only among the parameters, too.
+    with pytest.raises(stinv.ParameterError):
+        stinv.MechanicalSystem(["x"], ["dx"], [[1]], ["x"], [1], "x", {m1: 1.0, m2: 2.0})
+    # Two symbols of the expressions.
+    with pytest.raises(stinv.ParameterError) as e:
+        stinv.MechanicalSystem([x], ["dx"], [[1]], [sp.Symbol("x ") + sp.Symbol("x_")], [1], x, {"x_": 1.0})
+    assert "'x '" in str(e.value) and "'x_'" in str(e.value)
+
+
+def test_sympy_pi_is_pi_even_beside_a_parameter_named_pi():
+    # sympy.pi printed as the name "pi" took the parameter's value.
+    x = sp.Symbol("x")
+    s = stinv.MechanicalSystem([x], ["dx"], [[1]], [sp.pi * x + sp.Symbol("pi")], [1], x, {"pi": 5.0})
+    # x'' = u - (pi x + 5): at x = 1, u = 0 the acceleration is -(pi + 5).
+    assert s.rhs([1.0, 0.0], 0.0)[1] == pytest.approx(-(np.pi + 5.0), rel=1e-15)
+
+
+# -- accepted although invalid ----------------------------------------------------------------
+
+
+def test_parameters_named_like_a_coordinate_or_a_rate_are_refused():
+    for name in ("x", "dtheta"):
+        with pytest.raises(stinv.ParameterError) as e:
+            cart_pole(**{name: 3.0})
+        assert f"'{name}' = 3" in str(e.value)
+
+
+def test_a_string_is_not_a_time():
+    tr = stinv.SepticTrajectory()
+    for bad in ("1.5", ["1.5"], np.array(["1.5"])):
+        with pytest.raises(TypeError, match="real number"):
+            tr.evaluate(bad)
+    assert tr.evaluate(np.int64(3)).y == 2.0
+
+
+def test_loose_tolerances_and_window_with_padding_are_option_errors():
+    for kw, name in (
+        ({"rtol": 0.99}, "rtol"),
+        ({"rtol": 10.0}, "rtol"),
+        ({"atol": 1e-300}, "atol"),
+        ({"atol": 1e6}, "atol"),
+        ({"window": [0.0, 3.0], "padding": 1.0}, "padding"),
+    ):
+        with pytest.raises(stinv.OptionError) as e:
+            stinv.stable_inverse(**kw)
+        assert e.value.name == name, kw
+
+
+# -- files ----------------------------------------------------------------------------------
+
+
+def test_to_toml_escapes_newlines_and_carriage_returns():
+    s = cart_pole(forces=["-m_p*l*sin(theta)*dtheta**2\n", "-m_p*g*l*\r\nsin(theta)\t"])
+    text = s.to_toml()
+    system = tomllib.loads(text)["system"]
+    assert system["forces"] == ["-m_p*l*sin(theta)*dtheta**2\n", "-m_p*g*l*\r\nsin(theta)\t"]
+    back = stinv.parse_config(text)
+    assert back is not None
+
+
+# -- misleading errors ----------------------------------------------------------------------
+
+
+def test_trajectory_fields_are_named():
+    with pytest.raises(TypeError, match="t0"):
+        stinv.SepticTrajectory(t0=None)
+    with pytest.raises(TypeError, match="height"):
+        stinv.PaperTrajectory(height=object())
+    with pytest.raises(stinv.TrajectoryError) as e:
+        stinv.PolynomialTrajectory(smoothness=-1)
+    assert (e.value.name, e.value.value) == ("smoothness", -1)
+    t = np.linspace(0.0, 1.0, 11)
+    with pytest.raises(stinv.TrajectoryError) as e:
+        stinv.Trajectory.from_samples(t, t, degree=-3)
+    assert (e.value.name, e.value.value) == ("degree", -3)
+    with pytest.raises(stinv.TrajectoryError) as e:
+        stinv.Trajectory.from_samples(np.stack([t, t]), np.stack([t, t]))
+    assert e.value.name == "times" and "shape (2, 11)" in str(e.value)
+    with pytest.raises(stinv.TrajectoryError) as e:
+        stinv.Trajectory.from_samples(t, t[:, None])
+    assert e.value.name == "values"
+
+
+def test_a_bad_sample_sets_the_index():
+    t = np.linspace(0.0, 1.0, 11)
+    y = t.copy()
+    y[4] = np.nan
+    with pytest.raises(stinv.TrajectoryError) as e:
+        stinv.Trajectory.from_samples(t, y)
+    assert (e.value.name, e.value.index) == ("values", 4)
+    t2 = t.copy()
+    t2[6] = t2[5]
+    with pytest.raises(stinv.TrajectoryError) as e:
+        stinv.Trajectory.from_samples(t2, t)
+    assert e.value.index == 6
+
+
+def test_an_entry_not_finite_at_rest_is_named():
+    with pytest.raises(stinv.ParameterError) as e:
+        cart_pole(forces=["1/x", "-m_p*g*l*sin(theta)"])
+    assert e.value.name == "forces[0]" and e.value.value == np.inf and "at rest" in str(e.value)
+
+
+def test_discrete_config_overrides_that_do_not_apply_are_named():
+    cfg = stinv.parse_config(
+        '[system]\nkind = "linear"\nnum = [1.0, -1.5, 0.44]\nden = [1.0, -1.4, 0.63, -0.09]\ndt = 0.02\n'
+        '[trajectory]\nkind = "septic"\nt0 = 1.0\ntf = 2.0\nheight = 1.0\n'
+    )
+    for kw, name in (({"dt": 0.5}, "dt"), ({"rtol": 1e-3}, "rtol"), ({"dt": 0.5, "rtol": 1e-3}, None)):
+        with pytest.raises(stinv.OptionError) as e:
+            cfg.stable_inverse(**kw)
+        assert name is None or e.value.name == name, (kw, e.value)
+    r = cfg.stable_inverse(tail_tol=1e-10)
+    assert r.dt == 0.02
+
+
+def test_a_capped_window_carries_its_note():
+    # The CLI printed the note; Python's result had none.
+    r = stinv.stable_inverse(max_padding=0.5)
+    assert r.window_note is not None and "max_padding = 0.5" in r.window_note
+    assert (r.t_start, r.t_end) == (0.5, 2.5)
+    assert stinv.stable_inverse(padding=1.0).window_note is None
