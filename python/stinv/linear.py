@@ -432,8 +432,9 @@ class DiscreteInverse:
         Desired plant and internal states.
     """
 
-    def __init__(self, handle: Any, system: LinearSystem, trajectory: Any) -> None:
+    def __init__(self, handle: Any, system: LinearSystem, trajectory: Any, options: dict[str, Any] | None = None) -> None:
         self._handle = handle
+        self._options = dict(options or {})
         self.system = system
         self.trajectory = trajectory
         self.dt: float = handle.dt
@@ -466,6 +467,11 @@ class DiscreteInverse:
             )
         return out
 
+    def __reduce__(self):
+        # The recursion is exact and cheap: a pickle holds its inputs and recomputes it (the
+        # Rust handle does not pickle).
+        return (_discrete_inverse, (self.system, self.trajectory, self._options))
+
     def __repr__(self) -> str:
         return f"<DiscreteInverse dt={self.dt:g} samples={len(self.k)} k=[{self.k[0]}, {self.k[-1]}]>"
 
@@ -484,8 +490,17 @@ def stable_inverse_linear(
             raise _option_error(unknown[0], None, f"option {unknown[0]!r} does not apply to a discrete plant (options: {', '.join(sorted(allowed))})")
         if dt is not None:
             raise _option_error("dt", dt, "a discrete plant is sampled at its own dt; do not pass dt")
+        cap = options.get("max_tail_samples")
+        if cap is not None and (isinstance(cap, bool) or not isinstance(cap, (int, np.integer)) or cap < 0):
+            # (a negative count surfaced as an OverflowError of the conversion)
+            raise _option_error("max_tail_samples", cap, f"invalid max_tail_samples = {cap!r}: must be an integer >= 0")
         handle = _core.invert_discrete(system._handle, trajectory._spec(), **options)
-        return DiscreteInverse(handle, system, trajectory)
+        return DiscreteInverse(handle, system, trajectory, options)
     step = 1e-3 if dt is None else dt
     handle = _core.invert_linear(system._handle, trajectory._spec(), method, options, progress)
     return LinearInverse(handle, system, trajectory, step)
+
+
+def _discrete_inverse(system: LinearSystem, trajectory: Any, options: dict[str, Any]) -> DiscreteInverse:
+    """Unpickle a :class:`DiscreteInverse`: the same inverse, recomputed from its inputs."""
+    return stable_inverse_linear(system, trajectory, "exact", None, None, **options)  # type: ignore[return-value]

@@ -220,6 +220,14 @@ def zero_dynamics(zd: ZeroDynamics, *, fig: Figure | None = None) -> Figure:
     return fig
 
 
+#: The output's label and the output's and input's units of the built-in plants (by the
+#: simulation's ``system``); a user's plant has neither units nor a known output formula.
+_PLANT_LABELS = {
+    "robot": (r"$y = \theta_l - \theta_p$", "rad", "N m"),
+    "cart-pole": ("$y = x$ (cart)", "m", "N"),
+}
+
+
 def tracking(
     sim: Simulation,
     inverse: StableInverse | None = None,
@@ -245,21 +253,23 @@ def tracking(
     fig = _new_figure(fig, (8.0, 7.0))
     fig.clear()
     axes = fig.subplots(3, 1, sharex=True)
+    # Names and units from the plant: only the built-in plants have known ones.
+    output, y_unit, u_unit = _PLANT_LABELS.get(getattr(sim, "system", "robot"), ("$y$", "", ""))
     ax = axes[0]
-    ax.plot(sim.t, sim.y, label=r"$y = \theta_l - \theta_p$")
+    ax.plot(sim.t, sim.y, label=output)
     ax.plot(sim.t, sim.y_d, "--", label=r"$y_d$")
-    ax.set_ylabel("output [rad]")
+    ax.set_ylabel(f"output [{y_unit}]" if y_unit else "output")
     ax = axes[1]
-    ax.plot(sim.t, sim.error, color="C3", label=f"$y - y_d$ (max {sim.max_abs_error:.2e} rad)")
+    ax.plot(sim.t, sim.error, color="C3", label=f"$y - y_d$ (max {sim.max_abs_error:.2e}{' ' + y_unit if y_unit else ''})")
     ax.axhline(0.0, color="0.5", linewidth=0.8)
     ax.ticklabel_format(axis="y", style="sci", scilimits=(-2, 2))
-    ax.set_ylabel("error [rad]")
+    ax.set_ylabel(f"error [{y_unit}]" if y_unit else "error")
     ax = axes[2]
     ax.plot(sim.t, sim.u, label="$u$ (applied)")
     if inverse is not None:
         mask = (inverse.t >= sim.t[0]) & (inverse.t <= sim.t[-1])
         ax.plot(inverse.t[mask], inverse.u_d[mask], "--", label="$u_d$ (nominal)")
-    ax.set_ylabel("input [N m]")
+    ax.set_ylabel(f"input [{u_unit}]" if u_unit else "input")
     axes[-1].set_xlabel("time [s]")
     for ax in axes:
         ax.grid(True, alpha=0.3)

@@ -174,3 +174,34 @@ def test_a_capped_window_carries_its_note():
     assert r.window_note is not None and "max_padding = 0.5" in r.window_note
     assert (r.t_start, r.t_end) == (0.5, 2.5)
     assert stinv.stable_inverse(padding=1.0).window_note is None
+
+
+def discrete_system():
+    return stinv.LinearSystem.from_tf([1.0, -1.5, 0.44], [1.0, -1.4, 0.63, -0.09], dt=0.02)
+
+
+def test_a_discrete_inverse_pickles_and_a_negative_tail_cap_is_an_option_error():
+    import pickle
+
+    g = discrete_system()
+    r = stinv.stable_inverse(g, stinv.SepticTrajectory(1.0, 2.0, 0.0, 1.0), tail_tol=1e-10)
+    back = pickle.loads(pickle.dumps(r))
+    assert np.array_equal(back.k, r.k) and np.array_equal(back.u_d, r.u_d)
+    assert back.inputs_at(np.array([r.k[-1] + 5]))[0] == r.inputs_at(np.array([r.k[-1] + 5]))[0]
+    for bad in (-1, 2.5, True):
+        with pytest.raises(stinv.OptionError) as e:
+            stinv.stable_inverse(g, stinv.SepticTrajectory(), max_tail_samples=bad)
+        assert e.value.name == "max_tail_samples"
+
+
+def test_plot_labels_come_from_the_plant():
+    pytest.importorskip("matplotlib")
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import stinv.plot
+
+    sim = stinv.simulate({"kind": "cart-pole"}, trajectory=stinv.SepticTrajectory(1.0, 2.5, 0.0, 0.5), t_end=3.0)
+    fig = stinv.plot.tracking(sim)
+    assert [ax.get_ylabel() for ax in fig.axes] == ["output [m]", "error [m]", "input [N]"]
+    assert "theta" not in fig.axes[0].get_legend().get_texts()[0].get_text()
