@@ -14,6 +14,7 @@ Controllers (``controller=``):
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -266,6 +267,7 @@ def simulate(
     _core.inversion_options(method)  # an unknown method is an OptionError naming it
     if integrator is not None:
         integrator = _core.sim_integrator(integrator)  # likewise an unknown integrator
+    _check_run_arguments(t_start, t_end, rtol, atol, dt)
     given = {"t_start": t_start, "t_end": t_end, "rtol": rtol, "atol": atol, "dt": dt, "integrator": integrator}
     sim: dict[str, Any] = {k: v for k, v in given.items() if v is not None}
     if x0 is not None:
@@ -299,6 +301,23 @@ def simulate(
     if gains is not None:
         cfg["controller"]["gains"] = gains
     return Simulation(_core.simulate(cfg, controller))
+
+
+def _check_run_arguments(t_start: Any, t_end: Any, rtol: Any, atol: Any, dt: Any) -> None:
+    """Arguments of :func:`simulate` that are options: an :class:`OptionError` naming the
+    argument (it was a ConfigError about the ``[simulation]`` table the user never wrote)."""
+    for name, value in (("rtol", rtol), ("atol", atol), ("dt", dt), ("t_start", t_start), ("t_end", t_end)):
+        if value is None:
+            continue
+        if isinstance(value, (str, bytes, bool)):
+            raise TypeError(f"{name} must be a real number, got {value!r}")
+        x = float(value)
+        positive = name in ("rtol", "atol", "dt")
+        if not math.isfinite(x) or (positive and x <= 0.0):
+            rule = "finite and > 0" if positive else "finite"
+            raise _option_error(name, value, f"invalid {name} = {value!r}: must be {rule}")
+    if t_start is not None and t_end is not None and float(t_end) <= float(t_start):
+        raise _option_error("t_end", t_end, f"invalid t_end = {t_end!r}: must be after t_start = {t_start!r}")
 
 
 def reproduce(out_dir: str = "stinv-out", *, no_figures: bool = False) -> dict[str, Any]:

@@ -3,10 +3,9 @@ silently or reported misleadingly is an error naming the cause."""
 
 from __future__ import annotations
 
-import tomllib
-
 import numpy as np
 import pytest
+import tomllib
 
 import stinv
 
@@ -205,3 +204,52 @@ def test_plot_labels_come_from_the_plant():
     fig = stinv.plot.tracking(sim)
     assert [ax.get_ylabel() for ax in fig.axes] == ["output [m]", "error [m]", "input [N]"]
     assert "theta" not in fig.axes[0].get_legend().get_texts()[0].get_text()
+
+
+def _interrupt_after_cpu(seconds):
+    """Raise KeyboardInterrupt (as Ctrl-C does) once this process has used ``seconds`` of CPU
+    time from now: the run's own progress, not the wall clock."""
+    import signal
+
+    if not hasattr(signal, "setitimer"):
+        pytest.skip("no interval timers on this platform")
+
+    def interrupt(signum, frame):
+        signal.default_int_handler(signal.SIGINT, frame)
+
+    previous = signal.signal(signal.SIGVTALRM, interrupt)
+    signal.setitimer(signal.ITIMER_VIRTUAL, seconds)
+
+    def restore():
+        signal.setitimer(signal.ITIMER_VIRTUAL, 0.0)
+        signal.signal(signal.SIGVTALRM, previous)
+
+    return restore
+
+
+def test_ctrl_c_stops_sampling_millions_of_points():
+    # 3e6 samples of the paper's inverse take seconds; Ctrl-C was ignored until the end.
+    # The interrupt must stop the sampling, not surface after it: the interrupted read uses
+    # less than half the CPU time of a full one (CPU time of this process, not the wall clock).
+    import time
+
+    r = stinv.stable_inverse(padding=1.0, dt=1e-6)  # checked now, sampled on first read
+    start = time.process_time()
+    restore = _interrupt_after_cpu(0.05)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            _ = r.u_d
+    finally:
+        restore()
+    interrupted = time.process_time() - start
+    start = time.process_time()
+    assert r.u_d.shape == (3_000_001,)  # a later read samples afresh
+    full = time.process_time() - start
+    assert interrupted < 0.5 * full, (interrupted, full)
+
+
+def test_simulate_arguments_are_option_errors_naming_them():
+    for kw, name in (({"dt": 0.0}, "dt"), ({"rtol": -1.0}, "rtol"), ({"t_start": 2.0, "t_end": 1.0}, "t_end")):
+        with pytest.raises(stinv.OptionError) as e:
+            stinv.simulate(**kw)
+        assert e.value.name == name, kw

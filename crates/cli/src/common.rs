@@ -197,8 +197,15 @@ mod signals {
             let handler = remove_and_reraise as extern "C" fn(libc::c_int) as libc::sighandler_t;
             let previous = SIGNALS
                 .iter()
-                // SAFETY: installing a handler that only calls async-signal-safe functions.
-                .map(|&s| (s, unsafe { libc::signal(s, handler) }))
+                .map(|&s| {
+                    // SAFETY: installing a handler that only calls async-signal-safe functions;
+                    // a signal the caller ignores (`nohup`) stays ignored.
+                    let before = unsafe { libc::signal(s, handler) };
+                    if before == libc::SIG_IGN {
+                        unsafe { libc::signal(s, libc::SIG_IGN) };
+                    }
+                    (s, before)
+                })
                 .collect();
             Self { previous }
         }

@@ -189,7 +189,11 @@ fn rows_dict<'py>(
     let mut cols = [(); 5].map(|_| Vec::<f64>::with_capacity(capacity));
     let mut x = Vec::<f64>::with_capacity(capacity * nx);
     let mut w = Vec::<f64>::with_capacity(capacity * nw);
-    py.detach(|| {
+    // Ctrl-C (any pending signal) is checked every 65,536 rows: sampling 1e7 points ignored
+    // it for seconds.
+    let mut pending: Option<PyErr> = None;
+    let mut count = 0usize;
+    let result = py.detach(|| {
         stream(&mut |r| {
             let values = [r.t, r.jet.y(), r.jet.d(1), r.jet.d(2), r.u];
             for (col, v) in cols.iter_mut().zip(values) {
@@ -197,9 +201,20 @@ fn rows_dict<'py>(
             }
             x.extend_from_slice(&r.x);
             w.extend_from_slice(&r.w);
+            count += 1;
+            if count % 65_536 == 0 {
+                if let Err(e) = Python::attach(|py| py.check_signals()) {
+                    pending = Some(e);
+                    return Err(inversion::InversionError::Cancelled { iteration: 0 });
+                }
+            }
             Ok(())
         })
-    })?;
+    });
+    if let Some(e) = pending {
+        return Err(e.into());
+    }
+    result?;
     let n = cols[0].len();
     let d = PyDict::new(py);
     let [t, y, dy, ddy, u] = cols;
