@@ -314,7 +314,7 @@ impl PyStableInverse {
     /// the CLI prints), else None.
     #[getter]
     fn window_note(&self) -> Option<String> {
-        field!(self.inner, i => i.window_note.clone())
+        self.summary.window_note.clone()
     }
     /// Maximum `|u_d|` on the check grid.
     #[getter]
