@@ -5,7 +5,7 @@
 //! then on nothing here matches on a plant's kind: the zero dynamics, the inverse and the
 //! closed loop are the [`DynSystem`] methods, and the paper's controllers (law (25),
 //! input/output linearisation) are reached through the robot capability
-//! ([`robot`](trait.DynSystem.html#method.robot)). Nothing here is numerics.
+//! (`<dyn DynSystem>::robot`). Nothing here is numerics.
 
 mod discrete;
 

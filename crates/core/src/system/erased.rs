@@ -67,8 +67,8 @@ use crate::zero_dynamics::{ZeroDynamics, ZeroDynamicsError, ZeroDynamicsSummary}
 ///
 /// Implemented for every [`NormalForm`] plant (the robot, the cart-pole, linear plants, plants
 /// given as text, and a user's own); hold it as `Arc<dyn DynSystem>`. Plant-specific
-/// capabilities are reached by [`downcast_ref`](trait.DynSystem.html#method.downcast_ref), e.g.
-/// [`robot`](trait.DynSystem.html#method.robot) for the paper's controllers.
+/// capabilities are reached by `<dyn DynSystem>::downcast_ref`, e.g.
+/// `<dyn DynSystem>::robot` for the paper's controllers.
 pub trait DynSystem: Debug + Send + Sync + 'static {
     /// The plant's kind (`"robot"`, `"cart-pole"`, `"linear"`, `"mechanical"`, or the user's:
     /// [`Plant::kind`](crate::system::Plant::kind)).
@@ -127,7 +127,7 @@ pub trait DynSystem: Debug + Send + Sync + 'static {
         setup: &ClosedLoop<'_>,
         observer: &mut dyn Observer,
     ) -> Result<ClosedLoopRun, SimulationError>;
-    /// The concrete plant, for [`downcast_ref`](trait.DynSystem.html#method.downcast_ref).
+    /// The concrete plant, for `<dyn DynSystem>::downcast_ref`.
     fn as_any(&self) -> &dyn Any;
 }
 
@@ -253,7 +253,7 @@ pub struct Row {
 }
 
 /// The sample times of an inverse over its output window (see
-/// [`sample_grid`](trait.DynInverse.html#method.sample_grid)).
+/// `<dyn DynInverse>::sample_grid`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SampleGrid {
     times: Vec<f64>,
@@ -309,7 +309,7 @@ pub trait DynInverse: Debug + Send + Sync + 'static {
     fn split(&self) -> (DMatrix<f64>, usize);
     /// Call `f` with the sample at each of `times` until it breaks (any order, any time: the
     /// tails outside the window), streaming: nothing is kept. The object-safe form of
-    /// [`for_each_row`](trait.DynInverse.html#method.for_each_row).
+    /// `<dyn DynInverse>::for_each_row`.
     ///
     /// # Errors
     /// [`InversionError::InvalidTime`] for a NaN time, or an evaluation error.
@@ -318,7 +318,7 @@ pub trait DynInverse: Debug + Send + Sync + 'static {
         times: &mut dyn Iterator<Item = f64>,
         f: &mut dyn FnMut(&Row) -> ControlFlow<()>,
     ) -> Result<(), InversionError>;
-    /// The concrete inverse, for [`downcast_ref`](trait.DynInverse.html#method.downcast_ref).
+    /// The concrete inverse, for `<dyn DynInverse>::downcast_ref`.
     fn as_any(&self) -> &dyn Any;
 }
 
