@@ -108,6 +108,7 @@ pub mod integrate;
 pub mod inversion;
 pub mod linalg;
 pub mod plants;
+pub mod preview;
 pub mod reference;
 pub mod scenario;
 pub mod simulate;

@@ -1,0 +1,92 @@
+//! Online inversion with a finite preview: a streaming, allocation-free inverse of a discrete
+//! linear SISO plant for controllers that know the reference only a few samples ahead
+//! (Zou & Devasia, *Preview-based stable-inversion for output tracking of linear systems*,
+//! ASME JDSMC 1999).
+//!
+//! The exact stable inverse of a [`DiscretePlant`](crate::plants::linear::DiscretePlant) needs
+//! the whole future of `y_d`: its unstable zero modes are a sum over every later sample,
+//! `z_u[k] = -sum_{j >= 0} L_u^{-(j+1)} F_u w[k + j]` with `w[k] = (y[k], .., y[k + d])`.
+//! With a preview of `N` samples the reference is known up to `y[k + N]` when `u[k]` is due;
+//! holding it at that value beyond gives a truncated sum whose error decays like
+//! `|z_u|^{-N}` (`|z_u|` the smallest modulus of the unstable zeros).
+//!
+//! * [`PreviewInverse`]: `push(y) -> Option<u>` (the input for the sample `N` steps earlier),
+//!   `run(&y) -> u`, `reset()`. The anti-causal part is a fixed kernel of `N + 1` weights on
+//!   the preview buffer, computed once by the contracting (backward) recursion `L_u^{-1}`; the
+//!   stable part is the forward recursion from rest. After construction it never allocates,
+//!   its memory is `O(N + n^2)` and its cost per sample is fixed (`N + 1 + n_s (n_s + d + 2)`
+//!   multiply-adds).
+//! * [`preview_for_tolerance`]: the preview whose truncation factor `|z_u|^{-(N - d)}` is
+//!   below a tolerance.
+
+mod horizon;
+mod stream;
+
+pub use horizon::preview_for_tolerance;
+pub use stream::{PreviewInverse, MAX_PREVIEW};
+
+use crate::plants::linear::LinearError;
+
+/// Errors of the preview inverse: each names the offending value.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PreviewError {
+    /// The plant's zeros cannot be split or its rest states computed.
+    #[error("plant: {0}")]
+    Plant(#[from] LinearError),
+    /// A preview shorter than the delay: `u[k]` needs `y[k + d]`.
+    #[error("preview = {preview} samples is shorter than the plant's delay d = {delay}: u[k] needs y[k + d]")]
+    TooShort {
+        /// The preview given.
+        preview: usize,
+        /// The delay `d`.
+        delay: usize,
+    },
+    /// A preview longer than [`MAX_PREVIEW`].
+    #[error("preview = {preview} samples; at most {max} are supported")]
+    TooLong {
+        /// The preview given (or needed).
+        preview: u64,
+        /// The limit.
+        max: usize,
+    },
+    /// A non-finite reference sample.
+    #[error("reference sample {index} = {value} is not finite")]
+    NonFinite {
+        /// Its index in the stream (0 for the first pushed since the last reset).
+        index: u64,
+        /// The value.
+        value: f64,
+    },
+    /// A tolerance outside `(0, 1)`.
+    #[error("tolerance = {value} must be in (0, 1)")]
+    InvalidTolerance {
+        /// The value.
+        value: f64,
+    },
+}
+
+impl crate::diagnostic::Diagnose for PreviewError {
+    fn diagnose(&self) -> crate::diagnostic::Diagnosis {
+        use crate::diagnostic::{Category, Diagnosis, Field};
+        let d = |c| Diagnosis::new(c, self);
+        match self {
+            PreviewError::Plant(e) => e.diagnose(),
+            PreviewError::TooShort { preview, .. } => {
+                d(Category::Parameter).named("preview", Field::Int(*preview))
+            }
+            PreviewError::TooLong { preview, .. } => d(Category::Parameter).named(
+                "preview",
+                Field::Int(usize::try_from(*preview).unwrap_or(usize::MAX)),
+            ),
+            PreviewError::NonFinite { index, value } => d(Category::Trajectory)
+                .with(
+                    "index",
+                    Field::Int(usize::try_from(*index).unwrap_or(usize::MAX)),
+                )
+                .with("value", Field::Float(*value)),
+            PreviewError::InvalidTolerance { value } => {
+                d(Category::Parameter).named("tol", Field::Float(*value))
+            }
+        }
+    }
+}

@@ -1,0 +1,62 @@
+//! The preview inverse never allocates after construction: a counting global allocator.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use stinv::plants::linear::DiscretePlant;
+use stinv::preview::PreviewInverse;
+
+/// The system allocator, counting allocations and reallocations.
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn push_and_reset_never_allocate() {
+    // A zero at 2 (delay 1) and a plant with stable and complex unstable zeros (delay 2).
+    let small = DiscretePlant::from_tf(&[1.0, -2.0], &[1.0, -1.3, 0.4], 0.01).unwrap();
+    let mixed = DiscretePlant::from_tf(
+        &[1.0, -3.3, 3.4, -0.75],
+        &[1.0, -1.9, 1.48, -0.47, -0.02, 0.03],
+        0.01,
+    )
+    .unwrap();
+    for plant in [small, mixed] {
+        let mut inv = PreviewInverse::new(&plant, 50).unwrap();
+        let before = ALLOCATIONS.load(Ordering::SeqCst);
+        let mut outputs = 0usize;
+        let mut sum = 0.0;
+        for k in 0..100_000u32 {
+            let y = (f64::from(k) * 1e-3).sin();
+            if let Some(u) = inv.push(y).unwrap() {
+                outputs += 1;
+                sum += u;
+            }
+            if k == 60_000 {
+                inv.reset();
+            }
+        }
+        // A rejected sample is an error value: no allocation either.
+        assert!(inv.push(f64::NAN).is_err());
+        let after = ALLOCATIONS.load(Ordering::SeqCst);
+        assert!(outputs > 99_000 && sum.is_finite());
+        assert_eq!(after - before, 0, "{} allocations", after - before);
+    }
+}
