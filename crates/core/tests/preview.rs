@@ -116,7 +116,7 @@ fn push_gives_the_inputs_of_run_preview_samples_later() {
     let by_run = inv.run(&y).unwrap();
     assert_eq!(inv.latency(), 20);
     let mut by_push = Vec::new();
-    let held = std::iter::repeat(*y.last().unwrap()).take(20);
+    let held = std::iter::repeat_n(*y.last().unwrap(), 20);
     for (i, v) in y.iter().copied().chain(held).enumerate() {
         match inv.push(v).unwrap() {
             None => assert!(i < 20, "no input at sample {i}"),

@@ -253,7 +253,7 @@ impl PreviewInverse {
         let Some(&last) = y.last() else {
             return Ok(u);
         };
-        let held = std::iter::repeat(last).take(self.preview);
+        let held = std::iter::repeat_n(last, self.preview);
         for v in y.iter().copied().chain(held) {
             match self.push(v) {
                 Ok(Some(uk)) => u.push(uk),
