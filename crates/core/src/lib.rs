@@ -114,6 +114,7 @@ pub mod inversion;
 pub mod linalg;
 pub mod plants;
 pub mod prelude;
+pub mod preview;
 pub mod reference;
 pub mod scenario;
 pub mod simulate;
