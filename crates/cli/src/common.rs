@@ -27,7 +27,7 @@ where
 /// The config file and the variant override.
 #[derive(Debug, Clone, Args)]
 pub struct ModelArgs {
-    /// TOML configuration file (see the README); defaults are the paper's case.
+    /// TOML configuration file (every key: docs/reference/toml.md); defaults are the paper's case.
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
     /// The robot's model variant; overrides the config file's.
