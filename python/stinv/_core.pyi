@@ -41,11 +41,14 @@ def check_parameters(overrides: Mapping[str, float] | None = None, variant: str 
 
 # -- trajectories -------------------------------------------------------------------------
 
-def check_trajectory(trajectory: TrajectorySpec) -> dict[str, Any]:
-    """The resolved fields (samples smoothed) plus ``rest`` (start, end values), ``transition``
-    (t0, tf) and ``continuity`` (k of C^k)."""
-def trajectory_jet(trajectory: TrajectorySpec, t: FloatArray) -> FloatArray:
-    """``[y, y', y'', y''']`` at each time: an ``(n, 4)`` array."""
+class CompiledTrajectory:
+    """A validated trajectory, compiled once (a spline fitted once, for samples)."""
+    def jet(self, t: FloatArray) -> FloatArray:
+        """``[y, y', y'', y''']`` at each time: an ``(n, 4)`` array."""
+
+def compile_trajectory(trajectory: TrajectorySpec | CompiledTrajectory) -> tuple[CompiledTrajectory, dict[str, Any]]:
+    """The compiled trajectory and its resolved fields (samples smoothed, as arrays) plus
+    ``rest`` (start, end values), ``transition`` (t0, tf) and ``continuity`` (k of C^k)."""
 
 # -- zero dynamics ------------------------------------------------------------------------
 
@@ -60,7 +63,10 @@ def zero_dynamics(
 
 # -- stable inversion ---------------------------------------------------------------------
 
-def inversion_options(method: str = "exact", options: Mapping[str, Any] | None = None) -> dict[str, Any]: ...
+def inversion_options(method: str = "auto", options: Mapping[str, Any] | None = None) -> dict[str, Any]: ...
+def discrete_options(solver: Mapping[str, Any] | None, dt: float) -> dict[str, Any]: ...
+def check_grid(a: float, b: float, dt: float) -> int: ...
+def spline_fits() -> int: ...
 def sim_integrator(name: str) -> Literal["rk45", "rodas4"]: ...
 
 class StableInverse:
@@ -91,7 +97,7 @@ class StableInverse:
     @property
     def replay_rhs_evals(self) -> int: ...
     @property
-    def window_note(self) -> str | None: ...
+    def note(self) -> str | None: ...
     @property
     def u_max(self) -> float: ...
     @property

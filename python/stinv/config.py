@@ -14,7 +14,7 @@
     height = 2.0
 
     [solver]                     # stable inversion options (see stinv.default_options)
-    method = "exact"
+    method = "auto"
     padding = 1.0
 
     [controller]                 # and [plant], [simulation]: see Config.simulate
@@ -86,9 +86,12 @@ class Config:
         """
         options = {**self.solver, **overrides}
         if getattr(self.system, "is_discrete", False):
-            # A discrete plant is sampled at its own dt and takes only its own options.
-            # Overrides that do not apply (dt, rtol, ..) are OptionErrors naming them, not dropped.
-            return stable_inverse(self.system, self.trajectory, dt=dt, **overrides)
+            # A discrete plant is sampled at its own dt and takes only its own options: those
+            # of [solver] as the command line reads them (max_padding as a cap in samples),
+            # then the overrides. Overrides that do not apply (dt, rtol, ..) are OptionErrors
+            # naming them, not dropped.
+            own = _core.discrete_options(self.raw.get("solver") or {}, self.system.dt)
+            return stable_inverse(self.system, self.trajectory, dt=dt, **{**own, **overrides})
         return stable_inverse(self.system, self.trajectory, dt=1e-3 if dt is None else dt, progress=progress, **options)
 
     def simulate(self, controller: str | None = None) -> Any:

@@ -4,7 +4,8 @@ input ``u_d`` that make the plant follow a desired output ``y_d`` exactly, with 
 Two methods solve the two-point boundary value problem (19)-(20) by Picard iteration in the
 split coordinates ``(eta, eta') = w* + T (z1, z2)`` of (24):
 
-* ``"exact"`` (default): both sweeps over the whole padded window, boundary conditions of (20)
+* ``"auto"`` (default): ``"spectral"`` for linear plants and stiff zero dynamics, else ``"exact"``.
+* ``"exact"``: both sweeps over the whole padded window, boundary conditions of (20)
   linearised at the right equilibria. Fed open loop from its own initial state, the plant
   replays ``y_d`` to integration accuracy (``replay_max_error``).
 * ``"paper"``: steps 1-6 of the paper exactly as printed (an approximation).
@@ -63,7 +64,7 @@ class DesiredState(NamedTuple):
     """Nominal input (N m), equation (22)."""
 
 
-def default_options(method: str = "exact") -> dict[str, Any]:
+def default_options(method: str = "auto") -> dict[str, Any]:
     """Every solver option with its default value (for ``**solver_options``).
 
     Examples
@@ -71,7 +72,7 @@ def default_options(method: str = "exact") -> dict[str, Any]:
     >>> import stinv
     >>> opts = stinv.default_options()
     >>> opts["method"], opts["rtol"], opts["tol"], opts["max_iterations"], opts["padding"]
-    ('exact', 1e-10, 1e-08, 60, None)
+    ('auto', 1e-10, 1e-08, 60, None)
     >>> opts["tail_tol"], opts["max_padding"]
     (1e-06, 100.0)
     """
@@ -102,7 +103,7 @@ class StableInverse(LazySamples):
     trajectory : Trajectory
         The desired output.
     method : str
-        ``"exact"`` or ``"paper"``.
+        The method that ran: ``"exact"``, ``"paper"`` or ``"spectral"`` (``"auto"`` resolved).
     integrator : str
         The sweeps' integrator: ``"rk45"`` (Dormand-Prince 5(4), the paper's; the default of
         the paper's method) or ``"dop853"`` (Dormand-Prince 8(5,3); the default of the exact
@@ -127,9 +128,12 @@ class StableInverse(LazySamples):
         desired state at ``t_start`` (``None`` with ``replay=False``).
     replay_rhs_evals : int
         Right-hand-side evaluations of that replay.
+    note : str or None
+        What to know about the result (the CLI prints it as ``note``): where ``max_padding``
+        capped the automatic window (the tails there have not decayed to ``tail_tol``), sweeps
+        run on zero dynamics too stiff for them, a fallback of ``method="auto"``; else None.
     window_note : str or None
-        Why the window is what it is when ``max_padding`` capped its automatic sizing (the
-        tails there have not decayed to ``tail_tol``; the CLI prints it as ``note``), else None.
+        The same as ``note`` (its former name).
     u_max : float
         Maximum ``|u_d|`` (N m).
     t_start, t_end : float
@@ -158,7 +162,7 @@ class StableInverse(LazySamples):
         "steps",
         "replay_max_error",
         "replay_rhs_evals",
-        "window_note",
+        "note",
         "t_start",
         "t_end",
         "n_stable",
@@ -180,7 +184,7 @@ class StableInverse(LazySamples):
     steps: int
     replay_max_error: float | None
     replay_rhs_evals: int
-    window_note: str | None
+    note: str | None
     u_max: float
     t_start: float
     t_end: float
@@ -218,6 +222,11 @@ class StableInverse(LazySamples):
         return INTERNAL_NAMES
 
     @property
+    def window_note(self) -> str | None:
+        """The same as :attr:`note` (its former name)."""
+        return self.note
+
+    @property
     def output_window(self) -> tuple[float, float]:
         """Where the arrays are sampled: the window ``(t_start, t_end)``."""
         return (self.t_start, self.t_end)
@@ -253,7 +262,7 @@ class StableInverse(LazySamples):
             self._handle = _core.invert(
                 self.parameters.to_dict(),
                 self.parameters.variant,
-                self.trajectory._spec(),
+                self.trajectory._arg(),
                 method,
                 opts,
                 None,
@@ -339,7 +348,7 @@ def _state(x: np.ndarray, name: str) -> np.ndarray:
 def stable_inverse(
     params: Any = None,
     trajectory: Trajectory | None = None,
-    method: str = "exact",
+    method: str = "auto",
     dt: float | None = None,
     progress: Progress | None = None,
     **solver_options: Any,
@@ -362,9 +371,13 @@ def stable_inverse(
         The desired output; :class:`PaperTrajectory` ``()`` (the paper's) by default. Any
         kind: :class:`SepticTrajectory`, :class:`PolynomialTrajectory`, or samples
         (:meth:`Trajectory.from_samples`).
-    method : {"exact", "paper", "spectral"}, optional
-        The exact stable inverse (default, DOP853 sweeps), the paper's steps 1-6 as printed,
-        or the exact stable inverse by piecewise Chebyshev collocation (``"spectral"``: the
+    method : {"auto", "exact", "paper", "spectral"}, optional
+        ``"auto"`` (default): the exact stable inverse by the solver that suits the plant, the
+        spectral method for a linear plant (a linear problem, solved exactly) and for zero
+        dynamics too stiff for explicit sweeps (``max |lambda| (tf - t0) > 300``), the exact
+        method's sweeps otherwise (the result's ``method`` says which ran). ``"exact"``: the
+        exact stable inverse by DOP853 sweeps; ``"paper"``: the paper's steps 1-6 as printed;
+        ``"spectral"``: the exact stable inverse by piecewise Chebyshev collocation (``"spectral"``: the
         same boundary conditions, iterated with the linearised zero dynamics as preconditioner;
         a fraction of the work for plants whose nonlinearity is mild, such as the cart-pole,
         and a divergence or iteration-cap error where it is not). ``rtol`` sets its resolution relative to the
@@ -429,18 +442,22 @@ def stable_inverse(
             raise _option_error("dt", dt, f"invalid dt = {dt}: must be finite and > 0")
     if progress is not None and not callable(progress):
         raise TypeError("progress must be callable or None")
+    if dt is not None and not (linear is not None and linear.is_discrete):
+        # The window holds the transition: a dt too fine for the transition is refused now,
+        # not after the solve (the window's own check follows it).
+        _core.check_grid(traj.t0, traj.tf, dt)
     if linear is not None:
         return stable_inverse_linear(linear, traj, method, dt, progress, **solver_options)
     if mechanical is not None or table is not None:
         if method not in METHODS:
             raise _option_error("method", method, f"unknown inversion method {method!r} (expected one of {', '.join(METHODS)})")
         if mechanical is not None:
-            handle = _core.invert_mechanical(mechanical._handle, traj._spec(), method, solver_options, progress)
+            handle = _core.invert_mechanical(mechanical._handle, traj._arg(), method, solver_options, progress)
         else:
-            handle = _core.invert_table(dict(table), traj._spec(), method, solver_options, progress)
+            handle = _core.invert_table(dict(table), traj._arg(), method, solver_options, progress)
         return SystemInverse(handle, mechanical if mechanical is not None else dict(table), traj, 1e-3 if dt is None else dt)
     assert p is not None  # as_system returns one of the four kinds
     if dt is None:
         dt = 1e-3
-    handle = _core.invert(p.to_dict(), p.variant, traj._spec(), method, solver_options, progress)
+    handle = _core.invert(p.to_dict(), p.variant, traj._arg(), method, solver_options, progress)
     return StableInverse(handle, p, traj, dt)

@@ -322,8 +322,10 @@ class SystemInverse(LazySamples):
         exact), for a mechanical plant sized from the zero dynamics (linearised tails outside).
     output_window : tuple of float
         Where the arrays are sampled.
-    iterations, converged, termination, replay_max_error, u_max, rhs_evals, steps
+    iterations, converged, termination, replay_max_error, note, u_max, rhs_evals, steps
         As :class:`stinv.StableInverse`.
+    method : str
+        The solver that ran: ``"spectral"`` or ``"exact"`` (``method="auto"`` resolved).
     """
 
     _ARRAYS = ("t", "y_d", "x", "w", "u_d")
@@ -350,6 +352,7 @@ class SystemInverse(LazySamples):
         self.converged: bool = handle.converged
         self.termination: str = handle.termination
         self.replay_max_error: float | None = handle.replay_max_error
+        self.note: str | None = handle.note
         self.method: str = handle.method
         self.integrator: str = handle.integrator
         self.rhs_evals: int = handle.rhs_evals
@@ -498,13 +501,13 @@ def stable_inverse_linear(
         if cap is not None and (isinstance(cap, bool) or not isinstance(cap, (int, np.integer)) or cap < 0):
             # (a negative count surfaced as an OverflowError of the conversion)
             raise _option_error("max_tail_samples", cap, f"invalid max_tail_samples = {cap!r}: must be an integer >= 0")
-        handle = _core.invert_discrete(system._handle, trajectory._spec(), **options)
+        handle = _core.invert_discrete(system._handle, trajectory._arg(), **options)
         return DiscreteInverse(handle, system, trajectory, options)
     step = 1e-3 if dt is None else dt
-    handle = _core.invert_linear(system._handle, trajectory._spec(), method, options, progress)
+    handle = _core.invert_linear(system._handle, trajectory._arg(), method, options, progress)
     return LinearInverse(handle, system, trajectory, step)
 
 
 def _discrete_inverse(system: LinearSystem, trajectory: Any, options: dict[str, Any]) -> DiscreteInverse:
     """Unpickle a :class:`DiscreteInverse`: the same inverse, recomputed from its inputs."""
-    return stable_inverse_linear(system, trajectory, "exact", None, None, **options)  # type: ignore[return-value]
+    return stable_inverse_linear(system, trajectory, "auto", None, None, **options)  # type: ignore[return-value]

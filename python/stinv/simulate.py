@@ -168,7 +168,7 @@ def simulate(
     params: Parameters | Mapping[str, Any] | None = None,
     controller: str = "stable-inversion",
     trajectory: Trajectory | None = None,
-    method: str = "exact",
+    method: str = "auto",
     *,
     ap: float | None = None,
     ad: float | None = None,
@@ -199,7 +199,7 @@ def simulate(
         One of :data:`CONTROLLERS`.
     trajectory : Trajectory, optional
         The desired output (the paper's by default).
-    method : {"exact", "paper", "spectral"}, optional
+    method : {"auto", "exact", "paper", "spectral"}, optional
         The stable inverse used by ``"stable-inversion"``.
     ap, ad : float, optional
         The PD gains of (25) (default: the paper's 30300 and 1616).
@@ -309,7 +309,7 @@ def simulate(
             plant_handle = other._with_parameters(plant)._handle
         return Simulation(
             _core.simulate_system(
-                other._handle, traj._spec(), plant_handle, solver, controller_table, sim, controller
+                other._handle, traj._arg(), plant_handle, solver, controller_table, sim, controller
             )
         )
     assert isinstance(system, Robot)  # as_system returns one of the four kinds

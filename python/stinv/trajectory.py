@@ -122,7 +122,7 @@ class Trajectory:
     0.25
     """
 
-    __slots__ = ("_kind", "_t0", "_tf", "_start", "_height", "_extra", "_smoothness")
+    __slots__ = ("_kind", "_t0", "_tf", "_start", "_height", "_extra", "_smoothness", "_handle")
     _kind: str
     _t0: float
     _tf: float
@@ -130,6 +130,7 @@ class Trajectory:
     _height: float
     _extra: tuple[tuple[str, Any], ...]
     _smoothness: int
+    _handle: Any
 
     def __init__(
         self,
@@ -146,18 +147,23 @@ class Trajectory:
         self._set(spec, kind)
 
     def _set(self, spec: dict[str, Any], kind: str) -> None:
-        """Validate ``spec`` in the core and keep its resolved fields."""
-        resolved = dict(_core.check_trajectory(spec))
+        """Validate and compile ``spec`` in the core once (a spline is fitted once), and keep
+        the compiled handle and its resolved fields (sample arrays as read-only arrays)."""
+        handle, resolved = _core.compile_trajectory(spec)
+        resolved = dict(resolved)
         a, b = resolved.pop("rest")
         t0, tf = resolved.pop("transition")
         smoothness = resolved.pop("continuity")
+        for v in resolved.values():
+            if isinstance(v, np.ndarray):
+                v.flags.writeable = False
         extra = tuple(
             (k, tuple(v) if isinstance(v, list) else v)
             for k, v in sorted(resolved.items())
             if k not in ("kind", "t0", "tf", "start", "height")
         )
         for slot, value in zip(
-            Trajectory.__slots__, (kind, float(t0), float(tf), float(a), float(b - a), extra, smoothness)
+            Trajectory.__slots__, (kind, float(t0), float(tf), float(a), float(b - a), extra, smoothness, handle)
         ):
             object.__setattr__(self, slot, value)
 
@@ -208,8 +214,13 @@ class Trajectory:
         else:
             spec = {"kind": self._kind, "t0": self._t0, "tf": self._tf, "start": self._start, "height": self._height}
         for k, v in self._extra:
-            spec[k] = list(v) if isinstance(v, tuple) else v
+            spec[k] = list(v) if isinstance(v, tuple) else v.tolist() if isinstance(v, np.ndarray) else v
         return spec
+
+    def _arg(self) -> Any:
+        """The trajectory as the core's functions take it: the compiled handle (nothing is
+        converted or fitted again)."""
+        return self._handle
 
     # -- fields -------------------------------------------------------------------------------
 
@@ -257,7 +268,8 @@ class Trajectory:
         # The septic is the polynomial of smoothness 3: equal, whichever way it was written.
         if self._kind in ("septic", "polynomial") and self._smoothness == 3:
             return ("septic", self._t0, self._tf, self._start, self._height)
-        return (self._kind, self._t0, self._tf, self._start, self._height, self._extra)
+        extra = tuple((k, (v.dtype.str, v.tobytes()) if isinstance(v, np.ndarray) else v) for k, v in self._extra)
+        return (self._kind, self._t0, self._tf, self._start, self._height, extra)
 
     # -- evaluation ---------------------------------------------------------------------------
 
@@ -291,7 +303,7 @@ class Trajectory:
         """
         arr = _times(t)
         flat = np.ascontiguousarray(arr.reshape(-1))
-        jet = _core.trajectory_jet(self._spec(), flat)
+        jet = self._handle.jet(flat)
         if arr.ndim == 0:
             return OutputJet(*(float(v) for v in jet[0]))
         return OutputJet(*(jet[:, k].reshape(arr.shape) for k in range(4)))
@@ -432,8 +444,8 @@ class SampledTrajectory(Trajectory):
         yy = _samples("values", y)
         spec: dict[str, Any] = {
             "kind": "samples",
-            "times": tt.tolist(),
-            "values": yy.tolist(),
+            "times": tt,
+            "values": yy,
             "degree": _count("degree", degree),
         }
         if smoothing is not None:

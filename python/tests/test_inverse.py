@@ -126,7 +126,7 @@ def test_diagnostics(paper_inverse):
     assert r.replay_max_error is not None and r.replay_max_error < 1e-8
     assert r.u_max == pytest.approx(np.max(np.abs(r.u_d)), rel=1e-3)
     assert r.n_stable == 6 and r.T.shape == (8, 8)
-    assert r.options["method"] == "exact" and r.options["rtol"] == 1e-10
+    assert r.options["method"] == "auto" and r.options["rtol"] == 1e-10
     assert "StableInverse" in repr(r)
 
 

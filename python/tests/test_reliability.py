@@ -3,6 +3,8 @@ silently or reported misleadingly is an error naming the cause."""
 
 from __future__ import annotations
 
+import subprocess
+
 import numpy as np
 import pytest
 import tomllib
@@ -173,6 +175,25 @@ def test_a_capped_window_carries_its_note():
     assert r.window_note is not None and "max_padding = 0.5" in r.window_note
     assert (r.t_start, r.t_end) == (0.5, 2.5)
     assert stinv.stable_inverse(padding=1.0).window_note is None
+    assert r.note == r.window_note
+
+
+def test_a_fast_zero_is_solved_by_collocation_and_stiff_sweeps_say_so():
+    # (s - 1e4) / ((s+1)(s+2)(s+3)): the explicit sweeps ran at their stability limit and gave
+    # u_d 41 % of its peak off without a word. The truth: u = (1 / (s - a)) w, w = den(s) y_d,
+    # for the septic move of 1 over [1, 2]; at t = 1.5, where the jumps of y_d^(4) at 1 and 2
+    # are 5000 time constants away, the series u = -(1/a) sum_k w^(k) / a^k is exact.
+    a = 1e4
+    g = stinv.LinearSystem.from_tf([1.0, -a], [1.0, 6.0, 11.0, 6.0])
+    traj = stinv.SepticTrajectory(t0=1.0, tf=2.0, height=1.0)
+    r = stinv.stable_inverse(g, traj)
+    assert r.method == "spectral" and r.note is None
+    s = np.polynomial.Polynomial([0, 0, 0, 0, 35, -84, 70, -20])  # y_d in s = t - 1
+    w = s.deriv(3) + 6 * s.deriv(2) + 11 * s.deriv(1) + 6 * s
+    truth = -sum(w.deriv(k)(0.5) / a**k for k in range(8)) / a
+    assert abs(float(r.evaluate(1.5).u_d) - truth) < 1e-9 * abs(truth) + 1e-12
+    sweeps = stinv.stable_inverse(g, traj, method="exact")
+    assert sweeps.method == "exact" and "stiff" in sweeps.note
 
 
 def discrete_system():
@@ -253,3 +274,52 @@ def test_simulate_arguments_are_option_errors_naming_them():
         with pytest.raises(stinv.OptionError) as e:
             stinv.simulate(**kw)
         assert e.value.name == name, kw
+
+
+@pytest.mark.parametrize("solver", ["", "[solver]\ntail_tol = 1e-3\n", "[solver]\ntail_tol = 1e-9\nmax_padding = 0.5\n"])
+def test_a_discrete_config_gives_the_cli_inverse(tmp_path, solver):
+    # Python's Config ignored [solver] tail_tol (and used 1e-12 where the CLI used 1e-6): the
+    # same file gave two output ranges. Both now read [solver] the same way.
+    from test_simulate import _cli
+
+    cli = _cli()
+    if cli is None:
+        pytest.skip("the stinv binary is not built")
+    text = (
+        '[system]\nkind = "linear"\nnum = [1.0, -1.5, 0.44]\nden = [1.0, -1.4, 0.63, -0.09]\ndt = 0.02\n'
+        '[trajectory]\nkind = "septic"\nt0 = 1.0\ntf = 2.0\nheight = 1.0\n' + solver
+    )
+    path = tmp_path / "d.toml"
+    path.write_text(text)
+    out = tmp_path / "u.csv"
+    subprocess.run([str(cli), "invert", "--config", str(path), "--quiet", "--out", str(out)], check=True, capture_output=True)
+    header = out.read_text().splitlines()[0].split(",")
+    cols = (header.index("k"), header.index("u_d"))
+    rows = np.loadtxt(out, delimiter=",", skiprows=1, ndmin=2, usecols=cols)
+    r = stinv.parse_config(text).stable_inverse()
+    assert len(r.u_d) == len(rows), (len(r.u_d), len(rows))
+    assert np.array_equal(r.k, rows[:, 0])
+    assert np.allclose(r.u_d, rows[:, 1], rtol=1e-12, atol=1e-15)
+
+
+def test_a_dt_too_fine_is_refused_before_the_solve():
+    # It was checked only when the result was made, after seconds of solving: the progress
+    # callback shows whether an iteration ran.
+    calls = []
+    with pytest.raises(stinv.OptionError) as e:
+        stinv.stable_inverse(dt=1e-9, progress=lambda *a: calls.append(a))
+    assert e.value.name == "dt" and calls == []
+
+
+def test_a_sampled_reference_is_fitted_once():
+    # Each evaluate (and each inversion) converted the samples and fitted the spline again:
+    # evaluating a 5e6-sample reference in a loop did not finish in a minute.
+    t = np.linspace(1.0, 2.0, 20_001)
+    traj = stinv.Trajectory.from_samples(t, 0.5 * (1 - np.cos(np.pi * (t - 1))))
+    before = stinv._core.spline_fits()
+    for x in np.linspace(0.5, 2.5, 50):
+        traj.evaluate(x)
+    stinv.stable_inverse(stinv.LinearSystem.from_tf([-1.0, 1.0], [1.0, 6.0, 11.0, 6.0]), traj, dt=0.01)
+    assert stinv._core.spline_fits() == before
+    assert abs(float(traj(1.5)) - 0.5) < 1e-9
+    assert traj.times.nbytes == 8 * len(t) and not traj.values.flags.writeable

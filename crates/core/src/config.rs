@@ -17,7 +17,7 @@
 //! height = 2.0
 //!
 //! [solver]                     # stable inversion options (see InversionOptions)
-//! method = "exact"
+//! method = "auto"                # or "exact", "spectral", "paper"
 //! padding = 1.0                # unset: the window is sized from the zero dynamics
 //! rtol = 1e-10
 //!

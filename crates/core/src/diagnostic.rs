@@ -404,6 +404,9 @@ impl Diagnose for InversionError {
             InversionError::System(s) => s.diagnose(),
             InversionError::UnknownName(n) => n.diagnose(),
             InversionError::Split { at, error } => split_diagnosis(error, Some(*at), self),
+            InversionError::SlowZeroDynamics { at, re, im, .. } => d(Category::Hyperbolicity)
+                .with("eigenvalue", Field::Complex { re: *re, im: *im })
+                .with("at", Field::Float(*at)),
             InversionError::InvalidWindow { t_start, t_end, .. } => {
                 d(Category::Option).named("window", Field::Str(format!("[{t_start}, {t_end}]")))
             }

@@ -212,3 +212,79 @@ fn samples_of_the_septic_give_the_septics_inverse() {
         assert!(worst < 1e-8 * peak, "{method}: {worst:e} of {peak}");
     }
 }
+
+/// `Method::Auto` on stiff zero dynamics (a 0.1 mm pendulum: `lambda = +-313 1/s` over a 1.5 s
+/// move, stiffness 470): the spectral method, which agrees with the exact sweeps run at a
+/// tolerance where they are accuracy-limited; where the collocation's linearised iteration
+/// does not contract (a 20 m move tilts the pendulum far off the linearisation), the exact
+/// sweeps with a note that says so.
+#[test]
+fn auto_takes_collocation_on_stiff_zero_dynamics_and_falls_back_to_the_sweeps() {
+    let p = CartPole {
+        l: 1e-4,
+        ..CartPole::default()
+    };
+    let plant = p.plant().unwrap();
+    let traj = RestToRest::septic(1.0, 2.5, 0.0, 0.5).unwrap();
+    let auto = invert(&plant, &traj, &InversionOptions::default(), &mut NoObserver).unwrap();
+    assert_eq!(auto.method, Method::Spectral);
+    assert!(auto.note.is_none(), "{:?}", auto.note);
+    let tight = InversionOptions {
+        rtol: 1e-13,
+        ..InversionOptions::with_method(Method::Exact)
+    };
+    let sweeps = invert(&plant, &traj, &tight, &mut NoObserver).unwrap();
+    assert!(sweeps.note.as_deref().unwrap_or("").contains("stiff"));
+    let times: Vec<f64> = (0..=300).map(|i| 0.5 + i as f64 * 0.01).collect();
+    let (a, b) = (
+        auto.points_at(&times).unwrap(),
+        sweeps.points_at(&times).unwrap(),
+    );
+    let peak = b.iter().fold(0.0f64, |m, q| m.max(q.u.abs()));
+    let worst = a
+        .iter()
+        .zip(&b)
+        .fold(0.0f64, |m, (x, y)| m.max((x.u - y.u).abs()));
+    assert!(
+        worst < 1e-7 * peak,
+        "auto vs tight sweeps: {worst:e} of {peak:e}"
+    );
+
+    let far = RestToRest::septic(1.0, 2.5, 0.0, 20.0).unwrap();
+    let inv = invert(&plant, &far, &InversionOptions::default(), &mut NoObserver).unwrap();
+    assert_eq!(inv.method, Method::Exact);
+    let note = inv.note.clone().unwrap_or_default();
+    assert!(
+        note.contains("did not converge") && note.contains("stiff"),
+        "{note}"
+    );
+}
+
+/// A pendulum so slow (g = 1e-6: `lambda = +-1.4e-3 1/s`) that its tails decay by 13 % over
+/// the largest padding of 100 s: refused up front, naming the eigenvalue, instead of an
+/// iteration that ran to its cap (the misleading "backward sweep" errors); a window
+/// long enough for the tails (given explicitly) is the user's choice and runs.
+#[test]
+fn zero_dynamics_too_slow_for_the_padding_are_refused_naming_the_eigenvalue() {
+    let p = CartPole {
+        g: 1e-6,
+        ..CartPole::default()
+    };
+    let plant = p.plant().unwrap();
+    let traj = RestToRest::septic(1.0, 2.5, 0.0, 0.5).unwrap();
+    let lambda = (p.g / p.l).sqrt();
+    match invert(&plant, &traj, &InversionOptions::default(), &mut NoObserver) {
+        Err(e @ stinv::inversion::InversionError::SlowZeroDynamics { re, .. }) => {
+            assert!(
+                (re.abs() - lambda).abs() < 1e-9 * lambda,
+                "{re} vs {lambda}"
+            );
+            let text = e.to_string();
+            assert!(
+                text.contains("max_padding = 100") && text.contains("1.4142e-3"),
+                "{text}"
+            );
+        }
+        other => panic!("expected SlowZeroDynamics, got {other:?}"),
+    }
+}

@@ -77,7 +77,7 @@ fn the_automatic_window_makes_the_tails_negligible() {
     let (before, after) = (1.0 - inv.t_start, inv.t_end - 2.0);
     assert!((before - 1e6f64.ln() / 6.12).abs() < 0.01, "{before}");
     assert!((after - 1e6f64.ln() / 1.40).abs() < 0.05, "{after}");
-    assert!(inv.window_note.is_none());
+    assert!(inv.note.is_none());
     assert!(
         inv.tail_start < 1e-5 && inv.tail_end < 1e-5,
         "{} {}",
@@ -106,7 +106,7 @@ fn the_automatic_window_makes_the_tails_negligible() {
     )
     .unwrap();
     assert_eq!(capped.t_end, 4.0);
-    let note = capped.window_note.clone().unwrap();
+    let note = capped.note.clone().unwrap();
     assert!(
         note.contains("max_padding") && note.contains("end"),
         "{note}"
@@ -583,7 +583,7 @@ fn rk45_and_dop853_sweeps_give_the_same_inverse() {
         assert!(worst < 1e-7, "{method}: max |du_d| = {worst:e}");
         let (e_rk, e_dp) = (rk.replay_max_error.unwrap(), dp.replay_max_error.unwrap());
         match method {
-            Method::Exact | Method::Spectral => {
+            Method::Auto | Method::Exact | Method::Spectral => {
                 assert!(e_rk < 1e-9 && e_dp < 1e-9, "{e_rk:e} {e_dp:e}")
             }
             // The paper's approximation error is the method's, not the integrator's.

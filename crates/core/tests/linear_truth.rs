@@ -687,7 +687,6 @@ fn a_stiff_unstable_plant_spends_one_replay_budget() {
 /// A fast zero, `(s -+ 1e4) / ((s + 1)(s + 2)(s + 3))`: `u_d` against the partial fractions
 /// (and, at `t = 1.5`, the series `-(1/1e4) sum (D/1e4)^k (D+1)(D+2)(D+3) y` of the issue).
 #[test]
-#[ignore = "issue 27, open: the normal form's u cancels to 1e-3 of its terms (39 % of the peak off); needs the linear solver of issue 22"]
 fn a_fast_zero_matches_partial_fractions() {
     let den = from_roots(&[-1.0, -2.0, -3.0]);
     let (traj, y) = septic_reference();
@@ -696,9 +695,26 @@ fn a_fast_zero_matches_partial_fractions() {
         let inv = invert(&plant, &traj, &InversionOptions::default(), &mut NoObserver).unwrap();
         let mut peak = 0.0f64;
         let mut worst = 0.0f64;
+        // The truth as `u = (1 / (s - zero)) w` with `w = den(s) y_d` (a continuous piecewise
+        // polynomial, y_d being C^3): partial fractions would cancel terms of 1e8 to a result
+        // of 1e-3 and carry errors of 1e-8 themselves.
+        let mut p = vec![0.0; y.p.len()];
+        let mut dk = y.p.clone();
+        for c in &den {
+            for (pi, di) in p.iter_mut().zip(&dk) {
+                *pi += c * di;
+            }
+            dk = deriv(&dk);
+        }
+        let w = Piecewise {
+            t0: y.t0,
+            t1: y.t1,
+            p,
+            h: den[0] * y.h,
+        };
         for i in 0..=1300 {
             let t = -5.0 + i as f64 * 0.01;
-            let want = truth(1.0, &[zero], &den, &y, t);
+            let want = w.filter(zero, t);
             let got = inv.eval(t).unwrap().u;
             peak = peak.max(want.abs());
             worst = worst.max((got - want).abs());
@@ -712,7 +728,30 @@ fn a_fast_zero_matches_partial_fractions() {
             let u = inv.eval(1.5).unwrap().u;
             assert!((u.abs() - 0.0025468).abs() < 5e-7, "u_d(1.5) = {u}");
         }
+        // `auto` solved the linear problem by collocation; the sweeps, asked for explicitly,
+        // run at their stability limit there (41 % of the peak off) and say so.
+        assert_eq!(inv.method, Method::Spectral);
+        assert!(inv.note.is_none(), "{:?}", inv.note);
+        let sweeps = invert(
+            &plant,
+            &traj,
+            &InversionOptions::with_method(Method::Exact),
+            &mut NoObserver,
+        )
+        .unwrap();
+        let note = sweeps.note.clone().unwrap_or_default();
+        assert!(note.contains("stiff") && note.contains("1.000e4"), "{note}");
     }
+    // Below the stiffness threshold the sweeps are accurate and say nothing: a zero at 30.
+    let plant = LinearPlant::from_tf(&[1.0, -30.0], &hi_first(&den)).unwrap();
+    let sweeps = invert(
+        &plant,
+        &traj,
+        &InversionOptions::with_method(Method::Exact),
+        &mut NoObserver,
+    )
+    .unwrap();
+    assert!(sweeps.note.is_none(), "{:?}", sweeps.note);
 }
 
 /// Zeros near the unit circle: the long tail is computed when it fits the cap (1.001 needs

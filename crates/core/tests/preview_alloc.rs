@@ -1,26 +1,40 @@
 //! The preview inverse never allocates after construction: a counting global allocator.
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 use stinv::plants::linear::DiscretePlant;
 use stinv::preview::PreviewInverse;
 
-/// The system allocator, counting allocations and reallocations.
+/// The system allocator, counting the allocations and reallocations of each thread (the test
+/// harness's own threads allocate at times of their own: a process-wide count made the test
+/// fail about one run in two).
 struct Counting;
 
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count() {
+    // `try_with`: no count (and no panic) while a thread's locals are torn down.
+    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+}
+
+/// This thread's allocations so far.
+fn allocations() -> usize {
+    ALLOCATIONS.with(Cell::get)
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        count();
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        count();
         unsafe { System.realloc(ptr, layout, new_size) }
     }
 }
@@ -40,7 +54,7 @@ fn push_and_reset_never_allocate() {
     .unwrap();
     for plant in [small, mixed] {
         let mut inv = PreviewInverse::new(&plant, 50).unwrap();
-        let before = ALLOCATIONS.load(Ordering::SeqCst);
+        let before = allocations();
         let mut outputs = 0usize;
         let mut sum = 0.0;
         for k in 0..100_000u32 {
@@ -55,7 +69,7 @@ fn push_and_reset_never_allocate() {
         }
         // A rejected sample is an error value: no allocation either.
         assert!(inv.push(f64::NAN).is_err());
-        let after = ALLOCATIONS.load(Ordering::SeqCst);
+        let after = allocations();
         assert!(outputs > 99_000 && sum.is_finite());
         assert_eq!(after - before, 0, "{} allocations", after - before);
     }

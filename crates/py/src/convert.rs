@@ -66,9 +66,13 @@ pub fn trajectory(kind: &str, t0: f64, tf: f64, start: f64, height: f64) -> Resu
     })?)
 }
 
-/// A trajectory from Python: a dict shaped like the TOML `[trajectory]` table (every kind,
-/// samples included), or the tuple `(kind, t0, tf, start, height)`.
+/// A trajectory from Python: a compiled one (`_core.CompiledTrajectory`, cloned), a dict shaped
+/// like the TOML `[trajectory]` table (every kind, samples included), or the tuple
+/// `(kind, t0, tf, start, height)`.
 pub fn trajectory_arg(v: &Bound<'_, PyAny>) -> Result<Trajectory> {
+    if let Ok(compiled) = v.cast::<crate::trajectory::PyTrajectory>() {
+        return Ok(compiled.get().inner.clone());
+    }
     if let Ok((kind, t0, tf, start, height)) = v.extract::<(String, f64, f64, f64, f64)>() {
         return trajectory(&kind, t0, tf, start, height);
     }
@@ -99,6 +103,9 @@ pub fn trajectory_arg(v: &Bound<'_, PyAny>) -> Result<Trajectory> {
                     None => e,
                 }
             };
+            if name == "times" || name == "values" {
+                continue; // checked as they are read, below
+            }
             if let Ok(x) = item.extract::<f64>() {
                 if !x.is_finite() {
                     return Err(bad(None, x));
@@ -110,13 +117,51 @@ pub fn trajectory_arg(v: &Bound<'_, PyAny>) -> Result<Trajectory> {
             }
         }
     }
-    let value = to_json("trajectory", v)?;
-    let spec: TrajectorySpec = serde_json::from_value(value).map_err(|e| {
+    // The samples of a sampled reference (millions, perhaps) are read as they are, not through
+    // JSON values; the other fields go through serde, which names unknown keys.
+    let d = v
+        .cast::<PyDict>()
+        .map_err(|e| Error::type_error(e.to_string()))?;
+    let mut samples = [None, None];
+    let rest = PyDict::new(v.py());
+    for (key, item) in d.iter() {
+        let name: String = key.extract().unwrap_or_default();
+        match name.as_str() {
+            "times" | "values" => {
+                let xs = match item.extract::<numpy::PyReadonlyArray1<'_, f64>>() {
+                    Ok(a) => a.as_array().to_vec(),
+                    Err(_) => item.extract::<Vec<f64>>().map_err(|_| {
+                        Error::new(
+                            crate::error::Kind::Trajectory,
+                            format!("trajectory {name} must be a 1-D sequence of numbers"),
+                        )
+                        .with("name", Attr::Str(name.clone()))
+                    })?,
+                };
+                if let Some((i, x)) = xs.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+                    return Err(Error::new(
+                        crate::error::Kind::Trajectory,
+                        format!("trajectory {name}[{i}] = {x} is not finite"),
+                    )
+                    .with("name", Attr::Str(name.clone()))
+                    .with("value", Attr::Float(*x))
+                    .with("index", Attr::Int(i)));
+                }
+                samples[usize::from(name == "values")] = Some(xs);
+            }
+            _ => rest.set_item(key, item)?,
+        }
+    }
+    let value = to_json("trajectory", rest.as_any())?;
+    let mut spec: TrajectorySpec = serde_json::from_value(value).map_err(|e| {
         Error::new(
             crate::error::Kind::Trajectory,
             format!("invalid trajectory: {e}"),
         )
     })?;
+    let [times, values] = samples;
+    spec.times = times;
+    spec.values = values;
     Ok(Trajectory::try_from(spec)?)
 }
 
@@ -126,7 +171,10 @@ pub fn method(name: &str) -> Result<Method> {
         Error::option(
             "method",
             Attr::Str(name.to_string()),
-            format!("unknown method '{name}' (expected 'exact' or 'paper')"),
+            format!(
+                "unknown method '{name}' (expected {})",
+                Method::NAMES.join(", ")
+            ),
         )
     })
 }
@@ -272,7 +320,7 @@ pub fn inversion_options(
                 Error::option(
                     "method",
                     Attr::Object(value.clone().unbind()),
-                    "method must be 'exact' or 'paper'",
+                    format!("method must be a str, one of {}", Method::NAMES.join(", ")),
                 )
             })?)?;
             map.insert(name, Value::String(m.name().to_string()));

@@ -12,6 +12,7 @@ mod convert;
 mod error;
 mod linear;
 mod mechanical;
+mod trajectory;
 
 use numpy::ndarray::Array2;
 use numpy::IntoPyArray;
@@ -25,7 +26,6 @@ use std::sync::Arc;
 use stinv::config::ControllerKind;
 use stinv::inversion::{self, Cancellable, InversionOptions, IterationInfo};
 use stinv::plants::robot::PARAMETER_NAMES;
-use stinv::reference::Reference;
 
 use stinv::config::Role;
 use stinv::inversion::InversionReport;
@@ -51,45 +51,6 @@ fn check_parameters<'py>(
 ) -> Result<Bound<'py, PyDict>> {
     let robot = convert::robot(overrides, variant)?;
     Ok(convert::parameters_dict(py, robot.params())?)
-}
-
-/// Validate a trajectory (a dict as the TOML `[trajectory]` table, or the 5-tuple); returns
-/// its resolved fields as a dict (every field given; samples smoothed) with its rest values
-/// and transition.
-#[pyfunction]
-fn check_trajectory<'py>(
-    py: Python<'py>,
-    trajectory: &Bound<'py, PyAny>,
-) -> Result<Bound<'py, PyAny>> {
-    let traj = convert::trajectory_arg(trajectory)?;
-    let d = convert::to_py(py, &traj)?;
-    let (a, b) = traj.rest();
-    let (t0, tf) = traj.transition();
-    d.set_item("rest", (a, b))?;
-    d.set_item("transition", (t0, tf))?;
-    d.set_item("continuity", traj.smoothness())?;
-    Ok(d)
-}
-
-/// `[y, y', y'', y''']` of a trajectory at each time (an `n x 4` array).
-#[pyfunction]
-fn trajectory_jet<'py>(
-    py: Python<'py>,
-    trajectory: &Bound<'py, PyAny>,
-    t: PyReadonlyArray1<'py, f64>,
-) -> Result<Bound<'py, PyArray2<f64>>> {
-    let traj = convert::trajectory_arg(trajectory)?;
-    let t = t.as_array();
-    if let Some(bad) = t.iter().find(|x| x.is_nan()) {
-        return Err(Error::new(
-            error::Kind::Trajectory,
-            format!("time t = {bad} is not a number"),
-        )
-        .with("name", error::Attr::Str("t".to_string()))
-        .with("value", error::Attr::Float(*bad)));
-    }
-    let jets: Vec<_> = t.iter().map(|&x| traj.jet(x, 3)).collect();
-    Ok(Array2::from_shape_fn((jets.len(), 4), |(i, j)| jets[i].d(j)).into_pyarray(py))
 }
 
 /// The linearised zero dynamics at the constant output `at`, as a dict of arrays and numbers.
@@ -133,15 +94,45 @@ fn zero_dynamics<'py>(
     Ok(d)
 }
 
+/// The number of samples of the grid `a, a + dt, .., b`, checked as the results check it
+/// (`OptionError` naming `dt` for a bad or too fine one): called before a solve, so that a `dt`
+/// too fine for the transition is refused before seconds of solving.
+#[pyfunction]
+fn check_grid(a: f64, b: f64, dt: f64) -> Result<usize> {
+    Ok(inversion::check_grid(a, b, dt)?)
+}
+
 /// The default inversion options with `method` and the overrides, validated, as a dict.
 #[pyfunction]
-#[pyo3(signature = (method="exact", options=None))]
+#[pyo3(signature = (method="auto", options=None))]
 fn inversion_options<'py>(
     py: Python<'py>,
     method: &str,
     options: Option<&Bound<'py, PyDict>>,
 ) -> Result<Bound<'py, PyAny>> {
     let opts = convert::inversion_options(method, options)?;
+    convert::to_py(py, &opts)
+}
+
+/// The options of a discrete plant's inverse from a configuration's solver options (a dict of
+/// `[solver]` keys over the defaults) and the plant's `dt`, as the command line reads them
+/// ([`stinv::scenario::discrete_options`]).
+#[pyfunction]
+#[pyo3(signature = (solver, dt))]
+fn discrete_options<'py>(
+    py: Python<'py>,
+    solver: Option<&Bound<'py, PyDict>>,
+    dt: f64,
+) -> Result<Bound<'py, PyAny>> {
+    let overrides = solver.map(|d| d.copy()).transpose()?;
+    if let Some(d) = &overrides {
+        // The method has nothing to do for a discrete plant (and may be any name here).
+        if d.contains("method")? {
+            d.del_item("method")?;
+        }
+    }
+    let solver = convert::inversion_options("auto", overrides.as_ref())?;
+    let opts = stinv::scenario::discrete_options(&solver, dt)?;
     convert::to_py(py, &opts)
 }
 
@@ -249,7 +240,7 @@ fn rows_dict<'py>(
 
 #[pymethods]
 impl PyStableInverse {
-    /// `"exact"` or `"paper"`.
+    /// The method that ran: `"exact"`, `"paper"` or `"spectral"` (`"auto"` resolved).
     #[getter]
     fn method(&self) -> &'static str {
         self.summary.method.name()
@@ -310,11 +301,12 @@ impl PyStableInverse {
     fn replay_rhs_evals(&self) -> usize {
         self.summary.replay_rhs_evals
     }
-    /// Why the window is what it is when `max_padding` capped its automatic sizing (the note
-    /// the CLI prints), else None.
+    /// What the caller should know about the result (the note the CLI prints): where
+    /// `max_padding` capped the automatic window, sweeps on zero dynamics too stiff for them,
+    /// a fallback of `method="auto"`; else None.
     #[getter]
-    fn window_note(&self) -> Option<String> {
-        self.summary.window_note.clone()
+    fn note(&self) -> Option<String> {
+        self.summary.note.clone()
     }
     /// Maximum `|u_d|` on the check grid.
     #[getter]
@@ -402,7 +394,7 @@ impl PyStableInverse {
 /// solver options by name; `progress(iteration, change, rhs_evals)` is called after each
 /// iteration with the GIL held. The computation itself runs with the GIL released.
 #[pyfunction]
-#[pyo3(signature = (parameters, variant, trajectory, method="exact", options=None, progress=None))]
+#[pyo3(signature = (parameters, variant, trajectory, method="auto", options=None, progress=None))]
 fn invert(
     py: Python<'_>,
     parameters: Option<&Bound<'_, PyDict>>,
@@ -418,7 +410,7 @@ fn invert(
 
 /// Compute the stable inverse of a continuous linear plant (as [`invert`]).
 #[pyfunction]
-#[pyo3(signature = (system, trajectory, method="exact", options=None, progress=None))]
+#[pyo3(signature = (system, trajectory, method="auto", options=None, progress=None))]
 fn invert_linear(
     py: Python<'_>,
     system: &linear::PyLinearSystem,
@@ -438,7 +430,7 @@ fn invert_linear(
 
 /// Compute the stable inverse of a mechanical plant given as expressions (as [`invert`]).
 #[pyfunction]
-#[pyo3(signature = (system, trajectory, method="exact", options=None, progress=None))]
+#[pyo3(signature = (system, trajectory, method="auto", options=None, progress=None))]
 fn invert_mechanical(
     py: Python<'_>,
     system: &mechanical::PyMechanicalSystem,
@@ -474,7 +466,7 @@ fn system_from_table(system: &Bound<'_, PyAny>) -> Result<Arc<dyn DynSystem>> {
 
 /// Compute the stable inverse of the system of a `[system]` table (as [`invert`]).
 #[pyfunction]
-#[pyo3(signature = (system, trajectory, method="exact", options=None, progress=None))]
+#[pyo3(signature = (system, trajectory, method="auto", options=None, progress=None))]
 fn invert_table(
     py: Python<'_>,
     system: &Bound<'_, PyAny>,
@@ -814,6 +806,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<linear::PyLinearSystem>()?;
     m.add_class::<linear::PyDiscreteInverse>()?;
     m.add_class::<mechanical::PyMechanicalSystem>()?;
+    m.add_class::<trajectory::PyTrajectory>()?;
+    m.add_function(wrap_pyfunction!(trajectory::compile_trajectory, m)?)?;
+    m.add_function(wrap_pyfunction!(trajectory::spline_fits, m)?)?;
     m.add_function(wrap_pyfunction!(mechanical::mechanical_system, m)?)?;
     m.add_function(wrap_pyfunction!(mechanical::compilations, m)?)?;
     m.add_function(wrap_pyfunction!(invert_mechanical, m)?)?;
@@ -842,10 +837,10 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(invert_linear, m)?)?;
     m.add_function(wrap_pyfunction!(default_parameters, m)?)?;
     m.add_function(wrap_pyfunction!(check_parameters, m)?)?;
-    m.add_function(wrap_pyfunction!(check_trajectory, m)?)?;
-    m.add_function(wrap_pyfunction!(trajectory_jet, m)?)?;
     m.add_function(wrap_pyfunction!(zero_dynamics, m)?)?;
     m.add_function(wrap_pyfunction!(inversion_options, m)?)?;
+    m.add_function(wrap_pyfunction!(discrete_options, m)?)?;
+    m.add_function(wrap_pyfunction!(check_grid, m)?)?;
     m.add_function(wrap_pyfunction!(sim_integrator, m)?)?;
     m.add_function(wrap_pyfunction!(config_from_toml, m)?)?;
     m.add_function(wrap_pyfunction!(config_from_file, m)?)?;

@@ -91,11 +91,10 @@ pub fn run(args: &InvertArgs) -> anyhow::Result<()> {
     }
     let system = system_from_config(&cfg, Role::Model)?;
     let quiet = args.quiet;
-    let method = cfg.solver.method;
     let mut progress = |i: &IterationInfo| {
         if !quiet {
             eprint!(
-                "\r{method} iteration {:>3}: change {:.3e}  ({} rhs evaluations)   ",
+                "\riteration {:>3}: change {:.3e}  ({} rhs evaluations)   ",
                 i.iteration, i.change, i.rhs_evals
             );
         }
@@ -138,7 +137,7 @@ pub fn run(args: &InvertArgs) -> anyhow::Result<()> {
         summary.t_start,
         summary.t_end
     );
-    if let Some(note) = &summary.window_note {
+    if let Some(note) = &summary.note {
         outln!("note              {note}");
     }
     outln!(

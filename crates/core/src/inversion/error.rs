@@ -23,6 +23,26 @@ pub enum InversionError {
         /// The cause (in the message; not an error `source`, so chains do not repeat it).
         error: SplitError,
     },
+    /// A zero-dynamics eigenvalue of a nonlinear plant so close to the imaginary axis, on the
+    /// time scale of the largest padding, that its tail does not decay over the window: the
+    /// boundary conditions at the window's ends (the linearised manifolds at rest) do not hold
+    /// there, and the iteration would fail or converge to something else.
+    #[error(
+        "zero dynamics at y = {at}: the eigenvalue {re:.4e}{im:+.4e}j is too close to the imaginary axis for this window: over max_padding = {max_padding} s its tail decays only to {:.3} of its size (tails below tail_tol need {needed:.4e} s); raise max_padding to {needed:.4e}, or give window = [a, b]",
+        (-re.abs() * max_padding).exp()
+    )]
+    SlowZeroDynamics {
+        /// The constant output at which the eigenvalue was found.
+        at: f64,
+        /// Real part of the eigenvalue.
+        re: f64,
+        /// Its imaginary part.
+        im: f64,
+        /// The padding the option allows (s).
+        max_padding: f64,
+        /// The padding its tail needs to decay to `tail_tol` (s).
+        needed: f64,
+    },
     /// The solution window does not contain the transition `[t0, tf]`.
     #[error("window = [{t_start}, {t_end}] must contain the transition [{t0}, {tf}]")]
     InvalidWindow {

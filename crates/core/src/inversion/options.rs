@@ -9,8 +9,13 @@ crate::named_enum! {
     /// Which solution of the boundary value problem.
     #[derive(Default)]
     pub enum Method: "inversion method" {
-        /// The exact stable inverse (see the module docs).
+        /// The exact stable inverse, by the solver that suits the plant
+        /// ([`Method::resolve`]): the spectral method for a linear plant (a linear problem,
+        /// solved by one collocation solve) and for zero dynamics too stiff for explicit
+        /// sweeps, the exact method's sweeps otherwise.
         #[default]
+        Auto = "auto",
+        /// The exact stable inverse by sweeps (see the module docs).
         Exact = "exact",
         /// The paper's steps 1-6 as printed.
         Paper = "paper",
@@ -44,8 +49,31 @@ impl Integrator {
     pub fn resolve(self, method: Method) -> Self {
         match (self, method) {
             (Integrator::Auto, Method::Paper) => Integrator::Rk45,
-            (Integrator::Auto, Method::Exact | Method::Spectral) => Integrator::Dop853,
+            (Integrator::Auto, Method::Auto | Method::Exact | Method::Spectral) => {
+                Integrator::Dop853
+            }
             (other, _) => other,
+        }
+    }
+}
+
+/// The stiffness `max |lambda| (tf - t0)` of the zero dynamics (the largest eigenvalue of their
+/// linearisation at either rest, times the transition's length) above which explicit sweeps are
+/// stability-limited: DOP853's steps then sit at the edge of its stability region, where its
+/// error estimate no longer controls the error. Measured on `(s -/+ a) / ((s+1)(s+2)(s+3))`
+/// over a 1 s move: the sweeps' `u_d` is off by 6e-8 of its peak at `a = 300`, 6e-6 at 1000,
+/// 1.6 % at 3000 and 41 % at 1e4, while the spectral method stays within 5e-9.
+pub const STIFF: f64 = 300.0;
+
+impl Method {
+    /// The solver `Auto` stands for: [`Method::Spectral`] for a linear plant (`linear`, exact
+    /// tails) or zero dynamics of stiffness ([`STIFF`]) above 300, [`Method::Exact`]
+    /// otherwise; the other methods are returned unchanged.
+    pub fn resolve(self, linear: bool, stiffness: f64) -> Self {
+        match self {
+            Method::Auto if linear || stiffness > STIFF => Method::Spectral,
+            Method::Auto => Method::Exact,
+            other => other,
         }
     }
 }
@@ -76,7 +104,7 @@ pub const MAX_ATOL: f64 = 1e-2;
 /// by `ln(1 / tail_tol) / sigma_s`, where `sigma_u` is the slowest unstable rate at the start
 /// output and `sigma_s` the slowest stable rate at the final output, so that the tails
 /// outside the window have decayed to `tail_tol = 1e-6` of their size at the transition; each
-/// padding at most `max_padding = 100` s (the result's `window_note` says where the cap cut).
+/// padding at most `max_padding = 100` s (the result's `note` says where the cap cut).
 /// `padding = Some(p)` pads by `p` on both sides instead (the paper's own window `[0, 3]` is
 /// `padding = 1`), `window = Some([a, b])` sets it outright; `rtol = 1e-10`,
 /// `atol = 1e-12` for the sweeps; iteration threshold `tol = 1e-8` on `||z1 - z1^0||_inf` (`atol` and
@@ -145,7 +173,7 @@ pub struct InversionOptions {
 impl Default for InversionOptions {
     fn default() -> Self {
         Self {
-            method: Method::Exact,
+            method: Method::Auto,
             window: None,
             padding: None,
             tail_tol: 1e-6,
@@ -341,6 +369,17 @@ fn exact_pair<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<[f64; 2]>
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn auto_is_spectral_for_linear_or_stiff_plants_and_exact_otherwise() {
+        assert_eq!(Method::Auto.resolve(true, 1.0), Method::Spectral);
+        assert_eq!(Method::Auto.resolve(false, 2.0 * STIFF), Method::Spectral);
+        assert_eq!(Method::Auto.resolve(false, 0.5 * STIFF), Method::Exact);
+        for m in [Method::Exact, Method::Paper, Method::Spectral] {
+            assert_eq!(m.resolve(true, 1e9), m);
+        }
+        assert_eq!(InversionOptions::default().method, Method::Auto);
+    }
 
     #[test]
     fn integrator_names_resolve_and_round_trip() {

@@ -4,6 +4,7 @@
 use nalgebra::allocator::Allocator;
 use nalgebra::{DMatrix, DVector, DefaultAllocator, Dim, OMatrix, OVector, U1};
 
+use super::options::STIFF;
 use super::solution::{Half, HalfDense, Tail};
 use super::{Integrator, InversionError, InversionOptions, Method};
 use crate::integrate::{dop853, dopri5, Control, DenseStep, IntegrateError, Options, Stats};
@@ -300,7 +301,11 @@ where
 {
     pub(crate) system: &'a S,
     pub(crate) reference: &'a R,
+    /// The method solved with: `opts.method`, with [`Method::Auto`] resolved
+    /// ([`Method::resolve`]).
     pub(crate) method: Method,
+    /// `max |lambda| (tf - t0)` over the zero dynamics' eigenvalues at both rests.
+    pub(crate) stiffness: f64,
     pub(crate) integrator: Integrator,
     pub(crate) order: usize,
     pub(crate) split0: Split<S::Internal>,
@@ -313,7 +318,7 @@ where
     pub(crate) z_end: OVector<f64, S::Internal>,
     pub(crate) breaks: Vec<f64>,
     pub(crate) window: [f64; 2],
-    pub(crate) window_note: Option<String>,
+    pub(crate) note: Option<String>,
     /// Where results are shown by default: the window, or for exact tails the transition
     /// padded until the tails have decayed to `tail_tol`.
     pub(crate) output_window: [f64; 2],
@@ -397,7 +402,7 @@ where
         }
         let w0 = system.equilibrium(c0).map_err(SystemError::new)?;
         let w1 = system.equilibrium(c1).map_err(SystemError::new)?;
-        let (window, window_note, output_window) = match opts.fixed_window(reference) {
+        let (window, note, output_window) = match opts.fixed_window(reference) {
             Some(w) => (w, None, w),
             None => {
                 let (w, note) = auto_window(&split0, &split1, t0, tf, opts);
@@ -413,6 +418,10 @@ where
                 }
             }
         };
+        if opts.fixed_window(reference).is_none() && !system.exact_tails() {
+            slow_zero_dynamics(&split0, c0, true, opts)?;
+            slow_zero_dynamics(&split1, c1, false, opts)?;
+        }
         let [ta, tb] = window;
         if !(ta <= t0 && tb >= tf && ta < tb) {
             return Err(InversionError::InvalidWindow {
@@ -433,9 +442,22 @@ where
         let z_end_full = &split0.t_inv * (&w1 - &w0);
         // End condition of the exact method: L_u(c1) (w(tb) - w*(c1)) = 0 with
         // w = w0 + T1 z1 + T2 z2  =>  z2(tb) = K z1(tb) + k0.
-        let end_map = match opts.method {
+        // The stiffness max |lambda| (tf - t0) decides what `Method::Auto` stands for.
+        let stiffness = split0
+            .eigenvalues
+            .iter()
+            .chain(&split1.eigenvalues)
+            .map(|e| e.re.hypot(e.im))
+            .fold(0.0f64, f64::max)
+            * (tf - t0);
+        let method = opts.method.resolve(system.exact_tails(), stiffness);
+        let mut note = note;
+        if matches!(method, Method::Exact | Method::Paper) && stiffness > STIFF {
+            add_note(&mut note, stiff_note(stiffness, tf - t0, SPECTRAL_HINT));
+        }
+        let end_map = match method {
             Method::Paper => None,
-            Method::Exact | Method::Spectral => {
+            Method::Auto | Method::Exact | Method::Spectral => {
                 let lu = split1.unstable_rows();
                 let t1 = DMatrix::from_fn(nw, ns, |i, j| split0.t[(i, j)]);
                 let t2 = DMatrix::from_fn(nw, nw - ns, |i, j| split0.t[(i, ns + j)]);
@@ -455,8 +477,9 @@ where
         Ok(Self {
             system,
             reference,
-            method: opts.method,
-            integrator: opts.integrator.resolve(opts.method),
+            method,
+            stiffness,
+            integrator: opts.integrator.resolve(method),
             order,
             split0,
             split1,
@@ -466,7 +489,7 @@ where
             z_end,
             breaks: integration_breakpoints(reference, order),
             window,
-            window_note,
+            note,
             output_window,
             bound: opts.divergence_bound * move_size.max(1.0),
             tol: opts.tol * small,
@@ -524,7 +547,7 @@ where
         let (t0, tf) = self.reference.transition();
         match self.method {
             Method::Paper => (tf, ta, t0, tb),
-            Method::Exact | Method::Spectral => (tb, ta, ta, tb),
+            Method::Auto | Method::Exact | Method::Spectral => (tb, ta, ta, tb),
         }
     }
 
@@ -688,6 +711,36 @@ fn block_sizes(eigenvalues: &[crate::linalg::split::Eigenvalue]) -> Vec<usize> {
     sizes
 }
 
+/// [`InversionError::SlowZeroDynamics`] if the slowest unstable eigenvalue of `split` (`before`
+/// the move) or its slowest stable one (after it) decays by less than half over `max_padding`.
+fn slow_zero_dynamics<D: Dim>(
+    split: &Split<D>,
+    at: f64,
+    before: bool,
+    opts: &InversionOptions,
+) -> Result<(), InversionError>
+where
+    DefaultAllocator: Allocator<D, D>,
+{
+    let slowest = split
+        .eigenvalues
+        .iter()
+        .filter(|e| if before { e.re > 0.0 } else { e.re < 0.0 })
+        .min_by(|a, b| a.re.abs().total_cmp(&b.re.abs()));
+    match slowest {
+        Some(e) if e.re.abs() * opts.max_padding < std::f64::consts::LN_2 => {
+            Err(InversionError::SlowZeroDynamics {
+                at,
+                re: e.re,
+                im: e.im,
+                max_padding: opts.max_padding,
+                needed: (1.0 / opts.tail_tol).ln() / e.re.abs(),
+            })
+        }
+        _ => Ok(()),
+    }
+}
+
 /// The automatic window: the transition padded by the decay times of the slowest unstable
 /// mode at the start and the slowest stable mode at the end, capped.
 fn auto_window<D: Dim>(
@@ -722,3 +775,27 @@ where
     let note = (!notes.is_empty()).then(|| notes.join("; "));
     ([t0 - before, tf + after], note)
 }
+
+/// Append `text` to a result's note (`"; "` between notes).
+pub(crate) fn add_note(note: &mut Option<String>, text: String) {
+    match note {
+        Some(n) => {
+            n.push_str("; ");
+            n.push_str(&text);
+        }
+        None => *note = Some(text),
+    }
+}
+
+/// The note of sweeps on zero dynamics too stiff for them ([`STIFF`]), with what to do:
+/// `hint`.
+pub(crate) fn stiff_note(stiffness: f64, transition: f64, hint: &str) -> String {
+    format!(
+        "the zero dynamics are stiff for explicit sweeps (max |lambda| = {:.3e} over a {transition:.3e} s transition, stiffness {stiffness:.3e} > {STIFF}): their error estimate does not control u_d there, which may be off by percents; {hint}",
+        stiffness / transition
+    )
+}
+
+/// [`stiff_note`]'s hint where the spectral method can be asked for.
+pub(crate) const SPECTRAL_HINT: &str =
+    "method = \"spectral\" (or \"auto\") solves it by collocation, which is not step-limited";

@@ -52,9 +52,10 @@ pub struct InversionReport {
     /// Where the results are shown by default (the window, or a linear plant's transition
     /// with its tails).
     pub output_window: [f64; 2],
-    /// Why the window was capped, if it was.
+    /// What the caller should know: a capped window, stiff sweeps, a fallback (see
+    /// `StableInverse::note`).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub window_note: Option<String>,
+    pub note: Option<String>,
     /// Right-hand-side evaluations of the sweeps (of the collocation, for the spectral method).
     pub rhs_evals: usize,
     /// Accepted steps of the sweeps.
@@ -106,7 +107,7 @@ where
             tail_start: self.tail_start,
             tail_end: self.tail_end,
             output_window: self.output_window,
-            window_note: self.window_note.clone(),
+            note: self.note.clone(),
             rhs_evals: self.rhs_evals,
             steps: self.steps,
             n_stable: self.n_stable,

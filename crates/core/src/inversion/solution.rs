@@ -257,8 +257,10 @@ where
     /// Where results are shown by default (CSV, closed-loop span): the window, or for a plant
     /// with exact tails (linear) the transition padded until the tails decayed to `tail_tol`.
     pub output_window: [f64; 2],
-    /// Why the window is what it is, when the automatic sizing was capped by `max_padding`.
-    pub window_note: Option<String>,
+    /// What the caller should know about the result: where `max_padding` capped the
+    /// automatic window, sweeps run on zero dynamics too stiff for them, the solver `auto` fell
+    /// back to (notes joined by `"; "`).
+    pub note: Option<String>,
     /// The size of the unstable part at the window start relative to its largest size in the
     /// window (how much of the pre-actuation the window cuts; about `tail_tol` for the
     /// automatic window).

@@ -5,7 +5,7 @@ use nalgebra::{DMatrix, DVector, DefaultAllocator};
 
 use super::grid::named_grid;
 use super::observer::report;
-use super::problem::{diverged, GridSampler, Mixture, Part, PicardProblem};
+use super::problem::{add_note, diverged, stiff_note, GridSampler, Mixture, Part, PicardProblem};
 use super::replay::replay;
 use super::solution::{Half, HalfDense};
 use super::{
@@ -39,19 +39,80 @@ where
         + Allocator<S::Internal>
         + Allocator<S::Internal, S::Internal>,
 {
-    let problem = PicardProblem::new(system, reference, opts)?;
-    if opts.method == Method::Spectral {
-        return invert_spectral(&problem, opts, observer);
+    let mut problem = PicardProblem::new(system, reference, opts)?;
+    match problem.method {
+        // `Auto` chose collocation; where its mesh would be too large (a sampled reference with
+        // more breakpoints than MAX_PIECES) or, for a nonlinear plant, its linearised iteration
+        // does not contract, the sweeps solve it, and the note says why (and whether they ran
+        // at their stability limit).
+        Method::Spectral if opts.method == Method::Auto => {
+            match invert_spectral(&problem, opts, observer) {
+                Err(InversionError::TooManyPieces { pieces, max, .. }) => {
+                    fall_back(
+                        &mut problem,
+                        &format!("the spectral mesh would need {pieces:.0} pieces (at most {max})"),
+                    );
+                    invert_sweeps(&problem, opts, observer)
+                }
+                Err(InversionError::Diverged { .. }) if !system.exact_tails() => {
+                    fall_back(&mut problem, "the spectral method did not converge");
+                    invert_sweeps(&problem, opts, observer)
+                }
+                result => result,
+            }
+        }
+        Method::Spectral => invert_spectral(&problem, opts, observer),
+        Method::Auto | Method::Exact | Method::Paper => invert_sweeps(&problem, opts, observer),
     }
+}
+
+/// Switch `problem` from the collocation `auto` chose to the exact sweeps, noting `why` (and
+/// that the sweeps are stiff there, if they are).
+fn fall_back<S: NormalForm, R: Reference>(problem: &mut PicardProblem<'_, S, R>, why: &str)
+where
+    DefaultAllocator: Allocator<S::State>
+        + Allocator<S::State, S::State>
+        + Allocator<S::Internal>
+        + Allocator<S::Internal, S::Internal>,
+{
+    problem.method = Method::Exact;
+    let (t0, tf) = problem.reference.transition();
+    let mut note = format!("method auto: {why}; solved by the exact sweeps");
+    if problem.stiffness > super::options::STIFF {
+        note.push_str("; ");
+        note.push_str(&stiff_note(
+            problem.stiffness,
+            tf - t0,
+            "check u_d against a run at a tighter rtol",
+        ));
+    }
+    add_note(&mut problem.note, note);
+}
+
+/// The sweeps of the exact and the paper's method (Anderson-mixed Picard iteration).
+fn invert_sweeps<S, R>(
+    problem: &PicardProblem<'_, S, R>,
+    opts: &InversionOptions,
+    observer: &mut dyn Observer,
+) -> Result<StableInverse<S, R>, InversionError>
+where
+    S: NormalForm + Clone,
+    R: Reference + Clone,
+    DefaultAllocator: Allocator<S::State>
+        + Allocator<S::State, S::State>
+        + Allocator<S::Internal>
+        + Allocator<S::Internal, S::Internal>,
+{
+    let system = problem.system;
     let ns = problem.n_stable();
     let (_, _, fwd_from, fwd_to) = problem.spans();
     let grid = named_grid(fwd_from, fwd_to, opts.check_dt, "check_dt")?;
     // Anderson mixing (depth `opts.anderson`) of the stable part on the check grid: the next
     // input is a combination of the last outputs `g_j = G(x_j)` that minimises the linearised
     // residual; depth 0 is the paper's plain Picard iteration `x_{k+1} = g_k`.
-    let depth = match opts.method {
+    let depth = match problem.method {
         Method::Paper => 0,
-        Method::Exact | Method::Spectral => opts.anderson,
+        Method::Auto | Method::Exact | Method::Spectral => opts.anderson,
     };
     let mut outputs: Vec<Half<S::Internal>> = Vec::new(); // g_j, newest last
     let mut out_samples: Vec<Vec<f64>> = Vec::new(); // g_j on the grid (stable components)
@@ -222,7 +283,7 @@ where
 
     let stable = outputs.pop().unwrap_or_else(|| problem.zero_half());
     assemble(
-        &problem,
+        problem,
         opts,
         Outcome {
             stable,
@@ -327,11 +388,11 @@ where
     let tail_end = relative(after.z.amax(), z_max[0].max(after.z.amax()));
     let mut inv = StableInverse {
         integrator: problem.integrator,
-        method: opts.method,
+        method: problem.method,
         reference: reference.clone(),
         t_start: ta,
         t_end: tb,
-        window_note: problem.window_note.clone(),
+        note: problem.note.clone(),
         output_window: problem.output_window,
         tail_start,
         tail_end,

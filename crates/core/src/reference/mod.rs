@@ -29,7 +29,7 @@ mod trajectory;
 pub use closure::FnReference;
 pub use paper::PaperTrajectory;
 pub use polynomial::RestToRest;
-pub use spline::{SampledReference, DEFAULT_DEGREE};
+pub use spline::{spline_fits, SampledReference, DEFAULT_DEGREE};
 pub use trajectory::{Trajectory, TrajectorySpec, KINDS};
 
 use crate::system::{Jet, MAX_ORDER};

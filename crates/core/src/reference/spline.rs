@@ -100,6 +100,16 @@ impl From<SampledReference> for SplineFields {
     }
 }
 
+/// How many splines were fitted in this process (for tests that check a front end fits a
+/// sampled reference once, not per call).
+static FITS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+/// The number of spline fits ([`SampledReference::new`] and [`SampledReference::smoothed`])
+/// so far in this process.
+pub fn spline_fits() -> usize {
+    FITS.load(std::sync::atomic::Ordering::Relaxed)
+}
+
 impl SampledReference {
     /// The spline of odd `degree` (3 to 15) through `(t[i], y[i])`, at rest before `t[0]` and
     /// after the last time.
@@ -113,6 +123,7 @@ impl SampledReference {
     pub fn new(t: Vec<f64>, y: Vec<f64>, degree: usize) -> Result<Self, ReferenceError> {
         check(&t, &y, degree)?;
         let coef = coefficients(&t, &y, degree)?;
+        FITS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         Ok(Self { t, y, degree, coef })
     }
 

@@ -5,6 +5,7 @@ use nalgebra::DVector;
 use serde::Serialize;
 
 use crate::config::{Config, ConfigError, ControllerKind};
+use crate::inversion::InversionOptions;
 use crate::linalg::split::Eigenvalue;
 use crate::plants::linear::{
     Baseline, BaselineResult, DiscreteInverse, DiscreteOptions, DiscretePlant, LinearError,
@@ -91,6 +92,36 @@ pub struct DiscreteRun {
     pub diverged_at: Option<f64>,
 }
 
+/// The options of a discrete plant's inverse from a configuration's `[solver]`, as the command
+/// line and Python's `Config` both read them: `tail_tol` and `hyperbolicity_tol` as they are,
+/// and `max_padding` (seconds) as a cap in samples, `ceil(max_padding / dt)`, never below the
+/// discrete default of 100,000 samples (a coarse `dt` would otherwise cut the tails to a few
+/// samples) and at most 5e6.
+///
+/// # Errors
+/// [`ConfigError`] naming an invalid option.
+pub fn discrete_options(
+    solver: &InversionOptions,
+    dt: f64,
+) -> Result<DiscreteOptions, ConfigError> {
+    let max_tail = (solver.max_padding / dt).ceil();
+    let options = DiscreteOptions {
+        tail_tol: solver.tail_tol,
+        hyperbolicity_tol: solver.hyperbolicity_tol,
+        max_tail_samples: if max_tail.is_finite() {
+            (max_tail.max(DiscreteOptions::default().max_tail_samples as f64) as u64)
+                .min(MAX_TAIL_SAMPLES)
+        } else {
+            MAX_TAIL_SAMPLES
+        },
+    };
+    options.validate()?;
+    Ok(options)
+}
+
+/// The largest tail cap [`discrete_options`] gives, in samples (5e6).
+pub const MAX_TAIL_SAMPLES: u64 = 5_000_000;
+
 impl DiscreteScenario {
     /// The scenario of a configuration with a discrete plant (`None` for any other).
     ///
@@ -101,21 +132,7 @@ impl DiscreteScenario {
             return Ok(None);
         };
         let trajectory = cfg.trajectory()?;
-        let s = &cfg.solver;
-        let max_tail = (s.max_padding / plant.dt()).ceil();
-        let options = DiscreteOptions {
-            tail_tol: s.tail_tol,
-            hyperbolicity_tol: s.hyperbolicity_tol,
-            // A cap in samples: max_padding in seconds, but never below the discrete default
-            // (a coarse dt would otherwise cut the tails to a few samples).
-            max_tail_samples: if max_tail.is_finite() {
-                (max_tail.max(DiscreteOptions::default().max_tail_samples as f64) as u64)
-                    .min(5_000_000)
-            } else {
-                5_000_000
-            },
-        };
-        options.validate()?;
+        let options = discrete_options(&cfg.solver, plant.dt())?;
         match cfg.controller.kind {
             ControllerKind::StableInversion | ControllerKind::CausalInversion => {}
             other => {
@@ -128,7 +145,7 @@ impl DiscreteScenario {
             }
         }
         Ok(Some(Self {
-            window: s.fixed_window(&trajectory),
+            window: cfg.solver.fixed_window(&trajectory),
             plant,
             trajectory,
             options,

@@ -9,7 +9,10 @@
 
 mod discrete;
 
-pub use discrete::{DiscreteReport, DiscreteRun, DiscreteScenario, DiscreteSummary};
+pub use discrete::{
+    discrete_options, DiscreteReport, DiscreteRun, DiscreteScenario, DiscreteSummary,
+    MAX_TAIL_SAMPLES,
+};
 
 use std::sync::Arc;
 

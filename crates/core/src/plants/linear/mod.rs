@@ -155,7 +155,7 @@ pub enum LinearError {
     Reference(String),
     /// A zero so close to the unit circle that its tail needs more samples than the cap: the
     /// inverse is refused rather than cut (a cut tail misses when fed through the plant).
-    #[error("the zero at z = {} (|z| - 1 = {:.3e}) needs {samples:.3e} samples {} for its tail to decay to tail_tol = {tail_tol:e}; at most max_tail_samples = {max} are computed: raise max_tail_samples (at most 5e6) or tail_tol",
+    #[error("the zero at z = {} (|z| - 1 = {:.3e}) needs {samples:.3e} samples {} for its tail to decay to tail_tol = {tail_tol:e}; at most max_tail_samples = {max} are computed: raise the cap (max_tail_samples in Python and Rust; in TOML [solver] max_padding, in seconds, at most 5e6 samples) or tail_tol",
         complex(*re, *im), re.hypot(*im) - 1.0,
         if *before { "of pre-actuation before the move" } else { "of settling after the move" })]
     TailTooLong {
