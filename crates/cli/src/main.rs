@@ -54,6 +54,9 @@ enum Command {
     Simulate(commands::simulate::SimulateArgs),
     /// Reproduce the paper: Table 2, both inversions, the four controllers, Figures 2 and 3.
     Reproduce(commands::reproduce::ReproduceArgs),
+    /// Invert a discrete linear plant online with a finite preview: one reference sample per
+    /// line on stdin, one input per line on stdout (flushed per line).
+    Stream(commands::stream::StreamArgs),
 }
 
 fn main() {
@@ -63,6 +66,7 @@ fn main() {
         Command::Invert(args) => commands::invert::run(&args),
         Command::Simulate(args) => commands::simulate::run(&args),
         Command::Reproduce(args) => commands::reproduce::run(&args),
+        Command::Stream(args) => commands::stream::run(&args),
     };
     if let Err(e) = result {
         eprintln!("error: {}", describe(&e));
