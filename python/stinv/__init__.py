@@ -68,6 +68,7 @@ from .linear import (
     LinearZeros,
     as_linear_system,
 )
+from .preview import PreviewInverse
 from .parameters import PARAMETER_NAMES, VARIANTS, Parameters
 from .mechanical import MechanicalSystem, SystemZeroDynamics
 from .trajectory import (
@@ -107,6 +108,7 @@ __all__ = [
     "FeedforwardResult",
     "as_linear_system",
     "LinearZeros",
+    "PreviewInverse",
     # mechanical plants from expressions
     "MechanicalSystem",
     "SystemZeroDynamics",

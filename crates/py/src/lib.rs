@@ -12,6 +12,7 @@ mod convert;
 mod error;
 mod linear;
 mod mechanical;
+mod preview;
 
 use numpy::ndarray::Array2;
 use numpy::IntoPyArray;
@@ -814,6 +815,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<linear::PyLinearSystem>()?;
     m.add_class::<linear::PyDiscreteInverse>()?;
     m.add_class::<mechanical::PyMechanicalSystem>()?;
+    m.add_class::<preview::PyPreviewInverse>()?;
     m.add_function(wrap_pyfunction!(mechanical::mechanical_system, m)?)?;
     m.add_function(wrap_pyfunction!(mechanical::compilations, m)?)?;
     m.add_function(wrap_pyfunction!(invert_mechanical, m)?)?;

@@ -1,0 +1,96 @@
+//! The streaming preview inverse from Python: `PreviewInverse`. Conversion and delegation only;
+//! the numerics are the core's [`stinv::preview`].
+
+use numpy::{PyArray1, PyReadonlyArray1};
+use pyo3::prelude::*;
+
+use stinv::diagnostic::Diagnose;
+use stinv::preview::{preview_for_tolerance, PreviewError, PreviewInverse};
+
+use crate::convert;
+use crate::error::{Attr, Error, Kind, Result};
+use crate::linear::{Linear, PyLinearSystem};
+
+fn err(e: PreviewError) -> Error {
+    e.diagnose().into()
+}
+
+fn discrete(system: &PyLinearSystem) -> Result<&stinv::plants::linear::DiscretePlant> {
+    match &system.inner {
+        Linear::Discrete(p) => Ok(p),
+        Linear::Continuous(_) => Err(Error::new(
+            Kind::Parameter,
+            "system: the preview inverse needs a discrete plant (dt given), not a continuous \
+             one; discretise it first (e.g. python-control's c2d)",
+        )
+        .with("name", Attr::Str("system".to_string()))),
+    }
+}
+
+/// The stable inverse of a discrete linear plant with a finite preview (see
+/// `stinv.PreviewInverse`).
+#[pyclass(module = "stinv._core", name = "PreviewInverse")]
+pub struct PyPreviewInverse {
+    inner: PreviewInverse,
+}
+
+#[pymethods]
+impl PyPreviewInverse {
+    #[new]
+    fn new(system: &PyLinearSystem, preview: usize) -> Result<Self> {
+        Ok(Self {
+            inner: PreviewInverse::new(discrete(system)?, preview).map_err(err)?,
+        })
+    }
+
+    /// The preview, in samples.
+    #[getter]
+    fn preview(&self) -> usize {
+        self.inner.preview()
+    }
+
+    /// The latency of `push`, in samples.
+    #[getter]
+    fn latency(&self) -> usize {
+        self.inner.latency()
+    }
+
+    /// Samples pushed since the last reset.
+    #[getter]
+    fn pushed(&self) -> u64 {
+        self.inner.pushed()
+    }
+
+    /// The kernel on `(y[k], .., y[k + N])`.
+    #[getter]
+    fn kernel<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        convert::vector(py, self.inner.kernel().to_vec())
+    }
+
+    /// Feed `y[k]`; `u[k - N]` or `None` while the buffer fills.
+    fn push(&mut self, y: f64) -> Result<Option<f64>> {
+        self.inner.push(y).map_err(err)
+    }
+
+    /// The inputs for a whole reference (held before and after).
+    fn run<'py>(
+        &mut self,
+        py: Python<'py>,
+        y: PyReadonlyArray1<'py, f64>,
+    ) -> Result<Bound<'py, PyArray1<f64>>> {
+        let ys = y.as_array().to_vec();
+        let u = self.inner.run(&ys).map_err(err)?;
+        Ok(convert::vector(py, u))
+    }
+
+    /// Forget the stream.
+    fn reset(&mut self) {
+        self.inner.reset();
+    }
+
+    /// The preview (samples) whose truncation factor `|z_u|^-(N - d)` is below `tol`.
+    #[staticmethod]
+    fn preview_for_tolerance(system: &PyLinearSystem, tol: f64) -> Result<usize> {
+        preview_for_tolerance(discrete(system)?, tol).map_err(err)
+    }
+}

@@ -1,0 +1,128 @@
+"""Online inversion with a finite preview: a streaming inverse of a discrete linear plant.
+
+The exact stable inverse needs the whole future of the reference; a controller in a loop knows
+it only ``N`` samples ahead. :class:`PreviewInverse` holds the last ``N + 1`` samples and
+returns, for each new sample ``y[k]``, the input ``u[k - N]``; its error against the exact
+stable inverse decays like ``|z_u|^-N`` (``|z_u|`` the smallest modulus of the unstable zeros,
+Zou & Devasia 1999). The numerics are the Rust core's (``stinv::preview``): after construction
+a push never allocates and costs a fixed number of operations.
+"""
+
+from __future__ import annotations
+
+import sys
+from typing import Any
+
+import numpy as np
+
+from . import _core
+from .errors import ParameterError, TrajectoryError
+from .linear import LinearSystem, as_linear_system
+
+
+def _discrete(system: Any) -> LinearSystem:
+    lin = as_linear_system(system)
+    if lin is None:
+        err = ParameterError(
+            f"system: a discrete linear plant (stinv.LinearSystem with dt, or a python-control model) is needed, got {type(system).__name__}"
+        )
+        err.name, err.value = "system", system
+        raise err
+    return lin
+
+
+def _preview_error(preview: Any, why: str) -> ParameterError:
+    err = ParameterError(f"preview = {preview!r} {why}")
+    err.name, err.value = "preview", preview
+    return err
+
+
+class PreviewInverse:
+    """The stable inverse of a discrete linear SISO plant with a preview of ``preview`` samples.
+
+    Parameters
+    ----------
+    system : LinearSystem or python-control model
+        A discrete plant (``dt`` given); python-control ``StateSpace`` / ``TransferFunction``
+        models (``c2d`` results included) are accepted.
+    preview : int
+        The preview ``N`` in samples, at least the plant's delay.
+
+    Raises
+    ------
+    ParameterError
+        For a continuous plant or an object that is no linear plant (``name == "system"``), a
+        ``preview`` that is no integer, is below the plant's delay or above 1e6
+        (``name == "preview"``, ``value`` the preview given).
+    HyperbolicityError
+        For a plant with a zero on (or within 1e-8 of) the unit circle: no stable inverse.
+
+    Examples
+    --------
+    >>> import stinv
+    >>> plant = stinv.LinearSystem.from_tf([1, -2], [1, -1.3, 0.4], dt=0.01)
+    >>> inv = stinv.PreviewInverse(plant, preview=20)
+    >>> [inv.push(0.0) for _ in range(20)] == [None] * 20
+    True
+    >>> inv.push(0.0)
+    0.0
+    """
+
+    def __init__(self, system: Any, preview: int) -> None:
+        if isinstance(preview, bool) or not isinstance(preview, (int, np.integer)) or preview < 0:
+            raise _preview_error(preview, "must be a non-negative integer (samples)")
+        if preview > sys.maxsize:  # beyond what the core takes; it checks its own limit
+            raise _preview_error(preview, "is too long (at most 1e6 samples)")
+        self.system = _discrete(system)
+        self._handle = _core.PreviewInverse(self.system._handle, int(preview))
+
+    @property
+    def preview(self) -> int:
+        """The preview ``N``, in samples."""
+        return self._handle.preview
+
+    @property
+    def latency(self) -> int:
+        """The latency of :meth:`push`, in samples: ``push(y[k])`` returns ``u[k - N]``."""
+        return self._handle.latency
+
+    @property
+    def pushed(self) -> int:
+        """Samples pushed since the last :meth:`reset` (a rejected sample is not counted)."""
+        return self._handle.pushed
+
+    @property
+    def kernel(self) -> np.ndarray:
+        """The weights on ``(y[k], .., y[k + N])`` (feedthrough and the unstable part)."""
+        return np.asarray(self._handle.kernel)
+
+    def push(self, y: float) -> float | None:
+        """Feed the next reference sample; the input ``preview`` samples earlier, or ``None``
+        while the buffer fills. A non-finite sample raises :class:`TrajectoryError` naming its
+        index, and leaves the stream as it was."""
+        return self._handle.push(float(y))
+
+    def run(self, y: Any) -> np.ndarray:
+        """The inputs for a whole reference, one per sample (the reference held at its first
+        value before and its last value after). Resets the stream before and after."""
+        arr = np.asarray(y, dtype=float)
+        if arr.ndim > 1 and max(arr.shape) == arr.size:
+            arr = arr.reshape(-1)  # one row or one column
+        if arr.ndim != 1:
+            err = TrajectoryError(f"the reference must be one sample per entry (1-D), got shape {arr.shape}")
+            err.name = "y"
+            raise err
+        return np.asarray(self._handle.run(np.ascontiguousarray(arr)))
+
+    def reset(self) -> None:
+        """Forget the stream: the next sample pushed is ``y[0]``, the plant at rest there."""
+        self._handle.reset()
+
+    @staticmethod
+    def preview_for_tolerance(system: Any, tol: float) -> int:
+        """The preview (samples) at which the truncation factor ``|z_u|^-(N - d)`` is below
+        ``tol`` (``d`` the delay; ``d`` itself for a plant without unstable zeros)."""
+        return _core.PreviewInverse.preview_for_tolerance(_discrete(system)._handle, float(tol))
+
+    def __repr__(self) -> str:
+        return f"<PreviewInverse preview={self.preview}>"
