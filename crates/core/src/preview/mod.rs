@@ -18,14 +18,20 @@
 //!   multiply-adds).
 //! * [`preview_for_tolerance`]: the preview whose truncation factor `|z_u|^{-(N - d)}` is
 //!   below a tolerance.
+//! * [`continuous_preview`]: offline, for a continuous linear plant, the input `u_T(t)` from
+//!   `y_d` on `(-inf, t + T]` only (held beyond) beside the exact stable inverse's, so that the
+//!   cost of a preview of `T` seconds can be seen (it decays like `e^{-sigma T}`).
 
+mod continuous;
 mod horizon;
 mod stream;
 
+pub use continuous::{continuous_preview, ContinuousPreview, MAX_STEPS, MAX_TIMES};
 pub use horizon::preview_for_tolerance;
 pub use stream::{PreviewInverse, MAX_PREVIEW};
 
 use crate::plants::linear::LinearError;
+use crate::reference::ReferenceError;
 
 /// Errors of the preview inverse: each names the offending value.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -63,6 +69,40 @@ pub enum PreviewError {
         /// The value.
         value: f64,
     },
+    /// A reference that does not suit the plant (not smooth enough for its relative degree).
+    #[error("reference: {0}")]
+    Reference(#[from] ReferenceError),
+    /// A preview time that is negative or not finite.
+    #[error("preview = {value} s must be finite and non-negative")]
+    InvalidDuration {
+        /// The value.
+        value: f64,
+    },
+    /// A sample time that is not finite.
+    #[error("time {index} = {value} is not finite")]
+    InvalidTime {
+        /// Its index.
+        index: u64,
+        /// The value.
+        value: f64,
+    },
+    /// More sample times than [`MAX_TIMES`].
+    #[error("{count} sample times; at most {max} are supported")]
+    TooManyTimes {
+        /// The number given.
+        count: u64,
+        /// The limit.
+        max: usize,
+    },
+    /// A transition that needs more integration steps than [`MAX_STEPS`] (zeros far from the
+    /// origin over a long transition).
+    #[error("the transition needs {steps} integration steps; at most {max} are supported")]
+    TooStiff {
+        /// The steps needed.
+        steps: u64,
+        /// The limit.
+        max: usize,
+    },
 }
 
 impl crate::diagnostic::Diagnose for PreviewError {
@@ -87,6 +127,24 @@ impl crate::diagnostic::Diagnose for PreviewError {
             PreviewError::InvalidTolerance { value } => {
                 d(Category::Parameter).named("tol", Field::Float(*value))
             }
+            PreviewError::Reference(e) => e.diagnose(),
+            PreviewError::InvalidDuration { value } => {
+                d(Category::Parameter).named("preview", Field::Float(*value))
+            }
+            PreviewError::InvalidTime { index, value } => d(Category::Trajectory)
+                .with(
+                    "index",
+                    Field::Int(usize::try_from(*index).unwrap_or(usize::MAX)),
+                )
+                .with("value", Field::Float(*value)),
+            PreviewError::TooManyTimes { count, .. } => d(Category::Parameter).named(
+                "t",
+                Field::Int(usize::try_from(*count).unwrap_or(usize::MAX)),
+            ),
+            PreviewError::TooStiff { steps, .. } => d(Category::Numerical).with(
+                "steps",
+                Field::Int(usize::try_from(*steps).unwrap_or(usize::MAX)),
+            ),
         }
     }
 }
