@@ -38,6 +38,7 @@ use crate::plants::cartpole::CartPoleError;
 use crate::plants::expression::ExpressionError;
 use crate::plants::linear::LinearError;
 use crate::plants::robot::ModelError;
+use crate::preview::PreviewError;
 use crate::plants::MechanicalError;
 use crate::reference::ReferenceError;
 use crate::simulate::SimulationError;
@@ -538,6 +539,7 @@ pub fn diagnose_dyn(error: &(dyn std::error::Error + 'static)) -> Option<Diagnos
         ModelError,
         CartPoleError,
         LinearError,
+        PreviewError,
         ExpressionError,
         MechanicalError<Infallible>,
         MechanicalError<ModelError>,
