@@ -68,7 +68,7 @@ from .linear import (
     LinearZeros,
     as_linear_system,
 )
-from .preview import PreviewInverse
+from .preview import PreviewedInverse, PreviewInverse
 from .parameters import PARAMETER_NAMES, VARIANTS, Parameters
 from .mechanical import MechanicalSystem, SystemZeroDynamics
 from .trajectory import (
@@ -109,6 +109,7 @@ __all__ = [
     "as_linear_system",
     "LinearZeros",
     "PreviewInverse",
+    "PreviewedInverse",
     # mechanical plants from expressions
     "MechanicalSystem",
     "SystemZeroDynamics",

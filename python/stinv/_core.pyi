@@ -265,6 +265,8 @@ def reproduce(out_dir: str, config: dict[str, Any] | None = None, no_figures: bo
 
 # -- preview (online) inversion -----------------------------------------------------------
 
+def continuous_preview(system: LinearSystem, trajectory: Any, preview: float, t: FloatArray) -> dict[str, Any]: ...
+
 class PreviewInverse:
     """The streaming stable inverse of a discrete linear plant with a finite preview."""
 

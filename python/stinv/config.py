@@ -174,7 +174,7 @@ def parse_config(text: str) -> Config:
     >>> cfg.parameters
     Parameters(k3=9.5, variant='lagrangian')
     >>> cfg.trajectory, cfg.solver["method"]
-    (PaperTrajectory(t0=1.0, tf=2.0, height=2.0), 'exact')
+    (PaperTrajectory(t0=1.0, tf=2.0, height=2.0), 'auto')
     >>> stinv.parse_config("[parameters]\\nk4 = 1.0\\n")  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...

@@ -25,6 +25,7 @@ from .errors import _option_error
 from .linear import LinearSystem, SystemInverse, stable_inverse_linear
 from .mechanical import MechanicalSystem
 from .parameters import Parameters
+from .preview import previewed_inverse
 from .trajectory import Trajectory
 from .trajectory import _resolve as _resolve_trajectory
 from .system import Robot, SystemTable, as_system
@@ -386,6 +387,11 @@ def stable_inverse(
     dt : float, optional
         Sampling interval of the result's arrays (s, default 1e-3); :meth:`StableInverse.evaluate`
         gives any other time. A discrete plant is sampled at its own ``dt``.
+    preview : float, optional
+        For a continuous linear plant: the preview ``T`` in seconds; the result is then a
+        :class:`stinv.PreviewedInverse`, whose ``u_d(t)`` uses ``y_d`` on ``(-inf, t + T]``
+        only (what a finite preview costs; a discrete plant streams through
+        :class:`stinv.PreviewInverse`).
     progress : callable, optional
         Called after each iteration as ``progress(iteration, change, rhs_evals)`` (with the GIL
         held). An exception it raises stops further calls and is raised by this function once
@@ -446,6 +452,17 @@ def stable_inverse(
         # The window holds the transition: a dt too fine for the transition is refused now,
         # not after the solve (the window's own check follows it).
         _core.check_grid(traj.t0, traj.tf, dt)
+    preview = solver_options.pop("preview", None)
+    if preview is not None:
+        if linear is None or linear.is_discrete:
+            raise _option_error(
+                "preview",
+                preview,
+                "preview= (offline, in seconds) is for continuous linear plants; a discrete plant streams through "
+                "stinv.PreviewInverse; nonlinear plants have no preview inverse yet",
+            )
+        exact = stable_inverse_linear(linear, traj, method, dt, progress, **solver_options)
+        return previewed_inverse(linear, exact, traj, preview)
     if linear is not None:
         return stable_inverse_linear(linear, traj, method, dt, progress, **solver_options)
     if mechanical is not None or table is not None:

@@ -126,3 +126,57 @@ class PreviewInverse:
 
     def __repr__(self) -> str:
         return f"<PreviewInverse preview={self.preview}>"
+
+
+class PreviewedInverse:
+    """The stable inverse of a continuous linear plant computed with a finite preview ``T``
+    (what ``stinv.stable_inverse(system, trajectory, preview=T)`` returns): ``u_d(t)`` uses
+    ``y_d`` on ``(-inf, t + T]`` only, held at ``y_d(t + T)`` beyond (Zou & Devasia 1999). Its
+    error against the exact stable inverse decays like ``e^(-sigma T)``, ``sigma`` the smallest
+    real part of the unstable zeros.
+
+    Attributes
+    ----------
+    preview : float
+        ``T`` (s).
+    t, y_d : numpy.ndarray
+        The exact inverse's sample times and the reference there.
+    u_d : numpy.ndarray
+        The input with the preview.
+    u_exact : numpy.ndarray
+        The exact stable inverse's input at the same times.
+    max_error : float
+        ``max |u_d - u_exact|``: what the preview costs.
+    exact : stinv.LinearInverse
+        The exact stable inverse.
+
+    Examples
+    --------
+    >>> import stinv
+    >>> g = stinv.LinearSystem.from_tf([-1.0, 1.0], [1.0, 6.0, 11.0, 6.0])
+    >>> traj = stinv.SepticTrajectory(t0=1.0, tf=2.0, height=1.0)
+    >>> p4, p8 = (stinv.stable_inverse(g, traj, preview=T) for T in (4.0, 8.0))
+    >>> round(p8.max_error / p4.max_error / 0.0183156, 2)  # e^-4
+    1.0
+    """
+
+    def __init__(self, preview: float, exact: Any, samples: dict[str, Any]) -> None:
+        self.preview = preview
+        self.exact = exact
+        self.t: np.ndarray = samples["t"]
+        self.y_d: np.ndarray = exact.y_d
+        self.u_d: np.ndarray = samples["u_d"]
+        self.u_exact: np.ndarray = samples["u_exact"]
+        self.max_error: float = float(samples["max_error"])
+
+    def __repr__(self) -> str:
+        return f"<PreviewedInverse preview={self.preview:g} s samples={len(self.t)} max_error={self.max_error:.3g}>"
+
+
+def previewed_inverse(system: LinearSystem, exact: Any, trajectory: Any, preview: Any) -> PreviewedInverse:
+    """The :class:`PreviewedInverse` of a continuous plant beside its exact inverse ``exact``
+    (called by :func:`stinv.stable_inverse` with ``preview=``)."""
+    if isinstance(preview, (bool, str, bytes)) or not isinstance(preview, (int, float, np.floating, np.integer)):
+        raise _preview_error(preview, "must be a number of seconds")
+    samples = _core.continuous_preview(system._handle, trajectory._arg(), float(preview), np.ascontiguousarray(exact.t))
+    return PreviewedInverse(float(preview), exact, samples)

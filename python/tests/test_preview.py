@@ -126,3 +126,23 @@ def test_bad_input_raises_naming_the_value():
     np.testing.assert_array_equal(inv.run(np.ones((4, 1))), inv.run(np.ones(4)))
     with pytest.raises(stinv.ParameterError, match="tol"):
         stinv.PreviewInverse.preview_for_tolerance(plant(), 0.0)
+
+
+def test_the_offline_preview_of_a_continuous_plant_costs_e_to_the_minus_sigma_t():
+    # (1 - s) / ((s+1)(s+2)(s+3)): one unstable zero at s = 1, so the preview's error falls by
+    # e^-4 from T = 4 to T = 8 s (Zou & Devasia), and it is the exact inverse for a long preview.
+    g = stinv.LinearSystem.from_tf([-1.0, 1.0], [1.0, 6.0, 11.0, 6.0])
+    traj = stinv.SepticTrajectory(t0=1.0, tf=2.0, height=1.0)
+    exact = stinv.stable_inverse(g, traj)
+    p4, p8 = (stinv.stable_inverse(g, traj, preview=T) for T in (4.0, 8.0))
+    assert isinstance(p4, stinv.PreviewedInverse) and p4.preview == 4.0
+    assert np.allclose(p4.u_exact, exact.u_d, rtol=1e-9, atol=1e-9 * np.abs(exact.u_d).max())
+    assert abs(p8.max_error / p4.max_error / np.exp(-4.0) - 1.0) < 0.05
+    long = stinv.stable_inverse(g, traj, preview=40.0)
+    assert long.max_error < 1e-9 * np.abs(exact.u_d).max()
+    for bad in (-1.0, float("nan"), "4"):
+        with pytest.raises((stinv.OptionError, stinv.ParameterError)):
+            stinv.stable_inverse(g, traj, preview=bad)
+    with pytest.raises(stinv.OptionError) as e:
+        stinv.stable_inverse(preview=1.0)  # the robot: no preview inverse yet
+    assert e.value.name == "preview"

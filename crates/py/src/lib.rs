@@ -12,8 +12,8 @@ mod convert;
 mod error;
 mod linear;
 mod mechanical;
-mod trajectory;
 mod preview;
+mod trajectory;
 
 use numpy::ndarray::Array2;
 use numpy::IntoPyArray;
@@ -811,6 +811,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(trajectory::compile_trajectory, m)?)?;
     m.add_function(wrap_pyfunction!(trajectory::spline_fits, m)?)?;
     m.add_class::<preview::PyPreviewInverse>()?;
+    m.add_function(wrap_pyfunction!(preview::continuous_preview, m)?)?;
     m.add_function(wrap_pyfunction!(mechanical::mechanical_system, m)?)?;
     m.add_function(wrap_pyfunction!(mechanical::compilations, m)?)?;
     m.add_function(wrap_pyfunction!(invert_mechanical, m)?)?;

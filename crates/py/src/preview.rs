@@ -94,3 +94,36 @@ impl PyPreviewInverse {
         preview_for_tolerance(discrete(system)?, tol).map_err(err)
     }
 }
+
+/// The offline preview inverse of a continuous linear plant at the times `t`
+/// ([`stinv::preview::continuous_preview`]): a dict with `t`, `u_d` (from `y_d` on
+/// `(-inf, t + preview]` only), `u_exact` (the exact stable inverse) and `max_error`.
+#[pyfunction]
+pub fn continuous_preview<'py>(
+    py: Python<'py>,
+    system: &PyLinearSystem,
+    trajectory: &Bound<'py, PyAny>,
+    preview: f64,
+    t: PyReadonlyArray1<'py, f64>,
+) -> Result<Bound<'py, pyo3::types::PyDict>> {
+    let Linear::Continuous(plant) = &system.inner else {
+        return Err(Error::new(
+            Kind::Option,
+            "preview: the offline preview of stable_inverse is for continuous plants; a discrete \
+             plant streams through stinv.PreviewInverse",
+        )
+        .with("name", Attr::Str("preview".to_string())));
+    };
+    let traj = convert::trajectory_arg(trajectory)?;
+    let times = t.as_array().to_vec();
+    let r = py
+        .detach(|| stinv::preview::continuous_preview(plant, &traj, preview, &times))
+        .map_err(err)?;
+    let d = pyo3::types::PyDict::new(py);
+    let max_error = r.max_error();
+    d.set_item("t", PyArray1::from_vec(py, r.t))?;
+    d.set_item("u_d", PyArray1::from_vec(py, r.u))?;
+    d.set_item("u_exact", PyArray1::from_vec(py, r.u_exact))?;
+    d.set_item("max_error", max_error)?;
+    Ok(d)
+}
