@@ -25,7 +25,7 @@
 //! * [`integrate`]: Dormand-Prince 5(4) and 8(5,3) with dense output, and RODAS4;
 //! * [`linalg`]: small solves, the stable/unstable split, LQR;
 //! * [`zero_dynamics`], [`config`] (the TOML file), [`scenario`] (a configuration's systems and
-//!   closed loops);
+//!   closed loops), [`sweep`] (many plant variants in parallel: grids, Monte Carlo);
 //! * [`system::DynSystem`] and [`system::DynInverse`]: any plant and its inverse, type-erased
 //!   (`Arc<dyn DynSystem>`), for code that chooses the plant at run time;
 //! * [`prelude`]: the names most programs need, and [`invert`] / [`Inversion`] for a first
@@ -118,6 +118,7 @@ pub mod preview;
 pub mod reference;
 pub mod scenario;
 pub mod simulate;
+pub mod sweep;
 pub mod system;
 pub mod zero_dynamics;
 

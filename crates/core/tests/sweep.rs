@@ -1,0 +1,436 @@
+//! Sweeps against independent truths: a grid point is a single mismatched `simulate`, the
+//! re-inverted variant is `simulate` of the variant as its own model, the rows do not depend on
+//! the thread count or on chunking, Monte Carlo draws have their distributions' moments, and
+//! every bad input is an error naming it before any run.
+
+use std::ops::ControlFlow;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use stinv::scenario::Scenario;
+use stinv::sweep::{
+    parse_param, variants_of, CancellableSweep, Distribution, Grid, MonteCarlo, NoSweepObserver,
+    ParamSpec, Sweep, SweepError, VariantSet, MAX_VARIANTS,
+};
+use stinv::Config;
+
+const CART_POLE: &str = r#"
+[system]
+kind = "cart-pole"
+parameters = { m_c = 1.0, m_p = 0.1, l = 0.5 }
+[trajectory]
+kind = "septic"
+t0 = 1.0
+tf = 2.5
+start = 0.0
+height = 0.5
+"#;
+
+fn cart_pole() -> Config {
+    Config::from_toml_str(CART_POLE).unwrap()
+}
+
+/// `simulate` of the configuration with `[plant] parameters` set (the single mismatched run).
+fn simulate_with(overrides: &[(&str, f64)]) -> stinv::simulate::Metrics {
+    let mut cfg = cart_pole();
+    for (n, v) in overrides {
+        cfg.plant.parameters.insert(n.to_string(), *v);
+    }
+    Scenario::from_config(&cfg)
+        .unwrap()
+        .run()
+        .unwrap()
+        .sim
+        .metrics
+}
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1e-300)
+}
+
+#[test]
+fn a_grid_point_is_a_single_mismatched_simulate() {
+    let sweep = Sweep::new(cart_pole(), false).unwrap();
+    let grid = Grid::new(vec![
+        ("m_p".into(), vec![0.1, 0.12]),
+        ("l".into(), vec![0.5, 0.45]),
+    ])
+    .unwrap();
+    let result = sweep.run(&grid.variants(), &NoSweepObserver).unwrap();
+    assert_eq!(result.names, ["m_p", "l"]);
+    // The documented order: the last parameter varies fastest.
+    let expected = [[0.1, 0.5], [0.1, 0.45], [0.12, 0.5], [0.12, 0.45]];
+    assert_eq!(result.rows.len(), 4);
+    for (row, values) in result.rows.iter().zip(expected) {
+        assert_eq!(row.values, values);
+        let truth = simulate_with(&[("m_p", values[0]), ("l", values[1])]);
+        let m = &row.metrics;
+        for (a, b) in [
+            (m.max_abs_error, truth.max_abs_error),
+            (m.rms_error, truth.rms_error),
+            (m.final_abs_error, truth.final_abs_error),
+            (m.u_max, truth.u_max),
+        ] {
+            assert!(close(a, b), "variant {}: {a} vs {b}", row.index);
+        }
+        assert_eq!(m.diverged, truth.diverged);
+    }
+    // The nominal variant is the model itself: simulate without any override.
+    let nominal = Scenario::from_config(&cart_pole()).unwrap().run().unwrap();
+    assert!(close(
+        result.rows[0].metrics.max_abs_error,
+        nominal.sim.metrics.max_abs_error
+    ));
+}
+
+#[test]
+fn the_error_grows_with_the_mismatch_on_both_sides() {
+    let sweep = Sweep::new(cart_pole(), false).unwrap();
+    let (name, spec) = parse_param("m_p=0.08:0.12:5").unwrap();
+    let set = variants_of(vec![(name, spec)], None, 0).unwrap();
+    assert_eq!(
+        set.rows().iter().map(|r| r[0]).collect::<Vec<_>>(),
+        [0.08, 0.09, 0.1, 0.11, 0.12]
+    );
+    let r = sweep.run(&set, &NoSweepObserver).unwrap();
+    let e: Vec<f64> = r.rows.iter().map(|r| r.metrics.max_abs_error).collect();
+    assert!(e[0] > e[1] && e[1] > e[2], "{e:?}");
+    assert!(e[4] > e[3] && e[3] > e[2], "{e:?}");
+}
+
+#[test]
+fn reinverting_is_simulate_of_the_variant_as_its_own_model() {
+    let sweep = Sweep::new(cart_pole(), true).unwrap();
+    let grid = Grid::new(vec![("m_p".into(), vec![0.08, 0.12])]).unwrap();
+    let r = sweep.run(&grid.variants(), &NoSweepObserver).unwrap();
+    let fixed = Sweep::new(cart_pole(), false)
+        .unwrap()
+        .run(&grid.variants(), &NoSweepObserver)
+        .unwrap();
+    for (row, other) in r.rows.iter().zip(&fixed.rows) {
+        let mut cfg = cart_pole();
+        cfg.system.parameters.insert("m_p".into(), row.values[0]);
+        let truth = Scenario::from_config(&cfg)
+            .unwrap()
+            .run()
+            .unwrap()
+            .sim
+            .metrics;
+        assert!(close(row.metrics.max_abs_error, truth.max_abs_error));
+        assert!(close(row.metrics.rms_error, truth.rms_error));
+        // The model error is gone: far below the nominal inverse's error on that plant.
+        assert!(row.metrics.max_abs_error < 0.1 * other.metrics.max_abs_error);
+    }
+}
+
+#[test]
+fn rows_do_not_depend_on_threads_or_chunks() {
+    let sweep = Sweep::new(cart_pole(), false).unwrap();
+    let mc = MonteCarlo::new(
+        vec![
+            (
+                "m_p".into(),
+                Distribution::Normal {
+                    mean: 0.1,
+                    sd: 0.005,
+                },
+            ),
+            ("l".into(), Distribution::Uniform { lo: 0.48, hi: 0.52 }),
+        ],
+        6,
+        42,
+    )
+    .unwrap();
+    let set = mc.variants();
+    let on = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| sweep.run(&set, &NoSweepObserver).unwrap())
+    };
+    let one = on(1);
+    let two = on(2);
+    assert_eq!(one, two);
+    let mut chunked = Vec::new();
+    for range in [0..2, 2..5, 5..6] {
+        let part = sweep.run(&set.chunk(range), &NoSweepObserver).unwrap();
+        chunked.extend(part.rows);
+    }
+    assert_eq!(chunked, one.rows);
+    assert_eq!(
+        one.rows.iter().map(|r| r.index).collect::<Vec<_>>(),
+        [0, 1, 2, 3, 4, 5]
+    );
+    // Reproducible from the seed; another seed draws other values.
+    assert_eq!(mc.variants(), set);
+    let other = MonteCarlo::new(
+        vec![(
+            "m_p".into(),
+            Distribution::Normal {
+                mean: 0.1,
+                sd: 0.005,
+            },
+        )],
+        6,
+        43,
+    )
+    .unwrap();
+    assert_ne!(other.variant(0)[0], set.rows()[0][0]);
+}
+
+/// Sample mean and standard deviation of column `j`.
+fn moments(set: &VariantSet, j: usize) -> (f64, f64) {
+    let n = set.len() as f64;
+    let mean = set.rows().iter().map(|r| r[j]).sum::<f64>() / n;
+    let var = set
+        .rows()
+        .iter()
+        .map(|r| (r[j] - mean).powi(2))
+        .sum::<f64>()
+        / (n - 1.0);
+    (mean, var.sqrt())
+}
+
+#[test]
+fn monte_carlo_draws_have_their_distributions_moments() {
+    let n = 40_000;
+    let (mu, sigma) = (-0.5f64, 0.3f64);
+    let mc = MonteCarlo::new(
+        vec![
+            (
+                "a".into(),
+                Distribution::Normal {
+                    mean: 0.1,
+                    sd: 0.005,
+                },
+            ),
+            ("b".into(), Distribution::Uniform { lo: 0.4, hi: 0.6 }),
+            ("c".into(), Distribution::LogNormal { mu, sigma }),
+        ],
+        n,
+        7,
+    )
+    .unwrap();
+    let set = mc.variants();
+    // Analytic moments; the sample mean is within 5 standard errors, the sample sd within 5 %.
+    let ln_mean = (mu + sigma * sigma / 2.0).exp();
+    let ln_sd = (((sigma * sigma).exp() - 1.0) * (2.0 * mu + sigma * sigma).exp()).sqrt();
+    let truths = [(0.1, 0.005), (0.5, 0.2 / 12f64.sqrt()), (ln_mean, ln_sd)];
+    for (j, (mean, sd)) in truths.into_iter().enumerate() {
+        let (m, s) = moments(&set, j);
+        assert!(
+            (m - mean).abs() < 5.0 * sd / (n as f64).sqrt(),
+            "{j}: mean {m} vs {mean}"
+        );
+        assert!((s / sd - 1.0).abs() < 0.05, "{j}: sd {s} vs {sd}");
+    }
+    assert!(set
+        .rows()
+        .iter()
+        .all(|r| (0.4..0.6).contains(&r[1]) && r[2] > 0.0));
+    // The normal draws: about 68.3 % within one sd (binomial sd 0.23 %).
+    let within = set
+        .rows()
+        .iter()
+        .filter(|r| (r[0] - 0.1).abs() < 0.005)
+        .count() as f64
+        / n as f64;
+    assert!((within - 0.6827).abs() < 0.012, "{within}");
+}
+
+#[test]
+fn progress_and_cancellation() {
+    let sweep = Sweep::new(cart_pole(), false).unwrap();
+    let set = Grid::new(vec![("m_p".into(), vec![0.09, 0.1, 0.11, 0.12])])
+        .unwrap()
+        .variants();
+    let calls = AtomicUsize::new(0);
+    let last = AtomicUsize::new(0);
+    sweep
+        .run(&set, &|done: usize, total: usize| {
+            calls.fetch_add(1, Ordering::SeqCst);
+            last.fetch_max(done, Ordering::SeqCst);
+            assert_eq!(total, 4);
+        })
+        .unwrap();
+    assert_eq!(calls.load(Ordering::SeqCst), 4);
+    assert_eq!(last.load(Ordering::SeqCst), 4);
+    let e = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap()
+        .install(|| {
+            sweep.run(
+                &set,
+                &CancellableSweep(|done: usize, _total: usize| {
+                    if done >= 2 {
+                        ControlFlow::Break(())
+                    } else {
+                        ControlFlow::Continue(())
+                    }
+                }),
+            )
+        })
+        .unwrap_err();
+    assert_eq!(e, SweepError::Cancelled { done: 2, total: 4 });
+}
+
+#[test]
+fn bad_input_is_named_before_any_run() {
+    let sweep = Sweep::new(cart_pole(), false).unwrap();
+    let count = AtomicUsize::new(0);
+    let counting = |_: usize, _: usize| {
+        count.fetch_add(1, Ordering::SeqCst);
+    };
+    // An unknown parameter, and an invalid value at the end of the list.
+    for (axis, needle) in [(("k9", vec![1.0]), "k9"), (("m_p", vec![0.1, -1.0]), "-1")] {
+        let grid = Grid::new(vec![(axis.0.to_string(), axis.1)]).unwrap();
+        let e = sweep.run(&grid.variants(), &counting).unwrap_err();
+        assert!(matches!(e, SweepError::Variant { .. }), "{e}");
+        assert!(e.to_string().contains(needle), "{e}");
+    }
+    assert_eq!(count.load(Ordering::SeqCst), 0);
+    let e = Grid::new(vec![("m_p".into(), vec![])]).unwrap_err();
+    assert_eq!(e, SweepError::EmptyValues { name: "m_p".into() });
+    let e = Grid::new(vec![]).unwrap_err();
+    assert_eq!(e, SweepError::NoParameters);
+    let big = (0..1000).map(f64::from).collect::<Vec<_>>();
+    let e = Grid::new(vec![
+        ("a".into(), big.clone()),
+        ("b".into(), big.clone()),
+        ("c".into(), big),
+    ])
+    .unwrap_err();
+    assert_eq!(
+        e,
+        SweepError::TooMany {
+            count: 1_000_000_000,
+            max: MAX_VARIANTS
+        }
+    );
+    let e = MonteCarlo::new(
+        vec![(
+            "l".into(),
+            Distribution::Normal {
+                mean: 0.5,
+                sd: -0.1,
+            },
+        )],
+        10,
+        1,
+    )
+    .unwrap_err();
+    assert!(
+        e.to_string().contains("normal(0.5, -0.1)") && e.to_string().contains("'l'"),
+        "{e}"
+    );
+    let e = MonteCarlo::new(
+        vec![("l".into(), Distribution::Uniform { lo: 0.6, hi: 0.4 })],
+        10,
+        1,
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("uniform(0.6, 0.4)"), "{e}");
+    let e = MonteCarlo::new(
+        vec![("l".into(), Distribution::Uniform { lo: 0.4, hi: 0.6 })],
+        0,
+        1,
+    )
+    .unwrap_err();
+    assert_eq!(e, SweepError::NoSamples { samples: 0 });
+    let e = Sweep::new(
+        Config::from_toml_str("[system]\nkind = \"linear\"\nnum = [1.0]\nden = [1.0, 1.0]\n")
+            .unwrap(),
+        false,
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("linear"), "{e}");
+    // Lists mixed with distributions, samples for a grid, distributions without samples.
+    let normal = ParamSpec::Distribution(Distribution::Normal {
+        mean: 0.1,
+        sd: 0.01,
+    });
+    let e = variants_of(
+        vec![
+            ("m_p".into(), normal.clone()),
+            ("l".into(), ParamSpec::Values(vec![0.5])),
+        ],
+        Some(5),
+        1,
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("'l'"), "{e}");
+    let e = variants_of(vec![("l".into(), ParamSpec::Values(vec![0.5]))], Some(5), 1).unwrap_err();
+    assert!(e.to_string().contains("samples"), "{e}");
+    let e = variants_of(vec![("m_p".into(), normal)], None, 1).unwrap_err();
+    assert_eq!(e, SweepError::NoSamples { samples: 0 });
+}
+
+#[test]
+fn parameter_specifications_parse_or_name_the_text() {
+    assert_eq!(
+        parse_param("m_p=0.08:0.12:3").unwrap(),
+        ("m_p".into(), ParamSpec::Values(vec![0.08, 0.1, 0.12]))
+    );
+    assert_eq!(
+        parse_param("l = 0.4, 0.5").unwrap(),
+        ("l".into(), ParamSpec::Values(vec![0.4, 0.5]))
+    );
+    assert_eq!(
+        parse_param("l=normal(0.5,0.01)").unwrap(),
+        (
+            "l".into(),
+            ParamSpec::Distribution(Distribution::Normal {
+                mean: 0.5,
+                sd: 0.01
+            })
+        )
+    );
+    assert_eq!(
+        parse_param("g=LogNormal(2, 0.1)").unwrap().1,
+        ParamSpec::Distribution(Distribution::LogNormal {
+            mu: 2.0,
+            sigma: 0.1
+        })
+    );
+    for (text, needle) in [
+        ("m_p", "name=values"),
+        ("=1", "name is empty"),
+        ("m_p=", "no values"),
+        ("m_p=abc", "'abc' is not a number"),
+        ("m_p=0.1:0.2", "lo:hi:n"),
+        ("m_p=0.1:0.2:0", "at least 1"),
+        ("m_p=0.1:0.2:x", "'x'"),
+        ("m_p=nan", "not finite"),
+        ("l=gamma(1,2)", "unknown distribution 'gamma'"),
+        ("l=normal(1)", "2 arguments"),
+        ("l=normal(1,2", "')'"),
+        ("l=normal(1,-2)", "sd must be >= 0"),
+        ("l=uniform(2,1)", "lo must be <= hi"),
+    ] {
+        let e = parse_param(text).unwrap_err().to_string();
+        assert!(e.contains(needle), "{text}: {e}");
+        if !text.contains("-2") && !text.contains("2,1") {
+            assert!(e.contains(text.trim()), "{text}: {e}");
+        }
+    }
+}
+
+#[test]
+fn splitmix64_reference_values() {
+    use stinv::sweep::rng::SplitMix64;
+    // The first outputs of SplitMix64 seeded with 0 (the reference sequence of Vigna's
+    // splitmix64.c).
+    let mut g = SplitMix64::new(0);
+    assert_eq!(g.next_u64(), 0xE220_A839_7B1D_CDAF);
+    assert_eq!(g.next_u64(), 0x6E78_9E6A_A1B9_65F4);
+    assert_eq!(g.next_u64(), 0x06C4_5D18_8009_454F);
+    for _ in 0..10_000 {
+        let u = g.next_f64();
+        assert!((0.0..1.0).contains(&u), "{u}");
+    }
+    let a = SplitMix64::for_variant(1, 0).next_u64();
+    let b = SplitMix64::for_variant(1, 1).next_u64();
+    let c = SplitMix64::for_variant(2, 0).next_u64();
+    assert!(a != b && a != c && b != c);
+}
