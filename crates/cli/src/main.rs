@@ -52,6 +52,8 @@ enum Command {
     Invert(commands::invert::InvertArgs),
     /// Simulate the closed loop (25) or a comparison controller on the plant.
     Simulate(commands::simulate::SimulateArgs),
+    /// Run the closed loop on many plant variants (a grid or Monte Carlo), in parallel.
+    Sweep(commands::sweep::SweepArgs),
     /// Reproduce the paper: Table 2, both inversions, the four controllers, Figures 2 and 3.
     Reproduce(commands::reproduce::ReproduceArgs),
 }
@@ -62,6 +64,7 @@ fn main() {
         Command::Eig(args) => commands::eig::run(&args),
         Command::Invert(args) => commands::invert::run(&args),
         Command::Simulate(args) => commands::simulate::run(&args),
+        Command::Sweep(args) => commands::sweep::run(&args),
         Command::Reproduce(args) => commands::reproduce::run(&args),
     };
     if let Err(e) = result {

@@ -5,3 +5,4 @@ pub mod eig;
 pub mod invert;
 pub mod reproduce;
 pub mod simulate;
+pub mod sweep;
