@@ -83,6 +83,7 @@ from .system import Robot, SystemTable, as_system
 from .zero_dynamics import DEFAULT_HYPERBOLICITY_TOL, ZeroDynamics, zero_dynamics
 
 from .simulate import CONTROLLERS, Simulation, reproduce, simulate
+from .sweep import LogNormal, Normal, SweepResult, Uniform, sweep
 
 __version__: str = _core.__version__
 
@@ -136,6 +137,12 @@ __all__ = [
     "Simulation",
     "CONTROLLERS",
     "reproduce",
+    # robustness studies
+    "sweep",
+    "SweepResult",
+    "Normal",
+    "Uniform",
+    "LogNormal",
     # configuration
     "Config",
     "load_config",

@@ -256,3 +256,22 @@ def compilations() -> int:
 
 def reproduce(out_dir: str, config: dict[str, Any] | None = None, no_figures: bool = False) -> dict[str, Any]:
     """The paper's reproduction into ``out_dir``; the summary."""
+
+def sweep_variants(
+    plant: Mapping[str, Any], samples: int | None = None, seed: int = 0
+) -> tuple[list[str], npt.NDArray[np.float64]]:
+    """The variants of ``{name: [values..]}`` (a grid, the first name slowest) or
+    ``{name: {"kind": "normal", "mean": .., "sd": ..}}`` (Monte Carlo of ``samples``, seeded):
+    the names and an ``(n, len(names))`` array."""
+
+def sweep_run(
+    config: dict[str, Any],
+    names: list[str],
+    values: npt.NDArray[np.float64],
+    first: int = 0,
+    reinvert: bool = False,
+    progress: Callable[[int, int], Any] | None = None,
+) -> dict[str, Any]:
+    """Run the variants (rows of ``values``, numbered from ``first``) on the configuration, in
+    parallel with the GIL released: the columns ``index``, ``names``, ``values`` and the
+    metrics."""

@@ -15,12 +15,13 @@ import numpy as np
 from .inversion import StableInverse, _state
 from .linear import DiscreteInverse, SystemInverse
 from .simulate import Simulation
+from .sweep import METRICS, SweepResult
 from .zero_dynamics import ZeroDynamics
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
-__all__ = ["stable_inverse", "tracking", "zero_dynamics", "STATE_LABELS"]
+__all__ = ["stable_inverse", "tracking", "zero_dynamics", "sweep", "STATE_LABELS"]
 
 #: Label and unit of every state name accepted by :func:`stable_inverse`.
 STATE_LABELS: dict[str, tuple[str, str]] = {
@@ -275,4 +276,55 @@ def tracking(
         ax.grid(True, alpha=0.3)
         ax.legend(loc="best", fontsize="small")
     fig.suptitle(title if title is not None else f"Closed loop: {sim.controller}")
+    return fig
+
+
+def sweep(
+    result: SweepResult,
+    parameter: str | None = None,
+    *,
+    metric: str = "max_abs_error",
+    fig: Figure | None = None,
+    title: str | None = None,
+) -> Figure:
+    """Plot a :func:`stinv.sweep`: ``metric`` against one ``parameter`` (a grid's default: its
+    first), or, for a Monte Carlo run without ``parameter``, the histogram of ``metric``.
+
+    Examples
+    --------
+    >>> import stinv, stinv.plot
+    >>> r = stinv.sweep({"kind": "cart-pole"}, stinv.SepticTrajectory(1.0, 2.5, 0.0, 0.5),
+    ...                 plant={"m_p": [0.09, 0.1, 0.11]})
+    >>> stinv.plot.sweep(r).axes[0].get_xlabel()
+    'm_p'
+    """
+    _check("result", result, (SweepResult,), "a stinv.SweepResult")
+    if metric not in METRICS:
+        raise ValueError(f"metric {metric!r} is not one of {', '.join(METRICS)}")
+    if parameter is not None and parameter not in result.names:
+        raise ValueError(f"parameter {parameter!r} is not one of the sweep's ({', '.join(result.names)})")
+    _check_title(title)
+    fig = _new_figure(fig, (7.0, 4.5))
+    fig.clear()
+    ax = fig.subplots(1, 1)
+    values = np.asarray(result[metric], dtype=float)
+    if parameter is None and result.monte_carlo:
+        ax.hist(values, bins=max(5, min(50, int(np.sqrt(len(values))))), color="C0")
+        ax.set_xlabel(metric)
+        ax.set_ylabel("count (variants)")
+        default = f"{metric} over {len(result)} Monte Carlo variants"
+    else:
+        name = parameter if parameter is not None else result.names[0]
+        x = result[name]
+        order = np.argsort(x, kind="stable")
+        style = "o" if result.monte_carlo or len(result.names) > 1 else "o-"
+        ax.plot(x[order], values[order], style, markersize=3)
+        if np.any(result.diverged):
+            ax.plot(x[result.diverged], values[result.diverged], "x", color="C3", label="diverged")
+            ax.legend(loc="best", fontsize="small")
+        ax.set_xlabel(name)
+        ax.set_ylabel(metric)
+        default = f"{metric} against {name}"
+    ax.grid(True, alpha=0.3)
+    fig.suptitle(title if title is not None else default)
     return fig

@@ -230,6 +230,7 @@ diagnosed!(
     InversionError,
     SimulationError,
     ConfigError,
+    stinv::sweep::SweepError,
 );
 
 impl From<stinv_report::ReproduceError> for Error {

@@ -12,6 +12,7 @@ mod convert;
 mod error;
 mod linear;
 mod mechanical;
+mod sweep;
 
 use numpy::ndarray::Array2;
 use numpy::IntoPyArray;
@@ -853,5 +854,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_system, m)?)?;
     m.add_function(wrap_pyfunction!(reproduce, m)?)?;
+    sweep::register(m)?;
     Ok(())
 }

@@ -126,3 +126,48 @@ impl From<ConfigError> for SweepError {
         SweepError::Config(Box::new(e))
     }
 }
+
+impl crate::diagnostic::Diagnose for SweepError {
+    /// Bad specifications are [`Category::Option`](crate::diagnostic::Category::Option) with
+    /// the parameter as `name` (and the value as `value` when there is one); a variant's
+    /// invalid plant, the nominal inverse's and a run's errors keep their own diagnosis as the
+    /// cause, with the variant's `index`.
+    fn diagnose(&self) -> crate::diagnostic::Diagnosis {
+        use crate::diagnostic::{Category, Diagnosis, Field};
+        let option = Diagnosis::new(Category::Option, self);
+        match self {
+            SweepError::Config(c) => c.diagnose(),
+            SweepError::Nominal(s) => {
+                let inner = s.diagnose();
+                let mut d = Diagnosis::new(inner.category, self);
+                d.cause = Some(Box::new(inner));
+                d
+            }
+            SweepError::Variant { index, source, .. } => {
+                let inner = source.diagnose();
+                let mut d =
+                    Diagnosis::new(Category::Parameter, self).with("index", Field::Int(*index));
+                d.cause = Some(Box::new(inner));
+                d
+            }
+            SweepError::Run { index, source, .. } => {
+                let inner = source.diagnose();
+                let mut d = Diagnosis::new(inner.category, self).with("index", Field::Int(*index));
+                d.cause = Some(Box::new(inner));
+                d
+            }
+            SweepError::NonFinite { name, value } => option.named(name, Field::Float(*value)),
+            SweepError::Duplicate { name }
+            | SweepError::EmptyValues { name }
+            | SweepError::InvalidDistribution { name, .. }
+            | SweepError::Mixed { name, .. } => option.with("name", Field::Str(name.clone())),
+            SweepError::Parse { spec, .. } => option.with("value", Field::Str(spec.clone())),
+            SweepError::NoSamples { samples } => option.named("samples", Field::Int(*samples)),
+            SweepError::TooMany { .. }
+            | SweepError::NoParameters
+            | SweepError::RowLength { .. }
+            | SweepError::Unsupported { .. }
+            | SweepError::Cancelled { .. } => option,
+        }
+    }
+}
