@@ -165,14 +165,24 @@ impl Sweep {
     ///
     /// # Errors
     /// [`SweepError::Config`] for an invalid configuration, [`SweepError::Unsupported`] for a
-    /// linear plant (it takes no parameter overrides).
+    /// linear plant (it takes no parameter overrides), [`SweepError::Nominal`] when the
+    /// nominal model's window cannot be sized.
     pub fn new(config: Config, reinvert: bool) -> Result<Self, SweepError> {
         if config.system.kind == SystemKind::Linear {
             return Err(SweepError::Unsupported {
                 reason: "a linear plant takes no [plant] parameter overrides; sweep a mechanical, cart-pole or robot plant".into(),
             });
         }
-        let template = Scenario::from_config(&config)?;
+        let mut template = Scenario::from_config(&config)?;
+        if !reinvert {
+            // The run's span is the nominal model's (its inverse's window): sized once here,
+            // not once per variant.
+            let opts = template
+                .sim_options()
+                .map_err(|e| SweepError::Nominal(Box::new(e)))?;
+            template.simulation.t_start = Some(opts.t_start);
+            template.simulation.t_end = Some(opts.t_end);
+        }
         Ok(Self {
             config,
             template,
