@@ -50,6 +50,7 @@ echo "== benchmark script smoke test (no timing asserted)"
 "$VENV/bin/python" benches/compare_scipy.py --quick > /dev/null
 "$VENV/bin/python" benches/linear_fft.py --quick > /dev/null
 "$VENV/bin/python" benches/mechanical.py --quick > /dev/null
+"$VENV/bin/python" benches/sweep_scaling.py --quick > /dev/null
 
 echo "== documentation site into target/docs (runs every examples/*.py for the gallery)"
 bash scripts/docs.sh
