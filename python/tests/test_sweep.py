@@ -147,3 +147,24 @@ def test_dask_gives_the_same_rows_bit_for_bit():
     np.testing.assert_array_equal(remote.values, local.values)
     for name in METRICS:
         np.testing.assert_array_equal(getattr(remote, name), getattr(local, name))
+
+
+def test_mechanical_systems_and_the_robot_are_swept_like_simulate():
+    m = stinv.MechanicalSystem(
+        q=["x", "theta"],
+        dq=["dx", "dtheta"],
+        mass=[["m_c + m_p", "m_p*l*cos(theta)"], ["m_p*l*cos(theta)", "m_p*l^2"]],
+        forces=["-m_p*l*sin(theta)*dtheta^2", "-m_p*g*l*sin(theta)"],
+        input=[1, 0],
+        output="x",
+        parameters={"m_c": 1.0, "m_p": 0.1, "l": 0.5, "g": 9.81},
+    )
+    r = stinv.sweep(m, TRAJ, plant={"m_p": [0.12]})
+    assert r.max_abs_error[0] == pytest.approx(stinv.simulate(m, trajectory=TRAJ, plant={"m_p": 0.12}).max_abs_error, rel=1e-9)
+    with pytest.raises(stinv.ParameterError, match="'k9' is not a parameter"):
+        stinv.sweep(m, TRAJ, plant={"k9": [1.0]})
+    # The paper's robot (the default system), a stiffer platform spring k3.
+    robot = stinv.sweep(plant={"k3": [8.4]}, integrator="rodas4")
+    truth = stinv.simulate(plant={"k3": 8.4}, integrator="rodas4")
+    assert robot.max_abs_error[0] == pytest.approx(truth.max_abs_error, rel=1e-9)
+    assert robot.u_max[0] == pytest.approx(truth.u_max, rel=1e-9)
