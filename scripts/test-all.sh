@@ -39,7 +39,7 @@ if [ ! -x "$VENV/bin/python" ]; then
     "$PYTHON" -m venv "$VENV"
 fi
 "$VENV/bin/python" -m pip install --quiet --upgrade pip
-"$VENV/bin/python" -m pip install --quiet "maturin>=1.9,<2" numpy scipy pytest pytest-timeout matplotlib "control>=0.10" hypothesis sympy
+"$VENV/bin/python" -m pip install --quiet "maturin>=1.9,<2" numpy scipy pytest pytest-timeout matplotlib "control>=0.10" hypothesis sympy dask distributed pandas
 
 echo "== Python: build and install the wheel"
 rm -rf target/wheels
@@ -50,6 +50,7 @@ echo "== benchmark script smoke test (no timing asserted)"
 "$VENV/bin/python" benches/compare_scipy.py --quick > /dev/null
 "$VENV/bin/python" benches/linear_fft.py --quick > /dev/null
 "$VENV/bin/python" benches/mechanical.py --quick > /dev/null
+"$VENV/bin/python" benches/sweep_scaling.py --quick > /dev/null
 
 echo "== documentation site into target/docs (runs every examples/*.py for the gallery)"
 bash scripts/docs.sh

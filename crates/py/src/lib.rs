@@ -14,6 +14,7 @@ mod linear;
 mod mechanical;
 mod preview;
 mod trajectory;
+mod sweep;
 
 use numpy::ndarray::Array2;
 use numpy::IntoPyArray;
@@ -851,5 +852,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_system, m)?)?;
     m.add_function(wrap_pyfunction!(reproduce, m)?)?;
+    sweep::register(m)?;
     Ok(())
 }

@@ -6,3 +6,4 @@ pub mod invert;
 pub mod reproduce;
 pub mod simulate;
 pub mod stream;
+pub mod sweep;
