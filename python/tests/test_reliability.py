@@ -323,3 +323,27 @@ def test_a_sampled_reference_is_fitted_once():
     assert stinv._core.spline_fits() == before
     assert abs(float(traj(1.5)) - 0.5) < 1e-9
     assert traj.times.nbytes == 8 * len(t) and not traj.values.flags.writeable
+
+
+def test_ctrl_c_stops_fitting_millions_of_samples():
+    # Fitting (or smoothing) 5e6 samples took seconds with Ctrl-C ignored until the end. The
+    # interrupt (raised after 50 ms of this process's CPU time) must stop the fit: the
+    # interrupted fit uses less than half the CPU time of a full one.
+    import time
+
+    t = np.linspace(0.0, 1.0, 2_000_001)
+    y = 0.5 * (1 - np.cos(np.pi * t))
+    for smoothing in (None, 10.0):
+        start = time.process_time()
+        restore = _interrupt_after_cpu(0.05)
+        try:
+            with pytest.raises(KeyboardInterrupt):
+                stinv.Trajectory.from_samples(t, y, smoothing=smoothing)
+        finally:
+            restore()
+        interrupted = time.process_time() - start
+        start = time.process_time()
+        traj = stinv.Trajectory.from_samples(t, y, smoothing=smoothing)
+        full = time.process_time() - start
+        assert interrupted < 0.5 * full, (smoothing, interrupted, full)
+        assert abs(float(traj(0.5)) - 0.5) < 1e-6

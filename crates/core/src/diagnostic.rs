@@ -218,6 +218,7 @@ impl Diagnose for ReferenceError {
             | ReferenceError::TooFewSamples { .. }
             | ReferenceError::LengthMismatch { .. }
             | ReferenceError::Spline { .. } => d,
+            ReferenceError::Interrupted => Diagnosis::new(Category::Numerical, self),
         }
     }
 }

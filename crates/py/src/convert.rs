@@ -162,7 +162,23 @@ pub fn trajectory_arg(v: &Bound<'_, PyAny>) -> Result<Trajectory> {
     let [times, values] = samples;
     spec.times = times;
     spec.values = values;
-    Ok(Trajectory::try_from(spec)?)
+    // A spline fit (or smoothing) of millions of samples takes seconds: Ctrl-C stops it.
+    let pending = std::rc::Rc::new(std::cell::RefCell::new(None::<PyErr>));
+    let sink = pending.clone();
+    let check = move || {
+        Python::attach(|py| match py.check_signals() {
+            Ok(()) => false,
+            Err(e) => {
+                *sink.borrow_mut() = Some(e);
+                true
+            }
+        })
+    };
+    let result = stinv::reference::with_interrupt(check, || Trajectory::try_from(spec));
+    if let Some(e) = pending.borrow_mut().take() {
+        return Err(e.into());
+    }
+    Ok(result?)
 }
 
 /// The method from its name.

@@ -13,8 +13,8 @@ mod error;
 mod linear;
 mod mechanical;
 mod preview;
-mod trajectory;
 mod sweep;
+mod trajectory;
 
 use numpy::ndarray::Array2;
 use numpy::IntoPyArray;

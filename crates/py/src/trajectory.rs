@@ -67,18 +67,21 @@ pub fn compile_trajectory<'py>(
     trajectory: &Bound<'py, PyAny>,
 ) -> Result<(PyTrajectory, Bound<'py, PyAny>)> {
     let traj = convert::trajectory_arg(trajectory)?;
-    let mut spec = TrajectorySpec::from(traj.clone());
-    let (times, values) = (spec.times.take(), spec.values.take());
-    let d = convert::to_py(py, &spec)?;
+    let d = match &traj {
+        // The samples straight into arrays (no copy of the whole spline, no JSON values).
+        Trajectory::Samples(r) => {
+            let d = PyDict::new(py);
+            d.set_item("kind", "samples")?;
+            d.set_item("degree", r.degree())?;
+            d.set_item("times", PyArray1::from_slice(py, r.times()))?;
+            d.set_item("values", PyArray1::from_slice(py, r.values()))?;
+            d.into_any()
+        }
+        other => convert::to_py(py, &TrajectorySpec::from(other.clone()))?,
+    };
     let dict = d
         .cast::<PyDict>()
         .map_err(|e| Error::type_error(e.to_string()))?;
-    if let Some(t) = times {
-        dict.set_item("times", PyArray1::from_vec(py, t))?;
-    }
-    if let Some(v) = values {
-        dict.set_item("values", PyArray1::from_vec(py, v))?;
-    }
     let (a, b) = traj.rest();
     let (t0, tf) = traj.transition();
     dict.set_item("rest", (a, b))?;

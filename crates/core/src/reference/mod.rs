@@ -151,6 +151,37 @@ pub enum ReferenceError {
         /// What failed.
         reason: String,
     },
+    /// The fit or the smoothing of a sampled reference was stopped by the check of
+    /// [`with_interrupt`] (Ctrl-C in Python).
+    #[error("interrupted while fitting the sampled reference")]
+    Interrupted,
+}
+
+thread_local! {
+    static INTERRUPT: std::cell::RefCell<Option<Box<dyn FnMut() -> bool>>> =
+        const { std::cell::RefCell::new(None) };
+}
+
+/// Run `f` with `check` consulted by the long loops of sampled references on this thread (the
+/// spline fit and the smoothing, every 65,536 samples): once it returns `true`, they stop with
+/// [`ReferenceError::Interrupted`]. A front end passes its signal check (Python's Ctrl-C);
+/// without one nothing is checked.
+pub fn with_interrupt<T>(check: impl FnMut() -> bool + 'static, f: impl FnOnce() -> T) -> T {
+    struct Restore(Option<Box<dyn FnMut() -> bool>>);
+    impl Drop for Restore {
+        fn drop(&mut self) {
+            let previous = self.0.take();
+            INTERRUPT.with(|slot| *slot.borrow_mut() = previous);
+        }
+    }
+    let previous = INTERRUPT.with(|slot| slot.borrow_mut().replace(Box::new(check)));
+    let _restore = Restore(previous);
+    f()
+}
+
+/// Whether the check of [`with_interrupt`] asks to stop (`false` without one).
+pub(crate) fn interrupted() -> bool {
+    INTERRUPT.with(|slot| slot.borrow_mut().as_mut().is_some_and(|check| check()))
 }
 
 /// A desired output `y_d(t)`, defined for every `t`, at rest outside its transition.

@@ -70,6 +70,9 @@ pub fn whittaker(t: &[f64], y: &[f64], lambda: f64) -> Result<Vec<f64>, Referenc
     }
     // Banded Cholesky A = L L^T, in place (L's band in `band`).
     for i in 0..n {
+        if i % 65_536 == 65_535 && super::interrupted() {
+            return Err(ReferenceError::Interrupted);
+        }
         for k in (1..=3.min(i)).rev() {
             // L[i][i-k] = (A[i][i-k] - sum_{m > k} L[i][i-m] L[i-k][i-m]) / L[i-k][i-k]
             let col = i - k;

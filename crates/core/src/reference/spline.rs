@@ -206,6 +206,12 @@ fn hermite_inverse(m: usize) -> Result<DMatrix<f64>, ReferenceError> {
 }
 
 /// The monomial coefficients of every interval.
+///
+/// The interior knots' Hermite unknowns solve a block-tridiagonal system (`m x m` blocks),
+/// eliminated by the block Thomas algorithm with the blocks built as the sweep reaches them:
+/// only `b_i^-1 c_i` and `b_i^-1 r_i` are stored, `m (m + 1)` numbers a knot (48 bytes for the
+/// quintic; a vector of small matrices per knot took about 600 bytes a sample). Every 65,536
+/// knots the sweep asks [`interrupted`](super::interrupted).
 fn coefficients(t: &[f64], y: &[f64], degree: usize) -> Result<Vec<f64>, ReferenceError> {
     let m = (degree - 1) / 2;
     let n = t.len() - 1; // intervals
@@ -221,68 +227,112 @@ fn coefficients(t: &[f64], y: &[f64], degree: usize) -> Result<Vec<f64>, Referen
     });
     let h: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
     // Scale of the unknowns at knot i: E_ik = hbar_i^k D_ik.
-    let hbar: Vec<f64> = (0..=n)
-        .map(|i| match (i, n) {
-            (0, _) => h[0],
-            (i, n) if i == n => h[n - 1],
-            (i, _) => 0.5 * (h[i - 1] + h[i]),
-        })
-        .collect();
-    // Derivatives at the knots, D[i][k-1] = y^(k)(t_i); zero at both ends.
-    let mut d = vec![DVector::<f64>::zeros(m); n + 1];
-    if n >= 2 {
-        let interior = n - 1;
-        let mut a_blk = Vec::with_capacity(interior);
-        let mut b_blk = Vec::with_capacity(interior);
-        let mut c_blk = Vec::with_capacity(interior);
-        let mut rhs = Vec::with_capacity(interior);
-        for i in 1..n {
-            let (hl, hr) = (h[i - 1], h[i]);
-            let scale = hbar[i];
-            let (mut a, mut b, mut c) = (
-                DMatrix::<f64>::zeros(m, m),
-                DMatrix::<f64>::zeros(m, m),
-                DMatrix::<f64>::zeros(m, m),
-            );
-            let mut r = DVector::<f64>::zeros(m);
+    let hbar = |i: usize| -> f64 {
+        if i == 0 {
+            h[0]
+        } else if i == n {
+            h[n - 1]
+        } else {
+            0.5 * (h[i - 1] + h[i])
+        }
+    };
+    // The scaled unknowns E of the interior knots 1..n-1, m each (0 at both ends).
+    let interior = n.saturating_sub(1);
+    let mm = m * m;
+    let mut bc = vec![0.0; interior * mm]; // b_j^-1 c_j, column-major
+    let mut e = vec![0.0; interior * m]; // b_j^-1 r_j, then the solution
+    let (mut a, mut b, mut c) = (
+        DMatrix::<f64>::zeros(m, m),
+        DMatrix::<f64>::zeros(m, m),
+        DMatrix::<f64>::zeros(m, m),
+    );
+    let mut r = DVector::<f64>::zeros(m);
+    let singular = |j: usize| ReferenceError::Spline {
+        reason: format!("the system is singular at interior knot {}", j + 1),
+    };
+    for j in 0..interior {
+        if j % 65_536 == 65_535 && super::interrupted() {
+            return Err(ReferenceError::Interrupted);
+        }
+        let i = j + 1;
+        let (hl, hr) = (h[i - 1], h[i]);
+        let scale = hbar(i);
+        for row in 0..m {
+            let q = (m + 1 + row) as i32;
+            // Equation scaled by hbar^q: (scale/hl)^q [P a_L] - (scale/hr)^q [Q a_R] = 0.
+            let (fl, fr) = ((scale / hl).powi(q), (scale / hr).powi(q));
+            r[row] = -(fl * (p1[(row, 0)] * y[i - 1] + p1[(row, m + 1)] * y[i])
+                - fr * (p0[(row, 0)] * y[i] + p0[(row, m + 1)] * y[i + 1]));
+            for k in 1..=m {
+                let kk = k as i32;
+                // D_ik h^k = E_ik (h / hbar_i)^k.
+                a[(row, k - 1)] = fl * p1[(row, k)] * (hl / hbar(i - 1)).powi(kk);
+                b[(row, k - 1)] = fl * p1[(row, m + 1 + k)] * (hl / scale).powi(kk)
+                    - fr * p0[(row, k)] * (hr / scale).powi(kk);
+                c[(row, k - 1)] = -fr * p0[(row, m + 1 + k)] * (hr / hbar(i + 1)).powi(kk);
+            }
+        }
+        // b_j <- b_j - a_j (b_(j-1)^-1 c_(j-1)), r_j <- r_j - a_j (b_(j-1)^-1 r_(j-1)).
+        if j > 0 {
+            let prev = &bc[(j - 1) * mm..j * mm];
+            let prev_e = &e[(j - 1) * m..j * m];
             for row in 0..m {
-                let q = (m + 1 + row) as i32;
-                // Equation scaled by hbar^q: (scale/hl)^q [P a_L] - (scale/hr)^q [Q a_R] = 0.
-                let (fl, fr) = ((scale / hl).powi(q), (scale / hr).powi(q));
-                r[row] = -(fl * (p1[(row, 0)] * y[i - 1] + p1[(row, m + 1)] * y[i])
-                    - fr * (p0[(row, 0)] * y[i] + p0[(row, m + 1)] * y[i + 1]));
-                for k in 1..=m {
-                    let kk = k as i32;
-                    // D_ik h^k = E_ik (h / hbar_i)^k.
-                    a[(row, k - 1)] = fl * p1[(row, k)] * (hl / hbar[i - 1]).powi(kk);
-                    b[(row, k - 1)] = fl * p1[(row, m + 1 + k)] * (hl / hbar[i]).powi(kk)
-                        - fr * p0[(row, k)] * (hr / hbar[i]).powi(kk);
-                    c[(row, k - 1)] = -fr * p0[(row, m + 1 + k)] * (hr / hbar[i + 1]).powi(kk);
+                let mut s = 0.0;
+                for k in 0..m {
+                    s += a[(row, k)] * prev_e[k];
+                }
+                r[row] -= s;
+                for col in 0..m {
+                    let mut s = 0.0;
+                    for k in 0..m {
+                        s += a[(row, k)] * prev[col * m + k];
+                    }
+                    b[(row, col)] -= s;
                 }
             }
-            a_blk.push(a);
-            b_blk.push(b);
-            c_blk.push(c);
-            rhs.push(r);
         }
-        let e = block_thomas(&a_blk, b_blk, &c_blk, rhs)?;
-        for (j, ej) in e.into_iter().enumerate() {
-            let i = j + 1;
-            d[i] = DVector::from_fn(m, |k, _| ej[k] / hbar[i].powi(k as i32 + 1));
+        let lu = b.clone().lu();
+        let solved_c = lu.solve(&c).ok_or_else(|| singular(j))?;
+        let solved_r = lu.solve(&r).ok_or_else(|| singular(j))?;
+        bc[j * mm..(j + 1) * mm].copy_from_slice(solved_c.as_slice());
+        e[j * m..(j + 1) * m].copy_from_slice(solved_r.as_slice());
+    }
+    // Back substitution: x_j = b_j^-1 r_j - b_j^-1 c_j x_(j+1).
+    for j in (0..interior.saturating_sub(1)).rev() {
+        let (head, tail) = e.split_at_mut((j + 1) * m);
+        let next = &tail[..m];
+        let x = &mut head[j * m..];
+        for row in 0..m {
+            let mut s = 0.0;
+            for col in 0..m {
+                s += bc[j * mm + col * m + row] * next[col];
+            }
+            x[row] -= s;
         }
     }
+    drop(bc);
+    // The derivatives at knot i, D_ik = E_ik / hbar_i^k (zero at both ends).
+    let derivative = |i: usize, k: usize| -> f64 {
+        if i == 0 || i == n {
+            0.0
+        } else {
+            e[(i - 1) * m + k - 1] / hbar(i).powi(k as i32)
+        }
+    };
     let mut coef: Vec<f64> = Vec::with_capacity(n * np);
+    let mut data = DVector::<f64>::zeros(np);
+    let mut out = DVector::<f64>::zeros(np);
     for i in 0..n {
         let hi = h[i];
-        let mut data = DVector::<f64>::zeros(np);
         data[0] = y[i];
         data[m + 1] = y[i + 1];
         for k in 1..=m {
             let hk = hi.powi(k as i32);
-            data[k] = hk * d[i][k - 1];
-            data[m + 1 + k] = hk * d[i + 1][k - 1];
+            data[k] = hk * derivative(i, k);
+            data[m + 1 + k] = hk * derivative(i + 1, k);
         }
-        coef.extend((&g * data).iter());
+        g.mul_to(&data, &mut out);
+        coef.extend(out.iter());
     }
     if let Some(bad) = coef.iter().find(|c| !c.is_finite()) {
         return Err(ReferenceError::Spline {
@@ -290,41 +340,6 @@ fn coefficients(t: &[f64], y: &[f64], degree: usize) -> Result<Vec<f64>, Referen
         });
     }
     Ok(coef)
-}
-
-/// Solve the block-tridiagonal system `a_i x_(i-1) + b_i x_i + c_i x_(i+1) = r_i`.
-fn block_thomas(
-    a: &[DMatrix<f64>],
-    mut b: Vec<DMatrix<f64>>,
-    c: &[DMatrix<f64>],
-    mut r: Vec<DVector<f64>>,
-) -> Result<Vec<DVector<f64>>, ReferenceError> {
-    let n = b.len();
-    let singular = |i: usize| ReferenceError::Spline {
-        reason: format!("the system is singular at interior knot {}", i + 1),
-    };
-    // b_i <- b_i - a_i b_(i-1)^-1 c_(i-1); store b_(i-1)^-1 c_(i-1) and b_(i-1)^-1 r_(i-1).
-    let mut bc: Vec<DMatrix<f64>> = Vec::with_capacity(n);
-    for i in 0..n {
-        if i > 0 {
-            let lower = &a[i] * &bc[i - 1];
-            b[i] -= lower;
-            let carried = &a[i] * &r[i - 1];
-            r[i] -= carried;
-        }
-        let lu = b[i].clone().lu();
-        let solved_c = lu.solve(&c[i]).ok_or_else(|| singular(i))?;
-        let solved_r = lu.solve(&r[i]).ok_or_else(|| singular(i))?;
-        bc.push(solved_c);
-        r[i] = solved_r;
-    }
-    // Back substitution: x_i = b_i^-1 r_i - b_i^-1 c_i x_(i+1).
-    let mut x = r;
-    for i in (0..n.saturating_sub(1)).rev() {
-        let next = &bc[i] * &x[i + 1];
-        x[i] -= next;
-    }
-    Ok(x)
 }
 
 impl Reference for SampledReference {
@@ -395,6 +410,28 @@ impl Reference for SampledReference {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The fit asks the interrupt check every 65,536 knots and stops when it says so; without
+    /// a check (or one that never fires) it finishes, and the check is gone afterwards.
+    #[test]
+    fn a_fit_stops_when_the_interrupt_check_fires() {
+        let n = 200_000;
+        let t: Vec<f64> = (0..n).map(|i| i as f64 / n as f64).collect();
+        let y: Vec<f64> = t.iter().map(|x| x * x * (3.0 - 2.0 * x)).collect();
+        let asked = std::rc::Rc::new(std::cell::Cell::new(0usize));
+        let count = asked.clone();
+        let stopped = super::super::with_interrupt(
+            move || {
+                count.set(count.get() + 1);
+                count.get() >= 2
+            },
+            || SampledReference::new(t.clone(), y.clone(), 5),
+        );
+        assert_eq!(stopped.unwrap_err(), ReferenceError::Interrupted);
+        assert_eq!(asked.get(), 2);
+        let fitted = SampledReference::new(t, y, 5).unwrap();
+        assert!((fitted.y(0.5) - 0.5).abs() < 1e-12);
+    }
     use crate::reference::{PaperTrajectory, RestToRest};
 
     /// Uneven times: `a + (b - a) * u_i` with a fixed irregular pattern.
