@@ -53,7 +53,7 @@ mod spectral;
 pub use error::InversionError;
 pub use grid::{check_grid, uniform_grid, MAX_GRID_POINTS};
 pub use observer::{Cancellable, IterationInfo, NoObserver, Observer};
-pub use options::{Integrator, InversionOptions, Method, MIN_RTOL};
+pub use options::{Integrator, InversionOptions, Method, MIN_RTOL, STIFF};
 pub use problem::{Part, PicardProblem};
 pub use replay::{replay, Replay, MAX_REPLAY_SEGMENTS, REPLAY_GROWTH, REPLAY_MAX_STEPS};
 pub use report::InversionReport;
