@@ -2,29 +2,10 @@
 //! independent truths (Table 2 of the paper, the partial-fraction inverse of a transfer function)
 //! and its exit status for each kind of failure.
 
-use std::path::PathBuf;
 use std::process::{Command, Output};
 
-fn stinv(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_stinv"))
-        .args(args)
-        .output()
-        .expect("the stinv binary runs")
-}
-
-/// A fresh directory for one test's files.
-fn scratch(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("stinv-cli-{}-{test}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temporary directory");
-    dir
-}
-
-/// Write `text` to `name` in `dir`; the path as a string.
-fn file(dir: &std::path::Path, name: &str, text: &str) -> String {
-    let path = dir.join(name);
-    std::fs::write(&path, text).expect("write the configuration");
-    path.to_string_lossy().into_owned()
-}
+mod common;
+use common::{file, scratch, stinv};
 
 fn stderr(out: &Output) -> String {
     String::from_utf8_lossy(&out.stderr).into_owned()
@@ -68,7 +49,7 @@ fn a_transfer_function_is_inverted_as_partial_fractions_say() {
     // G(s) = (1 - s) / ((s + 1)(s + 2)(s + 3)): 1 / G has the residue 24 at the zero s = 1, so
     // before the move u_d(t) = 24 e^t * int_{t0}^inf e^-tau y_d(tau) dtau (the anti-causal part;
     // the polynomial part vanishes where y_d does), and after it u_d = 1 / G(0) = 6.
-    let dir = scratch("tf");
+    let dir = scratch("cli", "tf");
     let cfg = file(
         &dir,
         "tf.toml",
@@ -157,7 +138,7 @@ fn a_transfer_function_is_inverted_as_partial_fractions_say() {
 
 /// The exit status and the error message of `stinv invert` with the configuration `text`.
 fn invert_fails(test: &str, text: &str) -> (Option<i32>, String) {
-    let dir = scratch(test);
+    let dir = scratch("cli", test);
     let cfg = file(&dir, "c.toml", text);
     let out = stinv(&["invert", "--config", &cfg, "--quiet"]);
     assert!(!out.status.success(), "{test}: expected a failure");
@@ -219,7 +200,7 @@ fn no_convergence_exits_with_4() {
 
 #[test]
 fn reproduce_reports_the_same_statuses() {
-    let dir = scratch("reproduce");
+    let dir = scratch("cli", "reproduce");
     let cfg = file(&dir, "c.toml", "[solver]\nmax_iterations = 2\n");
     let out_dir = dir.join("out");
     let out = stinv(&[
@@ -249,7 +230,7 @@ fn a_numerical_failure_exits_with_5() {
 /// in exponent form, not as 0.000000; the JSON has no static gain.
 #[test]
 fn eig_names_poles_at_z_1() {
-    let dir = scratch("eig-integrator");
+    let dir = scratch("cli", "eig-integrator");
     // 1e-3 (z - 1.5)(z + 0.4) / ((z - 1)^2 (z - 0.5)), dt = 0.01 (a gain of 1e-12 is still
     // refused by the normal form's unscaled condition test: issue 22).
     let cfg = file(
@@ -273,7 +254,7 @@ fn eig_names_poles_at_z_1() {
 #[test]
 fn out_writes_like_a_unix_tool_stdout_symlinks_and_pipes() {
     use std::os::unix::fs::FileTypeExt;
-    let dir = scratch("out-unix");
+    let dir = scratch("cli", "out-unix");
     let args = |out: &str| -> Vec<String> {
         ["invert", "--quiet", "--dt", "0.01", "--out", out]
             .map(String::from)
@@ -340,7 +321,7 @@ fn out_writes_like_a_unix_tool_stdout_symlinks_and_pipes() {
 #[test]
 fn a_signal_during_a_long_write_removes_the_temporary_file() {
     use std::os::unix::process::ExitStatusExt;
-    let dir = scratch("out-signal");
+    let dir = scratch("cli", "out-signal");
     let target = dir.join("big.csv");
     let tmp_of = |pid: u32| dir.join(format!(".big.csv.tmp-{pid}"));
     // The write of the paper's inverse every 2 us (1.5e6 rows, ~300 MB) takes seconds; the
@@ -404,7 +385,7 @@ fn negative_infinity_is_a_value_and_a_too_fine_dt_is_refused_first() {
     );
     // A dt too fine for the window is refused before the inversion: with an iteration cap of
     // 2 the inversion itself would fail with exit 4.
-    let dir = scratch("fine-dt");
+    let dir = scratch("cli", "fine-dt");
     let cfg = file(&dir, "capped.toml", "[solver]\nmax_iterations = 2\n");
     let csv = dir.join("u.csv");
     let out = stinv(&[

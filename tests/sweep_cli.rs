@@ -2,27 +2,10 @@
 //! rows do not depend on the thread count, a seeded Monte Carlo run is reproducible, and a bad
 //! `--param` is named.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
 
-fn stinv(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_stinv"))
-        .args(args)
-        .output()
-        .expect("the stinv binary runs")
-}
-
-fn scratch(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("stinv-sweep-{}-{test}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temporary directory");
-    dir
-}
-
-fn file(dir: &Path, name: &str, text: &str) -> String {
-    let path = dir.join(name);
-    std::fs::write(&path, text).expect("write the file");
-    path.to_string_lossy().into_owned()
-}
+mod common;
+use common::{file, scratch, stinv};
 
 const CART_POLE: &str = r#"
 [system]
@@ -53,7 +36,7 @@ fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
 
 #[test]
 fn a_grid_row_is_simulate_of_the_same_mismatch() {
-    let dir = scratch("grid");
+    let dir = scratch("sweep", "grid");
     let cfg = file(&dir, "c.toml", CART_POLE);
     let csv = dir.join("sweep.csv");
     let out = stinv(&[
@@ -117,7 +100,7 @@ fn a_grid_row_is_simulate_of_the_same_mismatch() {
 
 #[test]
 fn monte_carlo_is_reproducible_and_thread_independent() {
-    let dir = scratch("mc");
+    let dir = scratch("sweep", "mc");
     let cfg = file(&dir, "c.toml", CART_POLE);
     let run = |threads: &str, name: &str| {
         let csv = dir.join(name);
@@ -160,7 +143,7 @@ fn monte_carlo_is_reproducible_and_thread_independent() {
 
 #[test]
 fn a_bad_param_is_named() {
-    let dir = scratch("bad");
+    let dir = scratch("sweep", "bad");
     let cfg = file(&dir, "c.toml", CART_POLE);
     let csv = dir.join("never.csv");
     for (param, needle) in [

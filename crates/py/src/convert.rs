@@ -83,42 +83,9 @@ pub fn trajectory_arg(v: &Bound<'_, PyAny>) -> Result<Trajectory> {
         )));
     }
     // Non-finite numbers are the trajectory's errors (naming the field and the sample), not
-    // the generic conversion's.
-    if let Ok(d) = v.cast::<PyDict>() {
-        for (key, item) in d.iter() {
-            let name: String = key.extract().unwrap_or_default();
-            let bad = |index: Option<usize>, x: f64| {
-                let what = match index {
-                    Some(i) => format!("{name}[{i}]"),
-                    None => name.clone(),
-                };
-                let e = Error::new(
-                    crate::error::Kind::Trajectory,
-                    format!("trajectory {what} = {x} is not finite"),
-                )
-                .with("name", Attr::Str(name.clone()))
-                .with("value", Attr::Float(x));
-                match index {
-                    Some(i) => e.with("index", Attr::Int(i)),
-                    None => e,
-                }
-            };
-            if name == "times" || name == "values" {
-                continue; // checked as they are read, below
-            }
-            if let Ok(x) = item.extract::<f64>() {
-                if !x.is_finite() {
-                    return Err(bad(None, x));
-                }
-            } else if let Ok(xs) = item.extract::<Vec<f64>>() {
-                if let Some((i, x)) = xs.iter().enumerate().find(|(_, x)| !x.is_finite()) {
-                    return Err(bad(Some(i), *x));
-                }
-            }
-        }
-    }
-    // The samples of a sampled reference (millions, perhaps) are read as they are, not through
-    // JSON values; the other fields go through serde, which names unknown keys.
+    // the generic conversion's. The samples of a sampled reference (millions, perhaps) are read
+    // as they are, not through JSON values; the other fields go through serde, which names
+    // unknown keys.
     let d = v
         .cast::<PyDict>()
         .map_err(|e| Error::type_error(e.to_string()))?;
@@ -126,31 +93,55 @@ pub fn trajectory_arg(v: &Bound<'_, PyAny>) -> Result<Trajectory> {
     let rest = PyDict::new(v.py());
     for (key, item) in d.iter() {
         let name: String = key.extract().unwrap_or_default();
-        match name.as_str() {
-            "times" | "values" => {
-                let xs = match item.extract::<numpy::PyReadonlyArray1<'_, f64>>() {
-                    Ok(a) => a.as_array().to_vec(),
-                    Err(_) => item.extract::<Vec<f64>>().map_err(|_| {
-                        Error::new(
-                            crate::error::Kind::Trajectory,
-                            format!("trajectory {name} must be a 1-D sequence of numbers"),
-                        )
-                        .with("name", Attr::Str(name.clone()))
-                    })?,
-                };
-                if let Some((i, x)) = xs.iter().enumerate().find(|(_, x)| !x.is_finite()) {
-                    return Err(Error::new(
+        let bad = |index: Option<usize>, x: f64| {
+            let what = match index {
+                Some(i) => format!("{name}[{i}]"),
+                None => name.clone(),
+            };
+            let e = Error::new(
+                crate::error::Kind::Trajectory,
+                format!("trajectory {what} = {x} is not finite"),
+            )
+            .with("name", Attr::Str(name.clone()))
+            .with("value", Attr::Float(x));
+            match index {
+                Some(i) => e.with("index", Attr::Int(i)),
+                None => e,
+            }
+        };
+        let first_bad = |xs: &[f64]| {
+            xs.iter()
+                .enumerate()
+                .find(|(_, x)| !x.is_finite())
+                .map(|(i, x)| bad(Some(i), *x))
+        };
+        if name == "times" || name == "values" {
+            let xs = match item.extract::<numpy::PyReadonlyArray1<'_, f64>>() {
+                Ok(a) => a.as_array().to_vec(),
+                Err(_) => item.extract::<Vec<f64>>().map_err(|_| {
+                    Error::new(
                         crate::error::Kind::Trajectory,
-                        format!("trajectory {name}[{i}] = {x} is not finite"),
+                        format!("trajectory {name} must be a 1-D sequence of numbers"),
                     )
                     .with("name", Attr::Str(name.clone()))
-                    .with("value", Attr::Float(*x))
-                    .with("index", Attr::Int(i)));
-                }
-                samples[usize::from(name == "values")] = Some(xs);
+                })?,
+            };
+            if let Some(e) = first_bad(&xs) {
+                return Err(e);
             }
-            _ => rest.set_item(key, item)?,
+            samples[usize::from(name == "values")] = Some(xs);
+            continue;
         }
+        if let Ok(x) = item.extract::<f64>() {
+            if !x.is_finite() {
+                return Err(bad(None, x));
+            }
+        } else if let Ok(xs) = item.extract::<Vec<f64>>() {
+            if let Some(e) = first_bad(&xs) {
+                return Err(e);
+            }
+        }
+        rest.set_item(key, item)?;
     }
     let value = to_json("trajectory", rest.as_any())?;
     let mut spec: TrajectorySpec = serde_json::from_value(value).map_err(|e| {

@@ -304,8 +304,8 @@ where
     /// The method solved with: `opts.method`, with [`Method::Auto`] resolved
     /// ([`Method::resolve`]).
     pub(crate) method: Method,
-    /// `max |lambda| (tf - t0)` over the zero dynamics' eigenvalues at both rests.
-    pub(crate) stiffness: f64,
+    /// `max |lambda|` over the zero dynamics' eigenvalues at both rests.
+    pub(crate) fastest: f64,
     pub(crate) integrator: Integrator,
     pub(crate) order: usize,
     pub(crate) split0: Split<S::Internal>,
@@ -443,17 +443,17 @@ where
         // End condition of the exact method: L_u(c1) (w(tb) - w*(c1)) = 0 with
         // w = w0 + T1 z1 + T2 z2  =>  z2(tb) = K z1(tb) + k0.
         // The stiffness max |lambda| (tf - t0) decides what `Method::Auto` stands for.
-        let stiffness = split0
+        let fastest = split0
             .eigenvalues
             .iter()
             .chain(&split1.eigenvalues)
             .map(|e| e.re.hypot(e.im))
-            .fold(0.0f64, f64::max)
-            * (tf - t0);
+            .fold(0.0f64, f64::max);
+        let stiffness = fastest * (tf - t0);
         let method = opts.method.resolve(system.exact_tails(), stiffness);
         let mut note = note;
         if matches!(method, Method::Exact | Method::Paper) && stiffness > STIFF {
-            add_note(&mut note, stiff_note(stiffness, tf - t0, SPECTRAL_HINT));
+            add_note(&mut note, stiff_note(fastest, tf - t0, SPECTRAL_HINT));
         }
         let end_map = match method {
             Method::Paper => None,
@@ -478,7 +478,7 @@ where
             system,
             reference,
             method,
-            stiffness,
+            fastest,
             integrator: opts.integrator.resolve(method),
             order,
             split0,
@@ -787,12 +787,12 @@ pub(crate) fn add_note(note: &mut Option<String>, text: String) {
     }
 }
 
-/// The note of sweeps on zero dynamics too stiff for them ([`STIFF`]), with what to do:
-/// `hint`.
-pub(crate) fn stiff_note(stiffness: f64, transition: f64, hint: &str) -> String {
+/// The note of sweeps on zero dynamics too stiff for them ([`STIFF`]): the fastest
+/// eigenvalue's size `fastest` over a transition of `transition` s, with what to do: `hint`.
+pub(crate) fn stiff_note(fastest: f64, transition: f64, hint: &str) -> String {
     format!(
-        "the zero dynamics are stiff for explicit sweeps (max |lambda| = {:.3e} over a {transition:.3e} s transition, stiffness {stiffness:.3e} > {STIFF}): their error estimate does not control u_d there, which may be off by percents; {hint}",
-        stiffness / transition
+        "the zero dynamics are stiff for explicit sweeps (max |lambda| = {fastest:.3e} over a {transition:.3e} s transition, stiffness {:.3e} > {STIFF}): their error estimate does not control u_d there, which may be off by percents; {hint}",
+        fastest * transition
     )
 }
 

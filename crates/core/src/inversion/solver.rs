@@ -78,10 +78,10 @@ where
     problem.method = Method::Exact;
     let (t0, tf) = problem.reference.transition();
     let mut note = format!("method auto: {why}; solved by the exact sweeps");
-    if problem.stiffness > super::options::STIFF {
+    if problem.fastest * (tf - t0) > super::options::STIFF {
         note.push_str("; ");
         note.push_str(&stiff_note(
-            problem.stiffness,
+            problem.fastest,
             tf - t0,
             "check u_d against a run at a tighter rtol",
         ));

@@ -282,12 +282,7 @@ where
         // Pieces: the window cut at every breakpoint of the reference, then into equal
         // pieces of at most PIECE_RATE / |lambda|_max.
         let [ta, tb] = problem.window;
-        let fastest = split
-            .eigenvalues
-            .iter()
-            .chain(&problem.split1.eigenvalues)
-            .map(|e| e.re.hypot(e.im))
-            .fold(0.0f64, f64::max);
+        let fastest = problem.fastest;
         let longest = if fastest > 0.0 {
             PIECE_RATE / fastest
         } else {
