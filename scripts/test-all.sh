@@ -39,7 +39,7 @@ if [ ! -x "$VENV/bin/python" ]; then
     "$PYTHON" -m venv "$VENV"
 fi
 "$VENV/bin/python" -m pip install --quiet --upgrade pip
-"$VENV/bin/python" -m pip install --quiet "maturin>=1.9,<2" numpy scipy pytest pytest-timeout matplotlib "control>=0.10" hypothesis sympy dask distributed pandas
+"$VENV/bin/python" -m pip install --quiet "maturin>=1.9,<2" numpy scipy pytest pytest-timeout matplotlib "control>=0.10" hypothesis sympy mpmath dask distributed pandas
 
 echo "== Python: build and install the wheel"
 rm -rf target/wheels

@@ -8,24 +8,8 @@ use stinv::scenario::{DiscreteReport, DiscreteRun, DiscreteScenario};
 
 use stinv_report::figures::{write_figure_with_units, TrackingFigure, Units};
 
+use super::format::{fixed_or_exp, rest_poles_line, show};
 use crate::common::{print_json, write_atomically};
-
-/// `v` with six decimals, or in exponent form when that would hide it (`|v| < 1e-3`).
-fn fixed_or_exp(v: f64) -> String {
-    if v != 0.0 && v.abs() < 1e-3 {
-        format!("{v:.6e}")
-    } else {
-        format!("{v:.6}")
-    }
-}
-
-fn show(e: &Eigenvalue) -> String {
-    if e.im == 0.0 {
-        format!("{:.6}", e.re)
-    } else {
-        format!("{:.6}{:+.6}j", e.re, e.im)
-    }
-}
 
 /// A pole at `z = 1` (to the accuracy of a multiple eigenvalue, `|p - 1| <= 1e-6`).
 fn at_rest(p: &Eigenvalue) -> bool {
@@ -74,14 +58,10 @@ pub fn eig(sc: &DiscreteScenario, json: bool) -> anyhow::Result<()> {
     let poles: Vec<String> = s.poles.iter().map(show).collect();
     outln!("poles: {}", poles.join(", "));
     let at_one = s.poles.iter().filter(|p| at_rest(p)).count();
-    match (at_one, s.dc_gain) {
-        (0, Some(g)) => outln!("static gain G(1) = {g:.6e}"),
-        (0, None) => outln!("static gain G(1): infinite"),
-        (1, _) => outln!("one pole at z = 1 (an integrator): the static gain G(1) is infinite"),
-        (2, _) => outln!(
-            "two poles at z = 1 (a double integrator, a rigid body): the static gain G(1) is infinite"
-        ),
-        (k, _) => outln!("{k} poles at z = 1: the static gain G(1) is infinite"),
+    match (rest_poles_line(at_one, true), s.dc_gain) {
+        (Some(line), _) => outln!("{line}"),
+        (None, Some(g)) => outln!("static gain G(1) = {g:.6e}"),
+        (None, None) => outln!("static gain G(1): infinite"),
     }
     Ok(())
 }

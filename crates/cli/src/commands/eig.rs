@@ -4,6 +4,7 @@ use clap::Args;
 use stinv::linalg::split::DEFAULT_HYPERBOLICITY_TOL;
 use stinv::scenario::{system_from_config, Role};
 
+use super::format::{fixed_or_exp, rest_poles_line, show};
 use crate::common::{print_json, ModelArgs};
 
 /// Arguments of `stinv eig`.
@@ -37,7 +38,7 @@ pub fn run(args: &EigArgs) -> anyhow::Result<()> {
         .unwrap_or_default();
     if s.system == "linear" {
         outln!(
-            "Zeros of the linear plant (the zero-dynamics eigenvalues)\nrelative degree {}  (C A^(r-1) B = {:.6})",
+            "Zeros of the linear plant (the zero-dynamics eigenvalues)\nrelative degree {}  (C A^(r-1) B = {:.6e})",
             s.relative_degree,
             s.decoupling
         );
@@ -56,16 +57,33 @@ pub fn run(args: &EigArgs) -> anyhow::Result<()> {
         );
     }
     outln!();
-    outln!("  {:>3}  {:>10}  {:>10}  {:<8}", "#", "Re", "Im", "part");
+    let linear = s.system == "linear";
+    if linear {
+        // A linear plant's zeros span decades (a damper at -2e5, a drift at 1e-7): six
+        // significant figures, never a 0.00 for a small one.
+        outln!("  {:>3}  {:>16}  {:>16}  {:<8}", "#", "Re", "Im", "part");
+    } else {
+        outln!("  {:>3}  {:>10}  {:>10}  {:<8}", "#", "Re", "Im", "part");
+    }
     for (i, e) in s.eigenvalues.iter().enumerate() {
         let part = if e.re < 0.0 { "stable" } else { "unstable" };
-        outln!(
-            "  {:>3}  {:>10.2}  {:>10.2}  {:<8}",
-            i + 1,
-            e.re,
-            e.im,
-            part
-        );
+        if linear {
+            outln!(
+                "  {:>3}  {:>16}  {:>16}  {:<8}",
+                i + 1,
+                fixed_or_exp(e.re),
+                fixed_or_exp(e.im),
+                part
+            );
+        } else {
+            outln!(
+                "  {:>3}  {:>10.2}  {:>10.2}  {:<8}",
+                i + 1,
+                e.re,
+                e.im,
+                part
+            );
+        }
     }
     outln!();
     outln!(
@@ -79,18 +97,33 @@ pub fn run(args: &EigArgs) -> anyhow::Result<()> {
         .poles
         .iter()
         .map(|p| {
-            if p.im == 0.0 {
+            if linear {
+                show(p)
+            } else if p.im == 0.0 {
                 format!("{:.4}", p.re)
             } else {
                 format!("{:.4}{:+.4}j", p.re, p.im)
             }
         })
         .collect();
-    let label = if s.system == "linear" {
+    let label = if linear {
         "poles"
     } else {
         "plant poles at rest"
     };
     outln!("{label}: {}", poles.join(", "));
+    if linear {
+        // Poles at s = 0 to the accuracy of a multiple eigenvalue, relative to the plant's
+        // fastest pole (a double root comes out as +-1e-8 of it).
+        let fastest = s.poles.iter().map(|p| p.re.hypot(p.im)).fold(0.0, f64::max);
+        let at_zero = s
+            .poles
+            .iter()
+            .filter(|p| p.re.hypot(p.im) <= 1e-6 * fastest)
+            .count();
+        if let Some(line) = rest_poles_line(at_zero, false) {
+            outln!("{line}");
+        }
+    }
     Ok(())
 }

@@ -2,6 +2,7 @@
 
 pub mod discrete;
 pub mod eig;
+pub mod format;
 pub mod invert;
 pub mod reproduce;
 pub mod simulate;

@@ -491,7 +491,14 @@ where
             window,
             note,
             output_window,
-            bound: opts.divergence_bound * move_size.max(1.0),
+            // A linear plant's zero dynamics are linear: its sweeps and its collocation solve
+            // cannot diverge, and the size of its internal state (in the user's units, not
+            // the output's) says nothing about a failure.
+            bound: if system.exact_tails() {
+                f64::INFINITY
+            } else {
+                opts.divergence_bound * move_size.max(1.0)
+            },
             tol: opts.tol * small,
             small,
             base: Options {

@@ -64,6 +64,35 @@ where
     sigma
 }
 
+/// Points of the window at which [`state_scale`] samples the desired state.
+const SCALE_POINTS: usize = 64;
+
+/// The size of the desired state relative to the output, `max |x_d|_inf / max |y_d|` over
+/// [`SCALE_POINTS`] times of the window (`1` where either is zero).
+fn state_scale<S, R>(inv: &StableInverse<S, R>, ta: f64, tb: f64) -> Result<f64, InversionError>
+where
+    S: NormalForm,
+    R: Reference,
+    DefaultAllocator: Allocator<S::State>
+        + Allocator<S::State, S::State>
+        + Allocator<S::Internal>
+        + Allocator<S::Internal, S::Internal>,
+{
+    let (mut x_max, mut y_max) = (0.0f64, 0.0f64);
+    for k in 0..=SCALE_POINTS {
+        let t = ta + (tb - ta) * k as f64 / SCALE_POINTS as f64;
+        let x = inv.eval(t)?.x;
+        x_max = x.iter().fold(x_max, |m, v| m.max(v.abs()));
+        y_max = y_max.max(inv.reference.y(t).abs());
+    }
+    let scale = x_max / y_max;
+    Ok(if scale.is_finite() && scale > 0.0 {
+        scale
+    } else {
+        1.0
+    })
+}
+
 /// Integrate the plant open loop from the desired state with `u_d(t)` and return the maximum
 /// `|y - y_d|` (at every accepted step and on a grid of spacing `check_dt`) over the window.
 ///
@@ -110,6 +139,18 @@ where
     // One budget of step attempts for all the segments.
     let mut budget = REPLAY_MAX_STEPS;
     let x_start = inv.eval(ta)?.x;
+    // A linear plant's states are in the units of its realisation, which may be 1e6 times its
+    // output: the absolute tolerance, given for the output, grows with them (a component
+    // crossing zero under a tolerance 1e-6 of its size would drive the step size to
+    // underflow). It never shrinks: a companion form's smallest components are round-off
+    // far below the output and cannot be resolved relative to themselves.
+    let atol = if system.exact_tails() {
+        atol * state_scale(inv, ta, tb)?.max(1.0)
+    } else {
+        atol
+    };
+    // The smallest step relative to the window: a plant in microseconds takes steps of 1e-9.
+    let h_min = Options::default().h_min.min(1e-13 * (tb - ta));
     // The output's feedthrough: only then does y need u at the sampled times.
     let feedthrough = output_gradient(system, &x_start, 0.0).1 != 0.0;
     let grid = named_grid(ta, tb, check_dt, "check_dt")?;
@@ -178,6 +219,7 @@ where
             atol,
             max_steps: budget,
             dense: false,
+            h_min,
             ..Options::default()
         };
         let sol = dop853(

@@ -117,7 +117,7 @@ pub enum LinearError {
         value: f64,
     },
     /// The normal-form coordinates cannot be used.
-    #[error("the normal-form coordinates are singular (condition number {condition:e})")]
+    #[error("the normal-form coordinates are singular (condition number {condition:e} with the model balanced and the rows equilibrated): the first nonzero Markov parameter C A^(r-1) B is at round-off against its factors, as with a near pole-zero cancellation; remove it with a minimal realisation (python-control's minreal) or check the model")]
     SingularCoordinates {
         /// Their 2-norm condition number.
         condition: f64,

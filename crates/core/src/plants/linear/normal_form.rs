@@ -49,13 +49,28 @@ pub struct LinearNormalForm {
 }
 
 impl LinearNormalForm {
-    /// The normal form of `ss`.
+    /// The normal form of `ss`, computed on its balanced model ([`StateSpace::balanced`])
+    /// with the rows of `T` equilibrated, so that neither the units of the states nor the
+    /// plant's frequencies (rows `C A^k` of size `omega^k`) make `T` look singular.
     ///
     /// # Errors
     /// As [`StateSpace::relative_degree`]; [`LinearError::SingularCoordinates`] when `T` is
-    /// too ill-conditioned to use.
+    /// too ill-conditioned to use (with its rows equilibrated).
     pub fn new(ss: &StateSpace) -> Result<Self, LinearError> {
-        let r = ss.relative_degree()?;
+        // Everything is computed on the balanced model x = diag(d) x~ (exact power-of-two
+        // scaling), then T is mapped back: T = T~ diag(d)^-1, T^-1 = diag(d) T~^-1.
+        let (bal, d) = ss.balanced();
+        let mut nf = Self::balanced(&bal)?;
+        for j in 0..d.len() {
+            nf.t.column_mut(j).unscale_mut(d[j]);
+            nf.t_inv.row_mut(j).scale_mut(d[j]);
+        }
+        Ok(nf)
+    }
+
+    /// The normal form of a model already balanced.
+    fn balanced(ss: &StateSpace) -> Result<Self, LinearError> {
+        let r = ss.markov_degree()?;
         let n = ss.n();
         let m = n - r;
         let a = ss.a();
@@ -63,12 +78,12 @@ impl LinearNormalForm {
         let (t, g, row_r) = if r == 0 {
             (DMatrix::identity(n, n), ss.d(), ss.c().clone())
         } else {
-            // V = [B, C^T, (C A)^T, .., (C A^(r-2))^T]; the last n - r columns of the Q of
-            // [V | I] are orthonormal and orthogonal to V.
+            // V = [B, C^T, (C A)^T, .., (C A^(r-2))^T], each column normalised; the last
+            // n - r columns of the Q of [V | I] are orthonormal and orthogonal to V.
             let mut v = DMatrix::<f64>::zeros(n, r + n);
-            v.set_column(0, b);
+            v.set_column(0, &b.normalize());
             for k in 0..r - 1 {
-                v.set_column(k + 1, &ss.c_a_pow(k));
+                v.set_column(k + 1, &ss.c_a_pow(k).normalize());
             }
             for i in 0..n {
                 v[(i, r + i)] = 1.0;
@@ -84,11 +99,28 @@ impl LinearNormalForm {
             let g = ss.c_a_pow(r - 1).dot(b);
             (t, g, ss.c_a_pow(r))
         };
-        let condition = condition_number(&t);
-        let t_inv = match t.clone().try_inverse() {
+        // The rows C A^k grow like (the plant's frequency)^k: T is judged and inverted with
+        // its rows equilibrated (T = S T_e, S = diag of the row norms), which the scaling of
+        // xi does not change.
+        let s: Vec<f64> = (0..n)
+            .map(|i| {
+                let norm = t.row(i).norm();
+                if norm > 0.0 {
+                    norm
+                } else {
+                    1.0
+                }
+            })
+            .collect();
+        let t_e = DMatrix::from_fn(n, n, |i, j| t[(i, j)] / s[i]);
+        let condition = condition_number(&t_e);
+        let mut t_inv = match t_e.try_inverse() {
             Some(inv) if condition.is_finite() && condition < MAX_CONDITION => inv,
             _ => return Err(LinearError::SingularCoordinates { condition }),
         };
+        for (k, sk) in s.iter().enumerate() {
+            t_inv.column_mut(k).unscale_mut(*sk);
+        }
         let n_rows = t.rows(r, m).into_owned();
         // M = A - B row_r / g; N M T^{-1} = [R | Q].
         let mm = a - b * row_r.transpose() / g;

@@ -11,6 +11,10 @@ use crate::linalg::split::{eigenvalues, Eigenvalue};
 /// gain. `D` counts as zero below this fraction of `|C| |B|`.
 pub const MARKOV_TOL: f64 = 1e-10;
 
+/// Sweeps of the balancing iteration at most (it settles in a few on every model tried; the
+/// cap only bounds the work).
+const BALANCE_SWEEPS: usize = 100;
+
 /// The largest state dimension accepted (the dense algebra is `O(n^3)`).
 pub const MAX_STATES: usize = 1000;
 
@@ -225,15 +229,93 @@ impl StateSpace {
         out
     }
 
+    /// The diagonal state scaling `d` (powers of two, so applying it is exact) that balances
+    /// the system matrix `[[A, B], [C, 0]]`: with `x = diag(d) x~`, the model in `x~`
+    /// (`D^-1 A D`, `D^-1 B`, `C D`) has each state's row and column of comparable size. This
+    /// is the Parlett-Reinsch iteration of LAPACK's `gebal`, extended to `B` and `C` as in
+    /// MATLAB's `ssbal`. A model whose coefficients span fifteen decades (a kHz resonance in
+    /// SI units, a transfer function's companion form) becomes one whose entries do not; the
+    /// relative degree, the poles, the zeros and the normal form are computed there.
+    pub fn balancing(&self) -> DVector<f64> {
+        let n = self.n();
+        let mut a = self.a.clone();
+        let mut b = self.b.clone();
+        let mut c = self.c.clone();
+        let mut d = DVector::from_element(n, 1.0);
+        for _ in 0..BALANCE_SWEEPS {
+            let mut settled = true;
+            for i in 0..n {
+                // Off-diagonal 1-norms of state i's column (A and C) and row (A and B).
+                let mut col = c[i].abs();
+                let mut row = b[i].abs();
+                for j in 0..n {
+                    if j != i {
+                        col += a[(j, i)].abs();
+                        row += a[(i, j)].abs();
+                    }
+                }
+                if col == 0.0 || row == 0.0 {
+                    continue;
+                }
+                let total = col + row;
+                let mut f = 1.0;
+                let (mut cs, mut rs) = (col, row);
+                while cs < rs / 2.0 && f < 1e150 {
+                    f *= 2.0;
+                    cs *= 2.0;
+                    rs /= 2.0;
+                }
+                while cs >= rs * 2.0 && f > 1e-150 {
+                    f /= 2.0;
+                    cs /= 2.0;
+                    rs *= 2.0;
+                }
+                if cs + rs < 0.95 * total {
+                    settled = false;
+                    // x_i = f x~_i: column i times f, row i over f.
+                    d[i] *= f;
+                    for j in 0..n {
+                        a[(j, i)] *= f;
+                        a[(i, j)] /= f;
+                    }
+                    c[i] *= f;
+                    b[i] /= f;
+                }
+            }
+            if settled {
+                break;
+            }
+        }
+        d
+    }
+
+    /// The model in balanced coordinates `x = diag(d) x~` (see [`StateSpace::balancing`]) and
+    /// the scaling `d`. Its transfer function is the same to round-off (the scaling is exact).
+    pub fn balanced(&self) -> (StateSpace, DVector<f64>) {
+        let d = self.balancing();
+        let n = self.n();
+        let a = DMatrix::from_fn(n, n, |i, j| self.a[(i, j)] * d[j] / d[i]);
+        let b = DVector::from_fn(n, |i, _| self.b[i] / d[i]);
+        let c = DVector::from_fn(n, |i, _| self.c[i] * d[i]);
+        (StateSpace { a, b, c, d: self.d }, d)
+    }
+
     /// The relative degree (the delay in discrete time): `0` when `D != 0` (beyond
     /// [`MARKOV_TOL`]), else the first
     /// `k` with `C A^(k-1) B` nonzero (beyond [`MARKOV_TOL`]); read off the Markov
-    /// parameters, never assumed.
+    /// parameters of the balanced model ([`StateSpace::balanced`]), never assumed. The test
+    /// is invariant under scaling the input, the output, time and (through the balancing) the
+    /// states.
     ///
     /// # Errors
     /// [`LinearError::ZeroTransferFunction`] when `D` and the first `n` Markov parameters
     /// vanish (then all do: the input never reaches the output).
     pub fn relative_degree(&self) -> Result<usize, LinearError> {
+        self.balanced().0.markov_degree()
+    }
+
+    /// [`StateSpace::relative_degree`] of this model as it is (no balancing).
+    pub(crate) fn markov_degree(&self) -> Result<usize, LinearError> {
         let nb = self.b.norm();
         if self.d != 0.0 && self.d.abs() > MARKOV_TOL * self.c.norm() * nb {
             return Ok(0);
@@ -255,7 +337,7 @@ impl StateSpace {
     /// # Errors
     /// [`LinearError::Eigen`] if the eigenvalue iteration fails.
     pub fn poles(&self) -> Result<Vec<Eigenvalue>, LinearError> {
-        let mut p = eigenvalues(&self.a).map_err(LinearError::Eigen)?;
+        let mut p = eigenvalues(self.balanced().0.a()).map_err(LinearError::Eigen)?;
         sort_eigenvalues(&mut p);
         Ok(p)
     }
@@ -362,5 +444,82 @@ mod tests {
             ss.relative_degree(),
             Err(LinearError::ZeroTransferFunction)
         ));
+    }
+    /// The 27 kg / 700 Hz double mass with a 0.2 ms Padé delay in raw SI coefficients (they
+    /// span fifteen decades): the zeros are `2/T` (the Padé factor) and `-k/c` (the spring's
+    /// damper), by hand.
+    fn double_mass() -> (Vec<f64>, Vec<f64>, f64, f64) {
+        let (m1, m2, delay) = (13.5, 13.5, 2e-4);
+        let w = 2.0 * std::f64::consts::PI * 700.0;
+        let k = w * w * m1 * m2 / (m1 + m2);
+        let c = 2.0 * 0.01 * (k * m1 * m2 / (m1 + m2)).sqrt();
+        let num = poly::mul(&[c, k], &[-delay / 2.0, 1.0]);
+        let den = poly::mul(
+            &[m1 * m2, (m1 + m2) * c, (m1 + m2) * k, 0.0, 0.0],
+            &[delay / 2.0, 1.0],
+        );
+        (num, den, 2.0 / delay, -k / c)
+    }
+
+    #[test]
+    fn balancing_is_exact_and_evens_out_a_companion_form() {
+        let (num, den, _, _) = double_mass();
+        let ss = StateSpace::from_tf(&num, &den).unwrap();
+        let (bal, d) = ss.balanced();
+        // Powers of two: the scaling is exact, the Markov parameters are the same to round-off.
+        assert!(d.iter().all(|v| v.log2().fract() == 0.0), "{d}");
+        for (h, hb) in ss.markov(6).iter().zip(bal.markov(6)) {
+            assert!((h - hb).abs() <= 1e-13 * h.abs().max(1e-300), "{h} vs {hb}");
+        }
+        // The companion form's entries span 1e11; the balanced one's far less.
+        let spread = |m: &DMatrix<f64>| {
+            let nz: Vec<f64> = m.iter().filter(|v| **v != 0.0).map(|v| v.abs()).collect();
+            nz.iter().cloned().fold(0.0, f64::max)
+                / nz.iter().cloned().fold(f64::INFINITY, f64::min)
+        };
+        assert!(spread(ss.a()) > 1e11, "{}", spread(ss.a()));
+        assert!(
+            spread(bal.a()) < 1e6,
+            "{} {} {} {}",
+            spread(bal.a()),
+            bal.a(),
+            bal.b(),
+            bal.c()
+        );
+    }
+
+    #[test]
+    fn a_raw_double_mass_has_its_zeros_by_hand() {
+        let (num, den, pade, damper) = double_mass();
+        let ss = StateSpace::from_tf(&num, &den).unwrap();
+        assert_eq!(ss.relative_degree().unwrap(), 3);
+        let nf = super::super::LinearNormalForm::new(&ss).unwrap();
+        let z = nf.zeros().unwrap();
+        assert_eq!(z.len(), 2);
+        assert!((z[0].re - damper).abs() < 1e-9 * damper.abs(), "{z:?}");
+        assert!((z[1].re - pade).abs() < 1e-9 * pade, "{z:?}");
+        // Two poles at s = 0 (the rigid body), found as such.
+        let p = ss.poles().unwrap();
+        assert_eq!(
+            p.iter().filter(|e| e.re.hypot(e.im) < 1e-6).count(),
+            2,
+            "{p:?}"
+        );
+        // The same plant with time in ms and the force in kN: the same zeros, rescaled.
+        // G_ms(s) = 1e3 G(1e3 s): the coefficient of s^p times 1e3^p.
+        let rescale = |p: &[f64], gain: f64| -> Vec<f64> {
+            let n = p.len() - 1;
+            p.iter()
+                .enumerate()
+                .map(|(i, v)| gain * v * 1e3f64.powi((n - i) as i32))
+                .collect()
+        };
+        let ss_ms = StateSpace::from_tf(&rescale(&num, 1e3), &rescale(&den, 1.0)).unwrap();
+        let nf_ms = super::super::LinearNormalForm::new(&ss_ms).unwrap();
+        let z_ms = nf_ms.zeros().unwrap();
+        assert!(
+            (z_ms[1].re - pade * 1e-3).abs() < 1e-9 * pade * 1e-3,
+            "{z_ms:?}"
+        );
     }
 }

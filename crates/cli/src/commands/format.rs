@@ -1,0 +1,43 @@
+//! Number formats shared by the tables of `eig` (continuous and discrete linear plants).
+
+use stinv::linalg::split::Eigenvalue;
+
+/// `v` with six decimals, or in exponent form when that would hide it (`|v| < 1e-3`).
+pub fn fixed_or_exp(v: f64) -> String {
+    if v != 0.0 && v.abs() < 1e-3 {
+        format!("{v:.6e}")
+    } else {
+        format!("{v:.6}")
+    }
+}
+
+/// An eigenvalue as `re` or `re+imj`, each part as [`fixed_or_exp`].
+pub fn show(e: &Eigenvalue) -> String {
+    if e.im == 0.0 {
+        fixed_or_exp(e.re)
+    } else {
+        let im = fixed_or_exp(e.im.abs());
+        format!(
+            "{}{}{im}j",
+            fixed_or_exp(e.re),
+            if e.im < 0.0 { "-" } else { "+" }
+        )
+    }
+}
+
+/// The line that names the poles at rest (`s = 0`, or `z = 1` when `discrete`): the
+/// integrators and rigid-body modes, whose static gain is infinite. `None` without such poles.
+pub fn rest_poles_line(count: usize, discrete: bool) -> Option<String> {
+    let at = if discrete { "z = 1" } else { "s = 0" };
+    let gain = if discrete { "G(1)" } else { "G(0)" };
+    match count {
+        0 => None,
+        1 => Some(format!(
+            "one pole at {at} (an integrator): the static gain {gain} is infinite"
+        )),
+        2 => Some(format!(
+            "two poles at {at} (a double integrator, a rigid body): the static gain {gain} is infinite"
+        )),
+        k => Some(format!("{k} poles at {at}: the static gain {gain} is infinite")),
+    }
+}

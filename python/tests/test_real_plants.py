@@ -1,0 +1,125 @@
+"""The plants motion engineers have (issue 22): rigid bodies, kHz resonances, Padé delays and
+coefficients over fifteen decades, against truths in extended precision (``lti_truth``, mpmath
+partial fractions that share no code with stinv).
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import pytest
+from scipy import signal
+
+import stinv
+
+import lti_truth
+
+
+
+def _continuous_error(num, den, t0, tf, height, t, **options):
+    system = stinv.LinearSystem.from_tf(list(num), list(den))
+    inv = stinv.stable_inverse(system, stinv.SepticTrajectory(t0, tf, start=0.0, height=height), **options)
+    u = np.asarray(inv.evaluate(np.asarray(t)).u_d)
+    truth = np.array(lti_truth.continuous(num, den, lti_truth.septic(t0, tf, height), list(t)))
+    return np.max(np.abs(u - truth)) / np.max(np.abs(truth)), u, truth
+
+
+def double_mass(m1: float, m2: float, hz: float, zeta: float, delay: float | None):
+    """Force on mass 1, position of mass 2 (non-collocated): a rigid body (two poles at s = 0)
+    with a resonance at ``hz``; with ``delay`` a first-order Padé factor ``(1 - s T/2)/(1 + s T/2)``
+    (a right-half-plane zero at ``2/T``). Raw SI coefficients: they span fifteen decades."""
+    k = (2 * np.pi * hz) ** 2 * m1 * m2 / (m1 + m2)
+    c = 2 * zeta * np.sqrt(k * m1 * m2 / (m1 + m2))
+    num = np.array([c, k])
+    den = np.array([m1 * m2, (m1 + m2) * c, (m1 + m2) * k, 0.0, 0.0])
+    if delay is not None:
+        num = np.polymul(num, [-delay / 2, 1.0])
+        den = np.polymul(den, [delay / 2, 1.0])
+    return num, den
+
+
+def test_mass_with_a_right_half_plane_zero_is_exact_and_rests_at_zero():
+    # G = (1 - s)/(s^2 (s + 1)): u_d = y'' + y''' + (pre-actuation of the zero at s = 1); the
+    # rest input after the move is y_end / G(0) = 0 for a mass.
+    t = np.r_[np.linspace(-2.0, 4.0, 61)]
+    err, u, truth = _continuous_error([-1.0, 1.0], [1.0, 1.0, 0.0, 0.0], 1.0, 2.0, 1.0, t)
+    assert err < 1e-8
+    system = stinv.LinearSystem.from_tf([-1.0, 1.0], [1.0, 1.0, 0.0, 0.0])
+    inv = stinv.stable_inverse(system, stinv.SepticTrajectory(1.0, 2.0, start=0.0, height=1.0))
+    late = np.asarray(inv.evaluate(np.array([10.0, 100.0, 1e4])).u_d)
+    assert np.all(np.abs(late) <= 1e-14 * np.max(np.abs(truth))), late
+
+
+def test_raw_double_mass_with_pade_delay_inverts_to_1e7():
+    # 27 kg, 700 Hz, 1 % damping, a 0.2 ms delay as a Padé factor: den spans 1e-2 .. 4e9.
+    num, den = double_mass(13.5, 13.5, 700.0, 0.01, 2e-4)
+    assert max(abs(den)) / min(abs(v) for v in den if v) > 1e11
+    t = np.linspace(-0.005, 0.055, 121)
+    err, _, _ = _continuous_error(num, den, 0.0, 0.05, 1e-3, t)
+    assert err < 1e-7
+
+
+def test_rigid_body_with_non_collocated_resonance_inverts_to_1e7():
+    num, den = double_mass(10.0, 10.0, 700.0, 0.02, None)
+    t = np.linspace(-0.005, 0.055, 121)
+    err, _, _ = _continuous_error(num, den, 0.0, 0.05, 1e-3, t)
+    assert err < 1e-7
+
+
+def test_sampled_rigid_body_at_10_khz_inverts_to_1e8():
+    # The zero-order-hold model adds sampling zeros (one outside the unit circle for relative
+    # degree 3); the truth is the partial fractions of the same discrete transfer function.
+    num, den = double_mass(10.0, 10.0, 700.0, 0.02, None)
+    dt = 1e-4
+    numd, dend, _ = signal.cont2discrete((num, den), dt, method="zoh")
+    numd = np.trim_zeros(np.ravel(numd), "f")
+    system = stinv.LinearSystem.from_tf(list(numd), list(dend), dt=dt)
+    zeros = system.zeros()
+    traj = stinv.SepticTrajectory(0.01, 0.03, start=0.0, height=1e-3)
+    inv = stinv.stable_inverse(system, traj)
+    k = np.arange(0, 500)
+    u = inv.inputs_at(k)
+    y = [float(traj(j * dt)) for j in range(0, 400)]
+    truth = np.array(lti_truth.discrete(list(numd), list(dend), y, list(k)))
+    assert np.max(np.abs(u - truth)) / np.max(np.abs(truth)) < 1e-8, zeros
+
+
+def test_discrete_double_integrator_is_exact_and_settles():
+    # (z - 1.5)(z + 0.4)/((z - 1)^2 (z - 0.5)), dt = 0.01: two poles at z = 1.
+    num = np.polymul([1.0, -1.5], [1.0, 0.4])
+    den = np.polymul(np.polymul([1.0, -1.0], [1.0, -1.0]), [1.0, -0.5])
+    dt = 0.01
+    system = stinv.LinearSystem.from_tf(list(num), list(den), dt=dt)
+    traj = stinv.SepticTrajectory(1.0, 2.0, start=0.0, height=1.0)
+    inv = stinv.stable_inverse(system, traj)
+    k = np.r_[np.arange(0, 300), [1000, 10**6]]
+    u = inv.inputs_at(k)
+    y = [float(traj(j * dt)) for j in range(0, 260)]
+    truth = np.array(lti_truth.discrete(list(num), list(den), y, list(k)))
+    peak = np.max(np.abs(truth))
+    assert np.max(np.abs(u - truth)) / peak < 1e-9
+    assert abs(u[-1]) < 1e-12 * peak  # a constant input offset would be a drift
+
+
+@functools.cache
+def _unit_truth() -> np.ndarray:
+    s = np.linspace(0.0, 3.0, 61)
+    return np.array(lti_truth.continuous([-1.0, 1.0], [1.0, 6.0, 11.0, 6.0], lti_truth.septic(1.0, 2.0, 1.0), list(s)))
+
+
+@pytest.mark.parametrize("time_unit", [1.0, 1e-3, 1e-6])
+@pytest.mark.parametrize("gain_in", [1.0, 1e6, 1e-6])
+@pytest.mark.parametrize("gain_out", [1.0, 1e6, 1e-6])
+def test_scaling_invariance(time_unit, gain_in, gain_out):
+    # G(s) = (1 - T s)/((T s + 1)(T s + 2)(T s + 3)) g_in g_out with time in units of T and the
+    # move g_out: u_d (times g_in) is the same function of t / T whatever the units.
+    tu = time_unit
+    num = np.array([-tu, 1.0]) * gain_in * gain_out
+    den = np.polymul(np.polymul([tu, 1.0], [tu, 2.0]), [tu, 3.0])
+    system = stinv.LinearSystem.from_tf(list(num), list(den))
+    inv = stinv.stable_inverse(system, stinv.SepticTrajectory(tu, 2 * tu, start=0.0, height=gain_out))
+    s = np.linspace(0.0, 3.0, 61)
+    u = np.asarray(inv.evaluate(s * tu).u_d) * gain_in
+    base = _unit_truth()
+    assert np.max(np.abs(u - base)) / np.max(np.abs(base)) < 1e-9
