@@ -138,7 +138,13 @@ def _system(raw: dict[str, Any]) -> tuple[Any, Parameters | None, dict[str, Any]
         return _from_spec(system), None, raw
     if kind == "linear":
         if "num" in system:
-            return LinearSystem.from_tf(system["num"], system["den"], system.get("dt")), None, raw
+            return (
+                LinearSystem.from_tf(
+                    system["num"], system["den"], system.get("dt"), delay=system.get("delay"), pade_order=system.get("pade_order")
+                ),
+                None,
+                raw,
+            )
         return LinearSystem(system["A"], system["B"], system["C"], system.get("D", 0.0), system.get("dt")), None, raw
     return dict(system), None, raw
 

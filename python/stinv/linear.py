@@ -130,18 +130,39 @@ class LinearSystem:
         )
 
     @classmethod
-    def from_tf(cls, num: Sequence[float], den: Sequence[float], dt: float | None = None) -> LinearSystem:
+    def from_tf(
+        cls,
+        num: Sequence[float],
+        den: Sequence[float],
+        dt: float | None = None,
+        *,
+        delay: float | None = None,
+        pade_order: int | None = None,
+    ) -> LinearSystem:
         """The plant ``G = num / den`` (coefficients highest power first, in ``s`` or ``z``),
-        realised in controllable canonical form (as ``scipy.signal.tf2ss``).
+        realised in controllable canonical form (as ``scipy.signal.tf2ss``) and balanced
+        internally, so raw SI coefficients spanning fifteen decades are fine.
+
+        ``delay`` (s) puts a pure delay in series: in continuous time its Padé approximation
+        of order ``pade_order`` (default 2; it adds ``pade_order`` right-half-plane zeros near
+        ``2 pade_order / delay``, which the stable inverse pre-actuates for), in discrete time
+        exactly ``delay / dt`` samples (a whole number). Leading zeros of a discrete ``num``
+        are a delay too.
 
         Raises
         ------
         ParameterError
             For an improper or zero transfer function, a zero denominator, non-finite
-            coefficients.
+            coefficients, a delay that is not positive (or not whole samples).
         """
         self = cls.__new__(cls)
-        self._handle = _core.linear_from_tf(_vector("num", num), _vector("den", den), _dt(dt))
+        self._handle = _core.linear_from_tf(
+            _vector("num", num),
+            _vector("den", den),
+            _dt(dt),
+            None if delay is None else float(delay),
+            None if pade_order is None else int(pade_order),
+        )
         return self
 
     def __reduce__(self):

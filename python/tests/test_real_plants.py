@@ -123,3 +123,53 @@ def test_scaling_invariance(time_unit, gain_in, gain_out):
     u = np.asarray(inv.evaluate(s * tu).u_d) * gain_in
     base = _unit_truth()
     assert np.max(np.abs(u - base)) / np.max(np.abs(base)) < 1e-9
+
+
+def test_pade_delay_is_stated_by_its_zeros_and_inverts_exactly():
+    # Order 2: the zeros of 1 - sT/2 + (sT)^2/12 are (3 +- j sqrt 3)/T, by hand.
+    T = 2e-4
+    num, den = double_mass(13.5, 13.5, 700.0, 0.01, None)
+    system = stinv.LinearSystem.from_tf(list(num), list(den), delay=T, pade_order=2)
+    z = np.asarray(system.zeros())
+    rhp = np.sort_complex(z[np.real(z) > 0])
+    assert np.allclose(rhp, [(3 - 1j * np.sqrt(3)) / T, (3 + 1j * np.sqrt(3)) / T], rtol=1e-9), z
+    # Against the truth of the same plant written out by hand with the order-1 factor.
+    num1, den1 = double_mass(13.5, 13.5, 700.0, 0.01, T)
+    one = stinv.LinearSystem.from_tf(list(num), list(den), delay=T, pade_order=1)
+    traj = stinv.SepticTrajectory(0.0, 0.05, start=0.0, height=1e-3)
+    t = np.linspace(-0.005, 0.055, 61)
+    u = np.asarray(stinv.stable_inverse(one, traj).evaluate(t).u_d)
+    truth = np.array(lti_truth.continuous(num1, den1, lti_truth.septic(0.0, 0.05, 1e-3), list(t)))
+    assert np.max(np.abs(u - truth)) / np.max(np.abs(truth)) < 1e-7
+
+
+def test_discrete_delay_is_whole_samples_or_leading_zeros():
+    a = stinv.LinearSystem.from_tf([1.0, -1.5], [1.0, -0.5], dt=0.01, delay=0.03)
+    b = stinv.LinearSystem.from_tf([0.0, 0.0, 0.0, 1.0, -1.5], [1.0, -0.5, 0.0, 0.0, 0.0], dt=0.01)
+    assert a.relative_degree == b.relative_degree == 3
+    with pytest.raises(stinv.ParameterError, match="whole number of samples"):
+        stinv.LinearSystem.from_tf([1.0], [1.0, -0.5], dt=0.01, delay=0.015)
+    with pytest.raises(stinv.ParameterError, match="delay"):
+        stinv.LinearSystem.from_tf([1.0], [1.0, 1.0], delay=-1.0)
+    with pytest.raises(stinv.ParameterError, match="pade_order"):
+        stinv.LinearSystem.from_tf([1.0], [1.0, 1.0], delay=1e-3, pade_order=11)
+
+
+def test_delay_from_toml():
+    text = """
+[system]
+kind = "linear"
+num = [1.0]
+den = [1.0, 3.0, 2.0]
+delay = 0.1
+pade_order = 1
+
+[trajectory]
+kind = "septic"
+t0 = 1.0
+tf = 2.0
+height = 1.0
+"""
+    system = stinv.parse_config(text).system
+    z = np.asarray(system.zeros())
+    assert np.allclose(z, [20.0]), z  # 2 / T

@@ -215,6 +215,14 @@ pub struct SystemSpec {
     /// Linear: the sample time of a discrete plant (unset: continuous time).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub dt: Option<f64>,
+    /// Linear (`num`/`den`): a delay `T` (s) in series: a Padé approximation of order
+    /// `pade_order` in continuous time, `T / dt` samples exactly in discrete time.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub delay: Option<f64>,
+    /// Linear, continuous, with `delay`: the Padé order (default
+    /// [`DEFAULT_PADE_ORDER`](crate::plants::linear::delay::DEFAULT_PADE_ORDER)).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pade_order: Option<usize>,
     /// Mechanical: the coordinates' names.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub q: Option<Vec<String>>,
@@ -690,9 +698,29 @@ impl Config {
                     let missing = if sys.num.is_none() { "num" } else { "den" };
                     return Err(section(format!("kind 'linear' needs {missing} too")));
                 };
-                Ok(StateSpace::from_tf(num, den)?)
+                match sys.delay {
+                    Some(delay) => {
+                        let (num, den) = crate::plants::linear::delay::with_delay(
+                            num,
+                            den,
+                            delay,
+                            sys.pade_order,
+                            sys.dt,
+                        )?;
+                        Ok(StateSpace::from_tf(&num, &den)?)
+                    }
+                    None if sys.pade_order.is_some() => Err(section(
+                        "pade_order needs a delay (the order of its Padé approximation)".into(),
+                    )),
+                    None => Ok(StateSpace::from_tf(num, den)?),
+                }
             }
             (false, true) => {
+                if sys.delay.is_some() || sys.pade_order.is_some() {
+                    return Err(section(
+                        "delay applies to num/den: put the Padé factor in the matrices, or give the transfer function".into(),
+                    ));
+                }
                 let (Some(a), Some(b), Some(c)) = (&sys.a, &sys.b, &sys.c) else {
                     let missing = [
                         ("A", sys.a.is_none()),
@@ -805,6 +833,8 @@ impl Config {
             ("C", self.system.c.is_some()),
             ("D", self.system.d.is_some()),
             ("dt", self.system.dt.is_some()),
+            ("delay", self.system.delay.is_some()),
+            ("pade_order", self.system.pade_order.is_some()),
         ];
         if self.system.kind != SystemKind::Linear {
             if let Some((name, _)) = linear_fields.iter().find(|(_, set)| *set) {

@@ -284,6 +284,9 @@ impl Diagnose for LinearError {
             LinearError::InvalidDt { value } => {
                 d(Category::Parameter).named("dt", Field::Float(*value))
             }
+            LinearError::InvalidDelay { value, .. } => {
+                d(Category::Parameter).named("delay", Field::Float(*value))
+            }
             LinearError::NoStates
             | LinearError::TooLarge { .. }
             | LinearError::ZeroTransferFunction

@@ -72,10 +72,28 @@ pub fn linear_system(
     build(StateSpace::from_rows(&a, &b, &c, d)?, dt)
 }
 
-/// The plant from a transfer function (highest power first).
+/// The plant from a transfer function (highest power first), with an optional delay in
+/// series (Padé in continuous time, whole samples in discrete time).
 #[pyfunction]
-#[pyo3(signature = (num, den, dt=None))]
-pub fn linear_from_tf(num: Vec<f64>, den: Vec<f64>, dt: Option<f64>) -> Result<PyLinearSystem> {
+#[pyo3(signature = (num, den, dt=None, delay=None, pade_order=None))]
+pub fn linear_from_tf(
+    num: Vec<f64>,
+    den: Vec<f64>,
+    dt: Option<f64>,
+    delay: Option<f64>,
+    pade_order: Option<usize>,
+) -> Result<PyLinearSystem> {
+    let (num, den) = match delay {
+        Some(delay) => stinv::plants::linear::delay::with_delay(&num, &den, delay, pade_order, dt)?,
+        None if pade_order.is_some() => {
+            return Err(stinv::plants::linear::LinearError::InvalidDelay {
+                value: f64::NAN,
+                reason: "pade_order needs a delay (the order of its Padé approximation)".into(),
+            }
+            .into())
+        }
+        None => (num, den),
+    };
     build(StateSpace::from_tf(&num, &den)?, dt)
 }
 

@@ -2,7 +2,8 @@
 //! `y = C x + D u`, from matrices or from a transfer function, of any relative degree.
 //!
 //! * [`StateSpace`]: the checked matrices, Markov parameters, relative degree, poles;
-//!   [`StateSpace::from_tf`] realises `num / den`.
+//!   [`StateSpace::from_tf`] realises `num / den`; [`delay`] puts a delay in series (Padé
+//!   in continuous time, exact in discrete time).
 //! * [`LinearNormalForm`]: the normal form `u = (y^(r) - C A^r x) / g`,
 //!   `eta' = Q eta + R xi (+ b y)`, shared by both time axes; the eigenvalues of `Q` are the
 //!   zeros.
@@ -17,6 +18,7 @@
 //!   any input sequence.
 
 mod continuous;
+pub mod delay;
 mod discrete;
 mod normal_form;
 pub mod poly;
@@ -115,6 +117,14 @@ pub enum LinearError {
     InvalidDt {
         /// The value.
         value: f64,
+    },
+    /// A delay that cannot be used.
+    #[error("delay = {}: {reason}", crate::display::Short(*value))]
+    InvalidDelay {
+        /// The delay (s).
+        value: f64,
+        /// What is wrong.
+        reason: String,
     },
     /// The normal-form coordinates cannot be used.
     #[error("the normal-form coordinates are singular (condition number {condition:e} with the model balanced and the rows equilibrated): the first nonzero Markov parameter C A^(r-1) B is at round-off against its factors, as with a near pole-zero cancellation; remove it with a minimal realisation (python-control's minreal) or check the model")]
