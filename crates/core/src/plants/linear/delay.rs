@@ -78,7 +78,9 @@ pub fn with_delay(
             if order.is_some() {
                 return Err(LinearError::InvalidDelay {
                     value: delay,
-                    reason: "pade_order applies to continuous plants only (a discrete delay is exact)".into(),
+                    reason:
+                        "pade_order applies to continuous plants only (a discrete delay is exact)"
+                            .into(),
                 });
             }
             let samples = delay / dt;
@@ -127,9 +129,8 @@ mod tests {
             let w = 0.5 / t;
             let eval = |p: &[f64]| {
                 // p(j w) as (re, im), highest power first.
-                p.iter().fold((0.0f64, 0.0f64), |(re, im), c| {
-                    (-im * w + c, re * w)
-                })
+                p.iter()
+                    .fold((0.0f64, 0.0f64), |(re, im), c| (-im * w + c, re * w))
             };
             let (nr, ni) = eval(&num);
             let (dr, di) = eval(&den);
@@ -137,7 +138,10 @@ mod tests {
             let gain = nr.hypot(ni) / dr.hypot(di);
             assert!((gain - 1.0).abs() < 1e-13, "order {order}: |G| = {gain}");
             let bound = 0.5f64.powi(2 * order as i32 + 1);
-            assert!((phase + w * t).abs() < bound, "order {order}: phase {phase}");
+            assert!(
+                (phase + w * t).abs() < bound,
+                "order {order}: phase {phase}"
+            );
         }
     }
 
