@@ -191,7 +191,8 @@ def test_a_fast_zero_is_solved_by_collocation_and_stiff_sweeps_say_so():
     s = np.polynomial.Polynomial([0, 0, 0, 0, 35, -84, 70, -20])  # y_d in s = t - 1
     w = s.deriv(3) + 6 * s.deriv(2) + 11 * s.deriv(1) + 6 * s
     truth = -sum(w.deriv(k)(0.5) / a**k for k in range(8)) / a
-    assert abs(float(r.evaluate(1.5).u_d) - truth) < 1e-9 * abs(truth) + 1e-12
+    # To 1e-8 of the peak (0.00727; the collocation's error control is at rtol = 1e-8).
+    assert abs(float(r.evaluate(1.5).u_d) - truth) < 1e-8 * r.u_max
     sweeps = stinv.stable_inverse(g, traj, method="exact")
     assert sweeps.method == "exact" and "stiff" in sweeps.note
 
