@@ -78,6 +78,7 @@ from .trajectory import (
     PolynomialTrajectory,
     SampledTrajectory,
     SepticTrajectory,
+    SequenceTrajectory,
     Trajectory,
 )
 from .system import Robot, SystemTable, as_system
@@ -121,6 +122,7 @@ __all__ = [
     "SepticTrajectory",
     "PolynomialTrajectory",
     "SampledTrajectory",
+    "SequenceTrajectory",
     "OutputJet",
     "KINDS",
     # zero dynamics

@@ -26,7 +26,7 @@ from .linear import LinearSystem, SystemInverse, stable_inverse_linear
 from .mechanical import MechanicalSystem
 from .parameters import Parameters
 from .preview import previewed_inverse
-from .trajectory import Trajectory
+from .trajectory import SequenceTrajectory, Trajectory
 from .trajectory import _resolve as _resolve_trajectory
 from .system import Robot, SystemTable, as_system
 
@@ -371,7 +371,9 @@ def stable_inverse(
     trajectory : Trajectory, optional
         The desired output; :class:`PaperTrajectory` ``()`` (the paper's) by default. Any
         kind: :class:`SepticTrajectory`, :class:`PolynomialTrajectory`, or samples
-        (:meth:`Trajectory.from_samples`).
+        (:meth:`Trajectory.from_samples`). For a discrete linear plant also a 1-D array of
+        raw samples ``y[k]``, ``k = 0 .. n-1``, at its ``dt`` (a :class:`SequenceTrajectory`:
+        no spline, held at ``y[0]`` before and ``y[-1]`` after).
     method : {"auto", "exact", "paper", "spectral"}, optional
         ``"auto"`` (default): the exact stable inverse by the solver that suits the plant, the
         spectral method for a linear plant (a linear problem, solved exactly) and for zero
@@ -437,6 +439,9 @@ def stable_inverse(
     mechanical = system if isinstance(system, MechanicalSystem) else None
     linear = system if isinstance(system, LinearSystem) else None
     p = system.parameters if isinstance(system, Robot) else None
+    if linear is not None and linear.is_discrete and trajectory is not None and not isinstance(trajectory, Trajectory):
+        # Raw samples y[k] at the plant's dt: no spline (a continuous plant refuses them).
+        trajectory = SequenceTrajectory(trajectory, linear.dt)
     traj = _resolve_trajectory(trajectory)
     if not isinstance(method, str):
         raise TypeError(f"method must be a str, got {method!r}")

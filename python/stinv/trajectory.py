@@ -209,8 +209,8 @@ class Trajectory:
 
     def _spec(self) -> dict[str, Any]:
         """The trajectory as the core reads it (the TOML ``[trajectory]`` table)."""
-        if self._kind == "samples":
-            spec: dict[str, Any] = {"kind": "samples"}
+        if self._kind in ("samples", "sequence"):
+            spec: dict[str, Any] = {"kind": self._kind}
         else:
             spec = {"kind": self._kind, "t0": self._t0, "tf": self._tf, "start": self._start, "height": self._height}
         for k, v in self._extra:
@@ -226,7 +226,7 @@ class Trajectory:
 
     @property
     def kind(self) -> str:
-        """``"paper"``, ``"septic"``, ``"polynomial"`` or ``"samples"``."""
+        """``"paper"``, ``"septic"``, ``"polynomial"``, ``"samples"`` or ``"sequence"``."""
         return self._kind
 
     @property
@@ -323,6 +323,9 @@ class Trajectory:
         return hash(self._fields())
 
     def __repr__(self) -> str:
+        if self._kind == "sequence":
+            extra = dict(self._extra)
+            return f"SequenceTrajectory(samples={len(extra['values'])}, dt={extra['dt']!r})"
         if self._kind == "samples":
             extra = dict(self._extra)
             return f"SampledTrajectory(samples={len(extra['times'])}, t=[{self._t0!r}, {self._tf!r}], degree={extra['degree']})"
@@ -463,8 +466,40 @@ class SampledTrajectory(Trajectory):
         return np.asarray(dict(self._extra)["values"])
 
 
+class SequenceTrajectory(Trajectory):
+    """Raw output samples ``y[k]`` at ``t = k dt``, ``k = 0 .. n-1``, for a discrete plant of
+    the same ``dt``: no spline, held at ``y[0]`` before and ``y[-1]`` after (between samples,
+    the nearest sample). ``stable_inverse(discrete_system, y)`` with a 1-D array builds one.
+    A continuous plant refuses it (use :meth:`Trajectory.from_samples` for a spline).
+
+    Examples
+    --------
+    >>> import numpy as np, stinv
+    >>> tr = stinv.SequenceTrajectory([0.0, 0.0, 0.5, 1.0, 1.0], dt=0.1)
+    >>> tr.kind, tr.start, tr.y_end, tr(0.2)
+    ('sequence', 0.0, 1.0, 0.5)
+    """
+
+    __slots__ = ()
+
+    def __init__(self, values: Any, dt: float) -> None:
+        self._set({"kind": "sequence", "values": _samples("values", values), "dt": _field("dt", dt)}, "sequence")
+
+    @property
+    def values(self) -> np.ndarray:
+        """The samples."""
+        return np.asarray(dict(self._extra)["values"])
+
+    @property
+    def dt(self) -> float:
+        """The sample time."""
+        return float(dict(self._extra)["dt"])
+
+
 def _trajectory_from_spec(spec: dict[str, Any]) -> Trajectory:
     kind = spec["kind"]
+    if kind == "sequence":
+        return SequenceTrajectory(spec["values"], spec["dt"])
     if kind == "samples":
         return SampledTrajectory(spec["times"], spec["values"], spec.get("degree", 5))
     if kind == "polynomial" and spec.get("smoothness", 3) != 3:

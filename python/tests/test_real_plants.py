@@ -173,3 +173,36 @@ height = 1.0
     system = stinv.parse_config(text).system
     z = np.asarray(system.zeros())
     assert np.allclose(z, [20.0]), z  # 2 / T
+
+
+def test_raw_sample_sequence_inverts_exactly_without_a_spline():
+    # A sampled double integrator with a zero outside the unit circle, fed raw samples of a
+    # smooth move (cosine ramp, 40 samples): the truth is the same partial fractions of the
+    # same samples, held at y[0] before and y[-1] after.
+    num = np.polymul([1.0, -1.5], [1.0, 0.4])
+    den = np.polymul(np.polymul([1.0, -1.0], [1.0, -1.0]), [1.0, -0.5])
+    system = stinv.LinearSystem.from_tf(list(num), list(den), dt=0.01)
+    y = np.r_[np.zeros(20), 0.5 * (1 - np.cos(np.pi * np.linspace(0.0, 1.0, 40))), np.ones(20)]
+    inv = stinv.stable_inverse(system, y)
+    assert isinstance(inv.trajectory, stinv.SequenceTrajectory)
+    k = np.arange(-30, 120)
+    truth = np.array(lti_truth.discrete(list(num), list(den), list(y), list(k)))
+    assert np.max(np.abs(inv.inputs_at(k) - truth)) / np.max(np.abs(truth)) < 1e-9
+    # The same from a TOML [trajectory] kind = "sequence".
+    values = ", ".join(repr(float(v)) for v in y)
+    cfg = stinv.parse_config(
+        f'[system]\nkind = "linear"\nnum = {[float(v) for v in num]}\nden = {[float(v) for v in den]}\ndt = 0.01\n'
+        f'[trajectory]\nkind = "sequence"\ndt = 0.01\nvalues = [{values}]\n'
+    )
+    assert np.allclose(cfg.stable_inverse().inputs_at(k), inv.inputs_at(k), rtol=0, atol=1e-15)
+
+
+def test_a_sequence_is_refused_where_it_cannot_mean_anything():
+    seq = stinv.SequenceTrajectory([0.0, 0.5, 1.0], dt=0.01)
+    with pytest.raises(stinv.TrajectoryError, match="is for a discrete plant"):
+        stinv.stable_inverse(stinv.LinearSystem.from_tf([1.0], [1.0, 1.0]), seq)
+    discrete = stinv.LinearSystem.from_tf([1.0, -1.5], [1.0, -0.5, 0.0], dt=0.02)
+    with pytest.raises(stinv.TrajectoryError, match="dt = 0.01 is not the plant's dt = 0.02"):
+        stinv.stable_inverse(discrete, seq)
+    with pytest.raises(stinv.TrajectoryError, match=r"values\[1\] = NaN is not finite"):
+        stinv.stable_inverse(discrete, np.array([0.0, np.nan, 1.0]))

@@ -218,6 +218,8 @@ impl Diagnose for ReferenceError {
             | ReferenceError::TooFewSamples { .. }
             | ReferenceError::LengthMismatch { .. }
             | ReferenceError::Spline { .. } => d,
+            ReferenceError::SequenceForContinuous { dt } => d.named("dt", Field::Float(*dt)),
+            ReferenceError::SequenceDt { sequence, .. } => d.named("dt", Field::Float(*sequence)),
             ReferenceError::Interrupted => Diagnosis::new(Category::Numerical, self),
         }
     }

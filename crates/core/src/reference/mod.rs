@@ -12,6 +12,7 @@
 //!   `35 s^4 - 84 s^5 + 70 s^6 - 20 s^7`);
 //! * [`SampledReference`]: samples `(t_i, y_i)`, through the interpolating spline of odd degree
 //!   (quintic by default), at rest at both ends;
+//! * [`SampleSequence`]: raw samples `y[k]` at a discrete plant's `dt`, without a spline;
 //! * [`FnReference`]: a closure of the user's;
 //! * [`Trajectory`]: any of the built-in ones by name, as configuration files and the Python
 //!   package describe them.
@@ -22,6 +23,7 @@
 mod closure;
 mod paper;
 mod polynomial;
+mod sequence;
 pub mod smoothing;
 mod spline;
 mod trajectory;
@@ -29,6 +31,7 @@ mod trajectory;
 pub use closure::FnReference;
 pub use paper::PaperTrajectory;
 pub use polynomial::RestToRest;
+pub use sequence::{SampleSequence, MAX_SEQUENCE};
 pub use spline::{spline_fits, SampledReference, DEFAULT_DEGREE};
 pub use trajectory::{Trajectory, TrajectorySpec, KINDS};
 
@@ -84,6 +87,20 @@ pub enum ReferenceError {
         value: f64,
         /// The constraint.
         reason: &'static str,
+    },
+    /// A sequence of samples (`kind = "sequence"`) given to a continuous plant.
+    #[error("a sequence of samples (kind = \"sequence\", dt = {dt}) is for a discrete plant; a continuous plant needs a reference with derivatives (kind = \"samples\" fits a spline through samples)")]
+    SequenceForContinuous {
+        /// The sequence's sample time.
+        dt: f64,
+    },
+    /// A sequence whose sample time is not the discrete plant's.
+    #[error("the sequence's dt = {sequence} is not the plant's dt = {plant}")]
+    SequenceDt {
+        /// The sequence's sample time.
+        sequence: f64,
+        /// The plant's.
+        plant: f64,
     },
     /// The reference is not smooth enough for the system's relative degree.
     #[error("the reference is C^{smoothness} with derivatives up to order {max_order}, but a system of relative degree {relative_degree} needs a C^{} reference with derivatives up to order {relative_degree} (choose a smoother reference, e.g. kind = \"polynomial\" with smoothness = {relative_degree})", relative_degree.saturating_sub(1))]
@@ -212,6 +229,13 @@ pub trait Reference: std::fmt::Debug + Send + Sync {
         self.jet(t, 0).y()
     }
 
+    /// The sample time of a raw sequence of samples ([`SampleSequence`]), which only a
+    /// discrete plant of the same `dt` takes; `None` (the default) for a reference defined at
+    /// every time.
+    fn sample_time(&self) -> Option<f64> {
+        None
+    }
+
     /// Append `y_d(t_first + k dt)`, `k = 0..count`, to `out` (the samples of a discrete
     /// plant; implementations may batch them).
     fn sample_uniform(&self, t_first: f64, dt: f64, count: usize, out: &mut Vec<f64>) {
@@ -255,6 +279,9 @@ pub fn check_reference<R: Reference + ?Sized>(
     reference: &R,
     r: usize,
 ) -> Result<(), ReferenceError> {
+    if let Some(dt) = reference.sample_time() {
+        return Err(ReferenceError::SequenceForContinuous { dt });
+    }
     let smoothness = reference.smoothness();
     let max_order = reference.max_order().min(MAX_ORDER);
     if max_order < r || smoothness + 1 < r {

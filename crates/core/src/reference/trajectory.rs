@@ -3,11 +3,13 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{PaperTrajectory, Reference, ReferenceError, RestToRest, SampledReference};
+use super::{
+    PaperTrajectory, Reference, ReferenceError, RestToRest, SampleSequence, SampledReference,
+};
 use crate::system::Jet;
 
 /// The names of the built-in kinds, as `[trajectory] kind = ..` takes them.
-pub const KINDS: [&str; 4] = ["paper", "septic", "polynomial", "samples"];
+pub const KINDS: [&str; 5] = ["paper", "septic", "polynomial", "samples", "sequence"];
 
 /// Any built-in reference.
 // RestToRest carries its coefficient table (320 bytes): a reference is cloned once per inverse.
@@ -21,6 +23,8 @@ pub enum Trajectory {
     Polynomial(RestToRest),
     /// The spline through samples ([`SampledReference`]).
     Samples(SampledReference),
+    /// Raw samples at a discrete plant's `dt` ([`SampleSequence`]; no spline).
+    Sequence(SampleSequence),
 }
 
 impl Default for Trajectory {
@@ -51,12 +55,13 @@ impl Trajectory {
         )?))
     }
 
-    /// The kind's name (`"paper"`, `"polynomial"` or `"samples"`).
+    /// The kind's name (`"paper"`, `"polynomial"`, `"samples"` or `"sequence"`).
     pub fn kind(&self) -> &'static str {
         match self {
             Trajectory::Paper(_) => "paper",
             Trajectory::Polynomial(_) => "polynomial",
             Trajectory::Samples(_) => "samples",
+            Trajectory::Sequence(_) => "sequence",
         }
     }
 
@@ -66,6 +71,7 @@ impl Trajectory {
             Trajectory::Paper(r) => r,
             Trajectory::Polynomial(r) => r,
             Trajectory::Samples(r) => r,
+            Trajectory::Sequence(r) => r,
         }
     }
 }
@@ -77,6 +83,7 @@ impl Reference for Trajectory {
             Trajectory::Paper(r) => r.jet(t, order),
             Trajectory::Polynomial(r) => r.jet(t, order),
             Trajectory::Samples(r) => r.jet(t, order),
+            Trajectory::Sequence(r) => r.jet(t, order),
         }
     }
     #[inline]
@@ -85,6 +92,7 @@ impl Reference for Trajectory {
             Trajectory::Paper(r) => r.y(t),
             Trajectory::Polynomial(r) => r.y(t),
             Trajectory::Samples(r) => r.y(t),
+            Trajectory::Sequence(r) => r.y(t),
         }
     }
     fn sample_uniform(&self, t_first: f64, dt: f64, count: usize, out: &mut Vec<f64>) {
@@ -92,6 +100,7 @@ impl Reference for Trajectory {
             Trajectory::Paper(r) => r.sample_uniform(t_first, dt, count, out),
             Trajectory::Polynomial(r) => r.sample_uniform(t_first, dt, count, out),
             Trajectory::Samples(r) => r.sample_uniform(t_first, dt, count, out),
+            Trajectory::Sequence(r) => r.sample_uniform(t_first, dt, count, out),
         }
     }
     fn max_order(&self) -> usize {
@@ -108,6 +117,9 @@ impl Reference for Trajectory {
     }
     fn transition(&self) -> (f64, f64) {
         self.as_reference().transition()
+    }
+    fn sample_time(&self) -> Option<f64> {
+        self.as_reference().sample_time()
     }
 }
 
@@ -146,6 +158,9 @@ pub struct TrajectorySpec {
     /// The spline's odd degree (`"samples"` only; default 5).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub degree: Option<usize>,
+    /// The sample time of `"sequence"` values (s; required there, and equal to the plant's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dt: Option<f64>,
     /// The weight of the Whittaker-Henderson smoothing of the samples before the spline
     /// (`"samples"` only; default 0: the spline interpolates). See
     /// [`smoothing::whittaker`](super::smoothing::whittaker).
@@ -166,6 +181,32 @@ impl TryFrom<TrajectorySpec> for Trajectory {
             kind: kind.clone(),
             field,
         };
+        if kind == "sequence" {
+            for (field, given) in [
+                ("t0", spec.t0.is_some()),
+                ("tf", spec.tf.is_some()),
+                ("start", spec.start.is_some()),
+                ("height", spec.height.is_some()),
+                ("smoothness", spec.smoothness.is_some()),
+                ("times", spec.times.is_some()),
+                ("degree", spec.degree.is_some()),
+                ("smoothing", spec.smoothing.is_some()),
+            ] {
+                if given {
+                    return Err(unused(field));
+                }
+            }
+            let missing = |field| ReferenceError::MissingField {
+                kind: kind.clone(),
+                field,
+            };
+            let values = spec.values.ok_or_else(|| missing("values"))?;
+            let dt = spec.dt.ok_or_else(|| missing("dt"))?;
+            return Ok(Trajectory::Sequence(SampleSequence::new(values, dt)?));
+        }
+        if spec.dt.is_some() {
+            return Err(unused("dt"));
+        }
         if kind != "samples" {
             for (field, given) in [
                 ("times", spec.times.is_some()),
@@ -259,6 +300,12 @@ impl From<Trajectory> for TrajectorySpec {
                     ..TrajectorySpec::default()
                 }
             }
+            Trajectory::Sequence(r) => TrajectorySpec {
+                kind: Some("sequence".into()),
+                values: Some(r.values().to_vec()),
+                dt: Some(r.dt()),
+                ..TrajectorySpec::default()
+            },
             Trajectory::Samples(r) => TrajectorySpec {
                 kind: Some("samples".into()),
                 times: Some(r.times().to_vec()),

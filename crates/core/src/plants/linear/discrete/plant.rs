@@ -157,6 +157,17 @@ impl DiscretePlant {
         allow_fused: bool,
     ) -> Result<DiscreteInverse<R>, LinearError> {
         opts.validate()?;
+        if let Some(dt) = reference.sample_time() {
+            if (dt - self.dt).abs() > 1e-12 * self.dt {
+                return Err(LinearError::Reference(
+                    crate::reference::ReferenceError::SequenceDt {
+                        sequence: dt,
+                        plant: self.dt,
+                    }
+                    .to_string(),
+                ));
+            }
+        }
         let d = self.nf.r;
         let m = self.nf.m();
         let (t0, tf) = reference.transition();
