@@ -3,18 +3,13 @@
 
 use std::path::Path;
 
-use stinv::linalg::split::Eigenvalue;
+use stinv::plants::linear::count_rest_poles;
 use stinv::scenario::{DiscreteReport, DiscreteRun, DiscreteScenario};
 
 use stinv_report::figures::{write_figure_with_units, TrackingFigure, Units};
 
 use super::format::{fixed_or_exp, rest_poles_line, show};
 use crate::common::{print_json, write_atomically};
-
-/// A pole at `z = 1` (to the accuracy of a multiple eigenvalue, `|p - 1| <= 1e-6`).
-fn at_rest(p: &Eigenvalue) -> bool {
-    (p.re - 1.0).hypot(p.im) <= 1e-6
-}
 
 /// `stinv eig` for a discrete plant.
 pub fn eig(sc: &DiscreteScenario, json: bool) -> anyhow::Result<()> {
@@ -57,7 +52,7 @@ pub fn eig(sc: &DiscreteScenario, json: bool) -> anyhow::Result<()> {
     );
     let poles: Vec<String> = s.poles.iter().map(show).collect();
     outln!("poles: {}", poles.join(", "));
-    let at_one = s.poles.iter().filter(|p| at_rest(p)).count();
+    let at_one = count_rest_poles(&s.poles, true);
     match (rest_poles_line(at_one, true), s.dc_gain) {
         (Some(line), _) => outln!("{line}"),
         (None, Some(g)) => outln!("static gain G(1) = {g:.6e}"),

@@ -2,6 +2,7 @@
 
 use clap::Args;
 use stinv::linalg::split::DEFAULT_HYPERBOLICITY_TOL;
+use stinv::plants::linear::count_rest_poles;
 use stinv::scenario::{system_from_config, Role};
 
 use super::format::{fixed_or_exp, rest_poles_line, show};
@@ -113,15 +114,7 @@ pub fn run(args: &EigArgs) -> anyhow::Result<()> {
     };
     outln!("{label}: {}", poles.join(", "));
     if linear {
-        // Poles at s = 0 to the accuracy of a multiple eigenvalue, relative to the plant's
-        // fastest pole (a double root comes out as +-1e-8 of it).
-        let fastest = s.poles.iter().map(|p| p.re.hypot(p.im)).fold(0.0, f64::max);
-        let at_zero = s
-            .poles
-            .iter()
-            .filter(|p| p.re.hypot(p.im) <= 1e-6 * fastest)
-            .count();
-        if let Some(line) = rest_poles_line(at_zero, false) {
+        if let Some(line) = rest_poles_line(count_rest_poles(&s.poles, false), false) {
             outln!("{line}");
         }
         if let Some(delay) = cfg.system.delay {

@@ -181,61 +181,39 @@ impl TryFrom<TrajectorySpec> for Trajectory {
             kind: kind.clone(),
             field,
         };
-        if kind == "sequence" {
-            for (field, given) in [
-                ("t0", spec.t0.is_some()),
-                ("tf", spec.tf.is_some()),
-                ("start", spec.start.is_some()),
-                ("height", spec.height.is_some()),
-                ("smoothness", spec.smoothness.is_some()),
-                ("times", spec.times.is_some()),
-                ("degree", spec.degree.is_some()),
-                ("smoothing", spec.smoothing.is_some()),
-            ] {
-                if given {
-                    return Err(unused(field));
-                }
-            }
-            let missing = |field| ReferenceError::MissingField {
-                kind: kind.clone(),
-                field,
-            };
-            let values = spec.values.ok_or_else(|| missing("values"))?;
-            let dt = spec.dt.ok_or_else(|| missing("dt"))?;
-            return Ok(Trajectory::Sequence(SampleSequence::new(values, dt)?));
-        }
-        if spec.dt.is_some() {
-            return Err(unused("dt"));
-        }
-        if kind != "samples" {
-            for (field, given) in [
-                ("times", spec.times.is_some()),
-                ("values", spec.values.is_some()),
-                ("degree", spec.degree.is_some()),
-                ("smoothing", spec.smoothing.is_some()),
-            ] {
-                if given {
-                    return Err(unused(field));
-                }
+        // The fields each kind takes; any other field given is named (in this order).
+        let takes: &[&str] = match kind.as_str() {
+            "samples" => &["times", "values", "degree", "smoothing"],
+            "sequence" => &["values", "dt"],
+            _ => &["t0", "tf", "start", "height", "smoothness"],
+        };
+        for (field, given) in [
+            ("dt", spec.dt.is_some()),
+            ("times", spec.times.is_some()),
+            ("values", spec.values.is_some()),
+            ("degree", spec.degree.is_some()),
+            ("smoothing", spec.smoothing.is_some()),
+            ("t0", spec.t0.is_some()),
+            ("tf", spec.tf.is_some()),
+            ("start", spec.start.is_some()),
+            ("height", spec.height.is_some()),
+            ("smoothness", spec.smoothness.is_some()),
+        ] {
+            if given && !takes.contains(&field) {
+                return Err(unused(field));
             }
         }
+        let missing = |field| ReferenceError::MissingField {
+            kind: kind.clone(),
+            field,
+        };
         match kind.as_str() {
+            "sequence" => {
+                let values = spec.values.ok_or_else(|| missing("values"))?;
+                let dt = spec.dt.ok_or_else(|| missing("dt"))?;
+                Ok(Trajectory::Sequence(SampleSequence::new(values, dt)?))
+            }
             "samples" => {
-                for (field, given) in [
-                    ("t0", spec.t0.is_some()),
-                    ("tf", spec.tf.is_some()),
-                    ("start", spec.start.is_some()),
-                    ("height", spec.height.is_some()),
-                    ("smoothness", spec.smoothness.is_some()),
-                ] {
-                    if given {
-                        return Err(unused(field));
-                    }
-                }
-                let missing = |field| ReferenceError::MissingField {
-                    kind: kind.clone(),
-                    field,
-                };
                 let times = spec.times.ok_or_else(|| missing("times"))?;
                 let values = spec.values.ok_or_else(|| missing("values"))?;
                 let degree = spec.degree.unwrap_or(super::DEFAULT_DEGREE);

@@ -32,7 +32,27 @@ pub use discrete::{
 pub use normal_form::LinearNormalForm;
 pub use state_space::{StateSpace, MARKOV_TOL, MAX_STATES};
 
+use crate::linalg::split::Eigenvalue;
 use crate::linalg::SplitError;
+
+/// The number of `poles` at rest: at `z = 1` within `1e-6` (`discrete`), or at `s = 0` within
+/// `1e-6` of the fastest pole's magnitude (a double root comes out at about `1e-8` of it, the
+/// accuracy of a multiple eigenvalue). Integrators and rigid-body modes: the static gain is
+/// infinite.
+pub fn count_rest_poles(poles: &[Eigenvalue], discrete: bool) -> usize {
+    if discrete {
+        poles
+            .iter()
+            .filter(|p| (p.re - 1.0).hypot(p.im) <= 1e-6)
+            .count()
+    } else {
+        let fastest = poles.iter().map(|p| p.re.hypot(p.im)).fold(0.0, f64::max);
+        poles
+            .iter()
+            .filter(|p| p.re.hypot(p.im) <= 1e-6 * fastest)
+            .count()
+    }
+}
 
 /// The message of [`LinearError::NonFinite`]: `num[1] = NaN` for a coefficient, the matrix
 /// entry otherwise.

@@ -102,11 +102,10 @@ impl DiscretePlant {
     /// # Errors
     /// [`LinearError::Eigen`].
     pub fn poles_at_rest(&self) -> Result<usize, LinearError> {
-        Ok(self
-            .poles()?
-            .iter()
-            .filter(|p| (p.re - 1.0).hypot(p.im) <= 1e-6)
-            .count())
+        Ok(crate::plants::linear::count_rest_poles(
+            &self.poles()?,
+            true,
+        ))
     }
 
     /// The state at rest at the output `c`.
