@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::Args;
-use stinv::config::SystemKind;
+use stinv::config::SystemSpec;
 use stinv::plants::robot::Variant;
 use stinv::Config;
 
@@ -45,14 +45,14 @@ impl ModelArgs {
             None => Config::default(),
         };
         if let Some(v) = self.variant {
-            if cfg.system.kind != SystemKind::Robot {
+            let SystemSpec::Robot(robot) = &mut cfg.system else {
                 anyhow::bail!(
                     "--variant applies to the robot only, not to kind '{}'",
-                    cfg.system.kind
+                    cfg.system.kind()
                 );
-            }
+            };
+            robot.variant = Some(v);
             cfg.variant = None;
-            cfg.system.variant = Some(v);
         }
         cfg.validate()?;
         Ok(cfg)

@@ -289,6 +289,9 @@ impl Diagnose for LinearError {
             LinearError::InvalidDelay { value, .. } => {
                 d(Category::Parameter).named("delay", Field::Float(*value))
             }
+            LinearError::PadeOrderWithoutDelay { order } => {
+                d(Category::Parameter).named("pade_order", Field::Int(*order))
+            }
             LinearError::NoStates
             | LinearError::TooLarge { .. }
             | LinearError::ZeroTransferFunction

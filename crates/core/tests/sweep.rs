@@ -108,7 +108,10 @@ fn reinverting_is_simulate_of_the_variant_as_its_own_model() {
         .unwrap();
     for (row, other) in r.rows.iter().zip(&fixed.rows) {
         let mut cfg = cart_pole();
-        cfg.system.parameters.insert("m_p".into(), row.values[0]);
+        cfg.system
+            .parameters_mut()
+            .expect("the cart-pole has parameters")
+            .insert("m_p".into(), row.values[0]);
         let truth = Scenario::from_config(&cfg)
             .unwrap()
             .run()

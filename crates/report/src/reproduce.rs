@@ -142,9 +142,9 @@ pub fn reproduce(
     opts: &ReproduceOptions,
 ) -> Result<ReproduceSummary, ReproduceError> {
     let cfg = &opts.config;
-    if cfg.system.kind != SystemKind::Robot {
+    if cfg.system.kind() != SystemKind::Robot {
         return Err(ReproduceError::NotTheRobot {
-            kind: cfg.system.kind.name().to_string(),
+            kind: cfg.system.kind().name().to_string(),
         });
     }
     cfg.validate()?;

@@ -117,10 +117,10 @@ pub fn run(args: &EigArgs) -> anyhow::Result<()> {
         if let Some(line) = rest_poles_line(count_rest_poles(&s.poles, false), false) {
             outln!("{line}");
         }
-        if let Some(delay) = cfg.system.delay {
-            let order = cfg
-                .system
-                .pade_order
+        let linear = cfg.system.linear();
+        if let Some(delay) = linear.and_then(|l| l.delay) {
+            let order = linear
+                .and_then(|l| l.pade_order)
                 .unwrap_or(stinv::plants::linear::delay::DEFAULT_PADE_ORDER);
             outln!(
                 "delay {delay} s as its Padé approximation of order {order}: {order} of the zeros (in the right half-plane) and {order} of the poles are the delay's"

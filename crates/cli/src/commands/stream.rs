@@ -46,8 +46,8 @@ pub fn run(args: &StreamArgs) -> anyhow::Result<()> {
     let Some(plant) = cfg.discrete_plant()? else {
         anyhow::bail!(
             "stinv stream needs a discrete linear plant: [system] kind = \"linear\" with dt (got kind '{}'{})",
-            cfg.system.kind,
-            if cfg.system.dt.is_none() { ", no dt" } else { "" }
+            cfg.system.kind(),
+            if cfg.system.dt().is_none() { ", no dt" } else { "" }
         );
     };
     let mut inv = PreviewInverse::new(&plant, args.preview).map_err(core)?;

@@ -168,7 +168,7 @@ impl Sweep {
     /// linear plant (it takes no parameter overrides), [`SweepError::Nominal`] when the
     /// nominal model's window cannot be sized.
     pub fn new(config: Config, reinvert: bool) -> Result<Self, SweepError> {
-        if config.system.kind == SystemKind::Linear {
+        if config.system.kind() == SystemKind::Linear {
             return Err(SweepError::Unsupported {
                 reason: "a linear plant takes no [plant] parameter overrides; sweep a mechanical, cart-pole or robot plant".into(),
             });
@@ -218,7 +218,7 @@ impl Sweep {
     pub fn check(&self, set: &VariantSet) -> Result<(), SweepError> {
         (0..set.len()).into_par_iter().try_for_each(|k| {
             let cfg = self.variant_config(set, k);
-            let checked = match cfg.system.kind {
+            let checked = match cfg.system.kind() {
                 SystemKind::Robot => cfg.robot(Role::Plant).map(drop),
                 SystemKind::CartPole => cfg.cart_pole(Role::Plant).map(drop),
                 SystemKind::Mechanical => cfg.mechanical_spec(Role::Plant).map(drop),

@@ -100,6 +100,26 @@ pub fn with_delay(
     }
 }
 
+/// `num / den` with an optional delay: [`with_delay`] when `delay` is given, the transfer
+/// function itself when not. The one reading of a front end's `delay` and `pade_order`
+/// (TOML `[system]`, Python `LinearSystem.from_tf`).
+///
+/// # Errors
+/// As [`with_delay`]; [`LinearError::PadeOrderWithoutDelay`] for an order without a delay.
+pub fn delayed(
+    num: &[f64],
+    den: &[f64],
+    delay: Option<f64>,
+    order: Option<usize>,
+    dt: Option<f64>,
+) -> Result<(Vec<f64>, Vec<f64>), LinearError> {
+    match (delay, order) {
+        (Some(delay), _) => with_delay(num, den, delay, order, dt),
+        (None, Some(order)) => Err(LinearError::PadeOrderWithoutDelay { order }),
+        (None, None) => Ok((num.to_vec(), den.to_vec())),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -160,5 +180,19 @@ mod tests {
         }
         let (num, den) = with_delay(&[1.0], &[1.0, -0.5], 3e-3, None, Some(1e-3)).unwrap();
         assert_eq!((num, den), (vec![1.0], vec![1.0, -0.5, 0.0, 0.0, 0.0]));
+    }
+
+    #[test]
+    fn an_order_without_a_delay_is_named() {
+        let e = delayed(&[1.0], &[1.0, 1.0], None, Some(3), None).unwrap_err();
+        assert_eq!(e, LinearError::PadeOrderWithoutDelay { order: 3 });
+        assert!(e.to_string().contains("pade_order = 3"), "{e}");
+        let (n, d) = delayed(&[1.0], &[1.0, 1.0], None, None, None).unwrap();
+        assert_eq!((n, d), (vec![1.0], vec![1.0, 1.0]));
+        // With a delay: the same as with_delay.
+        assert_eq!(
+            delayed(&[1.0], &[1.0, 1.0], Some(0.1), Some(1), None).unwrap(),
+            with_delay(&[1.0], &[1.0, 1.0], 0.1, Some(1), None).unwrap()
+        );
     }
 }

@@ -146,6 +146,12 @@ pub enum LinearError {
         /// What is wrong.
         reason: String,
     },
+    /// A Padé order without a delay to approximate.
+    #[error("pade_order = {order} needs a delay (the order of its Padé approximation)")]
+    PadeOrderWithoutDelay {
+        /// The order given.
+        order: usize,
+    },
     /// The normal-form coordinates cannot be used.
     #[error("the normal-form coordinates are singular (condition number {condition:e} with the model balanced and the rows equilibrated): the first nonzero Markov parameter C A^(r-1) B is at round-off against its factors, as with a near pole-zero cancellation; remove it with a minimal realisation (python-control's minreal) or check the model")]
     SingularCoordinates {

@@ -48,12 +48,18 @@ use serde::{Deserialize, Serialize};
 use crate::inversion::InversionOptions;
 use crate::names::UnknownName;
 use crate::plants::cartpole::CartPoleError;
-use crate::plants::expression::{Entry, ExpressionError, ExpressionPlant, MechanicalSpec};
+use crate::plants::expression::{ExpressionError, ExpressionPlant, MechanicalSpec};
 use crate::plants::linear::{DiscretePlant, LinearPlant, StateSpace};
 use crate::plants::robot::{ModelError, Parameters, Robot, Variant};
 use crate::plants::CartPole;
 use crate::reference::{ReferenceError, Trajectory, TrajectorySpec};
 use crate::simulate::{SimIntegrator, SimOptions};
+
+mod system;
+
+pub use system::{
+    CartPoleSection, LinearSection, RobotSection, SystemKind, SystemSpec, VectorSpec,
+};
 
 /// The largest configuration file read (4 MiB); larger files are refused before reading.
 pub const MAX_CONFIG_BYTES: u64 = 4 * 1024 * 1024;
@@ -129,121 +135,6 @@ pub(crate) fn shorten(message: &str) -> String {
         out.push_str(" ...");
     }
     out
-}
-
-crate::named_enum! {
-    /// The kinds of system a configuration can select.
-    #[derive(Default)]
-    pub enum SystemKind: "system kind" {
-        /// The paper's flexible-joint robot on a wobbly platform.
-        #[default]
-        Robot = "robot",
-        /// The cart-pole (output: the cart position).
-        CartPole = "cart-pole",
-        /// A linear plant, from `num`/`den` or `A`/`B`/`C`/`D`; discrete with `dt`.
-        Linear = "linear",
-        /// A mechanical plant given as expressions ([`MechanicalSpec`]).
-        Mechanical = "mechanical",
-    }
-}
-
-/// A column `B` or a row `C`, flat (`[b1, b2]`) or nested (`[[b1], [b2]]`, `[[c1, c2]]`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(untagged)]
-pub enum VectorSpec {
-    /// `[v1, v2, ..]`.
-    Flat(Vec<f64>),
-    /// `[[v1], [v2], ..]` or `[[v1, v2, ..]]`.
-    Nested(Vec<Vec<f64>>),
-}
-
-impl VectorSpec {
-    /// The values, from either form.
-    ///
-    /// # Errors
-    /// [`ConfigError::Section`] for a nested matrix that is neither one column nor one row.
-    pub fn values(&self, name: &str) -> Result<Vec<f64>, ConfigError> {
-        match self {
-            VectorSpec::Flat(v) => Ok(v.clone()),
-            VectorSpec::Nested(rows) if rows.len() == 1 => Ok(rows[0].clone()),
-            VectorSpec::Nested(rows) if rows.iter().all(|r| r.len() == 1) => {
-                Ok(rows.iter().map(|r| r[0]).collect())
-            }
-            VectorSpec::Nested(rows) => Err(ConfigError::Section {
-                section: "system",
-                message: format!(
-                    "{name} must be one column or one row (a SISO plant), got {} rows of lengths {:?}",
-                    rows.len(),
-                    rows.iter().map(Vec::len).take(8).collect::<Vec<_>>()
-                ),
-            }),
-        }
-    }
-}
-
-/// `[system]`: which plant, and its parameters.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct SystemSpec {
-    /// The kind.
-    pub kind: SystemKind,
-    /// The robot's model variant.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub variant: Option<Variant>,
-    /// Parameter overrides by name (the robot's Table 1 names, the cart-pole's `m_c, m_p, l,
-    /// g, b_c, b_p`).
-    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
-    pub parameters: BTreeMap<String, f64>,
-    /// Linear: the transfer function's numerator, highest power first.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub num: Option<Vec<f64>>,
-    /// Linear: the denominator, highest power first.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub den: Option<Vec<f64>>,
-    /// Linear: `A`, as rows.
-    #[serde(rename = "A", skip_serializing_if = "Option::is_none")]
-    pub a: Option<Vec<Vec<f64>>>,
-    /// Linear: `B`, the input column.
-    #[serde(rename = "B", skip_serializing_if = "Option::is_none")]
-    pub b: Option<VectorSpec>,
-    /// Linear: `C`, the output row.
-    #[serde(rename = "C", skip_serializing_if = "Option::is_none")]
-    pub c: Option<VectorSpec>,
-    /// Linear: `D` (default 0).
-    #[serde(rename = "D", skip_serializing_if = "Option::is_none")]
-    pub d: Option<f64>,
-    /// Linear: the sample time of a discrete plant (unset: continuous time).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub dt: Option<f64>,
-    /// Linear (`num`/`den`): a delay `T` (s) in series: a Padé approximation of order
-    /// `pade_order` in continuous time, `T / dt` samples exactly in discrete time.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub delay: Option<f64>,
-    /// Linear, continuous, with `delay`: the Padé order (default
-    /// [`DEFAULT_PADE_ORDER`](crate::plants::linear::delay::DEFAULT_PADE_ORDER)).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub pade_order: Option<usize>,
-    /// Mechanical: the coordinates' names.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub q: Option<Vec<String>>,
-    /// Mechanical: the rates' names (default `d` + each coordinate).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub dq: Option<Vec<String>>,
-    /// Mechanical: the mass matrix, rows of numbers or expressions in `q`.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub mass: Option<Vec<Vec<Entry>>>,
-    /// Mechanical: the forces `f(q, q')` of `M q'' + f = B u`.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub forces: Option<Vec<Entry>>,
-    /// Mechanical: the input direction `B(q)`.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub input: Option<Vec<Entry>>,
-    /// Mechanical: the output, an expression linear in `q`.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub output: Option<Entry>,
-    /// Mechanical: the internal coordinates, `n - 1` expressions linear in `q` (optional).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub internal: Option<Vec<Entry>>,
 }
 
 /// `[plant]`: how the simulated plant differs from the model the controller was designed on.
@@ -557,25 +448,37 @@ impl Config {
     /// The robot's variant and parameter overrides, from `[system]` or the top-level keys.
     ///
     /// # Errors
-    /// [`ConfigError::Section`] when both give the same key.
+    /// [`ConfigError::Section`] when both give the same key, or when the system is not the
+    /// robot.
     pub fn robot_spec(&self) -> Result<(Variant, BTreeMap<String, f64>), ConfigError> {
+        let SystemSpec::Robot(sys) = &self.system else {
+            return Err(self.not_kind(SystemKind::Robot));
+        };
         let both = |what: &str| ConfigError::Section {
             section: "system",
             message: format!("{what} is given both at the top level and in [system]"),
         };
-        let variant = match (self.variant, self.system.variant) {
+        let variant = match (self.variant, sys.variant) {
             (Some(_), Some(_)) => return Err(both("variant")),
             (a, b) => a.or(b).unwrap_or_default(),
         };
         let parameters = match &self.parameters {
-            Some(p) if !self.system.parameters.is_empty() => {
-                let _ = p;
-                return Err(both("parameters"));
-            }
+            Some(_) if !sys.parameters.is_empty() => return Err(both("parameters")),
             Some(p) => p.clone(),
-            None => self.system.parameters.clone(),
+            None => sys.parameters.clone(),
         };
         Ok((variant, parameters))
+    }
+
+    /// The error of asking this configuration for a system of another kind.
+    fn not_kind(&self, wanted: SystemKind) -> ConfigError {
+        ConfigError::Section {
+            section: "system",
+            message: format!(
+                "the system is kind '{}', not '{wanted}'",
+                self.system.kind()
+            ),
+        }
     }
 
     /// The robot of this configuration (with the plant's overrides for [`Role::Plant`]).
@@ -606,8 +509,11 @@ impl Config {
     /// [`ConfigError::CartPole`] for unknown names or invalid values.
     pub fn cart_pole(&self, role: Role) -> Result<CartPole, ConfigError> {
         let plant = role == Role::Plant;
+        let SystemSpec::CartPole(sys) = &self.system else {
+            return Err(self.not_kind(SystemKind::CartPole));
+        };
         let mut c = CartPole::default();
-        for (name, value) in &self.system.parameters {
+        for (name, value) in &sys.parameters {
             c.set(name, *value)?;
         }
         if plant {
@@ -622,26 +528,13 @@ impl Config {
     /// [`Role::Plant`]; each must name a parameter of the model).
     ///
     /// # Errors
-    /// [`ConfigError::Section`] for a missing field or an unknown override,
-    /// [`ConfigError::Expression`] for entries that do not compile or a plant without a normal
-    /// form.
+    /// [`ConfigError::Section`] for an unknown override or another kind of system.
     pub fn mechanical_spec(&self, role: Role) -> Result<MechanicalSpec, ConfigError> {
         let plant = role == Role::Plant;
-        let sys = &self.system;
-        let missing = |field: &str| ConfigError::Section {
-            section: "system",
-            message: format!("kind 'mechanical' needs {field} (q, mass, forces, input and output)"),
+        let SystemSpec::Mechanical(spec) = &self.system else {
+            return Err(self.not_kind(SystemKind::Mechanical));
         };
-        let mut spec = MechanicalSpec {
-            q: sys.q.clone().ok_or_else(|| missing("q"))?,
-            dq: sys.dq.clone().unwrap_or_default(),
-            mass: sys.mass.clone().ok_or_else(|| missing("mass"))?,
-            forces: sys.forces.clone().ok_or_else(|| missing("forces"))?,
-            input: sys.input.clone().ok_or_else(|| missing("input"))?,
-            output: sys.output.clone().ok_or_else(|| missing("output"))?,
-            parameters: sys.parameters.clone(),
-            internal: sys.internal.clone(),
-        };
+        let mut spec = spec.clone();
         if plant {
             for (name, value) in &self.plant.parameters {
                 match spec.parameters.get_mut(name) {
@@ -673,77 +566,15 @@ impl Config {
         Ok(self.mechanical_spec(role)?.plant()?)
     }
 
-    /// The linear model of `[system] kind = "linear"`: `num`/`den` or `A`/`B`/`C`/`D`.
+    /// The linear model of `[system] kind = "linear"` ([`LinearSection::model`]).
     ///
     /// # Errors
-    /// [`ConfigError::Section`] for a missing or doubled form, [`ConfigError::Linear`] for
-    /// invalid matrices or coefficients.
+    /// As [`LinearSection::model`]; [`ConfigError::Section`] for another kind of system.
     pub fn linear_model(&self) -> Result<StateSpace, ConfigError> {
-        let sys = &self.system;
-        let section = |message: String| ConfigError::Section {
-            section: "system",
-            message,
-        };
-        let tf = sys.num.is_some() || sys.den.is_some();
-        let ss = sys.a.is_some() || sys.b.is_some() || sys.c.is_some() || sys.d.is_some();
-        match (tf, ss) {
-            (true, true) => Err(section(
-                "kind 'linear' takes either num/den or A/B/C/D, not both".into(),
-            )),
-            (false, false) => Err(section(
-                "kind 'linear' needs num and den, or A, B and C (and optionally D)".into(),
-            )),
-            (true, false) => {
-                let (Some(num), Some(den)) = (&sys.num, &sys.den) else {
-                    let missing = if sys.num.is_none() { "num" } else { "den" };
-                    return Err(section(format!("kind 'linear' needs {missing} too")));
-                };
-                match sys.delay {
-                    Some(delay) => {
-                        let (num, den) = crate::plants::linear::delay::with_delay(
-                            num,
-                            den,
-                            delay,
-                            sys.pade_order,
-                            sys.dt,
-                        )?;
-                        Ok(StateSpace::from_tf(&num, &den)?)
-                    }
-                    None if sys.pade_order.is_some() => Err(section(
-                        "pade_order needs a delay (the order of its Padé approximation)".into(),
-                    )),
-                    None => Ok(StateSpace::from_tf(num, den)?),
-                }
-            }
-            (false, true) => {
-                if sys.delay.is_some() || sys.pade_order.is_some() {
-                    return Err(section(
-                        "delay applies to num/den: put the Padé factor in the matrices, or give the transfer function".into(),
-                    ));
-                }
-                let (Some(a), Some(b), Some(c)) = (&sys.a, &sys.b, &sys.c) else {
-                    let missing = [
-                        ("A", sys.a.is_none()),
-                        ("B", sys.b.is_none()),
-                        ("C", sys.c.is_none()),
-                    ]
-                    .iter()
-                    .filter(|(_, m)| *m)
-                    .map(|(n, _)| *n)
-                    .collect::<Vec<_>>()
-                    .join(", ");
-                    return Err(section(format!(
-                        "kind 'linear' with matrices needs {missing} too"
-                    )));
-                };
-                Ok(StateSpace::from_rows(
-                    a,
-                    &b.values("B")?,
-                    &c.values("C")?,
-                    sys.d.unwrap_or(0.0),
-                )?)
-            }
-        }
+        self.system
+            .linear()
+            .ok_or_else(|| self.not_kind(SystemKind::Linear))?
+            .model()
     }
 
     /// The discrete plant of a linear configuration with `dt` (`None` for any other).
@@ -751,11 +582,9 @@ impl Config {
     /// # Errors
     /// As [`Config::linear_model`] and [`DiscretePlant::new`].
     pub fn discrete_plant(&self) -> Result<Option<DiscretePlant>, ConfigError> {
-        match (self.system.kind, self.system.dt) {
-            (SystemKind::Linear, Some(dt)) => {
-                Ok(Some(DiscretePlant::new(self.linear_model()?, dt)?))
-            }
-            _ => Ok(None),
+        match self.system.dt() {
+            Some(dt) => Ok(Some(DiscretePlant::new(self.linear_model()?, dt)?)),
+            None => Ok(None),
         }
     }
 
@@ -765,7 +594,7 @@ impl Config {
     /// As [`Config::linear_model`] and [`LinearPlant::new`]; [`ConfigError::Section`] for a
     /// discrete one.
     pub fn linear_plant(&self) -> Result<LinearPlant, ConfigError> {
-        if self.system.dt.is_some() {
+        if self.system.dt().is_some() {
             return Err(ConfigError::Section {
                 section: "system",
                 message: "this plant is discrete (dt is set): it is inverted by recursion, not as a continuous system".into(),
@@ -776,19 +605,19 @@ impl Config {
 
     /// Whether the plant is discrete (`kind = "linear"` with `dt`).
     pub fn is_discrete(&self) -> bool {
-        self.system.kind == SystemKind::Linear && self.system.dt.is_some()
+        self.system.dt().is_some()
     }
 
     /// A mechanical plant other than the robot takes no model variant and no top-level
     /// `[parameters]` (the robot's legacy table), in `[system]` or in `[plant]`.
     fn check_no_robot_fields(&self) -> Result<(), ConfigError> {
-        let kind = self.system.kind;
+        let kind = self.system.kind();
         let not_for = |field: &str| ConfigError::Section {
             section: "system",
             message: format!("{field} does not apply to kind '{kind}'"),
         };
-        if self.system.variant.is_some() || self.variant.is_some() {
-            return Err(not_for("variant"));
+        if self.variant.is_some() {
+            return Err(not_for("the top-level variant"));
         }
         if self.parameters.is_some() {
             return Err(not_for("the top-level [parameters]"));
@@ -821,53 +650,14 @@ impl Config {
     }
 
     fn check(&self, build: bool) -> Result<(), ConfigError> {
-        let not_for = |field: &str| ConfigError::Section {
-            section: "system",
-            message: format!("{field} does not apply to kind '{}'", self.system.kind),
-        };
-        let linear_fields = [
-            ("num", self.system.num.is_some()),
-            ("den", self.system.den.is_some()),
-            ("A", self.system.a.is_some()),
-            ("B", self.system.b.is_some()),
-            ("C", self.system.c.is_some()),
-            ("D", self.system.d.is_some()),
-            ("dt", self.system.dt.is_some()),
-            ("delay", self.system.delay.is_some()),
-            ("pade_order", self.system.pade_order.is_some()),
-        ];
-        if self.system.kind != SystemKind::Linear {
-            if let Some((name, _)) = linear_fields.iter().find(|(_, set)| *set) {
-                return Err(not_for(name));
-            }
-        }
-        let mechanical_fields = [
-            ("q", self.system.q.is_some()),
-            ("dq", self.system.dq.is_some()),
-            ("mass", self.system.mass.is_some()),
-            ("forces", self.system.forces.is_some()),
-            ("input", self.system.input.is_some()),
-            ("output", self.system.output.is_some()),
-            ("internal", self.system.internal.is_some()),
-        ];
-        if self.system.kind != SystemKind::Mechanical {
-            if let Some((name, _)) = mechanical_fields.iter().find(|(_, set)| *set) {
-                return Err(not_for(name));
-            }
-        }
-        match self.system.kind {
+        match self.system.kind() {
             SystemKind::Robot => {
                 self.robot(Role::Model)?;
                 self.robot(Role::Plant)?;
             }
             SystemKind::Linear => {
-                if self.system.variant.is_some() || self.variant.is_some() {
-                    return Err(not_for("variant"));
-                }
-                if self.parameters.is_some() || !self.system.parameters.is_empty() {
-                    return Err(not_for("parameters"));
-                }
-                if self.plant != PlantConfig::default() {
+                self.check_no_robot_fields()?;
+                if !self.plant.is_empty() {
                     return Err(ConfigError::Section {
                         section: "plant",
                         message: "kind 'linear' takes no [plant] overrides: the simulated plant is the model".into(),
