@@ -34,6 +34,13 @@ RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --release
 echo "== cargo clippy"
 cargo clippy --workspace --all-targets --release -- -D warnings
 
+echo "== the solver alone: stinv without its front-end feature compiles neither TOML, JSON nor rayon"
+cargo build --release --quiet -p stinv --no-default-features --lib
+if cargo tree -p stinv --no-default-features -e normal --prefix none | grep -E "^(toml|serde_json|rayon) "; then
+    echo "stinv --no-default-features still depends on the crates above" >&2
+    exit 1
+fi
+
 echo "== Python: virtual environment $VENV"
 if [ ! -x "$VENV/bin/python" ]; then
     "$PYTHON" -m venv "$VENV"

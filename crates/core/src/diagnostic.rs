@@ -29,6 +29,7 @@
 use std::convert::Infallible;
 use std::fmt::Display;
 
+#[cfg(feature = "frontend")]
 use crate::config::ConfigError;
 use crate::expr::ExprError;
 use crate::inversion::InversionError;
@@ -81,7 +82,9 @@ impl Category {
 
     /// The exit status of a command that failed this way: 2 invalid input, 3 no stable
     /// inverse (zero dynamics not hyperbolic), 4 no convergence, 5 a numerical failure (the
-    /// `stinv` command line and `python -m stinv`).
+    /// `stinv` command line and `python -m stinv`; a front end's, so only with the default
+    /// feature `frontend`).
+    #[cfg(feature = "frontend")]
     pub fn exit_status(self) -> i32 {
         match self {
             Category::Parameter | Category::Trajectory | Category::Option | Category::Config => 2,
@@ -494,6 +497,7 @@ impl Diagnose for SimulationError {
     }
 }
 
+#[cfg(feature = "frontend")]
 impl Diagnose for ConfigError {
     /// [`Category::Config`], with the path (if any) as `path`; an invalid section's specific
     /// error (a parameter, the trajectory, a plant's expressions) is the cause.
@@ -538,8 +542,9 @@ pub fn diagnose_dyn(error: &(dyn std::error::Error + 'static)) -> Option<Diagnos
             })*
         };
     }
+    #[cfg(feature = "frontend")]
+    first_of!(ConfigError);
     first_of!(
-        ConfigError,
         InversionError,
         SimulationError,
         ZeroDynamicsError,

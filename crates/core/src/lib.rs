@@ -105,6 +105,7 @@
 
 #[macro_use]
 pub mod names;
+#[cfg(feature = "frontend")]
 pub mod config;
 pub mod diagnostic;
 pub mod display;
@@ -116,12 +117,15 @@ pub mod plants;
 pub mod prelude;
 pub mod preview;
 pub mod reference;
+#[cfg(feature = "frontend")]
 pub mod scenario;
 pub mod simulate;
+#[cfg(feature = "frontend")]
 pub mod sweep;
 pub mod system;
 pub mod zero_dynamics;
 
+#[cfg(feature = "frontend")]
 pub use config::Config;
 pub use inversion::{InversionOptions, Method, StableInverse};
 /// nalgebra, the crate's vector and matrix types, as this crate uses it (a user's plant needs
