@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use clap::Args;
-use stinv::inversion::{uniform_grid, Integrator, IterationInfo, Method};
+use stinv::inversion::{Integrator, IterationInfo, Method};
 use stinv::scenario::{system_from_config, DynInverse, Role};
 
 use crate::common::{names, print_json, write_atomically, ModelArgs};
@@ -20,9 +20,14 @@ pub struct InvertArgs {
     /// Integrator of the sweeps; overrides `[solver] integrator`.
     #[arg(long, value_parser = names::<Integrator>(Integrator::NAMES))]
     integrator: Option<Integrator>,
-    /// Grid spacing of the CSV output (s).
+    /// Grid spacing of the CSV output (s): rows at `t = k dt`.
     #[arg(long, default_value_t = 1e-3, allow_hyphen_values = true)]
     dt: f64,
+    /// The times the CSV covers, `--range A B` (default: the output window, where `u_d` moves);
+    /// outside the window `u_d` and the states follow the tails (rest, or a linear plant's
+    /// exponentials).
+    #[arg(long, num_args = 2, value_names = ["A", "B"], allow_hyphen_values = true)]
+    range: Option<Vec<f64>>,
     /// Write t, y_d, the desired states (one column per state, named by the plant) and u_d as
     /// CSV to this file (`-`: standard output, the summary then goes to standard error).
     #[arg(long, value_name = "FILE.csv")]
@@ -40,11 +45,15 @@ pub struct InvertArgs {
     quiet: bool,
 }
 
-/// Write an inverse sampled every `dt` over its output window (a linear plant's tails
-/// included) as CSV, row by row (streamed).
-pub fn write_csv(inv: &dyn DynInverse, dt: f64, path: &std::path::Path) -> anyhow::Result<()> {
-    let [a, b] = inv.output_window();
-    let grid = uniform_grid(a, b, dt)?;
+/// Write an inverse sampled at `t = k dt` over `range` (default: its output window, a linear
+/// plant's tails included) as CSV, row by row (streamed).
+pub fn write_csv(
+    inv: &dyn DynInverse,
+    dt: f64,
+    range: Option<[f64; 2]>,
+    path: &std::path::Path,
+) -> anyhow::Result<()> {
+    let grid = inv.sample_grid_over(dt, range)?;
     let header: Vec<String> = std::iter::once("t".to_string())
         .chain(std::iter::once("y_d".to_string()))
         .chain(inv.state_names())
@@ -52,7 +61,7 @@ pub fn write_csv(inv: &dyn DynInverse, dt: f64, path: &std::path::Path) -> anyho
         .collect();
     write_atomically(path, |f| {
         writeln!(f, "{}", header.join(","))?;
-        inv.for_each_row(grid, |p| -> anyhow::Result<()> {
+        inv.for_each_sample(&grid, |p| -> anyhow::Result<()> {
             write!(f, "{},{:.17e}", p.t, p.jet.y())?;
             for v in &p.x {
                 write!(f, ",{v:.17e}")?;
@@ -78,7 +87,15 @@ pub fn run(args: &InvertArgs) -> anyhow::Result<()> {
     if !(args.dt.is_finite() && args.dt > 0.0) {
         anyhow::bail!("--dt must be finite and > 0, got {:.6e}", args.dt);
     }
+    let range = match args.range.as_deref() {
+        None => None,
+        Some(&[a, b]) if a.is_finite() && b.is_finite() && a <= b => Some([a, b]),
+        Some(r) => anyhow::bail!("--range A B must be two finite times with A <= B, got {r:?}"),
+    };
     if let Some(sc) = stinv::scenario::DiscreteScenario::from_config(&cfg)? {
+        if range.is_some() {
+            anyhow::bail!("--range applies to continuous plants: a discrete plant's CSV has one row per sample k, from the first input that moves to the last");
+        }
         return super::discrete::invert(
             &sc,
             args.out.as_deref(),
@@ -105,7 +122,9 @@ pub fn run(args: &InvertArgs) -> anyhow::Result<()> {
         // A dt too fine for the window is refused before seconds of solving: for the fixed
         // window, or (automatic window) for the transition it always contains.
         let (t0, tf) = stinv::reference::Reference::transition(&trajectory);
-        let [a, b] = cfg.solver.fixed_window(&trajectory).unwrap_or([t0, tf]);
+        let [a, b] = range
+            .or(cfg.solver.fixed_window(&trajectory))
+            .unwrap_or([t0, tf]);
         stinv::inversion::check_grid(a, b, args.dt)?;
     }
     let result = system.invert(&trajectory, &cfg.solver, &mut progress);
@@ -115,7 +134,7 @@ pub fn run(args: &InvertArgs) -> anyhow::Result<()> {
     let inv = result.context("stable inversion failed")?;
     let seconds = start.elapsed().as_secs_f64();
     if let Some(path) = &args.out {
-        write_csv(&*inv, args.dt, path)?;
+        write_csv(&*inv, args.dt, range, path)?;
     }
     let summary = inv.report()?;
     if args.json {

@@ -63,6 +63,51 @@ fn grid_size(a: f64, b: f64, dt: f64, name: &'static str) -> Result<usize, Inver
     Ok(n as usize)
 }
 
+/// The round grid `k dt` covering `[a, b]`: from the last multiple of `dt` at or before `a` to
+/// the first at or after `b` (a multiple within `1e-9 dt` of an end counts as that end), so that
+/// a controller sampling at `t = k dt` reads its own instants. Each time is `k / (1/dt)` when
+/// `1/dt` is a whole number (`dt = 1e-3`: `t = 1.259`, not `1.2590000000000001`), else
+/// `k dt`. A single point when `a == b` is a multiple of `dt`.
+///
+/// # Errors
+/// As [`uniform_grid`].
+pub fn round_grid(a: f64, b: f64, dt: f64) -> Result<Vec<f64>, InversionError> {
+    grid_size(a, b, dt, "dt")?;
+    let snap = |x: f64, up: bool| {
+        let k = x / dt;
+        let r = k.round();
+        if (k - r).abs() <= 1e-9 * r.abs().max(1.0) {
+            r
+        } else if up {
+            k.ceil()
+        } else {
+            k.floor()
+        }
+    };
+    let (first, last) = (snap(a, false), snap(b, true));
+    // Exact integers in f64 up to 2^53; the size check bounds the count.
+    if !(first.abs() < 4e15 && last.abs() < 4e15 && last - first < MAX_GRID_POINTS as f64) {
+        return Err(InversionError::GridTooLarge {
+            name: "dt",
+            dt,
+            t_start: a,
+            t_end: b,
+            points: last - first + 1.0,
+        });
+    }
+    let per_second = (1.0 / dt).round();
+    let divide = per_second >= 1.0 && (1.0 / dt - per_second).abs() <= 1e-9 * per_second;
+    Ok((first as i64..=last as i64)
+        .map(|k| {
+            if divide {
+                k as f64 / per_second
+            } else {
+                k as f64 * dt
+            }
+        })
+        .collect())
+}
+
 /// [`uniform_grid`] whose errors name the option `name` that set `dt`.
 pub(crate) fn named_grid(
     a: f64,
@@ -87,6 +132,29 @@ pub(crate) fn named_grid(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_round_grid_is_on_multiples_of_dt_and_covers_the_range() {
+        // The robot's output window starts at -1.2587 s: by hand, 1e-3 s from -1.259 to 3.701.
+        let g = round_grid(-1.2587, 3.7003, 1e-3).unwrap();
+        assert_eq!(g.first(), Some(&-1.259));
+        assert_eq!(g.last(), Some(&3.701));
+        assert_eq!(g.len(), 4961);
+        assert_eq!(g[1259], 0.0);
+        assert_eq!(g[2259], 1.0);
+        assert!(g.windows(2).all(|w| ((w[1] - w[0]) - 1e-3).abs() < 1e-15));
+        // Printed as the user wrote them.
+        assert_eq!(format!("{}", g[2518]), "1.259");
+        // Ends on the grid stay ends (within 1e-9 of a step), also from rounding.
+        assert_eq!(round_grid(0.0, 0.3, 0.1).unwrap(), vec![0.0, 0.1, 0.2, 0.3]);
+        assert_eq!(round_grid(0.1 + 0.2, 0.3, 0.1).unwrap(), vec![0.3]);
+        // A dt that is not 1/N: k dt.
+        let g = round_grid(0.5, 2.0, 0.75).unwrap();
+        assert_eq!(g, vec![0.0, 0.75, 1.5, 2.25]);
+        assert!(round_grid(0.0, 1.0, 0.0).is_err());
+        assert!(round_grid(0.0, 1e9, 1e-3).is_err());
+        assert!(round_grid(1.0, 0.0, 0.1).is_err());
+    }
 
     #[test]
     fn grids_keep_both_ends() {

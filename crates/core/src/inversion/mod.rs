@@ -51,7 +51,7 @@ mod solver;
 mod spectral;
 
 pub use error::InversionError;
-pub use grid::{check_grid, uniform_grid, MAX_GRID_POINTS};
+pub use grid::{check_grid, round_grid, uniform_grid, MAX_GRID_POINTS};
 pub use observer::{Cancellable, IterationInfo, NoObserver, Observer};
 pub use options::{Integrator, InversionOptions, Method, MIN_RTOL, STIFF};
 pub use problem::{Part, PicardProblem};

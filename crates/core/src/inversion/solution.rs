@@ -4,7 +4,7 @@
 use nalgebra::allocator::Allocator;
 use nalgebra::{DMatrix, DVector, DefaultAllocator, Dim, OMatrix, OVector, U1};
 
-use super::grid::{named_grid, uniform_grid};
+use super::grid::{named_grid, round_grid, uniform_grid};
 use super::{Integrator, InversionError, Method};
 use crate::integrate::DenseSolution;
 use crate::reference::Reference;
@@ -433,22 +433,23 @@ where
             .collect()
     }
 
-    /// The desired points on the uniform grid `t_start, t_start + dt, ..` up to and including
-    /// `t_end`. When `dt` is the inversion's `check_dt`, the grid is [`u_max`](Self::u_max)'s,
-    /// and its value is kept from these points instead of being computed again.
+    /// The desired points on the round grid `k dt` covering the window `[t_start, t_end]`
+    /// ([`round_grid`]). When that grid is [`u_max`](Self::u_max)'s (the check grid
+    /// `t_start + k check_dt`, as when the window starts on a multiple of `check_dt`), its
+    /// value is kept from these points instead of being computed again.
     ///
     /// # Errors
-    /// As [`uniform_grid`], and as [`eval`](Self::eval).
+    /// As [`round_grid`], and as [`eval`](Self::eval).
     pub fn points(&self, dt: f64) -> Result<Vec<PointOf<S>>, InversionError> {
-        let grid = uniform_grid(self.t_start, self.t_end, dt)?;
+        let grid = round_grid(self.t_start, self.t_end, dt)?;
         let points = self.points_at(&grid)?;
-        if dt == self.check_dt {
+        if dt == self.check_dt && grid == uniform_grid(self.t_start, self.t_end, dt)? {
             self.keep_u_max(points.iter().fold(0.0f64, |m, p| m.max(p.u.abs())));
         }
         Ok(points)
     }
 
-    /// Sample on the uniform grid `t_start, t_start + dt, ..` up to and including `t_end`.
+    /// Sample on the round grid `k dt` covering the window ([`points`](Self::points)).
     ///
     /// # Errors
     /// As [`points`](Self::points).

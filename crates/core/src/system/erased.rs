@@ -439,19 +439,36 @@ impl dyn DynInverse {
         failed.map_or(Ok(()), Err)
     }
 
-    /// The uniform grid `a, a + dt, ..` over the [`output_window`](DynInverse::output_window)
-    /// `[a, b]`, checked (a bad `dt`, or more than
-    /// [`MAX_GRID_POINTS`](crate::inversion::MAX_GRID_POINTS)), for
-    /// `for_each_sample`.
+    /// The round grid `k dt` ([`round_grid`](crate::inversion::round_grid)) covering `range`
+    /// (default: the [`output_window`](DynInverse::output_window)), checked (a bad `dt` or
+    /// range, or more than [`MAX_GRID_POINTS`](crate::inversion::MAX_GRID_POINTS)), for
+    /// `for_each_sample`. Any range is valid: outside the window `u_d` and the states follow
+    /// the tails (rest, or a linear plant's exponentials).
     ///
     /// # Errors
-    /// As [`uniform_grid`](crate::inversion::uniform_grid).
-    pub fn sample_grid(&self, dt: f64) -> Result<SampleGrid, InversionError> {
-        let [a, b] = self.output_window();
-        let times = crate::inversion::uniform_grid(a, b, dt)?;
+    /// As [`round_grid`](crate::inversion::round_grid).
+    pub fn sample_grid_over(
+        &self,
+        dt: f64,
+        range: Option<[f64; 2]>,
+    ) -> Result<SampleGrid, InversionError> {
+        let [a, b] = range.unwrap_or_else(|| self.output_window());
+        let times = crate::inversion::round_grid(a, b, dt)?;
         // The check grid: the samples give u_max too.
-        let check = dt == self.check_dt() && [a, b] == self.window();
+        let [ta, tb] = self.window();
+        let check = dt == self.check_dt()
+            && times.first() == Some(&ta)
+            && times.last() == Some(&tb)
+            && times == crate::inversion::uniform_grid(ta, tb, dt)?;
         Ok(SampleGrid { times, check })
+    }
+
+    /// [`sample_grid_over`](Self::sample_grid_over) the output window.
+    ///
+    /// # Errors
+    /// As [`round_grid`](crate::inversion::round_grid).
+    pub fn sample_grid(&self, dt: f64) -> Result<SampleGrid, InversionError> {
+        self.sample_grid_over(dt, None)
     }
 
     /// Call `f` with the sample at each time of `grid` (from `sample_grid`),
