@@ -54,16 +54,16 @@ from .inversion import (
     METHODS,
     STATE_NAMES,
     DesiredState,
+    LinearInverse,
     StableInverse,
+    SystemInverse,
     default_options,
     stable_inverse,
 )
 from .linear import (
-    SystemInverse,
     DiscreteInverse,
     FeedforwardResult,
     LinearDesiredState,
-    LinearInverse,
     LinearSystem,
     LinearZeros,
     as_linear_system,

@@ -50,16 +50,59 @@ def compile_trajectory(trajectory: TrajectorySpec | CompiledTrajectory) -> tuple
     """The compiled trajectory and its resolved fields (samples smoothed, as arrays) plus
     ``rest`` (start, end values), ``transition`` (t0, tf) and ``continuity`` (k of C^k)."""
 
-# -- zero dynamics ------------------------------------------------------------------------
+# -- systems ------------------------------------------------------------------------------
 
-def zero_dynamics(
-    parameters: Mapping[str, float] | None = None,
-    variant: str = "printed",
-    at: float = 0.0,
-    tol: float = ...,
-) -> dict[str, Any]:
-    """Keys: at, variant, relative_degree, decoupling, decoupling_spread, eigenvalues (complex
-    array), n_stable, A, T, T_inv (8 x 8), condition_number, block_residual."""
+class System:
+    """Any continuous plant, type-erased (the core's ``Arc<dyn DynSystem>``): built once by a
+    factory (:meth:`robot`, :meth:`table`, or the ``system`` of a :class:`MechanicalSystem` or
+    continuous :class:`LinearSystem`) and reused by every analysis, inverse and closed loop."""
+
+    @staticmethod
+    def robot(parameters: Mapping[str, float] | None = None, variant: str = "printed") -> System:
+        """The paper's robot: Table 1 with the overrides, validated."""
+    @staticmethod
+    def table(table: Mapping[str, Any], plant: Mapping[str, float] | None = None) -> System:
+        """The plant of a ``[system]`` table (any continuous kind); ``plant``: the parameter
+        overrides of a ``[plant]`` table (the simulated plant of a mismatch)."""
+    @property
+    def kind(self) -> str: ...
+    @property
+    def variant(self) -> str | None: ...
+    @property
+    def state_names(self) -> list[str]: ...
+    @property
+    def internal_names(self) -> list[str]: ...
+    @property
+    def nstates(self) -> int: ...
+    @property
+    def ninternal(self) -> int: ...
+    @property
+    def relative_degree(self) -> int: ...
+    def rhs(self, x: list[float], u: float) -> list[float]: ...
+    def zero_dynamics(self, at: float = 0.0, tol: float = ...) -> dict[str, Any]:
+        """Keys: system, variant (robot), at, relative_degree, decoupling, eigenvalues and poles
+        (lists of ``{re, im}``), stable, unstable, condition_number, block_residual,
+        internal_names; the robot also A, T, T_inv (8 x 8) and decoupling_spread."""
+    def stable_inverse(
+        self,
+        trajectory: TrajectorySpec | CompiledTrajectory,
+        method: str = "auto",
+        options: Mapping[str, Any] | None = None,
+        progress: Callable[[int, float, int], Any] | None = None,
+    ) -> StableInverse:
+        """Runs with the GIL released; ``progress(iteration, change, rhs_evals)`` re-acquires it."""
+    def simulate(
+        self,
+        trajectory: TrajectorySpec | CompiledTrajectory,
+        plant: System | None = None,
+        solver: Mapping[str, Any] | None = None,
+        controller_table: Mapping[str, Any] | None = None,
+        simulation: Mapping[str, Any] | None = None,
+        controller: str = "stable-inversion",
+    ) -> dict[str, Any]:
+        """Closed loop of this system (``plant``: another of the same kind, None this one), with
+        the ``[solver]``, ``[controller]`` and ``[simulation]`` tables as dicts; the dict of
+        :func:`simulate`."""
 
 # -- stable inversion ---------------------------------------------------------------------
 
@@ -70,8 +113,11 @@ def spline_fits() -> int: ...
 def sim_integrator(name: str) -> Literal["rk45", "rodas4"]: ...
 
 class StableInverse:
-    """Handle on the Rust stable inverse (not picklable; the facade's result is)."""
+    """Handle on the Rust stable inverse of any continuous plant (not picklable; the facade's
+    result is)."""
 
+    @property
+    def kind(self) -> str: ...
     @property
     def method(self) -> Method: ...
     @property
@@ -119,16 +165,6 @@ class StableInverse:
     def evaluate(self, t: FloatArray) -> dict[str, FloatArray]:
         """As :meth:`sample`, at the given times (OptionError outside the window)."""
 
-def invert(
-    parameters: Mapping[str, float] | None,
-    variant: str,
-    trajectory: TrajectorySpec,
-    method: str = "exact",
-    options: Mapping[str, Any] | None = None,
-    progress: Callable[[int, float, int], Any] | None = None,
-) -> StableInverse:
-    """Runs with the GIL released; ``progress(iteration, change, rhs_evals)`` re-acquires it."""
-
 # -- linear plants ------------------------------------------------------------------------
 
 class LinearSystem:
@@ -151,20 +187,14 @@ class LinearSystem:
     def zeros(self) -> npt.NDArray[np.complex128]: ...
     def poles(self) -> npt.NDArray[np.complex128]: ...
     def dc_gain(self) -> float: ...
+    @property
+    def system(self) -> System:
+        """The continuous plant as a :class:`System` (OptionError for a discrete plant)."""
 
 def linear_system(
     a: list[list[float]], b: list[float], c: list[float], d: float = 0.0, dt: float | None = None
 ) -> LinearSystem: ...
 def linear_from_tf(num: list[float], den: list[float], dt: float | None = None) -> LinearSystem: ...
-def invert_linear(
-    system: LinearSystem,
-    trajectory: TrajectorySpec,
-    method: str = "exact",
-    options: Mapping[str, Any] | None = None,
-    progress: Callable[[int, float, int], Any] | None = None,
-) -> StableInverse:
-    """A continuous plant's inverse; runs with the GIL released."""
-
 class DiscreteInverse:
     """Handle on a discrete plant's inverse sequences."""
 
@@ -208,32 +238,14 @@ class MechanicalSystem:
     @property
     def relative_degree(self) -> int: ...
     def rhs(self, x: list[float], u: float) -> list[float]: ...
+    @property
+    def system(self) -> System:
+        """The compiled plant as a :class:`System` (the same plant, not compiled again)."""
 
 def mechanical_system(spec: Mapping[str, Any]) -> MechanicalSystem:
     """Compile ``{q, dq, mass, forces, input, output, parameters, internal}`` (entries numbers
     or strings of the expression language); ParameterError naming the entry, the expression
     and the position otherwise."""
-def invert_mechanical(
-    system: MechanicalSystem,
-    trajectory: TrajectorySpec,
-    method: str = "exact",
-    options: Mapping[str, Any] | None = None,
-    progress: Callable[[int, float, int], Any] | None = None,
-) -> StableInverse: ...
-def invert_table(
-    system: Mapping[str, Any],
-    trajectory: TrajectorySpec,
-    method: str = "exact",
-    options: Mapping[str, Any] | None = None,
-    progress: Callable[[int, float, int], Any] | None = None,
-) -> StableInverse:
-    """The inverse of the system of a ``[system]`` table (any continuous kind)."""
-def table_zero_dynamics(system: Mapping[str, Any], at: float = 0.0, tol: float = ...) -> dict[str, Any]:
-    """As :func:`mechanical_zero_dynamics`, for the system of a ``[system]`` table."""
-def mechanical_zero_dynamics(system: MechanicalSystem, at: float = 0.0, tol: float = ...) -> dict[str, Any]:
-    """Keys: system, at, relative_degree, decoupling, eigenvalues and poles (lists of
-    ``{re, im}``), stable, unstable, condition_number, block_residual, internal_names."""
-
 # -- configuration ------------------------------------------------------------------------
 
 def config_from_toml(text: str) -> dict[str, Any]: ...
@@ -243,19 +255,6 @@ def config_from_file(path: str | PathLike[str]) -> dict[str, Any]: ...
 def simulate(config: dict[str, Any] | None = None, controller: str = "stable-inversion") -> dict[str, Any]:
     """Closed loop of a configuration dict shaped like the TOML file; arrays ``t, y, y_d, u, x``
     and ``metrics``."""
-
-def simulate_system(
-    model: MechanicalSystem | LinearSystem,
-    trajectory: TrajectorySpec,
-    plant: MechanicalSystem | LinearSystem | None = None,
-    solver: Mapping[str, Any] | None = None,
-    controller_table: Mapping[str, Any] | None = None,
-    simulation: Mapping[str, Any] | None = None,
-    controller: str = "stable-inversion",
-) -> dict[str, Any]:
-    """Closed loop of a compiled system (``plant``: another of the same type, None the model
-    itself), with the ``[solver]``, ``[controller]`` and ``[simulation]`` tables as dicts; the
-    dict of :func:`simulate`."""
 
 def compilations() -> int:
     """How many times a mechanical plant was compiled in this process."""

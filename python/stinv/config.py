@@ -34,6 +34,7 @@ from .linear import LinearSystem
 from .mechanical import MechanicalSystem, _from_spec
 from .parameters import Parameters
 from .simulate import Simulation
+from .system import SystemTable
 from .trajectory import Trajectory, _trajectory_from_spec
 
 __all__ = ["Config", "load_config", "parse_config"]
@@ -109,10 +110,9 @@ class Config:
         if isinstance(self.system, (MechanicalSystem, LinearSystem)) and not getattr(self.system, "is_discrete", False):
             # The system compiled when the configuration was read, used as it is.
             overrides = self.plant.get("parameters") or {}
-            plant = self.system._with_parameters(overrides)._handle if overrides else None
+            plant = self.system._mismatch(overrides) if overrides else None
             return Simulation(
-                _core.simulate_system(
-                    self.system._handle,
+                self.system._system.simulate(
                     self.raw["trajectory"],
                     plant,
                     self.raw["solver"],
@@ -146,7 +146,7 @@ def _system(raw: dict[str, Any]) -> tuple[Any, Parameters | None, dict[str, Any]
                 raw,
             )
         return LinearSystem(system["A"], system["B"], system["C"], system.get("D", 0.0), system.get("dt")), None, raw
-    return dict(system), None, raw
+    return SystemTable(system), None, raw
 
 
 def _from_raw(raw: dict[str, Any]) -> Config:

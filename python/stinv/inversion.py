@@ -22,15 +22,23 @@ import numpy as np
 from . import _core
 from ._samples import LazySamples
 from .errors import _option_error
-from .linear import LinearSystem, SystemInverse, stable_inverse_linear
-from .mechanical import MechanicalSystem
+from .linear import LinearDesiredState, LinearSystem, discrete_inverse
 from .parameters import Parameters
 from .preview import previewed_inverse
 from .trajectory import SequenceTrajectory, Trajectory
 from .trajectory import _resolve as _resolve_trajectory
-from .system import Robot, SystemTable, as_system
+from .system import as_system
 
-__all__ = ["StableInverse", "DesiredState", "stable_inverse", "METHODS", "STATE_NAMES", "default_options"]
+__all__ = [
+    "StableInverse",
+    "SystemInverse",
+    "LinearInverse",
+    "DesiredState",
+    "stable_inverse",
+    "METHODS",
+    "STATE_NAMES",
+    "default_options",
+]
 
 #: The inversion methods.
 METHODS: tuple[str, ...] = _core.METHODS
@@ -81,34 +89,44 @@ def default_options(method: str = "auto") -> dict[str, Any]:
 
 
 class StableInverse(LazySamples):
-    """The result of :func:`stable_inverse`: the desired state and nominal input on a uniform
-    grid, diagnostics, and :meth:`evaluate` at any time in the window.
+    """The result of :func:`stable_inverse` for a continuous plant of any kind (the robot, a
+    :class:`stinv.MechanicalSystem`, a ``[system]`` table such as the cart-pole, a continuous
+    :class:`stinv.LinearSystem`): the desired state and nominal input on a uniform grid,
+    diagnostics, and :meth:`evaluate` at any time. ``SystemInverse`` and ``LinearInverse`` are
+    other names of this class (their former classes).
 
     Attributes
     ----------
     t : numpy.ndarray
-        Sample times ``t_start, t_start + dt, ..., t_end`` (s), shape ``(n,)``.
-    y_d : numpy.ndarray
-        Desired output (rad), ``(n,)``.
-    psi, dpsi : numpy.ndarray
-        Desired coordinates ``psi_d = (x_p, y_p, theta_l, theta_r, theta_p)`` and their rates,
-        ``(n, 5)`` each (m, rad; m/s, rad/s).
+        Sample times over :attr:`output_window`, every ``dt`` (s), shape ``(n,)``.
+    y_d, dy_d, ddy_d : numpy.ndarray
+        Desired output and its first two derivatives, ``(n,)``.
     x : numpy.ndarray
-        ``(psi_d, psi_d')``, ``(n, 10)``.
+        The desired plant state, ``(n, nstates)``, columns :attr:`state_names` (the robot's
+        ``(psi_d, psi_d')``, ``(n, 10)``, equation (21)).
+    psi, dpsi : numpy.ndarray
+        The robot only: desired coordinates ``psi_d = (x_p, y_p, theta_l, theta_r, theta_p)``
+        and their rates, ``(n, 5)`` each (m, rad; m/s, rad/s). An ``AttributeError`` for other
+        plants, whose states are :attr:`x`.
     w : numpy.ndarray
-        Internal states ``w_d = (eta_d, eta_d')``, ``(n, 8)``.
+        Internal states, ``(n, n_w)``, columns :attr:`internal_names` (the robot's
+        ``w_d = (eta_d, eta_d')``, ``(n, 8)``).
     u_d : numpy.ndarray
-        Nominal input (N m), ``(n,)``.
+        Nominal input (N m for the robot), ``(n,)``.
+    system
+        The system inverted, as :func:`stinv.as_system` returned it.
+    kind : str
+        Its kind: ``"robot"``, ``"mechanical"``, ``"cart-pole"`` or ``"linear"``.
     parameters : Parameters
-        The robot.
+        The robot only: its parameters (an ``AttributeError`` for other plants).
     trajectory : Trajectory
         The desired output.
     method : str
         The method that ran: ``"exact"``, ``"paper"`` or ``"spectral"`` (``"auto"`` resolved).
     integrator : str
         The sweeps' integrator: ``"rk45"`` (Dormand-Prince 5(4), the paper's; the default of
-        the paper's method) or ``"dop853"`` (Dormand-Prince 8(5,3); the default of the exact
-        method).
+        the paper's method), ``"dop853"`` (Dormand-Prince 8(5,3); the default of the exact
+        method), or ``"none"`` for the spectral method, which has no sweeps.
     options : dict
         Every solver option used (see :func:`default_options`).
     dt : float
@@ -136,13 +154,17 @@ class StableInverse(LazySamples):
     window_note : str or None
         The same as ``note`` (its former name).
     u_max : float
-        Maximum ``|u_d|`` (N m).
+        Maximum ``|u_d|``.
     t_start, t_end : float
-        The solution window (s).
+        The solution window (s): for a linear plant the transition (the tails outside are
+        exact), else sized from the zero dynamics (linearised tails outside).
+    output_window : tuple of float
+        Where the arrays are sampled: the window, or for a linear plant the transition padded
+        until the tails decayed to ``tail_tol``.
     n_stable : int
         Number of stable coordinates of the split.
     T : numpy.ndarray
-        The split's 8 x 8 matrix.
+        The split's matrix (``n_w x n_w``; 8 x 8 for the robot).
 
     Notes
     -----
@@ -168,6 +190,7 @@ class StableInverse(LazySamples):
         "t_end",
         "n_stable",
     )
+    _ROBOT_ONLY = ("psi", "dpsi", "parameters")
 
     t: np.ndarray
     y_d: np.ndarray
@@ -191,16 +214,11 @@ class StableInverse(LazySamples):
     t_end: float
     n_stable: int
 
-    def __init__(
-        self,
-        handle: Any,
-        parameters: Parameters,
-        trajectory: Trajectory,
-        dt: float,
-    ) -> None:
+    def __init__(self, handle: Any, system: Any, trajectory: Trajectory, dt: float) -> None:
         self._handle = handle
-        self.parameters = parameters
+        self.system = system
         self.trajectory = trajectory
+        self.kind: str = handle.kind
         self.method: str = handle.method
         self.integrator: str = handle.integrator
         self.options: dict[str, Any] = dict(handle.options)
@@ -209,18 +227,33 @@ class StableInverse(LazySamples):
             setattr(self, name, getattr(handle, name))
         self.changes = np.asarray(handle.changes)
         self.T = np.asarray(handle.T)
+        self.state_names: tuple[str, ...] = tuple(handle.state_names)
+        self.internal_names: tuple[str, ...] = tuple(handle.internal_names)
+        self.output_window: tuple[float, float] = tuple(handle.output_window)  # type: ignore[assignment]
         # The arrays (and u_max) are sampled when first read (LazySamples); dt is checked now.
         self._check_samples(handle, dt)
 
-    @property
-    def state_names(self) -> tuple[str, ...]:
-        """The columns of :attr:`x` (:data:`STATE_NAMES`), as every system's result has them."""
-        return STATE_NAMES
+    def _robot_only_message(self, name: str) -> str:
+        return (
+            f"StableInverse.{name} is the robot's; this is the inverse of a {self.kind} plant "
+            f"(its states are x, columns {', '.join(self.state_names)})"
+        )
+
+    def __getattr__(self, name: str) -> Any:
+        # Reached when a property below raised AttributeError: keep its message.
+        if name in StableInverse._ROBOT_ONLY and self.__dict__.get("kind", "robot") != "robot":
+            raise AttributeError(self._robot_only_message(name))
+        return super().__getattr__(name)
+
+    def _robot_only(self, name: str) -> None:
+        if self.kind != "robot":
+            raise AttributeError(self._robot_only_message(name))
 
     @property
-    def internal_names(self) -> tuple[str, ...]:
-        """The columns of :attr:`w` (:data:`INTERNAL_NAMES`)."""
-        return INTERNAL_NAMES
+    def parameters(self) -> Parameters:
+        """The robot's parameters (the robot only)."""
+        self._robot_only("parameters")
+        return self.system.parameters
 
     @property
     def window_note(self) -> str | None:
@@ -228,24 +261,21 @@ class StableInverse(LazySamples):
         return self.note
 
     @property
-    def output_window(self) -> tuple[float, float]:
-        """Where the arrays are sampled: the window ``(t_start, t_end)``."""
-        return (self.t_start, self.t_end)
-
-    @property
     def psi(self) -> np.ndarray:
-        """Desired coordinates ``psi_d``, ``(n, 5)``."""
+        """Desired coordinates ``psi_d``, ``(n, 5)`` (the robot only)."""
+        self._robot_only("psi")
         return self.x[:, :5]
 
     @property
     def dpsi(self) -> np.ndarray:
-        """Desired rates ``psi_d'``, ``(n, 5)``."""
+        """Desired rates ``psi_d'``, ``(n, 5)`` (the robot only)."""
+        self._robot_only("dpsi")
         return self.x[:, 5:]
 
     def state(self, name: str) -> np.ndarray:
-        """One sampled state by name: a plant state (:data:`STATE_NAMES`), ``theta_lr`` /
-        ``theta_rp`` (``theta_l - theta_r``, ``theta_r - theta_p``) or their rates
-        ``dtheta_lr`` / ``dtheta_rp``.
+        """One sampled state by name: a column of :attr:`x` (:attr:`state_names`); for the
+        robot also ``theta_lr`` / ``theta_rp`` (``theta_l - theta_r``, ``theta_r - theta_p``)
+        and their rates ``dtheta_lr`` / ``dtheta_rp``.
 
         Examples
         --------
@@ -254,26 +284,22 @@ class StableInverse(LazySamples):
         >>> r.state("theta_p").shape == r.t.shape
         True
         """
-        return _state(self.x, name)
+        if self.kind == "robot":
+            return _state(self.x, name)
+        if name in self.state_names:
+            return self.x[..., self.state_names.index(name)]
+        raise KeyError(f"unknown state {name!r} (expected one of {', '.join(self.state_names)})")
 
     def _ensure_handle(self) -> Any:
         if self._handle is None:
             opts = dict(self.options)
             method = opts.pop("method", self.method)
-            self._handle = _core.invert(
-                self.parameters.to_dict(),
-                self.parameters.variant,
-                self.trajectory._arg(),
-                method,
-                opts,
-                None,
-            )
+            self._handle = self.system._system.stable_inverse(self.trajectory._arg(), method, opts, None)
         return self._handle
 
-    def evaluate(self, t: ArrayOrFloat) -> DesiredState:
-        """The desired state and nominal input at any time(s) in ``[t_start, t_end]``.
-
-        Evaluates the dense solution, not an interpolation of the samples.
+    def evaluate(self, t: ArrayOrFloat) -> Any:
+        """The desired state and nominal input at any time(s): the dense solution inside the
+        window, the tails outside (not an interpolation of the samples).
 
         Parameters
         ----------
@@ -282,14 +308,16 @@ class StableInverse(LazySamples):
 
         Returns
         -------
-        DesiredState
-            For a scalar ``t``: floats, and arrays of 10 / 5 / 5 / 8 components; for an array
-            of shape ``s``: arrays of shape ``s``, ``s + (10,)``, ....
+        DesiredState or LinearDesiredState
+            For the robot a :class:`DesiredState` (with ``psi`` and ``dpsi``), for other plants
+            a :class:`stinv.LinearDesiredState` ``(t, y_d, x, w, u_d)``. For a scalar ``t``:
+            floats and 1-D arrays; for an array of shape ``s``: arrays of shape ``s``,
+            ``s + (nstates,)``, ....
 
         Raises
         ------
         OptionError
-            For a time outside the window (or NaN).
+            For a NaN time.
 
         Examples
         --------
@@ -303,30 +331,33 @@ class StableInverse(LazySamples):
         """
         handle = self._ensure_handle()
         arr = np.asarray(t, dtype=float)
-        flat = np.ascontiguousarray(arr.reshape(-1))
-        d = handle.evaluate(flat)
+        d = handle.evaluate(np.ascontiguousarray(arr.reshape(-1)))
         shape = arr.shape
+        nx, nw = d["x"].shape[1], d["w"].shape[1]
         if arr.ndim == 0:
-            x = d["x"][0]
-            return DesiredState(float(d["t"][0]), float(d["y_d"][0]), x, x[:5], x[5:], d["w"][0], float(d["u_d"][0]))
-        x = d["x"].reshape(shape + (10,))
-        return DesiredState(
-            d["t"].reshape(shape),
-            d["y_d"].reshape(shape),
-            x,
-            x[..., :5],
-            x[..., 5:],
-            d["w"].reshape(shape + (8,)),
-            d["u_d"].reshape(shape),
-        )
+            t_, y, x, w, u = float(d["t"][0]), float(d["y_d"][0]), d["x"][0], d["w"][0], float(d["u_d"][0])
+        else:
+            t_, y, u = d["t"].reshape(shape), d["y_d"].reshape(shape), d["u_d"].reshape(shape)
+            x, w = d["x"].reshape(shape + (nx,)), d["w"].reshape(shape + (nw,))
+        if self.kind == "robot":
+            return DesiredState(t_, y, x, x[..., :5], x[..., 5:], w, u)
+        return LinearDesiredState(t_, y, x, w, u)
 
     def __repr__(self) -> str:
         replay = "n/a" if self.replay_max_error is None else f"{self.replay_max_error:.1e}"
+        a, b = self.output_window
         return (
-            f"<StableInverse method={self.method!r} {self.trajectory!r} window=[{self.t_start:g}, {self.t_end:g}] "
-            f"iterations={self.iterations} termination={self.termination!r} u_max={self.u_max:.4g} "
-            f"replay_max_error={replay} samples={len(self.t)}>"
+            f"<StableInverse kind={self.kind!r} method={self.method!r} {self.trajectory!r} "
+            f"window=[{self.t_start:g}, {self.t_end:g}] output=[{a:.4g}, {b:.4g}] iterations={self.iterations} "
+            f"termination={self.termination!r} u_max={self.u_max:.4g} replay_max_error={replay} samples={len(self.t)}>"
         )
+
+
+#: Another name of :class:`StableInverse`: the former result class of a mechanical plant.
+SystemInverse = StableInverse
+
+#: Another name of :class:`StableInverse`: the former result class of a continuous linear plant.
+LinearInverse = StableInverse
 
 
 _DERIVED = {
@@ -360,14 +391,14 @@ def stable_inverse(
 
     Parameters
     ----------
-    params : Parameters, mapping, MechanicalSystem, LinearSystem or python-control model, optional
-        The system: the robot (Table 1 with the printed model by default, or a mapping of
-        overrides), a :class:`stinv.MechanicalSystem` (result: :class:`stinv.SystemInverse`), a
+    params : Robot, Parameters, mapping, MechanicalSystem, LinearSystem or python-control model, optional
+        The system, as :func:`stinv.as_system` reads it: the robot (Table 1 with the printed
+        model by default, or a mapping of overrides), a :class:`stinv.MechanicalSystem`, a
         mapping with ``"kind"`` shaped like the TOML ``[system]`` table (``{"kind":
         "cart-pole", "parameters": {...}}``, ``"mechanical"``, ``"linear"``, ``"robot"``),
         or a linear plant (:class:`stinv.LinearSystem`, a python-control ``StateSpace`` or
-        ``TransferFunction``), for which the result is a :class:`stinv.LinearInverse`
-        (continuous) or :class:`stinv.DiscreteInverse` (discrete).
+        ``TransferFunction``). The result is a :class:`StableInverse` for every continuous
+        plant, a :class:`stinv.DiscreteInverse` for a discrete one.
     trajectory : Trajectory, optional
         The desired output; :class:`PaperTrajectory` ``()`` (the paper's) by default. Any
         kind: :class:`SepticTrajectory`, :class:`PolynomialTrajectory`, or samples
@@ -408,7 +439,7 @@ def stable_inverse(
 
     Returns
     -------
-    StableInverse
+    StableInverse or DiscreteInverse or PreviewedInverse
 
     Raises
     ------
@@ -435,16 +466,16 @@ def stable_inverse(
     True
     """
     system = as_system(params, "params")
-    table = system if isinstance(system, SystemTable) else None
-    mechanical = system if isinstance(system, MechanicalSystem) else None
     linear = system if isinstance(system, LinearSystem) else None
-    p = system.parameters if isinstance(system, Robot) else None
-    if linear is not None and linear.is_discrete and trajectory is not None and not isinstance(trajectory, Trajectory):
+    discrete = linear is not None and linear.is_discrete
+    if discrete and trajectory is not None and not isinstance(trajectory, Trajectory):
         # Raw samples y[k] at the plant's dt: no spline (a continuous plant refuses them).
-        trajectory = SequenceTrajectory(trajectory, linear.dt)
+        trajectory = SequenceTrajectory(trajectory, linear.dt)  # type: ignore[union-attr]
     traj = _resolve_trajectory(trajectory)
     if not isinstance(method, str):
         raise TypeError(f"method must be a str, got {method!r}")
+    if method not in METHODS:
+        raise _option_error("method", method, f"unknown inversion method {method!r} (expected one of {', '.join(METHODS)})")
     if dt is not None:
         if isinstance(dt, (str, bytes, bool)):
             raise TypeError(f"dt must be a real number, got {dt!r}")
@@ -453,33 +484,23 @@ def stable_inverse(
             raise _option_error("dt", dt, f"invalid dt = {dt}: must be finite and > 0")
     if progress is not None and not callable(progress):
         raise TypeError("progress must be callable or None")
-    if dt is not None and not (linear is not None and linear.is_discrete):
+    preview = solver_options.pop("preview", None)
+    if preview is not None and (linear is None or discrete):
+        raise _option_error(
+            "preview",
+            preview,
+            "preview= (offline, in seconds) is for continuous linear plants; a discrete plant streams through "
+            "stinv.PreviewInverse; nonlinear plants have no preview inverse yet",
+        )
+    if discrete:
+        # The recursion is exact and immediate: method and progress have nothing to do.
+        return discrete_inverse(linear, traj, dt, **solver_options)  # type: ignore[arg-type]
+    if dt is not None:
         # The window holds the transition: a dt too fine for the transition is refused now,
         # not after the solve (the window's own check follows it).
         _core.check_grid(traj.t0, traj.tf, dt)
-    preview = solver_options.pop("preview", None)
+    handle = system._system.stable_inverse(traj._arg(), method, solver_options, progress)
+    result = StableInverse(handle, system, traj, 1e-3 if dt is None else dt)
     if preview is not None:
-        if linear is None or linear.is_discrete:
-            raise _option_error(
-                "preview",
-                preview,
-                "preview= (offline, in seconds) is for continuous linear plants; a discrete plant streams through "
-                "stinv.PreviewInverse; nonlinear plants have no preview inverse yet",
-            )
-        exact = stable_inverse_linear(linear, traj, method, dt, progress, **solver_options)
-        return previewed_inverse(linear, exact, traj, preview)
-    if linear is not None:
-        return stable_inverse_linear(linear, traj, method, dt, progress, **solver_options)
-    if mechanical is not None or table is not None:
-        if method not in METHODS:
-            raise _option_error("method", method, f"unknown inversion method {method!r} (expected one of {', '.join(METHODS)})")
-        if mechanical is not None:
-            handle = _core.invert_mechanical(mechanical._handle, traj._arg(), method, solver_options, progress)
-        else:
-            handle = _core.invert_table(dict(table), traj._arg(), method, solver_options, progress)
-        return SystemInverse(handle, mechanical if mechanical is not None else dict(table), traj, 1e-3 if dt is None else dt)
-    assert p is not None  # as_system returns one of the four kinds
-    if dt is None:
-        dt = 1e-3
-    handle = _core.invert(p.to_dict(), p.variant, traj._arg(), method, solver_options, progress)
-    return StableInverse(handle, p, traj, dt)
+        return previewed_inverse(linear, result, traj, preview)
+    return result

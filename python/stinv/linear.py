@@ -35,7 +35,6 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from . import _core
-from ._samples import LazySamples
 from .errors import ParameterError, _option_error
 
 
@@ -48,7 +47,6 @@ def _param_error(name: str, value: object, message: str) -> ParameterError:
 
 __all__ = [
     "LinearSystem",
-    "LinearInverse",
     "DiscreteInverse",
     "LinearDesiredState",
     "FeedforwardResult",
@@ -213,9 +211,24 @@ class LinearSystem:
         return self._handle.dt is not None
 
     @property
-    def n_states(self) -> int:
-        """The state dimension ``n``."""
+    def nstates(self) -> int:
+        """The state dimension ``n`` (python-control's name)."""
         return len(self._handle.B)
+
+    @property
+    def n_states(self) -> int:
+        """The state dimension ``n``: the former name of :attr:`nstates`, kept as an alias."""
+        return self.nstates
+
+    @property
+    def ninputs(self) -> int:
+        """The number of inputs (1: stinv's plants are SISO; python-control's name)."""
+        return 1
+
+    @property
+    def noutputs(self) -> int:
+        """The number of outputs (1; python-control's name)."""
+        return 1
 
     @property
     def relative_degree(self) -> int:
@@ -230,19 +243,37 @@ class LinearSystem:
     @property
     def state_names(self) -> tuple[str, ...]:
         """``x0, x1, ..``."""
-        return tuple(f"x{i}" for i in range(self.n_states))
+        return tuple(f"x{i}" for i in range(self.nstates))
 
     def zeros(self) -> np.ndarray:
-        """The transmission zeros (the zero-dynamics eigenvalues), sorted by real part."""
+        """The transmission zeros (the zero-dynamics eigenvalues), sorted by real part (the
+        values of python-control's ``zeros()``, which leaves them unsorted)."""
         return np.asarray(self._handle.zeros())
 
     def poles(self) -> np.ndarray:
-        """The poles (eigenvalues of ``A``), sorted by real part."""
+        """The poles (eigenvalues of ``A``), sorted by real part (python-control's
+        ``poles()``, sorted)."""
         return np.asarray(self._handle.poles())
 
-    def dc_gain(self) -> float:
-        """The static gain ``G(0)`` (``G(1)`` in discrete time)."""
+    def dcgain(self) -> float:
+        """The static gain ``G(0)`` (``G(1)`` in discrete time), as python-control's
+        ``dcgain()``: ``inf`` (with the sign of the approach) never, a pole at ``s = 0``
+        (``z = 1``) is a :class:`ParameterError` naming it."""
         return float(self._handle.dc_gain())
+
+    def dc_gain(self) -> float:
+        """The static gain: the former name of :meth:`dcgain`, kept as an alias."""
+        return self.dcgain()
+
+    @property
+    def _system(self) -> Any:
+        """The continuous plant as a ``stinv._core.System`` (made with the plant); an
+        :class:`OptionError` for a discrete plant, whose inverse is a sequence."""
+        return self._handle.system
+
+    def _mismatch(self, plant: Any) -> Any:
+        """A linear plant takes no parameter overrides: always an :class:`OptionError`."""
+        raise _option_error("plant", None, "a linear plant takes no plant overrides: the simulated plant is the model")
 
     def __repr__(self) -> str:
         return repr(self._handle).replace("<stinv ", "<")
@@ -322,104 +353,6 @@ class LinearDesiredState(NamedTuple):
     """Internal state (the normal form's ``eta``)."""
     u_d: Any
     """Nominal input."""
-
-
-class SystemInverse(LazySamples):
-    """The stable inverse of a plant other than the robot: a continuous :class:`LinearSystem`
-    (:class:`LinearInverse`) or a :class:`stinv.MechanicalSystem`.
-
-    Attributes
-    ----------
-    t, y_d, u_d : numpy.ndarray
-        Samples over :attr:`output_window` (the transition padded until the tails decayed to
-        ``tail_tol``), every ``dt``; taken from the Rust solution, all arrays in one pass, when
-        one of them (or ``u_max``) is first read.
-    x : numpy.ndarray
-        Desired plant states, ``(len(t), n)``, columns :attr:`state_names`.
-    w : numpy.ndarray
-        Internal states (``eta``), ``(len(t), n - r)``.
-    t_start, t_end : float
-        The window of the sweeps: for a linear plant the transition (the tails outside are
-        exact), for a mechanical plant sized from the zero dynamics (linearised tails outside).
-    output_window : tuple of float
-        Where the arrays are sampled.
-    iterations, converged, termination, replay_max_error, note, u_max, rhs_evals, steps
-        As :class:`stinv.StableInverse`.
-    method : str
-        The solver that ran: ``"spectral"`` or ``"exact"`` (``method="auto"`` resolved).
-    """
-
-    _ARRAYS = ("t", "y_d", "x", "w", "u_d")
-    t: np.ndarray
-    y_d: np.ndarray
-    x: np.ndarray
-    w: np.ndarray
-    u_d: np.ndarray
-    u_max: float
-
-    def __init__(self, handle: Any, system: Any, trajectory: Any, dt: float) -> None:
-        self._handle = handle
-        self.system = system
-        self.trajectory = trajectory
-        self.dt = dt
-        # The arrays (and u_max) are sampled when first read (LazySamples); dt is checked now.
-        self._check_samples(handle, dt)
-        self.state_names: tuple[str, ...] = tuple(handle.state_names)
-        self.internal_names: tuple[str, ...] = tuple(handle.internal_names)
-        self.t_start: float = handle.t_start
-        self.t_end: float = handle.t_end
-        self.output_window: tuple[float, float] = tuple(handle.output_window)  # type: ignore[assignment]
-        self.iterations: int = handle.iterations
-        self.converged: bool = handle.converged
-        self.termination: str = handle.termination
-        self.replay_max_error: float | None = handle.replay_max_error
-        self.note: str | None = handle.note
-        self.method: str = handle.method
-        self.integrator: str = handle.integrator
-        self.rhs_evals: int = handle.rhs_evals
-        self.steps: int = handle.steps
-
-    def __getstate__(self) -> dict[str, Any]:
-        # The arrays and inputs pickle; the Rust solution is recomputed on the first evaluate().
-        options = dict(self._handle.options) if self._handle is not None else self._options
-        state = super().__getstate__()
-        state["_options"] = options
-        return state
-
-    def _ensure_handle(self) -> Any:
-        if self._handle is None:
-            from .inversion import stable_inverse
-
-            opts = dict(self._options)
-            method = opts.pop("method", self.method)
-            self._handle = stable_inverse(self.system, self.trajectory, method=method, dt=self.dt, **opts)._handle
-        return self._handle
-
-    def evaluate(self, t: Any) -> LinearDesiredState:
-        """The inverse at any time(s): the sweeps inside the window, the exact tails outside."""
-        arr = np.asarray(t, dtype=float)
-        d = self._ensure_handle().evaluate(np.ascontiguousarray(arr.reshape(-1)))
-        if arr.ndim == 0:
-            return LinearDesiredState(float(d["t"][0]), float(d["y_d"][0]), d["x"][0], d["w"][0], float(d["u_d"][0]))
-        s = arr.shape
-        return LinearDesiredState(
-            d["t"].reshape(s),
-            d["y_d"].reshape(s),
-            d["x"].reshape(s + (d["x"].shape[1],)),
-            d["w"].reshape(s + (d["w"].shape[1],)),
-            d["u_d"].reshape(s),
-        )
-
-    def __repr__(self) -> str:
-        a, b = self.output_window
-        return (
-            f"<{type(self).__name__} window=[{self.t_start:g}, {self.t_end:g}] output=[{a:.4g}, {b:.4g}] "
-            f"iterations={self.iterations} u_max={self.u_max:.4g} samples={len(self.t)}>"
-        )
-
-
-class LinearInverse(SystemInverse):
-    """The stable inverse of a continuous :class:`LinearSystem` (see :class:`SystemInverse`)."""
 
 
 class FeedforwardResult(NamedTuple):
@@ -504,31 +437,33 @@ class DiscreteInverse:
         return f"<DiscreteInverse dt={self.dt:g} samples={len(self.k)} k=[{self.k[0]}, {self.k[-1]}]>"
 
 
-def stable_inverse_linear(
-    system: LinearSystem, trajectory: Any, method: str, dt: float | None, progress: Any, **options: Any
-) -> LinearInverse | DiscreteInverse:
-    """The inverse of a linear plant (called by :func:`stinv.stable_inverse`)."""
-    if method not in _core.METHODS:
-        raise _option_error("method", method, f"unknown inversion method {method!r} (expected one of {', '.join(_core.METHODS)})")
-    if system.is_discrete:
-        # The recursion is exact and immediate: ``method`` and ``progress`` have nothing to do.
-        allowed = {"tail_tol", "hyperbolicity_tol", "max_tail_samples"}
-        unknown = sorted(set(options) - allowed)
-        if unknown:
-            raise _option_error(unknown[0], None, f"option {unknown[0]!r} does not apply to a discrete plant (options: {', '.join(sorted(allowed))})")
-        if dt is not None:
-            raise _option_error("dt", dt, "a discrete plant is sampled at its own dt; do not pass dt")
-        cap = options.get("max_tail_samples")
-        if cap is not None and (isinstance(cap, bool) or not isinstance(cap, (int, np.integer)) or cap < 0):
-            # (a negative count surfaced as an OverflowError of the conversion)
-            raise _option_error("max_tail_samples", cap, f"invalid max_tail_samples = {cap!r}: must be an integer >= 0")
-        handle = _core.invert_discrete(system._handle, trajectory._arg(), **options)
-        return DiscreteInverse(handle, system, trajectory, options)
-    step = 1e-3 if dt is None else dt
-    handle = _core.invert_linear(system._handle, trajectory._arg(), method, options, progress)
-    return LinearInverse(handle, system, trajectory, step)
+def discrete_inverse(system: LinearSystem, trajectory: Any, dt: float | None, **options: Any) -> DiscreteInverse:
+    """The bounded inverse of a discrete plant (called by :func:`stinv.stable_inverse`): the
+    recursion is exact and immediate, so there is no method and no progress."""
+    allowed = {"tail_tol", "hyperbolicity_tol", "max_tail_samples"}
+    unknown = sorted(set(options) - allowed)
+    if unknown:
+        raise _option_error(unknown[0], None, f"option {unknown[0]!r} does not apply to a discrete plant (options: {', '.join(sorted(allowed))})")
+    if dt is not None:
+        raise _option_error("dt", dt, "a discrete plant is sampled at its own dt; do not pass dt")
+    cap = options.get("max_tail_samples")
+    if cap is not None and (isinstance(cap, bool) or not isinstance(cap, (int, np.integer)) or cap < 0):
+        # (a negative count surfaced as an OverflowError of the conversion)
+        raise _option_error("max_tail_samples", cap, f"invalid max_tail_samples = {cap!r}: must be an integer >= 0")
+    handle = _core.invert_discrete(system._handle, trajectory._arg(), **options)
+    return DiscreteInverse(handle, system, trajectory, options)
 
 
 def _discrete_inverse(system: LinearSystem, trajectory: Any, options: dict[str, Any]) -> DiscreteInverse:
     """Unpickle a :class:`DiscreteInverse`: the same inverse, recomputed from its inputs."""
-    return stable_inverse_linear(system, trajectory, "auto", None, None, **options)  # type: ignore[return-value]
+    return discrete_inverse(system, trajectory, None, **options)
+
+
+def __getattr__(name: str) -> Any:
+    # The continuous inverse of every plant is one class, stinv.StableInverse (defined with
+    # stable_inverse, which imports this module); its former names here resolve to it.
+    if name in ("LinearInverse", "SystemInverse"):
+        from .inversion import StableInverse
+
+        return StableInverse
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

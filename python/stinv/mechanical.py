@@ -468,8 +468,26 @@ class MechanicalSystem:
             lines.append("parameters = { " + ", ".join(f"{key(k)} = {float(v)!r}" for k, v in params.items()) + " }")
         return "\n".join(lines) + "\n"
 
+    @property
+    def _system(self) -> Any:
+        """The compiled plant as a ``stinv._core.System`` (the same plant: never compiled
+        again)."""
+        built = self.__dict__.get("_core_system")
+        if built is None:
+            built = self._handle.system
+            self.__dict__["_core_system"] = built
+        return built
+
     def _config_section(self) -> dict[str, Any]:
+        """The ``[system]`` table of this plant."""
         return {"kind": "mechanical", **self._spec}
+
+    def _mismatch(self, plant: Any) -> Any:
+        """The simulated plant of a model mismatch: this plant with the parameter overrides of
+        ``plant`` (a mapping), compiled once."""
+        if not isinstance(plant, Mapping):
+            raise TypeError("plant must be a mapping of parameter overrides for a mechanical system")
+        return self._with_parameters(plant)._system
 
     def _with_parameters(self, overrides: Mapping[Any, Any]) -> MechanicalSystem:
         """The same plant with some parameter values changed (each must name a parameter)."""
@@ -584,13 +602,9 @@ def is_table(obj: Any) -> bool:
     return isinstance(obj, Mapping) and "kind" in obj
 
 
-def mechanical_zeros(system: Any, at: float, tol: float) -> SystemZeroDynamics:
-    """The zero dynamics of a mechanical system or of the system of a ``[system]`` table
-    (called by :func:`stinv.zero_dynamics`)."""
-    if isinstance(system, MechanicalSystem):
-        d = _core.mechanical_zero_dynamics(system._handle, float(at), float(tol))
-    else:
-        d = _core.table_zero_dynamics(dict(system), float(at), float(tol))
+def system_zeros(system: Any, d: Mapping[str, Any]) -> SystemZeroDynamics:
+    """The zero dynamics of a plant other than the robot from the core's summary ``d`` (of
+    ``stinv._core.System.zero_dynamics``; called by :func:`stinv.zero_dynamics`)."""
     return SystemZeroDynamics(
         system=system,
         at=float(d["at"]),

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .inversion import StableInverse, _state
-from .linear import DiscreteInverse, SystemInverse
+from .linear import DiscreteInverse
 from .simulate import Simulation
 from .sweep import METRICS, SweepResult
 from .zero_dynamics import ZeroDynamics
@@ -74,7 +74,7 @@ def _check_title(title: Any) -> None:
         raise TypeError(f"title must be a str or None, got {type(title).__name__}")
 
 
-def _linear_inverse(result: SystemInverse | DiscreteInverse, fig: Figure | None, title: str | None) -> Figure:
+def _linear_inverse(result: StableInverse | DiscreteInverse, fig: Figure | None, title: str | None) -> Figure:
     """``y_d``, ``u_d`` (the pre-actuation before the move) and the desired states of any
     plant's inverse but the robot's (a linear or a mechanical plant)."""
     fig = _new_figure(fig, (8.0, 7.0))
@@ -96,7 +96,7 @@ def _linear_inverse(result: SystemInverse | DiscreteInverse, fig: Figure | None,
         ax.grid(True, alpha=0.3)
         ax.legend(loc="best", fontsize="small", ncol=2)
     axes[-1].set_xlabel("time [s]")
-    kind = "a linear plant" if type(result).__name__ in ("LinearInverse", "DiscreteInverse") else "a mechanical plant"
+    kind = "a linear plant" if isinstance(result, DiscreteInverse) or result.kind == "linear" else "a mechanical plant"
     fig.suptitle(title if title is not None else f"Stable inverse of {kind}: {tr!r}")
     return fig
 
@@ -137,9 +137,9 @@ def stable_inverse(
     KeyError
         For an unknown state name.
 
-    Any other plant's inverse (:class:`stinv.SystemInverse`, :class:`stinv.LinearInverse`,
-    :class:`stinv.DiscreteInverse`) is
-    drawn as ``y_d``, ``u_d`` and its desired states (``states`` does not apply).
+    Any other plant's inverse (a :class:`stinv.StableInverse` of a linear or mechanical plant,
+    or a :class:`stinv.DiscreteInverse`) is drawn as ``y_d``, ``u_d`` and its desired states
+    (``states`` does not apply).
 
     Examples
     --------
@@ -150,9 +150,9 @@ def stable_inverse(
     ['output [rad]', 'input [N m]', 'displacement [m]', 'angle [rad]']
     """
     _check_title(title)
-    if isinstance(result, (SystemInverse, DiscreteInverse)):
+    if isinstance(result, DiscreteInverse) or (isinstance(result, StableInverse) and result.kind != "robot"):
         return _linear_inverse(result, fig, title)
-    _check("result", result, (StableInverse,), "a stinv.StableInverse, SystemInverse, LinearInverse or DiscreteInverse")
+    _check("result", result, (StableInverse,), "a stinv.StableInverse or DiscreteInverse")
     if isinstance(states, (str, bytes)) or not isinstance(states, Sequence):
         raise TypeError(f"states must be a sequence of state names, got {type(states).__name__}")
     for name in states:

@@ -27,8 +27,7 @@ from .parameters import Parameters
 from .trajectory import Trajectory
 from .trajectory import _resolve as _resolve_trajectory
 from .linear import LinearSystem
-from .mechanical import MechanicalSystem
-from .system import Robot, SystemTable, as_system
+from .system import Robot, as_system
 
 __all__ = ["CONTROLLERS", "Simulation", "simulate"]
 
@@ -134,36 +133,6 @@ class Simulation:
         )
 
 
-def _config(
-    params: Parameters,
-    trajectory: Trajectory,
-    method: str,
-    solver_options: Mapping[str, Any] | None,
-    ap: float | None,
-    ad: float | None,
-    poles: Sequence[float] | None,
-    plant: Parameters | Mapping[str, Any] | None,
-    simulation: Mapping[str, Any],
-) -> dict[str, Any]:
-    cfg: dict[str, Any] = {
-        "variant": params.variant,
-        "parameters": params.to_dict(),
-        "trajectory": trajectory._spec(),
-        "solver": {"method": method, **dict(solver_options or {})},
-        "controller": {
-            k: v
-            for k, v in (("ap", ap), ("ad", ad), ("poles", None if poles is None else [float(p) for p in poles]))
-            if v is not None
-        },
-        "simulation": dict(simulation),
-    }
-    if plant is not None:
-        # A mapping overrides the model's own parameters (as the CLI's [plant] table does).
-        pl = plant if isinstance(plant, Parameters) else params.replace(**dict(plant))
-        cfg["plant"] = {"variant": pl.variant, "parameters": pl.to_dict()}
-    return cfg
-
-
 def simulate(
     params: Parameters | Mapping[str, Any] | None = None,
     controller: str = "stable-inversion",
@@ -253,16 +222,12 @@ def simulate(
     True
     """
     system = as_system(params, "params")
-    other: Any = None  # a plant other than the robot
-    if isinstance(system, LinearSystem):
-        if system.is_discrete:
-            raise _option_error(
-                "params", None, "simulate runs continuous plants; a discrete plant's inverse is fed through the "
-                "plant by stinv.stable_inverse(system, ...).compare()"
-            )
-        other = system
-    elif isinstance(system, (MechanicalSystem, SystemTable)):
-        other = system
+    if isinstance(system, LinearSystem) and system.is_discrete:
+        raise _option_error(
+            "params", None, "simulate runs continuous plants; a discrete plant's inverse is fed through the "
+            "plant by stinv.stable_inverse(system, ...).compare()"
+        )
+    robot = isinstance(system, Robot)
     traj = _resolve_trajectory(trajectory)
     if not isinstance(controller, str):
         raise TypeError(f"controller must be a str, got {controller!r}")
@@ -276,48 +241,22 @@ def simulate(
         if isinstance(x0, (str, bytes)):
             raise TypeError(f"x0 must be a sequence of numbers, got the string {x0!r}")
         sim["x0"] = [float(v) for v in x0]
+    controller_table: dict[str, Any] = {}
+    for name, value in (("ap", ap), ("ad", ad), ("poles", poles)):
+        if value is None:
+            continue
+        if not robot:
+            raise _option_error(name, value, f"{name} applies to the robot only (use gains for state feedback)")
+        controller_table[name] = [float(p) for p in value] if name == "poles" else value
     if gains is not None:
         if isinstance(gains, (str, bytes)):
             raise TypeError(f"gains must be a sequence of numbers, got the string {gains!r}")
-        gains = [float(g) for g in gains]
-    if other is not None:
-        for name, value in (("ap", ap), ("ad", ad), ("poles", poles)):
-            if value is not None:
-                raise _option_error(name, value, f"{name} applies to the robot only (use gains for state feedback)")
-        solver = {"method": method, **dict(solver_options or {})}
-        controller_table: dict[str, Any] = {} if gains is None else {"gains": gains}
-        if plant is not None and not isinstance(plant, Mapping):
-            raise TypeError("plant must be a mapping of parameter overrides for a mechanical system")
-        if isinstance(other, SystemTable):  # a [system] table: through the configuration
-            cfg: dict[str, Any] = {
-                "system": dict(other),
-                "trajectory": traj._spec(),
-                "solver": solver,
-                "controller": controller_table,
-                "simulation": sim,
-            }
-            if plant is not None:
-                if other.kind == "linear":
-                    raise _option_error("plant", None, "a linear plant takes no plant overrides: the simulated plant is the model")
-                cfg["plant"] = {"parameters": {str(k): float(v) for k, v in plant.items()}}
-            return Simulation(_core.simulate(cfg, controller))
-        # A compiled system: used as it is (compiled once, when it was made).
-        plant_handle = None
-        if plant is not None:
-            if not isinstance(other, MechanicalSystem):
-                raise _option_error("plant", None, "a linear plant takes no plant overrides: the simulated plant is the model")
-            plant_handle = other._with_parameters(plant)._handle
-        return Simulation(
-            _core.simulate_system(
-                other._handle, traj._arg(), plant_handle, solver, controller_table, sim, controller
-            )
-        )
-    assert isinstance(system, Robot)  # as_system returns one of the four kinds
-    p = system.parameters
-    cfg = _config(p, traj, method, solver_options, ap, ad, poles, plant, sim)
-    if gains is not None:
-        cfg["controller"]["gains"] = gains
-    return Simulation(_core.simulate(cfg, controller))
+        controller_table["gains"] = [float(g) for g in gains]
+    solver = {"method": method, **dict(solver_options or {})}
+    # The system's own plant (built once, when first used), and the simulated plant of a
+    # mismatch, built once from the overrides.
+    mismatch = None if plant is None else system._mismatch(plant)
+    return Simulation(system._system.simulate(traj._arg(), mismatch, solver, controller_table, sim, controller))
 
 
 def _check_run_arguments(t_start: Any, t_end: Any, rtol: Any, atol: Any, dt: Any) -> None:

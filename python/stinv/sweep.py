@@ -19,9 +19,8 @@ import numpy as np
 from . import _core
 from .errors import _option_error
 from .linear import LinearSystem
-from .mechanical import MechanicalSystem
 from .simulate import _check_run_arguments
-from .system import Robot, SystemTable, as_system
+from .system import as_system
 from .trajectory import Trajectory
 from .trajectory import _resolve as _resolve_trajectory
 
@@ -268,20 +267,15 @@ def _config(system: Any, trajectory: Trajectory, controller: str | None, options
     if opts:
         name = sorted(opts)[0]
         raise TypeError(f"sweep() got an unexpected keyword argument {name!r}")
-    cfg: dict[str, Any] = {"trajectory": trajectory._spec(), "solver": solver, "controller": control, "simulation": sim}
-    if isinstance(system, Robot):
-        p = system.parameters
-        cfg["variant"] = p.variant
-        cfg["parameters"] = p.to_dict()
-    elif isinstance(system, MechanicalSystem):
-        cfg["system"] = system._config_section()
-    elif isinstance(system, SystemTable):
-        cfg["system"] = dict(system)
-    else:
-        raise _option_error(
-            "system", None, "a linear plant takes no parameter overrides; sweep a mechanical, cart-pole or robot plant"
-        )
-    return cfg
+    # The system's own [system] table: what every worker (a Dask task too) builds its variants
+    # from.
+    return {
+        "system": system._config_section(),
+        "trajectory": trajectory._spec(),
+        "solver": solver,
+        "controller": control,
+        "simulation": sim,
+    }
 
 
 def _run_chunk(cfg: dict[str, Any], names: list[str], values: np.ndarray, first: int, reinvert: bool) -> dict[str, Any]:

@@ -10,7 +10,18 @@
   ``kind = "robot"`` is a :class:`Robot`).
 
 Every function that takes a system (:func:`stinv.stable_inverse`, :func:`stinv.zero_dynamics`,
-:func:`stinv.simulate`) calls it first, with the system as its first argument.
+:func:`stinv.simulate`, :func:`stinv.sweep`) calls it first, with the system as its first
+argument.
+
+Each system object holds one extension object, ``stinv._core.System`` (the core's type-erased
+plant), built the first time it is needed and reused from then on (``_system``): the robot from
+its parameters, a :class:`SystemTable` by the core from the table, a :class:`MechanicalSystem`
+or a continuous :class:`LinearSystem` sharing the plant compiled when the object was made.
+:func:`stinv.stable_inverse`, :func:`stinv.zero_dynamics` and :func:`stinv.simulate` call that
+one object; only what a kind alone has (a linear plant's zeros and discrete inverse, the
+robot's ``psi``) is asked of the kind. Each system also gives its own ``[system]`` table
+(``_config_section()``), which :func:`stinv.sweep` sends to its workers, and the simulated
+plant of a model mismatch (``_mismatch(overrides)``).
 """
 
 from __future__ import annotations
@@ -19,9 +30,10 @@ from collections.abc import Mapping
 from typing import Any, Union
 
 from . import _core
+from .errors import _option_error
 from .linear import LinearSystem, as_linear_system
 from .mechanical import MechanicalSystem, is_table, robot_table
-from .parameters import Parameters
+from .parameters import Parameters, _parameters_from_state
 
 __all__ = ["Robot", "SystemTable", "System", "as_system"]
 
@@ -49,10 +61,36 @@ class Robot(Parameters):
     True
     """
 
-    __slots__ = ()
+    __slots__ = ("_core_system",)
 
     #: The kind, as the ``[system]`` table names it.
     kind: str = "robot"
+
+    @property
+    def _system(self) -> Any:
+        """The robot as a ``stinv._core.System``, built on first use and kept."""
+        try:
+            return object.__getattribute__(self, "_core_system")
+        except AttributeError:
+            built = _core.System.robot(self.to_dict(), self.variant)
+            object.__setattr__(self, "_core_system", built)
+            return built
+
+    def _config_section(self) -> dict[str, Any]:
+        """The ``[system]`` table of this robot."""
+        return {"kind": "robot", "variant": self.variant, "parameters": self.to_dict()}
+
+    def _mismatch(self, plant: Any) -> Any:
+        """The simulated robot of a model mismatch: a :class:`Parameters` as it is, or a
+        mapping of overrides of this robot's values (as the ``[plant]`` table)."""
+        if isinstance(plant, Parameters):
+            return Robot.of(plant)._system
+        if isinstance(plant, Mapping):
+            return Robot.of(self.parameters.replace(**dict(plant)))._system
+        raise TypeError(f"plant must be stinv.Parameters or a mapping of overrides, got {type(plant).__name__}")
+
+    def __reduce__(self):
+        return (_robot_from_state, (self.to_dict(), self.variant))
 
     @classmethod
     def of(cls, parameters: Parameters) -> Robot:
@@ -100,14 +138,45 @@ class Robot(Parameters):
         return "Robot" + super().__repr__()[len("Parameters") :]
 
 
+def _robot_from_state(values: dict[str, float], variant: str) -> Robot:
+    """Unpickle a :class:`Robot` (a :class:`Parameters` unpickles as one)."""
+    return Robot.of(_parameters_from_state(values, variant))
+
+
 class SystemTable(dict):  # type: ignore[type-arg]
     """A system given as a ``[system]`` table (a mapping with ``kind``, as in the TOML file),
-    built by the core on each use; :func:`as_system` returns one for such a mapping."""
+    built by the core once, on first use; :func:`as_system` returns one for such a mapping.
+    The table is read as it was when first used: build a new one to change it."""
 
     @property
     def kind(self) -> str:
         """The table's ``kind``."""
         return str(self["kind"])
+
+    @property
+    def _system(self) -> Any:
+        """The table's plant as a ``stinv._core.System``, built on first use and kept."""
+        built = self.__dict__.get("_core_system")
+        if built is None:
+            built = _core.System.table(dict(self))
+            self.__dict__["_core_system"] = built
+        return built
+
+    def _config_section(self) -> dict[str, Any]:
+        """The table itself."""
+        return dict(self)
+
+    def _mismatch(self, plant: Any) -> Any:
+        """The simulated plant of a model mismatch: the table with the parameter overrides of
+        ``plant`` (a mapping, as the ``[plant]`` table's ``parameters``)."""
+        if not isinstance(plant, Mapping):
+            raise TypeError(f"plant must be a mapping of parameter overrides, got {type(plant).__name__}")
+        if self.kind == "linear":
+            raise _option_error("plant", None, "a linear plant takes no plant overrides: the simulated plant is the model")
+        return _core.System.table(dict(self), {str(k): float(v) for k, v in plant.items()})
+
+    def __reduce__(self):
+        return (SystemTable, (dict(self),))
 
 
 #: What :func:`as_system` returns.

@@ -10,9 +10,9 @@ import numpy as np
 from . import _core
 from ._eigen import EigenSplit
 from .linear import LinearSystem, linear_zeros
-from .mechanical import MechanicalSystem, mechanical_zeros
+from .mechanical import _complex, system_zeros
 from .parameters import Parameters
-from .system import SystemTable, as_system
+from .system import Robot, as_system
 
 __all__ = ["ZeroDynamics", "zero_dynamics", "DEFAULT_HYPERBOLICITY_TOL"]
 
@@ -89,9 +89,10 @@ def zero_dynamics(
 
     Parameters
     ----------
-    params : Parameters, mapping, MechanicalSystem, LinearSystem or python-control model, optional
-        The robot (Table 1 with the printed model by default; a mapping is passed to
-        :meth:`Parameters.from_dict`), a :class:`stinv.MechanicalSystem` (result:
+    params : Robot, Parameters, mapping, MechanicalSystem, LinearSystem or python-control model, optional
+        The system, as :func:`stinv.as_system` reads it: the robot (Table 1 with the printed
+        model by default; a mapping is passed to :meth:`Parameters.from_dict`), a
+        :class:`stinv.MechanicalSystem` or ``[system]`` table (result:
         :class:`stinv.SystemZeroDynamics`), or a linear plant, for which the result is a
         :class:`stinv.LinearZeros` (zeros, poles, relative degree: the zero dynamics of a linear
         plant do not depend on ``at``).
@@ -130,17 +131,19 @@ def zero_dynamics(
     if isinstance(at, (str, bytes, bool)):
         raise TypeError(f"at must be a real number, got {at!r}")
     system = as_system(params, "params")
-    if isinstance(system, (MechanicalSystem, SystemTable)):
-        return mechanical_zeros(system, float(at), float(tol))
     if isinstance(system, LinearSystem):
+        # A linear plant's zeros, poles and relative degree (discrete plants too): at does
+        # not matter.
         return linear_zeros(system)
-    p = system.parameters
-    d = _core.zero_dynamics(p.to_dict(), p.variant, float(at), float(tol))
+    d = system._system.zero_dynamics(float(at), float(tol))
+    if not isinstance(system, Robot):
+        return system_zeros(system, d)
+    # The robot's: its split as well.
     return ZeroDynamics(
-        parameters=p,
+        parameters=system.parameters,
         at=float(d["at"]),
-        eigenvalues=np.asarray(d["eigenvalues"], dtype=complex),
-        n_stable=int(d["n_stable"]),
+        eigenvalues=_complex(d["eigenvalues"]),
+        n_stable=int(d["stable"]),
         relative_degree=int(d["relative_degree"]),
         decoupling=float(d["decoupling"]),
         A=d["A"],

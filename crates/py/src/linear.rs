@@ -6,12 +6,14 @@ use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use std::sync::Arc;
 use stinv::linalg::split::Eigenvalue;
 use stinv::plants::linear::{
     Baseline, DiscreteInverse, DiscreteOptions, DiscretePlant, LinearNormalForm, LinearPlant,
     StateSpace,
 };
 use stinv::reference::Trajectory;
+
 use stinv::system::DynSystem;
 
 use crate::convert;
@@ -30,6 +32,8 @@ pub enum Linear {
 #[pyclass(module = "stinv._core", name = "LinearSystem", frozen)]
 pub struct PyLinearSystem {
     pub(crate) inner: Linear,
+    /// The continuous plant as a system chosen at run time, made once (None: discrete).
+    system: Option<Arc<dyn DynSystem>>,
 }
 
 fn finite_dt(dt: Option<f64>) -> Result<Option<f64>> {
@@ -45,12 +49,15 @@ fn finite_dt(dt: Option<f64>) -> Result<Option<f64>> {
 }
 
 fn build(ss: StateSpace, dt: Option<f64>) -> Result<PyLinearSystem> {
-    Ok(PyLinearSystem {
-        inner: match finite_dt(dt)? {
-            Some(dt) => Linear::Discrete(DiscretePlant::new(ss, dt)?),
-            None => Linear::Continuous(LinearPlant::new(ss)?),
-        },
-    })
+    let inner = match finite_dt(dt)? {
+        Some(dt) => Linear::Discrete(DiscretePlant::new(ss, dt)?),
+        None => Linear::Continuous(LinearPlant::new(ss)?),
+    };
+    let system = match &inner {
+        Linear::Continuous(p) => Some(Arc::new(p.clone()) as Arc<dyn DynSystem>),
+        Linear::Discrete(_) => None,
+    };
+    Ok(PyLinearSystem { inner, system })
 }
 
 fn complex_list(v: &[Eigenvalue]) -> Vec<numpy::Complex64> {
@@ -111,14 +118,6 @@ impl PyLinearSystem {
             Linear::Discrete(p) => p.normal_form(),
         }
     }
-
-    /// The continuous plant as a system chosen at run time.
-    pub fn system(&self) -> Option<std::sync::Arc<dyn DynSystem>> {
-        match &self.inner {
-            Linear::Continuous(p) => Some(std::sync::Arc::new(p.clone())),
-            Linear::Discrete(_) => None,
-        }
-    }
 }
 
 #[pymethods]
@@ -164,6 +163,15 @@ impl PyLinearSystem {
     #[getter]
     fn gain(&self) -> f64 {
         self.nf().g
+    }
+    /// The continuous plant as a `System` (made once, with the plant); an `OptionError` for
+    /// a discrete plant, whose inverse is a sequence (`invert_discrete`).
+    #[getter]
+    fn system(&self) -> Result<crate::system::PySystem> {
+        self.system
+            .as_ref()
+            .map(|s| crate::system::PySystem::new(Arc::clone(s)))
+            .ok_or_else(|| crate::system::not_continuous("system"))
     }
     /// The zeros, sorted by real part.
     fn zeros<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyArray1<numpy::Complex64>>> {

@@ -82,6 +82,12 @@ impl PyMechanicalSystem {
     fn spec<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyAny>> {
         convert::to_py(py, &self.spec)
     }
+    /// The compiled plant as a `System` (the same plant, not a copy: nothing is compiled
+    /// again).
+    #[getter]
+    fn system(&self) -> crate::system::PySystem {
+        crate::system::PySystem::new(Arc::clone(&self.system))
+    }
     /// The relative degree (2).
     #[getter]
     fn relative_degree(&self) -> usize {

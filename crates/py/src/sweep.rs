@@ -85,7 +85,7 @@ pub fn sweep_run<'py>(
             return Err(Error::type_error("progress must be callable or None"));
         }
     }
-    let cfg = crate::config_from_dict(Some(config))?;
+    let cfg = crate::config::config_from_dict(Some(config))?;
     let rows: Vec<Vec<f64>> = values
         .as_array()
         .rows()
@@ -162,11 +162,4 @@ pub fn sweep_run<'py>(
     let diverged: Vec<bool> = result.rows.iter().map(|r| r.metrics.diverged).collect();
     d.set_item("diverged", PyArray1::from_vec(py, diverged))?;
     Ok(d)
-}
-
-/// Add this module's functions to the extension module.
-pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add_function(wrap_pyfunction!(sweep_variants, m)?)?;
-    m.add_function(wrap_pyfunction!(sweep_run, m)?)?;
-    Ok(())
 }
