@@ -256,9 +256,17 @@ class LinearSystem:
         return np.asarray(self._handle.poles())
 
     def dcgain(self) -> float:
-        """The static gain ``G(0)`` (``G(1)`` in discrete time), as python-control's
-        ``dcgain()``: ``inf`` (with the sign of the approach) never, a pole at ``s = 0``
-        (``z = 1``) is a :class:`ParameterError` naming it."""
+        """The static gain ``G(0)`` (``G(1)`` in discrete time), python-control's ``dcgain()``.
+
+        Where python-control returns ``inf`` (a pole at ``s = 0``, ``z = 1``), this is a
+        :class:`ParameterError` saying so.
+
+        Examples
+        --------
+        >>> import stinv
+        >>> round(stinv.LinearSystem.from_tf([-1, 1], [1, 6, 11, 6]).dcgain(), 12)     # 1/6
+        0.166666666667
+        """
         return float(self._handle.dc_gain())
 
     def dc_gain(self) -> float:

@@ -137,7 +137,7 @@ def test_state_space_realisations_agree(zeros, poles, k):
     h = stinv.LinearSystem(tm @ g.A @ ti, tm @ g.B, g.C @ ti, g.D)
     assert h.relative_degree == len(poles) - len(zeros)
     assert np.allclose(np.sort(h.zeros().real), np.sort(zeros), atol=1e-8)
-    assert abs(h.dc_gain() - g.dc_gain()) < 1e-10
+    assert abs(h.dcgain() - g.dcgain()) < 1e-10
     t = np.linspace(-3.0, 5.0, 801)
     ug, uh = stinv.stable_inverse(g, SEPTIC).evaluate(t).u_d, stinv.stable_inverse(h, SEPTIC).evaluate(t).u_d
     assert np.max(np.abs(ug - uh)) < 1e-8 * max(1.0, np.max(np.abs(ug)))
@@ -168,7 +168,7 @@ def test_discrete_inverse_satisfies_the_difference_equation():
     assert cmp["causal"].diverged_at is not None
     # Tails: any sample index, consistent with the arrays.
     assert np.allclose(r.inputs_at(r.k[:5]), r.u_d[:5], rtol=0, atol=1e-13)
-    assert abs(r.inputs_at(np.array([10_000]))[0] - 1.0 / g.dc_gain()) < 1e-12
+    assert abs(r.inputs_at(np.array([10_000]))[0] - 1.0 / g.dcgain()) < 1e-12
 
 
 def test_discrete_python_control_model_replays():
