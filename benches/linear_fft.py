@@ -117,7 +117,7 @@ def main() -> None:
     args = ap.parse_args()
     repeat = 1 if args.quick else args.repeat
     fft_dt = 1e-3 if args.quick else args.fft_dt
-    traj = stinv.SepticTrajectory(1.0, 2.0, 0.0, 1.0)
+    traj = stinv.SepticTrajectory(1.0, 2.0, start=0.0, height=1.0)
     rows = []
 
     # tf3: both against the partial-fraction truth.

@@ -206,7 +206,7 @@ def main() -> None:
     lm, symbols, params = cart_pole_sympy()
     system = stinv.MechanicalSystem.from_sympy(lm, input=symbols[2], output=symbols[0], parameters=params)
     Mf, ff, Bf = lambdified(lm, symbols, params)
-    move = stinv.SepticTrajectory(1.0, 2.5, 0.0, 0.5)
+    move = stinv.SepticTrajectory(1.0, 2.5, start=0.0, height=0.5)
     tol = 1e-6 if args.quick else 1e-8
     # The samples: u_d every 1 ms over stinv's output window, from each side's solution (stinv
     # samples its arrays when first read; solve_bvp's interpolant through the constrained solve).

@@ -27,7 +27,7 @@ import numpy as np
 import stinv
 
 CART_POLE = {"kind": "cart-pole", "parameters": {"m_c": 1.0, "m_p": 0.1, "l": 0.5}}
-TRAJ = stinv.SepticTrajectory(1.0, 2.5, 0.0, 0.5)
+TRAJ = stinv.SepticTrajectory(1.0, 2.5, start=0.0, height=0.5)
 PLANT = {"m_p": stinv.Normal(0.1, 0.005), "l": stinv.Uniform(0.48, 0.52)}
 
 

@@ -63,7 +63,7 @@ def main() -> None:
     zd = stinv.zero_dynamics(system)
     print(f"zero dynamics: {zd.eigenvalues} (sqrt(g/l) = {np.sqrt(9.81 / 0.5):.6f})")
 
-    move = stinv.SepticTrajectory(1.0, 2.5, 0.0, 0.5)
+    move = stinv.SepticTrajectory(1.0, 2.5, start=0.0, height=0.5)
     inv = stinv.stable_inverse(system, move)
     built_in = stinv.stable_inverse({"kind": "cart-pole"}, move)
     times = np.linspace(inv.t_start, inv.t_end, 2001)

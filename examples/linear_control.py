@@ -32,7 +32,7 @@ def main() -> None:
     args = parser.parse_args()
 
     g = control.tf([-1, 1], [1, 6, 11, 6])
-    traj = stinv.SepticTrajectory(1.0, 2.0, 0.0, 1.0)
+    traj = stinv.SepticTrajectory(1.0, 2.0, start=0.0, height=1.0)
     inv = stinv.stable_inverse(g, traj)
     print(f"zeros {stinv.as_linear_system(g).zeros()}, relative degree {stinv.as_linear_system(g).relative_degree}")
     print(f"window {inv.t_start, inv.t_end}, output window {inv.output_window}, u_d(end) = {inv.u_d[-1]:.12f}")

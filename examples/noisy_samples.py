@@ -35,7 +35,7 @@ def main() -> None:
     parser.add_argument("--out-dir", type=pathlib.Path, default=pathlib.Path("."))
     args = parser.parse_args()
 
-    truth = stinv.SepticTrajectory(1.0, 2.5, 0.0, 0.5)
+    truth = stinv.SepticTrajectory(1.0, 2.5, start=0.0, height=0.5)
     t = np.arange(1.0, 2.5 + 1e-9, 0.01)
     rng = np.random.default_rng(2026)
     y = truth(t) + 1e-3 * rng.standard_normal(t.size)

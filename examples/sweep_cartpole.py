@@ -28,7 +28,7 @@ def main() -> None:
     args.out_dir.mkdir(parents=True, exist_ok=True)
 
     cart_pole = {"kind": "cart-pole", "parameters": {"m_c": 1.0, "m_p": 0.1, "l": 0.5}}
-    move = stinv.SepticTrajectory(1.0, 2.5, 0.0, 0.5)  # the cart by 0.5 m over [1, 2.5] s
+    move = stinv.SepticTrajectory(1.0, 2.5, start=0.0, height=0.5)  # the cart by 0.5 m over [1, 2.5] s
     grid = {"m_p": np.linspace(0.08, 0.12, 21)}
     nominal = stinv.sweep(cart_pole, move, plant=grid)
     reinverted = stinv.sweep(cart_pole, move, plant=grid, reinvert=True)

@@ -21,7 +21,7 @@ Examples
 >>> g = stinv.LinearSystem.from_tf([-1, 1], [1, 6, 11, 6])      # (1 - s)/((s+1)(s+2)(s+3))
 >>> g.relative_degree, [round(float(z.real), 9) for z in g.zeros()]
 (2, [1.0])
->>> r = stinv.stable_inverse(g, stinv.SepticTrajectory(1.0, 2.0, 0.0, 1.0))
+>>> r = stinv.stable_inverse(g, stinv.SepticTrajectory(1.0, 2.0, start=0.0, height=1.0))
 >>> round(float(r.u_d[-1]), 9)                                   # 1 / G(0)
 6.0
 """

@@ -270,7 +270,7 @@ class MechanicalSystem:
     >>> zd = stinv.zero_dynamics(cp)            # theta'' = (g/l) sin(theta): +-sqrt(g/l)
     >>> [round(float(z.real), 4) for z in zd.eigenvalues]
     [-4.4294, 4.4294]
-    >>> r = stinv.stable_inverse(cp, stinv.SepticTrajectory(1.0, 2.5, 0.0, 0.5), dt=0.01)
+    >>> r = stinv.stable_inverse(cp, stinv.SepticTrajectory(1.0, 2.5, start=0.0, height=0.5), dt=0.01)
     >>> r.converged, r.x.shape[1], round(r.u_max, 3)
     (True, 4, 1.759)
     """

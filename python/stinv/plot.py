@@ -293,7 +293,7 @@ def sweep(
     Examples
     --------
     >>> import stinv, stinv.plot
-    >>> r = stinv.sweep({"kind": "cart-pole"}, stinv.SepticTrajectory(1.0, 2.5, 0.0, 0.5),
+    >>> r = stinv.sweep({"kind": "cart-pole"}, stinv.SepticTrajectory(1.0, 2.5, start=0.0, height=0.5),
     ...                 plant={"m_p": [0.09, 0.1, 0.11]})
     >>> stinv.plot.sweep(r).axes[0].get_xlabel()
     'm_p'

@@ -357,7 +357,7 @@ def sweep(
     Examples
     --------
     >>> import stinv
-    >>> r = stinv.sweep({"kind": "cart-pole"}, stinv.SepticTrajectory(1.0, 2.5, 0.0, 0.5),
+    >>> r = stinv.sweep({"kind": "cart-pole"}, stinv.SepticTrajectory(1.0, 2.5, start=0.0, height=0.5),
     ...                 plant={"m_p": [0.09, 0.1, 0.11]})
     >>> bool(r.max_abs_error[1] < min(r.max_abs_error[0], r.max_abs_error[2]))
     True

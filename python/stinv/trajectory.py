@@ -14,6 +14,7 @@ Every kind is rest-to-rest: constant ``start`` before ``t0``, constant ``start +
 
 from __future__ import annotations
 
+import warnings
 from typing import Any, NamedTuple, Union
 
 import numpy as np
@@ -353,6 +354,39 @@ class Trajectory:
         return self
 
 
+class _Unset:
+    """The default of a keyword-only ``start`` / ``height`` (to tell it from a value given)."""
+
+    def __repr__(self) -> str:
+        return "<default>"
+
+
+_UNSET: Any = _Unset()
+
+
+def _start_height(cls: str, legacy: tuple[Any, ...], order: tuple[str, str], start: Any, height: Any) -> tuple[Any, Any]:
+    """``start`` and ``height`` of :class:`PaperTrajectory` / :class:`SepticTrajectory`: by
+    keyword, or (deprecated) by position in the class's former order ``order``."""
+    if len(legacy) > 2:
+        raise TypeError(f"{cls}() takes at most 4 positional arguments ({2 + len(legacy)} given)")
+    if legacy:
+        given = dict(zip(order, legacy))
+        for name in given:
+            if (start if name == "start" else height) is not _UNSET:
+                raise TypeError(f"{cls}() got multiple values for argument {name!r}")
+        shown = ", ".join(("t0", "tf") + order[: len(legacy)])
+        warnings.warn(
+            f"{cls}({shown}) by position is deprecated: pass start= and height= by keyword, "
+            f"{cls}(t0, tf, start=..., height=...) (PaperTrajectory took (t0, tf, height, start) "
+            f"and SepticTrajectory (t0, tf, start, height); both now take them by keyword alike)",
+            DeprecationWarning,
+            stacklevel=3,
+        )
+        start = given.get("start", start)
+        height = given.get("height", height)
+    return (0.0 if start is _UNSET else start, 2.0 if height is _UNSET else height)
+
+
 class PaperTrajectory(Trajectory):
     """The paper's desired output (section 4): ``start + height (s - sin(2 pi s) / (2 pi))``.
 
@@ -360,10 +394,15 @@ class PaperTrajectory(Trajectory):
     ----------
     t0, tf : float
         Start and end of the transition (s). Defaults 1 and 2, the paper's.
-    height : float
-        Change of output (rad). Default 2, the paper's.
-    start : float
+    start : float, keyword-only
         Output before ``t0`` (rad). Default 0.
+    height : float, keyword-only
+        Change of output (rad). Default 2, the paper's.
+
+    ``start`` and ``height`` are keyword-only, as in :class:`SepticTrajectory`: the two took
+    them in different positional orders. The former positional form
+    ``PaperTrajectory(t0, tf, height, start)`` still works, with a :class:`DeprecationWarning`,
+    and keeps its meaning.
 
     Examples
     --------
@@ -377,7 +416,8 @@ class PaperTrajectory(Trajectory):
 
     __slots__ = ()
 
-    def __init__(self, t0: float = 1.0, tf: float = 2.0, height: float = 2.0, start: float = 0.0) -> None:
+    def __init__(self, t0: float = 1.0, tf: float = 2.0, *legacy: float, start: float = _UNSET, height: float = _UNSET) -> None:
+        start, height = _start_height("PaperTrajectory", legacy, ("height", "start"), start, height)
         super().__init__("paper", t0, tf, start, height)
 
 
@@ -390,10 +430,14 @@ class SepticTrajectory(Trajectory):
     ----------
     t0, tf : float
         Start and end of the transition (s). Defaults 1 and 2.
-    start : float
+    start : float, keyword-only
         Output before ``t0`` (rad). Default 0.
-    height : float
+    height : float, keyword-only
         Change of output (rad). Default 2.
+
+    ``start`` and ``height`` are keyword-only, as in :class:`PaperTrajectory`. The former
+    positional form ``SepticTrajectory(t0, tf, start, height)`` still works, with a
+    :class:`DeprecationWarning`, and keeps its meaning.
 
     Examples
     --------
@@ -405,7 +449,8 @@ class SepticTrajectory(Trajectory):
 
     __slots__ = ()
 
-    def __init__(self, t0: float = 1.0, tf: float = 2.0, start: float = 0.0, height: float = 2.0) -> None:
+    def __init__(self, t0: float = 1.0, tf: float = 2.0, *legacy: float, start: float = _UNSET, height: float = _UNSET) -> None:
+        start, height = _start_height("SepticTrajectory", legacy, ("start", "height"), start, height)
         super().__init__("septic", t0, tf, start, height)
 
 
@@ -504,12 +549,10 @@ def _trajectory_from_spec(spec: dict[str, Any]) -> Trajectory:
         return SampledTrajectory(spec["times"], spec["values"], spec.get("degree", 5))
     if kind == "polynomial" and spec.get("smoothness", 3) != 3:
         return PolynomialTrajectory(spec["t0"], spec["tf"], spec["start"], spec["height"], spec["smoothness"])
-    if kind == "polynomial":
-        return SepticTrajectory(spec["t0"], spec["tf"], spec["start"], spec["height"])
+    if kind in ("polynomial", "septic"):
+        return SepticTrajectory(spec["t0"], spec["tf"], start=spec["start"], height=spec["height"])
     if kind == "paper":
-        return PaperTrajectory(spec["t0"], spec["tf"], spec["height"], spec["start"])
-    if kind == "septic":
-        return SepticTrajectory(spec["t0"], spec["tf"], spec["start"], spec["height"])
+        return PaperTrajectory(spec["t0"], spec["tf"], start=spec["start"], height=spec["height"])
     return Trajectory(kind, spec["t0"], spec["tf"], spec["start"], spec["height"])
 
 

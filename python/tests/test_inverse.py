@@ -453,7 +453,7 @@ def test_both_sweep_integrators_give_the_same_inverse(method, default):
 def test_tiny_moves_converge_scaled(height):
     """Tiny moves are the linear regime: u_d scales with the height (the 2 rad move's u_max is
     7.4387 N m), where 1e-250 used to be reported as diverging and 1e-150 to give a NaN."""
-    r = stinv.stable_inverse(trajectory=stinv.PaperTrajectory(1.0, 2.0, height), dt=0.1, padding=1.0)
+    r = stinv.stable_inverse(trajectory=stinv.PaperTrajectory(1.0, 2.0, height=height), dt=0.1, padding=1.0)
     assert r.converged
     assert abs(r.u_max / height - 7.4387456 / 2.0) < 1e-3 * 7.4387456 / 2.0
     assert r.replay_max_error < 1e-9 * height
@@ -461,5 +461,5 @@ def test_tiny_moves_converge_scaled(height):
 
 def test_moves_below_1e_280_are_refused_naming_the_height():
     with pytest.raises(stinv.TrajectoryError, match="height") as e:
-        stinv.stable_inverse(trajectory=stinv.PaperTrajectory(1.0, 2.0, 1e-290))
+        stinv.stable_inverse(trajectory=stinv.PaperTrajectory(1.0, 2.0, height=1e-290))
     assert e.value.name == "height"

@@ -56,7 +56,7 @@ def truth_issue_example(t: np.ndarray) -> np.ndarray:
     return out
 
 
-SEPTIC = stinv.SepticTrajectory(1.0, 2.0, 0.0, 1.0)
+SEPTIC = stinv.SepticTrajectory(1.0, 2.0, start=0.0, height=1.0)
 
 
 class FakeTF:
@@ -216,10 +216,10 @@ def test_bad_linear_inputs_are_named():
     # A reference not smooth enough for relative degree 4 (the paper's is C^2; it serves
     # relative degree 3, whose input may jump).
     g3 = stinv.LinearSystem.from_tf([1, -1], np.poly([-1, -2, -3, -4]))
-    assert stinv.stable_inverse(g3, stinv.PaperTrajectory(1.0, 2.0, 1.0)).converged
+    assert stinv.stable_inverse(g3, stinv.PaperTrajectory(1.0, 2.0, height=1.0)).converged
     g4 = stinv.LinearSystem.from_tf([1, -1], np.poly([-1, -2, -3, -4, -5]))
     with pytest.raises(stinv.TrajectoryError, match="C\\^3"):
-        stinv.stable_inverse(g4, stinv.PaperTrajectory(1.0, 2.0, 1.0))
+        stinv.stable_inverse(g4, stinv.PaperTrajectory(1.0, 2.0, height=1.0))
 
 
 def test_zero_dynamics_of_linear_plants():

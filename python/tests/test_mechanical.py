@@ -27,7 +27,7 @@ from sympy.physics.mechanics import (  # noqa: E402
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 CART_POLE = {"m_c": 1.0, "m_p": 0.1, "l": 0.5, "g": 9.81}
-MOVE = stinv.SepticTrajectory(1.0, 2.5, 0.0, 0.5)
+MOVE = stinv.SepticTrajectory(1.0, 2.5, start=0.0, height=0.5)
 
 
 def cart_pole_strings(**overrides):

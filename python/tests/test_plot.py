@@ -70,7 +70,7 @@ def test_wrong_types_are_type_errors_naming_the_argument():
 def test_linear_inverses_are_drawn():
     import stinv.plot
 
-    traj = stinv.SepticTrajectory(1.0, 2.0, 0.0, 1.0)
+    traj = stinv.SepticTrajectory(1.0, 2.0, start=0.0, height=1.0)
     g = stinv.LinearSystem.from_tf([-1, 1], [1, 6, 11, 6])
     fig = stinv.plot.stable_inverse(stinv.stable_inverse(g, traj, dt=0.01))
     assert [ax.get_ylabel() for ax in fig.axes] == ["output", "input", "desired state"]

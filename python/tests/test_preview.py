@@ -85,7 +85,7 @@ def test_python_control_models_and_c2d_against_the_exact_stable_inverse():
     gd = control.c2d(control.tf([-1, 1], [1, 10, 35, 50, 24]), 0.05, "zoh")
     zeros = np.sort(np.abs(stinv.LinearSystem.from_tf(gd.num[0][0], gd.den[0][0], dt=0.05).zeros()))
     assert zeros[0] < 0.5 and 1 < zeros[1] < 1.1 and zeros[2] > 3
-    exact = stinv.stable_inverse(gd, stinv.SepticTrajectory(1.0, 2.0, 0.0, 1.0))
+    exact = stinv.stable_inverse(gd, stinv.SepticTrajectory(1.0, 2.0, start=0.0, height=1.0))
     n = stinv.PreviewInverse.preview_for_tolerance(gd, 1e-12)
     u = stinv.PreviewInverse(gd, preview=n).run(exact.y_d)
     assert np.max(np.abs(u - exact.u_d)) < 1e-8 * np.max(np.abs(exact.u_d))

@@ -14,7 +14,7 @@ hypothesis = pytest.importorskip("hypothesis")
 from hypothesis import example, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
-SEPTIC = stinv.SepticTrajectory(1.0, 2.0, 0.0, 1.0)
+SEPTIC = stinv.SepticTrajectory(1.0, 2.0, start=0.0, height=1.0)
 floats = st.one_of(
     st.floats(allow_nan=True, allow_infinity=True, width=64),
     st.floats(min_value=-10, max_value=10),

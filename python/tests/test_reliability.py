@@ -205,7 +205,7 @@ def test_a_discrete_inverse_pickles_and_a_negative_tail_cap_is_an_option_error()
     import pickle
 
     g = discrete_system()
-    r = stinv.stable_inverse(g, stinv.SepticTrajectory(1.0, 2.0, 0.0, 1.0), tail_tol=1e-10)
+    r = stinv.stable_inverse(g, stinv.SepticTrajectory(1.0, 2.0, start=0.0, height=1.0), tail_tol=1e-10)
     back = pickle.loads(pickle.dumps(r))
     assert np.array_equal(back.k, r.k) and np.array_equal(back.u_d, r.u_d)
     assert back.inputs_at(np.array([r.k[-1] + 5]))[0] == r.inputs_at(np.array([r.k[-1] + 5]))[0]
@@ -222,7 +222,7 @@ def test_plot_labels_come_from_the_plant():
     matplotlib.use("Agg")
     import stinv.plot
 
-    sim = stinv.simulate({"kind": "cart-pole"}, trajectory=stinv.SepticTrajectory(1.0, 2.5, 0.0, 0.5), t_end=3.0)
+    sim = stinv.simulate({"kind": "cart-pole"}, trajectory=stinv.SepticTrajectory(1.0, 2.5, start=0.0, height=0.5), t_end=3.0)
     fig = stinv.plot.tracking(sim)
     assert [ax.get_ylabel() for ax in fig.axes] == ["output [m]", "error [m]", "input [N]"]
     assert "theta" not in fig.axes[0].get_legend().get_texts()[0].get_text()

@@ -55,7 +55,7 @@ def test_a_plant_without_internal_states_is_its_closed_form():
 def test_too_strong_a_nonlinearity_is_a_divergence_error_naming_the_exact_method():
     # A 20 m move in 1.5 s swings the rod far from upright: the exact method converges, the
     # spectral method's iteration on the linearisation does not.
-    fast = stinv.SepticTrajectory(1.0, 2.5, 0.0, 20.0)
+    fast = stinv.SepticTrajectory(1.0, 2.5, start=0.0, height=20.0)
     assert stinv.stable_inverse({"kind": "cart-pole"}, fast, replay=False).converged
     with pytest.raises(stinv.DivergenceError, match="exact method") as info:
         stinv.stable_inverse({"kind": "cart-pole"}, fast, method="spectral", replay=False)

@@ -16,7 +16,7 @@ import stinv
 import stinv.plot
 
 CART_POLE = {"kind": "cart-pole", "parameters": {"m_c": 1.0, "m_p": 0.1, "l": 0.5}}
-TRAJ = stinv.SepticTrajectory(1.0, 2.5, 0.0, 0.5)
+TRAJ = stinv.SepticTrajectory(1.0, 2.5, start=0.0, height=0.5)
 TOML = """
 [system]
 kind = "cart-pole"

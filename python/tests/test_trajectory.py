@@ -2,6 +2,7 @@
 
 import math
 import pickle
+import warnings
 
 import numpy as np
 import pytest
@@ -91,3 +92,58 @@ def test_value_semantics_and_pickle():
     with pytest.raises(AttributeError):
         a.t0 = 3.0
     assert math.isclose(a.duration, 2.0)
+
+
+# -- one argument order: start and height by keyword in PaperTrajectory and SepticTrajectory --
+
+
+def _paper_by_hand(t, t0, tf, start, height):
+    s = min(max((t - t0) / (tf - t0), 0.0), 1.0)
+    return start + height * (s - math.sin(2 * math.pi * s) / (2 * math.pi))
+
+
+def _septic_by_hand(t, t0, tf, start, height):
+    s = min(max((t - t0) / (tf - t0), 0.0), 1.0)
+    return start + height * (35 * s**4 - 84 * s**5 + 70 * s**6 - 20 * s**7)
+
+
+@pytest.mark.parametrize("cls, by_hand", [(stinv.PaperTrajectory, _paper_by_hand), (stinv.SepticTrajectory, _septic_by_hand)])
+def test_start_and_height_by_keyword_mean_the_same_in_both(cls, by_hand):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # the keyword form never warns
+        tr = cls(0.5, 2.0, start=0.3, height=-1.25)
+    assert (tr.t0, tr.tf, tr.start, tr.height) == (0.5, 2.0, 0.3, -1.25)
+    for t in (0.0, 0.5, 0.8, 1.25, 1.9, 2.0, 3.0):
+        assert tr(t) == pytest.approx(by_hand(t, 0.5, 2.0, 0.3, -1.25), abs=1e-14)
+
+
+def test_the_former_positional_orders_warn_and_keep_their_meaning():
+    # PaperTrajectory took (t0, tf, height, start); SepticTrajectory (t0, tf, start, height).
+    with pytest.warns(DeprecationWarning, match="PaperTrajectory.*by keyword"):
+        paper = stinv.PaperTrajectory(1.0, 2.0, 1.5)
+    assert (paper.start, paper.height) == (0.0, 1.5)
+    with pytest.warns(DeprecationWarning, match="PaperTrajectory"):
+        paper = stinv.PaperTrajectory(1.0, 2.0, 1.5, 0.25)
+    assert (paper.start, paper.height) == (0.25, 1.5)
+    assert paper(3.0) == pytest.approx(1.75)
+    with pytest.warns(DeprecationWarning, match="SepticTrajectory.*by keyword"):
+        septic = stinv.SepticTrajectory(1.0, 2.0, 0.25, 1.5)
+    assert (septic.start, septic.height) == (0.25, 1.5)
+    assert septic(1.5) == pytest.approx(_septic_by_hand(1.5, 1.0, 2.0, 0.25, 1.5), abs=1e-14)
+    with pytest.warns(DeprecationWarning):
+        assert stinv.PaperTrajectory(1.0, 2.0, 1.5, start=0.25) == stinv.PaperTrajectory(1.0, 2.0, start=0.25, height=1.5)
+
+
+def test_a_value_given_twice_or_too_many_arguments_is_a_type_error():
+    with pytest.raises(TypeError, match="multiple values for argument 'height'"):
+        stinv.PaperTrajectory(1.0, 2.0, 1.5, height=1.0)
+    with pytest.raises(TypeError, match="multiple values for argument 'start'"):
+        stinv.SepticTrajectory(1.0, 2.0, 0.5, start=1.0)
+    with pytest.raises(TypeError, match="at most 4 positional"):
+        stinv.SepticTrajectory(1.0, 2.0, 0.0, 1.0, 3.0)
+
+
+def test_defaults_are_unchanged():
+    for cls in (stinv.PaperTrajectory, stinv.SepticTrajectory):
+        tr = cls()
+        assert (tr.t0, tr.tf, tr.start, tr.height) == (1.0, 2.0, 0.0, 2.0)
