@@ -275,9 +275,13 @@ class LinearSystem:
 
     @property
     def _system(self) -> Any:
-        """The continuous plant as a ``stinv._core.System`` (made with the plant); an
+        """The continuous plant as a ``stinv._core.System`` (made with the plant, and kept); an
         :class:`OptionError` for a discrete plant, whose inverse is a sequence."""
-        return self._handle.system
+        built = self.__dict__.get("_core_system")
+        if built is None:
+            built = self._handle.system
+            self.__dict__["_core_system"] = built
+        return built
 
     def _mismatch(self, plant: Any) -> Any:
         """A linear plant takes no parameter overrides: always an :class:`OptionError`."""

@@ -154,6 +154,36 @@ class SystemTable(dict):  # type: ignore[type-arg]
         return str(self["kind"])
 
     @property
+    def state_names(self) -> tuple[str, ...]:
+        """The names of the plant states."""
+        return tuple(self._system.state_names)
+
+    @property
+    def internal_names(self) -> tuple[str, ...]:
+        """The names of the internal states."""
+        return tuple(self._system.internal_names)
+
+    @property
+    def nstates(self) -> int:
+        """The number of states."""
+        return int(self._system.nstates)
+
+    @property
+    def ninputs(self) -> int:
+        """The number of inputs (1)."""
+        return 1
+
+    @property
+    def noutputs(self) -> int:
+        """The number of outputs (1)."""
+        return 1
+
+    @property
+    def relative_degree(self) -> int:
+        """The relative degree of the output."""
+        return int(self._system.relative_degree)
+
+    @property
     def _system(self) -> Any:
         """The table's plant as a ``stinv._core.System``, built on first use and kept."""
         built = self.__dict__.get("_core_system")
@@ -216,8 +246,8 @@ def as_system(obj: Any = None, name: str = "system") -> System:
         return obj
     if isinstance(obj, Parameters):
         return Robot.of(obj)
-    if isinstance(obj, (MechanicalSystem, LinearSystem)):
-        return obj
+    if isinstance(obj, (MechanicalSystem, LinearSystem, SystemTable)):
+        return obj  # as it is: its plant is built once, on first use
     if is_table(obj):
         if obj["kind"] == "robot":
             return Robot.of(robot_table(obj))

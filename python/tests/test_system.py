@@ -98,3 +98,139 @@ def test_as_system_names_a_bad_argument():
 def test_the_spectral_method_has_no_integrator_in_its_report():
     r = stinv.stable_inverse(cart_pole(), MOVE, method="spectral", dt=0.01)
     assert r.integrator == "none"
+
+
+# -- one extension class per system, built once ---------------------------------------------
+
+CART_POLE_TABLE = {"kind": "cart-pole", "parameters": {"m_c": 1.0, "m_p": 0.1, "l": 0.5, "g": 9.81}}
+
+
+def test_every_continuous_system_holds_one_core_system_built_once():
+    linear = stinv.LinearSystem.from_tf([-1, 1], [1, 6, 11, 6])
+    cp = cart_pole()
+    robot = stinv.Robot()
+    table = stinv.as_system(CART_POLE_TABLE)
+    for system, kind, n in ((robot, "robot", 10), (cp, "mechanical", 4), (table, "cart-pole", 4), (linear, "linear", 3)):
+        held = system._system
+        assert isinstance(held, _core.System)
+        assert held is system._system, kind  # kept, not rebuilt
+        assert (held.kind, held.nstates, held.relative_degree) == (kind, n, 2)
+        assert tuple(held.state_names) == tuple(system.state_names)
+    assert robot._system.variant == "printed" and cp._system.variant is None
+
+
+def test_a_mechanical_table_is_compiled_once_for_every_use():
+    table = stinv.as_system({"kind": "mechanical", **cart_pole().spec})
+    before = _core.compilations()
+    stinv.zero_dynamics(table)
+    assert stinv.stable_inverse(table, MOVE, dt=0.01).converged
+    assert not stinv.simulate(table, trajectory=MOVE, dt=0.01).diverged
+    assert _core.compilations() == before + 1, "the table's plant is built once, on first use"
+
+
+def test_the_robot_route_is_the_paper_case():
+    # The robot as a System gives what the default call gives: Table 2 and the paper's inverse
+    # (no system argument at all is the paper's case).
+    a = stinv.stable_inverse(stinv.Robot(), padding=1.0, dt=0.01)
+    b = stinv.stable_inverse(None, padding=1.0, dt=0.01)
+    np.testing.assert_array_equal(a.u_d, b.u_d)
+    assert a.system == stinv.Robot() and a.kind == "robot"
+    sim = stinv.simulate(stinv.Robot(), controller="pd")
+    assert sim.system == "robot" and (sim.t[0], sim.t[-1]) == (0.5, 3.0)  # the paper's run
+
+
+def test_the_cart_pole_rhs_is_its_equations_of_motion():
+    # M(q) q'' + f(q, dq) = B u, with M, f of the cart-pole written out here.
+    m_c, m_p, l, g = 1.0, 0.1, 0.5, 9.81
+    x = [0.2, 0.3, -0.4, 1.1]
+    u = 0.7
+    th, dth = x[1], x[3]
+    mass = np.array([[m_c + m_p, m_p * l * np.cos(th)], [m_p * l * np.cos(th), m_p * l**2]])
+    forces = np.array([-m_p * l * np.sin(th) * dth**2, -m_p * g * l * np.sin(th)])
+    qdd = np.linalg.solve(mass, np.array([u, 0.0]) - forces)
+    truth = np.concatenate([x[2:], qdd])
+    for system in (cart_pole(), stinv.as_system(CART_POLE_TABLE)):
+        np.testing.assert_allclose(system._system.rhs(x, u), truth, rtol=1e-13, atol=1e-14)
+
+
+def test_bad_arguments_of_the_core_system_are_named():
+    with pytest.raises(stinv.ParameterError, match="k3") as e:
+        _core.System.robot({"k3": -1.0})
+    assert e.value.name == "k3"
+    with pytest.raises(stinv.OptionError, match="variant|sideways"):
+        _core.System.robot(None, "sideways")
+    with pytest.raises(stinv.OptionError) as e:
+        _core.System.table({"kind": "linear", "num": [1.0], "den": [1.0, 0.5], "dt": 0.1})
+    assert e.value.name == "dt"
+    with pytest.raises(stinv.OptionError) as e:
+        stinv.LinearSystem.from_tf([1.0], [1.0, 0.5], dt=0.1)._system
+    assert e.value.name == "system"
+    with pytest.raises(stinv.OptionError, match="x has 3 entries") as e:
+        cart_pole()._system.rhs([0.0, 0.0, 0.0], 0.0)
+    assert e.value.name == "x"
+    with pytest.raises(TypeError, match="plant must be a stinv._core.System"):
+        cart_pole()._system.simulate(MOVE._arg(), 3.0)
+    with pytest.raises(stinv.ConfigError, match="nope"):
+        _core.System.table({"kind": "cart-pole", "nope": 1})
+
+
+def test_a_plant_of_another_kind_is_a_mismatch_error():
+    with pytest.raises(stinv.StinvError, match="cart-pole|mechanical"):
+        cart_pole()._system.simulate(MOVE._arg(), stinv.as_system(CART_POLE_TABLE)._system, None, None, {"dt": 0.01})
+
+
+# -- one result class for the continuous inverses of every plant ----------------------------
+
+
+def test_one_result_class_for_every_continuous_plant():
+    assert stinv.SystemInverse is stinv.StableInverse is stinv.LinearInverse
+    from stinv.linear import LinearInverse, SystemInverse
+
+    assert LinearInverse is SystemInverse is stinv.StableInverse
+    linear = stinv.LinearSystem.from_tf([-1, 1], [1, 6, 11, 6])
+    results = {
+        "robot": stinv.stable_inverse(stinv.Robot(), dt=0.01),
+        "mechanical": stinv.stable_inverse(cart_pole(), MOVE, dt=0.01),
+        "cart-pole": stinv.stable_inverse(CART_POLE_TABLE, MOVE, dt=0.01),
+        "linear": stinv.stable_inverse(linear, MOVE, dt=0.01),
+    }
+    for kind, r in results.items():
+        assert type(r) is stinv.StableInverse and r.kind == kind and r.converged
+        assert r.x.shape == (len(r.t), len(r.state_names)) and r.w.shape == (len(r.t), len(r.internal_names))
+        assert r.dy_d.shape == r.ddy_d.shape == r.t.shape
+        assert r.integrator in ("rk45", "dop853", "none") and r.T.shape == (len(r.internal_names),) * 2
+    # The linear plant's static input: 1 / G(0) = 6 per unit of output, at the end.
+    assert results["linear"].u_d[-1] == pytest.approx(6.0 * 0.5, abs=1e-9)
+    # The cart-pole at rest after the move: no force.
+    assert abs(results["cart-pole"].u_d[-1]) < 1e-6
+    # The two routes to the cart-pole (expressions, the built-in table) agree.
+    np.testing.assert_allclose(results["mechanical"].u_d, results["cart-pole"].u_d, rtol=0, atol=1e-6)
+
+
+def test_psi_and_parameters_are_the_robots_only():
+    robot = stinv.stable_inverse(stinv.Robot(k3=9.5), dt=0.01)
+    np.testing.assert_array_equal(robot.psi, robot.x[:, :5])
+    np.testing.assert_array_equal(robot.dpsi, robot.x[:, 5:])
+    assert robot.parameters == stinv.Parameters(k3=9.5)
+    assert robot.evaluate(1.5).psi.shape == (5,)
+    r = stinv.stable_inverse(cart_pole(), MOVE, dt=0.01)
+    for name in ("psi", "dpsi", "parameters"):
+        with pytest.raises(AttributeError, match=f"StableInverse.{name} is the robot's.*mechanical.*x, theta"):
+            getattr(r, name)
+    s = r.evaluate([1.0, 2.0])
+    assert isinstance(s, stinv.LinearDesiredState) and s.x.shape == (2, 4)
+    np.testing.assert_array_equal(r.state("theta"), r.x[:, 1])
+    with pytest.raises(KeyError, match="theta_lr"):
+        r.state("theta_lr")
+
+
+def test_results_of_every_plant_pickle_and_evaluate_again():
+    import pickle
+
+    for system in (stinv.Robot(k3=9.5), cart_pole(), stinv.as_system(CART_POLE_TABLE)):
+        traj = None if isinstance(system, stinv.Robot) else MOVE
+        r = stinv.stable_inverse(system, traj, dt=0.05)
+        back = pickle.loads(pickle.dumps(r))
+        assert type(back.system) is type(system) and back.kind == r.kind
+        np.testing.assert_array_equal(back.u_d, r.u_d)
+        np.testing.assert_allclose(back.evaluate(r.t[7]).u_d, r.u_d[7], rtol=0, atol=1e-9)
