@@ -5,11 +5,11 @@
 //! The user-facing API is the `stinv` Python package (`python/stinv`), which wraps this module;
 //! `python/stinv/_core.pyi` documents every name defined here.
 //!
-//! One module per domain: [`system`] (the one class of every continuous plant, built once and
-//! reused), [`inverse`] (its stable inverse), [`simulate`] (closed loops), [`config`] (options
-//! and configurations), [`robot`] (Table 1), [`linear`] and [`mechanical`] (the plants users
-//! build, and the discrete inverse), [`trajectory`], [`preview`], [`sweep`]; [`convert`] and
-//! [`error`] serve them all. The module itself is declared once, below.
+//! One module per domain: `system` (the one class of every continuous plant, built once and
+//! reused), `inverse` (its stable inverse), `simulate` (closed loops), `config` (options and
+//! configurations), `robot` (Table 1), `linear` and `mechanical` (the plants users build, and
+//! the discrete inverse), `trajectory`, `preview`, `sweep`; `convert` and `error` serve them
+//! all. The module itself is declared once, below.
 //!
 //! Every core error becomes one of the exception classes of the `error` module; nothing here panics on
 //! user input. Long computations release the GIL.
