@@ -410,6 +410,21 @@ class MechanicalSystem:
         return tuple(self._handle.state_names)
 
     @property
+    def nstates(self) -> int:
+        """The number of states ``2 n`` (python-control's name)."""
+        return 2 * self.dof
+
+    @property
+    def ninputs(self) -> int:
+        """The number of inputs (1; python-control's name)."""
+        return 1
+
+    @property
+    def noutputs(self) -> int:
+        """The number of outputs (1; python-control's name)."""
+        return 1
+
+    @property
     def internal_names(self) -> tuple[str, ...]:
         """The internal states ``(eta, eta')``: the columns of ``w`` in results."""
         return tuple(self._handle.internal_names)

@@ -79,6 +79,12 @@ def test_a_pole_at_the_origin_has_no_dc_gain():
         stinv.LinearSystem.from_tf([1], [1, 1, 0]).dcgain()
 
 
-def test_the_robot_has_the_same_spellings():
+def test_every_system_has_the_same_spellings():
+    from test_mechanical import cart_pole_strings
+
     robot = stinv.Robot()
     assert (robot.nstates, robot.ninputs, robot.noutputs) == (10, 1, 1)
+    # The cart-pole: two coordinates and their rates, one force, one output.
+    for cp in (cart_pole_strings(), stinv.as_system({"kind": "cart-pole"})):
+        assert (cp.nstates, cp.ninputs, cp.noutputs) == (4, 1, 1)
+        assert cp.nstates == len(cp.state_names)
