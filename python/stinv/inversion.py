@@ -218,7 +218,8 @@ class StableInverse(LazySamples):
         self._handle = handle
         self.system = system
         self.trajectory = trajectory
-        self.kind: str = handle.kind
+        held = system._system
+        self.kind: str = held.kind
         self.method: str = handle.method
         self.integrator: str = handle.integrator
         self.options: dict[str, Any] = dict(handle.options)
@@ -227,8 +228,8 @@ class StableInverse(LazySamples):
             setattr(self, name, getattr(handle, name))
         self.changes = np.asarray(handle.changes)
         self.T = np.asarray(handle.T)
-        self.state_names: tuple[str, ...] = tuple(handle.state_names)
-        self.internal_names: tuple[str, ...] = tuple(handle.internal_names)
+        self.state_names: tuple[str, ...] = tuple(held.state_names)
+        self.internal_names: tuple[str, ...] = tuple(held.internal_names)
         self.output_window: tuple[float, float] = tuple(handle.output_window)  # type: ignore[assignment]
         # The arrays (and u_max) are sampled when first read (LazySamples); dt is checked now.
         self._check_samples(handle, dt)

@@ -35,6 +35,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from . import _core
+from ._held import HeldSystem
 from .errors import ParameterError, _option_error
 
 
@@ -88,7 +89,7 @@ def _dt(dt: Any) -> float | None:
     return value
 
 
-class LinearSystem:
+class LinearSystem(HeldSystem):
     """A linear SISO plant, checked and in normal form.
 
     Parameters
@@ -220,15 +221,6 @@ class LinearSystem:
         """The state dimension ``n``: the former name of :attr:`nstates`, kept as an alias."""
         return self.nstates
 
-    @property
-    def ninputs(self) -> int:
-        """The number of inputs (1: stinv's plants are SISO; python-control's name)."""
-        return 1
-
-    @property
-    def noutputs(self) -> int:
-        """The number of outputs (1; python-control's name)."""
-        return 1
 
     @property
     def relative_degree(self) -> int:
@@ -273,15 +265,10 @@ class LinearSystem:
         """The static gain: the former name of :meth:`dcgain`, kept as an alias."""
         return self.dcgain()
 
-    @property
-    def _system(self) -> Any:
-        """The continuous plant as a ``stinv._core.System`` (made with the plant, and kept); an
+    def _build_system(self) -> Any:
+        """The continuous plant as a ``stinv._core.System`` (made with the plant); an
         :class:`OptionError` for a discrete plant, whose inverse is a sequence."""
-        built = self.__dict__.get("_core_system")
-        if built is None:
-            built = self._handle.system
-            self.__dict__["_core_system"] = built
-        return built
+        return self._handle.system
 
     def _mismatch(self, plant: Any) -> Any:
         """A linear plant takes no parameter overrides: always an :class:`OptionError`."""

@@ -20,6 +20,7 @@ import numpy as np
 from . import _core
 from .errors import ConfigError, ParameterError
 from ._eigen import EigenSplit
+from ._held import HeldSystem
 
 __all__ = ["MechanicalSystem", "SystemZeroDynamics"]
 
@@ -220,7 +221,7 @@ def _parameters(parameters: Mapping[Any, Any] | None, conv: _Converter | None = 
     return out
 
 
-class MechanicalSystem:
+class MechanicalSystem(HeldSystem):
     """A mechanical plant ``mass(q) q'' + forces(q, dq) = input(q) u`` with output
     ``y = output(q)``, compiled into Rust (see the module docs for the expression language).
 
@@ -407,7 +408,7 @@ class MechanicalSystem:
     @property
     def state_names(self) -> tuple[str, ...]:
         """The plant states ``(q, dq)``: the columns of ``x`` in results."""
-        return tuple(self._handle.state_names)
+        return tuple(self._system.state_names)
 
     @property
     def nstates(self) -> int:
@@ -415,19 +416,9 @@ class MechanicalSystem:
         return 2 * self.dof
 
     @property
-    def ninputs(self) -> int:
-        """The number of inputs (1; python-control's name)."""
-        return 1
-
-    @property
-    def noutputs(self) -> int:
-        """The number of outputs (1; python-control's name)."""
-        return 1
-
-    @property
     def internal_names(self) -> tuple[str, ...]:
         """The internal states ``(eta, eta')``: the columns of ``w`` in results."""
-        return tuple(self._handle.internal_names)
+        return tuple(self._system.internal_names)
 
     @property
     def output_row(self) -> np.ndarray:
@@ -447,7 +438,7 @@ class MechanicalSystem:
     @property
     def relative_degree(self) -> int:
         """The output's relative degree (2)."""
-        return int(self._handle.relative_degree)
+        return int(self._system.relative_degree)
 
     @property
     def spec(self) -> dict[str, Any]:
@@ -457,7 +448,7 @@ class MechanicalSystem:
     def rhs(self, x: Sequence[float], u: float) -> np.ndarray:
         """The plant's right-hand side ``x' = (dq, M^{-1} (B u - f))`` at one state (evaluated
         in Rust; for checks)."""
-        return np.asarray(self._handle.rhs([float(v) for v in x], float(u)))
+        return np.asarray(self._system.rhs([float(v) for v in x], float(u)))
 
     def to_toml(self) -> str:
         """The ``[system]`` table of a TOML configuration for ``stinv`` on the command line."""
@@ -483,15 +474,10 @@ class MechanicalSystem:
             lines.append("parameters = { " + ", ".join(f"{key(k)} = {float(v)!r}" for k, v in params.items()) + " }")
         return "\n".join(lines) + "\n"
 
-    @property
-    def _system(self) -> Any:
+    def _build_system(self) -> Any:
         """The compiled plant as a ``stinv._core.System`` (the same plant: never compiled
         again)."""
-        built = self.__dict__.get("_core_system")
-        if built is None:
-            built = self._handle.system
-            self.__dict__["_core_system"] = built
-        return built
+        return self._handle.system
 
     def _config_section(self) -> dict[str, Any]:
         """The ``[system]`` table of this plant."""

@@ -30,6 +30,7 @@ from collections.abc import Mapping
 from typing import Any, Union
 
 from . import _core
+from ._held import HeldSystem
 from .errors import _option_error
 from .linear import LinearSystem, as_linear_system
 from .mechanical import MechanicalSystem, is_table, robot_table
@@ -38,7 +39,7 @@ from .parameters import Parameters, _parameters_from_state
 __all__ = ["Robot", "SystemTable", "System", "as_system"]
 
 
-class Robot(Parameters):
+class Robot(Parameters, HeldSystem):
     """The paper's flexible-joint robot on a wobbly platform, as a system: the model (4) with
     the parameters of Table 1 (a :class:`Parameters` with the system's names).
 
@@ -66,15 +67,9 @@ class Robot(Parameters):
     #: The kind, as the ``[system]`` table names it.
     kind: str = "robot"
 
-    @property
-    def _system(self) -> Any:
-        """The robot as a ``stinv._core.System``, built on first use and kept."""
-        try:
-            return object.__getattribute__(self, "_core_system")
-        except AttributeError:
-            built = _core.System.robot(self.to_dict(), self.variant)
-            object.__setattr__(self, "_core_system", built)
-            return built
+    def _build_system(self) -> Any:
+        """The robot as a ``stinv._core.System``."""
+        return _core.System.robot(self.to_dict(), self.variant)
 
     def _config_section(self) -> dict[str, Any]:
         """The ``[system]`` table of this robot."""
@@ -120,16 +115,6 @@ class Robot(Parameters):
         return len(_core.ROBOT_STATE_NAMES)
 
     @property
-    def ninputs(self) -> int:
-        """The number of inputs (1: the motor torque)."""
-        return 1
-
-    @property
-    def noutputs(self) -> int:
-        """The number of outputs (1: the tip angle ``theta_l - theta_p``)."""
-        return 1
-
-    @property
     def relative_degree(self) -> int:
         """The relative degree of the output (2)."""
         return 2
@@ -143,7 +128,7 @@ def _robot_from_state(values: dict[str, float], variant: str) -> Robot:
     return Robot.of(_parameters_from_state(values, variant))
 
 
-class SystemTable(dict):  # type: ignore[type-arg]
+class SystemTable(dict, HeldSystem):  # type: ignore[type-arg]
     """A system given as a ``[system]`` table (a mapping with ``kind``, as in the TOML file),
     built by the core once, on first use; :func:`as_system` returns one for such a mapping.
     The table is read as it was when first used: build a new one to change it."""
@@ -169,28 +154,13 @@ class SystemTable(dict):  # type: ignore[type-arg]
         return int(self._system.nstates)
 
     @property
-    def ninputs(self) -> int:
-        """The number of inputs (1)."""
-        return 1
-
-    @property
-    def noutputs(self) -> int:
-        """The number of outputs (1)."""
-        return 1
-
-    @property
     def relative_degree(self) -> int:
         """The relative degree of the output."""
         return int(self._system.relative_degree)
 
-    @property
-    def _system(self) -> Any:
-        """The table's plant as a ``stinv._core.System``, built on first use and kept."""
-        built = self.__dict__.get("_core_system")
-        if built is None:
-            built = _core.System.table(dict(self))
-            self.__dict__["_core_system"] = built
-        return built
+    def _build_system(self) -> Any:
+        """The table's plant as a ``stinv._core.System``, built by the core from the table."""
+        return _core.System.table(dict(self))
 
     def _config_section(self) -> dict[str, Any]:
         """The table itself."""

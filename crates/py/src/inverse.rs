@@ -169,11 +169,6 @@ impl PyStableInverse {
     fn u_max(&self) -> Result<f64> {
         Ok(self.inner.u_max()?)
     }
-    /// The plant's kind (`"robot"`, `"cart-pole"`, `"linear"`, `"mechanical"`).
-    #[getter]
-    fn kind(&self) -> &'static str {
-        self.inner.system().kind()
-    }
     /// The split's `T` (`n_w x n_w`, 8 x 8 for the robot).
     #[getter]
     #[pyo3(name = "T")]
@@ -197,16 +192,6 @@ impl PyStableInverse {
     fn output_window(&self) -> (f64, f64) {
         let [a, b] = self.summary.output_window;
         (a, b)
-    }
-    /// The names of the plant states.
-    #[getter]
-    fn state_names(&self) -> Vec<String> {
-        self.inner.state_names()
-    }
-    /// The names of the internal states.
-    #[getter]
-    fn internal_names(&self) -> Vec<String> {
-        self.inner.internal_names()
     }
 
     /// The number of samples every `dt` over the output window (checks `dt`: OptionError for a

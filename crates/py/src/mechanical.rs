@@ -14,7 +14,9 @@ use crate::convert;
 use crate::error::{Error, Result};
 
 /// A compiled mechanical plant (see `stinv.MechanicalSystem`): compiled once, when it is made,
-/// and shared by every inversion, zero-dynamics analysis and closed loop of it.
+/// and shared by every inversion, zero-dynamics analysis and closed loop of it. What every plant
+/// has (names, relative degree, the right-hand side) is its `system`'s; this class has what
+/// only a plant given as expressions has.
 #[pyclass(module = "stinv._core", name = "MechanicalSystem", frozen)]
 pub struct PyMechanicalSystem {
     pub(crate) spec: MechanicalSpec,
@@ -57,16 +59,6 @@ impl PyMechanicalSystem {
     fn dof(&self) -> usize {
         self.spec.q.len()
     }
-    /// The plant states: the coordinates, then the rates.
-    #[getter]
-    fn state_names(&self) -> Vec<String> {
-        self.system.state_names()
-    }
-    /// The internal states `(eta, eta')`.
-    #[getter]
-    fn internal_names(&self) -> Vec<String> {
-        self.system.internal_names()
-    }
     /// The output row `c` of `y = c . q`.
     #[getter]
     fn output_row(&self) -> Vec<f64> {
@@ -88,25 +80,6 @@ impl PyMechanicalSystem {
     fn system(&self) -> crate::system::PySystem {
         crate::system::PySystem::new(Arc::clone(&self.system))
     }
-    /// The relative degree (2).
-    #[getter]
-    fn relative_degree(&self) -> usize {
-        self.system.relative_degree()
-    }
-    /// The plant's right-hand side `x' = f(x, u)` at one state (for checks; the inversion
-    /// never calls back into Python).
-    fn rhs(&self, x: Vec<f64>, u: f64) -> Result<Vec<f64>> {
-        let n = self.system.state_dim();
-        if x.len() != n {
-            return Err(Error::option(
-                "x",
-                crate::error::Attr::Int(x.len()),
-                format!("x has {} entries, the plant has {n} states", x.len()),
-            ));
-        }
-        Ok(self.system.rhs(&x, u)?)
-    }
-
     fn __repr__(&self) -> String {
         format!(
             "<stinv._core.MechanicalSystem q={:?} output={}>",
