@@ -20,6 +20,7 @@ import numpy as np
 from . import _core
 from .errors import ConfigError, ParameterError
 from ._eigen import EigenSplit
+from ._held import HeldSystem
 
 __all__ = ["MechanicalSystem", "SystemZeroDynamics"]
 
@@ -220,7 +221,7 @@ def _parameters(parameters: Mapping[Any, Any] | None, conv: _Converter | None = 
     return out
 
 
-class MechanicalSystem:
+class MechanicalSystem(HeldSystem):
     """A mechanical plant ``mass(q) q'' + forces(q, dq) = input(q) u`` with output
     ``y = output(q)``, compiled into Rust (see the module docs for the expression language).
 
@@ -270,7 +271,7 @@ class MechanicalSystem:
     >>> zd = stinv.zero_dynamics(cp)            # theta'' = (g/l) sin(theta): +-sqrt(g/l)
     >>> [round(float(z.real), 4) for z in zd.eigenvalues]
     [-4.4294, 4.4294]
-    >>> r = stinv.stable_inverse(cp, stinv.SepticTrajectory(1.0, 2.5, 0.0, 0.5), dt=0.01)
+    >>> r = stinv.stable_inverse(cp, stinv.SepticTrajectory(1.0, 2.5, start=0.0, height=0.5), dt=0.01)
     >>> r.converged, r.x.shape[1], round(r.u_max, 3)
     (True, 4, 1.759)
     """
@@ -407,12 +408,17 @@ class MechanicalSystem:
     @property
     def state_names(self) -> tuple[str, ...]:
         """The plant states ``(q, dq)``: the columns of ``x`` in results."""
-        return tuple(self._handle.state_names)
+        return tuple(self._system.state_names)
+
+    @property
+    def nstates(self) -> int:
+        """The number of states ``2 n`` (python-control's name)."""
+        return 2 * self.dof
 
     @property
     def internal_names(self) -> tuple[str, ...]:
         """The internal states ``(eta, eta')``: the columns of ``w`` in results."""
-        return tuple(self._handle.internal_names)
+        return tuple(self._system.internal_names)
 
     @property
     def output_row(self) -> np.ndarray:
@@ -432,7 +438,7 @@ class MechanicalSystem:
     @property
     def relative_degree(self) -> int:
         """The output's relative degree (2)."""
-        return int(self._handle.relative_degree)
+        return int(self._system.relative_degree)
 
     @property
     def spec(self) -> dict[str, Any]:
@@ -442,7 +448,7 @@ class MechanicalSystem:
     def rhs(self, x: Sequence[float], u: float) -> np.ndarray:
         """The plant's right-hand side ``x' = (dq, M^{-1} (B u - f))`` at one state (evaluated
         in Rust; for checks)."""
-        return np.asarray(self._handle.rhs([float(v) for v in x], float(u)))
+        return np.asarray(self._system.rhs([float(v) for v in x], float(u)))
 
     def to_toml(self) -> str:
         """The ``[system]`` table of a TOML configuration for ``stinv`` on the command line."""
@@ -468,8 +474,21 @@ class MechanicalSystem:
             lines.append("parameters = { " + ", ".join(f"{key(k)} = {float(v)!r}" for k, v in params.items()) + " }")
         return "\n".join(lines) + "\n"
 
+    def _build_system(self) -> Any:
+        """The compiled plant as a ``stinv._core.System`` (the same plant: never compiled
+        again)."""
+        return self._handle.system
+
     def _config_section(self) -> dict[str, Any]:
+        """The ``[system]`` table of this plant."""
         return {"kind": "mechanical", **self._spec}
+
+    def _mismatch(self, plant: Any) -> Any:
+        """The simulated plant of a model mismatch: this plant with the parameter overrides of
+        ``plant`` (a mapping), compiled once."""
+        if not isinstance(plant, Mapping):
+            raise TypeError("plant must be a mapping of parameter overrides for a mechanical system")
+        return self._with_parameters(plant)._system
 
     def _with_parameters(self, overrides: Mapping[Any, Any]) -> MechanicalSystem:
         """The same plant with some parameter values changed (each must name a parameter)."""
@@ -584,13 +603,9 @@ def is_table(obj: Any) -> bool:
     return isinstance(obj, Mapping) and "kind" in obj
 
 
-def mechanical_zeros(system: Any, at: float, tol: float) -> SystemZeroDynamics:
-    """The zero dynamics of a mechanical system or of the system of a ``[system]`` table
-    (called by :func:`stinv.zero_dynamics`)."""
-    if isinstance(system, MechanicalSystem):
-        d = _core.mechanical_zero_dynamics(system._handle, float(at), float(tol))
-    else:
-        d = _core.table_zero_dynamics(dict(system), float(at), float(tol))
+def system_zeros(system: Any, d: Mapping[str, Any]) -> SystemZeroDynamics:
+    """The zero dynamics of a plant other than the robot from the core's summary ``d`` (of
+    ``stinv._core.System.zero_dynamics``; called by :func:`stinv.zero_dynamics`)."""
     return SystemZeroDynamics(
         system=system,
         at=float(d["at"]),

@@ -56,7 +56,7 @@ def truth_issue_example(t: np.ndarray) -> np.ndarray:
     return out
 
 
-SEPTIC = stinv.SepticTrajectory(1.0, 2.0, 0.0, 1.0)
+SEPTIC = stinv.SepticTrajectory(1.0, 2.0, start=0.0, height=1.0)
 
 
 class FakeTF:
@@ -137,7 +137,7 @@ def test_state_space_realisations_agree(zeros, poles, k):
     h = stinv.LinearSystem(tm @ g.A @ ti, tm @ g.B, g.C @ ti, g.D)
     assert h.relative_degree == len(poles) - len(zeros)
     assert np.allclose(np.sort(h.zeros().real), np.sort(zeros), atol=1e-8)
-    assert abs(h.dc_gain() - g.dc_gain()) < 1e-10
+    assert abs(h.dcgain() - g.dcgain()) < 1e-10
     t = np.linspace(-3.0, 5.0, 801)
     ug, uh = stinv.stable_inverse(g, SEPTIC).evaluate(t).u_d, stinv.stable_inverse(h, SEPTIC).evaluate(t).u_d
     assert np.max(np.abs(ug - uh)) < 1e-8 * max(1.0, np.max(np.abs(ug)))
@@ -168,7 +168,7 @@ def test_discrete_inverse_satisfies_the_difference_equation():
     assert cmp["causal"].diverged_at is not None
     # Tails: any sample index, consistent with the arrays.
     assert np.allclose(r.inputs_at(r.k[:5]), r.u_d[:5], rtol=0, atol=1e-13)
-    assert abs(r.inputs_at(np.array([10_000]))[0] - 1.0 / g.dc_gain()) < 1e-12
+    assert abs(r.inputs_at(np.array([10_000]))[0] - 1.0 / g.dcgain()) < 1e-12
 
 
 def test_discrete_python_control_model_replays():
@@ -216,10 +216,10 @@ def test_bad_linear_inputs_are_named():
     # A reference not smooth enough for relative degree 4 (the paper's is C^2; it serves
     # relative degree 3, whose input may jump).
     g3 = stinv.LinearSystem.from_tf([1, -1], np.poly([-1, -2, -3, -4]))
-    assert stinv.stable_inverse(g3, stinv.PaperTrajectory(1.0, 2.0, 1.0)).converged
+    assert stinv.stable_inverse(g3, stinv.PaperTrajectory(1.0, 2.0, height=1.0)).converged
     g4 = stinv.LinearSystem.from_tf([1, -1], np.poly([-1, -2, -3, -4, -5]))
     with pytest.raises(stinv.TrajectoryError, match="C\\^3"):
-        stinv.stable_inverse(g4, stinv.PaperTrajectory(1.0, 2.0, 1.0))
+        stinv.stable_inverse(g4, stinv.PaperTrajectory(1.0, 2.0, height=1.0))
 
 
 def test_zero_dynamics_of_linear_plants():
