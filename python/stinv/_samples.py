@@ -8,8 +8,9 @@ from typing import Any
 
 class LazySamples:
     """Mixin of the inverse results: the arrays named in ``_ARRAYS`` and ``u_max`` are sampled
-    from the Rust solution (every ``dt``) on the first read of any of them, all in one pass,
-    and kept as plain attributes from then on.
+    from the Rust solution (at ``t = k dt`` over ``sample_range``, by default the output
+    window) on the first read of any of them, all in one pass, and kept as plain attributes
+    from then on.
 
     An inversion thus costs only the solve; a caller who reads only :meth:`evaluate` on their
     own grid never pays for the default samples. The class needs ``dt`` and
@@ -24,7 +25,7 @@ class LazySamples:
     def _check_samples(self, handle: Any, dt: float) -> None:
         """Check ``dt`` now (a bad one, or too many samples, is an OptionError of the call that
         made the result, not of a later read)."""
-        handle.sample_count(dt)
+        handle.sample_count(dt, self.__dict__.get("sample_range"))
 
     def _fill_samples(self) -> None:
         # One thread samples; others reading at the same time wait for its arrays.
@@ -33,7 +34,7 @@ class LazySamples:
             if "u_max" in self.__dict__:
                 return
             handle = self._ensure_handle()
-            samples = handle.sample(self.dt)  # type: ignore[attr-defined]
+            samples = handle.sample(self.dt, self.__dict__.get("sample_range"))  # type: ignore[attr-defined]
             for name in self._ARRAYS:
                 self.__dict__[name] = samples[name]
             # On the check grid the samples above already gave u_max (no second pass).

@@ -214,8 +214,17 @@ class StableInverse(LazySamples):
     t_end: float
     n_stable: int
 
-    def __init__(self, handle: Any, system: Any, trajectory: Trajectory, dt: float) -> None:
+    def __init__(
+        self,
+        handle: Any,
+        system: Any,
+        trajectory: Trajectory,
+        dt: float,
+        sample_range: tuple[float, float] | None = None,
+    ) -> None:
         self._handle = handle
+        #: The times the arrays cover (``None``: the output window), on ``t = k dt``.
+        self.sample_range = sample_range
         self.system = system
         self.trajectory = trajectory
         held = system._system
@@ -378,12 +387,27 @@ def _state(x: np.ndarray, name: str) -> np.ndarray:
     raise KeyError(f"unknown state {name!r} (expected one of {', '.join(STATE_NAMES + tuple(_DERIVED))})")
 
 
+def _sample_range(t: Any) -> tuple[float, float] | None:
+    """``t=`` of :func:`stable_inverse`: ``None``, or two finite times ``a <= b``."""
+    if t is None:
+        return None
+    try:
+        a, b = (float(v) for v in t)
+    except (TypeError, ValueError):
+        raise _option_error("t", t, f"t must be a pair of times (a, b), got {t!r}") from None
+    if not (math.isfinite(a) and math.isfinite(b) and a <= b):
+        raise _option_error("t", t, f"t = ({a}, {b}) must be two finite times with a <= b")
+    return (a, b)
+
+
 def stable_inverse(
     params: Any = None,
     trajectory: Trajectory | None = None,
     method: str = "auto",
     dt: float | None = None,
     progress: Progress | None = None,
+    *,
+    t: tuple[float, float] | None = None,
     **solver_options: Any,
 ) -> Any:
     """Compute the stable inverse of a desired output.
@@ -421,6 +445,11 @@ def stable_inverse(
     dt : float, optional
         Sampling interval of the result's arrays (s, default 1e-3); :meth:`StableInverse.evaluate`
         gives any other time. A discrete plant is sampled at its own ``dt``.
+    t : (float, float), optional
+        The times the result's arrays cover, ``(a, b)``, on the round grid ``k dt`` (default:
+        the output window, where ``u_d`` moves; its ends rounded out to multiples of ``dt``).
+        Outside the window ``u_d`` and the states follow the tails (rest, or a linear plant's
+        exponentials), so ``t=(0, 10)`` gives a whole experiment to feed a controller.
     preview : float, optional
         For a continuous linear plant: the preview ``T`` in seconds; the result is then a
         :class:`stinv.PreviewedInverse`, whose ``u_d(t)`` uses ``y_d`` on ``(-inf, t + T]``
@@ -485,6 +514,7 @@ def stable_inverse(
             raise _option_error("dt", dt, f"invalid dt = {dt}: must be finite and > 0")
     if progress is not None and not callable(progress):
         raise TypeError("progress must be callable or None")
+    sample_range = _sample_range(t)
     preview = solver_options.pop("preview", None)
     if preview is not None and (linear is None or discrete):
         raise _option_error(
@@ -493,15 +523,18 @@ def stable_inverse(
             "preview= (offline, in seconds) is for continuous linear plants; a discrete plant streams through "
             "stinv.PreviewInverse; nonlinear plants have no preview inverse yet",
         )
+    if discrete and sample_range is not None:
+        raise _option_error("t", t, "t= (a sampling range) is for continuous plants: a discrete inverse has one sample per k")
     if discrete:
         # The recursion is exact and immediate: method and progress have nothing to do.
         return discrete_inverse(linear, traj, dt, **solver_options)  # type: ignore[arg-type]
     if dt is not None:
         # The window holds the transition: a dt too fine for the transition is refused now,
         # not after the solve (the window's own check follows it).
-        _core.check_grid(traj.t0, traj.tf, dt)
+        a, b = sample_range if sample_range is not None else (traj.t0, traj.tf)
+        _core.check_grid(a, b, dt)
     handle = system._system.stable_inverse(traj._arg(), method, solver_options, progress)
-    result = StableInverse(handle, system, traj, 1e-3 if dt is None else dt)
+    result = StableInverse(handle, system, traj, 1e-3 if dt is None else dt, sample_range)
     if preview is not None:
         return previewed_inverse(linear, result, traj, preview)
     return result

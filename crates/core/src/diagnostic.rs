@@ -292,6 +292,9 @@ impl Diagnose for LinearError {
             LinearError::InvalidDelay { value, .. } => {
                 d(Category::Parameter).named("delay", Field::Float(*value))
             }
+            LinearError::GainOutOfRange { gain } => {
+                d(Category::Parameter).named("gain", Field::Float(*gain))
+            }
             LinearError::PadeOrderWithoutDelay { order } => {
                 d(Category::Parameter).named("pade_order", Field::Int(*order))
             }

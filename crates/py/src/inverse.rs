@@ -194,17 +194,30 @@ impl PyStableInverse {
         (a, b)
     }
 
-    /// The number of samples every `dt` over the output window (checks `dt`: OptionError for a
-    /// bad one or a grid beyond the size limit, without sampling).
-    fn sample_count(&self, dt: f64) -> Result<usize> {
-        Ok(self.inner.sample_grid(dt)?.len())
+    /// The number of samples at `t = k dt` covering `range` (default: the output window);
+    /// checks `dt` (OptionError for a bad one or a grid beyond the size limit) without
+    /// sampling.
+    #[pyo3(signature = (dt, range=None))]
+    fn sample_count(&self, dt: f64, range: Option<(f64, f64)>) -> Result<usize> {
+        Ok(self
+            .inner
+            .sample_grid_over(dt, range.map(|(a, b)| [a, b]))?
+            .len())
     }
 
-    /// Sample on the uniform grid `a, a + dt, ..., b` of the output window (the window, or a
-    /// linear plant's transition with its tails).
-    fn sample<'py>(&self, py: Python<'py>, dt: f64) -> Result<Bound<'py, PyDict>> {
+    /// Sample on the round grid `t = k dt` covering `range` (default: the output window, the
+    /// window or a linear plant's transition with its tails).
+    #[pyo3(signature = (dt, range=None))]
+    fn sample<'py>(
+        &self,
+        py: Python<'py>,
+        dt: f64,
+        range: Option<(f64, f64)>,
+    ) -> Result<Bound<'py, PyDict>> {
         // The grid first: a bad dt is an error before anything is allocated for the samples.
-        let grid = self.inner.sample_grid(dt)?;
+        let grid = self
+            .inner
+            .sample_grid_over(dt, range.map(|(a, b)| [a, b]))?;
         let inner = &*self.inner;
         rows_dict(py, inner, grid.len(), |sink| {
             inner.for_each_sample(&grid, sink)

@@ -90,17 +90,7 @@ pub fn linear_from_tf(
     delay: Option<f64>,
     pade_order: Option<usize>,
 ) -> Result<PyLinearSystem> {
-    let (num, den) = match delay {
-        Some(delay) => stinv::plants::linear::delay::with_delay(&num, &den, delay, pade_order, dt)?,
-        None if pade_order.is_some() => {
-            return Err(stinv::plants::linear::LinearError::InvalidDelay {
-                value: f64::NAN,
-                reason: "pade_order needs a delay (the order of its Padé approximation)".into(),
-            }
-            .into())
-        }
-        None => (num, den),
-    };
+    let (num, den) = stinv::plants::linear::delay::delayed(&num, &den, delay, pade_order, dt)?;
     build(StateSpace::from_tf(&num, &den)?, dt)
 }
 

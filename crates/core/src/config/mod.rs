@@ -631,6 +631,47 @@ impl Config {
         Ok(())
     }
 
+    /// Check the system of `role` (the model, or the simulated plant with the `[plant]`
+    /// overrides): the one place that reads each kind's section. With `build`, a mechanical
+    /// plant's expressions are compiled too (a plant without overrides is the model: compiled
+    /// once); without, only its description and overrides are checked.
+    ///
+    /// # Errors
+    /// As the builders of each kind ([`Config::robot`], [`Config::cart_pole`],
+    /// [`Config::mechanical_spec`], [`Config::linear_plant`], [`Config::discrete_plant`]).
+    pub fn check_system(&self, role: Role, build: bool) -> Result<(), ConfigError> {
+        match self.system.kind() {
+            SystemKind::Robot => self.robot(role).map(drop),
+            SystemKind::CartPole => {
+                self.check_no_robot_fields()?;
+                self.cart_pole(role).map(drop)
+            }
+            SystemKind::Linear => {
+                self.check_no_robot_fields()?;
+                if !self.plant.is_empty() {
+                    return Err(ConfigError::Section {
+                        section: "plant",
+                        message: "kind 'linear' takes no [plant] overrides: the simulated plant is the model".into(),
+                    });
+                }
+                match (role, self.discrete_plant()?) {
+                    (Role::Plant, _) | (Role::Model, Some(_)) => Ok(()),
+                    (Role::Model, None) => self.linear_plant().map(drop),
+                }
+            }
+            SystemKind::Mechanical => {
+                self.check_no_robot_fields()?;
+                match (build, role) {
+                    (true, Role::Model) => self.mechanical_plant(role).map(drop),
+                    (true, Role::Plant) if !self.plant.parameters.is_empty() => {
+                        self.mechanical_plant(role).map(drop)
+                    }
+                    _ => self.mechanical_spec(role).map(drop),
+                }
+            }
+        }
+    }
+
     /// Validate every section.
     ///
     /// # Errors
@@ -650,44 +691,8 @@ impl Config {
     }
 
     fn check(&self, build: bool) -> Result<(), ConfigError> {
-        match self.system.kind() {
-            SystemKind::Robot => {
-                self.robot(Role::Model)?;
-                self.robot(Role::Plant)?;
-            }
-            SystemKind::Linear => {
-                self.check_no_robot_fields()?;
-                if !self.plant.is_empty() {
-                    return Err(ConfigError::Section {
-                        section: "plant",
-                        message: "kind 'linear' takes no [plant] overrides: the simulated plant is the model".into(),
-                    });
-                }
-                match self.discrete_plant()? {
-                    Some(_) => {}
-                    None => {
-                        self.linear_plant()?;
-                    }
-                }
-            }
-            SystemKind::Mechanical => {
-                self.check_no_robot_fields()?;
-                if build {
-                    self.mechanical_plant(Role::Model)?;
-                    if !self.plant.parameters.is_empty() {
-                        self.mechanical_plant(Role::Plant)?;
-                    }
-                } else {
-                    self.mechanical_spec(Role::Model)?;
-                    self.mechanical_spec(Role::Plant)?;
-                }
-            }
-            SystemKind::CartPole => {
-                self.check_no_robot_fields()?;
-                self.cart_pole(Role::Model)?;
-                self.cart_pole(Role::Plant)?;
-            }
-        }
+        self.check_system(Role::Model, build)?;
+        self.check_system(Role::Plant, build)?;
         self.trajectory()?;
         self.solver.validate().map_err(|e| ConfigError::Section {
             section: "solver",

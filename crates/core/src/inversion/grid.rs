@@ -147,7 +147,7 @@ mod tests {
         assert_eq!(format!("{}", g[2518]), "1.259");
         // Ends on the grid stay ends (within 1e-9 of a step), also from rounding.
         assert_eq!(round_grid(0.0, 0.3, 0.1).unwrap(), vec![0.0, 0.1, 0.2, 0.3]);
-        assert_eq!(round_grid(0.1 + 0.2, 0.3, 0.1).unwrap(), vec![0.3]);
+        assert_eq!(round_grid(0.3, 0.1 + 0.2, 0.1).unwrap(), vec![0.3]);
         // A dt that is not 1/N: k dt.
         let g = round_grid(0.5, 2.0, 0.75).unwrap();
         assert_eq!(g, vec![0.0, 0.75, 1.5, 2.25]);

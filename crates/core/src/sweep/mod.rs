@@ -218,18 +218,12 @@ impl Sweep {
     pub fn check(&self, set: &VariantSet) -> Result<(), SweepError> {
         (0..set.len()).into_par_iter().try_for_each(|k| {
             let cfg = self.variant_config(set, k);
-            let checked = match cfg.system.kind() {
-                SystemKind::Robot => cfg.robot(Role::Plant).map(drop),
-                SystemKind::CartPole => cfg.cart_pole(Role::Plant).map(drop),
-                SystemKind::Mechanical => cfg.mechanical_spec(Role::Plant).map(drop),
-                // Refused by `new`; checked by the configuration's own rule all the same.
-                SystemKind::Linear => cfg.validate_settings(),
-            };
-            checked.map_err(|source| SweepError::Variant {
-                index: set.first() + k,
-                parameters: set.describe(k),
-                source: Box::new(source),
-            })
+            cfg.check_system(Role::Plant, false)
+                .map_err(|source| SweepError::Variant {
+                    index: set.first() + k,
+                    parameters: set.describe(k),
+                    source: Box::new(source),
+                })
         })
     }
 

@@ -146,6 +146,12 @@ pub enum LinearError {
         /// What is wrong.
         reason: String,
     },
+    /// The first nonzero Markov parameter is so small that the inverse overflows.
+    #[error("the first nonzero Markov parameter C A^(r-1) B = {gain:e} is at the edge of the floating-point range: the inverse's gain 1/{gain:e} (or its normal form) overflows; rescale the input or the output")]
+    GainOutOfRange {
+        /// The parameter.
+        gain: f64,
+    },
     /// A Padé order without a delay to approximate.
     #[error("pade_order = {order} needs a delay (the order of its Padé approximation)")]
     PadeOrderWithoutDelay {

@@ -129,6 +129,17 @@ impl LinearNormalForm {
         let q = nm.columns(r, m).into_owned();
         let b_top = &n_rows * b / g;
         let u_all = -(t_inv.tr_mul(&row_r)) / g;
+        // A gain at the edge of the floating-point range (C B = 5e-324): its inverse 1/g, or
+        // the inverse's matrices, overflow; refused rather than inverted into inf and NaN.
+        let finite = |m: &DMatrix<f64>| m.iter().all(|v| v.is_finite());
+        if !((1.0 / g).is_finite()
+            && finite(&q)
+            && finite(&r_xi)
+            && b_top.iter().all(|v| v.is_finite())
+            && u_all.iter().all(|v| v.is_finite()))
+        {
+            return Err(LinearError::GainOutOfRange { gain: g });
+        }
         Ok(Self {
             r,
             g,
@@ -215,5 +226,29 @@ impl LinearNormalForm {
             }
             s
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plants::linear::DiscretePlant;
+
+    #[test]
+    fn a_gain_whose_inverse_overflows_is_refused_by_value() {
+        // y[k+1] = 5e-324 u[k] (found by hypothesis): 1/g = inf, so u_d would be inf and NaN.
+        let tiny = StateSpace::from_rows(&[vec![0.0]], &[1.0], &[5e-324], 0.0).unwrap();
+        let e = DiscretePlant::new(tiny.clone(), 1.0).unwrap_err();
+        assert_eq!(e, LinearError::GainOutOfRange { gain: 5e-324 });
+        assert!(e.to_string().contains("= 5e-324"), "{e}");
+        assert!(matches!(
+            LinearNormalForm::new(&tiny),
+            Err(LinearError::GainOutOfRange { .. })
+        ));
+        // A small gain whose inverse is finite is a plant like any other: 1/g = 1e300.
+        let small = StateSpace::from_rows(&[vec![-1.0]], &[1.0], &[1e-300], 0.0).unwrap();
+        let nf = LinearNormalForm::new(&small).unwrap();
+        assert_eq!(nf.r, 1);
+        assert!((nf.g - 1e-300).abs() < 1e-314, "{}", nf.g);
     }
 }
