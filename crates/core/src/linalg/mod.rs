@@ -1,11 +1,14 @@
-//! Linear algebra: a small generic dense solver (used on dual numbers too) and the
-//! stable/unstable splitting of a linearisation (eigendecomposition with faer).
+//! Linear algebra: a small generic dense solver (used on dual numbers too), damped Newton's
+//! method with dual-number Jacobians, and the stable/unstable splitting of a linearisation
+//! (eigendecomposition with faer).
 
 pub mod chebyshev;
 pub mod lqr;
+pub mod newton;
 pub mod small;
 pub mod split;
 
 pub use lqr::{lqr, LqrError};
+pub use newton::{Newton, NewtonError};
 pub use small::{solve_dense, solve_in_place, Scalar};
 pub use split::{Boundary, Split, SplitError};

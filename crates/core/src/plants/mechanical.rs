@@ -67,7 +67,7 @@ use nalgebra::allocator::Allocator;
 use nalgebra::{DefaultAllocator, Dim, DimDiff, DimMul, DimProd, DimSub, OMatrix, OVector, U1, U2};
 use num_dual::Dual64;
 
-use crate::linalg::solve_in_place;
+use crate::linalg::{solve_in_place, Newton, NewtonError};
 use crate::system::{Jet, NormalForm, Plant, Scalar};
 
 /// The number of coordinates of `M` minus one: the dimension of `eta`.
@@ -658,73 +658,21 @@ where
         let n = self.c.len();
         let dm1 = self.c.shape_generic().0.sub(U1);
         let residual = |z: &[Dual64]| self.rest_residual(z, Dual64::from(y));
-        let mut z = vec![0.0; n];
-        let mut last = f64::INFINITY;
-        for iteration in 0..=50 {
-            let r0: Vec<f64> = residual(&z.iter().map(|&v| Dual64::from(v)).collect::<Vec<_>>())?
-                .iter()
-                .map(|v| v.re)
-                .collect();
-            // (NaN is not dropped: a non-finite residual is a failure, not a zero)
-            let norm = r0.iter().fold(0.0f64, |m, v| {
-                if v.is_finite() {
-                    m.max(v.abs())
-                } else {
-                    f64::INFINITY
-                }
-            });
-            let scale = 1.0 + z.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            last = norm;
-            if norm <= 1e-13 * scale {
-                let eta = OVector::<f64, DofM1<M>>::from_fn_generic(dm1, U1, |i, _| z[i]);
-                return Ok((eta, z[n - 1]));
-            }
-            if !norm.is_finite() || iteration == 50 {
-                break;
-            }
-            let mut jac = nalgebra::DMatrix::<f64>::zeros(n, n);
-            for j in 0..n {
-                let zd: Vec<Dual64> = z
-                    .iter()
-                    .enumerate()
-                    .map(|(i, &v)| Dual64::new(v, if i == j { 1.0 } else { 0.0 }))
-                    .collect();
-                for (i, r) in residual(&zd)?.iter().enumerate() {
-                    jac[(i, j)] = r.eps;
-                }
-            }
-            let mut step = nalgebra::DVector::from_vec(r0.clone());
-            if !solve_in_place::<f64, nalgebra::Dyn>(&mut jac, &mut step) {
-                break;
-            }
-            // Damped: halve the step until the residual decreases.
-            let mut lambda = 1.0;
-            loop {
-                let trial: Vec<f64> = z
-                    .iter()
-                    .zip(step.iter())
-                    .map(|(a, s)| a - lambda * s)
-                    .collect();
-                let rt = residual(&trial.iter().map(|&v| Dual64::from(v)).collect::<Vec<_>>())?;
-                let nt = rt.iter().fold(0.0f64, |m, v| {
-                    if v.re.is_finite() {
-                        m.max(v.re.abs())
-                    } else {
-                        f64::INFINITY
-                    }
-                });
-                if nt < norm || lambda < 1e-4 {
-                    z = trial;
-                    break;
-                }
-                lambda *= 0.5;
-            }
-        }
-        Err(MechanicalError::NoEquilibrium {
-            y,
-            residual: last,
-            iterations: 50,
-        })
+        let z = Newton::default()
+            .solve(residual, vec![0.0; n])
+            .map_err(|error| match error {
+                NewtonError::Residual(error) => error,
+                NewtonError::NoRoot {
+                    residual,
+                    iterations,
+                } => MechanicalError::NoEquilibrium {
+                    y,
+                    residual,
+                    iterations,
+                },
+            })?;
+        let eta = OVector::<f64, DofM1<M>>::from_fn_generic(dm1, U1, |i, _| z[i]);
+        Ok((eta, z[n - 1]))
     }
 }
 
