@@ -5,6 +5,7 @@ use std::convert::Infallible;
 use nalgebra::allocator::Allocator;
 use nalgebra::{DefaultAllocator, Dim, OVector, U1};
 
+use super::controller::PiConstants;
 use super::driver::{comb, mean_square, piecewise, scaled, Scheme};
 use super::{Control, DenseStep, IntegrateError, Options, RawStep, Solution};
 
@@ -235,11 +236,7 @@ where
     const ACCEPT_EVALS: usize = 0;
     const DENSE_EVALS: usize = 0;
     const HINIT_ORDER: i32 = 5;
-    const SAFE: f64 = SAFE;
-    const FACC1: f64 = FACC1;
-    const FACC2: f64 = FACC2;
-    const BETA: f64 = BETA;
-    const EXPO1: f64 = EXPO1;
+    const CONTROL: PiConstants = PiConstants::new(SAFE, FACC1, FACC2, BETA, EXPO1);
 
     #[inline(always)]
     fn stages<F, E, C>(

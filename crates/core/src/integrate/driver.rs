@@ -1,5 +1,6 @@
 //! The explicit Runge-Kutta driver shared by DOPRI5 and DOP853: validation, Hairer's initial
-//! step (`HINIT`), the PI step-size controller, fixed steps, dense records, breakpoints.
+//! step (`HINIT`), the adaptive loop (with the step-size controller of
+//! [`controller`](super::controller)), fixed steps, dense records, breakpoints.
 //!
 //! A method plugs in through [`Scheme`]: its stages, its error norm, its dense record and its
 //! controller constants. Everything else (and every error path) is common, so both methods
@@ -8,11 +9,9 @@
 use nalgebra::allocator::Allocator;
 use nalgebra::{DefaultAllocator, Dim, OVector, U1};
 
+use super::controller::{PiConstants, PiLaw, StepController, Verdict};
 use super::error::first_non_finite;
 use super::{Control, DenseSolution, DenseStep, IntegrateError, Options, Solution, Stats};
-
-/// `ln(1e-4)`: lower bound (and initial value) of `ln(facold)`.
-const LN_FACOLD_MIN: f64 = -9.210340371976182;
 
 /// Bounds of the initial dense-output reservation of an adaptive run.
 const DENSE_RESERVE_MIN: usize = 16;
@@ -149,16 +148,8 @@ where
     const DENSE_EVALS: usize;
     /// Order used by the initial-step heuristic (`h^ORDER max(|f0|, |f'|) = 0.01`).
     const HINIT_ORDER: i32;
-    /// Safety factor of the controller.
-    const SAFE: f64;
-    /// `1 / fac1`: largest shrink factor.
-    const FACC1: f64;
-    /// `1 / fac2`: `1 / largest growth factor`.
-    const FACC2: f64;
-    /// Lund stabilisation exponent.
-    const BETA: f64;
-    /// `1 / (q + 1) - 0.75 BETA` (DOPRI5) or `1 / (q + 1) - 0.2 BETA` (DOP853).
-    const EXPO1: f64;
+    /// The constants of the step-size controller ([`PiLaw`]).
+    const CONTROL: PiConstants;
 
     /// The stages of a step from `(t, y)`, `k1 = f(t, y)`, signed step `h`; `t_new` is the time
     /// of the `c = 1` stages. `check` sees every rhs value and the new state.
@@ -413,30 +404,26 @@ where
         F: FnMut(f64, &OVector<f64, D>) -> OVector<f64, D>,
         S: FnMut(&DenseStep<D, K>) -> Control,
     {
-        let (rtol, atol, h_min) = (opts.rtol, opts.atol, opts.h_min);
+        let (rtol, atol) = (opts.rtol, opts.atol);
         let count = norm_count(self.y.len(), opts.norm_components);
-        let h_max = opts.h_max.unwrap_or(span).min(span);
         // `h` is a magnitude throughout; `dir * h` is the signed step.
-        let mut h = match opts.h_init {
-            Some(h) => h,
-            None => {
-                self.stats.rhs_evals += 1;
-                hinit(
-                    f,
-                    self.t,
-                    &self.y,
-                    &self.k1,
-                    self.t1,
-                    self.dir,
-                    h_max,
-                    atol,
-                    rtol,
-                    M::HINIT_ORDER,
-                )?
-            }
-        };
-        h = h.max(h_min).min(h_max);
+        let mut control = StepController::start(PiLaw::new(M::CONTROL), opts, span, |h_max| {
+            self.stats.rhs_evals += 1;
+            hinit(
+                f,
+                self.t,
+                &self.y,
+                &self.k1,
+                self.t1,
+                self.dir,
+                h_max,
+                atol,
+                rtol,
+                M::HINIT_ORDER,
+            )
+        })?;
         if opts.dense {
+            let h = control.h();
             let est = if h > 0.0 {
                 (span / h).ceil() as usize
             } else {
@@ -454,52 +441,31 @@ where
                 ));
             }
         }
-        // ln(facold), facold = max(err_prev, 1e-4), initially 1e-4.
-        let mut ln_facold = LN_FACOLD_MIN;
-        let mut reject = false;
         let mut check = check_finite::<D>;
         loop {
-            let (h_step, t_new, last) = next_attempt(
+            let (h, t_new, last) = control.attempt(
                 self.stats.accepted + self.stats.rejected,
                 opts.max_steps,
                 self.t,
                 self.t1,
                 self.dir,
-                h,
             )?;
-            h = h_step;
             let hs = self.dir * h;
             let s = M::stages(f, self.t, &self.y, &self.k1, hs, t_new, &mut check)?;
             self.stats.rhs_evals += M::STAGE_EVALS;
-            // fac11 = err^expo1 and facold^beta come from one ln and one exp instead of two
-            // powf (ln(0) = -inf gives fac11 = 0; a NaN/inf norm is rejected below).
+            // The PI law works on ln(err): ln(0) = -inf; a NaN/inf norm is rejected.
             let ln_err = M::ln_error(hs, &self.y, &self.k1, &s, atol, rtol, count);
-            if ln_err <= 0.0 {
-                // Accepted: PI controller (Lund stabilisation).
-                let fac = ((M::EXPO1 * ln_err - M::BETA * ln_facold).exp() / M::SAFE)
-                    .clamp(M::FACC2, M::FACC1);
-                let mut h_new = h / fac;
-                ln_facold = ln_err.max(LN_FACOLD_MIN);
-                if reject {
-                    h_new = h_new.min(h);
+            match control.judge(ln_err, self.t, self.dir)? {
+                Verdict::Accept { next } => {
+                    if self.accept::<M, F, S>(f, hs, t_new, s, stop)? == Control::Stop {
+                        return Ok(self.finish(true));
+                    }
+                    if last {
+                        return Ok(self.finish(false));
+                    }
+                    control.advance(next, self.t, self.dir)?;
                 }
-                h_new = h_new.min(h_max);
-                reject = false;
-                if self.accept::<M, F, S>(f, hs, t_new, s, stop)? == Control::Stop {
-                    return Ok(self.finish(true));
-                }
-                if last {
-                    return Ok(self.finish(false));
-                }
-                let h_new = proposed_step(h_new, h_min, self.t, self.dir)?;
-                h = h_new;
-            } else {
-                // Rejected: shrink (by at most 1/fac1), never grow. NaN/inf err -> maximum shrink.
-                let fac11 = (M::EXPO1 * ln_err).exp();
-                let h_new = h / M::FACC1.min(fac11 / M::SAFE);
-                reject = true;
-                self.stats.rejected += 1;
-                h = proposed_step(h_new, h_min, self.t, self.dir)?;
+                Verdict::Reject => self.stats.rejected += 1,
             }
         }
     }
@@ -755,11 +721,6 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn controller_constants() {
-        assert_eq!(LN_FACOLD_MIN, 1e-4f64.ln());
-    }
 
     #[test]
     fn fixed_step_count_rounding() {

@@ -122,6 +122,7 @@
 //! # Ok::<(), stinv::integrate::IntegrateError>(())
 //! ```
 
+mod controller;
 mod dense;
 mod dop853;
 mod dopri5;

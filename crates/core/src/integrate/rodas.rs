@@ -42,7 +42,8 @@
 //! ‖err‖ = sqrt( (1/N) Σi ( u6_i / (atol + rtol max(|y_i|, |y_new_i|)) )² )
 //! ```
 //!
-//! and a step is accepted iff `‖err‖ <= 1`. Step sizes follow `rodas.f` (`fac1 = 5`,
+//! and a step is accepted iff `‖err‖ <= 1`. Step sizes (the controller shared with the explicit
+//! methods, with this law) follow `rodas.f` (`fac1 = 5`,
 //! `fac2 = 1/6`, `safe = 0.9`: the step shrinks at most by 5 and grows at most by 6):
 //!
 //! ```text
@@ -127,9 +128,10 @@
 use nalgebra::allocator::Allocator;
 use nalgebra::{DefaultAllocator, Dim, OMatrix, OVector, U1};
 
+use super::controller::{GustafssonLaw, StepController, Verdict};
 use super::driver::{
-    check_finite, fixed_attempt, fixed_step_count, hinit, mean_square, next_attempt, norm_count,
-    proposed_step, run_pieces, scaled, validate_run,
+    check_finite, fixed_attempt, fixed_step_count, hinit, mean_square, norm_count, run_pieces,
+    scaled, validate_run,
 };
 use super::error::first_non_finite;
 use super::{Control, IntegrateError, Options, Solution, Stats, StepRecord};
@@ -780,43 +782,34 @@ where
         J: FnMut(f64, &OVector<f64, D>, &OVector<f64, D>) -> (OMatrix<f64, D, D>, OVector<f64, D>),
         S: FnMut(&RodasStep<D>) -> Control,
     {
-        let (rtol, atol, h_min) = (opts.rtol, opts.atol, opts.h_min);
+        let (rtol, atol) = (opts.rtol, opts.atol);
         let count = norm_count(self.y.len(), opts.norm_components);
-        let h_max = opts.h_max.unwrap_or(self.span).min(self.span);
         // `h` is a magnitude throughout; `dir * h` is the signed step.
-        let mut h = match opts.h_init {
-            Some(h) => h,
-            None => {
-                self.stats.rhs_evals += 1;
-                hinit(
-                    f,
-                    self.t,
-                    &self.y,
-                    &self.fy,
-                    self.t1,
-                    self.dir,
-                    h_max,
-                    atol,
-                    rtol,
-                    HINIT_ORDER,
-                )?
-            }
-        };
-        h = h.max(h_min).min(h_max);
-        let mut reject = false;
-        let mut n_accepted = 0usize;
+        let law = GustafssonLaw::new(SAFE, FAC1, FAC2, ERRACC_MIN);
+        let mut control = StepController::start(law, opts, self.span, |h_max| {
+            self.stats.rhs_evals += 1;
+            hinit(
+                f,
+                self.t,
+                &self.y,
+                &self.fy,
+                self.t1,
+                self.dir,
+                h_max,
+                atol,
+                rtol,
+                HINIT_ORDER,
+            )
+        })?;
         let mut n_singular = 0usize;
-        let (mut h_acc, mut err_acc) = (0.0f64, 1.0f64);
         loop {
-            let (h_step, t_new, last) = next_attempt(
+            let (h, t_new, last) = control.attempt(
                 self.stats.accepted + self.stats.rejected,
                 opts.max_steps,
                 self.t,
                 self.t1,
                 self.dir,
-                h,
             )?;
-            h = h_step;
             let hs = self.dir * h;
             self.stats.lu_decompositions += 1;
             if !self.lu.factor_iteration(&self.jac, 1.0 / (hs * GAMMA)) {
@@ -826,49 +819,25 @@ where
                 if n_singular >= MAX_SINGULAR {
                     return Err(IntegrateError::SingularMatrix { t: self.t, h: hs });
                 }
-                h *= 0.5;
-                reject = true;
+                control.halve();
                 continue;
             }
             n_singular = 0;
             let s = stages(f, self.t, &self.y, &self.fy, &self.ft, &self.lu, hs, t_new)?;
             self.stats.rhs_evals += 5;
             let err = mean_square(&s.u[5], &self.y, &s.y_new, atol, rtol, count).sqrt();
-            // clamp(NaN) is NaN: a non-finite norm shrinks by FAC1.
-            let fac = if err.is_finite() {
-                (err.powf(0.25) / SAFE).clamp(FAC2, FAC1)
-            } else {
-                FAC1
-            };
-            let mut h_new = h / fac;
-            if err <= 1.0 {
-                n_accepted += 1;
-                if n_accepted > 1 {
-                    // Predictive controller of Gustafsson.
-                    let fac_gus =
-                        ((h_acc / h) * (err * err / err_acc).powf(0.25) / SAFE).clamp(FAC2, FAC1);
-                    h_new = h / fac.max(fac_gus);
+            match control.judge(err, self.t, self.dir)? {
+                Verdict::Accept { next } => {
+                    if self.accept(hs, t_new, s, on_step) == Control::Stop {
+                        return Ok(self.finish(true));
+                    }
+                    if last {
+                        return Ok(self.finish(false));
+                    }
+                    control.advance(next, self.t, self.dir)?;
+                    self.refresh(f, jac)?;
                 }
-                h_acc = h;
-                err_acc = err.max(ERRACC_MIN);
-                h_new = h_new.min(h_max);
-                if reject {
-                    h_new = h_new.min(h);
-                }
-                reject = false;
-                if self.accept(hs, t_new, s, on_step) == Control::Stop {
-                    return Ok(self.finish(true));
-                }
-                if last {
-                    return Ok(self.finish(false));
-                }
-                let h_new = proposed_step(h_new, h_min, self.t, self.dir)?;
-                self.refresh(f, jac)?;
-                h = h_new;
-            } else {
-                reject = true;
-                self.stats.rejected += 1;
-                h = proposed_step(h_new, h_min, self.t, self.dir)?;
+                Verdict::Reject => self.stats.rejected += 1,
             }
         }
     }
