@@ -1,6 +1,6 @@
 //! Uniform time grids (sampling, the iteration's check grid), with a size limit.
 
-use super::InversionError;
+use super::error::InversionError;
 
 /// The most points a uniform grid may have (10^7).
 pub const MAX_GRID_POINTS: usize = 10_000_000;

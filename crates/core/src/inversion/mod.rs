@@ -30,7 +30,7 @@
 //!   Chebyshev collocation on the window (cut at the reference's breakpoints), iterated with the
 //!   linearised zero dynamics as the preconditioner and Anderson mixing, pieces halved until
 //!   their highest Chebyshev coefficients are below `rtol` of the solution's size (see
-//!   `spectral.rs`). Where the nonlinearity is a small perturbation of the linearisation (the
+//!   `spectral/`). Where the nonlinearity is a small perturbation of the linearisation (the
 //!   cart-pole: 782 evaluations against the sweeps' 8559, and a smaller error) it is the fast
 //!   choice; where its iteration does not contract it reports a divergence, and the exact
 //!   method, whose sweeps integrate each half's own nonlinearity, is the robust one.
@@ -39,8 +39,43 @@
 //! [`StableInverse`]), so it is defined for every `t`. The default window is sized from the
 //! zero dynamics so that the tails are negligible at its ends ([`InversionOptions`]).
 
+//! # Modules
+//!
+//! The dependency graph of the modules below is acyclic; each one uses only those listed
+//! after it (leaves first, and nothing uses the dispatcher `solver`):
+//!
+//! * `error`: [`InversionError`] (no inversion module).
+//! * `options`, `grid`, `observer`, `note`: the options, the time grids, the observers and
+//!   the notes of a result (error; `note` uses options).
+//! * `monitor`: [`Termination`] and the termination test shared by both solvers
+//!   (error, observer).
+//! * `cheb_dense`: the spectral method's piecewise Chebyshev interpolant (no inversion module).
+//! * `solution`: [`Half`], the tails and [`StableInverse`] (error, grid, options, monitor,
+//!   cheb_dense).
+//! * `replay`, `report`: the open-loop check and [`InversionReport`] (solution, error, grid;
+//!   `report` also options, monitor).
+//! * `anderson`: Anderson mixing and the mixture of halves a sweep reads (solution).
+//! * `problem`: [`PicardProblem`], the boundary value problem (error, note, options,
+//!   solution).
+//! * `half_sweep`: one sweep of the problem (problem, anderson, solution, options, error).
+//! * `assemble`: the stable inverse from a solver's halves (problem, solution, replay,
+//!   monitor, options, error).
+//! * `sweeps`: the exact and the paper's method (problem, half_sweep, anderson, monitor,
+//!   assemble, grid, observer, options, solution, error).
+//! * `spectral`: the spectral method (problem, anderson, monitor, cheb_dense, assemble,
+//!   solution, observer, options, error), with `spectral::collocation`, the mesh and the
+//!   factored linear problem on it (no inversion module).
+//! * `solver`: [`invert`], the dispatcher (problem, sweeps, spectral, assemble, note,
+//!   observer, options, solution, error).
+
+mod anderson;
+mod assemble;
+mod cheb_dense;
 mod error;
 mod grid;
+mod half_sweep;
+mod monitor;
+mod note;
 mod observer;
 mod options;
 mod problem;
@@ -49,14 +84,16 @@ mod report;
 mod solution;
 mod solver;
 mod spectral;
+mod sweeps;
 
 pub use error::InversionError;
 pub use grid::{check_grid, uniform_grid, MAX_GRID_POINTS};
+pub use monitor::Termination;
 pub use observer::{Cancellable, IterationInfo, NoObserver, Observer};
 pub use options::{Integrator, InversionOptions, Method, MIN_RTOL, STIFF};
 pub use problem::{Part, PicardProblem};
 pub use replay::{replay, Replay, MAX_REPLAY_SEGMENTS, REPLAY_GROWTH, REPLAY_MAX_STEPS};
 pub use report::InversionReport;
-pub use solution::{DesiredPoint, EvalHint, Half, PointOf, Samples, StableInverse, Termination};
+pub use solution::{DesiredPoint, EvalHint, Half, PointOf, Samples, StableInverse};
 pub use solver::invert;
 pub use spectral::MAX_PIECES;

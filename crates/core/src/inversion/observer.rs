@@ -1,6 +1,8 @@
 //! Observers of the Picard iteration (the CLI's progress line and Python callbacks are
 //! observers).
 
+use super::error::InversionError;
+
 /// What an observer sees after each iteration.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct IterationInfo {
@@ -30,14 +32,14 @@ pub trait Observer {
     }
 }
 
-/// Report an iteration to `observer`: [`InversionError::Cancelled`](crate::inversion::InversionError::Cancelled)
+/// Report an iteration to `observer`: [`InversionError::Cancelled`]
 /// when it asks to stop (both solvers' loops end through this).
 pub(crate) fn report(
     observer: &mut dyn Observer,
     info: IterationInfo,
-) -> Result<(), crate::inversion::InversionError> {
+) -> Result<(), InversionError> {
     if observer.observe(&info).is_break() {
-        return Err(crate::inversion::InversionError::Cancelled {
+        return Err(InversionError::Cancelled {
             iteration: info.iteration,
         });
     }

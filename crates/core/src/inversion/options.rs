@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::InversionError;
+use super::error::InversionError;
 use crate::reference::Reference;
 
 crate::named_enum! {

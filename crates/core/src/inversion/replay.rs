@@ -3,8 +3,9 @@
 use nalgebra::allocator::Allocator;
 use nalgebra::{DefaultAllocator, OVector};
 
+use super::error::InversionError;
 use super::grid::named_grid;
-use super::{EvalHint, InversionError, StableInverse};
+use super::solution::{EvalHint, StableInverse};
 use crate::integrate::{dop853, Control, DenseStep, IntegrateError, Options};
 use crate::linalg::split::eigenvalues;
 use crate::reference::{integration_breakpoints, Reference};

@@ -6,7 +6,10 @@ use nalgebra::allocator::Allocator;
 use nalgebra::DefaultAllocator;
 use serde::Serialize;
 
-use super::{Integrator, InversionError, Method, StableInverse, Termination};
+use super::error::InversionError;
+use super::monitor::Termination;
+use super::options::{Integrator, Method};
+use super::solution::StableInverse;
 use crate::reference::Reference;
 use crate::system::NormalForm;
 

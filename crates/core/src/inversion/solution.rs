@@ -4,24 +4,14 @@
 use nalgebra::allocator::Allocator;
 use nalgebra::{DMatrix, DVector, DefaultAllocator, Dim, OMatrix, OVector, U1};
 
+use super::cheb_dense::ChebDense;
+use super::error::InversionError;
 use super::grid::{named_grid, uniform_grid};
-use super::{Integrator, InversionError, Method};
+use super::monitor::Termination;
+use super::options::{Integrator, Method};
 use crate::integrate::DenseSolution;
 use crate::reference::Reference;
 use crate::system::{Jet, NormalForm, SystemError};
-
-crate::named_enum! {
-    /// Why the iteration ended.
-    pub enum Termination: "termination" {
-        /// The change fell below the threshold.
-        Converged = "converged",
-        /// The change stopped contracting within `1e3 x tol` of the threshold, at the sweeps'
-        /// own integration error (the noise floor): converged as far as the tolerances allow.
-        NoiseFloor = "noise_floor",
-        /// The iteration cap was reached (only returned with `accept_unconverged`).
-        IterationCap = "iteration_cap",
-    }
-}
 
 /// One half of the split solution (`z1` or `z2`): the dense output of a sweep, zero outside its
 /// span (step 1 of the paper: `z1^0 = 0`).
@@ -49,7 +39,7 @@ where
     /// A DOP853 sweep (7th-order extension).
     Dop853(DenseSolution<D, 8>),
     /// The spectral method's piecewise Chebyshev interpolant (all components).
-    Chebyshev(super::spectral::ChebDense<D>),
+    Chebyshev(ChebDense<D>),
 }
 
 impl<D: Dim> Half<D>
