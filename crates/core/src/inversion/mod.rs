@@ -38,11 +38,12 @@
 //! Outside the window the inverse continues along the linearised manifolds (the tails, see
 //! [`StableInverse`]), so it is defined for every `t`. The default window is sized from the
 //! zero dynamics so that the tails are negligible at its ends ([`InversionOptions`]).
-
+//!
 //! # Modules
 //!
-//! The dependency graph of the modules below is acyclic; each one uses only those listed
-//! after it (leaves first, and nothing uses the dispatcher `solver`):
+//! The dependency graph of the modules below is acyclic: each one uses (in parentheses) only
+//! modules listed before it, and nothing uses the dispatcher `solver` (doc links to the public
+//! re-exports, such as [`invert`] from the options, aside):
 //!
 //! * `error`: [`InversionError`] (no inversion module).
 //! * `options`, `grid`, `observer`, `note`: the options, the time grids, the observers and
@@ -52,8 +53,8 @@
 //! * `cheb_dense`: the spectral method's piecewise Chebyshev interpolant (no inversion module).
 //! * `solution`: [`Half`], the tails and [`StableInverse`] (error, grid, options, monitor,
 //!   cheb_dense).
-//! * `replay`, `report`: the open-loop check and [`InversionReport`] (solution, error, grid;
-//!   `report` also options, monitor).
+//! * `replay`: the open-loop check (solution, grid, error).
+//! * `report`: [`InversionReport`] (solution, monitor, options, error).
 //! * `anderson`: Anderson mixing and the mixture of halves a sweep reads (solution).
 //! * `problem`: [`PicardProblem`], the boundary value problem (error, note, options,
 //!   solution).
