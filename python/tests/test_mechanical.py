@@ -302,7 +302,8 @@ def test_every_result_has_the_generic_names():
         assert r.x.shape[1] == len(r.state_names) and r.w.shape[1] == len(r.internal_names)
         assert r.t.shape == r.y_d.shape == r.u_d.shape
         a, b = r.output_window
-        assert a <= r.t[0] and r.t[-1] <= b + 1e-9
+        # The round grid t = k dt covers the output window, its ends rounded out.
+        assert r.t[0] <= a < r.t[0] + 0.01 and r.t[-1] - 0.01 < b <= r.t[-1]
     assert robot.state_names[:5] == ("x_p", "y_p", "theta_l", "theta_r", "theta_p")
 
 
