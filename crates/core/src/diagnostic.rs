@@ -156,9 +156,34 @@ impl Diagnosis {
 }
 
 /// An error that can say what it means to a front end.
-pub trait Diagnose {
-    /// The category, message and fields of this error.
-    fn diagnose(&self) -> Diagnosis;
+///
+/// A plant's own error type implements it (the bound of
+/// [`Plant::Error`](crate::system::Plant::Error) and
+/// [`Mechanical::Error`](crate::plants::Mechanical::Error)); the provided method calls every
+/// such error [`Category::Numerical`] (it failed during an evaluation), so
+/// `impl Diagnose for MyError {}` is enough, and a `diagnose` of one's own names the category
+/// and the offending values:
+///
+/// ```
+/// use stinv::diagnostic::{Category, Diagnose, Diagnosis, Field};
+///
+/// #[derive(Debug, Clone, thiserror::Error)]
+/// #[error("friction coefficient {0} must be >= 0")]
+/// struct Friction(f64);
+///
+/// impl Diagnose for Friction {
+///     fn diagnose(&self) -> Diagnosis {
+///         Diagnosis::new(Category::Parameter, self).named("friction", Field::Float(self.0))
+///     }
+/// }
+/// assert_eq!(Friction(-1.0).diagnose().category, Category::Parameter);
+/// ```
+pub trait Diagnose: Display {
+    /// The category, message and fields of this error (default: a numerical failure, with the
+    /// error's message and no fields).
+    fn diagnose(&self) -> Diagnosis {
+        Diagnosis::new(Category::Numerical, self)
+    }
 }
 
 impl Diagnose for Infallible {
@@ -392,11 +417,12 @@ impl<E: std::error::Error + Diagnose> Diagnose for MechanicalError<E> {
     }
 }
 
-impl Diagnose for SystemError {
-    /// The boxed implementation's own diagnosis when it is one of the core's plants; any other
-    /// implementation's error is numerical (it failed during an evaluation).
+impl Diagnose for crate::system::StateLengthError {
+    /// A state vector of the wrong length given to a plant chosen at run time.
     fn diagnose(&self) -> Diagnosis {
-        diagnose_dyn(self.inner()).unwrap_or_else(|| Diagnosis::new(Category::Numerical, self))
+        Diagnosis::new(Category::Option, self)
+            .with("got", Field::Int(self.got))
+            .with("states", Field::Int(self.states))
     }
 }
 

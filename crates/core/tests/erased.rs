@@ -209,3 +209,91 @@ fn the_robot_capability_is_found_through_the_erased_system() {
     assert!(robot.rhs(&[0.0; 3], 0.0).is_err());
     assert_eq!(robot.rhs(&[0.0; 10], 0.0).unwrap(), vec![0.0; 10]);
 }
+
+/// A user's own model error, with its own diagnosis: the cart leaves its rail.
+#[derive(Debug, Clone, thiserror::Error)]
+#[error("the cart left its rail: x = {x} beyond +-{limit}")]
+struct Rail {
+    x: f64,
+    limit: f64,
+}
+
+impl stinv::diagnostic::Diagnose for Rail {
+    fn diagnose(&self) -> stinv::diagnostic::Diagnosis {
+        use stinv::diagnostic::{Category, Diagnosis, Field};
+        Diagnosis::new(Category::Trajectory, self).named("x", Field::Float(self.x))
+    }
+}
+
+/// The user's cart-pole on a rail of half-length `limit`.
+#[derive(Debug, Clone)]
+struct OnRail {
+    cart_pole: MyCartPole,
+    limit: f64,
+}
+
+impl Mechanical for OnRail {
+    type Dof = U2;
+    type Error = Rail;
+    fn dof(&self) -> U2 {
+        Const
+    }
+    fn mass<T: Scalar>(&self, q: &OVector<T, U2>) -> Result<OMatrix<T, U2, U2>, Self::Error> {
+        let x = q[0].re();
+        if x.abs() > self.limit {
+            return Err(Rail {
+                x,
+                limit: self.limit,
+            });
+        }
+        let Ok(m) = self.cart_pole.mass(q);
+        Ok(m)
+    }
+    fn forces<T: Scalar>(
+        &self,
+        q: &OVector<T, U2>,
+        dq: &OVector<T, U2>,
+    ) -> Result<OVector<T, U2>, Self::Error> {
+        let Ok(f) = self.cart_pole.forces(q, dq);
+        Ok(f)
+    }
+    fn input<T: Scalar>(&self, q: &OVector<T, U2>) -> Result<OVector<T, U2>, Self::Error> {
+        let Ok(b) = self.cart_pole.input(q);
+        Ok(b)
+    }
+    fn output(&self) -> OVector<f64, U2> {
+        self.cart_pole.output()
+    }
+}
+
+#[test]
+fn a_users_own_model_error_keeps_its_category_through_the_layers() {
+    use stinv::diagnostic::{Category, Diagnose, Field};
+    let on_rail = MechanicalPlant::new(OnRail {
+        cart_pole: MyCartPole { pole_mass: 0.1 },
+        limit: 0.4,
+    })
+    .expect("a regular cart-pole");
+    // Within the rail: the inverse of the free cart-pole.
+    let short = Trajectory::septic(1.0, 2.5, 0.0, 0.3).unwrap();
+    let inside = stinv::invert(&on_rail, &short).unwrap();
+    let free = stinv::invert(&plant(0.1), &short).unwrap();
+    assert_eq!(inside.eval(1.7).unwrap().u, free.eval(1.7).unwrap().u);
+    // A move of 1 m leaves the rail: the user's error, boxed inside the inversion's error (a
+    // MechanicalError<Rail> in a SystemError), is the user's category with the user's field,
+    // not the "numerical" of an unknown type. Through the erased system as well.
+    let long = Trajectory::septic(1.0, 2.5, 0.0, 1.0).unwrap();
+    let e = stinv::invert(&on_rail, &long).unwrap_err();
+    let d = e.diagnose();
+    assert_eq!(d.category, Category::Trajectory, "{e}");
+    assert!(
+        matches!(d.field("value"), Some(Field::Float(x)) if x.abs() > 0.4),
+        "{d:?}"
+    );
+    assert!(e.to_string().contains("left its rail"), "{e}");
+    let erased: Arc<dyn DynSystem> = Arc::new(on_rail);
+    let e = erased
+        .invert(&long, &InversionOptions::default(), &mut NoObserver)
+        .unwrap_err();
+    assert_eq!(e.diagnose().category, Category::Trajectory, "{e}");
+}

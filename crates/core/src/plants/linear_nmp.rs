@@ -28,6 +28,13 @@ pub enum LinearNmpError {
     SingularQ,
 }
 
+impl crate::diagnostic::Diagnose for LinearNmpError {
+    /// A description that has no relative degree or no equilibrium.
+    fn diagnose(&self) -> crate::diagnostic::Diagnosis {
+        crate::diagnostic::Diagnosis::new(crate::diagnostic::Category::Parameter, self)
+    }
+}
+
 /// The linear test system (see the module docs).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LinearNmp {

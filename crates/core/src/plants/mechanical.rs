@@ -84,8 +84,10 @@ pub type MechInternal<M> = DimDiff<MechState<M>, U2>;
 pub trait Mechanical {
     /// The number of coordinates `n` (`Const<n>`, or `Dyn` for a plant known at run time).
     type Dof: Dim + DimSub<U1> + DimMul<U2, Output: DimSub<U2>>;
-    /// The model's own error type (use [`std::convert::Infallible`] when nothing can fail).
-    type Error: std::error::Error + Clone + Send + Sync + 'static;
+    /// The model's own error type (use [`std::convert::Infallible`] when nothing can fail); its
+    /// [`Diagnose`](crate::diagnostic::Diagnose) says what a failure means to a front end
+    /// (`impl Diagnose for MyError {}`: numerical).
+    type Error: std::error::Error + crate::diagnostic::Diagnose + Clone + Send + Sync + 'static;
 
     /// The value of `n`.
     fn dof(&self) -> Self::Dof;

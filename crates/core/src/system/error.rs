@@ -4,29 +4,53 @@ use std::error::Error;
 use std::fmt;
 use std::sync::Arc;
 
+use crate::diagnostic::{Diagnose, Diagnosis};
+
 /// An error reported by a plant or normal-form implementation, kept whole by the layers above:
 /// its message and sources, and its type (recover it with [`SystemError::downcast_ref`]).
 ///
 /// Every implementation has its own error type ([`crate::plants::robot::ModelError`],
 /// [`crate::plants::MechanicalError`], ...); the inversion and the simulation box it here so
 /// that their own error enums do not depend on the system's type.
+///
+/// The error keeps its [`Diagnose`] implementation, the one its type has where it is boxed, so
+/// that a front end categorises any implementation's error, a user's own
+/// `MechanicalError<MyError>` as well as the core's.
 #[derive(Clone)]
-pub struct SystemError(Arc<dyn Error + Send + Sync + 'static>);
+pub struct SystemError(Arc<dyn Boxed>);
+
+/// What a boxed error keeps: the error and its diagnosis.
+trait Boxed: Error + Diagnose + Send + Sync + 'static {
+    fn as_error(&self) -> &(dyn Error + Send + Sync + 'static);
+}
+
+impl<E: Error + Diagnose + Send + Sync + 'static> Boxed for E {
+    fn as_error(&self) -> &(dyn Error + Send + Sync + 'static) {
+        self
+    }
+}
 
 impl SystemError {
     /// Box an implementation's error.
-    pub fn new<E: Error + Send + Sync + 'static>(error: E) -> Self {
+    pub fn new<E: Error + Diagnose + Send + Sync + 'static>(error: E) -> Self {
         Self(Arc::new(error))
     }
 
     /// The implementation's error, if it is an `E`.
     pub fn downcast_ref<E: Error + 'static>(&self) -> Option<&E> {
-        self.0.downcast_ref::<E>()
+        self.0.as_error().downcast_ref::<E>()
     }
 
     /// The implementation's error.
     pub fn inner(&self) -> &(dyn Error + Send + Sync + 'static) {
-        self.0.as_ref()
+        self.0.as_error()
+    }
+}
+
+impl Diagnose for SystemError {
+    /// The boxed error's own diagnosis, by the implementation its type had where it was boxed.
+    fn diagnose(&self) -> Diagnosis {
+        self.0.diagnose()
     }
 }
 

@@ -49,8 +49,9 @@ pub use crate::linalg::Scalar;
 pub trait Plant {
     /// The state dimension (`Const<N>` or `Dyn`).
     type State: Dim;
-    /// The implementation's own error type.
-    type Error: std::error::Error + Clone + Send + Sync + 'static;
+    /// The implementation's own error type; its [`Diagnose`](crate::diagnostic::Diagnose)
+    /// says what a failure means to a front end (`impl Diagnose for MyError {}`: numerical).
+    type Error: std::error::Error + crate::diagnostic::Diagnose + Clone + Send + Sync + 'static;
 
     /// The state dimension's value.
     fn state_dim(&self) -> Self::State;
