@@ -58,7 +58,7 @@ use crate::simulate::{SimIntegrator, SimOptions};
 mod system;
 
 pub use system::{
-    CartPoleSection, LinearSection, RobotSection, SystemKind, SystemSpec, VectorSpec,
+    CartPoleSection, LinearSection, RobotSection, SystemKind, SystemSection, SystemSpec, VectorSpec,
 };
 
 /// The largest configuration file read (4 MiB); larger files are refused before reading.
@@ -610,7 +610,7 @@ impl Config {
 
     /// A mechanical plant other than the robot takes no model variant and no top-level
     /// `[parameters]` (the robot's legacy table), in `[system]` or in `[plant]`.
-    fn check_no_robot_fields(&self) -> Result<(), ConfigError> {
+    pub(crate) fn check_no_robot_fields(&self) -> Result<(), ConfigError> {
         let kind = self.system.kind();
         let not_for = |field: &str| ConfigError::Section {
             section: "system",
@@ -640,36 +640,7 @@ impl Config {
     /// As the builders of each kind ([`Config::robot`], [`Config::cart_pole`],
     /// [`Config::mechanical_spec`], [`Config::linear_plant`], [`Config::discrete_plant`]).
     pub fn check_system(&self, role: Role, build: bool) -> Result<(), ConfigError> {
-        match self.system.kind() {
-            SystemKind::Robot => self.robot(role).map(drop),
-            SystemKind::CartPole => {
-                self.check_no_robot_fields()?;
-                self.cart_pole(role).map(drop)
-            }
-            SystemKind::Linear => {
-                self.check_no_robot_fields()?;
-                if !self.plant.is_empty() {
-                    return Err(ConfigError::Section {
-                        section: "plant",
-                        message: "kind 'linear' takes no [plant] overrides: the simulated plant is the model".into(),
-                    });
-                }
-                match (role, self.discrete_plant()?) {
-                    (Role::Plant, _) | (Role::Model, Some(_)) => Ok(()),
-                    (Role::Model, None) => self.linear_plant().map(drop),
-                }
-            }
-            SystemKind::Mechanical => {
-                self.check_no_robot_fields()?;
-                match (build, role) {
-                    (true, Role::Model) => self.mechanical_plant(role).map(drop),
-                    (true, Role::Plant) if !self.plant.parameters.is_empty() => {
-                        self.mechanical_plant(role).map(drop)
-                    }
-                    _ => self.mechanical_spec(role).map(drop),
-                }
-            }
-        }
+        self.system.section().check(self, role, build)
     }
 
     /// Validate every section.

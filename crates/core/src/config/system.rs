@@ -4,29 +4,16 @@
 
 use std::collections::BTreeMap;
 
-use serde::de::{DeserializeOwned, Error as _};
+use std::sync::Arc;
+
+use serde::de::Error as _;
 use serde::{Deserialize, Deserializer, Serialize};
 
-use super::ConfigError;
+use super::{Config, ConfigError, Role};
 use crate::plants::expression::MechanicalSpec;
 use crate::plants::linear::{delay, StateSpace};
 use crate::plants::robot::Variant;
-
-crate::named_enum! {
-    /// The kinds of system a configuration can select.
-    #[derive(Default)]
-    pub enum SystemKind: "system kind" {
-        /// The paper's flexible-joint robot on a wobbly platform.
-        #[default]
-        Robot = "robot",
-        /// The cart-pole (output: the cart position).
-        CartPole = "cart-pole",
-        /// A linear plant, from `num`/`den` or `A`/`B`/`C`/`D`; discrete with `dt`.
-        Linear = "linear",
-        /// A mechanical plant given as expressions ([`MechanicalSpec`]).
-        Mechanical = "mechanical",
-    }
-}
+use crate::system::DynSystem;
 
 /// A column `B` or a row `C`, flat (`[b1, b2]`) or nested (`[[b1], [b2]]`, `[[c1, c2]]`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -179,20 +166,98 @@ impl LinearSection {
     }
 }
 
-/// `[system]`: which plant, and its own keys (see the [module documentation](self)).
-///
-/// Serialised with `kind` as the tag; read with `kind` defaulting to `"robot"`.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-#[serde(tag = "kind", rename_all = "kebab-case")]
-pub enum SystemSpec {
+/// What a configuration does with one kind's `[system]` section: the one trait a new kind
+/// implements (with its section struct), next to its line in the registry of kinds.
+pub trait SystemSection {
+    /// The parameters by name (`None` for a kind that has none).
+    fn parameters(&self) -> Option<&BTreeMap<String, f64>>;
+    /// The parameters by name, to change.
+    fn parameters_mut(&mut self) -> Option<&mut BTreeMap<String, f64>>;
+    /// The system of `role` (the model, or the simulated plant with `cfg`'s `[plant]`
+    /// overrides), built once.
+    ///
+    /// # Errors
+    /// [`ConfigError`] for invalid parameters or a description without a normal form.
+    fn system(&self, cfg: &Config, role: Role) -> Result<Arc<dyn DynSystem>, ConfigError>;
+    /// Check the system of `role` (with `build`, as far as building it; without, without
+    /// compiling expressions: whoever builds it next reports those errors).
+    ///
+    /// # Errors
+    /// As [`system`](Self::system).
+    fn check(&self, cfg: &Config, role: Role, build: bool) -> Result<(), ConfigError>;
+}
+
+/// The registry of system kinds: one line per kind, `Variant = "name" => Section`, from which
+/// [`SystemKind`], [`SystemSpec`], its `kind`, `section` and reading by `kind` follow.
+macro_rules! system_kinds {
+    ($( $(#[$doc:meta])* $variant:ident = $name:literal => $section:ty ),+ $(,)?) => {
+        crate::named_enum! {
+            /// The kinds of system a configuration can select.
+            pub enum SystemKind: "system kind" {
+                $( $(#[$doc])* $variant = $name ),+
+            }
+        }
+
+        /// `[system]`: which plant, and its own keys. An enum tagged by `kind`, each kind a
+        /// struct of only its own keys, so that serde refuses a key of another kind (`num` for
+        /// the robot, `variant` for a linear plant) with the list of the keys the kind takes.
+        ///
+        /// Serialised with `kind` as the tag; read with `kind` defaulting to `"robot"`.
+        #[derive(Debug, Clone, PartialEq, Serialize)]
+        #[serde(tag = "kind")]
+        pub enum SystemSpec {
+            $( $(#[$doc])* #[serde(rename = $name)] $variant($section) ),+
+        }
+
+        impl SystemSpec {
+            /// The kind.
+            pub fn kind(&self) -> SystemKind {
+                match self {
+                    $( SystemSpec::$variant(_) => SystemKind::$variant ),+
+                }
+            }
+
+            /// The section, as what a configuration does with it.
+            pub fn section(&self) -> &dyn SystemSection {
+                match self {
+                    $( SystemSpec::$variant(s) => s ),+
+                }
+            }
+
+            /// The section, to change.
+            pub fn section_mut(&mut self) -> &mut dyn SystemSection {
+                match self {
+                    $( SystemSpec::$variant(s) => s ),+
+                }
+            }
+
+            /// The section of `kind` read from a table without its `kind`.
+            fn read<E: serde::de::Error>(kind: SystemKind, rest: serde_json::Value) -> Result<Self, E> {
+                let fail = |e: serde_json::Error| E::custom(format!("kind '{kind}': {e}"));
+                Ok(match kind {
+                    $( SystemKind::$variant => SystemSpec::$variant(serde_json::from_value(rest).map_err(fail)?) ),+
+                })
+            }
+        }
+    };
+}
+
+system_kinds! {
+    /// The paper's flexible-joint robot on a wobbly platform.
+    Robot = "robot" => RobotSection,
+    /// The cart-pole (output: the cart position).
+    CartPole = "cart-pole" => CartPoleSection,
+    /// A linear plant, from `num`/`den` or `A`/`B`/`C`/`D`; discrete with `dt`.
+    Linear = "linear" => LinearSection,
+    /// A mechanical plant given as expressions ([`MechanicalSpec`]).
+    Mechanical = "mechanical" => MechanicalSpec,
+}
+
+impl Default for SystemKind {
     /// The paper's robot.
-    Robot(RobotSection),
-    /// The cart-pole.
-    CartPole(CartPoleSection),
-    /// A linear plant.
-    Linear(LinearSection),
-    /// A mechanical plant given as expressions.
-    Mechanical(MechanicalSpec),
+    fn default() -> Self {
+        SystemKind::Robot
+    }
 }
 
 impl Default for SystemSpec {
@@ -203,34 +268,14 @@ impl Default for SystemSpec {
 }
 
 impl SystemSpec {
-    /// The kind.
-    pub fn kind(&self) -> SystemKind {
-        match self {
-            SystemSpec::Robot(_) => SystemKind::Robot,
-            SystemSpec::CartPole(_) => SystemKind::CartPole,
-            SystemSpec::Linear(_) => SystemKind::Linear,
-            SystemSpec::Mechanical(_) => SystemKind::Mechanical,
-        }
-    }
-
     /// The parameters by name (`None` for a linear plant, which has none).
     pub fn parameters(&self) -> Option<&BTreeMap<String, f64>> {
-        match self {
-            SystemSpec::Robot(r) => Some(&r.parameters),
-            SystemSpec::CartPole(c) => Some(&c.parameters),
-            SystemSpec::Mechanical(m) => Some(&m.parameters),
-            SystemSpec::Linear(_) => None,
-        }
+        self.section().parameters()
     }
 
     /// The parameters by name, to change (`None` for a linear plant).
     pub fn parameters_mut(&mut self) -> Option<&mut BTreeMap<String, f64>> {
-        match self {
-            SystemSpec::Robot(r) => Some(&mut r.parameters),
-            SystemSpec::CartPole(c) => Some(&mut c.parameters),
-            SystemSpec::Mechanical(m) => Some(&mut m.parameters),
-            SystemSpec::Linear(_) => None,
-        }
+        self.section_mut().parameters_mut()
     }
 
     /// The linear section, if the plant is linear.
@@ -260,19 +305,88 @@ impl<'de> Deserialize<'de> for SystemSpec {
             None => SystemKind::Robot,
             Some(k) => SystemKind::deserialize(k).map_err(D::Error::custom)?,
         };
-        let rest = serde_json::Value::Object(table);
-        fn read<T: DeserializeOwned, E: serde::de::Error>(
-            kind: SystemKind,
-            rest: serde_json::Value,
-        ) -> Result<T, E> {
-            serde_json::from_value(rest).map_err(|e| E::custom(format!("kind '{kind}': {e}")))
+        SystemSpec::read(kind, serde_json::Value::Object(table))
+    }
+}
+
+impl SystemSection for RobotSection {
+    fn parameters(&self) -> Option<&BTreeMap<String, f64>> {
+        Some(&self.parameters)
+    }
+    fn parameters_mut(&mut self) -> Option<&mut BTreeMap<String, f64>> {
+        Some(&mut self.parameters)
+    }
+    fn system(&self, cfg: &Config, role: Role) -> Result<Arc<dyn DynSystem>, ConfigError> {
+        Ok(Arc::new(cfg.robot(role)?.plant()))
+    }
+    fn check(&self, cfg: &Config, role: Role, _build: bool) -> Result<(), ConfigError> {
+        cfg.robot(role).map(drop)
+    }
+}
+
+impl SystemSection for CartPoleSection {
+    fn parameters(&self) -> Option<&BTreeMap<String, f64>> {
+        Some(&self.parameters)
+    }
+    fn parameters_mut(&mut self) -> Option<&mut BTreeMap<String, f64>> {
+        Some(&mut self.parameters)
+    }
+    fn system(&self, cfg: &Config, role: Role) -> Result<Arc<dyn DynSystem>, ConfigError> {
+        Ok(Arc::new(cfg.cart_pole(role)?.plant()?))
+    }
+    fn check(&self, cfg: &Config, role: Role, _build: bool) -> Result<(), ConfigError> {
+        cfg.check_no_robot_fields()?;
+        cfg.cart_pole(role).map(drop)
+    }
+}
+
+impl SystemSection for LinearSection {
+    fn parameters(&self) -> Option<&BTreeMap<String, f64>> {
+        None
+    }
+    fn parameters_mut(&mut self) -> Option<&mut BTreeMap<String, f64>> {
+        None
+    }
+    fn system(&self, cfg: &Config, _role: Role) -> Result<Arc<dyn DynSystem>, ConfigError> {
+        Ok(Arc::new(cfg.linear_plant()?))
+    }
+    fn check(&self, cfg: &Config, role: Role, _build: bool) -> Result<(), ConfigError> {
+        cfg.check_no_robot_fields()?;
+        if !cfg.plant.is_empty() {
+            return Err(ConfigError::Section {
+                section: "plant",
+                message:
+                    "kind 'linear' takes no [plant] overrides: the simulated plant is the model"
+                        .into(),
+            });
         }
-        Ok(match kind {
-            SystemKind::Robot => SystemSpec::Robot(read(kind, rest)?),
-            SystemKind::CartPole => SystemSpec::CartPole(read(kind, rest)?),
-            SystemKind::Linear => SystemSpec::Linear(read(kind, rest)?),
-            SystemKind::Mechanical => SystemSpec::Mechanical(read(kind, rest)?),
-        })
+        match (role, cfg.discrete_plant()?) {
+            (Role::Plant, _) | (Role::Model, Some(_)) => Ok(()),
+            (Role::Model, None) => cfg.linear_plant().map(drop),
+        }
+    }
+}
+
+impl SystemSection for MechanicalSpec {
+    fn parameters(&self) -> Option<&BTreeMap<String, f64>> {
+        Some(&self.parameters)
+    }
+    fn parameters_mut(&mut self) -> Option<&mut BTreeMap<String, f64>> {
+        Some(&mut self.parameters)
+    }
+    fn system(&self, cfg: &Config, role: Role) -> Result<Arc<dyn DynSystem>, ConfigError> {
+        Ok(cfg.mechanical_spec(role)?.system()?)
+    }
+    fn check(&self, cfg: &Config, role: Role, build: bool) -> Result<(), ConfigError> {
+        cfg.check_no_robot_fields()?;
+        match (build, role) {
+            (true, Role::Model) => cfg.mechanical_plant(role).map(drop),
+            // A plant without overrides is the model: compiled once.
+            (true, Role::Plant) if !cfg.plant.parameters.is_empty() => {
+                cfg.mechanical_plant(role).map(drop)
+            }
+            _ => cfg.mechanical_spec(role).map(drop),
+        }
     }
 }
 

@@ -35,12 +35,7 @@ pub use crate::system::{DynInverse, DynSystem, Row, SampleGrid};
 /// # Errors
 /// [`ConfigError`] for invalid parameters, or a plant the expressions do not describe.
 pub fn system_from_config(cfg: &Config, role: Role) -> Result<Arc<dyn DynSystem>, ConfigError> {
-    Ok(match cfg.system.kind() {
-        SystemKind::Robot => Arc::new(cfg.robot(role)?.plant()),
-        SystemKind::CartPole => Arc::new(cfg.cart_pole(role)?.plant()?),
-        SystemKind::Linear => Arc::new(cfg.linear_plant()?),
-        SystemKind::Mechanical => cfg.mechanical_spec(role)?.system()?,
-    })
+    cfg.system.section().system(cfg, role)
 }
 
 /// Everything a closed-loop run needs.

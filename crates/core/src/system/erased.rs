@@ -463,7 +463,7 @@ impl dyn DynInverse {
         Ok(SampleGrid { times, check })
     }
 
-    /// [`sample_grid_over`](Self::sample_grid_over) the output window.
+    /// `sample_grid_over` the output window.
     ///
     /// # Errors
     /// As [`round_grid`](crate::inversion::round_grid).
