@@ -280,3 +280,38 @@ fn a_zero_on_the_unit_circle_exits_3() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+#[test]
+fn the_stream_splits_the_zeros_with_the_configured_tolerance() {
+    // (z + 1.000001) / (z^2 - 0.25): a zero 1e-6 outside the unit circle. Split with the
+    // default tolerance (1e-8) it streams; with `[solver] hyperbolicity_tol = 1e-5` the zero
+    // counts as on the circle, for the stream as for `stinv invert` (exit 3 both).
+    let plant =
+        "[system]\nkind = \"linear\"\nnum = [1.0, 1.000001]\nden = [1.0, 0.0, -0.25]\ndt = 0.01\n";
+    let out = stream(&config("near", plant), "5", "1\n2\n");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let strict = format!("{plant}[solver]\nhyperbolicity_tol = 1e-5\n");
+    let path = config("near-strict", &strict);
+    let out = stream(&path, "5", "1\n");
+    assert_eq!(
+        out.status.code(),
+        Some(3),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let invert = Command::new(env!("CARGO_BIN_EXE_stinv"))
+        .args(["invert", "--quiet", "--config"])
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert_eq!(
+        invert.status.code(),
+        Some(3),
+        "{}",
+        String::from_utf8_lossy(&invert.stderr)
+    );
+}

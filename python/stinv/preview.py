@@ -47,6 +47,10 @@ class PreviewInverse:
         models (``c2d`` results included) are accepted.
     preview : int
         The preview ``N`` in samples, at least the plant's delay.
+    hyperbolicity_tol : float, optional
+        A zero within this distance of the unit circle counts as on it (default 1e-8, as
+        :func:`stinv.stable_inverse` on a discrete plant; ``[solver] hyperbolicity_tol`` for
+        ``stinv stream``).
 
     Raises
     ------
@@ -55,7 +59,8 @@ class PreviewInverse:
         ``preview`` that is no integer, is below the plant's delay or above 1e6
         (``name == "preview"``, ``value`` the preview given).
     HyperbolicityError
-        For a plant with a zero on (or within 1e-8 of) the unit circle: no stable inverse.
+        For a plant with a zero on (or within ``hyperbolicity_tol`` of) the unit circle: no
+        stable inverse.
 
     Examples
     --------
@@ -68,13 +73,14 @@ class PreviewInverse:
     0.0
     """
 
-    def __init__(self, system: Any, preview: int) -> None:
+    def __init__(self, system: Any, preview: int, *, hyperbolicity_tol: float | None = None) -> None:
         if isinstance(preview, bool) or not isinstance(preview, (int, np.integer)) or preview < 0:
             raise _preview_error(preview, "must be a non-negative integer (samples)")
         if preview > sys.maxsize:  # beyond what the core takes; it checks its own limit
             raise _preview_error(preview, "is too long (at most 1e6 samples)")
         self.system = _discrete(system)
-        self._handle = _core.PreviewInverse(self.system._handle, int(preview))
+        tol = None if hyperbolicity_tol is None else float(hyperbolicity_tol)
+        self._handle = _core.PreviewInverse(self.system._handle, int(preview), tol)
 
     @property
     def preview(self) -> int:

@@ -146,3 +146,16 @@ def test_the_offline_preview_of_a_continuous_plant_costs_e_to_the_minus_sigma_t(
     with pytest.raises(stinv.OptionError) as e:
         stinv.stable_inverse(preview=1.0)  # the robot: no preview inverse yet
     assert e.value.name == "preview"
+
+
+def test_the_zeros_are_split_with_the_given_tolerance():
+    # A zero 1e-6 outside the unit circle: hyperbolic with the default 1e-8, on the circle with
+    # 1e-5 (as stable_inverse on the same plant with the same hyperbolicity_tol).
+    plant = stinv.LinearSystem.from_tf([1.0, 1.000001], [1.0, 0.0, -0.25], dt=0.01)
+    assert stinv.PreviewInverse(plant, preview=5).preview == 5
+    with pytest.raises(stinv.HyperbolicityError):
+        stinv.PreviewInverse(plant, preview=5, hyperbolicity_tol=1e-5)
+    with pytest.raises(stinv.HyperbolicityError):
+        stinv.stable_inverse(plant, stinv.SepticTrajectory(0.1, 0.2), hyperbolicity_tol=1e-5)
+    with pytest.raises(stinv.StinvError, match="hyperbolicity_tol"):
+        stinv.PreviewInverse(plant, preview=5, hyperbolicity_tol=-1.0)

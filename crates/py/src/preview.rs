@@ -37,9 +37,17 @@ pub struct PyPreviewInverse {
 #[pymethods]
 impl PyPreviewInverse {
     #[new]
-    fn new(system: &PyLinearSystem, preview: usize) -> Result<Self> {
+    #[pyo3(signature = (system, preview, hyperbolicity_tol=None))]
+    fn new(
+        system: &PyLinearSystem,
+        preview: usize,
+        hyperbolicity_tol: Option<f64>,
+    ) -> Result<Self> {
+        let tol = hyperbolicity_tol
+            .unwrap_or(stinv::plants::linear::DiscreteOptions::default().hyperbolicity_tol);
         Ok(Self {
-            inner: PreviewInverse::new(discrete(system)?, preview).map_err(err)?,
+            inner: PreviewInverse::with_hyperbolicity_tol(discrete(system)?, preview, tol)
+                .map_err(err)?,
         })
     }
 

@@ -50,7 +50,10 @@ pub fn run(args: &StreamArgs) -> anyhow::Result<()> {
             if cfg.system.dt().is_none() { ", no dt" } else { "" }
         );
     };
-    let mut inv = PreviewInverse::new(&plant, args.preview).map_err(core)?;
+    // The zeros are split with the configuration's own tolerance, as `stinv invert` splits them.
+    let tol = stinv::scenario::discrete_options(&cfg.solver, plant.dt())?.hyperbolicity_tol;
+    let mut inv =
+        PreviewInverse::with_hyperbolicity_tol(&plant, args.preview, tol).map_err(core)?;
     let stdin = std::io::stdin();
     let stdout = std::io::stdout();
     let mut out = stdout.lock();

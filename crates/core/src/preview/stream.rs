@@ -74,6 +74,25 @@ impl PreviewInverse {
     /// [`MAX_PREVIEW`]; [`PreviewError::Plant`] for a zero on (or within `1e-8` of) the unit
     /// circle or a zero at `z = 1`.
     pub fn new(plant: &DiscretePlant, preview: usize) -> Result<Self, PreviewError> {
+        Self::with_hyperbolicity_tol(plant, preview, DiscreteOptions::default().hyperbolicity_tol)
+    }
+
+    /// [`new`](Self::new) with the distance from the unit circle within which a zero counts as
+    /// on it (`hyperbolicity_tol` of [`DiscreteOptions`]; `[solver] hyperbolicity_tol` of a
+    /// configuration), so that the stream and the offline inverse split the zeros alike.
+    ///
+    /// # Errors
+    /// As [`new`](Self::new), with this tolerance; [`PreviewError::Plant`] for an invalid one.
+    pub fn with_hyperbolicity_tol(
+        plant: &DiscretePlant,
+        preview: usize,
+        hyperbolicity_tol: f64,
+    ) -> Result<Self, PreviewError> {
+        DiscreteOptions {
+            hyperbolicity_tol,
+            ..DiscreteOptions::default()
+        }
+        .validate()?;
         let nf = plant.normal_form();
         let d = nf.r;
         if preview < d {
@@ -108,8 +127,7 @@ impl PreviewInverse {
         if m == 0 {
             return Ok(out);
         }
-        let split = Split::discrete(&nf.q, DiscreteOptions::default().hyperbolicity_tol)
-            .map_err(LinearError::Split)?;
+        let split = Split::discrete(&nf.q, hyperbolicity_tol).map_err(LinearError::Split)?;
         let ns = split.n_stable;
         let nu = m - ns;
         // F = T^{-1} [R | b] (m x (d + 1)).
