@@ -108,6 +108,15 @@ pub fn round_grid(a: f64, b: f64, dt: f64) -> Result<Vec<f64>, InversionError> {
         .collect())
 }
 
+/// Whether `times` is the uniform grid `a, a + dt, .., b` itself (as [`uniform_grid`] builds it):
+/// the check grid on which an inverse's `u_max` is defined, when `dt` is its `check_dt`. The
+/// ends are compared first, so a grid that is not it costs no second grid.
+pub(crate) fn is_uniform_grid(times: &[f64], a: f64, b: f64, dt: f64) -> bool {
+    times.first() == Some(&a)
+        && times.last() == Some(&b)
+        && uniform_grid(a, b, dt).is_ok_and(|g| g == times)
+}
+
 /// [`uniform_grid`] whose errors name the option `name` that set `dt`.
 pub(crate) fn named_grid(
     a: f64,
@@ -154,6 +163,17 @@ mod tests {
         assert!(round_grid(0.0, 1.0, 0.0).is_err());
         assert!(round_grid(0.0, 1e9, 1e-3).is_err());
         assert!(round_grid(1.0, 0.0, 0.1).is_err());
+        // The check grid is recognised bit for bit: the uniform grid itself, not the round
+        // grid of the same window (k / 1000 and 0 + k 1e-3 differ in the last bit), nor a
+        // window starting off the grid.
+        let check = uniform_grid(0.0, 3.0, 1e-3).unwrap();
+        assert!(is_uniform_grid(&check, 0.0, 3.0, 1e-3));
+        let paper = round_grid(0.0, 3.0, 1e-3).unwrap();
+        assert_eq!(paper.len(), 3001);
+        assert!(!is_uniform_grid(&paper, 0.0, 3.0, 1e-3));
+        let robot = round_grid(-1.2587, 3.7003, 1e-3).unwrap();
+        assert!(!is_uniform_grid(&robot, -1.2587, 3.7003, 1e-3));
+        assert!(!is_uniform_grid(&check, 0.0, 3.0, 0.0));
     }
 
     #[test]

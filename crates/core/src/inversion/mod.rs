@@ -88,6 +88,7 @@ mod spectral;
 mod sweeps;
 
 pub use error::InversionError;
+pub(crate) use grid::is_uniform_grid;
 pub use grid::{check_grid, round_grid, uniform_grid, MAX_GRID_POINTS};
 pub use monitor::Termination;
 pub use observer::{Cancellable, IterationInfo, NoObserver, Observer};

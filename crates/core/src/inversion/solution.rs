@@ -6,7 +6,7 @@ use nalgebra::{DMatrix, DVector, DefaultAllocator, Dim, OMatrix, OVector, U1};
 
 use super::cheb_dense::ChebDense;
 use super::error::InversionError;
-use super::grid::{named_grid, round_grid, uniform_grid};
+use super::grid::{is_uniform_grid, named_grid, round_grid};
 use super::monitor::Termination;
 use super::options::{Integrator, Method};
 use crate::integrate::DenseSolution;
@@ -433,7 +433,7 @@ where
     pub fn points(&self, dt: f64) -> Result<Vec<PointOf<S>>, InversionError> {
         let grid = round_grid(self.t_start, self.t_end, dt)?;
         let points = self.points_at(&grid)?;
-        if dt == self.check_dt && grid == uniform_grid(self.t_start, self.t_end, dt)? {
+        if dt == self.check_dt && is_uniform_grid(&grid, self.t_start, self.t_end, dt) {
             self.keep_u_max(points.iter().fold(0.0f64, |m, p| m.max(p.u.abs())));
         }
         Ok(points)

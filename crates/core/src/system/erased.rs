@@ -456,10 +456,7 @@ impl dyn DynInverse {
         let times = crate::inversion::round_grid(a, b, dt)?;
         // The check grid: the samples give u_max too.
         let [ta, tb] = self.window();
-        let check = dt == self.check_dt()
-            && times.first() == Some(&ta)
-            && times.last() == Some(&tb)
-            && times == crate::inversion::uniform_grid(ta, tb, dt)?;
+        let check = dt == self.check_dt() && crate::inversion::is_uniform_grid(&times, ta, tb, dt);
         Ok(SampleGrid { times, check })
     }
 
