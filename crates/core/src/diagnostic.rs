@@ -341,6 +341,19 @@ impl Diagnose for LinearError {
             }
             LinearError::Reference(_) => d(Category::Trajectory),
             LinearError::Eigen(_) => d(Category::Numerical),
+            LinearError::NotSquare { outputs, .. } => {
+                d(Category::Parameter).named("C", Field::Int(*outputs))
+            }
+            LinearError::OutputNotReached { output } => {
+                d(Category::Parameter).with("output", Field::Int(*output))
+            }
+            LinearError::SingularDecoupling { condition, .. } => {
+                d(Category::Parameter).with("condition", Field::Float(*condition))
+            }
+            LinearError::ReferenceCount { given, .. } => {
+                d(Category::Trajectory).with("references", Field::Int(*given))
+            }
+            LinearError::Options(e) => e.diagnose(),
         }
     }
 }

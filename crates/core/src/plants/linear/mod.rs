@@ -20,6 +20,8 @@
 mod continuous;
 pub mod delay;
 mod discrete;
+pub mod mimo;
+pub(crate) mod modal;
 mod normal_form;
 pub mod poly;
 mod state_space;
@@ -214,6 +216,39 @@ pub enum LinearError {
         /// Before the move (an unstable zero), or after it (a stable one).
         before: bool,
     },
+    /// A plant with more inputs than outputs, or fewer: stable inversion needs a square one.
+    #[error("the plant has {inputs} inputs (columns of B) and {outputs} outputs (rows of C): stable inversion needs as many inputs as outputs (a square plant)")]
+    NotSquare {
+        /// The number of inputs.
+        inputs: usize,
+        /// The number of outputs.
+        outputs: usize,
+    },
+    /// An output that no input reaches.
+    #[error("output {output} is reached by no input: its row of D and every Markov parameter c_{output} A^(k-1) B vanish")]
+    OutputNotReached {
+        /// The output's index.
+        output: usize,
+    },
+    /// A decoupling matrix that cannot be inverted: the plant has no vector relative degree.
+    #[error("the decoupling matrix (the coefficients of u in (y_1^(r_1), .., y_m^(r_m)), relative degrees {degrees:?}) is singular (condition number {condition:.3e} with its rows and columns equilibrated): the plant has no vector relative degree (the inputs reach the outputs' derivatives only in combination; a dynamic extension or other outputs are needed)")]
+    SingularDecoupling {
+        /// Its condition number.
+        condition: f64,
+        /// The relative degrees.
+        degrees: Vec<usize>,
+    },
+    /// A number of references other than the number of outputs.
+    #[error("{given} references for {expected} outputs: give one reference per output, in the order of the outputs")]
+    ReferenceCount {
+        /// References given.
+        given: usize,
+        /// Outputs.
+        expected: usize,
+    },
+    /// Invalid inversion options (or sample grid).
+    #[error("{0}")]
+    Options(Box<crate::inversion::InversionError>),
     /// Too many samples.
     #[error("{samples} samples requested; at most {max}")]
     TooManySamples {

@@ -238,55 +238,11 @@ impl StateSpace {
     /// relative degree, the poles, the zeros and the normal form are computed there.
     pub fn balancing(&self) -> DVector<f64> {
         let n = self.n();
-        let mut a = self.a.clone();
-        let mut b = self.b.clone();
-        let mut c = self.c.clone();
-        let mut d = DVector::from_element(n, 1.0);
-        for _ in 0..BALANCE_SWEEPS {
-            let mut settled = true;
-            for i in 0..n {
-                // Off-diagonal 1-norms of state i's column (A and C) and row (A and B).
-                let mut col = c[i].abs();
-                let mut row = b[i].abs();
-                for j in 0..n {
-                    if j != i {
-                        col += a[(j, i)].abs();
-                        row += a[(i, j)].abs();
-                    }
-                }
-                if col == 0.0 || row == 0.0 {
-                    continue;
-                }
-                let total = col + row;
-                let mut f = 1.0;
-                let (mut cs, mut rs) = (col, row);
-                while cs < rs / 2.0 && f < 1e150 {
-                    f *= 2.0;
-                    cs *= 2.0;
-                    rs /= 2.0;
-                }
-                while cs >= rs * 2.0 && f > 1e-150 {
-                    f /= 2.0;
-                    cs /= 2.0;
-                    rs *= 2.0;
-                }
-                if cs + rs < 0.95 * total {
-                    settled = false;
-                    // x_i = f x~_i: column i times f, row i over f.
-                    d[i] *= f;
-                    for j in 0..n {
-                        a[(j, i)] *= f;
-                        a[(i, j)] /= f;
-                    }
-                    c[i] *= f;
-                    b[i] /= f;
-                }
-            }
-            if settled {
-                break;
-            }
-        }
-        d
+        balancing_of(
+            &self.a,
+            &DMatrix::from_column_slice(n, 1, self.b.as_slice()),
+            &DMatrix::from_row_slice(1, n, self.c.as_slice()),
+        )
     }
 
     /// The model in balanced coordinates `x = diag(d) x~` (see [`StateSpace::balancing`]) and
@@ -341,6 +297,62 @@ impl StateSpace {
         sort_eigenvalues(&mut p);
         Ok(p)
     }
+}
+
+/// The balancing of [`StateSpace::balancing`] for a model with any number of inputs (the
+/// columns of `b`, `n x m`) and outputs (the rows of `c`, `p x n`): the diagonal state scaling
+/// `d` (powers of two) that evens out the rows and columns of `[[A, B], [C, 0]]`.
+pub(crate) fn balancing_of(a: &DMatrix<f64>, b: &DMatrix<f64>, c: &DMatrix<f64>) -> DVector<f64> {
+    let n = a.nrows();
+    let mut a = a.clone();
+    let mut b = b.clone();
+    let mut c = c.clone();
+    let mut d = DVector::from_element(n, 1.0);
+    for _ in 0..BALANCE_SWEEPS {
+        let mut settled = true;
+        for i in 0..n {
+            // Off-diagonal 1-norms of state i's column (A and C) and row (A and B).
+            let mut col = c.column(i).iter().map(|v| v.abs()).sum::<f64>();
+            let mut row = b.row(i).iter().map(|v| v.abs()).sum::<f64>();
+            for j in 0..n {
+                if j != i {
+                    col += a[(j, i)].abs();
+                    row += a[(i, j)].abs();
+                }
+            }
+            if col == 0.0 || row == 0.0 {
+                continue;
+            }
+            let total = col + row;
+            let mut f = 1.0;
+            let (mut cs, mut rs) = (col, row);
+            while cs < rs / 2.0 && f < 1e150 {
+                f *= 2.0;
+                cs *= 2.0;
+                rs /= 2.0;
+            }
+            while cs >= rs * 2.0 && f > 1e-150 {
+                f /= 2.0;
+                cs /= 2.0;
+                rs *= 2.0;
+            }
+            if cs + rs < 0.95 * total {
+                settled = false;
+                // x_i = f x~_i: column i times f, row i over f.
+                d[i] *= f;
+                for j in 0..n {
+                    a[(j, i)] *= f;
+                    a[(i, j)] /= f;
+                }
+                c.column_mut(i).scale_mut(f);
+                b.row_mut(i).unscale_mut(f);
+            }
+        }
+        if settled {
+            break;
+        }
+    }
+    d
 }
 
 /// Sort eigenvalues by real part, then imaginary part (a stable order for reports).

@@ -1,0 +1,339 @@
+//! The bounded solution of linear zero dynamics `eta' = Q eta + f(t)` by exponential
+//! convolution, for any number of inputs and outputs.
+//!
+//! In the modal coordinates `z = T^{-1} eta` of the hyperbolic split of `Q`
+//! ([`Split`](crate::linalg::Split)), `z_s' = L_s z_s + F_s(t)` (the stable zeros) and
+//! `z_u' = L_u z_u + F_u(t)` (the unstable ones). The bounded solution is the causal
+//! convolution of the forcing with `e^{L_s t}` and the anti-causal one with `e^{L_u t}`:
+//! `z_s` runs forward from its rest value before the transition, `z_u` backward from its rest
+//! value after it, each in its stable direction. Both are exponential integrators: the matrix
+//! exponential of each step and 8-point Gauss-Legendre quadrature of the forcing (exact for
+//! polynomial forcing of degree 15 times a smooth kernel to `(h |L|)^16 / 16!`, with the step
+//! `h <= 1 / |lambda|max`), restarted at the reference's breakpoints; outside the transition
+//! the forcing is constant and the solution is exact (rest value plus an exponential).
+//! There is no iteration and no integrator tolerance.
+
+use nalgebra::{DMatrix, DVector};
+
+use super::LinearError;
+use crate::linalg::split::Split;
+
+/// Gauss-Legendre nodes on `[0, 1]` (8 points, exact for degree 15).
+const NODES: [f64; 8] = [
+    0.019_855_071_751_231_856,
+    0.101_666_761_293_186_63,
+    0.237_233_795_041_835_5,
+    0.408_282_678_752_175_1,
+    0.591_717_321_247_825,
+    0.762_766_204_958_164_5,
+    0.898_333_238_706_813_4,
+    0.980_144_928_248_768_1,
+];
+/// Their weights (summing to 1).
+const WEIGHTS: [f64; 8] = [
+    0.050_614_268_145_188_13,
+    0.111_190_517_226_687_24,
+    0.156_853_322_938_943_64,
+    0.181_341_891_689_180_98,
+    0.181_341_891_689_180_98,
+    0.156_853_322_938_943_64,
+    0.111_190_517_226_687_24,
+    0.050_614_268_145_188_13,
+];
+
+/// The most quadrature steps over a transition (a zero far from the origin over a long
+/// transition needs `|s| (t_f - t_0)` of them).
+pub const MAX_STEPS: usize = 2_000_000;
+
+/// Linear zero dynamics `eta' = Q eta + f(t)` in the modal coordinates of its hyperbolic split.
+#[derive(Debug, Clone)]
+pub(crate) struct Modal {
+    /// `L_s`, `L_u`: the stable and unstable blocks.
+    pub(crate) ls: DMatrix<f64>,
+    pub(crate) lu: DMatrix<f64>,
+    /// The rows of `T^{-1}` for each part (`z_s = T_s eta`).
+    pub(crate) ts: DMatrix<f64>,
+    pub(crate) tu: DMatrix<f64>,
+    /// The columns of `T` for each part (`eta = C_s z_s + C_u z_u`).
+    pub(crate) cols_s: DMatrix<f64>,
+    pub(crate) cols_u: DMatrix<f64>,
+    /// `L_s^{-1}`, `L_u^{-1}` (no zero at the origin: the split refuses it).
+    ls_inv: DMatrix<f64>,
+    lu_inv: DMatrix<f64>,
+    /// The largest modulus of the zeros.
+    radius: f64,
+    /// The slowest decay rates `|Re lambda|` of the stable and the unstable zeros (the tails
+    /// after and before a transition), `None` without such zeros.
+    pub(crate) slowest: (Option<f64>, Option<f64>),
+}
+
+impl Modal {
+    /// The split of `Q` with the relative hyperbolicity tolerance `tol`.
+    ///
+    /// # Errors
+    /// [`LinearError::Split`] for a zero on (or near) the imaginary axis;
+    /// [`LinearError::ZeroAtRest`] when a block cannot be inverted.
+    pub(crate) fn new(q: &DMatrix<f64>, tol: f64) -> Result<Self, LinearError> {
+        let m = q.nrows();
+        if m == 0 {
+            let empty = DMatrix::zeros(0, 0);
+            return Ok(Self {
+                ls: empty.clone(),
+                lu: empty.clone(),
+                ts: empty.clone(),
+                tu: empty.clone(),
+                cols_s: empty.clone(),
+                cols_u: empty.clone(),
+                ls_inv: empty.clone(),
+                lu_inv: empty,
+                radius: 0.0,
+                slowest: (None, None),
+            });
+        }
+        let split = Split::new(q, tol).map_err(LinearError::Split)?;
+        let inv = |l: &DMatrix<f64>| {
+            if l.is_empty() {
+                return Ok(l.clone());
+            }
+            l.clone()
+                .try_inverse()
+                .ok_or(LinearError::ZeroAtRest { discrete: false })
+        };
+        let (ls, lu) = (split.stable_block(), split.unstable_block());
+        Ok(Self {
+            ls_inv: inv(&ls)?,
+            lu_inv: inv(&lu)?,
+            ls,
+            lu,
+            ts: split.stable_rows(),
+            tu: split.unstable_rows(),
+            cols_s: split.stable_columns(),
+            cols_u: split.unstable_columns(),
+            radius: split
+                .eigenvalues
+                .iter()
+                .map(|e| e.re.hypot(e.im))
+                .fold(0.0, f64::max),
+            slowest: (split.slowest_stable_rate(), split.slowest_unstable_rate()),
+        })
+    }
+
+    /// The quadrature step inside a transition of length `span`: at most `1 / |s|max` and
+    /// 1/64 of the span.
+    pub(crate) fn step(&self, span: f64) -> f64 {
+        let h = span / 64.0;
+        if self.radius > 0.0 {
+            h.min(1.0 / self.radius)
+        } else {
+            h
+        }
+    }
+
+    /// The number of quadrature steps a transition of length `span` needs.
+    ///
+    /// # Errors
+    /// The count, when it exceeds [`MAX_STEPS`] (a zero too fast for the transition).
+    pub(crate) fn check_steps(&self, span: f64) -> Result<(), u64> {
+        let h = self.step(span);
+        let steps = if span > 0.0 { (span / h).ceil() } else { 0.0 };
+        if steps.is_nan() || steps > MAX_STEPS as f64 {
+            return Err(if steps.is_finite() {
+                steps as u64
+            } else {
+                u64::MAX
+            });
+        }
+        Ok(())
+    }
+
+    /// `z_s*` at rest under the constant forcing `f`: `-L_s^{-1} F_s`.
+    pub(crate) fn rest_s(&self, f: &DVector<f64>) -> DVector<f64> {
+        -(&self.ls_inv * (&self.ts * f))
+    }
+
+    /// `z_u*` at rest under the constant forcing `f`: `-L_u^{-1} F_u`.
+    pub(crate) fn rest_u(&self, f: &DVector<f64>) -> DVector<f64> {
+        -(&self.lu_inv * (&self.tu * f))
+    }
+
+    /// `e^{-L_u T}`.
+    pub(crate) fn decay(&self, preview: f64) -> DMatrix<f64> {
+        expm(&self.lu, -preview)
+    }
+
+    /// `nodes` (sorted) with the gaps inside `[t0, tf]` split into quadrature steps.
+    pub(crate) fn refine(&self, nodes: &[f64], t0: f64, tf: f64) -> Vec<f64> {
+        let h = self.step((tf - t0).max(0.0));
+        let mut out = Vec::with_capacity(nodes.len() + ((tf - t0) / h).max(0.0) as usize + 2);
+        for w in nodes.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            out.push(a);
+            if h > 0.0 && a >= t0 && b <= tf && b - a > h {
+                let n = ((b - a) / h).ceil();
+                for k in 1..n as usize {
+                    out.push(a + (b - a) * k as f64 / n);
+                }
+            }
+        }
+        if let Some(last) = nodes.last() {
+            out.push(*last);
+        }
+        out
+    }
+
+    /// `z_s` forward from rest before `t0` and `z_u` backward from rest after `tf`, at the
+    /// nodes (sorted, `t0` and `tf` among them, refined by [`Modal::refine`]); `forcing(t)`
+    /// is `f(t)`, equal to `before` up to `t0` and to `after` from `tf` on.
+    #[allow(clippy::type_complexity)]
+    pub(crate) fn sweeps(
+        &self,
+        nodes: &[f64],
+        forcing: &dyn Fn(f64) -> DVector<f64>,
+        before: &DVector<f64>,
+        after: &DVector<f64>,
+        (t0, tf): (f64, f64),
+    ) -> (Vec<DVector<f64>>, Vec<DVector<f64>>) {
+        let n = nodes.len();
+        let mut zs = Vec::with_capacity(n);
+        let (rest_s0, rest_s1) = (self.rest_s(before), self.rest_s(after));
+        let mut stable = Stepper::new(self.ls.clone());
+        let mut z = rest_s0.clone();
+        for (k, &b) in nodes.iter().enumerate() {
+            if k > 0 {
+                let a = nodes[k - 1];
+                z = if b <= t0 || a >= tf {
+                    let rest = if b <= t0 { &rest_s0 } else { &rest_s1 };
+                    rest + stable.exp(b - a) * (&z - rest)
+                } else {
+                    let (e, w) = stable.matrices(b - a);
+                    let mut next = e * &z;
+                    for (i, wi) in w.iter().enumerate() {
+                        next += wi * (&self.ts * forcing(a + NODES[i] * (b - a)));
+                    }
+                    next
+                };
+            }
+            zs.push(z.clone());
+        }
+        let mut zu = vec![DVector::zeros(self.lu.nrows()); n];
+        let (rest_u0, rest_u1) = (self.rest_u(before), self.rest_u(after));
+        let mut unstable = Stepper::new(-self.lu.clone());
+        let mut z = rest_u1.clone();
+        for k in (0..n).rev() {
+            if k + 1 < n {
+                let (a, b) = (nodes[k], nodes[k + 1]);
+                z = if b <= t0 || a >= tf {
+                    let rest = if b <= t0 { &rest_u0 } else { &rest_u1 };
+                    rest + unstable.exp(b - a) * (&z - rest)
+                } else {
+                    // z(a) = e^{-L h} z(b) - int_0^h e^{-L s} F(a + s) ds: the stepper's
+                    // weights are e^{-L (h - s_i)}, so the nodes run mirrored.
+                    let (e, w) = unstable.matrices(b - a);
+                    let mut next = e * &z;
+                    for (i, wi) in w.iter().enumerate() {
+                        let s = a + (1.0 - NODES[i]) * (b - a);
+                        next -= wi * (&self.tu * forcing(s));
+                    }
+                    next
+                };
+            }
+            zu[k] = z.clone();
+        }
+        (zs, zu)
+    }
+}
+
+/// The matrices of one step of `z' = L z + F` of length `h`: `e^{L h}` and the quadrature
+/// weights `h w_i e^{L h (1 - c_i)}`, kept for the last step length (a uniform grid reuses them).
+struct Stepper {
+    l: DMatrix<f64>,
+    /// The step length's bits (NaN's before the first step), `e^{L h}`, the weights.
+    bits: u64,
+    e: DMatrix<f64>,
+    w: Vec<DMatrix<f64>>,
+}
+
+impl Stepper {
+    fn new(l: DMatrix<f64>) -> Self {
+        Self {
+            l,
+            bits: f64::NAN.to_bits(),
+            e: DMatrix::zeros(0, 0),
+            w: Vec::new(),
+        }
+    }
+
+    fn exp(&self, h: f64) -> DMatrix<f64> {
+        expm(&self.l, h)
+    }
+
+    fn matrices(&mut self, h: f64) -> (&DMatrix<f64>, &[DMatrix<f64>]) {
+        if self.bits != h.to_bits() {
+            self.e = self.exp(h);
+            self.w = NODES
+                .iter()
+                .zip(WEIGHTS)
+                .map(|(c, w)| expm(&self.l, h * (1.0 - c)) * (h * w))
+                .collect();
+            self.bits = h.to_bits();
+        }
+        (&self.e, &self.w)
+    }
+}
+
+/// `e^{L s}` (the empty matrix for an empty `L`).
+pub(crate) fn expm(l: &DMatrix<f64>, s: f64) -> DMatrix<f64> {
+    if l.is_empty() {
+        l.clone()
+    } else {
+        (l * s).exp()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `eta' = q eta + f(t)` with one stable and one unstable zero, forced by a ramp: the bounded
+    /// solution by hand. For `eta' = l eta + c t` on all of the line the bounded solution is
+    /// `eta = -c t / l - c / l^2` for either sign of `l` (the polynomial particular solution);
+    /// restricted to a ramp that starts at 0 and stops at 1 the exact solution is piecewise: it is
+    /// checked here on `[0, 1]` through the exponentials of the two ends.
+    #[test]
+    fn a_ramp_through_a_saddle_has_its_bounded_solution_by_hand() {
+        let (ls, lu) = (-2.0, 3.0);
+        let q = DMatrix::from_row_slice(2, 2, &[ls, 0.0, 0.0, lu]);
+        let modal = Modal::new(&q, 1e-8).unwrap();
+        // f(t) = (t, t) clamped to [0, 1].
+        let forcing = |t: f64| DVector::from_element(2, t.clamp(0.0, 1.0));
+        let nodes = modal.refine(&[-1.0, 0.0, 0.25, 0.5, 1.0, 2.0], 0.0, 1.0);
+        let (zs, zu) = modal.sweeps(
+            &nodes,
+            &forcing,
+            &DVector::zeros(2),
+            &DVector::from_element(2, 1.0),
+            (0.0, 1.0),
+        );
+        // Stable: eta(0) = 0, eta' = ls eta + t  =>  eta = (e^{ls t} - 1)/ls^2 - t/ls.
+        let stable = |t: f64| ((ls * t).exp() - 1.0) / (ls * ls) - t / ls;
+        // Unstable: bounded after 1 means eta(1) = -1/lu (rest at f = 1); on [0, 1]
+        // eta = p(t) + e^{lu (t - 1)} (eta(1) - p(1)), p(t) = -t/lu - 1/lu^2.
+        let p = |t: f64| -t / lu - 1.0 / (lu * lu);
+        let unstable = |t: f64| p(t) + (lu * (t - 1.0)).exp() * (-1.0 / lu - p(1.0));
+        for (k, &t) in nodes.iter().enumerate() {
+            let (s, u) = if t <= 0.0 {
+                (0.0, unstable(0.0) * (lu * t).exp())
+            } else if t >= 1.0 {
+                (
+                    -1.0 / ls + (stable(1.0) + 1.0 / ls) * (ls * (t - 1.0)).exp(),
+                    -1.0 / lu,
+                )
+            } else {
+                (stable(t), unstable(t))
+            };
+            let eta = &modal.cols_s * &zs[k] + &modal.cols_u * &zu[k];
+            assert!((eta[0] - s).abs() < 1e-14, "t = {t}: {} vs {s}", eta[0]);
+            assert!((eta[1] - u).abs() < 1e-14, "t = {t}: {} vs {u}", eta[1]);
+        }
+    }
+}

@@ -1,0 +1,262 @@
+//! Square linear plants with two inputs and two outputs against truths that share no code with
+//! the solver: the partial fractions of `G(s)^{-1}` worked out by hand and applied to a septic
+//! polynomial written out here (integrals of `e^{-tau} p(tau)` in closed form), the static gain
+//! by hand, a forward simulation of the plant fed the inverse, and the refusals by message.
+
+use stinv::plants::linear::mimo::{MimoPlant, MimoStateSpace};
+use stinv::plants::linear::LinearError;
+use stinv::reference::RestToRest;
+use stinv::InversionOptions;
+
+/// `G = [[1/(s+1), 2/(s+3)], [1/(s+1), 1/(s+1)]]` realised by `A = diag(-1, -3, -1)`.
+fn two_by_two() -> MimoStateSpace {
+    MimoStateSpace::from_rows(
+        &[
+            vec![-1.0, 0.0, 0.0],
+            vec![0.0, -3.0, 0.0],
+            vec![0.0, 0.0, -1.0],
+        ],
+        &[vec![1.0, 0.0], vec![0.0, 2.0], vec![0.0, 1.0]],
+        &[vec![1.0, 1.0, 0.0], vec![1.0, 0.0, 1.0]],
+        &[],
+    )
+    .unwrap()
+}
+
+/// The septic rest-to-rest polynomial from 0 to `h` over `[t0, t0 + len]` as coefficients in
+/// `t` (ascending), by expanding `h s^4 (35 - 84 s + 70 s^2 - 20 s^3)`, `s = (t - t0) / len`.
+fn septic_coefficients(t0: f64, len: f64, h: f64) -> Vec<f64> {
+    // Coefficients in s, ascending: 35 s^4 - 84 s^5 + 70 s^6 - 20 s^7.
+    let in_s = [0.0, 0.0, 0.0, 0.0, 35.0, -84.0, 70.0, -20.0];
+    // s^k = ((t - t0)/len)^k, expanded by the binomial theorem.
+    let mut out = vec![0.0; 8];
+    for (k, &c) in in_s.iter().enumerate() {
+        for j in 0..=k {
+            let binom = (1..=j).fold(1.0, |acc, i| acc * (k - j + i) as f64 / i as f64);
+            out[j] += h * c * binom * (-t0).powi((k - j) as i32) / len.powi(k as i32);
+        }
+    }
+    out
+}
+
+fn eval(p: &[f64], t: f64) -> f64 {
+    p.iter().rev().fold(0.0, |acc, c| acc * t + c)
+}
+
+fn derivative(p: &[f64]) -> Vec<f64> {
+    p.iter()
+        .enumerate()
+        .skip(1)
+        .map(|(k, c)| c * k as f64)
+        .collect()
+}
+
+/// `int_t^inf e^{t - tau} y(tau) d tau` for the septic `y` (0 before `t0`, 1 after `tf`):
+/// `int e^{-tau} p = -e^{-tau} (p + p' + p'' + ..)` on the polynomial piece.
+fn anticausal(t: f64, p: &[f64], t0: f64, tf: f64) -> f64 {
+    let big_p = |tau: f64| {
+        let mut sum = 0.0;
+        let mut q = p.to_vec();
+        while !q.is_empty() {
+            sum += eval(&q, tau);
+            q = derivative(&q);
+        }
+        sum
+    };
+    let after = (t - t.max(tf)).exp(); // int_{max(t, tf)}^inf e^{t - tau} d tau
+    let a = t.max(t0);
+    let piece = if a < tf {
+        (t - a).exp() * big_p(a) - (t - tf).exp() * big_p(tf)
+    } else {
+        0.0
+    };
+    after + piece
+}
+
+/// `det G = (1 - s) / ((s+1)^2 (s+3))` and `G^{-1} = [[(s+1)(s+3), -2 (s+1)^2],
+/// [-(s+1)(s+3), (s+1)(s+3)]] / (1 - s)`. With `y_2 = 0`: `u_1 = -u_2 =
+/// (s+1)(s+3)/(1-s) y_1 = (-(s + 5) - 8/(s - 1)) y_1`, and the bounded (anti-causal) inverse of
+/// `1/(s - 1)` is `-int_t^inf e^{t - tau} y(tau) d tau`: `u_1 = -y_1' - 5 y_1 + 8 int_t^inf
+/// e^{t - tau} y_1`.
+#[test]
+fn the_two_by_two_inverse_is_the_partial_fractions_of_g_inverse() {
+    let plant = MimoPlant::continuous(two_by_two()).unwrap();
+    assert_eq!(plant.relative_degrees(), &[1, 1]);
+    let zeros = plant.zeros().unwrap();
+    assert_eq!(zeros.len(), 1);
+    assert!((zeros[0].re - 1.0).abs() < 1e-12 && zeros[0].im == 0.0);
+    let refs = vec![
+        RestToRest::septic(1.0, 2.0, 0.0, 1.0).unwrap(),
+        RestToRest::septic(1.0, 2.0, 0.0, 0.0).unwrap(),
+    ];
+    let inverse = plant.invert(refs, &InversionOptions::default()).unwrap();
+    let p = septic_coefficients(1.0, 1.0, 1.0);
+    let dp = derivative(&p);
+    let y1 = |t: f64| {
+        if t <= 1.0 {
+            0.0
+        } else if t >= 2.0 {
+            1.0
+        } else {
+            eval(&p, t)
+        }
+    };
+    let dy1 = |t: f64| {
+        if t <= 1.0 || t >= 2.0 {
+            0.0
+        } else {
+            eval(&dp, t)
+        }
+    };
+    let truth = |t: f64| -dy1(t) - 5.0 * y1(t) + 8.0 * anticausal(t, &p, 1.0, 2.0);
+    let s = inverse.sample_range(1e-3, [-2.0, 6.0]).unwrap();
+    let peak = (0..s.len())
+        .map(|k| truth(s.t[k]).abs())
+        .fold(0.0, f64::max);
+    assert!(peak > 3.0);
+    let mut worst: f64 = 0.0;
+    for k in 0..s.len() {
+        let want = truth(s.t[k]);
+        worst = worst
+            .max((s.u[(k, 0)] - want).abs())
+            .max((s.u[(k, 1)] + want).abs());
+    }
+    assert!(
+        worst < 1e-8 * peak,
+        "max error {worst:e} against a peak of {peak}"
+    );
+    // The final input G(0)^{-1} (1, 0) = (3, -3); G(0) = [[1, 2/3], [1, 1]] by hand.
+    let g0 = plant.dc_gain().unwrap();
+    for (got, want) in g0.iter().zip([1.0, 1.0, 2.0 / 3.0, 1.0]) {
+        assert!((got - want).abs() < 1e-14, "G(0) entry {got} vs {want}");
+    }
+    let end = inverse.sample_at(&[30.0]).unwrap();
+    assert!((end.u[(0, 0)] - 3.0).abs() < 1e-12 && (end.u[(0, 1)] + 3.0).abs() < 1e-12);
+    // The state reproduces both outputs: y = C x_d.
+    let c = plant.state_space().c();
+    for k in (0..s.len()).step_by(97) {
+        let x = s.x.row(k).transpose();
+        let y = c * x;
+        assert!((y[0] - s.y[(k, 0)]).abs() < 1e-12 && y[1].abs() < 1e-12);
+    }
+}
+
+/// Fed to the plant by a fixed-step RK4 of its own (from the inverse's state at `-2`, the input
+/// interpolated between samples of `1e-4`), the inverse makes the plant follow both references.
+#[test]
+fn the_plant_fed_the_inverse_follows_references_moving_on_different_windows() {
+    let ss = two_by_two();
+    let plant = MimoPlant::continuous(ss.clone()).unwrap();
+    // y_1 moves by 1 over [1, 2], y_2 by -0.5 over [2.5, 4]: the window covers both.
+    let refs = vec![
+        RestToRest::septic(1.0, 2.0, 0.0, 1.0).unwrap(),
+        RestToRest::septic(2.5, 4.0, 0.0, -0.5).unwrap(),
+    ];
+    let inverse = plant
+        .invert(refs.clone(), &InversionOptions::default())
+        .unwrap();
+    assert_eq!(inverse.transition(), (1.0, 4.0));
+    let [a, b] = inverse.window();
+    assert!(a < -10.0 && b > 4.0, "window {a} .. {b}");
+    let h = 1e-4;
+    let s = inverse.sample_range(h / 2.0, [-2.0, 6.0]).unwrap();
+    let u_at = |k: usize| nalgebra::DVector::from_row_slice(&[s.u[(k, 0)], s.u[(k, 1)]]);
+    let f = |x: &nalgebra::DVector<f64>, u: &nalgebra::DVector<f64>| ss.a() * x + ss.b() * u;
+    let mut x = s.x.row(0).transpose();
+    let mut worst: f64 = 0.0;
+    let mut k = 0;
+    while k + 2 < s.len() {
+        let (u0, um, u1) = (u_at(k), u_at(k + 1), u_at(k + 2));
+        let k1 = f(&x, &u0);
+        let k2 = f(&(&x + &k1 * (h / 2.0)), &um);
+        let k3 = f(&(&x + &k2 * (h / 2.0)), &um);
+        let k4 = f(&(&x + &k3 * h), &u1);
+        x += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0);
+        k += 2;
+        let y = ss.c() * &x;
+        let t = s.t[k];
+        use stinv::reference::Reference;
+        worst = worst
+            .max((y[0] - refs[0].y(t)).abs())
+            .max((y[1] - refs[1].y(t)).abs());
+    }
+    assert!(worst < 1e-9, "tracking error {worst:e}");
+}
+
+#[test]
+fn bad_plants_and_references_are_refused_by_value() {
+    // Two inputs, one output.
+    let err = MimoStateSpace::from_rows(
+        &[vec![-1.0, 0.0], vec![0.0, -2.0]],
+        &[vec![1.0, 0.0], vec![0.0, 1.0]],
+        &[vec![1.0, 1.0]],
+        &[],
+    )
+    .unwrap_err();
+    assert!(
+        matches!(
+            err,
+            LinearError::NotSquare {
+                inputs: 2,
+                outputs: 1
+            }
+        ),
+        "{err}"
+    );
+    // Both outputs see the same input combination: D* = [[1, 1], [1, 1]] is singular.
+    let ss = MimoStateSpace::from_rows(
+        &[vec![-1.0, 0.0], vec![0.0, -2.0]],
+        &[vec![1.0, 1.0], vec![0.0, 0.0]],
+        &[vec![1.0, 0.0], vec![1.0, 0.0]],
+        &[],
+    )
+    .unwrap();
+    let err = MimoPlant::continuous(ss).unwrap_err();
+    assert!(
+        matches!(&err, LinearError::SingularDecoupling { degrees, .. } if degrees == &[1, 1]),
+        "{err}"
+    );
+    assert!(
+        err.to_string().contains("no vector relative degree"),
+        "{err}"
+    );
+    // An output that no input reaches.
+    let ss = MimoStateSpace::from_rows(
+        &[vec![-1.0, 0.0], vec![0.0, -2.0]],
+        &[vec![1.0, 0.0], vec![0.0, 0.0]],
+        &[vec![1.0, 0.0], vec![0.0, 1.0]],
+        &[],
+    )
+    .unwrap();
+    let err = MimoPlant::continuous(ss).unwrap_err();
+    assert!(
+        matches!(err, LinearError::OutputNotReached { output: 1 }),
+        "{err}"
+    );
+    // A NaN names its entry.
+    let err = MimoStateSpace::from_rows(
+        &[vec![-1.0]],
+        &[vec![1.0, f64::NAN]],
+        &[vec![1.0], vec![2.0]],
+        &[],
+    )
+    .unwrap_err();
+    assert!(
+        err.to_string().contains("B has a non-finite entry (0, 1)"),
+        "{err}"
+    );
+    // One reference for two outputs; a step for an output of relative degree 1.
+    let plant = MimoPlant::continuous(two_by_two()).unwrap();
+    let one = vec![RestToRest::septic(1.0, 2.0, 0.0, 1.0).unwrap()];
+    let err = plant.invert(one, &InversionOptions::default()).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            LinearError::ReferenceCount {
+                given: 1,
+                expected: 2
+            }
+        ),
+        "{err}"
+    );
+}
