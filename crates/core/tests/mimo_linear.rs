@@ -141,8 +141,39 @@ fn the_two_by_two_inverse_is_the_partial_fractions_of_g_inverse() {
     }
 }
 
-/// Fed to the plant by a fixed-step RK4 of its own (from the inverse's state at `-2`, the input
-/// interpolated between samples of `1e-4`), the inverse makes the plant follow both references.
+/// The largest output error of the plant `ss` fed the inverse `s` (sampled every `h / 2`) by a
+/// fixed-step RK4 of its own, from the inverse's first state (the input at the step's midpoint
+/// is the sample between), against the references.
+fn replay_error<R: stinv::reference::Reference>(
+    ss: &MimoStateSpace,
+    s: &stinv::plants::linear::mimo::MimoSamples,
+    refs: &[R],
+) -> f64 {
+    use nalgebra::DVector;
+    let h = 2.0 * (s.t[1] - s.t[0]);
+    let m = ss.m();
+    let u_at = |k: usize| DVector::from_fn(m, |j, _| s.u[(k, j)]);
+    let f = |x: &DVector<f64>, u: &DVector<f64>| ss.a() * x + ss.b() * u;
+    let mut x = s.x.row(0).transpose();
+    let mut worst: f64 = 0.0;
+    let mut k = 0;
+    while k + 2 < s.len() {
+        let (u0, um, u1) = (u_at(k), u_at(k + 1), u_at(k + 2));
+        let k1 = f(&x, &u0);
+        let k2 = f(&(&x + &k1 * (h / 2.0)), &um);
+        let k3 = f(&(&x + &k2 * (h / 2.0)), &um);
+        let k4 = f(&(&x + &k3 * h), &u1);
+        x += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0);
+        k += 2;
+        let y = ss.c() * &x + ss.d() * u_at(k);
+        for (i, r) in refs.iter().enumerate() {
+            worst = worst.max((y[i] - r.y(s.t[k])).abs());
+        }
+    }
+    worst
+}
+
+/// Fed to the plant, the inverse makes it follow references moving on different windows.
 #[test]
 fn the_plant_fed_the_inverse_follows_references_moving_on_different_windows() {
     let ss = two_by_two();
@@ -158,29 +189,58 @@ fn the_plant_fed_the_inverse_follows_references_moving_on_different_windows() {
     assert_eq!(inverse.transition(), (1.0, 4.0));
     let [a, b] = inverse.window();
     assert!(a < -10.0 && b > 4.0, "window {a} .. {b}");
-    let h = 1e-4;
-    let s = inverse.sample_range(h / 2.0, [-2.0, 6.0]).unwrap();
-    let u_at = |k: usize| nalgebra::DVector::from_row_slice(&[s.u[(k, 0)], s.u[(k, 1)]]);
-    let f = |x: &nalgebra::DVector<f64>, u: &nalgebra::DVector<f64>| ss.a() * x + ss.b() * u;
-    let mut x = s.x.row(0).transpose();
-    let mut worst: f64 = 0.0;
-    let mut k = 0;
-    while k + 2 < s.len() {
-        let (u0, um, u1) = (u_at(k), u_at(k + 1), u_at(k + 2));
-        let k1 = f(&x, &u0);
-        let k2 = f(&(&x + &k1 * (h / 2.0)), &um);
-        let k3 = f(&(&x + &k2 * (h / 2.0)), &um);
-        let k4 = f(&(&x + &k3 * h), &u1);
-        x += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0);
-        k += 2;
-        let y = ss.c() * &x;
-        let t = s.t[k];
-        use stinv::reference::Reference;
-        worst = worst
-            .max((y[0] - refs[0].y(t)).abs())
-            .max((y[1] - refs[1].y(t)).abs());
-    }
+    let s = inverse.sample_range(5e-5, [-2.0, 6.0]).unwrap();
+    let worst = replay_error(&ss, &s, &refs);
     assert!(worst < 1e-9, "tracking error {worst:e}");
+}
+
+/// Relative degrees `(0, 1)` (a feedthrough on the first output) and `(1, 1)` without any
+/// zero: `y_1 = x_1 + u_1`, `y_2 = x_2`, `x' = diag(-1, -2) x + u`. By hand the second input is
+/// `u_2 = y_2' + 2 y_2` and the zero dynamics `x_1' = -2 x_1 + y_1` (a zero at -2); without
+/// the feedthrough both inputs are `u_i = y_i' + a_i y_i`.
+#[test]
+fn feedthrough_and_no_zeros_are_inverted_exactly() {
+    let refs = vec![
+        RestToRest::septic(1.0, 2.0, 0.0, 1.0).unwrap(),
+        RestToRest::septic(1.2, 1.8, 0.0, -2.0).unwrap(),
+    ];
+    use stinv::reference::Reference;
+    for d11 in [1.0, 0.0] {
+        let ss = MimoStateSpace::from_rows(
+            &[vec![-1.0, 0.0], vec![0.0, -2.0]],
+            &[vec![1.0, 0.0], vec![0.0, 1.0]],
+            &[vec![1.0, 0.0], vec![0.0, 1.0]],
+            &[vec![d11, 0.0], vec![0.0, 0.0]],
+        )
+        .unwrap();
+        let plant = MimoPlant::continuous(ss.clone()).unwrap();
+        let zeros = plant.zeros().unwrap();
+        if d11 == 1.0 {
+            assert_eq!(plant.relative_degrees(), &[0, 1]);
+            assert!(
+                zeros.len() == 1 && (zeros[0].re + 2.0).abs() < 1e-13,
+                "{zeros:?}"
+            );
+        } else {
+            assert_eq!(plant.relative_degrees(), &[1, 1]);
+            assert!(zeros.is_empty());
+        }
+        let inverse = plant
+            .invert(refs.clone(), &InversionOptions::default())
+            .unwrap();
+        let s = inverse.sample_range(5e-5, [0.0, 4.0]).unwrap();
+        for k in (0..s.len()).step_by(101) {
+            let jet = refs[1].jet(s.t[k], 1);
+            let want = jet.d(1) + 2.0 * jet.d(0);
+            assert!((s.u[(k, 1)] - want).abs() < 1e-12, "u_2 at {}", s.t[k]);
+            if d11 == 0.0 {
+                let jet = refs[0].jet(s.t[k], 1);
+                assert!((s.u[(k, 0)] - jet.d(1) - jet.d(0)).abs() < 1e-12);
+            }
+        }
+        let worst = replay_error(&ss, &s, &refs);
+        assert!(worst < 1e-9, "D11 = {d11}: tracking error {worst:e}");
+    }
 }
 
 #[test]
@@ -259,4 +319,72 @@ fn bad_plants_and_references_are_refused_by_value() {
         ),
         "{err}"
     );
+}
+
+/// A discrete 2 x 2 plant `G = [[1/(z-0.5), 2/(z+0.4)], [1/(z-0.5), 1/(z-0.5)]]`: by hand
+/// `det G = (1.4 - z) / ((z - 0.5)^2 (z + 0.4))`, a transmission zero at `z = 1.4`. Fed its
+/// inverse by the plant's own recursion (from the inverse's first state), the outputs are the
+/// references at every sample; the input settles to `G(1)^{-1} (1, 0)`.
+#[test]
+fn a_discrete_plant_fed_its_inverse_is_exact_at_every_sample() {
+    let ss = MimoStateSpace::from_rows(
+        &[
+            vec![0.5, 0.0, 0.0],
+            vec![0.0, -0.4, 0.0],
+            vec![0.0, 0.0, 0.5],
+        ],
+        &[vec![1.0, 0.0], vec![0.0, 2.0], vec![0.0, 1.0]],
+        &[vec![1.0, 1.0, 0.0], vec![1.0, 0.0, 1.0]],
+        &[],
+    )
+    .unwrap();
+    let dt = 0.01;
+    let plant = MimoPlant::discrete(ss.clone(), dt).unwrap();
+    assert_eq!(plant.relative_degrees(), &[1, 1]);
+    let zeros = plant.zeros().unwrap();
+    assert!(
+        zeros.len() == 1 && (zeros[0].re - 1.4).abs() < 1e-12,
+        "{zeros:?}"
+    );
+    let refs = vec![
+        RestToRest::septic(1.0, 2.0, 0.0, 1.0).unwrap(),
+        RestToRest::septic(1.5, 2.5, 0.0, 0.3).unwrap(),
+    ];
+    let inverse = plant
+        .invert(refs.clone(), &InversionOptions::default())
+        .unwrap();
+    let s = inverse.sample(dt).unwrap();
+    // The unstable zero's pre-actuation: 1.4^-k falls to 1e-6 in 41 samples.
+    assert!(s.t[0] < 1.0 - 40.0 * dt, "window starts at {}", s.t[0]);
+    let mut x = s.x.row(0).transpose();
+    let mut worst: f64 = 0.0;
+    use stinv::reference::Reference;
+    for k in 0..s.len() {
+        let y = ss.c() * &x;
+        let t = s.t[k];
+        worst = worst
+            .max((y[0] - refs[0].y(t)).abs())
+            .max((y[1] - refs[1].y(t)).abs());
+        let u = nalgebra::DVector::from_row_slice(&[s.u[(k, 0)], s.u[(k, 1)]]);
+        x = ss.a() * &x + ss.b() * u;
+    }
+    assert!(worst < 1e-12, "tracking error {worst:e}");
+    // G(1) = [[2, 2/1.4], [2, 2]] by hand; the last input is G(1)^{-1} (1, 0.3).
+    let g1 = plant.dc_gain().unwrap();
+    for (got, want) in g1.iter().zip([2.0, 2.0, 2.0 / 1.4, 2.0]) {
+        assert!((got - want).abs() < 1e-14, "G(1) entry {got} vs {want}");
+    }
+    let det = 2.0 * 2.0 - 2.0 / 1.4 * 2.0;
+    let want = [
+        (2.0 * 1.0 - 2.0 / 1.4 * 0.3) / det,
+        (-2.0 * 1.0 + 2.0 * 0.3) / det,
+    ];
+    let last = s.len() - 1;
+    for (j, w) in want.iter().enumerate() {
+        assert!(
+            (s.u[(last, j)] - w).abs() < 1e-9,
+            "u_{j} = {} vs {w}",
+            s.u[(last, j)]
+        );
+    }
 }

@@ -375,6 +375,9 @@ impl<R: Reference> MimoInverse<R> {
         let n_u = nw - n_s;
         let rest = |l: &DMatrix<f64>, rows: &DMatrix<f64>, f: &DVector<f64>| {
             let k = l.nrows();
+            if k == 0 {
+                return Ok(DVector::zeros(0));
+            }
             (DMatrix::identity(k, k) - l)
                 .lu()
                 .solve(&(rows * f))
