@@ -68,6 +68,7 @@ from .linear import (
     LinearZeros,
     as_linear_system,
 )
+from .mimo import MimoDesiredState, MimoInverse, MimoLinearSystem
 from .preview import PreviewedInverse, PreviewInverse
 from .parameters import PARAMETER_NAMES, VARIANTS, Parameters
 from .mechanical import MechanicalSystem, SystemZeroDynamics
@@ -104,6 +105,9 @@ __all__ = [
     "VARIANTS",
     # linear plants
     "LinearSystem",
+    "MimoLinearSystem",
+    "MimoInverse",
+    "MimoDesiredState",
     "LinearInverse",
     "DiscreteInverse",
     "LinearDesiredState",

@@ -24,6 +24,7 @@ from ._samples import LazySamples
 from .errors import _option_error
 from .linear import LinearDesiredState, LinearSystem, discrete_inverse
 from .parameters import Parameters
+from .mimo import MimoLinearSystem, mimo_inverse
 from .preview import previewed_inverse
 from .trajectory import SequenceTrajectory, Trajectory
 from .trajectory import _resolve as _resolve_trajectory
@@ -496,6 +497,13 @@ def stable_inverse(
     True
     """
     system = as_system(params, "params")
+    if isinstance(system, MimoLinearSystem):
+        # Several inputs and outputs: one trajectory per output, solved exactly (no method).
+        if method != "auto":
+            raise _option_error("method", method, "a MIMO linear plant is inverted exactly by modal convolution: method= does not apply")
+        if progress is not None or "preview" in solver_options:
+            raise _option_error("preview" if "preview" in solver_options else "progress", None, "not available for MIMO plants yet")
+        return mimo_inverse(system, trajectory, None if dt is None else float(dt), _sample_range(t), solver_options)
     linear = system if isinstance(system, LinearSystem) else None
     discrete = linear is not None and linear.is_discrete
     if discrete and trajectory is not None and not isinstance(trajectory, Trajectory):

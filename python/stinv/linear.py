@@ -116,6 +116,14 @@ class LinearSystem(HeldSystem):
     (1, array([2.+0.j]))
     """
 
+    def __new__(cls, A: Any = None, B: Any = None, C: Any = None, D: Any = 0.0, dt: float | None = None) -> Any:
+        # More than one input or output: a square MIMO plant (stinv.MimoLinearSystem).
+        if B is not None and C is not None and (np.ndim(B) == 2 and np.shape(B)[1] > 1 or np.ndim(C) == 2 and np.shape(C)[0] > 1):
+            from .mimo import MimoLinearSystem
+
+            return MimoLinearSystem(A, B, C, D, dt)
+        return super().__new__(cls)
+
     def __init__(self, A: Any, B: Any, C: Any, D: Any = 0.0, dt: float | None = None) -> None:
         a = np.asarray(A, dtype=float)
         if a.ndim != 2 or a.shape[0] != a.shape[1]:
@@ -286,6 +294,11 @@ def as_linear_system(obj: Any) -> LinearSystem | None:
     """
     if isinstance(obj, LinearSystem):
         return obj
+    from .mimo import as_mimo_system
+
+    mimo = as_mimo_system(obj)
+    if mimo is not None:
+        return mimo  # type: ignore[return-value]
     if all(hasattr(obj, k) for k in ("A", "B", "C", "D")):
         return LinearSystem(obj.A, obj.B, obj.C, np.asarray(obj.D, dtype=float).reshape(-1)[0] if np.size(obj.D) == 1 else obj.D, getattr(obj, "dt", None))
     if hasattr(obj, "num") and hasattr(obj, "den"):

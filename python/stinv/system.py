@@ -216,7 +216,9 @@ def as_system(obj: Any = None, name: str = "system") -> System:
         return obj
     if isinstance(obj, Parameters):
         return Robot.of(obj)
-    if isinstance(obj, (MechanicalSystem, LinearSystem, SystemTable)):
+    from .mimo import MimoLinearSystem
+
+    if isinstance(obj, (MechanicalSystem, LinearSystem, SystemTable, MimoLinearSystem)):
         return obj  # as it is: its plant is built once, on first use
     if is_table(obj):
         if obj["kind"] == "robot":

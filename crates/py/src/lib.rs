@@ -7,7 +7,7 @@
 //!
 //! One module per domain: `system` (the one class of every continuous plant, built once and
 //! reused), `inverse` (its stable inverse), `simulate` (closed loops), `config` (options and
-//! configurations), `robot` (Table 1), `linear` and `mechanical` (the plants users build, and
+//! configurations), `robot` (Table 1), `linear`, `mimo` and `mechanical` (the plants users build, and
 //! the discrete inverse), `trajectory`, `preview`, `sweep`; `convert` and `error` serve them
 //! all. The module itself is declared once, below.
 //!
@@ -20,6 +20,7 @@ mod error;
 mod inverse;
 mod linear;
 mod mechanical;
+mod mimo;
 mod preview;
 mod robot;
 mod simulate;
@@ -43,6 +44,9 @@ mod _core {
     use crate::linear::{
         invert_discrete, linear_from_tf, linear_system, PyDiscreteInverse, PyLinearSystem,
     };
+
+    #[pymodule_export]
+    use crate::mimo::{mimo_system, PyMimoInverse, PyMimoSystem};
 
     #[pymodule_export]
     use crate::mechanical::{compilations, mechanical_system, PyMechanicalSystem};
