@@ -8,6 +8,7 @@ use std::hint::black_box;
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::{DMatrix, DVector};
 use stinv::inversion::{invert, InversionOptions, NoObserver};
+use stinv::plants::linear::mimo::{MimoPlant, MimoStateSpace};
 use stinv::plants::linear::{DiscreteOptions, DiscretePlant, LinearPlant, StateSpace};
 use stinv::reference::Trajectory;
 
@@ -64,9 +65,59 @@ fn benches(c: &mut Criterion) {
     });
 }
 
+/// The 2 x 2 plant of issue 23 (`G = [[1/(s+1), 2/(s+3)], [1/(s+1), 1/(s+1)]]`, a
+/// transmission zero at +1) and the 20-state modal model as a MIMO plant with `m = 1`: the
+/// exact inverse by modal convolution, with its peak inputs on the 1 ms grid over the window
+/// (what `stable_inverse` reports).
+fn mimo_benches(c: &mut Criterion) {
+    let ss = MimoStateSpace::from_rows(
+        &[
+            vec![-1.0, 0.0, 0.0],
+            vec![0.0, -3.0, 0.0],
+            vec![0.0, 0.0, -1.0],
+        ],
+        &[vec![1.0, 0.0], vec![0.0, 2.0], vec![0.0, 1.0]],
+        &[vec![1.0, 1.0, 0.0], vec![1.0, 0.0, 1.0]],
+        &[],
+    )
+    .expect("valid");
+    let plant = MimoPlant::continuous(ss).expect("valid");
+    let refs = vec![
+        Trajectory::septic(1.0, 2.0, 0.0, 1.0).expect("valid"),
+        Trajectory::septic(1.0, 2.0, 0.0, 0.0).expect("valid"),
+    ];
+    let opts = InversionOptions::default();
+    c.bench_function("mimo2x2_modal", |bch| {
+        bch.iter(|| {
+            let inv = plant
+                .invert(black_box(refs.clone()), &opts)
+                .expect("inverts");
+            inv.u_max().expect("samples")
+        })
+    });
+    let siso = modal20();
+    let ss = siso.state_space();
+    let n = ss.n();
+    let m20 = MimoStateSpace::new(
+        ss.a().clone(),
+        DMatrix::from_column_slice(n, 1, ss.b().as_slice()),
+        DMatrix::from_row_slice(1, n, ss.c().as_slice()),
+        DMatrix::zeros(1, 1),
+    )
+    .expect("valid");
+    let m20 = MimoPlant::continuous(m20).expect("valid");
+    let one = vec![Trajectory::septic(1.0, 2.0, 0.0, 1.0).expect("valid")];
+    c.bench_function("linear20_modal", |bch| {
+        bch.iter(|| {
+            let inv = m20.invert(black_box(one.clone()), &opts).expect("inverts");
+            inv.u_max().expect("samples")
+        })
+    });
+}
+
 criterion_group! {
     name = linear;
     config = Criterion::default().sample_size(20);
-    targets = benches
+    targets = benches, mimo_benches
 }
 criterion_main!(linear);

@@ -129,13 +129,13 @@ pub fn continuous_preview<R: Reference + ?Sized>(
             max: MAX_STEPS,
         })?;
     let nodes = modal.refine(&nodes, t0, tf);
-    let forcing = |s: f64| {
+    let forcing = |s: f64, f: &mut nalgebra::DVector<f64>| {
         let jet = reference.jet(s, nf.r);
-        let mut f = &nf.b_top * jet.d(nf.r);
+        f.copy_from(&nf.b_top);
+        *f *= jet.d(nf.r);
         for k in 0..nf.r {
-            f += nf.r_xi.column(k) * jet.d(k);
+            f.axpy(jet.d(k), &nf.r_xi.column(k), 1.0);
         }
-        f
     };
     let at_rest = |c: f64| {
         if nf.r == 0 {

@@ -41,6 +41,22 @@ const WEIGHTS: [f64; 8] = [
     0.050_614_268_145_188_13,
 ];
 
+/// Gauss-Legendre nodes on `[0, 1]` (4 points, exact for degree 7), for steps short against
+/// both the zeros and the transition (see [`Modal::rule`]).
+const NODES4: [f64; 4] = [
+    0.069_431_844_202_973_71,
+    0.330_009_478_207_571_87,
+    0.669_990_521_792_428_1,
+    0.930_568_155_797_026_3,
+];
+/// Their weights.
+const WEIGHTS4: [f64; 4] = [
+    0.173_927_422_568_726_93,
+    0.326_072_577_431_273_07,
+    0.326_072_577_431_273_07,
+    0.173_927_422_568_726_93,
+];
+
 /// The most quadrature steps over a transition (a zero far from the origin over a long
 /// transition needs `|s| (t_f - t_0)` of them).
 pub const MAX_STEPS: usize = 2_000_000;
@@ -146,6 +162,18 @@ impl Modal {
         Ok(())
     }
 
+    /// The quadrature rule of a step `h` inside a transition of length `span`: 4 points when
+    /// `h |lambda|max <= 0.05` and `h <= span / 256` (the kernel's and a smooth reference's
+    /// Taylor terms beyond degree 7 are then below `0.05^8 / 8! = 1e-15` of the step's
+    /// integral, and a septic's forcing is of degree 7 at most), 8 points otherwise.
+    fn rule(&self, h: f64, span: f64) -> (&'static [f64], &'static [f64]) {
+        if h * self.radius <= 0.05 && h * 256.0 <= span {
+            (&NODES4, &WEIGHTS4)
+        } else {
+            (&NODES, &WEIGHTS)
+        }
+    }
+
     /// `z_s*` at rest under the constant forcing `f`: `-L_s^{-1} F_s`.
     pub(crate) fn rest_s(&self, f: &DVector<f64>) -> DVector<f64> {
         -(&self.ls_inv * (&self.ts * f))
@@ -182,62 +210,99 @@ impl Modal {
     }
 
     /// `z_s` forward from rest before `t0` and `z_u` backward from rest after `tf`, at the
-    /// nodes (sorted, `t0` and `tf` among them, refined by [`Modal::refine`]); `forcing(t)`
-    /// is `f(t)`, equal to `before` up to `t0` and to `after` from `tf` on.
+    /// nodes (sorted, `t0` and `tf` among them, refined by [`Modal::refine`]);
+    /// `forcing(t, f)` writes `f(t)` into `f`, equal to `before` up to `t0` and to `after`
+    /// from `tf` on.
+    ///
+    /// One forward pass evaluates the forcing once per quadrature node (the Gauss-Legendre
+    /// nodes are symmetric, so the backward sweep's mirrored nodes are the same) and keeps the
+    /// unstable sweep's source term per step; the backward pass is then matrix-vector products
+    /// alone. Nothing is allocated per step.
     #[allow(clippy::type_complexity)]
     pub(crate) fn sweeps(
         &self,
         nodes: &[f64],
-        forcing: &dyn Fn(f64) -> DVector<f64>,
+        forcing: &dyn Fn(f64, &mut DVector<f64>),
         before: &DVector<f64>,
         after: &DVector<f64>,
         (t0, tf): (f64, f64),
     ) -> (Vec<DVector<f64>>, Vec<DVector<f64>>) {
         let n = nodes.len();
+        let (ns, nu, nw) = (self.ls.nrows(), self.lu.nrows(), self.ts.ncols());
         let mut zs = Vec::with_capacity(n);
         let (rest_s0, rest_s1) = (self.rest_s(before), self.rest_s(after));
+        let (rest_u0, rest_u1) = (self.rest_u(before), self.rest_u(after));
         let mut stable = Stepper::new(self.ls.clone());
+        let mut unstable = Stepper::new(-self.lu.clone());
+        // The unstable sweep's source per step inside the transition (None outside).
+        let mut sources: Vec<Option<DVector<f64>>> = Vec::with_capacity(n);
+        let mut f = DVector::zeros(nw);
+        let mut fs = DVector::zeros(ns);
+        let mut fu = DVector::zeros(nu);
+        let mut next = DVector::zeros(ns);
+        let mut dz = DVector::zeros(ns);
         let mut z = rest_s0.clone();
         for (k, &b) in nodes.iter().enumerate() {
             if k > 0 {
                 let a = nodes[k - 1];
-                z = if b <= t0 || a >= tf {
+                if b <= t0 || a >= tf {
                     let rest = if b <= t0 { &rest_s0 } else { &rest_s1 };
-                    rest + stable.exp(b - a) * (&z - rest)
+                    dz.copy_from(&z);
+                    dz -= rest;
+                    z.copy_from(rest);
+                    z.gemv(1.0, stable.exp(b - a, a.abs().max(b.abs())), &dz, 1.0);
+                    sources.push(None);
                 } else {
-                    let (e, w) = stable.matrices(b - a);
-                    let mut next = e * &z;
-                    for (i, wi) in w.iter().enumerate() {
-                        next += wi * (&self.ts * forcing(a + NODES[i] * (b - a)));
+                    let (h, scale) = (b - a, a.abs().max(b.abs()));
+                    let rule = self.rule(h, tf - t0);
+                    let (e, w) = stable.matrices(h, scale, rule);
+                    next.gemv(1.0, e, &z, 0.0);
+                    let (_, wu) = unstable.matrices(h, scale, rule);
+                    let mut source = DVector::zeros(nu);
+                    let count = rule.0.len();
+                    for i in 0..count {
+                        forcing(a + rule.0[i] * h, &mut f);
+                        fs.gemv(1.0, &self.ts, &f, 0.0);
+                        next.gemv(1.0, &w[i], &fs, 1.0);
+                        // The backward step's weight at node i is e^{-L_u (h - s)} at
+                        // s = (1 - c_i) h: the unstable weights run mirrored.
+                        fu.gemv(1.0, &self.tu, &f, 0.0);
+                        source.gemv(1.0, &wu[count - 1 - i], &fu, 1.0);
                     }
-                    next
-                };
+                    std::mem::swap(&mut z, &mut next);
+                    sources.push(Some(source));
+                }
+            } else {
+                sources.push(None);
             }
             zs.push(z.clone());
         }
-        let mut zu = vec![DVector::zeros(self.lu.nrows()); n];
-        let (rest_u0, rest_u1) = (self.rest_u(before), self.rest_u(after));
-        let mut unstable = Stepper::new(-self.lu.clone());
+        let mut zu = vec![DVector::zeros(nu); n];
         let mut z = rest_u1.clone();
+        let mut dz = DVector::zeros(nu);
+        let mut next = DVector::zeros(nu);
         for k in (0..n).rev() {
             if k + 1 < n {
                 let (a, b) = (nodes[k], nodes[k + 1]);
-                z = if b <= t0 || a >= tf {
-                    let rest = if b <= t0 { &rest_u0 } else { &rest_u1 };
-                    rest + unstable.exp(b - a) * (&z - rest)
-                } else {
-                    // z(a) = e^{-L h} z(b) - int_0^h e^{-L s} F(a + s) ds: the stepper's
-                    // weights are e^{-L (h - s_i)}, so the nodes run mirrored.
-                    let (e, w) = unstable.matrices(b - a);
-                    let mut next = e * &z;
-                    for (i, wi) in w.iter().enumerate() {
-                        let s = a + (1.0 - NODES[i]) * (b - a);
-                        next -= wi * (&self.tu * forcing(s));
+                match &sources[k + 1] {
+                    None => {
+                        let rest = if b <= t0 { &rest_u0 } else { &rest_u1 };
+                        dz.copy_from(&z);
+                        dz -= rest;
+                        z.copy_from(rest);
+                        z.gemv(1.0, unstable.exp(b - a, a.abs().max(b.abs())), &dz, 1.0);
                     }
-                    next
-                };
+                    Some(source) => {
+                        // z(a) = e^{-L h} z(b) - int_0^h e^{-L s} F(a + s) ds.
+                        let rule = self.rule(b - a, tf - t0);
+                        let (e, _) = unstable.matrices(b - a, a.abs().max(b.abs()), rule);
+                        next.gemv(1.0, e, &z, 0.0);
+                        next -= source;
+                        std::mem::swap(&mut z, &mut next);
+                    }
+                }
             }
-            zu[k] = z.clone();
+            zu[k].copy_from(&z);
         }
         (zs, zu)
     }
@@ -251,6 +316,9 @@ struct Stepper {
     bits: u64,
     e: DMatrix<f64>,
     w: Vec<DMatrix<f64>>,
+    /// The step length and `e^{L h}` of the last step outside a transition.
+    exp_bits: u64,
+    exp_e: DMatrix<f64>,
 }
 
 impl Stepper {
@@ -260,25 +328,51 @@ impl Stepper {
             bits: f64::NAN.to_bits(),
             e: DMatrix::zeros(0, 0),
             w: Vec::new(),
+            exp_bits: f64::NAN.to_bits(),
+            exp_e: DMatrix::zeros(0, 0),
         }
     }
 
-    fn exp(&self, h: f64) -> DMatrix<f64> {
-        expm(&self.l, h)
+    /// `e^{L h}`, kept for the last step length outside a transition (a uniform grid reuses
+    /// it) and shared with [`Stepper::matrices`] for the same step.
+    fn exp(&mut self, h: f64, scale: f64) -> &DMatrix<f64> {
+        if same_step(self.bits, h, scale) {
+            return &self.e;
+        }
+        if !same_step(self.exp_bits, h, scale) {
+            self.exp_e = expm(&self.l, h);
+            self.exp_bits = h.to_bits();
+        }
+        &self.exp_e
     }
 
-    fn matrices(&mut self, h: f64) -> (&DMatrix<f64>, &[DMatrix<f64>]) {
-        if self.bits != h.to_bits() {
-            self.e = self.exp(h);
-            self.w = NODES
+    fn matrices(
+        &mut self,
+        h: f64,
+        scale: f64,
+        (nodes, weights): (&'static [f64], &'static [f64]),
+    ) -> (&DMatrix<f64>, &[DMatrix<f64>]) {
+        if !same_step(self.bits, h, scale) || self.w.len() != nodes.len() {
+            self.e = expm(&self.l, h);
+            self.w = nodes
                 .iter()
-                .zip(WEIGHTS)
+                .zip(weights)
                 .map(|(c, w)| expm(&self.l, h * (1.0 - c)) * (h * w))
                 .collect();
             self.bits = h.to_bits();
         }
         (&self.e, &self.w)
     }
+}
+
+/// Whether `h` is the step whose bits are `bits`, to 8 ulps of the times `scale = max(|a|,
+/// |b|)` it lies between: the gaps of a grid `t_k = k dt` differ in their last bits (the
+/// times' own round-off), and taking the cached step moves a node by that round-off alone,
+/// while computing the exponential again for each sample would cost `O(n^3)` per sample.
+fn same_step(bits: u64, h: f64, scale: f64) -> bool {
+    let cached = f64::from_bits(bits);
+    let diff = (cached - h).abs();
+    diff <= 8.0 * f64::EPSILON * scale && diff <= 1e-6 * h.abs()
 }
 
 /// `e^{L s}` (the empty matrix for an empty `L`).
@@ -305,7 +399,7 @@ mod tests {
         let q = DMatrix::from_row_slice(2, 2, &[ls, 0.0, 0.0, lu]);
         let modal = Modal::new(&q, 1e-8).unwrap();
         // f(t) = (t, t) clamped to [0, 1].
-        let forcing = |t: f64| DVector::from_element(2, t.clamp(0.0, 1.0));
+        let forcing = |t: f64, f: &mut DVector<f64>| f.fill(t.clamp(0.0, 1.0));
         let nodes = modal.refine(&[-1.0, 0.0, 0.25, 0.5, 1.0, 2.0], 0.0, 1.0);
         let (zs, zu) = modal.sweeps(
             &nodes,

@@ -238,14 +238,17 @@ impl<R: Reference> MimoInverse<R> {
         }
     }
 
-    /// The largest `|u_i|` of each input over the window on the grid of `check_dt` (the
-    /// plant's `dt` for a discrete plant).
+    /// The largest `|u_i|` of each input on the grid of `check_dt` (the plant's `dt` for a
+    /// discrete plant) over the transitions with 1 % margins, as the SISO inverse of a linear
+    /// plant reports it (outside, the tails decay from their values at the transitions' ends).
     ///
     /// # Errors
     /// As [`MimoInverse::sample`].
     pub fn u_max(&self) -> Result<Vec<f64>, LinearError> {
         let dt = self.plant.dt().unwrap_or(self.check_dt);
-        let s = self.sample(dt)?;
+        let (t0, tf) = self.transition;
+        let margin = 0.01 * (tf - t0).max(0.0);
+        let s = self.sample_range(dt, [t0 - margin, tf + margin])?;
         Ok((0..s.u.ncols()).map(|j| s.u.column(j).amax()).collect())
     }
 
@@ -300,9 +303,17 @@ impl<R: Reference> MimoInverse<R> {
         nodes.sort_by(f64::total_cmp);
         nodes.dedup();
         let nodes = modal.refine(&nodes, t0, tf);
-        let forcing = |s: f64| {
-            let (xi, top, _) = self.jets(s);
-            nf.forcing(&xi, &top)
+        let forcing = |s: f64, f: &mut DVector<f64>| {
+            // f = R xi + b y^(r), column by column, without allocating.
+            f.fill(0.0);
+            for (i, reference) in self.refs.iter().enumerate() {
+                let ri = nf.r[i];
+                let jet = reference.jet(s, ri);
+                for k in 0..ri {
+                    f.axpy(jet.d(k), &nf.r_xi.column(nf.offsets[i] + k), 1.0);
+                }
+                f.axpy(jet.d(ri), &nf.b_top.column(i), 1.0);
+            }
         };
         let (zs, zu) = modal.sweeps(
             &nodes,
