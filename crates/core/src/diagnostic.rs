@@ -311,7 +311,8 @@ impl Diagnose for LinearError {
             LinearError::ZeroDenominator { .. } => {
                 d(Category::Parameter).with("name", Field::Str("den".into()))
             }
-            LinearError::InvalidDt { value } => {
+            LinearError::InvalidDt { value }
+            | LinearError::DiscretizationOverflow { dt: value } => {
                 d(Category::Parameter).named("dt", Field::Float(*value))
             }
             LinearError::InvalidDelay { value, .. } => {

@@ -15,11 +15,13 @@
 //!   stable zero modes forward from the initial rest, the unstable ones backward from the final
 //!   rest, so that `y[k] = y_d(k dt)` for every `k`; with the practitioners' baselines
 //!   ([`Baseline`]: ZPETC, ZMETC, NPZ-ignore, the causal inverse) and the plant's response to
-//!   any input sequence.
+//!   any input sequence; [`LinearPlant::discretize`] samples a continuous plant (zero-order
+//!   hold, [`Hold`]).
 
 mod continuous;
 pub mod delay;
 mod discrete;
+mod discretize;
 mod normal_form;
 pub mod poly;
 mod state_space;
@@ -29,6 +31,7 @@ pub use discrete::{
     Baseline, BaselineResult, DiscreteInverse, DiscreteOptions, DiscretePlant, DiscretePoint,
     DiscreteSamples, Response,
 };
+pub use discretize::Hold;
 pub use normal_form::LinearNormalForm;
 pub use state_space::{StateSpace, MARKOV_TOL, MAX_STATES};
 
@@ -137,6 +140,12 @@ pub enum LinearError {
     InvalidDt {
         /// The value.
         value: f64,
+    },
+    /// Sampling overflowed: `e^(A dt)` is beyond the floating-point range.
+    #[error("dt = {}: the sampled plant e^(A dt) overflows (an unstable pole times dt is beyond the floating-point range); use a smaller dt", crate::display::Short(*dt))]
+    DiscretizationOverflow {
+        /// The sample time.
+        dt: f64,
     },
     /// A delay that cannot be used.
     #[error("delay = {}: {reason}", crate::display::Short(*value))]
