@@ -315,3 +315,40 @@ fn the_stream_splits_the_zeros_with_the_configured_tolerance() {
         String::from_utf8_lossy(&invert.stderr)
     );
 }
+
+#[test]
+fn a_continuous_plant_with_discretize_streams_its_zero_order_hold_sampling() {
+    // a/(s + a) through a zero-order hold at dt: (1 - e)/(z - e), e = e^{-a dt}, by hand; a
+    // minimum-phase plant of delay 1, so u[k] = (y[k+1] - e y[k]) / (1 - e) exactly for any
+    // preview >= 1 (the reference held after the last sample).
+    let (a, dt) = (2.0f64, 0.1f64);
+    let body = format!(
+        "[system]\nkind = \"linear\"\nnum = [{a:?}]\nden = [1.0, {a:?}]\ndiscretize = {dt:?}\n"
+    );
+    let cfg = config("zoh", &body);
+    let y = signal(30);
+    let input: String = y.iter().map(|v| format!("{v}\n")).collect();
+    let out = stream(&cfg, "3", &input);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let e = (-a * dt).exp();
+    let at = |i: usize| y[i.min(y.len() - 1)];
+    let want: Vec<f64> = (0..y.len())
+        .map(|k| (at(k + 1) - e * at(k)) / (1.0 - e))
+        .collect();
+    close(&numbers(&out.stdout), &want);
+    // dt and discretize together: exit 2 naming both.
+    let both = format!("{body}dt = 0.1\n");
+    let out = stream(&config("both", &both), "3", "1\n");
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("dt") && err.contains("discretize"), "{err}");
+    // A bad period: exit 2 naming it.
+    let bad = body.replace("discretize = 0.1", "discretize = -0.1");
+    let out = stream(&config("neg", &bad), "3", "1\n");
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("dt = -0.1"));
+}

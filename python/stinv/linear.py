@@ -265,6 +265,41 @@ class LinearSystem(HeldSystem):
         """The static gain: the former name of :meth:`dcgain`, kept as an alias."""
         return self.dcgain()
 
+    def discretize(self, dt: float, method: str = "zoh") -> LinearSystem:
+        """The discrete plant seen through a hold and a sampler of period ``dt`` (s):
+        python-control's ``sample_system`` / ``c2d``, computed by the Rust core.
+
+        ``method="zoh"`` (the only hold so far): the zero-order hold, exact by the matrix
+        exponential of ``[[A, B], [0, 0]] dt``; ``C`` and ``D`` are kept. A zero-order hold
+        adds sampling zeros: ``r - 1`` of them for relative degree ``r``, near ``-1`` for
+        ``r = 2`` and near ``-3.732`` and ``-0.268`` for ``r = 3`` (Astrom, Hagander and
+        Sternby), so the sampled plant of relative degree 3 or more is non-minimum-phase; its
+        stable inverse (and :class:`stinv.PreviewInverse`) handles those zeros like any other.
+
+        Raises
+        ------
+        ParameterError
+            For a ``dt`` that is not finite and positive, or so large that ``e^(A dt)``
+            overflows.
+        OptionError
+            For another ``method``, or a plant that is already discrete.
+
+        Examples
+        --------
+        >>> import stinv
+        >>> g = stinv.LinearSystem.from_tf([1], [1, 0, 0, 0])          # 1/s^3
+        >>> gd = g.discretize(0.1)
+        >>> gd.dt, [round(float(z.real), 6) for z in gd.zeros()]      # -2 -+ sqrt(3)
+        (0.1, [-3.732051, -0.267949])
+        """
+        if isinstance(dt, bool) or not isinstance(dt, (int, float, np.integer, np.floating)):
+            raise TypeError(f"dt must be a real number, got {dt!r}")
+        if not isinstance(method, str):
+            raise TypeError(f"method must be a string, got {method!r}")
+        out = LinearSystem.__new__(LinearSystem)
+        out._handle = self._handle.discretize(float(dt), method)
+        return out
+
     def _build_system(self) -> Any:
         """The continuous plant as a ``stinv._core.System`` (made with the plant); an
         :class:`OptionError` for a discrete plant, whose inverse is a sequence."""

@@ -9,7 +9,7 @@ use pyo3::types::PyDict;
 use std::sync::Arc;
 use stinv::linalg::split::Eigenvalue;
 use stinv::plants::linear::{
-    Baseline, DiscreteInverse, DiscreteOptions, DiscretePlant, LinearNormalForm, LinearPlant,
+    Baseline, DiscreteInverse, DiscreteOptions, DiscretePlant, Hold, LinearNormalForm, LinearPlant,
     StateSpace,
 };
 use stinv::reference::Trajectory;
@@ -178,6 +178,32 @@ impl PyLinearSystem {
         Ok(match &self.inner {
             Linear::Continuous(p) => p.dc_gain()?,
             Linear::Discrete(p) => p.dc_gain()?,
+        })
+    }
+    /// The discrete plant of a continuous one sampled at `dt` through the hold `method`
+    /// (`"zoh"`): the core's [`LinearPlant::discretize`].
+    #[pyo3(signature = (dt, method="zoh"))]
+    fn discretize(&self, dt: f64, method: &str) -> Result<PyLinearSystem> {
+        let hold = match method {
+            "zoh" => Hold::Zoh,
+            other => {
+                return Err(Error::option(
+                    "method",
+                    Attr::Str(other.into()),
+                    format!("method = '{other}' is not a hold: use \"zoh\" (zero-order hold)"),
+                ))
+            }
+        };
+        let Linear::Continuous(p) = &self.inner else {
+            return Err(Error::option(
+                "dt",
+                Attr::Float(dt),
+                "the plant is already discrete: only a continuous plant is discretized",
+            ));
+        };
+        Ok(PyLinearSystem {
+            inner: Linear::Discrete(p.discretize(dt, hold)?),
+            system: None,
         })
     }
     fn __repr__(&self) -> String {

@@ -45,7 +45,7 @@ pub fn run(args: &StreamArgs) -> anyhow::Result<()> {
     let cfg = args.model.load()?;
     let Some(plant) = cfg.discrete_plant()? else {
         anyhow::bail!(
-            "stinv stream needs a discrete linear plant: [system] kind = \"linear\" with dt (got kind '{}'{})",
+            "stinv stream needs a discrete linear plant: [system] kind = \"linear\" with dt, or a continuous one with discretize = dt (sampled through a zero-order hold) (got kind '{}'{})",
             cfg.system.kind(),
             if cfg.system.dt().is_none() { ", no dt" } else { "" }
         );

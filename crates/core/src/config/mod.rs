@@ -7,6 +7,7 @@
 //! parameters = { k3 = 8.0 }    # robot: Table 1 names; cart-pole: m_c, m_p, l, g, b_c, b_p
 //! # linear: num = [-1, 1], den = [1, 6, 11, 6] (highest power first), or
 //! #         A = [[..], ..], B = [..], C = [..], D = 0; dt = 0.01 for discrete time
+//! #         (discretize = 0.01: the continuous model sampled through a zero-order hold)
 //! # mechanical: q = ["x", "theta"], dq = ["dx", "dtheta"], mass = [["m_c + m_p", ..], ..],
 //! #         forces = [..], input = [1, 0], output = "x", parameters = { m_c = 1.0, .. }
 //!
@@ -49,7 +50,7 @@ use crate::inversion::InversionOptions;
 use crate::names::UnknownName;
 use crate::plants::cartpole::CartPoleError;
 use crate::plants::expression::{ExpressionError, ExpressionPlant, MechanicalSpec};
-use crate::plants::linear::{DiscretePlant, LinearPlant, StateSpace};
+use crate::plants::linear::{DiscretePlant, Hold, LinearPlant, StateSpace};
 use crate::plants::robot::{ModelError, Parameters, Robot, Variant};
 use crate::plants::CartPole;
 use crate::reference::{ReferenceError, Trajectory, TrajectorySpec};
@@ -581,10 +582,22 @@ impl Config {
     ///
     /// # Errors
     /// As [`Config::linear_model`] and [`DiscretePlant::new`].
+    /// With `discretize` instead of `dt`, the continuous model sampled through a zero-order
+    /// hold ([`LinearPlant::discretize`]).
     pub fn discrete_plant(&self) -> Result<Option<DiscretePlant>, ConfigError> {
-        match self.system.dt() {
-            Some(dt) => Ok(Some(DiscretePlant::new(self.linear_model()?, dt)?)),
-            None => Ok(None),
+        let Some(l) = self.system.linear() else {
+            return Ok(None);
+        };
+        match (l.dt, l.discretize) {
+            (Some(_), Some(_)) => Err(ConfigError::Section {
+                section: "system",
+                message: "give dt (a discrete model) or discretize (a continuous model sampled through a zero-order hold), not both".into(),
+            }),
+            (Some(dt), None) => Ok(Some(DiscretePlant::new(self.linear_model()?, dt)?)),
+            (None, Some(dt)) => Ok(Some(
+                LinearPlant::new(self.linear_model()?)?.discretize(dt, Hold::Zoh)?,
+            )),
+            (None, None) => Ok(None),
         }
     }
 
@@ -597,7 +610,7 @@ impl Config {
         if self.system.dt().is_some() {
             return Err(ConfigError::Section {
                 section: "system",
-                message: "this plant is discrete (dt is set): it is inverted by recursion, not as a continuous system".into(),
+                message: "this plant is discrete (dt or discretize is set): it is inverted by recursion, not as a continuous system".into(),
             });
         }
         Ok(LinearPlant::new(self.linear_model()?)?)

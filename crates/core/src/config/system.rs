@@ -93,6 +93,11 @@ pub struct LinearSection {
     /// The sample time of a discrete plant (unset: continuous time).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub dt: Option<f64>,
+    /// A continuous model sampled through a zero-order hold at this period (s): the plant is
+    /// then the discrete one, [`LinearPlant::discretize`](crate::plants::linear::LinearPlant::discretize)
+    /// (so that `stinv stream` streams a continuous plant); exclusive with `dt`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub discretize: Option<f64>,
     /// With `num`/`den`: a delay `T` (s) in series: a Padé approximation of order `pade_order`
     /// in continuous time, `T / dt` samples exactly in discrete time.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -286,9 +291,10 @@ impl SystemSpec {
         }
     }
 
-    /// The sample time of a discrete linear plant (`None` for every continuous plant).
+    /// The sample time of a discrete linear plant, `dt` or `discretize` (`None` for every
+    /// continuous plant).
     pub fn dt(&self) -> Option<f64> {
-        self.linear().and_then(|l| l.dt)
+        self.linear().and_then(|l| l.dt.or(l.discretize))
     }
 }
 
