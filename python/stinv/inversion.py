@@ -24,7 +24,7 @@ from ._samples import LazySamples
 from .errors import _option_error
 from .linear import LinearDesiredState, LinearSystem, discrete_inverse
 from .parameters import Parameters
-from .preview import previewed_inverse
+from .preview import previewed_inverse, receding_preview
 from .trajectory import SequenceTrajectory, Trajectory
 from .trajectory import _resolve as _resolve_trajectory
 from .system import as_system
@@ -451,10 +451,12 @@ def stable_inverse(
         Outside the window ``u_d`` and the states follow the tails (rest, or a linear plant's
         exponentials), so ``t=(0, 10)`` gives a whole experiment to feed a controller.
     preview : float, optional
-        For a continuous linear plant: the preview ``T`` in seconds; the result is then a
+        For a continuous plant: the preview ``T`` in seconds; the result is then a
         :class:`stinv.PreviewedInverse`, whose ``u_d(t)`` uses ``y_d`` on ``(-inf, t + T]``
         only (what a finite preview costs; a discrete plant streams through
-        :class:`stinv.PreviewInverse`).
+        :class:`stinv.PreviewInverse`). A nonlinear plant is solved as a receding horizon:
+        block by block (``block`` seconds, default ``min(T, 0.05)``), the exact inverse of
+        ``y_d`` known up to the block's start plus ``T``, its unstable part closed there.
     progress : callable, optional
         Called after each iteration as ``progress(iteration, change, rhs_evals)`` (with the GIL
         held). An exception it raises stops further calls and is raised by this function once
@@ -516,12 +518,20 @@ def stable_inverse(
         raise TypeError("progress must be callable or None")
     sample_range = _sample_range(t)
     preview = solver_options.pop("preview", None)
-    if preview is not None and (linear is None or discrete):
+    block = solver_options.pop("block", None)
+    if preview is not None and discrete:
         raise _option_error(
             "preview",
             preview,
-            "preview= (offline, in seconds) is for continuous linear plants; a discrete plant streams through "
-            "stinv.PreviewInverse; nonlinear plants have no preview inverse yet",
+            "preview= (offline, in seconds) is for continuous plants; a discrete plant streams through "
+            "stinv.PreviewInverse",
+        )
+    if block is not None and (preview is None or linear is not None):
+        raise _option_error(
+            "block",
+            block,
+            "block= (s) is the receding horizon's block of a nonlinear plant with preview=; a linear plant's "
+            "preview is exact at every sample",
         )
     if discrete and sample_range is not None:
         raise _option_error("t", t, "t= (a sampling range) is for continuous plants: a discrete inverse has one sample per k")
@@ -535,6 +545,8 @@ def stable_inverse(
         _core.check_grid(a, b, dt)
     handle = system._system.stable_inverse(traj._arg(), method, solver_options, progress)
     result = StableInverse(handle, system, traj, 1e-3 if dt is None else dt, sample_range)
+    if preview is not None and linear is None:
+        return receding_preview(system, result, traj, preview, block, 1e-3 if dt is None else dt, method, solver_options)
     if preview is not None:
         return previewed_inverse(linear, result, traj, preview)
     return result

@@ -153,8 +153,14 @@ class PreviewedInverse:
         The exact stable inverse's input at the same times.
     max_error : float
         ``max |u_d - u_exact|``: what the preview costs.
-    exact : stinv.LinearInverse
+    exact : stinv.StableInverse
         The exact stable inverse.
+    block : float or None
+        A nonlinear plant's receding-horizon block (s): the inputs of ``[t_k, t_k + block)``
+        come from one exact inversion of ``y_d`` known up to ``t_k + T`` (the sample times are
+        then the blocks' grid); ``None`` for a linear plant (exact at every sample).
+    inversions : int or None
+        The exact inversions the receding horizon ran (``None`` for a linear plant).
 
     Examples
     --------
@@ -170,7 +176,9 @@ class PreviewedInverse:
         self.preview = preview
         self.exact = exact
         self.t: np.ndarray = samples["t"]
-        self.y_d: np.ndarray = exact.y_d
+        self.y_d: np.ndarray = samples["y_d"] if "y_d" in samples else exact.y_d
+        self.block: float | None = samples.get("block")
+        self.inversions: int | None = samples.get("inversions")
         self.u_d: np.ndarray = samples["u_d"]
         self.u_exact: np.ndarray = samples["u_exact"]
         self.max_error: float = float(samples["max_error"])
@@ -186,3 +194,25 @@ def previewed_inverse(system: LinearSystem, exact: Any, trajectory: Any, preview
         raise _preview_error(preview, "must be a number of seconds")
     samples = _core.continuous_preview(system._handle, trajectory._arg(), float(preview), np.ascontiguousarray(exact.t))
     return PreviewedInverse(float(preview), exact, samples)
+
+
+def receding_preview(
+    system: Any, exact: Any, trajectory: Any, preview: Any, block: Any, dt: float, method: str, options: dict[str, Any]
+) -> PreviewedInverse:
+    """The :class:`PreviewedInverse` of a nonlinear plant by the core's receding horizon
+    (called by :func:`stinv.stable_inverse` with ``preview=``): blocks of ``block`` seconds
+    (default ``min(preview, 0.05)``), sampled every ``dt``."""
+    if isinstance(preview, (bool, str, bytes)) or not isinstance(preview, (int, float, np.floating, np.integer)):
+        raise _preview_error(preview, "must be a number of seconds")
+    T = float(preview)
+    if block is None:
+        block = min(T, 0.05) if T > 0 else 0.05
+    if isinstance(block, (bool, str, bytes)) or not isinstance(block, (int, float, np.floating, np.integer)):
+        err = ParameterError(f"block = {block!r} must be a number of seconds")
+        err.name, err.value = "block", block
+        raise err
+    block = float(block)
+    per_block = max(1, round(block / dt)) if np.isfinite(block) and block > 0 else 1
+    samples = _core.receding_horizon(system._system, trajectory._arg(), T, block, per_block, method, options)
+    samples["block"] = block
+    return PreviewedInverse(T, exact, samples)

@@ -144,8 +144,8 @@ def test_the_offline_preview_of_a_continuous_plant_costs_e_to_the_minus_sigma_t(
         with pytest.raises((stinv.OptionError, stinv.ParameterError)):
             stinv.stable_inverse(g, traj, preview=bad)
     with pytest.raises(stinv.OptionError) as e:
-        stinv.stable_inverse(preview=1.0)  # the robot: no preview inverse yet
-    assert e.value.name == "preview"
+        stinv.stable_inverse(g, traj, preview=4.0, block=0.1)  # no blocks for a linear plant
+    assert e.value.name == "block"
 
 
 def test_the_zeros_are_split_with_the_given_tolerance():

@@ -51,7 +51,7 @@ mod _core {
     use crate::trajectory::{compile_trajectory, spline_fits, PyTrajectory};
 
     #[pymodule_export]
-    use crate::preview::{continuous_preview, PyPreviewInverse};
+    use crate::preview::{continuous_preview, receding_horizon, PyPreviewInverse};
 
     #[pymodule_export]
     use crate::robot::{check_parameters, default_parameters};

@@ -135,3 +135,37 @@ pub fn continuous_preview<'py>(
     d.set_item("max_error", max_error)?;
     Ok(d)
 }
+
+/// The receding-horizon preview inverse of any continuous plant
+/// ([`stinv::preview::receding_horizon`]): a dict with `t`, `y_d`, `u_d` (each block's input
+/// from `y_d` known up to the block's start plus `preview`), `u_exact`, `max_error` and
+/// `inversions`. Runs with the GIL released.
+#[pyfunction]
+#[pyo3(signature = (system, trajectory, preview, block, samples_per_block, method, options=None))]
+#[allow(clippy::too_many_arguments)]
+pub fn receding_horizon<'py>(
+    py: Python<'py>,
+    system: &crate::system::PySystem,
+    trajectory: &Bound<'py, PyAny>,
+    preview: f64,
+    block: f64,
+    samples_per_block: usize,
+    method: &str,
+    options: Option<&Bound<'py, pyo3::types::PyDict>>,
+) -> Result<Bound<'py, pyo3::types::PyDict>> {
+    let traj = convert::trajectory_arg(trajectory)?;
+    let opts = convert::inversion_options(method, options)?;
+    let inner = std::sync::Arc::clone(&system.inner);
+    let r = py
+        .detach(|| inner.receding_horizon(&traj, preview, block, samples_per_block, &opts))
+        .map_err(err)?;
+    let d = pyo3::types::PyDict::new(py);
+    let max_error = r.max_error();
+    d.set_item("t", PyArray1::from_vec(py, r.t))?;
+    d.set_item("y_d", PyArray1::from_vec(py, r.y_d))?;
+    d.set_item("u_d", PyArray1::from_vec(py, r.u))?;
+    d.set_item("u_exact", PyArray1::from_vec(py, r.u_exact))?;
+    d.set_item("max_error", max_error)?;
+    d.set_item("inversions", r.inversions)?;
+    Ok(d)
+}

@@ -21,15 +21,21 @@
 //! * [`continuous_preview`]: offline, for a continuous linear plant, the input `u_T(t)` from
 //!   `y_d` on `(-inf, t + T]` only (held beyond) beside the exact stable inverse's, so that the
 //!   cost of a preview of `T` seconds can be seen (it decays like `e^{-sigma T}`).
+//! * [`receding_horizon`]: offline, for any plant in normal form (nonlinear included), the
+//!   exact inverse of `y_d` known up to `t + T`, block by block, its unstable part closed at
+//!   the horizon, beside the exact stable inverse's.
 
 mod continuous;
 mod horizon;
+mod receding;
 mod stream;
 
 pub use continuous::{continuous_preview, ContinuousPreview, MAX_STEPS, MAX_TIMES};
 pub use horizon::preview_for_tolerance;
+pub use receding::{receding_horizon, RecedingHorizon, MAX_BLOCKS};
 pub use stream::{PreviewInverse, MAX_PREVIEW};
 
+use crate::inversion::InversionError;
 use crate::plants::linear::LinearError;
 use crate::reference::ReferenceError;
 
@@ -69,6 +75,17 @@ pub enum PreviewError {
         /// The value.
         value: f64,
     },
+    /// A receding-horizon block that is not in `(0, preview]`.
+    #[error("block = {block} s must be positive and at most the preview {preview} s (each block's inputs lie before its horizon)")]
+    InvalidBlock {
+        /// The block length.
+        block: f64,
+        /// The preview.
+        preview: f64,
+    },
+    /// The exact solver failed on the whole reference or on a block of the receding horizon.
+    #[error("inversion: {0}")]
+    Inversion(#[from] InversionError),
     /// A reference that does not suit the plant (not smooth enough for its relative degree).
     #[error("reference: {0}")]
     Reference(#[from] ReferenceError),
@@ -128,6 +145,10 @@ impl crate::diagnostic::Diagnose for PreviewError {
                 d(Category::Parameter).named("tol", Field::Float(*value))
             }
             PreviewError::Reference(e) => e.diagnose(),
+            PreviewError::Inversion(e) => e.diagnose(),
+            PreviewError::InvalidBlock { block, .. } => {
+                d(Category::Parameter).named("block", Field::Float(*block))
+            }
             PreviewError::InvalidDuration { value } => {
                 d(Category::Parameter).named("preview", Field::Float(*value))
             }

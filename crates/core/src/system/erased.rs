@@ -115,6 +115,19 @@ pub trait DynSystem: Debug + Send + Sync + 'static {
         opts: &InversionOptions,
         observer: &mut dyn Observer,
     ) -> Result<Arc<dyn DynInverse>, InversionError>;
+    /// The receding-horizon preview inverse of `reference`
+    /// ([`receding_horizon`](crate::preview::receding_horizon)).
+    ///
+    /// # Errors
+    /// As [`receding_horizon`](crate::preview::receding_horizon).
+    fn receding_horizon(
+        &self,
+        reference: &Trajectory,
+        preview: f64,
+        block: f64,
+        samples_per_block: usize,
+        opts: &InversionOptions,
+    ) -> Result<crate::preview::RecedingHorizon, crate::preview::PreviewError>;
     /// A closed-loop run of `plant` (of the same type as `self`, the model) with one of the
     /// generic controllers ([`run_closed_loop`]).
     ///
@@ -208,6 +221,16 @@ where
         opts: &InversionOptions,
     ) -> Result<[f64; 2], InversionError> {
         Ok(PicardProblem::new(self, reference, opts)?.output_window())
+    }
+    fn receding_horizon(
+        &self,
+        reference: &Trajectory,
+        preview: f64,
+        block: f64,
+        samples_per_block: usize,
+        opts: &InversionOptions,
+    ) -> Result<crate::preview::RecedingHorizon, crate::preview::PreviewError> {
+        crate::preview::receding_horizon(self, reference, preview, block, samples_per_block, opts)
     }
     fn invert(
         &self,

@@ -1,0 +1,89 @@
+//! The receding-horizon preview inverse (`stinv::preview::receding_horizon`): on a linear
+//! plant against the closed-form preview of Zou & Devasia (`continuous_preview`, a different
+//! method: exponential integrators of the modal equations and the closing formula
+//! `z_u,T(t) = z_u(t) - e^{-L_u T} (z_u(t + T) - z_u*)`), and on the cart-pole against the decay
+//! `e^{-sigma T}` of the linearised zero dynamics, `sigma = sqrt(g / l)`.
+
+use stinv::inversion::InversionOptions;
+use stinv::plants::linear::LinearPlant;
+use stinv::plants::CartPole;
+use stinv::preview::{continuous_preview, receding_horizon, PreviewError};
+use stinv::reference::RestToRest;
+
+#[test]
+fn on_a_linear_plant_it_is_the_closed_form_preview() {
+    // (1 - s)/((s+1)(s+2)(s+3)): a zero at s = 1. One sample per block: the sample is the
+    // block's start, so its horizon is exactly t + T, as in the closed form.
+    let g = LinearPlant::from_tf(&[-1.0, 1.0], &[1.0, 6.0, 11.0, 6.0]).unwrap();
+    let y = RestToRest::septic(1.0, 2.0, 0.0, 1.0).unwrap();
+    let opts = InversionOptions::default();
+    for preview in [0.5, 2.0] {
+        let rh = receding_horizon(&g, &y, preview, 0.05, 1, &opts).unwrap();
+        let cf = continuous_preview(&g, &y, preview, &rh.t).unwrap();
+        let peak = cf.u_exact.iter().map(|v| v.abs()).fold(0.0, f64::max);
+        let diff =
+            rh.u.iter()
+                .zip(&cf.u)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+        assert!(diff < 1e-6 * peak, "T = {preview}: {diff:e} of {peak}");
+        // Not vacuous: the preview costs something at these horizons.
+        assert!(
+            rh.max_error() > 1e-3 * peak,
+            "T = {preview}: {}",
+            rh.max_error()
+        );
+        assert!(rh.inversions > 0 && rh.t.len() == rh.u.len());
+    }
+}
+
+#[test]
+fn on_the_cart_pole_the_error_decays_like_e_to_the_minus_sigma_t() {
+    // The cart moved by 0.5 m over [1, 2] s; the rod's zero dynamics are a saddle at rest with
+    // sigma = sqrt(g / l) = 4.43 1/s. Blocks of 0.05 s with 5 samples: the worst sample of a
+    // block sees T - 0.04 s ahead, the same offset for every T, so it leaves the ratio alone.
+    let p = CartPole::default();
+    let plant = p.plant().unwrap();
+    let sigma = (p.g / p.l).sqrt();
+    let y = RestToRest::septic(1.0, 2.0, 0.0, 0.5).unwrap();
+    let opts = InversionOptions::default();
+    let err = |t: f64| {
+        receding_horizon(&plant, &y, t, 0.05, 5, &opts)
+            .unwrap()
+            .relative_error()
+    };
+    let (e1, e2) = (err(0.5), err(1.0));
+    let predicted = (-sigma * 0.5).exp();
+    let ratio = e2 / e1;
+    eprintln!("e(0.5) = {e1:e}, e(1.0) = {e2:e}, ratio {ratio:e} vs {predicted:e}");
+    // The tolerance, 5 %: the rod swings by a few degrees, so the local rate along the move,
+    // sqrt((g cos(theta) + sin(theta) y_d'') / l), and the closing on the linearised manifold
+    // differ from the rest values by second-order terms (measured: 0.05 %); 5 % still pins
+    // sigma to +-0.1 1/s (a rod of l = 0.45 or 0.55 m fails).
+    assert!(
+        (ratio / predicted - 1.0).abs() < 0.05,
+        "ratio {ratio:e} vs e^(-sigma 0.5) = {predicted:e}"
+    );
+}
+
+#[test]
+fn bad_previews_and_blocks_are_errors_naming_them() {
+    let p = CartPole::default();
+    let plant = p.plant().unwrap();
+    let y = RestToRest::septic(1.0, 2.0, 0.0, 0.5).unwrap();
+    let opts = InversionOptions::default();
+    for bad in [0.0, -1.0, f64::NAN] {
+        match receding_horizon(&plant, &y, bad, 0.05, 5, &opts) {
+            Err(PreviewError::InvalidDuration { value }) => {
+                assert_eq!(value.to_bits(), bad.to_bits())
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+    for bad in [0.0, 2.0, f64::INFINITY] {
+        let e = receding_horizon(&plant, &y, 1.0, bad, 5, &opts).unwrap_err();
+        assert!(matches!(e, PreviewError::InvalidBlock { .. }), "{e:?}");
+        assert!(e.to_string().contains("block = "), "{e}");
+    }
+    assert!(receding_horizon(&plant, &y, 1.0, 0.1, 0, &opts).is_err());
+}
