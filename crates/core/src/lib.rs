@@ -112,6 +112,7 @@ pub mod display;
 pub mod expr;
 pub mod integrate;
 pub mod inversion;
+pub mod learn;
 pub mod linalg;
 pub mod plants;
 pub mod prelude;

@@ -59,7 +59,9 @@ use crate::inversion::{
 };
 use crate::plants::robot::RobotPlant;
 use crate::reference::Trajectory;
-use crate::simulate::{run_closed_loop, ClosedLoop, ClosedLoopRun, SimulationError};
+use crate::simulate::{
+    run_closed_loop, ClosedLoop, ClosedLoopRun, FeedbackSpec, SimOptions, SimulationError,
+};
 use crate::system::{Jet, NormalForm, SystemError};
 use crate::zero_dynamics::{ZeroDynamics, ZeroDynamicsError, ZeroDynamicsSummary};
 
@@ -127,6 +129,41 @@ pub trait DynSystem: Debug + Send + Sync + 'static {
         setup: &ClosedLoop<'_>,
         observer: &mut dyn Observer,
     ) -> Result<ClosedLoopRun, SimulationError>;
+    /// One trial of inversion-based learning control ([`crate::learn`]): `plant` (of the
+    /// model's type) fed `nominal` (an inverse of this model along `reference`) plus the
+    /// learned `correction`, under `feedback`.
+    ///
+    /// # Errors
+    /// As [`run_trial`](crate::learn::run_trial); [`SimulationError::PlantMismatch`] when
+    /// `plant` or `nominal` is not of this model's type.
+    #[allow(clippy::too_many_arguments)]
+    fn learning_trial(
+        &self,
+        plant: &dyn DynSystem,
+        nominal: &Arc<dyn DynInverse>,
+        correction: Option<&crate::learn::Correction>,
+        feedback: &FeedbackSpec,
+        reference: &Trajectory,
+        options: &SimOptions,
+        observer: &mut dyn Observer,
+    ) -> Result<crate::learn::TrialRecord, SimulationError>;
+    /// The exact linearisation `(A, b, c, d)` at the rest state where `y = c0`
+    /// ([`rest_linearisation`](crate::learn::rest_linearisation)).
+    ///
+    /// # Errors
+    /// [`SystemError`] where there is no equilibrium or the plant cannot be evaluated.
+    fn rest_linearisation(
+        &self,
+        c0: f64,
+    ) -> Result<
+        (
+            DMatrix<f64>,
+            nalgebra::DVector<f64>,
+            nalgebra::DVector<f64>,
+            f64,
+        ),
+        SystemError,
+    >;
     /// The concrete plant, for `<dyn DynSystem>::downcast_ref`.
     fn as_any(&self) -> &dyn Any;
 }
@@ -231,6 +268,50 @@ where
         };
         let feedback = setup.feedback.build(self, setup.reference)?;
         run_closed_loop(self, plant, Box::new(feedback), setup, observer)
+    }
+    fn learning_trial(
+        &self,
+        plant: &dyn DynSystem,
+        nominal: &Arc<dyn DynInverse>,
+        correction: Option<&crate::learn::Correction>,
+        feedback: &FeedbackSpec,
+        reference: &Trajectory,
+        options: &SimOptions,
+        observer: &mut dyn Observer,
+    ) -> Result<crate::learn::TrialRecord, SimulationError> {
+        let mismatch = |plant: String| SimulationError::PlantMismatch {
+            model: DynSystem::kind(self).to_string(),
+            plant,
+        };
+        let Some(plant) = plant.downcast_ref::<S>() else {
+            return Err(mismatch(plant.kind().to_string()));
+        };
+        let Some(nominal) = nominal.downcast_ref::<StableInverse<S, Trajectory>>() else {
+            return Err(mismatch(format!(
+                "an inverse of the {}",
+                nominal.system().kind()
+            )));
+        };
+        let feedback = feedback.build(self, reference)?;
+        let feedforward = crate::learn::Corrected {
+            nominal,
+            correction,
+        };
+        crate::learn::run_trial(plant, Box::new(feedback), feedforward, options, observer)
+    }
+    fn rest_linearisation(
+        &self,
+        c0: f64,
+    ) -> Result<
+        (
+            DMatrix<f64>,
+            nalgebra::DVector<f64>,
+            nalgebra::DVector<f64>,
+            f64,
+        ),
+        SystemError,
+    > {
+        crate::learn::rest_linearisation(self, c0)
     }
     fn as_any(&self) -> &dyn Any {
         self

@@ -1,0 +1,362 @@
+//! The learning loop on a configuration's true plant.
+
+use std::sync::Arc;
+
+use serde::{Deserialize, Serialize};
+
+use super::{Correction, LearnError};
+use crate::config::{Config, ControllerKind};
+use crate::inversion::{InversionOptions, NoObserver, Observer};
+use crate::plants::linear::{LinearPlant, StateSpace};
+use crate::reference::{Reference, SampledReference, Trajectory};
+use crate::scenario::{DynInverse, Scenario};
+use crate::simulate::{FeedbackSpec, SimOptions, SimulationError};
+
+/// The most trials one learning run takes.
+pub const MAX_TRIALS: usize = 1000;
+
+/// How the learning runs.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LearnOptions {
+    /// The number of learning updates (trial 0 is the nominal inverse, so at most
+    /// `trials + 1` runs). Default 10; 1 to [`MAX_TRIALS`].
+    pub trials: usize,
+    /// Stop when a trial's max error falls by less than this fraction of the previous trial's
+    /// (or rises). Default `0.01`; in `[0, 1)`.
+    pub tol: f64,
+    /// Keep the configuration's feedback (`true`, the default) or run open loop (the
+    /// feedforward alone: only for a stable plant).
+    pub feedback: bool,
+}
+
+impl Default for LearnOptions {
+    fn default() -> Self {
+        Self {
+            trials: 10,
+            tol: 0.01,
+            feedback: true,
+        }
+    }
+}
+
+impl LearnOptions {
+    /// Check the options.
+    ///
+    /// # Errors
+    /// [`LearnError::InvalidOption`] naming the option and its value.
+    pub fn validate(&self) -> Result<(), LearnError> {
+        if !(1..=MAX_TRIALS).contains(&self.trials) {
+            return Err(LearnError::InvalidOption {
+                name: "trials",
+                value: self.trials as f64,
+                reason: "must be between 1 and 1000",
+            });
+        }
+        if !(self.tol.is_finite() && (0.0..1.0).contains(&self.tol)) {
+            return Err(LearnError::InvalidOption {
+                name: "tol",
+                value: self.tol,
+                reason: "must be finite and in [0, 1)",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Why the learning stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum StopReason {
+    /// The max error fell by less than `tol` (relative) or rose.
+    Stalled,
+    /// `trials` updates were made.
+    TrialCap,
+    /// The last trial's closed loop diverged.
+    Diverged,
+}
+
+impl StopReason {
+    /// `stalled`, `trial-cap` or `diverged`.
+    pub fn name(self) -> &'static str {
+        match self {
+            StopReason::Stalled => "stalled",
+            StopReason::TrialCap => "trial-cap",
+            StopReason::Diverged => "diverged",
+        }
+    }
+}
+
+/// The tracking error of one trial on the run's grid.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TrialError {
+    /// The trial (0: the nominal inverse).
+    pub trial: usize,
+    /// `max |y_d - y|`.
+    pub max_abs_error: f64,
+    /// The RMS of `y_d - y`.
+    pub rms_error: f64,
+    /// `max |u|` (feedforward plus feedback).
+    pub u_max: f64,
+    /// Whether the closed loop diverged.
+    pub diverged: bool,
+}
+
+/// What a learning run gives.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LearnResult {
+    /// The error of every trial run, in order.
+    pub trials: Vec<TrialError>,
+    /// The trial of the smallest max error (whose input [`u`](Self::u) is).
+    pub best: usize,
+    /// Why the learning stopped.
+    pub stop: StopReason,
+    /// The run's grid.
+    pub t: Vec<f64>,
+    /// The best trial's feedforward input on the grid (without the feedback).
+    pub u: Vec<f64>,
+    /// The best trial's output on the grid.
+    pub y: Vec<f64>,
+    /// The desired output on the grid.
+    pub yd: Vec<f64>,
+}
+
+impl LearnResult {
+    /// The first trial's max error divided by the best's: how much the learning cut the error.
+    pub fn reduction(&self) -> f64 {
+        match (self.trials.first(), self.trials.get(self.best)) {
+            (Some(first), Some(best)) => first.max_abs_error / best.max_abs_error,
+            _ => f64::NAN,
+        }
+    }
+}
+
+/// Learning on a scenario's true plant (see the module).
+#[derive(Debug, Clone)]
+pub struct Learning {
+    scenario: Scenario,
+    options: LearnOptions,
+    sim: SimOptions,
+}
+
+impl Learning {
+    /// The learning of a configuration: its model and `[plant]`, reference, feedback, solver
+    /// and run.
+    ///
+    /// # Errors
+    /// As [`Learning::new`]; [`LearnError::Config`] for an invalid configuration.
+    pub fn from_config(config: &Config, options: LearnOptions) -> Result<Self, LearnError> {
+        Self::new(Scenario::from_config(config)?, options)
+    }
+
+    /// The learning of a scenario (its `plant` is the true plant, its `model` the one inverted).
+    ///
+    /// # Errors
+    /// [`LearnError::InvalidOption`]; [`LearnError::Unsupported`] for a controller other than
+    /// `stable-inversion`; [`LearnError::Nominal`] when the run's span cannot be sized.
+    pub fn new(scenario: Scenario, options: LearnOptions) -> Result<Self, LearnError> {
+        options.validate()?;
+        if scenario.controller.kind != ControllerKind::StableInversion {
+            return Err(LearnError::Unsupported {
+                reason: format!(
+                    "controller '{}' has no stable inverse to learn on; use 'stable-inversion'",
+                    scenario.controller.kind.name()
+                ),
+            });
+        }
+        let sim = scenario
+            .sim_options()
+            .map_err(|e| LearnError::Nominal(Box::new(e)))?;
+        Ok(Self {
+            scenario,
+            options,
+            sim,
+        })
+    }
+
+    /// The options.
+    pub fn options(&self) -> &LearnOptions {
+        &self.options
+    }
+
+    /// The feedback of every trial: the configuration's gains or LQR design, or none.
+    fn feedback(&self) -> FeedbackSpec {
+        let c = &self.scenario.controller;
+        if !self.options.feedback {
+            return FeedbackSpec::Gains(vec![0.0; self.scenario.model.state_dim()]);
+        }
+        match &c.gains {
+            Some(g) => FeedbackSpec::Gains(g.clone()),
+            None => FeedbackSpec::Lqr {
+                q: c.lqr.q.clone(),
+                r: c.lqr.r,
+            },
+        }
+    }
+
+    /// The learning filter's plant: the model's linearisation at rest at `y_d(t_start)`.
+    fn filter(&self) -> Result<LinearPlant, LearnError> {
+        let at = self.scenario.trajectory.y(self.sim.t_start);
+        let (a, b, c, d) =
+            self.scenario
+                .model
+                .rest_linearisation(at)
+                .map_err(|e| LearnError::Linearisation {
+                    at,
+                    source: Box::new(e),
+                })?;
+        StateSpace::new(a, b, c, d)
+            .and_then(LinearPlant::new)
+            .map_err(|e| LearnError::Filter {
+                at,
+                source: Box::new(e),
+            })
+    }
+
+    /// Run the trials, reporting the inversion's and the runs' progress to `observer` (which
+    /// may stop them).
+    ///
+    /// # Errors
+    /// [`LearnError::Nominal`], [`LearnError::Linearisation`], [`LearnError::Filter`],
+    /// [`LearnError::Trial`], [`LearnError::Update`], [`LearnError::Cancelled`].
+    pub fn run(&self, observer: &mut dyn Observer) -> Result<LearnResult, LearnError> {
+        self.run_each(observer, &mut |_| {})
+    }
+
+    /// [`run`](Self::run), calling `each` after every trial with its error.
+    ///
+    /// # Errors
+    /// As [`run`](Self::run).
+    pub fn run_each(
+        &self,
+        observer: &mut dyn Observer,
+        each: &mut dyn FnMut(&TrialError),
+    ) -> Result<LearnResult, LearnError> {
+        let s = &self.scenario;
+        let nominal: Arc<dyn DynInverse> = s
+            .model
+            .invert(&s.trajectory, &s.solver, observer)
+            .map_err(|e| match e {
+                crate::inversion::InversionError::Cancelled { .. } => {
+                    LearnError::Cancelled { trial: 0 }
+                }
+                e => LearnError::Nominal(Box::new(SimulationError::Inversion(e))),
+            })?;
+        let filter = self.filter()?;
+        let feedback = self.feedback();
+        let filter_opts = InversionOptions::default();
+        let mut correction: Option<Correction> = None;
+        let mut accumulated: Vec<f64> = Vec::new();
+        let mut trials: Vec<TrialError> = Vec::new();
+        let mut best: Option<(usize, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>)> = None;
+        let mut stop = StopReason::TrialCap;
+        for k in 0..=self.options.trials {
+            let rec = s
+                .model
+                .learning_trial(
+                    &*s.plant,
+                    &nominal,
+                    correction.as_ref(),
+                    &feedback,
+                    &s.trajectory,
+                    &self.sim,
+                    observer,
+                )
+                .map_err(|e| match e {
+                    SimulationError::Cancelled { .. } => LearnError::Cancelled { trial: k },
+                    e => LearnError::Trial {
+                        trial: k,
+                        source: Box::new(e),
+                    },
+                })?;
+            let m = &rec.run.metrics;
+            let err = TrialError {
+                trial: k,
+                max_abs_error: m.max_abs_error,
+                rms_error: m.rms_error,
+                u_max: m.u_max,
+                diverged: m.diverged,
+            };
+            each(&err);
+            let previous = trials.last().map(|p| p.max_abs_error);
+            trials.push(err);
+            if err.diverged {
+                stop = StopReason::Diverged;
+                break;
+            }
+            let improved = best
+                .as_ref()
+                .is_none_or(|(b, ..)| err.max_abs_error < trials[*b].max_abs_error);
+            let run = rec.run;
+            let e: Vec<f64> = run.yd.iter().zip(&run.y).map(|(d, y)| d - y).collect();
+            if improved {
+                best = Some((k, run.t.clone(), rec.feedforward, run.y, run.yd));
+            }
+            if let Some(p) = previous {
+                if !(p - err.max_abs_error > self.options.tol * p) {
+                    stop = StopReason::Stalled;
+                    break;
+                }
+            }
+            if k == self.options.trials {
+                break;
+            }
+            // u_{k+1} = u_k + L e_k with L linear: the correction is L of the summed errors.
+            if accumulated.is_empty() {
+                accumulated = e;
+            } else {
+                if accumulated.len() != e.len() {
+                    return Err(LearnError::Update {
+                        trial: k,
+                        reason: format!(
+                            "the run gave {} samples, the first {}",
+                            e.len(),
+                            accumulated.len()
+                        ),
+                    });
+                }
+                for (a, v) in accumulated.iter_mut().zip(&e) {
+                    *a += v;
+                }
+            }
+            let (kt, ky) = knots(&run.t, &accumulated, self.sim.dt);
+            let spline = SampledReference::quintic(kt, ky)
+                .map_err(|e| LearnError::update_reference(k, &e))?;
+            let inv = crate::inversion::invert(
+                &filter,
+                &Trajectory::Samples(spline),
+                &filter_opts,
+                &mut NoObserver,
+            )
+            .map_err(|e| LearnError::update_inversion(k, &e))?;
+            correction = Some(inv);
+        }
+        let Some((best, t, u, y, yd)) = best else {
+            // Only a diverged trial 0.
+            return Err(LearnError::NominalDiverged {
+                bound: self.sim.divergence_bound,
+            });
+        };
+        Ok(LearnResult {
+            trials,
+            best,
+            stop,
+            t,
+            u,
+            y,
+            yd,
+        })
+    }
+}
+
+/// The spline's knots from the run's grid: the grid ends at `t_end` exactly, which may lie a
+/// sliver after the last multiple of `dt`; an interval much shorter than the others makes the
+/// interpolating spline ring, so the sample before a last interval shorter than `dt / 2` is
+/// dropped.
+fn knots(t: &[f64], y: &[f64], dt: f64) -> (Vec<f64>, Vec<f64>) {
+    let n = t.len().min(y.len());
+    let (mut kt, mut ky) = (t[..n].to_vec(), y[..n].to_vec());
+    if n >= 3 && kt[n - 1] - kt[n - 2] < 0.5 * dt {
+        kt.remove(n - 2);
+        ky.remove(n - 2);
+    }
+    (kt, ky)
+}
