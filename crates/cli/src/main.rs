@@ -54,6 +54,8 @@ enum Command {
     Simulate(commands::simulate::SimulateArgs),
     /// Run the closed loop on many plant variants (a grid or Monte Carlo), in parallel.
     Sweep(commands::sweep::SweepArgs),
+    /// Learn the feedforward on the true plant (`[plant]`), trial by trial (inversion-based ILC).
+    Learn(commands::learn::LearnArgs),
     /// Reproduce the paper: Table 2, both inversions, the four controllers, Figures 2 and 3.
     Reproduce(commands::reproduce::ReproduceArgs),
     /// Invert a discrete linear plant online with a finite preview: one reference sample per
@@ -68,6 +70,7 @@ fn main() {
         Command::Invert(args) => commands::invert::run(&args),
         Command::Simulate(args) => commands::simulate::run(&args),
         Command::Sweep(args) => commands::sweep::run(&args),
+        Command::Learn(args) => commands::learn::run(&args),
         Command::Reproduce(args) => commands::reproduce::run(&args),
         Command::Stream(args) => commands::stream::run(&args),
     };

@@ -68,7 +68,7 @@ fn learning_stops_when_the_error_stalls() {
     });
     assert_eq!(r.stop, StopReason::Stalled);
     let n = r.trials.len();
-    assert!(n >= 2 && n < 51, "{n}");
+    assert!((2..51).contains(&n), "{n}");
     let (p, l) = (r.trials[n - 2].max_abs_error, r.trials[n - 1].max_abs_error);
     assert!(p - l <= 0.5 * p, "{p} -> {l}");
     for w in r.trials[..n - 1].windows(2) {

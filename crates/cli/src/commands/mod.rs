@@ -4,6 +4,7 @@ pub mod discrete;
 pub mod eig;
 pub mod format;
 pub mod invert;
+pub mod learn;
 pub mod reproduce;
 pub mod simulate;
 pub mod stream;

@@ -129,6 +129,15 @@ impl LearnResult {
     }
 }
 
+/// The best trial so far: its index, grid, feedforward, output and desired output.
+struct Best {
+    trial: usize,
+    t: Vec<f64>,
+    u: Vec<f64>,
+    y: Vec<f64>,
+    yd: Vec<f64>,
+}
+
 /// Learning on a scenario's true plant (see the module).
 #[derive(Debug, Clone)]
 pub struct Learning {
@@ -246,7 +255,7 @@ impl Learning {
         let mut correction: Option<Correction> = None;
         let mut accumulated: Vec<f64> = Vec::new();
         let mut trials: Vec<TrialError> = Vec::new();
-        let mut best: Option<(usize, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>)> = None;
+        let mut best: Option<Best> = None;
         let mut stop = StopReason::TrialCap;
         for k in 0..=self.options.trials {
             let rec = s
@@ -284,14 +293,21 @@ impl Learning {
             }
             let improved = best
                 .as_ref()
-                .is_none_or(|(b, ..)| err.max_abs_error < trials[*b].max_abs_error);
+                .is_none_or(|b| err.max_abs_error < trials[b.trial].max_abs_error);
             let run = rec.run;
             let e: Vec<f64> = run.yd.iter().zip(&run.y).map(|(d, y)| d - y).collect();
             if improved {
-                best = Some((k, run.t.clone(), rec.feedforward, run.y, run.yd));
+                best = Some(Best {
+                    trial: k,
+                    t: run.t.clone(),
+                    u: rec.feedforward,
+                    y: run.y,
+                    yd: run.yd,
+                });
             }
             if let Some(p) = previous {
-                if !(p - err.max_abs_error > self.options.tol * p) {
+                let fell = p - err.max_abs_error;
+                if fell.is_nan() || fell <= self.options.tol * p {
                     stop = StopReason::Stalled;
                     break;
                 }
@@ -329,7 +345,14 @@ impl Learning {
             .map_err(|e| LearnError::update_inversion(k, &e))?;
             correction = Some(inv);
         }
-        let Some((best, t, u, y, yd)) = best else {
+        let Some(Best {
+            trial: best,
+            t,
+            u,
+            y,
+            yd,
+        }) = best
+        else {
             // Only a diverged trial 0.
             return Err(LearnError::NominalDiverged {
                 bound: self.sim.divergence_bound,

@@ -64,5 +64,6 @@ pub use error::LearnError;
 #[cfg(feature = "frontend")]
 pub use ilc::{LearnOptions, LearnResult, Learning, StopReason, TrialError, MAX_TRIALS};
 pub use trial::{
-    rest_linearisation, run_trial, Corrected, Correction, FeedforwardUndefined, TrialRecord,
+    rest_linearisation, run_trial, Corrected, Correction, FeedforwardUndefined, Linearisation,
+    TrialRecord,
 };

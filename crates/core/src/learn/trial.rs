@@ -138,15 +138,15 @@ impl crate::diagnostic::Diagnose for FeedforwardUndefined {
     }
 }
 
+/// A linearisation `(A, b, c, d)`: `dx' = A dx + b du`, `dy = c . dx + d du`.
+pub type Linearisation = (DMatrix<f64>, DVector<f64>, DVector<f64>, f64);
+
 /// The linearisation `(A, b, c, d)` of `plant` at its rest state where `y = c0`: exact
 /// Jacobians of `x' = f(x, u)` and of `y = h(x, u)` (dual numbers).
 ///
 /// # Errors
 /// [`SystemError`] where the plant has no equilibrium there or cannot be evaluated.
-pub fn rest_linearisation<S: NormalForm>(
-    plant: &S,
-    c0: f64,
-) -> Result<(DMatrix<f64>, DVector<f64>, DVector<f64>, f64), SystemError>
+pub fn rest_linearisation<S: NormalForm>(plant: &S, c0: f64) -> Result<Linearisation, SystemError>
 where
     DefaultAllocator: Allocator<S::State> + Allocator<S::State, S::State> + Allocator<S::Internal>,
 {

@@ -152,18 +152,7 @@ pub trait DynSystem: Debug + Send + Sync + 'static {
     ///
     /// # Errors
     /// [`SystemError`] where there is no equilibrium or the plant cannot be evaluated.
-    fn rest_linearisation(
-        &self,
-        c0: f64,
-    ) -> Result<
-        (
-            DMatrix<f64>,
-            nalgebra::DVector<f64>,
-            nalgebra::DVector<f64>,
-            f64,
-        ),
-        SystemError,
-    >;
+    fn rest_linearisation(&self, c0: f64) -> Result<crate::learn::Linearisation, SystemError>;
     /// The concrete plant, for `<dyn DynSystem>::downcast_ref`.
     fn as_any(&self) -> &dyn Any;
 }
@@ -299,18 +288,7 @@ where
         };
         crate::learn::run_trial(plant, Box::new(feedback), feedforward, options, observer)
     }
-    fn rest_linearisation(
-        &self,
-        c0: f64,
-    ) -> Result<
-        (
-            DMatrix<f64>,
-            nalgebra::DVector<f64>,
-            nalgebra::DVector<f64>,
-            f64,
-        ),
-        SystemError,
-    > {
+    fn rest_linearisation(&self, c0: f64) -> Result<crate::learn::Linearisation, SystemError> {
         crate::learn::rest_linearisation(self, c0)
     }
     fn as_any(&self) -> &dyn Any {
