@@ -86,6 +86,7 @@ from .zero_dynamics import DEFAULT_HYPERBOLICITY_TOL, ZeroDynamics, zero_dynamic
 
 from .simulate import CONTROLLERS, Simulation, reproduce, simulate
 from .sweep import LogNormal, Normal, SweepResult, Uniform, sweep
+from .learn import LearnResult, learn
 
 __version__: str = _core.__version__
 
@@ -144,6 +145,8 @@ __all__ = [
     "reproduce",
     # robustness studies
     "sweep",
+    "learn",
+    "LearnResult",
     "SweepResult",
     "Normal",
     "Uniform",

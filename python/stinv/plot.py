@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .inversion import StableInverse, _state
+from .learn import LearnResult
 from .linear import DiscreteInverse
 from .simulate import Simulation
 from .sweep import METRICS, SweepResult
@@ -327,4 +328,40 @@ def sweep(
         default = f"{metric} against {name}"
     ax.grid(True, alpha=0.3)
     fig.suptitle(title if title is not None else default)
+    return fig
+
+
+def learning(result: LearnResult, *, fig: Figure | None = None, title: str | None = None) -> Figure:
+    """Plot a :func:`stinv.learn`: the max and RMS errors against the trial (log scale), and
+    the best trial's tracking error over time.
+
+    Examples
+    --------
+    >>> import stinv, stinv.plot
+    >>> r = stinv.learn({"kind": "cart-pole"}, stinv.SepticTrajectory(1.0, 2.5, start=0.0, height=0.5),
+    ...                 plant={"m_p": 0.12}, trials=2)
+    >>> stinv.plot.learning(r).axes[0].get_yscale()
+    'log'
+    """
+    _check("result", result, (LearnResult,), "a stinv.LearnResult")
+    _check_title(title)
+    fig = _new_figure(fig, (7.0, 6.0))
+    fig.clear()
+    ax, ax_e = fig.subplots(2, 1)
+    # A zero error cannot be drawn on a log scale: the smallest positive float instead.
+    floor = np.finfo(float).tiny
+    ax.semilogy(result.trial, np.maximum(result.max_abs_error, floor), "o-", label="max |e|")
+    ax.semilogy(result.trial, np.maximum(result.rms_error, floor), "s--", label="rms e")
+    if np.any(result.diverged):
+        ax.semilogy(result.trial[result.diverged], result.max_abs_error[result.diverged], "x", color="C3", label="diverged")
+    ax.set_xlabel("trial")
+    ax.set_ylabel("tracking error")
+    ax.set_xticks(result.trial)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(loc="best", fontsize="small")
+    ax_e.plot(result.t, result.y_d - result.y, color="C0")
+    ax_e.set_xlabel("t (s)")
+    ax_e.set_ylabel(f"y_d - y (trial {result.best})")
+    ax_e.grid(True, alpha=0.3)
+    fig.suptitle(title if title is not None else f"learning: max |e| cut {result.reduction:.3g}x in {result.best} trials")
     return fig

@@ -231,6 +231,7 @@ diagnosed!(
     SimulationError,
     ConfigError,
     stinv::sweep::SweepError,
+    stinv::learn::LearnError,
 );
 
 impl From<stinv_report::ReproduceError> for Error {

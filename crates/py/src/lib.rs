@@ -18,6 +18,7 @@ mod config;
 mod convert;
 mod error;
 mod inverse;
+mod learn;
 mod linear;
 mod mechanical;
 mod preview;
@@ -67,6 +68,9 @@ mod _core {
 
     #[pymodule_export]
     use crate::sweep::{sweep_run, sweep_variants};
+
+    #[pymodule_export]
+    use crate::learn::learn_run;
 
     use pyo3::prelude::*;
     use pyo3::types::{PyDict, PyTuple};
