@@ -289,3 +289,10 @@ def sweep_run(
     """Run the variants (rows of ``values``, numbered from ``first``) on the configuration, in
     parallel with the GIL released: the columns ``index``, ``names``, ``values`` and the
     metrics."""
+
+def learn_run(
+    config: dict[str, Any], trials: int = 10, tol: float = 0.01, feedback: bool = True
+) -> dict[str, Any]:
+    """Learn the feedforward of the configuration on its ``[plant]`` (GIL released): per trial
+    ``trial``, ``max_abs_error``, ``rms_error``, ``u_max``, ``diverged``; ``best``, ``stop``;
+    the best trial's ``t``, ``u``, ``y``, ``yd``."""
