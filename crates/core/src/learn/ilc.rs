@@ -343,13 +343,19 @@ impl Learning {
             let (kt, ky) = knots(&run.t, &accumulated, self.sim.dt);
             let spline = SampledReference::quintic(kt, ky)
                 .map_err(|e| LearnError::update_reference(k, &e))?;
-            let inv = crate::inversion::invert(
-                &filter,
-                &Trajectory::Samples(spline),
-                &filter_opts,
-                &mut NoObserver,
-            )
-            .map_err(|e| LearnError::update_inversion(k, &e))?;
+            let reference = Trajectory::Samples(spline);
+            // Where the sweeps do not converge (stiff linearisations, such as the robot's),
+            // the default solver (collocation for a linear plant) does.
+            let inv = crate::inversion::invert(&filter, &reference, &filter_opts, &mut NoObserver)
+                .or_else(|_| {
+                    crate::inversion::invert(
+                        &filter,
+                        &reference,
+                        &InversionOptions::default(),
+                        &mut NoObserver,
+                    )
+                })
+                .map_err(|e| LearnError::update_inversion(k, &e))?;
             correction = Some(inv);
         }
         let Some(Best {
