@@ -505,7 +505,7 @@ def stable_inverse(
             raise _option_error("method", method, "a MIMO linear plant is inverted exactly by modal convolution: method= does not apply")
         if progress is not None or "preview" in solver_options:
             raise _option_error("preview" if "preview" in solver_options else "progress", None, "not available for MIMO plants yet")
-        return mimo_inverse(system, trajectory, None if dt is None else float(dt), _sample_range(t), solver_options)
+        return mimo_inverse(system, trajectory, dt, _sample_range(t), solver_options)
     linear = system if isinstance(system, LinearSystem) else None
     discrete = linear is not None and linear.is_discrete
     if discrete and trajectory is not None and not isinstance(trajectory, Trajectory):

@@ -118,7 +118,9 @@ class LinearSystem(HeldSystem):
 
     def __new__(cls, A: Any = None, B: Any = None, C: Any = None, D: Any = 0.0, dt: float | None = None) -> Any:
         # More than one input or output: a square MIMO plant (stinv.MimoLinearSystem).
-        if B is not None and C is not None and (np.ndim(B) == 2 and np.shape(B)[1] > 1 or np.ndim(C) == 2 and np.shape(C)[0] > 1):
+        # (A row B, 1 x n, or a column C, n x 1, stays SISO as before.)
+        n = np.shape(A)[0] if np.ndim(A) == 2 else -1
+        if (np.ndim(B) == 2 and np.shape(B)[0] == n and np.shape(B)[1] > 1) or (np.ndim(C) == 2 and np.shape(C)[1] == n and np.shape(C)[0] > 1):
             from .mimo import MimoLinearSystem
 
             return MimoLinearSystem(A, B, C, D, dt)

@@ -170,6 +170,16 @@ class MimoLinearSystem:
         :class:`ParameterError` for a pole at ``s = 0`` (``z = 1``)."""
         return np.asarray(self._handle.dc_gain())
 
+    @property
+    def _system(self) -> Any:
+        """What the SISO-only functions use: refused by name for a MIMO plant."""
+        raise _option_error(
+            "system",
+            None,
+            f"a plant with {self.ninputs} inputs and outputs: stinv.stable_inverse takes it (one trajectory per output); "
+            "zero_dynamics, simulate, sweep, learn and PreviewInverse take SISO plants only for now (see zeros(), poles())",
+        )
+
     def __repr__(self) -> str:
         kind = "continuous" if self.dt is None else f"dt={self.dt}"
         return f"<MimoLinearSystem n={self.nstates} m={self.ninputs} {kind} r={self.relative_degrees}>"
@@ -250,7 +260,7 @@ class MimoInverse:
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__dict__.update(state)
-        self._handle = self.system._handle.invert([tr._arg() for tr in self.trajectories], self._options)
+        self._handle = self.system._handle.invert([tr._arg() for tr in self.trajectories], getattr(self, "_options", None))
 
     def __repr__(self) -> str:
         a, b = self.window
@@ -265,8 +275,9 @@ def as_mimo_system(obj: Any) -> MimoLinearSystem | None:
     if all(hasattr(obj, k) for k in ("A", "B", "C", "D")):
         b, c = np.atleast_2d(np.asarray(obj.B, dtype=float)), np.atleast_2d(np.asarray(obj.C, dtype=float))
         if b.shape[1] > 1 or c.shape[0] > 1:
-            dt = getattr(obj, "dt", None)
-            return MimoLinearSystem(obj.A, b, c, np.atleast_2d(np.asarray(obj.D, dtype=float)), None if dt in (None, 0, True) else dt)
+            # dt as python-control gives it: 0 or None continuous, a sample time discrete
+            # (MimoLinearSystem checks it as LinearSystem does; True, "unspecified", is refused).
+            return MimoLinearSystem(obj.A, b, c, np.atleast_2d(np.asarray(obj.D, dtype=float)), getattr(obj, "dt", None))
     return None
 
 
@@ -282,6 +293,8 @@ def mimo_inverse(system: MimoLinearSystem, trajectories: Any, dt: float | None, 
     for i, tr in enumerate(trajs):
         if not isinstance(tr, Trajectory):
             raise TypeError(f"trajectory {i} must be a stinv trajectory, got {type(tr).__name__}")
+    if dt is not None and (isinstance(dt, (bool, str, bytes)) or not (math.isfinite(float(dt)) and float(dt) > 0.0)):
+        raise _option_error("dt", dt, f"invalid dt = {dt!r}: must be a finite number > 0")
     if system.dt is not None:
         if dt is not None and not math.isclose(dt, system.dt, rel_tol=1e-9):
             raise _option_error("dt", dt, f"a discrete plant is sampled at its own dt = {system.dt}, not {dt}")
@@ -290,6 +303,11 @@ def mimo_inverse(system: MimoLinearSystem, trajectories: Any, dt: float | None, 
         dt = 1e-3
     opts = dict(options)
     opts.pop("method", None)
+    # The modal convolution has no integrator, iteration or replay: only these options apply.
+    used = {"window", "padding", "tail_tol", "max_padding", "check_dt", "hyperbolicity_tol"}
+    for name in opts:
+        if name not in used:
+            raise _option_error(name, opts[name], f"option {name!r} does not apply to a MIMO linear plant (its inverse has no iteration or integrator); it takes {', '.join(sorted(used))}")
     handle = system._handle.invert([tr._arg() for tr in trajs], opts or None)
     result = MimoInverse(handle, system, trajs, dt, sample_range)
     result._options = opts or None  # type: ignore[attr-defined]

@@ -180,3 +180,19 @@ def test_a_mimo_inverse_pickles_and_names_its_channels():
     np.testing.assert_array_equal(back.evaluate(1.5).u_d, r.evaluate(1.5).u_d)
     g2 = pickle.loads(pickle.dumps(g))
     np.testing.assert_array_equal(g2.B, g.B)
+
+
+def test_python_control_sample_times_and_siso_shapes_are_read_as_given():
+    control = pytest.importorskip("control")
+    # dt = 1 (a sample time of one second) is discrete, not python-control's "True".
+    g = stinv.as_system(control.ss(np.diag([0.5, -0.4, 0.5]), B, C, np.zeros((2, 2)), 1))
+    assert g.is_discrete and g.dt == 1.0
+    # A SISO B given as a row and C as a column stay SISO.
+    s = stinv.LinearSystem([[0.0, 1.0], [-2.0, -3.0]], [[0.0, 1.0]], [[1.0], [-0.5]])
+    assert isinstance(s, stinv.LinearSystem) and s.relative_degree == 1
+    # The SISO-only functions refuse a MIMO plant by name.
+    with pytest.raises(stinv.OptionError, match="SISO plants only"):
+        stinv.zero_dynamics(stinv.LinearSystem(A, B, C))
+    with pytest.raises(stinv.OptionError, match="does not apply to a MIMO"):
+        y = stinv.SepticTrajectory(1.0, 2.0, start=0.0, height=1.0)
+        stinv.stable_inverse(stinv.LinearSystem(A, B, C), [y, y], rtol=1e-6)

@@ -31,9 +31,9 @@ fn septic_coefficients(t0: f64, len: f64, h: f64) -> Vec<f64> {
     // s^k = ((t - t0)/len)^k, expanded by the binomial theorem.
     let mut out = vec![0.0; 8];
     for (k, &c) in in_s.iter().enumerate() {
-        for j in 0..=k {
+        for (j, slot) in out.iter_mut().enumerate().take(k + 1) {
             let binom = (1..=j).fold(1.0, |acc, i| acc * (k - j + i) as f64 / i as f64);
-            out[j] += h * c * binom * (-t0).powi((k - j) as i32) / len.powi(k as i32);
+            *slot += h * c * binom * (-t0).powi((k - j) as i32) / len.powi(k as i32);
         }
     }
     out
@@ -387,4 +387,163 @@ fn a_discrete_plant_fed_its_inverse_is_exact_at_every_sample() {
             s.u[(last, j)]
         );
     }
+}
+
+/// A septic move from `s0` by `h` over `[t0, tf]`, with the hand truths of the 2 x 2 inverse:
+/// `y`, `y'` and `I(y) = int_t^inf e^{t - tau} y(tau) d tau`. The polynomial is kept in the
+/// local variable `s = (t - t0) / len` (`q(s) = 35 s^4 - 84 s^5 + 70 s^6 - 20 s^7`), so that a
+/// short move late in time has no coefficients of `t` that cancel; `p^(k)(t) = q^(k)(s) / len^k`.
+struct Septic {
+    t0: f64,
+    tf: f64,
+    s0: f64,
+    h: f64,
+}
+
+impl Septic {
+    const Q: [f64; 8] = [0.0, 0.0, 0.0, 0.0, 35.0, -84.0, 70.0, -20.0];
+    fn new(t0: f64, tf: f64, s0: f64, h: f64) -> Self {
+        Self { t0, tf, s0, h }
+    }
+    /// `p^(k)(t)` inside the move.
+    fn d(&self, k: usize, t: f64) -> f64 {
+        let len = self.tf - self.t0;
+        let mut q = Self::Q.to_vec();
+        for _ in 0..k {
+            q = derivative(&q);
+        }
+        eval(&q, (t - self.t0) / len) / len.powi(k as i32)
+    }
+    fn y(&self, t: f64) -> f64 {
+        let unit = if t <= self.t0 {
+            0.0
+        } else if t >= self.tf {
+            1.0
+        } else {
+            self.d(0, t)
+        };
+        self.s0 + self.h * unit
+    }
+    fn dy(&self, t: f64) -> f64 {
+        if t <= self.t0 || t >= self.tf {
+            0.0
+        } else {
+            self.h * self.d(1, t)
+        }
+    }
+    /// `int_t^inf e^{t - tau} y`: composite Simpson (20,000 panels) of the definition on the
+    /// move (its closed form `e^{-tau} (p + .. + p^(7))` cancels terms of `len^-7` for a short
+    /// move), `e^{t - max(t, tf)}` after it.
+    fn i(&self, t: f64) -> f64 {
+        let a = t.max(self.t0);
+        let piece = if a < self.tf {
+            let n = 20_000;
+            let step = (self.tf - a) / n as f64;
+            let f = |tau: f64| (t - tau).exp() * self.d(0, tau);
+            let mut sum = f(a) + f(self.tf);
+            for k in 1..n {
+                sum += f(a + k as f64 * step) * if k % 2 == 1 { 4.0 } else { 2.0 };
+            }
+            sum * step / 3.0
+        } else {
+            0.0
+        };
+        self.s0 + self.h * ((t - t.max(self.tf)).exp() + piece)
+    }
+    fn reference(&self) -> RestToRest {
+        RestToRest::septic(self.t0, self.tf, self.s0, self.h).unwrap()
+    }
+}
+
+/// `G^{-1}` of the 2 x 2 plant element by element (see the first test):
+/// `(s+1)(s+3)/(1-s) y = -(y' + 5 y) + 8 I(y)` and `(s+1)^2/(1-s) y = -(y' + 3 y) + 4 I(y)`.
+fn truth_2x2(t: f64, y1: &Septic, y2: &Septic) -> [f64; 2] {
+    let p13 = |y: &Septic| -(y.dy(t) + 5.0 * y.y(t)) + 8.0 * y.i(t);
+    let p11 = |y: &Septic| -(y.dy(t) + 3.0 * y.y(t)) + 4.0 * y.i(t);
+    [p13(y1) - 2.0 * p11(y2), -p13(y1) + p13(y2)]
+}
+
+/// A long move of `y_1` (from 0.5, over 10 s) and a short one of `y_2` (0.1 s, inside it),
+/// evaluated at a few times only: the short transition is resolved by steps of its own (not
+/// one quadrature step of the long one), and the rest values before the moves are not zero.
+#[test]
+fn references_on_very_different_windows_are_exact_at_a_few_times() {
+    let plant = MimoPlant::continuous(two_by_two()).unwrap();
+    let (y1, y2) = (
+        Septic::new(0.0, 10.0, 0.5, 1.0),
+        Septic::new(3.0, 3.1, -0.2, 0.2),
+    );
+    let inverse = plant
+        .invert(
+            vec![y1.reference(), y2.reference()],
+            &InversionOptions::default(),
+        )
+        .unwrap();
+    let times = [-3.0, 2.0, 3.0, 3.04, 3.1, 5.0, 9.99, 12.0];
+    let s = inverse.sample_at(&times).unwrap();
+    let peak = (0..2000)
+        .map(|k| {
+            let u = truth_2x2(-2.0 + 0.007 * k as f64, &y1, &y2);
+            u[0].abs().max(u[1].abs())
+        })
+        .fold(0.0, f64::max);
+    for (k, &t) in times.iter().enumerate() {
+        let want = truth_2x2(t, &y1, &y2);
+        for (j, w) in want.iter().enumerate() {
+            let err = (s.u[(k, j)] - w).abs();
+            assert!(
+                err < 1e-8 * peak,
+                "u_{j}({t}) = {} vs {w} (peak {peak})",
+                s.u[(k, j)]
+            );
+        }
+    }
+}
+
+/// Relative degrees (2, 2) in discrete time without unstable zeros: the inputs move two
+/// samples before the outputs, and the default window holds them, so the plant fed the inverse
+/// from rest follows both references.
+#[test]
+fn a_discrete_plant_of_delay_two_is_tracked_from_rest() {
+    let ss = MimoStateSpace::from_rows(
+        &[
+            vec![0.5, 1.0, 0.0, 0.0],
+            vec![0.0, 0.3, 0.0, 0.0],
+            vec![0.0, 0.0, 0.5, 1.0],
+            vec![0.0, 0.2, 0.0, 0.3],
+        ],
+        &[
+            vec![0.0, 0.0],
+            vec![1.0, 0.0],
+            vec![0.0, 0.0],
+            vec![0.5, 1.0],
+        ],
+        &[vec![1.0, 0.0, 0.0, 0.0], vec![0.0, 0.0, 1.0, 0.0]],
+        &[],
+    )
+    .unwrap();
+    let dt = 0.01;
+    let plant = MimoPlant::discrete(ss.clone(), dt).unwrap();
+    assert_eq!(plant.relative_degrees(), &[2, 2]);
+    let refs = vec![
+        RestToRest::septic(1.0, 1.5, 0.0, 1.0).unwrap(),
+        RestToRest::septic(1.2, 1.4, 0.0, -0.5).unwrap(),
+    ];
+    let inverse = plant
+        .invert(refs.clone(), &InversionOptions::default())
+        .unwrap();
+    let s = inverse.sample(dt).unwrap();
+    use stinv::reference::Reference;
+    let mut x = nalgebra::DVector::zeros(4);
+    let mut worst: f64 = 0.0;
+    for k in 0..s.len() {
+        let y = ss.c() * &x;
+        for (i, r) in refs.iter().enumerate() {
+            worst = worst.max((y[i] - r.y(s.t[k])).abs());
+        }
+        let u = nalgebra::DVector::from_row_slice(&[s.u[(k, 0)], s.u[(k, 1)]]);
+        x = ss.a() * &x + ss.b() * u;
+    }
+    assert!(worst < 1e-12, "tracking error from rest {worst:e}");
+    assert!(s.u.row(0).amax() == 0.0, "the first input is at rest");
 }

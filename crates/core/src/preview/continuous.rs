@@ -123,12 +123,12 @@ pub fn continuous_preview<R: Reference + ?Sized>(
     nodes.sort_by(f64::total_cmp);
     nodes.dedup();
     modal
-        .check_steps((tf - t0).max(0.0))
+        .check_steps((tf - t0).max(0.0), (tf - t0).max(0.0))
         .map_err(|steps| PreviewError::TooStiff {
             steps,
             max: MAX_STEPS,
         })?;
-    let nodes = modal.refine(&nodes, t0, tf);
+    let nodes = modal.refine(&nodes, t0, tf, tf - t0);
     let forcing = |s: f64, f: &mut nalgebra::DVector<f64>| {
         let jet = reference.jet(s, nf.r);
         f.copy_from(&nf.b_top);
@@ -150,7 +150,7 @@ pub fn continuous_preview<R: Reference + ?Sized>(
         &forcing,
         &at_rest(before),
         &at_rest(after),
-        (t0, tf),
+        (t0, tf, tf - t0),
     );
     let at = |s: f64| nodes.partition_point(|n| *n < s);
     let decay = modal.decay(preview);

@@ -134,9 +134,10 @@ impl Modal {
         })
     }
 
-    /// The quadrature step inside a transition of length `span`: at most `1 / |s|max` and
-    /// 1/64 of the span.
-    pub(crate) fn step(&self, span: f64) -> f64 {
+    /// The quadrature step inside a transition whose shortest moving reference spans
+    /// `shortest`: at most `1 / |s|max` and 1/64 of that span.
+    pub(crate) fn step(&self, shortest: f64) -> f64 {
+        let span = shortest;
         let h = span / 64.0;
         if self.radius > 0.0 {
             h.min(1.0 / self.radius)
@@ -145,12 +146,13 @@ impl Modal {
         }
     }
 
-    /// The number of quadrature steps a transition of length `span` needs.
+    /// The number of quadrature steps a transition of length `span` needs, its shortest
+    /// moving reference spanning `shortest`.
     ///
     /// # Errors
     /// The count, when it exceeds [`MAX_STEPS`] (a zero too fast for the transition).
-    pub(crate) fn check_steps(&self, span: f64) -> Result<(), u64> {
-        let h = self.step(span);
+    pub(crate) fn check_steps(&self, span: f64, shortest: f64) -> Result<(), u64> {
+        let h = self.step(shortest);
         let steps = if span > 0.0 { (span / h).ceil() } else { 0.0 };
         if steps.is_nan() || steps > MAX_STEPS as f64 {
             return Err(if steps.is_finite() {
@@ -162,12 +164,13 @@ impl Modal {
         Ok(())
     }
 
-    /// The quadrature rule of a step `h` inside a transition of length `span`: 4 points when
-    /// `h |lambda|max <= 0.05` and `h <= span / 256` (the kernel's and a smooth reference's
-    /// Taylor terms beyond degree 7 are then below `0.05^8 / 8! = 1e-15` of the step's
-    /// integral, and a septic's forcing is of degree 7 at most), 8 points otherwise.
-    fn rule(&self, h: f64, span: f64) -> (&'static [f64], &'static [f64]) {
-        if h * self.radius <= 0.05 && h * 256.0 <= span {
+    /// The quadrature rule of a step `h` inside a transition whose shortest moving reference
+    /// spans `shortest`: 4 points when `h |lambda|max <= 0.05` and `h <= shortest / 256` (the
+    /// kernel's and a smooth reference's Taylor terms beyond degree 7 are then below
+    /// `0.05^8 / 8! = 1e-15` of the step's integral, and a septic's forcing is of degree 7 at
+    /// most), 8 points otherwise.
+    fn rule(&self, h: f64, shortest: f64) -> (&'static [f64], &'static [f64]) {
+        if h * self.radius <= 0.05 && h * 256.0 <= shortest {
             (&NODES4, &WEIGHTS4)
         } else {
             (&NODES, &WEIGHTS)
@@ -189,9 +192,10 @@ impl Modal {
         expm(&self.lu, -preview)
     }
 
-    /// `nodes` (sorted) with the gaps inside `[t0, tf]` split into quadrature steps.
-    pub(crate) fn refine(&self, nodes: &[f64], t0: f64, tf: f64) -> Vec<f64> {
-        let h = self.step((tf - t0).max(0.0));
+    /// `nodes` (sorted) with the gaps inside `[t0, tf]` split into quadrature steps
+    /// ([`Modal::step`] of `shortest`).
+    pub(crate) fn refine(&self, nodes: &[f64], t0: f64, tf: f64, shortest: f64) -> Vec<f64> {
+        let h = self.step(shortest.max(0.0));
         let mut out = Vec::with_capacity(nodes.len() + ((tf - t0) / h).max(0.0) as usize + 2);
         for w in nodes.windows(2) {
             let (a, b) = (w[0], w[1]);
@@ -225,15 +229,15 @@ impl Modal {
         forcing: &dyn Fn(f64, &mut DVector<f64>),
         before: &DVector<f64>,
         after: &DVector<f64>,
-        (t0, tf): (f64, f64),
+        (t0, tf, shortest): (f64, f64, f64),
     ) -> (Vec<DVector<f64>>, Vec<DVector<f64>>) {
         let n = nodes.len();
         let (ns, nu, nw) = (self.ls.nrows(), self.lu.nrows(), self.ts.ncols());
         let mut zs = Vec::with_capacity(n);
         let (rest_s0, rest_s1) = (self.rest_s(before), self.rest_s(after));
         let (rest_u0, rest_u1) = (self.rest_u(before), self.rest_u(after));
-        let mut stable = Stepper::new(self.ls.clone());
-        let mut unstable = Stepper::new(-self.lu.clone());
+        let mut stable = Stepper::new(self.ls.clone(), self.slowest.0);
+        let mut unstable = Stepper::new(-self.lu.clone(), self.slowest.1);
         // The unstable sweep's source per step inside the transition (None outside).
         let mut sources: Vec<Option<DVector<f64>>> = Vec::with_capacity(n);
         let mut f = DVector::zeros(nw);
@@ -254,7 +258,7 @@ impl Modal {
                     sources.push(None);
                 } else {
                     let (h, scale) = (b - a, a.abs().max(b.abs()));
-                    let rule = self.rule(h, tf - t0);
+                    let rule = self.rule(h, shortest);
                     let (e, w) = stable.matrices(h, scale, rule);
                     next.gemv(1.0, e, &z, 0.0);
                     let (_, wu) = unstable.matrices(h, scale, rule);
@@ -294,7 +298,7 @@ impl Modal {
                     }
                     Some(source) => {
                         // z(a) = e^{-L h} z(b) - int_0^h e^{-L s} F(a + s) ds.
-                        let rule = self.rule(b - a, tf - t0);
+                        let rule = self.rule(b - a, shortest);
                         let (e, _) = unstable.matrices(b - a, a.abs().max(b.abs()), rule);
                         next.gemv(1.0, e, &z, 0.0);
                         next -= source;
@@ -316,15 +320,18 @@ struct Stepper {
     bits: u64,
     e: DMatrix<f64>,
     w: Vec<DMatrix<f64>>,
+    /// The slowest decay rate of `e^{L t}` (`min |Re lambda|`), 0 when unknown.
+    rate: f64,
     /// The step length and `e^{L h}` of the last step outside a transition.
     exp_bits: u64,
     exp_e: DMatrix<f64>,
 }
 
 impl Stepper {
-    fn new(l: DMatrix<f64>) -> Self {
+    fn new(l: DMatrix<f64>, rate: Option<f64>) -> Self {
         Self {
             l,
+            rate: rate.unwrap_or(0.0),
             bits: f64::NAN.to_bits(),
             e: DMatrix::zeros(0, 0),
             w: Vec::new(),
@@ -340,7 +347,13 @@ impl Stepper {
             return &self.e;
         }
         if !same_step(self.exp_bits, h, scale) {
-            self.exp_e = expm(&self.l, h);
+            // Beyond e^-745 every entry is below the smallest double: zero, without an
+            // exponential of a matrix whose norm would overflow the scaling and squaring.
+            self.exp_e = if h * self.rate > 745.0 {
+                DMatrix::zeros(self.l.nrows(), self.l.ncols())
+            } else {
+                expm(&self.l, h)
+            };
             self.exp_bits = h.to_bits();
         }
         &self.exp_e
@@ -400,13 +413,13 @@ mod tests {
         let modal = Modal::new(&q, 1e-8).unwrap();
         // f(t) = (t, t) clamped to [0, 1].
         let forcing = |t: f64, f: &mut DVector<f64>| f.fill(t.clamp(0.0, 1.0));
-        let nodes = modal.refine(&[-1.0, 0.0, 0.25, 0.5, 1.0, 2.0], 0.0, 1.0);
+        let nodes = modal.refine(&[-1.0, 0.0, 0.25, 0.5, 1.0, 2.0], 0.0, 1.0, 1.0);
         let (zs, zu) = modal.sweeps(
             &nodes,
             &forcing,
             &DVector::zeros(2),
             &DVector::from_element(2, 1.0),
-            (0.0, 1.0),
+            (0.0, 1.0, 1.0),
         );
         // Stable: eta(0) = 0, eta' = ls eta + t  =>  eta = (e^{ls t} - 1)/ls^2 - t/ls.
         let stable = |t: f64| ((ls * t).exp() - 1.0) / (ls * ls) - t / ls;

@@ -29,6 +29,8 @@ pub struct MimoInverse<R> {
     refs: Vec<R>,
     /// The union of the references' transitions.
     transition: (f64, f64),
+    /// The shortest transition of a moving reference (the quadrature step's scale).
+    shortest: f64,
     /// Where results are shown by default.
     window: [f64; 2],
     /// The continuous modal form (`None` for a discrete plant).
@@ -82,6 +84,15 @@ impl MimoPlant {
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), (t0, tf)| {
                 (a.min(t0), b.max(tf))
             });
+        let span = (transition.1 - transition.0).max(0.0);
+        let shortest = refs
+            .iter()
+            .map(|r| {
+                let (a, b) = r.transition();
+                b - a
+            })
+            .filter(|s| *s > 0.0)
+            .fold(span, f64::min);
         let tol = opts.hyperbolicity_tol;
         let (modal, split, rates) = if let Some(dt) = self.dt() {
             let split = if nf.internal_dim() == 0 {
@@ -105,7 +116,7 @@ impl MimoPlant {
         } else {
             let modal = Modal::new(&nf.q, tol)?;
             modal
-                .check_steps((transition.1 - transition.0).max(0.0))
+                .check_steps(span, shortest)
                 .map_err(|steps| LinearError::TooManySamples {
                     samples: steps,
                     max: MAX_STEPS as u64,
@@ -121,11 +132,15 @@ impl MimoPlant {
                     (None, Some(rate)) => ((1.0 / opts.tail_tol).ln() / rate).min(opts.max_padding),
                     (None, None) => 0.0,
                 };
-                // The unstable modes' tail is before the transition, the stable ones' after.
-                let span = (transition.1 - transition.0).max(0.0);
+                // The unstable modes' tail is before the transition, the stable ones' after;
+                // in discrete time u[k] reads y[k + r_i]: the inputs start r_max samples
+                // before the outputs move.
                 let margin = 0.01 * span.max(1e-300);
+                let lead = self.dt().map_or(0.0, |dt| {
+                    dt * nf.r.iter().max().copied().unwrap_or(0) as f64
+                });
                 [
-                    transition.0 - pad(rates.1).max(margin),
+                    transition.0 - lead - pad(rates.1).max(margin),
                     transition.1 + pad(rates.0).max(margin),
                 ]
             }
@@ -134,6 +149,7 @@ impl MimoPlant {
             plant: self.clone(),
             refs,
             transition,
+            shortest,
             window,
             modal,
             split,
@@ -232,6 +248,16 @@ impl<R: Reference> MimoInverse<R> {
                 reason: "sample times must be finite",
             });
         }
+        // |t| up to 1e15 s (and |t / dt| below 4e15 samples): beyond, the times' own
+        // round-off exceeds any step and sample indices leave the exact integers.
+        let limit = self.plant.dt().map_or(1e15, |dt| (4e15 * dt).min(1e15));
+        if let Some(v) = t.iter().find(|v| v.abs() > limit) {
+            return Err(LinearError::InvalidOption {
+                name: "t",
+                value: *v,
+                reason: "sample times beyond 1e15 s (or 4e15 samples) are not resolved",
+            });
+        }
         match self.plant.dt() {
             Some(dt) => self.discrete_at(t, dt),
             None => Ok(self.continuous_at(t)),
@@ -293,6 +319,9 @@ impl<R: Reference> MimoInverse<R> {
         let mut nodes: Vec<f64> = t.to_vec();
         nodes.extend([t0, tf]);
         for reference in &self.refs {
+            // Each reference's own transition: its ends are where its forcing has kinks.
+            let (a, b) = reference.transition();
+            nodes.extend([a, b]);
             nodes.extend(
                 reference
                     .breakpoints(nf.r.iter().max().copied().unwrap_or(0) + 2)
@@ -302,7 +331,7 @@ impl<R: Reference> MimoInverse<R> {
         }
         nodes.sort_by(f64::total_cmp);
         nodes.dedup();
-        let nodes = modal.refine(&nodes, t0, tf);
+        let nodes = modal.refine(&nodes, t0, tf, self.shortest);
         let forcing = |s: f64, f: &mut DVector<f64>| {
             // f = R xi + b y^(r), column by column, without allocating.
             f.fill(0.0);
@@ -320,7 +349,7 @@ impl<R: Reference> MimoInverse<R> {
             &forcing,
             &self.rest_forcing(false, false),
             &self.rest_forcing(true, false),
-            (t0, tf),
+            (t0, tf, self.shortest),
         );
         for &s in t {
             let i = nodes.partition_point(|n| *n < s);
