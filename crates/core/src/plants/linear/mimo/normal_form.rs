@@ -27,7 +27,7 @@ use crate::linalg::split::{condition_number, eigenvalues, Eigenvalue};
 /// Conditioning above which the coordinates `T` are refused.
 const MAX_CONDITION: f64 = 1e12;
 
-/// The normal form of a [`MimoStateSpace`] (see the [module docs](self)).
+/// The normal form of a [`MimoStateSpace`]: `u = D*^{-1} (y^(r) - C* x)`, `eta' = Q eta + R xi + b y^(r)` (see [`mimo`](super)).
 #[derive(Debug, Clone, PartialEq)]
 pub struct MimoNormalForm {
     /// The relative degrees `(r_1, .., r_m)`.
