@@ -102,25 +102,7 @@ impl LinearNormalForm {
         // The rows C A^k grow like (the plant's frequency)^k: T is judged and inverted with
         // its rows equilibrated (T = S T_e, S = diag of the row norms), which the scaling of
         // xi does not change.
-        let s: Vec<f64> = (0..n)
-            .map(|i| {
-                let norm = t.row(i).norm();
-                if norm > 0.0 {
-                    norm
-                } else {
-                    1.0
-                }
-            })
-            .collect();
-        let t_e = DMatrix::from_fn(n, n, |i, j| t[(i, j)] / s[i]);
-        let condition = condition_number(&t_e);
-        let mut t_inv = match t_e.try_inverse() {
-            Some(inv) if condition.is_finite() && condition < MAX_CONDITION => inv,
-            _ => return Err(LinearError::SingularCoordinates { condition }),
-        };
-        for (k, sk) in s.iter().enumerate() {
-            t_inv.column_mut(k).unscale_mut(*sk);
-        }
+        let t_inv = equilibrated_inverse(&t)?;
         let n_rows = t.rows(r, m).into_owned();
         // M = A - B row_r / g; N M T^{-1} = [R | Q].
         let mm = a - b * row_r.transpose() / g;
@@ -227,6 +209,37 @@ impl LinearNormalForm {
             s
         })
     }
+}
+
+/// `T^{-1}`, `T` judged and inverted with its rows equilibrated (`T = S T_e`, `S` the
+/// diagonal of the row norms): the rows `C A^k` grow like the plant's frequency to the `k`,
+/// which the scaling of `xi` does not change.
+///
+/// # Errors
+/// [`LinearError::SingularCoordinates`] when `T_e`'s condition number is not below
+/// `MAX_CONDITION` (1e12).
+pub(crate) fn equilibrated_inverse(t: &DMatrix<f64>) -> Result<DMatrix<f64>, LinearError> {
+    let n = t.nrows();
+    let s: Vec<f64> = (0..n)
+        .map(|i| {
+            let norm = t.row(i).norm();
+            if norm > 0.0 {
+                norm
+            } else {
+                1.0
+            }
+        })
+        .collect();
+    let t_e = DMatrix::from_fn(n, n, |i, j| t[(i, j)] / s[i]);
+    let condition = condition_number(&t_e);
+    let mut t_inv = match t_e.try_inverse() {
+        Some(inv) if condition.is_finite() && condition < MAX_CONDITION => inv,
+        _ => return Err(LinearError::SingularCoordinates { condition }),
+    };
+    for (k, sk) in s.iter().enumerate() {
+        t_inv.column_mut(k).unscale_mut(*sk);
+    }
+    Ok(t_inv)
 }
 
 #[cfg(test)]

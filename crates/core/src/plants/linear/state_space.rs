@@ -28,7 +28,7 @@ pub struct StateSpace {
 }
 
 /// [`LinearError::NonFinite`] naming the first non-finite entry of a matrix (row-major).
-fn check_finite(name: &'static str, m: &DMatrix<f64>) -> Result<(), LinearError> {
+pub(crate) fn check_finite(name: &'static str, m: &DMatrix<f64>) -> Result<(), LinearError> {
     for i in 0..m.nrows() {
         for j in 0..m.ncols() {
             let value = m[(i, j)];

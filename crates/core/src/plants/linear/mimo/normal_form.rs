@@ -20,12 +20,10 @@
 
 use nalgebra::{DMatrix, DVector};
 
+use super::super::normal_form::equilibrated_inverse;
 use super::super::LinearError;
 use super::state_space::{equilibrated_condition, MimoStateSpace, MAX_DECOUPLING_CONDITION};
-use crate::linalg::split::{condition_number, eigenvalues, Eigenvalue};
-
-/// Conditioning above which the coordinates `T` are refused.
-const MAX_CONDITION: f64 = 1e12;
+use crate::linalg::split::{eigenvalues, Eigenvalue};
 
 /// The normal form of a [`MimoStateSpace`]: `u = D*^{-1} (y^(r) - C* x)`, `eta' = Q eta + R xi + b y^(r)` (see [`mimo`](super)).
 #[derive(Debug, Clone, PartialEq)]
@@ -134,25 +132,7 @@ impl MimoNormalForm {
         for i in 0..nw {
             t.set_row(sum + i, &qmat.column(nv + i).transpose());
         }
-        let s: Vec<f64> = (0..n)
-            .map(|i| {
-                let norm = t.row(i).norm();
-                if norm > 0.0 {
-                    norm
-                } else {
-                    1.0
-                }
-            })
-            .collect();
-        let t_e = DMatrix::from_fn(n, n, |i, j| t[(i, j)] / s[i]);
-        let condition = condition_number(&t_e);
-        let mut t_inv = match t_e.try_inverse() {
-            Some(inv) if condition.is_finite() && condition < MAX_CONDITION => inv,
-            _ => return Err(LinearError::SingularCoordinates { condition }),
-        };
-        for (k, sk) in s.iter().enumerate() {
-            t_inv.column_mut(k).unscale_mut(*sk);
-        }
+        let t_inv = equilibrated_inverse(&t)?;
         let n_rows = t.rows(sum, nw).into_owned();
         let mm = ss.a() - &bd * &c_star;
         let nm = &n_rows * mm * &t_inv;

@@ -3,7 +3,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::super::state_space::{balancing_of, sort_eigenvalues};
+use super::super::state_space::{balancing_of, check_finite, sort_eigenvalues};
 use super::super::{LinearError, MARKOV_TOL, MAX_STATES};
 use crate::linalg::split::{condition_number, eigenvalues, Eigenvalue};
 
@@ -21,24 +21,6 @@ pub struct MimoStateSpace {
     b: DMatrix<f64>,
     c: DMatrix<f64>,
     d: DMatrix<f64>,
-}
-
-/// [`LinearError::NonFinite`] naming the first non-finite entry of a matrix (row-major).
-fn check_finite(name: &'static str, m: &DMatrix<f64>) -> Result<(), LinearError> {
-    for i in 0..m.nrows() {
-        for j in 0..m.ncols() {
-            let value = m[(i, j)];
-            if !value.is_finite() {
-                return Err(LinearError::NonFinite {
-                    name,
-                    row: i,
-                    col: j,
-                    value,
-                });
-            }
-        }
-    }
-    Ok(())
 }
 
 /// A matrix from rows, [`LinearError::Dimension`] for ragged ones.
