@@ -491,6 +491,14 @@ impl Diagnose for InversionError {
                 d(Category::Option).named(name, Field::Float(*dt))
             }
             InversionError::SplitMismatch { .. } => d(Category::Hyperbolicity),
+            InversionError::VectorSplit { error, .. } => split_diagnosis(error, None, self),
+            InversionError::ReferenceCount { given, .. } => {
+                d(Category::Trajectory).named("references", Field::Int(*given))
+            }
+            InversionError::TooManySamples { samples, .. } => {
+                d(Category::Option).named("t", Field::Int(*samples))
+            }
+            InversionError::CollocationUnresolved { .. } => d(Category::Numerical),
             InversionError::TooManyPieces { pieces, .. } => {
                 d(Category::Numerical).with("pieces", Field::Float(*pieces))
             }

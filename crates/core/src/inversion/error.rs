@@ -176,6 +176,40 @@ pub enum InversionError {
         /// Requested time.
         t: f64,
     },
+    /// A plant with several outputs was given a number of references other than its outputs.
+    #[error("{given} references for a plant with {outputs} outputs: give one reference per output, in the order of the outputs")]
+    ReferenceCount {
+        /// References given.
+        given: usize,
+        /// The plant's outputs.
+        outputs: usize,
+    },
+    /// The zero dynamics of a plant with several outputs could not be split at a rest.
+    #[error("zero dynamics at y = {at:?}: {error}")]
+    VectorSplit {
+        /// The constant outputs whose linearisation failed.
+        at: Vec<f64>,
+        /// The cause (in the message; not an error `source`).
+        error: SplitError,
+    },
+    /// The collocation of a plant with several outputs did not resolve the solution.
+    #[error("the collocation did not resolve the solution with {pieces} pieces ({unknowns} unknowns, at most {max}): the references or the zero dynamics vary too fast for the window")]
+    CollocationUnresolved {
+        /// The pieces of the last mesh.
+        pieces: usize,
+        /// Its unknowns.
+        unknowns: usize,
+        /// The most unknowns allowed.
+        max: usize,
+    },
+    /// More sample times than one evaluation takes.
+    #[error("{samples} sample times exceed the limit of {max} per evaluation")]
+    TooManySamples {
+        /// The times asked for.
+        samples: usize,
+        /// The limit.
+        max: usize,
+    },
     /// The system's relative degree exceeds what jets hold.
     #[error("relative degree {order} exceeds the largest supported, {max}")]
     RelativeDegree {

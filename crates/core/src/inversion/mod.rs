@@ -86,6 +86,7 @@ mod solution;
 mod solver;
 mod spectral;
 mod sweeps;
+pub mod vector;
 
 pub use error::InversionError;
 pub(crate) use grid::is_uniform_grid;

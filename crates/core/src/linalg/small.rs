@@ -43,7 +43,10 @@ where
         let inv = a[(col, col)].recip();
         for row in col + 1..n {
             let factor = a[(row, col)] * inv;
-            if factor.re() == 0.0 && factor == T::from(0.0) {
+            // Skip exact zeros, on plain numbers only: a dual number with a zero real part may
+            // carry a derivative (`sin` at 0), and its `==` compares the real parts alone.
+            // A `Scalar` over `f64` with no derivative parts has the size of an `f64`.
+            if std::mem::size_of::<T>() == std::mem::size_of::<f64>() && factor.re() == 0.0 {
                 continue;
             }
             for k in col..n {
@@ -120,5 +123,18 @@ mod tests {
         let x = solve_dense(a, [one, Dual64::from(2.0)]).expect("nonsingular");
         assert!((x[0].re - 0.2).abs() < 1e-15);
         assert!((x[0].eps + 3.0 / 25.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn derivatives_through_entries_with_a_zero_value_are_kept() {
+        // d/dt of the solution of [[1, sin t], [sin t, 2]] x = (1, 0) at t = 0: with
+        // s = sin t, x0 = 2 / (2 - s^2) and x1 = -s / (2 - s^2), so x1' = -1/2 at t = 0.
+        use num_dual::Dual64;
+        let s = Dual64::new(0.0, 1.0).sin();
+        let mut m = nalgebra::Matrix2::new(Dual64::from(1.0), s, s, Dual64::from(2.0));
+        let mut v = nalgebra::Vector2::new(Dual64::from(1.0), Dual64::from(0.0));
+        assert!(solve_in_place(&mut m, &mut v));
+        assert_eq!(v[1].re, 0.0);
+        assert!((v[1].eps + 0.5).abs() < 1e-15, "{}", v[1].eps);
     }
 }

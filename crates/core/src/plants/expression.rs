@@ -292,9 +292,86 @@ impl MechanicalSpec {
     }
 }
 
+/// Fill in the rates' default names (`d` and the coordinate's) and check the names of the
+/// coordinates, rates and parameters: well-formed, distinct, parameters finite and not
+/// shadowed by a coordinate or a rate.
+pub(crate) fn check_names(
+    q: &[String],
+    dq: &mut Vec<String>,
+    parameters: &BTreeMap<String, f64>,
+) -> Result<(), ExpressionError> {
+    let n = q.len();
+    let shape = |message: String| ExpressionError::Shape { message };
+    if dq.is_empty() {
+        *dq = q.iter().map(|s| format!("d{s}")).collect();
+    }
+    if dq.len() != n {
+        return Err(shape(format!(
+            "dq has {} names, q has {n} coordinates",
+            dq.len()
+        )));
+    }
+    let mut seen = std::collections::BTreeSet::new();
+    for name in q.iter().chain(dq.iter()) {
+        let ok = name
+            .chars()
+            .next()
+            .is_some_and(|c| c.is_alphabetic() || c == '_')
+            && name.chars().all(|c| c.is_alphanumeric() || c == '_');
+        if !ok {
+            return Err(shape(format!(
+                "'{name}' is not a name (letters, digits and _, not starting with a digit)"
+            )));
+        }
+        if !seen.insert(name.as_str()) {
+            return Err(shape(format!(
+                "the name '{name}' is used twice in q and dq"
+            )));
+        }
+    }
+    for (name, &value) in parameters {
+        if seen.contains(name.as_str()) {
+            let what = if q.contains(name) {
+                "coordinate"
+            } else {
+                "rate"
+            };
+            return Err(shape(format!(
+            "the parameter '{name}' = {value} has the name of a {what}: the {what} would shadow it in every expression; rename one of them"
+        )));
+        }
+        if !value.is_finite() {
+            return Err(ExpressionError::Parameter {
+                name: name.clone(),
+                value,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Compile `entries` (each with its field name for errors) over the variables `vars` into one
+/// tape, smooth functions only.
+pub(crate) fn compile_tape(
+    vars: &[String],
+    parameters: &BTreeMap<String, f64>,
+    entries: Vec<(String, &Entry)>,
+) -> Result<Tape, ExpressionError> {
+    let mut b = TapeBuilder::new(vars, parameters);
+    b.require_smooth();
+    for (field, e) in entries {
+        let r = match e {
+            Entry::Number(v) => b.add_constant(*v),
+            Entry::Text(s) => b.add(s),
+        };
+        r.map_err(|source| ExpressionError::Expr { field, source })?;
+    }
+    Ok(b.finish())
+}
+
 /// The smallest pivot of Gaussian elimination with partial pivoting, relative to the largest
 /// entry (0 for a singular matrix, NaN for a non-finite one).
-fn relative_pivot(m: &OMatrix<f64, Dyn, Dyn>) -> f64 {
+pub(crate) fn relative_pivot(m: &OMatrix<f64, Dyn, Dyn>) -> f64 {
     if m.iter().any(|v| !v.is_finite()) {
         return f64::NAN;
     }
@@ -361,51 +438,7 @@ impl<D: Dim> ExpressionModel<D> {
         }
         let dim = D::from_usize(n);
         let mut spec = spec.clone();
-        if spec.dq.is_empty() {
-            spec.dq = spec.q.iter().map(|s| format!("d{s}")).collect();
-        }
-        if spec.dq.len() != n {
-            return Err(shape(format!(
-                "dq has {} names, q has {n} coordinates",
-                spec.dq.len()
-            )));
-        }
-        let mut seen = std::collections::BTreeSet::new();
-        for name in spec.q.iter().chain(&spec.dq) {
-            let ok = name
-                .chars()
-                .next()
-                .is_some_and(|c| c.is_alphabetic() || c == '_')
-                && name.chars().all(|c| c.is_alphanumeric() || c == '_');
-            if !ok {
-                return Err(shape(format!(
-                    "'{name}' is not a name (letters, digits and _, not starting with a digit)"
-                )));
-            }
-            if !seen.insert(name.as_str()) {
-                return Err(shape(format!(
-                    "the name '{name}' is used twice in q and dq"
-                )));
-            }
-        }
-        for (name, &value) in &spec.parameters {
-            if seen.contains(name.as_str()) {
-                let what = if spec.q.contains(name) {
-                    "coordinate"
-                } else {
-                    "rate"
-                };
-                return Err(shape(format!(
-                    "the parameter '{name}' = {value} has the name of a {what}: the {what} would shadow it in every expression; rename one of them"
-                )));
-            }
-            if !value.is_finite() {
-                return Err(ExpressionError::Parameter {
-                    name: name.clone(),
-                    value,
-                });
-            }
-        }
+        check_names(&spec.q, &mut spec.dq, &spec.parameters)?;
         if spec.mass.len() != n || spec.mass.iter().any(|r| r.len() != n) {
             return Err(shape(format!(
                 "mass must be {n} x {n} (q has {n} coordinates), got rows of lengths {:?}",
@@ -422,16 +455,7 @@ impl<D: Dim> ExpressionModel<D> {
         }
         let both: Vec<String> = spec.q.iter().chain(&spec.dq).cloned().collect();
         let compile = |vars: &[String], entries: Vec<(String, &Entry)>| {
-            let mut b = TapeBuilder::new(vars, &spec.parameters);
-            b.require_smooth();
-            for (field, e) in entries {
-                let r = match e {
-                    Entry::Number(v) => b.add_constant(*v),
-                    Entry::Text(s) => b.add(s),
-                };
-                r.map_err(|source| ExpressionError::Expr { field, source })?;
-            }
-            Ok::<_, ExpressionError>(b.finish())
+            compile_tape(vars, &spec.parameters, entries)
         };
         // Mass and input may read q only: compiling them over q alone names a rate as unknown.
         let mass = compile(
@@ -552,7 +576,12 @@ impl<D: Dim> ExpressionModel<D> {
 
 /// The row `c` of a tape over `q`, checked to be `c . q`: the gradient (by dual numbers) is
 /// the same at the origin and at three other points, and the value at 0 is 0.
-fn linear_row(tape: &Tape, n: usize, field: &str, text: &str) -> Result<Vec<f64>, ExpressionError> {
+pub(crate) fn linear_row(
+    tape: &Tape,
+    n: usize,
+    field: &str,
+    text: &str,
+) -> Result<Vec<f64>, ExpressionError> {
     let not_linear = |reason: String| ExpressionError::OutputNotLinear {
         field: field.to_string(),
         output: text.to_string(),
@@ -629,7 +658,7 @@ fn linear_row(tape: &Tape, n: usize, field: &str, text: &str) -> Result<Vec<f64>
 /// Evaluate `tape` at the concatenation of `parts` into `out`, with the variables on the stack
 /// for small plants.
 #[inline(always)]
-fn eval_at<T: Scalar>(tape: &Tape, parts: &[&[T]], out: &mut [T]) {
+pub(crate) fn eval_at<T: Scalar>(tape: &Tape, parts: &[&[T]], out: &mut [T]) {
     let len: usize = parts.iter().map(|p| p.len()).sum();
     if parts.len() == 1 {
         tape.eval(parts[0], out);

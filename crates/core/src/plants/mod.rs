@@ -6,6 +6,9 @@
 //!   * [`cartpole`]: the cart-pole ([`CartPole`]);
 //!   * [`expression`]: any mechanical plant given as text (TOML, Python strings, sympy), compiled
 //!     to tapes ([`ExpressionPlant`]);
+//! * [`mimo_mechanical`]: mechanical plants with several inputs and outputs, `B(q)` of `m`
+//!   columns and `y = C q` of `m` rows ([`MimoMechanicalSpec`], normal form
+//!   [`MimoMechanicalPlant`]);
 //! * [`LinearNmp`]: a linear non-minimum-phase test system written directly in normal form
 //!   (the example of implementing [`NormalForm`](crate::system::NormalForm) by hand).
 
@@ -14,6 +17,7 @@ pub mod expression;
 pub mod linear;
 mod linear_nmp;
 pub mod mechanical;
+pub mod mimo_mechanical;
 pub mod robot;
 
 pub use cartpole::CartPole;
@@ -22,4 +26,5 @@ pub use linear_nmp::LinearNmp;
 pub use mechanical::{
     DofM1, MechInternal, MechState, Mechanical, MechanicalError, MechanicalPlant,
 };
+pub use mimo_mechanical::{MimoMechanicalPlant, MimoMechanicalSpec};
 pub use robot::{Robot, RobotPlant};

@@ -159,18 +159,23 @@ pub struct MimoSamples {
 
 impl MimoSamples {
     fn with_capacity(count: usize, nf: &MimoNormalForm, n: usize) -> Self {
-        let m = nf.m();
+        Self::zeros(count, nf.m(), n, nf.internal_dim())
+    }
+
+    /// Room for `count` samples of `m` inputs and outputs, `n` states and `internal` internal
+    /// states.
+    pub(crate) fn zeros(count: usize, m: usize, n: usize, internal: usize) -> Self {
         Self {
             t: Vec::with_capacity(count),
             u: DMatrix::zeros(count, m),
             y: DMatrix::zeros(count, m),
             x: DMatrix::zeros(count, n),
-            eta: DMatrix::zeros(count, nf.internal_dim()),
+            eta: DMatrix::zeros(count, internal),
             len: 0,
         }
     }
 
-    fn push(
+    pub(crate) fn push(
         &mut self,
         t: f64,
         u: &DVector<f64>,
