@@ -69,6 +69,7 @@ from .linear import (
     as_linear_system,
 )
 from .mimo import MimoDesiredState, MimoInverse, MimoLinearSystem
+from .mimo_mechanical import MimoMechanicalSystem
 from .preview import PreviewedInverse, PreviewInverse
 from .parameters import PARAMETER_NAMES, VARIANTS, Parameters
 from .mechanical import MechanicalSystem, SystemZeroDynamics
@@ -107,6 +108,7 @@ __all__ = [
     # linear plants
     "LinearSystem",
     "MimoLinearSystem",
+    "MimoMechanicalSystem",
     "MimoInverse",
     "MimoDesiredState",
     "LinearInverse",

@@ -25,6 +25,7 @@ from .errors import _option_error
 from .linear import LinearDesiredState, LinearSystem, discrete_inverse
 from .parameters import Parameters
 from .mimo import MimoLinearSystem, mimo_inverse
+from .mimo_mechanical import MimoMechanicalSystem
 from .preview import previewed_inverse, receding_preview
 from .trajectory import SequenceTrajectory, Trajectory
 from .trajectory import _resolve as _resolve_trajectory
@@ -499,10 +500,10 @@ def stable_inverse(
     True
     """
     system = as_system(params, "params")
-    if isinstance(system, MimoLinearSystem):
+    if isinstance(system, (MimoLinearSystem, MimoMechanicalSystem)):
         # Several inputs and outputs: one trajectory per output, solved exactly (no method).
         if method != "auto":
-            raise _option_error("method", method, "a MIMO linear plant is inverted exactly by modal convolution: method= does not apply")
+            raise _option_error("method", method, f"a MIMO plant is inverted by {system._method if hasattr(system, '_method') else 'modal convolution'}: method= does not apply")
         if progress is not None or "preview" in solver_options:
             raise _option_error("preview" if "preview" in solver_options else "progress", None, "not available for MIMO plants yet")
         return mimo_inverse(system, trajectory, dt, _sample_range(t), solver_options)

@@ -236,8 +236,10 @@ class MechanicalSystem(HeldSystem):
         The ``n`` forces ``f(q, dq)``: everything but the inertia term (Coriolis and
         centrifugal terms, springs, friction, gravity), with ``M q'' + f = B u``.
     input : sequence
-        The input direction ``B(q)``, ``n`` entries.
-    output : number, str or sympy expression
+        The input direction ``B(q)``, ``n`` entries; or the input matrix, one row of ``m``
+        entries per coordinate, for a plant with ``m`` inputs (then ``output`` lists ``m``
+        outputs and the result is a :class:`stinv.mimo_mechanical.MimoMechanicalSystem`).
+    output : number, str or sympy expression, or a list of them
         The output, **linear** in ``q`` (``y = c . q`` with a constant row ``c``, no offset);
         anything else is a :class:`ParameterError` saying where it is not linear.
     parameters : mapping, optional
@@ -275,6 +277,14 @@ class MechanicalSystem(HeldSystem):
     >>> r.converged, r.x.shape[1], round(r.u_max, 3)
     (True, 4, 1.759)
     """
+
+    def __new__(cls, q: Any = None, dq: Any = None, mass: Any = None, forces: Any = None, input: Any = None, output: Any = None, parameters: Any = None, internal: Any = None, **kwargs: Any) -> Any:  # noqa: A002
+        # An input matrix or a list of outputs: several inputs (stinv.mimo_mechanical).
+        from .mimo_mechanical import MimoMechanicalSystem, is_mimo
+
+        if cls is MechanicalSystem and (kwargs or (input is not None and is_mimo(input, output))):
+            return MimoMechanicalSystem(q, dq, mass, forces, input, output, parameters, internal, **kwargs)
+        return super().__new__(cls)
 
     def __init__(
         self,

@@ -201,7 +201,8 @@ class MimoDesiredState(NamedTuple):
 
 
 class MimoInverse:
-    """The exact stable inverse of a :class:`MimoLinearSystem` (made by
+    """The exact stable inverse of a :class:`MimoLinearSystem` or of a mechanical plant with
+    several inputs (:class:`stinv.mimo_mechanical.MimoMechanicalSystem`) (made by
     :func:`stinv.stable_inverse`): arrays ``t``, ``u_d`` and ``y_d`` of shape ``(N, m)``,
     ``x_d`` ``(N, n)``, on the round grid of ``dt`` over the window (or ``t=(a, b)``)."""
 
@@ -241,7 +242,11 @@ class MimoInverse:
 
     @property
     def method(self) -> str:
-        """The solver: ``"modal"`` (exponential convolution) or ``"recursion"`` (discrete)."""
+        """The solver: ``"modal"`` (exponential convolution), ``"recursion"`` (discrete) or
+        ``"collocation"`` (a nonlinear plant: Chebyshev collocation and Newton's method)."""
+        own = getattr(self.system, "_method", None)
+        if own is not None:
+            return own
         return "modal" if self.system.dt is None else "recursion"
 
     def evaluate(self, t: Any) -> MimoDesiredState:
@@ -281,7 +286,7 @@ def as_mimo_system(obj: Any) -> MimoLinearSystem | None:
     return None
 
 
-def mimo_inverse(system: MimoLinearSystem, trajectories: Any, dt: float | None, sample_range: tuple[float, float] | None, options: dict[str, Any]) -> MimoInverse:
+def mimo_inverse(system: Any, trajectories: Any, dt: float | None, sample_range: tuple[float, float] | None, options: dict[str, Any]) -> MimoInverse:
     """:func:`stinv.stable_inverse` for a :class:`MimoLinearSystem` (see there)."""
     if isinstance(trajectories, Trajectory) or not isinstance(trajectories, Sequence):
         raise _option_error(
@@ -303,11 +308,12 @@ def mimo_inverse(system: MimoLinearSystem, trajectories: Any, dt: float | None, 
         dt = 1e-3
     opts = dict(options)
     opts.pop("method", None)
-    # The modal convolution has no integrator, iteration or replay: only these options apply.
-    used = {"window", "padding", "tail_tol", "max_padding", "check_dt", "hyperbolicity_tol"}
+    # The modal convolution has no integrator, iteration or replay: only these options apply
+    # (a nonlinear plant's collocation adds its resolution and Newton's iteration cap).
+    used = getattr(system, "_inverse_options", {"window", "padding", "tail_tol", "max_padding", "check_dt", "hyperbolicity_tol"})
     for name in opts:
         if name not in used:
-            raise _option_error(name, opts[name], f"option {name!r} does not apply to a MIMO linear plant (its inverse has no iteration or integrator); it takes {', '.join(sorted(used))}")
+            raise _option_error(name, opts[name], f"option {name!r} does not apply to a MIMO plant's inverse; it takes {', '.join(sorted(used))}")
     handle = system._handle.invert([tr._arg() for tr in trajs], opts or None)
     result = MimoInverse(handle, system, trajs, dt, sample_range)
     result._options = opts or None  # type: ignore[attr-defined]

@@ -217,8 +217,9 @@ def as_system(obj: Any = None, name: str = "system") -> System:
     if isinstance(obj, Parameters):
         return Robot.of(obj)
     from .mimo import MimoLinearSystem
+    from .mimo_mechanical import MimoMechanicalSystem
 
-    if isinstance(obj, (MechanicalSystem, LinearSystem, SystemTable, MimoLinearSystem)):
+    if isinstance(obj, (MechanicalSystem, LinearSystem, SystemTable, MimoLinearSystem, MimoMechanicalSystem)):
         return obj  # as it is: its plant is built once, on first use
     if is_table(obj):
         if obj["kind"] == "robot":

@@ -232,6 +232,7 @@ diagnosed!(
     ConfigError,
     stinv::sweep::SweepError,
     stinv::learn::LearnError,
+    stinv::plants::mimo_mechanical::MimoMechanicalError,
 );
 
 impl From<stinv_report::ReproduceError> for Error {

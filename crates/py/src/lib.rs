@@ -22,6 +22,7 @@ mod learn;
 mod linear;
 mod mechanical;
 mod mimo;
+mod mimo_mechanical;
 mod preview;
 mod robot;
 mod simulate;
@@ -48,6 +49,9 @@ mod _core {
 
     #[pymodule_export]
     use crate::mimo::{mimo_system, PyMimoInverse, PyMimoSystem};
+
+    #[pymodule_export]
+    use crate::mimo_mechanical::{mimo_mechanical_system, PyMimoMechanicalSystem, PyVectorInverse};
 
     #[pymodule_export]
     use crate::mechanical::{compilations, mechanical_system, PyMechanicalSystem};

@@ -129,7 +129,7 @@ pub struct PyMimoInverse {
     inner: MimoInverse<Trajectory>,
 }
 
-fn samples_dict<'py>(py: Python<'py>, s: &MimoSamples) -> Result<Bound<'py, PyDict>> {
+pub(crate) fn samples_dict<'py>(py: Python<'py>, s: &MimoSamples) -> Result<Bound<'py, PyDict>> {
     let out = PyDict::new(py);
     out.set_item("t", convert::vector(py, s.t.clone()))?;
     out.set_item("u", convert::matrix(py, &s.u))?;
@@ -137,6 +137,19 @@ fn samples_dict<'py>(py: Python<'py>, s: &MimoSamples) -> Result<Bound<'py, PyDi
     out.set_item("x", convert::matrix(py, &s.x))?;
     out.set_item("eta", convert::matrix(py, &s.eta))?;
     Ok(out)
+}
+
+/// An `OptionError` unless `(a, b)` are two finite times with `a <= b`.
+pub(crate) fn check_range(a: f64, b: f64) -> Result<()> {
+    if a.is_finite() && b.is_finite() && a <= b {
+        return Ok(());
+    }
+    Err(Error::new(
+        Kind::Option,
+        format!("t = ({a}, {b}) must be two finite times with a <= b"),
+    )
+    .with("name", Attr::Str("t".into()))
+    .with("value", Attr::Float(if a.is_finite() { b } else { a })))
 }
 
 #[pymethods]
@@ -164,14 +177,7 @@ impl PyMimoInverse {
         range: Option<(f64, f64)>,
     ) -> Result<Bound<'py, PyDict>> {
         let [a, b] = range.map_or(self.inner.window(), |(a, b)| [a, b]);
-        if !(a.is_finite() && b.is_finite() && a <= b) {
-            return Err(Error::new(
-                Kind::Option,
-                format!("t = ({a}, {b}) must be two finite times with a <= b"),
-            )
-            .with("name", Attr::Str("t".into()))
-            .with("value", Attr::Float(if a.is_finite() { b } else { a })));
-        }
+        check_range(a, b)?;
         let inner = &self.inner;
         let s = py.detach(|| inner.sample_range(dt, [a, b]))?;
         samples_dict(py, &s)
