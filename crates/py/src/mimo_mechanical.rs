@@ -103,6 +103,7 @@ impl PyMimoMechanicalSystem {
     }
 
     /// The zero dynamics at the constant outputs `c`: the equilibrium `w*` and the Jacobian.
+    #[allow(clippy::type_complexity)]
     fn zero_dynamics<'py>(
         &self,
         py: Python<'py>,

@@ -210,7 +210,7 @@ fn default_complement(c: &DMatrix<f64>) -> Result<DMatrix<f64>, MimoMechanicalEr
             }
         }
         smallest = smallest.min(best / scale.max(f64::MIN_POSITIVE));
-        if !(best > 1e-12 * scale) {
+        if best.is_nan() || best <= 1e-12 * scale {
             return Err(MimoMechanicalError::DependentOutputs {
                 pivot: smallest.max(0.0),
                 with_internal: false,

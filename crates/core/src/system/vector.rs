@@ -23,8 +23,9 @@ use num_dual::Dual64;
 use super::{Jet, SystemError};
 use crate::linalg::Scalar;
 
-/// A square plant with `m` inputs and `m` outputs in the normal form of stable inversion (see
-/// the [module docs](self)). `m = 1` is allowed (the scalar [`NormalForm`](super::NormalForm)
+/// A square plant with `m` inputs and `m` outputs in the normal form of stable inversion: the
+/// internal state `w` of size `n - sum r_i` with `w' = p(w, jets)`, `u = u(w, jets)` (see the
+/// [`system`](crate::system) module). `m = 1` is allowed (the scalar [`NormalForm`](super::NormalForm)
 /// is the fast path there).
 pub trait VectorNormalForm: Send + Sync {
     /// The number of states `n`.

@@ -128,11 +128,25 @@ fn node_time(a: f64, b: f64, x: f64, j: usize, n: usize) -> f64 {
         0.5 * (a + b) + 0.5 * (b - a) * x
     };
     if j == 0 {
-        t.next_up()
+        next_up(t)
     } else if j == n {
-        t.next_down()
+        -next_up(-t)
     } else {
         t
+    }
+}
+
+/// The next representable number above a finite `x` (`f64::next_up`, stable only since Rust
+/// 1.86, above this crate's minimum).
+fn next_up(x: f64) -> f64 {
+    if !x.is_finite() {
+        x
+    } else if x == 0.0 {
+        f64::from_bits(1)
+    } else if x > 0.0 {
+        f64::from_bits(x.to_bits() + 1)
+    } else {
+        f64::from_bits(x.to_bits() - 1)
     }
 }
 
@@ -154,7 +168,7 @@ impl<S: VectorNormalForm, R: Reference> Problem<'_, S, R> {
     ) -> Result<Nodal, InversionError> {
         let dim = self.w0.len();
         let n = basis.degree();
-        let mut values = nodes_from(basis, &edges, dim, |t| guess(t));
+        let mut values = nodes_from(basis, &edges, dim, guess);
         let mut iterations = 0;
         for _ in 0..=MAX_REFINEMENTS {
             let (its, residual) = self.newton(basis, &edges, &mut values)?;
@@ -267,6 +281,7 @@ impl<S: VectorNormalForm, R: Reference> Problem<'_, S, R> {
     }
 
     /// The collocation equations' residual and Jacobian at `values`.
+    #[allow(clippy::needless_range_loop)]
     fn assemble(
         &self,
         basis: &Basis,
@@ -425,6 +440,7 @@ impl Banded {
 
     /// Solve in place by Gaussian elimination with partial pivoting within the band; `false`
     /// for a zero pivot.
+    #[allow(clippy::needless_range_loop)]
     fn solve(&mut self, b: &mut [f64]) -> bool {
         let n = self.n;
         for col in 0..n {
@@ -438,7 +454,7 @@ impl Banded {
                     piv = r;
                 }
             }
-            if !(best > 0.0) || !best.is_finite() {
+            if best.is_nan() || best <= 0.0 || best.is_infinite() {
                 return false;
             }
             let right = (col + self.width - self.lower - 1).min(n - 1);

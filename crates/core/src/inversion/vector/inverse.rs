@@ -11,7 +11,7 @@ use crate::reference::Reference;
 use crate::system::{Jet, VectorNormalForm};
 
 /// The most samples of one evaluation.
-pub const MAX_SAMPLES: usize = 10_000_000;
+const MAX_SAMPLES: usize = 10_000_000;
 
 /// The largest `|t|` evaluated (s): beyond, the times' own round-off exceeds any step.
 const MAX_TIME: f64 = 1e15;
@@ -206,7 +206,7 @@ impl<S: VectorNormalForm, R: Reference> VectorInverse<S, R> {
     ///
     /// # Errors
     /// [`InversionError::InvalidTime`] for a time that is not finite or beyond `1e15` s;
-    /// [`InversionError::TooManySamples`] for more than [`MAX_SAMPLES`] times;
+    /// [`InversionError::TooManySamples`] for more than ten million times;
     /// [`InversionError::System`] where the plant cannot be evaluated.
     pub fn sample_at(&self, t: &[f64]) -> Result<MimoSamples, InversionError> {
         if t.len() > MAX_SAMPLES {

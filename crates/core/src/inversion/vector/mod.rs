@@ -10,7 +10,7 @@
 //! transitions padded before by `ln(1/tail_tol) / sigma_u` (the slowest unstable rate at the
 //! start rest) and after by `ln(1/tail_tol) / sigma_s` (the slowest stable rate at the end
 //! rest), each at most `max_padding`, as for one output
-//! ([`InversionOptions`](super::InversionOptions)); `window` or `padding` set it outright.
+//! ([`InversionOptions`]); `window` or `padding` set it outright.
 //! A plant with no internal state (as many outputs as degrees of freedom reach) has no zero
 //! dynamics: its inverse is the input along the references, computed pointwise.
 //!
