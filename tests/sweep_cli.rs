@@ -18,19 +18,31 @@ tf = 2.5
 height = 0.5
 "#;
 
+/// The fields of one CSV line (RFC 4180 quotes: `"a, ""b"""` is `a, "b"`).
+fn fields(line: &str) -> Vec<String> {
+    let mut out = vec![String::new()];
+    let mut quoted = false;
+    let mut chars = line.chars().peekable();
+    while let Some(c) = chars.next() {
+        match (c, quoted) {
+            ('"', true) if chars.peek() == Some(&'"') => {
+                chars.next();
+                out.last_mut().unwrap().push('"');
+            }
+            ('"', _) => quoted = !quoted,
+            (',', false) => out.push(String::new()),
+            (c, _) => out.last_mut().unwrap().push(c),
+        }
+    }
+    out
+}
+
 /// The CSV's header and rows.
 fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
     let text = std::fs::read_to_string(path).expect("the CSV");
     let mut lines = text.lines();
-    let header = lines
-        .next()
-        .expect("a header")
-        .split(',')
-        .map(String::from)
-        .collect();
-    let rows = lines
-        .map(|l| l.split(',').map(String::from).collect())
-        .collect();
+    let header = fields(lines.next().expect("a header"));
+    let rows = lines.map(fields).collect();
     (header, rows)
 }
 
@@ -66,7 +78,9 @@ fn a_grid_row_is_simulate_of_the_same_mismatch() {
             "final_abs_error",
             "u_max",
             "max_internal",
-            "diverged"
+            "diverged",
+            "status",
+            "message"
         ]
     );
     assert_eq!(rows.len(), 3);
@@ -95,7 +109,57 @@ fn a_grid_row_is_simulate_of_the_same_mismatch() {
             );
         }
         assert_eq!(row[7], json["diverged"].to_string());
+        assert_eq!((row[8].as_str(), row[9].as_str()), ("ok", ""));
     }
+}
+
+#[test]
+fn a_failed_variant_is_a_row_and_the_others_are_untouched() {
+    let dir = scratch("sweep", "failed");
+    let cfg = file(&dir, "c.toml", CART_POLE);
+    let run = |param: &str, name: &str| {
+        let csv = dir.join(name);
+        let out = stinv(&[
+            "sweep",
+            "--config",
+            &cfg,
+            "--param",
+            param,
+            "--out",
+            csv.to_str().unwrap(),
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        (
+            read_csv(&csv).1,
+            String::from_utf8_lossy(&out.stdout).into_owned(),
+        )
+    };
+    // A negative pole mass, which the cart-pole refuses by name.
+    let (rows, summary) = run("m_p=0.09,-0.05,0.11", "bad.csv");
+    let (clean, _) = run("m_p=0.09,0.11", "clean.csv");
+    assert_eq!(rows.len(), 3);
+    let bad = &rows[1];
+    assert_eq!(&bad[..2], ["1", "-0.05"]);
+    assert!(bad[2..7].iter().all(|v| v == "NaN"), "{bad:?}");
+    assert_eq!((bad[7].as_str(), bad[8].as_str()), ("false", "failed"));
+    for needle in ["variant 1", "m_p = -0.05", "m_p"] {
+        assert!(bad[9].contains(needle), "{needle}: {}", bad[9]);
+    }
+    // The other rows are the sweep without the bad value, to the last digit, but for the
+    // index (their position in the sweep).
+    for (row, want) in [&rows[0], &rows[2]].into_iter().zip(&clean) {
+        assert_eq!(row[1..], want[1..]);
+        assert_eq!(row[8], "ok");
+    }
+    assert_eq!(rows[2][0], "2");
+    assert!(
+        summary.contains("failed            1 (first: variant 1"),
+        "{summary}"
+    );
 }
 
 #[test]
@@ -149,8 +213,7 @@ fn a_bad_param_is_named() {
     for (param, needle) in [
         ("m_p=0.1:0.2", "m_p=0.1:0.2"),
         ("l=normal(0.5,-1)", "sd must be >= 0"),
-        ("k9=1", "k9"),
-        ("m_p=0.1,-2", "-2"),
+        ("k9=1", "'k9' is not a parameter of the cart-pole plant"),
     ] {
         let out = stinv(&[
             "sweep",

@@ -310,10 +310,12 @@ def sweep(
     ax = fig.subplots(1, 1)
     values = np.asarray(result[metric], dtype=float)
     if parameter is None and result.monte_carlo:
-        ax.hist(values, bins=max(5, min(50, int(np.sqrt(len(values))))), color="C0")
+        ran = values[np.isfinite(values)]  # a failed variant's metrics are NaN
+        ax.hist(ran, bins=max(5, min(50, int(np.sqrt(max(len(ran), 1))))), color="C0")
         ax.set_xlabel(metric)
         ax.set_ylabel("count (variants)")
-        default = f"{metric} over {len(result)} Monte Carlo variants"
+        failed = len(values) - len(ran)
+        default = f"{metric} over {len(result)} Monte Carlo variants" + (f" ({failed} failed)" if failed else "")
     else:
         name = parameter if parameter is not None else result.names[0]
         x = result[name]

@@ -28,6 +28,8 @@ __all__ = ["Normal", "Uniform", "LogNormal", "SweepResult", "sweep", "METRICS"]
 
 #: The metric columns of a :class:`SweepResult`, in the order of ``stinv sweep``'s CSV.
 METRICS: tuple[str, ...] = ("max_abs_error", "rms_error", "final_abs_error", "u_max", "max_internal", "diverged")
+#: The columns after the metrics: how each run ended, and a failed run's error.
+STATUS: tuple[str, ...] = ("status", "message")
 
 
 def _real(name: str, value: Any) -> float:
@@ -172,6 +174,13 @@ class SweepResult:
         The metrics of each variant's closed loop, as :class:`stinv.Simulation` has them.
     diverged : numpy.ndarray
         Whether each run diverged (booleans).
+    status : numpy.ndarray
+        How each run ended (strings): ``"ok"``, ``"diverged"``, or ``"failed"`` for a variant
+        that could not be run (a value the plant refuses, a run or re-inversion that fails).
+        A failed variant does not stop the sweep: its metrics are NaN (``diverged`` False).
+    message : numpy.ndarray
+        A failed variant's error, naming its index and values (objects, ``""`` for the
+        others).
     monte_carlo : bool
         Whether the variants were drawn from distributions (else a grid).
     reinvert : bool
@@ -188,6 +197,8 @@ class SweepResult:
         self.u_max: np.ndarray = np.asarray(raw["u_max"])
         self.max_internal: np.ndarray = np.asarray(raw["max_internal"])
         self.diverged: np.ndarray = np.asarray(raw["diverged"], dtype=bool)
+        self.status: np.ndarray = np.asarray(list(raw["status"]), dtype=str).reshape(len(self.index))
+        self.message: np.ndarray = np.asarray(list(raw["message"]), dtype=object).reshape(len(self.index))
         self.monte_carlo = monte_carlo
         self.reinvert = reinvert
 
@@ -197,13 +208,15 @@ class SweepResult:
     def __getitem__(self, name: str) -> np.ndarray:
         if name in self.names:
             return self.values[:, self.names.index(name)]
-        if name in METRICS:
+        if name in METRICS or name in STATUS:
             return getattr(self, name)
-        raise KeyError(f"{name!r} is neither a parameter ({', '.join(self.names)}) nor a metric ({', '.join(METRICS)})")
+        raise KeyError(
+            f"{name!r} is neither a parameter ({', '.join(self.names)}) nor a column ({', '.join(METRICS + STATUS)})"
+        )
 
     def to_pandas(self) -> Any:
         """The rows as a :class:`pandas.DataFrame` (columns: ``index``, the parameters, the
-        metrics; the same as ``stinv sweep``'s CSV). Needs pandas (``pip install pandas``)."""
+        metrics, ``status``, ``message``; the same as ``stinv sweep``'s CSV). Needs pandas (``pip install pandas``)."""
         try:
             import pandas as pd
         except ImportError as e:
@@ -213,14 +226,16 @@ class SweepResult:
         data: dict[str, Any] = {"index": self.index}
         for j, name in enumerate(self.names):
             data[name] = self.values[:, j]
-        for name in METRICS:
+        for name in METRICS + STATUS:
             data[name] = getattr(self, name)
         return pd.DataFrame(data)
 
     def __repr__(self) -> str:
         kind = "Monte Carlo" if self.monte_carlo else "grid"
-        worst = f" worst max_abs_error={np.max(self.max_abs_error):.3e}" if len(self) else ""
-        return f"<SweepResult {kind} of {len(self)} variants over {', '.join(self.names)}{worst}>"
+        ran = self.status != "failed"
+        worst = f" worst max_abs_error={np.max(self.max_abs_error[ran]):.3e}" if np.any(ran) else ""
+        failed = f" ({np.count_nonzero(~ran)} failed)" if not np.all(ran) else ""
+        return f"<SweepResult {kind} of {len(self)} variants over {', '.join(self.names)}{worst}{failed}>"
 
 
 def _specs(plant: Any) -> tuple[dict[str, Any], bool]:
@@ -287,6 +302,8 @@ def _concatenate(parts: Sequence[Mapping[str, Any]], names: list[str]) -> dict[s
     out: dict[str, Any] = {"names": names}
     for key in ("index", "max_abs_error", "rms_error", "final_abs_error", "u_max", "max_internal", "diverged"):
         out[key] = np.concatenate([np.asarray(p[key]) for p in parts])
+    for key in STATUS:
+        out[key] = [text for p in parts for text in p[key]]
     out["values"] = np.concatenate([np.asarray(p["values"]).reshape(-1, len(names)) for p in parts])
     return out
 
@@ -352,7 +369,9 @@ def sweep(
         For a bad specification (an empty list, ``sd < 0``, ``lo > hi``, no samples, too many
         variants), named in the message, before any run.
     ParameterError
-        For a parameter the plant does not have, or a value it refuses.
+        For a parameter the plant does not have, before any run. A value the plant refuses
+        does not raise: that variant's row has ``status == "failed"``, NaN metrics and the
+        error as its ``message``; the other rows are unchanged.
 
     Examples
     --------

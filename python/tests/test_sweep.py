@@ -99,7 +99,8 @@ def test_to_pandas_and_the_figure():
     r = stinv.sweep(CART_POLE, TRAJ, plant={"m_p": [0.09, 0.11]})
     df = r.to_pandas()
     assert isinstance(df, pd.DataFrame)
-    assert list(df.columns) == ["index", "m_p", *METRICS]
+    assert list(df.columns) == ["index", "m_p", *METRICS, "status", "message"]
+    assert list(df["status"]) == ["ok", "ok"] and list(df["message"]) == ["", ""]
     np.testing.assert_array_equal(df["max_abs_error"].to_numpy(), r.max_abs_error)
     pytest.importorskip("matplotlib")
     fig = stinv.plot.sweep(r, parameter="m_p")
@@ -125,8 +126,6 @@ def test_bad_input_is_named_before_any_run():
     calls = []
     with pytest.raises(stinv.ParameterError, match="k9"):
         stinv.sweep(CART_POLE, TRAJ, plant={"k9": [1.0]}, progress=lambda d, t: calls.append(d))
-    with pytest.raises(stinv.ParameterError, match="-1"):
-        stinv.sweep(CART_POLE, TRAJ, plant={"m_p": [0.1, -1.0]}, progress=lambda d, t: calls.append(d))
     assert calls == []
     with pytest.raises(stinv.OptionError, match="linear"):
         stinv.sweep(stinv.LinearSystem.from_tf([1.0], [1.0, 1.0]), TRAJ, plant={"k": [1.0]})
@@ -136,6 +135,42 @@ def test_bad_input_is_named_before_any_run():
         stinv.Normal("0.1", 0.01)
 
 
+def test_a_failed_variant_is_a_row_and_the_others_are_untouched(tmp_path):
+    # A negative pole mass, which the cart-pole refuses by name, in the middle of the grid.
+    r = stinv.sweep(CART_POLE, TRAJ, plant={"m_p": [0.09, -0.05, 0.11]})
+    clean = stinv.sweep(CART_POLE, TRAJ, plant={"m_p": [0.09, 0.11]})
+    assert list(r.status) == ["ok", "failed", "ok"]
+    assert r.message[0] == r.message[2] == ""
+    assert "variant 1" in r.message[1] and "m_p = -0.05" in r.message[1]
+    for name in METRICS[:-1]:
+        assert math.isnan(r[name][1]), name
+        np.testing.assert_array_equal(r[name][[0, 2]], clean[name])
+    assert not r.diverged[1]
+    assert "1 failed" in repr(r)
+    # The command line's CSV has the same rows, status and message.
+    exe = ROOT / "target" / "release" / "stinv"
+    if not exe.exists():
+        pytest.skip("the stinv binary is not built (cargo build --release)")
+    cfg = tmp_path / "c.toml"
+    cfg.write_text(TOML)
+    out = tmp_path / "sweep.csv"
+    subprocess.run([str(exe), "sweep", "--config", str(cfg), "--param", "m_p=0.09,-0.05,0.11", "--out", str(out)],
+                   check=True, capture_output=True)
+    with open(out, newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert [row["status"] for row in rows] == list(r.status)
+    assert [row["message"] for row in rows] == list(r.message)
+    for k, row in enumerate(rows):
+        for name in METRICS[:-1]:
+            got, want = float(row[name]), r[name][k]
+            assert got == want or (math.isnan(got) and math.isnan(want)), name
+    # The histogram of a Monte Carlo run leaves the failed variants out.
+    pytest.importorskip("matplotlib")
+    mc = stinv.sweep(CART_POLE, TRAJ, plant={"m_p": stinv.Normal(0.0, 0.05)}, samples=6, seed=1)
+    assert "failed" in set(mc.status) and "ok" in set(mc.status)
+    assert "failed" in stinv.plot.sweep(mc)._suptitle.get_text()
+
+
 def test_dask_gives_the_same_rows_bit_for_bit():
     distributed = pytest.importorskip("distributed")
     plant = {"m_p": stinv.Normal(0.1, 0.005), "l": stinv.Uniform(0.48, 0.52)}
@@ -143,10 +178,19 @@ def test_dask_gives_the_same_rows_bit_for_bit():
     with distributed.LocalCluster(n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None) as cluster:
         with distributed.Client(cluster) as client:
             remote = stinv.sweep(CART_POLE, TRAJ, plant=plant, samples=7, seed=2, client=client, chunk_size=3)
+            # A failed variant (a negative mass) is the same row on the cluster.
+            grid = {"m_p": [0.09, -0.05, 0.11]}
+            failed = stinv.sweep(CART_POLE, TRAJ, plant=grid, client=client, chunk_size=2)
+    here = stinv.sweep(CART_POLE, TRAJ, plant=grid)
+    assert list(failed.status) == list(here.status) == ["ok", "failed", "ok"]
+    np.testing.assert_array_equal(failed.message, here.message)
+    np.testing.assert_array_equal(failed.max_abs_error, here.max_abs_error)  # NaN equals NaN here
     np.testing.assert_array_equal(remote.index, local.index)
     np.testing.assert_array_equal(remote.values, local.values)
     for name in METRICS:
         np.testing.assert_array_equal(getattr(remote, name), getattr(local, name))
+    np.testing.assert_array_equal(remote.status, local.status)
+    np.testing.assert_array_equal(remote.message, local.message)
 
 
 def test_mechanical_systems_and_the_robot_are_swept_like_simulate():

@@ -9,7 +9,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use stinv::scenario::Scenario;
 use stinv::sweep::{
     parse_param, variants_of, CancellableSweep, Distribution, Grid, MonteCarlo, NoSweepObserver,
-    ParamSpec, Sweep, SweepError, VariantSet, MAX_VARIANTS,
+    ParamSpec, RowStatus, Sweep, SweepError, VariantSet, MAX_VARIANTS,
 };
 use stinv::Config;
 
@@ -285,14 +285,21 @@ fn bad_input_is_named_before_any_run() {
     let counting = |_: usize, _: usize| {
         count.fetch_add(1, Ordering::SeqCst);
     };
-    // An unknown parameter, and an invalid value at the end of the list.
-    for (axis, needle) in [(("k9", vec![1.0]), "k9"), (("m_p", vec![0.1, -1.0]), "-1")] {
-        let grid = Grid::new(vec![(axis.0.to_string(), axis.1)]).unwrap();
-        let e = sweep.run(&grid.variants(), &counting).unwrap_err();
-        assert!(matches!(e, SweepError::Variant { .. }), "{e}");
-        assert!(e.to_string().contains(needle), "{e}");
-    }
+    // An unknown parameter stops the sweep before any run (whatever its values), naming it
+    // and the plant's parameters.
+    let grid = Grid::new(vec![("m_p".into(), vec![0.1]), ("k9".into(), vec![1.0])]).unwrap();
+    let e = sweep.run(&grid.variants(), &counting).unwrap_err();
+    assert!(matches!(e, SweepError::UnknownParameter { .. }), "{e}");
+    assert!(
+        e.to_string().contains("'k9'") && e.to_string().contains("m_c"),
+        "{e}"
+    );
     assert_eq!(count.load(Ordering::SeqCst), 0);
+    // The pre-flight check names an invalid value at the end of the list, without running.
+    let grid = Grid::new(vec![("m_p".into(), vec![0.1, -1.0])]).unwrap();
+    let e = sweep.check(&grid.variants()).unwrap_err();
+    assert!(matches!(e, SweepError::Variant { index: 1, .. }), "{e}");
+    assert!(e.to_string().contains("-1"), "{e}");
     let e = Grid::new(vec![("m_p".into(), vec![])]).unwrap_err();
     assert_eq!(e, SweepError::EmptyValues { name: "m_p".into() });
     let e = Grid::new(vec![]).unwrap_err();
@@ -367,6 +374,111 @@ fn bad_input_is_named_before_any_run() {
     assert!(e.to_string().contains("samples"), "{e}");
     let e = variants_of(vec![("m_p".into(), normal)], None, 1).unwrap_err();
     assert_eq!(e, SweepError::NoSamples { samples: 0 });
+}
+
+/// The rows of `result` without the failed ones must equal `clean`'s, field by field.
+fn assert_same_rows(got: &[stinv::sweep::SweepRow], clean: &[stinv::sweep::SweepRow]) {
+    assert_eq!(got.len(), clean.len());
+    for (a, b) in got.iter().zip(clean) {
+        assert_eq!(a.values, b.values);
+        assert_eq!(a.metrics, b.metrics, "variant {}", a.index);
+        assert_eq!(a.status, b.status);
+        assert_eq!(a.message, "");
+    }
+}
+
+#[test]
+fn a_failed_variant_is_a_row_and_the_others_are_untouched() {
+    // A negative pole mass and a zero rod length: the cart-pole refuses both by name.
+    let sweep = Sweep::new(cart_pole(), false).unwrap();
+    let with_bad = Grid::new(vec![("m_p".into(), vec![0.09, -0.05, 0.11, 0.12])]).unwrap();
+    let without = Grid::new(vec![("m_p".into(), vec![0.09, 0.11, 0.12])]).unwrap();
+    let on_threads = |threads: usize, set: &VariantSet| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| sweep.run(set, &NoSweepObserver).unwrap())
+    };
+    let clean = on_threads(2, &without.variants());
+    for threads in [1, 2] {
+        let r = on_threads(threads, &with_bad.variants());
+        assert_eq!(r.rows.len(), 4);
+        let bad = &r.rows[1];
+        assert_eq!(bad.index, 1);
+        assert_eq!(bad.values, [-0.05]);
+        assert_eq!(bad.status, RowStatus::Failed);
+        // The message names the variant, the parameter and the refused value.
+        for needle in ["variant 1", "m_p = -0.05", "m_p"] {
+            assert!(bad.message.contains(needle), "{needle}: {}", bad.message);
+        }
+        let m = &bad.metrics;
+        assert!(
+            [
+                m.max_abs_error,
+                m.rms_error,
+                m.final_abs_error,
+                m.u_max,
+                m.max_internal
+            ]
+            .iter()
+            .all(|v| v.is_nan()),
+            "{m:?}"
+        );
+        assert!(!m.diverged && m.diverged_at.is_none());
+        // Every other row is the sweep without the bad value, bit for bit; their indices are
+        // their positions in the sweep.
+        let good: Vec<_> = r
+            .rows
+            .iter()
+            .filter(|r| r.status != RowStatus::Failed)
+            .cloned()
+            .collect();
+        assert_eq!(good.iter().map(|r| r.index).collect::<Vec<_>>(), [0, 2, 3]);
+        assert_same_rows(&good, &clean.rows);
+        assert!(good.iter().all(|r| r.status == RowStatus::Ok));
+    }
+    // A row's status follows its metrics; a single mismatched simulate is the truth.
+    let truth = simulate_with(&[("m_p", 0.11)]);
+    assert!(close(
+        clean.rows[1].metrics.max_abs_error,
+        truth.max_abs_error
+    ));
+}
+
+#[test]
+fn a_failed_reinversion_is_a_row() {
+    // Re-inverting every variant: without gravity the cart-pole's zero dynamics (the pole
+    // seen from the cart) are a double integrator, not hyperbolic, so that variant's inverse
+    // fails; it fails alone, with its own message, and the other re-inverted rows are those of
+    // the sweep without it.
+    let sweep = Sweep::new(cart_pole(), true).unwrap();
+    let r = sweep
+        .run(
+            &Grid::new(vec![("g".into(), vec![9.0, 0.0, 10.0])])
+                .unwrap()
+                .variants(),
+            &NoSweepObserver,
+        )
+        .unwrap();
+    let clean = sweep
+        .run(
+            &Grid::new(vec![("g".into(), vec![9.0, 10.0])])
+                .unwrap()
+                .variants(),
+            &NoSweepObserver,
+        )
+        .unwrap();
+    assert_eq!(
+        r.rows.iter().map(|r| r.status).collect::<Vec<_>>(),
+        [RowStatus::Ok, RowStatus::Failed, RowStatus::Ok]
+    );
+    assert!(
+        r.rows[1].message.contains("variant 1 (g = 0)"),
+        "{}",
+        r.rows[1].message
+    );
+    assert_same_rows(&[r.rows[0].clone(), r.rows[2].clone()], &clean.rows);
 }
 
 #[test]

@@ -68,7 +68,8 @@ impl SweepObserver for Shared {
 /// Run the variants `values` (rows, one per variant, numbered from `first`) of the parameters
 /// `names` on the configuration `config` (a dict shaped like the TOML file), in parallel, the
 /// GIL released; `progress(done, total)` is called on this thread. Returns a dict of columns:
-/// `index`, `names`, `values` and the metrics.
+/// `index`, `names`, `values`, the metrics (NaN for a failed variant), `status` (`ok`,
+/// `diverged`, `failed`) and `message` (a failed variant's error, else empty).
 #[pyfunction]
 #[pyo3(signature = (config, names, values, first=0, reinvert=false, progress=None))]
 pub fn sweep_run<'py>(
@@ -161,5 +162,9 @@ pub fn sweep_run<'py>(
     )?;
     let diverged: Vec<bool> = result.rows.iter().map(|r| r.metrics.diverged).collect();
     d.set_item("diverged", PyArray1::from_vec(py, diverged))?;
+    let status: Vec<&str> = result.rows.iter().map(|r| r.status.name()).collect();
+    d.set_item("status", status)?;
+    let message: Vec<&str> = result.rows.iter().map(|r| r.message.as_str()).collect();
+    d.set_item("message", message)?;
     Ok(d)
 }

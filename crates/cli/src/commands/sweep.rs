@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use clap::Args;
-use stinv::sweep::{parse_param, variants_of, ParamSpec, Sweep, SweepResult};
+use stinv::sweep::{parse_param, variants_of, ParamSpec, RowStatus, Sweep, SweepResult};
 
 use crate::common::{write_atomically, ModelArgs};
 
@@ -32,8 +32,9 @@ pub struct SweepArgs {
     #[arg(long)]
     reinvert: bool,
     /// Write one row per variant (index, the parameters, max_abs_error, rms_error,
-    /// final_abs_error, u_max, max_internal, diverged) as CSV to this file (`-`: standard
-    /// output).
+    /// final_abs_error, u_max, max_internal, diverged, status, message) as CSV to this file
+    /// (`-`: standard output). A variant that could not be run has the status `failed`, NaN
+    /// metrics and the error as its message (quoted); the others `ok` or `diverged`.
     #[arg(long, value_name = "FILE.csv")]
     out: Option<PathBuf>,
     /// Worker threads (default: every core).
@@ -48,12 +49,21 @@ fn param(text: &str) -> Result<(String, ParamSpec), String> {
     parse_param(text).map_err(|e| e.to_string())
 }
 
+/// A CSV field: empty as is, else in double quotes with its quotes doubled (RFC 4180).
+fn quoted(text: &str) -> String {
+    if text.is_empty() {
+        String::new()
+    } else {
+        format!("\"{}\"", text.replace('"', "\"\""))
+    }
+}
+
 /// The CSV of a sweep: floats in Rust's shortest round-trip form (read back bit for bit).
 fn write_csv(result: &SweepResult, path: &std::path::Path) -> anyhow::Result<()> {
     write_atomically(path, |f| {
         writeln!(
             f,
-            "index,{},max_abs_error,rms_error,final_abs_error,u_max,max_internal,diverged",
+            "index,{},max_abs_error,rms_error,final_abs_error,u_max,max_internal,diverged,status,message",
             result.names.join(",")
         )?;
         for row in &result.rows {
@@ -64,13 +74,15 @@ fn write_csv(result: &SweepResult, path: &std::path::Path) -> anyhow::Result<()>
             let m = &row.metrics;
             writeln!(
                 f,
-                ",{:?},{:?},{:?},{:?},{:?},{}",
+                ",{:?},{:?},{:?},{:?},{:?},{},{},{}",
                 m.max_abs_error,
                 m.rms_error,
                 m.final_abs_error,
                 m.u_max,
                 m.max_internal,
-                m.diverged
+                m.diverged,
+                row.status,
+                quoted(&row.message)
             )?;
         }
         Ok(())
@@ -110,6 +122,7 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<()> {
     let worst = result
         .rows
         .iter()
+        .filter(|r| r.status != RowStatus::Failed)
         .max_by(|a, b| a.metrics.max_abs_error.total_cmp(&b.metrics.max_abs_error));
     let diverged = result.rows.iter().filter(|r| r.metrics.diverged).count();
     outln!("variants          {}", result.rows.len());
@@ -129,6 +142,20 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<()> {
         );
     }
     outln!("diverged          {diverged}");
+    let failed: Vec<_> = result
+        .rows
+        .iter()
+        .filter(|r| r.status == RowStatus::Failed)
+        .collect();
+    if let Some(first) = failed.first() {
+        outln!(
+            "failed            {} (first: {})",
+            failed.len(),
+            first.message
+        );
+    } else {
+        outln!("failed            0");
+    }
     outln!(
         "time              {:.3} s on {} threads",
         seconds,

@@ -85,10 +85,21 @@ pub enum SweepError {
         /// Why.
         reason: String,
     },
+    /// A parameter the plant does not have (whatever its values).
+    #[error("'{name}' is not a parameter of the {system} plant (its parameters: {known})")]
+    UnknownParameter {
+        /// The name given.
+        name: String,
+        /// The plant's kind.
+        system: String,
+        /// The names it has, comma separated.
+        known: String,
+    },
     /// The configuration itself is invalid.
     #[error(transparent)]
     Config(Box<ConfigError>),
-    /// A variant's parameters do not make a valid plant (an unknown name, a negative mass).
+    /// A variant's parameters do not make a valid plant (a negative mass): the error of
+    /// [`Sweep::check`](super::Sweep::check), and a failed row's message in a run.
     #[error("variant {index} ({parameters}): {source}")]
     Variant {
         /// The variant's index.
@@ -101,7 +112,8 @@ pub enum SweepError {
     /// The nominal inverse could not be computed.
     #[error("nominal model: {0}")]
     Nominal(Box<SimulationError>),
-    /// A variant's closed-loop run failed (not a divergence: that is a row's `diverged`).
+    /// A variant's closed-loop run failed (not a divergence: that is a row's `diverged`). A
+    /// sweep does not stop for it: the text is the failed row's message.
     #[error("variant {index} ({parameters}): {source}")]
     Run {
         /// The variant's index.
@@ -161,6 +173,9 @@ impl crate::diagnostic::Diagnose for SweepError {
             | SweepError::EmptyValues { name }
             | SweepError::InvalidDistribution { name, .. }
             | SweepError::Mixed { name, .. } => option.with("name", Field::Str(name.clone())),
+            SweepError::UnknownParameter { name, .. } => {
+                Diagnosis::new(Category::Parameter, self).with("name", Field::Str(name.clone()))
+            }
             SweepError::Parse { spec, .. } => option.with("value", Field::Str(spec.clone())),
             SweepError::NoSamples { samples } => option.named("samples", Field::Int(*samples)),
             SweepError::TooMany { .. }

@@ -7,8 +7,16 @@
 //! model's stable inverse, computed **once** for the whole sweep
 //! ([`Scenario::run_reusing`]); with `reinvert` the inverse is recomputed for each variant
 //! from the variant itself (model = plant), which separates the model error from what the
-//! feedback leaves. Each variant gives one [`SweepRow`]: its index, its parameters and the
-//! run's [`Metrics`].
+//! feedback leaves. Each variant gives one [`SweepRow`]: its index, its parameters, the
+//! run's [`Metrics`] and its [`RowStatus`].
+//!
+//! A variant that fails never stops the sweep: a value the plant refuses (a negative mass) or
+//! a run that fails (a re-inversion that does not converge) gives a row with the status
+//! [`RowStatus::Failed`], the error's text in [`SweepRow::message`] (naming the variant's
+//! index and values) and every metric NaN; the other rows are what they would be without it.
+//! What concerns the whole sweep still stops it before any variant runs, with an error naming
+//! the value: an invalid configuration, a parameter the plant does not have
+//! ([`SweepError::UnknownParameter`]), a nominal inverse that fails ([`SweepError::Nominal`]).
 //!
 //! The variants run in parallel on the current rayon thread pool (every core by default;
 //! `ThreadPool::install` to choose), and the rows come back in variant order. Each variant's
@@ -16,9 +24,10 @@
 //! and its index alone: the rows are the same whatever the thread count, and a set split into
 //! [chunks](VariantSet::chunk) run separately (on the workers of a cluster) gives the same rows.
 //!
-//! Every bad input (an unknown parameter, an empty list, `sd < 0`, `lo > hi`, no samples, a
-//! grid beyond [`MAX_VARIANTS`], a value making an invalid plant) is a [`SweepError`] naming
-//! it, found before any run.
+//! Every bad specification (an unknown parameter, an empty list, `sd < 0`, `lo > hi`, no
+//! samples, a grid beyond [`MAX_VARIANTS`]) is a [`SweepError`] naming it, found before any
+//! run; [`Sweep::check`] finds the variants whose values make an invalid plant, without
+//! running anything.
 //!
 //! ```
 //! use stinv::sweep::{Grid, NoSweepObserver, Sweep};
@@ -104,6 +113,36 @@ impl SweepObserver for NoSweepObserver {
     }
 }
 
+/// How a variant's run ended: the `status` column of a sweep.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RowStatus {
+    /// The run went to the end without diverging.
+    Ok,
+    /// The run diverged ([`Metrics::diverged`]); its metrics cover the run up to then.
+    Diverged,
+    /// The variant could not be run (an invalid plant, a failed run or re-inversion): its
+    /// metrics are NaN and [`SweepRow::message`] says why.
+    Failed,
+}
+
+impl RowStatus {
+    /// The name written in the `status` column: `ok`, `diverged` or `failed`.
+    pub fn name(self) -> &'static str {
+        match self {
+            RowStatus::Ok => "ok",
+            RowStatus::Diverged => "diverged",
+            RowStatus::Failed => "failed",
+        }
+    }
+}
+
+impl std::fmt::Display for RowStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// One variant's result.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SweepRow {
@@ -112,8 +151,52 @@ pub struct SweepRow {
     /// Its parameter values, in the order of [`SweepResult::names`].
     pub values: Vec<f64>,
     /// The closed loop's metrics (`max_abs_error`, `rms_error`, `final_abs_error`, `u_max`,
-    /// `diverged`, ..., as `simulate`'s).
+    /// `diverged`, ..., as `simulate`'s). For a [failed](RowStatus::Failed) row every float
+    /// is NaN, `diverged` is `false` and `diverged_at` is `None`.
     pub metrics: Metrics,
+    /// How the run ended.
+    pub status: RowStatus,
+    /// For a failed row, the error's text (naming the variant's index and values); empty
+    /// otherwise.
+    pub message: String,
+}
+
+impl SweepRow {
+    /// The row of a run that went to the end (or diverged: the status follows
+    /// `metrics.diverged`).
+    pub fn finished(index: usize, values: Vec<f64>, metrics: Metrics) -> Self {
+        let status = if metrics.diverged {
+            RowStatus::Diverged
+        } else {
+            RowStatus::Ok
+        };
+        Self {
+            index,
+            values,
+            metrics,
+            status,
+            message: String::new(),
+        }
+    }
+
+    /// The row of a variant that could not be run: NaN metrics and `message`.
+    pub fn failed(index: usize, values: Vec<f64>, message: String) -> Self {
+        Self {
+            index,
+            values,
+            metrics: Metrics {
+                max_abs_error: f64::NAN,
+                rms_error: f64::NAN,
+                final_abs_error: f64::NAN,
+                u_max: f64::NAN,
+                max_internal: f64::NAN,
+                diverged: false,
+                diverged_at: None,
+            },
+            status: RowStatus::Failed,
+            message,
+        }
+    }
 }
 
 /// The rows of a sweep, in variant order.
@@ -210,12 +293,48 @@ impl Sweep {
         cfg
     }
 
-    /// Check every variant's plant parameters without building or running anything.
+    /// The names of the plant's parameters a sweep may vary (`None`: any name, the plant
+    /// checks it).
+    fn parameter_names(&self) -> Option<Vec<String>> {
+        let own = |names: &[&str]| Some(names.iter().map(|n| n.to_string()).collect());
+        match self.config.system.kind() {
+            SystemKind::Robot => own(&crate::plants::robot::PARAMETER_NAMES),
+            SystemKind::CartPole => own(&crate::plants::cartpole::CART_POLE_PARAMETERS),
+            SystemKind::Mechanical => self
+                .config
+                .system
+                .parameters()
+                .map(|p| p.keys().cloned().collect()),
+            SystemKind::Linear => None,
+        }
+    }
+
+    /// Check that the plant has every parameter of `set` (whatever the values).
     ///
     /// # Errors
-    /// [`SweepError::Variant`] naming the first invalid variant (an unknown parameter, a value
-    /// the plant refuses).
+    /// [`SweepError::UnknownParameter`] naming the first parameter it does not have.
+    pub fn check_names(&self, set: &VariantSet) -> Result<(), SweepError> {
+        let Some(known) = self.parameter_names() else {
+            return Ok(());
+        };
+        match set.names().iter().find(|n| !known.contains(n)) {
+            Some(name) => Err(SweepError::UnknownParameter {
+                name: name.clone(),
+                system: self.config.system.kind().to_string(),
+                known: known.join(", "),
+            }),
+            None => Ok(()),
+        }
+    }
+
+    /// Check every variant's plant parameters without building or running anything (a
+    /// pre-flight: [`run`](Self::run) does not call it, it gives such a variant a failed row).
+    ///
+    /// # Errors
+    /// As [`check_names`](Self::check_names); [`SweepError::Variant`] naming the first invalid
+    /// variant (a value the plant refuses).
     pub fn check(&self, set: &VariantSet) -> Result<(), SweepError> {
+        self.check_names(set)?;
         (0..set.len()).into_par_iter().try_for_each(|k| {
             let cfg = self.variant_config(set, k);
             cfg.check_system(Role::Plant, false)
@@ -228,18 +347,18 @@ impl Sweep {
     }
 
     /// Run every variant of `set` in parallel (the current rayon pool), reporting to
-    /// `observer`.
+    /// `observer`. A variant that cannot be run (a value the plant refuses, a failed run)
+    /// gives a [failed](RowStatus::Failed) row and the others go on (see the module).
     ///
     /// # Errors
-    /// As [`check`](Self::check), before any run; [`SweepError::Nominal`] if the nominal
-    /// inverse fails; [`SweepError::Run`] naming the variant whose run failed;
-    /// [`SweepError::Cancelled`] when the observer stops it.
+    /// As [`check_names`](Self::check_names), before any run; [`SweepError::Nominal`] if the
+    /// nominal inverse fails; [`SweepError::Cancelled`] when the observer stops it.
     pub fn run(
         &self,
         set: &VariantSet,
         observer: &dyn SweepObserver,
     ) -> Result<SweepResult, SweepError> {
-        self.check(set)?;
+        self.check_names(set)?;
         let total = set.len();
         let flag = AtomicBool::new(false);
         let done = AtomicUsize::new(0);
@@ -264,43 +383,32 @@ impl Sweep {
         } else {
             None
         };
-        let results: Vec<Result<SweepRow, SweepError>> = (0..total)
+        // `None`: stopped (the observer or an interrupt); a failed variant is a row.
+        let results: Vec<Option<SweepRow>> = (0..total)
             .into_par_iter()
             .map(|k| {
                 if flag.load(Ordering::Relaxed) {
-                    return Err(cancelled(&done));
+                    return None;
                 }
-                let row = self.run_one(set, k, kind, nominal.as_ref(), &flag, observer);
-                match &row {
-                    Ok(_) => {
-                        let d = done.fetch_add(1, Ordering::SeqCst) + 1;
-                        if observer.variant_done(d, total).is_break() {
-                            flag.store(true, Ordering::SeqCst);
-                        }
-                    }
-                    Err(_) => flag.store(true, Ordering::SeqCst),
+                let row = self.run_one(set, k, kind, nominal.as_ref(), &flag, observer)?;
+                let d = done.fetch_add(1, Ordering::SeqCst) + 1;
+                if observer.variant_done(d, total).is_break() {
+                    flag.store(true, Ordering::SeqCst);
                 }
-                row
+                Some(row)
             })
             .collect();
-        let mut rows = Vec::with_capacity(total);
-        let mut stopped = false;
-        for r in results {
-            match r {
-                Ok(row) => rows.push(row),
-                Err(SweepError::Cancelled { .. }) => stopped = true,
-                Err(e) => return Err(e),
-            }
+        let rows: Option<Vec<SweepRow>> = results.into_iter().collect();
+        match rows {
+            Some(rows) if !flag.load(Ordering::SeqCst) => Ok(SweepResult {
+                names: set.names().to_vec(),
+                rows,
+            }),
+            _ => Err(cancelled(&done)),
         }
-        if stopped {
-            return Err(cancelled(&done));
-        }
-        Ok(SweepResult {
-            names: set.names().to_vec(),
-            rows,
-        })
     }
 
+    /// Variant `k`'s row; `None` when the sweep was stopped during its run.
     fn run_one(
         &self,
         set: &VariantSet,
@@ -309,15 +417,21 @@ impl Sweep {
         nominal: Option<&Arc<dyn DynInverse>>,
         flag: &AtomicBool,
         observer: &dyn SweepObserver,
-    ) -> Result<SweepRow, SweepError> {
+    ) -> Option<SweepRow> {
         let index = set.first() + k;
+        let values = set.rows()[k].clone();
         let cfg = self.variant_config(set, k);
-        let plant: Arc<dyn DynSystem> =
-            system_from_config(&cfg, Role::Plant).map_err(|source| SweepError::Variant {
-                index,
-                parameters: set.describe(k),
-                source: Box::new(source),
-            })?;
+        let plant: Arc<dyn DynSystem> = match system_from_config(&cfg, Role::Plant) {
+            Ok(plant) => plant,
+            Err(source) => {
+                let e = SweepError::Variant {
+                    index,
+                    parameters: set.describe(k),
+                    source: Box::new(source),
+                };
+                return Some(SweepRow::failed(index, values, e.to_string()));
+            }
+        };
         let mut scenario = self.template.clone();
         if self.reinvert {
             scenario.model = Arc::clone(&plant);
@@ -328,20 +442,16 @@ impl Sweep {
             outer: observer,
         };
         match scenario.run_reusing(kind, nominal, &mut stop) {
-            Ok(run) => Ok(SweepRow {
-                index,
-                values: set.rows()[k].clone(),
-                metrics: run.sim.metrics,
-            }),
-            Err(_) if flag.load(Ordering::SeqCst) => Err(SweepError::Cancelled {
-                done: 0,
-                total: set.len(),
-            }),
-            Err(source) => Err(SweepError::Run {
-                index,
-                parameters: set.describe(k),
-                source: Box::new(source),
-            }),
+            Ok(run) => Some(SweepRow::finished(index, values, run.sim.metrics)),
+            Err(_) if flag.load(Ordering::SeqCst) => None,
+            Err(source) => {
+                let e = SweepError::Run {
+                    index,
+                    parameters: set.describe(k),
+                    source: Box::new(source),
+                };
+                Some(SweepRow::failed(index, values, e.to_string()))
+            }
         }
     }
 }
