@@ -233,3 +233,93 @@ fn a_bad_param_is_named() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("samples"));
 }
+
+#[test]
+fn figures_of_a_grid_and_of_a_monte_carlo_run() {
+    let dir = scratch("sweep", "figures");
+    let cfg = file(&dir, "c.toml", CART_POLE);
+    let figs = dir.join("figs");
+    let out = stinv(&[
+        "sweep",
+        "--config",
+        &cfg,
+        "--param",
+        "m_p=0.08:0.12:3",
+        "--param",
+        "l=0.45,0.5",
+        "--figures",
+        figs.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let mc = dir.join("mc");
+    let out = stinv(&[
+        "sweep",
+        "--config",
+        &cfg,
+        "--param",
+        "m_p=normal(0.1,0.005)",
+        "--samples",
+        "8",
+        "--figures",
+        mc.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // One figure per swept parameter of the grid; the histogram of the Monte Carlo run.
+    for path in [
+        figs.join("sweep_m_p.png"),
+        figs.join("sweep_l.png"),
+        mc.join("sweep_histogram.png"),
+    ] {
+        let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        assert!(
+            bytes.starts_with(b"\x89PNG\r\n\x1a\n"),
+            "{}",
+            path.display()
+        );
+        let svg = std::fs::read_to_string(path.with_extension("svg")).unwrap();
+        assert!(
+            svg.contains("<svg") && svg.contains("</svg>"),
+            "{}",
+            path.display()
+        );
+    }
+    let svg = std::fs::read_to_string(figs.join("sweep_m_p.svg")).unwrap();
+    assert!(svg.contains("against m_p") && svg.contains("6 variants"));
+    assert!(std::fs::read_to_string(mc.join("sweep_histogram.svg"))
+        .unwrap()
+        .contains("count (variants)"));
+    assert_eq!(std::fs::read_dir(&figs).unwrap().count(), 4);
+}
+
+#[test]
+fn a_bad_figures_path_is_named_before_the_run() {
+    let dir = scratch("sweep", "badfig");
+    let cfg = file(&dir, "c.toml", CART_POLE);
+    // A directory below an existing file cannot be made.
+    let blocker = file(&dir, "a-file", "not a directory");
+    let bad = format!("{blocker}/figs");
+    let csv = dir.join("never.csv");
+    let out = stinv(&[
+        "sweep",
+        "--config",
+        &cfg,
+        "--param",
+        "m_p=0.1",
+        "--figures",
+        &bad,
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(e.contains("--figures") && e.contains(&bad), "{e}");
+    assert!(!csv.exists(), "the sweep ran before the bad path was found");
+}

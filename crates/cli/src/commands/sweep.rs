@@ -9,6 +9,7 @@ use clap::Args;
 use stinv::sweep::{parse_param, variants_of, ParamSpec, RowStatus, Sweep, SweepResult};
 
 use crate::common::{write_atomically, ModelArgs};
+use stinv_report::figures::{write_sweep_figure, SweepFigure, SweepPlot};
 
 /// Arguments of `stinv sweep`.
 #[derive(Debug, Args)]
@@ -37,6 +38,13 @@ pub struct SweepArgs {
     /// metrics and the error as its message (quoted); the others `ok` or `diverged`.
     #[arg(long, value_name = "FILE.csv")]
     out: Option<PathBuf>,
+    /// Draw figures (PNG and SVG) into this directory, created if missing: for a grid, one
+    /// figure per swept parameter, `sweep_<name>`, of max_abs_error against it (every variant
+    /// a dot, the worst per value joined: with several parameters, the worst over the others);
+    /// for a Monte Carlo run, `sweep_histogram`, the histogram of max_abs_error. Failed
+    /// variants are left out and counted.
+    #[arg(long, value_name = "DIR")]
+    figures: Option<PathBuf>,
     /// Worker threads (default: every core).
     #[arg(long)]
     threads: Option<usize>,
@@ -89,6 +97,63 @@ fn write_csv(result: &SweepResult, path: &std::path::Path) -> anyhow::Result<()>
     })
 }
 
+/// A file stem for parameter `name`: letters, digits, `_` and `-` kept, anything else `_`.
+fn stem_of(name: &str) -> String {
+    let clean: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '_' || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    format!("sweep_{clean}")
+}
+
+/// The figures of `result` in `dir` (see `--figures`); the paths written.
+fn write_figures(
+    result: &SweepResult,
+    monte_carlo: bool,
+    dir: &std::path::Path,
+) -> anyhow::Result<Vec<PathBuf>> {
+    let metric = "max_abs_error";
+    let y: Vec<f64> = result
+        .rows
+        .iter()
+        .map(|r| r.metrics.max_abs_error)
+        .collect();
+    let mut written = Vec::new();
+    if monte_carlo {
+        let title = format!("max |y - y_d| over {} Monte Carlo variants", y.len());
+        let fig = SweepFigure {
+            title: &title,
+            metric,
+            plot: SweepPlot::Histogram { values: &y },
+        };
+        written.extend(write_sweep_figure(dir, "sweep_histogram", &fig)?);
+        return Ok(written);
+    }
+    let diverged: Vec<bool> = result.rows.iter().map(|r| r.metrics.diverged).collect();
+    for (j, name) in result.names.iter().enumerate() {
+        let x: Vec<f64> = result.rows.iter().map(|r| r.values[j]).collect();
+        let title = format!("max |y - y_d| against {name}");
+        let fig = SweepFigure {
+            title: &title,
+            metric,
+            plot: SweepPlot::Against {
+                parameter: name,
+                x: &x,
+                y: &y,
+                diverged: &diverged,
+            },
+        };
+        written.extend(write_sweep_figure(dir, &stem_of(name), &fig)?);
+    }
+    Ok(written)
+}
+
 /// Run `stinv sweep`.
 pub fn run(args: &SweepArgs) -> anyhow::Result<()> {
     if args.out.as_deref().is_some_and(crate::common::is_stdout) {
@@ -97,6 +162,15 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<()> {
     let cfg = args.model.load()?;
     let set = variants_of(args.params.clone(), args.samples, args.seed)?;
     let sweep = Sweep::new(cfg, args.reinvert)?;
+    let monte_carlo = args
+        .params
+        .iter()
+        .any(|(_, s)| matches!(s, ParamSpec::Distribution(_)));
+    if let Some(dir) = &args.figures {
+        // Before the run: a long sweep must not end in a directory that cannot be made.
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("--figures {}: cannot create the directory", dir.display()))?;
+    }
     let show = !args.quiet && std::io::stderr().is_terminal();
     let progress = |done: usize, total: usize| {
         if show && (done == total || done % 16 == 0) {
@@ -163,6 +237,11 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<()> {
     );
     if let Some(path) = &args.out {
         outln!("wrote             {}", path.display());
+    }
+    if let Some(dir) = &args.figures {
+        for p in write_figures(&result, monte_carlo, dir)? {
+            outln!("wrote             {}", p.display());
+        }
     }
     Ok(())
 }

@@ -15,11 +15,15 @@
 
 mod draw;
 mod plan;
+mod sweep;
 mod ticks;
+
+pub use sweep::{write_sweep_figure, SweepFigure, SweepPlot};
 
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
+use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::{register_font, FontStyle, RGBColor};
 
@@ -186,6 +190,29 @@ pub fn write_figure_with_units(
         )));
     }
     let plan = Plan::new(fig, units)?;
+    write_pair(
+        dir,
+        stem,
+        (WIDTH, HEIGHT),
+        |root| render(root, &plan),
+        |root| render(root, &plan),
+    )
+}
+
+/// Write `<dir>/<stem>.png` (drawn by `png`) and `<dir>/<stem>.svg` (drawn by `svg`), each
+/// through a temporary file renamed once complete; `dir` is created if missing.
+pub(crate) fn write_pair(
+    dir: &Path,
+    stem: &str,
+    size: (u32, u32),
+    png_draw: impl Fn(&DrawingArea<BitMapBackend<'_>, Shift>) -> Result<(), String>,
+    svg_draw: impl Fn(&DrawingArea<SVGBackend<'_>, Shift>) -> Result<(), String>,
+) -> Result<Vec<PathBuf>, FigureError> {
+    if stem.is_empty() || stem.contains(['/', '\\']) || stem == "." || stem == ".." {
+        return Err(FigureError::Data(format!(
+            "invalid file stem {stem:?} (must be a plain, non-empty file name)"
+        )));
+    }
     std::fs::create_dir_all(dir).map_err(|e| FigureError::Draw {
         path: dir.display().to_string(),
         message: format!("cannot create directory: {e}"),
@@ -218,15 +245,15 @@ pub fn write_figure_with_units(
     };
     let png_tmp = tmp(&png);
     let drawn = (|| {
-        let root = BitMapBackend::new(&png_tmp, (WIDTH, HEIGHT)).into_drawing_area();
-        render(&root, &plan)?;
+        let root = BitMapBackend::new(&png_tmp, size).into_drawing_area();
+        png_draw(&root)?;
         root.present().map_err(|e| e.to_string())
     })();
     finish(&png_tmp, &png, drawn)?;
     let svg_tmp = tmp(&svg);
     let drawn = (|| {
-        let root = SVGBackend::new(&svg_tmp, (WIDTH, HEIGHT)).into_drawing_area();
-        render(&root, &plan)?;
+        let root = SVGBackend::new(&svg_tmp, size).into_drawing_area();
+        svg_draw(&root)?;
         root.present().map_err(|e| e.to_string())
     })();
     finish(&svg_tmp, &svg, drawn)?;
