@@ -323,3 +323,43 @@ fn a_bad_figures_path_is_named_before_the_run() {
     assert!(e.contains("--figures") && e.contains(&bad), "{e}");
     assert!(!csv.exists(), "the sweep ran before the bad path was found");
 }
+
+#[test]
+fn a_linear_plant_is_swept_over_its_coefficients() {
+    // Open loop, the plant k G fed the inverse of G: max |e| = |1 - k| max |y_d| = |1 - k|.
+    let dir = scratch("sweep", "linear");
+    let cfg = file(
+        &dir,
+        "g.toml",
+        "[system]\nkind = \"linear\"\nnum = [-1.0, 1.0]\nden = [1.0, 6.0, 11.0, 6.0]\n\
+         [trajectory]\nkind = \"septic\"\nt0 = 1.0\ntf = 2.0\nheight = 1.0\n\
+         [solver]\ntail_tol = 1e-10\n[controller]\ngains = [0.0, 0.0, 0.0]\n\
+         [simulation]\nrtol = 1e-10\natol = 1e-12\n",
+    );
+    let csv = dir.join("g.csv");
+    let out = stinv(&[
+        "sweep",
+        "--config",
+        &cfg,
+        "--param",
+        "gain=0.9,1.25",
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (header, rows) = read_csv(&csv);
+    assert_eq!(header[1], "gain");
+    for (row, k) in rows.iter().zip([0.9f64, 1.25]) {
+        let e: f64 = row[2].parse().unwrap();
+        assert!((e - (1.0 - k).abs()).abs() < 1e-8, "k = {k}: {e}");
+        assert_eq!(row[8], "ok");
+    }
+    let out = stinv(&["sweep", "--config", &cfg, "--param", "m_p=0.1"]);
+    assert_eq!(out.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(e.contains("'m_p'") && e.contains("den[0..3]"), "{e}");
+}

@@ -332,8 +332,11 @@ def sweep(
     ----------
     system : optional
         The nominal model, as :func:`stinv.as_system` takes it (the paper's robot by default):
-        a :class:`Robot`, a :class:`MechanicalSystem` or a ``[system]`` table such as
-        ``{"kind": "cart-pole"}``. Linear plants take no parameter overrides.
+        a :class:`Robot`, a :class:`MechanicalSystem`, a continuous :class:`LinearSystem` or a
+        ``[system]`` table such as ``{"kind": "cart-pole"}``. A linear plant's parameters are
+        its coefficients: ``A[i][j]``, ``B[i]``, ``C[i]``, ``D`` (``num[i]``, ``den[i]`` for a
+        ``{"kind": "linear", "num": .., "den": ..}`` table) and ``gain``, a factor on the
+        output (the variant ``gain = k`` is the plant ``k G``).
     trajectory : Trajectory, optional
         The desired output (the paper's by default).
     plant : mapping
@@ -382,10 +385,8 @@ def sweep(
     True
     """
     sys = as_system(system, "system")
-    if isinstance(sys, LinearSystem):
-        raise _option_error(
-            "system", None, "a linear plant takes no parameter overrides; sweep a mechanical, cart-pole or robot plant"
-        )
+    if isinstance(sys, LinearSystem) and sys.dt is not None:
+        raise _option_error("system", None, "a discrete linear plant cannot be swept; sweep its continuous model")
     traj = _resolve_trajectory(trajectory)
     specs, monte_carlo = _specs(plant)
     if samples is not None and (isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 0):

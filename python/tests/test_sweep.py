@@ -127,7 +127,7 @@ def test_bad_input_is_named_before_any_run():
     with pytest.raises(stinv.ParameterError, match="k9"):
         stinv.sweep(CART_POLE, TRAJ, plant={"k9": [1.0]}, progress=lambda d, t: calls.append(d))
     assert calls == []
-    with pytest.raises(stinv.OptionError, match="linear"):
+    with pytest.raises(stinv.ParameterError, match="'k' is not a parameter of the linear plant"):
         stinv.sweep(stinv.LinearSystem.from_tf([1.0], [1.0, 1.0]), TRAJ, plant={"k": [1.0]})
     with pytest.raises(TypeError, match="unexpected keyword argument 'bogus'"):
         stinv.sweep(CART_POLE, TRAJ, plant={"m_p": [0.1]}, bogus=1)
@@ -169,6 +169,21 @@ def test_a_failed_variant_is_a_row_and_the_others_are_untouched(tmp_path):
     mc = stinv.sweep(CART_POLE, TRAJ, plant={"m_p": stinv.Normal(0.0, 0.05)}, samples=6, seed=1)
     assert "failed" in set(mc.status) and "ok" in set(mc.status)
     assert "failed" in stinv.plot.sweep(mc)._suptitle.get_text()
+
+
+def test_a_gain_mismatch_of_a_linear_plant_scales_the_output():
+    # Open loop, the plant k G fed the inverse of G: y = k y_d, so max |e| = |1 - k| max |y_d|.
+    g = stinv.LinearSystem.from_tf([-1.0, 1.0], [1.0, 6.0, 11.0, 6.0])
+    move = stinv.SepticTrajectory(1.0, 2.0, start=0.0, height=1.0)
+    ks = [0.9, 1.0, 1.2]
+    r = stinv.sweep(g, move, plant={"gain": ks}, gains=[0.0, 0.0, 0.0], solver_options={"tail_tol": 1e-10},
+                    rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(r.max_abs_error, np.abs(1.0 - np.array(ks)), atol=1e-8)
+    assert list(r.status) == ["ok"] * 3
+    # A coefficient of A (the realisation's), the feedback on: the nominal entry tracks best.
+    a = float(g.A[2][2])
+    r = stinv.sweep(g, move, plant={"A[2][2]": [a - 0.5, a, a + 0.5]})
+    assert r.max_abs_error[1] < min(r.max_abs_error[0], r.max_abs_error[2])
 
 
 def test_dask_gives_the_same_rows_bit_for_bit():

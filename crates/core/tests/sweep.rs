@@ -349,12 +349,14 @@ fn bad_input_is_named_before_any_run() {
     .unwrap_err();
     assert_eq!(e, SweepError::NoSamples { samples: 0 });
     let e = Sweep::new(
-        Config::from_toml_str("[system]\nkind = \"linear\"\nnum = [1.0]\nden = [1.0, 1.0]\n")
-            .unwrap(),
+        Config::from_toml_str(
+            "[system]\nkind = \"linear\"\nnum = [1.0]\nden = [1.0, -0.5]\ndt = 0.01\n",
+        )
+        .unwrap(),
         false,
     )
     .unwrap_err();
-    assert!(e.to_string().contains("linear"), "{e}");
+    assert!(e.to_string().contains("discrete linear plant"), "{e}");
     // Lists mixed with distributions, samples for a grid, distributions without samples.
     let normal = ParamSpec::Distribution(Distribution::Normal {
         mean: 0.1,
@@ -479,6 +481,112 @@ fn a_failed_reinversion_is_a_row() {
         r.rows[1].message
     );
     assert_same_rows(&[r.rows[0].clone(), r.rows[2].clone()], &clean.rows);
+}
+
+/// `G = (1 - s)/((s+1)(s+2)(s+3))`, a septic move of 1 over [1, 2] s, open loop.
+const LINEAR_OPEN_LOOP: &str = r#"
+[system]
+kind = "linear"
+num = [-1.0, 1.0]
+den = [1.0, 6.0, 11.0, 6.0]
+[trajectory]
+kind = "septic"
+t0 = 1.0
+tf = 2.0
+height = 1.0
+[solver]
+tail_tol = 1e-10
+[controller]
+gains = [0.0, 0.0, 0.0]
+[simulation]
+rtol = 1e-10
+atol = 1e-12
+"#;
+
+#[test]
+fn a_gain_mismatch_of_a_linear_plant_scales_the_output() {
+    // Open loop, the plant k G fed the inverse of G: y = k G u_d = k y_d (the same states, the
+    // output scaled), so e = (k - 1) y_d pointwise: max |e| = |1 - k| max |y_d| = |1 - k|, and
+    // at the end, at rest at 1, |e| = |1 - k| too.
+    let cfg = Config::from_toml_str(LINEAR_OPEN_LOOP).unwrap();
+    let sweep = Sweep::new(cfg, false).unwrap();
+    let ks = [0.8, 0.95, 1.0, 1.1, 1.5];
+    let r = sweep
+        .run(
+            &Grid::new(vec![("gain".into(), ks.to_vec())])
+                .unwrap()
+                .variants(),
+            &NoSweepObserver,
+        )
+        .unwrap();
+    for (row, k) in r.rows.iter().zip(ks) {
+        assert_eq!(row.status, RowStatus::Ok);
+        let m = &row.metrics;
+        let want = (1.0 - k).abs();
+        // What is left: the inverse's tails cut at 1e-10 and the integration.
+        let tol = 1e-8;
+        assert!(
+            (m.max_abs_error - want).abs() < tol,
+            "k = {k}: {}",
+            m.max_abs_error
+        );
+        assert!(
+            (m.final_abs_error - want).abs() < tol,
+            "k = {k}: {}",
+            m.final_abs_error
+        );
+    }
+    // A coefficient of the denominator: den[3] = 6 is the nominal; a variant re-inverted is
+    // `simulate` of that plant as its own model; an unknown coefficient is named with the
+    // ones the plant has; a variant making an invalid plant (a zero gain: no numerator) is a
+    // failed row.
+    let cfg = Config::from_toml_str(LINEAR_OPEN_LOOP).unwrap();
+    let reinverted = Sweep::new(cfg.clone(), true).unwrap();
+    let set = Grid::new(vec![("den[3]".into(), vec![6.6])])
+        .unwrap()
+        .variants();
+    let got = reinverted.run(&set, &NoSweepObserver).unwrap();
+    let own = Config::from_toml_str(&LINEAR_OPEN_LOOP.replace("11.0, 6.0]", "11.0, 6.6]")).unwrap();
+    let truth = Scenario::from_config(&own)
+        .unwrap()
+        .run()
+        .unwrap()
+        .sim
+        .metrics;
+    assert!(close(
+        got.rows[0].metrics.max_abs_error,
+        truth.max_abs_error
+    ));
+    assert!(close(got.rows[0].metrics.rms_error, truth.rms_error));
+    let nominal_inverse = sweep.run(&set, &NoSweepObserver).unwrap();
+    assert!(nominal_inverse.rows[0].metrics.max_abs_error > 1e3 * truth.max_abs_error);
+    let e = sweep
+        .run(
+            &Grid::new(vec![("den[4]".into(), vec![1.0])])
+                .unwrap()
+                .variants(),
+            &NoSweepObserver,
+        )
+        .unwrap_err();
+    assert!(
+        e.to_string().contains("'den[4]'") && e.to_string().contains("den[0..3]"),
+        "{e}"
+    );
+    let r = sweep
+        .run(
+            &Grid::new(vec![("gain".into(), vec![0.0, 1.0])])
+                .unwrap()
+                .variants(),
+            &NoSweepObserver,
+        )
+        .unwrap();
+    assert_eq!(r.rows[0].status, RowStatus::Failed, "{:?}", r.rows[0]);
+    assert!(
+        r.rows[0].message.contains("gain = 0"),
+        "{}",
+        r.rows[0].message
+    );
+    assert_eq!(r.rows[1].status, RowStatus::Ok);
 }
 
 #[test]

@@ -79,7 +79,7 @@ pub enum SweepError {
         /// Parameters.
         expected: usize,
     },
-    /// The configuration cannot be swept (a linear or discrete plant: no parameter overrides).
+    /// The configuration cannot be swept (a discrete linear plant).
     #[error("cannot sweep this configuration: {reason}")]
     Unsupported {
         /// Why.

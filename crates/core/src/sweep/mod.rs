@@ -51,6 +51,7 @@
 //! ```
 
 mod error;
+mod linear;
 pub mod rng;
 mod variants;
 
@@ -248,12 +249,12 @@ impl Sweep {
     ///
     /// # Errors
     /// [`SweepError::Config`] for an invalid configuration, [`SweepError::Unsupported`] for a
-    /// linear plant (it takes no parameter overrides), [`SweepError::Nominal`] when the
-    /// nominal model's window cannot be sized.
+    /// discrete linear plant, [`SweepError::Nominal`] when the nominal model's window cannot be
+    /// sized.
     pub fn new(config: Config, reinvert: bool) -> Result<Self, SweepError> {
-        if config.system.kind() == SystemKind::Linear {
+        if config.system.dt().is_some() {
             return Err(SweepError::Unsupported {
-                reason: "a linear plant takes no [plant] parameter overrides; sweep a mechanical, cart-pole or robot plant".into(),
+                reason: "a discrete linear plant (dt or discretize set) is run sample by sample, not as a closed loop in continuous time; sweep its continuous model".into(),
             });
         }
         let mut template = Scenario::from_config(&config)?;
@@ -284,28 +285,50 @@ impl Sweep {
     }
 
     /// Variant `k` of `set` as a configuration: its parameters set in `[plant] parameters`
-    /// (what `simulate` on that file runs).
+    /// (what `simulate` on that file runs). A continuous linear plant takes no `[plant]`
+    /// overrides: its variant is the `[system]` table with the coefficients changed (`num[i]`,
+    /// `den[i]`, `A[i][j]`, `B[i]`, `C[i]`, `D`, and `gain`, a factor on the output), which
+    /// that file would also take as its model.
     pub fn variant_config(&self, set: &VariantSet, k: usize) -> Config {
         let mut cfg = self.config.clone();
+        if let Some(section) = self.config.system.linear() {
+            let varied = linear::with_coefficients(section, set.names(), &set.rows()[k]);
+            cfg.system = crate::config::SystemSpec::Linear(varied);
+            return cfg;
+        }
         for (name, value) in set.names().iter().zip(&set.rows()[k]) {
             cfg.plant.parameters.insert(name.clone(), *value);
         }
         cfg
     }
 
-    /// The names of the plant's parameters a sweep may vary (`None`: any name, the plant
-    /// checks it).
-    fn parameter_names(&self) -> Option<Vec<String>> {
-        let own = |names: &[&str]| Some(names.iter().map(|n| n.to_string()).collect());
+    /// The role under which a variant configuration's plant is built and checked (a linear
+    /// variant is its `[system]` table, the model's).
+    fn plant_role(&self) -> Role {
+        if self.config.system.linear().is_some() {
+            Role::Model
+        } else {
+            Role::Plant
+        }
+    }
+
+    /// The names of the plant's parameters a sweep may vary and their description (`None`:
+    /// any name, the plant checks it).
+    fn parameter_names(&self) -> Option<(Vec<String>, String)> {
+        let own = |names: &[&str]| {
+            let names: Vec<String> = names.iter().map(|n| n.to_string()).collect();
+            let describe = names.join(", ");
+            Some((names, describe))
+        };
         match self.config.system.kind() {
             SystemKind::Robot => own(&crate::plants::robot::PARAMETER_NAMES),
             SystemKind::CartPole => own(&crate::plants::cartpole::CART_POLE_PARAMETERS),
-            SystemKind::Mechanical => self
-                .config
-                .system
-                .parameters()
-                .map(|p| p.keys().cloned().collect()),
-            SystemKind::Linear => None,
+            SystemKind::Mechanical => self.config.system.parameters().map(|p| {
+                let names: Vec<String> = p.keys().cloned().collect();
+                let describe = names.join(", ");
+                (names, describe)
+            }),
+            SystemKind::Linear => self.config.system.linear().map(linear::coefficient_names),
         }
     }
 
@@ -314,14 +337,14 @@ impl Sweep {
     /// # Errors
     /// [`SweepError::UnknownParameter`] naming the first parameter it does not have.
     pub fn check_names(&self, set: &VariantSet) -> Result<(), SweepError> {
-        let Some(known) = self.parameter_names() else {
+        let Some((known, describe)) = self.parameter_names() else {
             return Ok(());
         };
         match set.names().iter().find(|n| !known.contains(n)) {
             Some(name) => Err(SweepError::UnknownParameter {
                 name: name.clone(),
                 system: self.config.system.kind().to_string(),
-                known: known.join(", "),
+                known: describe,
             }),
             None => Ok(()),
         }
@@ -337,7 +360,7 @@ impl Sweep {
         self.check_names(set)?;
         (0..set.len()).into_par_iter().try_for_each(|k| {
             let cfg = self.variant_config(set, k);
-            cfg.check_system(Role::Plant, false)
+            cfg.check_system(self.plant_role(), false)
                 .map_err(|source| SweepError::Variant {
                     index: set.first() + k,
                     parameters: set.describe(k),
@@ -421,7 +444,7 @@ impl Sweep {
         let index = set.first() + k;
         let values = set.rows()[k].clone();
         let cfg = self.variant_config(set, k);
-        let plant: Arc<dyn DynSystem> = match system_from_config(&cfg, Role::Plant) {
+        let plant: Arc<dyn DynSystem> = match system_from_config(&cfg, self.plant_role()) {
             Ok(plant) => plant,
             Err(source) => {
                 let e = SweepError::Variant {
