@@ -1,6 +1,7 @@
 //! Criterion benches of sweeps: 100 cart-pole Monte Carlo variants (the nominal inverse once,
 //! one closed loop per variant) on 1 and on 2 threads (the variants per second are 100 / the
-//! time), and the same re-inverted per variant.
+//! time), and the same re-inverted per variant; and 1,000 variants with the nominal inverse
+//! on 1 and 2 threads (issue 25 asks at most 2 s on 2 cores).
 //!
 //! `cargo bench -p stinv --bench sweep`
 
@@ -21,9 +22,9 @@ tf = 2.5
 height = 0.5
 "#;
 
-fn benches(c: &mut Criterion) {
-    let cfg = Config::from_toml_str(CART_POLE).expect("valid configuration");
-    let set = MonteCarlo::new(
+/// `n` Monte Carlo variants of the pole mass and the rod length.
+fn draw(n: usize) -> stinv::sweep::VariantSet {
+    MonteCarlo::new(
         vec![
             (
                 "m_p".into(),
@@ -34,11 +35,16 @@ fn benches(c: &mut Criterion) {
             ),
             ("l".into(), Distribution::Uniform { lo: 0.48, hi: 0.52 }),
         ],
-        100,
+        n,
         1,
     )
     .expect("valid draw")
-    .variants();
+    .variants()
+}
+
+fn benches(c: &mut Criterion) {
+    let cfg = Config::from_toml_str(CART_POLE).expect("valid configuration");
+    let set = draw(100);
     let mut group = c.benchmark_group("sweep_cartpole_100");
     group.sample_size(10);
     for reinvert in [false, true] {
@@ -58,6 +64,20 @@ fn benches(c: &mut Criterion) {
                 })
             });
         }
+    }
+    group.finish();
+    let set = draw(1000);
+    let sweep = Sweep::new(cfg, false).expect("valid sweep");
+    let mut group = c.benchmark_group("sweep_cartpole_1000");
+    group.sample_size(10);
+    for threads in [1, 2] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("thread pool");
+        group.bench_function(format!("nominal_{threads}_threads"), |b| {
+            b.iter(|| pool.install(|| black_box(sweep.run(&set, &NoSweepObserver).expect("runs"))))
+        });
     }
     group.finish();
 }
