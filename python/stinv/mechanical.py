@@ -282,7 +282,7 @@ class MechanicalSystem(HeldSystem):
         # An input matrix or a list of outputs: several inputs (stinv.mimo_mechanical).
         from .mimo_mechanical import MimoMechanicalSystem, is_mimo
 
-        if cls is MechanicalSystem and (kwargs or (input is not None and is_mimo(input, output))):
+        if cls is MechanicalSystem and input is not None and is_mimo(input, output):
             return MimoMechanicalSystem(q, dq, mass, forces, input, output, parameters, internal, **kwargs)
         return super().__new__(cls)
 

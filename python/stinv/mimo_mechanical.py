@@ -196,7 +196,12 @@ class MimoMechanicalSystem:
         """The eigenvalues of the zero dynamics with the outputs held at ``c``, sorted by real
         part."""
         _, a = self._handle.zero_dynamics([float(v) for v in c])
-        eig = np.linalg.eigvals(np.asarray(a)) if np.size(a) else np.zeros(0, dtype=complex)
+        a = np.asarray(a)
+        if not np.all(np.isfinite(a)):
+            from .errors import _param_error
+
+            raise _param_error("c", None, f"the zero dynamics at y = {list(c)} are not finite (the model is not smooth there)")
+        eig = np.linalg.eigvals(a) if np.size(a) else np.zeros(0, dtype=complex)
         return np.asarray(sorted(eig, key=lambda e: (e.real, e.imag)), dtype=complex)
 
     @property

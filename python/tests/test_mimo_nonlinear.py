@@ -67,7 +67,7 @@ def test_pvtol_against_solve_bvp_of_the_roll_equation():
     th = sol.sol(t)[0]
     peak = np.abs(th).max()
     assert peak > 0.5  # a large bank: the nonlinearity matters
-    assert np.abs(e.x_d[:, 2] - th).max() < 1e-9 * peak
+    assert np.abs(e.x_d[:, 2] - th).max() < 1e-10 * peak  # measured 5e-12
     # The inputs by hand from th: u0 = -sin(th) x'' + cos(th) (z'' + 1), u1 = th''.
     ddx = septic(t, 1.0, 3.0, 1.0)[2]
     u0 = -np.sin(th) * ddx + np.cos(th)

@@ -112,12 +112,13 @@ fn pvtol_is_tracked_by_its_own_dynamics_and_leans_before_the_move() {
     };
     let err = replay(&plant, x0, [a, b], 3000, u, y);
     assert!(err < 1e-6, "replay error {err:e}");
-    // The inverse's own outputs are the references.
+    // The plant's outputs at the inverse's states are the references.
     let s = inverse.sample(0.01).unwrap();
     for (k, &t) in s.t.iter().enumerate() {
-        assert!((s.y[(k, 0)] - stinv::reference::Reference::y(&refs[0], t)).abs() < 1e-15);
-        let q = s.x.row(k);
-        assert!((q[0] - s.y[(k, 0)]).abs() < 1e-14 && (q[1] - s.y[(k, 1)]).abs() < 1e-14);
+        let y = plant.output(&s.x.row(k).transpose());
+        for (i, r) in refs.iter().enumerate() {
+            assert!((y[i] - stinv::reference::Reference::y(r, t)).abs() < 1e-14);
+        }
     }
 }
 
@@ -281,4 +282,46 @@ fn refusals_name_what_is_wrong() {
     let mut spec = pvtol(0.1);
     spec.output[1] = "z*x".into();
     assert!(spec.plant().unwrap_err().to_string().contains("not linear"));
+}
+
+#[test]
+fn far_times_long_windows_and_other_coordinates_are_handled() {
+    let plant = pvtol(0.1).plant().unwrap();
+    let opts = InversionOptions::default();
+    // A move at t = 1e14 s: the times' round-off leaves no room for a mesh; refused by name.
+    let far = vec![
+        RestToRest::septic(1e14, 1e14 + 2.0, 0.0, 1.0).unwrap(),
+        RestToRest::septic(1e14, 1e14 + 2.0, 0.0, 0.0).unwrap(),
+    ];
+    let err = invert_vector(&plant, far, &opts).unwrap_err();
+    assert!(err.to_string().contains("window"), "{err}");
+    // A window of 2e8 s is refused before anything is allocated.
+    let refs = vec![
+        RestToRest::septic(1.0, 3.0, 0.0, 1.0).unwrap(),
+        RestToRest::septic(1.0, 3.0, 0.0, 0.0).unwrap(),
+    ];
+    let long = InversionOptions {
+        window: Some([-1e8, 1e8]),
+        ..InversionOptions::default()
+    };
+    let err = invert_vector(&plant, refs.clone(), &long).unwrap_err();
+    assert!(err.to_string().contains("pieces"), "{err}");
+    // Internal coordinates that mix in an output: the same hover (not upside down), the same
+    // input.
+    let mut spec = pvtol(0.1);
+    spec.internal = Some(vec!["th + 3*z".into()]);
+    let mixed = spec.plant().unwrap();
+    let w = mixed.equilibrium(&[0.0, 2.0]).unwrap();
+    assert!((w[0] - 6.0).abs() < 1e-12, "eta = th + 3 z = {}", w[0]);
+    let a = invert_vector(&plant, refs.clone(), &opts).unwrap();
+    let z_moves = vec![
+        RestToRest::septic(1.0, 3.0, 0.0, 1.0).unwrap(),
+        RestToRest::septic(1.0, 3.0, 0.0, 0.0).unwrap(),
+    ];
+    let b = invert_vector(&mixed, z_moves, &opts).unwrap();
+    let t = [0.5, 1.5, 2.5, 4.0];
+    let gap = (a.sample_at(&t).unwrap().u - b.sample_at(&t).unwrap().u).amax();
+    assert!(gap < 1e-9, "{gap:e}");
+    // Non-finite outputs at rest are an error, not a panic.
+    assert!(plant.equilibrium(&[f64::NAN, 0.0]).is_err());
 }

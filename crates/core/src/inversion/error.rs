@@ -193,7 +193,7 @@ pub enum InversionError {
         error: SplitError,
     },
     /// The collocation of a plant with several outputs did not resolve the solution.
-    #[error("the collocation did not resolve the solution with {pieces} pieces ({unknowns} unknowns, at most {max}): the references or the zero dynamics vary too fast for the window")]
+    #[error("the collocation needs {pieces} pieces ({unknowns} unknowns, at most {max}) to resolve the solution: the window is too long for the zero dynamics' fastest rate, or the references or the zero dynamics vary too fast on it")]
     CollocationUnresolved {
         /// The pieces of the last mesh.
         pieces: usize,

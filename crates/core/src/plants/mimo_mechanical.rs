@@ -9,12 +9,14 @@
 //!   `eta = N q`, and the internal state `w = (eta, eta')` of size `2 (n - m)`.
 //! * Vector relative degree `(2, .., 2)`: the decoupling matrix `C M^{-1} B` must be
 //!   invertible; it is checked at the equilibrium of `y = 0` when the plant is built
-//!   ([`MimoMechanicalError::SingularDecoupling`] names its condition number) and along the
-//!   solution (every evaluation of the normal form solves with it).
+//!   ([`MimoMechanicalError::SingularDecoupling`] names its condition number); along the
+//!   solution an exactly singular solve is an error, a nearly singular one gives large inputs
+//!   (check [`MimoMechanicalPlant::decoupling_condition`] on the desired state).
 //! * The reference dynamics and the input by one linear solve, as for one input: with
 //!   `q = E y_d + P eta`, the `n` equations `[M P, -B] (eta'', u) = -f - M E y_d''` in the `n`
 //!   unknowns `(eta'', u)`.
-//! * The equilibria `w*(c)`: Newton's method on `f(E c + P eta, 0) = B u` in `(eta, u)`.
+//! * The equilibria `w*(c)`: Newton's method on `f(E c + P eta, 0) = B u` in `(eta, u)`,
+//!   from the least-norm configuration `q = C^+ c` with the least-squares balancing input.
 //!
 //! # Example: the PVTOL aircraft
 //!
@@ -559,17 +561,37 @@ impl MimoMechanicalPlant {
                 })
                 .collect())
         };
-        // Start from eta = 0 with the input that balances the forces there in the least-squares
-        // sense (u = 0 makes the Jacobian in eta vanish whenever B depends on q only through u).
-        let q0 = self.configuration(c, &vec![0.0; k]);
-        let f0 = self.forces_at(&q0, &DVector::zeros(n));
-        let b0 = self.input_at(&q0);
-        let u0 = b0
+        let no_root = |residual: f64| MimoMechanicalError::NoEquilibrium {
+            c: c.to_vec(),
+            residual,
+        };
+        if c.iter().any(|v| !v.is_finite()) {
+            return Err(no_root(f64::NAN));
+        }
+        // Start from the configuration of least norm with these outputs, q = C^+ c (whatever
+        // the internal coordinates: rows mixing in an output must not move the start to
+        // another branch), with the input that balances the forces there in the least-squares
+        // sense (u = 0 makes the Jacobian in eta vanish whenever B depends on q).
+        let q_start = self
+            .c
             .clone()
             .svd(true, true)
-            .solve(&f0, 1e-14)
-            .unwrap_or_else(|_| DVector::zeros(m));
+            .solve(&DVector::from_column_slice(c), 1e-14)
+            .unwrap_or_else(|_| DVector::zeros(n));
+        let eta_start = &self.complement * &q_start;
+        let q0 = self.configuration(c, eta_start.as_slice());
+        let f0 = self.forces_at(&q0, &DVector::zeros(n));
+        let b0 = self.input_at(&q0);
+        let finite = f0.iter().chain(b0.iter()).all(|v| v.is_finite());
+        let u0 = if finite {
+            b0.svd(true, true)
+                .solve(&f0, 1e-14)
+                .unwrap_or_else(|_| DVector::zeros(m))
+        } else {
+            DVector::zeros(m)
+        };
         let mut start = vec![0.0; n];
+        start[..k].copy_from_slice(eta_start.as_slice());
         for (slot, v) in start[k..].iter_mut().zip(u0.iter()) {
             *slot = if v.is_finite() { *v } else { 0.0 };
         }
@@ -579,10 +601,7 @@ impl MimoMechanicalPlant {
                 w.rows_mut(0, k).copy_from_slice(&z[..k]);
                 Ok(w)
             }
-            Err(NewtonError::NoRoot { residual, .. }) => Err(MimoMechanicalError::NoEquilibrium {
-                c: c.to_vec(),
-                residual,
-            }),
+            Err(NewtonError::NoRoot { residual, .. }) => Err(no_root(residual)),
             Err(NewtonError::Residual(e)) => match e {},
         }
     }

@@ -36,7 +36,10 @@ mod vector;
 pub use erased::{DynInverse, DynSystem, Row, SampleGrid};
 pub use error::{StateLengthError, SystemError};
 pub use jet::{Jet, MAX_ORDER};
-pub use vector::{constant_jets, vector_internal_jacobian, vector_linearisation, VectorNormalForm};
+pub use vector::{
+    constant_jets, vector_internal_jacobian, vector_internal_with_jacobian, vector_linearisation,
+    VectorNormalForm,
+};
 
 use nalgebra::allocator::Allocator;
 use nalgebra::{DefaultAllocator, Dim, OMatrix, OVector, U1};

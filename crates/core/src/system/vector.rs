@@ -37,9 +37,11 @@ pub trait VectorNormalForm: Send + Sync {
     /// The vector relative degree `(r_1, .., r_m)`.
     fn relative_degrees(&self) -> Vec<usize>;
 
-    /// The internal dimension `n - sum r_i`.
+    /// The internal dimension `n - sum r_i` (implementations must have `sum r_i <= n`; zero
+    /// otherwise).
     fn internal_dim(&self) -> usize {
-        self.state_dim() - self.relative_degrees().iter().sum::<usize>()
+        self.state_dim()
+            .saturating_sub(self.relative_degrees().iter().sum::<usize>())
     }
 
     /// `x' = f(x, u)`.
@@ -106,16 +108,32 @@ pub fn vector_internal_jacobian<S: VectorNormalForm + ?Sized>(
     w: &DVector<f64>,
     jets: &[Jet],
 ) -> Result<DMatrix<f64>, SystemError> {
+    Ok(vector_internal_with_jacobian(system, w, jets)?.1)
+}
+
+/// The reference dynamics `w'` at `(w, jets)` and their exact Jacobian `d w'/d w` (see
+/// [`vector_internal_jacobian`]), from the same dual-number passes (`w` itself for an empty
+/// internal state).
+///
+/// # Errors
+/// As [`VectorNormalForm::internal`].
+pub fn vector_internal_with_jacobian<S: VectorNormalForm + ?Sized>(
+    system: &S,
+    w: &DVector<f64>,
+    jets: &[Jet],
+) -> Result<(DVector<f64>, DMatrix<f64>), SystemError> {
     let n = w.len();
     let mut jac = DMatrix::zeros(n, n);
+    let mut value = DVector::zeros(n);
     for j in 0..n {
         let wd = DVector::from_fn(n, |i, _| Dual64::new(w[i], if i == j { 1.0 } else { 0.0 }));
         let (dw, _) = system.internal(&wd, jets)?;
         for i in 0..n {
             jac[(i, j)] = dw[i].eps;
+            value[i] = dw[i].re;
         }
     }
-    Ok(jac)
+    Ok((value, jac))
 }
 
 /// The constant jets `y_i = c_i` (all derivatives zero) of orders `degrees`.

@@ -21,7 +21,7 @@ use crate::linalg::chebyshev::{
     lobatto_points,
 };
 use crate::reference::Reference;
-use crate::system::{vector_internal_jacobian, Jet, SystemError, VectorNormalForm};
+use crate::system::{vector_internal_with_jacobian, Jet, SystemError, VectorNormalForm};
 
 /// The polynomial degree on each piece.
 pub(crate) const DEGREE: usize = 16;
@@ -311,8 +311,8 @@ impl<S: VectorNormalForm, R: Reference> Problem<'_, S, R> {
                 let g = k * n + j;
                 let w = node(g);
                 let jet = &jets[k * (n + 1) + j];
-                let (dw, _) = self.system.internal(&w, jet).map_err(wrap)?;
-                let jac = vector_internal_jacobian(self.system, &w, jet).map_err(wrap)?;
+                let (dw, jac) =
+                    vector_internal_with_jacobian(self.system, &w, jet).map_err(wrap)?;
                 for c in 0..dim {
                     let mut v = -dw[c];
                     for l in 0..=n {

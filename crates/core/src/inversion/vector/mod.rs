@@ -171,7 +171,7 @@ where
             .chain(&split1.eigenvalues)
             .map(|e| e.re.hypot(e.im))
             .fold(0.0f64, f64::max);
-        let edges = mesh(&refs, &degrees, window, fastest);
+        let edges = mesh(&refs, &degrees, window, fastest, dim, (t0, tf))?;
         let problem = Problem {
             system,
             refs: &refs,
@@ -215,7 +215,30 @@ where
 
 /// The mesh on `window`: cut at the references' transition ends and breakpoints, pieces of at
 /// most `3 / fastest`, and every transition in at least four pieces.
-fn mesh<R: Reference>(refs: &[R], degrees: &[usize], [a, b]: [f64; 2], fastest: f64) -> Vec<f64> {
+///
+/// # Errors
+/// [`InversionError::InvalidWindow`] for a window too short for the round-off of its times
+/// (a transition at `t = 1e14` s, say); [`InversionError::CollocationUnresolved`] when the
+/// mesh alone would exceed [`MAX_UNKNOWNS`] (counted before anything is allocated).
+fn mesh<R: Reference>(
+    refs: &[R],
+    degrees: &[usize],
+    [a, b]: [f64; 2],
+    fastest: f64,
+    dim: usize,
+    transition: (f64, f64),
+) -> Result<Vec<f64>, InversionError> {
+    // Cuts closer than this are one: a few ulps of the times, and 1e-12 of the window.
+    let ulp = f64::EPSILON * a.abs().max(b.abs());
+    let merge = 1e-12 * (b - a) + 8.0 * ulp;
+    if b - a <= 1e6 * ulp {
+        return Err(InversionError::InvalidWindow {
+            t_start: a,
+            t_end: b,
+            t0: transition.0,
+            tf: transition.1,
+        });
+    }
     let mut cuts = vec![a, b];
     let mut shortest = f64::INFINITY;
     for (r, &d) in refs.iter().zip(degrees) {
@@ -226,17 +249,32 @@ fn mesh<R: Reference>(refs: &[R], degrees: &[usize], [a, b]: [f64; 2], fastest: 
         cuts.extend([t0, tf]);
         cuts.extend(integration_breakpoints(r, d));
     }
-    cuts.retain(|t| t.is_finite() && *t >= a && *t <= b);
+    cuts.retain(|t| t.is_finite() && *t > a + merge && *t < b - merge);
+    cuts.push(a);
+    cuts.push(b);
     cuts.sort_by(f64::total_cmp);
-    cuts.dedup_by(|x, y| (*x - *y).abs() <= 1e-12 * (1.0 + y.abs()));
+    cuts.dedup_by(|x, y| (*x - *y).abs() <= merge);
     let mut hmax = if fastest > 0.0 { 3.0 / fastest } else { b - a };
     if shortest.is_finite() {
         hmax = hmax.min(shortest / 4.0);
     }
+    let counts: Vec<f64> = cuts
+        .windows(2)
+        .map(|w| ((w[1] - w[0]) / hmax).ceil().max(1.0))
+        .collect();
+    let pieces: f64 = counts.iter().sum();
+    let unknowns = (pieces * DEGREE as f64 + 1.0) * dim as f64;
+    if !(unknowns <= MAX_UNKNOWNS as f64) {
+        return Err(InversionError::CollocationUnresolved {
+            pieces: pieces.min(usize::MAX as f64) as usize,
+            unknowns: unknowns.min(usize::MAX as f64) as usize,
+            max: MAX_UNKNOWNS,
+        });
+    }
     let mut edges = vec![cuts[0]];
-    for w in cuts.windows(2) {
+    for (w, &k) in cuts.windows(2).zip(&counts) {
+        let k = k as usize;
         let len = w[1] - w[0];
-        let k = (len / hmax).ceil().max(1.0) as usize;
         for i in 1..=k {
             edges.push(if i == k {
                 w[1]
@@ -245,5 +283,5 @@ fn mesh<R: Reference>(refs: &[R], degrees: &[usize], [a, b]: [f64; 2], fastest: 
             });
         }
     }
-    edges
+    Ok(edges)
 }
