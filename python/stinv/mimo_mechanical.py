@@ -198,7 +198,7 @@ class MimoMechanicalSystem:
         _, a = self._handle.zero_dynamics([float(v) for v in c])
         a = np.asarray(a)
         if not np.all(np.isfinite(a)):
-            from .errors import _param_error
+            from .linear import _param_error
 
             raise _param_error("c", None, f"the zero dynamics at y = {list(c)} are not finite (the model is not smooth there)")
         eig = np.linalg.eigvals(a) if np.size(a) else np.zeros(0, dtype=complex)
