@@ -33,7 +33,7 @@ TrajectorySpec = dict[str, Any]
 """A trajectory as the TOML ``[trajectory]`` table: ``kind`` and its fields (``t0, tf, start,
 height``; ``smoothness``; ``times, values, degree, smoothing``); the tuple
 ``(kind, t0, tf, start, height)`` is accepted too."""
-Method = Literal["exact", "paper", "spectral"]
+Method = Literal["exact", "paper", "spectral", "modal"]
 FloatArray = npt.NDArray[np.float64]
 
 def default_parameters() -> dict[str, float]: ...

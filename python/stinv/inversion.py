@@ -4,7 +4,8 @@ input ``u_d`` that make the plant follow a desired output ``y_d`` exactly, with 
 Two methods solve the two-point boundary value problem (19)-(20) by Picard iteration in the
 split coordinates ``(eta, eta') = w* + T (z1, z2)`` of (24):
 
-* ``"auto"`` (default): ``"spectral"`` for linear plants and stiff zero dynamics, else ``"exact"``.
+* ``"auto"`` (default): ``"modal"`` (exponential convolution, no iteration) for continuous linear
+  plants, ``"spectral"`` for stiff zero dynamics, else ``"exact"``.
 * ``"exact"``: both sweeps over the whole padded window, boundary conditions of (20)
   linearised at the right equilibria. Fed open loop from its own initial state, the plant
   replays ``y_d`` to integration accuracy (``replay_max_error``).
@@ -123,7 +124,8 @@ class StableInverse(LazySamples):
     trajectory : Trajectory
         The desired output.
     method : str
-        The method that ran: ``"exact"``, ``"paper"`` or ``"spectral"`` (``"auto"`` resolved).
+        The method that ran: ``"exact"``, ``"paper"``, ``"spectral"`` or ``"modal"`` (``"auto"``
+        resolved).
     integrator : str
         The sweeps' integrator: ``"rk45"`` (Dormand-Prince 5(4), the paper's; the default of
         the paper's method), ``"dop853"`` (Dormand-Prince 8(5,3); the default of the exact
@@ -431,9 +433,11 @@ def stable_inverse(
         (:meth:`Trajectory.from_samples`). For a discrete linear plant also a 1-D array of
         raw samples ``y[k]``, ``k = 0 .. n-1``, at its ``dt`` (a :class:`SequenceTrajectory`:
         no spline, held at ``y[0]`` before and ``y[-1]`` after).
-    method : {"auto", "exact", "paper", "spectral"}, optional
-        ``"auto"`` (default): the exact stable inverse by the solver that suits the plant, the
-        spectral method for a linear plant (a linear problem, solved exactly) and for zero
+    method : {"auto", "exact", "paper", "spectral", "modal"}, optional
+        ``"auto"`` (default): the exact stable inverse by the solver that suits the plant,
+        ``"modal"`` for a continuous linear plant (the exponential convolution of the reference:
+        no iteration, termination ``"linear: exponential convolution"``, no replay), the
+        spectral method for zero
         dynamics too stiff for explicit sweeps (``max |lambda| (tf - t0) > 300``), the exact
         method's sweeps otherwise (the result's ``method`` says which ran). ``"exact"``: the
         exact stable inverse by DOP853 sweeps; ``"paper"``: the paper's steps 1-6 as printed;

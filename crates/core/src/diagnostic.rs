@@ -491,8 +491,12 @@ impl Diagnose for InversionError {
                 d(Category::Option).named(name, Field::Float(*dt))
             }
             InversionError::SplitMismatch { .. } => d(Category::Hyperbolicity),
-            InversionError::TooManyPieces { pieces, .. } => {
+            InversionError::TooManyPieces { pieces, .. }
+            | InversionError::TooManyModalPieces { pieces, .. } => {
                 d(Category::Numerical).with("pieces", Field::Float(*pieces))
+            }
+            InversionError::NotLinear { .. } => {
+                d(Category::Option).named("method", Field::Str("modal".to_string()))
             }
             InversionError::Unresolved {
                 pieces, tail, at, ..

@@ -349,13 +349,30 @@ fn state_space_and_tf_forms_give_the_same_inverse() {
     let zeros = plant.zeros().unwrap();
     assert!(zeros.iter().any(|z| z.re > 0.0), "{zeros:?}");
     let traj = Trajectory::Polynomial(RestToRest::new(1.0, 3.0, 0.0, 0.1, 4).unwrap());
-    let inv = invert(&plant, &traj, &InversionOptions::default(), &mut NoObserver).unwrap();
-    // The replay through the plant (the generic check) reproduces y_d.
+    // The collocation's inverse replays through the plant (the generic check of an inverse:
+    // y_d reproduced open loop); the default, the exponential convolution (no replay: it is
+    // exact), gives the same u_d.
+    let spectral = invert(
+        &plant,
+        &traj,
+        &InversionOptions::with_method(Method::Spectral),
+        &mut NoObserver,
+    )
+    .unwrap();
     assert!(
-        inv.replay_max_error.unwrap() < 1e-9,
+        spectral.replay_max_error.unwrap() < 1e-9,
         "{:?}",
-        inv.replay_max_error
+        spectral.replay_max_error
     );
+    let inv = invert(&plant, &traj, &InversionOptions::default(), &mut NoObserver).unwrap();
+    assert_eq!(inv.method, Method::Modal);
+    assert_eq!(inv.replay_max_error, None);
+    let mut worst = 0.0f64;
+    for i in 0..=400 {
+        let t = 0.5 + i as f64 * 0.01;
+        worst = worst.max((inv.eval(t).unwrap().u - spectral.eval(t).unwrap().u).abs());
+    }
+    assert!(worst < 1e-9 * spectral.u_max().unwrap(), "{worst:e}");
 }
 
 // ---- discrete time ----
@@ -633,10 +650,24 @@ fn a_violently_unstable_plant_is_not_replayed() {
     let den = [6.103515625e-5, 1.0, 0.0, 1.0, -6.405112756218379e16, 0.0];
     let plant = LinearPlant::from_tf(&[-1.0, -1.0], &den).expect("a valid plant");
     let septic = RestToRest::septic(1.0, 2.0, 0.0, 1.0).expect("septic");
+    // The replay belongs to the iterative methods (the default, the exponential convolution,
+    // is exact and runs none: it inverts this plant as it is, below).
     let opts = InversionOptions {
         tail_tol: 1e-4,
-        ..InversionOptions::default()
+        ..InversionOptions::with_method(Method::Spectral)
     };
+    let modal = invert(
+        &plant,
+        &septic,
+        &InversionOptions {
+            tail_tol: 1e-4,
+            ..InversionOptions::default()
+        },
+        &mut NoObserver,
+    )
+    .expect("the exponential convolution needs no replay");
+    assert_eq!(modal.replay_max_error, None);
+    assert!(modal.points(1e-3).unwrap().iter().all(|p| p.u.is_finite()));
     match invert(&plant, &septic, &opts, &mut NoObserver) {
         Err(stinv::inversion::InversionError::ReplayTooUnstable {
             growth, segments, ..
@@ -669,10 +700,19 @@ fn a_stiff_unstable_plant_spends_one_replay_budget() {
     let den = mul(&mul(&[1.0, -50.0], &[1.0, 1.0]), &[1e-8, 1.0]);
     let plant = LinearPlant::from_tf(&[1.0, -2.0], &den).expect("a valid plant");
     let septic = RestToRest::septic(1.0, 2.0, 0.0, 1.0).expect("septic");
-    match invert(
+    // The default (exponential convolution) runs no replay: no false failure.
+    let modal = invert(
         &plant,
         &septic,
         &InversionOptions::default(),
+        &mut NoObserver,
+    )
+    .expect("no replay, no failure");
+    assert!(modal.converged() && modal.replay_max_error.is_none());
+    match invert(
+        &plant,
+        &septic,
+        &InversionOptions::with_method(Method::Spectral),
         &mut NoObserver,
     ) {
         Err(stinv::inversion::InversionError::Replay(
@@ -728,9 +768,9 @@ fn a_fast_zero_matches_partial_fractions() {
             let u = inv.eval(1.5).unwrap().u;
             assert!((u.abs() - 0.0025468).abs() < 5e-7, "u_d(1.5) = {u}");
         }
-        // `auto` solved the linear problem by collocation; the sweeps, asked for explicitly,
-        // run at their stability limit there (41 % of the peak off) and say so.
-        assert_eq!(inv.method, Method::Spectral);
+        // `auto` solved the linear problem by exponential convolution; the sweeps, asked for
+        // explicitly, run at their stability limit there (41 % of the peak off) and say so.
+        assert_eq!(inv.method, Method::Modal);
         assert!(inv.note.is_none(), "{:?}", inv.note);
         let sweeps = invert(
             &plant,

@@ -6,7 +6,7 @@ use nalgebra::{DefaultAllocator, Dim};
 
 use super::error::InversionError;
 use super::monitor::Termination;
-use super::options::InversionOptions;
+use super::options::{InversionOptions, Method};
 use super::problem::PicardProblem;
 use super::replay::replay;
 use super::solution::{Half, StableInverse};
@@ -107,7 +107,10 @@ where
         before,
         after,
     };
-    if opts.replay {
+    // The exponential convolution is exact to quadrature round-off: an explicit replay of the
+    // linear plant would only measure the replay's own integration (and fail on a stiff or
+    // violently unstable plant where the inverse is fine).
+    if opts.replay && problem.method != Method::Modal {
         let r = replay(
             &inv,
             opts.replay_rtol,

@@ -170,6 +170,24 @@ pub enum InversionError {
         /// The limit.
         max: usize,
     },
+    /// `method = "modal"` for a plant whose zero dynamics are not linear.
+    #[error("method = \"modal\" solves linear zero dynamics (a continuous linear plant) only; the {kind} plant's are not: use auto, exact, spectral or paper")]
+    NotLinear {
+        /// The plant's kind.
+        kind: String,
+    },
+    /// Linear zero dynamics whose exponential convolution needs too many pieces.
+    #[error("the exponential convolution would need {pieces:.3e} pieces over the window (at most {max}) for the fastest zero |s| = {fastest:e} over the transition of {span:e} s; use a shorter window or fewer breakpoints")]
+    TooManyModalPieces {
+        /// The pieces needed.
+        pieces: f64,
+        /// The limit.
+        max: usize,
+        /// The largest modulus of the zeros.
+        fastest: f64,
+        /// The transition's length.
+        span: f64,
+    },
     /// A time that is not a number.
     #[error("time t = {t} is not a number")]
     InvalidTime {

@@ -35,6 +35,13 @@
 //!   choice; where its iteration does not contract it reports a divergence, and the exact
 //!   method, whose sweeps integrate each half's own nonlinearity, is the robust one.
 //!
+//! * [`Method::Modal`] (what [`Method::Auto`] is for a continuous linear plant): linear zero
+//!   dynamics as a linear problem, the causal and anti-causal exponential convolutions of the
+//!   reference in the split's modal coordinates; no iteration (termination
+//!   `linear: exponential convolution`, no replay: the solution is exact to quadrature
+//!   round-off, and the replay's explicit integration of a stiff or unstable linear plant
+//!   would be the less accurate of the two and could fail where the inverse does not).
+//!
 //! Outside the window the inverse continues along the linearised manifolds (the tails, see
 //! [`StableInverse`]), so it is defined for every `t`. The default window is sized from the
 //! zero dynamics so that the tails are negligible at its ends ([`InversionOptions`]).
@@ -66,7 +73,10 @@
 //! * `spectral`: the spectral method (problem, anderson, monitor, cheb_dense, assemble,
 //!   solution, observer, options, error), with `spectral::collocation`, the mesh and the
 //!   factored linear problem on it (no inversion module).
-//! * `solver`: [`invert`], the dispatcher (problem, sweeps, spectral, assemble, note,
+//! * `linear`: the exponential convolution of linear zero dynamics, [`Method::Modal`]
+//!   (problem, assemble, cheb_dense, monitor, solution, error; the modal form of
+//!   `plants::linear`).
+//! * `solver`: [`invert`], the dispatcher (problem, sweeps, spectral, linear, assemble, note,
 //!   observer, options, solution, error).
 
 mod anderson;
@@ -75,6 +85,7 @@ mod cheb_dense;
 mod error;
 mod grid;
 mod half_sweep;
+mod linear;
 mod monitor;
 mod note;
 mod observer;

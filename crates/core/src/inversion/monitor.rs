@@ -26,6 +26,9 @@ crate::named_enum! {
         NoiseFloor = "noise_floor",
         /// The iteration cap was reached (only returned with `accept_unconverged`).
         IterationCap = "iteration_cap",
+        /// No iteration: linear zero dynamics solved by exponential convolution
+        /// ([`Method::Modal`](super::options::Method::Modal)).
+        Linear = "linear: exponential convolution",
     }
 }
 

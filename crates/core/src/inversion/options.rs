@@ -9,10 +9,11 @@ crate::named_enum! {
     /// Which solution of the boundary value problem.
     #[derive(Default)]
     pub enum Method: "inversion method" {
-        /// The exact stable inverse, by the solver that suits the plant
-        /// ([`Method::resolve`]): the spectral method for a linear plant (a linear problem,
-        /// solved by one collocation solve) and for zero dynamics too stiff for explicit
-        /// sweeps, the exact method's sweeps otherwise.
+        /// The exact stable inverse, by the solver that suits the plant: the exponential
+        /// convolution ([`Method::Modal`]) for linear zero dynamics (a continuous linear plant,
+        /// [`NormalForm::linear_zero_dynamics`](crate::system::NormalForm::linear_zero_dynamics)),
+        /// otherwise [`Method::resolve`]: the spectral method for zero dynamics too stiff for
+        /// explicit sweeps (or a plant with exact tails), the exact method's sweeps otherwise.
         #[default]
         Auto = "auto",
         /// The exact stable inverse by sweeps (see the module docs).
@@ -24,6 +25,13 @@ crate::named_enum! {
         /// [`crate::inversion`]'s module docs): for plants whose nonlinearity is a small
         /// perturbation of the linearisation it needs a fraction of the exact method's work.
         Spectral = "spectral",
+        /// Linear zero dynamics only (a continuous linear plant): the bounded solution as the
+        /// causal and anti-causal exponential convolutions of the reference in the split's
+        /// modal coordinates, Gauss-Legendre quadrature between the reference's breakpoints;
+        /// no iteration, no integrator tolerance. Its dense output is a piecewise Chebyshev
+        /// interpolant of degree 8 on pieces with `h |lambda|max <= 1/2` (interpolation error
+        /// below `1e-11` of the solution's size, exact on polynomials of degree 8).
+        Modal = "modal",
     }
 }
 
@@ -49,7 +57,7 @@ impl Integrator {
     pub fn resolve(self, method: Method) -> Self {
         match (self, method) {
             (Integrator::Auto, Method::Paper) => Integrator::Rk45,
-            (Integrator::Auto, Method::Auto | Method::Exact | Method::Spectral) => {
+            (Integrator::Auto, Method::Auto | Method::Exact | Method::Spectral | Method::Modal) => {
                 Integrator::Dop853
             }
             (other, _) => other,

@@ -196,14 +196,23 @@ where
             .map(|e| e.re.hypot(e.im))
             .fold(0.0f64, f64::max);
         let stiffness = fastest * (tf - t0);
-        let method = opts.method.resolve(system.exact_tails(), stiffness);
+        let linear = system.linear_zero_dynamics().is_some();
+        let method = match opts.method {
+            Method::Auto if linear => Method::Modal,
+            other => other.resolve(system.exact_tails(), stiffness),
+        };
+        if method == Method::Modal && !linear {
+            return Err(InversionError::NotLinear {
+                kind: system.kind().to_string(),
+            });
+        }
         let mut note = note;
         if matches!(method, Method::Exact | Method::Paper) && stiffness > STIFF {
             add_note(&mut note, stiff_note(fastest, tf - t0, SPECTRAL_HINT));
         }
         let end_map = match method {
             Method::Paper => None,
-            Method::Auto | Method::Exact | Method::Spectral => {
+            Method::Auto | Method::Exact | Method::Spectral | Method::Modal => {
                 let lu = split1.unstable_rows();
                 let t1 = DMatrix::from_fn(nw, ns, |i, j| split0.t[(i, j)]);
                 let t2 = DMatrix::from_fn(nw, nw - ns, |i, j| split0.t[(i, ns + j)]);
@@ -300,7 +309,7 @@ where
         let (t0, tf) = self.reference.transition();
         match self.method {
             Method::Paper => (tf, ta, t0, tb),
-            Method::Auto | Method::Exact | Method::Spectral => (tb, ta, ta, tb),
+            Method::Auto | Method::Exact | Method::Spectral | Method::Modal => (tb, ta, ta, tb),
         }
     }
 

@@ -16,10 +16,10 @@ use crate::system::NormalForm;
 /// The record of one stable inversion (what `stinv invert --json` prints).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct InversionReport {
-    /// The method (`exact`, `paper` or `spectral`).
+    /// The method (`exact`, `paper`, `spectral` or `modal`).
     pub method: Method,
-    /// The sweeps' integrator (`rk45` or `dop853`); `None` for the spectral method, which has
-    /// no sweeps.
+    /// The sweeps' integrator (`rk45` or `dop853`); `None` for the spectral and the modal
+    /// method, which have no sweeps.
     pub integrator: Option<Integrator>,
     /// The plant's kind ([`Plant::kind`](crate::system::Plant::kind)).
     pub system: String,
@@ -94,7 +94,8 @@ where
     pub fn summary(&self, kind: &str, variant: Option<&str>) -> InversionReport {
         InversionReport {
             method: self.method,
-            integrator: (self.method != Method::Spectral).then_some(self.integrator),
+            integrator: (!matches!(self.method, Method::Spectral | Method::Modal))
+                .then_some(self.integrator),
             system: kind.to_string(),
             variant: variant.map(str::to_string),
             iterations: self.iterations,

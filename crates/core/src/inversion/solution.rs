@@ -40,6 +40,9 @@ where
     Dop853(DenseSolution<D, 8>),
     /// The spectral method's piecewise Chebyshev interpolant (all components).
     Chebyshev(ChebDense<D>),
+    /// The exponential convolution's piecewise Chebyshev interpolant of all components of `z`
+    /// (both halves share it; [`Method::Modal`]).
+    Modal(std::sync::Arc<ChebDense<D>>),
 }
 
 impl<D: Dim> Half<D>
@@ -62,6 +65,7 @@ where
             HalfDense::Rk45(d) => d.len(),
             HalfDense::Dop853(d) => d.len(),
             HalfDense::Chebyshev(d) => d.len(),
+            HalfDense::Modal(d) => d.len(),
         }
     }
 
@@ -83,6 +87,7 @@ where
             HalfDense::Rk45(d) => scan(&mut d.steps().iter().map(|s| &s.r[0])),
             HalfDense::Dop853(d) => scan(&mut d.steps().iter().map(|s| &s.r[0])),
             HalfDense::Chebyshev(d) => d.max_abs(range),
+            HalfDense::Modal(d) => d.max_abs(range),
         }
     }
 
@@ -94,6 +99,7 @@ where
             HalfDense::Rk45(d) => d.get_hint(t, hint),
             HalfDense::Dop853(d) => d.get_hint(t, hint),
             HalfDense::Chebyshev(d) => d.get_hint(t, hint),
+            HalfDense::Modal(d) => d.get_hint(t, hint),
             HalfDense::Zero => None,
         }
         .unwrap_or_else(|| self.outside.clone())
@@ -301,7 +307,7 @@ where
     pub fn converged(&self) -> bool {
         matches!(
             self.termination,
-            Termination::Converged | Termination::NoiseFloor
+            Termination::Converged | Termination::NoiseFloor | Termination::Linear
         )
     }
 

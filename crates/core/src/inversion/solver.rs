@@ -1,5 +1,6 @@
 //! The dispatcher: [`invert`] builds the [`PicardProblem`], hands it to the method's solver
-//! (the sweeps or the spectral method, with `auto`'s fall-back from one to the other) and
+//! (the exponential convolution for linear zero dynamics, the sweeps or the spectral method,
+//! with `auto`'s fall-back from one to the other) and
 //! assembles the [`StableInverse`] from the solver's halves.
 
 use nalgebra::allocator::Allocator;
@@ -12,7 +13,7 @@ use super::observer::Observer;
 use super::options::{InversionOptions, Method, STIFF};
 use super::problem::PicardProblem;
 use super::solution::StableInverse;
-use super::{spectral, sweeps};
+use super::{linear, spectral, sweeps};
 use crate::reference::Reference;
 use crate::system::NormalForm;
 
@@ -63,6 +64,13 @@ where
             }
         }
         Method::Spectral => spectral::solve(&problem, opts, observer),
+        // PicardProblem::new resolves to Modal only for linear zero dynamics.
+        Method::Modal => match system.linear_zero_dynamics() {
+            Some(lz) => linear::solve(&problem, &lz),
+            None => Err(InversionError::NotLinear {
+                kind: system.kind().to_string(),
+            }),
+        },
         Method::Auto | Method::Exact | Method::Paper => sweeps::solve(&problem, opts, observer),
     }?;
     assemble(&problem, opts, outcome)

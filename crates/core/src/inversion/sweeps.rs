@@ -45,7 +45,7 @@ where
     // residual; depth 0 is the paper's plain Picard iteration `x_{k+1} = g_k`.
     let depth = match problem.method {
         Method::Paper => 0,
-        Method::Auto | Method::Exact | Method::Spectral => opts.anderson,
+        Method::Auto | Method::Exact | Method::Spectral | Method::Modal => opts.anderson,
     };
     // The outputs g_j with their samples on the grid (stable components), newest last.
     let mut mixer: Mixer<(Half<S::Internal>, Vec<f64>)> = Mixer::new(depth);

@@ -187,11 +187,47 @@ pub trait NormalForm: Plant {
         false
     }
 
+    /// The zero dynamics when they are linear in the internal state and the output's jet, as
+    /// for a linear plant: `w' = Q w + R (y, .., y^(r-1)) + b y^(r)`. Then [`Method::Auto`]
+    /// solves them by exponential convolution ([`Method::Modal`]), without iteration. `None`
+    /// (the default) for any other plant.
+    ///
+    /// [`Method::Auto`]: crate::inversion::Method::Auto
+    /// [`Method::Modal`]: crate::inversion::Method::Modal
+    fn linear_zero_dynamics(&self) -> Option<LinearZeroDynamics> {
+        None
+    }
+
     /// The names of the internal states; `w0, w1, ..` unless the implementation knows better.
     fn internal_names(&self) -> Vec<String> {
         (0..self.internal_dim().value())
             .map(|i| format!("w{i}"))
             .collect()
+    }
+}
+
+/// Zero dynamics linear in the internal state and the output's jet (see
+/// [`NormalForm::linear_zero_dynamics`]): `w' = Q w + R (y, .., y^(r-1)) + b y^(r)`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinearZeroDynamics {
+    /// `Q` (`m x m`): its eigenvalues are the zeros.
+    pub q: nalgebra::DMatrix<f64>,
+    /// `R` (`m x r`): the coefficients of `y, .., y^(r-1)`.
+    pub r_xi: nalgebra::DMatrix<f64>,
+    /// `b` (`m`): the coefficient of `y^(r)`.
+    pub b_top: nalgebra::DVector<f64>,
+}
+
+impl LinearZeroDynamics {
+    /// The forcing `f = R (y, .., y^(r-1)) + b y^(r)` of the jet `jet`, written into `f`.
+    pub fn forcing(&self, jet: &Jet, f: &mut nalgebra::DVector<f64>) {
+        let values = jet.as_slice();
+        let r = self.r_xi.ncols();
+        f.copy_from(&self.b_top);
+        *f *= values[r];
+        for k in 0..r {
+            f.axpy(values[k], &self.r_xi.column(k), 1.0);
+        }
     }
 }
 

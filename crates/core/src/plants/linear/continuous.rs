@@ -6,7 +6,7 @@ use nalgebra::{DMatrix, DVector, Dyn, OVector};
 use super::normal_form::LinearNormalForm;
 use super::{LinearError, StateSpace};
 use crate::linalg::split::Eigenvalue;
-use crate::system::{Jet, NormalForm, Plant, Scalar};
+use crate::system::{Jet, LinearZeroDynamics, NormalForm, Plant, Scalar};
 
 /// A continuous-time SISO plant `x' = A x + B u`, `y = C x + D u` in normal form.
 ///
@@ -191,6 +191,14 @@ impl NormalForm for LinearPlant {
 
     fn exact_tails(&self) -> bool {
         true
+    }
+
+    fn linear_zero_dynamics(&self) -> Option<LinearZeroDynamics> {
+        Some(LinearZeroDynamics {
+            q: self.nf.q.clone(),
+            r_xi: self.nf.r_xi.clone(),
+            b_top: self.nf.b_top.clone(),
+        })
     }
 
     fn internal_names(&self) -> Vec<String> {

@@ -13,7 +13,8 @@
 //! the forcing is constant and the solution is exact (rest value plus an exponential).
 //! There is no iteration and no integrator tolerance.
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::allocator::Allocator;
+use nalgebra::{DMatrix, DVector, DefaultAllocator, Dim};
 
 use super::LinearError;
 use crate::linalg::split::Split;
@@ -107,6 +108,18 @@ impl Modal {
             });
         }
         let split = Split::new(q, tol).map_err(LinearError::Split)?;
+        Self::from_split(&split)
+    }
+
+    /// The modal form of an existing split (its blocks, rows and columns as they are, so that
+    /// the modal coordinates are the split's own).
+    ///
+    /// # Errors
+    /// [`LinearError::ZeroAtRest`] when a block cannot be inverted.
+    pub(crate) fn from_split<D: Dim>(split: &Split<D>) -> Result<Self, LinearError>
+    where
+        DefaultAllocator: Allocator<D, D>,
+    {
         let inv = |l: &DMatrix<f64>| {
             if l.is_empty() {
                 return Ok(l.clone());
@@ -132,6 +145,61 @@ impl Modal {
                 .fold(0.0, f64::max),
             slowest: (split.slowest_stable_rate(), split.slowest_unstable_rate()),
         })
+    }
+
+    /// The pieces of a dense output over `[ta, tb]` (sorted edges): the gaps between `ta`,
+    /// `t0`, the `breaks` inside the window, `tf` and `tb` cut into equal pieces of at most
+    /// half the quadrature step ([`Modal::step`] of `shortest`), so that on each piece
+    /// `h |lambda|max <= 1/2`.
+    ///
+    /// # Errors
+    /// The number of pieces, when it exceeds `max` (a zero too fast for the window).
+    pub(crate) fn dense_edges(
+        &self,
+        breaks: &[f64],
+        [ta, tb]: [f64; 2],
+        (t0, tf, shortest): (f64, f64, f64),
+        max: usize,
+    ) -> Result<Vec<f64>, u64> {
+        let h = 0.5 * self.step(shortest.max(0.0));
+        let mut cuts: Vec<f64> = [ta, t0, tf, tb]
+            .into_iter()
+            .chain(breaks.iter().copied())
+            .filter(|t| *t >= ta && *t <= tb)
+            .collect();
+        cuts.sort_by(f64::total_cmp);
+        cuts.dedup();
+        let mut count = 0.0;
+        for w in cuts.windows(2) {
+            count += if h > 0.0 {
+                ((w[1] - w[0]) / h).ceil().max(1.0)
+            } else {
+                1.0
+            };
+        }
+        if !(count <= max as f64) {
+            return Err(if count.is_finite() {
+                count as u64
+            } else {
+                u64::MAX
+            });
+        }
+        let mut edges = Vec::with_capacity(count as usize + 1);
+        for w in cuts.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            let n = if h > 0.0 {
+                ((b - a) / h).ceil().max(1.0) as usize
+            } else {
+                1
+            };
+            for k in 0..n {
+                edges.push(a + (b - a) * k as f64 / n as f64);
+            }
+        }
+        if let Some(last) = cuts.last() {
+            edges.push(*last);
+        }
+        Ok(edges)
     }
 
     /// The quadrature step inside a transition whose shortest moving reference spans
@@ -312,19 +380,43 @@ impl Modal {
     }
 }
 
-/// The matrices of one step of `z' = L z + F` of length `h`: `e^{L h}` and the quadrature
-/// weights `h w_i e^{L h (1 - c_i)}`, kept for the last step length (a uniform grid reuses them).
-struct Stepper {
-    l: DMatrix<f64>,
-    /// The step length's bits (NaN's before the first step), `e^{L h}`, the weights.
+/// The step lengths a [`Stepper`] keeps the matrices of: a uniform grid needs one, a dense
+/// output's Chebyshev-Lobatto sub-steps (symmetric) half their number.
+const CACHED_STEPS: usize = 24;
+
+/// The matrices of one step length `h`: `e^{L h}` and the quadrature weights
+/// `h w_i e^{L h (1 - c_i)}`.
+struct StepMatrices {
     bits: u64,
     e: DMatrix<f64>,
     w: Vec<DMatrix<f64>>,
+}
+
+/// The matrices of the steps of `z' = L z + F`, kept for the last [`CACHED_STEPS`] step
+/// lengths (a uniform grid, or the repeating sub-steps of a dense output, reuse them).
+struct Stepper {
+    l: DMatrix<f64>,
     /// The slowest decay rate of `e^{L t}` (`min |Re lambda|`), 0 when unknown.
     rate: f64,
-    /// The step length and `e^{L h}` of the last step outside a transition.
-    exp_bits: u64,
-    exp_e: DMatrix<f64>,
+    /// Steps inside a transition (exponential and weights), oldest replaced first.
+    full: Vec<StepMatrices>,
+    next_full: usize,
+    /// Steps outside a transition (the exponential alone).
+    exps: Vec<(u64, DMatrix<f64>)>,
+    next_exp: usize,
+}
+
+/// Put `item` into the ring `ring` (at most [`CACHED_STEPS`]) and return its index.
+fn keep<T>(ring: &mut Vec<T>, next: &mut usize, item: T) -> usize {
+    if ring.len() < CACHED_STEPS {
+        ring.push(item);
+        ring.len() - 1
+    } else {
+        let i = *next;
+        ring[i] = item;
+        *next = (i + 1) % CACHED_STEPS;
+        i
+    }
 }
 
 impl Stepper {
@@ -332,31 +424,33 @@ impl Stepper {
         Self {
             l,
             rate: rate.unwrap_or(0.0),
-            bits: f64::NAN.to_bits(),
-            e: DMatrix::zeros(0, 0),
-            w: Vec::new(),
-            exp_bits: f64::NAN.to_bits(),
-            exp_e: DMatrix::zeros(0, 0),
+            full: Vec::new(),
+            next_full: 0,
+            exps: Vec::new(),
+            next_exp: 0,
         }
     }
 
-    /// `e^{L h}`, kept for the last step length outside a transition (a uniform grid reuses
+    /// `e^{L h}`, kept for the last step lengths outside a transition (a uniform grid reuses
     /// it) and shared with [`Stepper::matrices`] for the same step.
     fn exp(&mut self, h: f64, scale: f64) -> &DMatrix<f64> {
-        if same_step(self.bits, h, scale) {
-            return &self.e;
+        if let Some(i) = self.full.iter().position(|m| same_step(m.bits, h, scale)) {
+            return &self.full[i].e;
         }
-        if !same_step(self.exp_bits, h, scale) {
-            // Beyond e^-745 every entry is below the smallest double: zero, without an
-            // exponential of a matrix whose norm would overflow the scaling and squaring.
-            self.exp_e = if h * self.rate > 745.0 {
-                DMatrix::zeros(self.l.nrows(), self.l.ncols())
-            } else {
-                expm(&self.l, h)
-            };
-            self.exp_bits = h.to_bits();
-        }
-        &self.exp_e
+        let i = match self.exps.iter().position(|(b, _)| same_step(*b, h, scale)) {
+            Some(i) => i,
+            None => {
+                // Beyond e^-745 every entry is below the smallest double: zero, without an
+                // exponential of a matrix whose norm would overflow the scaling and squaring.
+                let e = if h * self.rate > 745.0 {
+                    DMatrix::zeros(self.l.nrows(), self.l.ncols())
+                } else {
+                    expm(&self.l, h)
+                };
+                keep(&mut self.exps, &mut self.next_exp, (h.to_bits(), e))
+            }
+        };
+        &self.exps[i].1
     }
 
     fn matrices(
@@ -365,16 +459,26 @@ impl Stepper {
         scale: f64,
         (nodes, weights): (&'static [f64], &'static [f64]),
     ) -> (&DMatrix<f64>, &[DMatrix<f64>]) {
-        if !same_step(self.bits, h, scale) || self.w.len() != nodes.len() {
-            self.e = expm(&self.l, h);
-            self.w = nodes
-                .iter()
-                .zip(weights)
-                .map(|(c, w)| expm(&self.l, h * (1.0 - c)) * (h * w))
-                .collect();
-            self.bits = h.to_bits();
-        }
-        (&self.e, &self.w)
+        let found = self
+            .full
+            .iter()
+            .position(|m| same_step(m.bits, h, scale) && m.w.len() == nodes.len());
+        let i = match found {
+            Some(i) => i,
+            None => {
+                let entry = StepMatrices {
+                    bits: h.to_bits(),
+                    e: expm(&self.l, h),
+                    w: nodes
+                        .iter()
+                        .zip(weights)
+                        .map(|(c, w)| expm(&self.l, h * (1.0 - c)) * (h * w))
+                        .collect(),
+                };
+                keep(&mut self.full, &mut self.next_full, entry)
+            }
+        };
+        (&self.full[i].e, &self.full[i].w)
     }
 }
 
