@@ -583,7 +583,7 @@ fn rk45_and_dop853_sweeps_give_the_same_inverse() {
         assert!(worst < 1e-7, "{method}: max |du_d| = {worst:e}");
         let (e_rk, e_dp) = (rk.replay_max_error.unwrap(), dp.replay_max_error.unwrap());
         match method {
-            Method::Auto | Method::Exact | Method::Spectral => {
+            Method::Auto | Method::Exact | Method::Spectral | Method::Modal => {
                 assert!(e_rk < 1e-9 && e_dp < 1e-9, "{e_rk:e} {e_dp:e}")
             }
             // The paper's approximation error is the method's, not the integrator's.

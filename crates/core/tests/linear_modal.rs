@@ -268,3 +268,23 @@ fn methods_stay_selectable_and_modal_needs_a_linear_plant() {
         other => panic!("expected NotLinear, got {other:?}"),
     }
 }
+
+/// A window given (1 s of padding around a 50 ms move, 4e5 pieces of the fastest zero's
+/// length) is where the results are shown: the convolution's pieces span the transition, its
+/// tails are exact beyond, and `u_d` is the same.
+#[test]
+fn a_padded_window_shows_the_same_inverse() {
+    let plant = LinearPlant::from_tf(&PADE_NUM, &PADE_DEN).expect("plant");
+    let reference = Trajectory::septic(0.0, 0.05, 0.0, 1e-3).expect("septic");
+    let opts = InversionOptions {
+        padding: Some(1.0),
+        ..InversionOptions::default()
+    };
+    let inv = invert(&plant, &reference, &opts, &mut NoObserver).expect("inverse");
+    assert_eq!(inv.output_window, [-1.0, 1.05]);
+    let peak = PADE_TRUTH.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    for (k, want) in PADE_TRUTH.iter().enumerate() {
+        let got = inv.eval(-0.005 + 0.001 * k as f64).expect("u_d").u;
+        assert!((got - want).abs() < 1e-9 * peak, "k = {k}: {got} vs {want}");
+    }
+}

@@ -206,6 +206,16 @@ where
                 kind: system.kind().to_string(),
             });
         }
+        // The exponential convolution's tails are exact wherever its window ends: its pieces
+        // (of length 1 / (2 |s|max)) span the transition with 1 % margins, and a window given
+        // is where the results are shown.
+        let (window, output_window) =
+            if method == Method::Modal && opts.fixed_window(reference).is_some() && tf > t0 {
+                let margin = 0.01 * (tf - t0);
+                ([(t0 - margin).max(ta), (tf + margin).min(tb)], window)
+            } else {
+                (window, output_window)
+            };
         let mut note = note;
         if matches!(method, Method::Exact | Method::Paper) && stiffness > STIFF {
             add_note(&mut note, stiff_note(fastest, tf - t0, SPECTRAL_HINT));

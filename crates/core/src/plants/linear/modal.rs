@@ -177,7 +177,7 @@ impl Modal {
                 1.0
             };
         }
-        if !(count <= max as f64) {
+        if count.is_nan() || count > max as f64 {
             return Err(if count.is_finite() {
                 count as u64
             } else {
