@@ -1,5 +1,7 @@
 //! Criterion benches of the linear plants: a 20-state continuous modal model (relative degree
-//! 2, right-half-plane zeros) and a discrete inverse over 1e5 samples.
+//! 2, right-half-plane zeros), the issue's `(1 - s)/((s+1)(s+2)(s+3))` and the raw double mass,
+//! by the default exponential convolution and (the first two) by the collocation that was the
+//! default before it, and a discrete inverse over 1e5 samples.
 //!
 //! `cargo bench -p stinv --bench linear`
 
@@ -7,7 +9,7 @@ use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::{DMatrix, DVector};
-use stinv::inversion::{invert, InversionOptions, NoObserver};
+use stinv::inversion::{invert, InversionOptions, Method, NoObserver};
 use stinv::plants::linear::mimo::{MimoPlant, MimoStateSpace};
 use stinv::plants::linear::{DiscreteOptions, DiscretePlant, LinearPlant, StateSpace};
 use stinv::reference::Trajectory;
@@ -36,20 +38,60 @@ pub fn modal20() -> LinearPlant {
     LinearPlant::new(ss).expect("valid plant")
 }
 
+/// The raw 27 kg / 700 Hz double mass with a 0.2 ms Padé delay of issue 22 (SI
+/// coefficients, `crates/core/tests/linear_modal.rs`).
+pub fn double_mass() -> LinearPlant {
+    LinearPlant::from_tf(
+        &[
+            -0.05937610115284708,
+            -12463.725611112746,
+            130574866.22641218,
+        ],
+        &[
+            0.018225,
+            183.85315473112686,
+            368583.6861225816,
+            3525521388.1131287,
+            0.0,
+            0.0,
+        ],
+    )
+    .expect("valid plant")
+}
+
 fn benches(c: &mut Criterion) {
     let plant = modal20();
     let traj = Trajectory::septic(1.0, 2.0, 0.0, 1.0).expect("valid");
-    let opts = InversionOptions {
+    // The inverse and its peak input on the 1 ms check grid (what a front end reports); the
+    // default method (auto: the exponential convolution for a linear plant) against the
+    // collocation that was the default before it.
+    let auto = InversionOptions {
         replay: false,
         ..InversionOptions::default()
     };
-    c.bench_function("linear20_exact", |bch| {
-        bch.iter(|| invert(black_box(&plant), &traj, &opts, &mut NoObserver).expect("converges"))
-    });
-
+    let spectral = InversionOptions {
+        method: Method::Spectral,
+        ..auto
+    };
     let g = LinearPlant::from_tf(&[-1.0, 1.0], &[1.0, 6.0, 11.0, 6.0]).expect("valid");
-    c.bench_function("linear_tf3_exact", |bch| {
-        bch.iter(|| invert(black_box(&g), &traj, &opts, &mut NoObserver).expect("converges"))
+    for (name, plant) in [("linear20", &plant), ("linear_tf3", &g)] {
+        for (method, opts) in [("auto_modal", &auto), ("spectral", &spectral)] {
+            c.bench_function(&format!("{name}_{method}"), |bch| {
+                bch.iter(|| {
+                    let inv =
+                        invert(black_box(plant), &traj, opts, &mut NoObserver).expect("inverts");
+                    inv.u_max().expect("samples")
+                })
+            });
+        }
+    }
+    let dm = double_mass();
+    let move_ = Trajectory::septic(0.0, 0.05, 0.0, 1e-3).expect("valid");
+    c.bench_function("double_mass_auto_modal", |bch| {
+        bch.iter(|| {
+            let inv = invert(black_box(&dm), &move_, &auto, &mut NoObserver).expect("inverts");
+            inv.u_max().expect("samples")
+        })
     });
 
     // Discrete: the transition [1, 2] s sampled at dt = 1e-5: 1e5 samples.

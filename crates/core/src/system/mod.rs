@@ -225,8 +225,8 @@ impl LinearZeroDynamics {
         let r = self.r_xi.ncols();
         f.copy_from(&self.b_top);
         *f *= values[r];
-        for k in 0..r {
-            f.axpy(values[k], &self.r_xi.column(k), 1.0);
+        for (k, v) in values[..r].iter().enumerate() {
+            f.axpy(*v, &self.r_xi.column(k), 1.0);
         }
     }
 }
