@@ -499,8 +499,12 @@ impl Diagnose for InversionError {
                 d(Category::Option).named("t", Field::Int(*samples))
             }
             InversionError::CollocationUnresolved { .. } => d(Category::Numerical),
-            InversionError::TooManyPieces { pieces, .. } => {
+            InversionError::TooManyPieces { pieces, .. }
+            | InversionError::TooManyModalPieces { pieces, .. } => {
                 d(Category::Numerical).with("pieces", Field::Float(*pieces))
+            }
+            InversionError::NotLinear { .. } => {
+                d(Category::Option).named("method", Field::Str("modal".to_string()))
             }
             InversionError::Unresolved {
                 pieces, tail, at, ..

@@ -149,6 +149,9 @@ pub fn run(args: &InvertArgs) -> anyhow::Result<()> {
     outln!("method            {}", summary.method);
     match summary.integrator {
         Some(integrator) => outln!("integrator        {integrator}"),
+        None if summary.method == Method::Modal => {
+            outln!("integrator        none (exponential convolution)")
+        }
         None => outln!("integrator        none (Chebyshev collocation)"),
     }
     outln!(
