@@ -264,7 +264,7 @@ fn mesh<R: Reference>(
         .collect();
     let pieces: f64 = counts.iter().sum();
     let unknowns = (pieces * DEGREE as f64 + 1.0) * dim as f64;
-    if !(unknowns <= MAX_UNKNOWNS as f64) {
+    if unknowns.is_nan() || unknowns > MAX_UNKNOWNS as f64 {
         return Err(InversionError::CollocationUnresolved {
             pieces: pieces.min(usize::MAX as f64) as usize,
             unknowns: unknowns.min(usize::MAX as f64) as usize,
