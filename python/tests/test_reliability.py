@@ -178,7 +178,7 @@ def test_a_capped_window_carries_its_note():
     assert r.note == r.window_note
 
 
-def test_a_fast_zero_is_solved_by_collocation_and_stiff_sweeps_say_so():
+def test_a_fast_zero_is_solved_by_the_exponential_convolution_and_stiff_sweeps_say_so():
     # (s - 1e4) / ((s+1)(s+2)(s+3)): the explicit sweeps ran at their stability limit and gave
     # u_d 41 % of its peak off without a word. The truth: u = (1 / (s - a)) w, w = den(s) y_d,
     # for the septic move of 1 over [1, 2]; at t = 1.5, where the jumps of y_d^(4) at 1 and 2
@@ -187,12 +187,14 @@ def test_a_fast_zero_is_solved_by_collocation_and_stiff_sweeps_say_so():
     g = stinv.LinearSystem.from_tf([1.0, -a], [1.0, 6.0, 11.0, 6.0])
     traj = stinv.SepticTrajectory(t0=1.0, tf=2.0, height=1.0)
     r = stinv.stable_inverse(g, traj)
-    assert r.method == "spectral" and r.note is None
+    assert r.method == "modal" and r.note is None  # the linear default since session 14
     s = np.polynomial.Polynomial([0, 0, 0, 0, 35, -84, 70, -20])  # y_d in s = t - 1
     w = s.deriv(3) + 6 * s.deriv(2) + 11 * s.deriv(1) + 6 * s
     truth = -sum(w.deriv(k)(0.5) / a**k for k in range(8)) / a
-    # To 1e-8 of the peak (0.00727; the collocation's error control is at rtol = 1e-8).
+    # To 1e-8 of the peak (0.00727), by the default and by the collocation.
     assert abs(float(r.evaluate(1.5).u_d) - truth) < 1e-8 * r.u_max
+    spectral = stinv.stable_inverse(g, traj, method="spectral")
+    assert abs(float(spectral.evaluate(1.5).u_d) - truth) < 1e-8 * spectral.u_max
     sweeps = stinv.stable_inverse(g, traj, method="exact")
     assert sweeps.method == "exact" and "stiff" in sweeps.note
 
