@@ -8,17 +8,20 @@ cd "$(dirname "$0")/.."
 
 PYTHON="${PYTHON:-python3}"
 VENV="${STINV_VENV:-.venv}"
+START=$SECONDS
+# Each stage's banner carries the seconds since the start, so a CI log shows where the time goes.
+stage() { echo "== [$((SECONDS - START)) s] $*"; }
 
-echo "== cargo fmt --check"
+stage "cargo fmt --check"
 cargo fmt --all -- --check
 
-echo "== cargo test (release: the numerical tests integrate stiff-ish systems)"
+stage "cargo test (release: the numerical tests integrate stiff-ish systems)"
 cargo test --workspace --release
 
-echo "== the CLI binary (the Python tests compare with it)"
+stage "the CLI binary (the Python tests compare with it)"
 cargo build --workspace --release --bins
 
-echo "== examples: the Rust examples and every configuration file in examples/ run"
+stage "examples: the Rust examples and every configuration file in examples/ run"
 cargo run --release --quiet -p stinv --example cartpole > /dev/null
 cargo run --release --quiet -p stinv --example time_invert -- exact auto 2 > /dev/null
 cargo run --release --quiet -p stinv --example time_invert -- exact auto 2 2 - cart-pole > /dev/null
@@ -28,41 +31,43 @@ for config in examples/*.toml; do
     target/release/stinv simulate --config "$config" > /dev/null
 done
 
-echo "== cargo doc (warnings are errors)"
+stage "cargo doc (warnings are errors)"
 RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --release
 
-echo "== cargo clippy"
+stage "cargo clippy"
 cargo clippy --workspace --all-targets --release -- -D warnings
 
-echo "== the solver alone: stinv without its front-end feature compiles neither TOML, JSON nor rayon"
+stage "the solver alone: stinv without its front-end feature compiles neither TOML, JSON nor rayon"
 cargo build --release --quiet -p stinv --no-default-features --lib
 if cargo tree -p stinv --no-default-features -e normal --prefix none | grep -E "^(toml|serde_json|rayon) "; then
     echo "stinv --no-default-features still depends on the crates above" >&2
     exit 1
 fi
 
-echo "== Python: virtual environment $VENV"
+stage "Python: virtual environment $VENV"
 if [ ! -x "$VENV/bin/python" ]; then
     "$PYTHON" -m venv "$VENV"
 fi
 "$VENV/bin/python" -m pip install --quiet --upgrade pip
 "$VENV/bin/python" -m pip install --quiet "maturin>=1.9,<2" numpy scipy pytest pytest-timeout matplotlib "control>=0.10" hypothesis sympy mpmath dask distributed pandas
 
-echo "== Python: build and install the wheel"
+stage "Python: build and install the wheel"
 rm -rf target/wheels
 "$VENV/bin/maturin" build --release --quiet -o target/wheels
 "$VENV/bin/python" -m pip install --quiet --force-reinstall --no-deps target/wheels/stinv-*.whl
 
-echo "== benchmark script smoke test (no timing asserted)"
+stage "benchmark script smoke test (no timing asserted)"
 "$VENV/bin/python" benches/compare_scipy.py --quick > /dev/null
 "$VENV/bin/python" benches/linear_fft.py --quick > /dev/null
 "$VENV/bin/python" benches/mechanical.py --quick > /dev/null
 "$VENV/bin/python" benches/sweep_scaling.py --quick > /dev/null
 
-echo "== documentation site into target/docs (runs every examples/*.py for the gallery)"
+stage "documentation site into target/docs (runs every examples/*.py for the gallery)"
 bash scripts/docs.sh
 
-echo "== pytest"
+stage "pytest"
 # --timeout-method thread: a test stuck inside a Rust call (which no signal interrupts) ends the
 # run with its stack dumped instead of hanging CI.
-"$VENV/bin/python" -m pytest -q --timeout 600 --timeout-method thread python/tests --doctest-modules "$("$VENV/bin/python" -c 'import stinv, os; print(os.path.dirname(stinv.__file__))')"
+"$VENV/bin/python" -m pytest -q --durations=15 --timeout 600 --timeout-method thread python/tests --doctest-modules "$("$VENV/bin/python" -c 'import stinv, os; print(os.path.dirname(stinv.__file__))')"
+
+stage "all tests passed"
