@@ -237,9 +237,14 @@ impl<S: VectorNormalForm, R: Reference> Problem<'_, S, R> {
             .collect();
         let scale = 1.0 + values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let mut last_step = f64::INFINITY;
+        // One band and right-hand side for every iteration (cleared, not reallocated).
+        let mut band = Banded::new(unknowns, (n + 1) * dim + dim, (n + 1) * dim + dim);
+        let mut rhs = vec![0.0; unknowns];
         for iteration in 0..self.max_iterations {
-            let mut band = Banded::new(unknowns, (n + 1) * dim + dim, (n + 1) * dim + dim);
-            let mut rhs = vec![0.0; unknowns];
+            if iteration > 0 {
+                band.data.fill(0.0);
+                rhs.fill(0.0);
+            }
             self.assemble(basis, edges, values, &jets, &mut band, &mut rhs)?;
             let residual = rhs.iter().fold(0.0f64, |m, v| m.max(v.abs()));
             if !residual.is_finite() {
@@ -433,70 +438,62 @@ impl Banded {
         }
     }
 
-    #[inline]
-    fn get(&self, i: usize, j: usize) -> f64 {
-        self.index(i, j).map_or(0.0, |k| self.data[k])
-    }
-
     /// Solve in place by Gaussian elimination with partial pivoting within the band; `false`
-    /// for a zero pivot.
-    #[allow(clippy::needless_range_loop)]
+    /// for a zero pivot. Row `i` stores columns `i - lower ..` contiguously, so the rows an
+    /// elimination step touches are contiguous slices (`axpy`s the compiler vectorises).
     fn solve(&mut self, b: &mut [f64]) -> bool {
-        let n = self.n;
+        let (n, lower, width) = (self.n, self.lower, self.width);
         for col in 0..n {
-            let last = (col + self.lower).min(n - 1);
+            let last = (col + lower).min(n - 1);
+            // (r, j) is at r * width + j + lower - r; every index below stays in row r's band
+            // (r - lower <= col <= j <= right <= r + width - lower - 1).
             let mut piv = col;
-            let mut best = self.get(col, col).abs();
+            let mut best = self.data[col * width + lower].abs();
             for r in col + 1..=last {
-                let v = self.get(r, col).abs();
+                let v = self.data[r * width + col + lower - r].abs();
                 if v > best {
                     best = v;
                     piv = r;
                 }
             }
-            if best.is_nan() || best <= 0.0 || best.is_infinite() {
+            if !(best.is_finite() && best > 0.0) {
                 return false;
             }
-            let right = (col + self.width - self.lower - 1).min(n - 1);
+            let right = (col + width - lower - 1).min(n - 1);
+            let len = right - col + 1;
             if piv != col {
                 for j in col..=right {
-                    let (a, c) = (self.get(col, j), self.get(piv, j));
-                    self.set_exact(col, j, c);
-                    self.set_exact(piv, j, a);
+                    self.data
+                        .swap(col * width + j + lower - col, piv * width + j + lower - piv);
                 }
                 b.swap(col, piv);
             }
-            let p = self.get(col, col);
+            let (head, tail) = self.data.split_at_mut((col + 1) * width);
+            let pivot_row = &head[col * width + lower..col * width + lower + len];
+            let p = pivot_row[0];
             for r in col + 1..=last {
-                let f = self.get(r, col) / p;
+                let start = (r - col - 1) * width + col + lower - r;
+                let row = &mut tail[start..start + len];
+                let f = row[0] / p;
                 if f == 0.0 {
                     continue;
                 }
-                for j in col..=right {
-                    let v = self.get(col, j);
-                    if v != 0.0 {
-                        self.add(r, j, -f * v);
-                    }
+                for (x, y) in row.iter_mut().zip(pivot_row) {
+                    *x -= f * y;
                 }
                 b[r] -= f * b[col];
             }
         }
         for col in (0..n).rev() {
-            let right = (col + self.width - self.lower - 1).min(n - 1);
-            let mut v = b[col];
-            for j in col + 1..=right {
-                v -= self.get(col, j) * b[j];
-            }
-            b[col] = v / self.get(col, col);
+            let right = (col + width - lower - 1).min(n - 1);
+            let row = &self.data[col * width + lower..col * width + lower + right - col + 1];
+            let v = row[1..]
+                .iter()
+                .zip(&b[col + 1..=right])
+                .fold(b[col], |v, (a, x)| v - a * x);
+            b[col] = v / row[0];
         }
         true
-    }
-
-    fn set_exact(&mut self, i: usize, j: usize, v: f64) {
-        match self.index(i, j) {
-            Some(k) => self.data[k] = v,
-            None => debug_assert!(v == 0.0, "band overflow at ({i}, {j})"),
-        }
     }
 }
 
