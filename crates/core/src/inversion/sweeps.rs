@@ -61,14 +61,28 @@ where
     let mut monitor = Monitor::new(Iteration::Sweeps, problem.bound, tol);
     let dim = problem.w0.shape_generic().0;
     let mut unstable = problem.zero_half();
+    // The change before the last one, and whether the last iteration ran at a loosened
+    // tolerance.
+    let mut change_before = f64::INFINITY;
+    let mut last_loose = false;
+    // Set once the continuation stalled: every later iteration runs at full accuracy.
+    let mut stalled = false;
     for iteration in 1..=opts.max_iterations {
         let last_change = monitor.last_change();
+        // A loosened iteration whose change did not halve has reached the noise of its own
+        // tolerance (its absolute part dominates a solution far smaller than 1, say a block
+        // of a receding horizon near rest): loosening further by the change would never
+        // come to full accuracy.
+        if last_loose && last_change >= 0.5 * change_before {
+            stalled = true;
+        }
         // Tolerance continuation: early iterations, whose change is large, need no more accuracy
         // than a thousandth of that change; the last ones run at the requested tolerance, and
         // so does every iteration after a change below the threshold (which, at a tolerance far
-        // below the change, would otherwise never come to full accuracy).
+        // below the change, would otherwise never come to full accuracy) or after a stall.
         // A linear plant (exact tails) is solved by its first iteration: no continuation.
-        let rtol_k = if opts.continuation && !system.exact_tails() && last_change > tol {
+        let rtol_k = if opts.continuation && !system.exact_tails() && last_change > tol && !stalled
+        {
             (1e-3 * last_change / z_scale).clamp(opts.rtol, opts.rtol.max(1e-6))
         } else {
             opts.rtol
@@ -138,13 +152,25 @@ where
         z_scale = scale.max(1e-300);
         // Stagnation: at full accuracy the change stops contracting near the sweeps' own error.
         // Divergence: the change grows from one iteration to the next, twice in a row, while
-        // far above the sweeps' integration error (at most 1e-6 of |z1| even with continuation).
+        // far above the sweeps' integration error (1e-4 of |z1|, and 100 times the absolute
+        // tolerance). The change mixes this iteration's and the last one's errors: where
+        // either ran at a loosened tolerance, its global error (which on oscillatory zero
+        // dynamics far exceeds the local tolerance) is no measure of contraction, and only
+        // the divergence bound applies; the continuation ends at the first loosened
+        // iteration that does not halve the change, so the test resumes two iterations later.
+        let noise = if full_accuracy && !last_loose {
+            (1e-4 * z_scale).max(1e2 * int_opts.atol)
+        } else {
+            f64::INFINITY
+        };
         let thresholds = Thresholds {
             tol,
             full_accuracy,
             floor: 1e3 * tol,
-            noise: 1e-4 * z_scale,
+            noise,
         };
+        change_before = last_change;
+        last_loose = !full_accuracy;
         done = monitor.step(iteration, change, thresholds, total.rhs_evals, observer)?;
         if done.is_some() {
             break;
