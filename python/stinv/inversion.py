@@ -462,7 +462,10 @@ def stable_inverse(
         only (what a finite preview costs; a discrete plant streams through
         :class:`stinv.PreviewInverse`). A nonlinear plant is solved as a receding horizon:
         block by block (``block`` seconds, default ``min(T, 0.05)``), the exact inverse of
-        ``y_d`` known up to the block's start plus ``T``, its unstable part closed there.
+        ``y_d`` known up to the block's start plus ``T``, its unstable part closed there and
+        its stable part carried from the previous block (``past="carried"``, the default, as
+        an online controller holds it; ``past="recomputed"`` solves each block from rest at
+        the window's start instead, at a cost that grows with the block's time).
     progress : callable, optional
         Called after each iteration as ``progress(iteration, change, rhs_evals)`` (with the GIL
         held). An exception it raises stops further calls and is raised by this function once
@@ -532,6 +535,7 @@ def stable_inverse(
     sample_range = _sample_range(t)
     preview = solver_options.pop("preview", None)
     block = solver_options.pop("block", None)
+    past = solver_options.pop("past", None)
     if preview is not None and discrete:
         raise _option_error(
             "preview",
@@ -546,6 +550,12 @@ def stable_inverse(
             "block= (s) is the receding horizon's block of a nonlinear plant with preview=; a linear plant's "
             "preview is exact at every sample",
         )
+    if past is not None and (preview is None or linear is not None):
+        raise _option_error(
+            "past",
+            past,
+            "past= (carried or recomputed) is the receding horizon's stable part of a nonlinear plant with preview=",
+        )
     if discrete and sample_range is not None:
         raise _option_error("t", t, "t= (a sampling range) is for continuous plants: a discrete inverse has one sample per k")
     if discrete:
@@ -559,7 +569,9 @@ def stable_inverse(
     handle = system._system.stable_inverse(traj._arg(), method, solver_options, progress)
     result = StableInverse(handle, system, traj, 1e-3 if dt is None else dt, sample_range)
     if preview is not None and linear is None:
-        return receding_preview(system, result, traj, preview, block, 1e-3 if dt is None else dt, method, solver_options)
+        return receding_preview(
+            system, result, traj, preview, block, 1e-3 if dt is None else dt, method, solver_options, past
+        )
     if preview is not None:
         return previewed_inverse(linear, result, traj, preview)
     return result

@@ -197,11 +197,26 @@ def previewed_inverse(system: LinearSystem, exact: Any, trajectory: Any, preview
 
 
 def receding_preview(
-    system: Any, exact: Any, trajectory: Any, preview: Any, block: Any, dt: float, method: str, options: dict[str, Any]
+    system: Any,
+    exact: Any,
+    trajectory: Any,
+    preview: Any,
+    block: Any,
+    dt: float,
+    method: str,
+    options: dict[str, Any],
+    past: Any = None,
 ) -> PreviewedInverse:
     """The :class:`PreviewedInverse` of a nonlinear plant by the core's receding horizon
     (called by :func:`stinv.stable_inverse` with ``preview=``): blocks of ``block`` seconds
-    (default ``min(preview, 0.05)``), sampled every ``dt``."""
+    (default ``min(preview, 0.05)``), sampled every ``dt``, the stable part ``past``
+    (``"carried"`` from block to block, the default, or ``"recomputed"`` from the past)."""
+    if past is None:
+        past = "carried"
+    if past not in ("carried", "recomputed"):
+        err = ParameterError(f"past = {past!r} must be 'carried' or 'recomputed'")
+        err.name, err.value = "past", past
+        raise err
     if isinstance(preview, (bool, str, bytes)) or not isinstance(preview, (int, float, np.floating, np.integer)):
         raise _preview_error(preview, "must be a number of seconds")
     T = float(preview)
@@ -213,6 +228,6 @@ def receding_preview(
         raise err
     block = float(block)
     per_block = max(1, round(block / dt)) if np.isfinite(block) and block > 0 else 1
-    samples = _core.receding_horizon(system._system, trajectory._arg(), T, block, per_block, method, options)
+    samples = _core.receding_horizon(system._system, trajectory._arg(), T, block, per_block, method, options, past)
     samples["block"] = block
     return PreviewedInverse(T, exact, samples)

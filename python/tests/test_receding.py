@@ -38,3 +38,20 @@ def test_bad_previews_and_blocks_raise_naming_them():
     with pytest.raises(stinv.OptionError) as e:
         stinv.stable_inverse(CART_POLE, traj, block=0.1)  # no preview
     assert e.value.name == "block"
+
+
+def test_the_stable_part_carried_and_recomputed_agree_to_what_the_preview_costs():
+    # The stable part carried from block to block saw the previous block's horizon, one block
+    # shorter: the inputs differ from the recomputed ones by far less than the preview's own
+    # error, and on a preview covering the move both equal the exact inverse.
+    traj = stinv.SepticTrajectory(t0=1.0, tf=2.0, height=0.5)
+    carried = stinv.stable_inverse(CART_POLE, traj, preview=0.5, block=0.05)
+    recomputed = stinv.stable_inverse(CART_POLE, traj, preview=0.5, block=0.05, past="recomputed")
+    gap = np.abs(carried.u_d - recomputed.u_d).max()
+    assert 0.0 < gap < 0.1 * recomputed.max_error
+    with pytest.raises(stinv.ParameterError) as e:
+        stinv.stable_inverse(CART_POLE, traj, preview=0.5, past="forgotten")
+    assert e.value.name == "past"
+    with pytest.raises(stinv.OptionError) as e:
+        stinv.stable_inverse(CART_POLE, traj, past="carried")  # no preview
+    assert e.value.name == "past"

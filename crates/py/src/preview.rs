@@ -139,9 +139,10 @@ pub fn continuous_preview<'py>(
 /// The receding-horizon preview inverse of any continuous plant
 /// ([`stinv::preview::receding_horizon`]): a dict with `t`, `y_d`, `u_d` (each block's input
 /// from `y_d` known up to the block's start plus `preview`), `u_exact`, `max_error` and
-/// `inversions`. Runs with the GIL released.
+/// `inversions`; `past` is `"carried"` (the stable part from block to block) or
+/// `"recomputed"` (from the known past). Runs with the GIL released.
 #[pyfunction]
-#[pyo3(signature = (system, trajectory, preview, block, samples_per_block, method, options=None))]
+#[pyo3(signature = (system, trajectory, preview, block, samples_per_block, method, options=None, past="carried"))]
 #[allow(clippy::too_many_arguments)]
 pub fn receding_horizon<'py>(
     py: Python<'py>,
@@ -152,12 +153,22 @@ pub fn receding_horizon<'py>(
     samples_per_block: usize,
     method: &str,
     options: Option<&Bound<'py, pyo3::types::PyDict>>,
+    past: &str,
 ) -> Result<Bound<'py, pyo3::types::PyDict>> {
+    let past = match past {
+        "carried" => stinv::preview::Past::Carried,
+        "recomputed" => stinv::preview::Past::Recomputed,
+        other => {
+            return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                "past = {other:?}: expected \"carried\" or \"recomputed\""
+            )))
+        }
+    };
     let traj = convert::trajectory_arg(trajectory)?;
     let opts = convert::inversion_options(method, options)?;
     let inner = std::sync::Arc::clone(&system.inner);
     let r = py
-        .detach(|| inner.receding_horizon(&traj, preview, block, samples_per_block, &opts))
+        .detach(|| inner.receding_horizon(&traj, preview, block, samples_per_block, &opts, past))
         .map_err(err)?;
     let d = pyo3::types::PyDict::new(py);
     let max_error = r.max_error();

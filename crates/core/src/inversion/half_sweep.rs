@@ -313,7 +313,15 @@ where
         let mut z_init = OVector::<f64, S::Internal>::zeros_generic(self.w0.shape_generic().0, U1);
         let mut outside = z_init.clone();
         let (from, to) = match part {
-            Part::Stable => (fwd_from, fwd_to),
+            Part::Stable => {
+                // z1 = 0 at the start (the rest before the move), or the stable part given.
+                if let Some(z1) = &self.start {
+                    for i in 0..ns {
+                        z_init[i] = z1[i];
+                    }
+                }
+                (fwd_from, fwd_to)
+            }
             Part::Unstable => {
                 match &self.end_map {
                     Some((k, k0)) => {

@@ -65,10 +65,23 @@ where
     /// Where results are shown by default: the window, or for exact tails the transition
     /// padded until the tails have decayed to `tail_tol`.
     pub(crate) output_window: [f64; 2],
+    /// The stable part at the window's start (`None`: zero, the rest before the move).
+    pub(crate) start: Option<DVector<f64>>,
     pub(crate) bound: f64,
     pub(crate) tol: f64,
     pub(crate) small: f64,
     base: Options,
+}
+
+/// A stable part given at the window's start instead of the rest: `z1(time) = z1` in the
+/// split coordinates at the start output (the receding horizon carries it from one block to
+/// the next, [`receding_horizon`](crate::preview::receding_horizon)).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Start {
+    /// The window's start (s), which may lie inside the transition.
+    pub(crate) time: f64,
+    /// The stable coordinates `z1` there (`n_stable` of them).
+    pub(crate) z1: DVector<f64>,
 }
 
 /// The smallest nonzero move the tolerances are scaled to.
@@ -107,7 +120,53 @@ where
         reference: &'a R,
         opts: &InversionOptions,
     ) -> Result<Self, InversionError> {
+        Self::with_start(system, reference, opts, None)
+    }
+
+    /// [`new`](Self::new) with the stable part given at the window's start (`start.time`,
+    /// which replaces the start of `opts.window` and may lie inside the transition) instead
+    /// of zero. The window's end must be given (`opts.window`).
+    ///
+    /// # Errors
+    /// As [`new`](Self::new); [`InversionError::InvalidOption`] for a start without a window
+    /// end, a start time not finite or not before the window's end, a `z1` of the wrong size
+    /// or not finite, or the paper's method (whose stable sweep starts at `t0`).
+    pub(crate) fn with_start(
+        system: &'a S,
+        reference: &'a R,
+        opts: &InversionOptions,
+        start: Option<Start>,
+    ) -> Result<Self, InversionError> {
         opts.validate()?;
+        let bad_start = |value: f64, reason: &'static str| InversionError::InvalidOption {
+            name: "start",
+            value,
+            reason,
+        };
+        let opts = &match (&start, opts.window) {
+            (None, _) => *opts,
+            (Some(_), None) => {
+                return Err(bad_start(
+                    f64::NAN,
+                    "a stable part given at the start needs the window's end",
+                ))
+            }
+            (Some(s), Some([_, tb])) => {
+                if !(s.time.is_finite() && s.time < tb) {
+                    return Err(bad_start(
+                        s.time,
+                        "the start must be finite and before the window's end",
+                    ));
+                }
+                // The window is checked against the transition as if it started at its own
+                // start; the given stable part then moves the start (below).
+                let (t0, _) = reference.transition();
+                InversionOptions {
+                    window: Some([s.time.min(t0), tb]),
+                    ..*opts
+                }
+            }
+        };
         let order = system.relative_degree();
         if order > MAX_ORDER {
             return Err(InversionError::RelativeDegree {
@@ -216,6 +275,35 @@ where
             } else {
                 (window, output_window)
             };
+        let (window, output_window, start) = match start {
+            None => (window, output_window, None),
+            Some(s) => {
+                match method {
+                    Method::Paper => {
+                        return Err(bad_start(
+                            s.time,
+                            "the paper's method starts its stable sweep at t0: use exact, spectral or auto",
+                        ))
+                    }
+                    // Linear zero dynamics: the stable part at any time is the causal
+                    // convolution of the past, which the whole window computes exactly.
+                    Method::Modal => {
+                        return Err(bad_start(
+                            s.time,
+                            "the exponential convolution solves the whole window (no carried stable part)",
+                        ))
+                    }
+                    Method::Auto | Method::Exact | Method::Spectral => {}
+                }
+                if s.z1.len() != ns || s.z1.iter().any(|v| !v.is_finite()) {
+                    return Err(bad_start(
+                        s.z1.len() as f64,
+                        "z1 must hold one finite value per stable coordinate",
+                    ));
+                }
+                ([s.time, window[1]], [s.time, output_window[1]], Some(s.z1))
+            }
+        };
         let mut note = note;
         if matches!(method, Method::Exact | Method::Paper) && stiffness > STIFF {
             add_note(&mut note, stiff_note(fastest, tf - t0, SPECTRAL_HINT));
@@ -256,6 +344,7 @@ where
             window,
             note,
             output_window,
+            start,
             // A linear plant's zero dynamics are linear: its sweeps and its collocation solve
             // cannot diverge, and the size of its internal state (in the user's units, not
             // the output's) says nothing about a failure.

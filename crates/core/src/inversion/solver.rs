@@ -11,7 +11,7 @@ use super::error::InversionError;
 use super::note::{add_note, stiff_note};
 use super::observer::Observer;
 use super::options::{InversionOptions, Method, STIFF};
-use super::problem::PicardProblem;
+use super::problem::{PicardProblem, Start};
 use super::solution::StableInverse;
 use super::{linear, spectral, sweeps};
 use crate::reference::Reference;
@@ -41,7 +41,30 @@ where
         + Allocator<S::Internal>
         + Allocator<S::Internal, S::Internal>,
 {
-    let mut problem = PicardProblem::new(system, reference, opts)?;
+    invert_from(system, reference, opts, None, observer)
+}
+
+/// [`invert`] with the stable part given at the window's start ([`Start`]; `None`: zero,
+/// the rest before the move).
+///
+/// # Errors
+/// As [`invert`] and [`PicardProblem::with_start`].
+pub(crate) fn invert_from<S, R>(
+    system: &S,
+    reference: &R,
+    opts: &InversionOptions,
+    start: Option<Start>,
+    observer: &mut dyn Observer,
+) -> Result<StableInverse<S, R>, InversionError>
+where
+    S: NormalForm + Clone,
+    R: Reference + Clone,
+    DefaultAllocator: Allocator<S::State>
+        + Allocator<S::State, S::State>
+        + Allocator<S::Internal>
+        + Allocator<S::Internal, S::Internal>,
+{
+    let mut problem = PicardProblem::with_start(system, reference, opts, start)?;
     let outcome = match problem.method {
         // `Auto` chose collocation; where its mesh would be too large (a sampled reference with
         // more breakpoints than MAX_PIECES) or, for a nonlinear plant, its linearised iteration

@@ -23,7 +23,8 @@
 //!   cost of a preview of `T` seconds can be seen (it decays like `e^{-sigma T}`).
 //! * [`receding_horizon`]: offline, for any plant in normal form (nonlinear included), the
 //!   exact inverse of `y_d` known up to `t + T`, block by block, its unstable part closed at
-//!   the horizon, beside the exact stable inverse's.
+//!   the horizon, the stable part carried from block to block, beside the exact stable
+//!   inverse's.
 
 mod continuous;
 mod horizon;
@@ -32,7 +33,7 @@ mod stream;
 
 pub use continuous::{continuous_preview, ContinuousPreview, MAX_STEPS, MAX_TIMES};
 pub use horizon::preview_for_tolerance;
-pub use receding::{receding_horizon, RecedingHorizon, MAX_BLOCKS};
+pub use receding::{receding_horizon, receding_horizon_with, Past, RecedingHorizon, MAX_BLOCKS};
 pub use stream::{PreviewInverse, MAX_PREVIEW};
 
 use crate::inversion::InversionError;

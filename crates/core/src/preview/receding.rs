@@ -3,10 +3,12 @@
 //! part closed at the horizon.
 
 use nalgebra::allocator::Allocator;
-use nalgebra::DefaultAllocator;
+use nalgebra::{DVector, DefaultAllocator};
 
 use super::PreviewError;
-use crate::inversion::{invert, InversionError, InversionOptions, NoObserver};
+use crate::inversion::{
+    invert, invert_from, EvalHint, InversionError, InversionOptions, Method, NoObserver, Start,
+};
 use crate::reference::Reference;
 use crate::system::{Jet, NormalForm, SystemError};
 
@@ -112,12 +114,12 @@ impl<R: Reference + ?Sized> Reference for Known<'_, R> {
 /// blocks, `[t_a + k block, t_a + (k + 1) block)` up to `t_b`. For the block starting at `t_k`
 /// the reference is known on `(-inf, t_k + T]`: the exact solver
 /// ([`invert`], `options`' method) solves the boundary value problem on the window
-/// `[t_w, t_k + T]` (`t_w` the exact inverse's window start), the stable part from rest at
-/// `t_w` (so the stable part at `t_k` is the
-/// one the known past drives; it is computed again from the past rather than carried as a
-/// state, which is the same thing for a linear plant) and the unstable part closed at the
-/// horizon `t_k + T` (its coordinates relative to the rest at `y_d(t_k + T)`, in the
-/// linearisation there, are zero: the reference held beyond). The inputs at
+/// `[t_k, t_k + T]`, the stable part starting from the one the previous block computed at
+/// `t_k` (carried, as an online controller would: [`Past::Carried`]; the first block that
+/// sees the move starts from rest at the exact inverse's window start `t_w`; see
+/// [`receding_horizon_with`] to recompute it from the past instead) and the unstable part
+/// closed at the horizon `t_k + T` (its coordinates relative to the rest at `y_d(t_k + T)`,
+/// in the linearisation there, are zero: the reference held beyond). The inputs at
 /// `samples_per_block` equally spaced times of the block are taken from that solution. A block
 /// whose horizon ends before the move starts knows only the rest: its input is the rest input.
 /// Once the horizon passes the end of the move the blocks equal the exact inverse up to the
@@ -140,6 +142,61 @@ pub fn receding_horizon<S, R>(
     block: f64,
     samples_per_block: usize,
     options: &InversionOptions,
+) -> Result<RecedingHorizon, PreviewError>
+where
+    S: NormalForm + Clone,
+    R: Reference + Clone,
+    DefaultAllocator: Allocator<S::State>
+        + Allocator<S::State, S::State>
+        + Allocator<S::Internal>
+        + Allocator<S::Internal, S::Internal>,
+{
+    receding_horizon_with(
+        system,
+        reference,
+        preview,
+        block,
+        samples_per_block,
+        options,
+        Past::Carried,
+    )
+}
+
+/// How a block of the receding horizon knows the stable part at its start.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Past {
+    /// Carried from the previous block, as an online controller holds it: the block solves on
+    /// `[t_k, t_k + T]` only, from the previous block's stable part at `t_k`, so a block costs
+    /// the same wherever it lies. The default.
+    #[default]
+    Carried,
+    /// Recomputed from the known past: the block solves on `[t_w, t_k + T]` from rest at the
+    /// window's start `t_w`, so its stable part at `t_k` is the one the whole known past drives
+    /// with the unstable part closed at this block's horizon (a block costs more the later it
+    /// lies).
+    Recomputed,
+}
+
+/// [`receding_horizon`] with the stable part at each block's start carried or recomputed
+/// ([`Past`]).
+///
+/// A carried stable part needs a solver that starts from a given stable part: the exact
+/// sweeps or the spectral collocation (`auto`, `exact`, `spectral`). With the paper's method
+/// (whose stable sweep starts at `t0`) and for linear zero dynamics solved by exponential
+/// convolution (`modal`, where the stable part at `t_k` is the causal convolution of the past
+/// and does not depend on the horizon: carried and recomputed are the same numbers), each
+/// block is recomputed.
+///
+/// # Errors
+/// As [`receding_horizon`].
+pub fn receding_horizon_with<S, R>(
+    system: &S,
+    reference: &R,
+    preview: f64,
+    block: f64,
+    samples_per_block: usize,
+    options: &InversionOptions,
+    past: Past,
 ) -> Result<RecedingHorizon, PreviewError>
 where
     S: NormalForm + Clone,
@@ -200,6 +257,9 @@ where
         inversions: 0,
     };
     let step = block / samples_per_block as f64;
+    let carry = past == Past::Carried && !matches!(exact.method, Method::Modal | Method::Paper);
+    // The stable part at the next block's start, once a block has been inverted.
+    let mut carried: Option<Start> = None;
     for k in 0..count {
         let start = first + k as f64 * block;
         let horizon = start + preview;
@@ -216,15 +276,24 @@ where
                 inner: reference,
                 horizon,
             };
+            let given = carried.take();
             let opts = InversionOptions {
-                window: Some([ta, horizon]),
+                window: Some([given.as_ref().map_or(ta, |g| g.time), horizon]),
                 padding: None,
                 ..*options
             };
-            let sol = invert(system, &known, &opts, &mut NoObserver)?;
+            let sol = invert_from(system, &known, &opts, given, &mut NoObserver)?;
             out.inversions += 1;
             for p in sol.points_at(&times)? {
                 out.u.push(p.u);
+            }
+            if carry && k + 1 < count {
+                let next = first + (k + 1) as f64 * block;
+                let z = sol.z_hint(next, &mut EvalHint::default());
+                carried = Some(Start {
+                    time: next,
+                    z1: DVector::from_fn(sol.n_stable, |i, _| z[i]),
+                });
             }
         }
         out.y_d.extend(times.iter().map(|&t| reference.y(t)));

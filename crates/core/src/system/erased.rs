@@ -117,8 +117,8 @@ pub trait DynSystem: Debug + Send + Sync + 'static {
         opts: &InversionOptions,
         observer: &mut dyn Observer,
     ) -> Result<Arc<dyn DynInverse>, InversionError>;
-    /// The receding-horizon preview inverse of `reference`
-    /// ([`receding_horizon`](crate::preview::receding_horizon)).
+    /// The receding-horizon preview inverse of `reference`, its stable part carried from block
+    /// to block or recomputed ([`receding_horizon_with`](crate::preview::receding_horizon_with)).
     ///
     /// # Errors
     /// As [`receding_horizon`](crate::preview::receding_horizon).
@@ -129,6 +129,7 @@ pub trait DynSystem: Debug + Send + Sync + 'static {
         block: f64,
         samples_per_block: usize,
         opts: &InversionOptions,
+        past: crate::preview::Past,
     ) -> Result<crate::preview::RecedingHorizon, crate::preview::PreviewError>;
     /// A closed-loop run of `plant` (of the same type as `self`, the model) with one of the
     /// generic controllers ([`run_closed_loop`]).
@@ -255,8 +256,17 @@ where
         block: f64,
         samples_per_block: usize,
         opts: &InversionOptions,
+        past: crate::preview::Past,
     ) -> Result<crate::preview::RecedingHorizon, crate::preview::PreviewError> {
-        crate::preview::receding_horizon(self, reference, preview, block, samples_per_block, opts)
+        crate::preview::receding_horizon_with(
+            self,
+            reference,
+            preview,
+            block,
+            samples_per_block,
+            opts,
+            past,
+        )
     }
     fn invert(
         &self,

@@ -87,6 +87,8 @@ pub(super) struct Collocation {
     lam_u: DMatrix<f64>,
     /// `z2(t_end) = K z1(t_end) + k0`.
     end: (DMatrix<f64>, DVector<f64>),
+    /// `z1(t_start)` (zero: the rest before the move).
+    start: Vec<f64>,
     solvers: Vec<PieceSolver>,
     /// The index into `solvers` of each piece.
     piece_solver: Vec<usize>,
@@ -94,13 +96,15 @@ pub(super) struct Collocation {
 
 impl Collocation {
     /// The problem on `mesh` with `ns` stable coordinates, the blocks `lam_s`, `lam_u` of `L`
-    /// and the end condition `end = (K, k0)`, factored.
+    /// and the end condition `end = (K, k0)`, factored; the stable part starts at `start`
+    /// (`None`: zero).
     pub(super) fn new(
         mesh: Mesh,
         ns: usize,
         lam_s: DMatrix<f64>,
         lam_u: DMatrix<f64>,
         end: (DMatrix<f64>, DVector<f64>),
+        start: Option<&DVector<f64>>,
     ) -> Self {
         let mut run = Self {
             mesh,
@@ -109,6 +113,7 @@ impl Collocation {
             lam_s,
             lam_u,
             end,
+            start: start.map_or_else(|| vec![0.0; ns], |z| z.iter().copied().collect()),
             solvers: Vec::new(),
             piece_solver: Vec::new(),
         };
@@ -193,9 +198,9 @@ impl Collocation {
         let n1 = n + 1;
         let pieces = self.mesh.pieces();
         let at = |k: usize, j: usize, i: usize| (k * n1 + j) * nw + i;
-        // The stable part, forward from z1(t_start) = 0.
+        // The stable part, forward from z1(t_start) (zero, or the start given).
         if ns > 0 {
-            let mut v0 = vec![0.0; ns];
+            let mut v0 = self.start.clone();
             for k in 0..pieces {
                 let solver = self.solver(k);
                 let scale = 2.0 / solver.length;

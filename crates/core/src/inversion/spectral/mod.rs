@@ -223,6 +223,7 @@ where
                 split.stable_block(),
                 split.unstable_block(),
                 end,
+                problem.start.as_ref(),
             ),
         })
     }
