@@ -38,7 +38,8 @@ stage "cargo clippy"
 cargo clippy --workspace --all-targets --release -- -D warnings
 
 stage "the solver alone: stinv without its front-end feature compiles neither TOML, JSON nor rayon"
-cargo build --release --quiet -p stinv --no-default-features --lib
+# `cargo check`: whether it compiles is the question, no code needs generating.
+cargo check --release --quiet -p stinv --no-default-features --lib
 if cargo tree -p stinv --no-default-features -e normal --prefix none | grep -E "^(toml|serde_json|rayon) "; then
     echo "stinv --no-default-features still depends on the crates above" >&2
     exit 1

@@ -58,7 +58,7 @@ def test_trials_equal_the_command_lines_csv(learned, tmp_path):
 def test_linear_model_equal_to_plant_is_exact_at_trial_0():
     # G = (1 - s) / ((s+1)(s+2)(s+3)), model = plant (a linear table takes no [plant]
     # overrides): the nominal stable inverse is exact, open loop, up to the integration.
-    # (The gain-mismatch rate |1 - k| is tested in the core, crates/core/tests/learn.rs.)
+    # (The gain-mismatch rate |1 - k| is tested in the core, crates/core/tests/integration/learn.rs.)
     model = {"kind": "linear", "num": [-1.0, 1.0], "den": [1.0, 6.0, 11.0, 6.0]}
     traj = stinv.SepticTrajectory(1.0, 3.0, start=0.0, height=1.0)
     r = stinv.learn(model, traj, trials=1, tol=0.0, feedback=False)

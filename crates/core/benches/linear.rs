@@ -39,7 +39,7 @@ pub fn modal20() -> LinearPlant {
 }
 
 /// The raw 27 kg / 700 Hz double mass with a 0.2 ms Padé delay of issue 22 (SI
-/// coefficients, `crates/core/tests/linear_modal.rs`).
+/// coefficients, `crates/core/tests/integration/linear_modal.rs`).
 pub fn double_mass() -> LinearPlant {
     LinearPlant::from_tf(
         &[

@@ -12,11 +12,11 @@ use stinv::scenario::{system_from_config, DiscreteScenario, Role};
 use stinv::Config;
 
 const EXAMPLES: &[&str] = &[
-    include_str!("../../../examples/cartpole.toml"),
-    include_str!("../../../examples/cartpole_samples.toml"),
-    include_str!("../../../examples/linear_tf.toml"),
-    include_str!("../../../examples/two_mass.toml"),
-    include_str!("../../../examples/discrete.toml"),
+    include_str!("../../../../examples/cartpole.toml"),
+    include_str!("../../../../examples/cartpole_samples.toml"),
+    include_str!("../../../../examples/linear_tf.toml"),
+    include_str!("../../../../examples/two_mass.toml"),
+    include_str!("../../../../examples/discrete.toml"),
 ];
 
 /// Replacement tokens a hostile user might type.

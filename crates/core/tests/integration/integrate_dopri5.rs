@@ -10,8 +10,7 @@ use stinv::integrate::{
     Stats,
 };
 
-mod common;
-use common::until;
+use crate::common::until;
 
 type V1 = SVector<f64, 1>;
 type V2 = SVector<f64, 2>;
