@@ -140,6 +140,8 @@ fn a_users_plant_runs_in_a_scenario_as_the_typed_closed_loop() {
         feedback: &feedback,
         options: &opts,
         inverse: None,
+        record: true,
+        table: None,
     };
     let gains = feedback.build(&model, &reference).unwrap();
     let typed = run_closed_loop(&model, &truth, Box::new(gains), &setup, &mut NoObserver).unwrap();

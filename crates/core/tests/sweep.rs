@@ -657,3 +657,125 @@ fn splitmix64_reference_values() {
     let c = SplitMix64::for_variant(2, 0).next_u64();
     assert!(a != b && a != c && b != c);
 }
+
+#[test]
+fn a_row_is_exactly_the_recorded_simulate() {
+    // The sweep shares the run's options and the LQR design (computed once on the nominal
+    // model) and keeps no record of the output grid: the metrics are those of `simulate` with
+    // every vector kept and the design made per run, bit for bit.
+    let sweep = Sweep::new(cart_pole(), false).unwrap();
+    let grid = Grid::new(vec![("m_p".into(), vec![0.095, 0.12])]).unwrap();
+    let result = sweep.run(&grid.variants(), &NoSweepObserver).unwrap();
+    for row in &result.rows {
+        let truth = simulate_with(&[("m_p", row.values[0])]);
+        assert_eq!(row.metrics, truth, "variant {}", row.index);
+    }
+    // The same with gains given (no LQR).
+    let text = format!("{CART_POLE}[controller]\ngains = [-2.0, 30.0, -3.0, 5.0]\n");
+    let sweep = Sweep::new(Config::from_toml_str(&text).unwrap(), false).unwrap();
+    let result = sweep.run(&grid.variants(), &NoSweepObserver).unwrap();
+    for row in &result.rows {
+        let mut cfg = Config::from_toml_str(&text).unwrap();
+        cfg.plant.parameters.insert("m_p".into(), row.values[0]);
+        let truth = Scenario::from_config(&cfg).unwrap().run().unwrap().sim;
+        assert!(!truth.t.is_empty(), "simulate keeps its record");
+        assert_eq!(row.metrics, truth.metrics, "variant {}", row.index);
+    }
+}
+
+#[test]
+fn what_every_variant_shares_stops_the_sweep_before_any_run() {
+    // Gains, LQR weights and an initial state of the wrong length for the 4-state cart-pole
+    // would fail every variant alike: the sweep refuses them at once, naming the lengths
+    // (not 1,000 failed rows).
+    for (extra, got) in [
+        ("[controller]\ngains = [1.0, 2.0]\n", "2"),
+        ("[controller.lqr]\nq = [1.0, 1.0, 1.0]\n", "3"),
+        ("[simulation]\nx0 = [0.0, 0.0, 0.0, 0.0, 0.0]\n", "5"),
+    ] {
+        let cfg = Config::from_toml_str(&format!("{CART_POLE}{extra}")).unwrap();
+        for reinvert in [false, true] {
+            let e = Sweep::new(cfg.clone(), reinvert).unwrap_err();
+            assert!(matches!(e, SweepError::Setup(_)), "{extra}: {e}");
+            let text = e.to_string();
+            assert!(
+                text.contains("every variant") && text.contains(got) && text.contains('4'),
+                "{extra}: {text}"
+            );
+        }
+    }
+    // A bad value of one variant stays that variant's failed row.
+    let sweep = Sweep::new(cart_pole(), false).unwrap();
+    let grid = Grid::new(vec![("l".into(), vec![0.5, -0.5])]).unwrap();
+    let r = sweep.run(&grid.variants(), &NoSweepObserver).unwrap();
+    assert_eq!(r.rows[0].status, RowStatus::Ok);
+    assert_eq!(r.rows[1].status, RowStatus::Failed);
+    assert!(
+        r.rows[1].message.contains("l = -0.5"),
+        "{}",
+        r.rows[1].message
+    );
+}
+
+#[test]
+fn a_vanishing_leading_denominator_coefficient_is_a_failed_row() {
+    // den = [0, 6, 11, 6] would be built as a second-order plant (the leading zero dropped):
+    // not a variant of the third-order model. Its row fails naming den[0] and both orders; a
+    // small non-zero den[0] keeps the order and runs.
+    let cfg = Config::from_toml_str(LINEAR_OPEN_LOOP).unwrap();
+    for reinvert in [false, true] {
+        let sweep = Sweep::new(cfg.clone(), reinvert).unwrap();
+        let set = Grid::new(vec![("den[0]".into(), vec![0.0, 1.0, 1.05])])
+            .unwrap()
+            .variants();
+        let r = sweep.run(&set, &NoSweepObserver).unwrap();
+        assert_eq!(r.rows[0].status, RowStatus::Failed, "{:?}", r.rows[0]);
+        let m = &r.rows[0].message;
+        assert!(
+            m.contains("den[0] = 0") && m.contains("order 2, not 3"),
+            "{m}"
+        );
+        assert!(r.rows[0].metrics.max_abs_error.is_nan());
+        assert_eq!(r.rows[1].status, RowStatus::Ok);
+        assert_eq!(r.rows[2].status, RowStatus::Ok);
+        let e = sweep.check(&set).unwrap_err();
+        assert!(matches!(e, SweepError::Order { index: 0, .. }), "{e}");
+    }
+}
+
+#[test]
+fn the_shared_table_holds_the_inverse_values_at_the_grid_times_only() {
+    // The sweep samples the nominal inverse once at the output grid and every run reads the
+    // table there: the numbers must be the inverse's own at those times (here evaluated
+    // apart, every 97th time, with another cursor), and no value anywhere else (the runs
+    // evaluate the inverse between the grid times). End to end, a row is the recorded
+    // `simulate` bit for bit (`a_row_is_exactly_the_recorded_simulate`).
+    use stinv::inversion::{uniform_grid, NoObserver};
+    use stinv::simulate::FeedforwardTable;
+    let scenario = Scenario::from_config(&cart_pole()).unwrap();
+    let inv = scenario
+        .model
+        .invert(&scenario.trajectory, &scenario.solver, &mut NoObserver)
+        .unwrap();
+    let opts = scenario.sim_options().unwrap();
+    let grid = uniform_grid(opts.t_start, opts.t_end, opts.dt).unwrap();
+    let table = FeedforwardTable::sample(inv.as_ref(), &grid).unwrap();
+    assert_eq!(table.times(), &grid[..]);
+    assert_eq!(table.states(), 4);
+    let mut seen = 0;
+    inv.visit_rows(&mut grid.iter().copied().step_by(97), &mut |row| {
+        let (x, u) = table.lookup(row.t).unwrap();
+        assert_eq!(x, &row.x[..], "t = {}", row.t);
+        assert_eq!(u, row.u, "t = {}", row.t);
+        seen += 1;
+        ControlFlow::Continue(())
+    })
+    .unwrap();
+    assert_eq!(seen, grid.len().div_ceil(97));
+    assert!(table.lookup(grid[10] + 0.25 * opts.dt).is_none());
+    assert!(table.lookup(grid[0] - 1.0).is_none());
+    assert!(table.lookup(f64::NAN).is_none());
+    // Times out of order are refused, naming the first one.
+    let e = FeedforwardTable::sample(inv.as_ref(), &[1.0, 0.5]).unwrap_err();
+    assert!(e.to_string().contains("0.5"), "{e}");
+}

@@ -25,8 +25,8 @@ use crate::plants::robot::IoLinearization;
 use crate::reference::Trajectory;
 pub use crate::simulate::RunRecord;
 use crate::simulate::{
-    run_closed_loop, simulate_observed, ClosedLoop, ClosedLoopRun, FeedbackSpec, SimOptions,
-    SimulationError,
+    run_closed_loop, simulate_recorded, ClosedLoop, ClosedLoopRun, FeedbackSpec, FeedforwardTable,
+    SimOptions, SimulationError,
 };
 pub use crate::system::{DynInverse, DynSystem, Row, SampleGrid};
 
@@ -124,21 +124,55 @@ impl Scenario {
         inverse: Option<&Arc<dyn DynInverse>>,
         observer: &mut dyn Observer,
     ) -> Result<ClosedLoopRun, SimulationError> {
-        let opts = self.sim_options()?;
-        let feedback = match &self.controller.gains {
+        let options = self.sim_options()?;
+        let feedback = self.feedback_spec();
+        let prepared = Prepared {
+            options: &options,
+            feedback: &feedback,
+            record: true,
+            table: None,
+        };
+        self.run_prepared(kind, inverse, &prepared, observer)
+    }
+
+    /// The generic controllers' feedback as configured: the gains given, or the LQR design.
+    pub fn feedback_spec(&self) -> FeedbackSpec {
+        match &self.controller.gains {
             Some(g) => FeedbackSpec::Gains(g.clone()),
             None => FeedbackSpec::Lqr {
                 q: self.controller.lqr.q.clone(),
                 r: self.controller.lqr.r,
             },
-        };
+        }
+    }
+
+    /// [`run_reusing`](Self::run_reusing) with what many runs share prepared by the caller
+    /// once (a sweep): see [`Prepared`].
+    ///
+    /// # Errors
+    /// As [`run_with`](Self::run_with).
+    pub fn run_prepared(
+        &self,
+        kind: ControllerKind,
+        inverse: Option<&Arc<dyn DynInverse>>,
+        prepared: &Prepared<'_>,
+        observer: &mut dyn Observer,
+    ) -> Result<ClosedLoopRun, SimulationError> {
+        let Prepared {
+            options: opts,
+            feedback,
+            record,
+            table,
+        } = *prepared;
         let setup = ClosedLoop {
             controller: kind,
             reference: &self.trajectory,
             solver: &self.solver,
-            feedback: &feedback,
-            options: &opts,
+            feedback,
+            options: opts,
             inverse,
+            record,
+            table,
         };
         // The robot's capabilities: its own controller and its PD law (25) as the default
         // feedback.
@@ -149,7 +183,7 @@ impl Scenario {
                     self.trajectory.clone(),
                     &self.controller.poles,
                 )?;
-                let sim = simulate_observed(plant, &mut c, &opts, observer)?;
+                let sim = simulate_recorded(plant, &mut c, opts, observer, record)?;
                 return Ok(ClosedLoopRun {
                     sim: sim.into(),
                     inverse: None,
@@ -168,6 +202,21 @@ impl Scenario {
         }
         self.model.closed_loop(&*self.plant, &setup, observer)
     }
+}
+
+/// What many runs of one scenario share, prepared once by the caller
+/// ([`Scenario::run_prepared`]): the metrics are those of [`Scenario::run_reusing`].
+#[derive(Debug, Clone, Copy)]
+pub struct Prepared<'a> {
+    /// The run's options ([`Scenario::sim_options`]).
+    pub options: &'a SimOptions,
+    /// The generic controllers' feedback ([`Scenario::feedback_spec`], or the LQR gains
+    /// designed once).
+    pub feedback: &'a FeedbackSpec,
+    /// Whether to keep the output grid's record (`false`: the metrics alone).
+    pub record: bool,
+    /// The shared inverse sampled at the options' output grid ([`FeedforwardTable`]).
+    pub table: Option<&'a FeedforwardTable>,
 }
 
 /// The controller's name is checked against the plant: `io-linearization` only for the robot.

@@ -7,8 +7,9 @@ use std::sync::Arc;
 use nalgebra::allocator::Allocator;
 use nalgebra::{DefaultAllocator, Dim, DimAdd, DimSum, OVector, U0, U1};
 
+use super::table::{FeedforwardTable, Tabulated};
 use super::{
-    lqr_at_rest, simulate_observed, CausalInversion, Feedback, FeedbackOnly, Metrics,
+    lqr_at_rest, simulate_recorded, CausalInversion, Feedback, FeedbackOnly, Metrics,
     SimIntegrator, SimOptions, SimResult, SimulationError, StateFeedback, Tracking,
 };
 use crate::inversion::{invert, InversionOptions, Observer, StableInverse};
@@ -95,6 +96,13 @@ pub struct ClosedLoop<'a> {
     /// An inverse of the model along `reference` computed before (reused instead of inverting
     /// again; it must be of the model's type).
     pub inverse: Option<&'a Arc<dyn DynInverse>>,
+    /// Whether the run keeps its record on the output grid (`false`: the metrics alone, see
+    /// [`simulate_recorded`]; a sweep's rows).
+    pub record: bool,
+    /// `inverse` sampled at the run's output grid, read there instead of evaluating `inverse`
+    /// again (the same values: [`FeedforwardTable`]); ignored without `inverse` or when its
+    /// state count is not the model's.
+    pub table: Option<&'a FeedforwardTable>,
 }
 
 /// A closed-loop run and, for stable inversion, the inverse it used.
@@ -143,11 +151,19 @@ where
             // An inverse given is borrowed, not copied; one computed here is returned.
             let (sim, inverse): (_, Arc<dyn DynInverse>) = match (given, setup.inverse) {
                 (Some(inv), Some(shared)) => {
-                    let mut c = Tracking::new(inv, feedback);
-                    (
-                        simulate_observed(plant, &mut c, opts, observer)?,
-                        Arc::clone(shared),
-                    )
+                    let states = model.state_dim().value();
+                    let sim = match setup.table.filter(|t| t.states() == states) {
+                        Some(table) => {
+                            let tabulated = Tabulated { inner: inv, table };
+                            let mut c = Tracking::new(tabulated, feedback);
+                            simulate_recorded(plant, &mut c, opts, observer, setup.record)?
+                        }
+                        None => {
+                            let mut c = Tracking::new(inv, feedback);
+                            simulate_recorded(plant, &mut c, opts, observer, setup.record)?
+                        }
+                    };
+                    (sim, Arc::clone(shared))
                 }
                 (None, Some(shared)) => {
                     return Err(SimulationError::PlantMismatch {
@@ -158,7 +174,7 @@ where
                 (_, None) => {
                     let inv = invert(model, reference, setup.solver, observer)?;
                     let mut c = Tracking::new(&inv, feedback);
-                    let sim = simulate_observed(plant, &mut c, opts, observer)?;
+                    let sim = simulate_recorded(plant, &mut c, opts, observer, setup.record)?;
                     (sim, Arc::new(inv))
                 }
             };
@@ -170,14 +186,14 @@ where
         ControllerKind::Pd => {
             let mut c = FeedbackOnly::new(model.clone(), reference.clone(), feedback)?;
             Ok(ClosedLoopRun {
-                sim: simulate_observed(plant, &mut c, opts, observer)?.into(),
+                sim: simulate_recorded(plant, &mut c, opts, observer, setup.record)?.into(),
                 inverse: None,
             })
         }
         ControllerKind::CausalInversion => {
             let mut c = CausalInversion::new(model.clone(), reference.clone(), feedback);
             Ok(ClosedLoopRun {
-                sim: simulate_observed(plant, &mut c, opts, observer)?.into(),
+                sim: simulate_recorded(plant, &mut c, opts, observer, setup.record)?.into(),
                 inverse: None,
             })
         }

@@ -12,6 +12,7 @@ mod closed_loop;
 mod controller;
 mod controllers;
 mod run;
+mod table;
 
 pub use closed_loop::{
     run_closed_loop, ClosedLoop, ClosedLoopRun, ControllerKind, FeedbackSpec, RunRecord,
@@ -19,7 +20,10 @@ pub use closed_loop::{
 
 pub use controller::{Controller, Feedback, Feedforward, StateFeedback};
 pub use controllers::{CausalInversion, FeedbackOnly, Tracking};
-pub use run::{simulate, simulate_observed, Metrics, SimIntegrator, SimOptions, SimResult};
+pub use run::{
+    simulate, simulate_observed, simulate_recorded, Metrics, SimIntegrator, SimOptions, SimResult,
+};
+pub use table::{FeedforwardTable, Tabulated};
 
 use nalgebra::allocator::Allocator;
 use nalgebra::{DMatrix, DVector, DefaultAllocator, OMatrix, OVector};
@@ -181,6 +185,30 @@ where
 {
     let (a, b) = rest_linearisation(plant, c)?;
     let n = b.len();
+    let k = lqr_gains(
+        &DMatrix::from_fn(n, n, |i, j| a[(i, j)]),
+        &DVector::from_fn(n, |i, _| b[i]),
+        q,
+        r,
+    )?;
+    Ok(StateFeedback::new(
+        OVector::<f64, P::State>::from_fn_generic(b.shape_generic().0, nalgebra::U1, |i, _| k[i]),
+    ))
+}
+
+/// The LQR gains of [`lqr_at_rest`] from the linearisation `(a, b)` itself (of a plant behind
+/// `dyn`: [`DynSystem::rest_linearisation`](crate::system::DynSystem::rest_linearisation)):
+/// the same numbers, computed once where many runs share the design.
+///
+/// # Errors
+/// As [`lqr_at_rest`].
+pub fn lqr_gains(
+    a: &DMatrix<f64>,
+    b: &DVector<f64>,
+    q: &[f64],
+    r: f64,
+) -> Result<Vec<f64>, SimulationError> {
+    let n = b.len();
     if !q.is_empty() && q.len() != n {
         return Err(SimulationError::GainLength {
             got: q.len(),
@@ -192,16 +220,8 @@ where
         (true, true) => 1.0,
         (true, false) => q[i],
     });
-    let k = lqr(
-        &DMatrix::from_fn(n, n, |i, j| a[(i, j)]),
-        &DVector::from_fn(n, |i, _| b[i]),
-        &qm,
-        r,
-    )
-    .map_err(|e| SimulationError::Design {
+    let k = lqr(a, b, &qm, r).map_err(|e| SimulationError::Design {
         reason: e.to_string(),
     })?;
-    Ok(StateFeedback::new(
-        OVector::<f64, P::State>::from_fn_generic(b.shape_generic().0, nalgebra::U1, |i, _| k[i]),
-    ))
+    Ok(k.iter().copied().collect())
 }

@@ -291,6 +291,33 @@ where
         + Allocator<DimSum<P::State, C::State>>
         + Allocator<DimSum<P::State, C::State>, DimSum<P::State, C::State>>,
 {
+    simulate_recorded(plant, controller, opts, observer, true)
+}
+
+/// [`simulate_observed`], keeping the output grid's record (`t`, `y`, `yd`, `u`, `x`,
+/// `state_names`) only with `record`: without it those are empty and only the metrics, the
+/// statistics and the tolerances are returned, computed exactly as with it (the same steps and
+/// the same grid): what a sweep, which keeps one row of metrics per run, needs.
+///
+/// # Errors
+/// As [`simulate_observed`].
+pub fn simulate_recorded<P, C>(
+    plant: &P,
+    controller: &mut C,
+    opts: &SimOptions,
+    observer: &mut dyn Observer,
+    record: bool,
+) -> Result<SimResult<P::State>, SimulationError>
+where
+    P: NormalForm,
+    C: Controller<P::State>,
+    P::State: DimAdd<C::State>,
+    DefaultAllocator: Allocator<P::State>
+        + Allocator<P::Internal>
+        + Allocator<C::State>
+        + Allocator<DimSum<P::State, C::State>>
+        + Allocator<DimSum<P::State, C::State>, DimSum<P::State, C::State>>,
+{
     opts.validate()?;
     let xdim = plant.state_dim();
     let nx = xdim.value();
@@ -469,7 +496,7 @@ where
         states.push(sol.y_end.clone());
     }
     let t_final = *grid.last().unwrap_or(&opts.t_start);
-    let n = grid.len();
+    let n = if record { grid.len() } else { 0 };
     let mut out = SimResult {
         controller: name,
         t: Vec::with_capacity(n),
@@ -477,7 +504,11 @@ where
         yd: Vec::with_capacity(n),
         u: Vec::with_capacity(n),
         x: Vec::with_capacity(n),
-        state_names: plant.state_names(),
+        state_names: if record {
+            plant.state_names()
+        } else {
+            Vec::new()
+        },
         metrics: Metrics {
             max_abs_error: max_e,
             rms_error: (sq / (t_final - opts.t_start).max(f64::MIN_POSITIVE)).sqrt(),
@@ -502,6 +533,9 @@ where
         m.max_internal = m
             .max_internal
             .max(plant.internal_size(&plant.internal_state(&x)));
+        if !record {
+            continue;
+        }
         out.t.push(tt);
         out.y.push(y);
         out.yd.push(yd);

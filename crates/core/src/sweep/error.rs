@@ -109,9 +109,26 @@ pub enum SweepError {
         /// Why the plant is invalid.
         source: Box<ConfigError>,
     },
+    /// A linear variant that is not of the nominal plant's order (a transfer function whose
+    /// leading denominator coefficient vanishes): a failed row, and the error of
+    /// [`Sweep::check`](super::Sweep::check).
+    #[error("variant {index} ({parameters}): {reason}")]
+    Order {
+        /// The variant's index.
+        index: usize,
+        /// Its parameters, `name = value, ..`.
+        parameters: String,
+        /// The coefficient and the orders.
+        reason: String,
+    },
     /// The nominal inverse could not be computed.
     #[error("nominal model: {0}")]
     Nominal(Box<SimulationError>),
+    /// What every variant shares is invalid (a simulation option, gains or LQR weights of the
+    /// wrong length for the plant, an LQR design that fails on the nominal model): every
+    /// variant would fail alike, so the sweep stops before any run.
+    #[error("every variant would fail (nothing was run): {0}")]
+    Setup(Box<SimulationError>),
     /// A variant's closed-loop run failed (not a divergence: that is a row's `diverged`). A
     /// sweep does not stop for it: the text is the failed row's message.
     #[error("variant {index} ({parameters}): {source}")]
@@ -149,7 +166,7 @@ impl crate::diagnostic::Diagnose for SweepError {
         let option = Diagnosis::new(Category::Option, self);
         match self {
             SweepError::Config(c) => c.diagnose(),
-            SweepError::Nominal(s) => {
+            SweepError::Nominal(s) | SweepError::Setup(s) => {
                 let inner = s.diagnose();
                 let mut d = Diagnosis::new(inner.category, self);
                 d.cause = Some(Box::new(inner));
@@ -161,6 +178,9 @@ impl crate::diagnostic::Diagnose for SweepError {
                     Diagnosis::new(Category::Parameter, self).with("index", Field::Int(*index));
                 d.cause = Some(Box::new(inner));
                 d
+            }
+            SweepError::Order { index, .. } => {
+                Diagnosis::new(Category::Parameter, self).with("index", Field::Int(*index))
             }
             SweepError::Run { index, source, .. } => {
                 let inner = source.diagnose();

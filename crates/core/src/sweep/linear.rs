@@ -118,6 +118,49 @@ pub(super) fn with_coefficients(
     s
 }
 
+/// The order of a transfer function's denominator: its degree once the leading zeros are
+/// dropped (as the plant's construction drops them), `None` for a state-space section.
+fn tf_order(section: &LinearSection) -> Option<usize> {
+    let den = section.den.as_ref()?;
+    let first = den.iter().position(|&c| c != 0.0).unwrap_or(den.len());
+    Some((den.len() - first).saturating_sub(1))
+}
+
+/// Why `varied` is not a variant of `nominal`'s plant: a transfer function whose leading
+/// denominator coefficient vanishes would be built as a plant of lower order (fewer states;
+/// one whose leading zero becomes non-zero, of higher order), which neither the nominal
+/// inverse nor the feedback fits; `None` when it keeps the order. The text names the
+/// coefficient and both orders.
+pub(super) fn order_change(nominal: &LinearSection, varied: &LinearSection) -> Option<String> {
+    let (n, m) = (tf_order(nominal)?, tf_order(varied)?);
+    if m == n {
+        return None;
+    }
+    let lead = |s: &LinearSection| {
+        s.den
+            .as_deref()
+            .and_then(|d| d.iter().position(|&c| c != 0.0))
+            .unwrap_or(0)
+    };
+    // The coefficient that changed the order: the nominal leading one that vanished, or the
+    // variant's new leading one.
+    let at = if m < n { lead(nominal) } else { lead(varied) };
+    let value = varied
+        .den
+        .as_deref()
+        .and_then(|d| d.get(at))
+        .copied()
+        .unwrap_or(0.0);
+    let what = if m < n {
+        "makes the denominator's leading coefficient vanish"
+    } else {
+        "gives the denominator a new leading coefficient"
+    };
+    Some(format!(
+        "den[{at}] = {value} {what}: the plant would be of order {m}, not {n} (a different plant with other states, which the nominal inverse and the feedback do not fit)"
+    ))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -160,6 +203,17 @@ mod tests {
         assert_eq!(v.b, Some(VectorSpec::Flat(vec![0.0, 2.0])));
         assert_eq!(v.c, Some(VectorSpec::Flat(vec![0.5, -0.5])));
         assert_eq!(index_of("A[1][2]"), Some(("A", 1, Some(2))));
+        // A vanishing leading coefficient lowers the order (3 to 2) and is named; any other
+        // zero coefficient keeps it.
+        let lower = with_coefficients(&tf, &["den[0]".into()], &[0.0]);
+        let why = order_change(&tf, &lower).unwrap();
+        assert!(
+            why.contains("den[0] = 0") && why.contains("order 2, not 3"),
+            "{why}"
+        );
+        let same = with_coefficients(&tf, &["den[3]".into()], &[0.0]);
+        assert_eq!(order_change(&tf, &same), None);
+        assert_eq!(order_change(&ss, &ss), None);
         assert_eq!(index_of("A[1]x"), None);
     }
 }

@@ -10,13 +10,16 @@
 //! feedback leaves. Each variant gives one [`SweepRow`]: its index, its parameters, the
 //! run's [`Metrics`] and its [`RowStatus`].
 //!
-//! A variant that fails never stops the sweep: a value the plant refuses (a negative mass) or
-//! a run that fails (a re-inversion that does not converge) gives a row with the status
+//! A variant that fails never stops the sweep: a value the plant refuses (a negative mass), a
+//! linear variant of another order ([`SweepError::Order`]: a vanishing `den[0]`) or a run that
+//! fails (a re-inversion that does not converge) gives a row with the status
 //! [`RowStatus::Failed`], the error's text in [`SweepRow::message`] (naming the variant's
 //! index and values) and every metric NaN; the other rows are what they would be without it.
 //! What concerns the whole sweep still stops it before any variant runs, with an error naming
 //! the value: an invalid configuration, a parameter the plant does not have
-//! ([`SweepError::UnknownParameter`]), a nominal inverse that fails ([`SweepError::Nominal`]).
+//! ([`SweepError::UnknownParameter`]), a nominal inverse that fails ([`SweepError::Nominal`]),
+//! what every variant would fail alike ([`SweepError::Setup`]: gains of the wrong length, an
+//! invalid simulation option).
 //!
 //! The variants run in parallel on the current rayon thread pool (every core by default;
 //! `ThreadPool::install` to choose), and the rows come back in variant order. Each variant's
@@ -69,9 +72,12 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::config::{Config, ControllerKind, Role, SystemKind};
-use crate::inversion::{IterationInfo, Observer};
-use crate::scenario::{system_from_config, DynInverse, DynSystem, Scenario};
-use crate::simulate::{Metrics, SimulationError};
+use crate::inversion::{check_grid, uniform_grid, InversionError, IterationInfo, Observer};
+use crate::reference::Reference;
+use crate::scenario::{system_from_config, DynInverse, DynSystem, Prepared, Scenario};
+use crate::simulate::{
+    lqr_gains, FeedbackSpec, FeedforwardTable, Metrics, SimOptions, SimulationError,
+};
 
 /// Receives a sweep's progress and may stop it. Called from the worker threads.
 pub trait SweepObserver: Sync {
@@ -215,6 +221,23 @@ pub struct Sweep {
     config: Config,
     template: Scenario,
     reinvert: bool,
+    /// The run's options, shared by every variant (`None` with `reinvert`: each variant's
+    /// inverse has its own window).
+    options: Option<SimOptions>,
+    /// The generic controllers' feedback, designed once on the nominal model (the LQR gains
+    /// as `Gains`) unless `reinvert` designs it on each variant.
+    feedback: FeedbackSpec,
+}
+
+/// The largest [`FeedforwardTable`] a sweep keeps, in numbers (32 MB).
+const MAX_TABLE: usize = 4 << 20;
+
+/// What every variant's run shares.
+#[derive(Clone, Copy)]
+struct Shared<'a> {
+    kind: ControllerKind,
+    nominal: Option<&'a Arc<dyn DynInverse>>,
+    table: Option<&'a FeedforwardTable>,
 }
 
 /// The observer of one run inside a sweep: stops when the sweep is stopped.
@@ -247,10 +270,17 @@ impl Sweep {
     /// The sweep of `config` (its `[plant]` overrides, if any, are the base every variant's
     /// parameters are set on); `reinvert` recomputes the inverse for every variant.
     ///
+    /// What every variant shares is prepared and checked here, once: the run's options (the
+    /// nominal model's window) and the feedback (the LQR design on the nominal model, unless
+    /// `reinvert`). An error there would fail every variant alike, so it stops the sweep
+    /// before any run instead of giving a failed row per variant.
+    ///
     /// # Errors
     /// [`SweepError::Config`] for an invalid configuration, [`SweepError::Unsupported`] for a
     /// discrete linear plant, [`SweepError::Nominal`] when the nominal model's window cannot be
-    /// sized.
+    /// sized, [`SweepError::Setup`] for what would fail every variant: an invalid simulation
+    /// option (an `x0` of the wrong length among them), controller gains or LQR weights of the
+    /// wrong length for the plant, an LQR design without a stabilising solution.
     pub fn new(config: Config, reinvert: bool) -> Result<Self, SweepError> {
         if config.system.dt().is_some() {
             return Err(SweepError::Unsupported {
@@ -258,19 +288,65 @@ impl Sweep {
             });
         }
         let mut template = Scenario::from_config(&config)?;
-        if !reinvert {
-            // The run's span is the nominal model's (its inverse's window): sized once here,
-            // not once per variant.
-            let opts = template
-                .sim_options()
-                .map_err(|e| SweepError::Nominal(Box::new(e)))?;
+        let setup = |e: SimulationError| SweepError::Setup(Box::new(e));
+        // The run's span is the nominal model's (its inverse's window): sized once here, not
+        // once per variant (with `reinvert`, each variant sizes its own).
+        let opts = template
+            .sim_options()
+            .map_err(|e| SweepError::Nominal(Box::new(e)))?;
+        opts.validate().map_err(setup)?;
+        let states = template.model.state_dim();
+        if let Some(x0) = &opts.x0 {
+            if x0.len() != states {
+                return Err(setup(SimulationError::StateLength {
+                    got: x0.len(),
+                    states,
+                }));
+            }
+        }
+        let kind = template.controller.kind;
+        let mut feedback = template.feedback_spec();
+        let generic = kind != ControllerKind::IoLinearization
+            && !(template.model.robot().is_some() && template.controller.gains.is_none());
+        if generic {
+            match &feedback {
+                FeedbackSpec::Gains(g) if g.len() != states => {
+                    return Err(setup(SimulationError::GainLength {
+                        got: g.len(),
+                        states,
+                    }))
+                }
+                FeedbackSpec::Lqr { q, .. } if !q.is_empty() && q.len() != states => {
+                    return Err(setup(SimulationError::GainLength {
+                        got: q.len(),
+                        states,
+                    }))
+                }
+                FeedbackSpec::Lqr { q, r } if !reinvert => {
+                    // The design every variant's loop uses (the model is the nominal one):
+                    // the same numbers as `lqr_at_rest` on it, computed once.
+                    let (a, b, _, _) = template
+                        .model
+                        .rest_linearisation(template.trajectory.rest().0)
+                        .map_err(|e| setup(SimulationError::System(e)))?;
+                    feedback = FeedbackSpec::Gains(lqr_gains(&a, &b, q, *r).map_err(setup)?);
+                }
+                _ => {}
+            }
+        }
+        let options = if reinvert {
+            None
+        } else {
             template.simulation.t_start = Some(opts.t_start);
             template.simulation.t_end = Some(opts.t_end);
-        }
+            Some(opts)
+        };
         Ok(Self {
             config,
             template,
             reinvert,
+            options,
+            feedback,
         })
     }
 
@@ -355,10 +431,12 @@ impl Sweep {
     ///
     /// # Errors
     /// As [`check_names`](Self::check_names); [`SweepError::Variant`] naming the first invalid
-    /// variant (a value the plant refuses).
+    /// variant (a value the plant refuses); [`SweepError::Order`] for a linear variant of
+    /// another order than the nominal plant's (a vanishing `den[0]`).
     pub fn check(&self, set: &VariantSet) -> Result<(), SweepError> {
         self.check_names(set)?;
         (0..set.len()).into_par_iter().try_for_each(|k| {
+            self.check_order(set, k)?;
             let cfg = self.variant_config(set, k);
             cfg.check_system(self.plant_role(), false)
                 .map_err(|source| SweepError::Variant {
@@ -406,6 +484,11 @@ impl Sweep {
         } else {
             None
         };
+        // The nominal inverse at the output grid, which every variant's run reads.
+        let table = match (&nominal, &self.options) {
+            (Some(inv), Some(opts)) => self.table(inv.as_ref(), opts)?,
+            _ => None,
+        };
         // `None`: stopped (the observer or an interrupt); a failed variant is a row.
         let results: Vec<Option<SweepRow>> = (0..total)
             .into_par_iter()
@@ -413,7 +496,12 @@ impl Sweep {
                 if flag.load(Ordering::Relaxed) {
                     return None;
                 }
-                let row = self.run_one(set, k, kind, nominal.as_ref(), &flag, observer)?;
+                let shared = Shared {
+                    kind,
+                    nominal: nominal.as_ref(),
+                    table: table.as_ref(),
+                };
+                let row = self.run_one(set, k, &shared, &flag, observer)?;
                 let d = done.fetch_add(1, Ordering::SeqCst) + 1;
                 if observer.variant_done(d, total).is_break() {
                     flag.store(true, Ordering::SeqCst);
@@ -431,18 +519,66 @@ impl Sweep {
         }
     }
 
+    /// The nominal inverse sampled at the output grid of `opts` (`None` for a grid too large
+    /// to keep: the runs then evaluate the inverse there themselves).
+    ///
+    /// # Errors
+    /// [`SweepError::Nominal`] where the nominal inverse cannot be evaluated on the grid.
+    fn table(
+        &self,
+        inverse: &dyn DynInverse,
+        opts: &SimOptions,
+    ) -> Result<Option<FeedforwardTable>, SweepError> {
+        let nominal = |e: InversionError| SweepError::Nominal(Box::new(e.into()));
+        let points = check_grid(opts.t_start, opts.t_end, opts.dt).map_err(nominal)? + 1;
+        let states = self.template.model.state_dim();
+        if points.saturating_mul(states + 2) > MAX_TABLE {
+            return Ok(None);
+        }
+        let grid = uniform_grid(opts.t_start, opts.t_end, opts.dt).map_err(nominal)?;
+        FeedforwardTable::sample(inverse, &grid)
+            .map(Some)
+            .map_err(nominal)
+    }
+
+    /// A linear variant must keep the nominal plant's order.
+    ///
+    /// # Errors
+    /// [`SweepError::Order`] naming the vanishing coefficient.
+    fn check_order(&self, set: &VariantSet, k: usize) -> Result<(), SweepError> {
+        let Some(nominal) = self.config.system.linear() else {
+            return Ok(());
+        };
+        let varied = linear::with_coefficients(nominal, set.names(), &set.rows()[k]);
+        match linear::order_change(nominal, &varied) {
+            Some(reason) => Err(SweepError::Order {
+                index: set.first() + k,
+                parameters: set.describe(k),
+                reason,
+            }),
+            None => Ok(()),
+        }
+    }
+
     /// Variant `k`'s row; `None` when the sweep was stopped during its run.
     fn run_one(
         &self,
         set: &VariantSet,
         k: usize,
-        kind: ControllerKind,
-        nominal: Option<&Arc<dyn DynInverse>>,
+        shared: &Shared<'_>,
         flag: &AtomicBool,
         observer: &dyn SweepObserver,
     ) -> Option<SweepRow> {
+        let Shared {
+            kind,
+            nominal,
+            table,
+        } = *shared;
         let index = set.first() + k;
         let values = set.rows()[k].clone();
+        if let Err(e) = self.check_order(set, k) {
+            return Some(SweepRow::failed(index, values, e.to_string()));
+        }
         let cfg = self.variant_config(set, k);
         let plant: Arc<dyn DynSystem> = match system_from_config(&cfg, self.plant_role()) {
             Ok(plant) => plant,
@@ -464,7 +600,27 @@ impl Sweep {
             flag,
             outer: observer,
         };
-        match scenario.run_reusing(kind, nominal, &mut stop) {
+        let opts = match &self.options {
+            Some(opts) => opts.clone(),
+            None => match scenario.sim_options() {
+                Ok(opts) => opts,
+                Err(source) => {
+                    let e = SweepError::Run {
+                        index,
+                        parameters: set.describe(k),
+                        source: Box::new(source),
+                    };
+                    return Some(SweepRow::failed(index, values, e.to_string()));
+                }
+            },
+        };
+        let prepared = Prepared {
+            options: &opts,
+            feedback: &self.feedback,
+            record: false,
+            table,
+        };
+        match scenario.run_prepared(kind, nominal, &prepared, &mut stop) {
             Ok(run) => Some(SweepRow::finished(index, values, run.sim.metrics)),
             Err(_) if flag.load(Ordering::SeqCst) => None,
             Err(source) => {
