@@ -319,15 +319,24 @@ def sweep(
     else:
         name = parameter if parameter is not None else result.names[0]
         x = result[name]
-        order = np.argsort(x, kind="stable")
+        failed = result.status == "failed"
+        ran = ~failed
+        order = np.argsort(x[ran], kind="stable")
         style = "o" if result.monte_carlo or len(result.names) > 1 else "o-"
-        ax.plot(x[order], values[order], style, markersize=3)
+        ax.plot(x[ran][order], values[ran][order], style, markersize=3)
         if np.any(result.diverged):
             ax.plot(x[result.diverged], values[result.diverged], "x", color="C3", label="diverged")
+        n_failed = int(np.count_nonzero(failed))
+        if n_failed:
+            # A failed variant has no metric: a red cross on the parameter axis (the bottom
+            # of the axes, whatever the scale) at its value.
+            ax.plot(x[failed], np.zeros(n_failed), "x", color="red", markersize=8, mew=2,
+                    transform=ax.get_xaxis_transform(), clip_on=False, label=f"failed ({n_failed})")
+        if np.any(result.diverged) or n_failed:
             ax.legend(loc="best", fontsize="small")
         ax.set_xlabel(name)
         ax.set_ylabel(metric)
-        default = f"{metric} against {name}"
+        default = f"{metric} against {name}" + (f" ({n_failed} failed)" if n_failed else "")
     ax.grid(True, alpha=0.3)
     fig.suptitle(title if title is not None else default)
     return fig

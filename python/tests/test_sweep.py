@@ -171,6 +171,25 @@ def test_a_failed_variant_is_a_row_and_the_others_are_untouched(tmp_path):
     assert "failed" in stinv.plot.sweep(mc)._suptitle.get_text()
 
 
+def test_the_figure_marks_the_failed_variants():
+    # A failed variant has no metric to draw: a red cross at its parameter value on the axis,
+    # counted in the legend and the title; the others are drawn as before.
+    pytest.importorskip("matplotlib")
+    r = stinv.sweep(CART_POLE, TRAJ, plant={"m_p": [0.09, -0.05, 0.11, -0.02]})
+    assert list(r.status) == ["ok", "failed", "ok", "failed"]
+    fig = stinv.plot.sweep(r, parameter="m_p")
+    ax = fig.axes[0]
+    lines = {line.get_label(): line for line in ax.get_lines()}
+    crosses = lines["failed (2)"]
+    np.testing.assert_array_equal(np.sort(crosses.get_xdata()), [-0.05, -0.02])
+    assert crosses.get_color() == "red" and crosses.get_marker() == "x"
+    drawn = next(line for label, line in lines.items() if not label.startswith("failed"))
+    np.testing.assert_array_equal(drawn.get_xdata(), [0.09, 0.11])
+    np.testing.assert_array_equal(drawn.get_ydata(), r["max_abs_error"][[0, 2]])
+    assert "failed (2)" in [t.get_text() for t in ax.get_legend().get_texts()]
+    assert "(2 failed)" in fig._suptitle.get_text()
+
+
 def test_a_gain_mismatch_of_a_linear_plant_scales_the_output():
     # Open loop, the plant k G fed the inverse of G: y = k y_d, so max |e| = |1 - k| max |y_d|.
     g = stinv.LinearSystem.from_tf([-1.0, 1.0], [1.0, 6.0, 11.0, 6.0])
