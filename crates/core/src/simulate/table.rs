@@ -32,7 +32,8 @@ impl FeedforwardTable {
     /// [`InversionError::InvalidTime`] for a NaN time or times not increasing; an evaluation
     /// error of the inverse.
     pub fn sample(inverse: &dyn DynInverse, times: &[f64]) -> Result<Self, InversionError> {
-        if let Some(w) = times.windows(2).find(|w| !(w[0] < w[1])) {
+        let increasing = |w: &&[f64]| w[0].partial_cmp(&w[1]) == Some(std::cmp::Ordering::Less);
+        if let Some(w) = times.windows(2).find(|w| !increasing(w)) {
             return Err(InversionError::InvalidTime { t: w[1] });
         }
         let mut table = Self {
