@@ -16,6 +16,11 @@
 //!   stable part is the forward recursion from rest. After construction it never allocates,
 //!   its memory is `O(N + n^2)` and its cost per sample is fixed (`N + 1 + n_s (n_s + d + 2)`
 //!   multiply-adds).
+//! * [`MimoPreviewInverse`]: the same for a square MIMO discrete plant
+//!   ([`MimoPlant`](crate::plants::linear::mimo::MimoPlant), one delay `r_i` per output):
+//!   `push(&y) -> Option<&u>` with `m` values each, `run` on a row-major `K x m` reference;
+//!   `m x m` kernel blocks, memory `O(n N + m^2 N)`, never allocating after construction.
+//!   [`mimo_preview_for_tolerance`]: its preview for a tolerance.
 //! * [`preview_for_tolerance`]: the preview whose truncation factor `|z_u|^{-(N - d)}` is
 //!   below a tolerance.
 //! * [`continuous_preview`]: offline, for a continuous linear plant, the input `u_T(t)` from
@@ -27,11 +32,13 @@
 
 mod continuous;
 mod horizon;
+mod mimo;
 mod receding;
 mod stream;
 
 pub use continuous::{continuous_preview, ContinuousPreview, MAX_STEPS, MAX_TIMES};
-pub use horizon::preview_for_tolerance;
+pub use horizon::{mimo_preview_for_tolerance, preview_for_tolerance};
+pub use mimo::MimoPreviewInverse;
 pub use receding::{receding_horizon, RecedingHorizon, MAX_BLOCKS};
 pub use stream::{PreviewInverse, MAX_PREVIEW};
 
@@ -68,6 +75,42 @@ pub enum PreviewError {
         index: u64,
         /// The value.
         value: f64,
+    },
+    /// A continuous plant given to the streaming inverse, which needs a discrete one.
+    #[error("the streaming preview inverse needs a discrete plant; this one ({states} states, {outputs} outputs) is continuous: discretise it first")]
+    ContinuousPlant {
+        /// Its states.
+        states: usize,
+        /// Its outputs (and inputs).
+        outputs: usize,
+    },
+    /// A reference sample with another number of values than the plant's outputs.
+    #[error("reference sample {index} has {len} values; the plant has {expected} outputs")]
+    SampleLength {
+        /// Its index in the stream (0 for the first pushed since the last reset).
+        index: u64,
+        /// The values given.
+        len: usize,
+        /// The outputs.
+        expected: usize,
+    },
+    /// A non-finite value in a sample of a plant with several outputs.
+    #[error("reference sample {index}, output {output} = {value} is not finite")]
+    NonFiniteOutput {
+        /// The sample's index in the stream (0 for the first pushed since the last reset).
+        index: u64,
+        /// The output.
+        output: usize,
+        /// The value.
+        value: f64,
+    },
+    /// A row-major reference whose length is not a multiple of the number of outputs.
+    #[error("a reference of {len} values is not a whole number of samples of {outputs} outputs")]
+    RunLength {
+        /// The values given.
+        len: usize,
+        /// The outputs.
+        outputs: usize,
     },
     /// A tolerance outside `(0, 1)`.
     #[error("tolerance = {value} must be in (0, 1)")]
@@ -141,6 +184,29 @@ impl crate::diagnostic::Diagnose for PreviewError {
                     Field::Int(usize::try_from(*index).unwrap_or(usize::MAX)),
                 )
                 .with("value", Field::Float(*value)),
+            PreviewError::ContinuousPlant { .. } => {
+                d(Category::Parameter).with("name", Field::Str("system".to_string()))
+            }
+            PreviewError::SampleLength { index, len, .. } => d(Category::Trajectory)
+                .with(
+                    "index",
+                    Field::Int(usize::try_from(*index).unwrap_or(usize::MAX)),
+                )
+                .named("y", Field::Int(*len)),
+            PreviewError::NonFiniteOutput {
+                index,
+                output,
+                value,
+            } => d(Category::Trajectory)
+                .with(
+                    "index",
+                    Field::Int(usize::try_from(*index).unwrap_or(usize::MAX)),
+                )
+                .with("output", Field::Int(*output))
+                .with("value", Field::Float(*value)),
+            PreviewError::RunLength { len, .. } => {
+                d(Category::Trajectory).named("y", Field::Int(*len))
+            }
             PreviewError::InvalidTolerance { value } => {
                 d(Category::Parameter).named("tol", Field::Float(*value))
             }

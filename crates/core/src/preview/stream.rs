@@ -290,7 +290,7 @@ impl PreviewInverse {
 
 /// `a . b` over the shorter length, in four independent sums (vectorises).
 #[inline]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
+pub(super) fn dot(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
     let (a, b) = (&a[..n], &b[..n]);
     let mut acc = [0.0f64; 4];
