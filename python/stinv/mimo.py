@@ -177,7 +177,7 @@ class MimoLinearSystem:
             "system",
             None,
             f"a plant with {self.ninputs} inputs and outputs: stinv.stable_inverse takes it (one trajectory per output); "
-            "zero_dynamics, simulate, sweep, learn and PreviewInverse take SISO plants only for now (see zeros(), poles())",
+            "stinv.PreviewInverse takes a discrete one; zero_dynamics, simulate, sweep and learn take SISO plants only for now (see zeros(), poles())",
         )
 
     def __repr__(self) -> str:

@@ -1,4 +1,5 @@
-"""Online inversion with a finite preview: a streaming inverse of a discrete linear plant.
+"""Online inversion with a finite preview: a streaming inverse of a discrete linear plant (SISO,
+or square MIMO with one delay per output).
 
 The exact stable inverse needs the whole future of the reference; a controller in a loop knows
 it only ``N`` samples ahead. :class:`PreviewInverse` holds the last ``N + 1`` samples and
@@ -18,9 +19,10 @@ import numpy as np
 from . import _core
 from .errors import ParameterError, TrajectoryError
 from .linear import LinearSystem, as_linear_system
+from .mimo import MimoLinearSystem
 
 
-def _discrete(system: Any) -> LinearSystem:
+def _discrete(system: Any) -> LinearSystem | MimoLinearSystem:
     lin = as_linear_system(system)
     if lin is None:
         err = ParameterError(
@@ -38,13 +40,16 @@ def _preview_error(preview: Any, why: str) -> ParameterError:
 
 
 class PreviewInverse:
-    """The stable inverse of a discrete linear SISO plant with a preview of ``preview`` samples.
+    """The stable inverse of a discrete linear plant with a preview of ``preview`` samples.
 
     Parameters
     ----------
-    system : LinearSystem or python-control model
+    system : LinearSystem, MimoLinearSystem or python-control model
         A discrete plant (``dt`` given); python-control ``StateSpace`` / ``TransferFunction``
-        models (``c2d`` results included) are accepted.
+        models (``c2d`` results included, MIMO ``StateSpace`` too) are accepted. With ``m > 1``
+        inputs and outputs, :meth:`push` takes and returns ``m`` values and :meth:`run` takes
+        and returns arrays of shape ``(K, m)``; ``preview`` must then be at least the largest
+        per-output delay (see :attr:`delays`).
     preview : int
         The preview ``N`` in samples, at least the plant's delay.
     hyperbolicity_tol : float, optional
@@ -80,7 +85,9 @@ class PreviewInverse:
             raise _preview_error(preview, "is too long (at most 1e6 samples)")
         self.system = _discrete(system)
         tol = None if hyperbolicity_tol is None else float(hyperbolicity_tol)
-        self._handle = _core.PreviewInverse(self.system._handle, int(preview), tol)
+        self._mimo = isinstance(self.system, MimoLinearSystem)
+        core = _core.MimoPreviewInverse if self._mimo else _core.PreviewInverse
+        self._handle = core(self.system._handle, int(preview), tol)
 
     @property
     def preview(self) -> int:
@@ -98,20 +105,45 @@ class PreviewInverse:
         return self._handle.pushed
 
     @property
-    def kernel(self) -> np.ndarray:
-        """The weights on ``(y[k], .., y[k + N])`` (feedthrough and the unstable part)."""
-        return np.asarray(self._handle.kernel)
+    def delays(self) -> tuple[int, ...]:
+        """The plant's delay per output (one entry for a SISO plant)."""
+        if self._mimo:
+            return tuple(self._handle.delays)
+        return (int(self.system.relative_degree),)
 
-    def push(self, y: float) -> float | None:
-        """Feed the next reference sample; the input ``preview`` samples earlier, or ``None``
-        while the buffer fills. A non-finite sample raises :class:`TrajectoryError` naming its
-        index, and leaves the stream as it was."""
+    @property
+    def kernel(self) -> np.ndarray:
+        """The weights on ``(y[k], .., y[k + N])`` (feedthrough and the unstable part): shape
+        ``(N + 1,)``, or ``(N + 1, m, m)`` for a MIMO plant (``kernel[i]`` the block ``H_i`` on
+        ``y[k + i]``)."""
+        k = np.asarray(self._handle.kernel)
+        if self._mimo:
+            m = k.shape[0]
+            return k.reshape(m, -1, m).transpose(1, 0, 2)
+        return k
+
+    def push(self, y: Any) -> Any:
+        """Feed the next reference sample (a number, or ``m`` values for a MIMO plant); the
+        input ``preview`` samples earlier (a float, or an array of ``m``), or ``None`` while the
+        buffer fills. A non-finite value or a sample of the wrong length raises
+        :class:`TrajectoryError` naming its index (and output), and leaves the stream as it
+        was."""
+        if self._mimo:
+            return self._handle.push(np.ascontiguousarray(np.atleast_1d(np.asarray(y, dtype=float)).reshape(-1)))
         return self._handle.push(float(y))
 
     def run(self, y: Any) -> np.ndarray:
         """The inputs for a whole reference, one per sample (the reference held at its first
-        value before and its last value after). Resets the stream before and after."""
+        value before and its last value after): 1-D for a SISO plant, ``(K, m)`` in and out
+        for a MIMO one. Resets the stream before and after."""
         arr = np.asarray(y, dtype=float)
+        if self._mimo:
+            m = self.system.noutputs
+            if arr.ndim != 2 or arr.shape[1] != m:
+                err = TrajectoryError(f"the reference of a plant with {m} outputs must have shape (K, {m}), got shape {arr.shape}")
+                err.name, err.value = "y", arr.shape
+                raise err
+            return np.asarray(self._handle.run(np.ascontiguousarray(arr)))
         if arr.ndim > 1 and max(arr.shape) == arr.size:
             arr = arr.reshape(-1)  # one row or one column
         if arr.ndim != 1:
@@ -127,8 +159,11 @@ class PreviewInverse:
     @staticmethod
     def preview_for_tolerance(system: Any, tol: float) -> int:
         """The preview (samples) at which the truncation factor ``|z_u|^-(N - d)`` is below
-        ``tol`` (``d`` the delay; ``d`` itself for a plant without unstable zeros)."""
-        return _core.PreviewInverse.preview_for_tolerance(_discrete(system)._handle, float(tol))
+        ``tol`` (``d`` the delay, the largest per-output delay of a MIMO plant; ``d`` itself
+        for a plant without unstable zeros)."""
+        lin = _discrete(system)
+        core = _core.MimoPreviewInverse if isinstance(lin, MimoLinearSystem) else _core.PreviewInverse
+        return core.preview_for_tolerance(lin._handle, float(tol))
 
     def __repr__(self) -> str:
         return f"<PreviewInverse preview={self.preview}>"

@@ -60,7 +60,9 @@ mod _core {
     use crate::trajectory::{compile_trajectory, spline_fits, PyTrajectory};
 
     #[pymodule_export]
-    use crate::preview::{continuous_preview, receding_horizon, PyPreviewInverse};
+    use crate::preview::{
+        continuous_preview, receding_horizon, PyMimoPreviewInverse, PyPreviewInverse,
+    };
 
     #[pymodule_export]
     use crate::robot::{check_parameters, default_parameters};

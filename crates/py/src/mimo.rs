@@ -15,7 +15,7 @@ use crate::error::{Attr, Error, Kind, Result};
 /// A square linear plant (see `stinv.MimoLinearSystem`).
 #[pyclass(module = "stinv._core", name = "MimoLinearSystem", frozen)]
 pub struct PyMimoSystem {
-    inner: MimoPlant,
+    pub(crate) inner: MimoPlant,
 }
 
 /// The plant from the rows of `A`, `B` (`n x m`), `C` (`m x n`) and `D` (`m x m`, or empty for

@@ -1,15 +1,19 @@
 //! The streaming preview inverse from Python: `PreviewInverse`. Conversion and delegation only;
 //! the numerics are the core's [`stinv::preview`].
 
-use numpy::{PyArray1, PyReadonlyArray1};
+use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 
 use stinv::diagnostic::Diagnose;
-use stinv::preview::{preview_for_tolerance, PreviewError, PreviewInverse};
+use stinv::preview::{
+    mimo_preview_for_tolerance, preview_for_tolerance, MimoPreviewInverse, PreviewError,
+    PreviewInverse,
+};
 
 use crate::convert;
 use crate::error::{Attr, Error, Kind, Result};
 use crate::linear::{Linear, PyLinearSystem};
+use crate::mimo::PyMimoSystem;
 
 fn err(e: PreviewError) -> Error {
     e.diagnose().into()
@@ -100,6 +104,106 @@ impl PyPreviewInverse {
     #[staticmethod]
     fn preview_for_tolerance(system: &PyLinearSystem, tol: f64) -> Result<usize> {
         preview_for_tolerance(discrete(system)?, tol).map_err(err)
+    }
+}
+
+/// The stable inverse of a square discrete MIMO plant with a finite preview (see
+/// `stinv.PreviewInverse`).
+#[pyclass(module = "stinv._core", name = "MimoPreviewInverse")]
+pub struct PyMimoPreviewInverse {
+    inner: MimoPreviewInverse,
+}
+
+#[pymethods]
+impl PyMimoPreviewInverse {
+    #[new]
+    #[pyo3(signature = (system, preview, hyperbolicity_tol=None))]
+    fn new(system: &PyMimoSystem, preview: usize, hyperbolicity_tol: Option<f64>) -> Result<Self> {
+        let tol = hyperbolicity_tol
+            .unwrap_or(stinv::plants::linear::DiscreteOptions::default().hyperbolicity_tol);
+        Ok(Self {
+            inner: MimoPreviewInverse::with_hyperbolicity_tol(&system.inner, preview, tol)
+                .map_err(err)?,
+        })
+    }
+
+    /// The preview, in samples.
+    #[getter]
+    fn preview(&self) -> usize {
+        self.inner.preview()
+    }
+
+    /// The latency of `push`, in samples.
+    #[getter]
+    fn latency(&self) -> usize {
+        self.inner.latency()
+    }
+
+    /// Samples pushed since the last reset.
+    #[getter]
+    fn pushed(&self) -> u64 {
+        self.inner.pushed()
+    }
+
+    /// The delays, one per output.
+    #[getter]
+    fn delays(&self) -> Vec<usize> {
+        self.inner.delays().to_vec()
+    }
+
+    /// The kernel blocks, `(N + 1, m, m)` flattened row-major as `m` rows of `(N + 1) m`.
+    #[getter]
+    fn kernel<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyArray2<f64>>> {
+        let m = self.inner.m();
+        let k = self.inner.kernel().to_vec();
+        let cols = k.len() / m.max(1);
+        convert::flat_rows(py, k, m, cols)
+    }
+
+    /// Feed `y[k]` (`m` values); `u[k - N]` (`m` values) or `None` while the buffer fills.
+    fn push<'py>(
+        &mut self,
+        py: Python<'py>,
+        y: PyReadonlyArray1<'py, f64>,
+    ) -> Result<Option<Bound<'py, PyArray1<f64>>>> {
+        let y = y.as_array();
+        let pushed = match y.as_slice() {
+            Some(s) => self.inner.push(s),
+            None => self.inner.push(&y.to_vec()),
+        }
+        .map_err(err)?;
+        Ok(pushed.map(|u| PyArray1::from_slice(py, u)))
+    }
+
+    /// The inputs `(K, m)` for a whole reference `(K, m)` (held before and after).
+    fn run<'py>(
+        &mut self,
+        py: Python<'py>,
+        y: PyReadonlyArray2<'py, f64>,
+    ) -> Result<Bound<'py, PyArray2<f64>>> {
+        let arr = y.as_array();
+        let (rows, cols) = arr.dim();
+        if cols != self.inner.m() {
+            return Err(err(PreviewError::SampleLength {
+                index: 0,
+                len: cols,
+                expected: self.inner.m(),
+            }));
+        }
+        let ys: Vec<f64> = arr.iter().copied().collect();
+        let u = self.inner.run(&ys).map_err(err)?;
+        convert::flat_rows(py, u, rows, cols)
+    }
+
+    /// Forget the stream.
+    fn reset(&mut self) {
+        self.inner.reset();
+    }
+
+    /// The preview (samples) whose truncation factor `|z_u|^-(N - r_max)` is below `tol`.
+    #[staticmethod]
+    fn preview_for_tolerance(system: &PyMimoSystem, tol: f64) -> Result<usize> {
+        mimo_preview_for_tolerance(&system.inner, tol).map_err(err)
     }
 }
 
