@@ -26,6 +26,7 @@ mod model_dynamics;
 mod model_zero_dynamics;
 mod preview;
 mod preview_continuous;
+mod preview_mimo;
 mod properties;
 mod receding;
 mod spectral;
