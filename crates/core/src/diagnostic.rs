@@ -563,6 +563,7 @@ impl Diagnose for ConfigError {
             ConfigError::CartPole(c) => Some(c.diagnose()),
             ConfigError::Linear(l) => Some(l.diagnose()),
             ConfigError::Expression(x) => Some(x.diagnose()),
+            ConfigError::MimoMechanical(x) => Some(x.diagnose()),
             // The message says it all.
             ConfigError::Io { .. }
             | ConfigError::TooLarge { .. }

@@ -53,11 +53,13 @@ use crate::plants::expression::{ExpressionError, ExpressionPlant, MechanicalSpec
 use crate::plants::linear::{DiscretePlant, Hold, LinearPlant, StateSpace};
 use crate::plants::robot::{ModelError, Parameters, Robot, Variant};
 use crate::plants::CartPole;
-use crate::reference::{ReferenceError, Trajectory, TrajectorySpec};
+use crate::reference::{ReferenceError, Trajectory};
 use crate::simulate::{SimIntegrator, SimOptions};
 
+mod mimo;
 mod system;
 
+pub use mimo::{MimoLinearSection, TrajectorySection};
 pub use system::{
     CartPoleSection, LinearSection, RobotSection, SystemKind, SystemSection, SystemSpec, VectorSpec,
 };
@@ -112,6 +114,9 @@ pub enum ConfigError {
     /// A mechanical plant given as expressions is invalid.
     #[error("[system] {0}")]
     Expression(#[from] ExpressionError),
+    /// A mechanical plant with several inputs and outputs is invalid.
+    #[error("[system] {0}")]
+    MimoMechanical(#[from] crate::plants::mimo_mechanical::MimoMechanicalError),
     /// An option of a section is invalid.
     #[error("[{section}] {message}")]
     Section {
@@ -365,8 +370,9 @@ pub struct Config {
     /// `[system] parameters`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub parameters: Option<BTreeMap<String, f64>>,
-    /// The desired output, as written ([`Config::trajectory`] builds it).
-    pub trajectory: TrajectorySpec,
+    /// The desired output, as written ([`Config::trajectory`] builds it); for a plant with
+    /// several outputs, one `[[trajectory]]` table per output ([`Config::references`]).
+    pub trajectory: TrajectorySection,
     /// Inversion options.
     pub solver: InversionOptions,
     /// The closed-loop controller.
@@ -438,12 +444,28 @@ impl Config {
         })
     }
 
-    /// The desired output.
+    /// The desired output (of a single-output plant).
     ///
     /// # Errors
-    /// [`ConfigError::Reference`] naming the bad field.
+    /// [`ConfigError::Reference`] naming the bad field; [`ConfigError::Section`] for a plant
+    /// with several outputs or `[[trajectory]]` tables (see [`Config::references`]).
     pub fn trajectory(&self) -> Result<Trajectory, ConfigError> {
-        Ok(Trajectory::try_from(self.trajectory.clone())?)
+        match (&self.trajectory, self.system.mimo_outputs()) {
+            (TrajectorySection::One(spec), None) => Ok(Trajectory::try_from(spec.clone())?),
+            _ => {
+                let mut refs = self.references()?;
+                match (refs.pop(), refs.is_empty()) {
+                    (Some(one), true) => Ok(one),
+                    _ => Err(ConfigError::Section {
+                        section: "trajectory",
+                        message: format!(
+                            "the plant has {} outputs: one desired output does not describe it (this use takes single-output plants)",
+                            refs.len() + 1
+                        ),
+                    }),
+                }
+            }
+        }
     }
 
     /// The robot's variant and parameter overrides, from `[system]` or the top-level keys.
@@ -677,7 +699,7 @@ impl Config {
     fn check(&self, build: bool) -> Result<(), ConfigError> {
         self.check_system(Role::Model, build)?;
         self.check_system(Role::Plant, build)?;
-        self.trajectory()?;
+        self.references()?;
         self.solver.validate().map_err(|e| ConfigError::Section {
             section: "solver",
             message: e.to_string(),

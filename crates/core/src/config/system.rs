@@ -9,9 +9,11 @@ use std::sync::Arc;
 use serde::de::Error as _;
 use serde::{Deserialize, Deserializer, Serialize};
 
+use super::mimo::MimoLinearSection;
 use super::{Config, ConfigError, Role};
 use crate::plants::expression::MechanicalSpec;
 use crate::plants::linear::{delay, StateSpace};
+use crate::plants::mimo_mechanical::MimoMechanicalSpec;
 use crate::plants::robot::Variant;
 use crate::system::DynSystem;
 
@@ -194,8 +196,13 @@ pub trait SystemSection {
 
 /// The registry of system kinds: one line per kind, `Variant = "name" => Section`, from which
 /// [`SystemKind`], [`SystemSpec`], its `kind`, `section` and reading by `kind` follow.
+///
+/// After the `;`, the sections of the same kinds for plants with several inputs and outputs:
+/// `#[kind(Kind)] Variant = "name" => Section`, read in place of the kind's own section when
+/// the table has the shape of several inputs (`SystemSpec::read_mimo`); their kind is `Kind`.
 macro_rules! system_kinds {
-    ($( $(#[$doc:meta])* $variant:ident = $name:literal => $section:ty ),+ $(,)?) => {
+    ($( $(#[$doc:meta])* $variant:ident = $name:literal => $section:ty, )+ ;
+     $( #[kind($mkind:ident)] $(#[$mdoc:meta])* $mvariant:ident = $mname:literal => $msection:ty, )+) => {
         crate::named_enum! {
             /// The kinds of system a configuration can select.
             pub enum SystemKind: "system kind" {
@@ -211,28 +218,32 @@ macro_rules! system_kinds {
         #[derive(Debug, Clone, PartialEq, Serialize)]
         #[serde(tag = "kind")]
         pub enum SystemSpec {
-            $( $(#[$doc])* #[serde(rename = $name)] $variant($section) ),+
+            $( $(#[$doc])* #[serde(rename = $name)] $variant($section), )+
+            $( $(#[$mdoc])* #[serde(rename = $mname)] $mvariant($msection), )+
         }
 
         impl SystemSpec {
             /// The kind.
             pub fn kind(&self) -> SystemKind {
                 match self {
-                    $( SystemSpec::$variant(_) => SystemKind::$variant ),+
+                    $( SystemSpec::$variant(_) => SystemKind::$variant, )+
+                    $( SystemSpec::$mvariant(_) => SystemKind::$mkind, )+
                 }
             }
 
             /// The section, as what a configuration does with it.
             pub fn section(&self) -> &dyn SystemSection {
                 match self {
-                    $( SystemSpec::$variant(s) => s ),+
+                    $( SystemSpec::$variant(s) => s, )+
+                    $( SystemSpec::$mvariant(s) => s, )+
                 }
             }
 
             /// The section, to change.
             pub fn section_mut(&mut self) -> &mut dyn SystemSection {
                 match self {
-                    $( SystemSpec::$variant(s) => s ),+
+                    $( SystemSpec::$variant(s) => s, )+
+                    $( SystemSpec::$mvariant(s) => s, )+
                 }
             }
 
@@ -256,6 +267,13 @@ system_kinds! {
     Linear = "linear" => LinearSection,
     /// A mechanical plant given as expressions ([`MechanicalSpec`]).
     Mechanical = "mechanical" => MechanicalSpec,
+    ;
+    #[kind(Linear)]
+    /// A square linear plant with several inputs and outputs (`B` of several columns).
+    MimoLinear = "linear" => MimoLinearSection,
+    #[kind(Mechanical)]
+    /// A mechanical plant with several inputs and outputs (`input` a matrix, `output` a list).
+    MimoMechanical = "mechanical" => MimoMechanicalSpec,
 }
 
 impl Default for SystemKind {
@@ -311,6 +329,9 @@ impl<'de> Deserialize<'de> for SystemSpec {
             None => SystemKind::Robot,
             Some(k) => SystemKind::deserialize(k).map_err(D::Error::custom)?,
         };
+        if let Some(spec) = SystemSpec::read_mimo(kind, &table) {
+            return spec.map_err(D::Error::custom);
+        }
         SystemSpec::read(kind, serde_json::Value::Object(table))
     }
 }

@@ -8,6 +8,9 @@
 //! (`<dyn DynSystem>::robot`). Nothing here is numerics.
 
 mod discrete;
+mod mimo;
+
+pub use mimo::{MimoError, MimoModel, MimoReport, MimoScenario, MimoSolution, MimoStructure};
 
 pub use discrete::{
     discrete_options, DiscreteReport, DiscreteRun, DiscreteScenario, DiscreteSummary,
