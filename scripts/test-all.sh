@@ -28,6 +28,14 @@ cargo run --release --quiet -p stinv --example time_invert -- exact auto 2 2 - c
 for config in examples/*.toml; do
     target/release/stinv eig --config "$config" > /dev/null
     target/release/stinv invert --config "$config" --quiet > /dev/null
+    # Plants with several inputs (one [[trajectory]] per output): the closed loop takes
+    # single-input plants, so simulate must refuse them cleanly (exit 2, no panic).
+    if grep -q '^\[\[trajectory\]\]' "$config"; then
+        status=0
+        target/release/stinv simulate --config "$config" > /dev/null 2>&1 || status=$?
+        [ "$status" -eq 2 ] || { echo "simulate on $config: exit $status, not 2" >&2; exit 1; }
+        continue
+    fi
     target/release/stinv simulate --config "$config" > /dev/null
 done
 

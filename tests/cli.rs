@@ -402,3 +402,134 @@ fn negative_infinity_is_a_value_and_a_too_fine_dt_is_refused_first() {
     assert!(stderr(&out).contains("dt"), "{}", stderr(&out));
     assert!(!csv.exists());
 }
+
+/// The CSV of `stinv invert --out` as its header and rows of numbers.
+fn read_csv(path: &str) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).expect("the CSV is written");
+    let mut lines = text.lines();
+    let header = lines
+        .next()
+        .expect("a header")
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    let rows = lines
+        .map(|l| {
+            l.split(',')
+                .map(|v| v.parse::<f64>().expect("a number"))
+                .collect()
+        })
+        .collect();
+    (header, rows)
+}
+
+#[test]
+fn a_2x2_linear_plant_is_inverted_to_its_static_inverse_gain() {
+    // G = [[1/(s+1), 2/(s+3)], [1/(s+1), 1/(s+1)]]: G(0) = [[1, 2/3], [1, 1]], so after the
+    // move of y_0 by 1 the input is G(0)^-1 (1, 0) = (3, -3) (by hand: det G(0) = 1/3).
+    let cfg = "examples/mimo2x2.toml";
+    let config = format!("{}/../../{cfg}", env!("CARGO_MANIFEST_DIR"));
+    let dir = scratch("cli", "mimo2x2");
+    let csv = dir.join("u.csv").to_string_lossy().into_owned();
+    let out = stinv(&[
+        "invert", "--config", &config, "--range", "-4", "8", "--dt", "0.01", "--out", &csv,
+        "--json",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let (header, rows) = read_csv(&csv);
+    assert_eq!(
+        header,
+        ["t", "u_d_0", "u_d_1", "y_d_0", "y_d_1", "x0", "x1", "x2"]
+    );
+    let last = rows.last().expect("rows");
+    assert!((last[0] - 8.0).abs() < 1e-12, "{last:?}");
+    assert!(
+        (last[1] - 3.0).abs() < 1e-9 && (last[2] + 3.0).abs() < 1e-9,
+        "{last:?}"
+    );
+    assert!((last[3] - 1.0).abs() < 1e-15 && last[4] == 0.0, "{last:?}");
+    // The zero at s = +1: before the move the inputs grow like e^t (the anti-causal tail),
+    // u(t) = u(0) e^t for t <= 1 exactly; at t = -4 that is e^-4 of u(0) ~ 2 % of it.
+    let at = |t: f64| {
+        rows.iter()
+            .find(|r| (r[0] - t).abs() < 1e-9)
+            .expect("the time is on the grid")
+    };
+    for j in [1, 2] {
+        let ratio = at(-4.0)[j] / at(0.0)[j];
+        assert!((ratio - (-4.0f64).exp()).abs() < 1e-8, "{j}: {ratio}");
+        assert!(at(0.0)[j].abs() > 1e-3);
+    }
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    assert_eq!(json["inputs"], 2);
+    assert_eq!(json["relative_degrees"], serde_json::json!([1, 1]));
+    assert_eq!(json["u_max"].as_array().map(Vec::len), Some(2));
+    // The same plant in discrete time (A = diag(0.5, 0.2, 0.5), dt = 0.1): G(1) =
+    // [[2, 2.5], [2, 2]], so the final input is G(1)^-1 (1, 0) = (-2, 2).
+    let text = std::fs::read_to_string(&config)
+        .expect("the example")
+        .replace(
+            "A = [[-1, 0, 0], [0, -3, 0], [0, 0, -1]]",
+            "A = [[0.5, 0, 0], [0, 0.2, 0], [0, 0, 0.5]]\ndt = 0.1",
+        );
+    let discrete = file(&dir, "discrete.toml", &text);
+    let out = stinv(&[
+        "invert", "--config", &discrete, "--range", "0", "30", "--out", &csv,
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let (_, rows) = read_csv(&csv);
+    let last = rows.last().expect("rows");
+    assert!((last[0] - 30.0).abs() < 1e-9, "{last:?}");
+    assert!(
+        (last[1] + 2.0).abs() < 1e-9 && (last[2] - 2.0).abs() < 1e-9,
+        "{last:?}"
+    );
+    let out = stinv(&["eig", "--config", &discrete, "--json"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    assert_eq!(json["relative_degrees"], serde_json::json!([1, 1]));
+    // The transmission zero of the continuous plant: det G(s) = (1 - s) / ((s+1)^2 (s+3)) by
+    // hand, one zero at s = +1.
+    let out = stinv(&["eig", "--config", &config, "--json"]);
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    assert_eq!(json["unstable"], 1);
+    let zero = json["zeros"][0]["re"].as_f64().expect("a zero");
+    assert!((zero - 1.0).abs() < 1e-10, "{zero}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn single_input_commands_refuse_a_plant_with_several_inputs_by_name() {
+    let config = format!("{}/../../examples/pvtol.toml", env!("CARGO_MANIFEST_DIR"));
+    for (command, extra) in [
+        ("simulate", None),
+        ("learn", None),
+        ("stream", Some(["--preview", "5"])),
+        ("sweep", Some(["--param", "eps=0.1,0.2"])),
+    ] {
+        let mut args = vec![command, "--config", &config];
+        args.extend(extra.iter().flatten());
+        let out = stinv(&args);
+        assert_eq!(out.status.code(), Some(2), "{command}: {}", stderr(&out));
+        let e = stderr(&out);
+        assert!(
+            e.contains(&format!("stinv {command} takes single-input plants"))
+                && e.contains("2 inputs and outputs")
+                && !e.contains("panicked"),
+            "{command}: {e}"
+        );
+    }
+    // A reference count that does not match the outputs names both.
+    let dir = scratch("cli", "mimo_count");
+    let text = std::fs::read_to_string(&config).expect("the example");
+    let cut = text.rfind("[[trajectory]]").expect("two tables");
+    let one = file(&dir, "one.toml", &text[..cut]);
+    let out = stinv(&["invert", "--config", &one]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("1 [[trajectory]] table for a plant with 2 outputs"),
+        "{}",
+        stderr(&out)
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

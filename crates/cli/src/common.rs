@@ -57,6 +57,19 @@ impl ModelArgs {
         cfg.validate()?;
         Ok(cfg)
     }
+
+    /// [`ModelArgs::load`] for a command that takes single-input plants only: a plant with
+    /// several inputs and outputs is refused naming `command`.
+    pub fn load_single_input(&self, command: &str) -> anyhow::Result<Config> {
+        let cfg = self.load()?;
+        if let Some(m) = cfg.system.mimo_outputs() {
+            anyhow::bail!(
+                "stinv {command} takes single-input plants; this configuration's [system] (kind '{}') has {m} inputs and outputs: `stinv invert` and `stinv eig` take it",
+                cfg.system.kind()
+            );
+        }
+        Ok(cfg)
+    }
 }
 
 /// Print a JSON value, pretty.

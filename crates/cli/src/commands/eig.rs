@@ -24,6 +24,12 @@ pub struct EigArgs {
 /// Run `stinv eig`.
 pub fn run(args: &EigArgs) -> anyhow::Result<()> {
     let cfg = args.model.load()?;
+    if let Some(sc) = stinv::scenario::MimoScenario::from_config(&cfg)? {
+        if args.at != 0.0 {
+            anyhow::bail!("--at {} sets one output; a plant with several outputs is described at the rest where its references start", args.at);
+        }
+        return super::mimo::eig(&sc, args.json);
+    }
     if let Some(sc) = stinv::scenario::DiscreteScenario::from_config(&cfg)? {
         return super::discrete::eig(&sc, args.json);
     }

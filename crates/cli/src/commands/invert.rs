@@ -92,6 +92,12 @@ pub fn run(args: &InvertArgs) -> anyhow::Result<()> {
         Some(&[a, b]) if a.is_finite() && b.is_finite() && a <= b => Some([a, b]),
         Some(r) => anyhow::bail!("--range A B must be two finite times with A <= B, got {r:?}"),
     };
+    if let Some(sc) = stinv::scenario::MimoScenario::from_config(&cfg)? {
+        if args.figures.is_some() {
+            anyhow::bail!("--figures on invert draws the baselines of a discrete single-input plant, not of a plant with several inputs");
+        }
+        return super::mimo::invert(&sc, args.dt, range, args.out.as_deref(), args.json);
+    }
     if let Some(sc) = stinv::scenario::DiscreteScenario::from_config(&cfg)? {
         if range.is_some() {
             anyhow::bail!("--range applies to continuous plants: a discrete plant's CSV has one row per sample k, from the first input that moves to the last");

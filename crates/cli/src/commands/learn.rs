@@ -70,7 +70,7 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
             crate::common::take_stdout();
         }
     }
-    let cfg = args.model.load()?;
+    let cfg = args.model.load_single_input("learn")?;
     let options = LearnOptions {
         trials: args.trials,
         tol: args.tol,

@@ -5,6 +5,7 @@ pub mod eig;
 pub mod format;
 pub mod invert;
 pub mod learn;
+pub mod mimo;
 pub mod reproduce;
 pub mod simulate;
 pub mod stream;

@@ -82,7 +82,7 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     if args.out.as_deref().is_some_and(crate::common::is_stdout) {
         crate::common::take_stdout();
     }
-    let mut cfg = args.model.load()?;
+    let mut cfg = args.model.load_single_input("simulate")?;
     if let Some(m) = args.method {
         cfg.solver.method = m;
     }

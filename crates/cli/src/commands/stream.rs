@@ -42,7 +42,7 @@ fn emit(out: &mut impl Write, u: f64) -> anyhow::Result<()> {
 
 /// Run `stinv stream`.
 pub fn run(args: &StreamArgs) -> anyhow::Result<()> {
-    let cfg = args.model.load()?;
+    let cfg = args.model.load_single_input("stream")?;
     let Some(plant) = cfg.discrete_plant()? else {
         anyhow::bail!(
             "stinv stream needs a discrete linear plant: [system] kind = \"linear\" with dt, or a continuous one with discretize = dt (sampled through a zero-order hold) (got kind '{}'{})",

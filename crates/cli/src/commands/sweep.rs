@@ -159,7 +159,7 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<()> {
     if args.out.as_deref().is_some_and(crate::common::is_stdout) {
         crate::common::take_stdout();
     }
-    let cfg = args.model.load()?;
+    let cfg = args.model.load_single_input("sweep")?;
     let set = variants_of(args.params.clone(), args.samples, args.seed)?;
     let sweep = Sweep::new(cfg, args.reinvert)?;
     let monte_carlo = args

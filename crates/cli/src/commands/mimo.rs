@@ -1,0 +1,147 @@
+//! `stinv invert` and `stinv eig` for a plant with several inputs and outputs (the core's
+//! [`MimoScenario`]): the CSV, the summary and the zeros table.
+
+use std::path::Path;
+
+use anyhow::Context;
+use stinv::scenario::MimoScenario;
+
+use super::format::show;
+use crate::common::{print_json, write_atomically};
+
+/// The inverse of `sc` as CSV (`t`, the inputs, the outputs, the state) on the grid `k dt`
+/// over `range` (default: the window), and its summary.
+pub fn invert(
+    sc: &MimoScenario,
+    dt: f64,
+    range: Option<[f64; 2]>,
+    out: Option<&Path>,
+    json: bool,
+) -> anyhow::Result<()> {
+    let start = std::time::Instant::now();
+    let inverse = sc.invert().context("stable inversion failed")?;
+    let seconds = start.elapsed().as_secs_f64();
+    let summary = inverse.report(sc)?;
+    if let Some(path) = out {
+        let s = inverse.sample(dt, range)?;
+        let header: Vec<String> = std::iter::once("t".to_string())
+            .chain(summary.input_names.iter().cloned())
+            .chain(summary.output_names.iter().cloned())
+            .chain(sc.state_names())
+            .collect();
+        write_atomically(path, |f| {
+            writeln!(f, "{}", header.join(","))?;
+            for (k, t) in s.t.iter().enumerate() {
+                write!(f, "{t}")?;
+                for m in [&s.u, &s.y, &s.x] {
+                    for v in m.row(k).iter() {
+                        write!(f, ",{v:.17e}")?;
+                    }
+                }
+                writeln!(f)?;
+            }
+            Ok(())
+        })?;
+    }
+    if json {
+        let mut value = serde_json::to_value(&summary)?;
+        value["seconds"] = serde_json::json!(seconds);
+        return print_json(&value);
+    }
+    outln!(
+        "system            {} with {} inputs and outputs{}",
+        summary.system,
+        summary.inputs,
+        summary
+            .dt
+            .map(|dt| format!(" (discrete, dt = {dt} s)"))
+            .unwrap_or_default()
+    );
+    outln!(
+        "method            {}",
+        match summary.method {
+            "modal" => "modal (exponential convolution)",
+            "recursion" => "exact recursions (discrete)",
+            _ => "exact (Chebyshev collocation, Newton's method)",
+        }
+    );
+    outln!("relative degrees  {:?}", summary.relative_degrees);
+    outln!(
+        "window            [{}, {}] s",
+        summary.t_start,
+        summary.t_end
+    );
+    if let Some(note) = &summary.note {
+        outln!("note              {note}");
+    }
+    if summary.method == "collocation" {
+        outln!(
+            "iterations        {} (Newton), {} pieces, residual {:.1e}",
+            summary.iterations,
+            summary.pieces,
+            summary.residual
+        );
+    }
+    let peaks: Vec<String> = summary
+        .input_names
+        .iter()
+        .zip(&summary.u_max)
+        .map(|(name, v)| format!("{name} {v:.4}"))
+        .collect();
+    outln!("u_max             {}", peaks.join(", "));
+    outln!("work              {:.1} ms", seconds * 1e3);
+    if let Some(path) = out {
+        outln!("wrote             {}", path.display());
+    }
+    Ok(())
+}
+
+/// The relative degrees, the decoupling matrix's condition and the zeros of `sc`.
+pub fn eig(sc: &MimoScenario, json: bool) -> anyhow::Result<()> {
+    let s = sc.structure()?;
+    if json {
+        return print_json(&s);
+    }
+    let discrete = s.dt.is_some();
+    if s.system == "linear" {
+        outln!(
+            "Transmission zeros of the linear plant with {} inputs and outputs{}",
+            s.inputs,
+            s.dt.map(|dt| format!(" (discrete, dt = {dt} s)"))
+                .unwrap_or_default()
+        );
+    } else {
+        outln!(
+            "Zero dynamics of the mechanical plant with {} inputs and outputs at y = {:?}",
+            s.inputs,
+            s.at
+        );
+    }
+    outln!(
+        "relative degrees {:?}  (decoupling matrix condition number {:.3e})",
+        s.relative_degrees,
+        s.decoupling_condition
+    );
+    outln!();
+    outln!("  {:>3}  {:>24}  {:<8}", "#", "zero", "part");
+    for (i, z) in s.zeros.iter().enumerate() {
+        let stable = if discrete {
+            z.re.hypot(z.im) < 1.0
+        } else {
+            z.re < 0.0
+        };
+        outln!(
+            "  {:>3}  {:>24}  {:<8}",
+            i + 1,
+            show(z),
+            if stable { "stable" } else { "unstable" }
+        );
+    }
+    outln!();
+    outln!("{} stable, {} unstable", s.stable, s.unstable);
+    if !s.poles.is_empty() {
+        let poles: Vec<String> = s.poles.iter().map(show).collect();
+        outln!("poles: {}", poles.join(", "));
+    }
+    Ok(())
+}
