@@ -151,7 +151,9 @@ def _system(raw: dict[str, Any]) -> tuple[Any, Parameters | None, dict[str, Any]
 
 def _from_raw(raw: dict[str, Any]) -> Config:
     system, params, raw = _system(raw)
-    traj = _trajectory_from_spec(raw["trajectory"])
+    spec = raw["trajectory"]
+    # Several outputs: one [[trajectory]] table per output, a list of trajectories.
+    traj = [_trajectory_from_spec(t) for t in spec] if isinstance(spec, list) else _trajectory_from_spec(spec)
     return Config(
         system=system,
         parameters=params,

@@ -448,6 +448,8 @@ def stable_inverse(
         and a divergence or iteration-cap error where it is not). ``rtol`` sets its resolution relative to the
         solution's size; ``integrator``, ``atol``, ``continuation`` and ``max_steps``
         do not apply to it.
+        A plant with several inputs takes ``"auto"`` or its own solver's name:
+        ``"collocation"`` (mechanical), ``"modal"`` (linear; ``"recursion"`` in discrete time).
     dt : float, optional
         Sampling interval of the result's arrays (s, default 1e-3); :meth:`StableInverse.evaluate`
         gives any other time. A discrete plant is sampled at its own ``dt``.
@@ -505,9 +507,12 @@ def stable_inverse(
     """
     system = as_system(params, "params")
     if isinstance(system, (MimoLinearSystem, MimoMechanicalSystem)):
-        # Several inputs and outputs: one trajectory per output, solved exactly (no method).
-        if method != "auto":
-            raise _option_error("method", method, f"a MIMO plant is inverted by {system._method if hasattr(system, '_method') else 'modal convolution'}: method= does not apply")
+        # Several inputs and outputs: one trajectory per output, solved exactly by the plant's
+        # own solver (a mechanical plant's "collocation", a linear plant's "modal" or, in
+        # discrete time, "recursion"), which method= may also name.
+        own = getattr(system, "_method", None) or ("modal" if system.dt is None else "recursion")
+        if method not in ("auto", own):
+            raise _option_error("method", method, f"a MIMO plant is inverted by {own}: method= takes 'auto' or {own!r}")
         if progress is not None or "preview" in solver_options:
             raise _option_error("preview" if "preview" in solver_options else "progress", None, "not available for MIMO plants yet")
         return mimo_inverse(system, trajectory, dt, _sample_range(t), solver_options)

@@ -337,8 +337,10 @@ class MechanicalSystem(HeldSystem):
         Parameters
         ----------
         method : LagrangesMethod or KanesMethod
-        input : sympy symbol
-        output : sympy expression or str
+        input : sympy symbol, or a sequence of them
+            Several inputs make a :class:`MimoMechanicalSystem` with ``B = dF/du`` of one
+            column per input.
+        output : sympy expression or str, or a sequence of them (one per input)
             Linear in the coordinates.
         parameters : mapping, optional
             Values of the remaining symbols.
@@ -381,18 +383,32 @@ class MechanicalSystem(HeldSystem):
                 method.form_lagranges_equations()
                 mass, forcing = method.mass_matrix, method.forcing
         forcing = sympy.Matrix(forcing)
-        b = forcing.diff(input)
-        if any(sympy.simplify(e) != 0 for e in b.diff(input)):
-            raise _param_error(str(input), f"the forcing is not affine in the input {input}")
-        f = -forcing.xreplace({input: 0})
         dq = [qi.diff(t) for qi in q]
         n = len(q)
+        if isinstance(input, (str, bytes)) or not hasattr(input, "__len__"):
+            b = forcing.diff(input)
+            if any(sympy.simplify(e) != 0 for e in b.diff(input)):
+                raise _param_error(str(input), f"the forcing is not affine in the input {input}")
+            f = -forcing.xreplace({input: 0})
+            entries: Any = [b[i] for i in range(n)]
+        else:
+            # Several inputs: B = dF/du, n x m, one column per input.
+            inputs = list(input)
+            b = forcing.jacobian(inputs)
+            for j, u in enumerate(inputs):
+                if any(sympy.simplify(e) != 0 for e in b[:, j].jacobian(inputs)):
+                    raise _param_error(str(u), f"the forcing is not affine in the input {u}")
+            f = -forcing.xreplace({u: 0 for u in inputs})
+            entries = [[b[i, j] for j in range(len(inputs))] for i in range(n)]
+            if isinstance(output, (str, bytes)) or not hasattr(output, "__len__"):
+                output = [output]
+            output = list(output)
         return cls(
             q=q,
             dq=dq,
             mass=[[mass[i, j] for j in range(n)] for i in range(n)],
             forces=[f[i] for i in range(n)],
-            input=[b[i] for i in range(n)],
+            input=entries,
             output=output,
             parameters=parameters,
             internal=internal,
@@ -550,6 +566,8 @@ def _from_spec(spec: Mapping[str, Any]) -> MechanicalSystem:
         spec["output"],
         spec.get("parameters"),
         spec.get("internal"),
+        # Several inputs: their names, if the table gives them.
+        **({"inputs": spec["inputs"]} if spec.get("inputs") is not None else {}),
     )
 
 

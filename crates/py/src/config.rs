@@ -63,7 +63,12 @@ pub fn sim_integrator(name: &str) -> Result<&'static str> {
 /// A configuration as a dict, with its trajectory resolved (every field given).
 fn config_dict<'py>(py: Python<'py>, cfg: &Config) -> Result<Bound<'py, PyAny>> {
     let d = convert::to_py(py, cfg)?;
-    d.set_item("trajectory", convert::to_py(py, &cfg.trajectory()?)?)?;
+    if cfg.system.mimo_outputs().is_some() {
+        // Several outputs: one trajectory per output, in their order.
+        d.set_item("trajectory", convert::to_py(py, &cfg.references()?)?)?;
+    } else {
+        d.set_item("trajectory", convert::to_py(py, &cfg.trajectory()?)?)?;
+    }
     Ok(d)
 }
 
