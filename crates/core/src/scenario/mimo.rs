@@ -73,7 +73,7 @@ pub struct MimoScenario {
 #[derive(Debug, Clone)]
 pub enum MimoSolution {
     /// A linear plant's.
-    Linear(MimoInverse<Trajectory>),
+    Linear(Box<MimoInverse<Trajectory>>),
     /// A mechanical plant's.
     Mechanical(Box<VectorInverse<MimoMechanicalPlant, Trajectory>>),
 }
@@ -219,7 +219,7 @@ impl MimoScenario {
                     });
                 }
                 p.invert(self.references.clone(), &self.solver)
-                    .map(MimoSolution::Linear)
+                    .map(|l| MimoSolution::Linear(Box::new(l)))
                     .map_err(MimoError::Linear)
             }
             MimoModel::Mechanical(p) => {
