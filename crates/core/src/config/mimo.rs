@@ -495,9 +495,10 @@ parameters = { eps = 0.1 }
         assert!(e.contains("`delay`"), "{e}");
         let e = err(format!("{TWO_BY_TWO}dt = -1.0\n{MOVE_AND_HOLD}"));
         assert!(e.contains("-1"), "{e}");
-        let e = err(format!(
+        let e = err(
             "[system]\nkind = \"linear\"\nA = [[-1]]\nB = [[1]]\nC = [[1]]\nD = [[0]]\n"
-        ));
+                .to_string(),
+        );
         assert!(e.contains("got 1"), "{e}");
     }
 }
