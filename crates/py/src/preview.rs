@@ -265,7 +265,8 @@ pub fn receding_horizon<'py>(
         other => {
             return Err(pyo3::exceptions::PyValueError::new_err(format!(
                 "past = {other:?}: expected \"carried\" or \"recomputed\""
-            )))
+            ))
+            .into())
         }
     };
     let traj = convert::trajectory_arg(trajectory)?;

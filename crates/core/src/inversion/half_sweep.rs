@@ -254,7 +254,8 @@ where
 {
     /// One sweep: [`Part::Unstable`] is step 2 (the unstable part `z2` backward in time, with
     /// `source`, the previous `z1`, fixed), [`Part::Stable`] step 3 (the stable part `z1`
-    /// forward in time from `z1 = 0`, with `source`, the new `z2`, fixed).
+    /// forward in time from `z1 = 0`, or the stable part given at the window's start, with
+    /// `source`, the new `z2`, fixed).
     ///
     /// # Errors
     /// [`InversionError::Sweep`] or [`InversionError::Diverged`] (iteration 0) if the sweep

@@ -75,7 +75,9 @@ where
 
 /// A stable part given at the window's start instead of the rest: `z1(time) = z1` in the
 /// split coordinates at the start output (the receding horizon carries it from one block to
-/// the next, [`receding_horizon`](crate::preview::receding_horizon)).
+/// the next, [`receding_horizon`](crate::preview::receding_horizon)). The solution is then
+/// meaningful inside the window only: its tail before the start (and `tail_start`) assume the
+/// rest before the window, which a window starting inside the move does not have.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Start {
     /// The window's start (s), which may lie inside the transition.

@@ -61,19 +61,22 @@ where
     let mut monitor = Monitor::new(Iteration::Sweeps, problem.bound, tol);
     let dim = problem.w0.shape_generic().0;
     let mut unstable = problem.zero_half();
-    // The change before the last one, and whether the last iteration ran at a loosened
-    // tolerance.
+    // The change before the last one; whether the last iteration ran at a loosened tolerance,
+    // and its absolute tolerance; the last loosened iteration.
     let mut change_before = f64::INFINITY;
     let mut last_loose = false;
+    let mut last_atol = 0.0f64;
+    let mut last_loosened: Option<usize> = None;
     // Set once the continuation stalled: every later iteration runs at full accuracy.
     let mut stalled = false;
     for iteration in 1..=opts.max_iterations {
         let last_change = monitor.last_change();
-        // A loosened iteration whose change did not halve has reached the noise of its own
-        // tolerance (its absolute part dominates a solution far smaller than 1, say a block
-        // of a receding horizon near rest): loosening further by the change would never
-        // come to full accuracy.
-        if last_loose && last_change >= 0.5 * change_before {
+        // A loosened iteration whose change did not fall at all, or fell to the noise of its
+        // own absolute tolerance, has reached what that tolerance resolves (its absolute part
+        // dominates a solution far smaller than 1, say a block of a receding horizon near
+        // rest): loosening further by the change would never come to full accuracy. A slow
+        // contraction (a change that falls, by less than half) keeps the continuation.
+        if last_loose && (last_change >= change_before || last_change <= 10.0 * last_atol) {
             stalled = true;
         }
         // Tolerance continuation: early iterations, whose change is large, need no more accuracy
@@ -103,8 +106,9 @@ where
             .map_err(|f| f.into_error(iteration, last_change, "backward"))?;
         total += stats_b;
         unstable = u;
-        // Step 3: the stable part, forward in time, from z1 = 0; its samples g_k on the check
-        // grid are taken inside the sweep, from each step's record.
+        // Step 3: the stable part, forward in time, from z1 = 0 (or the stable part given at
+        // the window's start); its samples g_k on the check grid are taken inside the sweep,
+        // from each step's record.
         let mut g = spare.pop().unwrap_or_default();
         let mut sampler = GridSampler::new(&grid, ns, &mut g);
         let (new_stable, stats_f) = problem
@@ -153,15 +157,17 @@ where
         // Stagnation: at full accuracy the change stops contracting near the sweeps' own error.
         // Divergence: the change grows from one iteration to the next, twice in a row, while
         // far above the sweeps' integration error (1e-4 of |z1|, and 100 times the absolute
-        // tolerance). The change mixes this iteration's and the last one's errors: where
-        // either ran at a loosened tolerance, its global error (which on oscillatory zero
-        // dynamics far exceeds the local tolerance) is no measure of contraction, and only
-        // the divergence bound applies; the continuation ends at the first loosened
-        // iteration that does not halve the change, so the test resumes two iterations later.
-        let noise = if full_accuracy && !last_loose {
-            (1e-4 * z_scale).max(1e2 * int_opts.atol)
-        } else {
+        // tolerance). The change compares this iteration's output with the mixture of the
+        // last `depth + 1` outputs: where any of them ran at a loosened tolerance, its global
+        // error (which on oscillatory zero dynamics far exceeds the local tolerance) is no
+        // measure of contraction, and only the divergence bound applies. The continuation
+        // ends at the first loosened iteration that stalls, so the test resumes `depth + 1`
+        // iterations later.
+        let polluted = !full_accuracy || last_loosened.is_some_and(|j| iteration - j <= depth + 1);
+        let noise = if polluted {
             f64::INFINITY
+        } else {
+            (1e-4 * z_scale).max(1e2 * int_opts.atol)
         };
         let thresholds = Thresholds {
             tol,
@@ -171,6 +177,10 @@ where
         };
         change_before = last_change;
         last_loose = !full_accuracy;
+        last_atol = int_opts.atol;
+        if last_loose {
+            last_loosened = Some(iteration);
+        }
         done = monitor.step(iteration, change, thresholds, total.rhs_evals, observer)?;
         if done.is_some() {
             break;

@@ -134,7 +134,7 @@ impl MimoPreviewInverse {
         if preview > MAX_PREVIEW || (preview + 1).saturating_mul(m * m) > MAX_PREVIEW + 1 {
             return Err(PreviewError::TooLong {
                 preview: preview as u64,
-                max: (MAX_PREVIEW + 1) / (m * m).max(1) - 1,
+                max: ((MAX_PREVIEW + 1) / (m * m).max(1)).saturating_sub(1),
             });
         }
         let w = preview + 1;

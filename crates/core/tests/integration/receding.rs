@@ -129,6 +129,28 @@ fn a_carried_stable_part_on_the_cart_pole_decays_like_the_recomputed_one() {
 }
 
 #[test]
+fn the_robot_carries_its_stable_part_through_blocks_near_rest() {
+    // Late blocks of the robot's receding horizon solve for a stable part of about 1e-5: the
+    // sweeps' tolerance continuation once stayed loose there and called its own noise a
+    // divergence (at T = 0.1 s, block 174). Every preview runs now, and the error falls with
+    // the preview (by 0.069 from 0.5 to 1 s with the stable part recomputed from the past).
+    let robot = stinv::plants::robot::Robot::default().plant();
+    let y = stinv::reference::Trajectory::paper(1.0, 2.0, 2.0).unwrap();
+    let opts = InversionOptions::default();
+    let err = |t: f64| {
+        receding_horizon(&robot, &y, t, 0.05f64.min(t), 5, &opts)
+            .unwrap()
+            .relative_error()
+    };
+    let (e01, e05, e10) = (err(0.1), err(0.5), err(1.0));
+    eprintln!("robot: e(0.1) = {e01:e}, e(0.5) = {e05:e}, e(1.0) = {e10:e}");
+    assert!(
+        e01 > e05 && (e10 / e05) < 0.1 && e10 < 2e-2,
+        "{e01} {e05} {e10}"
+    );
+}
+
+#[test]
 fn on_the_cart_pole_the_error_decays_like_e_to_the_minus_sigma_t() {
     // The cart moved by 0.5 m over [1, 2] s; the rod's zero dynamics are a saddle at rest with
     // sigma = sqrt(g / l) = 4.43 1/s. Blocks of 0.05 s with 5 samples: the worst sample of a

@@ -12,7 +12,8 @@
 //! z_{k+1}' = L z_{k+1} + g(t, z_k),   z1(t_start) = 0,   z2(t_end) = K z1(t_end) + k0,
 //! ```
 //!
-//! (the boundary conditions of the exact method, [`Method::Exact`](super::Method::Exact)), with
+//! (the boundary conditions of the exact method, [`Method::Exact`](super::Method::Exact); a
+//! receding horizon's block starts from a given `z1(t_start)` instead), with
 //! Anderson mixing of depth `anderson` over the nodal values. On each piece of the window (the
 //! window is cut at every breakpoint of the reference and into pieces of at most `6 / |lambda|`
 //! for the fastest zero-dynamics eigenvalue) the solution is the polynomial through its values
