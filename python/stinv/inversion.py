@@ -515,7 +515,9 @@ def stable_inverse(
         # discrete time, "recursion"), which method= may also name.
         own = getattr(system, "_method", None) or ("modal" if system.dt is None else "recursion")
         if method not in ("auto", own):
-            raise _option_error("method", method, f"a MIMO plant is inverted by {own}: method= takes 'auto' or {own!r}")
+            raise _option_error(
+                "method", method, f"method = {method!r}: a MIMO plant is inverted by {own}; method= takes 'auto' or {own!r}"
+            )
         if progress is not None or "preview" in solver_options:
             raise _option_error("preview" if "preview" in solver_options else "progress", None, "not available for MIMO plants yet")
         return mimo_inverse(system, trajectory, dt, _sample_range(t), solver_options)

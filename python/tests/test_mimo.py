@@ -158,8 +158,9 @@ def test_bad_mimo_input_is_refused_by_name():
         stinv.stable_inverse(g, y)
     with pytest.raises(stinv.TrajectoryError, match="1 references for 2 outputs"):
         stinv.stable_inverse(g, [y])
-    with pytest.raises(stinv.OptionError, match="method= does not apply"):
+    with pytest.raises(stinv.OptionError, match="method = 'exact'.* takes 'auto' or 'modal'") as e:
         stinv.stable_inverse(g, [y, y], method="exact")
+    assert e.value.name == "method" and e.value.value == "exact"
     with pytest.raises(stinv.ParameterError, match="2 inputs .* and 1 outputs"):
         stinv.MimoLinearSystem(A, B, [C[0]])
     with pytest.raises(stinv.ParameterError, match="no vector relative degree"):
