@@ -61,21 +61,21 @@ where
     let mut monitor = Monitor::new(Iteration::Sweeps, problem.bound, tol);
     let dim = problem.w0.shape_generic().0;
     let mut unstable = problem.zero_half();
-    // The change before the last one; whether the last iteration ran at a loosened tolerance,
-    // and its absolute tolerance; the last loosened iteration.
+    // The change before the last one; the last iteration's absolute tolerance; the last
+    // iteration that ran at a loosened tolerance.
     let mut change_before = f64::INFINITY;
-    let mut last_loose = false;
     let mut last_atol = 0.0f64;
     let mut last_loosened: Option<usize> = None;
     // Set once the continuation stalled: every later iteration runs at full accuracy.
     let mut stalled = false;
     for iteration in 1..=opts.max_iterations {
         let last_change = monitor.last_change();
+        let last_loose = last_loosened == Some(iteration - 1);
         // A loosened iteration whose change did not fall at all, or fell to the noise of its
         // own absolute tolerance, has reached what that tolerance resolves (its absolute part
         // dominates a solution far smaller than 1, say a block of a receding horizon near
         // rest): loosening further by the change would never come to full accuracy. A slow
-        // contraction (a change that falls, by less than half) keeps the continuation.
+        // contraction (a change that falls, even by less than half) keeps the continuation.
         if last_loose && (last_change >= change_before || last_change <= 10.0 * last_atol) {
             stalled = true;
         }
@@ -176,9 +176,8 @@ where
             noise,
         };
         change_before = last_change;
-        last_loose = !full_accuracy;
         last_atol = int_opts.atol;
-        if last_loose {
+        if !full_accuracy {
             last_loosened = Some(iteration);
         }
         done = monitor.step(iteration, change, thresholds, total.rhs_evals, observer)?;
