@@ -75,9 +75,62 @@ def _split(num: list, den: list):
     return q, list(zip(zeros, res))
 
 
+def _fractions(zeros: list, den: list):
+    """``1/G`` for ``G = prod (s - z_i) / den`` with the given distinct (mpmath) zeros: the
+    polynomial part and the residues, as ``_split`` gives them."""
+    num = [mp.mpf(1)]
+    for z in zeros:
+        num = [a - z * b for a, b in zip(num + [0], [0] + num)]
+    den = [mp.mpf(float(v)) for v in den]
+    rem = list(den)
+    q = []
+    for _ in range(len(den) - len(num) + 1):
+        f = rem[0] / num[0]
+        q.append(f)
+        for j in range(len(num)):
+            rem[j] -= f * num[j]
+        rem = rem[1:]
+    dnum = [v * (len(num) - 1 - j) for j, v in enumerate(num[:-1])]
+    return q, [(z, mp.polyval(rem, z) / mp.polyval(dnum, z)) for z in zeros]
+
+
+def repeated(zeros: list, spread: str = "1e-30"):
+    """The zeros with each repeated one spread into a tiny regular cluster: a zero ``z`` listed
+    ``k`` times becomes ``z + spread e^{2 pi j i / k}``, ``i = 0 .. k-1`` (complex ones by the
+    same rule, with their conjugates listed as well). The inverse depends analytically on the
+    zeros, and the cluster's mean and symmetric functions are those of the repeated root, so the
+    partial fractions of the spread zeros (distinct) give the repeated root's inverse to
+    ``O(spread^2)``; evaluated with enough digits that the ``1/spread^(k-1)`` residues cancel."""
+    out = []
+    for z in dict.fromkeys(zeros):
+        k = zeros.count(z)
+        out += [mp.mpc(z) + (mp.mpf(spread) * mp.exp(2j * mp.pi * i / k) if k > 1 else 0) for i in range(k)]
+    return out
+
+
+def continuous_roots(zeros: list, den: list, pieces: list, t: list[float]) -> list[float]:
+    """``u_d(t)`` of ``G(s) = prod (s - z_i) / den`` for distinct (mpmath) zeros, e.g. the
+    clusters of ``repeated``; computed with 150 digits."""
+    with mp.workdps(150):
+        q, fractions = _fractions(zeros, den)
+        return _continuous(q, fractions, pieces, t)
+
+
+def discrete_roots(zeros: list, den: list, y, k: list[int]) -> list[float]:
+    """``u[k]`` of ``G(z) = prod (z - z_i) / den`` for distinct (mpmath) zeros (see
+    ``continuous_roots``)."""
+    with mp.workdps(150):
+        q, fractions = _fractions(zeros, den)
+        return _discrete(q, fractions, y, k)
+
+
 def continuous(num: list, den: list, pieces: list, t: list[float]) -> list[float]:
     """``u_d(t)`` of ``G(s) = num/den`` for the piecewise-polynomial reference."""
     q, fractions = _split(num, den)
+    return _continuous(q, fractions, pieces, t)
+
+
+def _continuous(q: list, fractions: list, pieces: list, t: list[float]) -> list[float]:
     r = len(q) - 1
     y_end = _y_end(pieces)
     out = []
@@ -123,6 +176,10 @@ def _convolution(z, pieces: list, y_end, t):
 def discrete(num: list, den: list, y, k: list[int]) -> list[float]:
     """``u[k]`` of ``G(z) = num/den`` for samples ``y[j]`` (``y[0]`` held before, ``y[-1]`` after)."""
     q, fractions = _split(num, den)
+    return _discrete(q, fractions, y, k)
+
+
+def _discrete(q: list, fractions: list, y, k: list[int]) -> list[float]:
     r = len(q) - 1
     y = [mp.mpf(v) for v in y]
     n = len(y)

@@ -434,7 +434,7 @@ where
             w_eq: to_d(&self.w0),
             basis: self.split0.unstable_columns(),
             block: self.split0.unstable_block(),
-            sizes: block_sizes(&self.split0.eigenvalues[ns0..]),
+            sizes: self.split0.unstable_blocks().to_vec(),
             z: DVector::from_fn(self.split0.n_unstable(), |i, _| z0[ns0 + i]),
             edge: ta,
         };
@@ -444,25 +444,12 @@ where
             w_eq: to_d(&self.w1),
             basis: self.split1.stable_columns(),
             block: self.split1.stable_block(),
-            sizes: block_sizes(&self.split1.eigenvalues[..self.split1.n_stable]),
+            sizes: self.split1.stable_blocks().to_vec(),
             z: DVector::from_fn(self.split1.n_stable, |i, _| z1[i]),
             edge: tb,
         };
         (before, after)
     }
-}
-
-/// The sizes of the real modal blocks of a group of the split's eigenvalues (a complex pair,
-/// listed `+im` then `-im`, is one block of 2).
-fn block_sizes(eigenvalues: &[crate::linalg::split::Eigenvalue]) -> Vec<usize> {
-    let mut sizes = Vec::with_capacity(eigenvalues.len());
-    let mut i = 0;
-    while i < eigenvalues.len() {
-        let pair = eigenvalues[i].im != 0.0 && i + 1 < eigenvalues.len();
-        sizes.push(if pair { 2 } else { 1 });
-        i += if pair { 2 } else { 1 };
-    }
-    sizes
 }
 
 /// [`InversionError::SlowZeroDynamics`] if the slowest unstable eigenvalue of `split` (`before`

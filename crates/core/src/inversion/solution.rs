@@ -163,7 +163,8 @@ pub(crate) struct Tail {
     pub(crate) basis: DMatrix<f64>,
     /// `A` (`m x m`).
     pub(crate) block: DMatrix<f64>,
-    /// The sizes of `A`'s diagonal blocks (1 for a real eigenvalue, 2 for a complex pair).
+    /// The sizes of `A`'s diagonal blocks (1 for a real eigenvalue, 2 for a complex pair, the
+    /// side's dimension for a clustered side: `Split::blocks`).
     pub(crate) sizes: Vec<usize>,
     /// `z` at the window's edge (`m`).
     pub(crate) z: DVector<f64>,
@@ -188,7 +189,9 @@ impl Tail {
 
 /// `e^{A s} z` for a matrix `A` in the real modal form of the split (block diagonal with the
 /// given block sizes: 1 for a real eigenvalue, 2 for a complex pair, up to round-off), block by
-/// block in closed form: `O(m)` instead of a dense matrix exponential per evaluation. The
+/// block in closed form: `O(m)` instead of a dense matrix exponential per evaluation; a larger
+/// block (a side whose eigenvalues cluster, see [`crate::linalg::split::CLUSTER_GAP`]) by its
+/// own exponential. The
 /// off-block entries are round-off (the split's `block_residual`) and are ignored.
 fn modal_exp_times(a: &DMatrix<f64>, sizes: &[usize], s: f64, z: &DVector<f64>) -> DVector<f64> {
     let m = z.len();
@@ -201,6 +204,15 @@ fn modal_exp_times(a: &DMatrix<f64>, sizes: &[usize], s: f64, z: &DVector<f64>) 
         if size == 1 || i + 1 >= m {
             out[i] = (a[(i, i)] * s).exp() * z[i];
             i += 1;
+            continue;
+        }
+        if size > 2 {
+            // One dense block of a clustered side (`Split::blocks`): its exponential.
+            let k = size.min(m - i);
+            let block = a.view((i, i), (k, k)).into_owned();
+            let e = crate::plants::linear::modal::expm(&block, s);
+            out.rows_mut(i, k).copy_from(&(e * z.rows(i, k)));
+            i += k;
             continue;
         }
         // e^{M s} for M = [[p, q], [r, w]] = mu I + N with N^2 = d I: for a complex pair

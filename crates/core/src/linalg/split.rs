@@ -6,6 +6,15 @@
 //! `lambda = a +- j b` is packed as the two real columns `(Re v, Im v)`: a real basis of its
 //! two-dimensional invariant subspace. Stacking the stable bases, then the unstable ones, gives
 //! `T`; its inverse's rows are the left projections `z1 = L_s w`, `z2 = L_u w`.
+//!
+//! A (nearly) repeated eigenvalue has (nearly) parallel eigenvectors, computed only to about
+//! `eps |A| / gap`, and a modal form built on them is wrong by about `eps (|A| / gap)^2` (a
+//! double zero of a transfer function came out 40 % wrong, silently). When two eigenvalues of
+//! one side lie closer than [`CLUSTER_GAP`] times the spectral radius, the split takes
+//! orthonormal bases of the two invariant subspaces instead, from the matrix sign function
+//! (Newton's iteration, well conditioned as long as the spectrum stays away from the
+//! boundary): `T^{-1} A T` is then block diagonal with one dense block per side
+//! ([`Split::blocks`]).
 
 use faer::diag::Diag;
 use faer::dyn_stack::{MemBuffer, MemStack};
@@ -95,14 +104,25 @@ where
     pub t: OMatrix<f64, D, D>,
     /// `T^{-1}`.
     pub t_inv: OMatrix<f64, D, D>,
-    /// `T^{-1} A T`: block diagonal in the real modal form (a `1 x 1` block per real
-    /// eigenvalue, `[[a, b], [-b, a]]` per complex pair), up to round-off.
+    /// `T^{-1} A T`, block diagonal with the blocks [`blocks`](Self::blocks) up to round-off:
+    /// the real modal form (a `1 x 1` block per real eigenvalue, `[[a, b], [-b, a]]` per
+    /// complex pair), or one dense block per side when the eigenvalues cluster.
     pub modal: OMatrix<f64, D, D>,
     /// Dimension of the stable subspace (`z1`).
     pub n_stable: usize,
     /// 2-norm condition number of `T`.
     pub condition: f64,
+    /// The sizes of the diagonal blocks of [`modal`](Self::modal), in order: 1 per real
+    /// eigenvalue and 2 per complex pair in the real modal form; one block per side (its
+    /// dimension) when the eigenvalues cluster ([`CLUSTER_GAP`]) and the bases are the
+    /// orthonormal ones of the sign function. Blocks never straddle the two sides.
+    pub blocks: Vec<usize>,
 }
+
+/// Two eigenvalues of one side closer than this times the spectral radius make a cluster:
+/// the split then uses orthonormal bases of the invariant subspaces (see the module's text).
+/// At this gap a modal basis would lose about `eps / CLUSTER_GAP^2 = 2e-10` of the solution.
+pub const CLUSTER_GAP: f64 = 1e-3;
 
 /// Default relative hyperbolicity tolerance: `|Re lambda| < 1e-8 rho(A)` is an error.
 pub const DEFAULT_HYPERBOLICITY_TOL: f64 = 1e-8;
@@ -219,7 +239,9 @@ where
                 .then(x.2.re.total_cmp(&y.2.re))
                 .then(x.2.im.total_cmp(&y.2.im))
         });
+        let clustered = clustered(&blocks, rho, &unstable);
         let mut t = OMatrix::<f64, D, D>::zeros_generic(dim, dim);
+        let mut sizes = Vec::with_capacity(blocks.len());
         let mut eigenvalues = Vec::with_capacity(n);
         let mut col = 0;
         let mut n_stable = 0;
@@ -247,7 +269,23 @@ where
             if !unstable(ev) {
                 n_stable += size;
             }
+            sizes.push(*size);
         }
+        if clustered {
+            let (t, sizes) = invariant_bases(a, n_stable, boundary)?;
+            return Self::from_basis(a, t, eigenvalues, n_stable, sizes);
+        }
+        Self::from_basis(a, t, eigenvalues, n_stable, sizes)
+    }
+
+    /// The split with the basis `t` (stable columns first) of the given block structure.
+    fn from_basis(
+        a: &OMatrix<f64, D, D>,
+        t: OMatrix<f64, D, D>,
+        eigenvalues: Vec<Eigenvalue>,
+        n_stable: usize,
+        blocks: Vec<usize>,
+    ) -> Result<Self, SplitError> {
         let condition = condition_number(&t);
         let t_inv = match t.clone().try_inverse() {
             Some(inv) if condition.is_finite() && condition < 1e14 => inv,
@@ -261,7 +299,31 @@ where
             modal,
             n_stable,
             condition,
+            blocks,
         })
+    }
+
+    /// The block sizes of the stable side (a prefix of [`blocks`](Self::blocks)).
+    pub fn stable_blocks(&self) -> &[usize] {
+        &self.blocks[..self.stable_block_count()]
+    }
+
+    /// The block sizes of the unstable side (the rest of [`blocks`](Self::blocks)).
+    pub fn unstable_blocks(&self) -> &[usize] {
+        &self.blocks[self.stable_block_count()..]
+    }
+
+    /// How many blocks the stable side has.
+    fn stable_block_count(&self) -> usize {
+        let mut dim = 0;
+        self.blocks
+            .iter()
+            .take_while(|b| {
+                let inside = dim < self.n_stable;
+                dim += **b;
+                inside
+            })
+            .count()
     }
 
     /// The dimension `N`.
@@ -353,6 +415,158 @@ where
             .reduce(f64::min)
     }
 }
+/// Whether two eigenvalues of one side (`blocks`: first column, size, eigenvalue with `im >= 0`;
+/// a complex pair's conjugate included) are closer than [`CLUSTER_GAP`] `rho`.
+fn clustered(
+    blocks: &[(usize, usize, Eigenvalue)],
+    rho: f64,
+    unstable: &impl Fn(&Eigenvalue) -> bool,
+) -> bool {
+    let values = |b: &(usize, usize, Eigenvalue)| {
+        let e = b.2;
+        let conj = Eigenvalue {
+            re: e.re,
+            im: -e.im,
+        };
+        if b.1 == 2 {
+            vec![e, conj]
+        } else {
+            vec![e]
+        }
+    };
+    let gap = CLUSTER_GAP * rho;
+    for (i, x) in blocks.iter().enumerate() {
+        // Within a pair: a double real eigenvalue may come out as a pair a +- j b, b tiny.
+        if x.1 == 2 && 2.0 * x.2.im < gap {
+            return true;
+        }
+        for y in &blocks[i + 1..] {
+            if unstable(&x.2) != unstable(&y.2) {
+                continue;
+            }
+            for p in values(x) {
+                for q in values(y) {
+                    if (p.re - q.re).hypot(p.im - q.im) < gap {
+                        return true;
+                    }
+                }
+            }
+        }
+    }
+    false
+}
+
+/// Orthonormal bases of the stable and the unstable invariant subspaces of `a` (`n_stable`
+/// the former's dimension), side by side, from the matrix sign function; the block sizes
+/// `[n_stable, n - n_stable]` (empty sides left out).
+///
+/// The sign function `S` of `a` (of its Cayley transform `(a - I)^{-1} (a + I)` in discrete
+/// time, which maps the unit disc onto the left half-plane with the same invariant subspaces)
+/// comes from Newton's iteration `X <- (mu X + (mu X)^{-1}) / 2` with determinant scaling
+/// `mu = |det X|^{-1/n}`; `(I - S) / 2` projects onto the stable subspace along the unstable
+/// one, and its leading left singular vectors are an orthonormal basis of it.
+///
+/// # Errors
+/// [`SplitError::NoConvergence`] when the iteration does not settle in 100 steps, meets a
+/// singular iterate, or its projectors do not have the ranks of the two sides.
+fn invariant_bases<D: Dim>(
+    a: &OMatrix<f64, D, D>,
+    n_stable: usize,
+    boundary: Boundary,
+) -> Result<(OMatrix<f64, D, D>, Vec<usize>), SplitError>
+where
+    DefaultAllocator: Allocator<D, D>,
+{
+    let (dim, _) = a.shape_generic();
+    let n = a.nrows();
+    let m: DMatrix<f64> = DMatrix::from_fn(n, n, |i, j| a[(i, j)]);
+    let basis = orthonormal_invariant_bases(&m, n_stable, boundary)?;
+    let t = OMatrix::<f64, D, D>::from_fn_generic(dim, dim, |i, j| basis[(i, j)]);
+    let sizes = [n_stable, n - n_stable]
+        .into_iter()
+        .filter(|&k| k > 0)
+        .collect();
+    Ok((t, sizes))
+}
+
+/// [`invariant_bases`] on a run-time dimension (kept apart from the generic function, whose
+/// `Allocator<D, D>` bound would capture the dimensions of these matrices).
+fn orthonormal_invariant_bases(
+    m: &DMatrix<f64>,
+    n_stable: usize,
+    boundary: Boundary,
+) -> Result<DMatrix<f64>, SplitError> {
+    let n = m.nrows();
+    let eye: DMatrix<f64> = DMatrix::identity(n, n);
+    let mut x: DMatrix<f64> = match boundary {
+        Boundary::ImaginaryAxis => m.clone(),
+        Boundary::UnitCircle => {
+            let shifted: DMatrix<f64> = m - &eye;
+            let plus: DMatrix<f64> = m + &eye;
+            shifted.lu().solve(&plus).ok_or(SplitError::NoConvergence)?
+        }
+    };
+    let mut settled = false;
+    for _ in 0..100 {
+        let lu = x.clone().lu();
+        // Determinant scaling while far from convergence, from the LU's diagonal (no
+        // overflow: the mean of the logarithms).
+        let u = lu.u();
+        let log_det = (0..n).map(|i| u[(i, i)].abs().ln()).sum::<f64>() / n as f64;
+        let inv: DMatrix<f64> = lu.try_inverse().ok_or(SplitError::NoConvergence)?;
+        let change_before: f64 = (&x - &inv).norm() / x.norm();
+        let mu = if change_before > 1e-2 && log_det.is_finite() {
+            (-log_det).exp()
+        } else {
+            1.0
+        };
+        let next: DMatrix<f64> = (&x * mu + &inv / mu) * 0.5;
+        let change: f64 = (&next - &x).norm() / next.norm();
+        x = next;
+        if !change.is_finite() {
+            return Err(SplitError::NoConvergence);
+        }
+        if change < 1e-13 {
+            settled = true;
+            break;
+        }
+    }
+    if !settled {
+        return Err(SplitError::NoConvergence);
+    }
+    // faer's SVD (nalgebra's stopped early on such a projector: its leading singular vectors
+    // were off by 7e-4 of the subspace).
+    let basis = |p: DMatrix<f64>, rank: usize| -> Result<DMatrix<f64>, SplitError> {
+        if rank == 0 {
+            return Ok(DMatrix::zeros(n, 0));
+        }
+        let fp = Mat::<f64>::from_fn(n, n, |i, j| p[(i, j)]);
+        let svd = fp.svd().map_err(|_| SplitError::NoConvergence)?;
+        let sv = svd.S().column_vector();
+        let u = svd.U();
+        let mut order: Vec<usize> = (0..n).collect();
+        order.sort_by(|&i, &j| sv[j].total_cmp(&sv[i]));
+        // A projector's nonzero singular values are >= 1; the rest are round-off.
+        let kept = sv[order[rank - 1]];
+        let next = order.get(rank).map_or(0.0, |&k| sv[k]);
+        if !(kept > 0.5 && next < 1e-6 * kept) {
+            return Err(SplitError::NoConvergence);
+        }
+        Ok(DMatrix::from_fn(n, rank, |i, j| u[(i, order[j])]))
+    };
+    let ps = (&eye - &x) * 0.5;
+    let pu = (&eye + &x) * 0.5;
+    let us = basis(ps, n_stable)?;
+    let uu = basis(pu, n - n_stable)?;
+    Ok(DMatrix::from_fn(n, n, |i, j| {
+        if j < n_stable {
+            us[(i, j)]
+        } else {
+            uu[(i, j - n_stable)]
+        }
+    }))
+}
+
 /// [`SplitError::NonFinite`] naming the first non-finite entry of `a` (column by column).
 fn check_finite<D: Dim>(a: &OMatrix<f64, D, D>) -> Result<(), SplitError>
 where
@@ -450,6 +664,109 @@ mod tests {
         let sd = Split::new(&ad, DEFAULT_HYPERBOLICITY_TOL).unwrap();
         assert_eq!(sd.n_stable, 3);
         assert_eq!(sd.eigenvalues, sp.eigenvalues);
+    }
+
+    /// A double unstable eigenvalue (a Jordan block) beside a double stable one, in rotated
+    /// coordinates: no eigenvector basis exists, the orthonormal invariant bases do. Checked
+    /// against the subspaces known by construction.
+    #[test]
+    fn splits_a_defective_matrix_with_orthonormal_bases() {
+        let j = nalgebra::DMatrix::from_row_slice(
+            4,
+            4,
+            &[
+                2.0, 1.0, 0.0, 0.0, //
+                0.0, 2.0, 0.0, 0.0, //
+                0.0, 0.0, -0.5, 1.0, //
+                0.0, 0.0, 0.0, -0.5,
+            ],
+        );
+        let v = nalgebra::DMatrix::from_row_slice(
+            4,
+            4,
+            &[
+                1.0, 0.3, -0.2, 0.1, //
+                0.2, 1.0, 0.4, 0.0, //
+                -0.1, 0.5, 1.0, 0.3, //
+                0.3, 0.0, 0.2, 1.0,
+            ],
+        );
+        let a = &v * &j * v.clone().try_inverse().unwrap();
+        for (m, boundary) in [
+            (a.clone(), Boundary::ImaginaryAxis),
+            // exp(a) has the same invariant subspaces: e^2 (unstable), e^-0.5 (stable).
+            (a.clone().exp(), Boundary::UnitCircle),
+        ] {
+            let sp = Split::with_boundary(&m, DEFAULT_HYPERBOLICITY_TOL, boundary).unwrap();
+            assert_eq!(sp.n_stable, 2);
+            assert_eq!(sp.blocks, vec![2, 2]);
+            assert_eq!(sp.stable_blocks(), &[2]);
+            assert_eq!(sp.unstable_blocks(), &[2]);
+            // Orthonormal columns on each side.
+            let s = sp.stable_columns();
+            let u = sp.unstable_columns();
+            assert!((s.transpose() * &s - nalgebra::DMatrix::identity(2, 2)).amax() < 1e-12);
+            assert!((u.transpose() * &u - nalgebra::DMatrix::identity(2, 2)).amax() < 1e-12);
+            // They span the known subspaces: the columns 2, 3 (stable) and 0, 1 (unstable) of v.
+            let resid = |basis: &nalgebra::DMatrix<f64>, cols: [usize; 2]| {
+                let x = nalgebra::DMatrix::from_fn(4, 2, |i, k| v[(i, cols[k])]);
+                let p = basis * basis.transpose();
+                (&x - &p * &x).amax() / x.amax()
+            };
+            assert!(resid(&s, [2, 3]) < 1e-12, "stable {}", resid(&s, [2, 3]));
+            assert!(resid(&u, [0, 1]) < 1e-12, "unstable {}", resid(&u, [0, 1]));
+            assert!(sp.off_diagonal_residual(&m) < 1e-12);
+            // The blocks keep the eigenvalues: traces and determinants by hand.
+            let (ls, lu) = (sp.stable_block(), sp.unstable_block());
+            let (es, eu) = match boundary {
+                Boundary::ImaginaryAxis => (-0.5f64, 2.0f64),
+                Boundary::UnitCircle => ((-0.5f64).exp(), 2.0f64.exp()),
+            };
+            assert!((ls.trace() - 2.0 * es).abs() < 1e-10 * es.abs().max(1.0));
+            assert!((lu.trace() - 2.0 * eu).abs() < 1e-10 * eu);
+            assert!((lu.determinant() - eu * eu).abs() < 1e-9 * eu * eu);
+        }
+        // The zero dynamics of (s - 1)^2 (s + 3)^2 / ((s + 1)(s + 2)(s + 4)(s + 5)(s + 6)(s + 7))
+        // in the linear normal form's coordinates: a double zero on each side. (nalgebra's SVD
+        // of the unstable projector stopped early here: a coupling of 7e-3 between the sides.)
+        let a = nalgebra::DMatrix::from_row_slice(
+            4,
+            4,
+            &[
+                -3.9562706880665655,
+                -1.8938404359325376,
+                0.09330648071984612,
+                -0.003034370890913695,
+                -1.1462568655195735,
+                -0.0935218430537672,
+                1.6947458346413256,
+                -0.055113936228862015,
+                -3.407475170006101,
+                0.038818373981094195,
+                -0.5924520336996884,
+                -0.10223272465276921,
+                -0.666157273572608,
+                0.9272357587259267,
+                0.7995865523083938,
+                0.6422445648200206,
+            ],
+        );
+        let sp = Split::new(&a, DEFAULT_HYPERBOLICITY_TOL).unwrap();
+        assert_eq!(sp.blocks, vec![2, 2]);
+        assert!(
+            sp.off_diagonal_residual(&a) < 1e-13,
+            "{}",
+            sp.off_diagonal_residual(&a)
+        );
+        let (ls, lu) = (sp.stable_block(), sp.unstable_block());
+        assert!((ls.trace() + 6.0).abs() < 1e-12 && (ls.determinant() - 9.0).abs() < 1e-11);
+        assert!((lu.trace() - 2.0).abs() < 1e-12 && (lu.determinant() - 1.0).abs() < 1e-11);
+        // Distinct, well-separated eigenvalues keep the real modal form.
+        let d = nalgebra::DMatrix::from_diagonal(&nalgebra::DVector::from_vec(vec![
+            2.0, 1.0, -0.5, -3.0,
+        ]));
+        let sp = Split::new(&(&v * d * v.clone().try_inverse().unwrap()), 1e-8).unwrap();
+        assert_eq!(sp.blocks, vec![1, 1, 1, 1]);
     }
 
     #[test]
