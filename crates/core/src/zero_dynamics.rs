@@ -77,6 +77,62 @@ pub struct ZeroDynamicsSummary {
     pub poles: Vec<Eigenvalue>,
     /// The names of the internal states.
     pub internal_names: Vec<String>,
+    /// Zeros within [`CANCELLATION_TOL`] of a pole: (near) pole-zero cancellations (left out of
+    /// the JSON when there are none).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub cancellations: Vec<Cancellation>,
+}
+
+/// A zero next to a pole of the plant: a (near) pole-zero cancellation. The model is then
+/// (nearly) not minimal: a mode that the input hardly moves or the output hardly sees. The
+/// inverse is still the exact one of the model as given, but a near cancellation of an
+/// identified model is usually an artefact, and a minimal realisation (the common factor of
+/// `num` and `den` removed, python-control's `minreal`) is the better model.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Cancellation {
+    /// The zero (an eigenvalue of the zero dynamics).
+    pub zero: Eigenvalue,
+    /// The pole nearest to it.
+    pub pole: Eigenvalue,
+    /// `|zero - pole| / max(|zero|, |pole|)` (the magnitudes floored at `1e-6` of the largest
+    /// magnitude of all zeros and poles, so that a pair at the origin compares with the rest).
+    pub distance: f64,
+}
+
+/// The relative distance below which a zero and a pole are reported as a cancellation.
+pub const CANCELLATION_TOL: f64 = 1e-4;
+
+/// The (near) pole-zero cancellations: each zero with its nearest pole, when their relative
+/// distance ([`Cancellation::distance`]) is at most `tol`; every pole is matched once.
+pub fn cancellations(zeros: &[Eigenvalue], poles: &[Eigenvalue], tol: f64) -> Vec<Cancellation> {
+    let mag = |e: &Eigenvalue| e.re.hypot(e.im);
+    let largest = zeros.iter().chain(poles).map(mag).fold(0.0, f64::max);
+    let floor = 1e-6 * largest;
+    let mut used = vec![false; poles.len()];
+    let mut out = Vec::new();
+    for z in zeros {
+        let best = poles
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| !used[*k])
+            .map(|(k, p)| {
+                let scale = mag(z).max(mag(p)).max(floor);
+                let d = (z.re - p.re).hypot(z.im - p.im);
+                (k, if d == 0.0 { 0.0 } else { d / scale })
+            })
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        if let Some((k, distance)) = best {
+            if distance <= tol {
+                used[k] = true;
+                out.push(Cancellation {
+                    zero: *z,
+                    pole: poles[k],
+                    distance,
+                });
+            }
+        }
+    }
+    out
 }
 
 impl<W: Dim> ZeroDynamics<W>
@@ -139,6 +195,44 @@ where
             block_residual: self.block_residual,
             poles: self.poles.clone(),
             internal_names,
+            cancellations: cancellations(&self.split.eigenvalues, &self.poles, CANCELLATION_TOL),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn e(re: f64, im: f64) -> Eigenvalue {
+        Eigenvalue { re, im }
+    }
+
+    #[test]
+    fn cancellations_pair_each_zero_with_its_nearest_pole() {
+        // (s - 1.00005)(s + 3) / ((s - 1)(s + 2)(s + 5)): the zero at 1.00005 is 5e-5 from the
+        // pole at 1 (relative to 1.00005); -3 is a third away from -2.
+        let zeros = [e(-3.0, 0.0), e(1.00005, 0.0)];
+        let poles = [e(-5.0, 0.0), e(-2.0, 0.0), e(1.0, 0.0)];
+        let c = cancellations(&zeros, &poles, CANCELLATION_TOL);
+        assert_eq!(c.len(), 1);
+        assert_eq!(c[0].pole, e(1.0, 0.0));
+        assert!((c[0].distance - 0.00005 / 1.00005).abs() < 1e-15);
+        // A complex pair against its twin, one pole for each zero.
+        let zeros = [e(-1.0, 700.0), e(-1.0, -700.0)];
+        let poles = [e(-1.0, 700.01), e(-1.0, -700.01), e(0.0, 0.0)];
+        let c = cancellations(&zeros, &poles, CANCELLATION_TOL);
+        assert_eq!(c.len(), 2);
+        assert!(c[0].pole != c[1].pole);
+        // A double zero at the origin against a single integrator: one cancellation.
+        let c = cancellations(
+            &[e(0.0, 0.0), e(0.0, 0.0)],
+            &[e(0.0, 0.0), e(-1.0, 0.0)],
+            1e-4,
+        );
+        assert_eq!(c.len(), 1);
+        assert_eq!(c[0].distance, 0.0);
+        // None where none are near.
+        assert!(cancellations(&[e(2.0, 0.0)], &[e(1.0, 0.0)], CANCELLATION_TOL).is_empty());
     }
 }

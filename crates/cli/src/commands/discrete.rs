@@ -8,7 +8,7 @@ use stinv::scenario::{DiscreteReport, DiscreteRun, DiscreteScenario};
 
 use stinv_report::figures::{write_figure_with_units, TrackingFigure, Units};
 
-use super::format::{fixed_or_exp, rest_poles_line, show};
+use super::format::{cancellation_lines, fixed_or_exp, rest_poles_line, show};
 use crate::common::{print_json, write_atomically};
 
 /// `stinv eig` for a discrete plant.
@@ -57,6 +57,9 @@ pub fn eig(sc: &DiscreteScenario, json: bool) -> anyhow::Result<()> {
         (Some(line), _) => outln!("{line}"),
         (None, Some(g)) => outln!("static gain G(1) = {g:.6e}"),
         (None, None) => outln!("static gain G(1): infinite"),
+    }
+    for line in cancellation_lines(&s.cancellations) {
+        outln!("{line}");
     }
     Ok(())
 }

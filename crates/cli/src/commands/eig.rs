@@ -5,7 +5,7 @@ use stinv::linalg::split::DEFAULT_HYPERBOLICITY_TOL;
 use stinv::plants::linear::count_rest_poles;
 use stinv::scenario::{system_from_config, Role};
 
-use super::format::{fixed_or_exp, rest_poles_line, show};
+use super::format::{cancellation_lines, fixed_or_exp, rest_poles_line, show};
 use crate::common::{print_json, ModelArgs};
 
 /// Arguments of `stinv eig`.
@@ -119,6 +119,9 @@ pub fn run(args: &EigArgs) -> anyhow::Result<()> {
         "plant poles at rest"
     };
     outln!("{label}: {}", poles.join(", "));
+    for line in cancellation_lines(&s.cancellations) {
+        outln!("{line}");
+    }
     if linear {
         if let Some(line) = rest_poles_line(count_rest_poles(&s.poles, false), false) {
             outln!("{line}");

@@ -41,3 +41,18 @@ pub fn rest_poles_line(count: usize, discrete: bool) -> Option<String> {
         k => Some(format!("{k} poles at {at}: the static gain {gain} is infinite")),
     }
 }
+
+/// One line per (near) pole-zero cancellation of `eig`: the pair, their relative distance and
+/// what to do about it.
+pub fn cancellation_lines(list: &[stinv::zero_dynamics::Cancellation]) -> Vec<String> {
+    list.iter()
+        .map(|c| {
+            format!(
+                "pole-zero cancellation: zero {} and pole {} (relative distance {:.1e}): the model is (nearly) not minimal; the inverse is exact for it as given, but a minimal realisation (the common factor of num and den removed; python-control's minreal) is the better model",
+                show(&c.zero),
+                show(&c.pole),
+                c.distance
+            )
+        })
+        .collect()
+}

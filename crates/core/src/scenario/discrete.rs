@@ -52,6 +52,10 @@ pub struct DiscreteSummary {
     pub stable_zeros: usize,
     /// Zeros outside it.
     pub unstable_zeros: usize,
+    /// Zeros next to a pole ([`crate::zero_dynamics::cancellations`]; left out of the JSON
+    /// when there are none).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub cancellations: Vec<crate::zero_dynamics::Cancellation>,
 }
 
 /// The inverse of a discrete plant with the baselines beside it.
@@ -162,6 +166,12 @@ impl DiscreteScenario {
     pub fn summary(&self) -> Result<DiscreteSummary, LinearError> {
         let zeros = self.plant.zeros()?;
         let unstable = zeros.iter().filter(|z| z.re.hypot(z.im) > 1.0).count();
+        let poles = self.plant.poles()?;
+        let cancellations = crate::zero_dynamics::cancellations(
+            &zeros,
+            &poles,
+            crate::zero_dynamics::CANCELLATION_TOL,
+        );
         Ok(DiscreteSummary {
             system: "linear",
             dt: self.plant.dt(),
@@ -171,7 +181,8 @@ impl DiscreteScenario {
             stable_zeros: zeros.len() - unstable,
             unstable_zeros: unstable,
             zeros,
-            poles: self.plant.poles()?,
+            poles,
+            cancellations,
         })
     }
 
