@@ -250,6 +250,161 @@ fn eig_names_poles_at_z_1() {
     assert!(json["dc_gain"].is_null(), "{json}");
 }
 
+/// The `u_d` column of a discrete inverse's CSV, by `k`.
+fn discrete_inputs(csv: &str) -> Vec<(i64, f64)> {
+    let text = std::fs::read_to_string(csv).expect("the CSV");
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let u = header.iter().position(|h| *h == "u_d").expect("u_d column");
+    lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (f[0].parse().expect("k"), f[u].parse().expect("u_d"))
+        })
+        .collect()
+}
+
+/// Raw samples of a discrete plant's output from a CSV: `stinv invert --samples`, and the TOML
+/// `file` key, give the same inputs as the samples written as `values`; for `G = 0.5 / z` the
+/// input is `u[k] = 2 y[k + 1]` by hand. Bad files are refused naming the line.
+#[test]
+fn invert_takes_raw_samples_from_a_csv() {
+    let dir = scratch("cli", "samples-csv");
+    let y = [0.0, 0.0, 0.1, 0.4, 0.8, 1.0, 1.0, 1.0];
+    let column: String = y.iter().map(|v| format!("{v}\n")).collect();
+    file(&dir, "y.csv", &format!("y\n{column}"));
+    let values = y.map(|v| v.to_string()).join(", ");
+    for (num, den) in [
+        ("[0.5]", "[1.0, 0.0]"),
+        ("[1.0, -1.1, -0.6]", "[1.0, -2.5, 2.0, -0.5]"),
+    ] {
+        let system = format!("[system]\nkind = \"linear\"\nnum = {num}\nden = {den}\ndt = 0.01\n");
+        let inline = file(
+            &dir,
+            "inline.toml",
+            &format!("{system}[trajectory]\nkind = \"sequence\"\ndt = 0.01\nvalues = [{values}]\n"),
+        );
+        let from_file = file(
+            &dir,
+            "from_file.toml",
+            &format!("{system}[trajectory]\nkind = \"sequence\"\ndt = 0.01\nfile = \"y.csv\"\n"),
+        );
+        let plain = file(&dir, "plain.toml", &system);
+        let run = |args: &[&str], out: &str| {
+            let csv = dir.join(out).to_string_lossy().into_owned();
+            let mut a = vec!["invert"];
+            a.extend_from_slice(args);
+            a.extend_from_slice(&["--out", &csv]);
+            let o = stinv(&a);
+            assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+            discrete_inputs(&csv)
+        };
+        let a = run(&["--config", &inline], "a.csv");
+        let b = run(&["--config", &from_file], "b.csv");
+        let samples = dir.join("y.csv").to_string_lossy().into_owned();
+        let c = run(&["--config", &plain, "--samples", &samples], "c.csv");
+        assert_eq!(a, b);
+        assert_eq!(a, c);
+        if num == "[0.5]" {
+            for (k, u) in &a {
+                let next = y[((k + 1).max(0) as usize).min(y.len() - 1)];
+                assert!(
+                    (u - 2.0 * next).abs() < 1e-12,
+                    "k = {k}: {u} against {}",
+                    2.0 * next
+                );
+            }
+        }
+    }
+    // Refusals: a bad line named; a continuous plant; a time off the grid.
+    let plain = file(
+        &dir,
+        "p.toml",
+        "[system]\nkind = \"linear\"\nnum = [0.5]\nden = [1.0, 0.0]\ndt = 0.01\n",
+    );
+    let bad = file(&dir, "bad.csv", "y\n0\nzero\n");
+    let out = stinv(&["invert", "--config", &plain, "--samples", &bad]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("line 3: 'zero' is not a number"),
+        "{}",
+        stderr(&out)
+    );
+    let off = file(&dir, "off.csv", "t,y\n0,0\n0.015,1\n");
+    let out = stinv(&["invert", "--config", &plain, "--samples", &off]);
+    assert!(stderr(&out).contains("t = 0.015"), "{}", stderr(&out));
+    let cont = file(
+        &dir,
+        "c.toml",
+        "[system]\nkind = \"linear\"\nnum = [1.0]\nden = [1.0, 1.0]\n",
+    );
+    let out = stinv(&["invert", "--config", &cont, "--samples", &bad]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(stderr(&out).contains("is continuous"), "{}", stderr(&out));
+    let missing = file(
+        &dir,
+        "m.toml",
+        "[system]\nkind = \"linear\"\nnum = [0.5]\nden = [1.0, 0.0]\ndt = 0.01\n[trajectory]\nkind = \"sequence\"\ndt = 0.01\nfile = \"nowhere.csv\"\n",
+    );
+    let out = stinv(&["invert", "--config", &missing]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(stderr(&out).contains("nowhere.csv"), "{}", stderr(&out));
+}
+
+/// `stinv eig` names a near pole-zero cancellation (continuous and discrete) with the pair and
+/// their distance, and says what to do; a plant without one prints no such line.
+#[test]
+fn eig_names_a_near_pole_zero_cancellation() {
+    let dir = scratch("cli", "eig-cancellation");
+    // (s - 1.00002)/((s - 1)(s + 2)): the zero 2e-5 (relative) from the unstable pole.
+    let cont = file(
+        &dir,
+        "c.toml",
+        "[system]\nkind = \"linear\"\nnum = [1.0, -1.00002]\nden = [1.0, 1.0, -2.0]\n",
+    );
+    // (z - 0.50001)(z - 1.5)/((z - 0.5)(z - 0.2)(z + 0.3)), dt = 0.01.
+    let disc = file(
+        &dir,
+        "d.toml",
+        "[system]\nkind = \"linear\"\nnum = [1.0, -2.00001, 0.750015]\nden = [1.0, -0.4, -0.11, 0.03]\ndt = 0.01\n",
+    );
+    for (cfg, zero, pole) in [
+        (&cont, "1.000020", "1.000000"),
+        (&disc, "0.500010", "0.500000"),
+    ] {
+        let out = stinv(&["eig", "--config", cfg]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        let text = String::from_utf8_lossy(&out.stdout);
+        let line = text
+            .lines()
+            .find(|l| l.starts_with("pole-zero cancellation"))
+            .unwrap_or_else(|| panic!("no cancellation line in {text}"));
+        assert!(line.contains(zero) && line.contains(pole), "{line}");
+        assert!(line.contains("2.0e-5"), "{line}");
+        assert!(line.contains("minimal realisation"), "{line}");
+        let out = stinv(&["eig", "--config", cfg, "--json"]);
+        let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+        let d = json["cancellations"][0]["distance"]
+            .as_f64()
+            .expect("distance");
+        assert!(
+            (d - 2e-5 / 1.00002).abs() < 1e-9 || (d - 1e-5 / 0.50001).abs() < 1e-9,
+            "{d}"
+        );
+    }
+    // (1 - s)/((s + 1)(s + 2)(s + 3)): no cancellation, no line, no JSON key.
+    let plain = file(
+        &dir,
+        "p.toml",
+        "[system]\nkind = \"linear\"\nnum = [-1.0, 1.0]\nden = [1.0, 6.0, 11.0, 6.0]\n",
+    );
+    let out = stinv(&["eig", "--config", &plain]);
+    assert!(!String::from_utf8_lossy(&out.stdout).contains("cancellation"));
+    let out = stinv(&["eig", "--config", &plain, "--json"]);
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    assert!(json.get("cancellations").is_none(), "{json}");
+}
+
 #[cfg(unix)]
 #[test]
 fn out_writes_like_a_unix_tool_stdout_symlinks_and_pipes() {

@@ -248,6 +248,8 @@ impl Diagnose for ReferenceError {
             | ReferenceError::Spline { .. } => d,
             ReferenceError::SequenceForContinuous { dt } => d.named("dt", Field::Float(*dt)),
             ReferenceError::SequenceDt { sequence, .. } => d.named("dt", Field::Float(*sequence)),
+            ReferenceError::UnreadFile { file } => d.named("file", Field::Str(file.clone())),
+            ReferenceError::SamplesCsv { line, .. } => d.with("line", Field::Int(*line)),
             ReferenceError::Interrupted => Diagnosis::new(Category::Numerical, self),
         }
     }

@@ -40,6 +40,11 @@ pub struct InvertArgs {
     /// in this directory.
     #[arg(long, value_name = "DIR")]
     figures: Option<PathBuf>,
+    /// Discrete plants: the desired output as raw samples `y[k]` at `t = k dt` (the plant's
+    /// dt) from this CSV file, instead of the configured trajectory: one column, or a header
+    /// naming `y` (or `y_d`) and optionally `t` (checked against the grid). No spline.
+    #[arg(long, value_name = "FILE.csv")]
+    samples: Option<PathBuf>,
     /// No progress line on stderr.
     #[arg(long, short)]
     quiet: bool,
@@ -83,6 +88,32 @@ pub fn run(args: &InvertArgs) -> anyhow::Result<()> {
     }
     if let Some(i) = args.integrator {
         cfg.solver.integrator = i;
+    }
+    if let Some(path) = &args.samples {
+        if let Some(m) = cfg.system.mimo_outputs() {
+            anyhow::bail!(
+                "--samples {} gives one output's samples; this plant has {m} outputs",
+                path.display()
+            );
+        }
+        let Some(dt) = cfg.system.dt() else {
+            anyhow::bail!(
+                "--samples {} gives raw samples y[k] for a discrete plant (a [system] with dt or discretize); this plant (kind '{}') is continuous: a [trajectory] kind = \"samples\" fits a spline through samples",
+                path.display(),
+                cfg.system.kind()
+            );
+        };
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("reading --samples {}", path.display()))?;
+        let values = stinv::reference::parse_sequence_csv(&text, dt)
+            .with_context(|| format!("--samples {}", path.display()))?;
+        cfg.trajectory = stinv::config::TrajectorySection::One(stinv::reference::TrajectorySpec {
+            kind: Some("sequence".into()),
+            values: Some(values),
+            dt: Some(dt),
+            ..Default::default()
+        });
+        cfg.validate()?;
     }
     if !(args.dt.is_finite() && args.dt > 0.0) {
         anyhow::bail!("--dt must be finite and > 0, got {:.6e}", args.dt);

@@ -390,12 +390,67 @@ impl Config {
     /// [`ConfigError::Parse`] for syntax errors, unknown keys or wrong types; the other
     /// variants for invalid values.
     pub fn from_toml_str(text: &str) -> Result<Self, ConfigError> {
-        let cfg: Config = toml::from_str(text).map_err(|e| ConfigError::Parse {
+        Self::parse(text, None)
+    }
+
+    /// Parse `text`; with `base` (the configuration file's folder) the `file` of a
+    /// `kind = "sequence"` trajectory is read from there first.
+    fn parse(text: &str, base: Option<&Path>) -> Result<Self, ConfigError> {
+        let mut cfg: Config = toml::from_str(text).map_err(|e| ConfigError::Parse {
             path: None,
             message: shorten(&e.to_string()),
         })?;
+        if let Some(base) = base {
+            cfg.read_sample_files(base)?;
+        }
         cfg.validate()?;
         Ok(cfg)
+    }
+
+    /// Read the `file` of each `kind = "sequence"` trajectory (relative to `base`) into its
+    /// `values` ([`crate::reference::parse_sequence_csv`], with the trajectory's `dt`).
+    ///
+    /// # Errors
+    /// [`ConfigError::Io`] when the file cannot be read, [`ConfigError::Parse`] naming the file
+    /// and its bad line, [`ConfigError::Section`] for `file` beside `values` or without `dt`.
+    fn read_sample_files(&mut self, base: &Path) -> Result<(), ConfigError> {
+        let specs: Vec<&mut crate::reference::TrajectorySpec> = match &mut self.trajectory {
+            TrajectorySection::One(spec) => vec![spec],
+            TrajectorySection::PerOutput(v) => v.iter_mut().collect(),
+        };
+        for spec in specs {
+            let Some(file) = spec.file.take() else {
+                continue;
+            };
+            let section = |message: String| ConfigError::Section {
+                section: "trajectory",
+                message,
+            };
+            if spec.values.is_some() {
+                return Err(section(format!(
+                    "file = \"{file}\" and values both give the samples: keep one"
+                )));
+            }
+            let Some(dt) = spec.dt else {
+                return Err(section(format!(
+                    "file = \"{file}\" needs the samples' dt (the plant's)"
+                )));
+            };
+            let path = base.join(&file);
+            let shown = path.display().to_string();
+            let text = std::fs::read_to_string(&path).map_err(|e| ConfigError::Io {
+                path: shown.clone(),
+                message: e.to_string(),
+            })?;
+            let values = crate::reference::parse_sequence_csv(&text, dt).map_err(|e| {
+                ConfigError::Parse {
+                    path: None,
+                    message: format!("{shown}: {e}"),
+                }
+            })?;
+            spec.values = Some(values);
+        }
+        Ok(())
     }
 
     /// Read and parse a TOML file (at most [`MAX_CONFIG_BYTES`]).
@@ -435,7 +490,8 @@ impl Config {
             path: Some(shown.clone()),
             message: format!("not UTF-8 text: {e}"),
         })?;
-        Self::from_toml_str(&text).map_err(|e| match e {
+        let base = path.parent().unwrap_or_else(|| Path::new(""));
+        Self::parse(&text, Some(base)).map_err(|e| match e {
             ConfigError::Parse { message, .. } => ConfigError::Parse {
                 path: Some(shown),
                 message,

@@ -31,7 +31,7 @@ mod trajectory;
 pub use closure::FnReference;
 pub use paper::PaperTrajectory;
 pub use polynomial::RestToRest;
-pub use sequence::{SampleSequence, MAX_SEQUENCE};
+pub use sequence::{parse_sequence_csv, SampleSequence, MAX_SEQUENCE};
 pub use spline::{spline_fits, SampledReference, DEFAULT_DEGREE};
 pub use trajectory::{Trajectory, TrajectorySpec, KINDS};
 
@@ -131,6 +131,21 @@ pub enum ReferenceError {
         t: f64,
         /// The previous time.
         previous: f64,
+    },
+    /// A `file` of samples that was not read in: only a configuration loaded from a file
+    /// reads one (`Config::from_file`).
+    #[error("file = \"{file}\" is read when the configuration is loaded from a file; from a string, give the samples as values")]
+    UnreadFile {
+        /// The file named.
+        file: String,
+    },
+    /// A line of a CSV file of samples that cannot be read ([`parse_sequence_csv`]).
+    #[error("samples CSV, line {line}: {message}")]
+    SamplesCsv {
+        /// The line (from 1).
+        line: usize,
+        /// What is wrong, with the text.
+        message: String,
     },
     /// A non-finite sample.
     #[error("sample {index} is not finite: {name} = {value}")]

@@ -126,9 +126,152 @@ impl Reference for SampleSequence {
     }
 }
 
+/// The samples `y[0], y[1], ..` of a CSV text, for a sequence of sample time `dt`.
+///
+/// Blank lines and lines starting with `#` are skipped; fields are separated by commas (or, on
+/// a line without one, by white space). The first line is a header when any of its fields is
+/// not a number. The samples are:
+/// - the only column, with or without a header;
+/// - with a header, the column named `y` (else `y_d`, as `stinv invert` writes it); a column
+///   named `t` is then checked: its times must be `t = (k0 + k) dt` for a whole `k0 >= 0`
+///   (to `1e-6 dt`), and `k0` copies of the first sample are put in front (the sequence holds
+///   `y[0]` before its first sample anyway), so that sample `k` is at `t = k dt`.
+///
+/// # Errors
+/// [`ReferenceError::SamplesCsv`] naming the line and what is wrong (a field that is not a
+/// number, a row of another width, several columns without a header naming `y`, a time off
+/// the grid), or no sample at all.
+pub fn parse_sequence_csv(text: &str, dt: f64) -> Result<Vec<f64>, ReferenceError> {
+    let bad = |line: usize, message: String| ReferenceError::SamplesCsv { line, message };
+    let mut rows = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| (i + 1, l.trim()))
+        .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
+    let fields = |l: &str| -> Vec<String> {
+        if l.contains(',') {
+            l.split(',').map(|f| f.trim().to_string()).collect()
+        } else {
+            l.split_whitespace().map(str::to_string).collect()
+        }
+    };
+    let Some((first_line, first)) = rows.next() else {
+        return Err(bad(1, "no samples".into()));
+    };
+    let head = fields(first);
+    let numbers = |line: usize, f: &[String]| -> Result<Vec<f64>, ReferenceError> {
+        f.iter()
+            .map(|v| {
+                v.parse::<f64>()
+                    .map_err(|_| bad(line, format!("'{v}' is not a number")))
+            })
+            .collect()
+    };
+    let header = head.iter().any(|f| f.parse::<f64>().is_err());
+    let width = head.len();
+    let (y_col, t_col) = if header {
+        let names: Vec<String> = head.iter().map(|f| f.to_ascii_lowercase()).collect();
+        let find = |n: &str| names.iter().position(|x| x == n);
+        let y = find("y")
+            .or_else(|| find("y_d"))
+            .or(if width == 1 { Some(0) } else { None });
+        let Some(y) = y else {
+            return Err(bad(
+                first_line,
+                format!("no column named y (or y_d) among {head:?}"),
+            ));
+        };
+        (y, find("t"))
+    } else if width == 1 {
+        (0, None)
+    } else {
+        return Err(bad(
+            first_line,
+            format!(
+                "{width} columns without a header: name them (a column y, and t for the times)"
+            ),
+        ));
+    };
+    let mut values = Vec::new();
+    let mut times = Vec::new();
+    let body = (!header)
+        .then_some((first_line, first))
+        .into_iter()
+        .chain(rows);
+    for (line, l) in body {
+        let f = fields(l);
+        if f.len() != width {
+            return Err(bad(
+                line,
+                format!("{} fields where the first row has {width}", f.len()),
+            ));
+        }
+        let v = numbers(line, &f)?;
+        values.push(v[y_col]);
+        if let Some(tc) = t_col {
+            times.push((line, v[tc]));
+        }
+        if values.len() > MAX_SEQUENCE {
+            return Err(bad(line, "more than 1e8 samples".into()));
+        }
+    }
+    if values.is_empty() {
+        return Err(bad(first_line, "a header and no samples".into()));
+    }
+    if let Some(&(line0, t0)) = times.first() {
+        let k0 = (t0 / dt).round();
+        if !(k0 >= 0.0 && (t0 - k0 * dt).abs() <= 1e-6 * dt && k0 < MAX_SEQUENCE as f64) {
+            return Err(bad(
+                line0,
+                format!(
+                    "t = {t0} is not a whole number k >= 0 of dt = {dt}: sample k is at t = k dt"
+                ),
+            ));
+        }
+        for (k, &(line, t)) in times.iter().enumerate() {
+            let want = (k0 + k as f64) * dt;
+            if (t - want).abs() > 1e-6 * dt {
+                return Err(bad(
+                    line,
+                    format!("t = {t} where the samples' grid of dt = {dt} has {want}"),
+                ));
+            }
+        }
+        if k0 > 0.0 {
+            let mut padded = vec![values[0]; k0 as usize];
+            padded.extend(values);
+            values = padded;
+        }
+    }
+    Ok(values)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn csv_samples_by_column_with_times_checked() {
+        // One bare column; comments and blank lines skipped.
+        let v = parse_sequence_csv("# y\n0\n\n0.5\n1.0\n", 0.1).unwrap();
+        assert_eq!(v, vec![0.0, 0.5, 1.0]);
+        // `stinv invert`'s own CSV: t, y_d, states, u_d; times from 0.2 put two holds first.
+        let text = "t,y_d,x0,u_d\n0.2,0.0,9,9\n0.3,0.25,9,9\n0.4,1.0,9,9\n";
+        let v = parse_sequence_csv(text, 0.1).unwrap();
+        assert_eq!(v, vec![0.0, 0.0, 0.0, 0.25, 1.0]);
+        // White space separated, a column named y beside t.
+        let v = parse_sequence_csv("t y\n0 1\n0.01 2\n", 0.01).unwrap();
+        assert_eq!(v, vec![1.0, 2.0]);
+        let err = |text: &str| parse_sequence_csv(text, 0.1).unwrap_err().to_string();
+        assert!(err("y\n0\nabc\n").contains("line 3: 'abc' is not a number"));
+        assert!(err("0,1\n1,2\n").contains("2 columns without a header"));
+        assert!(err("a,b\n0,1\n").contains("no column named y"));
+        assert!(err("t,y\n0,0\n0.15,1\n").contains("line 3: t = 0.15"));
+        assert!(err("t,y\n-0.1,0\n").contains("t = -0.1 is not a whole number"));
+        assert!(err("y\n0\n1,2\n").contains("line 3: 2 fields"));
+        assert!(err("# nothing\n").contains("no samples"));
+        assert!(err("y\n").contains("a header and no samples"));
+    }
 
     #[test]
     fn samples_held_and_named() {

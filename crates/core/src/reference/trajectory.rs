@@ -161,6 +161,11 @@ pub struct TrajectorySpec {
     /// The sample time of `"sequence"` values (s; required there, and equal to the plant's).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dt: Option<f64>,
+    /// A CSV file with the `"sequence"` values instead of `values` (relative to the
+    /// configuration file; read by `Config::from_file`, format as
+    /// [`parse_sequence_csv`](super::parse_sequence_csv)).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub file: Option<String>,
     /// The weight of the Whittaker-Henderson smoothing of the samples before the spline
     /// (`"samples"` only; default 0: the spline interpolates). See
     /// [`smoothing::whittaker`](super::smoothing::whittaker).
@@ -184,11 +189,12 @@ impl TryFrom<TrajectorySpec> for Trajectory {
         // The fields each kind takes; any other field given is named (in this order).
         let takes: &[&str] = match kind.as_str() {
             "samples" => &["times", "values", "degree", "smoothing"],
-            "sequence" => &["values", "dt"],
+            "sequence" => &["values", "dt", "file"],
             _ => &["t0", "tf", "start", "height", "smoothness"],
         };
         for (field, given) in [
             ("dt", spec.dt.is_some()),
+            ("file", spec.file.is_some()),
             ("times", spec.times.is_some()),
             ("values", spec.values.is_some()),
             ("degree", spec.degree.is_some()),
@@ -209,6 +215,9 @@ impl TryFrom<TrajectorySpec> for Trajectory {
         };
         match kind.as_str() {
             "sequence" => {
+                if let Some(file) = spec.file {
+                    return Err(ReferenceError::UnreadFile { file });
+                }
                 let values = spec.values.ok_or_else(|| missing("values"))?;
                 let dt = spec.dt.ok_or_else(|| missing("dt"))?;
                 Ok(Trajectory::Sequence(SampleSequence::new(values, dt)?))
