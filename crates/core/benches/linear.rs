@@ -38,6 +38,35 @@ pub fn modal20() -> LinearPlant {
     LinearPlant::new(ss).expect("valid plant")
 }
 
+/// Thirty lightly damped modes `x'' + 2 z w x' + w^2 x = b_i u` of a free-clamped beam
+/// (`w_i` growing as `(2 i - 1)^2`, 1 to 84 Hz-like scale), a non-collocated sensor
+/// `y = sum c_i x_i` with mixed signs: 60 states, relative degree 2, zeros on both sides.
+/// `time` rescales time (1e-3: the model in milliseconds), `io` the input and output
+/// (`u -> u / io`, `y -> io y`).
+pub fn modal60(time: f64, io: f64) -> LinearPlant {
+    let n = 60;
+    let mut a = DMatrix::<f64>::zeros(n, n);
+    let mut b = DVector::<f64>::zeros(n);
+    let mut c = DVector::<f64>::zeros(n);
+    for i in 0..30 {
+        let k = (2 * i + 1) as f64;
+        let w = 0.8 * k * k.sqrt();
+        let z = 0.02;
+        a[(2 * i, 2 * i + 1)] = time;
+        a[(2 * i + 1, 2 * i)] = -w * w * time;
+        a[(2 * i + 1, 2 * i + 1)] = -2.0 * z * w * time;
+        b[2 * i + 1] = time / io;
+        c[2 * i] = io
+            * if i % 4 == 1 {
+                -0.8
+            } else {
+                1.0 / (1.0 + i as f64)
+            };
+    }
+    let ss = StateSpace::new(a, b, c, 0.0).expect("valid model");
+    LinearPlant::new(ss).expect("valid plant")
+}
+
 /// The raw 27 kg / 700 Hz double mass with a 0.2 ms Padé delay of issue 22 (SI
 /// coefficients, `crates/core/tests/integration/linear_modal.rs`).
 pub fn double_mass() -> LinearPlant {
@@ -84,6 +113,29 @@ fn benches(c: &mut Criterion) {
                 })
             });
         }
+    }
+    // The 60-state model, unscaled and scaled (time in ms and us, input and output by 1e+-6):
+    // the same inverse, the cost should be the same.
+    for (name, time, io, t_unit) in [
+        ("linear60", 1.0, 1.0, 1.0),
+        ("linear60_ms", 1e-3, 1.0, 1e3),
+        ("linear60_us", 1e-6, 1.0, 1e6),
+        ("linear60_io1e6", 1.0, 1e6, 1.0),
+        ("linear60_io1e-6", 1.0, 1e-6, 1.0),
+    ] {
+        let p = modal60(time, io);
+        let tr = Trajectory::septic(t_unit, 2.0 * t_unit, 0.0, io).expect("valid");
+        // The check grid in the model's own time unit (1 ms of the unscaled model).
+        let opts = InversionOptions {
+            check_dt: 1e-3 * t_unit,
+            ..auto
+        };
+        c.bench_function(&format!("{name}_auto_modal"), |bch| {
+            bch.iter(|| {
+                let inv = invert(black_box(&p), &tr, &opts, &mut NoObserver).expect("inverts");
+                inv.u_max().expect("samples")
+            })
+        });
     }
     let dm = double_mass();
     let move_ = Trajectory::septic(0.0, 0.05, 0.0, 1e-3).expect("valid");

@@ -17,7 +17,7 @@ use std::cell::Cell;
 use std::sync::Arc;
 
 use nalgebra::allocator::Allocator;
-use nalgebra::{DVector, DefaultAllocator, OVector, U1};
+use nalgebra::{DMatrix, DVector, DefaultAllocator, OVector, U1};
 
 use super::assemble::Outcome;
 use super::cheb_dense::ChebDense;
@@ -86,17 +86,38 @@ where
         nodes.push(*last);
     }
     let order = problem.order;
+    // The forcing `R xi_d + b y_d^(r)` is `[R | b]` times the jet `(y_d, .., y_d^(r))`.
+    let r = lz.r_xi.ncols();
+    let input = DMatrix::from_fn(
+        nw,
+        r + 1,
+        |i, k| {
+            if k < r {
+                lz.r_xi[(i, k)]
+            } else {
+                lz.b_top[i]
+            }
+        },
+    );
     let evals = Cell::new(0usize);
-    let forcing = |t: f64, f: &mut DVector<f64>| {
+    let forcing = |t: f64, p: &mut DVector<f64>| {
         evals.set(evals.get() + 1);
-        lz.forcing(&problem.reference.jet(t, order), f);
+        let jet = problem.reference.jet(t, order);
+        p.copy_from_slice(&jet.as_slice()[..=r]);
     };
     let rest = |c: f64| {
-        let mut f = DVector::zeros(nw);
-        lz.forcing(&crate::system::Jet::constant(c, order), &mut f);
-        f
+        let mut p = DVector::zeros(r + 1);
+        p[0] = c;
+        p
     };
-    let (zs, zu) = modal.sweeps(&nodes, &forcing, &rest(c0), &rest(c1), (t0, tf, span));
+    let (zs, zu) = modal.sweeps_through(
+        &input,
+        &nodes,
+        &forcing,
+        &rest(c0),
+        &rest(c1),
+        (t0, tf, span),
+    );
     // The split's coordinates of w - w0: the modal ones less those of w0.
     let w0 = DVector::from_fn(nw, |i, _| problem.w0[i]);
     let (s0, u0) = (&modal.ts * &w0, &modal.tu * &w0);

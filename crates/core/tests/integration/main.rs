@@ -19,6 +19,7 @@ mod integrate_rodas;
 mod inversion;
 mod learn;
 mod linear_modal;
+mod linear_modal60;
 mod linear_truth;
 mod mimo_linear;
 mod mimo_nonlinear;

@@ -82,6 +82,9 @@ pub(crate) struct Modal {
     /// The slowest decay rates `|Re lambda|` of the stable and the unstable zeros (the tails
     /// after and before a transition), `None` without such zeros.
     pub(crate) slowest: (Option<f64>, Option<f64>),
+    /// The diagonal blocks (`1 x 1` per real zero, `2 x 2` per complex pair) of `L_s` and
+    /// `L_u`: the steps propagate each block on its own slice.
+    blocks: (Blocks, Blocks),
 }
 
 impl Modal {
@@ -105,6 +108,7 @@ impl Modal {
                 lu_inv: empty,
                 radius: 0.0,
                 slowest: (None, None),
+                blocks: (Blocks(Vec::new()), Blocks(Vec::new())),
             });
         }
         let split = Split::new(q, tol).map_err(LinearError::Split)?;
@@ -129,7 +133,13 @@ impl Modal {
                 .ok_or(LinearError::ZeroAtRest { discrete: false })
         };
         let (ls, lu) = (split.stable_block(), split.unstable_block());
+        let ns = split.n_stable;
+        let blocks = (
+            Blocks::of(&split.eigenvalues[..ns]),
+            Blocks::of(&split.eigenvalues[ns..]),
+        );
         Ok(Self {
+            blocks,
             ls_inv: inv(&ls)?,
             lu_inv: inv(&lu)?,
             ls,
@@ -284,12 +294,7 @@ impl Modal {
     /// `z_s` forward from rest before `t0` and `z_u` backward from rest after `tf`, at the
     /// nodes (sorted, `t0` and `tf` among them, refined by [`Modal::refine`]);
     /// `forcing(t, f)` writes `f(t)` into `f`, equal to `before` up to `t0` and to `after`
-    /// from `tf` on.
-    ///
-    /// One forward pass evaluates the forcing once per quadrature node (the Gauss-Legendre
-    /// nodes are symmetric, so the backward sweep's mirrored nodes are the same) and keeps the
-    /// unstable sweep's source term per step; the backward pass is then matrix-vector products
-    /// alone. Nothing is allocated per step.
+    /// from `tf` on. As [`Modal::sweeps_through`] with the identity as the input matrix.
     #[allow(clippy::type_complexity)]
     pub(crate) fn sweeps(
         &self,
@@ -297,18 +302,47 @@ impl Modal {
         forcing: &dyn Fn(f64, &mut DVector<f64>),
         before: &DVector<f64>,
         after: &DVector<f64>,
+        times: (f64, f64, f64),
+    ) -> (Vec<DVector<f64>>, Vec<DVector<f64>>) {
+        let nw = self.ts.ncols();
+        let identity = DMatrix::identity(nw, nw);
+        self.sweeps_through(&identity, nodes, forcing, before, after, times)
+    }
+
+    /// The sweeps of [`Modal::sweeps`] for the forcing `f(t) = input p(t)`: `forcing(t, p)`
+    /// writes `p(t)` (for a SISO linear plant the reference's jet `(y_d, .., y_d^(r))`, `input`
+    /// then `[R | b]`), equal to `before` up to `t0` and to `after` from `tf` on. The modal
+    /// coordinates of the input (`T_s input`, `T_u input`) are formed once, so that a node costs
+    /// `O(n p)` rather than `O(n^2)`.
+    ///
+    /// One forward pass evaluates the forcing once per quadrature node (the Gauss-Legendre
+    /// nodes are symmetric, so the backward sweep's mirrored nodes are the same) and keeps the
+    /// unstable sweep's source term per step; the backward pass is then the blocks' products
+    /// alone. Each step applies the exponential of each `1 x 1` or `2 x 2` block of the modal
+    /// form (in closed form) to its slice: `O(n)` per product. Nothing is allocated per step
+    /// but the kept source.
+    #[allow(clippy::type_complexity)]
+    pub(crate) fn sweeps_through(
+        &self,
+        input: &DMatrix<f64>,
+        nodes: &[f64],
+        forcing: &dyn Fn(f64, &mut DVector<f64>),
+        before: &DVector<f64>,
+        after: &DVector<f64>,
         (t0, tf, shortest): (f64, f64, f64),
     ) -> (Vec<DVector<f64>>, Vec<DVector<f64>>) {
         let n = nodes.len();
-        let (ns, nu, nw) = (self.ls.nrows(), self.lu.nrows(), self.ts.ncols());
+        let (ns, nu, np) = (self.ls.nrows(), self.lu.nrows(), input.ncols());
+        let (gs, gu) = (&self.ts * input, &self.tu * input);
         let mut zs = Vec::with_capacity(n);
-        let (rest_s0, rest_s1) = (self.rest_s(before), self.rest_s(after));
-        let (rest_u0, rest_u1) = (self.rest_u(before), self.rest_u(after));
-        let mut stable = Stepper::new(self.ls.clone(), self.slowest.0);
-        let mut unstable = Stepper::new(-self.lu.clone(), self.slowest.1);
+        let (f0, f1) = (input * before, input * after);
+        let (rest_s0, rest_s1) = (self.rest_s(&f0), self.rest_s(&f1));
+        let (rest_u0, rest_u1) = (self.rest_u(&f0), self.rest_u(&f1));
+        let mut stable = Stepper::new(&self.ls, &self.blocks.0, 1.0, self.slowest.0);
+        let mut unstable = Stepper::new(&self.lu, &self.blocks.1, -1.0, self.slowest.1);
         // The unstable sweep's source per step inside the transition (None outside).
         let mut sources: Vec<Option<DVector<f64>>> = Vec::with_capacity(n);
-        let mut f = DVector::zeros(nw);
+        let mut f = DVector::zeros(np);
         let mut fs = DVector::zeros(ns);
         let mut fu = DVector::zeros(nu);
         let mut next = DVector::zeros(ns);
@@ -322,24 +356,27 @@ impl Modal {
                     dz.copy_from(&z);
                     dz -= rest;
                     z.copy_from(rest);
-                    z.gemv(1.0, stable.exp(b - a, a.abs().max(b.abs())), &dz, 1.0);
+                    let blocks = &self.blocks.0;
+                    stable
+                        .exp(b - a, a.abs().max(b.abs()))
+                        .apply(blocks, &dz, &mut z, 1.0);
                     sources.push(None);
                 } else {
                     let (h, scale) = (b - a, a.abs().max(b.abs()));
                     let rule = self.rule(h, shortest);
                     let (e, w) = stable.matrices(h, scale, rule);
-                    next.gemv(1.0, e, &z, 0.0);
+                    e.apply(&self.blocks.0, &z, &mut next, 0.0);
                     let (_, wu) = unstable.matrices(h, scale, rule);
                     let mut source = DVector::zeros(nu);
                     let count = rule.0.len();
                     for i in 0..count {
                         forcing(a + rule.0[i] * h, &mut f);
-                        fs.gemv(1.0, &self.ts, &f, 0.0);
-                        next.gemv(1.0, &w[i], &fs, 1.0);
+                        fs.gemv(1.0, &gs, &f, 0.0);
+                        w[i].apply(&self.blocks.0, &fs, &mut next, 1.0);
                         // The backward step's weight at node i is e^{-L_u (h - s)} at
                         // s = (1 - c_i) h: the unstable weights run mirrored.
-                        fu.gemv(1.0, &self.tu, &f, 0.0);
-                        source.gemv(1.0, &wu[count - 1 - i], &fu, 1.0);
+                        fu.gemv(1.0, &gu, &f, 0.0);
+                        wu[count - 1 - i].apply(&self.blocks.1, &fu, &mut source, 1.0);
                     }
                     std::mem::swap(&mut z, &mut next);
                     sources.push(Some(source));
@@ -353,6 +390,7 @@ impl Modal {
         let mut z = rest_u1.clone();
         let mut dz = DVector::zeros(nu);
         let mut next = DVector::zeros(nu);
+        let blocks = &self.blocks.1;
         for k in (0..n).rev() {
             if k + 1 < n {
                 let (a, b) = (nodes[k], nodes[k + 1]);
@@ -362,13 +400,15 @@ impl Modal {
                         dz.copy_from(&z);
                         dz -= rest;
                         z.copy_from(rest);
-                        z.gemv(1.0, unstable.exp(b - a, a.abs().max(b.abs())), &dz, 1.0);
+                        unstable
+                            .exp(b - a, a.abs().max(b.abs()))
+                            .apply(blocks, &dz, &mut z, 1.0);
                     }
                     Some(source) => {
                         // z(a) = e^{-L h} z(b) - int_0^h e^{-L s} F(a + s) ds.
                         let rule = self.rule(b - a, shortest);
                         let (e, _) = unstable.matrices(b - a, a.abs().max(b.abs()), rule);
-                        next.gemv(1.0, e, &z, 0.0);
+                        e.apply(blocks, &z, &mut next, 0.0);
                         next -= source;
                         std::mem::swap(&mut z, &mut next);
                     }
@@ -380,29 +420,138 @@ impl Modal {
     }
 }
 
+/// The diagonal blocks of a real modal form, `(first index, size)` with size 1 (a real
+/// eigenvalue) or 2 (a complex pair, `[[a, b], [-b, a]]`).
+#[derive(Debug, Clone)]
+pub(crate) struct Blocks(Vec<(usize, usize)>);
+
+impl Blocks {
+    /// The blocks of eigenvalues listed as a [`Split`] lists them (a pair `+im`, `-im` next
+    /// to each other).
+    fn of(eigenvalues: &[crate::linalg::split::Eigenvalue]) -> Self {
+        let mut out = Vec::new();
+        let mut i = 0;
+        while i < eigenvalues.len() {
+            let pair = eigenvalues[i].im != 0.0
+                && i + 1 < eigenvalues.len()
+                && eigenvalues[i + 1].im == -eigenvalues[i].im;
+            let size = if pair { 2 } else { 1 };
+            out.push((i, size));
+            i += size;
+        }
+        Self(out)
+    }
+}
+
+/// A block-diagonal matrix on [`Blocks`]: one entry per `1 x 1` block, four (row major) per
+/// `2 x 2` block.
+#[derive(Debug, Clone)]
+struct BlockMat(Vec<f64>);
+
+impl BlockMat {
+    /// `e^{sign L s}` of the block-diagonal part of `l`, block by block in closed form.
+    fn exp(l: &DMatrix<f64>, blocks: &Blocks, sign: f64, s: f64) -> Self {
+        let mut out = Vec::with_capacity(2 * l.nrows());
+        let k = sign * s;
+        for &(i, size) in &blocks.0 {
+            if size == 1 {
+                out.push((l[(i, i)] * k).exp());
+            } else {
+                out.extend_from_slice(&exp2([
+                    l[(i, i)] * k,
+                    l[(i, i + 1)] * k,
+                    l[(i + 1, i)] * k,
+                    l[(i + 1, i + 1)] * k,
+                ]));
+            }
+        }
+        Self(out)
+    }
+
+    /// The zero matrix.
+    fn zeros(blocks: &Blocks) -> Self {
+        let len = blocks.0.iter().map(|(_, s)| s * s).sum();
+        Self(vec![0.0; len])
+    }
+
+    /// Times `c`.
+    fn scaled(mut self, c: f64) -> Self {
+        self.0.iter_mut().for_each(|v| *v *= c);
+        self
+    }
+
+    /// `y = M x + beta y`.
+    fn apply(&self, blocks: &Blocks, x: &DVector<f64>, y: &mut DVector<f64>, beta: f64) {
+        let mut k = 0;
+        for &(i, size) in &blocks.0 {
+            if size == 1 {
+                y[i] = beta * y[i] + self.0[k] * x[i];
+                k += 1;
+            } else {
+                let m = &self.0[k..k + 4];
+                let (x0, x1) = (x[i], x[i + 1]);
+                y[i] = beta * y[i] + m[0] * x0 + m[1] * x1;
+                y[i + 1] = beta * y[i + 1] + m[2] * x0 + m[3] * x1;
+                k += 4;
+            }
+        }
+    }
+}
+
+/// `e^M` of a real `2 x 2` matrix `M = [[a, b], [c, d]]` (row major), in closed form: with
+/// `mu = (a + d)/2` and `N = M - mu I`, `N^2 = q I` (`q = ((a - d)/2)^2 + b c`), so
+/// `e^M = e^mu (cos w I + sin w / w N)` for `q = -w^2 < 0` (a complex pair) and
+/// `e^mu (cosh w I + sinh w / w N)` for `q = w^2 >= 0`, the latter as the sum of the two
+/// real exponentials `e^(mu +- w)` when `w` is large (no overflow of `cosh w` when
+/// `mu + w <= 0`).
+fn exp2([a, b, c, d]: [f64; 4]) -> [f64; 4] {
+    let mu = 0.5 * (a + d);
+    let alpha = 0.5 * (a - d);
+    let q = alpha * alpha + b * c;
+    let (ec, es) = if q < 0.0 {
+        let w = (-q).sqrt();
+        let e = mu.exp();
+        (e * w.cos(), e * w.sin() / w)
+    } else {
+        let w = q.sqrt();
+        if w < 20.0 {
+            let e = mu.exp();
+            let sinhc = if w > 0.0 { w.sinh() / w } else { 1.0 };
+            (e * w.cosh(), e * sinhc)
+        } else {
+            let (p, m) = ((mu + w).exp(), (mu - w).exp());
+            (0.5 * (p + m), 0.5 * (p - m) / w)
+        }
+    };
+    [ec + es * alpha, es * b, es * c, ec - es * alpha]
+}
+
 /// The step lengths a [`Stepper`] keeps the matrices of: a uniform grid needs one, a dense
 /// output's Chebyshev-Lobatto sub-steps (symmetric) half their number.
 const CACHED_STEPS: usize = 24;
 
 /// The matrices of one step length `h`: `e^{L h}` and the quadrature weights
-/// `h w_i e^{L h (1 - c_i)}`.
+/// `h w_i e^{L h (1 - c_i)}`, block by block.
 struct StepMatrices {
     bits: u64,
-    e: DMatrix<f64>,
-    w: Vec<DMatrix<f64>>,
+    e: BlockMat,
+    w: Vec<BlockMat>,
 }
 
-/// The matrices of the steps of `z' = L z + F`, kept for the last [`CACHED_STEPS`] step
-/// lengths (a uniform grid, or the repeating sub-steps of a dense output, reuse them).
-struct Stepper {
-    l: DMatrix<f64>,
-    /// The slowest decay rate of `e^{L t}` (`min |Re lambda|`), 0 when unknown.
+/// The matrices of the steps of `z' = sign L z + F` (`L` block diagonal on `blocks`), kept for
+/// the last [`CACHED_STEPS`] step lengths (a uniform grid, or the repeating sub-steps of a
+/// dense output, reuse them).
+struct Stepper<'a> {
+    l: &'a DMatrix<f64>,
+    blocks: &'a Blocks,
+    sign: f64,
+    /// The slowest decay rate of `e^{sign L t}` (`min |Re lambda|`), 0 when unknown.
     rate: f64,
     /// Steps inside a transition (exponential and weights), oldest replaced first.
     full: Vec<StepMatrices>,
     next_full: usize,
     /// Steps outside a transition (the exponential alone).
-    exps: Vec<(u64, DMatrix<f64>)>,
+    exps: Vec<(u64, BlockMat)>,
     next_exp: usize,
 }
 
@@ -419,10 +568,12 @@ fn keep<T>(ring: &mut Vec<T>, next: &mut usize, item: T) -> usize {
     }
 }
 
-impl Stepper {
-    fn new(l: DMatrix<f64>, rate: Option<f64>) -> Self {
+impl<'a> Stepper<'a> {
+    fn new(l: &'a DMatrix<f64>, blocks: &'a Blocks, sign: f64, rate: Option<f64>) -> Self {
         Self {
             l,
+            blocks,
+            sign,
             rate: rate.unwrap_or(0.0),
             full: Vec::new(),
             next_full: 0,
@@ -431,21 +582,20 @@ impl Stepper {
         }
     }
 
-    /// `e^{L h}`, kept for the last step lengths outside a transition (a uniform grid reuses
-    /// it) and shared with [`Stepper::matrices`] for the same step.
-    fn exp(&mut self, h: f64, scale: f64) -> &DMatrix<f64> {
+    /// `e^{sign L h}`, kept for the last step lengths outside a transition (a uniform grid
+    /// reuses it) and shared with [`Stepper::matrices`] for the same step.
+    fn exp(&mut self, h: f64, scale: f64) -> &BlockMat {
         if let Some(i) = self.full.iter().position(|m| same_step(m.bits, h, scale)) {
             return &self.full[i].e;
         }
         let i = match self.exps.iter().position(|(b, _)| same_step(*b, h, scale)) {
             Some(i) => i,
             None => {
-                // Beyond e^-745 every entry is below the smallest double: zero, without an
-                // exponential of a matrix whose norm would overflow the scaling and squaring.
+                // Beyond e^-745 every entry is below the smallest double: zero.
                 let e = if h * self.rate > 745.0 {
-                    DMatrix::zeros(self.l.nrows(), self.l.ncols())
+                    BlockMat::zeros(self.blocks)
                 } else {
-                    expm(&self.l, h)
+                    BlockMat::exp(self.l, self.blocks, self.sign, h)
                 };
                 keep(&mut self.exps, &mut self.next_exp, (h.to_bits(), e))
             }
@@ -458,7 +608,7 @@ impl Stepper {
         h: f64,
         scale: f64,
         (nodes, weights): (&'static [f64], &'static [f64]),
-    ) -> (&DMatrix<f64>, &[DMatrix<f64>]) {
+    ) -> (&BlockMat, &[BlockMat]) {
         let found = self
             .full
             .iter()
@@ -466,13 +616,14 @@ impl Stepper {
         let i = match found {
             Some(i) => i,
             None => {
+                let (l, blocks, sign) = (self.l, self.blocks, self.sign);
                 let entry = StepMatrices {
                     bits: h.to_bits(),
-                    e: expm(&self.l, h),
+                    e: BlockMat::exp(l, blocks, sign, h),
                     w: nodes
                         .iter()
                         .zip(weights)
-                        .map(|(c, w)| expm(&self.l, h * (1.0 - c)) * (h * w))
+                        .map(|(c, w)| BlockMat::exp(l, blocks, sign, h * (1.0 - c)).scaled(h * w))
                         .collect(),
                 };
                 keep(&mut self.full, &mut self.next_full, entry)
@@ -504,6 +655,37 @@ pub(crate) fn expm(l: &DMatrix<f64>, s: f64) -> DMatrix<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The closed-form `2 x 2` exponential against the dense scaling and squaring of nalgebra
+    /// (a different method): a complex pair, two real eigenvalues, a double one, and a fast
+    /// decaying pair of real eigenvalues (`w` large, no overflow of `cosh w`).
+    #[test]
+    fn the_closed_form_2x2_exponential_matches_scaling_and_squaring() {
+        for m in [
+            [-0.3, 2.0, -1.5, -0.1],
+            [0.5, 0.2, 0.1, 0.4],
+            [-1.0, 1.0, 0.0, -1.0],
+            [-30.0, 4.0, 9.0, -35.0],
+        ] {
+            let got = exp2(m);
+            let want = DMatrix::from_row_slice(2, 2, &m).exp();
+            for (k, g) in got.iter().enumerate() {
+                let w = want[(k / 2, k % 2)];
+                assert!(
+                    (g - w).abs() <= 1e-13 * want.amax().max(1e-300),
+                    "{m:?}: {got:?} vs {want}"
+                );
+            }
+        }
+        // e^{-800 t}-like blocks underflow to zero, not NaN.
+        let tiny = exp2([-800.0, 10.0, -10.0, -800.0]);
+        assert!(tiny.iter().all(|v| *v == 0.0), "{tiny:?}");
+        let tiny = exp2([-800.0, 700.0, 700.0, -800.0]);
+        assert!(
+            tiny.iter().all(|v| v.is_finite() && v.abs() < 1e-40),
+            "{tiny:?}"
+        );
+    }
 
     /// `eta' = q eta + f(t)` with one stable and one unstable zero, forced by a ramp: the bounded
     /// solution by hand. For `eta' = l eta + c t` on all of the line the bounded solution is
