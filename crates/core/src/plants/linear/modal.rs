@@ -159,8 +159,10 @@ impl Modal {
 
     /// The pieces of a dense output over `[ta, tb]` (sorted edges): the gaps between `ta`,
     /// `t0`, the `breaks` inside the window, `tf` and `tb` cut into equal pieces of at most
-    /// half the quadrature step ([`Modal::step`] of `shortest`), so that on each piece
-    /// `h |lambda|max <= 1/2`.
+    /// half the quadrature step ([`Modal::step`] of `shortest`) inside the transition, so that
+    /// on each piece `h |lambda|max <= 1/2` and the moving reference is resolved, and of at
+    /// most `1 / (2 |lambda|max)` outside it (the solution there is a rest value plus
+    /// exponentials, which the interpolant needs resolved alone).
     ///
     /// # Errors
     /// The number of pieces, when it exceeds `max` (a zero too fast for the window).
@@ -171,7 +173,14 @@ impl Modal {
         (t0, tf, shortest): (f64, f64, f64),
         max: usize,
     ) -> Result<Vec<f64>, u64> {
-        let h = 0.5 * self.step(shortest.max(0.0));
+        let inside = 0.5 * self.step(shortest.max(0.0));
+        let outside = if self.radius > 0.0 {
+            0.5 / self.radius
+        } else {
+            f64::INFINITY
+        };
+        // The piece length of the gap [a, b].
+        let length = |a: f64, b: f64| if a >= t0 && b <= tf { inside } else { outside };
         let mut cuts: Vec<f64> = [ta, t0, tf, tb]
             .into_iter()
             .chain(breaks.iter().copied())
@@ -181,6 +190,7 @@ impl Modal {
         cuts.dedup();
         let mut count = 0.0;
         for w in cuts.windows(2) {
+            let h = length(w[0], w[1]);
             count += if h > 0.0 {
                 ((w[1] - w[0]) / h).ceil().max(1.0)
             } else {
@@ -197,6 +207,7 @@ impl Modal {
         let mut edges = Vec::with_capacity(count as usize + 1);
         for w in cuts.windows(2) {
             let (a, b) = (w[0], w[1]);
+            let h = length(a, b);
             let n = if h > 0.0 {
                 ((b - a) / h).ceil().max(1.0) as usize
             } else {
