@@ -54,10 +54,13 @@ fn septic(t: f64) -> [f64; 8] {
     let mut out = [0.0; 8];
     for o in out.iter_mut() {
         *o = c.iter().rev().fold(0.0, |acc, ci| acc * x + ci);
-        for i in 0..7 {
-            c[i] = c[i + 1] * (i + 1) as f64;
-        }
-        c[7] = 0.0;
+        c = std::array::from_fn(|i| {
+            if i < 7 {
+                c[i + 1] * (i + 1) as f64
+            } else {
+                0.0
+            }
+        });
     }
     out
 }
