@@ -135,8 +135,8 @@ impl Modal {
         let (ls, lu) = (split.stable_block(), split.unstable_block());
         let ns = split.n_stable;
         let blocks = (
-            Blocks::of(&split.eigenvalues[..ns]),
-            Blocks::of(&split.eigenvalues[ns..]),
+            Blocks::of(split.stable_blocks()),
+            Blocks::of(split.unstable_blocks()),
         );
         Ok(Self {
             blocks,
@@ -431,22 +431,18 @@ impl Modal {
     }
 }
 
-/// The diagonal blocks of a real modal form, `(first index, size)` with size 1 (a real
-/// eigenvalue) or 2 (a complex pair, `[[a, b], [-b, a]]`).
+/// The diagonal blocks of the split's form ([`Split::blocks`]), `(first index, size)` with
+/// size 1 (a real eigenvalue), 2 (a complex pair, `[[a, b], [-b, a]]`), or the dimension of a
+/// side whose eigenvalues cluster (one dense block).
 #[derive(Debug, Clone)]
 pub(crate) struct Blocks(Vec<(usize, usize)>);
 
 impl Blocks {
-    /// The blocks of eigenvalues listed as a [`Split`] lists them (a pair `+im`, `-im` next
-    /// to each other).
-    fn of(eigenvalues: &[crate::linalg::split::Eigenvalue]) -> Self {
-        let mut out = Vec::new();
+    /// The blocks of the given sizes, in order.
+    fn of(sizes: &[usize]) -> Self {
+        let mut out = Vec::with_capacity(sizes.len());
         let mut i = 0;
-        while i < eigenvalues.len() {
-            let pair = eigenvalues[i].im != 0.0
-                && i + 1 < eigenvalues.len()
-                && eigenvalues[i + 1].im == -eigenvalues[i].im;
-            let size = if pair { 2 } else { 1 };
+        for &size in sizes {
             out.push((i, size));
             i += size;
         }
@@ -454,8 +450,7 @@ impl Blocks {
     }
 }
 
-/// A block-diagonal matrix on [`Blocks`]: one entry per `1 x 1` block, four (row major) per
-/// `2 x 2` block.
+/// A block-diagonal matrix on [`Blocks`]: `size^2` entries (row major) per block.
 #[derive(Debug, Clone)]
 struct BlockMat(Vec<f64>);
 
@@ -467,13 +462,19 @@ impl BlockMat {
         for &(i, size) in &blocks.0 {
             if size == 1 {
                 out.push((l[(i, i)] * k).exp());
-            } else {
+            } else if size == 2 {
                 out.extend_from_slice(&exp2([
                     l[(i, i)] * k,
                     l[(i, i + 1)] * k,
                     l[(i + 1, i)] * k,
                     l[(i + 1, i + 1)] * k,
                 ]));
+            } else {
+                // A clustered side: the dense block's own exponential.
+                let e = expm(&l.view((i, i), (size, size)).into_owned(), k);
+                for r in 0..size {
+                    out.extend((0..size).map(|c| e[(r, c)]));
+                }
             }
         }
         Self(out)
@@ -498,12 +499,22 @@ impl BlockMat {
             if size == 1 {
                 y[i] = beta * y[i] + self.0[k] * x[i];
                 k += 1;
-            } else {
+            } else if size == 2 {
                 let m = &self.0[k..k + 4];
                 let (x0, x1) = (x[i], x[i + 1]);
                 y[i] = beta * y[i] + m[0] * x0 + m[1] * x1;
                 y[i + 1] = beta * y[i + 1] + m[2] * x0 + m[3] * x1;
                 k += 4;
+            } else {
+                let m = &self.0[k..k + size * size];
+                for r in 0..size {
+                    let mut v = beta * y[i + r];
+                    for c in 0..size {
+                        v += m[r * size + c] * x[i + c];
+                    }
+                    y[i + r] = v;
+                }
+                k += size * size;
             }
         }
     }
