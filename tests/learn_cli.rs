@@ -79,12 +79,54 @@ fn the_example_learns_the_heavier_pole() {
 }
 
 #[test]
+fn the_trajectory_linearisation_is_the_librarys() {
+    let dir = scratch("learn", "trajectory");
+    let csv = dir.join("learn.csv");
+    let out = stinv(&[
+        "learn",
+        "--config",
+        &example(),
+        "--trials",
+        "2",
+        "--linearisation",
+        "trajectory",
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let e: Vec<f64> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
+        .collect();
+    let cfg = stinv::Config::from_file(Path::new(&example())).unwrap();
+    let options = stinv::learn::LearnOptions {
+        trials: 2,
+        linearisation: stinv::learn::LinearisationKind::Trajectory,
+        ..stinv::learn::LearnOptions::default()
+    };
+    let lib = stinv::learn::Learning::from_config(&cfg, options)
+        .unwrap()
+        .run(&mut stinv::inversion::NoObserver)
+        .unwrap();
+    let expected: Vec<f64> = lib.trials.iter().map(|t| t.max_abs_error).collect();
+    assert_eq!(e, expected);
+    assert!(e[1] < 0.1 * e[0], "{e:?}");
+}
+
+#[test]
 fn bad_options_exit_2_naming_the_value() {
     let dir = scratch("learn", "bad");
     for (args, text) in [
         (vec!["--trials", "0"], "trials = 0"),
         (vec!["--tol", "1.5"], "tol = 1.5"),
         (vec!["--tol", "nan"], "tol = NaN"),
+        (vec!["--linearisation", "bogus"], "linearisation = 'bogus'"),
     ] {
         let mut all = vec!["learn", "--config"];
         let ex = example();

@@ -2,7 +2,8 @@
 
 Trial by trial on the simulated (true) plant ``plant``, with the system's feedback or open
 loop, ``u_{k+1} = u_k + L e_k`` with ``e_k = y_d - y_k`` on the run's grid and ``L`` the stable
-inverse of the model's linearisation at rest (trial 0 is the model's stable inverse). The
+inverse of the model's linearisation at rest or along the desired trajectory
+(``linearisation=``; trial 0 is the model's stable inverse). The
 numerics are the core's (``stinv::learn``); this module converts and delegates.
 """
 
@@ -87,6 +88,7 @@ def learn(
     trials: int = 10,
     tol: float = 0.01,
     feedback: bool = True,
+    linearisation: str = "rest",
     controller: str | None = None,
     **options: Any,
 ) -> LearnResult:
@@ -108,6 +110,11 @@ def learn(
     feedback : bool, optional
         Keep the system's feedback (``[controller]`` gains or the LQR design at rest), or
         learn open loop (stable plants only).
+    linearisation : {"rest", "trajectory"}, optional
+        The learning filter: the stable inverse of the model's linearisation at rest
+        (``"rest"``, one linear inversion per update) or along the desired trajectory
+        (``"trajectory"``: the derivative of the model's exact inverse, by a central
+        difference of two inversions per update).
     controller : str, optional
         Must be ``"stable-inversion"`` (the default).
     **options
@@ -155,4 +162,6 @@ def learn(
         cfg["plant"] = {"parameters": {str(k): float(v) for k, v in overrides.items()}}
     if trials < 0:
         raise _option_error("trials", trials, f"invalid learning option trials = {trials}: must be between 1 and 1000")
-    return LearnResult(_core.learn_run(cfg, trials, float(tol), bool(feedback)))
+    if not isinstance(linearisation, str):
+        raise TypeError(f"linearisation must be 'rest' or 'trajectory', got {linearisation!r}")
+    return LearnResult(_core.learn_run(cfg, trials, float(tol), bool(feedback), linearisation))

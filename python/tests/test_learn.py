@@ -36,6 +36,16 @@ def test_heavier_pole_error_falls_tenfold_in_ten_trials(learned):
     assert not r.diverged.any()
 
 
+def test_trajectory_linearisation_learns_tenfold_too():
+    # The filter linearised along the desired trajectory (the derivative of the exact inverse,
+    # checked against finite differences in the core) meets the same 10x in 10 trials.
+    r = stinv.learn(CART_POLE, TRAJ, plant={"m_p": 0.12}, trials=10, linearisation="trajectory")
+    assert r.max_abs_error[0] / r.max_abs_error.min() >= 10.0
+    assert r.max_abs_error[0] == pytest.approx(stinv.learn(CART_POLE, TRAJ, plant={"m_p": 0.12}, trials=1).max_abs_error[0])
+    with pytest.raises(TypeError):
+        stinv.learn(CART_POLE, TRAJ, plant={"m_p": 0.12}, trials=1, linearisation=1)
+
+
 def test_trials_equal_the_command_lines_csv(learned, tmp_path):
     exe = ROOT / "target" / "release" / "stinv"
     if not exe.exists():
@@ -86,6 +96,7 @@ def test_figure_is_log_scale(learned):
         ({"tol": 1.5}, "tol", "tol = 1.5"),
         ({"tol": float("nan")}, "tol", "tol = NaN"),
         ({"trials": 2.5}, "trials", "trials = 2.5"),
+        ({"linearisation": "bogus"}, "linearisation", "linearisation = 'bogus'"),
     ],
 )
 def test_bad_options_are_named(kwargs, name, text):

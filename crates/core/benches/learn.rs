@@ -40,6 +40,7 @@ fn benches(c: &mut Criterion) {
             trials,
             tol: 0.0,
             feedback: true,
+            ..LearnOptions::default()
         };
         let learning = Learning::from_config(&cfg, options).expect("valid learning");
         group.bench_function(format!("learn_{}_trials", trials + 1), |b| {

@@ -9,7 +9,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use stinv::inversion::{IterationInfo, Observer};
-use stinv::learn::{LearnOptions, Learning};
+use stinv::learn::{LearnOptions, Learning, LinearisationKind};
 
 use crate::convert;
 use crate::error::Result;
@@ -51,22 +51,25 @@ impl Observer for Signals {
 }
 
 /// Learn the feedforward of `config` (a dict shaped like the TOML file, its `[plant]` the true
-/// plant) over at most `trials` updates. Returns a dict: per trial `trial`, `max_abs_error`,
+/// plant) over at most `trials` updates, the learning filter linearised `linearisation`
+/// (`"rest"` or `"trajectory"`). Returns a dict: per trial `trial`, `max_abs_error`,
 /// `rms_error`, `u_max`, `diverged`; `best`, `stop`; the best trial's `t`, `u`, `y`, `yd`.
 #[pyfunction]
-#[pyo3(signature = (config, trials=10, tol=0.01, feedback=true))]
+#[pyo3(signature = (config, trials=10, tol=0.01, feedback=true, linearisation="rest"))]
 pub fn learn_run<'py>(
     py: Python<'py>,
     config: &Bound<'py, PyDict>,
     trials: usize,
     tol: f64,
     feedback: bool,
+    linearisation: &str,
 ) -> Result<Bound<'py, PyDict>> {
     let cfg = crate::config::config_from_dict(Some(config))?;
     let options = LearnOptions {
         trials,
         tol,
         feedback,
+        linearisation: LinearisationKind::parse(linearisation)?,
     };
     let learning = Learning::from_config(&cfg, options)?;
     let mut signals = Signals::default();

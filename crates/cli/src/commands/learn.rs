@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use anyhow::Context;
 use clap::Args;
 use stinv::inversion::NoObserver;
-use stinv::learn::{LearnOptions, LearnResult, Learning};
+use stinv::learn::{LearnOptions, LearnResult, Learning, LinearisationKind};
 
 use crate::common::{write_atomically, ModelArgs};
 
@@ -24,6 +24,10 @@ pub struct LearnArgs {
     /// Learn the feedforward alone, without the configuration's feedback (stable plants only).
     #[arg(long)]
     open_loop: bool,
+    /// The learning filter: the stable inverse of the model's linearisation at rest (`rest`)
+    /// or along the desired trajectory (`trajectory`: two inversions of the model per update).
+    #[arg(long, default_value = LearnOptions::default().linearisation.name(), value_name = "rest|trajectory")]
+    linearisation: String,
     /// Write one row per trial (trial, max_abs_error, rms_error, u_max, diverged) as CSV to
     /// this file (`-`: standard output).
     #[arg(long, value_name = "FILE.csv")]
@@ -75,6 +79,7 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
         trials: args.trials,
         tol: args.tol,
         feedback: !args.open_loop,
+        linearisation: LinearisationKind::parse(&args.linearisation)?,
     };
     let learning = Learning::from_config(&cfg, options)?;
     let start = std::time::Instant::now();

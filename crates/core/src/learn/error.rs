@@ -20,6 +20,16 @@ pub enum LearnError {
         /// The constraint.
         reason: &'static str,
     },
+    /// An option given by name that is none of its choices.
+    #[error("invalid learning option {name} = '{value}': expected one of {choices}")]
+    InvalidChoice {
+        /// The option (`linearisation`).
+        name: &'static str,
+        /// The text given.
+        value: String,
+        /// The choices, comma separated.
+        choices: &'static str,
+    },
     /// The configuration cannot learn (a controller without a stable inverse to learn on).
     #[error("cannot learn with this configuration: {reason}")]
     Unsupported {
@@ -112,6 +122,9 @@ impl crate::diagnostic::Diagnose for LearnError {
             LearnError::Config(c) => c.diagnose(),
             LearnError::InvalidOption { name, value, .. } => {
                 Diagnosis::new(Category::Option, self).named(name, Field::Float(*value))
+            }
+            LearnError::InvalidChoice { name, value, .. } => {
+                Diagnosis::new(Category::Option, self).named(name, Field::Str(value.clone()))
             }
             LearnError::Nominal(s) => {
                 let inner = s.diagnose();

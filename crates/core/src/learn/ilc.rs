@@ -15,6 +15,57 @@ use crate::simulate::{FeedbackSpec, SimOptions, SimulationError};
 /// The most trials one learning run takes.
 pub const MAX_TRIALS: usize = 1000;
 
+/// The relative step of the trajectory linearisation's central difference: the output is
+/// perturbed by `eps max |E| = STEP * max(max |y_d - y_d(t_start)|, max |E|)` (see
+/// [`LinearisationKind::Trajectory`]).
+pub const TRAJECTORY_STEP: f64 = 1e-3;
+
+/// The learning filter `L`: the stable inverse of which linearisation of the model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LinearisationKind {
+    /// The model's linearisation at rest at `y_d(t_start)` (a linear time-invariant plant):
+    /// one linear inversion per update.
+    #[default]
+    Rest,
+    /// The model's linearisation along the desired trajectory `(x_d, u_d)` (time-varying):
+    /// `L E = d/d eps Inv(y_d + eps E)` at `eps = 0`, the directional derivative of the
+    /// model's exact stable inverse, by the central difference
+    /// `(Inv(y_d + eps E) - Inv(y_d - eps E)) / (2 eps)`. The step is scale-aware: the output is
+    /// perturbed by [`TRAJECTORY_STEP`] times the larger of the motion's size and `max |E|`,
+    /// so the truncation error is about `1e-6` of the correction relative to the model's
+    /// nonlinearity (`O(eps^2)`), and the inversions run at a tolerance of at most `1e-10` where
+    /// the model's inversion reaches it (else at its own), so their error is `1e-7` of it or
+    /// `tol / 1e-3` of the motion. Two inversions of the nonlinear model per update.
+    Trajectory,
+}
+
+impl LinearisationKind {
+    /// `rest` or `trajectory`.
+    pub fn name(self) -> &'static str {
+        match self {
+            LinearisationKind::Rest => "rest",
+            LinearisationKind::Trajectory => "trajectory",
+        }
+    }
+
+    /// The kind named `rest` or `trajectory`.
+    ///
+    /// # Errors
+    /// [`LearnError::InvalidChoice`] naming the text.
+    pub fn parse(text: &str) -> Result<Self, LearnError> {
+        match text {
+            "rest" => Ok(LinearisationKind::Rest),
+            "trajectory" => Ok(LinearisationKind::Trajectory),
+            other => Err(LearnError::InvalidChoice {
+                name: "linearisation",
+                value: other.to_string(),
+                choices: "rest, trajectory",
+            }),
+        }
+    }
+}
+
 /// How the learning runs.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct LearnOptions {
@@ -27,6 +78,9 @@ pub struct LearnOptions {
     /// Keep the configuration's feedback (`true`, the default) or run open loop (the
     /// feedforward alone: only for a stable plant).
     pub feedback: bool,
+    /// The learning filter's linearisation (default [`LinearisationKind::Rest`]).
+    #[serde(default)]
+    pub linearisation: LinearisationKind,
 }
 
 impl Default for LearnOptions {
@@ -35,6 +89,7 @@ impl Default for LearnOptions {
             trials: 10,
             tol: 0.01,
             feedback: true,
+            linearisation: LinearisationKind::Rest,
         }
     }
 }
@@ -220,6 +275,140 @@ impl Learning {
             })
     }
 
+    /// The correction `L e` of the summed error `e` on the run's grid `t` (`yd` the desired
+    /// output there) after trial `k`, by the options' linearisation (`None`: no correction,
+    /// for a zero error along the trajectory).
+    ///
+    /// # Errors
+    /// As [`at_rest`](Self::at_rest) and [`along_trajectory`](Self::along_trajectory);
+    /// [`LearnError::Linearisation`] and [`LearnError::Filter`] for the rest linearisation.
+    pub fn correction(
+        &self,
+        t: &[f64],
+        yd: &[f64],
+        e: &[f64],
+        k: usize,
+        observer: &mut dyn Observer,
+    ) -> Result<Option<Correction>, LearnError> {
+        match self.options.linearisation {
+            LinearisationKind::Rest => Ok(Some(self.at_rest(&self.filter()?, t, e, k)?)),
+            LinearisationKind::Trajectory => self.along_trajectory(t, yd, e, k, observer),
+        }
+    }
+
+    /// The correction [`LinearisationKind::Rest`] of the summed error `e` on the run's grid
+    /// `t`: the stable inverse of `filter` (the model's linearisation at rest) along the
+    /// quintic spline of `e`.
+    ///
+    /// # Errors
+    /// [`LearnError::Update`] for a spline or inversion that fails.
+    fn at_rest(
+        &self,
+        filter: &LinearPlant,
+        t: &[f64],
+        e: &[f64],
+        k: usize,
+    ) -> Result<Correction, LearnError> {
+        // The filter's problem is linear: the exact sweeps solve it directly, and the replay
+        // (a second pass that checks the solution) is not needed: a quarter of the default's
+        // time on the cart-pole, the same input to 1e-10.
+        let filter_opts = InversionOptions {
+            method: crate::inversion::Method::Exact,
+            replay: false,
+            ..InversionOptions::default()
+        };
+        let (kt, ky) = knots(t, e, self.sim.dt);
+        let spline =
+            SampledReference::quintic(kt, ky).map_err(|e| LearnError::update_reference(k, &e))?;
+        let reference = Trajectory::Samples(spline);
+        // Where the sweeps do not converge (stiff linearisations, such as the robot's),
+        // the default solver (collocation for a linear plant) does.
+        let inv = crate::inversion::invert(filter, &reference, &filter_opts, &mut NoObserver)
+            .or_else(|_| {
+                crate::inversion::invert(
+                    filter,
+                    &reference,
+                    &InversionOptions::default(),
+                    &mut NoObserver,
+                )
+            })
+            .map_err(|e| LearnError::update_inversion(k, &e))?;
+        Ok(Correction::Rest(Box::new(inv)))
+    }
+
+    /// The correction [`LinearisationKind::Trajectory`] of the summed error `e` on the run's
+    /// grid `t` (`yd` the desired output there), after trial `k`: the model's exact inverses
+    /// along the splines of `yd +- eps e`, on one window (the union of both automatic windows,
+    /// so that both problems share their grid), at the model's solver tolerance or `1e-10`,
+    /// whichever is tighter (the model's own where that does not converge), without the
+    /// replay. `None` for a zero error.
+    ///
+    /// # Errors
+    /// [`LearnError::Update`] for a spline or inversion that fails; [`LearnError::Cancelled`].
+    pub fn along_trajectory(
+        &self,
+        t: &[f64],
+        yd: &[f64],
+        e: &[f64],
+        k: usize,
+        observer: &mut dyn Observer,
+    ) -> Result<Option<Correction>, LearnError> {
+        let n = t.len().min(yd.len()).min(e.len());
+        let size = |v: &[f64], at: f64| v[..n].iter().fold(0.0f64, |m, x| m.max((x - at).abs()));
+        let m = size(e, 0.0);
+        if m == 0.0 || n == 0 {
+            return Ok(None);
+        }
+        let motion = size(yd, yd[0]);
+        let eps = TRAJECTORY_STEP * motion.max(m) / m;
+        let s = &self.scenario;
+        let mut opts = InversionOptions {
+            replay: false,
+            tol: s.solver.tol.min(1e-10),
+            ..s.solver
+        };
+        let spline = |sign: f64| -> Result<Trajectory, LearnError> {
+            let y: Vec<f64> = (0..n).map(|i| yd[i] + sign * eps * e[i]).collect();
+            let (kt, ky) = knots(&t[..n], &y, self.sim.dt);
+            SampledReference::quintic(kt, ky)
+                .map(Trajectory::Samples)
+                .map_err(|e| LearnError::update_reference(k, &e))
+        };
+        let (plus, minus) = (spline(1.0)?, spline(-1.0)?);
+        if opts.window.is_none() {
+            let window = |r: &Trajectory| {
+                s.model
+                    .window(r, &opts)
+                    .map_err(|e| LearnError::update_inversion(k, &e))
+            };
+            let (a, b) = (window(&plus)?, window(&minus)?);
+            opts.window = Some([a[0].min(b[0]), a[1].max(b[1])]);
+        }
+        let mut invert = |r: &Trajectory, opts: &InversionOptions| {
+            s.model.invert(r, opts, observer).map_err(|e| match e {
+                crate::inversion::InversionError::Cancelled { .. } => {
+                    LearnError::Cancelled { trial: k }
+                }
+                e => LearnError::update_inversion(k, &e),
+            })
+        };
+        // Where the model's inversion does not reach 1e-10 (the robot's stalls near 1e-6),
+        // both run at the model's own tolerance.
+        let (plus, minus) = match (invert(&plus, &opts), invert(&minus, &opts)) {
+            (Ok(p), Ok(m)) => (p, m),
+            (Err(e @ LearnError::Cancelled { .. }), _)
+            | (_, Err(e @ LearnError::Cancelled { .. })) => return Err(e),
+            _ => {
+                let own = InversionOptions {
+                    tol: s.solver.tol,
+                    ..opts
+                };
+                (invert(&plus, &own)?, invert(&minus, &own)?)
+            }
+        };
+        Ok(Some(Correction::Trajectory { plus, minus, eps }))
+    }
+
     /// Run the trials, reporting the inversion's and the runs' progress to `observer` (which
     /// may stop them).
     ///
@@ -249,16 +438,11 @@ impl Learning {
                 }
                 e => LearnError::Nominal(Box::new(SimulationError::Inversion(e))),
             })?;
-        let filter = self.filter()?;
-        let feedback = self.feedback();
-        // The filter's problem is linear: the exact sweeps solve it directly, and the replay
-        // (a second pass that checks the solution) is not needed: a quarter of the default's
-        // time on the cart-pole, the same input to 1e-10.
-        let filter_opts = InversionOptions {
-            method: crate::inversion::Method::Exact,
-            replay: false,
-            ..InversionOptions::default()
+        let filter = match self.options.linearisation {
+            LinearisationKind::Rest => Some(self.filter()?),
+            LinearisationKind::Trajectory => None,
         };
+        let feedback = self.feedback();
         let mut correction: Option<Correction> = None;
         let mut accumulated: Vec<f64> = Vec::new();
         let mut trials: Vec<TrialError> = Vec::new();
@@ -309,7 +493,7 @@ impl Learning {
                     t: run.t.clone(),
                     u: rec.feedforward,
                     y: run.y,
-                    yd: run.yd,
+                    yd: run.yd.clone(),
                 });
             }
             if let Some(p) = previous {
@@ -340,23 +524,10 @@ impl Learning {
                     *a += v;
                 }
             }
-            let (kt, ky) = knots(&run.t, &accumulated, self.sim.dt);
-            let spline = SampledReference::quintic(kt, ky)
-                .map_err(|e| LearnError::update_reference(k, &e))?;
-            let reference = Trajectory::Samples(spline);
-            // Where the sweeps do not converge (stiff linearisations, such as the robot's),
-            // the default solver (collocation for a linear plant) does.
-            let inv = crate::inversion::invert(&filter, &reference, &filter_opts, &mut NoObserver)
-                .or_else(|_| {
-                    crate::inversion::invert(
-                        &filter,
-                        &reference,
-                        &InversionOptions::default(),
-                        &mut NoObserver,
-                    )
-                })
-                .map_err(|e| LearnError::update_inversion(k, &e))?;
-            correction = Some(inv);
+            correction = match &filter {
+                Some(filter) => Some(self.at_rest(filter, &run.t, &accumulated, k)?),
+                None => self.along_trajectory(&run.t, &run.yd, &accumulated, k, observer)?,
+            };
         }
         let Some(Best {
             trial: best,

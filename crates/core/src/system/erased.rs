@@ -314,6 +314,13 @@ where
                 nominal.system().kind()
             )));
         };
+        let correction = match correction {
+            Some(c) => Some(
+                crate::learn::Applied::<S>::of(c)
+                    .ok_or_else(|| mismatch("a correction of another model".into()))?,
+            ),
+            None => None,
+        };
         let feedback = feedback.build(self, reference)?;
         let feedforward = crate::learn::Corrected {
             nominal,

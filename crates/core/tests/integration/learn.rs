@@ -36,6 +36,7 @@ fn cart_pole_heavier_pole_error_falls_tenfold_in_ten_trials() {
         trials: 10,
         tol: 0.0,
         feedback: true,
+        ..LearnOptions::default()
     });
     assert!(r.trials.len() <= 11, "{:?}", r.trials);
     let first = r.trials[0].max_abs_error;
@@ -65,6 +66,7 @@ fn learning_stops_when_the_error_stalls() {
         trials: 50,
         tol: 0.5,
         feedback: true,
+        ..LearnOptions::default()
     });
     assert_eq!(r.stop, StopReason::Stalled);
     let n = r.trials.len();
@@ -79,6 +81,7 @@ fn learning_stops_when_the_error_stalls() {
         trials: 1,
         tol: 0.0,
         feedback: true,
+        ..LearnOptions::default()
     });
     assert_eq!(r.trials.len(), 2);
     assert_eq!(r.stop, StopReason::TrialCap);
@@ -110,6 +113,7 @@ fn linear_gain_mismatch(k: f64) -> stinv::learn::LearnResult {
         trials: 4,
         tol: 0.0,
         feedback: false,
+        ..LearnOptions::default()
     };
     Learning::new(scenario, options)
         .unwrap()

@@ -18,6 +18,7 @@ mod integrate_dynamic;
 mod integrate_rodas;
 mod inversion;
 mod learn;
+mod learn_trajectory;
 mod linear_modal;
 mod linear_truth;
 mod mimo_linear;
