@@ -18,7 +18,6 @@ import numpy as np
 
 from . import _core
 from .errors import _option_error
-from .linear import LinearSystem
 from .simulate import _check_run_arguments
 from .system import as_system
 from .trajectory import Trajectory
@@ -332,11 +331,13 @@ def sweep(
     ----------
     system : optional
         The nominal model, as :func:`stinv.as_system` takes it (the paper's robot by default):
-        a :class:`Robot`, a :class:`MechanicalSystem`, a continuous :class:`LinearSystem` or a
-        ``[system]`` table such as ``{"kind": "cart-pole"}``. A linear plant's parameters are
-        its coefficients: ``A[i][j]``, ``B[i]``, ``C[i]``, ``D`` (``num[i]``, ``den[i]`` for a
-        ``{"kind": "linear", "num": .., "den": ..}`` table) and ``gain``, a factor on the
-        output (the variant ``gain = k`` is the plant ``k G``).
+        a :class:`Robot`, a :class:`MechanicalSystem`, a single-input :class:`LinearSystem`
+        (continuous or discrete: a discrete one runs sample by sample, as :func:`stinv.simulate`
+        runs it) or a ``[system]`` table such as ``{"kind": "cart-pole"}``. A linear plant's
+        parameters are its coefficients: ``A[i][j]``, ``B[i]``, ``C[i]``, ``D`` (``num[i]``,
+        ``den[i]`` for a ``{"kind": "linear", "num": .., "den": ..}`` table) and ``gain``, a
+        factor on the output (the variant ``gain = k`` is the plant ``k G``). A MIMO plant is
+        refused (no closed loop takes one).
     trajectory : Trajectory, optional
         The desired output (the paper's by default).
     plant : mapping
@@ -385,8 +386,6 @@ def sweep(
     True
     """
     sys = as_system(system, "system")
-    if isinstance(sys, LinearSystem) and sys.dt is not None:
-        raise _option_error("system", None, "a discrete linear plant cannot be swept; sweep its continuous model")
     traj = _resolve_trajectory(trajectory)
     specs, monte_carlo = _specs(plant)
     if samples is not None and (isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 0):

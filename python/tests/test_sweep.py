@@ -205,6 +205,18 @@ def test_a_gain_mismatch_of_a_linear_plant_scales_the_output():
     assert r.max_abs_error[1] < min(r.max_abs_error[0], r.max_abs_error[2])
 
 
+def test_a_discrete_plant_is_swept_sample_by_sample():
+    # G(z) = (z - 1.5) / ((z - 0.5)(z - 0.8)), dt = 0.01: an output gain k leaves e = (1 - k) y_d
+    # at every sample (the states follow the model's), so max |e| = |1 - k| max |y_d| = |1 - k|.
+    g = stinv.LinearSystem.from_tf([1.0, -1.5], [1.0, -1.3, 0.4], dt=0.01)
+    move = stinv.SepticTrajectory(1.0, 2.0, start=0.0, height=1.0)
+    ks = [0.9, 1.0, 1.2]
+    r = stinv.sweep(g, move, plant={"gain": ks}, solver_options={"tail_tol": 1e-12})
+    np.testing.assert_allclose(r.max_abs_error, np.abs(1.0 - np.array(ks)), atol=1e-9)
+    assert list(r.status) == ["ok"] * 3
+    assert np.isnan(r.max_internal).all()
+
+
 def test_dask_gives_the_same_rows_bit_for_bit():
     distributed = pytest.importorskip("distributed")
     plant = {"m_p": stinv.Normal(0.1, 0.005), "l": stinv.Uniform(0.48, 0.52)}

@@ -213,8 +213,37 @@ impl DiscreteScenario {
     /// length or an empty span.
     pub fn simulate(&self) -> Result<DiscreteRun, LinearError> {
         let inverse = self.plant.invert(&self.trajectory, &self.options)?;
+        self.simulate_on(&self.plant, &inverse)
+    }
+
+    /// [`simulate`](Self::simulate) of another plant `plant` (the true plant of a sweep's
+    /// variant, of the model's order and sample time) fed `inverse`, the model's inverse,
+    /// from the plant's rest at `y_d(t_start)`.
+    ///
+    /// # Errors
+    /// As [`simulate`](Self::simulate); [`LinearError::InvalidOption`] for a plant of another
+    /// order or sample time.
+    pub fn simulate_on(
+        &self,
+        plant: &DiscretePlant,
+        inverse: &DiscreteInverse<Trajectory>,
+    ) -> Result<DiscreteRun, LinearError> {
         let dt = self.plant.dt();
-        let [r0, r1] = self.range(&inverse);
+        if plant.dt() != dt {
+            return Err(LinearError::InvalidOption {
+                name: "dt (plant)",
+                value: plant.dt(),
+                reason: "the plant must have the model's sample time",
+            });
+        }
+        if plant.state_space().n() != self.plant.state_space().n() {
+            return Err(LinearError::InvalidOption {
+                name: "states (plant)",
+                value: plant.state_space().n() as f64,
+                reason: "the plant must have the model's number of states",
+            });
+        }
+        let [r0, r1] = self.range(inverse);
         let k0 = self.span[0].map_or(r0, |t| (t / dt).ceil() as i64);
         let k1 = self.span[1].map_or(r1, |t| (t / dt).floor() as i64);
         if k1 < k0 {
@@ -244,8 +273,8 @@ impl DiscreteScenario {
             }
             _ => ("stable-inversion", bulk.u.clone()),
         };
-        let ss = self.plant.state_space();
-        let mut x = self.plant.rest_state(inverse.y(k0))?;
+        let ss = plant.state_space();
+        let mut x = plant.rest_state(inverse.y(k0))?;
         let scale = 1e100
             * self
                 .trajectory

@@ -1,6 +1,7 @@
 //! The sweep layer's one error type.
 
 use crate::config::ConfigError;
+use crate::plants::linear::LinearError;
 use crate::simulate::SimulationError;
 
 /// Errors of a sweep: every bad input names the value, and is found before any run.
@@ -140,6 +141,17 @@ pub enum SweepError {
         /// The run's error.
         source: Box<SimulationError>,
     },
+    /// A discrete plant's inverse or run failed: the nominal inverse (`index` none: the sweep
+    /// stops before any run) or a variant's run (a failed row's message).
+    #[error("{}: {source}", match index { Some(i) => format!("variant {i} ({parameters})"), None => "nominal model".to_string() })]
+    Discrete {
+        /// The variant's index (`None`: the nominal model).
+        index: Option<usize>,
+        /// Its parameters, `name = value, ..` (empty for the nominal model).
+        parameters: String,
+        /// The discrete plant's error.
+        source: Box<LinearError>,
+    },
     /// Stopped by the observer (or an interrupt) after `done` of `total` variants.
     #[error("sweep cancelled after {done} of {total} variants")]
     Cancelled {
@@ -181,6 +193,15 @@ impl crate::diagnostic::Diagnose for SweepError {
             }
             SweepError::Order { index, .. } => {
                 Diagnosis::new(Category::Parameter, self).with("index", Field::Int(*index))
+            }
+            SweepError::Discrete { index, source, .. } => {
+                let inner = source.diagnose();
+                let mut d = Diagnosis::new(inner.category, self);
+                if let Some(i) = index {
+                    d = d.with("index", Field::Int(*i));
+                }
+                d.cause = Some(Box::new(inner));
+                d
             }
             SweepError::Run { index, source, .. } => {
                 let inner = source.diagnose();

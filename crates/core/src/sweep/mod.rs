@@ -10,6 +10,10 @@
 //! feedback leaves. Each variant gives one [`SweepRow`]: its index, its parameters, the
 //! run's [`Metrics`] and its [`RowStatus`].
 //!
+//! A discrete linear plant (`dt` or `discretize`) is swept over the same coefficients and run
+//! sample by sample, as `simulate` runs it (open loop, or with the configuration's gains). A
+//! MIMO plant is refused: no closed loop takes one.
+//!
 //! A variant that fails never stops the sweep: a value the plant refuses (a negative mass), a
 //! linear variant of another order ([`SweepError::Order`]: a vanishing `den[0]`) or a run that
 //! fails (a re-inversion that does not converge) gives a row with the status
@@ -53,6 +57,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+mod discrete;
 mod error;
 mod linear;
 pub mod rng;
@@ -219,8 +224,21 @@ pub struct SweepResult {
 #[derive(Debug, Clone)]
 pub struct Sweep {
     config: Config,
-    template: Scenario,
     reinvert: bool,
+    engine: Engine,
+}
+
+/// How a sweep's variants run: closed loops in continuous time, or sample by sample.
+#[derive(Debug, Clone)]
+enum Engine {
+    Continuous(Box<Continuous>),
+    Discrete(Box<discrete::Nominal>),
+}
+
+/// What the continuous variants share.
+#[derive(Debug, Clone)]
+struct Continuous {
+    template: Scenario,
     /// The run's options, shared by every variant (`None` with `reinvert`: each variant's
     /// inverse has its own window).
     options: Option<SimOptions>,
@@ -276,15 +294,18 @@ impl Sweep {
     /// before any run instead of giving a failed row per variant.
     ///
     /// # Errors
-    /// [`SweepError::Config`] for an invalid configuration, [`SweepError::Unsupported`] for a
-    /// discrete linear plant, [`SweepError::Nominal`] when the nominal model's window cannot be
-    /// sized, [`SweepError::Setup`] for what would fail every variant: an invalid simulation
+    /// [`SweepError::Config`] for an invalid configuration (a MIMO plant among them: no
+    /// closed loop takes one), [`SweepError::Nominal`] when the nominal model's window cannot
+    /// be sized, [`SweepError::Discrete`] when a discrete plant's nominal inverse fails, [`SweepError::Setup`] for what would fail every variant: an invalid simulation
     /// option (an `x0` of the wrong length among them), controller gains or LQR weights of the
     /// wrong length for the plant, an LQR design without a stabilising solution.
     pub fn new(config: Config, reinvert: bool) -> Result<Self, SweepError> {
         if config.system.dt().is_some() {
-            return Err(SweepError::Unsupported {
-                reason: "a discrete linear plant (dt or discretize set) is run sample by sample, not as a closed loop in continuous time; sweep its continuous model".into(),
+            let engine = Engine::Discrete(Box::new(discrete::Nominal::new(&config, reinvert)?));
+            return Ok(Self {
+                config,
+                reinvert,
+                engine,
             });
         }
         let mut template = Scenario::from_config(&config)?;
@@ -343,10 +364,12 @@ impl Sweep {
         };
         Ok(Self {
             config,
-            template,
             reinvert,
-            options,
-            feedback,
+            engine: Engine::Continuous(Box::new(Continuous {
+                template,
+                options,
+                feedback,
+            })),
         })
     }
 
@@ -460,10 +483,14 @@ impl Sweep {
         observer: &dyn SweepObserver,
     ) -> Result<SweepResult, SweepError> {
         self.check_names(set)?;
+        let c = match &self.engine {
+            Engine::Continuous(c) => c,
+            Engine::Discrete(d) => return self.run_discrete(d, set, observer),
+        };
         let total = set.len();
         let flag = AtomicBool::new(false);
         let done = AtomicUsize::new(0);
-        let kind = self.template.controller.kind;
+        let kind = c.template.controller.kind;
         let cancelled = |done: &AtomicUsize| SweepError::Cancelled {
             done: done.load(Ordering::SeqCst),
             total,
@@ -471,7 +498,7 @@ impl Sweep {
         let nominal: Option<Arc<dyn DynInverse>> = if !self.reinvert
             && kind == ControllerKind::StableInversion
         {
-            let t = &self.template;
+            let t = &c.template;
             let mut stop = Stop {
                 flag: &flag,
                 outer: observer,
@@ -485,8 +512,8 @@ impl Sweep {
             None
         };
         // The nominal inverse at the output grid, which every variant's run reads.
-        let table = match (&nominal, &self.options) {
-            (Some(inv), Some(opts)) => self.table(inv.as_ref(), opts)?,
+        let table = match (&nominal, &c.options) {
+            (Some(inv), Some(opts)) => Self::table(c, inv.as_ref(), opts)?,
             _ => None,
         };
         // `None`: stopped (the observer or an interrupt); a failed variant is a row.
@@ -501,7 +528,7 @@ impl Sweep {
                     nominal: nominal.as_ref(),
                     table: table.as_ref(),
                 };
-                let row = self.run_one(set, k, &shared, &flag, observer)?;
+                let row = self.run_one(c, set, k, &shared, &flag, observer)?;
                 let d = done.fetch_add(1, Ordering::SeqCst) + 1;
                 if observer.variant_done(d, total).is_break() {
                     flag.store(true, Ordering::SeqCst);
@@ -525,13 +552,13 @@ impl Sweep {
     /// # Errors
     /// [`SweepError::Nominal`] where the nominal inverse cannot be evaluated on the grid.
     fn table(
-        &self,
+        c: &Continuous,
         inverse: &dyn DynInverse,
         opts: &SimOptions,
     ) -> Result<Option<FeedforwardTable>, SweepError> {
         let nominal = |e: InversionError| SweepError::Nominal(Box::new(e.into()));
         let points = check_grid(opts.t_start, opts.t_end, opts.dt).map_err(nominal)? + 1;
-        let states = self.template.model.state_dim();
+        let states = c.template.model.state_dim();
         if points.saturating_mul(states + 2) > MAX_TABLE {
             return Ok(None);
         }
@@ -563,6 +590,7 @@ impl Sweep {
     /// Variant `k`'s row; `None` when the sweep was stopped during its run.
     fn run_one(
         &self,
+        c: &Continuous,
         set: &VariantSet,
         k: usize,
         shared: &Shared<'_>,
@@ -591,7 +619,7 @@ impl Sweep {
                 return Some(SweepRow::failed(index, values, e.to_string()));
             }
         };
-        let mut scenario = self.template.clone();
+        let mut scenario = c.template.clone();
         if self.reinvert {
             scenario.model = Arc::clone(&plant);
         }
@@ -600,7 +628,7 @@ impl Sweep {
             flag,
             outer: observer,
         };
-        let opts = match &self.options {
+        let opts = match &c.options {
             Some(opts) => opts.clone(),
             None => match scenario.sim_options() {
                 Ok(opts) => opts,
@@ -616,7 +644,7 @@ impl Sweep {
         };
         let prepared = Prepared {
             options: &opts,
-            feedback: &self.feedback,
+            feedback: &c.feedback,
             record: false,
             table,
         };

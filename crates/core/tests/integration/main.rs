@@ -32,3 +32,4 @@ mod properties;
 mod receding;
 mod spectral;
 mod sweep;
+mod sweep_discrete;

@@ -348,15 +348,7 @@ fn bad_input_is_named_before_any_run() {
     )
     .unwrap_err();
     assert_eq!(e, SweepError::NoSamples { samples: 0 });
-    let e = Sweep::new(
-        Config::from_toml_str(
-            "[system]\nkind = \"linear\"\nnum = [1.0]\nden = [1.0, -0.5]\ndt = 0.01\n",
-        )
-        .unwrap(),
-        false,
-    )
-    .unwrap_err();
-    assert!(e.to_string().contains("discrete linear plant"), "{e}");
+    // (A discrete linear plant is swept too: sweep_discrete.rs.)
     // Lists mixed with distributions, samples for a grid, distributions without samples.
     let normal = ParamSpec::Distribution(Distribution::Normal {
         mean: 0.1,
