@@ -280,8 +280,9 @@ impl Learning {
     /// for a zero error along the trajectory).
     ///
     /// # Errors
-    /// As [`at_rest`](Self::at_rest) and [`along_trajectory`](Self::along_trajectory);
-    /// [`LearnError::Linearisation`] and [`LearnError::Filter`] for the rest linearisation.
+    /// [`LearnError::Update`] for a spline or inversion that fails, as
+    /// [`along_trajectory`](Self::along_trajectory); [`LearnError::Linearisation`] and
+    /// [`LearnError::Filter`] for the rest linearisation.
     pub fn correction(
         &self,
         t: &[f64],
