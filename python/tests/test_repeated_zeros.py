@@ -70,6 +70,10 @@ def test_the_truth_is_the_limit_of_distinct_zeros():
 DISCRETE = [
     ("double zero outside the circle", [1.5, 1.5], [0.5, 0.5, 0.5]),
     ("double zero inside, one outside", [-0.4, -0.4, 1.5], [1.0, 1.0, 0.5, 0.2]),
+    # b0 z^-1 / (1 + a1 z^-1 + a2 z^-2 + a3 z^-3): zeros at z = 0 only, where the spectral
+    # radius of the zero dynamics is the cluster's own spread (refused as "singular" before).
+    ("double zero at the origin", [0.0, 0.0], [0.5, 0.2, -0.3]),
+    ("triple zero at the origin", [0.0, 0.0, 0.0], [0.5, 0.2, -0.3, 0.6]),
 ]
 
 

@@ -281,9 +281,10 @@ fn split_diagnosis(e: &SplitError, at: Option<f64>, message: impl Display) -> Di
             Diagnosis::new(Category::Hyperbolicity, message)
                 .with("eigenvalue", Field::Complex { re: *re, im: *im })
         }
-        SplitError::NonFinite { .. } | SplitError::NoConvergence | SplitError::Defective { .. } => {
-            Diagnosis::new(Category::Hyperbolicity, message)
-        }
+        SplitError::NonFinite { .. }
+        | SplitError::NoConvergence
+        | SplitError::Defective { .. }
+        | SplitError::InvariantSubspaces { .. } => Diagnosis::new(Category::Hyperbolicity, message),
     };
     match at {
         Some(at) => d.with("at", Field::Float(at)),

@@ -102,102 +102,42 @@ pub struct Cancellation {
 /// The relative distance below which a zero and a pole are reported as a cancellation.
 pub const CANCELLATION_TOL: f64 = 1e-4;
 
-/// The (near) pole-zero cancellations: each zero with its nearest pole, when their relative
-/// distance ([`Cancellation::distance`]) is at most `tol`; every pole is matched once.
+/// The (near) pole-zero cancellations: the pairs of a zero and a pole at a relative distance
+/// ([`Cancellation::distance`]) of at most `tol`, the closest pairs first, every zero and every
+/// pole in at most one pair.
 pub fn cancellations(zeros: &[Eigenvalue], poles: &[Eigenvalue], tol: f64) -> Vec<Cancellation> {
     let mag = |e: &Eigenvalue| e.re.hypot(e.im);
     let largest = zeros.iter().chain(poles).map(mag).fold(0.0, f64::max);
     let floor = 1e-6 * largest;
-    let mut used = vec![false; poles.len()];
-    let mut out = Vec::new();
-    for z in zeros {
-        let best = poles
-            .iter()
-            .enumerate()
-            .filter(|(k, _)| !used[*k])
-            .map(|(k, p)| {
-                let scale = mag(z).max(mag(p)).max(floor);
-                let d = (z.re - p.re).hypot(z.im - p.im);
-                (k, if d == 0.0 { 0.0 } else { d / scale })
-            })
-            .min_by(|a, b| a.1.total_cmp(&b.1));
-        if let Some((k, distance)) = best {
+    let mut pairs = Vec::new();
+    for (i, z) in zeros.iter().enumerate() {
+        for (k, p) in poles.iter().enumerate() {
+            let d = (z.re - p.re).hypot(z.im - p.im);
+            let distance = if d == 0.0 {
+                0.0
+            } else {
+                d / mag(z).max(mag(p)).max(floor)
+            };
             if distance <= tol {
-                used[k] = true;
-                out.push(Cancellation {
-                    zero: *z,
-                    pole: poles[k],
-                    distance,
-                });
+                pairs.push((distance, i, k));
             }
         }
     }
+    pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let (mut zero_used, mut pole_used) = (vec![false; zeros.len()], vec![false; poles.len()]);
+    let mut out = Vec::new();
+    for (distance, i, k) in pairs {
+        if !zero_used[i] && !pole_used[k] {
+            zero_used[i] = true;
+            pole_used[k] = true;
+            out.push(Cancellation {
+                zero: zeros[i],
+                pole: poles[k],
+                distance,
+            });
+        }
+    }
     out
-}
-
-impl<W: Dim> ZeroDynamics<W>
-where
-    DefaultAllocator: Allocator<W> + Allocator<W, W>,
-{
-    /// Analyse the zero dynamics of `system` at the constant output `at`, with the relative
-    /// hyperbolicity tolerance `tol`.
-    ///
-    /// # Errors
-    /// [`ZeroDynamicsError`], e.g. [`SplitError::NotHyperbolic`] naming the eigenvalue.
-    pub fn new<S>(system: &S, at: f64, tol: f64) -> Result<Self, ZeroDynamicsError>
-    where
-        S: NormalForm<Internal = W>,
-        DefaultAllocator: Allocator<S::State> + Allocator<S::State, S::State>,
-    {
-        if !at.is_finite() {
-            return Err(ZeroDynamicsError::NonFiniteOutput { value: at });
-        }
-        let a = system.linearisation(at).map_err(SystemError::new)?;
-        let split = Split::new(&a, tol)?;
-        let block_residual = split.off_diagonal_residual(&a);
-        let decoupling = system.decoupling(at).map_err(SystemError::new)?;
-        let r = system.relative_degree();
-        let w = system.equilibrium(at).map_err(SystemError::new)?;
-        let jet = Jet::constant(at, r);
-        let (_, u) = system.internal(&w, &jet).map_err(SystemError::new)?;
-        let x = system.full_state(&w, &jet);
-        let (ax, _) = jacobians(system, &x, u).map_err(SystemError::new)?;
-        let mut poles = eigenvalues(&ax)?;
-        poles.sort_by(|p, q| p.re.total_cmp(&q.re).then(q.im.total_cmp(&p.im)));
-        Ok(Self {
-            at,
-            relative_degree: r,
-            decoupling,
-            a,
-            split,
-            block_residual,
-            poles,
-        })
-    }
-
-    /// The serialisable summary, with the system's kind, variant and internal state names.
-    pub fn summary(
-        &self,
-        system: &str,
-        variant: Option<&str>,
-        internal_names: Vec<String>,
-    ) -> ZeroDynamicsSummary {
-        ZeroDynamicsSummary {
-            system: system.to_string(),
-            variant: variant.map(str::to_string),
-            at: self.at,
-            relative_degree: self.relative_degree,
-            decoupling: self.decoupling,
-            eigenvalues: self.split.eigenvalues.clone(),
-            stable: self.split.n_stable,
-            unstable: self.split.n_unstable(),
-            condition_number: self.split.condition,
-            block_residual: self.block_residual,
-            poles: self.poles.clone(),
-            internal_names,
-            cancellations: cancellations(&self.split.eigenvalues, &self.poles, CANCELLATION_TOL),
-        }
-    }
 }
 
 #[cfg(test)]
@@ -232,6 +172,15 @@ mod tests {
         );
         assert_eq!(c.len(), 1);
         assert_eq!(c[0].distance, 0.0);
+        // The closest pairs first: zeros 1 and 1.0001 against poles 0.99995 and 1.00001: 1 with
+        // 1.00001 (1e-5) first; then 1.0001 is 1.5e-4 from the pole left, not a cancellation.
+        let c = cancellations(
+            &[e(1.0, 0.0), e(1.0001, 0.0)],
+            &[e(0.99995, 0.0), e(1.00001, 0.0)],
+            1e-4,
+        );
+        assert_eq!(c.len(), 1, "{c:?}");
+        assert_eq!((c[0].zero, c[0].pole), (e(1.0, 0.0), e(1.00001, 0.0)));
         // None where none are near.
         assert!(cancellations(&[e(2.0, 0.0)], &[e(1.0, 0.0)], CANCELLATION_TOL).is_empty());
     }

@@ -58,7 +58,7 @@ pub fn eig(sc: &DiscreteScenario, json: bool) -> anyhow::Result<()> {
         (None, Some(g)) => outln!("static gain G(1) = {g:.6e}"),
         (None, None) => outln!("static gain G(1): infinite"),
     }
-    for line in cancellation_lines(&s.cancellations) {
+    for line in cancellation_lines(&s.cancellations, true) {
         outln!("{line}");
     }
     Ok(())

@@ -119,7 +119,7 @@ pub fn run(args: &EigArgs) -> anyhow::Result<()> {
         "plant poles at rest"
     };
     outln!("{label}: {}", poles.join(", "));
-    for line in cancellation_lines(&s.cancellations) {
+    for line in cancellation_lines(&s.cancellations, linear) {
         outln!("{line}");
     }
     if linear {

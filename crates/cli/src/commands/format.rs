@@ -44,11 +44,21 @@ pub fn rest_poles_line(count: usize, discrete: bool) -> Option<String> {
 
 /// One line per (near) pole-zero cancellation of `eig`: the pair, their relative distance and
 /// what to do about it.
-pub fn cancellation_lines(list: &[stinv::zero_dynamics::Cancellation]) -> Vec<String> {
+/// `linear`: the plant is linear (the advice is a minimal realisation); otherwise the poles are
+/// those of the linearisation at rest, where the mode is invisible or not driven.
+pub fn cancellation_lines(
+    list: &[stinv::zero_dynamics::Cancellation],
+    linear: bool,
+) -> Vec<String> {
     list.iter()
         .map(|c| {
+            let what = if linear {
+                "the model is (nearly) not minimal; the inverse is exact for it as given, but a minimal realisation (the common factor of num and den removed; python-control's minreal) is the better model"
+            } else {
+                "at rest the linearisation has a mode that the input does not move or the output does not see; the inverse is exact for the model as given"
+            };
             format!(
-                "pole-zero cancellation: zero {} and pole {} (relative distance {:.1e}): the model is (nearly) not minimal; the inverse is exact for it as given, but a minimal realisation (the common factor of num and den removed; python-control's minreal) is the better model",
+                "pole-zero cancellation: zero {} and pole {} (relative distance {:.1e}): {what}",
                 show(&c.zero),
                 show(&c.pole),
                 c.distance

@@ -419,13 +419,19 @@ impl Config {
             TrajectorySection::PerOutput(v) => v.iter_mut().collect(),
         };
         for spec in specs {
-            let Some(file) = spec.file.take() else {
-                continue;
-            };
             let section = |message: String| ConfigError::Section {
                 section: "trajectory",
                 message,
             };
+            let Some(file) = spec.file.take() else {
+                continue;
+            };
+            if spec.kind.as_deref() != Some("sequence") {
+                return Err(section(format!(
+                    "file = \"{file}\" gives the samples of kind = \"sequence\", not of kind = {:?}",
+                    spec.kind.as_deref().unwrap_or("paper")
+                )));
+            }
             if spec.values.is_some() {
                 return Err(section(format!(
                     "file = \"{file}\" and values both give the samples: keep one"

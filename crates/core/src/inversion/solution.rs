@@ -226,11 +226,21 @@ fn modal_exp_times(a: &DMatrix<f64>, sizes: &[usize], s: f64, z: &DVector<f64>) 
             let e = (mu * s).exp();
             (e * (beta * s).cos(), e * (beta * s).sin() / beta)
         } else if d > 0.0 {
-            // Two real eigenvalues mu +- beta (not a pair after all): the exponentials apart,
-            // so that no inf * 0 appears for a large |s|.
+            // Two real eigenvalues mu +- beta (a dense block of a clustered side, where d is
+            // round-off of either sign, or a pair that is not one). For a small beta |s| the
+            // difference of the two exponentials would cancel: sinh(beta s) / beta directly
+            // (libm's sinh keeps its relative accuracy near 0); for a large one the
+            // exponentials apart, so that no inf * 0 appears.
             let beta = d.sqrt();
-            let (ep, em) = (((mu + beta) * s).exp(), ((mu - beta) * s).exp());
-            (0.5 * (ep + em), 0.5 * (ep - em) / beta)
+            let x = beta * s;
+            if x.abs() < 20.0 {
+                let e = (mu * s).exp();
+                let sinhc = if x != 0.0 { x.sinh() / beta } else { s };
+                (e * x.cosh(), e * sinhc)
+            } else {
+                let (ep, em) = (((mu + beta) * s).exp(), ((mu - beta) * s).exp());
+                (0.5 * (ep + em), 0.5 * (ep - em) / beta)
+            }
         } else {
             let e = (mu * s).exp();
             (e, e * s)
@@ -507,6 +517,56 @@ mod tests {
                 (want - got).amax() < 1e-13 * (1.9f64 * 3.0).exp(),
                 "s = {s}"
             );
+        }
+    }
+
+    /// The blocks of a clustered side: a rotated Jordan block `[[1, 1], [0, 1]]` whose computed
+    /// `d = n11^2 + q r` is round-off (its `r` moved so that `d` is about `+1e-30`, `-1e-30`,
+    /// `0` before rounding: round-off of either sign), and a dense `3 x 3` block: against
+    /// `e^{J s}` by hand (`e^s [[1, s], [0, 1]]` in the Jordan basis).
+    #[test]
+    fn clustered_blocks_match_their_exponentials_by_hand() {
+        let v = DMatrix::from_row_slice(2, 2, &[1.0, 0.3, -0.4, 1.0]);
+        let vi = v.clone().try_inverse().unwrap();
+        let j = DMatrix::from_row_slice(2, 2, &[1.0, 1.0, 0.0, 1.0]);
+        let z = DVector::from_vec(vec![0.7, -1.1]);
+        for tweak in [1e-30, -1e-30, 0.0] {
+            let mut a = &v * &j * &vi;
+            // Move r so that d = n11^2 + q r is `tweak` up to its rounding.
+            let n11 = 0.5 * (a[(0, 0)] - a[(1, 1)]);
+            a[(1, 0)] = (tweak - n11 * n11) / a[(0, 1)];
+            for s in [-6.0, -0.5, 0.3, 4.0] {
+                let want = &v
+                    * DMatrix::from_row_slice(2, 2, &[1.0, s, 0.0, 1.0])
+                    * &vi
+                    * &z
+                    * f64::exp(s);
+                let got = modal_exp_times(&a, &[2], s, &z);
+                let err = (&want - &got).amax() / want.amax();
+                assert!(err < 1e-12, "d = {tweak}, s = {s}: {err}");
+            }
+        }
+        // A dense 3 x 3 block beside a 1 x 1 one: the block's own exponential.
+        let a = DMatrix::from_row_slice(
+            4,
+            4,
+            &[
+                -2.0, 1.0, 0.5, 0.0, //
+                0.0, -2.0, 1.0, 0.0, //
+                0.0, 0.0, -2.0, 0.0, //
+                0.0, 0.0, 0.0, -0.5,
+            ],
+        );
+        let z = DVector::from_vec(vec![1.0, 2.0, -1.0, 3.0]);
+        for s in [0.0, 0.7, 3.0] {
+            // e^{(-2 I + N) s} = e^{-2 s} (I + N s + N^2 s^2 / 2), N nilpotent.
+            let n = DMatrix::from_row_slice(3, 3, &[0.0, 1.0, 0.5, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]);
+            let e3 =
+                (DMatrix::identity(3, 3) + &n * s + &n * &n * (s * s / 2.0)) * f64::exp(-2.0 * s);
+            let want_top = e3 * z.rows(0, 3);
+            let got = modal_exp_times(&a, &[3, 1], s, &z);
+            assert!((got.rows(0, 3) - want_top).amax() < 1e-13, "s = {s}");
+            assert!((got[3] - 3.0 * f64::exp(-0.5 * s)).abs() < 1e-15);
         }
     }
 }

@@ -10,7 +10,9 @@
 //! A (nearly) repeated eigenvalue has (nearly) parallel eigenvectors, computed only to about
 //! `eps |A| / gap`, and a modal form built on them is wrong by about `eps (|A| / gap)^2` (a
 //! double zero of a transfer function came out 40 % wrong, silently). When two eigenvalues of
-//! one side lie closer than [`CLUSTER_GAP`] times the spectral radius, the split takes
+//! one side lie closer than [`CLUSTER_GAP`] times the spectral radius, or the eigenvector
+//! basis has a condition number above [`MODAL_CONDITION`] (zeros clustered at the origin,
+//! where the spectral radius is the cluster's own spread), the split takes
 //! orthonormal bases of the two invariant subspaces instead, from the matrix sign function
 //! (Newton's iteration, well conditioned as long as the spectrum stays away from the
 //! boundary): `T^{-1} A T` is then block diagonal with one dense block per side
@@ -77,6 +79,15 @@ pub enum SplitError {
     /// The eigendecomposition did not converge.
     #[error("eigendecomposition did not converge")]
     NoConvergence,
+    /// The invariant subspaces of clustered eigenvalues could not be computed (the matrix sign
+    /// function's iteration, see the module's text).
+    #[error(
+        "the invariant subspaces of the clustered eigenvalues could not be computed: {reason}"
+    )]
+    InvariantSubspaces {
+        /// What failed, with its numbers.
+        reason: String,
+    },
     /// The eigenvector matrix is singular (defective matrix).
     #[error("eigenvector matrix is singular (condition number {condition:e})")]
     Defective {
@@ -97,8 +108,10 @@ pub struct Split<D: Dim>
 where
     DefaultAllocator: Allocator<D, D>,
 {
-    /// The eigenvalues, stable ones first, each group sorted by real part then imaginary part,
-    /// in the order of the columns of `t` (a complex pair: `+im` then `-im`).
+    /// The eigenvalues, stable ones first, each group sorted by real part then imaginary part
+    /// (a complex pair: `+im` then `-im`): in the order of the columns of `t` for the real
+    /// modal form; with one block per side ([`blocks`](Self::blocks)) only the count per side
+    /// matches the columns (they are orthonormal bases of the subspaces, not eigenvectors).
     pub eigenvalues: Vec<Eigenvalue>,
     /// `T`: columns are a real basis of the stable subspace, then of the unstable subspace.
     pub t: OMatrix<f64, D, D>,
@@ -123,6 +136,10 @@ where
 /// the split then uses orthonormal bases of the invariant subspaces (see the module's text).
 /// At this gap a modal basis would lose about `eps / CLUSTER_GAP^2 = 2e-10` of the solution.
 pub const CLUSTER_GAP: f64 = 1e-3;
+
+/// Above this condition number of the eigenvector basis the split takes the orthonormal
+/// invariant bases as well (a modal basis would lose about `eps cond^2 = 1e-4`).
+pub const MODAL_CONDITION: f64 = 1e6;
 
 /// Default relative hyperbolicity tolerance: `|Re lambda| < 1e-8 rho(A)` is an error.
 pub const DEFAULT_HYPERBOLICITY_TOL: f64 = 1e-8;
@@ -271,22 +288,27 @@ where
             }
             sizes.push(*size);
         }
-        if clustered {
+        // The eigenvector basis unless the eigenvalues cluster or it is ill conditioned (a
+        // cluster that the gap test misses: several zeros at the origin, where the spectral
+        // radius is the cluster's own spread).
+        let condition = condition_number(&t);
+        if clustered || !(condition <= MODAL_CONDITION) {
             let (t, sizes) = invariant_bases(a, n_stable, boundary)?;
-            return Self::from_basis(a, t, eigenvalues, n_stable, sizes);
+            let condition = condition_number(&t);
+            return Self::from_basis(a, t, condition, eigenvalues, n_stable, sizes);
         }
-        Self::from_basis(a, t, eigenvalues, n_stable, sizes)
+        Self::from_basis(a, t, condition, eigenvalues, n_stable, sizes)
     }
 
     /// The split with the basis `t` (stable columns first) of the given block structure.
     fn from_basis(
         a: &OMatrix<f64, D, D>,
         t: OMatrix<f64, D, D>,
+        condition: f64,
         eigenvalues: Vec<Eigenvalue>,
         n_stable: usize,
         blocks: Vec<usize>,
     ) -> Result<Self, SplitError> {
-        let condition = condition_number(&t);
         let t_inv = match t.clone().try_inverse() {
             Some(inv) if condition.is_finite() && condition < 1e14 => inv,
             _ => return Err(SplitError::Defective { condition }),
@@ -467,7 +489,7 @@ fn clustered(
 /// one, and its leading left singular vectors are an orthonormal basis of it.
 ///
 /// # Errors
-/// [`SplitError::NoConvergence`] when the iteration does not settle in 100 steps, meets a
+/// [`SplitError::InvariantSubspaces`] when the iteration does not settle in 100 steps, meets a
 /// singular iterate, or its projectors do not have the ranks of the two sides.
 fn invariant_bases<D: Dim>(
     a: &OMatrix<f64, D, D>,
@@ -503,17 +525,25 @@ fn orthonormal_invariant_bases(
         Boundary::UnitCircle => {
             let shifted: DMatrix<f64> = m - &eye;
             let plus: DMatrix<f64> = m + &eye;
-            shifted.lu().solve(&plus).ok_or(SplitError::NoConvergence)?
+            shifted
+                .lu()
+                .solve(&plus)
+                .ok_or(SplitError::InvariantSubspaces {
+                    reason: "A - I is singular (an eigenvalue at z = 1)".into(),
+                })?
         }
     };
     let mut settled = false;
-    for _ in 0..100 {
+    let mut last = f64::NAN;
+    for step in 0..100 {
         let lu = x.clone().lu();
         // Determinant scaling while far from convergence, from the LU's diagonal (no
         // overflow: the mean of the logarithms).
         let u = lu.u();
         let log_det = (0..n).map(|i| u[(i, i)].abs().ln()).sum::<f64>() / n as f64;
-        let inv: DMatrix<f64> = lu.try_inverse().ok_or(SplitError::NoConvergence)?;
+        let inv: DMatrix<f64> = lu.try_inverse().ok_or(SplitError::InvariantSubspaces {
+            reason: format!("the sign iteration met a singular iterate at step {step}"),
+        })?;
         let change_before: f64 = (&x - &inv).norm() / x.norm();
         let mu = if change_before > 1e-2 && log_det.is_finite() {
             (-log_det).exp()
@@ -523,8 +553,11 @@ fn orthonormal_invariant_bases(
         let next: DMatrix<f64> = (&x * mu + &inv / mu) * 0.5;
         let change: f64 = (&next - &x).norm() / next.norm();
         x = next;
+        last = change;
         if !change.is_finite() {
-            return Err(SplitError::NoConvergence);
+            return Err(SplitError::InvariantSubspaces {
+                reason: format!("the sign iteration's change is {change} at step {step}"),
+            });
         }
         if change < 1e-13 {
             settled = true;
@@ -532,7 +565,11 @@ fn orthonormal_invariant_bases(
         }
     }
     if !settled {
-        return Err(SplitError::NoConvergence);
+        return Err(SplitError::InvariantSubspaces {
+            reason: format!(
+                "the sign iteration did not settle in 100 steps (last change {last:e})"
+            ),
+        });
     }
     // faer's SVD (nalgebra's stopped early on such a projector: its leading singular vectors
     // were off by 7e-4 of the subspace).
@@ -541,7 +578,9 @@ fn orthonormal_invariant_bases(
             return Ok(DMatrix::zeros(n, 0));
         }
         let fp = Mat::<f64>::from_fn(n, n, |i, j| p[(i, j)]);
-        let svd = fp.svd().map_err(|_| SplitError::NoConvergence)?;
+        let svd = fp.svd().map_err(|_| SplitError::InvariantSubspaces {
+            reason: "the SVD of a projector did not converge".into(),
+        })?;
         let sv = svd.S().column_vector();
         let u = svd.U();
         let mut order: Vec<usize> = (0..n).collect();
@@ -550,7 +589,9 @@ fn orthonormal_invariant_bases(
         let kept = sv[order[rank - 1]];
         let next = order.get(rank).map_or(0.0, |&k| sv[k]);
         if !(kept > 0.5 && next < 1e-6 * kept) {
-            return Err(SplitError::NoConvergence);
+            return Err(SplitError::InvariantSubspaces {
+                reason: format!("a projector of rank {rank} has singular values {kept:e} (the last kept) and {next:e} (the first dropped)"),
+            });
         }
         Ok(DMatrix::from_fn(n, rank, |i, j| u[(i, order[j])]))
     };

@@ -132,17 +132,20 @@ impl Reference for SampleSequence {
 /// a line without one, by white space). The first line is a header when any of its fields is
 /// not a number. The samples are:
 /// - the only column, with or without a header;
-/// - with a header, the column named `y` (else `y_d`, as `stinv invert` writes it); a column
-///   named `t` is then checked: its times must be `t = (k0 + k) dt` for a whole `k0 >= 0`
-///   (to `1e-6 dt`), and `k0` copies of the first sample are put in front (the sequence holds
-///   `y[0]` before its first sample anyway), so that sample `k` is at `t = k dt`.
+/// - with a header, the column named `y` or `y_d` (as `stinv invert` writes it; a header with
+///   both is refused, as it does not say which is meant); a column named `t` (or `time`) is
+///   then checked: its times must be `t = (k0 + k) dt` for a whole `k0 >= 0` (to `1e-6 dt`),
+///   and `k0` copies of the first sample are put in front (the sequence holds `y[0]` before its
+///   first sample anyway), so that sample `k` is at `t = k dt`. Only these two columns must
+///   hold numbers.
 ///
 /// # Errors
-/// [`ReferenceError::SamplesCsv`] naming the line and what is wrong (a field that is not a
-/// number, a row of another width, several columns without a header naming `y`, a time off
-/// the grid), or no sample at all.
+/// [`ReferenceError::SamplesCsv`] naming the line and what is wrong (a field read that is not
+/// a number, a row of another width, several columns without a header naming `y`, both `y`
+/// and `y_d`, a time off the grid or before 0), or no sample at all.
 pub fn parse_sequence_csv(text: &str, dt: f64) -> Result<Vec<f64>, ReferenceError> {
     let bad = |line: usize, message: String| ReferenceError::SamplesCsv { line, message };
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut rows = text
         .lines()
         .enumerate()
@@ -159,29 +162,31 @@ pub fn parse_sequence_csv(text: &str, dt: f64) -> Result<Vec<f64>, ReferenceErro
         return Err(bad(1, "no samples".into()));
     };
     let head = fields(first);
-    let numbers = |line: usize, f: &[String]| -> Result<Vec<f64>, ReferenceError> {
-        f.iter()
-            .map(|v| {
-                v.parse::<f64>()
-                    .map_err(|_| bad(line, format!("'{v}' is not a number")))
-            })
-            .collect()
-    };
     let header = head.iter().any(|f| f.parse::<f64>().is_err());
     let width = head.len();
     let (y_col, t_col) = if header {
         let names: Vec<String> = head.iter().map(|f| f.to_ascii_lowercase()).collect();
         let find = |n: &str| names.iter().position(|x| x == n);
-        let y = find("y")
-            .or_else(|| find("y_d"))
-            .or(if width == 1 { Some(0) } else { None });
+        let t = find("t").or_else(|| find("time"));
+        let y = match (find("y"), find("y_d")) {
+            (Some(_), Some(_)) => {
+                return Err(bad(
+                    first_line,
+                    "both a column y and a column y_d: which is the desired output? Keep one"
+                        .into(),
+                ))
+            }
+            (Some(y), None) | (None, Some(y)) => Some(y),
+            (None, None) if width == 1 && t.is_none() => Some(0),
+            (None, None) => None,
+        };
         let Some(y) = y else {
             return Err(bad(
                 first_line,
                 format!("no column named y (or y_d) among {head:?}"),
             ));
         };
-        (y, find("t"))
+        (y, t)
     } else if width == 1 {
         (0, None)
     } else {
@@ -191,6 +196,10 @@ pub fn parse_sequence_csv(text: &str, dt: f64) -> Result<Vec<f64>, ReferenceErro
                 "{width} columns without a header: name them (a column y, and t for the times)"
             ),
         ));
+    };
+    let number = |line: usize, v: &str| -> Result<f64, ReferenceError> {
+        v.parse::<f64>()
+            .map_err(|_| bad(line, format!("'{v}' is not a number")))
     };
     let mut values = Vec::new();
     let mut times = Vec::new();
@@ -206,10 +215,10 @@ pub fn parse_sequence_csv(text: &str, dt: f64) -> Result<Vec<f64>, ReferenceErro
                 format!("{} fields where the first row has {width}", f.len()),
             ));
         }
-        let v = numbers(line, &f)?;
-        values.push(v[y_col]);
+        // Only the columns read are numbers; others may be empty (a diverged baseline).
+        values.push(number(line, &f[y_col])?);
         if let Some(tc) = t_col {
-            times.push((line, v[tc]));
+            times.push((line, number(line, &f[tc])?));
         }
         if values.len() > MAX_SEQUENCE {
             return Err(bad(line, "more than 1e8 samples".into()));
@@ -220,12 +229,22 @@ pub fn parse_sequence_csv(text: &str, dt: f64) -> Result<Vec<f64>, ReferenceErro
     }
     if let Some(&(line0, t0)) = times.first() {
         let k0 = (t0 / dt).round();
-        if !(k0 >= 0.0 && (t0 - k0 * dt).abs() <= 1e-6 * dt && k0 < MAX_SEQUENCE as f64) {
+        if !((t0 - k0 * dt).abs() <= 1e-6 * dt) {
             return Err(bad(
                 line0,
-                format!(
-                    "t = {t0} is not a whole number k >= 0 of dt = {dt}: sample k is at t = k dt"
-                ),
+                format!("t = {t0} is not a whole number of dt = {dt}: sample k is at t = k dt"),
+            ));
+        }
+        if k0 < 0.0 {
+            return Err(bad(
+                line0,
+                format!("t = {t0} is before t = 0: a sequence's first sample is at k = 0 (y is held at its first value before it, so start the file at t = 0 or later)"),
+            ));
+        }
+        if k0 + values.len() as f64 > MAX_SEQUENCE as f64 {
+            return Err(bad(
+                line0,
+                format!("t = {t0} puts {k0} holds before the samples: more than 1e8 in all"),
             ));
         }
         for (k, &(line, t)) in times.iter().enumerate() {
@@ -267,7 +286,13 @@ mod tests {
         assert!(err("0,1\n1,2\n").contains("2 columns without a header"));
         assert!(err("a,b\n0,1\n").contains("no column named y"));
         assert!(err("t,y\n0,0\n0.15,1\n").contains("line 3: t = 0.15"));
-        assert!(err("t,y\n-0.1,0\n").contains("t = -0.1 is not a whole number"));
+        assert!(err("t,y\n-0.1,0\n").contains("t = -0.1 is before t = 0"));
+        assert!(err("t,y\n0.05,0\n").contains("t = 0.05 is not a whole number"));
+        assert!(err("t,y,y_d\n0,0,0\n").contains("both a column y and a column y_d"));
+        assert!(err("t\n0\n").contains("no column named y"));
+        // A byte-order mark, `time` for the times, empty cells in columns not read.
+        let v = parse_sequence_csv("\u{feff}time,y_d,u_zpetc\n0.1,0.5,\n0.2,1.0,\n", 0.1).unwrap();
+        assert_eq!(v, vec![0.5, 0.5, 1.0]);
         assert!(err("y\n0\n1,2\n").contains("line 3: 2 fields"));
         assert!(err("# nothing\n").contains("no samples"));
         assert!(err("y\n").contains("a header and no samples"));

@@ -29,13 +29,26 @@ impl Nominal {
     ///
     /// # Errors
     /// [`SweepError::Config`] for an invalid configuration (a controller other than
-    /// `stable-inversion` or `causal-inversion` among them); [`SweepError::Nominal`] when the
-    /// nominal inverse fails.
+    /// `stable-inversion` or `causal-inversion` among them); [`SweepError::Discrete`] (no
+    /// variant index) for gains of the wrong length or when the nominal inverse fails.
     pub(super) fn new(config: &Config, reinvert: bool) -> Result<Self, SweepError> {
         let scenario =
             DiscreteScenario::from_config(config)?.ok_or_else(|| SweepError::Unsupported {
                 reason: "dt is set but [system] is not a linear plant".into(),
             })?;
+        // What would fail every variant alike, before any runs: gains of the wrong length.
+        let n = scenario.plant.state_space().n();
+        if let Some(g) = scenario.gains.as_ref().filter(|g| g.len() != n) {
+            return Err(SweepError::Discrete {
+                index: None,
+                parameters: String::new(),
+                source: Box::new(crate::plants::linear::LinearError::InvalidOption {
+                    name: "gains (length)",
+                    value: g.len() as f64,
+                    reason: "need one gain per plant state",
+                }),
+            });
+        }
         let inverse = if reinvert {
             None
         } else {

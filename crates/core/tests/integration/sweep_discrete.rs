@@ -179,3 +179,11 @@ height = 0.0
         assert!(e.contains("2 inputs") && e.contains("single-input"), "{e}");
     }
 }
+
+#[test]
+fn gains_of_the_wrong_length_stop_the_sweep_before_any_variant() {
+    let text = DISCRETE_SS.replace("gains = [0.05, 0.1]", "gains = [0.05, 0.1, 0.2]");
+    let cfg = Config::from_toml_str(&text).unwrap();
+    let e = Sweep::new(cfg, false).map(|_| ()).unwrap_err().to_string();
+    assert!(e.contains("gains (length)") && e.contains('3'), "{e}");
+}

@@ -82,8 +82,9 @@ pub(crate) struct Modal {
     /// The slowest decay rates `|Re lambda|` of the stable and the unstable zeros (the tails
     /// after and before a transition), `None` without such zeros.
     pub(crate) slowest: (Option<f64>, Option<f64>),
-    /// The diagonal blocks (`1 x 1` per real zero, `2 x 2` per complex pair) of `L_s` and
-    /// `L_u`: the steps propagate each block on its own slice.
+    /// The diagonal blocks (`1 x 1` per real zero, `2 x 2` per complex pair, one dense block for
+    /// a clustered side: `Split::blocks`) of `L_s` and `L_u`: the steps propagate each block on
+    /// its own slice.
     blocks: (Blocks, Blocks),
 }
 
@@ -133,7 +134,6 @@ impl Modal {
                 .ok_or(LinearError::ZeroAtRest { discrete: false })
         };
         let (ls, lu) = (split.stable_block(), split.unstable_block());
-        let ns = split.n_stable;
         let blocks = (
             Blocks::of(split.stable_blocks()),
             Blocks::of(split.unstable_blocks()),
@@ -330,8 +330,9 @@ impl Modal {
     /// nodes are symmetric, so the backward sweep's mirrored nodes are the same) and keeps the
     /// unstable sweep's source term per step; the backward pass is then the blocks' products
     /// alone. Each step applies the exponential of each `1 x 1` or `2 x 2` block of the modal
-    /// form (in closed form) to its slice: `O(n)` per product. Nothing is allocated per step
-    /// but the kept source.
+    /// form (in closed form) to its slice: `O(n)` per product (a clustered side's dense block:
+    /// its own exponential, `O(k^2)` per product). Nothing is allocated per step but the kept
+    /// source.
     #[allow(clippy::type_complexity)]
     pub(crate) fn sweeps_through(
         &self,
