@@ -140,6 +140,71 @@ pub fn cancellations(zeros: &[Eigenvalue], poles: &[Eigenvalue], tol: f64) -> Ve
     out
 }
 
+impl<W: Dim> ZeroDynamics<W>
+where
+    DefaultAllocator: Allocator<W> + Allocator<W, W>,
+{
+    /// Analyse the zero dynamics of `system` at the constant output `at`, with the relative
+    /// hyperbolicity tolerance `tol`.
+    ///
+    /// # Errors
+    /// [`ZeroDynamicsError`], e.g. [`SplitError::NotHyperbolic`] naming the eigenvalue.
+    pub fn new<S>(system: &S, at: f64, tol: f64) -> Result<Self, ZeroDynamicsError>
+    where
+        S: NormalForm<Internal = W>,
+        DefaultAllocator: Allocator<S::State> + Allocator<S::State, S::State>,
+    {
+        if !at.is_finite() {
+            return Err(ZeroDynamicsError::NonFiniteOutput { value: at });
+        }
+        let a = system.linearisation(at).map_err(SystemError::new)?;
+        let split = Split::new(&a, tol)?;
+        let block_residual = split.off_diagonal_residual(&a);
+        let decoupling = system.decoupling(at).map_err(SystemError::new)?;
+        let r = system.relative_degree();
+        let w = system.equilibrium(at).map_err(SystemError::new)?;
+        let jet = Jet::constant(at, r);
+        let (_, u) = system.internal(&w, &jet).map_err(SystemError::new)?;
+        let x = system.full_state(&w, &jet);
+        let (ax, _) = jacobians(system, &x, u).map_err(SystemError::new)?;
+        let mut poles = eigenvalues(&ax)?;
+        poles.sort_by(|p, q| p.re.total_cmp(&q.re).then(q.im.total_cmp(&p.im)));
+        Ok(Self {
+            at,
+            relative_degree: r,
+            decoupling,
+            a,
+            split,
+            block_residual,
+            poles,
+        })
+    }
+
+    /// The serialisable summary, with the system's kind, variant and internal state names.
+    pub fn summary(
+        &self,
+        system: &str,
+        variant: Option<&str>,
+        internal_names: Vec<String>,
+    ) -> ZeroDynamicsSummary {
+        ZeroDynamicsSummary {
+            system: system.to_string(),
+            variant: variant.map(str::to_string),
+            at: self.at,
+            relative_degree: self.relative_degree,
+            decoupling: self.decoupling,
+            eigenvalues: self.split.eigenvalues.clone(),
+            stable: self.split.n_stable,
+            unstable: self.split.n_unstable(),
+            condition_number: self.split.condition,
+            block_residual: self.block_residual,
+            poles: self.poles.clone(),
+            internal_names,
+            cancellations: cancellations(&self.split.eigenvalues, &self.poles, CANCELLATION_TOL),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
