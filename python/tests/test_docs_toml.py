@@ -94,7 +94,7 @@ def test_page_has_tables_for_every_section():
 
 
 @pytest.mark.parametrize("row", ROWS, ids=[f"[{r['section']}] {r['key']}" for r in ROWS])
-def test_documented_example_is_accepted(row):
+def test_documented_example_is_accepted(row, tmp_path):
     for column in ("key", "type", "example", "meaning"):
         assert row.get(column), f"empty {column} in {row['line']}"
     assert "default" in row, row["line"]
@@ -102,6 +102,14 @@ def test_documented_example_is_accepted(row):
     example = _code(row["example"])
     assert example.split("=")[0].strip() == key.split(".")[0], f"example {example!r} does not set {key}"
     text = _with_example(row["base"], row["section"], example)
+    if key == "file":
+        # A file of samples is read beside the configuration file (and replaces `values`).
+        text = "\n".join(ln for ln in text.splitlines() if not ln.startswith("values")) + "\n"
+        name = example.split("=")[1].strip().strip('"')
+        (tmp_path / name).write_text("y\n0.0\n0.5\n1.0\n")
+        (tmp_path / "c.toml").write_text(text)
+        stinv.load_config(str(tmp_path / "c.toml"))
+        return
     stinv.parse_config(text)  # raises ConfigError naming the problem
 
 

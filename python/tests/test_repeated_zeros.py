@@ -46,8 +46,7 @@ def test_repeated_zeros_continuous(name, zeros, poles, method):
         lti_truth.continuous_roots(lti_truth.repeated(zeros), den, lti_truth.septic(1.0, 2.0, 1.0), list(t))
     )
     peak = np.max(np.abs(truth))
-    # Measured: 1e-15 to 3e-9 of the peak, 1.1e-8 for a double zero on each side (all methods alike).
-    assert np.max(np.abs(u - truth)) / peak < 5e-8, np.max(np.abs(u - truth)) / peak
+    assert np.max(np.abs(u - truth)) / peak < 1e-8, np.max(np.abs(u - truth)) / peak
     # Long after the move: the rest input y_end / G(0).
     rest = float(np.polyval(den, 0.0) / np.polyval(num, 0.0))
     assert abs(float(inv.evaluate(np.array([60.0])).u_d[0]) - rest) < 1e-10 * max(peak, abs(rest))

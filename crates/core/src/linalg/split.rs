@@ -292,7 +292,8 @@ where
         // cluster that the gap test misses: several zeros at the origin, where the spectral
         // radius is the cluster's own spread).
         let condition = condition_number(&t);
-        if clustered || !(condition <= MODAL_CONDITION) {
+        // (A NaN condition counts as ill conditioned.)
+        if clustered || condition.is_nan() || condition > MODAL_CONDITION {
             let (t, sizes) = invariant_bases(a, n_stable, boundary)?;
             let condition = condition_number(&t);
             return Self::from_basis(a, t, condition, eigenvalues, n_stable, sizes);
@@ -478,6 +479,9 @@ fn clustered(
     false
 }
 
+/// The basis `T` (stable columns first) and the block sizes of [`invariant_bases`].
+type Bases<D> = (OMatrix<f64, D, D>, Vec<usize>);
+
 /// Orthonormal bases of the stable and the unstable invariant subspaces of `a` (`n_stable`
 /// the former's dimension), side by side, from the matrix sign function; the block sizes
 /// `[n_stable, n - n_stable]` (empty sides left out).
@@ -495,7 +499,7 @@ fn invariant_bases<D: Dim>(
     a: &OMatrix<f64, D, D>,
     n_stable: usize,
     boundary: Boundary,
-) -> Result<(OMatrix<f64, D, D>, Vec<usize>), SplitError>
+) -> Result<Bases<D>, SplitError>
 where
     DefaultAllocator: Allocator<D, D>,
 {

@@ -229,7 +229,8 @@ pub fn parse_sequence_csv(text: &str, dt: f64) -> Result<Vec<f64>, ReferenceErro
     }
     if let Some(&(line0, t0)) = times.first() {
         let k0 = (t0 / dt).round();
-        if !((t0 - k0 * dt).abs() <= 1e-6 * dt) {
+        let off = (t0 - k0 * dt).abs();
+        if off.is_nan() || off > 1e-6 * dt {
             return Err(bad(
                 line0,
                 format!("t = {t0} is not a whole number of dt = {dt}: sample k is at t = k dt"),
