@@ -364,8 +364,13 @@ def sweep_run(
     metrics."""
 
 def learn_run(
-    config: dict[str, Any], trials: int = 10, tol: float = 0.01, feedback: bool = True
+    config: dict[str, Any],
+    trials: int = 10,
+    tol: float = 0.01,
+    feedback: bool = True,
+    linearisation: str = "rest",
 ) -> dict[str, Any]:
-    """Learn the feedforward of the configuration on its ``[plant]`` (GIL released): per trial
+    """Learn the feedforward of the configuration on its ``[plant]`` (GIL released), the
+    learning filter linearised at ``"rest"`` or along the ``"trajectory"``: per trial
     ``trial``, ``max_abs_error``, ``rms_error``, ``u_max``, ``diverged``; ``best``, ``stop``;
     the best trial's ``t``, ``u``, ``y``, ``yd``."""

@@ -53,14 +53,8 @@ def _y_deriv(pieces: list, k: int, t) -> mp.mpf:
     return mp.mpf(0)
 
 
-def _split(num: list, den: list):
-    num = [mp.mpf(float(v)) for v in num]
-    den = [mp.mpf(float(v)) for v in den]
-    while num and num[0] == 0:
-        num = num[1:]
-    while den and den[0] == 0:
-        den = den[1:]
-    # Polynomial division, highest power first: den = q num + rem.
+def _divide(den: list, num: list):
+    """Polynomial division, highest power first: ``den = q num + rem``."""
     rem = list(den)
     q = []
     for _ in range(len(den) - len(num) + 1):
@@ -69,6 +63,17 @@ def _split(num: list, den: list):
         for j in range(len(num)):
             rem[j] -= f * num[j]
         rem = rem[1:]
+    return q, rem
+
+
+def _split(num: list, den: list):
+    num = [mp.mpf(float(v)) for v in num]
+    den = [mp.mpf(float(v)) for v in den]
+    while num and num[0] == 0:
+        num = num[1:]
+    while den and den[0] == 0:
+        den = den[1:]
+    q, rem = _divide(den, num)
     zeros = mp.polyroots(num, maxsteps=400, extraprec=400) if len(num) > 1 else []
     dnum = [v * (len(num) - 1 - j) for j, v in enumerate(num[:-1])]
     res = [mp.polyval(rem, z) / mp.polyval(dnum, z) for z in zeros] if rem else [0] * len(zeros)
@@ -81,15 +86,7 @@ def _fractions(zeros: list, den: list):
     num = [mp.mpf(1)]
     for z in zeros:
         num = [a - z * b for a, b in zip(num + [0], [0] + num)]
-    den = [mp.mpf(float(v)) for v in den]
-    rem = list(den)
-    q = []
-    for _ in range(len(den) - len(num) + 1):
-        f = rem[0] / num[0]
-        q.append(f)
-        for j in range(len(num)):
-            rem[j] -= f * num[j]
-        rem = rem[1:]
+    q, rem = _divide([mp.mpf(float(v)) for v in den], num)
     dnum = [v * (len(num) - 1 - j) for j, v in enumerate(num[:-1])]
     return q, [(z, mp.polyval(rem, z) / mp.polyval(dnum, z)) for z in zeros]
 
