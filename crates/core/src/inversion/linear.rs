@@ -27,6 +27,7 @@ use super::problem::PicardProblem;
 use super::solution::{Half, HalfDense};
 use crate::integrate::Stats;
 use crate::linalg::chebyshev::{barycentric_weights, lobatto_points};
+use crate::plants::linear::exact::Polynomial;
 use crate::plants::linear::modal::Modal;
 use crate::reference::Reference;
 use crate::system::{LinearZeroDynamics, NormalForm};
@@ -99,6 +100,24 @@ where
             }
         },
     );
+    // The split's coordinates of w0 (subtracted from the modal ones).
+    let w0 = DVector::from_fn(nw, |i, _| problem.w0[i]);
+    let (s0, u0) = (&modal.ts * &w0, &modal.tu * &w0);
+    let dim = problem.w0.shape_generic().0;
+    if let Some(exact) = closed_form(problem, &modal, &input, r, &s0, &u0) {
+        let half = |d: Arc<Polynomial>| Half {
+            dense: HalfDense::Exact(d),
+            outside: OVector::<f64, S::Internal>::zeros_generic(dim, U1),
+        };
+        let exact = Arc::new(exact);
+        return Ok(Outcome {
+            stable: half(exact.clone()),
+            unstable: half(exact),
+            changes: Vec::new(),
+            termination: Termination::Linear,
+            stats: Stats::default(),
+        });
+    }
     let evals = Cell::new(0usize);
     let forcing = |t: f64, p: &mut DVector<f64>| {
         evals.set(evals.get() + 1);
@@ -119,10 +138,7 @@ where
         (t0, tf, span),
     );
     // The split's coordinates of w - w0: the modal ones less those of w0.
-    let w0 = DVector::from_fn(nw, |i, _| problem.w0[i]);
-    let (s0, u0) = (&modal.ts * &w0, &modal.tu * &w0);
     let ns = s0.len();
-    let dim = problem.w0.shape_generic().0;
     let z_at = |k: usize| {
         OVector::<f64, S::Internal>::from_fn_generic(dim, U1, |i, _| {
             if i < ns {
@@ -160,4 +176,68 @@ where
             ..Stats::default()
         },
     })
+}
+
+/// The closed-form solution ([`Polynomial`]) when the reference is a polynomial of known degree
+/// on each piece of its transition and the particular solution is well conditioned (`None`
+/// otherwise: the quadrature then solves it).
+fn closed_form<S, R>(
+    problem: &PicardProblem<'_, S, R>,
+    modal: &Modal,
+    input: &DMatrix<f64>,
+    r: usize,
+    s0: &DVector<f64>,
+    u0: &DVector<f64>,
+) -> Option<Polynomial>
+where
+    S: NormalForm,
+    R: Reference + ?Sized,
+    DefaultAllocator:
+        Allocator<S::State> + Allocator<S::Internal> + Allocator<S::Internal, S::Internal>,
+{
+    let reference = problem.reference;
+    let degree = reference.polynomial_degree()?;
+    if r + degree > crate::system::MAX_ORDER {
+        return None;
+    }
+    let (t0, tf) = reference.transition();
+    if tf <= t0 {
+        return None;
+    }
+    let mut edges = vec![t0];
+    edges.extend(
+        reference
+            .breakpoints(degree)
+            .into_iter()
+            .filter(|b| *b > t0 && *b < tf),
+    );
+    edges.push(tf);
+    edges.dedup();
+    let derivs = |t: f64, out: &mut [DVector<f64>]| {
+        let jet = reference.jet(t, r + out.len() - 1);
+        for (k, o) in out.iter_mut().enumerate() {
+            for j in 0..=r {
+                o[j] = jet.d(k + j);
+            }
+        }
+    };
+    let (c0, c1) = reference.rest();
+    let rest = |c: f64| {
+        let mut p = DVector::zeros(r + 1);
+        p[0] = c;
+        p
+    };
+    let mut offset = DVector::zeros(s0.len() + u0.len());
+    offset.rows_mut(0, s0.len()).copy_from(s0);
+    offset.rows_mut(s0.len(), u0.len()).copy_from(u0);
+    Polynomial::new(
+        modal,
+        input,
+        edges,
+        degree,
+        &derivs,
+        &rest(c0),
+        &rest(c1),
+        offset,
+    )
 }

@@ -199,7 +199,12 @@ where
             move_size.clamp(MIN_MOVE, 1.0)
         };
         let split0 = split_at(system, c0, opts.hyperbolicity_tol)?;
-        let split1 = split_at(system, c1, opts.hyperbolicity_tol)?;
+        // Linear zero dynamics have one linearisation: one split serves both rests.
+        let split1 = if system.linear_zero_dynamics().is_some() {
+            split0.clone()
+        } else {
+            split_at(system, c1, opts.hyperbolicity_tol)?
+        };
         let ns = split0.n_stable;
         if split1.n_stable != ns {
             return Err(InversionError::SplitMismatch {

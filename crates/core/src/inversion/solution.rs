@@ -43,6 +43,9 @@ where
     /// The exponential convolution's piecewise Chebyshev interpolant of all components of `z`
     /// (both halves share it; [`Method::Modal`]).
     Modal(std::sync::Arc<ChebDense<D>>),
+    /// The exponential convolution in closed form for a piecewise-polynomial reference (all
+    /// components; both halves share it; [`Method::Modal`]).
+    Exact(std::sync::Arc<crate::plants::linear::exact::Polynomial>),
 }
 
 impl<D: Dim> Half<D>
@@ -66,6 +69,7 @@ where
             HalfDense::Dop853(d) => d.len(),
             HalfDense::Chebyshev(d) => d.len(),
             HalfDense::Modal(d) => d.len(),
+            HalfDense::Exact(d) => d.len(),
         }
     }
 
@@ -88,6 +92,7 @@ where
             HalfDense::Dop853(d) => scan(&mut d.steps().iter().map(|s| &s.r[0])),
             HalfDense::Chebyshev(d) => d.max_abs(range),
             HalfDense::Modal(d) => d.max_abs(range),
+            HalfDense::Exact(d) => d.max_abs(range),
         }
     }
 
@@ -100,6 +105,15 @@ where
             HalfDense::Dop853(d) => d.get_hint(t, hint),
             HalfDense::Chebyshev(d) => d.get_hint(t, hint),
             HalfDense::Modal(d) => d.get_hint(t, hint),
+            HalfDense::Exact(d) => {
+                let mut z = DVector::zeros(self.outside.len());
+                d.at(t, hint, &mut z);
+                Some(OVector::<f64, D>::from_iterator_generic(
+                    self.outside.shape_generic().0,
+                    U1,
+                    z.iter().copied(),
+                ))
+            }
             HalfDense::Zero => None,
         }
         .unwrap_or_else(|| self.outside.clone())
@@ -359,12 +373,89 @@ where
         if let Some(&u) = self.u_max.get() {
             return Ok(u);
         }
+        let grid = named_grid(self.t_start, self.t_end, self.check_dt, "check_dt")?;
+        if let Some(u) = self.linear_inputs(&grid)? {
+            let u_max = u.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            return Ok(*self.u_max.get_or_init(|| u_max));
+        }
         let mut hint = EvalHint::default();
         let mut u_max = 0.0f64;
-        for t in named_grid(self.t_start, self.t_end, self.check_dt, "check_dt")? {
+        for t in grid {
             u_max = u_max.max(self.eval_hint(t, &mut hint)?.u.abs());
         }
         Ok(*self.u_max.get_or_init(|| u_max))
+    }
+
+    /// `u_d` at the sorted `times` inside the window without the states, for a solution in
+    /// closed form ([`HalfDense::Exact`]) of a system whose input is affine in the internal
+    /// state and the jet (a linear plant): `u = u0 + k_w . w + k_j . jet`, the coefficients read
+    /// off the system at unit vectors and checked at one more point; `None` otherwise.
+    fn linear_inputs(&self, times: &[f64]) -> Result<Option<Vec<f64>>, InversionError> {
+        let HalfDense::Exact(exact) = &self.stable.dense else {
+            return Ok(None);
+        };
+        let dim = self.w0.shape_generic().0;
+        let nw = self.w0.len();
+        let order = self.order;
+        let u_of = |w: &OVector<f64, S::Internal>, jet: &Jet| -> Result<f64, InversionError> {
+            Ok(self.system.internal(w, jet).map_err(SystemError::new)?.1)
+        };
+        let zero_w = OVector::<f64, S::Internal>::zeros_generic(dim, U1);
+        let zero_jet = Jet::constant(0.0, order);
+        let u00 = u_of(&zero_w, &zero_jet)?;
+        let mut k_w = DVector::zeros(nw);
+        for i in 0..nw {
+            let mut e = zero_w.clone();
+            e[i] = 1.0;
+            k_w[i] = u_of(&e, &zero_jet)? - u00;
+        }
+        let mut k_j = vec![0.0; order + 1];
+        for (m, k) in k_j.iter_mut().enumerate() {
+            let jet = Jet::from_fn(order, |v| v[m] = 1.0);
+            *k = u_of(&zero_w, &jet)? - u00;
+        }
+        let affine = |w: &OVector<f64, S::Internal>, jet: &Jet| {
+            u00 + (0..nw).map(|i| k_w[i] * w[i]).sum::<f64>()
+                + k_j
+                    .iter()
+                    .zip(jet.as_slice())
+                    .map(|(a, b)| a * b)
+                    .sum::<f64>()
+        };
+        // One check away from the unit vectors: a system whose input is not affine keeps
+        // the general path.
+        let probe_w = OVector::<f64, S::Internal>::from_fn_generic(dim, U1, |i, _| {
+            0.3 + 0.7 * (i as f64 + 1.0).sqrt()
+        });
+        let probe_jet = Jet::from_fn(order, |v| {
+            for (m, x) in v.iter_mut().enumerate() {
+                *x = 1.1 - 0.4 * m as f64;
+            }
+        });
+        let got = u_of(&probe_w, &probe_jet)?;
+        let want = affine(&probe_w, &probe_jet);
+        let scale = u00.abs()
+            + k_w.iter().map(|v| v.abs()).sum::<f64>() * 2.0
+            + k_j.iter().map(|v| v.abs()).sum::<f64>() * 2.0;
+        if !((got - want).abs() <= 1e-12 * scale.max(f64::MIN_POSITIVE)) {
+            return Ok(None);
+        }
+        // u = u0 + k_w . (w0 + T z) + k_j . jet: k_z = T' k_w.
+        let t_dense = DMatrix::from_fn(nw, nw, |i, j| self.t_matrix[(i, j)]);
+        let k_z = t_dense.transpose() * &k_w;
+        let constant = u00 + (0..nw).map(|i| k_w[i] * self.w0[i]).sum::<f64>();
+        let mut out = Vec::with_capacity(times.len());
+        exact.dot_at(&k_z, times, &mut out);
+        for (u, &t) in out.iter_mut().zip(times) {
+            let jet = self.reference.jet(t, order);
+            *u += constant
+                + k_j
+                    .iter()
+                    .zip(jet.as_slice())
+                    .map(|(a, b)| a * b)
+                    .sum::<f64>();
+        }
+        Ok(Some(out))
     }
 
     /// Keep `u_max`, the maximum of `|u_d|` over the check grid sampled by [`points`](Self::points)
@@ -378,6 +469,10 @@ where
     /// The split coordinates `z = (z1, z2)` at `t` inside the window (clamped to the sweeps).
     #[inline]
     pub fn z_hint(&self, t: f64, hint: &mut EvalHint) -> OVector<f64, S::Internal> {
+        if matches!(self.stable.dense, HalfDense::Exact(_)) {
+            // One closed-form solution holds both halves.
+            return self.stable.at(t, &mut hint.stable);
+        }
         let mut z = self.stable.at(t, &mut hint.stable);
         let b = self.unstable.at(t, &mut hint.unstable);
         for i in self.n_stable..z.len() {

@@ -256,6 +256,14 @@ pub trait Reference: std::fmt::Debug + Send + Sync {
     fn sample_uniform(&self, t_first: f64, dt: f64, count: usize, out: &mut Vec<f64>) {
         out.extend((0..count).map(|k| self.y(t_first + k as f64 * dt)));
     }
+
+    /// `Some(d)` when `y_d` is a polynomial of degree at most `d` between consecutive
+    /// [`breakpoints`](Self::breakpoints)`(d)` of its transition, with [`jet`](Self::jet)
+    /// exact up to order `d` (a linear plant's inverse is then solved in closed form); `None`
+    /// (the default) otherwise.
+    fn polynomial_degree(&self) -> Option<usize> {
+        None
+    }
 }
 
 impl<R: Reference + ?Sized> Reference for &R {
@@ -282,6 +290,9 @@ impl<R: Reference + ?Sized> Reference for &R {
     }
     fn transition(&self) -> (f64, f64) {
         (**self).transition()
+    }
+    fn polynomial_degree(&self) -> Option<usize> {
+        (**self).polynomial_degree()
     }
 }
 

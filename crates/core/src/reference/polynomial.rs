@@ -269,6 +269,11 @@ impl Reference for RestToRest {
         MAX_ORDER
     }
 
+    /// A polynomial of degree `2 k + 1` on the transition.
+    fn polynomial_degree(&self) -> Option<usize> {
+        Some(2 * self.smoothness + 1)
+    }
+
     #[inline]
     fn y(&self, t: f64) -> f64 {
         if t <= self.t0 {

@@ -387,6 +387,11 @@ impl Reference for SampledReference {
         self.half()
     }
 
+    /// A polynomial of the spline's degree between knots.
+    fn polynomial_degree(&self) -> Option<usize> {
+        Some(self.degree)
+    }
+
     fn breakpoints(&self, order: usize) -> Vec<f64> {
         let n = self.t.len() - 1;
         if order >= self.degree {

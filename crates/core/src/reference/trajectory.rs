@@ -121,6 +121,9 @@ impl Reference for Trajectory {
     fn sample_time(&self) -> Option<f64> {
         self.as_reference().sample_time()
     }
+    fn polynomial_degree(&self) -> Option<usize> {
+        self.as_reference().polynomial_degree()
+    }
 }
 
 /// A [`Trajectory`] as configuration files write it: `kind` and the kind's fields, every one

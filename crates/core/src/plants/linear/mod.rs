@@ -22,6 +22,7 @@ mod continuous;
 pub mod delay;
 mod discrete;
 mod discretize;
+pub(crate) mod exact;
 pub mod mimo;
 pub(crate) mod modal;
 mod normal_form;

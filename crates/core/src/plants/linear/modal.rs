@@ -266,6 +266,21 @@ impl Modal {
         }
     }
 
+    /// `L_s^{-1}` and `L_u^{-1}`.
+    pub(crate) fn inverses(&self) -> (&DMatrix<f64>, &DMatrix<f64>) {
+        (&self.ls_inv, &self.lu_inv)
+    }
+
+    /// The diagonal blocks of `L_s`.
+    pub(crate) fn stable_blocks(&self) -> &Blocks {
+        &self.blocks.0
+    }
+
+    /// The diagonal blocks of `L_u`.
+    pub(crate) fn unstable_blocks(&self) -> &Blocks {
+        &self.blocks.1
+    }
+
     /// `z_s*` at rest under the constant forcing `f`: `-L_s^{-1} F_s`.
     pub(crate) fn rest_s(&self, f: &DVector<f64>) -> DVector<f64> {
         -(&self.ls_inv * (&self.ts * f))
@@ -439,6 +454,11 @@ impl Modal {
 pub(crate) struct Blocks(Vec<(usize, usize)>);
 
 impl Blocks {
+    /// `(first index, size)` of each block, in order.
+    pub(crate) fn iter(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
+        self.0.iter().copied()
+    }
+
     /// The blocks of the given sizes, in order.
     fn of(sizes: &[usize]) -> Self {
         let mut out = Vec::with_capacity(sizes.len());
@@ -453,11 +473,11 @@ impl Blocks {
 
 /// A block-diagonal matrix on [`Blocks`]: `size^2` entries (row major) per block.
 #[derive(Debug, Clone)]
-struct BlockMat(Vec<f64>);
+pub(crate) struct BlockMat(Vec<f64>);
 
 impl BlockMat {
     /// `e^{sign L s}` of the block-diagonal part of `l`, block by block in closed form.
-    fn exp(l: &DMatrix<f64>, blocks: &Blocks, sign: f64, s: f64) -> Self {
+    pub(crate) fn exp(l: &DMatrix<f64>, blocks: &Blocks, sign: f64, s: f64) -> Self {
         let mut out = Vec::with_capacity(2 * l.nrows());
         let k = sign * s;
         for &(i, size) in &blocks.0 {
@@ -494,7 +514,7 @@ impl BlockMat {
     }
 
     /// `y = M x + beta y`.
-    fn apply(&self, blocks: &Blocks, x: &DVector<f64>, y: &mut DVector<f64>, beta: f64) {
+    pub(crate) fn apply(&self, blocks: &Blocks, x: &DVector<f64>, y: &mut DVector<f64>, beta: f64) {
         let mut k = 0;
         for &(i, size) in &blocks.0 {
             if size == 1 {
@@ -516,6 +536,39 @@ impl BlockMat {
                     y[i + r] = v;
                 }
                 k += size * size;
+            }
+        }
+    }
+}
+
+/// `y = e^{L s} x + beta y` for `L` block diagonal on `blocks`, block by block in closed form
+/// (a dense block by its own exponential), without allocating for `1 x 1` and `2 x 2` blocks.
+pub(crate) fn exp_apply(
+    l: &DMatrix<f64>,
+    blocks: &Blocks,
+    s: f64,
+    x: &[f64],
+    y: &mut [f64],
+    beta: f64,
+) {
+    for &(i, size) in &blocks.0 {
+        if size == 1 {
+            y[i] = beta * y[i] + (l[(i, i)] * s).exp() * x[i];
+        } else if size == 2 {
+            let m = exp2([
+                l[(i, i)] * s,
+                l[(i, i + 1)] * s,
+                l[(i + 1, i)] * s,
+                l[(i + 1, i + 1)] * s,
+            ]);
+            let (x0, x1) = (x[i], x[i + 1]);
+            y[i] = beta * y[i] + m[0] * x0 + m[1] * x1;
+            y[i + 1] = beta * y[i + 1] + m[2] * x0 + m[3] * x1;
+        } else {
+            let e = expm(&l.view((i, i), (size, size)).into_owned(), s);
+            for r in 0..size {
+                let v: f64 = (0..size).map(|c| e[(r, c)] * x[i + c]).sum();
+                y[i + r] = beta * y[i + r] + v;
             }
         }
     }
@@ -660,7 +713,7 @@ impl<'a> Stepper<'a> {
 /// |b|)` it lies between: the gaps of a grid `t_k = k dt` differ in their last bits (the
 /// times' own round-off), and taking the cached step moves a node by that round-off alone,
 /// while computing the exponential again for each sample would cost `O(n^3)` per sample.
-fn same_step(bits: u64, h: f64, scale: f64) -> bool {
+pub(crate) fn same_step(bits: u64, h: f64, scale: f64) -> bool {
     let cached = f64::from_bits(bits);
     let diff = (cached - h).abs();
     diff <= 8.0 * f64::EPSILON * scale && diff <= 1e-6 * h.abs()

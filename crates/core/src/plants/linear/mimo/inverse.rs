@@ -10,6 +10,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
+use super::super::exact::Polynomial;
 use super::super::modal::{Modal, MAX_STEPS};
 use super::super::LinearError;
 use super::{MimoPlant, MimoSamples};
@@ -309,6 +310,77 @@ impl<R: Reference> MimoInverse<R> {
         nf.forcing(&xi, &top)
     }
 
+    /// The closed-form solution ([`Polynomial`]) when every reference is a polynomial of
+    /// known degree on each piece of its transition (constant outside it) and the particular
+    /// solution is well conditioned; `None` otherwise (the quadrature then solves it).
+    fn closed_form(&self, modal: &Modal) -> Option<Polynomial> {
+        let nf = self.plant.normal_form();
+        let (t0, tf) = self.transition;
+        if tf <= t0 {
+            return None;
+        }
+        let mut degree = 0;
+        let mut edges = vec![t0, tf];
+        for reference in &self.refs {
+            let d = reference.polynomial_degree()?;
+            degree = degree.max(d);
+            let (a, b) = reference.transition();
+            edges.extend([a, b]);
+            edges.extend(reference.breakpoints(d));
+        }
+        if nf.r.iter().any(|r| r + degree > crate::system::MAX_ORDER) {
+            return None;
+        }
+        edges.retain(|e| *e >= t0 && *e <= tf);
+        edges.sort_by(f64::total_cmp);
+        edges.dedup();
+        let nxi = nf.xi_dim();
+        let m = nf.m();
+        // The forcing is [R | b] times (xi, y^(r)): xi in its offsets, the tops after it.
+        let input = DMatrix::from_fn(nf.r_xi.nrows(), nxi + m, |i, k| {
+            if k < nxi {
+                nf.r_xi[(i, k)]
+            } else {
+                nf.b_top[(i, k - nxi)]
+            }
+        });
+        let derivs = |t: f64, out: &mut [DVector<f64>]| {
+            for (i, reference) in self.refs.iter().enumerate() {
+                let ri = nf.r[i];
+                let jet = reference.jet(t, ri + out.len() - 1);
+                for (k, o) in out.iter_mut().enumerate() {
+                    for j in 0..ri {
+                        o[nf.offsets[i] + j] = jet.d(k + j);
+                    }
+                    o[nxi + i] = jet.d(k + ri);
+                }
+            }
+        };
+        let rest = |after: bool| {
+            let c: Vec<f64> = self
+                .refs
+                .iter()
+                .map(|r| if after { r.rest().1 } else { r.rest().0 })
+                .collect();
+            let (xi, top) = nf.rest(&c, false);
+            let mut p = DVector::zeros(nxi + m);
+            p.rows_mut(0, nxi).copy_from(&xi);
+            p.rows_mut(nxi, m).copy_from(&top);
+            p
+        };
+        let nz = modal.ls.nrows() + modal.lu.nrows();
+        Polynomial::new(
+            modal,
+            &input,
+            edges,
+            degree,
+            &derivs,
+            &rest(false),
+            &rest(true),
+            DVector::zeros(nz),
+        )
+    }
+
     fn continuous_at(&self, t: &[f64]) -> MimoSamples {
         let nf = self.plant.normal_form();
         let (t0, tf) = self.transition;
@@ -316,6 +388,20 @@ impl<R: Reference> MimoInverse<R> {
         let Some(modal) = self.modal.as_ref() else {
             return out;
         };
+        if let Some(exact) = self.closed_form(modal) {
+            let (ns, nu) = (modal.ls.nrows(), modal.lu.nrows());
+            let mut z = DVector::zeros(ns + nu);
+            let mut hint = 0;
+            for &s in t {
+                exact.at(s, &mut hint, &mut z);
+                let eta = &modal.cols_s * z.rows(0, ns) + &modal.cols_u * z.rows(ns, nu);
+                let (xi, top, y) = self.jets(s);
+                let u = nf.input(&xi, &eta, &top);
+                let x = nf.state(&xi, &eta);
+                out.push(s, &u, &y, &x, &eta);
+            }
+            return out;
+        }
         let mut nodes: Vec<f64> = t.to_vec();
         nodes.extend([t0, tf]);
         for reference in &self.refs {
