@@ -357,7 +357,11 @@ impl Diagnose for LinearError {
             LinearError::ReferenceCount { given, .. } => {
                 d(Category::Trajectory).with("references", Field::Int(*given))
             }
-            LinearError::Options(e) => e.diagnose(),
+            LinearError::Options(e) | LinearError::PtcInverse(e) => e.diagnose(),
+            LinearError::NotSampled { dt } => d(Category::Parameter).named("dt", Field::Float(*dt)),
+            LinearError::Uncontrollable { condition, .. } => {
+                d(Category::Parameter).with("condition", Field::Float(*condition))
+            }
         }
     }
 }

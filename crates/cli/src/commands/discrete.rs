@@ -150,6 +150,7 @@ pub fn invert(
             "range": [k0 as f64 * dt, k1 as f64 * dt],
             "samples": report.u.len(),
             "results": report.results,
+            "unavailable": report.unavailable,
             "seconds": seconds,
         }));
     }
@@ -183,8 +184,27 @@ pub fn invert(
                 .unwrap_or_else(|| "no".into())
         );
     }
-    if let Some(note) = report.results.iter().find_map(|r| r.note.as_deref()) {
+    for u in &report.unavailable {
+        outln!("  {:<17} not available: {}", u.name, u.reason);
+    }
+    // Each distinct note once (the unstable plant's is on every row).
+    let mut notes: Vec<&str> = Vec::new();
+    for mut note in report.results.iter().filter_map(|r| r.note.as_deref()) {
+        // ptc's note on an unstable plant starts with the plant's note.
+        if let Some(rest) = notes
+            .iter()
+            .find_map(|n| note.strip_prefix(n).and_then(|r| r.strip_prefix(". ")))
+        {
+            note = rest;
+        }
+        if !notes.contains(&note) {
+            notes.push(note);
+        }
+    }
+    if !notes.is_empty() {
         outln!();
+    }
+    for note in notes {
         outln!("note              {note}");
     }
     outln!();

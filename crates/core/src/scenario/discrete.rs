@@ -67,8 +67,22 @@ pub struct DiscreteReport {
     pub range: [i64; 2],
     /// `u_d[k]` over the range.
     pub u: Vec<f64>,
-    /// Stable inversion first, then each [`Baseline`], fed through the plant over the range.
+    /// Stable inversion first, then each [`Baseline`], fed through the plant over the range,
+    /// then multirate perfect tracking control ([`DiscreteInverse::ptc`], for a sampled
+    /// continuous plant).
     pub results: Vec<BaselineResult>,
+    /// The baselines that cannot serve this plant, and why: `ptc` for a plant given in
+    /// discrete time, an uncontrollable pair, or a continuous inverse that failed.
+    pub unavailable: Vec<Unavailable>,
+}
+
+/// A baseline left out of a comparison, with the reason (the error's message).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Unavailable {
+    /// The baseline's name (`ptc`).
+    pub name: String,
+    /// Why it cannot serve the plant.
+    pub reason: String,
 }
 
 /// A closed-loop run of a discrete plant.
@@ -196,7 +210,8 @@ impl DiscreteScenario {
     }
 
     /// The inverse over the output range, and the stable inverse and each baseline fed through
-    /// the plant.
+    /// the plant; multirate perfect tracking control when the plant samples a continuous one
+    /// (else named in [`DiscreteReport::unavailable`]).
     ///
     /// # Errors
     /// As [`DiscretePlant::invert`].
@@ -208,11 +223,20 @@ impl DiscreteScenario {
         for kind in Baseline::ALL {
             results.push(inverse.baseline(*kind, k0, k1)?);
         }
+        let mut unavailable = Vec::new();
+        match inverse.ptc(k0, k1, &InversionOptions::default()) {
+            Ok(r) => results.push(r),
+            Err(e) => unavailable.push(Unavailable {
+                name: "ptc".into(),
+                reason: e.to_string(),
+            }),
+        }
         Ok(DiscreteReport {
             inverse,
             range: [k0, k1],
             u,
             results,
+            unavailable,
         })
     }
 

@@ -13,7 +13,7 @@ mod mimo;
 pub use mimo::{MimoError, MimoModel, MimoReport, MimoScenario, MimoSolution, MimoStructure};
 
 pub use discrete::{
-    discrete_options, DiscreteReport, DiscreteRun, DiscreteScenario, DiscreteSummary,
+    discrete_options, DiscreteReport, DiscreteRun, DiscreteScenario, DiscreteSummary, Unavailable,
     MAX_TAIL_SAMPLES,
 };
 

@@ -62,6 +62,8 @@ impl LinearPlant {
         if a_d.iter().chain(b_d.iter()).any(|v| !v.is_finite()) {
             return Err(LinearError::DiscretizationOverflow { dt });
         }
-        DiscretePlant::new(StateSpace::new(a_d, b_d, ss.c().clone(), ss.d())?, dt)
+        let mut plant = DiscretePlant::new(StateSpace::new(a_d, b_d, ss.c().clone(), ss.d())?, dt)?;
+        plant.continuous = Some(Box::new(self.clone()));
+        Ok(plant)
     }
 }

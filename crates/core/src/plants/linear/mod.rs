@@ -26,6 +26,7 @@ pub mod mimo;
 pub(crate) mod modal;
 mod normal_form;
 pub mod poly;
+mod ptc;
 mod state_space;
 
 pub use continuous::{rest_state, LinearPlant};
@@ -35,6 +36,7 @@ pub use discrete::{
 };
 pub use discretize::Hold;
 pub use normal_form::LinearNormalForm;
+pub use ptc::{Ptc, PTC_MAX_CONDITION};
 pub use state_space::{StateSpace, MARKOV_TOL, MAX_STATES};
 
 use crate::linalg::split::Eigenvalue;
@@ -258,6 +260,30 @@ pub enum LinearError {
     /// Invalid inversion options (or sample grid).
     #[error("{0}")]
     Options(Box<crate::inversion::InversionError>),
+    /// Multirate perfect tracking control ([`Ptc`]) needs the continuous model: this
+    /// discrete plant was given as such (`dt`), not sampled from one (`discretize`).
+    #[error("multirate perfect tracking control (ptc) needs the continuous plant the samples come from: this plant is discrete only (dt = {dt}); give the continuous model with discretize = {dt} (Python: LinearSystem.discretize) for a ptc baseline")]
+    NotSampled {
+        /// The sample time.
+        dt: f64,
+    },
+    /// The multirate input matrix `B_bar = [A_s^(n-1) b_s, .., A_s b_s, b_s]` of [`Ptc`] is
+    /// singular or too ill-conditioned to invert: `(A, b)` is not controllable (at the hold
+    /// period `T_u`).
+    #[error("multirate perfect tracking control (ptc) cannot serve this plant: B_bar = [A_s^(n-1) b_s, .., b_s] at T_u = {t_u} has condition number {} (more than {limit:.0e}): the pair (A, b) is not controllable (or nearly so) and no input of {n} samples places the state", crate::display::Short(*condition))]
+    Uncontrollable {
+        /// The condition number of `B_bar` (infinite when singular).
+        condition: f64,
+        /// The largest accepted.
+        limit: f64,
+        /// The hold period `T_u`.
+        t_u: f64,
+        /// The plant's order (samples per frame).
+        n: usize,
+    },
+    /// The continuous stable inverse that gives [`Ptc`] its desired state failed.
+    #[error("the continuous stable inverse (ptc's desired state x_d) failed: {0}")]
+    PtcInverse(Box<crate::inversion::InversionError>),
     /// Too many samples.
     #[error("{samples} samples requested; at most {max}")]
     TooManySamples {

@@ -159,7 +159,7 @@ pub struct BaselineResult {
 impl DiscretePlant {
     /// The note of an unstable plant fed open loop (see [`BaselineResult::note`]), `None` for
     /// poles on or inside the unit circle.
-    fn unstable_note(&self) -> Result<Option<String>, LinearError> {
+    pub(in crate::plants::linear) fn unstable_note(&self) -> Result<Option<String>, LinearError> {
         let poles = self.poles()?;
         let unstable: Vec<f64> = poles
             .iter()

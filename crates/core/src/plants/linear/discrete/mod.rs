@@ -97,7 +97,7 @@ impl DiscreteOptions {
 
 /// The number of samples in `[first, last]` (0 when empty), refusing ranges that overflow or
 /// exceed [`MAX_SAMPLES`].
-fn sample_count(first: i64, last: i64) -> Result<u64, LinearError> {
+pub(in crate::plants::linear) fn sample_count(first: i64, last: i64) -> Result<u64, LinearError> {
     if last < first {
         return Ok(0);
     }

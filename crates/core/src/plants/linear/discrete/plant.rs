@@ -9,7 +9,7 @@ use super::{sample_index, DiscreteOptions, MAX_SAMPLES};
 use crate::linalg::split::Eigenvalue;
 use crate::linalg::Split;
 use crate::plants::linear::normal_form::LinearNormalForm;
-use crate::plants::linear::{rest_state, LinearError, StateSpace};
+use crate::plants::linear::{rest_state, LinearError, LinearPlant, StateSpace};
 use crate::reference::Reference;
 
 /// A discrete-time SISO plant `x[k+1] = A x[k] + B u[k]`, `y[k] = C x[k] + D u[k]`, sample
@@ -19,6 +19,9 @@ pub struct DiscretePlant {
     pub(super) ss: StateSpace,
     pub(super) dt: f64,
     pub(super) nf: LinearNormalForm,
+    /// The continuous plant this one samples through a zero-order hold
+    /// ([`LinearPlant::discretize`]), `None` for a plant given in discrete time.
+    pub(in crate::plants::linear) continuous: Option<Box<LinearPlant>>,
 }
 
 impl DiscretePlant {
@@ -31,7 +34,19 @@ impl DiscretePlant {
             return Err(LinearError::InvalidDt { value: dt });
         }
         let nf = LinearNormalForm::new(&ss)?;
-        Ok(Self { ss, dt, nf })
+        Ok(Self {
+            ss,
+            dt,
+            nf,
+            continuous: None,
+        })
+    }
+
+    /// The continuous plant this one was sampled from by [`LinearPlant::discretize`] (the
+    /// zero-order hold of period `dt`), `None` for a plant given in discrete time. The states
+    /// are the same coordinates.
+    pub fn continuous(&self) -> Option<&LinearPlant> {
+        self.continuous.as_deref()
     }
 
     /// The plant `G(z) = num(z) / den(z)` (highest power first) with sample time `dt`.
