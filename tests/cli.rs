@@ -688,3 +688,55 @@ fn single_input_commands_refuse_a_plant_with_several_inputs_by_name() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `stinv invert` on a sampled continuous plant (`discretize`) shows the multirate perfect
+/// tracking control row, in the table, the JSON and the CSV; on a plant given in discrete time
+/// the row says why it is not available.
+#[test]
+fn invert_shows_ptc_for_a_sampled_continuous_plant() {
+    let dir = scratch("cli", "ptc");
+    let traj = "[trajectory]\nkind = \"septic\"\nt0 = 1.0\ntf = 2.0\nheight = 1.0\n";
+    let cfg = file(
+        &dir,
+        "c.toml",
+        &format!("[system]\nkind = \"linear\"\nnum = [-1.0, 1.0]\nden = [1.0, 6.0, 11.0, 6.0]\ndiscretize = 0.01\n{traj}"),
+    );
+    let csv = dir.join("u.csv").to_string_lossy().into_owned();
+    let out = stinv(&["invert", "--config", &cfg, "--out", &csv]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    let row = text
+        .lines()
+        .find(|l| l.trim_start().starts_with("ptc "))
+        .unwrap_or_else(|| panic!("no ptc row: {text}"));
+    let fields: Vec<&str> = row.split_whitespace().collect();
+    let max_error: f64 = fields[1].parse().expect("max |e|");
+    assert!(max_error > 0.0 && max_error < 0.05, "{row}");
+    assert!(row.ends_with("no"), "{row}");
+    assert!(text.contains("every n = 3 samples"), "{text}");
+    let header = std::fs::read_to_string(&csv).expect("CSV");
+    assert!(header.lines().next().unwrap().ends_with(",u_ptc"), "{header}");
+    let out = stinv(&["invert", "--config", &cfg, "--json"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let results = json["results"].as_array().expect("results");
+    assert_eq!(results.last().unwrap()["name"], "ptc", "{json}");
+    assert_eq!(json["unavailable"].as_array().map(Vec::len), Some(0));
+
+    let plain = file(
+        &dir,
+        "d.toml",
+        &format!("[system]\nkind = \"linear\"\nnum = [1.0, -0.5]\nden = [1.0, -1.2, 0.35]\ndt = 0.01\n{traj}"),
+    );
+    let out = stinv(&["invert", "--config", &plain]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.lines()
+            .any(|l| l.trim_start().starts_with("ptc") && l.contains("not available") && l.contains("discretize = 0.01")),
+        "{text}"
+    );
+    let out = stinv(&["invert", "--config", &plain, "--json"]);
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    assert_eq!(json["unavailable"][0]["name"], "ptc", "{json}");
+}

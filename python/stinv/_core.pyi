@@ -275,7 +275,9 @@ class DiscreteInverse:
         """Keys k, t, y_d, u_d (n,), x (n, states), w (n, internal)."""
     def inputs_at(self, k: npt.NDArray[np.int64]) -> FloatArray: ...
     def compare(self, first: int, last: int) -> list[dict[str, Any]]:
-        """The stable inverse and each baseline through the plant: name, u, y, max_error, rms_error, u_max, diverged_at."""
+        """The stable inverse and each baseline through the plant: name, u, y, max_error, rms_error, u_max, diverged_at, note; ptc last, or {name, unavailable}."""
+    def ptc(self, first: int, last: int) -> dict[str, Any]:
+        """Multirate perfect tracking control through the continuous plant (raises LinearError for a discrete-only or uncontrollable plant)."""
 
 def invert_discrete(
     system: LinearSystem,

@@ -175,7 +175,12 @@ class LinearSystem(HeldSystem):
         return self
 
     def __reduce__(self):
-        # The realisation reproduces the plant exactly (from_tf's companion form included).
+        # A sampled plant pickles as its continuous model and dt (it keeps the model, for
+        # DiscreteInverse.ptc); otherwise the realisation reproduces the plant exactly
+        # (from_tf's companion form included).
+        continuous = getattr(self, "_continuous", None)
+        if continuous is not None:
+            return (_discretized, (continuous, self.dt))
         return (LinearSystem, (self.A, self.B.reshape(-1), self.C.reshape(-1), self.D, self.dt))
 
     def _config_section(self) -> dict[str, Any]:
@@ -308,6 +313,7 @@ class LinearSystem(HeldSystem):
             raise TypeError(f"method must be a string, got {method!r}")
         out = LinearSystem.__new__(LinearSystem)
         out._handle = self._handle.discretize(float(dt), method)
+        out._continuous = self
         return out
 
     def _build_system(self) -> Any:
@@ -408,7 +414,8 @@ class FeedforwardResult(NamedTuple):
     """A feedforward input of a discrete plant fed through the plant from rest."""
 
     name: str
-    """``"stable-inversion"``, ``"zpetc"``, ``"zmetc"``, ``"npz-ignore"`` or ``"causal"``."""
+    """``"stable-inversion"``, ``"zpetc"``, ``"zmetc"``, ``"npz-ignore"``, ``"causal"`` or
+    ``"ptc"`` (multirate perfect tracking control, :meth:`DiscreteInverse.ptc`)."""
     t: np.ndarray
     """Sample times."""
     u: np.ndarray
@@ -425,7 +432,11 @@ class FeedforwardResult(NamedTuple):
     """When ``|u|`` passed 100 times the static input (the causal inverse), else ``None``."""
     note: str | None = None
     """Set when the plant is unstable (poles outside the unit circle): fed open loop from rest,
-    any input error grows, and the errors measure that growth."""
+    any input error grows, and the errors measure that growth; always set for ``ptc`` (its
+    frame and the condition number of ``B_bar``)."""
+    unavailable: str | None = None
+    """Why this baseline cannot serve the plant (``ptc`` of a plant given in discrete time, or
+    of an uncontrollable pair); the arrays are then empty and the numbers NaN."""
 
 
 class DiscreteInverse:
@@ -462,20 +473,36 @@ class DiscreteInverse:
             raise TypeError(f"sample indices must be integers, got dtype {arr.dtype}")
         return np.asarray(self._handle.inputs_at(np.ascontiguousarray(arr.reshape(-1), dtype=np.int64))).reshape(arr.shape)
 
+    def _result(self, r: dict[str, Any]) -> FeedforwardResult:
+        if "unavailable" in r:
+            empty = np.empty(0)
+            nan = float("nan")
+            return FeedforwardResult(r["name"], empty, empty, empty, nan, nan, nan, None, None, r["unavailable"])
+        n = len(r["u"])
+        return FeedforwardResult(
+            r["name"], self.t[:n], r["u"], r["y"], r["max_error"], r["rms_error"], r["u_max"], r["diverged_at"], r.get("note")
+        )
+
     def compare(self) -> list[FeedforwardResult]:
-        """The stable inverse and the baselines (ZPETC, ZMETC, NPZ-ignore, causal) over the
-        arrays' samples, each fed through the plant from rest: the comparison practitioners
-        make."""
+        """The stable inverse and the baselines (ZPETC, ZMETC, NPZ-ignore, causal, and
+        multirate perfect tracking control) over the arrays' samples, each fed through the
+        plant: the comparison practitioners make. The ``ptc`` row is last; for a plant that it
+        cannot serve (given in discrete time, or uncontrollable) its ``unavailable`` says why."""
         first, last = int(self.k[0]), int(self.k[-1])
-        out = []
-        for r in self._handle.compare(first, last):
-            n = len(r["u"])
-            out.append(
-                FeedforwardResult(
-                    r["name"], self.t[:n], r["u"], r["y"], r["max_error"], r["rms_error"], r["u_max"], r["diverged_at"], r.get("note")
-                )
-            )
-        return out
+        return [self._result(r) for r in self._handle.compare(first, last)]
+
+    def ptc(self) -> FeedforwardResult:
+        """Fujimoto's multirate perfect tracking control over the arrays' samples, for a plant
+        sampled from a continuous one (:meth:`LinearSystem.discretize`): the continuous
+        stable inverse's state ``x_d`` at every ``n``-th sample (``n`` the order), the input
+        ``u_vec[i] = B_bar^-1 (x_d((i+1) T_r) - A_s^n x_d(i T_r))`` held for ``dt``, and the
+        continuous plant's output at the samples. The state is exact at the frame instants;
+        between them ``y`` deviates from ``y_d`` (of order ``dt``).
+
+        Raises :class:`stinv.errors.ParameterError` for a plant given in discrete time (no
+        continuous model) or an uncontrollable pair (the condition number of ``B_bar``)."""
+        first, last = int(self.k[0]), int(self.k[-1])
+        return self._result(self._handle.ptc(first, last))
 
     def __reduce__(self):
         # The recursion is exact and cheap: a pickle holds its inputs and recomputes it (the
@@ -484,6 +511,11 @@ class DiscreteInverse:
 
     def __repr__(self) -> str:
         return f"<DiscreteInverse dt={self.dt:g} samples={len(self.k)} k=[{self.k[0]}, {self.k[-1]}]>"
+
+
+def _discretized(continuous: LinearSystem, dt: float) -> LinearSystem:
+    """Unpickle a sampled :class:`LinearSystem`: its continuous model sampled again."""
+    return continuous.discretize(dt)
 
 
 def discrete_inverse(system: LinearSystem, trajectory: Any, dt: float | None, **options: Any) -> DiscreteInverse:

@@ -7,12 +7,28 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use std::sync::Arc;
+use stinv::inversion::InversionOptions;
 use stinv::linalg::split::Eigenvalue;
+use stinv::plants::linear::BaselineResult;
 use stinv::plants::linear::{
     Baseline, DiscreteInverse, DiscreteOptions, DiscretePlant, Hold, LinearNormalForm, LinearPlant,
     StateSpace,
 };
 use stinv::reference::Trajectory;
+
+/// One row of a comparison as a dict (see `PyDiscreteInverse::compare`).
+fn result_dict(py: Python<'_>, r: BaselineResult) -> PyResult<Bound<'_, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("name", &r.name)?;
+    d.set_item("u", convert::vector(py, r.u))?;
+    d.set_item("y", convert::vector(py, r.y))?;
+    d.set_item("max_error", r.max_error)?;
+    d.set_item("rms_error", r.rms_error)?;
+    d.set_item("u_max", r.u_max)?;
+    d.set_item("diverged_at", r.diverged_at)?;
+    d.set_item("note", r.note)?;
+    Ok(d)
+}
 
 use stinv::system::DynSystem;
 
@@ -302,41 +318,50 @@ impl PyDiscreteInverse {
         convert::vector(py, ks.iter().map(|&k| self.inner.at(k).u).collect())
     }
 
-    /// The stable inverse and the baselines (`zpetc`, `zmetc`, `npz-ignore`, `causal`) over
-    /// `k = first..=last`, each fed through the plant from rest: a list of dicts with `name`,
-    /// `u`, `y`, `max_error`, `rms_error`, `u_max`, `diverged_at`, `note` (set for an unstable
-    /// plant).
+    /// The stable inverse and the baselines (`zpetc`, `zmetc`, `npz-ignore`, `causal`, then
+    /// `ptc`) over `k = first..=last`, each fed through the plant from rest (`ptc` from the
+    /// continuous inverse's state): a list of dicts with `name`, `u`, `y`, `max_error`,
+    /// `rms_error`, `u_max`, `diverged_at`, `note` (set for an unstable plant, and for
+    /// `ptc`). A `ptc` that cannot serve the plant (given in discrete time, uncontrollable)
+    /// is a dict with only `name` and `unavailable` (the core's reason).
     fn compare<'py>(
         &self,
         py: Python<'py>,
         first: i64,
         last: i64,
     ) -> Result<Vec<Bound<'py, PyDict>>> {
-        let results = py.detach(
+        let (results, ptc) = py.detach(
             || -> std::result::Result<_, stinv::plants::linear::LinearError> {
                 let u = self.inner.inputs(first, last)?;
                 let mut out = vec![self.inner.track("stable-inversion", first, u)?];
                 for kind in Baseline::ALL {
                     out.push(self.inner.baseline(*kind, first, last)?);
                 }
-                Ok(out)
+                let ptc = self.inner.ptc(first, last, &InversionOptions::default());
+                Ok((out, ptc))
             },
         )?;
-        results
+        let mut out = results
             .into_iter()
-            .map(|r| {
+            .map(|r| result_dict(py, r))
+            .collect::<PyResult<Vec<_>>>()?;
+        match ptc {
+            Ok(r) => out.push(result_dict(py, r)?),
+            Err(e) => {
                 let d = PyDict::new(py);
-                d.set_item("name", &r.name)?;
-                d.set_item("u", convert::vector(py, r.u))?;
-                d.set_item("y", convert::vector(py, r.y))?;
-                d.set_item("max_error", r.max_error)?;
-                d.set_item("rms_error", r.rms_error)?;
-                d.set_item("u_max", r.u_max)?;
-                d.set_item("diverged_at", r.diverged_at)?;
-                d.set_item("note", r.note)?;
-                Ok(d)
-            })
-            .collect::<PyResult<Vec<_>>>()
-            .map_err(Error::from)
+                d.set_item("name", "ptc")?;
+                d.set_item("unavailable", e.to_string())?;
+                out.push(d);
+            }
+        }
+        Ok(out)
+    }
+
+    /// Fujimoto's multirate perfect tracking control over `k = first..=last` (the core's
+    /// `DiscreteInverse::ptc`): a dict as one of [`compare`](Self::compare)'s, or the core's
+    /// error (a plant given in discrete time, an uncontrollable pair) as an exception.
+    fn ptc<'py>(&self, py: Python<'py>, first: i64, last: i64) -> Result<Bound<'py, PyDict>> {
+        let r = py.detach(|| self.inner.ptc(first, last, &InversionOptions::default()))?;
+        Ok(result_dict(py, r)?)
     }
 }

@@ -30,6 +30,7 @@ mod preview;
 mod preview_continuous;
 mod preview_mimo;
 mod properties;
+mod ptc;
 mod receding;
 mod spectral;
 mod sweep;
