@@ -715,7 +715,10 @@ fn invert_shows_ptc_for_a_sampled_continuous_plant() {
     assert!(row.ends_with("no"), "{row}");
     assert!(text.contains("every n = 3 samples"), "{text}");
     let header = std::fs::read_to_string(&csv).expect("CSV");
-    assert!(header.lines().next().unwrap().ends_with(",u_ptc"), "{header}");
+    assert!(
+        header.lines().next().unwrap().ends_with(",u_ptc"),
+        "{header}"
+    );
     let out = stinv(&["invert", "--config", &cfg, "--json"]);
     assert!(out.status.success(), "{}", stderr(&out));
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
@@ -732,8 +735,9 @@ fn invert_shows_ptc_for_a_sampled_continuous_plant() {
     assert!(out.status.success(), "{}", stderr(&out));
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(
-        text.lines()
-            .any(|l| l.trim_start().starts_with("ptc") && l.contains("not available") && l.contains("discretize = 0.01")),
+        text.lines().any(|l| l.trim_start().starts_with("ptc")
+            && l.contains("not available")
+            && l.contains("discretize = 0.01")),
         "{text}"
     );
     let out = stinv(&["invert", "--config", &plain, "--json"]);

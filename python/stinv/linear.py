@@ -497,7 +497,7 @@ class DiscreteInverse:
         stable inverse's state ``x_d`` at every ``n``-th sample (``n`` the order), the input
         ``u_vec[i] = B_bar^-1 (x_d((i+1) T_r) - A_s^n x_d(i T_r))`` held for ``dt``, and the
         continuous plant's output at the samples. The state is exact at the frame instants;
-        between them ``y`` deviates from ``y_d`` (of order ``dt``).
+        between them ``y`` deviates from ``y_d``, less as ``dt`` shrinks.
 
         Raises :class:`stinv.errors.ParameterError` for a plant given in discrete time (no
         continuous model) or an uncontrollable pair (the condition number of ``B_bar``)."""

@@ -54,16 +54,17 @@ def test_nmp_third_order_state_at_every_frame(dt):
     assert worst_state < 1e-9 * scale, worst_state / scale
     err = np.max(np.abs(y - septic(r.t)))
     assert err == pytest.approx(p.max_error, rel=1e-8)
-    # Intersample error of order T_u: small, but not zero (the state is matched at frames only).
-    assert 1e-4 < err < 5.0 * dt, err
+    # The intersample error: small, but not zero (the state is matched at frames only).
+    assert 0.0 < err < 2.0 * dt**3, err
     assert "every n = 3 samples" in p.note
 
 
-def test_intersample_error_halves_with_the_period():
+def test_intersample_error_falls_with_the_period():
+    # Order T_u^3 for this plant (order 3, relative degree 2): 1/8 per halving.
     g = stinv.LinearSystem.from_tf([-1, 1], [1, 6, 11, 6])
     errs = [stinv.stable_inverse(g.discretize(dt), SEPTIC).ptc().max_error for dt in (0.02, 0.01, 0.005)]
     for e0, e1 in zip(errs, errs[1:]):
-        assert 0.35 < e1 / e0 < 0.65, errs
+        assert 0.1 < e1 / e0 < 0.16, errs
 
 
 def test_compare_has_the_ptc_row_or_says_why_not():

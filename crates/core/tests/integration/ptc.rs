@@ -55,7 +55,7 @@ fn first_order_input_matches_the_hand_formula() {
 
 /// `(1 - s) / ((s + 1)(s + 2)(s + 3))`: the state reached through the held inputs, simulated
 /// here, equals the stable inverse's `x_d` at every third sample; between them the output's
-/// error is of order `T_u` (halving `T_u` halves it).
+/// error falls as `T_u^3` (halving `T_u` divides it by 8).
 #[test]
 fn third_order_nmp_meets_the_stable_inverse_at_every_frame() {
     let plant = LinearPlant::from_tf(&[-1.0, 1.0], &[1.0, 6.0, 11.0, 6.0]).unwrap();
@@ -120,15 +120,17 @@ fn third_order_nmp_meets_the_stable_inverse_at_every_frame() {
         );
         errors.push((dt, y_err));
     }
+    // Measured: 1.07e-5, 1.37e-6, 1.71e-7, a factor 1/8 per halving (order T_u^3 for this
+    // plant of order 3 and relative degree 2).
     for w in errors.windows(2) {
         let ratio = w[1].1 / w[0].1;
         assert!(
-            (0.35..0.65).contains(&ratio),
-            "halving T_u scales the intersample error by {ratio} (order T_u: 1/2)"
+            (0.1..0.16).contains(&ratio),
+            "halving T_u scales the intersample error by {ratio} (order T_u^3: 1/8)"
         );
     }
     for (dt, err) in errors {
-        assert!(err < 10.0 * dt, "dt = {dt}: {err:e}");
+        assert!(err > 0.0 && err < 2.0 * dt.powi(3), "dt = {dt}: {err:e}");
     }
 }
 
@@ -174,11 +176,21 @@ fn ptc_refuses_discrete_only_and_uncontrollable_plants() {
         }
         Err(e) => eprintln!("the uncontrollable pair is refused before ptc: {e}"),
     }
-    // A nearly uncontrollable one (the second state reached through 1e-14): refused too.
+    // A tiny input gain is only a scaling of the state (the rows equilibrated): served.
     let ss = StateSpace::from_rows(
         &[vec![-1.0, 0.0], vec![0.0, -2.0]],
         &[1.0, 1e-14],
         &[1.0, 1.0],
+        0.0,
+    )
+    .unwrap();
+    let cond = LinearPlant::new(ss).unwrap().ptc(0.01).unwrap().condition();
+    assert!(cond < 1e3, "{cond:e}");
+    // Two modes 1e-13 apart, both driven alike: nearly uncontrollable, refused.
+    let ss = StateSpace::from_rows(
+        &[vec![-1.0, 0.0], vec![0.0, -1.0 - 1e-13]],
+        &[1.0, 1.0],
+        &[1.0, 2.0],
         0.0,
     )
     .unwrap();

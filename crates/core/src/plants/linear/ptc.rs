@@ -14,8 +14,8 @@
 //! `u_vec[i] = B_bar^(-1) (x_d((i+1) T_r) - A_s^n x_d(i T_r))`,
 //!
 //! its `n` entries applied in turn over the frame, so that the state equals `x_d` at every
-//! frame instant exactly; between them the output deviates from `y_d` (of order `T_u` for
-//! a smooth `x_d`). PTC needs a desired *state* trajectory that the plant can follow: here the
+//! frame instant exactly; between them the output deviates from `y_d`, less as `T_u` shrinks (as
+//! `T_u^3` for a third-order plant of relative degree 2, measured). PTC needs a desired *state* trajectory that the plant can follow: here the
 //! continuous stable inverse's `x_d(t)` (bounded for a non-minimum-phase plant). So stinv's
 //! PTC is: stable inverse, `x_d` at the frame instants, the multirate input
 //! ([`DiscreteInverse::ptc`]).
@@ -274,7 +274,7 @@ impl<R: Reference + Clone> DiscreteInverse<R> {
         }
         let unstable = self.plant().unstable_note()?;
         let mut note = format!(
-            "ptc (Fujimoto's multirate perfect tracking control): the input held for T_u = dt = {dt}, the state matched to the continuous stable inverse's x_d every n = {n} samples (frames of {} s from the first sample, started at x_d); between the frame instants y deviates from y_d (of order T_u); cond(B_bar) = {:.3e}",
+            "ptc (Fujimoto's multirate perfect tracking control): the input held for T_u = dt = {dt}, the state matched to the continuous stable inverse's x_d every n = {n} samples (frames of {} s from the first sample, started at x_d); between the frame instants y deviates from y_d (falling with T_u); cond(B_bar) = {:.3e}",
             n as f64 * dt,
             ptc.condition()
         );
