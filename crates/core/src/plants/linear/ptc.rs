@@ -101,8 +101,7 @@ impl LinearPlant {
             t_u,
             n,
         };
-        // (`!(<=)`: a NaN condition is refused too.)
-        if !(condition <= PTC_MAX_CONDITION) {
+        if condition.is_nan() || condition > PTC_MAX_CONDITION {
             return Err(uncontrollable);
         }
         let lu = b_bar.clone().lu();
@@ -129,7 +128,7 @@ fn equilibrated_condition(m: &DMatrix<f64>) -> f64 {
     let mut s = m.clone();
     for mut row in s.row_iter_mut() {
         let scale = row.amax();
-        if !(scale > 0.0) {
+        if scale.is_nan() || scale <= 0.0 {
             return f64::INFINITY;
         }
         row /= scale;
