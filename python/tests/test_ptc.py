@@ -49,7 +49,7 @@ def test_nmp_third_order_state_at_every_frame(dt):
     for i, u in enumerate(p.u):
         if i % n == 0:
             worst_state = max(worst_state, np.max(np.abs(x - xd[i])))
-        y[i] = (cd @ x).item() + dd.item() * u
+        y[i] = (cd @ x).item() + float(np.asarray(dd).reshape(-1)[0]) * u
         x = ad @ x + bd[:, 0] * u
     assert worst_state < 1e-9 * scale, worst_state / scale
     err = np.max(np.abs(y - septic(r.t)))
