@@ -28,15 +28,15 @@ cargo run --release --quiet -p stinv --example time_invert -- exact auto 2 2 - c
 for config in examples/*.toml; do
     target/release/stinv eig --config "$config" > /dev/null
     target/release/stinv invert --config "$config" --quiet > /dev/null
-    # Plants with several inputs (one [[trajectory]] per output): the closed loop takes
-    # single-input plants, so simulate must refuse them cleanly (exit 2, no panic).
+    # Plants with several inputs (one [[trajectory]] per output) run in closed loop too
+    # (u = u_d + K (x_d - x)); the commands that take single-input plants only must refuse
+    # them cleanly (exit 2, no panic).
+    target/release/stinv simulate --config "$config" > /dev/null
     if grep -q '^\[\[trajectory\]\]' "$config"; then
         status=0
-        target/release/stinv simulate --config "$config" > /dev/null 2>&1 || status=$?
-        [ "$status" -eq 2 ] || { echo "simulate on $config: exit $status, not 2" >&2; exit 1; }
-        continue
+        target/release/stinv learn --config "$config" > /dev/null 2>&1 || status=$?
+        [ "$status" -eq 2 ] || { echo "learn on $config: exit $status, not 2" >&2; exit 1; }
     fi
-    target/release/stinv simulate --config "$config" > /dev/null
 done
 
 stage "cargo doc (warnings are errors)"

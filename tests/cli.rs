@@ -657,7 +657,6 @@ fn a_2x2_linear_plant_is_inverted_to_its_static_inverse_gain() {
 fn single_input_commands_refuse_a_plant_with_several_inputs_by_name() {
     let config = format!("{}/../../examples/pvtol.toml", env!("CARGO_MANIFEST_DIR"));
     for (command, extra) in [
-        ("simulate", None),
         ("learn", None),
         ("stream", Some(["--preview", "5"])),
         ("sweep", Some(["--param", "eps=0.1,0.2"])),
@@ -683,6 +682,59 @@ fn single_input_commands_refuse_a_plant_with_several_inputs_by_name() {
     assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
     assert!(
         stderr(&out).contains("1 [[trajectory]] table for a plant with 2 outputs"),
+        "{}",
+        stderr(&out)
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn simulate_runs_a_plant_with_several_inputs_in_closed_loop() {
+    // The PVTOL example under LQR from a perturbed start: one entry per output and input.
+    let config = format!("{}/../../examples/pvtol.toml", env!("CARGO_MANIFEST_DIR"));
+    let dir = scratch("cli", "mimo_simulate");
+    let csv = dir.join("run.csv");
+    let out = stinv(&[
+        "simulate",
+        "--config",
+        &config,
+        "--json",
+        "--out",
+        csv.to_str().expect("utf-8"),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    assert_eq!(v["feedback"], "lqr");
+    assert_eq!(v["output_names"], serde_json::json!(["x", "z"]));
+    let errors = v["max_abs_error"].as_array().expect("per output");
+    assert_eq!(errors.len(), 2);
+    // The perturbation of x (0.1) is the largest error; it decays by the end.
+    assert!((errors[0].as_f64().unwrap() - 0.1).abs() < 1e-9, "{v}");
+    for e in v["final_abs_error"].as_array().expect("per output") {
+        assert!(e.as_f64().unwrap() < 1e-3, "{v}");
+    }
+    assert_eq!(v["u_max"].as_array().expect("per input").len(), 2);
+    assert_eq!(v["gains"].as_array().expect("rows").len(), 2);
+    let text = std::fs::read_to_string(&csv).expect("the CSV");
+    assert_eq!(
+        text.lines().next(),
+        Some("t,y_0,y_1,y_d_0,y_d_1,u_0,u_1,x,z,th,dx,dz,dth")
+    );
+    // Gains of the wrong shape: refused naming rows against m and columns against n.
+    let text = std::fs::read_to_string(&config).expect("the example");
+    let cut = text.find("[controller]").expect("a [controller]");
+    let bad = file(
+        &dir,
+        "bad.toml",
+        &format!(
+            "{}[controller]\ngains = [[1, 2, 3, 4, 5, 6]]\n",
+            &text[..cut]
+        ),
+    );
+    let out = stinv(&["simulate", "--config", &bad]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("K is 1 x 6, but the plant needs 2 x 6"),
         "{}",
         stderr(&out)
     );

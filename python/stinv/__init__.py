@@ -86,7 +86,7 @@ from .trajectory import (
 from .system import Robot, SystemTable, as_system
 from .zero_dynamics import DEFAULT_HYPERBOLICITY_TOL, ZeroDynamics, zero_dynamics
 
-from .simulate import CONTROLLERS, Simulation, reproduce, simulate
+from .simulate import CONTROLLERS, MimoSimulation, Simulation, reproduce, simulate
 from .sweep import LogNormal, Normal, SweepResult, Uniform, sweep
 from .learn import LearnResult, learn
 
@@ -146,6 +146,7 @@ __all__ = [
     "INTERNAL_NAMES",
     # closed loop and reproduction
     "simulate",
+    "MimoSimulation",
     "Simulation",
     "CONTROLLERS",
     "reproduce",

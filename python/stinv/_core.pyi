@@ -209,6 +209,14 @@ class MimoLinearSystem:
     def zeros(self) -> npt.NDArray[np.complex128]: ...
     def poles(self) -> npt.NDArray[np.complex128]: ...
     def dc_gain(self) -> FloatArray: ...
+    def simulate(
+        self,
+        trajectories: list[Any],
+        solver: dict[str, Any] | None = None,
+        controller: dict[str, Any] | None = None,
+        simulation: dict[str, Any] | None = None,
+    ) -> dict[str, Any]:
+        """The closed loop u = u_d + K (x_d - x) (a dict of arrays and metrics per output)."""
     def invert(self, trajectories: list[Any], options: dict[str, Any] | None = None) -> MimoInverse:
         """The exact stable inverse for one trajectory per output (inversion options by name)."""
 
@@ -244,6 +252,14 @@ class MimoMechanicalSystem:
     def internal_rows(self) -> FloatArray: ...
     def rhs(self, x: list[float], u: list[float]) -> FloatArray: ...
     def zero_dynamics(self, c: list[float]) -> tuple[FloatArray, FloatArray]: ...
+    def simulate(
+        self,
+        trajectories: list[Any],
+        solver: dict[str, Any] | None = None,
+        controller: dict[str, Any] | None = None,
+        simulation: dict[str, Any] | None = None,
+    ) -> dict[str, Any]:
+        """The closed loop u = u_d + K (x_d - x) (a dict of arrays and metrics per output)."""
     def invert(self, trajectories: list[Any], options: dict[str, Any] | None = None) -> VectorInverse: ...
 
 def mimo_mechanical_system(spec: dict[str, Any]) -> MimoMechanicalSystem: ...

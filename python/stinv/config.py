@@ -33,7 +33,7 @@ from .inversion import Progress, stable_inverse
 from .linear import LinearSystem
 from .mechanical import MechanicalSystem, _from_spec
 from .parameters import Parameters
-from .simulate import Simulation
+from .simulate import Simulation, _simulation
 from .system import SystemTable
 from .trajectory import Trajectory, _trajectory_from_spec
 
@@ -121,7 +121,7 @@ class Config:
                     kind,
                 )
             )
-        return Simulation(_core.simulate(self.raw, kind))
+        return _simulation(_core.simulate(self.raw, kind))
 
 
 def _system(raw: dict[str, Any]) -> tuple[Any, Parameters | None, dict[str, Any]]:

@@ -133,6 +133,96 @@ class Simulation:
         )
 
 
+class MimoSimulation:
+    """The result of :func:`simulate` for a plant with several inputs and outputs (issue 23):
+    the closed loop ``u = u_d(t) + K (x_d(t) - x)``.
+
+    Attributes
+    ----------
+    controller : str
+        ``"stable-inversion"``.
+    feedback : str
+        ``"gains"`` (``K`` given) or ``"lqr"`` (designed at rest).
+    t : numpy.ndarray
+        Times (s), ``(N,)``.
+    y, y_d, u : numpy.ndarray
+        Outputs, desired outputs and inputs, ``(N, m)``.
+    x, x_d : numpy.ndarray
+        Plant states and the inverse's desired states, ``(N, n)``.
+    gains : numpy.ndarray
+        ``K``, ``(m, n)``.
+    max_abs_error, rms_error, final_abs_error : numpy.ndarray
+        Of ``y_i - y_d,i``, one per output, ``(m,)``.
+    u_max : numpy.ndarray
+        ``max |u_j|``, one per input, ``(m,)``.
+    input_names, output_names, state_names : tuple of str
+        The columns of ``u``, ``y`` and ``x``.
+    diverged : bool
+        Whether a state passed the divergence bound (the run stops there).
+    diverged_at : float or None
+        When.
+    rhs_evals, steps : int
+        Integrator work.
+    integrator : str
+        ``"rk45"`` or ``"rodas4"``.
+    rtol, atol : float
+        The tolerances used.
+    """
+
+    def __init__(self, raw: Mapping[str, Any]) -> None:
+        self.controller: str = raw["controller"]
+        self.feedback: str = raw["feedback"]
+        self.system: str = raw["system"]
+        self.t: np.ndarray = np.asarray(raw["t"])
+        self.y: np.ndarray = np.asarray(raw["y"])
+        self.y_d: np.ndarray = np.asarray(raw["y_d"])
+        self.u: np.ndarray = np.asarray(raw["u"])
+        self.x: np.ndarray = np.asarray(raw["x"])
+        self.x_d: np.ndarray = np.asarray(raw["x_d"])
+        self.gains: np.ndarray = np.asarray(raw["gains"])
+        m = raw["metrics"]
+        self.metrics: dict[str, Any] = dict(m)
+        self.max_abs_error: np.ndarray = np.asarray(m["max_abs_error"], dtype=float)
+        self.rms_error: np.ndarray = np.asarray(m["rms_error"], dtype=float)
+        self.final_abs_error: np.ndarray = np.asarray(m["final_abs_error"], dtype=float)
+        self.u_max: np.ndarray = np.asarray(m["u_max"], dtype=float)
+        self.diverged: bool = m["diverged"]
+        self.diverged_at: float | None = m["diverged_at"]
+        self.input_names: tuple[str, ...] = tuple(raw["input_names"])
+        self.output_names: tuple[str, ...] = tuple(raw["output_names"])
+        self.state_names: tuple[str, ...] = tuple(raw["state_names"])
+        self.rhs_evals: int = raw["rhs_evals"]
+        self.steps: int = raw["steps"]
+        self.integrator: str = raw["integrator"]
+        self.rtol: float = raw["rtol"]
+        self.atol: float = raw["atol"]
+
+    @property
+    def error(self) -> np.ndarray:
+        """The tracking errors ``y - y_d``, ``(N, m)``."""
+        return self.y - self.y_d
+
+    def __repr__(self) -> str:
+        div = f" diverged_at={self.diverged_at:.4g}" if self.diverged else ""
+        errs = ", ".join(f"{v:.3e}" for v in self.max_abs_error)
+        return (
+            f"<MimoSimulation {self.system} m={self.u.shape[1]} t=[{self.t[0]:g}, {self.t[-1]:g}] "
+            f"max_abs_error=[{errs}]{div}>"
+        )
+
+
+def _simulation(raw: Mapping[str, Any]) -> Simulation | MimoSimulation:
+    """The result object of a run dict: several inputs (``x_d`` present) or one."""
+    return MimoSimulation(raw) if "x_d" in raw else Simulation(raw)
+
+
+def _is_mimo(system: Any) -> bool:
+    from .mimo import MimoLinearSystem
+    from .mimo_mechanical import MimoMechanicalSystem
+
+    return isinstance(system, (MimoLinearSystem, MimoMechanicalSystem))
+
+
 def simulate(
     params: Parameters | Mapping[str, Any] | None = None,
     controller: str = "stable-inversion",
@@ -151,8 +241,9 @@ def simulate(
     dt: float | None = None,
     integrator: str | None = None,
     solver_options: Mapping[str, Any] | None = None,
-    gains: Sequence[float] | None = None,
-) -> Simulation:
+    gains: Sequence[float] | Sequence[Sequence[float]] | None = None,
+    lqr: Mapping[str, Any] | None = None,
+) -> Simulation | MimoSimulation:
     """Simulate the closed loop from ``t_start`` (at rest unless ``x0``) to ``t_end``.
 
     Runs in Rust with the GIL released.
@@ -198,11 +289,23 @@ def simulate(
         Options of the stable inverse (see :func:`stinv.default_options`).
     gains : sequence of float, optional
         State feedback ``u = u_d + K (x_d - x)``, one gain per state (any plant; for the robot
-        instead of the PD law (25)).
+        instead of the PD law (25)). For a plant with several inputs the matrix ``K`` of ``m``
+        rows (one per input) and ``n`` columns.
+    lqr : mapping, optional
+        The LQR weights of the default feedback, ``{"q": .., "r": ..}`` as ``[controller.lqr]``:
+        ``q`` the diagonal of ``Q`` (or, with several inputs, an ``n x n`` matrix), ``r`` a
+        number (with several inputs ``R = r I``), a list (the diagonal of ``R``) or an
+        ``m x m`` matrix.
+
+    For a plant with several inputs and outputs (:class:`MimoLinearSystem` continuous,
+    :class:`MimoMechanicalSystem`, or a python-control ``StateSpace`` with several inputs),
+    ``trajectory`` is a list of one trajectory per output, ``controller`` is
+    ``"stable-inversion"``, the run starts by default at the inverse's window start in the
+    inverse's own state, and the result is a :class:`MimoSimulation`.
 
     Returns
     -------
-    Simulation
+    Simulation or MimoSimulation
 
     Raises
     ------
@@ -221,13 +324,27 @@ def simulate(
     >>> stinv.simulate(controller="causal-inversion").diverged
     True
     """
-    system = as_system(params, "params")
+    from .mimo import as_mimo_system
+
+    mimo = params if _is_mimo(params) else as_mimo_system(params) if params is not None else None
+    system = mimo if mimo is not None else as_system(params, "params")
+    if _is_mimo(system) and getattr(system, "is_discrete", False):
+        raise _option_error(
+            "params", None, "simulate runs continuous plants; a discrete plant with several inputs is "
+            "inverted by stinv.stable_inverse(system, [...])"
+        )
     if isinstance(system, LinearSystem) and system.is_discrete:
         raise _option_error(
             "params", None, "simulate runs continuous plants; a discrete plant's inverse is fed through the "
             "plant by stinv.stable_inverse(system, ...).compare()"
         )
     robot = isinstance(system, Robot)
+    if _is_mimo(system):
+        return _simulate_mimo(
+            system, controller, trajectory, method, plant, (ap, ad, poles),
+            dict(t_start=t_start, t_end=t_end, x0=x0, rtol=rtol, atol=atol, dt=dt, integrator=integrator),
+            solver_options, gains, lqr,
+        )
     traj = _resolve_trajectory(trajectory)
     if not isinstance(controller, str):
         raise TypeError(f"controller must be a str, got {controller!r}")
@@ -252,11 +369,75 @@ def simulate(
         if isinstance(gains, (str, bytes)):
             raise TypeError(f"gains must be a sequence of numbers, got the string {gains!r}")
         controller_table["gains"] = [float(g) for g in gains]
+    if lqr is not None:
+        controller_table["lqr"] = _lqr_table(lqr)
     solver = {"method": method, **dict(solver_options or {})}
     # The system's own plant (built once, when first used), and the simulated plant of a
     # mismatch, built once from the overrides.
     mismatch = None if plant is None else system._mismatch(plant)
     return Simulation(system._system.simulate(traj._arg(), mismatch, solver, controller_table, sim, controller))
+
+
+def _lqr_table(lqr: Any) -> dict[str, Any]:
+    """``lqr`` as the ``[controller.lqr]`` table (numbers, lists or matrices as lists)."""
+    if not isinstance(lqr, Mapping):
+        raise TypeError(f"lqr must be a mapping with q and r, got {type(lqr).__name__}")
+    table: dict[str, Any] = {}
+    for key, value in lqr.items():
+        if key not in ("q", "r"):
+            raise _option_error("lqr", key, f"lqr takes the keys q and r, not {key!r}")
+        table[key] = np.asarray(value, dtype=float).tolist()
+    return table
+
+
+def _simulate_mimo(
+    system: Any,
+    controller: str,
+    trajectory: Any,
+    method: str,
+    plant: Any,
+    robot_gains: tuple[Any, Any, Any],
+    run: dict[str, Any],
+    solver_options: Mapping[str, Any] | None,
+    gains: Any,
+    lqr: Any,
+) -> MimoSimulation:
+    """:func:`simulate` for a plant with several inputs and outputs (see there)."""
+    m = system.noutputs
+    if isinstance(trajectory, Trajectory) or not isinstance(trajectory, Sequence):
+        raise _option_error(
+            "trajectory", None,
+            f"a plant with {m} outputs needs a list of {m} trajectories (one per output), got {type(trajectory).__name__}",
+        )
+    trajs = list(trajectory)
+    for i, tr in enumerate(trajs):
+        if not isinstance(tr, Trajectory):
+            raise TypeError(f"trajectory {i} must be a stinv trajectory, got {type(tr).__name__}")
+    if plant is not None:
+        raise _option_error("plant", None, "a plant with several inputs is simulated as modelled (no plant mismatch)")
+    for name, value in zip(("ap", "ad", "poles"), robot_gains):
+        if value is not None:
+            raise _option_error(name, value, f"{name} applies to the robot only (use gains for state feedback)")
+    if not isinstance(controller, str):
+        raise TypeError(f"controller must be a str, got {controller!r}")
+    _core.inversion_options(method)
+    if run["integrator"] is not None:
+        run["integrator"] = _core.sim_integrator(run["integrator"])
+    _check_run_arguments(run["t_start"], run["t_end"], run["rtol"], run["atol"], run["dt"])
+    sim: dict[str, Any] = {k: v for k, v in run.items() if v is not None and k != "x0"}
+    if run["x0"] is not None:
+        if isinstance(run["x0"], (str, bytes)):
+            raise TypeError(f"x0 must be a sequence of numbers, got the string {run['x0']!r}")
+        sim["x0"] = [float(v) for v in run["x0"]]
+    table: dict[str, Any] = {"kind": controller}
+    if gains is not None:
+        if isinstance(gains, (str, bytes)):
+            raise TypeError(f"gains must be a matrix of numbers, got the string {gains!r}")
+        table["gains"] = np.atleast_2d(np.asarray(gains, dtype=float)).tolist()
+    if lqr is not None:
+        table["lqr"] = _lqr_table(lqr)
+    solver = {"method": method, **dict(solver_options or {})}
+    return MimoSimulation(system._handle.simulate([tr._arg() for tr in trajs], solver, table, sim))
 
 
 def _check_run_arguments(t_start: Any, t_end: Any, rtol: Any, atol: Any, dt: Any) -> None:

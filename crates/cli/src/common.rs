@@ -64,7 +64,7 @@ impl ModelArgs {
         let cfg = self.load()?;
         if let Some(m) = cfg.system.mimo_outputs() {
             anyhow::bail!(
-                "stinv {command} takes single-input plants; this configuration's [system] (kind '{}') has {m} inputs and outputs: `stinv invert` and `stinv eig` take it",
+                "stinv {command} takes single-input plants; this configuration's [system] (kind '{}') has {m} inputs and outputs: `stinv invert`, `stinv eig` and `stinv simulate` take it",
                 cfg.system.kind()
             );
         }

@@ -538,6 +538,7 @@ impl Diagnose for SimulationError {
             }
             SimulationError::StateLength { got, .. } => d().named("x0", Field::Int(*got)),
             SimulationError::GainLength { got, .. } => d().named("gains", Field::Int(*got)),
+            SimulationError::MatrixShape { what, rows, .. } => d().named(what, Field::Int(*rows)),
             SimulationError::GridTooLarge { dt, .. } => d().named("dt", Field::Float(*dt)),
             SimulationError::UnavailableController { name, .. } => {
                 d().named("controller", Field::Str(name.clone()))

@@ -235,6 +235,21 @@ diagnosed!(
     stinv::plants::mimo_mechanical::MimoMechanicalError,
 );
 
+impl From<stinv::scenario::MimoError> for Error {
+    fn from(e: stinv::scenario::MimoError) -> Self {
+        use stinv::scenario::MimoError as M;
+        match e {
+            M::Config(c) => c.into(),
+            M::Linear(l) => l.into(),
+            M::Inversion(i) => i.into(),
+            M::System(s) => s.into(),
+            M::Eigen(s) => s.into(),
+            M::Simulation(s) => s.into(),
+            other => Diagnosis::new(Kind::Option, &other).into(),
+        }
+    }
+}
+
 impl From<stinv_report::ReproduceError> for Error {
     fn from(e: stinv_report::ReproduceError) -> Self {
         use stinv_report::ReproduceError as R;

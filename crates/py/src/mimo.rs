@@ -96,6 +96,28 @@ impl PyMimoSystem {
         Ok(convert::matrix(py, &self.inner.dc_gain()?))
     }
 
+    /// The closed loop `u = u_d + K (x_d - x)` tracking one trajectory per output (see
+    /// `simulate::run_mimo`); `solver`, `controller` and `simulation` are dicts shaped like the
+    /// TOML tables.
+    #[pyo3(signature = (trajectories, solver=None, controller=None, simulation=None))]
+    fn simulate<'py>(
+        &self,
+        py: Python<'py>,
+        trajectories: Vec<Bound<'py, PyAny>>,
+        solver: Option<&Bound<'py, PyAny>>,
+        controller: Option<&Bound<'py, PyAny>>,
+        simulation: Option<&Bound<'py, PyAny>>,
+    ) -> Result<Bound<'py, PyDict>> {
+        crate::simulate::mimo_held(
+            py,
+            stinv::scenario::MimoModel::Linear(self.inner.clone()),
+            trajectories,
+            solver,
+            controller,
+            simulation,
+        )
+    }
+
     /// The exact stable inverse for one trajectory per output (compiled trajectories, dicts
     /// or tuples, as `trajectory_arg` reads them), with the inversion options of `method`
     /// and `options`.

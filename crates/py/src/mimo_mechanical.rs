@@ -126,6 +126,28 @@ impl PyMimoMechanicalSystem {
         ))
     }
 
+    /// The closed loop `u = u_d + K (x_d - x)` tracking one trajectory per output (see
+    /// `simulate::run_mimo`); `solver`, `controller` and `simulation` are dicts shaped like the
+    /// TOML tables.
+    #[pyo3(signature = (trajectories, solver=None, controller=None, simulation=None))]
+    fn simulate<'py>(
+        &self,
+        py: Python<'py>,
+        trajectories: Vec<Bound<'py, PyAny>>,
+        solver: Option<&Bound<'py, PyAny>>,
+        controller: Option<&Bound<'py, PyAny>>,
+        simulation: Option<&Bound<'py, PyAny>>,
+    ) -> Result<Bound<'py, PyDict>> {
+        crate::simulate::mimo_held(
+            py,
+            stinv::scenario::MimoModel::Mechanical(self.inner.clone()),
+            trajectories,
+            solver,
+            controller,
+            simulation,
+        )
+    }
+
     /// The exact stable inverse for one trajectory per output, with the inversion options of
     /// `options`.
     #[pyo3(signature = (trajectories, options=None))]

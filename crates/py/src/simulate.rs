@@ -10,7 +10,7 @@ use pyo3::types::PyDict;
 
 use stinv::config::ControllerKind;
 use stinv::inversion::{self, InversionOptions, IterationInfo};
-use stinv::scenario::{DynSystem, Scenario};
+use stinv::scenario::{DynSystem, MimoScenario, Scenario};
 
 use crate::convert;
 use crate::error::Result;
@@ -67,8 +67,75 @@ pub fn simulate<'py>(
 ) -> Result<Bound<'py, PyDict>> {
     let cfg = crate::config::config_from_dict(config)?;
     let kind: ControllerKind = controller.parse()?;
+    if let Some(mut sc) = MimoScenario::from_config(&cfg)? {
+        sc.controller.kind = kind;
+        return run_mimo(py, &sc);
+    }
     let scenario = Scenario::from_config(&cfg)?;
     run_scenario(py, &scenario, kind)
+}
+
+/// The closed loop `u = u_d + K (x_d - x)` of a plant with several inputs (GIL released):
+/// a dict of `t`, `y`, `y_d`, `u` (each `N x m`), `x`, `x_d` (`N x n`), `gains` (`m x n`),
+/// the names, and the metrics per output and per input.
+pub fn run_mimo<'py>(py: Python<'py>, sc: &MimoScenario) -> Result<Bound<'py, PyDict>> {
+    let run = py.detach(|| sc.simulate())?;
+    let report = run.report(sc);
+    let sim = &run.sim;
+    let d = PyDict::new(py);
+    d.set_item("controller", report.controller)?;
+    d.set_item("feedback", report.feedback)?;
+    d.set_item("system", report.system)?;
+    d.set_item("t", convert::vector(py, sim.t.clone()))?;
+    d.set_item("y", convert::matrix(py, &sim.y))?;
+    d.set_item("y_d", convert::matrix(py, &sim.yd))?;
+    d.set_item("u", convert::matrix(py, &sim.u))?;
+    d.set_item("x", convert::matrix(py, &sim.x))?;
+    d.set_item("x_d", convert::matrix(py, &sim.xd))?;
+    d.set_item("gains", convert::matrix(py, &sim.gains))?;
+    d.set_item("state_names", sim.state_names.clone())?;
+    d.set_item("input_names", report.input_names.clone())?;
+    d.set_item("output_names", report.output_names.clone())?;
+    d.set_item("metrics", convert::to_py(py, &report.metrics)?)?;
+    d.set_item("rhs_evals", report.rhs_evals)?;
+    d.set_item("steps", report.steps)?;
+    d.set_item("integrator", report.integrator)?;
+    d.set_item("rtol", report.rtol)?;
+    d.set_item("atol", report.atol)?;
+    Ok(d)
+}
+
+/// A [`MimoScenario`] of a held plant: `trajectories` one per output, `solver`,
+/// `controller_table` and `simulation` dicts shaped like the TOML tables.
+pub fn mimo_held<'py>(
+    py: Python<'py>,
+    model: stinv::scenario::MimoModel,
+    trajectories: Vec<Bound<'py, PyAny>>,
+    solver: Option<&Bound<'py, PyAny>>,
+    controller_table: Option<&Bound<'py, PyAny>>,
+    simulation: Option<&Bound<'py, PyAny>>,
+) -> Result<Bound<'py, PyDict>> {
+    let references = trajectories
+        .iter()
+        .map(convert::trajectory_arg)
+        .collect::<Result<Vec<stinv::reference::Trajectory>>>()?;
+    let solver: InversionOptions = crate::config::section("solver", solver)?;
+    solver.validate()?;
+    let controller: stinv::config::ControllerConfig =
+        crate::config::section("controller", controller_table)?;
+    controller.validate()?;
+    let simulation: stinv::config::SimulationSpec =
+        crate::config::section("simulation", simulation)?;
+    simulation.validate()?;
+    let sc = MimoScenario {
+        model,
+        references,
+        solver,
+        input_names: None,
+        controller,
+        simulation,
+    };
+    run_mimo(py, &sc)
 }
 
 /// The closed loop of `model` on `plant` (`None`: the model itself), both held systems

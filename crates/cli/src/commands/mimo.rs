@@ -1,5 +1,5 @@
-//! `stinv invert` and `stinv eig` for a plant with several inputs and outputs (the core's
-//! [`MimoScenario`]): the CSV, the summary and the zeros table.
+//! `stinv invert`, `stinv eig` and `stinv simulate` for a plant with several inputs and
+//! outputs (the core's [`MimoScenario`]): the CSV, the summary and the zeros table.
 
 use std::path::Path;
 
@@ -142,6 +142,101 @@ pub fn eig(sc: &MimoScenario, json: bool) -> anyhow::Result<()> {
     if !s.poles.is_empty() {
         let poles: Vec<String> = s.poles.iter().map(show).collect();
         outln!("poles: {}", poles.join(", "));
+    }
+    Ok(())
+}
+
+/// The closed loop `u = u_d + K (x_d - x)` of `sc`: the CSV (`t`, the outputs `y_i`, the
+/// desired outputs `y_d_i`, the inputs by name, the states) and the summary per output and
+/// input.
+pub fn simulate(sc: &MimoScenario, out: Option<&Path>, json: bool) -> anyhow::Result<()> {
+    let start = std::time::Instant::now();
+    let run = sc.simulate().context("closed-loop simulation failed")?;
+    let seconds = start.elapsed().as_secs_f64();
+    let summary = run.report(sc);
+    let sim = &run.sim;
+    if let Some(path) = out {
+        // The outputs as y_i, y_d_i (a mechanical plant's output expressions may be state
+        // names), the inputs by their names.
+        let m = summary.inputs;
+        let header: Vec<String> = std::iter::once("t".to_string())
+            .chain((0..m).map(|i| format!("y_{i}")))
+            .chain((0..m).map(|i| format!("y_d_{i}")))
+            .chain(summary.input_names.iter().cloned())
+            .chain(sim.state_names.iter().cloned())
+            .collect();
+        write_atomically(path, |f| {
+            writeln!(f, "{}", header.join(","))?;
+            for (k, t) in sim.t.iter().enumerate() {
+                write!(f, "{t}")?;
+                for m in [&sim.y, &sim.yd, &sim.u, &sim.x] {
+                    for v in m.row(k).iter() {
+                        write!(f, ",{v:.17e}")?;
+                    }
+                }
+                writeln!(f)?;
+            }
+            Ok(())
+        })?;
+    }
+    if json {
+        let mut value = serde_json::to_value(&summary)?;
+        value["seconds"] = serde_json::json!(seconds);
+        return print_json(&value);
+    }
+    outln!(
+        "system            {} with {} inputs and outputs",
+        summary.system,
+        summary.inputs
+    );
+    outln!(
+        "controller        {} (u = u_d + K (x_d - x), K {})",
+        summary.controller,
+        if summary.feedback == "lqr" {
+            "by LQR at rest"
+        } else {
+            "as given"
+        }
+    );
+    outln!(
+        "integrator        {} (rtol {:e}, atol {:e})",
+        summary.integrator,
+        summary.rtol,
+        summary.atol
+    );
+    outln!(
+        "span              [{}, {}] s",
+        summary.t_start,
+        summary.t_end
+    );
+    let m = &summary.metrics;
+    for (i, name) in summary.output_names.iter().enumerate() {
+        outln!(
+            "output {name:<10} max |e| {:.3e}, rms {:.3e}, final {:.3e}",
+            m.max_abs_error[i],
+            m.rms_error[i],
+            m.final_abs_error[i]
+        );
+    }
+    let peaks: Vec<String> = summary
+        .input_names
+        .iter()
+        .zip(&m.u_max)
+        .map(|(name, v)| format!("{name} {v:.4}"))
+        .collect();
+    outln!("u_max             {}", peaks.join(", "));
+    match m.diverged_at {
+        Some(t) => outln!("diverged          yes, at t = {t:.4} s"),
+        None => outln!("diverged          no"),
+    }
+    outln!(
+        "work              {} rhs evaluations, {} steps, {:.1} ms",
+        summary.rhs_evals,
+        summary.steps,
+        seconds * 1e3
+    );
+    if let Some(path) = out {
+        outln!("wrote             {}", path.display());
     }
     Ok(())
 }

@@ -82,7 +82,7 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     if args.out.as_deref().is_some_and(crate::common::is_stdout) {
         crate::common::take_stdout();
     }
-    let mut cfg = args.model.load_single_input("simulate")?;
+    let mut cfg = args.model.load()?;
     if let Some(m) = args.method {
         cfg.solver.method = m;
     }
@@ -91,6 +91,17 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     }
     if let Some(i) = args.integrator {
         cfg.simulation.integrator = i;
+    }
+    if cfg.system.mimo_outputs().is_some() {
+        if args.figures.is_some() {
+            anyhow::bail!("--figures on simulate draws single-input runs, not a plant with several inputs (write --out and plot its columns)");
+        }
+        let Some(sc) = stinv::scenario::MimoScenario::from_config(&cfg)? else {
+            anyhow::bail!(
+                "the configuration's plant has several inputs but could not be read as one"
+            );
+        };
+        return super::mimo::simulate(&sc, args.out.as_deref(), args.json);
     }
     if let Some(sc) = stinv::scenario::DiscreteScenario::from_config(&cfg)? {
         return super::discrete::simulate(

@@ -23,8 +23,10 @@
 //! height = 0.0
 //! ```
 //!
-//! Such a plant is inverted by `stinv invert` and described by `stinv eig`; the closed loop,
-//! sweeps, learning and streaming take single-input plants only.
+//! Such a plant is inverted by `stinv invert`, described by `stinv eig` and simulated in
+//! closed loop by `stinv simulate` (`[controller] gains` a matrix of `m` rows, or the LQR
+//! design with `lqr.r` a list for the diagonal of `R` or an `m x m` matrix); sweeps,
+//! learning and streaming take single-input plants only.
 
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -97,7 +99,7 @@ fn single_input_only(kind: SystemKind, m: usize) -> ConfigError {
     ConfigError::Section {
         section: "system",
         message: format!(
-            "kind '{kind}' with {m} inputs and outputs: only `stinv invert` and `stinv eig` take it (and stinv.stable_inverse); the closed loop, sweeps, learning and streaming take single-input plants"
+            "kind '{kind}' with {m} inputs and outputs: only `stinv invert`, `stinv eig` and `stinv simulate` take it (and stinv.stable_inverse, stinv.simulate); sweeps, learning and streaming take single-input plants"
         ),
     }
 }
@@ -111,7 +113,7 @@ fn no_plant_overrides(cfg: &Config) -> Result<(), ConfigError> {
         Err(ConfigError::Section {
             section: "plant",
             message: format!(
-                "kind '{}' with several inputs takes no [plant] overrides (the closed loop takes single-input plants)",
+                "kind '{}' with several inputs takes no [plant] overrides (its closed loop simulates the model itself)",
                 cfg.system.kind()
             ),
         })
@@ -310,6 +312,37 @@ impl Config {
                         .map_err(|e| bad(format!("[[trajectory]] {i} (output {i}): {e}")))
                 })
                 .collect(),
+        }
+    }
+
+    /// A single-input plant's `[controller]` written with the matrices of several inputs
+    /// (`gains` of rows, `lqr.q` of rows, `lqr.r` a list or matrix) is refused naming the key.
+    ///
+    /// # Errors
+    /// [`ConfigError::Section`] naming the key.
+    pub(crate) fn check_feedback_shape(&self) -> Result<(), ConfigError> {
+        if self.system.mimo_outputs().is_some() {
+            return Ok(());
+        }
+        let c = &self.controller;
+        let key = if c.gain_matrix.is_some() {
+            Some("gains is a matrix (one row per input); give one gain per state")
+        } else if c.lqr.q_matrix.is_some() {
+            Some("lqr.q is a matrix; give one weight per state (the diagonal of Q)")
+        } else if c.lqr.r_matrix.is_some() {
+            Some("lqr.r is a list or a matrix (R of several inputs); give a number")
+        } else {
+            None
+        };
+        match key {
+            Some(what) => Err(ConfigError::Section {
+                section: "controller",
+                message: format!(
+                    "{what}: the plant (kind '{}') has one input",
+                    self.system.kind()
+                ),
+            }),
+            None => Ok(()),
         }
     }
 

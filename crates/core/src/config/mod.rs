@@ -176,14 +176,21 @@ impl PlantConfig {
 
 /// LQR weights of the default feedback of plants other than the robot: `Q = diag(q)` (one
 /// weight per state; empty: the identity) and `r`.
+///
+/// For a plant with several inputs (issue 23) `q` may also be written as a full `n x n`
+/// matrix ([`LqrSpec::q_matrix`]) and `r` as a list (the diagonal of `R`) or an `m x m`
+/// matrix ([`LqrSpec::r_matrix`]); a number `r` is then `R = r I`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[serde(from = "RawLqr", into = "RawLqr")]
 pub struct LqrSpec {
     /// The state weights (the diagonal of `Q`).
-    #[serde(skip_serializing_if = "Vec::is_empty")]
     pub q: Vec<f64>,
-    /// The input weight.
+    /// The input weight (a number).
     pub r: f64,
+    /// `Q` written as a matrix (rows), for a plant with several inputs.
+    pub q_matrix: Option<Vec<Vec<f64>>>,
+    /// `R` written as a list (its diagonal) or a matrix, for a plant with several inputs.
+    pub r_matrix: Option<crate::simulate::Weight>,
 }
 
 impl Default for LqrSpec {
@@ -191,7 +198,84 @@ impl Default for LqrSpec {
         Self {
             q: Vec::new(),
             r: 1.0,
+            q_matrix: None,
+            r_matrix: None,
         }
+    }
+}
+
+/// A list of numbers or a matrix, as written.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(
+    untagged,
+    expecting = "a list of numbers or a matrix (a list of rows of numbers)"
+)]
+enum ListOrRows {
+    List(Vec<f64>),
+    Rows(Vec<Vec<f64>>),
+}
+
+/// A number, a list of numbers or a matrix, as written.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(
+    untagged,
+    expecting = "a number, a list of numbers (the diagonal) or a matrix (a list of rows)"
+)]
+enum NumberListOrRows {
+    Number(f64),
+    List(Vec<f64>),
+    Rows(Vec<Vec<f64>>),
+}
+
+/// `[controller.lqr]` as written.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+struct RawLqr {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    q: Option<ListOrRows>,
+    r: NumberListOrRows,
+}
+
+impl Default for RawLqr {
+    fn default() -> Self {
+        LqrSpec::default().into()
+    }
+}
+
+impl From<RawLqr> for LqrSpec {
+    fn from(raw: RawLqr) -> Self {
+        let (q, q_matrix) = match raw.q {
+            None => (Vec::new(), None),
+            Some(ListOrRows::List(q)) => (q, None),
+            Some(ListOrRows::Rows(rows)) => (Vec::new(), Some(rows)),
+        };
+        let (r, r_matrix) = match raw.r {
+            NumberListOrRows::Number(r) => (r, None),
+            NumberListOrRows::List(d) => (1.0, Some(crate::simulate::Weight::Diagonal(d))),
+            NumberListOrRows::Rows(m) => (1.0, Some(crate::simulate::Weight::Matrix(m))),
+        };
+        Self {
+            q,
+            r,
+            q_matrix,
+            r_matrix,
+        }
+    }
+}
+
+impl From<LqrSpec> for RawLqr {
+    fn from(l: LqrSpec) -> Self {
+        let q = match (l.q_matrix, l.q.is_empty()) {
+            (Some(rows), _) => Some(ListOrRows::Rows(rows)),
+            (None, true) => None,
+            (None, false) => Some(ListOrRows::List(l.q)),
+        };
+        let r = match l.r_matrix {
+            None => NumberListOrRows::Number(l.r),
+            Some(crate::simulate::Weight::Diagonal(d)) => NumberListOrRows::List(d),
+            Some(crate::simulate::Weight::Matrix(m)) => NumberListOrRows::Rows(m),
+        };
+        Self { q, r }
     }
 }
 
@@ -199,9 +283,11 @@ impl Default for LqrSpec {
 ///
 /// The feedback is `gains` (state feedback `K (x_d - x)`, one gain per state) when given;
 /// otherwise for the robot the PD law of (25) with `ap`, `ad`, and for other plants the LQR
-/// design `lqr` on the linearisation at the start equilibrium.
+/// design `lqr` on the linearisation at the start equilibrium. For a plant with several
+/// inputs `gains` is the matrix `K` of `m` rows (one per input) and `n` columns
+/// ([`ControllerConfig::gain_matrix`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[serde(from = "RawController", into = "RawController")]
 pub struct ControllerConfig {
     /// Which controller.
     pub kind: ControllerKind,
@@ -212,10 +298,67 @@ pub struct ControllerConfig {
     /// Error-dynamics poles of io-linearization (as many as the reduced relative degree).
     pub poles: Vec<f64>,
     /// State feedback gains `K`, one per plant state.
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub gains: Option<Vec<f64>>,
+    /// The gains `K` written as a matrix (one row per input), for a plant with several inputs.
+    pub gain_matrix: Option<Vec<Vec<f64>>>,
     /// LQR weights of the default feedback of plants other than the robot.
     pub lqr: LqrSpec,
+}
+
+/// `[controller]` as written.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+struct RawController {
+    kind: ControllerKind,
+    ap: f64,
+    ad: f64,
+    poles: Vec<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    gains: Option<ListOrRows>,
+    lqr: LqrSpec,
+}
+
+impl Default for RawController {
+    fn default() -> Self {
+        ControllerConfig::default().into()
+    }
+}
+
+impl From<RawController> for ControllerConfig {
+    fn from(raw: RawController) -> Self {
+        let (gains, gain_matrix) = match raw.gains {
+            None => (None, None),
+            Some(ListOrRows::List(g)) => (Some(g), None),
+            Some(ListOrRows::Rows(rows)) => (None, Some(rows)),
+        };
+        Self {
+            kind: raw.kind,
+            ap: raw.ap,
+            ad: raw.ad,
+            poles: raw.poles,
+            gains,
+            gain_matrix,
+            lqr: raw.lqr,
+        }
+    }
+}
+
+impl From<ControllerConfig> for RawController {
+    fn from(c: ControllerConfig) -> Self {
+        let gains = match (c.gain_matrix, c.gains) {
+            (Some(rows), _) => Some(ListOrRows::Rows(rows)),
+            (None, Some(g)) => Some(ListOrRows::List(g)),
+            (None, None) => None,
+        };
+        Self {
+            kind: c.kind,
+            ap: c.ap,
+            ad: c.ad,
+            poles: c.poles,
+            gains,
+            lqr: c.lqr,
+        }
+    }
 }
 
 impl Default for ControllerConfig {
@@ -230,6 +373,7 @@ impl Default for ControllerConfig {
             ad: g.ad,
             poles: vec![-5.0; 3],
             gains: None,
+            gain_matrix: None,
             lqr: LqrSpec::default(),
         }
     }
@@ -269,6 +413,30 @@ impl ControllerConfig {
         for (i, v) in self.lqr.q.iter().enumerate() {
             if !(v.is_finite() && *v >= 0.0) {
                 return Err(bad(format!("lqr.q[{i}] = {v} must be finite and >= 0")));
+            }
+        }
+        let rows = self
+            .gain_matrix
+            .iter()
+            .flatten()
+            .map(|r| ("gains", r))
+            .chain(self.lqr.q_matrix.iter().flatten().map(|r| ("lqr.q", r)));
+        for (name, row) in rows {
+            if let Some(v) = row.iter().find(|v| !v.is_finite()) {
+                return Err(bad(format!(
+                    "{name} has the entry {v}: every entry must be finite"
+                )));
+            }
+        }
+        if let Some(w) = &self.lqr.r_matrix {
+            let entries: Vec<f64> = match w {
+                crate::simulate::Weight::Diagonal(d) => d.clone(),
+                crate::simulate::Weight::Matrix(m) => m.iter().flatten().copied().collect(),
+            };
+            if let Some(v) = entries.iter().find(|v| !v.is_finite()) {
+                return Err(bad(format!(
+                    "lqr.r has the entry {v}: every entry must be finite"
+                )));
             }
         }
         for (i, p) in self.poles.iter().enumerate() {
@@ -767,6 +935,7 @@ impl Config {
             message: e.to_string(),
         })?;
         self.controller.validate()?;
+        self.check_feedback_shape()?;
         self.simulation.validate()?;
         Ok(())
     }

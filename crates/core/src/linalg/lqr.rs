@@ -89,6 +89,133 @@ pub fn lqr(
             h[(n + i, n + j)] = -a[(j, i)];
         }
     }
+    let x = riccati_by_sign(h, n)?;
+    let x = (&x + x.transpose()) * 0.5;
+    let k = &x * b / r;
+    if k.iter().any(|v| !v.is_finite()) {
+        return Err(LqrError::NoSolution {
+            reason: "the Riccati solution is not finite".into(),
+        });
+    }
+    // The stabilising solution makes A - b K Hurwitz and solves the equation.
+    let residual = a.transpose() * &x + &x * a - &x * &g * &x + q;
+    let scale = x.norm() * (a.norm() + g.norm() * x.norm()) + q.norm();
+    let closed = a - b * k.transpose();
+    let growth = super::split::eigenvalues(&closed)
+        .map_err(|e| LqrError::NoSolution {
+            reason: e.to_string(),
+        })?
+        .iter()
+        .fold(f64::NEG_INFINITY, |m, e| m.max(e.re));
+    if growth.is_nan() || growth >= 0.0 || residual.norm() > 1e-8 * scale.max(1.0) {
+        return Err(LqrError::NoSolution {
+            reason: format!(
+                "the closed loop A - b K is not stable (largest real part {growth:e}): (A, b) is not stabilisable or (A, Q) not detectable"
+            ),
+        });
+    }
+    Ok(k)
+}
+
+/// The LQR design of a plant with several inputs (issue 23): the gain matrix `K` (`m x n`,
+/// `u = -K x`) for `x' = A x + B u` with `B` of `m` columns, state weight `Q` (`n x n`) and
+/// input weight `R` (`m x m`, symmetric positive definite), with the stabilising Riccati
+/// solution `X` of `A^T X + X A - X B R^{-1} B^T X + Q = 0`: `K = R^{-1} B^T X`.
+///
+/// # Errors
+/// [`LqrError::Dimensions`] for sizes that do not fit, [`LqrError::Weight`] for a non-finite
+/// entry or an `R` that is not symmetric positive definite, [`LqrError::NoSolution`] as
+/// [`lqr`].
+pub fn lqr_matrix(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+) -> Result<(DMatrix<f64>, DMatrix<f64>), LqrError> {
+    let n = a.nrows();
+    let m = b.ncols();
+    if a.ncols() != n || b.nrows() != n || q.shape() != (n, n) || r.shape() != (m, m) || m == 0 {
+        return Err(LqrError::Dimensions {
+            what: format!(
+                "A is {}x{}, B is {}x{}, Q is {}x{}, R is {}x{}",
+                a.nrows(),
+                a.ncols(),
+                b.nrows(),
+                b.ncols(),
+                q.nrows(),
+                q.ncols(),
+                r.nrows(),
+                r.ncols()
+            ),
+        });
+    }
+    for v in a.iter().chain(b.iter()).chain(q.iter()).chain(r.iter()) {
+        if !v.is_finite() {
+            return Err(LqrError::Weight {
+                name: "A, B, Q or R",
+                value: *v,
+                reason: "must be finite",
+            });
+        }
+    }
+    let asym = (r - r.transpose()).amax();
+    if asym > 1e-12 * r.amax().max(f64::MIN_POSITIVE) {
+        return Err(LqrError::Weight {
+            name: "R (largest |R - R^T|)",
+            value: asym,
+            reason: "R must be symmetric",
+        });
+    }
+    let Some(chol) = r.clone().cholesky() else {
+        return Err(LqrError::Weight {
+            name: "R (smallest diagonal entry)",
+            value: (0..m).map(|i| r[(i, i)]).fold(f64::INFINITY, f64::min),
+            reason: "R must be positive definite",
+        });
+    };
+    // R^{-1} B^T, by the Cholesky factor.
+    let rib = chol.solve(&b.transpose());
+    let g = b * &rib;
+    let g = (&g + g.transpose()) * 0.5;
+    let mut h = DMatrix::<f64>::zeros(2 * n, 2 * n);
+    for i in 0..n {
+        for j in 0..n {
+            h[(i, j)] = a[(i, j)];
+            h[(i, n + j)] = -g[(i, j)];
+            h[(n + i, j)] = -q[(i, j)];
+            h[(n + i, n + j)] = -a[(j, i)];
+        }
+    }
+    let x = riccati_by_sign(h, n)?;
+    let x = (&x + x.transpose()) * 0.5;
+    let k = &rib * &x;
+    if k.iter().any(|v| !v.is_finite()) {
+        return Err(LqrError::NoSolution {
+            reason: "the Riccati solution is not finite".into(),
+        });
+    }
+    let residual = a.transpose() * &x + &x * a - &x * &g * &x + q;
+    let scale = x.norm() * (a.norm() + g.norm() * x.norm()) + q.norm();
+    let closed = a - b * &k;
+    let growth = super::split::eigenvalues(&closed)
+        .map_err(|e| LqrError::NoSolution {
+            reason: e.to_string(),
+        })?
+        .iter()
+        .fold(f64::NEG_INFINITY, |m, e| m.max(e.re));
+    if growth.is_nan() || growth >= 0.0 || residual.norm() > 1e-8 * scale.max(1.0) {
+        return Err(LqrError::NoSolution {
+            reason: format!(
+                "the closed loop A - B K is not stable (largest real part {growth:e}): (A, B) is not stabilisable or (A, Q) not detectable"
+            ),
+        });
+    }
+    Ok((k, x))
+}
+
+/// The solution `X` of the Riccati equation whose Hamiltonian is `h` (`2n x 2n`), by the
+/// matrix sign function (see the module), not yet symmetrised.
+fn riccati_by_sign(h: DMatrix<f64>, n: usize) -> Result<DMatrix<f64>, LqrError> {
     // Newton's iteration for sign(H) with determinant scaling.
     let m = 2 * n;
     let mut z = h;
@@ -133,34 +260,9 @@ pub fn lqr(
     rhs.view_mut((0, 0), (n, n)).copy_from(&(-(&w11 + &eye)));
     rhs.view_mut((n, 0), (n, n)).copy_from(&(-&w21));
     let svd = lhs.svd(true, true);
-    let x = svd.solve(&rhs, 1e-12).map_err(|e| LqrError::NoSolution {
+    svd.solve(&rhs, 1e-12).map_err(|e| LqrError::NoSolution {
         reason: e.to_string(),
-    })?;
-    let x = (&x + x.transpose()) * 0.5;
-    let k = &x * b / r;
-    if k.iter().any(|v| !v.is_finite()) {
-        return Err(LqrError::NoSolution {
-            reason: "the Riccati solution is not finite".into(),
-        });
-    }
-    // The stabilising solution makes A - b K Hurwitz and solves the equation.
-    let residual = a.transpose() * &x + &x * a - &x * &g * &x + q;
-    let scale = x.norm() * (a.norm() + g.norm() * x.norm()) + q.norm();
-    let closed = a - b * k.transpose();
-    let growth = super::split::eigenvalues(&closed)
-        .map_err(|e| LqrError::NoSolution {
-            reason: e.to_string(),
-        })?
-        .iter()
-        .fold(f64::NEG_INFINITY, |m, e| m.max(e.re));
-    if growth.is_nan() || growth >= 0.0 || residual.norm() > 1e-8 * scale.max(1.0) {
-        return Err(LqrError::NoSolution {
-            reason: format!(
-                "the closed loop A - b K is not stable (largest real part {growth:e}): (A, b) is not stabilisable or (A, Q) not detectable"
-            ),
-        });
-    }
-    Ok(k)
+    })
 }
 
 #[cfg(test)]

@@ -8,7 +8,7 @@ pub mod newton;
 pub mod small;
 pub mod split;
 
-pub use lqr::{lqr, LqrError};
+pub use lqr::{lqr, lqr_matrix, LqrError};
 pub use newton::{Newton, NewtonError};
 pub use small::{solve_dense, solve_in_place, Scalar};
 pub use split::{Boundary, Split, SplitError};

@@ -4,10 +4,10 @@
 //! recursions of a discrete plant), the mechanical one by [`invert_vector`] (Chebyshev
 //! collocation). Nothing here is numerics beyond choosing and reporting.
 
-use nalgebra::DVector;
+use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
-use crate::config::{Config, ConfigError};
+use crate::config::{Config, ConfigError, ControllerConfig, ControllerKind, SimulationSpec};
 use crate::inversion::vector::{invert_vector, VectorInverse};
 use crate::inversion::{InversionError, InversionOptions, Method};
 use crate::linalg::split::{eigenvalues, Eigenvalue, SplitError};
@@ -15,6 +15,9 @@ use crate::plants::linear::mimo::{MimoInverse, MimoPlant, MimoSamples};
 use crate::plants::linear::LinearError;
 use crate::plants::mimo_mechanical::MimoMechanicalPlant;
 use crate::reference::{Reference, Trajectory};
+use crate::simulate::{
+    matrix_of, mimo_lqr_at_rest, simulate_mimo, MimoMetrics, MimoSimResult, SimulationError, Weight,
+};
 use crate::system::{vector_linearisation, SystemError, VectorNormalForm};
 
 /// Errors of inverting or describing a plant with several inputs and outputs.
@@ -35,6 +38,16 @@ pub enum MimoError {
     /// The eigenvalues of the zero dynamics did not converge.
     #[error("{0}")]
     Eigen(#[source] SplitError),
+    /// The closed loop failed (or its feedback does not fit the plant).
+    #[error("{0}")]
+    Simulation(#[source] SimulationError),
+    /// A closed loop of a discrete plant (not simulated: the closed loop integrates
+    /// continuous plants).
+    #[error("the closed loop of a plant with several inputs integrates continuous plants; this linear plant is discrete (dt = {dt} s)")]
+    DiscreteClosedLoop {
+        /// The plant's sample time.
+        dt: f64,
+    },
     /// A method that does not solve this plant.
     #[error("[solver] method = '{method}' does not apply to a {kind} plant with several inputs and outputs: use {accepted}")]
     Method {
@@ -67,6 +80,59 @@ pub struct MimoScenario {
     pub solver: InversionOptions,
     /// The inputs' names as the configuration gives them (`None`: `u_d_0, u_d_1, ..`).
     pub input_names: Option<Vec<String>>,
+    /// `[controller]`: the feedback of the closed loop (`gains` a matrix of `m` rows, or the
+    /// LQR weights).
+    pub controller: ControllerConfig,
+    /// `[simulation]`: the closed-loop run (unset times: the inverse's window).
+    pub simulation: SimulationSpec,
+}
+
+/// A closed-loop run of a [`MimoScenario`] and the inverse that fed it.
+#[derive(Debug, Clone)]
+pub struct MimoRun {
+    /// The run.
+    pub sim: MimoSimResult,
+    /// The stable inverse (the feedforward).
+    pub solution: MimoSolution,
+    /// `"gains"` (given) or `"lqr"` (designed at rest).
+    pub feedback: &'static str,
+}
+
+/// The summary of a [`MimoRun`] (the JSON of `stinv simulate`): the metrics per output and
+/// per input.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MimoRunReport {
+    /// `"linear"` or `"mechanical"`.
+    pub system: &'static str,
+    /// The controller (`"stable-inversion"`).
+    pub controller: &'static str,
+    /// `"gains"` or `"lqr"`.
+    pub feedback: &'static str,
+    /// The integrator's name.
+    pub integrator: &'static str,
+    /// Relative tolerance.
+    pub rtol: f64,
+    /// Absolute tolerance.
+    pub atol: f64,
+    /// The number of inputs (and outputs).
+    pub inputs: usize,
+    /// The inputs' names.
+    pub input_names: Vec<String>,
+    /// The outputs' names.
+    pub output_names: Vec<String>,
+    /// The gains `K`, one row per input.
+    pub gains: Vec<Vec<f64>>,
+    /// The run's start (s).
+    pub t_start: f64,
+    /// The run's end (s).
+    pub t_end: f64,
+    /// The metrics, one entry per output (errors) or input (`u_max`).
+    #[serde(flatten)]
+    pub metrics: MimoMetrics,
+    /// Accepted steps.
+    pub steps: usize,
+    /// Right-hand side evaluations.
+    pub rhs_evals: usize,
 }
 
 /// The exact stable inverse of a [`MimoScenario`].
@@ -162,6 +228,8 @@ impl MimoScenario {
             references: cfg.references()?,
             solver: cfg.solver,
             input_names,
+            controller: cfg.controller.clone(),
+            simulation: cfg.simulation.clone(),
         }))
     }
 
@@ -235,6 +303,102 @@ impl MimoScenario {
                     .map_err(MimoError::Inversion)
             }
         }
+    }
+
+    /// The closed loop's gains `K` (`m x n`): `[controller] gains` as given (a matrix of `m`
+    /// rows; a flat list is one row), else the LQR design at the rest of the references'
+    /// start with `lqr.q` (a diagonal or an `n x n` matrix; empty: the identity) and `lqr.r`
+    /// (a list for the diagonal, an `m x m` matrix, or a number `r` for `r I`).
+    ///
+    /// # Errors
+    /// [`MimoError::Simulation`] with [`SimulationError::MatrixShape`] naming the shape given
+    /// against `m` rows and `n` columns, or the LQR design's errors.
+    pub fn gains(&self) -> Result<(DMatrix<f64>, &'static str), MimoError> {
+        let (n, m) = match &self.model {
+            MimoModel::Linear(p) => (p.n(), p.m()),
+            MimoModel::Mechanical(p) => (p.state_dim(), VectorNormalForm::outputs(p)),
+        };
+        let c = &self.controller;
+        let sim = MimoError::Simulation;
+        if let Some(rows) = &c.gain_matrix {
+            return Ok((matrix_of("K", rows, m, n).map_err(sim)?, "gains"));
+        }
+        if let Some(row) = &c.gains {
+            return Ok((
+                matrix_of("K", std::slice::from_ref(row), m, n).map_err(sim)?,
+                "gains",
+            ));
+        }
+        let q = match &c.lqr.q_matrix {
+            Some(rows) => Weight::Matrix(rows.clone()),
+            None => Weight::Diagonal(c.lqr.q.clone()),
+        };
+        let r = match &c.lqr.r_matrix {
+            Some(w) => w.clone(),
+            None => Weight::Diagonal(vec![c.lqr.r; m]),
+        };
+        let at: Vec<f64> = self.references.iter().map(|r| r.rest().0).collect();
+        let k = match &self.model {
+            MimoModel::Linear(p) => mimo_lqr_at_rest(p, &at, &q, &r),
+            MimoModel::Mechanical(p) => mimo_lqr_at_rest(p, &at, &q, &r),
+        }
+        .map_err(sim)?;
+        Ok((k, "lqr"))
+    }
+
+    /// The closed loop `u = u_d + K (x_d - x)` of `[controller]` (stable inversion only) and
+    /// `[simulation]` (unset times: the inverse's window; unset `x0`: the inverse's state at
+    /// the start), with the gains of [`MimoScenario::gains`].
+    ///
+    /// # Errors
+    /// [`MimoError::DiscreteClosedLoop`] for a discrete plant; [`MimoError::Simulation`] for a
+    /// controller other than `stable-inversion`, feedback of the wrong shape or a failed run;
+    /// as [`MimoScenario::invert`].
+    pub fn simulate(&self) -> Result<MimoRun, MimoError> {
+        if let MimoModel::Linear(p) = &self.model {
+            if let Some(dt) = p.dt() {
+                return Err(MimoError::DiscreteClosedLoop { dt });
+            }
+        }
+        if self.controller.kind != ControllerKind::StableInversion {
+            return Err(MimoError::Simulation(
+                SimulationError::UnavailableController {
+                    name: self.controller.kind.name().to_string(),
+                    system: format!(
+                        "{} plant with several inputs (stable-inversion only)",
+                        self.kind()
+                    ),
+                },
+            ));
+        }
+        let (k, feedback) = self.gains()?;
+        let solution = self.invert()?;
+        let opts = self.simulation.options(solution.window());
+        let sim = match &solution {
+            MimoSolution::Linear(l) => simulate_mimo(l.plant(), l.as_ref(), &k, &opts),
+            MimoSolution::Mechanical(v) => simulate_mimo(v.system(), v.as_ref(), &k, &opts),
+        }
+        .map_err(MimoError::Simulation)?;
+        Ok(MimoRun {
+            sim,
+            solution,
+            feedback,
+        })
+    }
+
+    /// The outputs' names: a mechanical plant's output expressions, else `y_0, y_1, ..`.
+    pub fn plant_output_names(&self) -> Vec<String> {
+        match &self.model {
+            MimoModel::Mechanical(p) => p.output_names(),
+            MimoModel::Linear(_) => (0..self.inputs()).map(|i| format!("y_{i}")).collect(),
+        }
+    }
+
+    /// The inputs' names: the configuration's, else `u_0, u_1, ..`.
+    pub fn plant_input_names(&self) -> Vec<String> {
+        self.input_names
+            .clone()
+            .unwrap_or_else(|| (0..self.inputs()).map(|i| format!("u_{i}")).collect())
     }
 
     /// The relative degrees, the decoupling matrix's condition and the zeros at the rest of
@@ -372,5 +536,33 @@ impl MimoSolution {
             residual,
             note,
         })
+    }
+}
+
+impl MimoRun {
+    /// The summary, with the names of `scenario`.
+    pub fn report(&self, scenario: &MimoScenario) -> MimoRunReport {
+        let s = &self.sim;
+        MimoRunReport {
+            system: scenario.kind(),
+            controller: "stable-inversion",
+            feedback: self.feedback,
+            integrator: s.integrator.name(),
+            rtol: s.tolerances.0,
+            atol: s.tolerances.1,
+            inputs: scenario.inputs(),
+            input_names: scenario.plant_input_names(),
+            output_names: scenario.plant_output_names(),
+            gains: s
+                .gains
+                .row_iter()
+                .map(|r| r.iter().copied().collect())
+                .collect(),
+            t_start: s.t.first().copied().unwrap_or(f64::NAN),
+            t_end: s.t.last().copied().unwrap_or(f64::NAN),
+            metrics: s.metrics.clone(),
+            steps: s.stats.accepted,
+            rhs_evals: s.stats.rhs_evals,
+        }
     }
 }

@@ -10,7 +10,10 @@
 mod discrete;
 mod mimo;
 
-pub use mimo::{MimoError, MimoModel, MimoReport, MimoScenario, MimoSolution, MimoStructure};
+pub use mimo::{
+    MimoError, MimoModel, MimoReport, MimoRun, MimoRunReport, MimoScenario, MimoSolution,
+    MimoStructure,
+};
 
 pub use discrete::{
     discrete_options, DiscreteReport, DiscreteRun, DiscreteScenario, DiscreteSummary,

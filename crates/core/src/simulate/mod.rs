@@ -11,6 +11,7 @@
 mod closed_loop;
 mod controller;
 mod controllers;
+pub mod mimo;
 mod run;
 mod table;
 
@@ -20,6 +21,10 @@ pub use closed_loop::{
 
 pub use controller::{Controller, Feedback, Feedforward, StateFeedback};
 pub use controllers::{CausalInversion, FeedbackOnly, Tracking};
+pub use mimo::{
+    matrix_of, mimo_lqr_at_rest, simulate_mimo, MimoDesired, MimoDynamics, MimoFeedforward,
+    MimoMetrics, MimoSimResult, Weight,
+};
 pub use run::{
     simulate, simulate_observed, simulate_recorded, Metrics, SimIntegrator, SimOptions, SimResult,
 };
@@ -70,6 +75,23 @@ pub enum SimulationError {
         got: usize,
         /// The plant's state dimension.
         states: usize,
+    },
+    /// A matrix (the gains `K` of a plant with several inputs, an LQR weight) of the wrong
+    /// shape.
+    #[error("{what} is {rows} x {columns}, but the plant needs {want_rows} x {want_columns}{}", if note.is_empty() { String::new() } else { format!(" ({note})") })]
+    MatrixShape {
+        /// Which matrix (`"K"`, `"Q"`, `"R"`).
+        what: &'static str,
+        /// Its rows.
+        rows: usize,
+        /// Its columns (of the first row of another length).
+        columns: usize,
+        /// The rows it needs.
+        want_rows: usize,
+        /// The columns it needs.
+        want_columns: usize,
+        /// What the shape means.
+        note: &'static str,
     },
     /// The output grid would be too large.
     #[error("dt = {dt:e} s over [{t_start}, {t_end}] s would need {points:.3e} output points (at most 1e7): widen dt or shorten the run")]

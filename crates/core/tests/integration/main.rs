@@ -22,6 +22,7 @@ mod learn_trajectory;
 mod linear_modal;
 mod linear_modal60;
 mod linear_truth;
+mod mimo_closed_loop;
 mod mimo_linear;
 mod mimo_nonlinear;
 mod model_dynamics;
