@@ -188,8 +188,12 @@ pub struct LqrSpec {
     /// The input weight (a number).
     pub r: f64,
     /// `Q` written as a matrix (rows), for a plant with several inputs.
+    /// (Written as the key `lqr.q`, not a key of its own.)
+    #[serde(skip)]
     pub q_matrix: Option<Vec<Vec<f64>>>,
     /// `R` written as a list (its diagonal) or a matrix, for a plant with several inputs.
+    /// (Written as the key `lqr.r`, not a key of its own.)
+    #[serde(skip)]
     pub r_matrix: Option<crate::simulate::Weight>,
 }
 
@@ -300,6 +304,8 @@ pub struct ControllerConfig {
     /// State feedback gains `K`, one per plant state.
     pub gains: Option<Vec<f64>>,
     /// The gains `K` written as a matrix (one row per input), for a plant with several inputs.
+    /// (Written as the key `gains`, not a key of its own.)
+    #[serde(skip)]
     pub gain_matrix: Option<Vec<Vec<f64>>>,
     /// LQR weights of the default feedback of plants other than the robot.
     pub lqr: LqrSpec,
