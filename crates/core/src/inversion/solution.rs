@@ -437,7 +437,8 @@ where
         let scale = u00.abs()
             + k_w.iter().map(|v| v.abs()).sum::<f64>() * 2.0
             + k_j.iter().map(|v| v.abs()).sum::<f64>() * 2.0;
-        if !((got - want).abs() <= 1e-12 * scale.max(f64::MIN_POSITIVE)) {
+        let affine_ok = (got - want).abs() <= 1e-12 * scale.max(f64::MIN_POSITIVE);
+        if !affine_ok {
             return Ok(None);
         }
         // u = u0 + k_w . (w0 + T z) + k_j . jet: k_z = T' k_w.
