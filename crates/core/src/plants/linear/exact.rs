@@ -288,11 +288,15 @@ impl Polynomial {
         let (ls, lu) = (&self.modal.ls, &self.modal.lu);
         let (bs, bu) = (self.modal.stable_blocks(), self.modal.unstable_blocks());
         // The particular solution's part, per piece and point.
-        let scalar: Vec<f64> = self
-            .values
-            .chunks(nz)
-            .map(|v| v.iter().zip(k.iter()).map(|(a, b)| a * b).sum())
-            .collect();
+        let scalar: Vec<f64> = if nz == 0 {
+            // No zeros: no internal state, the input is the jet's alone.
+            vec![0.0; pieces * count]
+        } else {
+            self.values
+                .chunks(nz)
+                .map(|v| v.iter().zip(k.iter()).map(|(a, b)| a * b).sum())
+                .collect()
+        };
         let shift = k.dot(&self.offset);
         let before = ks.dot(&self.rest[0]) + ku.dot(&self.rest[1]) - shift;
         let after = ks.dot(&self.rest[2]) + ku.dot(&self.rest[3]) - shift;
@@ -613,6 +617,29 @@ mod tests {
             exact.at(t, &mut hint, &mut z);
             assert!((kv.dot(&z) - d).abs() < 1e-12 * peak * 5.0, "t = {t}");
         }
+    }
+
+    /// A plant without zeros (`2 / ((s + 1)(s + 2))`, no internal state): `u_max` in closed
+    /// form is `max |(y'' + 3 y' + 2 y) / 2|` on the check grid, by hand.
+    #[test]
+    fn a_plant_without_zeros_has_its_input_from_the_jet() {
+        use crate::inversion::{invert, InversionOptions, NoObserver};
+        use crate::plants::linear::LinearPlant;
+        use crate::reference::{Reference, Trajectory};
+        let g = LinearPlant::from_tf(&[2.0], &[1.0, 3.0, 2.0]).unwrap();
+        let traj = Trajectory::septic(1.0, 2.0, 0.0, 1.0).unwrap();
+        let inv = invert(&g, &traj, &InversionOptions::default(), &mut NoObserver).unwrap();
+        let u_max = inv.u_max().unwrap();
+        let [a, b] = inv.window();
+        let dt = inv.check_dt();
+        let mut want = 0.0f64;
+        let mut t = a;
+        while t <= b + 1e-12 {
+            let j = traj.jet(t, 2);
+            want = want.max(((j.d(2) + 3.0 * j.d(1) + 2.0 * j.d(0)) / 2.0).abs());
+            t += dt;
+        }
+        assert!((u_max - want).abs() < 1e-9 * want, "{u_max} vs {want}");
     }
 
     /// A zero slow against its piece (`|lambda| len = 1e-3`): the particular solution would

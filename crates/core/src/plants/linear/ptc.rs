@@ -33,7 +33,8 @@ use crate::reference::Reference;
 pub const PTC_MAX_CONDITION: f64 = 1e12;
 
 /// The multirate feedforward of a continuous plant held at the period `T_u`
-/// ([`LinearPlant::ptc`]; see the [module](self) for the equations).
+/// ([`LinearPlant::ptc`]): over one frame `x[i+1] = A_s^n x[i] + B_bar u_vec[i]`, and
+/// `u_vec[i] = B_bar^-1 (x_d((i+1) T_r) - A_s^n x_d(i T_r))`.
 #[derive(Debug, Clone)]
 pub struct Ptc {
     t_u: f64,
