@@ -105,6 +105,28 @@ pub fn run_mimo<'py>(py: Python<'py>, sc: &MimoScenario) -> Result<Bound<'py, Py
     Ok(d)
 }
 
+/// The `solver`, `controller` and `simulation` dicts (shaped like the TOML tables) read and
+/// validated.
+fn sections(
+    solver: Option<&Bound<'_, PyAny>>,
+    controller: Option<&Bound<'_, PyAny>>,
+    simulation: Option<&Bound<'_, PyAny>>,
+) -> Result<(
+    InversionOptions,
+    stinv::config::ControllerConfig,
+    stinv::config::SimulationSpec,
+)> {
+    let solver: InversionOptions = crate::config::section("solver", solver)?;
+    solver.validate()?;
+    let controller: stinv::config::ControllerConfig =
+        crate::config::section("controller", controller)?;
+    controller.validate()?;
+    let simulation: stinv::config::SimulationSpec =
+        crate::config::section("simulation", simulation)?;
+    simulation.validate()?;
+    Ok((solver, controller, simulation))
+}
+
 /// A [`MimoScenario`] of a held plant (`input_names`: its inputs' names, `None` for
 /// `u_d_0, u_d_1, ..`): `trajectories` one per output, `solver`,
 /// `controller_table` and `simulation` dicts shaped like the TOML tables.
@@ -121,14 +143,7 @@ pub fn mimo_held<'py>(
         .iter()
         .map(convert::trajectory_arg)
         .collect::<Result<Vec<stinv::reference::Trajectory>>>()?;
-    let solver: InversionOptions = crate::config::section("solver", solver)?;
-    solver.validate()?;
-    let controller: stinv::config::ControllerConfig =
-        crate::config::section("controller", controller_table)?;
-    controller.validate()?;
-    let simulation: stinv::config::SimulationSpec =
-        crate::config::section("simulation", simulation)?;
-    simulation.validate()?;
+    let (solver, controller, simulation) = sections(solver, controller_table, simulation)?;
     let sc = MimoScenario {
         model,
         references,
@@ -157,14 +172,7 @@ pub fn run_held<'py>(
 ) -> Result<Bound<'py, PyDict>> {
     let kind: ControllerKind = controller.parse()?;
     let plant = plant.unwrap_or_else(|| Arc::clone(&model));
-    let solver: InversionOptions = crate::config::section("solver", solver)?;
-    solver.validate()?;
-    let controller: stinv::config::ControllerConfig =
-        crate::config::section("controller", controller_table)?;
-    controller.validate()?;
-    let simulation: stinv::config::SimulationSpec =
-        crate::config::section("simulation", simulation)?;
-    simulation.validate()?;
+    let (solver, controller, simulation) = sections(solver, controller_table, simulation)?;
     let scenario = Scenario {
         model,
         plant,

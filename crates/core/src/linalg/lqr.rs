@@ -98,22 +98,7 @@ pub fn lqr(
         });
     }
     // The stabilising solution makes A - b K Hurwitz and solves the equation.
-    let residual = a.transpose() * &x + &x * a - &x * &g * &x + q;
-    let scale = x.norm() * (a.norm() + g.norm() * x.norm()) + q.norm();
-    let closed = a - b * k.transpose();
-    let growth = super::split::eigenvalues(&closed)
-        .map_err(|e| LqrError::NoSolution {
-            reason: e.to_string(),
-        })?
-        .iter()
-        .fold(f64::NEG_INFINITY, |m, e| m.max(e.re));
-    if growth.is_nan() || growth >= 0.0 || residual.norm() > 1e-8 * scale.max(1.0) {
-        return Err(LqrError::NoSolution {
-            reason: format!(
-                "the closed loop A - b K is not stable (largest real part {growth:e}): (A, b) is not stabilisable or (A, Q) not detectable"
-            ),
-        });
-    }
+    check_stabilising(a, &x, &g, q, &(a - b * k.transpose()), "b")?;
     Ok(k)
 }
 
@@ -194,22 +179,7 @@ pub fn lqr_matrix(
             reason: "the Riccati solution is not finite".into(),
         });
     }
-    let residual = a.transpose() * &x + &x * a - &x * &g * &x + q;
-    let scale = x.norm() * (a.norm() + g.norm() * x.norm()) + q.norm();
-    let closed = a - b * &k;
-    let growth = super::split::eigenvalues(&closed)
-        .map_err(|e| LqrError::NoSolution {
-            reason: e.to_string(),
-        })?
-        .iter()
-        .fold(f64::NEG_INFINITY, |m, e| m.max(e.re));
-    if growth.is_nan() || growth >= 0.0 || residual.norm() > 1e-8 * scale.max(1.0) {
-        return Err(LqrError::NoSolution {
-            reason: format!(
-                "the closed loop A - B K is not stable (largest real part {growth:e}): (A, B) is not stabilisable or (A, Q) not detectable"
-            ),
-        });
-    }
+    check_stabilising(a, &x, &g, q, &(a - b * &k), "B")?;
     Ok((k, x))
 }
 
@@ -263,6 +233,35 @@ fn riccati_by_sign(h: DMatrix<f64>, n: usize) -> Result<DMatrix<f64>, LqrError> 
     svd.solve(&rhs, 1e-12).map_err(|e| LqrError::NoSolution {
         reason: e.to_string(),
     })
+}
+
+/// Error unless `x` solves the Riccati equation `A' X + X A - X G X + Q = 0` (to `1e-8` of its
+/// terms' size) and the closed loop `closed = A - B K` is Hurwitz (the stabilising solution);
+/// `input` names the input matrix in the message (`b` for one input, `B` for several).
+fn check_stabilising(
+    a: &DMatrix<f64>,
+    x: &DMatrix<f64>,
+    g: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    closed: &DMatrix<f64>,
+    input: &str,
+) -> Result<(), LqrError> {
+    let residual = a.transpose() * x + x * a - x * g * x + q;
+    let scale = x.norm() * (a.norm() + g.norm() * x.norm()) + q.norm();
+    let growth = super::split::eigenvalues(closed)
+        .map_err(|e| LqrError::NoSolution {
+            reason: e.to_string(),
+        })?
+        .iter()
+        .fold(f64::NEG_INFINITY, |m, e| m.max(e.re));
+    if growth.is_nan() || growth >= 0.0 || residual.norm() > 1e-8 * scale.max(1.0) {
+        return Err(LqrError::NoSolution {
+            reason: format!(
+                "the closed loop A - {input} K is not stable (largest real part {growth:e}): (A, {input}) is not stabilisable or (A, Q) not detectable"
+            ),
+        });
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -360,13 +360,6 @@ pub struct MimoSimResult {
     pub tolerances: (f64, f64),
 }
 
-/// Gauss-Legendre nodes and weights on `[0, 1]` (three points, exact for degree 5).
-const GL3: [(f64, f64); 3] = [
-    (0.112_701_665_379_258_3, 5.0 / 18.0),
-    (0.5, 8.0 / 18.0),
-    (0.887_298_334_620_741_7, 5.0 / 18.0),
-];
-
 /// Simulate `plant` under `u = u_d(t) + K (x_d(t) - x)` with the feedforward `ff` and the gains
 /// `k` (`m x n`; zeros: the feedforward alone) over `[t_start, t_end]` of `opts`, from
 /// `opts.x0` or else the feedforward's state `x_d(t_start)`, restarting at the feedforward's
@@ -507,7 +500,7 @@ where
             states.push(step.eval(tg));
             next += 1;
         }
-        for (theta, weight) in GL3 {
+        for (theta, weight) in super::run::GL3 {
             let t = t_old + theta * h;
             let (e, _) = probe(t, &step.eval(t));
             for (s, v) in sq.iter_mut().zip(e.iter()) {

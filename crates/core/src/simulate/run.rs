@@ -229,7 +229,7 @@ where
 }
 
 /// Gauss-Legendre nodes and weights on `[0, 1]` (three points, exact for degree 5).
-const GL3: [(f64, f64); 3] = [
+pub(crate) const GL3: [(f64, f64); 3] = [
     (0.112_701_665_379_258_3, 5.0 / 18.0),
     (0.5, 8.0 / 18.0),
     (0.887_298_334_620_741_7, 5.0 / 18.0),

@@ -230,10 +230,12 @@ impl Polynomial {
                     .chain([a, b])
             })
             .collect();
+        let mut peak = vec![0.0f64; nz];
         for &t in &times {
             out.raw_at(t, &mut hint, &mut zv);
-            for (s, v) in size.iter_mut().zip(zv.iter()) {
-                *s = s.max(v.abs());
+            for i in 0..nz {
+                size[i] = size[i].max(zv[i].abs());
+                peak[i] = peak[i].max((zv[i] - out.offset[i]).abs());
             }
         }
         for i in 0..nz {
@@ -247,13 +249,7 @@ impl Polynomial {
                 return None;
             }
         }
-        for &t in &times {
-            out.raw_at(t, &mut hint, &mut zv);
-            zv -= &out.offset;
-            for (s, v) in out.peak.iter_mut().zip(zv.iter()) {
-                *s = s.max(v.abs());
-            }
-        }
+        out.peak = peak;
         Some(out)
     }
 
