@@ -10,5 +10,5 @@ pub mod split;
 
 pub use lqr::{lqr, lqr_matrix, LqrError};
 pub use newton::{Newton, NewtonError};
-pub use small::{solve_dense, solve_in_place, Scalar};
+pub use small::{solve_dense, solve_in_place, solve_rows_in_place, Scalar};
 pub use split::{Boundary, Split, SplitError};

@@ -5,7 +5,7 @@
 //! until the residual's largest component decreases (or `lambda` falls below
 //! [`Newton::min_damping`]); it stops once that residual is below `tol (1 + |z|_inf)`.
 
-use nalgebra::{DMatrix, DVector, Dyn};
+use nalgebra::{DMatrix, DVector};
 use num_dual::Dual64;
 
 use super::solve_in_place;
@@ -101,7 +101,7 @@ impl Newton {
                 }
             }
             let mut step = DVector::from_vec(r0);
-            if !solve_in_place::<f64, Dyn>(&mut jac, &mut step) {
+            if !solve_in_place(&mut jac, &mut step) {
                 break;
             }
             // Damped: halve the step until the residual decreases.

@@ -2,8 +2,7 @@
 //! the same code runs on `f64` and on dual numbers: forward-mode automatic differentiation)
 //! and over the dimension (static or known at run time).
 
-use nalgebra::allocator::Allocator;
-use nalgebra::{DefaultAllocator, Dim, OMatrix, OVector};
+use nalgebra::{Dim, Dyn, Matrix, StorageMut, U1};
 use num_dual::DualNum;
 
 /// A real scalar or a dual number over `f64`: what models are written against.
@@ -17,9 +16,13 @@ impl<T: DualNum<Primitive = f64> + nalgebra::Scalar + Copy + Send + Sync> Scalar
 /// decides what that means. On dual numbers the derivative parts follow the same operations,
 /// so `x` carries the exact derivative of the solution.
 #[inline]
-pub fn solve_in_place<T: Scalar, D: Dim>(a: &mut OMatrix<T, D, D>, b: &mut OVector<T, D>) -> bool
+pub fn solve_in_place<T: Scalar, D: Dim, SA, SB>(
+    a: &mut Matrix<T, D, D, SA>,
+    b: &mut Matrix<T, D, U1, SB>,
+) -> bool
 where
-    DefaultAllocator: Allocator<D, D> + Allocator<D>,
+    SA: StorageMut<T, D, D>,
+    SB: StorageMut<T, D, U1>,
 {
     let n = b.len();
     for col in 0..n {
@@ -67,6 +70,20 @@ where
     true
 }
 
+/// [`solve_in_place`] on a row-major `n x n` slice `a` (`n = b.len()`): the same elimination
+/// without a matrix type, for callers that keep their work space in one buffer.
+#[inline]
+pub fn solve_rows_in_place<T: Scalar>(a: &mut [T], b: &mut [T]) -> bool {
+    let n = b.len();
+    if a.len() != n * n {
+        return false;
+    }
+    let mut a =
+        nalgebra::MatrixViewMut::from_slice_with_strides_generic(a, Dyn(n), Dyn(n), Dyn(n), Dyn(1));
+    let mut b = nalgebra::DVectorViewMut::from_slice(b, n);
+    solve_in_place(&mut a, &mut b)
+}
+
 /// Solve `a x = b` for a small `N x N` system given as arrays (see [`solve_in_place`]);
 /// `None` for a singular matrix.
 #[inline]
@@ -104,6 +121,11 @@ mod tests {
         for i in 0..3 {
             assert_eq!(v[i], x[i]);
         }
+        // And row-major in a slice.
+        let mut flat: Vec<f64> = a.iter().flatten().copied().collect();
+        let mut v = b;
+        assert!(solve_rows_in_place(&mut flat, &mut v));
+        assert_eq!(v, x);
     }
 
     #[test]

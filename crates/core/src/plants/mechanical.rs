@@ -636,7 +636,7 @@ where
         }
         let dr_dy = self.rest_residual(&real, Dual64::from(y).derivative())?;
         let mut dz = nalgebra::DVector::from_iterator(n, dr_dy.iter().map(|r| -r.eps));
-        if !solve_in_place::<f64, nalgebra::Dyn>(&mut jac, &mut dz) {
+        if !solve_in_place(&mut jac, &mut dz) {
             return Err(MechanicalError::Singular {
                 what: "rest equations",
                 q: reals(&self.configuration(y, &eta)),

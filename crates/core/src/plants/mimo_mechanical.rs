@@ -56,7 +56,7 @@ use super::expression::{
 };
 use crate::diagnostic::{Category, Diagnose, Diagnosis, Field};
 use crate::expr::Tape;
-use crate::linalg::{solve_in_place, Newton, NewtonError, Scalar};
+use crate::linalg::{solve_in_place, solve_rows_in_place, Newton, NewtonError, Scalar};
 use crate::system::{Jet, SystemError, VectorNormalForm};
 
 /// Errors of a mechanical plant with several inputs and outputs.
@@ -649,28 +649,60 @@ impl VectorNormalForm for MimoMechanicalPlant {
     ) -> Result<(DVector<T>, DVector<T>), SystemError> {
         let (n, m) = (self.n, self.m);
         let k = n - m;
-        let y: Vec<T> = jets.iter().map(|j| T::from(j.d(0))).collect();
-        let dy: Vec<T> = jets.iter().map(|j| T::from(j.d(1))).collect();
-        let ddy: Vec<T> = jets.iter().map(|j| T::from(j.d(2))).collect();
-        let q = self.configuration(&y, &w.as_slice()[..k]);
-        let dq = self.configuration(&dy, &w.as_slice()[k..]);
-        let mass = self.mass_at(&q);
-        let b = self.input_at(&q);
-        let zero = vec![T::from(0.0); k];
-        let ey = self.configuration(&ddy, &zero);
-        let mut rhs = -(self.forces_at(&q, &dq) + &mass * ey);
-        let mp = &mass * self.p.map(T::from);
-        let mut a = DMatrix::from_fn(n, n, |i, j| if j < k { mp[(i, j)] } else { -b[(i, j - k)] });
-        if !solve_in_place(&mut a, &mut rhs) {
+        let zero = T::from(0.0);
+        // One work space: q, dq, E y'' and the right-hand side (n each), M (n x n), B (n x m)
+        // and [M P, -B] (n x n), all row-major.
+        let mut ws = vec![zero; 4 * n + 2 * n * n + n * m];
+        let (q, rest) = ws.split_at_mut(n);
+        let (dq, rest) = rest.split_at_mut(n);
+        let (ey, rest) = rest.split_at_mut(n);
+        let (rhs, rest) = rest.split_at_mut(n);
+        let (mass, rest) = rest.split_at_mut(n * n);
+        let (b, a) = rest.split_at_mut(n * m);
+        // q = E y + P eta, q' = E y' + P eta', and E y''.
+        for i in 0..n {
+            for (c, jet) in jets.iter().enumerate() {
+                let e = self.e[(i, c)];
+                q[i] += T::from(jet.d(0) * e);
+                dq[i] += T::from(jet.d(1) * e);
+                ey[i] += T::from(jet.d(2) * e);
+            }
+            for c in 0..k {
+                let p = self.p[(i, c)];
+                q[i] += w[c] * p;
+                dq[i] += w[k + c] * p;
+            }
+        }
+        eval_at(&self.mass, &[&*q], mass);
+        eval_at(&self.input, &[&*q], b);
+        eval_at(&self.forces, &[&*q, &*dq], rhs);
+        // M P q_eta'' - B u = -(f + M E y''): the unknowns (eta'', u).
+        for i in 0..n {
+            let row = &mass[i * n..(i + 1) * n];
+            let mut v = rhs[i];
+            for (mij, eyj) in row.iter().zip(&*ey) {
+                v += *mij * *eyj;
+            }
+            rhs[i] = -v;
+            for c in 0..k {
+                let mut mp = zero;
+                for (l, mil) in row.iter().enumerate() {
+                    mp += *mil * self.p[(l, c)];
+                }
+                a[i * n + c] = mp;
+            }
+            for c in 0..m {
+                a[i * n + k + c] = -b[i * m + c];
+            }
+        }
+        if !solve_rows_in_place(a, rhs) {
             return Err(SystemError::new(MimoMechanicalError::Singular {
                 what: "matrix [M P, -B] of the normal form (the decoupling matrix)",
                 q: q.iter().map(|v| v.re()).collect(),
             }));
         }
-        let mut dw = DVector::from_element(2 * k, T::from(0.0));
-        dw.rows_mut(0, k).copy_from(&w.rows(k, k));
-        dw.rows_mut(k, k).copy_from(&rhs.rows(0, k));
-        Ok((dw, rhs.rows(k, m).into_owned()))
+        let dw = DVector::from_iterator(2 * k, w.iter().skip(k).take(k).chain(&rhs[..k]).copied());
+        Ok((dw, DVector::from_column_slice(&rhs[k..])))
     }
 
     fn full_state(&self, w: &DVector<f64>, jets: &[Jet]) -> DVector<f64> {

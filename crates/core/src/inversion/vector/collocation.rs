@@ -9,12 +9,14 @@
 //! boundary conditions (20) on the linearised manifolds, the stable coordinates at the start
 //! rest zero at the window's start and the unstable ones at the end rest zero at its end, the
 //! equations are as many as the unknowns; Newton's method with the exact Jacobian (dual
-//! numbers) solves them, the linear systems by a banded LU. A piece whose two highest
+//! numbers) solves them, each linear system condensed piece by piece onto the pieces' end values
+//! (`blocks.rs`). A piece whose two highest
 //! Chebyshev coefficients exceed `rtol` times the solution's size is halved and the problem
 //! solved again from the interpolated solution.
 
 use nalgebra::{DMatrix, DVector};
 
+use super::blocks::Blocks;
 use crate::inversion::InversionError;
 use crate::linalg::chebyshev::{
     barycentric_weights, coefficient, cos_table, differentiation_matrix, interpolation_row,
@@ -56,17 +58,6 @@ impl Basis {
 
     pub(crate) fn degree(&self) -> usize {
         self.points.len() - 1
-    }
-
-    /// The value at `x in [-1, 1]` of the interpolant of `values(j)` (a component).
-    pub(crate) fn interpolate(
-        &self,
-        x: f64,
-        row: &mut [f64],
-        values: impl Fn(usize) -> f64,
-    ) -> f64 {
-        interpolation_row(x, &self.points, &self.weights, row);
-        row.iter().enumerate().map(|(j, c)| c * values(j)).sum()
     }
 }
 
@@ -111,9 +102,15 @@ impl Nodal {
         let (a, b) = (self.edges[k], self.edges[k + 1]);
         let x = (2.0 * (t - a) / (b - a) - 1.0).clamp(-1.0, 1.0);
         let dim = self.dim;
-        DVector::from_fn(dim, |c, _| {
-            basis.interpolate(x, row, |j| self.values[(k * n + j) * dim + c])
-        })
+        interpolation_row(x, &basis.points, &basis.weights, row);
+        let mut out = DVector::zeros(dim);
+        let nodes = &self.values[k * n * dim..(k * n + n + 1) * dim];
+        for (cj, node) in row.iter().zip(nodes.chunks(dim)) {
+            for (o, v) in out.iter_mut().zip(node) {
+                *o += cj * v;
+            }
+        }
+        out
     }
 }
 
@@ -237,16 +234,14 @@ impl<S: VectorNormalForm, R: Reference> Problem<'_, S, R> {
             .collect();
         let scale = 1.0 + values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let mut last_step = f64::INFINITY;
-        // One band and right-hand side for every iteration (cleared, not reallocated).
-        let mut band = Banded::new(unknowns, (n + 1) * dim + dim, (n + 1) * dim + dim);
-        let mut rhs = vec![0.0; unknowns];
+        // One system for every iteration (cleared, not reallocated).
+        let mut system = Blocks::new(dim, n, pieces, self.start_rows.nrows());
         for iteration in 0..self.max_iterations {
             if iteration > 0 {
-                band.data.fill(0.0);
-                rhs.fill(0.0);
+                system.clear();
             }
-            self.assemble(basis, edges, values, &jets, &mut band, &mut rhs)?;
-            let residual = rhs.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            self.assemble(basis, edges, values, &jets, &mut system)?;
+            let residual = system.residual();
             if !residual.is_finite() {
                 return Err(InversionError::Diverged {
                     iteration,
@@ -254,13 +249,13 @@ impl<S: VectorNormalForm, R: Reference> Problem<'_, S, R> {
                     reason: "the collocation residual is not finite".into(),
                 });
             }
-            if !band.solve(&mut rhs) {
+            let Some(rhs) = system.solve() else {
                 return Err(InversionError::Diverged {
                     iteration,
                     change: f64::INFINITY,
                     reason: "the Newton system of the collocation is singular".into(),
                 });
-            }
+            };
             let step = rhs.iter().fold(0.0f64, |m, v| m.max(v.abs()));
             for (v, d) in values.iter_mut().zip(&rhs) {
                 *v -= d;
@@ -293,8 +288,7 @@ impl<S: VectorNormalForm, R: Reference> Problem<'_, S, R> {
         edges: &[f64],
         values: &[f64],
         jets: &[Vec<Jet>],
-        band: &mut Banded,
-        rhs: &mut [f64],
+        system: &mut Blocks,
     ) -> Result<(), InversionError> {
         let dim = self.w0.len();
         let n = basis.degree();
@@ -304,12 +298,9 @@ impl<S: VectorNormalForm, R: Reference> Problem<'_, S, R> {
         // Start: the stable coordinates of w(ta) - w0* vanish.
         let first = node(0) - &self.w0;
         for i in 0..ns {
-            rhs[i] = self.start_rows.row(i).dot(&first.transpose());
-            for c in 0..dim {
-                band.set(i, c, self.start_rows[(i, c)]);
-            }
+            let rhs = self.start_rows.row(i).dot(&first.transpose());
+            system.set_start(i, self.start_rows.row(i).iter().copied(), rhs);
         }
-        let mut row = ns;
         for k in 0..pieces {
             let h = edges[k + 1] - edges[k];
             for j in 1..=n {
@@ -323,23 +314,19 @@ impl<S: VectorNormalForm, R: Reference> Problem<'_, S, R> {
                     for l in 0..=n {
                         let d = 2.0 / h * basis.diff[j * (n + 1) + l];
                         v += d * values[(k * n + l) * dim + c];
-                        band.add(row + c, (k * n + l) * dim + c, d);
+                        system.add(k, (j, c), (l, c), d);
                     }
                     for cc in 0..dim {
-                        band.add(row + c, g * dim + cc, -jac[(c, cc)]);
+                        system.add(k, (j, c), (j, cc), -jac[(c, cc)]);
                     }
-                    rhs[row + c] = v;
+                    system.set_rhs(k, (j, c), v);
                 }
-                row += dim;
             }
         }
-        let last = (pieces * n) * dim;
         let end = node(pieces * n) - &self.w1;
         for i in 0..self.end_rows.nrows() {
-            rhs[row + i] = self.end_rows.row(i).dot(&end.transpose());
-            for c in 0..dim {
-                band.set(row + i, last + c, self.end_rows[(i, c)]);
-            }
+            let rhs = self.end_rows.row(i).dot(&end.transpose());
+            system.set_end(i, self.end_rows.row(i).iter().copied(), rhs);
         }
         Ok(())
     }
@@ -396,129 +383,4 @@ fn unresolved(
             })
         })
         .collect()
-}
-
-/// A banded matrix with partial pivoting (LAPACK's `gbtrf` layout idea, dense rows of width
-/// `lower + upper + 1` plus room for the fill-in of the row exchanges).
-struct Banded {
-    n: usize,
-    lower: usize,
-    /// Columns `i - lower ..= i + upper + lower` of row `i` (the extra `lower` for fill-in).
-    width: usize,
-    data: Vec<f64>,
-}
-
-impl Banded {
-    fn new(n: usize, lower: usize, upper: usize) -> Self {
-        let width = 2 * lower + upper + 1;
-        Self {
-            n,
-            lower,
-            width,
-            data: vec![0.0; n * width],
-        }
-    }
-
-    /// The storage index of `(i, j)`; `None` outside the band.
-    #[inline]
-    fn index(&self, i: usize, j: usize) -> Option<usize> {
-        let off = j as isize - i as isize + self.lower as isize;
-        (off >= 0 && (off as usize) < self.width).then(|| i * self.width + off as usize)
-    }
-
-    fn set(&mut self, i: usize, j: usize, v: f64) {
-        if let Some(k) = self.index(i, j) {
-            self.data[k] = v;
-        }
-    }
-
-    fn add(&mut self, i: usize, j: usize, v: f64) {
-        if let Some(k) = self.index(i, j) {
-            self.data[k] += v;
-        }
-    }
-
-    /// Solve in place by Gaussian elimination with partial pivoting within the band; `false`
-    /// for a zero pivot. Row `i` stores columns `i - lower ..` contiguously, so the rows an
-    /// elimination step touches are contiguous slices (`axpy`s the compiler vectorises).
-    fn solve(&mut self, b: &mut [f64]) -> bool {
-        let (n, lower, width) = (self.n, self.lower, self.width);
-        for col in 0..n {
-            let last = (col + lower).min(n - 1);
-            // (r, j) is at r * width + j + lower - r; every index below stays in row r's band
-            // (r - lower <= col <= j <= right <= r + width - lower - 1).
-            let mut piv = col;
-            let mut best = self.data[col * width + lower].abs();
-            for r in col + 1..=last {
-                let v = self.data[r * width + col + lower - r].abs();
-                if v > best {
-                    best = v;
-                    piv = r;
-                }
-            }
-            if !(best.is_finite() && best > 0.0) {
-                return false;
-            }
-            let right = (col + width - lower - 1).min(n - 1);
-            let len = right - col + 1;
-            if piv != col {
-                for j in col..=right {
-                    self.data
-                        .swap(col * width + j + lower - col, piv * width + j + lower - piv);
-                }
-                b.swap(col, piv);
-            }
-            let (head, tail) = self.data.split_at_mut((col + 1) * width);
-            let pivot_row = &head[col * width + lower..col * width + lower + len];
-            let p = pivot_row[0];
-            for r in col + 1..=last {
-                let start = (r - col - 1) * width + col + lower - r;
-                let row = &mut tail[start..start + len];
-                let f = row[0] / p;
-                if f == 0.0 {
-                    continue;
-                }
-                for (x, y) in row.iter_mut().zip(pivot_row) {
-                    *x -= f * y;
-                }
-                b[r] -= f * b[col];
-            }
-        }
-        for col in (0..n).rev() {
-            let right = (col + width - lower - 1).min(n - 1);
-            let row = &self.data[col * width + lower..col * width + lower + right - col + 1];
-            let v = row[1..]
-                .iter()
-                .zip(&b[col + 1..=right])
-                .fold(b[col], |v, (a, x)| v - a * x);
-            b[col] = v / row[0];
-        }
-        true
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn banded_solve_matches_dense() {
-        // A random banded system with row exchanges.
-        let n = 40;
-        let (lower, upper) = (3, 4);
-        let mut band = Banded::new(n, lower, upper);
-        let mut dense = DMatrix::zeros(n, n);
-        for i in 0..n {
-            for j in i.saturating_sub(lower)..=(i + upper).min(n - 1) {
-                let v = ((i * 31 + j * 17) as f64).sin() + if i == j { 0.1 } else { 0.0 };
-                band.set(i, j, v);
-                dense[(i, j)] = v;
-            }
-        }
-        let b: Vec<f64> = (0..n).map(|i| (i as f64).cos()).collect();
-        let mut x = b.clone();
-        assert!(band.solve(&mut x));
-        let r = &dense * DVector::from_vec(x) - DVector::from_vec(b);
-        assert!(r.amax() < 1e-10, "{}", r.amax());
-    }
 }

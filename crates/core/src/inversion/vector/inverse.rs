@@ -166,6 +166,12 @@ impl<S: VectorNormalForm, R: Reference> VectorInverse<S, R> {
 
     /// The internal state at `t`: the collocation polynomial on the window, the tails outside.
     pub fn internal_at(&self, t: f64) -> DVector<f64> {
+        let mut row = vec![0.0; self.basis.degree() + 1];
+        self.internal_with(t, &mut row)
+    }
+
+    /// [`VectorInverse::internal_at`] with the interpolation's work space `row`.
+    fn internal_with(&self, t: f64, row: &mut [f64]) -> DVector<f64> {
         let Some(nodal) = &self.nodal else {
             return DVector::zeros(0);
         };
@@ -179,8 +185,7 @@ impl<S: VectorNormalForm, R: Reference> VectorInverse<S, R> {
                 return tail.at(t);
             }
         }
-        let mut row = vec![0.0; self.basis.degree() + 1];
-        nodal.at(&self.basis, t, &mut row)
+        nodal.at(&self.basis, t, row)
     }
 
     /// The inverse on the grid `a, a + dt, ..` rounded to `dt` ([`round_grid`]) over the
@@ -209,15 +214,7 @@ impl<S: VectorNormalForm, R: Reference> VectorInverse<S, R> {
     /// [`InversionError::TooManySamples`] for more than ten million times;
     /// [`InversionError::System`] where the plant cannot be evaluated.
     pub fn sample_at(&self, t: &[f64]) -> Result<MimoSamples, InversionError> {
-        if t.len() > MAX_SAMPLES {
-            return Err(InversionError::TooManySamples {
-                samples: t.len(),
-                max: MAX_SAMPLES,
-            });
-        }
-        if let Some(&bad) = t.iter().find(|v| !(v.is_finite() && v.abs() <= MAX_TIME)) {
-            return Err(InversionError::InvalidTime { t: bad });
-        }
+        check_times(t)?;
         let m = self.system.outputs();
         let mut out = MimoSamples::zeros(
             t.len(),
@@ -225,8 +222,9 @@ impl<S: VectorNormalForm, R: Reference> VectorInverse<S, R> {
             self.system.state_dim(),
             self.system.internal_dim(),
         );
+        let mut row = vec![0.0; self.basis.degree() + 1];
         for &ti in t {
-            let w = self.internal_at(ti);
+            let w = self.internal_with(ti, &mut row);
             let jets = self.jets(ti);
             let (_, u) = self.system.internal(&w, &jets)?;
             let x = self.system.full_state(&w, &jets);
@@ -241,7 +239,32 @@ impl<S: VectorNormalForm, R: Reference> VectorInverse<S, R> {
     /// # Errors
     /// As [`VectorInverse::sample`].
     pub fn u_max(&self) -> Result<Vec<f64>, InversionError> {
-        let s = self.sample(self.check_dt)?;
-        Ok((0..s.u.ncols()).map(|j| s.u.column(j).amax()).collect())
+        let times = round_grid(self.window[0], self.window[1], self.check_dt)?;
+        check_times(&times)?;
+        // The inputs alone: no states are built.
+        let mut peak = vec![0.0f64; self.system.outputs()];
+        let mut row = vec![0.0; self.basis.degree() + 1];
+        for &t in &times {
+            let w = self.internal_with(t, &mut row);
+            let (_, u) = self.system.internal(&w, &self.jets(t))?;
+            for (p, v) in peak.iter_mut().zip(u.iter()) {
+                *p = p.max(v.abs());
+            }
+        }
+        Ok(peak)
+    }
+}
+
+/// At most ten million times, each finite and within `1e15` s.
+fn check_times(t: &[f64]) -> Result<(), InversionError> {
+    if t.len() > MAX_SAMPLES {
+        return Err(InversionError::TooManySamples {
+            samples: t.len(),
+            max: MAX_SAMPLES,
+        });
+    }
+    match t.iter().find(|v| !(v.is_finite() && v.abs() <= MAX_TIME)) {
+        Some(&bad) => Err(InversionError::InvalidTime { t: bad }),
+        None => Ok(()),
     }
 }
