@@ -137,6 +137,19 @@ fn benches(c: &mut Criterion) {
             })
         });
     }
+    // The first inversion of a plant (its zero dynamics split, a 58 x 58 eigendecomposition,
+    // included); the variants above reuse the split a plant keeps.
+    let tr = Trajectory::septic(1.0, 2.0, 0.0, 1.0).expect("valid");
+    c.bench_function("linear60_first_inversion", |bch| {
+        bch.iter_batched(
+            || modal60(1.0, 1.0),
+            |p| {
+                let inv = invert(&p, &tr, &auto, &mut NoObserver).expect("inverts");
+                inv.u_max().expect("samples")
+            },
+            criterion::BatchSize::SmallInput,
+        )
+    });
     let dm = double_mass();
     let move_ = Trajectory::septic(0.0, 0.05, 0.0, 1e-3).expect("valid");
     c.bench_function("double_mass_auto_modal", |bch| {

@@ -12,7 +12,7 @@ use super::solution::{Half, Tail};
 use crate::integrate::Options;
 use crate::linalg::{Split, SplitError};
 use crate::reference::{check_reference, integration_breakpoints, Reference};
-use crate::system::{NormalForm, SystemError, MAX_ORDER};
+use crate::system::{NormalForm, SystemError, ZeroDynamicsSplitError, MAX_ORDER};
 
 /// The ratio `atol / rtol` of the default tolerances, the loosest the continuation allows.
 const ATOL_PER_RTOL: f64 = 1e-2;
@@ -98,8 +98,10 @@ fn split_at<S: NormalForm>(
 where
     DefaultAllocator: Allocator<S::Internal> + Allocator<S::Internal, S::Internal>,
 {
-    let a = system.linearisation(c).map_err(SystemError::new)?;
-    Split::new(&a, tol).map_err(|error| InversionError::Split { at: c, error })
+    system.zero_dynamics_split(c, tol).map_err(|e| match e {
+        ZeroDynamicsSplitError::System(e) => SystemError::new(e).into(),
+        ZeroDynamicsSplitError::Split(error) => InversionError::Split { at: c, error },
+    })
 }
 
 impl<'a, S, R> PicardProblem<'a, S, R>

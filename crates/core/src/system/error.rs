@@ -89,3 +89,14 @@ impl PartialEq for SystemError {
         Arc::ptr_eq(&self.0, &other.0) || self.0.to_string() == other.0.to_string()
     }
 }
+
+/// Why [`NormalForm::zero_dynamics_split`](super::NormalForm::zero_dynamics_split) failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ZeroDynamicsSplitError<E> {
+    /// The linearisation could not be evaluated (the system's own error).
+    #[error(transparent)]
+    System(E),
+    /// The linearised zero dynamics are not hyperbolic, or their eigendecomposition failed.
+    #[error(transparent)]
+    Split(crate::linalg::SplitError),
+}

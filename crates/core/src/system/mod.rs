@@ -34,7 +34,7 @@ mod jet;
 mod vector;
 
 pub use erased::{DynInverse, DynSystem, Row, SampleGrid};
-pub use error::{StateLengthError, SystemError};
+pub use error::{StateLengthError, SystemError, ZeroDynamicsSplitError};
 pub use jet::{Jet, MAX_ORDER};
 pub use vector::{
     constant_jets, vector_internal_jacobian, vector_internal_with_jacobian, vector_linearisation,
@@ -163,6 +163,32 @@ pub trait NormalForm: Plant {
     {
         let w0 = self.equilibrium(c)?;
         internal_jacobian(self, &w0, &Jet::constant(c, self.relative_degree()))
+    }
+
+    /// The stable/unstable split of the linearised zero dynamics at the output `c`
+    /// ([`Split::new`](crate::linalg::Split::new) of
+    /// [`linearisation`](NormalForm::linearisation), refusing eigenvalues within `tol` of the
+    /// imaginary axis): the boundary conditions (20). The default splits at every call; a
+    /// system whose zero dynamics are linear (one linearisation for every `c`) may keep the
+    /// split it computed first, as
+    /// [`LinearPlant`](crate::plants::linear::LinearPlant) does, so that repeated inversions of
+    /// one plant skip the eigendecomposition.
+    ///
+    /// # Errors
+    /// [`ZeroDynamicsSplitError::System`] as [`linearisation`](NormalForm::linearisation);
+    /// [`ZeroDynamicsSplitError::Split`] as [`Split::new`](crate::linalg::Split::new).
+    fn zero_dynamics_split(
+        &self,
+        c: f64,
+        tol: f64,
+    ) -> Result<crate::linalg::Split<Self::Internal>, ZeroDynamicsSplitError<Self::Error>>
+    where
+        DefaultAllocator: Allocator<Self::Internal> + Allocator<Self::Internal, Self::Internal>,
+    {
+        let a = self
+            .linearisation(c)
+            .map_err(ZeroDynamicsSplitError::System)?;
+        crate::linalg::Split::new(&a, tol).map_err(ZeroDynamicsSplitError::Split)
     }
 
     /// `d y^(r) / d u` at the equilibrium of `y = c` (the decoupling coefficient; `1/I_p` for

@@ -121,6 +121,7 @@ fn the_two_by_two_inverse_is_the_partial_fractions_of_g_inverse() {
             .max((s.u[(k, 0)] - want).abs())
             .max((s.u[(k, 1)] + want).abs());
     }
+    eprintln!("2x2 against the partial fractions: max error {worst:e}, peak {peak}");
     assert!(
         worst < 1e-8 * peak,
         "max error {worst:e} against a peak of {peak}"

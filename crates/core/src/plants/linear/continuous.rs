@@ -1,12 +1,15 @@
 //! The continuous-time linear plant as a [`Plant`] and [`NormalForm`]: any relative degree
 //! (including 0), any dimension, inverted by the generic machinery with exact tails.
 
+use std::sync::{Arc, OnceLock};
+
 use nalgebra::{DMatrix, DVector, Dyn, OVector};
 
 use super::normal_form::LinearNormalForm;
 use super::{LinearError, StateSpace};
 use crate::linalg::split::Eigenvalue;
-use crate::system::{Jet, LinearZeroDynamics, NormalForm, Plant, Scalar};
+use crate::linalg::Split;
+use crate::system::{Jet, LinearZeroDynamics, NormalForm, Plant, Scalar, ZeroDynamicsSplitError};
 
 /// A continuous-time SISO plant `x' = A x + B u`, `y = C x + D u` in normal form.
 ///
@@ -23,6 +26,19 @@ use crate::system::{Jet, LinearZeroDynamics, NormalForm, Plant, Scalar};
 pub struct LinearPlant {
     ss: StateSpace,
     nf: LinearNormalForm,
+    split: SplitCache,
+}
+
+/// The split of a linear plant's zero dynamics (one for every output), kept from its first
+/// inversion and shared by its clones: the plant never changes. Not part of the plant's value
+/// (two plants compare equal whatever their caches hold).
+#[derive(Debug, Clone, Default)]
+struct SplitCache(Arc<OnceLock<(f64, Split<Dyn>)>>);
+
+impl PartialEq for SplitCache {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
 }
 
 /// `y = sum_j m[i, j] x_j` over a generic scalar.
@@ -44,7 +60,11 @@ impl LinearPlant {
     /// As [`LinearNormalForm::new`].
     pub fn new(ss: StateSpace) -> Result<Self, LinearError> {
         let nf = LinearNormalForm::new(&ss)?;
-        Ok(Self { ss, nf })
+        Ok(Self {
+            ss,
+            nf,
+            split: SplitCache::default(),
+        })
     }
 
     /// The plant `G(s) = num(s) / den(s)` (highest power first), realised as
@@ -185,6 +205,23 @@ impl NormalForm for LinearPlant {
         Ok(self.nf.q.clone())
     }
 
+    /// The split of `Q`, computed at the first call and kept (for the same `tol`).
+    fn zero_dynamics_split(
+        &self,
+        _c: f64,
+        tol: f64,
+    ) -> Result<Split<Dyn>, ZeroDynamicsSplitError<LinearError>> {
+        if let Some((kept, split)) = self.split.0.get() {
+            if kept.to_bits() == tol.to_bits() {
+                return Ok(split.clone());
+            }
+        }
+        let split = Split::new(&self.nf.q, tol).map_err(ZeroDynamicsSplitError::Split)?;
+        // A first caller keeps its split; another tolerance is split afresh every time.
+        let _ = self.split.0.set((tol, split.clone()));
+        Ok(split)
+    }
+
     fn decoupling(&self, _c: f64) -> Result<f64, LinearError> {
         Ok(self.nf.g)
     }
@@ -217,4 +254,45 @@ pub fn rest_state(
 ) -> Result<DVector<f64>, LinearError> {
     let eta = nf.equilibrium(c, discrete)?;
     Ok(nf.state(nf.rest_xi(c, discrete).as_slice(), eta.as_slice()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::inversion::{invert, InversionError, InversionOptions, NoObserver};
+    use crate::reference::Trajectory;
+
+    /// The kept split: a second inversion of one plant (and of its clone) equals the first
+    /// bit for bit, and a tolerance other than the kept one is split afresh: the one zero of
+    /// `(s - 0.01)/(s + 1)^2` has `|Re| = rho = 0.01`, which a relative tolerance of 2 refuses
+    /// and the default accepts.
+    #[test]
+    fn a_plant_keeps_its_split_for_its_tolerance_only() {
+        let g = LinearPlant::from_tf(&[1.0, -0.01], &[1.0, 2.0, 1.0]).unwrap();
+        let traj = Trajectory::septic(1.0, 2.0, 0.0, 1.0).unwrap();
+        let opts = InversionOptions::default();
+        let first = invert(&g, &traj, &opts, &mut NoObserver).unwrap();
+        let clone = g.clone();
+        let again = invert(&clone, &traj, &opts, &mut NoObserver).unwrap();
+        let fresh = LinearPlant::from_tf(&[1.0, -0.01], &[1.0, 2.0, 1.0]).unwrap();
+        let cold = invert(&fresh, &traj, &opts, &mut NoObserver).unwrap();
+        for t in [0.5, 1.3, 1.9, 2.5] {
+            let u = first.eval(t).unwrap().u;
+            assert_eq!(u.to_bits(), again.eval(t).unwrap().u.to_bits());
+            assert_eq!(u.to_bits(), cold.eval(t).unwrap().u.to_bits());
+        }
+        // |Re| = 0.01 against rho = 0.01: refused at any relative tolerance >= 1.
+        let strict = InversionOptions {
+            hyperbolicity_tol: 2.0,
+            ..opts
+        };
+        let refused = invert(&g, &traj, &strict, &mut NoObserver).unwrap_err();
+        assert!(matches!(refused, InversionError::Split { .. }), "{refused}");
+        // The kept split is still the default tolerance's.
+        let third = invert(&g, &traj, &opts, &mut NoObserver).unwrap();
+        assert_eq!(
+            third.eval(1.3).unwrap().u.to_bits(),
+            first.eval(1.3).unwrap().u.to_bits()
+        );
+    }
 }

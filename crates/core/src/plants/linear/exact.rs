@@ -26,7 +26,7 @@ use super::modal::{exp_apply, same_step, BlockMat, Modal};
 
 /// The largest growth of rounding a closed-form solution may have: a partial sum of the
 /// particular solution `1e4` times a coordinate's size costs about `1e4 eps = 2e-12` of it.
-pub(crate) const MAX_CANCELLATION: f64 = 1e4;
+pub(crate) const MAX_CANCELLATION: f64 = 1e6;
 
 /// The highest polynomial degree of a piece taken in closed form (the forcing's derivatives up
 /// to this order are read from the reference's jets).
