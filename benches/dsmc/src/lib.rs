@@ -60,7 +60,7 @@ pub fn stinv_setup() -> Result<stinv::inversion::StableInverse<LinearPlant, Traj
 /// stinv's `u_d` at `times` after [`stinv_setup`].
 pub fn stinv_samples(times: &[f64]) -> Result<Vec<f64>, BenchError> {
     let inv = stinv_setup()?;
-    Ok(inv.points_at(times)?.into_iter().map(|p| p.u).collect())
+    Ok(inv.inputs_at(times)?)
 }
 
 /// dsmc's set-up: the transfer function, the septic (smoothstep of smoothness 3) and its state

@@ -62,30 +62,7 @@ where
             condition: f64::INFINITY,
         },
     })?;
-    let (t0, tf) = problem.reference.transition();
-    let span = (tf - t0).max(0.0);
     let nw = problem.w0.len();
-    let max_pieces = MAX_VALUES / ((DEGREE + 1) * nw.max(1));
-    let edges = modal
-        .dense_edges(&problem.breaks, problem.window, (t0, tf, span), max_pieces)
-        .map_err(|pieces| InversionError::TooManyModalPieces {
-            pieces: pieces as f64,
-            max: max_pieces,
-            fastest: problem.fastest,
-            span,
-        })?;
-    let points = lobatto_points(DEGREE);
-    // The nodes: each piece's Lobatto points, the shared ends once.
-    let mut nodes = Vec::with_capacity((edges.len() - 1) * DEGREE + 1);
-    for w in edges.windows(2) {
-        let (a, b) = (w[0], w[1]);
-        for x in &points[..DEGREE] {
-            nodes.push(a + 0.5 * (x + 1.0) * (b - a));
-        }
-    }
-    if let Some(last) = edges.last() {
-        nodes.push(*last);
-    }
     let order = problem.order;
     // The forcing `R xi_d + b y_d^(r)` is `[R | b]` times the jet `(y_d, .., y_d^(r))`.
     let r = lz.r_xi.ncols();
@@ -117,6 +94,29 @@ where
             termination: Termination::Linear,
             stats: Stats::default(),
         });
+    }
+    let (t0, tf) = problem.reference.transition();
+    let span = (tf - t0).max(0.0);
+    let max_pieces = MAX_VALUES / ((DEGREE + 1) * nw.max(1));
+    let edges = modal
+        .dense_edges(&problem.breaks, problem.window, (t0, tf, span), max_pieces)
+        .map_err(|pieces| InversionError::TooManyModalPieces {
+            pieces: pieces as f64,
+            max: max_pieces,
+            fastest: problem.fastest,
+            span,
+        })?;
+    let points = lobatto_points(DEGREE);
+    // The nodes: each piece's Lobatto points, the shared ends once.
+    let mut nodes = Vec::with_capacity((edges.len() - 1) * DEGREE + 1);
+    for w in edges.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        for x in &points[..DEGREE] {
+            nodes.push(a + 0.5 * (x + 1.0) * (b - a));
+        }
+    }
+    if let Some(last) = edges.last() {
+        nodes.push(*last);
     }
     let evals = Cell::new(0usize);
     let forcing = |t: f64, p: &mut DVector<f64>| {

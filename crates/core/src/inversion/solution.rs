@@ -547,6 +547,36 @@ where
             .collect()
     }
 
+    /// `u_d` alone at the given times (any order, any time), as [`points_at`](Self::points_at)
+    /// gives it. For a linear plant solved in closed form, times sorted inside the window are
+    /// read off the input's affine map without building states or jets (a few multiply-adds
+    /// per zero and time on a uniform grid); any other case evaluates each point.
+    ///
+    /// # Errors
+    /// As [`eval`](Self::eval).
+    pub fn inputs_at(&self, times: &[f64]) -> Result<Vec<f64>, InversionError> {
+        let inside = times.windows(2).all(|w| w[0] <= w[1])
+            && times
+                .iter()
+                .all(|t| (self.t_start..=self.t_end).contains(t));
+        if inside {
+            if let Some(u) = self.linear_inputs(times)? {
+                return Ok(u);
+            }
+        }
+        let mut hint = EvalHint::default();
+        times
+            .iter()
+            .map(|&t| {
+                if t.is_nan() {
+                    Err(InversionError::InvalidTime { t })
+                } else {
+                    Ok(self.eval_hint(t, &mut hint)?.u)
+                }
+            })
+            .collect()
+    }
+
     /// The desired points on the round grid `k dt` covering the window `[t_start, t_end]`
     /// ([`round_grid`]). When that grid is [`u_max`](Self::u_max)'s (the check grid
     /// `t_start + k check_dt`, as when the window starts on a multiple of `check_dt`), its

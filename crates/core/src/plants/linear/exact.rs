@@ -25,7 +25,9 @@ use nalgebra::{DMatrix, DVector};
 use super::modal::{exp_apply, same_step, BlockMat, Modal};
 
 /// The largest growth of rounding a closed-form solution may have: a partial sum of the
-/// particular solution `1e4` times a coordinate's size costs about `1e4 eps = 2e-12` of it.
+/// particular solution `1e6` times a coordinate's size costs about `1e6 eps = 2e-10` of it
+/// (a zero at `+1` under a septic over 1 s: terms `y^(7) / s^8` about `1e5` times the
+/// solution).
 pub(crate) const MAX_CANCELLATION: f64 = 1e6;
 
 /// The highest polynomial degree of a piece taken in closed form (the forcing's derivatives up
@@ -120,6 +122,20 @@ impl Polynomial {
         let mut partial = vec![0.0f64; nz];
         let mut jet: Vec<DVector<f64>> = (0..count).map(|_| DVector::zeros(np)).collect();
         let mut tmp = DVector::zeros(nz);
+        // M_k = L^{-(k+1)} G, k = 0..=degree, once: a term is then one product per point.
+        let mut terms: Vec<DMatrix<f64>> = Vec::with_capacity(count);
+        let mut column = DVector::zeros(nz);
+        let mut m_k = g;
+        for _ in 0..count {
+            for j in 0..np {
+                column.copy_from(&m_k.column(j));
+                l_inv(&mut column, &mut tmp);
+                m_k.set_column(j, &column);
+            }
+            terms.push(m_k.clone());
+        }
+        let mut zp = DVector::zeros(nz);
+        let mut v = DVector::zeros(nz);
         for w in edges.windows(2) {
             let (a, b) = (w[0], w[1]);
             for x in &points {
@@ -127,19 +143,15 @@ impl Polynomial {
                 derivs(t, &mut jet);
                 // z_p = -sum_k L^{-(k+1)} G p^(k), term by term: each term's size is the
                 // scale of its rounding.
-                let mut zp = DVector::zeros(nz);
-                for (k, p) in jet.iter().enumerate() {
-                    let mut v = &g * p;
-                    for _ in 0..=k {
-                        l_inv(&mut v, &mut tmp);
-                    }
+                zp.fill(0.0);
+                for (m_k, p) in terms.iter().zip(&jet) {
+                    v.gemv(1.0, m_k, p, 0.0);
                     for (m, vi) in partial.iter_mut().zip(v.iter()) {
                         *m = m.max(vi.abs());
                     }
                     zp -= &v;
                 }
-                let v = zp;
-                values.extend(v.iter().copied());
+                values.extend(zp.iter().copied());
             }
         }
         let rest_of = |p: &DVector<f64>| {
