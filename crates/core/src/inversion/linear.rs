@@ -12,6 +12,11 @@
 //! degree-8 interpolation of `e^{lambda t}` over `h |lambda| <= 1/2`, about
 //! `2 (1/4)^9 / 9! = 1.5e-11` of the solution's size (polynomial forcing of degree 8 or less,
 //! a septic's say, is interpolated exactly).
+//!
+//! A reference that is a polynomial on each piece of its transition is solved in closed form
+//! instead ([`Polynomial`]): exact up to rounding, which its guard bounds at about `2e-10` of
+//! a coordinate (cancellation up to `1e6` in its particular solution); where the guard refuses,
+//! the quadrature above solves it.
 
 use std::cell::Cell;
 use std::sync::Arc;

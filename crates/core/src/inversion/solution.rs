@@ -547,10 +547,11 @@ where
             .collect()
     }
 
-    /// `u_d` alone at the given times (any order, any time), as [`points_at`](Self::points_at)
-    /// gives it. For a linear plant solved in closed form, times sorted inside the window are
-    /// read off the input's affine map without building states or jets (a few multiply-adds
-    /// per zero and time on a uniform grid); any other case evaluates each point.
+    /// `u_d` alone at the given times (any order, any time): the `u` of
+    /// [`points_at`](Self::points_at), to rounding. For a linear plant solved in closed form,
+    /// times sorted inside the window are read off the input's affine map without building
+    /// states (the reference's jet and a few multiply-adds per zero and time on a uniform
+    /// grid); any other case evaluates each point.
     ///
     /// # Errors
     /// As [`eval`](Self::eval).

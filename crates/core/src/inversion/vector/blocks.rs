@@ -143,16 +143,20 @@ impl Blocks {
         self.work.clear();
         self.work.extend_from_slice(&self.data);
         let (r, w, dim) = (self.rows(), self.width(), self.dim);
+        let mut acc = vec![0.0; w - r];
         let condensed = self
             .work
             .chunks_mut(r * w)
-            .all(|block| eliminate(block, r, w));
-        if condensed {
-            Some(self.end_values())
-        } else {
-            self.band_solve()
-        }
-        .filter(|d| d.len() == (self.pieces * self.n + 1) * dim)
+            .all(|block| eliminate(block, r, w, &mut acc));
+        // A piece too close to singular for its own elimination (a zero pivot, or one so
+        // small that its solve overflows) is left to the band LU of the whole system.
+        condensed
+            .then(|| self.end_values())
+            .flatten()
+            .or_else(|| self.band_solve())
+            .filter(|d| {
+                d.len() == (self.pieces * self.n + 1) * dim && d.iter().all(|v| v.is_finite())
+            })
     }
 
     /// The boundary rows into a system whose unknowns are node values: the start rows first
@@ -175,8 +179,8 @@ impl Blocks {
     }
 
     /// From the condensed pieces (`[I | X_k | x_k]` in `work`): the end values' banded system,
-    /// then every node.
-    fn end_values(&self) -> Vec<f64> {
+    /// then every node; `None` when that system is singular.
+    fn end_values(&self) -> Option<Vec<f64>> {
         let (dim, n, pieces, ns) = (self.dim, self.n, self.pieces, self.ns);
         let (r, w) = (self.rows(), self.width());
         let unknowns = (pieces + 1) * dim;
@@ -195,8 +199,8 @@ impl Blocks {
             }
         }
         self.boundary(&mut band, &mut rhs, pieces * dim);
-        if !band.solve(&mut rhs) {
-            return Vec::new();
+        if !band.solve(&mut rhs) || rhs.iter().any(|v| !v.is_finite()) {
+            return None;
         }
         let mut out = Vec::with_capacity((pieces * n + 1) * dim);
         out.extend_from_slice(&rhs[..dim]);
@@ -213,7 +217,7 @@ impl Blocks {
             }
             out.extend_from_slice(&rhs[(k + 1) * dim..(k + 2) * dim]);
         }
-        out
+        Some(out)
     }
 
     /// The whole system by one band LU (the fallback for a singular piece).
@@ -246,7 +250,7 @@ impl Blocks {
 /// Gaussian elimination with partial pivoting of the `r x r` block `B` of the row-major rows
 /// `[B | rest]` (width `w`), then back substitution: `rest <- B^{-1} rest`. `false` for a zero
 /// pivot.
-fn eliminate(block: &mut [f64], r: usize, w: usize) -> bool {
+fn eliminate(block: &mut [f64], r: usize, w: usize, acc: &mut [f64]) -> bool {
     for col in 0..r {
         let mut piv = col;
         let mut best = block[col * w + col].abs();
@@ -278,9 +282,7 @@ fn eliminate(block: &mut [f64], r: usize, w: usize) -> bool {
             }
         }
     }
-    // Back substitution on the `w - r` right-hand sides.
-    let m = w - r;
-    let mut acc = vec![0.0; m];
+    // Back substitution on the `w - r` right-hand sides (`acc` of that length).
     for i in (0..r).rev() {
         acc.copy_from_slice(&block[i * w + r..i * w + w]);
         for j in i + 1..r {
@@ -292,7 +294,7 @@ fn eliminate(block: &mut [f64], r: usize, w: usize) -> bool {
             }
         }
         let d = block[i * w + i];
-        for (slot, a) in block[i * w + r..i * w + w].iter_mut().zip(&acc) {
+        for (slot, a) in block[i * w + r..i * w + w].iter_mut().zip(acc.iter()) {
             *slot = a / d;
         }
     }
@@ -482,6 +484,28 @@ mod tests {
                 );
             }
             assert_eq!(blocks.residual(), rhs.amax());
+        }
+    }
+
+    /// A piece whose own block is all but singular (a pivot of 1e-320, whose solve overflows)
+    /// in a well-conditioned system: the band LU of the whole system solves it. `n = 1`,
+    /// `dim = 2`: the start row fixes `d_0[0]`, the end row `d_1[1]`, the piece's equations
+    /// `d_0[1] + d_1[0] = 2` and `1e-320 d_1[1] + d_0[1] = 3`.
+    #[test]
+    fn a_nearly_singular_piece_falls_back_to_the_band() {
+        let mut blocks = Blocks::new(2, 1, 1, 1);
+        blocks.set_start(0, [1.0, 0.0].into_iter(), 1.0);
+        blocks.set_end(0, [0.0, 1.0].into_iter(), 4.0);
+        blocks.add(0, (1, 0), (0, 1), 1.0);
+        blocks.add(0, (1, 0), (1, 0), 1.0);
+        blocks.set_rhs(0, (1, 0), 2.0);
+        blocks.add(0, (1, 1), (1, 1), 1e-320);
+        blocks.add(0, (1, 1), (0, 1), 1.0);
+        blocks.set_rhs(0, (1, 1), 3.0);
+        let d = blocks.solve().expect("the whole system is nonsingular");
+        // d_0 = (1, 3), d_1 = (-1, 4).
+        for (got, want) in d.iter().zip([1.0, 3.0, -1.0, 4.0]) {
+            assert!((got - want).abs() < 1e-12, "{d:?}");
         }
     }
 }
