@@ -565,17 +565,7 @@ where
                 return Ok(u);
             }
         }
-        let mut hint = EvalHint::default();
-        times
-            .iter()
-            .map(|&t| {
-                if t.is_nan() {
-                    Err(InversionError::InvalidTime { t })
-                } else {
-                    Ok(self.eval_hint(t, &mut hint)?.u)
-                }
-            })
-            .collect()
+        Ok(self.points_at(times)?.into_iter().map(|p| p.u).collect())
     }
 
     /// The desired points on the round grid `k dt` covering the window `[t_start, t_end]`

@@ -503,16 +503,27 @@ impl MimoMechanicalPlant {
 
     /// `q = E y + P eta`.
     pub fn configuration<T: Scalar>(&self, y: &[T], eta: &[T]) -> DVector<T> {
-        DVector::from_fn(self.n, |i, _| {
-            let mut v = T::from(0.0);
-            for (k, yk) in y.iter().enumerate() {
-                v += *yk * self.e[(i, k)];
+        let mut q = DVector::from_element(self.n, T::from(0.0));
+        self.configuration_into(|k| y[k], y.len(), eta, q.as_mut_slice());
+        q
+    }
+
+    /// `out += E y + P eta` with `y_k = y(k)`, `k < outputs`, into a slice of length `n`.
+    fn configuration_into<T: Scalar>(
+        &self,
+        y: impl Fn(usize) -> T,
+        outputs: usize,
+        eta: &[T],
+        out: &mut [T],
+    ) {
+        for (i, v) in out.iter_mut().enumerate() {
+            for k in 0..outputs {
+                *v += y(k) * self.e[(i, k)];
             }
             for (k, ek) in eta.iter().enumerate() {
-                v += *ek * self.p[(i, k)];
+                *v += *ek * self.p[(i, k)];
             }
-            v
-        })
+        }
     }
 
     fn mass_at<T: Scalar>(&self, q: &DVector<T>) -> DMatrix<T> {
@@ -660,19 +671,11 @@ impl VectorNormalForm for MimoMechanicalPlant {
         let (mass, rest) = rest.split_at_mut(n * n);
         let (b, a) = rest.split_at_mut(n * m);
         // q = E y + P eta, q' = E y' + P eta', and E y''.
-        for i in 0..n {
-            for (c, jet) in jets.iter().enumerate() {
-                let e = self.e[(i, c)];
-                q[i] += T::from(jet.d(0) * e);
-                dq[i] += T::from(jet.d(1) * e);
-                ey[i] += T::from(jet.d(2) * e);
-            }
-            for c in 0..k {
-                let p = self.p[(i, c)];
-                q[i] += w[c] * p;
-                dq[i] += w[k + c] * p;
-            }
-        }
+        let (eta, deta) = w.as_slice().split_at(k);
+        let d = |order: usize| move |c: usize| T::from(jets[c].d(order));
+        self.configuration_into(d(0), m, eta, q);
+        self.configuration_into(d(1), m, deta, dq);
+        self.configuration_into(d(2), m, &[], ey);
         eval_at(&self.mass, &[&*q], mass);
         eval_at(&self.input, &[&*q], b);
         eval_at(&self.forces, &[&*q, &*dq], rhs);
