@@ -645,6 +645,39 @@ where
         .collect())
 }
 
+/// The eigenvalues of a square matrix, with the ones a permutation isolates taken exactly
+/// first (the permutation step of LAPACK's `gebal`): a state whose column (or row) has no
+/// off-diagonal entry among the states left is an eigenvector (or left eigenvector) of the
+/// diagonal entry, which is then an eigenvalue to the bit. A rigid body (a double pole at
+/// `s = 0`: a Jordan block, which any eigenvalue iteration splits by about `sqrt(eps |A|)`) in
+/// a companion or modal form is found at 0 exactly; the rest are the eigenvalues of what is
+/// left, in faer's order after the isolated ones.
+///
+/// # Errors
+/// As [`eigenvalues`].
+pub fn eigenvalues_isolating(a: &DMatrix<f64>) -> Result<Vec<Eigenvalue>, SplitError> {
+    check_finite(a)?;
+    let mut active: Vec<usize> = (0..a.nrows()).collect();
+    let mut out = Vec::with_capacity(a.nrows());
+    loop {
+        let isolated = active.iter().position(|&j| {
+            let column = active.iter().all(|&i| i == j || a[(i, j)] == 0.0);
+            column || active.iter().all(|&i| i == j || a[(j, i)] == 0.0)
+        });
+        let Some(k) = isolated else { break };
+        let j = active.remove(k);
+        out.push(Eigenvalue {
+            re: a[(j, j)],
+            im: 0.0,
+        });
+    }
+    if !active.is_empty() {
+        let rest = a.select_rows(&active).select_columns(&active);
+        out.extend(eigenvalues(&rest)?);
+    }
+    Ok(out)
+}
+
 /// 2-norm condition number `sigma_max / sigma_min` (infinite for a singular matrix).
 pub fn condition_number<D: Dim>(m: &OMatrix<f64, D, D>) -> f64
 where
@@ -812,6 +845,30 @@ mod tests {
         ]));
         let sp = Split::new(&(&v * d * v.clone().try_inverse().unwrap()), 1e-8).unwrap();
         assert_eq!(sp.blocks, vec![1, 1, 1, 1]);
+    }
+
+    #[test]
+    fn isolated_eigenvalues_are_exact() {
+        // The companion form of s^2 (s + 1)(s + 2): a double pole at 0 (a Jordan block, which
+        // an eigenvalue iteration splits by about sqrt(eps)) found at 0 to the bit.
+        let a = DMatrix::from_row_slice(
+            4,
+            4,
+            &[
+                0.0, 1.0, 0.0, 0.0, //
+                0.0, 0.0, 1.0, 0.0, //
+                0.0, 0.0, 0.0, 1.0, //
+                0.0, 0.0, -2.0, -3.0,
+            ],
+        );
+        let mut ev = eigenvalues_isolating(&a).unwrap();
+        ev.sort_by(|x, y| x.re.total_cmp(&y.re));
+        assert_eq!(ev[2], Eigenvalue { re: 0.0, im: 0.0 });
+        assert_eq!(ev[3], Eigenvalue { re: 0.0, im: 0.0 });
+        assert!((ev[0].re + 2.0).abs() < 1e-14 && (ev[1].re + 1.0).abs() < 1e-14);
+        // Nothing to isolate: faer's eigenvalues, unchanged.
+        let b = DMatrix::from_row_slice(3, 3, &[1.0, 2.0, 0.5, -1.0, 0.3, 2.0, 0.7, -0.2, 0.1]);
+        assert_eq!(eigenvalues_isolating(&b).unwrap(), eigenvalues(&b).unwrap());
     }
 
     #[test]

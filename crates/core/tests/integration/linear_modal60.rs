@@ -179,7 +179,8 @@ fn sixty_states_match_the_partial_fractions_of_the_inverse() {
 }
 
 /// The same model with time in ms and us, and with the input and output scaled by 1e+-6: each
-/// inverse (rescaled) against the same partial-fraction truth, to the same 1e-8 of its peak.
+/// inverse (rescaled) against the same partial-fraction truth, to the same 1e-8 of its peak,
+/// and against the unscaled inverse to 1e-9 (issue 22's scaling invariance).
 #[test]
 fn sixty_states_in_milliseconds_and_scaled_match_the_same_truth() {
     let times: Vec<f64> = (0..=30).map(|k| 0.5 + 0.07 * k as f64).collect();
@@ -227,10 +228,10 @@ fn sixty_states_in_milliseconds_and_scaled_match_the_same_truth() {
             "unit {unit}, io {io}: max |u - u_unscaled| = {:e} of the peak",
             worst / peak
         );
-        // Time scalings agree to 1e-11, input/output ones to 4e-9 (the balancing of
-        // [[A, B], [C, 0]] moves with the size of B and C; issue 22 asks 1e-9).
+        // Issue 22: the same u_d, rescaled, to 1e-9 (measured: at most 2e-13, and 0 for
+        // powers of two; the balancing sizes B and C by A, not by their units).
         assert!(
-            worst < 1e-8 * peak,
+            worst < 1e-9 * peak,
             "unit {unit}, io {io}: {:e} of the peak",
             worst / peak
         );

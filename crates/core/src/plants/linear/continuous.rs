@@ -57,9 +57,9 @@ impl LinearPlant {
     /// The plant of a state-space model.
     ///
     /// # Errors
-    /// As [`LinearNormalForm::new`].
+    /// As [`LinearNormalForm::continuous`].
     pub fn new(ss: StateSpace) -> Result<Self, LinearError> {
-        let nf = LinearNormalForm::new(&ss)?;
+        let nf = LinearNormalForm::continuous(&ss)?;
         Ok(Self {
             ss,
             nf,

@@ -14,7 +14,8 @@
 //!
 //! with `x = T^{-1} (xi, eta)`. The eigenvalues of `Q` are the transmission zeros (`b = 0`
 //! unless `r = 0`, where `N = I`). Any other complement `N` changes the coordinates, not the
-//! zeros, `u_d` or `x_d`.
+//! zeros, `u_d` or `x_d`. A continuous plant's form is anchored at its rest
+//! ([`LinearNormalForm::continuous`]: `eta = N x - e y`, at rest 0 for every constant output).
 
 use nalgebra::{DMatrix, DVector};
 
@@ -40,7 +41,8 @@ pub struct LinearNormalForm {
     pub q: DMatrix<f64>,
     /// `R` (`m x r`).
     pub r_xi: DMatrix<f64>,
-    /// `b = N B / g` (`m`; zero unless `r = 0`).
+    /// `b = N B / g` (`m`; zero unless `r = 0`, or `r = 1` in the anchored form of
+    /// [`LinearNormalForm::continuous`]).
     pub b_top: DVector<f64>,
     /// `u = u_xi . xi + u_eta . eta + y^(r) / g`: the `xi` part.
     pub u_xi: DVector<f64>,
@@ -65,6 +67,64 @@ impl LinearNormalForm {
             nf.t.column_mut(j).unscale_mut(d[j]);
             nf.t_inv.row_mut(j).scale_mut(d[j]);
         }
+        Ok(nf)
+    }
+
+    /// The normal form of a continuous-time plant, anchored at its rest: as
+    /// [`LinearNormalForm::new`], then (for `r >= 1`) the internal coordinates are shifted by
+    /// the rest manifold, `eta = N x - e y` with `e = -Q^{-1} R_1` (`R_1` the column of `R`
+    /// that multiplies `y`), so that the plant at rest at any constant output `y = c` has
+    /// `eta = 0` exactly (`R_1 = 0` in the new coordinates) and the input there is `c / G(0)`,
+    /// one product: exactly 0 for a plant with a pole at `s = 0` (a rigid body, an
+    /// integrator), whose rest input would otherwise be the rounding of two large terms
+    /// cancelling. A zero at `s = 0` (`Q` singular, no rest) leaves the form as it is.
+    ///
+    /// # Errors
+    /// As [`LinearNormalForm::new`].
+    pub fn continuous(ss: &StateSpace) -> Result<Self, LinearError> {
+        let mut nf = Self::new(ss)?;
+        if nf.r == 0 || nf.m() == 0 {
+            return Ok(nf);
+        }
+        let Some(e) = (-nf.q.clone()).lu().solve(&nf.r_xi.column(0).into_owned()) else {
+            return Ok(nf);
+        };
+        if !e.iter().all(|v| v.is_finite()) {
+            return Ok(nf);
+        }
+        // 1 / G(0) from the balanced model (exact LU pivots: a companion or modal form's
+        // rigid body makes A exactly singular): 0 when G(0) is infinite.
+        let (bal, _) = ss.balanced();
+        let inverse_gain = match bal.a().clone().lu().solve(bal.b()) {
+            Some(x) => {
+                let g0 = bal.d() - bal.c().dot(&x);
+                if g0.is_finite() && g0 != 0.0 {
+                    1.0 / g0
+                } else {
+                    0.0
+                }
+            }
+            None => 0.0,
+        };
+        let (r, m) = (nf.r, nf.m());
+        // eta~ = eta - e xi_1: eta~' = Q eta~ + (R_1 + Q e) xi_1 + .. - e xi_1'.
+        nf.r_xi.column_mut(0).fill(0.0);
+        if r >= 2 {
+            nf.r_xi.column_mut(1).axpy(-1.0, &e, 1.0);
+        } else {
+            nf.b_top.axpy(-1.0, &e, 1.0);
+        }
+        // u = .. + u_eta . eta = .. + u_eta . eta~ + (u_eta . e) xi_1: at rest c / G(0).
+        nf.u_xi[0] = inverse_gain;
+        let n = nf.t.ncols();
+        for i in 0..m {
+            for j in 0..n {
+                nf.t[(r + i, j)] -= e[i] * nf.t[(0, j)];
+            }
+        }
+        // x = T^-1 (xi, eta~ + e xi_1): column 0 of T^-1 gains T^-1_eta e.
+        let shift = nf.t_inv.columns(r, m) * &e;
+        nf.t_inv.column_mut(0).axpy(1.0, &shift, 1.0);
         Ok(nf)
     }
 
@@ -246,6 +306,39 @@ pub(crate) fn equilibrated_inverse(t: &DMatrix<f64>) -> Result<DMatrix<f64>, Lin
 mod tests {
     use super::*;
     use crate::plants::linear::DiscretePlant;
+
+    #[test]
+    fn the_anchored_form_rests_at_zero_with_the_static_input() {
+        // G = (1 - s)/((s+1)(s+2)(s+3)): G(0) = 1/6, rest input 6 c; and the mass with a
+        // right-half-plane zero (1 - s)/(s^2 (s + 1)): G(0) infinite, rest input 0.
+        for (den, inverse_gain) in [
+            (vec![1.0, 6.0, 11.0, 6.0], 6.0),
+            (vec![1.0, 1.0, 0.0, 0.0], 0.0),
+        ] {
+            let ss = StateSpace::from_tf(&[-1.0, 1.0], &den).unwrap();
+            let plain = LinearNormalForm::new(&ss).unwrap();
+            let nf = LinearNormalForm::continuous(&ss).unwrap();
+            let c = 0.37;
+            let eta = nf.equilibrium(c, false).unwrap();
+            assert!(eta.iter().all(|v| *v == 0.0), "{eta}");
+            let u = nf.input(nf.rest_xi(c, false).as_slice(), eta.as_slice(), 0.0);
+            assert!((u - inverse_gain * c).abs() <= 1e-15, "{u}");
+            if inverse_gain == 0.0 {
+                assert_eq!(u, 0.0);
+            }
+            // The same zeros, the same plant state at rest, T T^-1 = I.
+            assert_eq!(nf.q, plain.q);
+            let x = nf.state(nf.rest_xi(c, false).as_slice(), eta.as_slice());
+            let eta_plain = plain.equilibrium(c, false).unwrap();
+            let x_plain = plain.state(plain.rest_xi(c, false).as_slice(), eta_plain.as_slice());
+            assert!(
+                (&x - &x_plain).amax() <= 1e-14 * x_plain.amax().max(1.0),
+                "{x} {x_plain}"
+            );
+            let eye = &nf.t * &nf.t_inv;
+            assert!((eye - DMatrix::identity(3, 3)).amax() < 1e-13);
+        }
+    }
 
     #[test]
     fn a_gain_whose_inverse_overflows_is_refused_by_value() {

@@ -4,7 +4,7 @@
 use nalgebra::{DMatrix, DVector};
 
 use super::{poly, LinearError};
-use crate::linalg::split::{eigenvalues, Eigenvalue};
+use crate::linalg::split::{eigenvalues_isolating, Eigenvalue};
 
 /// A Markov parameter `C A^(k-1) B` counts as zero when it is below this fraction of
 /// `|C A^(k-1)| |B|` (2-norms of the row and the column it is the product of): round-off, not a
@@ -288,12 +288,13 @@ impl StateSpace {
         Err(LinearError::ZeroTransferFunction)
     }
 
-    /// The poles: the eigenvalues of `A`.
+    /// The poles: the eigenvalues of `A` (those a permutation isolates, such as the rigid
+    /// body of a companion form, exactly: [`eigenvalues_isolating`]).
     ///
     /// # Errors
     /// [`LinearError::Eigen`] if the eigenvalue iteration fails.
     pub fn poles(&self) -> Result<Vec<Eigenvalue>, LinearError> {
-        let mut p = eigenvalues(self.balanced().0.a()).map_err(LinearError::Eigen)?;
+        let mut p = eigenvalues_isolating(self.balanced().0.a()).map_err(LinearError::Eigen)?;
         sort_eigenvalues(&mut p);
         Ok(p)
     }
@@ -302,12 +303,57 @@ impl StateSpace {
 /// The balancing of [`StateSpace::balancing`] for a model with any number of inputs (the
 /// columns of `b`, `n x m`) and outputs (the rows of `c`, `p x n`): the diagonal state scaling
 /// `d` (powers of two) that evens out the rows and columns of `[[A, B], [C, 0]]`.
+///
+/// The result must not depend on the units of the inputs, outputs or states, only on the
+/// plant: `A` is balanced alone first (`gebal`), then each column of `B` and each row of `C`
+/// (in those coordinates) is brought to the size of the balanced `A` by a power of two, and
+/// only then are the three balanced together. Scaling an input or output by a power of two
+/// leaves `d` as it is (up to the state scaling that undoes it), any other scaling moves it by
+/// at most one binade; time scaling scales `A`, `B` and the target size alike.
 pub(crate) fn balancing_of(a: &DMatrix<f64>, b: &DMatrix<f64>, c: &DMatrix<f64>) -> DVector<f64> {
     let n = a.nrows();
     let mut a = a.clone();
     let mut b = b.clone();
     let mut c = c.clone();
     let mut d = DVector::from_element(n, 1.0);
+    let mut no_b = DMatrix::zeros(n, 0);
+    let mut no_c = DMatrix::zeros(0, n);
+    balance_sweeps(&mut a, &mut no_b, &mut no_c, &mut d);
+    for i in 0..n {
+        b.row_mut(i).unscale_mut(d[i]);
+        c.column_mut(i).scale_mut(d[i]);
+    }
+    let size_a = a.iter().map(|v| v.abs()).sum::<f64>() / n as f64;
+    if size_a > 0.0 && size_a.is_finite() {
+        let to_size = |norm: f64| {
+            if norm > 0.0 && norm.is_finite() {
+                (size_a / norm).log2().round().clamp(-1000.0, 1000.0).exp2()
+            } else {
+                1.0
+            }
+        };
+        for mut col in b.column_iter_mut() {
+            let f = to_size(col.iter().map(|v| v.abs()).sum::<f64>());
+            col.scale_mut(f);
+        }
+        for mut row in c.row_iter_mut() {
+            let f = to_size(row.iter().map(|v| v.abs()).sum::<f64>());
+            row.scale_mut(f);
+        }
+    }
+    balance_sweeps(&mut a, &mut b, &mut c, &mut d);
+    d
+}
+
+/// The Parlett-Reinsch sweeps on `[[A, B], [C, 0]]` (powers of two), applied to `a`, `b`, `c`
+/// in place and accumulated into `d` (`x = diag(d) x~`).
+fn balance_sweeps(
+    a: &mut DMatrix<f64>,
+    b: &mut DMatrix<f64>,
+    c: &mut DMatrix<f64>,
+    d: &mut DVector<f64>,
+) {
+    let n = a.nrows();
     for _ in 0..BALANCE_SWEEPS {
         let mut settled = true;
         for i in 0..n {
@@ -352,7 +398,6 @@ pub(crate) fn balancing_of(a: &DMatrix<f64>, b: &DMatrix<f64>, c: &DMatrix<f64>)
             break;
         }
     }
-    d
 }
 
 /// Sort eigenvalues by real part, then imaginary part (a stable order for reports).

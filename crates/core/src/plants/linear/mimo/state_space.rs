@@ -5,7 +5,7 @@ use nalgebra::{DMatrix, DVector};
 
 use super::super::state_space::{balancing_of, check_finite, sort_eigenvalues};
 use super::super::{LinearError, MARKOV_TOL, MAX_STATES};
-use crate::linalg::split::{condition_number, eigenvalues, Eigenvalue};
+use crate::linalg::split::{condition_number, eigenvalues_isolating, Eigenvalue};
 
 /// The most inputs (and outputs) of a square plant.
 pub const MAX_CHANNELS: usize = 64;
@@ -240,7 +240,7 @@ impl MimoStateSpace {
     /// # Errors
     /// [`LinearError::Eigen`].
     pub fn poles(&self) -> Result<Vec<Eigenvalue>, LinearError> {
-        let mut p = eigenvalues(self.balanced().0.a()).map_err(LinearError::Eigen)?;
+        let mut p = eigenvalues_isolating(self.balanced().0.a()).map_err(LinearError::Eigen)?;
         sort_eigenvalues(&mut p);
         Ok(p)
     }
