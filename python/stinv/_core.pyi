@@ -158,6 +158,8 @@ class StableInverse:
         """Over the output window: keys t, y_d, dy_d, ddy_d, u_d (n,), x (n, states), w (n, internal)."""
     def evaluate(self, t: FloatArray) -> dict[str, FloatArray]:
         """As :meth:`sample`, at the given times (OptionError outside the window)."""
+    def inputs(self, t: FloatArray) -> FloatArray:
+        """``u_d`` alone at the given times (any time; OptionError for a NaN time)."""
 
 # -- linear plants ------------------------------------------------------------------------
 
@@ -181,6 +183,8 @@ class LinearSystem:
     def zeros(self) -> npt.NDArray[np.complex128]: ...
     def poles(self) -> npt.NDArray[np.complex128]: ...
     def dc_gain(self) -> float: ...
+    def discretize(self, dt: float, method: Literal["zoh"] = "zoh") -> LinearSystem:
+        """The discrete plant sampled at ``dt`` through the hold ``method``."""
     @property
     def system(self) -> System:
         """The continuous plant as a :class:`System` (OptionError for a discrete plant)."""
@@ -344,6 +348,18 @@ def reproduce(out_dir: str, config: dict[str, Any] | None = None, no_figures: bo
 # -- preview (online) inversion -----------------------------------------------------------
 
 def continuous_preview(system: LinearSystem, trajectory: Any, preview: float, t: FloatArray) -> dict[str, Any]: ...
+def receding_horizon(
+    system: System,
+    trajectory: Any,
+    preview: float,
+    block: float,
+    samples_per_block: int,
+    method: str,
+    options: Mapping[str, Any] | None = None,
+    past: Literal["carried", "recomputed"] = "carried",
+) -> dict[str, Any]:
+    """The receding-horizon preview inverse of any continuous plant: keys t, y_d, u_d, u_exact,
+    max_error, inversions."""
 
 class PreviewInverse:
     """The streaming stable inverse of a discrete linear plant with a finite preview."""
@@ -362,6 +378,29 @@ class PreviewInverse:
     def reset(self) -> None: ...
     @staticmethod
     def preview_for_tolerance(system: LinearSystem, tol: float) -> int: ...
+
+class MimoPreviewInverse:
+    """The streaming stable inverse of a square discrete MIMO plant with a finite preview."""
+
+    def __init__(self, system: MimoLinearSystem, preview: int, hyperbolicity_tol: float | None = None) -> None: ...
+    @property
+    def preview(self) -> int: ...
+    @property
+    def latency(self) -> int: ...
+    @property
+    def pushed(self) -> int: ...
+    @property
+    def delays(self) -> list[int]: ...
+    @property
+    def kernel(self) -> FloatArray:
+        """The kernel blocks ``(N + 1, m, m)``, flattened row-major as ``m`` rows of ``(N + 1) m``."""
+    def push(self, y: FloatArray) -> FloatArray | None:
+        """Feed ``y[k]`` (``m`` values); ``u[k - N]`` or ``None`` while the buffer fills."""
+    def run(self, y: FloatArray) -> FloatArray:
+        """The inputs ``(K, m)`` for a whole reference ``(K, m)``."""
+    def reset(self) -> None: ...
+    @staticmethod
+    def preview_for_tolerance(system: MimoLinearSystem, tol: float) -> int: ...
 def sweep_variants(
     plant: Mapping[str, Any], samples: int | None = None, seed: int = 0
 ) -> tuple[list[str], npt.NDArray[np.float64]]:

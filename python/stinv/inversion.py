@@ -357,6 +357,45 @@ class StableInverse(LazySamples):
             return DesiredState(t_, y, x, x[..., :5], x[..., 5:], w, u)
         return LinearDesiredState(t_, y, x, w, u)
 
+    def inputs(self, t: ArrayOrFloat) -> Any:
+        """The nominal input ``u_d`` alone at any time(s): what :meth:`evaluate` gives as
+        ``u_d``, without the states. For a linear plant solved in closed form, sorted times
+        inside the window are read off the input's affine map (a few multiply-adds per zero
+        and time), the fastest way to sample a long feedforward.
+
+        Parameters
+        ----------
+        t : float or array_like
+            Time(s) (s), any shape.
+
+        Returns
+        -------
+        float or numpy.ndarray
+            ``u_d`` of the shape of ``t``.
+
+        Raises
+        ------
+        OptionError
+            For a NaN time.
+
+        Examples
+        --------
+        >>> import numpy as np, stinv
+        >>> g = stinv.LinearSystem.from_tf([-1.0, 1.0], [1.0, 6.0, 11.0, 6.0])
+        >>> r = stinv.stable_inverse(g, ("septic", 1.0, 2.0, 0.0, 1.0))
+        >>> t = np.linspace(-5.0, 8.0, 13001)
+        >>> bool(np.allclose(r.inputs(t), r.evaluate(t).u_d, rtol=0.0, atol=1e-12))
+        True
+        >>> round(float(r.inputs(20.0)), 12)  # at rest after the move: y / G(0) = 6
+        6.0
+        """
+        handle = self._ensure_handle()
+        arr = np.asarray(t, dtype=float)
+        u = handle.inputs(np.ascontiguousarray(arr.reshape(-1)))
+        if arr.ndim == 0:
+            return float(u[0])
+        return u.reshape(arr.shape)
+
     def __repr__(self) -> str:
         replay = "n/a" if self.replay_max_error is None else f"{self.replay_max_error:.1e}"
         a, b = self.output_window

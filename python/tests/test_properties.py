@@ -27,6 +27,9 @@ floats = st.one_of(
 # Found by this test: poles at +-5.6e8, whose replay needed 2.5e8 restarts (it ran for hours);
 # now an IntegrationError naming the growth rate, at once.
 @example(num=[-1.0, -1.0], den=[0.00006103515625, 1, 0, 1, -64051127562183790, 0])
+# Found by this test: s / (7e153 s + 1), a zero at s = 0 computed at -1.7e-170 (its scale is
+# 1e-154): the equilibrium overflowed into NaN inputs; now ZeroAtRest.
+@example(num=[1.0, 0.0], den=[6.996593462992846e153, 1.0])
 def test_transfer_functions_are_values_or_typed_errors(num, den):
     try:
         g = stinv.LinearSystem.from_tf(num, den)

@@ -51,6 +51,25 @@ def test_mass_with_a_right_half_plane_zero_is_exact_and_rests_at_zero():
     assert np.all(np.abs(late) <= 1e-14 * np.max(np.abs(truth))), late
 
 
+def test_inputs_alone_match_the_truth_and_the_states_path():
+    # inputs(t): u_d without the states (the closed form's affine map on sorted times inside
+    # the window), against the partial fractions in extended precision and against evaluate.
+    num, den = [-1.0, 1.0], [1.0, 6.0, 11.0, 6.0]
+    inv = stinv.stable_inverse(stinv.LinearSystem.from_tf(num, den), stinv.SepticTrajectory(1.0, 2.0, start=0.0, height=1.0))
+    t = np.linspace(-5.0, 8.0, 1301)
+    u = inv.inputs(t)
+    truth = np.array(lti_truth.continuous(num, den, lti_truth.septic(1.0, 2.0, 1.0), list(t[::13])))
+    assert np.max(np.abs(u[::13] - truth)) < 1e-8 * np.max(np.abs(truth))
+    assert np.max(np.abs(u - inv.evaluate(t).u_d)) < 1e-12 * np.max(np.abs(truth))
+    # Any shape, any order; a scalar gives a float; the rest after the move is 1 / G(0) = 6.
+    grid = t[::-7][:30].reshape(5, 6)
+    assert inv.inputs(grid).shape == (5, 6)
+    np.testing.assert_array_equal(inv.inputs(grid), inv.evaluate(grid).u_d)
+    assert inv.inputs(100.0) == pytest.approx(6.0, abs=1e-13)
+    with pytest.raises(stinv.OptionError, match="t = NaN is not a number"):
+        inv.inputs([1.5, float("nan")])
+
+
 def test_raw_double_mass_with_pade_delay_inverts_to_1e7():
     # 27 kg, 700 Hz, 1 % damping, a 0.2 ms delay as a Padé factor: den spans 1e-2 .. 4e9.
     num, den = double_mass(13.5, 13.5, 700.0, 0.01, 2e-4)

@@ -196,7 +196,7 @@ where
             eigenvalues: self.split.eigenvalues.clone(),
             stable: self.split.n_stable,
             unstable: self.split.n_unstable(),
-            condition_number: self.split.condition,
+            condition_number: crate::linalg::split::condition_number(&self.split.t),
             block_residual: self.block_residual,
             poles: self.poles.clone(),
             internal_names,

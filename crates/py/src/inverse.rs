@@ -224,6 +224,19 @@ impl PyStableInverse {
         })
     }
 
+    /// `u_d` alone at each time (any time: outside the window, the tails), with the GIL
+    /// released: the inputs' affine map for a linear plant solved in closed form.
+    fn inputs<'py>(
+        &self,
+        py: Python<'py>,
+        t: PyReadonlyArray1<'py, f64>,
+    ) -> Result<Bound<'py, PyArray1<f64>>> {
+        let times: Vec<f64> = t.as_array().to_vec();
+        let inner = self.inner.clone();
+        let u = py.detach(move || inner.inputs_at(&times))?;
+        Ok(u.into_pyarray(py))
+    }
+
     /// The desired state at each time (any time: outside the window, the tails).
     fn evaluate<'py>(
         &self,

@@ -123,7 +123,10 @@ where
     pub modal: OMatrix<f64, D, D>,
     /// Dimension of the stable subspace (`z1`).
     pub n_stable: usize,
-    /// 2-norm condition number of `T`.
+    /// The condition number of `T`: the 2-norm one, or, for an eigenvector basis whose
+    /// Frobenius bound `||T||_F ||T^-1||_F` (at least the 2-norm one, at most `n` times it)
+    /// is below [`MODAL_CONDITION`], that bound (no singular value decomposition is needed
+    /// to accept such a basis). Reports take the 2-norm one ([`condition_number`]).
     pub condition: f64,
     /// The sizes of the diagonal blocks of [`modal`](Self::modal), in order: 1 per real
     /// eigenvalue and 2 per complex pair in the real modal form; one block per side (its
@@ -291,6 +294,25 @@ where
         // The eigenvector basis unless the eigenvalues cluster or it is ill conditioned (a
         // cluster that the gap test misses: several zeros at the origin, where the spectral
         // radius is the cluster's own spread).
+        // The Frobenius bound ||T||_F ||T^-1||_F >= cond_2(T) (the columns have unit norm, so
+        // ||T||_F = sqrt(n)) decides without a singular value decomposition when it is below
+        // MODAL_CONDITION; only a basis near the limit pays for the exact 2-norm one.
+        if !clustered {
+            if let Some(t_inv) = t.clone().try_inverse() {
+                let bound = t.norm() * t_inv.norm();
+                if bound <= MODAL_CONDITION {
+                    return Ok(Self::with_inverse(
+                        a,
+                        t,
+                        t_inv,
+                        bound,
+                        eigenvalues,
+                        n_stable,
+                        sizes,
+                    ));
+                }
+            }
+        }
         let condition = condition_number(&t);
         // (A NaN condition counts as ill conditioned.)
         if clustered || condition.is_nan() || condition > MODAL_CONDITION {
@@ -299,6 +321,28 @@ where
             return Self::from_basis(a, t, condition, eigenvalues, n_stable, sizes);
         }
         Self::from_basis(a, t, condition, eigenvalues, n_stable, sizes)
+    }
+
+    /// The split with the basis `t` and its inverse.
+    fn with_inverse(
+        a: &OMatrix<f64, D, D>,
+        t: OMatrix<f64, D, D>,
+        t_inv: OMatrix<f64, D, D>,
+        condition: f64,
+        eigenvalues: Vec<Eigenvalue>,
+        n_stable: usize,
+        blocks: Vec<usize>,
+    ) -> Self {
+        let modal = &t_inv * a * &t;
+        Self {
+            eigenvalues,
+            t,
+            t_inv,
+            modal,
+            n_stable,
+            condition,
+            blocks,
+        }
     }
 
     /// The split with the basis `t` (stable columns first) of the given block structure.
@@ -314,16 +358,15 @@ where
             Some(inv) if condition.is_finite() && condition < 1e14 => inv,
             _ => return Err(SplitError::Defective { condition }),
         };
-        let modal = &t_inv * a * &t;
-        Ok(Self {
-            eigenvalues,
+        Ok(Self::with_inverse(
+            a,
             t,
             t_inv,
-            modal,
-            n_stable,
             condition,
+            eigenvalues,
+            n_stable,
             blocks,
-        })
+        ))
     }
 
     /// The block sizes of the stable side (a prefix of [`blocks`](Self::blocks)).

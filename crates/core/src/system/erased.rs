@@ -403,6 +403,12 @@ pub trait DynInverse: Debug + Send + Sync + 'static {
     fn u_max(&self) -> Result<f64, InversionError>;
     /// Keep `u_max` computed by a caller's pass over the check grid.
     fn keep_u_max(&self, u_max: f64);
+    /// `u_d` alone at `times` ([`StableInverse::inputs_at`]: any order, any time; sorted
+    /// times inside the window of a linear plant solved in closed form skip the states).
+    ///
+    /// # Errors
+    /// As [`StableInverse::inputs_at`] ([`InversionError::InvalidTime`] for a NaN time).
+    fn inputs_at(&self, times: &[f64]) -> Result<Vec<f64>, InversionError>;
     /// The split's `T` (columns: stable basis, then unstable basis) and the number of stable
     /// coordinates.
     fn split(&self) -> (DMatrix<f64>, usize);
@@ -455,6 +461,9 @@ where
     }
     fn keep_u_max(&self, u_max: f64) {
         StableInverse::keep_u_max(self, u_max);
+    }
+    fn inputs_at(&self, times: &[f64]) -> Result<Vec<f64>, InversionError> {
+        StableInverse::inputs_at(self, times)
     }
     fn split(&self) -> (DMatrix<f64>, usize) {
         let t = &self.t_matrix;

@@ -235,8 +235,12 @@ impl LinearNormalForm {
         } else {
             (-self.q.clone(), &self.r_xi * &xi + &self.b_top * top)
         };
+        // A zero at rest to rounding (s = -2e-170 on a plant whose scale is 1e-154) leaves Q
+        // invertible in floating point, with an equilibrium that overflows: refused as what
+        // it is, never carried into the inverse as inf and NaN.
         q.lu()
             .solve(&rhs)
+            .filter(|eta| eta.iter().all(|v| v.is_finite()))
             .ok_or(LinearError::ZeroAtRest { discrete })
     }
 

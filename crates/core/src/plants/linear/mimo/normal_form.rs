@@ -239,6 +239,10 @@ impl MimoNormalForm {
         } else {
             -self.q.clone()
         };
-        q.lu().solve(&f).ok_or(LinearError::ZeroAtRest { discrete })
+        // (A zero at rest to rounding: an equilibrium that overflows is refused, as SISO.)
+        q.lu()
+            .solve(&f)
+            .filter(|eta| eta.iter().all(|v| v.is_finite()))
+            .ok_or(LinearError::ZeroAtRest { discrete })
     }
 }
