@@ -360,8 +360,8 @@ class StableInverse(LazySamples):
     def inputs(self, t: ArrayOrFloat) -> Any:
         """The nominal input ``u_d`` alone at any time(s): what :meth:`evaluate` gives as
         ``u_d``, without the states. For a linear plant solved in closed form, sorted times
-        inside the window are read off the input's affine map (a few multiply-adds per zero
-        and time), the fastest way to sample a long feedforward.
+        inside the window may be read off the input's affine map (a few multiply-adds per zero
+        and time), used only where it agrees with the general evaluation at nine checked times.
 
         Parameters
         ----------
@@ -382,7 +382,7 @@ class StableInverse(LazySamples):
         --------
         >>> import numpy as np, stinv
         >>> g = stinv.LinearSystem.from_tf([-1.0, 1.0], [1.0, 6.0, 11.0, 6.0])
-        >>> r = stinv.stable_inverse(g, ("septic", 1.0, 2.0, 0.0, 1.0))
+        >>> r = stinv.stable_inverse(g, stinv.SepticTrajectory(1.0, 2.0, start=0.0, height=1.0))
         >>> t = np.linspace(-5.0, 8.0, 13001)
         >>> bool(np.allclose(r.inputs(t), r.evaluate(t).u_d, rtol=0.0, atol=1e-12))
         True

@@ -549,23 +549,53 @@ where
 
     /// `u_d` alone at the given times (any order, any time): the `u` of
     /// [`points_at`](Self::points_at), to rounding. For a linear plant solved in closed form,
-    /// times sorted inside the window are read off the input's affine map without building
+    /// the sorted times inside the window are read off the input's affine map without building
     /// states (the reference's jet and a few multiply-adds per zero and time on a uniform
-    /// grid); any other case evaluates each point.
+    /// grid), the ones before and after it from the tails; any other case evaluates each point
+    /// (keeping only its input).
     ///
     /// # Errors
     /// As [`eval`](Self::eval).
     pub fn inputs_at(&self, times: &[f64]) -> Result<Vec<f64>, InversionError> {
-        let inside = times.windows(2).all(|w| w[0] <= w[1])
-            && times
-                .iter()
-                .all(|t| (self.t_start..=self.t_end).contains(t));
-        if inside {
-            if let Some(u) = self.linear_inputs(times)? {
-                return Ok(u);
+        let mut hint = EvalHint::default();
+        let mut input = |t: f64| {
+            if t.is_nan() {
+                Err(InversionError::InvalidTime { t })
+            } else {
+                Ok(self.eval_hint(t, &mut hint)?.u)
+            }
+        };
+        // (A NaN compares false: such times are not sorted, and are refused below.)
+        if times.windows(2).all(|w| w[0] <= w[1]) {
+            let first = times.partition_point(|t| *t < self.t_start);
+            let end = times.partition_point(|t| *t <= self.t_end);
+            if end > first {
+                let window = &times[first..end];
+                // The affine map steps free responses along the grid; checked against the
+                // general evaluation at nine of its times, and left for it if they disagree
+                // beyond rounding (never a faster wrong number).
+                let checked = self.linear_inputs(window)?.filter(|inside| {
+                    let peak = inside.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                    (0..=8).all(|j| {
+                        let k = j * (window.len() - 1) / 8;
+                        self.eval(window[k])
+                            .is_ok_and(|p| (p.u - inside[k]).abs() <= 1e-11 * peak)
+                    })
+                });
+                if let Some(inside) = checked {
+                    let mut out = Vec::with_capacity(times.len());
+                    for &t in &times[..first] {
+                        out.push(input(t)?);
+                    }
+                    out.extend(inside);
+                    for &t in &times[end..] {
+                        out.push(input(t)?);
+                    }
+                    return Ok(out);
+                }
             }
         }
-        Ok(self.points_at(times)?.into_iter().map(|p| p.u).collect())
+        times.iter().map(|&t| input(t)).collect()
     }
 
     /// The desired points on the round grid `k dt` covering the window `[t_start, t_end]`
