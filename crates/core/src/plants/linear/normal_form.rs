@@ -62,7 +62,13 @@ impl LinearNormalForm {
         // Everything is computed on the balanced model x = diag(d) x~ (exact power-of-two
         // scaling), then T is mapped back: T = T~ diag(d)^-1, T^-1 = diag(d) T~^-1.
         let (bal, d) = ss.balanced();
-        let mut nf = Self::balanced(&bal)?;
+        Self::mapped_back(&bal, &d)
+    }
+
+    /// The normal form of the balanced model `bal` (`x = diag(d) x~`), with `T` mapped back
+    /// to the plant's coordinates.
+    fn mapped_back(bal: &StateSpace, d: &DVector<f64>) -> Result<Self, LinearError> {
+        let mut nf = Self::balanced(bal)?;
         for j in 0..d.len() {
             nf.t.column_mut(j).unscale_mut(d[j]);
             nf.t_inv.row_mut(j).scale_mut(d[j]);
@@ -82,19 +88,17 @@ impl LinearNormalForm {
     /// # Errors
     /// As [`LinearNormalForm::new`].
     pub fn continuous(ss: &StateSpace) -> Result<Self, LinearError> {
-        let mut nf = Self::new(ss)?;
+        let (bal, d) = ss.balanced();
+        let mut nf = Self::mapped_back(&bal, &d)?;
         if nf.r == 0 || nf.m() == 0 {
             return Ok(nf);
         }
-        let Some(e) = (-nf.q.clone()).lu().solve(&nf.r_xi.column(0).into_owned()) else {
+        // e = eta* at y = 1 (for r >= 1: -Q^-1 R_1).
+        let Ok(e) = nf.equilibrium(1.0, false) else {
             return Ok(nf);
         };
-        if !e.iter().all(|v| v.is_finite()) {
-            return Ok(nf);
-        }
         // 1 / G(0) from the balanced model (exact LU pivots: a companion or modal form's
         // rigid body makes A exactly singular): 0 when G(0) is infinite.
-        let (bal, _) = ss.balanced();
         let inverse_gain = match bal.a().clone().lu().solve(bal.b()) {
             Some(x) => {
                 let g0 = bal.d() - bal.c().dot(&x);
