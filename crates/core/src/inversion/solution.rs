@@ -13,6 +13,12 @@ use crate::integrate::DenseSolution;
 use crate::reference::Reference;
 use crate::system::{Jet, NormalForm, SystemError};
 
+/// How many roundings of the closed form (the scale `StableInverse::linear_inputs` returns)
+/// the affine input map may differ from the general evaluation by: the map steps each free
+/// response up to eight times between direct evaluations, the general evaluation sums the same
+/// terms in another order.
+const MAP_ROUNDINGS: f64 = 32.0;
+
 /// One half of the split solution (`z1` or `z2`): the dense output of a sweep, zero outside its
 /// span (step 1 of the paper: `z1^0 = 0`).
 #[derive(Debug, Clone)]
@@ -374,7 +380,7 @@ where
             return Ok(u);
         }
         let grid = named_grid(self.t_start, self.t_end, self.check_dt, "check_dt")?;
-        if let Some(u) = self.linear_inputs(&grid)? {
+        if let Some((u, _)) = self.linear_inputs(&grid)? {
             let u_max = u.iter().fold(0.0f64, |m, v| m.max(v.abs()));
             return Ok(*self.u_max.get_or_init(|| u_max));
         }
@@ -389,8 +395,10 @@ where
     /// `u_d` at the sorted `times` inside the window without the states, for a solution in
     /// closed form ([`HalfDense::Exact`]) of a system whose input is affine in the internal
     /// state and the jet (a linear plant): `u = u0 + k_w . w + k_j . jet`, the coefficients read
-    /// off the system at unit vectors and checked at one more point; `None` otherwise.
-    fn linear_inputs(&self, times: &[f64]) -> Result<Option<Vec<f64>>, InversionError> {
+    /// off the system at unit vectors and checked at one more point; `None` otherwise. With the
+    /// inputs, the scale of their rounding: the closed form's (`Polynomial::rounding`) and the jet
+    /// terms', `eps (|u0 + k_w . w0| + max_t sum_m |k_m y^(m)(t)|)`.
+    fn linear_inputs(&self, times: &[f64]) -> Result<Option<(Vec<f64>, f64)>, InversionError> {
         let HalfDense::Exact(exact) = &self.stable.dense else {
             return Ok(None);
         };
@@ -447,16 +455,19 @@ where
         let constant = u00 + (0..nw).map(|i| k_w[i] * self.w0[i]).sum::<f64>();
         let mut out = Vec::with_capacity(times.len());
         exact.dot_at(&k_z, times, &mut out);
+        let mut jet_scale = 0.0f64;
         for (u, &t) in out.iter_mut().zip(times) {
             let jet = self.reference.jet(t, order);
-            *u += constant
-                + k_j
-                    .iter()
-                    .zip(jet.as_slice())
-                    .map(|(a, b)| a * b)
-                    .sum::<f64>();
+            let (mut sum, mut size) = (0.0, 0.0);
+            for (a, b) in k_j.iter().zip(jet.as_slice()) {
+                sum += a * b;
+                size += (a * b).abs();
+            }
+            jet_scale = jet_scale.max(size);
+            *u += constant + sum;
         }
-        Ok(Some(out))
+        let rounding = exact.rounding(&k_z) + f64::EPSILON * (constant.abs() + jet_scale);
+        Ok(Some((out, rounding)))
     }
 
     /// Keep `u_max`, the maximum of `|u_d|` over the check grid sampled by [`points`](Self::points)
@@ -573,16 +584,17 @@ where
                 let window = &times[first..end];
                 // The affine map steps free responses along the grid; checked against the
                 // general evaluation at nine of its times, and left for it if they disagree
-                // beyond rounding (never a faster wrong number).
-                let checked = self.linear_inputs(window)?.filter(|inside| {
+                // beyond the rounding both carry (never a faster wrong number).
+                let checked = self.linear_inputs(window)?.filter(|(inside, rounding)| {
                     let peak = inside.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                    let tol = 1e-11 * peak + MAP_ROUNDINGS * rounding;
                     (0..=8).all(|j| {
                         let k = j * (window.len() - 1) / 8;
                         self.eval(window[k])
-                            .is_ok_and(|p| (p.u - inside[k]).abs() <= 1e-11 * peak)
+                            .is_ok_and(|p| (p.u - inside[k]).abs() <= tol)
                     })
                 });
-                if let Some(inside) = checked {
+                if let Some((inside, _)) = checked {
                     let mut out = Vec::with_capacity(times.len());
                     for &t in &times[..first] {
                         out.push(input(t)?);

@@ -957,36 +957,56 @@ fn an_integrating_discrete_plant_compares_honestly() {
 }
 
 /// `inputs_at` (the closed form's affine input map for sorted times inside the window, the
-/// general evaluation otherwise) against `u` of `points_at` and against the partial fractions:
-/// the same inputs on a uniform grid, at unsorted times and outside the window.
+/// general evaluation otherwise) against `u` of `points_at` and against the partial fractions,
+/// on a uniform grid over `[-5, 8]` that runs through the tails and the move, at unsorted
+/// times and outside the window. A zero fast against the move (`s = 10`: no cancellation in
+/// the particular solution) gives the points' inputs to rounding; a zero at `s = 1` (the
+/// particular solution's terms about `1e5` times the solution) gives inputs as close to the
+/// truth as the points'. Either way the map was taken: its inputs differ from the points' in
+/// the last bits.
 #[test]
 fn inputs_alone_match_the_points_and_the_truth() {
     let den = from_roots(&[-1.0, -2.0, -3.0]);
-    let plant = LinearPlant::from_tf(&[-1.0, 1.0], &hi_first(&den)).unwrap();
     let (traj, y) = septic_reference();
     let opts = InversionOptions {
         window: Some([-5.0, 8.0]),
         ..InversionOptions::default()
     };
-    let inv = invert(&plant, &traj, &opts, &mut NoObserver).unwrap();
     let grid: Vec<f64> = (0..=13_000).map(|k| -5.0 + k as f64 * 1e-3).collect();
-    let fast = inv.inputs_at(&grid).unwrap();
-    let points = inv.points_at(&grid).unwrap();
-    let mut worst = 0.0f64;
-    let mut worst_truth = 0.0f64;
-    for ((u, p), &t) in fast.iter().zip(&points).zip(&grid) {
-        worst = worst.max((u - p.u).abs());
-        worst_truth = worst_truth.max((u - truth(-1.0, &[1.0], &den, &y, t)).abs());
+    for zero in [10.0, 1.0] {
+        let plant = LinearPlant::from_tf(&[-1.0, zero], &hi_first(&den)).unwrap();
+        let inv = invert(&plant, &traj, &opts, &mut NoObserver).unwrap();
+        let fast = inv.inputs_at(&grid).unwrap();
+        let points = inv.points_at(&grid).unwrap();
+        let peak = points.iter().fold(0.0f64, |m, p| m.max(p.u.abs()));
+        let (mut apart, mut fast_truth, mut points_truth) = (0.0f64, 0.0f64, 0.0f64);
+        for ((u, p), &t) in fast.iter().zip(&points).zip(&grid) {
+            let exact = truth(-1.0, &[zero], &den, &y, t);
+            apart = apart.max((u - p.u).abs());
+            fast_truth = fast_truth.max((u - exact).abs());
+            points_truth = points_truth.max((p.u - exact).abs());
+        }
+        assert!(apart > 0.0, "zero {zero}: the general path was taken");
+        assert!(
+            fast_truth <= 1e-9 * peak,
+            "zero {zero}: inputs_at against the truth: {fast_truth:e} of a peak {peak}"
+        );
+        if zero == 10.0 {
+            assert!(
+                apart <= 1e-13 * peak,
+                "zero {zero}: inputs_at against points_at: {apart:e} of a peak {peak}"
+            );
+        } else {
+            assert!(
+                fast_truth <= 3.0 * points_truth,
+                "zero {zero}: inputs_at {fast_truth:e} from the truth, points_at {points_truth:e}"
+            );
+        }
+        let odd = [7.5, -9.0, 1.5, 12.0, 1.2];
+        let slow = inv.inputs_at(&odd).unwrap();
+        for (u, &t) in slow.iter().zip(&odd) {
+            assert_eq!(u.to_bits(), inv.eval(t).unwrap().u.to_bits(), "t = {t}");
+        }
+        assert!(inv.inputs_at(&[1.0, f64::NAN]).is_err());
     }
-    assert!(worst < 1e-12, "inputs_at against points_at: {worst:e}");
-    assert!(
-        worst_truth < 1e-8,
-        "inputs_at against the truth: {worst_truth:e}"
-    );
-    let odd = [7.5, -9.0, 1.5, 12.0, 1.2];
-    let slow = inv.inputs_at(&odd).unwrap();
-    for (u, &t) in slow.iter().zip(&odd) {
-        assert_eq!(u.to_bits(), inv.eval(t).unwrap().u.to_bits(), "t = {t}");
-    }
-    assert!(inv.inputs_at(&[1.0, f64::NAN]).is_err());
 }

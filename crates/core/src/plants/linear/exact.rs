@@ -22,13 +22,20 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::modal::{exp_apply, same_step, BlockMat, Modal};
+use super::modal::{exp_apply, BlockMat, Modal};
 
 /// The largest growth of rounding a closed-form solution may have: a partial sum of the
 /// particular solution `1e6` times a coordinate's size costs about `1e6 eps = 2e-10` of it
 /// (a zero at `+1` under a septic over 1 s: terms `y^(7) / s^8` about `1e5` times the
 /// solution).
 pub(crate) const MAX_CANCELLATION: f64 = 1e6;
+
+/// [`Polynomial::dot_at`] computes the free responses directly every this many steps (the
+/// stepped ones carry up to this many roundings of the exponential).
+const ANCHOR_EVERY: usize = 8;
+
+/// The number of distinct steps [`Polynomial::dot_at`] keeps the exponentials of.
+const STEP_CACHE: usize = 4;
 
 /// The highest polynomial degree of a piece taken in closed form (the forcing's derivatives up
 /// to this order are read from the reference's jets).
@@ -63,6 +70,9 @@ pub(crate) struct Polynomial {
     offset: DVector<f64>,
     /// The largest `|z_i - offset_i|` at the points and edges.
     peak: Vec<f64>,
+    /// The scale of `z_i`'s rounding: the larger of its largest partial sum of the particular
+    /// solution (which the free response cancels) and its size.
+    magnitude: Vec<f64>,
 }
 
 impl Polynomial {
@@ -182,6 +192,7 @@ impl Polynomial {
             free_end: DVector::zeros(ns),
             offset,
             peak: vec![0.0; nz],
+            magnitude: vec![0.0; nz],
         };
         // Stable: forward from rest at t0.
         let mut zp = DVector::zeros(nz);
@@ -260,9 +271,22 @@ impl Polynomial {
             if partial[i] > MAX_CANCELLATION * scale && partial[i] > 0.0 {
                 return None;
             }
+            out.magnitude[i] = partial[i].max(scale);
         }
         out.peak = peak;
         Some(out)
+    }
+
+    /// The rounding any evaluation of `k . z` carries, `eps sum_i |k_i| magnitude_i`: the
+    /// particular solution's partial sums cancel against the free response (a zero at `+1`
+    /// under a septic over 1 s: about `1e5` times the solution), so two evaluations of the same
+    /// closed form by different operations agree to a small multiple of this, not to `eps`.
+    pub(crate) fn rounding(&self, k: &DVector<f64>) -> f64 {
+        f64::EPSILON
+            * k.iter()
+                .zip(&self.magnitude)
+                .map(|(a, m)| a.abs() * m)
+                .sum::<f64>()
     }
 
     /// The number of polynomial pieces.
@@ -283,8 +307,15 @@ impl Polynomial {
 
     /// `k . (z(t) - offset)` at the sorted times `times`, appended to `out`: the particular
     /// solution's part as one scalar polynomial per piece, the free responses stepped from
-    /// time to time by the exponentials of the step (kept while the step repeats, as on a
-    /// uniform grid), so that a time costs `O(n)`.
+    /// time to time by the exponentials of the step, so that a time costs `O(n)`.
+    ///
+    /// A step's exponentials are kept per exact step ([`STEP_CACHE`] of them: a uniform grid's
+    /// steps take a few values that differ by rounding, and a step off by `8 eps |t|` would
+    /// drift the time by that much per step). Stepping compounds the exponential's rounding,
+    /// which the particular solution's cancellation magnifies (`N eps` of a free response
+    /// `1e5` times the solution after `N` steps), so the free responses are computed directly
+    /// again every [`ANCHOR_EVERY`] steps: the result then carries a few times the rounding
+    /// of a direct evaluation ([`rounding`](Self::rounding)), whatever the number of times.
     pub(crate) fn dot_at(&self, k: &DVector<f64>, times: &[f64], out: &mut Vec<f64>) {
         let ns = self.modal.ls.nrows();
         let nu = self.modal.lu.nrows();
@@ -314,7 +345,9 @@ impl Polynomial {
         let mut tmp_u = DVector::zeros(nu);
         // The segment (0: before t0, 1 + j: piece j, pieces + 1: after tf) and time of hs, hu.
         let mut last: Option<(usize, f64)> = None;
-        let mut step: Option<(u64, BlockMat, BlockMat)> = None;
+        let mut steps: Vec<(u64, BlockMat, BlockMat)> = Vec::with_capacity(STEP_CACHE);
+        let mut next_slot = 0;
+        let mut since_anchor = 0;
         let mut hint = 0;
         for &t in times {
             let seg = if t <= t0 {
@@ -326,25 +359,38 @@ impl Polynomial {
             };
             let h = last.map(|(s, prev)| (s, t - prev));
             match h {
-                Some((s, h)) if s == seg && h >= 0.0 => {
-                    let scale = t.abs().max((t - h).abs());
-                    let fresh = !matches!(&step, Some((bits, _, _)) if same_step(*bits, h, scale));
-                    if fresh {
-                        step = Some((
-                            h.to_bits(),
-                            BlockMat::exp(ls, bs, 1.0, h),
-                            BlockMat::exp(lu, bu, 1.0, h),
-                        ));
-                    }
-                    if let Some((_, es, eu)) = &step {
-                        tmp_s.copy_from(&hs);
-                        es.apply(bs, &tmp_s, &mut hs, 0.0);
-                        tmp_u.copy_from(&hu);
-                        eu.apply(bu, &tmp_u, &mut hu, 0.0);
-                    }
+                Some((s, h)) if s == seg && h >= 0.0 && since_anchor < ANCHOR_EVERY => {
+                    let bits = h.to_bits();
+                    let i = match steps.iter().position(|(b, _, _)| *b == bits) {
+                        Some(i) => i,
+                        None => {
+                            let entry = (
+                                bits,
+                                BlockMat::exp(ls, bs, 1.0, h),
+                                BlockMat::exp(lu, bu, 1.0, h),
+                            );
+                            if steps.len() < STEP_CACHE {
+                                steps.push(entry);
+                                steps.len() - 1
+                            } else {
+                                let i = next_slot;
+                                steps[i] = entry;
+                                next_slot = (next_slot + 1) % STEP_CACHE;
+                                i
+                            }
+                        }
+                    };
+                    let (_, es, eu) = &steps[i];
+                    tmp_s.copy_from(&hs);
+                    es.apply(bs, &tmp_s, &mut hs, 0.0);
+                    tmp_u.copy_from(&hu);
+                    eu.apply(bu, &tmp_u, &mut hu, 0.0);
+                    since_anchor += 1;
                 }
                 _ => {
-                    // A new segment (or times out of order): the free responses directly.
+                    since_anchor = 0;
+                    // A new segment, times out of order or an anchor: the free responses
+                    // directly.
                     if seg == 0 {
                         hs.fill(0.0);
                         exp_apply(lu, bu, t - t0, du0.as_slice(), hu.as_mut_slice(), 0.0);
@@ -675,5 +721,61 @@ mod tests {
             DVector::zeros(1),
         );
         assert!(none.is_none());
+    }
+
+    /// The grid evaluation does not drift over many steps where the free response cancels
+    /// the particular solution: an unstable zero at `+1` forced by the septic
+    /// `35 s^4 - 84 s^5 + 70 s^6 - 20 s^7` (`s = t - 1`) on `[1, 2]`, whose particular
+    /// solution is about `1e5` times the solution. Stepping `e^h` 100,000 times compounds its
+    /// rounding (about `1e5 eps` of the free response, `1e-6` of the solution, as measured with
+    /// the old stepping); the grid evaluation stays
+    /// within a few roundings ([`Polynomial::rounding`]) of the direct one at every time, on a
+    /// grid whose steps differ in their last bits.
+    #[test]
+    fn the_grid_evaluation_does_not_drift() {
+        let q = DMatrix::from_row_slice(1, 1, &[1.0]);
+        let modal = Modal::new(&q, 1e-12).unwrap();
+        let input = DMatrix::from_row_slice(1, 1, &[1.0]);
+        let c = [0.0, 0.0, 0.0, 0.0, 35.0, -84.0, 70.0, -20.0];
+        let derivs = |t: f64, out: &mut [DVector<f64>]| {
+            let s = t - 1.0;
+            for (d, o) in out.iter_mut().enumerate() {
+                let mut v = 0.0;
+                for (i, ci) in c.iter().enumerate().skip(d) {
+                    let fall: f64 = (i - d + 1..=i).map(|x| x as f64).product();
+                    v += ci * fall * s.powi((i - d) as i32);
+                }
+                o[0] = v;
+            }
+        };
+        let exact = Polynomial::new(
+            &modal,
+            &input,
+            vec![1.0, 2.0],
+            7,
+            &derivs,
+            &DVector::zeros(1),
+            &DVector::from_element(1, 1.0),
+            DVector::zeros(1),
+        )
+        .expect("the cancellation is below MAX_CANCELLATION");
+        let k = DVector::from_element(1, 1.0);
+        let rounding = exact.rounding(&k);
+        assert!(
+            rounding > 1e4 * f64::EPSILON,
+            "the case cancels: {rounding:e}"
+        );
+        let grid: Vec<f64> = (0..=150_000).map(|i| 0.5 + i as f64 * 1e-5).collect();
+        let mut dots = Vec::new();
+        exact.dot_at(&k, &grid, &mut dots);
+        let (mut z, mut hint, mut worst) = (DVector::zeros(1), 0, 0.0f64);
+        for (&t, d) in grid.iter().zip(&dots) {
+            exact.at(t, &mut hint, &mut z);
+            worst = worst.max((z[0] - d).abs());
+        }
+        assert!(
+            worst <= 16.0 * rounding,
+            "grid against direct: {worst:e}, rounding {rounding:e}"
+        );
     }
 }
