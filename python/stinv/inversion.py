@@ -361,7 +361,10 @@ class StableInverse(LazySamples):
         """The nominal input ``u_d`` alone at any time(s): what :meth:`evaluate` gives as
         ``u_d``, without the states. For a linear plant solved in closed form, sorted times
         inside the window may be read off the input's affine map (a few multiply-adds per zero
-        and time), used only where it agrees with the general evaluation at nine checked times.
+        and time), used only where it agrees with the general evaluation at nine checked times
+        to the rounding both carry: they are different sums of the same terms, which for a
+        zero slow against the move cancel (the example's zero at ``s = 1`` under a septic over
+        1 s: about ``3e-10`` of the peak apart, each as close to the exact inverse).
 
         Parameters
         ----------
@@ -384,7 +387,7 @@ class StableInverse(LazySamples):
         >>> g = stinv.LinearSystem.from_tf([-1.0, 1.0], [1.0, 6.0, 11.0, 6.0])
         >>> r = stinv.stable_inverse(g, stinv.SepticTrajectory(1.0, 2.0, start=0.0, height=1.0))
         >>> t = np.linspace(-5.0, 8.0, 13001)
-        >>> bool(np.allclose(r.inputs(t), r.evaluate(t).u_d, rtol=0.0, atol=1e-12))
+        >>> bool(np.allclose(r.inputs(t), r.evaluate(t).u_d, rtol=0.0, atol=1e-8))
         True
         >>> round(float(r.inputs(20.0)), 12)  # at rest after the move: y / G(0) = 6
         6.0

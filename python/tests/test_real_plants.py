@@ -54,13 +54,20 @@ def test_mass_with_a_right_half_plane_zero_is_exact_and_rests_at_zero():
 def test_inputs_alone_match_the_truth_and_the_states_path():
     # inputs(t): u_d without the states (the closed form's affine map on sorted times inside
     # the window), against the partial fractions in extended precision and against evaluate.
+    # The zero at s = 1 under a septic over 1 s makes the closed form's particular solution
+    # about 1e5 times the solution, so the two paths (different sums of the same terms) agree
+    # to that cancellation's rounding, about 3e-10 of the peak, and both are that close to the
+    # truth.
     num, den = [-1.0, 1.0], [1.0, 6.0, 11.0, 6.0]
     inv = stinv.stable_inverse(stinv.LinearSystem.from_tf(num, den), stinv.SepticTrajectory(1.0, 2.0, start=0.0, height=1.0))
     t = np.linspace(-5.0, 8.0, 1301)
     u = inv.inputs(t)
+    u_states = np.asarray(inv.evaluate(t).u_d)
     truth = np.array(lti_truth.continuous(num, den, lti_truth.septic(1.0, 2.0, 1.0), list(t[::13])))
-    assert np.max(np.abs(u[::13] - truth)) < 1e-8 * np.max(np.abs(truth))
-    assert np.max(np.abs(u - inv.evaluate(t).u_d)) < 1e-12 * np.max(np.abs(truth))
+    peak = np.max(np.abs(truth))
+    assert np.max(np.abs(u[::13] - truth)) < 1e-9 * peak
+    assert np.max(np.abs(u_states[::13] - truth)) < 1e-9 * peak
+    assert np.max(np.abs(u - u_states)) < 1e-9 * peak
     # Any shape, any order; a scalar gives a float; the rest after the move is 1 / G(0) = 6.
     grid = t[::-7][:30].reshape(5, 6)
     assert inv.inputs(grid).shape == (5, 6)
@@ -102,6 +109,51 @@ def test_sampled_rigid_body_at_10_khz_inverts_to_1e8():
     y = [float(traj(j * dt)) for j in range(0, 400)]
     truth = np.array(lti_truth.discrete(list(numd), list(dend), y, list(k)))
     assert np.max(np.abs(u - truth)) / np.max(np.abs(truth)) < 1e-8, zeros
+
+
+def _simulate_exactly(system, u, k, traj, dt):
+    """The largest ``|y[k] - y_d(k dt)|`` of the model's own matrices driven by ``u`` from rest,
+    in 40-digit arithmetic (independent of stinv's algebra: only its stored model)."""
+    import mpmath as mp
+
+    with mp.workdps(40):
+        a = mp.matrix(np.asarray(system.A).tolist())
+        b = mp.matrix(np.ravel(system.B).tolist())
+        c = mp.matrix([np.ravel(system.C).tolist()])
+        d = mp.mpf(float(np.ravel(system.D)[0]))
+        x = mp.matrix(len(np.ravel(system.B)), 1)
+        worst = 0.0
+        for kk, uk in zip(k, u):
+            y = (c * x)[0] + d * uk
+            worst = max(worst, float(abs(y - mp.mpf(float(traj(kk * dt))))))
+            x = a * x + b * mp.mpf(float(uk))
+        return worst
+
+
+@pytest.mark.parametrize("route", ["discretize", "scipy state space"])
+@pytest.mark.parametrize("dt", [2e-4, 1e-4])
+def test_sampled_stage_given_as_a_state_space_model_tracks_and_rests_at_zero(route, dt):
+    # Issue 22's 27 kg / 700 Hz double mass with a Padé delay, sampled at 5 and 10 kHz as a
+    # state-space model (stinv's own discretize, or scipy's ZOH of tf2ss): g = C B is about
+    # 1e-12 and the zero dynamics' matrix spans fifteen decades. Its inverse fed through the
+    # same matrices in 40-digit arithmetic gives y_d to 1e-9 of the 1 mm move out to 0.12 s,
+    # and the rest input is that of a double integrator, 0. (It missed by 6.8e-8 at the end
+    # of the move at 10 kHz and drifted after it, a rest input of 3e-8 N at 5 kHz, before the
+    # discrete normal form balanced its internal coordinates and was anchored at rest.)
+    num, den = double_mass(13.5, 13.5, 700.0, 0.01, 2e-4)
+    if route == "discretize":
+        system = stinv.LinearSystem.from_tf(list(num), list(den)).discretize(dt)
+    else:
+        a, b, c, d = signal.tf2ss(num, den)
+        ad, bd, cd, dd, _ = signal.cont2discrete((a, b, c, d), dt, method="zoh")
+        system = stinv.LinearSystem(ad, np.ravel(bd), np.ravel(cd), float(np.ravel(dd)[0]), dt)
+    traj = stinv.SepticTrajectory(0.01, 0.06, start=0.0, height=1e-3)
+    inv = stinv.stable_inverse(system, traj)
+    k = np.arange(int(round(-0.01 / dt)), int(round(0.12 / dt)))
+    u = np.asarray(inv.inputs_at(k))
+    assert _simulate_exactly(system, u, k, traj, dt) < 1e-9 * 1e-3
+    late = float(inv.inputs_at(np.array([10**6]))[0])
+    assert abs(late) <= 1e-12 * np.max(np.abs(u)), late
 
 
 def test_discrete_double_integrator_is_exact_and_settles():

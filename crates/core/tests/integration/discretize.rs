@@ -150,3 +150,72 @@ fn bad_sample_times_are_errors_naming_dt() {
     assert_eq!(e, LinearError::DiscretizationOverflow { dt: 1e4 });
     assert!(e.to_string().contains("dt = 10000"), "{e}");
 }
+
+/// `prod` of polynomials, highest power first.
+fn poly_mul(a: &[f64], b: &[f64]) -> Vec<f64> {
+    let mut out = vec![0.0; a.len() + b.len() - 1];
+    for (i, x) in a.iter().enumerate() {
+        for (j, y) in b.iter().enumerate() {
+            out[i + j] += x * y;
+        }
+    }
+    out
+}
+
+/// Issue 22's plants sampled fast from their raw SI coefficients: the 27 kg / 700 Hz double
+/// mass with a first-order Pade delay of 0.2 ms, and the 20 kg rigid body with its
+/// non-collocated 700 Hz mode, each through `discretize` at 5 and 10 kHz (a sampled relative
+/// degree 4 or 2: `g = C B` about `1e-12`, zeros down to `-5.65` and up to `+2.7`). The truth is
+/// the definition of the inverse: its inputs fed through the same sampled model from rest give
+/// `y_d` at every sample, here out to 0.2 s (twice the move's span after it: an integrating
+/// plant turns a rest-input offset into a drift), and the rest input is that of a double
+/// integrator, 0. Before the internal coordinates were balanced and anchored at rest, the
+/// double mass at 10 kHz missed `y_d` by 6.8e-8 of a 1 mm move at its end and drifted (a rest
+/// input of 2.98e-8 N at 5 kHz).
+#[test]
+fn sampled_stages_track_their_own_model_and_rest_at_zero() {
+    let stage = |m1: f64, m2: f64, delay: Option<f64>| {
+        let k = (2.0 * std::f64::consts::PI * 700.0).powi(2) * m1 * m2 / (m1 + m2);
+        let c = 2.0 * 0.01 * (k * m1 * m2 / (m1 + m2)).sqrt();
+        let (mut num, mut den) = (
+            vec![c, k],
+            vec![m1 * m2, (m1 + m2) * c, (m1 + m2) * k, 0.0, 0.0],
+        );
+        if let Some(t) = delay {
+            num = poly_mul(&num, &[-t / 2.0, 1.0]);
+            den = poly_mul(&den, &[t / 2.0, 1.0]);
+        }
+        LinearPlant::from_tf(&num, &den).unwrap()
+    };
+    let height = 1e-3;
+    let yd = RestToRest::septic(0.01, 0.06, 0.0, height).unwrap();
+    for (name, plant) in [
+        ("double mass with delay", stage(13.5, 13.5, Some(2e-4))),
+        ("rigid body", stage(10.0, 10.0, None)),
+    ] {
+        for dt in [2e-4, 1e-4] {
+            let p = plant.discretize(dt, Hold::Zoh).unwrap();
+            let inv = p.invert(&yd, &DiscreteOptions::default()).unwrap();
+            let first = (-0.01 / dt).round() as i64;
+            let last = (0.2 / dt).round() as i64;
+            let u = inv.inputs(first, last).unwrap();
+            let peak = u.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let r = p.response(&DVector::zeros(p.state_space().n()), &u);
+            let worst =
+                r.y.iter()
+                    .enumerate()
+                    .map(|(i, y)| (y - inv.y(first + i as i64)).abs())
+                    .fold(0.0f64, f64::max);
+            assert!(
+                worst <= 1e-9 * height,
+                "{name} at {dt} s: y misses y_d by {worst:e}"
+            );
+            // Long after the move: the rest input of a double integrator.
+            let late = inv.inputs(1_000_000, 1_000_000).unwrap()[0];
+            assert!(
+                late.abs() <= 1e-12 * peak,
+                "{name} at {dt} s: rest input {late:e} (peak {peak:e})"
+            );
+        }
+    }
+}

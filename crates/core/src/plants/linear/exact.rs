@@ -541,6 +541,18 @@ fn barycentric(points: &[f64], weights: &[f64], values: &[f64], x: f64) -> f64 {
 mod tests {
     use super::*;
 
+    /// The `d`-th derivative of `sum_i c_i s^i` at `s`.
+    fn derivative(c: &[f64], d: usize, s: f64) -> f64 {
+        c.iter()
+            .enumerate()
+            .skip(d)
+            .map(|(i, ci)| {
+                let fall: f64 = (i - d + 1..=i).map(|x| x as f64).product();
+                ci * fall * s.powi((i - d) as i32)
+            })
+            .sum()
+    }
+
     /// Zero dynamics with a stable real zero, an unstable complex pair and a stable pair (a
     /// general real `Q`), forced through two inputs by a piecewise polynomial (a quintic on
     /// `[0, 0.4]` joined `C^1` to a cubic on `[0.4, 1.5]`): the closed form against the
@@ -598,12 +610,7 @@ mod tests {
                 // Quintic t^2 (1-t)^3 + t: expand t^2 - 3t^3 + 3t^4 - t^5 + t.
                 let c = [0.0, 1.0, 1.0, -3.0, 3.0, -1.0];
                 for (d, slot) in y.iter_mut().enumerate().take(6) {
-                    let mut v = 0.0;
-                    for (i, ci) in c.iter().enumerate().skip(d) {
-                        let fall: f64 = (i - d + 1..=i).map(|x| x as f64).product();
-                        v += ci * fall * t.powi((i - d) as i32);
-                    }
-                    *slot = v;
+                    *slot = derivative(&c, d, t);
                 }
             } else {
                 let c = cubic(t);
@@ -738,14 +745,8 @@ mod tests {
         let input = DMatrix::from_row_slice(1, 1, &[1.0]);
         let c = [0.0, 0.0, 0.0, 0.0, 35.0, -84.0, 70.0, -20.0];
         let derivs = |t: f64, out: &mut [DVector<f64>]| {
-            let s = t - 1.0;
             for (d, o) in out.iter_mut().enumerate() {
-                let mut v = 0.0;
-                for (i, ci) in c.iter().enumerate().skip(d) {
-                    let fall: f64 = (i - d + 1..=i).map(|x| x as f64).product();
-                    v += ci * fall * s.powi((i - d) as i32);
-                }
-                o[0] = v;
+                o[0] = derivative(&c, d, t - 1.0);
             }
         };
         let exact = Polynomial::new(

@@ -19,7 +19,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::state_space::sort_eigenvalues;
+use super::state_space::{balancing_of, sort_eigenvalues};
 use super::{LinearError, StateSpace};
 use crate::linalg::split::{condition_number, eigenvalues, Eigenvalue};
 
@@ -48,6 +48,11 @@ pub struct LinearNormalForm {
     pub u_xi: DVector<f64>,
     /// The `eta` part.
     pub u_eta: DVector<f64>,
+    /// For a form anchored at its rest ([`LinearNormalForm::continuous`],
+    /// [`LinearNormalForm::discrete`]): `1 / G(0)` (or `1 / G(1)`; 0 where `G` is infinite,
+    /// a rigid body or an integrator), the input per unit of a constant output, at which
+    /// `eta = 0`. `None` for a form not anchored.
+    pub rest_gain: Option<f64>,
 }
 
 impl LinearNormalForm {
@@ -63,6 +68,129 @@ impl LinearNormalForm {
         // scaling), then T is mapped back: T = T~ diag(d)^-1, T^-1 = diag(d) T~^-1.
         let (bal, d) = ss.balanced();
         Self::mapped_back(&bal, &d)
+    }
+
+    /// The normal form of a discrete-time plant: as [`LinearNormalForm::new`], with the
+    /// internal coordinates balanced ([`balancing_of`] of the zero dynamics with their
+    /// forcing and output). A plant sampled fast has a tiny `g = C A^(r-1) B` (relative degree
+    /// `q` sampled at `dt`: about `dt^q / q!`) and a `Q` whose entries span fifteen decades in
+    /// the orthonormal `eta = N x`; the split of such a `Q` (eigenvectors without balancing)
+    /// loses as many digits. The 27 kg / 700 Hz double mass with a Pade delay sampled at
+    /// 10 kHz: its own inverse fed through it missed `y_d` by `7e-8` of a 1 mm move, now
+    /// `1e-11`.
+    ///
+    /// # Errors
+    /// As [`LinearNormalForm::new`].
+    pub fn discrete(ss: &StateSpace) -> Result<Self, LinearError> {
+        let (bal, d) = ss.balanced();
+        let mut nf = Self::mapped_back(&bal, &d)?;
+        nf.balance_internal();
+        if nf.r == 0 || nf.m() == 0 {
+            return Ok(nf);
+        }
+        // e = eta* at y = 1: (I - Q) e = R 1 + b.
+        let Ok(e) = nf.equilibrium(1.0, true) else {
+            return Ok(nf);
+        };
+        let inverse_gain = inverse_static_gain(&bal, true);
+        // eta~ = eta - e y[k]: eta~[k+1] = Q eta~ + (R_0 + Q e) y[k] + .. - e y[k+1]; at rest
+        // the forcing's sum (R 1 + b + (Q - I) e) is 0, which the samples' differences carry
+        // exactly (`window_coefficients`).
+        let qe = &nf.q * &e;
+        nf.r_xi.column_mut(0).axpy(1.0, &qe, 1.0);
+        if nf.r >= 2 {
+            nf.r_xi.column_mut(1).axpy(-1.0, &e, 1.0);
+        } else {
+            nf.b_top.axpy(-1.0, &e, 1.0);
+        }
+        nf.u_xi[0] += nf.u_eta.dot(&e);
+        nf.shift_coordinates(&e);
+        nf.rest_gain = Some(inverse_gain);
+        Ok(nf)
+    }
+
+    /// The coefficients of the input and of the internal forcing on the samples'
+    /// differences `(y[k], y[k+1] - y[k], .., y[k+r] - y[k])` in discrete time: the input
+    /// `u = c . d + u_eta . eta` and the forcing `F d` (`m x (r + 1)`) of
+    /// `eta[k+1] = Q eta[k] + F d`, `d` those differences. Their first entries (the constant
+    /// part) are the sums of the sample coefficients; for a form anchored at its rest they are
+    /// exact: `1 / G(1)` and 0, so that at rest the input is `c / G(1)` in one product (exactly
+    /// 0 for an integrating plant, whose rest input would otherwise be the rounding of terms
+    /// about `c / g` cancelling: an offset that the plant integrates into a drift) and the
+    /// forcing is exactly 0.
+    pub fn window_coefficients(&self) -> (DVector<f64>, DMatrix<f64>) {
+        let (r, m) = (self.r, self.m());
+        let mut u = DVector::zeros(r + 1);
+        let mut f = DMatrix::zeros(m, r + 1);
+        for k in 0..=r {
+            u[k] = if k < r { self.u_xi[k] } else { 1.0 / self.g };
+            for i in 0..m {
+                f[(i, k)] = if k < r {
+                    self.r_xi[(i, k)]
+                } else {
+                    self.b_top[i]
+                };
+            }
+        }
+        match self.rest_gain {
+            Some(gain) => {
+                u[0] = gain;
+                f.column_mut(0).fill(0.0);
+            }
+            None => {
+                u[0] = u.sum();
+                let sums = f.column_sum();
+                f.set_column(0, &sums);
+            }
+        }
+        (u, f)
+    }
+
+    /// `u` in discrete time from the samples `w = (y[k], .., y[k + r])` and `eta[k]`, on the
+    /// samples' differences ([`window_coefficients`](Self::window_coefficients)).
+    pub fn input_from_samples(&self, w: &[f64], eta: &[f64]) -> f64 {
+        let r = self.r;
+        let coef = |k: usize| if k < r { self.u_xi[k] } else { 1.0 / self.g };
+        let constant = self
+            .rest_gain
+            .unwrap_or_else(|| (0..=r).map(coef).sum::<f64>());
+        let mut u = constant * w[0];
+        for (k, v) in w.iter().enumerate().take(r + 1).skip(1) {
+            u += coef(k) * (v - w[0]);
+        }
+        for (k, v) in eta.iter().enumerate() {
+            u += self.u_eta[k] * v;
+        }
+        u
+    }
+
+    /// Balance the internal coordinates: `eta = diag(d) eta~` with `d` the balancing
+    /// ([`balancing_of`]) of the zero dynamics `[[Q, [R | b]], [u_eta^T, 0]]` (powers of two,
+    /// exact), so that the split of `Q` (its eigenvectors) sees a balanced matrix.
+    fn balance_internal(&mut self) {
+        let (r, m) = (self.r, self.m());
+        if m == 0 {
+            return;
+        }
+        let forcing = DMatrix::from_fn(m, r + 1, |i, k| {
+            if k < r {
+                self.r_xi[(i, k)]
+            } else {
+                self.b_top[i]
+            }
+        });
+        let output = DMatrix::from_fn(1, m, |_, j| self.u_eta[j]);
+        let d = balancing_of(&self.q, &forcing, &output);
+        for i in 0..m {
+            for j in 0..m {
+                self.q[(i, j)] *= d[j] / d[i];
+            }
+            self.r_xi.row_mut(i).unscale_mut(d[i]);
+            self.b_top[i] /= d[i];
+            self.u_eta[i] *= d[i];
+            self.t.row_mut(r + i).unscale_mut(d[i]);
+            self.t_inv.column_mut(r + i).scale_mut(d[i]);
+        }
     }
 
     /// The normal form of the balanced model `bal` (`x = diag(d) x~`), with `T` mapped back
@@ -97,20 +225,8 @@ impl LinearNormalForm {
         let Ok(e) = nf.equilibrium(1.0, false) else {
             return Ok(nf);
         };
-        // 1 / G(0) from the balanced model (exact LU pivots: a companion or modal form's
-        // rigid body makes A exactly singular): 0 when G(0) is infinite.
-        let inverse_gain = match bal.a().clone().lu().solve(bal.b()) {
-            Some(x) => {
-                let g0 = bal.d() - bal.c().dot(&x);
-                if g0.is_finite() && g0 != 0.0 {
-                    1.0 / g0
-                } else {
-                    0.0
-                }
-            }
-            None => 0.0,
-        };
-        let (r, m) = (nf.r, nf.m());
+        let inverse_gain = inverse_static_gain(&bal, false);
+        let r = nf.r;
         // eta~ = eta - e xi_1: eta~' = Q eta~ + (R_1 + Q e) xi_1 + .. - e xi_1'.
         nf.r_xi.column_mut(0).fill(0.0);
         if r >= 2 {
@@ -120,16 +236,23 @@ impl LinearNormalForm {
         }
         // u = .. + u_eta . eta = .. + u_eta . eta~ + (u_eta . e) xi_1: at rest c / G(0).
         nf.u_xi[0] = inverse_gain;
-        let n = nf.t.ncols();
+        nf.shift_coordinates(&e);
+        nf.rest_gain = Some(inverse_gain);
+        Ok(nf)
+    }
+
+    /// `T` and `T^{-1}` for the internal coordinates `eta~ = eta - e xi_1`.
+    fn shift_coordinates(&mut self, e: &DVector<f64>) {
+        let (r, m) = (self.r, self.m());
+        let n = self.t.ncols();
         for i in 0..m {
             for j in 0..n {
-                nf.t[(r + i, j)] -= e[i] * nf.t[(0, j)];
+                self.t[(r + i, j)] -= e[i] * self.t[(0, j)];
             }
         }
         // x = T^-1 (xi, eta~ + e xi_1): column 0 of T^-1 gains T^-1_eta e.
-        let shift = nf.t_inv.columns(r, m) * &e;
-        nf.t_inv.column_mut(0).axpy(1.0, &shift, 1.0);
-        Ok(nf)
+        let shift = self.t_inv.columns(r, m) * e;
+        self.t_inv.column_mut(0).axpy(1.0, &shift, 1.0);
     }
 
     /// The normal form of a model already balanced.
@@ -196,6 +319,7 @@ impl LinearNormalForm {
             u_eta: u_all.rows(r, m).into_owned(),
             t,
             t_inv,
+            rest_gain: None,
         })
     }
 
@@ -224,9 +348,9 @@ impl LinearNormalForm {
     /// # Errors
     /// [`LinearError::ZeroAtRest`] when `Q` is singular (a zero at `s = 0`, or `z = 1`).
     pub fn equilibrium(&self, c: f64, discrete: bool) -> Result<DVector<f64>, LinearError> {
-        if self.m() == 0 {
-            // No zeros: no internal state.
-            return Ok(DVector::zeros(0));
+        if self.m() == 0 || self.rest_gain.is_some() {
+            // No zeros: no internal state; anchored at rest: eta = 0 at every rest.
+            return Ok(DVector::zeros(self.m()));
         }
         let xi = self.rest_xi(c, discrete);
         let top = if self.r == 0 || discrete { c } else { 0.0 };
@@ -276,6 +400,29 @@ impl LinearNormalForm {
             }
             s
         })
+    }
+}
+
+/// `1 / G(0)` (continuous) or `1 / G(1)` (`discrete`) of the balanced model `bal`, from the
+/// LU of `A` (or `I - A`; exact pivots where a companion or modal form's rigid body or
+/// integrator makes it exactly singular): 0 when `G` is infinite there.
+fn inverse_static_gain(bal: &StateSpace, discrete: bool) -> f64 {
+    let n = bal.n();
+    let a = if discrete {
+        DMatrix::identity(n, n) - bal.a()
+    } else {
+        -bal.a()
+    };
+    match a.lu().solve(bal.b()) {
+        Some(x) => {
+            let g = bal.d() + bal.c().dot(&x);
+            if g.is_finite() && g != 0.0 {
+                1.0 / g
+            } else {
+                0.0
+            }
+        }
+        None => 0.0,
     }
 }
 
@@ -345,6 +492,62 @@ mod tests {
             );
             let eye = &nf.t * &nf.t_inv;
             assert!((eye - DMatrix::identity(3, 3)).amax() < 1e-13);
+        }
+    }
+
+    #[test]
+    fn the_discrete_form_rests_at_zero_with_the_static_input() {
+        // (z + 0.4)/((z - 0.2)(z - 0.5)): G(1) = 1.4 / 0.4 = 3.5 (delay 1); the same with one
+        // more sample of delay (delay 2); and issue 22's (z - 1.5)(z + 0.4)/((z - 1)^2 (z - 0.5)):
+        // G(1) infinite, rest input 0.
+        for (num, den, inverse_gain) in [
+            (vec![1.0, 0.4], vec![1.0, -0.7, 0.1], 1.0 / 3.5),
+            (vec![1.0, 0.4], vec![1.0, -0.7, 0.1, 0.0], 1.0 / 3.5),
+            (vec![1.0, -1.1, -0.6], vec![1.0, -2.5, 2.0, -0.5], 0.0),
+        ] {
+            let ss = StateSpace::from_tf(&num, &den).unwrap();
+            let plain = LinearNormalForm::new(&ss).unwrap();
+            let nf = LinearNormalForm::discrete(&ss).unwrap();
+            let r = nf.r;
+            let gain = nf.rest_gain.expect("anchored");
+            assert!((gain - inverse_gain).abs() <= 1e-15, "{gain}");
+            if inverse_gain == 0.0 {
+                assert_eq!(gain, 0.0);
+            }
+            let (u, f) = nf.window_coefficients();
+            assert!((u[0] - inverse_gain).abs() <= 1e-15, "{u}");
+            assert!(f.column(0).iter().all(|v| *v == 0.0), "{f}");
+            let eta = nf.equilibrium(0.37, true).unwrap();
+            assert!(eta.iter().all(|v| *v == 0.0));
+            let rest = vec![0.37; r + 1];
+            let u_rest = nf.input_from_samples(&rest, eta.as_slice());
+            assert_eq!(u_rest, 0.37 * gain);
+            // The same zeros; the same input and next state as the plain form at any state
+            // (the anchoring and the balancing change coordinates only): x from (xi, eta) of
+            // each form, then one step of each.
+            let mut zp = plain.zeros().unwrap();
+            let mut za = nf.zeros().unwrap();
+            zp.sort_by(|a, b| a.re.total_cmp(&b.re));
+            za.sort_by(|a, b| a.re.total_cmp(&b.re));
+            for (a, b) in zp.iter().zip(&za) {
+                assert!((a.re - b.re).abs() < 1e-12 && (a.im - b.im).abs() < 1e-12);
+            }
+            let x = DVector::from_fn(ss.n(), |i, _| 0.3 - 0.7 * i as f64);
+            let w: Vec<f64> = (0..=r).map(|k| 0.2 + 0.5 * k as f64).collect();
+            let xi_eta_plain = &plain.t * &x;
+            let xi_eta = &nf.t * &x;
+            // Consistent samples: the plant's own xi = (C x, C A x, ..) is the same in both.
+            assert!((xi_eta.rows(0, r) - xi_eta_plain.rows(0, r)).amax() < 1e-14);
+            let mut w_plain = xi_eta_plain.rows(0, r).iter().copied().collect::<Vec<_>>();
+            w_plain.push(w[r]);
+            let u_plain = plain.input(&w_plain[..r], &xi_eta_plain.as_slice()[r..], w[r]);
+            let u_new = nf.input_from_samples(&w_plain, &xi_eta.as_slice()[r..]);
+            assert!(
+                (u_plain - u_new).abs() <= 1e-12 * u_plain.abs().max(1.0),
+                "{u_plain} {u_new}"
+            );
+            let back = nf.state(&w_plain[..r], &xi_eta.as_slice()[r..]);
+            assert!((&back - &x).amax() < 1e-13, "{back} {x}");
         }
     }
 

@@ -39,9 +39,9 @@ impl Recursion<'_> {
             let mut next = [0.0; NS];
             for i in 0..NS {
                 let f = row(i);
-                let mut acc = 0.0;
-                for k in 0..D1 {
-                    acc += f[k] * w[k];
+                let mut acc = f[0] * w[0];
+                for k in 1..D1 {
+                    acc += f[k] * (w[k] - w[0]);
                 }
                 for l in 0..NS {
                     acc += self.ls[i * NS + l] * cur[l];
@@ -52,9 +52,9 @@ impl Recursion<'_> {
             cur = next;
             for i in 0..NU {
                 let f = row(NS + i);
-                let mut acc = 0.0;
-                for k in 0..D1 {
-                    acc += f[k] * w[k];
+                let mut acc = f[0] * w[0];
+                for k in 1..D1 {
+                    acc += f[k] * (w[k] - w[0]);
                 }
                 zu[j * NU + i] = acc;
             }
@@ -62,9 +62,9 @@ impl Recursion<'_> {
         let c = self.coef;
         let input = |j: usize, zs_j: &[f64], zu_j: &[f64]| {
             let w = &y[j..j + D1];
-            let mut acc = w[D1 - 1] * c.inv_g;
-            for k in 0..D1 - 1 {
-                acc += c.u_xi[k] * w[k];
+            let mut acc = c.window[0] * w[0];
+            for k in 1..D1 {
+                acc += c.window[k] * (w[k] - w[0]);
             }
             for i in 0..NS {
                 acc += c.ut_s[i] * zs_j[i];

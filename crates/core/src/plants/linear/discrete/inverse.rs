@@ -132,14 +132,15 @@ impl<R: Reference> DiscreteInverse<R> {
         let nf = &self.plant.nf;
         let d = nf.r;
         let eta = &self.modes.t * self.z(k);
-        let xi: Vec<f64> = (0..d as i64).map(|j| self.y(k.saturating_add(j))).collect();
-        let top = self.y(k.saturating_add(d as i64));
+        let w: Vec<f64> = (0..=d as i64)
+            .map(|j| self.y(k.saturating_add(j)))
+            .collect();
         DiscretePoint {
             k,
             t: k as f64 * self.plant.dt,
             y: self.y(k),
-            x: nf.state(&xi, eta.as_slice()),
-            u: nf.input(&xi, eta.as_slice(), top),
+            x: nf.state(&w[..d], eta.as_slice()),
+            u: nf.input_from_samples(&w, eta.as_slice()),
             eta,
         }
     }
@@ -293,7 +294,9 @@ impl<R: Reference> DiscreteInverse<R> {
         let nf = &self.plant.nf;
         let d = nf.r;
         let eta = &self.modes.t * DVector::from_column_slice(z);
-        let xi: Vec<f64> = (0..d as i64).map(|j| self.y(k.saturating_add(j))).collect();
-        nf.input(&xi, eta.as_slice(), self.y(k.saturating_add(d as i64)))
+        let w: Vec<f64> = (0..=d as i64)
+            .map(|j| self.y(k.saturating_add(j)))
+            .collect();
+        nf.input_from_samples(&w, eta.as_slice())
     }
 }

@@ -33,7 +33,7 @@ impl DiscretePlant {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(LinearError::InvalidDt { value: dt });
         }
-        let nf = LinearNormalForm::new(&ss)?;
+        let nf = LinearNormalForm::discrete(&ss)?;
         Ok(Self {
             ss,
             dt,
@@ -216,15 +216,9 @@ impl DiscretePlant {
         let len = (kb - ka + 1) as usize;
         let z0 = modes.to_modal(&eta0);
         let z1 = modes.to_modal(&eta1);
-        // Modal forcing at sample j (index into y): F (y[j], .., y[j + d]) with
-        // F = T^{-1} [R | b] (m x (d + 1)), stored row-major.
-        let mut rb = DMatrix::<f64>::zeros(m, d + 1);
-        for i in 0..m {
-            for k in 0..d {
-                rb[(i, k)] = self.nf.r_xi[(i, k)];
-            }
-            rb[(i, d)] = self.nf.b_top[i];
-        }
+        // Modal forcing at sample j (index into y): F (y[j], y[j+1] - y[j], .., y[j + d] - y[j])
+        // with F = T^{-1} [R | b] on the samples' differences (m x (d + 1)), stored row-major.
+        let (window, rb) = self.nf.window_coefficients();
         let fm = &modes.t_inv * rb;
         let f_rows: Vec<f64> = (0..m)
             .flat_map(|i| (0..=d).map(move |k| (i, k)))
@@ -232,13 +226,11 @@ impl DiscretePlant {
             .collect();
         let ls = row_major(&modes.ls);
         let lu_inv = row_major(&modes.lu_inv);
-        // The inputs: u = y[j + d] / g + u_xi . xi + (T^T u_eta) . z.
+        // The inputs: u = window . (y[j], y[j+1] - y[j], ..) + (T^T u_eta) . z.
         let ut = modes.t.tr_mul(&self.nf.u_eta);
-        let inv_g = 1.0 / self.nf.g;
         let (ut_s, ut_u) = ut.as_slice().split_at(ns);
         let coef = InputCoefficients {
-            inv_g,
-            u_xi: self.nf.u_xi.as_slice(),
+            window: window.as_slice(),
             ut_s,
             ut_u,
         };

@@ -16,7 +16,9 @@ pub(super) struct Recursion<'a> {
     pub len: usize,
     /// `d + 1`.
     pub d1: usize,
-    /// `F = T^{-1} [R | b]`, row-major `m x (d + 1)`.
+    /// `F = T^{-1} [R | b]` on the samples' differences
+    /// ([`LinearNormalForm::window_coefficients`](crate::plants::linear::LinearNormalForm::window_coefficients)),
+    /// row-major `m x (d + 1)`.
     pub f_rows: &'a [f64],
     /// `L_s`, row-major.
     pub ls: &'a [f64],
@@ -65,8 +67,8 @@ impl Recursion<'_> {
     }
 }
 
-/// The modal forcings `F_i . (y[j], .., y[j + d])` of every sample `j < len - 1` (`d1 = d + 1`),
-/// the stable ones pushed onto `zs`, the unstable ones onto `zu`.
+/// The modal forcings `F_i . (y[j], y[j+1] - y[j], .., y[j + d] - y[j])` of every sample
+/// `j < len - 1` (`d1 = d + 1`), the stable ones pushed onto `zs`, the unstable ones onto `zu`.
 fn forcing_pass(
     y: &[f64],
     len: usize,
@@ -78,18 +80,30 @@ fn forcing_pass(
 ) {
     for window in y.windows(d1).take(len - 1) {
         for row in rows_s.chunks_exact(d1) {
-            zs.push(row.iter().zip(window).map(|(a, b)| a * b).sum());
+            zs.push(on_differences(row, window));
         }
         for row in rows_u.chunks_exact(d1) {
-            zu.push(row.iter().zip(window).map(|(a, b)| a * b).sum());
+            zu.push(on_differences(row, window));
         }
     }
 }
 
-/// `u = y[j + d] / g + u_xi . (y[j], .., y[j + d - 1]) + ut_s . z_s[j] + ut_u . z_u[j]`.
+/// `c . (w[0], w[1] - w[0], .., w[d] - w[0])`: a window of samples on its differences, so that
+/// at rest (every `w[k]` equal) only `c[0] w[0]` remains, exactly.
+#[inline]
+pub(super) fn on_differences(c: &[f64], w: &[f64]) -> f64 {
+    let mut acc = c[0] * w[0];
+    for (a, b) in c[1..].iter().zip(&w[1..]) {
+        acc += a * (b - w[0]);
+    }
+    acc
+}
+
+/// `u = c . (y[j], y[j+1] - y[j], .., y[j + d] - y[j]) + ut_s . z_s[j] + ut_u . z_u[j]`, `c`
+/// the input's window coefficients on the samples' differences
+/// ([`LinearNormalForm::window_coefficients`](crate::plants::linear::LinearNormalForm::window_coefficients)).
 pub(super) struct InputCoefficients<'a> {
-    pub inv_g: f64,
-    pub u_xi: &'a [f64],
+    pub window: &'a [f64],
     pub ut_s: &'a [f64],
     pub ut_u: &'a [f64],
 }
@@ -111,10 +125,7 @@ impl InputCoefficients<'_> {
             .take(len)
             .enumerate()
             .map(|(j, w)| {
-                let mut acc = w[d1 - 1] * self.inv_g;
-                for (a, b) in self.u_xi.iter().zip(w) {
-                    acc += a * b;
-                }
+                let mut acc = on_differences(self.window, w);
                 for (a, b) in self.ut_s.iter().zip(&zs[j * ns..(j + 1) * ns]) {
                     acc += a * b;
                 }
