@@ -519,6 +519,120 @@ mod properties {
             prop_assert!(worst < 1e-7 * peak.max(1.0), "max |u_d - truth| = {:e}, peak {}", worst, peak);
         }
 
+        /// Issue 22's property: random plants as motion engineers have them, with up to two
+        /// integrators (a rigid body), a lightly damped resonance (`zeta` 0.005 to 0.05), real
+        /// zeros on both sides and a gain anywhere in `1e+-12`: the inverse matches the
+        /// partial-fraction truth to 1e-8 of its peak, and rests at `y_end / G(0)` (0 with an
+        /// integrator) long after the move.
+        #[test]
+        fn random_rigid_resonant_plants_match_partial_fractions(
+            zeros in proptest::collection::vec(prop_oneof![-3.0..-0.3f64, 0.3..3.0f64], 1..3),
+            integrators in 0usize..3,
+            omega in 0.5..20.0f64,
+            zeta in 0.005..0.05f64,
+            decade in -12.0..12.0f64,
+            negative in proptest::bool::ANY,
+        ) {
+            let mut zs = zeros.clone();
+            zs.sort_by(f64::total_cmp);
+            prop_assume!(zs.windows(2).all(|w| w[1] - w[0] > 0.2));
+            let gain = if negative { -1.0 } else { 1.0 } * 10f64.powf(decade);
+            // den = s^integrators (s^2 + 2 zeta omega s + omega^2) prod (s + 0.7 + 0.9 i),
+            // lowest power first, monic: relative degree at least 1.
+            let mut den = vec![omega * omega, 2.0 * zeta * omega, 1.0];
+            for _ in 0..integrators {
+                den.insert(0, 0.0);
+            }
+            let real: Vec<f64> = (0..zs.len().saturating_sub(1)).map(|i| -0.7 - 0.9 * i as f64).collect();
+            let den = {
+                let r = from_roots(&real);
+                let mut out = vec![0.0; den.len() + r.len() - 1];
+                for (i, a) in den.iter().enumerate() {
+                    for (j, b) in r.iter().enumerate() {
+                        out[i + j] += a * b;
+                    }
+                }
+                out
+            };
+            let num: Vec<f64> = from_roots(&zs).iter().map(|c| c * gain).collect();
+            let plant = LinearPlant::from_tf(&hi_first(&num), &hi_first(&den)).unwrap();
+            prop_assert_eq!(plant.relative_degree(), den.len() - num.len());
+            let (traj, y) = septic_reference();
+            let inv = invert(&plant, &traj, &InversionOptions::default(), &mut NoObserver).unwrap();
+            let mut peak = 0.0f64;
+            let mut worst = 0.0f64;
+            for i in 0..=120 {
+                let t = -4.0 + i as f64 * 0.1;
+                let want = truth(gain, &zs, &den, &y, t);
+                let got = inv.eval(t).unwrap().u;
+                peak = peak.max(want.abs());
+                worst = worst.max((got - want).abs());
+            }
+            prop_assert!(worst < 1e-8 * peak, "max |u_d - truth| = {:e}, peak {:e}", worst, peak);
+            // Rest: u = den(0) / num(0) after the move (y_end = 1).
+            let rest = den[0] / num[0];
+            let late = inv.eval(1e4).unwrap().u;
+            prop_assert!((late - rest).abs() <= 1e-12 * peak, "rest {:e} vs {:e}", late, rest);
+            if integrators > 0 {
+                prop_assert_eq!(late, 0.0);
+            }
+        }
+
+        /// The same in discrete time: up to two poles at `z = 1`, a lightly damped pair, real
+        /// zeros inside and outside the circle and a gain in `1e+-12`; the inverse reproduces
+        /// `y_d` through the plant to 1e-8 of the move (issue 22's discrete bound) and rests
+        /// at `den(1) / num(1)` (0 with a pole at 1, to the rounding of the stored
+        /// coefficients).
+        #[test]
+        fn random_rigid_resonant_discrete_plants_track_and_rest(
+            zeros in proptest::collection::vec(prop_oneof![-2.5..-1.2f64, -0.8..0.8f64, 1.2..2.5f64], 1..3),
+            integrators in 0usize..3,
+            angle in 0.05..1.0f64,
+            radius in 0.95..0.995f64,
+            decade in -12.0..12.0f64,
+        ) {
+            let mut zs = zeros.clone();
+            zs.sort_by(f64::total_cmp);
+            prop_assume!(zs.windows(2).all(|w| w[1] - w[0] > 0.1));
+            let gain = 10f64.powf(decade);
+            // den = (z - 1)^integrators (z^2 - 2 radius cos(angle) z + radius^2) (z - 0.3)^j.
+            let mut den_roots_real: Vec<f64> = vec![1.0; integrators];
+            den_roots_real.extend(std::iter::repeat_n(0.3, zs.len()));
+            let real = from_roots(&den_roots_real);
+            let pair = [radius * radius, -2.0 * radius * angle.cos(), 1.0];
+            let mut den = vec![0.0; real.len() + 2];
+            for (i, a) in real.iter().enumerate() {
+                for (j, b) in pair.iter().enumerate() {
+                    den[i + j] += a * b;
+                }
+            }
+            let num: Vec<f64> = from_roots(&zs).iter().map(|c| c * gain).collect();
+            let plant = match DiscretePlant::from_tf(&hi_first(&num), &hi_first(&den), 0.01) {
+                Ok(p) => p,
+                Err(e) => return Err(TestCaseError::fail(format!("{e}"))),
+            };
+            let traj = Trajectory::septic(1.0, 2.0, 0.0, 1.0).unwrap();
+            let inv = plant.invert(&traj, &DiscreteOptions::default()).unwrap();
+            let [k0, k1] = inv.range();
+            let u = inv.inputs(k0, k1).unwrap();
+            let run = inv.track("stable-inversion", k0, u).unwrap();
+            // (A double pole at 1 beside a pair at radius 0.95 and angle 0.05 is a cluster of
+            // four poles near 1, which the stored coefficients place to sqrt(eps) only: there
+            // the plant's own response from rest carries some 1e-10 of the move.)
+            prop_assert!(run.max_error < 1e-8, "{:e} (u_max {:e})", run.max_error, run.u_max);
+            // Rest: den(1) / num(1); for a pole at 1 that is the rounding of den's coefficients
+            // summing to 0 (the model as stored integrates to rounding): a rest input of that
+            // rounding's size, never an offset of the input's own rounding (about 1e-7 of it
+            // before the discrete form was anchored at rest).
+            let late = inv.inputs(1_000_000, 1_000_000).unwrap()[0];
+            let rest = den.iter().sum::<f64>() / num.iter().sum::<f64>();
+            if integrators > 0 {
+                prop_assert!(late.abs() <= 1e-9 * run.u_max, "rest {:e} (u_max {:e})", late, run.u_max);
+            } else {
+                prop_assert!((late - rest).abs() <= 1e-10 * rest.abs().max(run.u_max), "rest {:e} vs {:e}", late, rest);
+            }
+        }
+
         /// Random discrete plants: the inverse reproduces y_d through the plant to round-off.
         #[test]
         fn random_discrete_plants_track_to_round_off(
