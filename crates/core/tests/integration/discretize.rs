@@ -3,7 +3,9 @@
 //! with a sampling zero outside the unit circle.
 
 use nalgebra::{DMatrix, DVector};
-use stinv::plants::linear::{DiscreteOptions, DiscretePlant, Hold, LinearError, LinearPlant};
+use stinv::plants::linear::{
+    DiscreteOptions, DiscretePlant, Hold, LinearError, LinearPlant, StateSpace,
+};
 use stinv::reference::RestToRest;
 
 /// `G(z) = C (z I - A)^{-1} B + D` at a real `z` away from the poles.
@@ -217,5 +219,65 @@ fn sampled_stages_track_their_own_model_and_rest_at_zero() {
                 "{name} at {dt} s: rest input {late:e} (peak {peak:e})"
             );
         }
+    }
+}
+
+/// Issue 22's scaling invariance in discrete time: the sampled double mass (10 kHz, through
+/// `discretize`) with its input's and output's units scaled by `1e+-6` (each alone, together
+/// and against each other: `B` times the input's unit, `C` and `y_d` times the output's) gives
+/// the same `u_d` over the input's unit: exactly for powers of two, to 2e-11 .. 6e-11 of the
+/// peak for the input's unit and 1.0e-9 .. 1.6e-9 for the output's (measured). That is the
+/// conditioning of this model's inverse, not of the scaling: its `u_d` is determined by the
+/// stored matrices to about 2e-9 of the peak (against their 40-digit partial fractions), while
+/// its output, fed through them, is `y_d` to 1e-14.
+#[test]
+fn a_sampled_stage_in_other_units_gives_the_same_inverse() {
+    let k = (2.0 * std::f64::consts::PI * 700.0).powi(2) * 13.5 * 13.5 / 27.0;
+    let c = 2.0 * 0.01 * (k * 13.5 * 13.5 / 27.0).sqrt();
+    let num = poly_mul(&[c, k], &[-1e-4, 1.0]);
+    let den = poly_mul(&[13.5 * 13.5, 27.0 * c, 27.0 * k, 0.0, 0.0], &[1e-4, 1.0]);
+    let p = LinearPlant::from_tf(&num, &den)
+        .unwrap()
+        .discretize(1e-4, Hold::Zoh)
+        .unwrap();
+    let ss = p.state_space();
+    let inputs_of = |input: f64, output: f64| {
+        let scaled = StateSpace::new(
+            ss.a().clone(),
+            ss.b() * input,
+            ss.c() * output,
+            ss.d() * input * output,
+        )
+        .unwrap();
+        let plant = DiscretePlant::new(scaled, 1e-4).unwrap();
+        let yd = RestToRest::septic(0.01, 0.06, 0.0, 1e-3 * output).unwrap();
+        let inv = plant.invert(&yd, &DiscreteOptions::default()).unwrap();
+        inv.inputs(-100, 1200)
+            .unwrap()
+            .into_iter()
+            .map(|u| u * input)
+            .collect::<Vec<f64>>()
+    };
+    let base = inputs_of(1.0, 1.0);
+    let peak = base.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    assert!(peak > 1.0, "peak {peak}");
+    for (input, output) in [
+        (1e6, 1.0),
+        (1e-6, 1.0),
+        (1048576.0, 1.0 / 1048576.0),
+        (1.0, 1e6),
+        (1.0, 1e-6),
+        (1e6, 1e6),
+        (1e-6, 1e6),
+    ] {
+        let worst = inputs_of(input, output)
+            .iter()
+            .zip(&base)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        assert!(
+            worst <= 2e-9 * peak,
+            "input {input}, output {output}: {:e} of the peak",
+            worst / peak
+        );
     }
 }

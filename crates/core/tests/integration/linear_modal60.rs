@@ -18,8 +18,9 @@ type C64 = Complex<f64>;
 
 /// Thirty lightly damped modes (`w_i = 0.8 (2i + 1)^1.5`, 2 % damping) with a non-collocated
 /// sensor of mixed signs: 60 states, relative degree 2, zeros on both sides. `time` rescales
-/// time, `io` the input and output (as `crates/core/benches/linear.rs`).
-fn modal60(time: f64, io: f64) -> (DMatrix<f64>, DVector<f64>, DVector<f64>) {
+/// time, `input` the input's unit (`B` times it) and `output` the output's (`C` times it); the
+/// benchmark `crates/core/benches/linear.rs` has it with `input = 1 / output`.
+fn modal60(time: f64, input: f64, output: f64) -> (DMatrix<f64>, DVector<f64>, DVector<f64>) {
     let n = 60;
     let mut a = DMatrix::<f64>::zeros(n, n);
     let mut b = DVector::<f64>::zeros(n);
@@ -31,8 +32,8 @@ fn modal60(time: f64, io: f64) -> (DMatrix<f64>, DVector<f64>, DVector<f64>) {
         a[(2 * i, 2 * i + 1)] = time;
         a[(2 * i + 1, 2 * i)] = -w * w * time;
         a[(2 * i + 1, 2 * i + 1)] = -2.0 * z * w * time;
-        b[2 * i + 1] = time / io;
-        c[2 * i] = io
+        b[2 * i + 1] = time * input;
+        c[2 * i] = output
             * if i % 4 == 1 {
                 -0.8
             } else {
@@ -42,8 +43,8 @@ fn modal60(time: f64, io: f64) -> (DMatrix<f64>, DVector<f64>, DVector<f64>) {
     (a, b, c)
 }
 
-fn plant(time: f64, io: f64) -> LinearPlant {
-    let (a, b, c) = modal60(time, io);
+fn plant(time: f64, input: f64, output: f64) -> LinearPlant {
+    let (a, b, c) = modal60(time, input, output);
     LinearPlant::new(StateSpace::new(a, b, c, 0.0).unwrap()).unwrap()
 }
 
@@ -104,7 +105,7 @@ fn bounded(z: C64, t: f64) -> C64 {
 
 /// `u_d(t)` by the partial fractions of `1/G` for the unscaled model.
 fn truth(times: &[f64]) -> Vec<f64> {
-    let (a, b, c) = modal60(1.0, 1.0);
+    let (a, b, c) = modal60(1.0, 1.0, 1.0);
     let n = a.nrows();
     let markov = |k: u32| {
         let mut v = b.clone();
@@ -120,7 +121,7 @@ fn truth(times: &[f64]) -> Vec<f64> {
     let ac = a.map(|v| C64::new(v, 0.0));
     let bc = b.map(|v| C64::new(v, 0.0));
     let cc = c.map(|v| C64::new(v, 0.0));
-    let zeros = plant(1.0, 1.0).zeros().unwrap();
+    let zeros = plant(1.0, 1.0, 1.0).zeros().unwrap();
     assert_eq!(zeros.len(), n - 2);
     let terms: Vec<(C64, C64)> = zeros
         .iter()
@@ -164,7 +165,7 @@ fn sixty_states_match_the_partial_fractions_of_the_inverse() {
     assert!(peak > 1.0, "peak {peak}");
     let traj = Trajectory::septic(1.0, 2.0, 0.0, 1.0).unwrap();
     let inv = invert(
-        &plant(1.0, 1.0),
+        &plant(1.0, 1.0, 1.0),
         &traj,
         &InversionOptions::default(),
         &mut NoObserver,
@@ -178,7 +179,8 @@ fn sixty_states_match_the_partial_fractions_of_the_inverse() {
     assert!(worst < 1e-8, "max error {worst:.3e} of the peak {peak}");
 }
 
-/// The same model with time in ms and us, and with the input and output scaled by 1e+-6: each
+/// The same model with time in ms and us, and with the input and output units scaled by 1e+-6
+/// (each alone, together and against each other): each
 /// inverse (rescaled) against the same partial-fraction truth, to the same 1e-8 of its peak,
 /// and against the unscaled inverse to 1e-9 (issue 22's scaling invariance).
 #[test]
@@ -189,25 +191,33 @@ fn sixty_states_in_milliseconds_and_scaled_match_the_same_truth() {
     // The unscaled inverse itself: the scaled ones (rescaled) against it, with scalings by
     // powers of two and by one ulp beside the decimal ones.
     let base = invert(
-        &plant(1.0, 1.0),
+        &plant(1.0, 1.0, 1.0),
         &Trajectory::septic(1.0, 2.0, 0.0, 1.0).unwrap(),
         &InversionOptions::default(),
         &mut NoObserver,
     )
     .unwrap();
     let same: Vec<f64> = times.iter().map(|t| base.eval(*t).unwrap().u).collect();
-    // (time unit in s, input and output scale).
-    for (unit, io) in [
-        (1e-3, 1.0),
-        (1e-6, 1.0),
-        (1.0, 1e6),
-        (1.0, 1e-6),
-        (1.0, 1048576.0),
-        (1.0, 1.0 / 1048576.0),
-        (1.0, 1.0 + f64::EPSILON),
+    // (time unit in s, input unit, output unit): B times the input's unit, C and y_d times
+    // the output's; u_d is then the unscaled one over the input's unit.
+    let pow2 = 1048576.0;
+    for (unit, input, output) in [
+        (1e-3, 1.0, 1.0),
+        (1e-6, 1.0, 1.0),
+        (1.0, 1e-6, 1e6),
+        (1.0, 1e6, 1e-6),
+        (1.0, 1e6, 1.0),
+        (1.0, 1e-6, 1.0),
+        (1.0, 1.0, 1e6),
+        (1.0, 1.0, 1e-6),
+        (1.0, 1e6, 1e6),
+        (1e-3, 1e-6, 1e6),
+        (1.0, 1.0 / pow2, pow2),
+        (1.0, pow2, 1.0 / pow2),
+        (1.0, 1.0 / (1.0 + f64::EPSILON), 1.0 + f64::EPSILON),
     ] {
-        let p = plant(unit, io);
-        let tr = Trajectory::septic(1.0 / unit, 2.0 / unit, 0.0, io).unwrap();
+        let p = plant(unit, input, output);
+        let tr = Trajectory::septic(1.0 / unit, 2.0 / unit, 0.0, output).unwrap();
         let opts = InversionOptions {
             check_dt: 1e-3 / unit,
             ..InversionOptions::default()
@@ -215,24 +225,22 @@ fn sixty_states_in_milliseconds_and_scaled_match_the_same_truth() {
         let inv = invert(&p, &tr, &opts, &mut NoObserver).unwrap();
         let mut worst = 0.0f64;
         for ((t, u), base) in times.iter().zip(&truth).zip(&same) {
-            // The state is the same (`c` carries io, the output io), so `u` is io times
-            // the unscaled one (`b` carries 1/io).
-            let got = inv.eval(t / unit).unwrap().u / io;
+            let got = inv.eval(t / unit).unwrap().u * input;
             assert!(
                 (got - u).abs() < 1e-8 * peak,
-                "unit {unit}, io {io}, t = {t}: {got} vs {u}"
+                "unit {unit}, input {input}, output {output}, t = {t}: {got} vs {u}"
             );
             worst = worst.max((got - base).abs());
         }
         eprintln!(
-            "unit {unit}, io {io}: max |u - u_unscaled| = {:e} of the peak",
+            "unit {unit}, input {input}, output {output}: max |u - u_unscaled| = {:e} of the peak",
             worst / peak
         );
         // Issue 22: the same u_d, rescaled, to 1e-9 (measured: at most 2e-13, and 0 for
         // powers of two; the balancing sizes B and C by A, not by their units).
         assert!(
             worst < 1e-9 * peak,
-            "unit {unit}, io {io}: {:e} of the peak",
+            "unit {unit}, input {input}, output {output}: {:e} of the peak",
             worst / peak
         );
     }
