@@ -231,19 +231,19 @@ fn a_numerical_failure_exits_with_5() {
 #[test]
 fn eig_names_poles_at_z_1() {
     let dir = scratch("cli", "eig-integrator");
-    // 1e-3 (z - 1.5)(z + 0.4) / ((z - 1)^2 (z - 0.5)), dt = 0.01 (a gain of 1e-12 is still
-    // refused by the normal form's unscaled condition test: issue 22).
+    // 1e-12 (z - 1.5)(z + 0.4) / ((z - 1)^2 (z - 0.5)), dt = 0.01: issue 22's gain, which
+    // `eig` once printed as 0.000000.
     let cfg = file(
         &dir,
         "c.toml",
-        "[system]\nkind = \"linear\"\nnum = [1e-3, -1.1e-3, -0.6e-3]\nden = [1.0, -2.5, 2.0, -0.5]\ndt = 0.01\n",
+        "[system]\nkind = \"linear\"\nnum = [1e-12, -1.1e-12, -0.6e-12]\nden = [1.0, -2.5, 2.0, -0.5]\ndt = 0.01\n",
     );
     let out = stinv(&["eig", "--config", &cfg]);
     assert!(out.status.success(), "{}", stderr(&out));
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("two poles at z = 1"), "{text}");
     assert!(!text.contains("G(1) ="), "{text}");
-    assert!(text.contains("C A^(d-1) B = 1.000000e-3"), "{text}");
+    assert!(text.contains("C A^(d-1) B = 1.000000e-12"), "{text}");
     let out = stinv(&["eig", "--config", &cfg, "--json"]);
     assert!(out.status.success(), "{}", stderr(&out));
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
