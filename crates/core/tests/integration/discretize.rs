@@ -4,7 +4,7 @@
 
 use nalgebra::{DMatrix, DVector};
 use stinv::plants::linear::{
-    DiscreteOptions, DiscretePlant, Hold, LinearError, LinearPlant, StateSpace,
+    poly, DiscreteOptions, DiscretePlant, Hold, LinearError, LinearPlant, StateSpace,
 };
 use stinv::reference::RestToRest;
 
@@ -153,17 +153,6 @@ fn bad_sample_times_are_errors_naming_dt() {
     assert!(e.to_string().contains("dt = 10000"), "{e}");
 }
 
-/// `prod` of polynomials, highest power first.
-fn poly_mul(a: &[f64], b: &[f64]) -> Vec<f64> {
-    let mut out = vec![0.0; a.len() + b.len() - 1];
-    for (i, x) in a.iter().enumerate() {
-        for (j, y) in b.iter().enumerate() {
-            out[i + j] += x * y;
-        }
-    }
-    out
-}
-
 /// Issue 22's plants sampled fast from their raw SI coefficients: the 27 kg / 700 Hz double
 /// mass with a first-order Pade delay of 0.2 ms, and the 20 kg rigid body with its
 /// non-collocated 700 Hz mode, each through `discretize` at 5 and 10 kHz (a sampled relative
@@ -184,8 +173,8 @@ fn sampled_stages_track_their_own_model_and_rest_at_zero() {
             vec![m1 * m2, (m1 + m2) * c, (m1 + m2) * k, 0.0, 0.0],
         );
         if let Some(t) = delay {
-            num = poly_mul(&num, &[-t / 2.0, 1.0]);
-            den = poly_mul(&den, &[t / 2.0, 1.0]);
+            num = poly::mul(&num, &[-t / 2.0, 1.0]);
+            den = poly::mul(&den, &[t / 2.0, 1.0]);
         }
         LinearPlant::from_tf(&num, &den).unwrap()
     };
@@ -234,8 +223,8 @@ fn sampled_stages_track_their_own_model_and_rest_at_zero() {
 fn a_sampled_stage_in_other_units_gives_the_same_inverse() {
     let k = (2.0 * std::f64::consts::PI * 700.0).powi(2) * 13.5 * 13.5 / 27.0;
     let c = 2.0 * 0.01 * (k * 13.5 * 13.5 / 27.0).sqrt();
-    let num = poly_mul(&[c, k], &[-1e-4, 1.0]);
-    let den = poly_mul(&[13.5 * 13.5, 27.0 * c, 27.0 * k, 0.0, 0.0], &[1e-4, 1.0]);
+    let num = poly::mul(&[c, k], &[-1e-4, 1.0]);
+    let den = poly::mul(&[13.5 * 13.5, 27.0 * c, 27.0 * k, 0.0, 0.0], &[1e-4, 1.0]);
     let p = LinearPlant::from_tf(&num, &den)
         .unwrap()
         .discretize(1e-4, Hold::Zoh)

@@ -484,6 +484,24 @@ mod properties {
     use super::*;
     use proptest::prelude::*;
 
+    /// The largest `|u(t) - truth|` and `|truth|` on `[-4, 8]` s (step 0.1 s).
+    fn against_truth(
+        u: impl Fn(f64) -> f64,
+        gain: f64,
+        zeros: &[f64],
+        den: &[f64],
+        y: &Piecewise,
+    ) -> (f64, f64) {
+        let (mut worst, mut peak) = (0.0f64, 0.0f64);
+        for i in 0..=120 {
+            let t = -4.0 + i as f64 * 0.1;
+            let want = truth(gain, zeros, den, y, t);
+            peak = peak.max(want.abs());
+            worst = worst.max((u(t) - want).abs());
+        }
+        (worst, peak)
+    }
+
     proptest! {
         #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
 
@@ -507,15 +525,7 @@ mod properties {
             prop_assert_eq!(plant.relative_degree(), poles.len() - zs.len());
             let (traj, y) = septic_reference();
             let inv = invert(&plant, &traj, &InversionOptions::default(), &mut NoObserver).unwrap();
-            let mut peak = 0.0f64;
-            let mut worst = 0.0f64;
-            for i in 0..=120 {
-                let t = -4.0 + i as f64 * 0.1;
-                let want = truth(gain, &zs, &den, &y, t);
-                let got = inv.eval(t).unwrap().u;
-                peak = peak.max(want.abs());
-                worst = worst.max((got - want).abs());
-            }
+            let (worst, peak) = against_truth(|t| inv.eval(t).unwrap().u, gain, &zs, &den, &y);
             prop_assert!(worst < 1e-7 * peak.max(1.0), "max |u_d - truth| = {:e}, peak {}", worst, peak);
         }
 
@@ -544,30 +554,13 @@ mod properties {
                 den.insert(0, 0.0);
             }
             let real: Vec<f64> = (0..zs.len().saturating_sub(1)).map(|i| -0.7 - 0.9 * i as f64).collect();
-            let den = {
-                let r = from_roots(&real);
-                let mut out = vec![0.0; den.len() + r.len() - 1];
-                for (i, a) in den.iter().enumerate() {
-                    for (j, b) in r.iter().enumerate() {
-                        out[i + j] += a * b;
-                    }
-                }
-                out
-            };
+            let den = stinv::plants::linear::poly::mul(&den, &from_roots(&real));
             let num: Vec<f64> = from_roots(&zs).iter().map(|c| c * gain).collect();
             let plant = LinearPlant::from_tf(&hi_first(&num), &hi_first(&den)).unwrap();
             prop_assert_eq!(plant.relative_degree(), den.len() - num.len());
             let (traj, y) = septic_reference();
             let inv = invert(&plant, &traj, &InversionOptions::default(), &mut NoObserver).unwrap();
-            let mut peak = 0.0f64;
-            let mut worst = 0.0f64;
-            for i in 0..=120 {
-                let t = -4.0 + i as f64 * 0.1;
-                let want = truth(gain, &zs, &den, &y, t);
-                let got = inv.eval(t).unwrap().u;
-                peak = peak.max(want.abs());
-                worst = worst.max((got - want).abs());
-            }
+            let (worst, peak) = against_truth(|t| inv.eval(t).unwrap().u, gain, &zs, &den, &y);
             prop_assert!(worst < 1e-8 * peak, "max |u_d - truth| = {:e}, peak {:e}", worst, peak);
             // Rest: u = den(0) / num(0) after the move (y_end = 1).
             let rest = den[0] / num[0];
@@ -600,12 +593,7 @@ mod properties {
             den_roots_real.extend(std::iter::repeat_n(0.3, zs.len()));
             let real = from_roots(&den_roots_real);
             let pair = [radius * radius, -2.0 * radius * angle.cos(), 1.0];
-            let mut den = vec![0.0; real.len() + 2];
-            for (i, a) in real.iter().enumerate() {
-                for (j, b) in pair.iter().enumerate() {
-                    den[i + j] += a * b;
-                }
-            }
+            let den = stinv::plants::linear::poly::mul(&real, &pair);
             let num: Vec<f64> = from_roots(&zs).iter().map(|c| c * gain).collect();
             let plant = match DiscretePlant::from_tf(&hi_first(&num), &hi_first(&den), 0.01) {
                 Ok(p) => p,

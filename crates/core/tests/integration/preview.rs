@@ -2,6 +2,7 @@
 //! inverse of the same plant, and the partial-fraction expansion of the inverse of
 //! `(z - 2) / (z^2 - 1.3 z + 0.4)` derived by hand below.
 
+use stinv::plants::linear::poly::mul;
 use stinv::plants::linear::{DiscreteOptions, DiscretePlant};
 use stinv::preview::{preview_for_tolerance, PreviewError, PreviewInverse};
 use stinv::reference::RestToRest;
@@ -144,16 +145,6 @@ fn mixed_plant() -> DiscretePlant {
     }
     den = mul(&den, &[1.0, -1.0, 0.5]);
     DiscretePlant::from_tf(&num, &den, DT).unwrap()
-}
-
-fn mul(a: &[f64], b: &[f64]) -> Vec<f64> {
-    let mut out = vec![0.0; a.len() + b.len() - 1];
-    for (i, x) in a.iter().enumerate() {
-        for (j, y) in b.iter().enumerate() {
-            out[i + j] += x * y;
-        }
-    }
-    out
 }
 
 #[test]
