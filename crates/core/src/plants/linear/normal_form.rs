@@ -71,7 +71,7 @@ impl LinearNormalForm {
     }
 
     /// The normal form of a discrete-time plant: as [`LinearNormalForm::new`], with the
-    /// internal coordinates balanced ([`balancing_of`] of the zero dynamics with their
+    /// internal coordinates balanced (`balancing_of` of the zero dynamics with their
     /// forcing and output). A plant sampled fast has a tiny `g = C A^(r-1) B` (relative degree
     /// `q` sampled at `dt`: about `dt^q / q!`) and a `Q` whose entries span fifteen decades in
     /// the orthonormal `eta = N x`; the split of such a `Q` (eigenvectors without balancing)
