@@ -107,10 +107,10 @@ impl PreviewInverse {
         let m = nf.m();
         let w = preview + 1;
         let mut kernel = vec![0.0; w];
-        for (l, v) in nf.u_xi.iter().enumerate() {
+        let (input, rb) = nf.sample_coefficients();
+        for (l, v) in input.iter().enumerate() {
             kernel[l] += v;
         }
-        kernel[d] += 1.0 / nf.g;
         let mut out = Self {
             preview,
             delay: d,
@@ -131,13 +131,6 @@ impl PreviewInverse {
         let ns = split.n_stable;
         let nu = m - ns;
         // F = T^{-1} [R | b] (m x (d + 1)).
-        let mut rb = DMatrix::<f64>::zeros(m, d + 1);
-        for i in 0..m {
-            for k in 0..d {
-                rb[(i, k)] = nf.r_xi[(i, k)];
-            }
-            rb[(i, d)] = nf.b_top[i];
-        }
         let f = &split.t_inv * rb;
         // u = .. + u_eta . eta = .. + (T^T u_eta) . z.
         let c = split.t.tr_mul(&nf.u_eta);

@@ -735,9 +735,9 @@ mod tests {
     /// `35 s^4 - 84 s^5 + 70 s^6 - 20 s^7` (`s = t - 1`) on `[1, 2]`, whose particular
     /// solution is about `1e5` times the solution. Stepping `e^h` 100,000 times compounds its
     /// rounding (about `1e5 eps` of the free response, `1e-6` of the solution, as measured with
-    /// the old stepping); the grid evaluation stays
-    /// within a few roundings ([`Polynomial::rounding`]) of the direct one at every time, on a
-    /// grid whose steps differ in their last bits.
+    /// the old stepping); the grid evaluation stays within a few roundings
+    /// ([`Polynomial::rounding`]) of the direct one at every time, on a grid whose steps differ
+    /// in their last bits.
     #[test]
     fn the_grid_evaluation_does_not_drift() {
         let q = DMatrix::from_row_slice(1, 1, &[1.0]);

@@ -75,9 +75,11 @@ impl LinearNormalForm {
     /// forcing and output). A plant sampled fast has a tiny `g = C A^(r-1) B` (relative degree
     /// `q` sampled at `dt`: about `dt^q / q!`) and a `Q` whose entries span fifteen decades in
     /// the orthonormal `eta = N x`; the split of such a `Q` (eigenvectors without balancing)
-    /// loses as many digits. The 27 kg / 700 Hz double mass with a Pade delay sampled at
-    /// 10 kHz: its own inverse fed through it missed `y_d` by `7e-8` of a 1 mm move, now
-    /// `1e-11`.
+    /// loses as many digits. The form is then anchored at its rest (`eta~ = eta - e y[k]`,
+    /// [`rest_gain`](Self::rest_gain) `= 1 / G(1)`), and read on the samples' differences
+    /// ([`window_coefficients`](Self::window_coefficients)). The 27 kg / 700 Hz double mass
+    /// with a Pade delay sampled at 10 kHz: its own inverse fed through it missed `y_d` by
+    /// `7e-8` of a 1 mm move, now `1e-14`, with a rest input of exactly 0.
     ///
     /// # Errors
     /// As [`LinearNormalForm::new`].
@@ -109,29 +111,41 @@ impl LinearNormalForm {
         Ok(nf)
     }
 
-    /// The coefficients of the input and of the internal forcing on the samples'
-    /// differences `(y[k], y[k+1] - y[k], .., y[k+r] - y[k])` in discrete time: the input
-    /// `u = c . d + u_eta . eta` and the forcing `F d` (`m x (r + 1)`) of
-    /// `eta[k+1] = Q eta[k] + F d`, `d` those differences. Their first entries (the constant
-    /// part) are the sums of the sample coefficients; for a form anchored at its rest they are
-    /// exact: `1 / G(1)` and 0, so that at rest the input is `c / G(1)` in one product (exactly
-    /// 0 for an integrating plant, whose rest input would otherwise be the rounding of terms
-    /// about `c / g` cancelling: an offset that the plant integrates into a drift) and the
-    /// forcing is exactly 0.
-    pub fn window_coefficients(&self) -> (DVector<f64>, DMatrix<f64>) {
+    /// The coefficients of the input and of the internal forcing on the samples
+    /// `(y[k], .., y[k + r])` in discrete time: `u = c . y + u_eta . eta` with
+    /// `c = (u_xi, 1 / g)`, and `eta[k+1] = Q eta[k] + [R | b] y` (`m x (r + 1)`).
+    pub fn sample_coefficients(&self) -> (DVector<f64>, DMatrix<f64>) {
         let (r, m) = (self.r, self.m());
-        let mut u = DVector::zeros(r + 1);
-        let mut f = DMatrix::zeros(m, r + 1);
-        for k in 0..=r {
-            u[k] = if k < r { self.u_xi[k] } else { 1.0 / self.g };
-            for i in 0..m {
-                f[(i, k)] = if k < r {
+        (
+            DVector::from_fn(r + 1, |k, _| self.sample_input(k)),
+            DMatrix::from_fn(m, r + 1, |i, k| {
+                if k < r {
                     self.r_xi[(i, k)]
                 } else {
                     self.b_top[i]
-                };
-            }
+                }
+            }),
+        )
+    }
+
+    /// The input's coefficient of the sample `y[k + j]` ([`sample_coefficients`](Self::sample_coefficients)).
+    fn sample_input(&self, j: usize) -> f64 {
+        if j < self.r {
+            self.u_xi[j]
+        } else {
+            1.0 / self.g
         }
+    }
+
+    /// The coefficients of [`sample_coefficients`](Self::sample_coefficients) on the samples'
+    /// differences `(y[k], y[k+1] - y[k], .., y[k+r] - y[k])`: the same but for their first
+    /// entries (the constant part), the sums of the sample coefficients. For a form anchored
+    /// at its rest those are exact: `1 / G(1)` and 0, so that at rest the input is `c / G(1)`
+    /// in one product (exactly 0 for an integrating plant, whose rest input would otherwise be
+    /// the rounding of terms about `c / g` cancelling: an offset that the plant integrates into
+    /// a drift) and the forcing is exactly 0.
+    pub fn window_coefficients(&self) -> (DVector<f64>, DMatrix<f64>) {
+        let (mut u, mut f) = self.sample_coefficients();
         match self.rest_gain {
             Some(gain) => {
                 u[0] = gain;
@@ -150,13 +164,12 @@ impl LinearNormalForm {
     /// samples' differences ([`window_coefficients`](Self::window_coefficients)).
     pub fn input_from_samples(&self, w: &[f64], eta: &[f64]) -> f64 {
         let r = self.r;
-        let coef = |k: usize| if k < r { self.u_xi[k] } else { 1.0 / self.g };
         let constant = self
             .rest_gain
-            .unwrap_or_else(|| (0..=r).map(coef).sum::<f64>());
+            .unwrap_or_else(|| (0..=r).map(|j| self.sample_input(j)).sum::<f64>());
         let mut u = constant * w[0];
-        for (k, v) in w.iter().enumerate().take(r + 1).skip(1) {
-            u += coef(k) * (v - w[0]);
+        for (j, v) in w.iter().enumerate().take(r + 1).skip(1) {
+            u += self.sample_input(j) * (v - w[0]);
         }
         for (k, v) in eta.iter().enumerate() {
             u += self.u_eta[k] * v;
@@ -172,13 +185,7 @@ impl LinearNormalForm {
         if m == 0 {
             return;
         }
-        let forcing = DMatrix::from_fn(m, r + 1, |i, k| {
-            if k < r {
-                self.r_xi[(i, k)]
-            } else {
-                self.b_top[i]
-            }
-        });
+        let (_, forcing) = self.sample_coefficients();
         let output = DMatrix::from_fn(1, m, |_, j| self.u_eta[j]);
         let d = balancing_of(&self.q, &forcing, &output);
         for i in 0..m {
@@ -522,9 +529,8 @@ mod tests {
             let rest = vec![0.37; r + 1];
             let u_rest = nf.input_from_samples(&rest, eta.as_slice());
             assert_eq!(u_rest, 0.37 * gain);
-            // The same zeros; the same input and next state as the plain form at any state
-            // (the anchoring and the balancing change coordinates only): x from (xi, eta) of
-            // each form, then one step of each.
+            // The same zeros; the same input and plant state as the plain form at any state
+            // (the anchoring and the balancing change coordinates only).
             let mut zp = plain.zeros().unwrap();
             let mut za = nf.zeros().unwrap();
             zp.sort_by(|a, b| a.re.total_cmp(&b.re));
@@ -533,14 +539,14 @@ mod tests {
                 assert!((a.re - b.re).abs() < 1e-12 && (a.im - b.im).abs() < 1e-12);
             }
             let x = DVector::from_fn(ss.n(), |i, _| 0.3 - 0.7 * i as f64);
-            let w: Vec<f64> = (0..=r).map(|k| 0.2 + 0.5 * k as f64).collect();
+            let top = 0.2 + 0.5 * r as f64;
             let xi_eta_plain = &plain.t * &x;
             let xi_eta = &nf.t * &x;
             // Consistent samples: the plant's own xi = (C x, C A x, ..) is the same in both.
             assert!((xi_eta.rows(0, r) - xi_eta_plain.rows(0, r)).amax() < 1e-14);
             let mut w_plain = xi_eta_plain.rows(0, r).iter().copied().collect::<Vec<_>>();
-            w_plain.push(w[r]);
-            let u_plain = plain.input(&w_plain[..r], &xi_eta_plain.as_slice()[r..], w[r]);
+            w_plain.push(top);
+            let u_plain = plain.input(&w_plain[..r], &xi_eta_plain.as_slice()[r..], top);
             let u_new = nf.input_from_samples(&w_plain, &xi_eta.as_slice()[r..]);
             assert!(
                 (u_plain - u_new).abs() <= 1e-12 * u_plain.abs().max(1.0),

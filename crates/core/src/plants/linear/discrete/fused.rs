@@ -2,7 +2,7 @@
 //! forcings, the stable modes, the unstable forcings stored) and backward (the unstable modes
 //! and the inputs). Same arithmetic as the general path's passes, in the same order per sample.
 
-use super::recursion::Recursion;
+use super::recursion::{on_differences, Recursion};
 
 impl Recursion<'_> {
     /// The fused kernel for the sizes `(d + 1, n_s, n_u)` it is compiled for, `None` otherwise.
@@ -38,11 +38,7 @@ impl Recursion<'_> {
             let w = &y[j..j + D1];
             let mut next = [0.0; NS];
             for i in 0..NS {
-                let f = row(i);
-                let mut acc = f[0] * w[0];
-                for k in 1..D1 {
-                    acc += f[k] * (w[k] - w[0]);
-                }
+                let mut acc = on_differences(row(i), w);
                 for l in 0..NS {
                     acc += self.ls[i * NS + l] * cur[l];
                 }
@@ -51,21 +47,12 @@ impl Recursion<'_> {
             zs[(j + 1) * NS..(j + 2) * NS].copy_from_slice(&next);
             cur = next;
             for i in 0..NU {
-                let f = row(NS + i);
-                let mut acc = f[0] * w[0];
-                for k in 1..D1 {
-                    acc += f[k] * (w[k] - w[0]);
-                }
-                zu[j * NU + i] = acc;
+                zu[j * NU + i] = on_differences(row(NS + i), w);
             }
         }
         let c = self.coef;
         let input = |j: usize, zs_j: &[f64], zu_j: &[f64]| {
-            let w = &y[j..j + D1];
-            let mut acc = c.window[0] * w[0];
-            for k in 1..D1 {
-                acc += c.window[k] * (w[k] - w[0]);
-            }
+            let mut acc = on_differences(c.window, &y[j..j + D1]);
             for i in 0..NS {
                 acc += c.ut_s[i] * zs_j[i];
             }
